@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(envmapd VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(ENVMAP_WERROR "Treat compiler warnings as errors (CI builds)" OFF)
+option(ENVMAP_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(ENVMAP_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+# One warning set for every target of the project.
+add_library(envmap_warnings INTERFACE)
+target_compile_options(envmap_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align -Wunused
+  -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
+  $<$<BOOL:${ENVMAP_WERROR}>:-Werror>)
+
+find_package(glm REQUIRED)
+find_package(PNG REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_subdirectory(daemon)
+
+if(ENVMAP_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(ENVMAP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

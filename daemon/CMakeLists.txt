@@ -1,0 +1,3 @@
+add_subdirectory(geometry)
+add_subdirectory(gl)
+add_subdirectory(tools)

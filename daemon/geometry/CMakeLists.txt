@@ -1,0 +1,11 @@
+# The geometry core: pure CPU, no GL. Meshes, reflections, cube faces, clipping, atlas UVs, the
+# ray-traced reference and the error metrics.
+file(GLOB ENVMAP_GEOMETRY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(envmap_geometry STATIC ${ENVMAP_GEOMETRY_SOURCES})
+add_library(envmap::geometry ALIAS envmap_geometry)
+target_include_directories(envmap_geometry PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(envmap_geometry PUBLIC glm::glm PRIVATE PNG::PNG Threads::Threads envmap_warnings)
+# GLM's experimental extensions (gtx) are used for a few helpers.
+target_compile_definitions(envmap_geometry PUBLIC GLM_ENABLE_EXPERIMENTAL)
+set_target_properties(envmap_geometry PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,94 @@
+// The ray-traced reference of the test scene (DESIGN.md §1.4, §2 "Errors to measure").
+//
+// One sample per pixel centre (Camera::ray). A primary ray that hits the mirror is reflected,
+// r = d - 2(d.n)n with the exact sphere normal or the mesh's interpolated, normalised vertex normal,
+// and the reflected ray is traced to the room's walls from the true hit point (real parallax, not the
+// environment-at-infinity of a cube map), with the same bilinear lookup as the GL path. A primary ray
+// that misses the mirror shows the wall it reaches. Meshes are traced through a BVH built once per
+// RayTracer.
+//
+// Numerics: everything is finite for every ray: rays parallel to walls or to BVH slabs, grazing hits
+// on the sphere (the discriminant is computed in the stable form) and degenerate triangles (skipped).
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include <glm/vec3.hpp>
+
+#include "geometry/image.h"
+#include "geometry/result.h"
+#include "geometry/scene.h"
+
+namespace envmap {
+
+struct TraceOptions {
+  // false: the reflected ray ignores the mirror object, which is what environment mapping can
+  // represent. true: it may hit the object again; after max_bounces reflections off the object the last
+  // ray looks up the walls ignoring the object.
+  bool self_reflection = false;
+  int max_bounces = 8;  // >= 1; counts the first reflection
+  // false: the reflected ray is traced from its true origin on the mirror to the walls (the
+  // reference). true: its direction is looked up from the room's capture centre instead, which is the
+  // cube map's own assumption (an environment at infinity): comparing the GL path against this image
+  // isolates its interpolation error from the parallax error that only box projection addresses.
+  bool distant_environment = false;
+  int threads = 0;  // rows are shared among this many threads; 0 = std::thread::hardware_concurrency()
+};
+
+// Where a ray meets the mirror, and what it sees there.
+struct SurfaceSample {
+  glm::vec3 point{0.0f};       // world space
+  glm::vec3 normal{0.0f};      // unit; the sphere's own, or the mesh's interpolated vertex normal
+  glm::vec3 incident{0.0f};    // unit direction of the ray that arrived (eye to point for a pixel)
+  glm::vec3 reflection{0.0f};  // unit, r = d - 2(d.n)n
+  float distance = 0.0f;       // Euclidean, from the ray origin to point
+};
+
+struct ReferenceImage {
+  Image image;  // RGBA8, alpha 255
+  Mask mask;    // 1 where the pixel's primary ray hit the mirror
+};
+
+class RayTracer {
+ public:
+  // Validates the scene (validate_scene) and prepares the mirror (a mesh is moved to world space and
+  // put in a BVH). The tracer keeps a reference to `scene`, which must outlive it and stay unchanged.
+  static Result<RayTracer> create(const Scene& scene);
+
+  RayTracer(RayTracer&&) noexcept;
+  RayTracer& operator=(RayTracer&&) noexcept;
+  ~RayTracer();
+
+  // The reference picture for a pose. Fails on an invalid pose, an eye outside the room or, for the
+  // sphere, inside the mirror, or invalid options (max_bounces < 1, threads < 0).
+  Result<ReferenceImage> render(const Pose& pose, const TraceOptions& options = {}) const;
+
+  // The first hit of the ray from origin along dir on the mirror further than t_min (a Euclidean
+  // distance) from the origin. dir must be finite and non-zero (asserted); it need not be unit length.
+  // Mesh triangles are hit from either side.
+  std::optional<SurfaceSample> intersect_mirror(glm::vec3 origin, glm::vec3 dir, float t_min = 0.0f) const;
+
+  // The hit point, normal and reflection direction of pixel (x, y), or nothing where the pixel's
+  // primary ray misses the mirror. The GL comparisons and the direction-error metric use this.
+  std::optional<SurfaceSample> sample_pixel(const Camera& camera, int x, int y) const;
+
+  // The colour the pixel shows (components in [0, 255]), and whether it is on the mirror.
+  glm::vec4 shade_pixel(const Camera& camera, int x, int y, const TraceOptions& options,
+                        bool* on_mirror = nullptr) const;
+
+  const Scene& scene() const { return *scene_; }
+
+ private:
+  struct MeshBvh;
+  RayTracer(const Scene& scene, std::unique_ptr<MeshBvh> bvh);
+
+  const Scene* scene_;
+  std::unique_ptr<MeshBvh> bvh_;  // null for the analytic sphere
+  float offset_ = 0.0f;           // self-intersection offset of secondary rays, scaled to the object
+};
+
+// create + render in one call, for a single picture.
+Result<ReferenceImage> trace_reference(const Scene& scene, const Pose& pose, const TraceOptions& options = {});
+
+}  // namespace envmap

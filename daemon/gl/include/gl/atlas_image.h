@@ -1,0 +1,57 @@
+// The atlas texture's pixels, built on the CPU (so the gutter logic is testable without GL): each
+// face in its inner rectangle of the AtlasLayout, and a gutter around it filled from the neighbouring
+// faces, so that bilinear filtering across a face edge is seamless and nothing bleeds in from a face
+// that merely sits next to it in the atlas.
+//
+// Gutter rule: a gutter texel of face F at (i, j) (outside [0, N)^2) has its centre at
+// st = ((i + 0.5)/N, (j + 0.5)/N), beyond F's edge; extended onto F's plane that is the direction
+// d = face_direction(F, st), and the texel takes sample_cube(faces, d): the face d really falls on
+// (never F), bilinearly at d's exact central projection. That is the texel just across the edge,
+// oriented as the GL cube-face table orients it, with sub-texel placement right. Corner gutter texels
+// (beyond two edges) follow the same rule: d points past the cube corner, and lands on whichever of
+// the three corner faces the tie rule gives it. Cells the arrangement leaves unused are opaque black.
+#pragma once
+
+#include <vector>
+
+#include "geometry/atlas_layout.h"
+#include "geometry/cube_face.h"
+#include "geometry/image.h"
+#include "geometry/result.h"
+#include "gl/cube_faces.h"
+
+namespace envmap::gl {
+
+// A face's four edges in (s, t).
+enum class FaceEdge : uint8_t { SMin = 0, SMax = 1, TMin = 2, TMax = 3 };
+
+// What lies across one face edge: the face, the edge of it that is the same cube edge, and whether the
+// coordinate along the edge runs the other way there (reversed: along = a on ours is 1 - a on theirs).
+struct EdgeNeighbour {
+  CubeFace face;
+  FaceEdge edge;
+  bool reversed;
+};
+
+// Worked out once from face_direction / face_st, not typed in, so it cannot disagree with the table.
+EdgeNeighbour edge_neighbour(CubeFace face, FaceEdge edge);
+
+// Fills `out` (reused when it has the size already) with the atlas of `faces`; the faces must
+// validate and be layout.face_size wide, and the layout must validate.
+Status build_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, Image& out);
+
+// Mip levels whose faces and gutters are exact: level k has faces of N/2^k and gutters of g/2^k
+// texels, which needs both to stay integers and the gutter at least one texel (so a 3x2 atlas of
+// N = 128, g = 4 has levels 0..2). Always >= 1.
+int exact_atlas_levels(const AtlasLayout& layout);
+// The layout of level `level` (< exact_atlas_levels).
+AtlasLayout atlas_level_layout(const AtlasLayout& layout, int level);
+
+// Level 0 .. exact_atlas_levels - 1, each built from box-filtered faces with its own gutters refilled
+// (a box filter of the level above would smear gutters and faces into each other). With
+// complete_to_1x1 (GLES 2 has no GL_TEXTURE_MAX_LEVEL, so a mipmapped texture needs every level) the
+// chain continues down to 1x1 by box-filtering the last exact atlas level: those levels are only
+// approximately seamless, and only minified far enough to reach them.
+Result<std::vector<Image>> build_atlas_mip_chain(const CubeFaces& faces, const AtlasLayout& layout, bool complete_to_1x1);
+
+}  // namespace envmap::gl

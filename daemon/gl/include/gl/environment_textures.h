@@ -1,0 +1,50 @@
+// The environment as GL textures: the atlas (one 2D texture, faces plus neighbour-filled gutters,
+// optional mipmaps that keep their gutters) and the same faces as a native cube map. Both are created
+// once and updated in place (glTexSubImage2D) when new faces of the same size arrive.
+#pragma once
+
+#include <vector>
+
+#include "geometry/atlas_layout.h"
+#include "geometry/result.h"
+#include "gl/cube_faces.h"
+#include "gl/gl_api.h"
+
+namespace envmap::gl {
+
+class AtlasTexture {
+ public:
+  // Builds the atlas image(s) on the CPU (atlas_image.h) and uploads them. Mipmaps need NPOT mipmap
+  // support (OES_texture_npot, GLES 3 or desktop); without it the call fails rather than silently
+  // drawing unfiltered.
+  Status upload(const GlApi& gl, const CubeFaces& faces, const AtlasLayout& layout, bool mipmaps);
+  void release(const GlApi& gl);
+  void abandon() { *this = AtlasTexture{}; }
+
+  GLuint texture() const { return texture_; }
+  const AtlasLayout& layout() const { return layout_; }
+
+ private:
+  GLuint texture_ = 0;
+  AtlasLayout layout_{};
+  int width_ = 0, height_ = 0, levels_ = 0;
+  Image level0_;  // reused CPU storage of the mip-less atlas
+};
+
+class CubeMapTexture {
+ public:
+  Status upload(const GlApi& gl, const CubeFaces& faces, bool mipmaps);
+  void release(const GlApi& gl);
+  void abandon() { *this = CubeMapTexture{}; }
+  GLuint texture() const { return texture_; }
+
+ private:
+  GLuint texture_ = 0;
+  int size_ = 0, levels_ = 0;
+};
+
+// Sampler state shared by every environment texture: bilinear (the reference's lookup), trilinear
+// when mipmapped, clamped to the edge (the gutters, not wrapping, supply the neighbours).
+void set_environment_sampling(const GlApi& gl, GLenum target, bool mipmapped, int level_count);
+
+}  // namespace envmap::gl

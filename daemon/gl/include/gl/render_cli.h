@@ -1,0 +1,34 @@
+// The render command of the tools (until the daemon exists): any mode, pose and size of the built-in
+// scene to a PNG, with its image error against the ray-traced reference. The lead's envmap-render
+// wires its options to RenderCommand and passes std::cout as the report stream; the library itself
+// writes nothing to stdout.
+#pragma once
+
+#include <cstddef>
+#include <ostream>
+#include <string>
+
+#include "geometry/result.h"
+#include "geometry/scene.h"
+#include "gl/context.h"
+
+namespace envmap::gl {
+
+struct RenderCommand {
+  std::string mode = "atlas-proj";  // a mode_name(), raytrace included
+  std::string backend = "auto";     // context backend (context.h)
+  Pose pose;                        // the scene's default view unless set
+  bool box_projection = false;
+  int face_size = 256;              // cube faces (and wall textures) of the built-in room
+  int gutter = 2;
+  size_t sphere_triangles = 4000;   // tessellation of the mirror sphere for the GL modes
+  std::string out_png;              // empty: no file
+  std::string reference_png;        // empty: no file; else the ray-traced reference is written here
+  bool compare = true;              // trace the reference and report PSNR / max abs error
+};
+
+// Renders, writes the PNG(s), and writes a one-line report to `report`:
+//   mode=atlas-proj box=0 size=512x512 backend=egl-surfaceless psnr_db=25.69 max_abs=173 pixels=12345
+Status run_render_command(const RenderCommand& command, std::ostream& report);
+
+}  // namespace envmap::gl

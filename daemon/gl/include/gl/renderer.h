@@ -1,0 +1,104 @@
+// The GL renderer of the comparison: one context, the environment textures, the mirror's buffers and
+// a program per mode, all created once; a frame updates buffers in place and reads back into the
+// caller's Image. A context reset (robust contexts) is detected after each frame: the context and
+// every GL object are rebuilt from the CPU copies kept here, and the frame is rendered again.
+#pragma once
+
+#include <memory>
+
+#include "geometry/atlas_layout.h"
+#include "geometry/image.h"
+#include "geometry/mesh.h"
+#include "geometry/result.h"
+#include "geometry/scene.h"
+#include "geometry/transform.h"
+#include "geometry/uv_buffer.h"
+#include "geometry/uv_generator.h"
+#include "gl/context.h"
+#include "gl/cube_faces.h"
+#include "gl/render_mode.h"
+
+namespace envmap::gl {
+
+// The environment: six faces captured at room.capture_centre inside the box room.{min, max}. The box
+// is drawn as the background (the walls, as the cube map sees them) and is the box of box projection.
+struct Environment {
+  CubeFaces faces;
+  Room room;
+};
+
+struct RendererOptions {
+  ContextOptions context;
+  int atlas_gutter = 2;  // texels; the face size is the faces'
+  AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
+  bool mipmaps = false;  // off by default: the reference takes one bilinear sample per pixel
+};
+
+struct FrameOptions {
+  RenderMode mode = RenderMode::AtlasProj;
+  bool box_projection = false;  // for modes where mode_supports_box_projection
+  int sphere_map_size = 512;
+  // UV generation (atlas modes). Its layout and box projection are set by the renderer.
+  UvOptions uv;
+};
+
+class Renderer {
+ public:
+  static Result<std::unique_ptr<Renderer>> create(const RendererOptions& options = {});
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  Status set_environment(const Environment& environment);
+  Status set_mirror(const Mesh& mesh, const ObjectTransform& transform);
+
+  // Renders a GL mode (not Raytrace: that is the CPU's, raytracer.h) into `out`, RGBA8, row 0 top.
+  // Needs an environment and a mirror.
+  Status render(const Pose& pose, const FrameOptions& frame, Image& out);
+
+  const Context& context() const { return *context_; }
+  const Environment& environment() const { return environment_; }
+  // The UV buffer of the last atlas-mode frame (statistics, the thin-client payload).
+  const UvBuffer& uv_buffer() const { return uv_buffer_; }
+  int context_rebuilds() const { return rebuilds_; }
+
+  // Makes the next render() find its context lost, as a reset would: the rebuild path then runs on
+  // any driver, robust or not.
+  void simulate_context_loss_for_testing() { simulated_loss_ = true; }
+
+ private:
+  struct Gpu;
+  explicit Renderer(const RendererOptions& options);
+  Status build_gpu();         // every GL object, from the CPU copies
+  void release_gpu();
+  bool context_lost();
+  Status rebuild_after_loss();
+  Status draw_frame(const Pose& pose, const FrameOptions& frame, Image& out);
+  Status upload_mirror();
+  Status upload_environment();
+
+  RendererOptions options_;
+  std::unique_ptr<Context> context_;
+  std::unique_ptr<Gpu> gpu_;
+  Environment environment_;
+  bool has_environment_ = false;
+  Mesh mesh_;
+  ObjectTransform transform_;
+  bool has_mirror_ = false;
+  UvGenerator uv_generator_;
+  UvBuffer uv_buffer_;
+  std::vector<float> vertex_scratch_;  // per-frame reflections, reused
+  Image sphere_scratch_;
+  int rebuilds_ = 0;
+  bool simulated_loss_ = false;
+};
+
+// The mirror of a scene as a mesh in the world: a sphere is tessellated with about
+// `sphere_triangles` triangles (make_uv_sphere_with_triangles) and placed by a transform.
+struct MirrorGeometry {
+  Mesh mesh;
+  ObjectTransform transform;
+};
+Result<MirrorGeometry> mirror_geometry(const MirrorObject& mirror, size_t sphere_triangles);
+
+}  // namespace envmap::gl

@@ -1,0 +1,69 @@
+#include "gl/render_cli.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "geometry/image_metrics.h"
+#include "geometry/raytracer.h"
+#include "gl/render_mode.h"
+#include "gl/renderer.h"
+
+namespace envmap::gl {
+
+Status run_render_command(const RenderCommand& command, std::ostream& report) {
+  Result<RenderMode> mode = parse_mode(command.mode);
+  if (!mode) return mode.error();
+  if (command.box_projection && mode.value() != RenderMode::Raytrace && !mode_supports_box_projection(mode.value()))
+    return Error{"--box does not apply to mode " + command.mode};
+  if (command.face_size < 1 || command.face_size > 4096) return Error{"face size must be in [1, 4096]"};
+  if (Status s = validate_pose(command.pose); !s) return s;
+
+  const Scene scene = make_default_scene(command.face_size);
+  Image frame;
+  std::string backend = "cpu";
+  std::optional<ReferenceImage> reference;
+  if (command.compare || mode.value() == RenderMode::Raytrace || !command.reference_png.empty()) {
+    Result<ReferenceImage> ref = trace_reference(scene, command.pose);
+    if (!ref) return ref.error();
+    reference = std::move(ref.value());
+  }
+  if (mode.value() == RenderMode::Raytrace) {
+    frame = reference->image;
+  } else {
+    RendererOptions options;
+    options.context.backend = command.backend;
+    options.atlas_gutter = command.gutter;
+    Result<std::unique_ptr<Renderer>> renderer = Renderer::create(options);
+    if (!renderer) return renderer.error();
+    backend = std::string(renderer.value()->context().backend_name());
+    if (Status s = renderer.value()->set_environment({render_cube_faces(scene, command.face_size), scene.room}); !s) return s;
+    Result<MirrorGeometry> mirror = mirror_geometry(scene.mirror, command.sphere_triangles);
+    if (!mirror) return mirror.error();
+    if (Status s = renderer.value()->set_mirror(mirror->mesh, mirror->transform); !s) return s;
+    FrameOptions frame_options;
+    frame_options.mode = mode.value();
+    frame_options.box_projection = command.box_projection;
+    if (Status s = renderer.value()->render(command.pose, frame_options, frame); !s) return s;
+  }
+  if (!command.out_png.empty())
+    if (Status s = write_png(command.out_png, frame); !s) return s;
+  if (!command.reference_png.empty())
+    if (Status s = write_png(command.reference_png, reference->image); !s) return s;
+
+  report << "mode=" << command.mode << " box=" << (command.box_projection ? 1 : 0) << " size=" << command.pose.width << "x"
+         << command.pose.height << " backend=" << backend;
+  if (command.compare && reference) {
+    Result<ImageError> err = compare_to_reference(frame, reference->image, reference->mask);
+    if (!err) return err.error();
+    char psnr[32];
+    if (std::isinf(err->psnr_db))
+      std::snprintf(psnr, sizeof psnr, "inf");
+    else
+      std::snprintf(psnr, sizeof psnr, "%.2f", err->psnr_db);
+    report << " psnr_db=" << psnr << " max_abs=" << err->max_abs_error << " pixels=" << err->pixel_count;
+  }
+  report << "\n";
+  return ok_status();
+}
+
+}  // namespace envmap::gl

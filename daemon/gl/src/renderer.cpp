@@ -1,0 +1,445 @@
+#include "gl/renderer.h"
+
+#include <algorithm>
+#include <cstddef>
+#include <cmath>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include "geometry/mesh_builtin.h"
+#include "geometry/reflection.h"
+#include "gl/environment_textures.h"
+#include "gl/log.h"
+#include "gl/offscreen_target.h"
+#include "gl/shader_program.h"
+#include "gl/sphere_map.h"
+#include "shaders.h"
+
+namespace envmap::gl {
+
+namespace sh = shaders;
+
+// A dynamic buffer that grows geometrically and is otherwise updated in place.
+struct DynamicBuffer {
+  GLuint name = 0;
+  GLsizeiptr capacity = 0;
+  void upload(const GlApi& gl, GLenum target, const void* data, GLsizeiptr bytes) {
+    gl.BindBuffer(target, name);
+    if (bytes > capacity) {
+      capacity = std::max<GLsizeiptr>(bytes, capacity + capacity / 2);
+      gl.BufferData(target, capacity, nullptr, GL_DYNAMIC_DRAW);
+    }
+    if (bytes > 0) gl.BufferSubData(target, 0, bytes, data);
+  }
+};
+
+struct Renderer::Gpu {
+  OffscreenTarget target;
+  AtlasTexture atlas;
+  CubeMapTexture cube;
+  GLuint sphere_texture = 0;
+  int sphere_size = 0;
+  GLuint bg_cube = 0, bg_atlas = 0, atlas_affine = 0, atlas_proj = 0, cube_vertex = 0, cube_pixel = 0, sphere = 0;
+  GLuint room_vbo = 0, room_ibo = 0;
+  GLuint mirror_vbo = 0, mirror_ibo = 0;  // world position + world normal; the mesh's indices
+  GLsizei mirror_index_count = 0;
+  DynamicBuffer reflection_vbo, uv_vbo, uv_ibo;
+};
+
+namespace {
+
+constexpr GLenum kTextureCubeMapSeamless = 0x884F;  // desktop GL 3.2 / ARB_seamless_cube_map
+
+void delete_program(const GlApi& gl, GLuint& p) {
+  if (p != 0) gl.DeleteProgram(p);
+  p = 0;
+}
+void delete_buffer(const GlApi& gl, GLuint& b) {
+  if (b != 0) gl.DeleteBuffers(1, &b);
+  b = 0;
+}
+
+GLint uniform(const GlApi& gl, GLuint program, const char* name) { return gl.GetUniformLocation(program, name); }
+
+void set_mat4(const GlApi& gl, GLuint program, const char* name, const glm::mat4& m) {
+  gl.UniformMatrix4fv(uniform(gl, program, name), 1, GL_FALSE, glm::value_ptr(m));
+}
+void set_vec3(const GlApi& gl, GLuint program, const char* name, const glm::vec3& v) {
+  gl.Uniform3fv(uniform(gl, program, name), 1, glm::value_ptr(v));
+}
+
+// Near and far planes that hold the whole room from this eye.
+void clip_planes(const Room& room, glm::vec3 eye, float& near_plane, float& far_plane) {
+  const glm::vec3 reach = glm::max(glm::abs(eye - room.min), glm::abs(eye - room.max));
+  far_plane = glm::length(reach) * 1.01f + 0.01f;
+  near_plane = std::max(1e-3f, far_plane * 1e-4f);
+}
+
+}  // namespace
+
+Renderer::Renderer(const RendererOptions& options) : options_(options) {}
+
+Renderer::~Renderer() {
+  if (context_ && gpu_ && context_->make_current()) release_gpu();
+}
+
+Result<std::unique_ptr<Renderer>> Renderer::create(const RendererOptions& options) {
+  std::unique_ptr<Renderer> r(new Renderer(options));
+  Result<std::unique_ptr<Context>> ctx = create_context(options.context);
+  if (!ctx) return ctx.error();
+  r->context_ = std::move(ctx.value());
+  // A rebuild after a reset must come back on the same backend, not whatever "auto" finds then.
+  r->options_.context.backend = std::string(r->context_->backend_name());
+  if (!r->context_->gl().caps.uint_indices)
+    return Error{r->context_->describe() + ": 32-bit indices (GL_OES_element_index_uint) are required"};
+  if (Status s = r->build_gpu(); !s) return s.error();
+  return r;
+}
+
+Status Renderer::build_gpu() {
+  const GlApi& gl = context_->gl();
+  gpu_ = std::make_unique<Gpu>();
+  Gpu& g = *gpu_;
+  struct ProgramSpec {
+    GLuint* out;
+    const char* name;
+    const char* vs;
+    const char* fs;
+  };
+  const ProgramSpec specs[] = {
+      {&g.bg_cube, "background-cube", sh::kBackgroundVertex, sh::kBackgroundCubeFragment},
+      {&g.bg_atlas, "background-atlas", sh::kBackgroundVertex, sh::kBackgroundAtlasFragment},
+      {&g.atlas_affine, "atlas", sh::kAtlasVertex, sh::kAtlasAffineFragment},
+      {&g.atlas_proj, "atlas-proj", sh::kAtlasVertex, sh::kAtlasProjectiveFragment},
+      {&g.cube_vertex, "cubemap-vertex", sh::kCubeVertexVertex, sh::kCubeVertexFragment},
+      {&g.cube_pixel, "cubemap-pixel", sh::kCubePixelVertex, sh::kCubePixelFragment},
+      {&g.sphere, "spheremap", sh::kSphereVertex, sh::kSphereFragment},
+  };
+  for (const ProgramSpec& p : specs) {
+    Result<GLuint> program = build_program(gl, p.name, p.vs, p.fs,
+                                           {{sh::kAttrPosition, "a_position"}, {sh::kAttrNormal, "a_normal"},
+                                            {sh::kAttrUv, "a_uv"}, {sh::kAttrUvq, "a_uvq"}, {sh::kAttrReflection, "a_reflection"}});
+    if (!program) {
+      log(LogLevel::Error, program.error().message);
+      return program.error();
+    }
+    *p.out = program.value();
+  }
+  gl.GenBuffers(1, &g.room_vbo);
+  gl.GenBuffers(1, &g.room_ibo);
+  gl.GenBuffers(1, &g.mirror_vbo);
+  gl.GenBuffers(1, &g.mirror_ibo);
+  gl.GenBuffers(1, &g.reflection_vbo.name);
+  gl.GenBuffers(1, &g.uv_vbo.name);
+  gl.GenBuffers(1, &g.uv_ibo.name);
+  gl.GenTextures(1, &g.sphere_texture);
+  if (gl.caps.seamless_cube_enable) gl.Enable(kTextureCubeMapSeamless);
+  if (Status s = check_gl(gl, "creating renderer objects"); !s) return s;
+  if (has_environment_)
+    if (Status s = upload_environment(); !s) return s;
+  if (has_mirror_)
+    if (Status s = upload_mirror(); !s) return s;
+  return ok_status();
+}
+
+void Renderer::release_gpu() {
+  if (!gpu_) return;
+  const GlApi& gl = context_->gl();
+  Gpu& g = *gpu_;
+  g.target.release(gl);
+  g.atlas.release(gl);
+  g.cube.release(gl);
+  if (g.sphere_texture != 0) gl.DeleteTextures(1, &g.sphere_texture);
+  for (GLuint* p : {&g.bg_cube, &g.bg_atlas, &g.atlas_affine, &g.atlas_proj, &g.cube_vertex, &g.cube_pixel, &g.sphere})
+    delete_program(gl, *p);
+  for (GLuint* b : {&g.room_vbo, &g.room_ibo, &g.mirror_vbo, &g.mirror_ibo, &g.reflection_vbo.name, &g.uv_vbo.name, &g.uv_ibo.name})
+    delete_buffer(gl, *b);
+  gpu_.reset();
+}
+
+Status Renderer::set_environment(const Environment& environment) {
+  if (Status s = validate_cube_faces(environment.faces); !s) return s;
+  if (Status s = validate_room(environment.room); !s) return s;
+  environment_ = environment;
+  has_environment_ = true;
+  if (Status s = context_->make_current(); !s) return s;
+  return upload_environment();
+}
+
+Status Renderer::upload_environment() {
+  const GlApi& gl = context_->gl();
+  Gpu& g = *gpu_;
+  const AtlasLayout layout{.face_size = environment_.faces[0].width,
+                           .gutter = std::min(options_.atlas_gutter, environment_.faces[0].width),
+                           .arrangement = options_.atlas_arrangement};
+  if (Status s = g.atlas.upload(gl, environment_.faces, layout, options_.mipmaps); !s) return s;
+  if (Status s = g.cube.upload(gl, environment_.faces, options_.mipmaps); !s) return s;
+
+  // The room box: 8 corners, 12 triangles seen from inside (culling stays off, so winding is moot).
+  const Room& room = environment_.room;
+  float corners[24];
+  for (int i = 0; i < 8; ++i) {
+    corners[i * 3 + 0] = (i & 1) ? room.max.x : room.min.x;
+    corners[i * 3 + 1] = (i & 2) ? room.max.y : room.min.y;
+    corners[i * 3 + 2] = (i & 4) ? room.max.z : room.min.z;
+  }
+  static constexpr GLushort kBoxIndices[36] = {0, 2, 6, 0, 6, 4, 1, 5, 7, 1, 7, 3,   // -x, +x
+                                               0, 4, 5, 0, 5, 1, 2, 3, 7, 2, 7, 6,   // -y, +y
+                                               0, 1, 3, 0, 3, 2, 4, 6, 7, 4, 7, 5};  // -z, +z
+  gl.BindBuffer(GL_ARRAY_BUFFER, g.room_vbo);
+  gl.BufferData(GL_ARRAY_BUFFER, sizeof corners, corners, GL_STATIC_DRAW);
+  gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.room_ibo);
+  gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof kBoxIndices, kBoxIndices, GL_STATIC_DRAW);
+  return check_gl(gl, "uploading the environment");
+}
+
+Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform) {
+  if (Status s = validate_mesh(mesh); !s) return s;
+  mesh_ = mesh;
+  transform_ = transform;
+  has_mirror_ = true;
+  if (Status s = context_->make_current(); !s) return s;
+  return upload_mirror();
+}
+
+Status Renderer::upload_mirror() {
+  const GlApi& gl = context_->gl();
+  Gpu& g = *gpu_;
+  // World-space positions and unit normals, once: the per-pixel modes transform nothing per frame.
+  std::vector<float> data(mesh_.vertex_count() * 6);
+  const glm::mat4& model = transform_.model();
+  const glm::mat3& nm = transform_.normal_matrix();
+  for (size_t i = 0; i < mesh_.vertex_count(); ++i) {
+    const glm::vec3 p = glm::vec3(model * glm::vec4(mesh_.positions[i], 1.0f));
+    const glm::vec3 n = glm::normalize(nm * mesh_.normals[i]);
+    std::copy_n(glm::value_ptr(p), 3, &data[i * 6]);
+    std::copy_n(glm::value_ptr(n), 3, &data[i * 6 + 3]);
+  }
+  gl.BindBuffer(GL_ARRAY_BUFFER, g.mirror_vbo);
+  gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STATIC_DRAW);
+  gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
+  gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh_.indices.size() * sizeof(uint32_t)), mesh_.indices.data(),
+                GL_STATIC_DRAW);
+  g.mirror_index_count = static_cast<GLsizei>(mesh_.indices.size());
+  vertex_scratch_.reserve(mesh_.vertex_count() * 6);
+  return check_gl(gl, "uploading the mirror");
+}
+
+bool Renderer::context_lost() {
+  if (simulated_loss_) {
+    simulated_loss_ = false;
+    return true;
+  }
+  const GlApi& gl = context_->gl();
+  return context_->robust() && gl.GetGraphicsResetStatus && gl.GetGraphicsResetStatus() != GL_NO_ERROR;
+}
+
+Status Renderer::rebuild_after_loss() {
+  log(LogLevel::Warning, context_->describe() + ": context lost; rebuilding the context and its textures and buffers");
+  // The old names died with the context: forget them rather than delete them on a dead context.
+  gpu_.reset();
+  context_.reset();
+  Result<std::unique_ptr<Context>> ctx = create_context(options_.context);
+  if (!ctx) return Error{"rebuilding after a context loss: " + ctx.error().message};
+  context_ = std::move(ctx.value());
+  ++rebuilds_;
+  return build_gpu();
+}
+
+Status Renderer::render(const Pose& pose, const FrameOptions& frame, Image& out) {
+  if (frame.mode == RenderMode::Raytrace) return Error{"raytrace is the CPU reference: render it with raytracer.h"};
+  if (!has_environment_ || !has_mirror_) return Error{"render needs an environment and a mirror first"};
+  if (Status s = validate_pose(pose); !s) return s;
+  if (frame.box_projection && !mode_supports_box_projection(frame.mode))
+    return Error{"box projection does not apply to mode " + std::string(mode_name(frame.mode))};
+  if (Status s = context_->make_current(); !s) return s;
+  // A reset between frames, then one during this frame: each rebuilds once and draws again.
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (context_lost()) {
+      if (Status s = rebuild_after_loss(); !s) return s;
+    }
+    Status drawn = draw_frame(pose, frame, out);
+    if (!context_lost()) return drawn;
+    if (Status s = rebuild_after_loss(); !s) return s;
+  }
+  return draw_frame(pose, frame, out);
+}
+
+Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& out) {
+  const GlApi& gl = context_->gl();
+  Gpu& g = *gpu_;
+  Result<Camera> camera = Camera::from_pose(pose);
+  if (!camera) return camera.error();
+  if (!g.target.valid() || g.target.width() != pose.width || g.target.height() != pose.height)
+    if (Status s = g.target.create(gl, pose.width, pose.height); !s) return s;
+
+  float near_plane = 0.0f, far_plane = 0.0f;
+  clip_planes(environment_.room, pose.eye, near_plane, far_plane);
+  const glm::mat4 view = camera->view_matrix();
+  const glm::mat4 view_proj = camera->projection_matrix(near_plane, far_plane) * view;
+  const Room& room = environment_.room;
+  const BoxProjection box{room.min, room.max, room.capture_centre};
+  const bool use_box = frame.box_projection;
+
+  g.target.bind(gl);
+  gl.Disable(GL_CULL_FACE);
+  gl.Enable(GL_DEPTH_TEST);
+  gl.DepthFunc(GL_LESS);
+  gl.DepthMask(GL_TRUE);
+  gl.ClearColor(0.0f, 0.0f, 0.0f, 1.0f);
+  gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  for (GLuint a = 0; a <= sh::kAttrReflection; ++a) gl.DisableVertexAttribArray(a);
+  gl.ActiveTexture(GL_TEXTURE0);
+
+  const bool atlas_family = frame.mode == RenderMode::Atlas || frame.mode == RenderMode::AtlasProj;
+  const AtlasLayout& layout = g.atlas.layout();
+
+  // The background: the room's walls, from the atlas (atlas modes: plain 2D texturing throughout) or
+  // the cube map (the others).
+  {
+    const GLuint p = atlas_family ? g.bg_atlas : g.bg_cube;
+    gl.UseProgram(p);
+    set_mat4(gl, p, "u_view_proj", view_proj);
+    set_vec3(gl, p, "u_capture_centre", room.capture_centre);
+    if (atlas_family) {
+      gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
+      gl.Uniform1i(uniform(gl, p, "u_atlas"), 0);
+      static const char* const kFaceUniforms[6] = {"u_face0", "u_face1", "u_face2", "u_face3", "u_face4", "u_face5"};
+      for (CubeFace f : kAllCubeFaces) {
+        const glm::vec2 o = layout.atlas_uv(f, glm::vec2(0.0f));
+        gl.Uniform2fv(uniform(gl, p, kFaceUniforms[face_index(f)]), 1, glm::value_ptr(o));
+      }
+      const glm::vec2 extent(static_cast<float>(layout.face_size) / static_cast<float>(layout.width()),
+                             static_cast<float>(layout.face_size) / static_cast<float>(layout.height()));
+      gl.Uniform2fv(uniform(gl, p, "u_face_extent"), 1, glm::value_ptr(extent));
+    } else {
+      gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
+      gl.Uniform1i(uniform(gl, p, "u_cube"), 0);
+    }
+    gl.BindBuffer(GL_ARRAY_BUFFER, g.room_vbo);
+    gl.VertexAttribPointer(sh::kAttrPosition, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
+    gl.EnableVertexAttribArray(sh::kAttrPosition);
+    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.room_ibo);
+    gl.DrawElements(GL_TRIANGLES, 36, GL_UNSIGNED_SHORT, nullptr);
+  }
+
+  auto attrib = [&](GLuint location, GLint size, GLsizei stride, size_t offset) {
+    gl.VertexAttribPointer(location, size, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
+    gl.EnableVertexAttribArray(location);
+  };
+
+  switch (frame.mode) {
+    case RenderMode::Atlas:
+    case RenderMode::AtlasProj: {
+      UvOptions uv = frame.uv;
+      uv.layout = layout;
+      uv.box_projection = use_box ? std::optional<BoxProjection>(box) : std::nullopt;
+      if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_); !s) return s;
+      const GLuint p = frame.mode == RenderMode::Atlas ? g.atlas_affine : g.atlas_proj;
+      gl.UseProgram(p);
+      set_mat4(gl, p, "u_view_proj", view_proj);
+      gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
+      gl.Uniform1i(uniform(gl, p, "u_atlas"), 0);
+      g.uv_vbo.upload(gl, GL_ARRAY_BUFFER, uv_buffer_.vertices.data(),
+                      static_cast<GLsizeiptr>(uv_buffer_.vertices.size() * sizeof(UvVertex)));
+      g.uv_ibo.upload(gl, GL_ELEMENT_ARRAY_BUFFER, uv_buffer_.indices.data(),
+                      static_cast<GLsizeiptr>(uv_buffer_.indices.size() * sizeof(uint32_t)));
+      gl.BindBuffer(GL_ARRAY_BUFFER, g.uv_vbo.name);
+      attrib(sh::kAttrPosition, 3, sizeof(UvVertex), offsetof(UvVertex, position));
+      attrib(sh::kAttrUv, 2, sizeof(UvVertex), offsetof(UvVertex, uv));
+      attrib(sh::kAttrUvq, 3, sizeof(UvVertex), offsetof(UvVertex, uvq));
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.uv_ibo.name);
+      gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(uv_buffer_.indices.size()), GL_UNSIGNED_INT, nullptr);
+      break;
+    }
+    case RenderMode::CubemapVertex: {
+      // World positions and per-vertex reflections (reflection.h), recomputed for this eye.
+      const glm::mat4& model = transform_.model();
+      const glm::mat3& nm = transform_.normal_matrix();
+      vertex_scratch_.resize(mesh_.vertex_count() * 6);
+      for (size_t i = 0; i < mesh_.vertex_count(); ++i) {
+        const glm::vec3 x = glm::vec3(model * glm::vec4(mesh_.positions[i], 1.0f));
+        const glm::vec3 n = glm::normalize(nm * mesh_.normals[i]);
+        // The same per-vertex directions as the UV generator's, so atlas-proj and this mode agree.
+        glm::vec3 r(0.0f, 0.0f, 1.0f);
+        if (!lookup_direction(x, n, pose.eye, use_box ? &box : nullptr, r)) r = n;
+        std::copy_n(glm::value_ptr(x), 3, &vertex_scratch_[i * 6]);
+        std::copy_n(glm::value_ptr(r), 3, &vertex_scratch_[i * 6 + 3]);
+      }
+      g.reflection_vbo.upload(gl, GL_ARRAY_BUFFER, vertex_scratch_.data(), static_cast<GLsizeiptr>(vertex_scratch_.size() * sizeof(float)));
+      gl.UseProgram(g.cube_vertex);
+      set_mat4(gl, g.cube_vertex, "u_view_proj", view_proj);
+      gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
+      gl.Uniform1i(uniform(gl, g.cube_vertex, "u_cube"), 0);
+      attrib(sh::kAttrPosition, 3, 24, 0);
+      attrib(sh::kAttrReflection, 3, 24, 12);
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
+      gl.DrawElements(GL_TRIANGLES, g.mirror_index_count, GL_UNSIGNED_INT, nullptr);
+      break;
+    }
+    case RenderMode::CubemapPixel: {
+      const GLuint p = g.cube_pixel;
+      gl.UseProgram(p);
+      set_mat4(gl, p, "u_view_proj", view_proj);
+      set_vec3(gl, p, "u_eye", pose.eye);
+      gl.Uniform1f(uniform(gl, p, "u_box_enabled"), use_box ? 1.0f : 0.0f);
+      set_vec3(gl, p, "u_box_min", box.min);
+      set_vec3(gl, p, "u_box_max", box.max);
+      set_vec3(gl, p, "u_box_centre", box.centre);
+      gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
+      gl.Uniform1i(uniform(gl, p, "u_cube"), 0);
+      gl.BindBuffer(GL_ARRAY_BUFFER, g.mirror_vbo);
+      attrib(sh::kAttrPosition, 3, 24, 0);
+      attrib(sh::kAttrNormal, 3, 24, 12);
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
+      gl.DrawElements(GL_TRIANGLES, g.mirror_index_count, GL_UNSIGNED_INT, nullptr);
+      break;
+    }
+    case RenderMode::Spheremap: {
+      // The map belongs to this view's rotation: rebuilt on the CPU, uploaded in place.
+      const glm::mat3 rotation(view);
+      const int size = std::max(1, frame.sphere_map_size);
+      build_sphere_map(environment_.faces, rotation, size, sphere_scratch_);
+      gl.BindTexture(GL_TEXTURE_2D, g.sphere_texture);
+      gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
+      if (g.sphere_size != size) {
+        gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, size, size, 0, GL_RGBA, GL_UNSIGNED_BYTE, sphere_scratch_.rgba.data());
+        set_environment_sampling(gl, GL_TEXTURE_2D, false, 1);
+        g.sphere_size = size;
+      } else {
+        gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, size, size, GL_RGBA, GL_UNSIGNED_BYTE, sphere_scratch_.rgba.data());
+      }
+      const GLuint p = g.sphere;
+      gl.UseProgram(p);
+      set_mat4(gl, p, "u_view_proj", view_proj);
+      set_mat4(gl, p, "u_view", view);
+      gl.UniformMatrix3fv(uniform(gl, p, "u_view_rotation"), 1, GL_FALSE, glm::value_ptr(rotation));
+      gl.Uniform1i(uniform(gl, p, "u_sphere"), 0);
+      gl.BindBuffer(GL_ARRAY_BUFFER, g.mirror_vbo);
+      attrib(sh::kAttrPosition, 3, 24, 0);
+      attrib(sh::kAttrNormal, 3, 24, 12);
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
+      gl.DrawElements(GL_TRIANGLES, g.mirror_index_count, GL_UNSIGNED_INT, nullptr);
+      break;
+    }
+    case RenderMode::Raytrace: break;  // refused in render()
+  }
+  if (Status s = check_gl(gl, std::string("drawing ") + std::string(mode_name(frame.mode))); !s) return s;
+  return g.target.read(gl, out, OffscreenTarget::RowOrder::TopFirst);
+}
+
+Result<MirrorGeometry> mirror_geometry(const MirrorObject& mirror, size_t sphere_triangles) {
+  if (const auto* sphere = std::get_if<MirrorSphere>(&mirror)) {
+    Result<Mesh> mesh = make_uv_sphere_with_triangles(sphere_triangles, 1.0f);
+    if (!mesh) return mesh.error();
+    const glm::mat4 model = glm::scale(glm::translate(glm::mat4(1.0f), sphere->centre), glm::vec3(sphere->radius));
+    Result<ObjectTransform> t = ObjectTransform::from_model(model);
+    if (!t) return t.error();
+    return MirrorGeometry{std::move(mesh.value()), t.value()};
+  }
+  const auto& m = std::get<MirrorMesh>(mirror);
+  return MirrorGeometry{m.mesh, m.transform};
+}
+
+}  // namespace envmap::gl

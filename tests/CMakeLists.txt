@@ -1,0 +1,21 @@
+# One GoogleTest executable per test source file, so ctest runs them in parallel and a crash in one
+# suite does not hide the others. Files named *stress_test.cpp carry the ctest label "stress": the
+# default suite runs them on a small sample, `scripts/dev stress` on the full one (README).
+function(envmap_add_test_dir dir)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
+  foreach(src IN LISTS sources)
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main envmap_warnings)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+    target_compile_definitions(${name} PRIVATE ENVMAP_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
+    set(labels unit)
+    if(name MATCHES "stress")
+      set(labels stress)
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800 LABELS ${labels})
+  endforeach()
+endfunction()
+
+envmap_add_test_dir(geometry envmap::geometry)
+envmap_add_test_dir(gl envmap::gl)

@@ -1,0 +1,256 @@
+// Every GL mode renders the paper's scene; each is compared with the ray-traced reference of the same
+// pose and size over the mirror (PSNR thresholds below, measured on llvmpipe and OSMesa with margin),
+// and the orderings the method predicts hold.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <map>
+
+#include "geometry/raytracer.h"
+#include "geometry/scene.h"
+#include "gl/renderer.h"
+#include "gl_test_support.h"
+#include "golden_support.h"
+
+namespace envmap::gl {
+namespace {
+
+using testing::expect_psnr_at_least;
+
+constexpr int kFaceSize = 128;
+constexpr int kFrame = 160;
+constexpr size_t kSphereTriangles = 2000;
+
+struct Fixture {
+  Scene scene = make_default_scene(kFaceSize);
+  std::unique_ptr<Renderer> renderer;
+};
+
+class RenderModes : public ::testing::TestWithParam<const char*> {
+ protected:
+  void SetUp() override {
+    RendererOptions options;
+    options.context.backend = GetParam();
+    Result<std::unique_ptr<Renderer>> r = Renderer::create(options);
+    if (!r) GTEST_SKIP() << "no GL renderer on " << GetParam() << ": " << r.error().message;
+    renderer_ = std::move(r.value());
+    ASSERT_TRUE(renderer_->set_environment({render_cube_faces(scene_, kFaceSize), scene_.room}).ok());
+    Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, kSphereTriangles);
+    ASSERT_TRUE(mirror.ok());
+    ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
+  }
+
+  Pose pose(float vfov = 50.0f) const {
+    Pose p;
+    p.width = p.height = kFrame;
+    p.vfov_deg = vfov;
+    return p;
+  }
+
+  const ReferenceImage& reference(const Pose& p) {
+    auto key = std::make_pair(p.vfov_deg, p.eye.z);
+    auto it = references_.find(key);
+    if (it == references_.end()) {
+      Result<ReferenceImage> ref = trace_reference(scene_, p);
+      EXPECT_TRUE(ref.ok());
+      it = references_.emplace(key, std::move(ref.value())).first;
+    }
+    return it->second;
+  }
+
+  Image render(const Pose& p, RenderMode mode, bool box = false) {
+    FrameOptions frame;
+    frame.mode = mode;
+    frame.box_projection = box;
+    Image out;
+    Status s = renderer_->render(p, frame, out);
+    EXPECT_TRUE(s.ok()) << mode_name(mode) << ": " << (s ? "" : s.error().message);
+    return out;
+  }
+
+  double psnr(const Pose& p, RenderMode mode, bool box, double threshold) {
+    const ReferenceImage& ref = reference(p);
+    const Image img = render(p, mode, box);
+    const std::string label = std::string(mode_name(mode)) + (box ? "-box" : "") + "-fov" + std::to_string(int(p.vfov_deg));
+    const double db = expect_psnr_at_least(label, img, ref.image, ref.mask, threshold);
+    std::fprintf(stderr, "[psnr] %-16s %-22s %6.2f dB (threshold %.1f)\n", GetParam(), label.c_str(), db, threshold);
+    return db;
+  }
+
+  Scene scene_ = make_default_scene(kFaceSize);
+  std::unique_ptr<Renderer> renderer_;
+  std::map<std::pair<float, float>, ReferenceImage> references_;
+};
+
+// Thresholds: measured on llvmpipe (EGL surfaceless, GLES 3.2) and OSMesa, Mesa 22.3.6, less about
+// 1 dB. Without box projection every mode is dominated by the cube map's missing parallax (the room is
+// only five sphere radii away), hence the ~15 dB.
+TEST_P(RenderModes, EveryModeMatchesTheReference) {
+  const Pose p = pose();
+  psnr(p, RenderMode::Atlas, false, 14.0);
+  psnr(p, RenderMode::AtlasProj, false, 14.0);
+  psnr(p, RenderMode::CubemapVertex, false, 14.0);
+  psnr(p, RenderMode::CubemapPixel, false, 14.0);
+  psnr(p, RenderMode::Spheremap, false, 14.0);
+  psnr(p, RenderMode::Atlas, true, 24.5);
+  psnr(p, RenderMode::AtlasProj, true, 24.5);
+  psnr(p, RenderMode::CubemapVertex, true, 24.5);
+  psnr(p, RenderMode::CubemapPixel, true, 28.0);
+}
+
+TEST_P(RenderModes, BoxProjectionImprovesEveryModeItAppliesTo) {
+  const Pose p = pose();
+  for (RenderMode m : kAllRenderModes) {
+    if (!mode_supports_box_projection(m)) continue;
+    const double plain = psnr(p, m, false, 0.0);
+    const double boxed = psnr(p, m, true, 0.0);
+    EXPECT_GT(boxed, plain + 5.0) << mode_name(m);
+  }
+}
+
+// The room pushed far away: the cube map's parallax error vanishes and the mapping error shows.
+void use_distant_room(Scene& scene, Renderer& renderer) {
+  scene.room.min = glm::vec3(-200.0f);
+  scene.room.max = glm::vec3(200.0f);
+  ASSERT_TRUE(renderer.set_environment({render_cube_faces(scene, kFaceSize), scene.room}).ok());
+}
+
+TEST_P(RenderModes, ProjectiveBeatsAffineAtTheSameTessellation) {
+  use_distant_room(scene_, *renderer_);
+  for (size_t triangles : {size_t{2000}, size_t{8000}}) {
+    Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, triangles);
+    ASSERT_TRUE(mirror.ok());
+    ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
+    const Pose p = pose();
+    const double affine = psnr(p, RenderMode::Atlas, false, 0.0);
+    const double projective = psnr(p, RenderMode::AtlasProj, false, 0.0);
+    // Coarse: projective clearly ahead; fine: both interpolation errors vanish, projective never behind.
+    EXPECT_GT(projective, affine + (triangles <= 2000 ? 0.25 : -0.25)) << triangles << " triangles";
+  }
+}
+
+// A wide view with the mirror 50 degrees off the view axis: the sphere map's rim singularity lands on
+// the object, and the classic method falls behind every cube-map mode.
+TEST_P(RenderModes, SpheremapIsWorstAtWideViews) {
+  use_distant_room(scene_, *renderer_);
+  Pose p = pose(110.0f);
+  p.eye = glm::vec3(0.0f, 0.3f, 2.6f);
+  p.target = glm::vec3(2.3f, 0.3f, 0.67f);
+  const double sphere = psnr(p, RenderMode::Spheremap, false, 0.0);
+  for (RenderMode m : {RenderMode::Atlas, RenderMode::AtlasProj, RenderMode::CubemapVertex, RenderMode::CubemapPixel})
+    EXPECT_GT(psnr(p, m, false, 0.0), sphere + 1.0) << mode_name(m);
+}
+
+// Projective atlas UVs and per-vertex reflections into a native cube map compute the same central
+// projection of the interpolated reflection vector, by different hardware paths.
+TEST_P(RenderModes, AtlasProjAgreesWithCubemapVertex) {
+  for (bool box : {false, true}) {
+    const Pose p = pose();
+    const Image proj = render(p, RenderMode::AtlasProj, box);
+    const Image vert = render(p, RenderMode::CubemapVertex, box);
+    Result<ImageError> err = compare_to_reference(proj, vert, reference(p).mask);
+    ASSERT_TRUE(err.ok());
+    std::fprintf(stderr, "[agree] %s box=%d: PSNR %.2f dB, max abs %d\n", GetParam(), box, err->psnr_db, err->max_abs_error);
+    if (err->psnr_db < 38.0) {
+      testing::write_golden_failure(box ? "agree-box" : "agree", proj, vert, reference(p).mask);
+      ADD_FAILURE() << "atlas-proj vs cubemap-vertex: " << err->psnr_db << " dB";
+    }
+  }
+}
+
+// Each wall's marking lands where the ray tracer puts it: six poses, each looking at one wall, the
+// background (everything but the mirror) compared with the reference in every GL mode. A wall
+// mirrored, turned or swapped with another fails by a wide margin (no wall looks like another).
+TEST_P(RenderModes, EveryWallLandsWhereTheRayTracerPutsIt) {
+  for (CubeFace wall : kAllCubeFaces) {
+    Pose p = pose(60.0f);
+    const glm::vec3 axis = face_direction(wall, glm::vec2(0.5f));
+    p.eye = 1.5f * axis + glm::vec3(0.1f, 0.2f, 0.3f);  // past the mirror, which stays behind
+    p.target = p.eye + axis;
+    p.up = face_axis(wall) == 1 ? glm::vec3(0.0f, 0.0f, 1.0f) : glm::vec3(0.0f, 1.0f, 0.0f);
+    Result<ReferenceImage> ref = trace_reference(scene_, p);
+    ASSERT_TRUE(ref.ok()) << ref.error().message;
+    Mask background(ref->mask.width, ref->mask.height);
+    for (size_t i = 0; i < background.bits.size(); ++i) background.bits[i] = ref->mask.bits[i] ? 0 : 1;
+    for (RenderMode m : {RenderMode::Atlas, RenderMode::CubemapPixel}) {
+      const Image img = render(p, m, true);
+      Result<ImageError> err = compare_images(img, ref->image, erode_mask(background));
+      ASSERT_TRUE(err.ok()) << err.error().message;
+      std::fprintf(stderr, "[wall] %s %s %s: background %.2f dB\n", GetParam(), std::string(face_name(wall)).c_str(), std::string(mode_name(m)).c_str(), err->psnr_db);
+      if (err->psnr_db < 50.0) {
+        testing::write_golden_failure(std::string("wall") + std::string(face_name(wall)) + std::string(mode_name(m)), img, ref->image, background);
+        ADD_FAILURE() << "wall " << face_name(wall) << " in " << mode_name(m) << ": background PSNR " << err->psnr_db;
+      }
+    }
+  }
+}
+
+// Seams: mirror pixels whose (box-projected) reflection lies within a few degrees of a cube-face
+// boundary are no worse than the mirror as a whole; a seam would stand out there.
+TEST_P(RenderModes, FaceBoundariesShowNoSeam) {
+  const Pose p = pose();
+  const ReferenceImage& ref = reference(p);
+  Result<RayTracer> tracer = RayTracer::create(scene_);
+  ASSERT_TRUE(tracer.ok());
+  Result<Camera> camera = Camera::from_pose(p);
+  ASSERT_TRUE(camera.ok());
+  const BoxProjection box{scene_.room.min, scene_.room.max, scene_.room.capture_centre};
+  const Mask inner = erode_mask(ref.mask);
+  Mask seam(inner.width, inner.height);
+  for (int y = 0; y < inner.height; ++y)
+    for (int x = 0; x < inner.width; ++x) {
+      if (!inner.at(x, y)) continue;
+      std::optional<SurfaceSample> s = tracer->sample_pixel(camera.value(), x, y);
+      if (!s) continue;
+      glm::vec3 a = glm::abs(box_project(box, s->point, s->reflection));
+      if (a.x < a.y) std::swap(a.x, a.y);
+      if (a.y < a.z) std::swap(a.y, a.z);
+      if (a.x < a.y) std::swap(a.x, a.y);
+      seam.at(x, y) = a.y > 0.95f * a.x ? 1 : 0;  // the two largest components nearly tie
+    }
+  ASSERT_GT(seam.count(), 50u);
+  // Near room edges the content itself is harder (the native, seamless cube map also drops there):
+  // the atlas may drop no more than it does, plus 1 dB.
+  auto drop = [&](RenderMode m) {
+    const Image img = render(p, m, true);
+    Result<ImageError> all = compare_images(img, ref.image, inner);
+    Result<ImageError> at_seams = compare_images(img, ref.image, seam);
+    EXPECT_TRUE(all.ok() && at_seams.ok());
+    std::fprintf(stderr, "[seam] %s %s: seams %.2f dB over %zu px, all %.2f dB\n", GetParam(), std::string(mode_name(m)).c_str(),
+                 at_seams->psnr_db, at_seams->pixel_count, all->psnr_db);
+    return all->psnr_db - at_seams->psnr_db;
+  };
+  const double native_drop = drop(RenderMode::CubemapPixel);
+  EXPECT_LT(drop(RenderMode::Atlas), native_drop + 1.0);
+  EXPECT_LT(drop(RenderMode::AtlasProj), native_drop + 1.0);
+  // The sharp form: at exactly those pixels atlas-proj (gutters) and cubemap-vertex (the hardware's
+  // cube map) sample the same directions; a seam in the atlas would be a disagreement here.
+  Result<ImageError> agree = compare_images(render(p, RenderMode::AtlasProj, true), render(p, RenderMode::CubemapVertex, true), seam);
+  ASSERT_TRUE(agree.ok());
+  EXPECT_GT(agree->psnr_db, 40.0) << "max abs " << agree->max_abs_error;
+}
+
+TEST_P(RenderModes, ContextLossRebuildsEverything) {
+  const Pose p = pose();
+  const Image before = render(p, RenderMode::AtlasProj, true);
+  renderer_->simulate_context_loss_for_testing();
+  const Image after = render(p, RenderMode::AtlasProj, true);
+  EXPECT_EQ(renderer_->context_rebuilds(), 1);
+  EXPECT_EQ(before.rgba, after.rgba);
+  const Image pixel = render(p, RenderMode::CubemapPixel, true);
+  EXPECT_FALSE(pixel.empty());
+}
+
+TEST_P(RenderModes, RaytraceModeIsRefusedWithAReason) {
+  FrameOptions frame;
+  frame.mode = RenderMode::Raytrace;
+  Image out;
+  Status s = renderer_->render(pose(), frame, out);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.error().message.find("CPU"), std::string::npos);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, RenderModes, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+
+}  // namespace
+}  // namespace envmap::gl
