@@ -1,0 +1,68 @@
+// Direction error of a UV buffer (DESIGN.md §2, "Errors to measure"): the angle between the
+// direction a UV mode samples at a surface point and the direction a per-pixel cube-map lookup would
+// use there, in texels of the face resolution (one texel = (pi/2) / face_size radians).
+//
+// At a point with barycentric weights w over an output triangle's vertices:
+//   truth       lookup_direction(sum w*position, normalize(sum w*normal), eye, box)
+//   affine      uv interpolated linearly, mapped back to the face's (s, t), face_direction(face, st)
+//   projective  uvq interpolated linearly, (u/q, v/q) mapped back to (s, t), face_direction(face, st)
+// Both modes are exact at the mesh's own vertices (up to float rounding); between them the error
+// falls about 4x per halving of edge length.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <span>
+
+#include <glm/vec3.hpp>
+
+#include "geometry/reflection.h"
+#include "geometry/result.h"
+#include "geometry/uv_buffer.h"
+
+namespace envmap {
+
+// Area-weighted over the sampled surface: every output triangle gets the same barycentric sample
+// pattern, each of its samples weighing area / pattern size. `max_texels` is over all samples.
+// Quantiles come from a histogram with 32 log-spaced bins per octave, so they are within about 1.1%
+// of the exact weighted quantile at any buffer size, in constant memory.
+struct DirectionErrorStats {
+  double mean_texels = 0.0;
+  double rms_texels = 0.0;
+  double p95_texels = 0.0;
+  double p99_texels = 0.0;
+  double max_texels = 0.0;
+  size_t samples = 0;  // samples that entered the statistics
+};
+
+struct DirectionError {
+  DirectionErrorStats affine;
+  DirectionErrorStats projective;
+  // Samples left out because the true direction does not exist there (the eye on the surface).
+  size_t skipped_samples = 0;
+};
+
+// One texel of a face, in radians: (pi/2) / face_size.
+double texel_angle(int face_size);
+
+// The barycentric weights sampled in every output triangle: the centroid, three points towards the
+// corners and six near the edges, so that the large errors along clip edges and silhouettes count.
+std::span<const glm::dvec3> direction_error_sample_weights();
+
+// The error at one point of output triangle `triangle` (indices[3*triangle ..]), weights summing to
+// one. Fails on a malformed triangle (index out of range, vertices on different faces, non-finite
+// values) or where the true direction does not exist.
+struct PointDirectionError {
+  double affine_texels = 0.0;
+  double projective_texels = 0.0;
+};
+Result<PointDirectionError> point_direction_error(const UvBuffer& buffer, size_t triangle, const glm::dvec3& weights,
+                                                  glm::vec3 eye, const std::optional<BoxProjection>& box);
+
+// Measures the whole buffer. `eye` and `box` must be the ones the buffer was generated with. Fails on
+// an empty buffer, an invalid layout, a non-finite eye, a malformed triangle, a buffer whose
+// triangles all have zero area, or one where no sample has a true direction.
+Result<DirectionError> measure_direction_error(const UvBuffer& buffer, glm::vec3 eye,
+                                               const std::optional<BoxProjection>& box);
+
+}  // namespace envmap
