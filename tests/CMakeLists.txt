@@ -19,3 +19,7 @@ endfunction()
 
 envmap_add_test_dir(geometry envmap::geometry)
 envmap_add_test_dir(gl envmap::gl)
+envmap_add_test_dir(tools envmap::gl)
+# The envmap-render suite runs the tool itself.
+target_compile_definitions(envmap_render_test PRIVATE ENVMAP_RENDER_BINARY="$<TARGET_FILE:envmap-render>")
+add_dependencies(envmap_render_test envmap-render)

@@ -1,0 +1,214 @@
+// Runs the envmap-render binary itself (ENVMAP_RENDER_BINARY, set by tests/CMakeLists.txt): exit codes,
+// the PNG it writes, the report line and the UV buffer summary.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "geometry/image.h"
+#include "geometry/mesh_builtin.h"
+#include "gl/context.h"
+
+namespace envmap {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ToolRun {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+
+class EnvmapRender : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl = (fs::temp_directory_path() / "envmap_render_test.XXXXXX").string();
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+
+  // Runs the tool with `args` (shell words; the temp dir has no characters that need quoting).
+  ToolRun run(const std::string& args) const {
+    const fs::path err_file = dir_ / "stderr.txt";
+    const std::string cmd = "'" ENVMAP_RENDER_BINARY "' " + args + " 2>'" + err_file.string() + "'";
+    ToolRun r;
+    FILE* pipe = popen(cmd.c_str(), "r");
+    if (pipe == nullptr) return r;
+    std::array<char, 4096> buf{};
+    size_t n = 0;
+    while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
+    const int status = pclose(pipe);
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    std::ifstream err(err_file);
+    std::ostringstream ss;
+    ss << err.rdbuf();
+    r.err = ss.str();
+    return r;
+  }
+
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  fs::path dir_;
+};
+
+// The summary's "  label   value" rows, by label.
+std::map<std::string, long long> summary_rows(const std::string& out) {
+  std::map<std::string, long long> rows;
+  std::istringstream in(out);
+  std::string line;
+  bool in_summary = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("uv buffer:", 0) == 0) {
+      in_summary = true;
+      continue;
+    }
+    if (!in_summary || line.rfind("  ", 0) != 0) continue;
+    const size_t last_space = line.find_last_of(' ');
+    const std::string value = line.substr(last_space + 1);
+    std::string label = line.substr(2, last_space - 2);
+    label.erase(label.find_last_not_of(' ') + 1);
+    rows[label] = std::stoll(value);
+  }
+  return rows;
+}
+
+void expect_consistent_summary(const std::map<std::string, long long>& rows, const std::string& out) {
+  for (const char* label : {"triangles in", "culled", "single-face", "clipped", "subdivided", "depth-limited",
+                            "triangles out", "vertices out", "face +X", "face -X", "face +Y", "face -Y", "face +Z",
+                            "face -Z"})
+    ASSERT_EQ(rows.count(label), 1u) << "no row '" << label << "' in:\n" << out;
+  long long per_face = 0;
+  for (const char* f : {"face +X", "face -X", "face +Y", "face -Y", "face +Z", "face -Z"}) per_face += rows.at(f);
+  EXPECT_EQ(per_face, rows.at("triangles out")) << out;
+  EXPECT_GT(rows.at("triangles out"), 0) << out;
+  EXPECT_GT(rows.at("vertices out"), 0) << out;
+  EXPECT_LE(rows.at("culled"), rows.at("triangles in")) << out;
+}
+
+TEST_F(EnvmapRender, RaytraceWritesPngsReportAndUvSummary) {
+  const ToolRun r = run("--size 64 --face-size 64 --out " + path("frame.png") + " --reference-out " + path("ref.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("mode=raytrace box=0 size=64x64 backend=cpu psnr_db=inf max_abs=0 pixels=", 0), 0u) << r.out;
+  for (const char* name : {"frame.png", "ref.png"}) {
+    Result<Image> png = read_png(path(name));
+    ASSERT_TRUE(png.ok()) << png.error().message;
+    EXPECT_EQ(png->width, 64);
+    EXPECT_EQ(png->height, 64);
+  }
+  EXPECT_NE(r.out.find("uv buffer: layout=3x2 face_size=64 gutter=2 cull=off box=off"), std::string::npos) << r.out;
+  const auto rows = summary_rows(r.out);
+  expect_consistent_summary(rows, r.out);
+  // The GL modes' mirror: the default sphere tessellation.
+  Result<Mesh> sphere = make_uv_sphere_with_triangles(4000);
+  ASSERT_TRUE(sphere.ok());
+  EXPECT_EQ(rows.at("triangles in"), static_cast<long long>(sphere->triangle_count())) << r.out;
+  EXPECT_EQ(rows.at("culled"), 0) << r.out;
+}
+
+TEST_F(EnvmapRender, RaytraceIgnoresTheGlBackend) {
+  // egl-gbm fails on a machine without a DRM node; raytrace must not even try it.
+  const ToolRun r = run("--size 16x12 --face-size 16 --backend egl-gbm");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("mode=raytrace box=0 size=16x12 backend=cpu", 0), 0u) << r.out;
+}
+
+TEST_F(EnvmapRender, SummaryFollowsLayoutCullingBoxAndTessellation) {
+  const ToolRun r = run("--size 8 --face-size 32 --gutter 1 --layout cross --cull --box --sphere-triangles 500");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("mode=raytrace box=1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("uv buffer: layout=cross face_size=32 gutter=1 cull=on box=on atlas=136x102"), std::string::npos)
+      << r.out;
+  const auto rows = summary_rows(r.out);
+  expect_consistent_summary(rows, r.out);
+  Result<Mesh> sphere = make_uv_sphere_with_triangles(500);
+  ASSERT_TRUE(sphere.ok());
+  EXPECT_EQ(rows.at("triangles in"), static_cast<long long>(sphere->triangle_count())) << r.out;
+  EXPECT_GT(rows.at("culled"), 0) << r.out;  // about half the sphere faces away from the eye
+}
+
+TEST_F(EnvmapRender, AtlasProjRendersWithGl) {
+  const ToolRun r = run("--mode atlas-proj --size 64 --face-size 64 --out " + path("atlas.png"));
+  if (r.exit_code != 0) {
+    Result<std::unique_ptr<gl::Context>> ctx = gl::create_context({});
+    if (!ctx) GTEST_SKIP() << "no GL backend: " << ctx.error().message;
+    FAIL() << "exit " << r.exit_code << " although a GL context exists: " << r.err;
+  }
+  EXPECT_EQ(r.out.rfind("mode=atlas-proj box=0 size=64x64 backend=", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find(" psnr_db="), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("backend=cpu"), std::string::npos) << r.out;
+  Result<Image> png = read_png(path("atlas.png"));
+  ASSERT_TRUE(png.ok()) << png.error().message;
+  EXPECT_EQ(png->width, 64);
+  EXPECT_EQ(png->height, 64);
+  expect_consistent_summary(summary_rows(r.out), r.out);
+}
+
+TEST_F(EnvmapRender, HelpListsEveryOptionWithDefaults) {
+  const ToolRun r = run("--help");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* opt : {"--mode", "--backend", "--box", "--size", "--width", "--height", "--eye", "--target", "--up",
+                          "--fov", "--face-size", "--gutter", "--layout", "--cull", "--no-cull", "--sphere-triangles",
+                          "--out", "--reference-out"})
+    EXPECT_NE(r.out.find(opt), std::string::npos) << opt << " missing from:\n" << r.out;
+  for (const char* def : {"=raytrace", "=auto", "=512", "=0.6,1.2,3.2", "=50", "=256", "=2", "=3x2", "=4000"})
+    EXPECT_NE(r.out.find(def), std::string::npos) << "default " << def << " missing from:\n" << r.out;
+}
+
+TEST_F(EnvmapRender, UnknownOptionIsAUsageError) {
+  const ToolRun r = run("--no-such-option");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_NE(r.err.find("--no-such-option"), std::string::npos) << r.err;
+}
+
+TEST_F(EnvmapRender, BadValuesAreUsageErrorsNamingTheOption) {
+  const struct {
+    const char* args;
+    const char* names;
+  } cases[] = {
+      {"--width 0", "--width"},
+      {"--size 0x3", "--size"},
+      {"--layout 9x9", "--layout"},
+      {"--mode phong", "--mode"},
+      {"--eye 1,2", "--eye"},
+      {"--eye 1,x,2", "--eye"},
+      {"--fov 180", "--fov"},
+      {"--face-size 4 --gutter 10", "gutter"},
+      {"--mode spheremap --box", "--box"},
+      {"--eye 0,0,0", "eye"},
+      {"--size 8 --width 4", "--size"},
+      {"--cull --no-cull", "--cull"},
+  };
+  for (const auto& c : cases) {
+    const ToolRun r = run(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.args << ": " << r.err;
+    EXPECT_TRUE(r.out.empty()) << c.args << ": " << r.out;
+    EXPECT_NE(r.err.find(c.names), std::string::npos) << c.args << ": " << r.err;
+  }
+}
+
+TEST_F(EnvmapRender, RuntimeFailuresExitWithOne) {
+  ToolRun r = run("--size 8 --face-size 8 --eye 9,0,0");  // outside the room
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("eye"), std::string::npos) << r.err;
+  r = run("--size 8 --face-size 8 --out " + path("no-such-dir/x.png"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no-such-dir"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace envmap
