@@ -24,8 +24,8 @@ namespace envmap {
 
 // Area-weighted over the sampled surface: every output triangle gets the same barycentric sample
 // pattern, each of its samples weighing area / pattern size. `max_texels` is over all samples.
-// Quantiles come from a histogram with 32 log-spaced bins per octave, so they are within about 1.1%
-// of the exact weighted quantile at any buffer size, in constant memory.
+// Quantiles come from a histogram with 32 log-spaced bins per octave, so they are within one bin
+// (2.2%) of the exact weighted quantile at any buffer size, in constant memory.
 struct DirectionErrorStats {
   double mean_texels = 0.0;
   double rms_texels = 0.0;
@@ -38,6 +38,10 @@ struct DirectionErrorStats {
 struct DirectionError {
   DirectionErrorStats affine;
   DirectionErrorStats projective;
+  // The angle between the affine and the projective direction: what the per-pixel divide removes.
+  // Both modes share the error of interpolating per-vertex reflections, which dominates on coarse
+  // meshes, so this isolates the cost of affine interpolation itself.
+  DirectionErrorStats affine_vs_projective;
   // Samples left out because the true direction does not exist there (the eye on the surface).
   size_t skipped_samples = 0;
 };
@@ -55,6 +59,7 @@ std::span<const glm::dvec3> direction_error_sample_weights();
 struct PointDirectionError {
   double affine_texels = 0.0;
   double projective_texels = 0.0;
+  double affine_vs_projective_texels = 0.0;
 };
 Result<PointDirectionError> point_direction_error(const UvBuffer& buffer, size_t triangle, const glm::dvec3& weights,
                                                   glm::vec3 eye, const std::optional<BoxProjection>& box);

@@ -1,0 +1,145 @@
+// UV generation throughput (UvGenerator::generate) on UV spheres of 1k to 1M triangles, with and
+// without back-face culling, and the direction error of the buffers it makes (DESIGN.md §2).
+//
+//   ./build/bench/uv_generation_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+//
+// One thread, the default eye looking at a unit sphere at the origin, a face size of 512. The
+// generator and its output buffer live across iterations, as in the daemon, so the timed loop
+// measures the steady state with warm scratch memory rather than first-call allocation.
+#include <benchmark/benchmark.h>
+
+#include <cstddef>
+#include <map>
+#include <utility>
+
+#include <glm/vec3.hpp>
+
+#include "geometry/cube_face.h"
+#include "geometry/direction_error.h"
+#include "geometry/mesh_builtin.h"
+#include "geometry/reflection.h"
+#include "geometry/uv_generator.h"
+
+namespace envmap {
+namespace {
+
+constexpr glm::vec3 kEye{0.6f, 1.2f, 3.2f};
+constexpr int kFaceSize = 512;
+
+// Meshes and error measurements are cached: the library calls a benchmark function once per
+// repetition (and more to pick the iteration count), and building a 1M-triangle sphere or measuring
+// its 10M error samples takes far longer than the thing being timed.
+const Mesh* sphere(size_t triangles) {
+  static std::map<size_t, Mesh> cache;
+  auto it = cache.find(triangles);
+  if (it == cache.end()) {
+    Result<Mesh> mesh = make_uv_sphere_with_triangles(triangles);
+    if (!mesh) return nullptr;
+    it = cache.emplace(triangles, std::move(mesh).value()).first;
+  }
+  return &it->second;
+}
+
+const DirectionError* direction_error(size_t triangles, bool cull, const UvBuffer& buffer) {
+  static std::map<std::pair<size_t, bool>, DirectionError> cache;
+  const std::pair key{triangles, cull};
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    Result<DirectionError> e = measure_direction_error(buffer, kEye, std::nullopt);
+    if (!e) return nullptr;
+    it = cache.emplace(key, e.value()).first;
+  }
+  return &it->second;
+}
+
+UvOptions options(bool cull) {
+  UvOptions o;
+  o.layout.face_size = kFaceSize;
+  o.cull_backfaces = cull;
+  return o;
+}
+
+void BM_UvGeneration(benchmark::State& state) {
+  const size_t requested = static_cast<size_t>(state.range(0));
+  const bool cull = state.range(1) != 0;
+  const Mesh* mesh = sphere(requested);
+  if (!mesh) {
+    state.SkipWithError("could not build the sphere");
+    return;
+  }
+  const UvOptions opt = options(cull);
+  UvGenerator generator;
+  UvBuffer buffer;
+  // Warm-up outside the timed loop: sizes the generator's scratch and the buffer once.
+  if (!generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer)) {
+    state.SkipWithError("generate failed");
+    return;
+  }
+  for (auto _ : state) {
+    const Status s = generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(buffer.indices.data());
+    benchmark::ClobberMemory();
+  }
+
+  const double in = static_cast<double>(mesh->triangle_count());
+  const double iterations = static_cast<double>(state.iterations());
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(mesh->triangle_count()));
+  state.counters["in_tris_per_s"] = benchmark::Counter(in * iterations, benchmark::Counter::kIsRate);
+  const UvStats& st = buffer.stats;
+  const double kept = static_cast<double>(st.triangles_in - st.culled);
+  state.counters["in_tris"] = in;
+  state.counters["out_tris"] = static_cast<double>(st.triangles_out);
+  state.counters["culled_frac"] = static_cast<double>(st.culled) / in;
+  // Of the triangles that survived culling: how many straddled faces and went through the clipper.
+  state.counters["clipped_frac"] = kept > 0.0 ? static_cast<double>(st.clipped) / kept : 0.0;
+
+  const DirectionError* e = direction_error(requested, cull, buffer);
+  if (!e) {
+    state.SkipWithError("direction error failed");
+    return;
+  }
+  state.counters["dir_err_affine_mean_texels"] = e->affine.mean_texels;
+  state.counters["dir_err_affine_max_texels"] = e->affine.max_texels;
+  state.counters["dir_err_proj_mean_texels"] = e->projective.mean_texels;
+  state.counters["dir_err_proj_max_texels"] = e->projective.max_texels;
+}
+
+// The reflection part alone: one lookup direction and face per vertex, what generate() does in its
+// third pass. The gap to BM_UvGeneration is culling, clipping and the buffer writes.
+void BM_ReflectionPass(benchmark::State& state) {
+  const Mesh* mesh = sphere(static_cast<size_t>(state.range(0)));
+  if (!mesh) {
+    state.SkipWithError("could not build the sphere");
+    return;
+  }
+  const size_t n = mesh->vertex_count();
+  for (auto _ : state) {
+    int faces = 0;
+    for (size_t v = 0; v < n; ++v) {
+      glm::vec3 r;
+      if (lookup_direction(mesh->positions[v], mesh->normals[v], kEye, nullptr, r)) faces += face_index(select_face(r));
+    }
+    benchmark::DoNotOptimize(faces);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(n));
+  state.counters["vertices"] = static_cast<double>(n);
+}
+
+BENCHMARK(BM_UvGeneration)
+    ->ArgNames({"tris", "cull"})
+    ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+
+BENCHMARK(BM_ReflectionPass)
+    ->ArgNames({"tris"})
+    ->Args({1'000})
+    ->Args({10'000})
+    ->Args({100'000})
+    ->Args({1'000'000})
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace envmap
+
+BENCHMARK_MAIN();
