@@ -18,6 +18,7 @@ function(envmap_add_test_dir dir)
 endfunction()
 
 envmap_add_test_dir(geometry envmap::geometry)
+envmap_add_test_dir(io envmap::io)
 envmap_add_test_dir(gl envmap::gl)
 envmap_add_test_dir(tools envmap::gl)
 # The envmap-render suite runs the tool itself.

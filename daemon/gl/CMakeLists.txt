@@ -39,7 +39,7 @@ target_include_directories(envmap_gl PUBLIC
   ${GLESV2_INCLUDE_DIRS}
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(envmap_gl
-  PUBLIC envmap::geometry
+  PUBLIC envmap::geometry envmap::io
   PRIVATE PkgConfig::EGL PkgConfig::GBM ${CMAKE_DL_LIBS} envmap_warnings)
 if(envmap_osmesa_found)
   target_link_libraries(envmap_gl PRIVATE PkgConfig::OSMESA)

@@ -42,6 +42,7 @@
 #include "geometry/uv_generator.h"
 #include "gl/context.h"
 #include "gl/render_cli.h"
+#include "io/environment_source.h"
 #include "gl/render_mode.h"
 #include "gl/renderer.h"
 
@@ -265,6 +266,17 @@ int run(int argc, char** argv) {
   app.add_option("--reference-out", command.reference_png, "PNG of the ray-traced reference (none if not given)")
       ->type_name("PATH");
   app.add_flag("--no-compare", no_compare, "Skip the reference and its error (GL modes)");
+  // The environment: the built-in room's walls unless one of these names image files.
+  std::vector<std::string> env_faces;
+  std::string env_image, env_layout = "auto", env_equirect;
+  CLI::Option* faces_opt = app.add_option("--env-faces", env_faces, "Six face images (PNG/JPEG), +X -X +Y -Y +Z -Z, in GL orientation")
+                               ->expected(6)->delimiter(',')->type_name("F1,...,F6");
+  CLI::Option* image_opt = app.add_option("--env-image", env_image, "One image holding the six faces in a layout (see --env-layout)")
+                               ->type_name("PATH")->excludes(faces_opt);
+  app.add_option("--env-layout", env_layout, "Layout of --env-image: auto (from the aspect ratio), horizontal-cross, vertical-cross, strip-6x1, grid-3x2")
+      ->needs(image_opt);
+  app.add_option("--env-equirect", env_equirect, "An equirectangular (2:1) panorama, resampled to --face-size faces")
+      ->type_name("PATH")->excludes(faces_opt)->excludes(image_opt);
 
   try {
     app.parse(argc, argv);
@@ -298,6 +310,27 @@ int run(int argc, char** argv) {
   if (command.box_projection && render_mode != gl::RenderMode::Raytrace &&
       !gl::mode_supports_box_projection(render_mode))
     return usage_error("--box does not apply to mode " + mode);
+
+  if (!env_faces.empty()) {
+    io::EnvironmentSource source;
+    source.kind = io::EnvironmentKind::FaceFiles;
+    std::copy(env_faces.begin(), env_faces.end(), source.face_paths.begin());
+    command.environment = source;
+  } else if (!env_image.empty()) {
+    Result<io::CubeLayout> layout = io::parse_cube_layout(env_layout);
+    if (!layout) return usage_error("--env-layout: " + layout.error().message);
+    io::EnvironmentSource source;
+    source.kind = io::EnvironmentKind::LayoutFile;
+    source.path = env_image;
+    source.layout = layout.value();
+    command.environment = source;
+  } else if (!env_equirect.empty()) {
+    io::EnvironmentSource source;
+    source.kind = io::EnvironmentKind::EquirectFile;
+    source.path = env_equirect;
+    source.face_size = command.face_size;
+    command.environment = source;
+  }
 
   UvSummaryOptions uv;
   uv.layout.face_size = command.face_size;

@@ -1,6 +1,8 @@
 // Runs the envmap-render binary itself (ENVMAP_RENDER_BINARY, set by tests/CMakeLists.txt): exit codes,
 // the PNG it writes, the report line and the UV buffer summary.
 #include <gtest/gtest.h>
+#include "geometry/cube_face.h"
+#include "geometry/scene.h"
 
 #include <sys/wait.h>
 
@@ -208,6 +210,28 @@ TEST_F(EnvmapRender, RuntimeFailuresExitWithOne) {
   r = run("--size 8 --face-size 8 --out " + path("no-such-dir/x.png"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no-such-dir"), std::string::npos) << r.err;
+}
+
+// The walls written out as six face files and read back through --env-faces give the very frame of
+// the built-in room (for the default cube room wall F is face F texel for texel).
+TEST_F(EnvmapRender, EnvironmentFacesReplaceTheWalls) {
+  const std::array<Image, 6> walls = make_wall_textures(16);
+  std::string list;
+  for (CubeFace f : kAllCubeFaces) {
+    const std::string file = path("face" + std::to_string(face_index(f)) + ".png");
+    ASSERT_TRUE(write_png(file, walls[static_cast<size_t>(face_index(f))]));
+    list += (list.empty() ? "" : ",") + file;
+  }
+  const ToolRun builtin = run("--size 24 --face-size 16 --out " + path("a.png"));
+  const ToolRun user = run("--size 24 --face-size 16 --env-faces " + list + " --out " + path("b.png"));
+  ASSERT_EQ(builtin.exit_code, 0) << builtin.err;
+  ASSERT_EQ(user.exit_code, 0) << user.err;
+  EXPECT_EQ(read_png(path("a.png")).value().rgba, read_png(path("b.png")).value().rgba);
+  // A missing file is a runtime error naming it; --env-layout alone is a usage error.
+  const ToolRun missing = run("--size 8 --face-size 8 --env-image " + path("nope.png"));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("nope.png"), std::string::npos) << missing.err;
+  EXPECT_EQ(run("--size 8 --env-layout auto").exit_code, 2);
 }
 
 }  // namespace

@@ -18,7 +18,13 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
   if (command.face_size < 1 || command.face_size > 4096) return Error{"face size must be in [1, 4096]"};
   if (Status s = validate_pose(command.pose); !s) return s;
 
-  const Scene scene = make_default_scene(command.face_size);
+  // With a user environment the procedural walls are replaced at once: make the smallest.
+  Scene scene = make_default_scene(command.environment ? 1 : command.face_size);
+  if (command.environment) {
+    Result<io::FaceImages> faces = io::load_environment(*command.environment);
+    if (!faces) return faces.error();
+    scene.walls = std::move(faces.value());
+  }
   Image frame;
   std::string backend = "cpu";
   std::optional<ReferenceImage> reference;

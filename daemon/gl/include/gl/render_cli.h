@@ -5,12 +5,14 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <ostream>
 #include <string>
 
 #include "geometry/result.h"
 #include "geometry/scene.h"
 #include "gl/context.h"
+#include "io/environment_source.h"
 
 namespace envmap::gl {
 
@@ -25,6 +27,12 @@ struct RenderCommand {
   std::string out_png;              // empty: no file
   std::string reference_png;        // empty: no file; else the ray-traced reference is written here
   bool compare = true;              // trace the reference and report PSNR / max abs error
+  // Empty: the built-in room's procedural walls. Set: the user's six faces (io::load_environment)
+  // become the room's wall textures, face F on wall F, which from the centre of the default cube room
+  // is cube face F texel for texel (scene.h): the GL modes map the user's environment and the
+  // reference traces the same one. face_size stays the size of the faces the GL path maps (resampled
+  // from the user's when they differ); an equirectangular source with face_size 0 uses H/2.
+  std::optional<io::EnvironmentSource> environment;
 };
 
 // Renders, writes the PNG(s), and writes a one-line report to `report`:
