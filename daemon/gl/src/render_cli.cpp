@@ -7,6 +7,7 @@
 #include "geometry/raytracer.h"
 #include "gl/render_mode.h"
 #include "gl/renderer.h"
+#include "gl/room_capture.h"
 
 namespace envmap::gl {
 
@@ -42,7 +43,11 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
     Result<std::unique_ptr<Renderer>> renderer = Renderer::create(options);
     if (!renderer) return renderer.error();
     backend = std::string(renderer.value()->context().backend_name());
-    if (Status s = renderer.value()->set_environment({render_cube_faces(scene, command.face_size), scene.room}); !s) return s;
+    // The environment the paper's way: the room drawn into six faces from the capture centre with
+    // FBOs (bit-exact with render_cube_faces for the default room; see room_capture_test).
+    Result<CubeFaces> faces = capture_room_faces(renderer.value()->context(), scene, command.face_size);
+    if (!faces) return faces.error();
+    if (Status s = renderer.value()->set_environment({std::move(faces.value()), scene.room}); !s) return s;
     Result<MirrorGeometry> mirror = mirror_geometry(scene.mirror, command.sphere_triangles);
     if (!mirror) return mirror.error();
     if (Status s = renderer.value()->set_mirror(mirror->mesh, mirror->transform); !s) return s;

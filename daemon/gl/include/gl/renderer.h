@@ -57,6 +57,9 @@ class Renderer {
   Status render(const Pose& pose, const FrameOptions& frame, Image& out);
 
   const Context& context() const { return *context_; }
+  // For one-off GL work on the renderer's context between frames (room_capture.h): every frame
+  // sets all of the state it needs, so such work may leave bindings changed.
+  Context& context() { return *context_; }
   const Environment& environment() const { return environment_; }
   // The UV buffer of the last atlas-mode frame (statistics, the thin-client payload).
   const UvBuffer& uv_buffer() const { return uv_buffer_; }
