@@ -26,6 +26,7 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_subdirectory(daemon)
+add_subdirectory(protocol)
 
 if(ENVMAP_BUILD_TESTS)
   enable_testing()

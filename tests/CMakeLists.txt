@@ -19,8 +19,13 @@ endfunction()
 
 envmap_add_test_dir(geometry envmap::geometry)
 envmap_add_test_dir(io envmap::io)
+envmap_add_test_dir(server envmap::server)
+# The envmapd suite starts the daemon itself.
+target_compile_definitions(envmapd_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
+add_dependencies(envmapd_test envmapd)
 envmap_add_test_dir(gl envmap::gl)
 envmap_add_test_dir(tools envmap::gl)
 # The envmap-render suite runs the tool itself.
 target_compile_definitions(envmap_render_test PRIVATE ENVMAP_RENDER_BINARY="$<TARGET_FILE:envmap-render>")
 add_dependencies(envmap_render_test envmap-render)
+envmap_add_test_dir(protocol envmap::protocol)

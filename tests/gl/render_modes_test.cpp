@@ -85,6 +85,27 @@ class RenderModes : public ::testing::TestWithParam<const char*> {
 // Thresholds: measured on llvmpipe (EGL surfaceless, GLES 3.2) and OSMesa, Mesa 22.3.6, less about
 // 1 dB. Without box projection every mode is dominated by the cube map's missing parallax (the room is
 // only five sphere radii away), hence the ~15 dB.
+// Turning the view keeps the eye, so the UV buffer is reused: the frame is the one a fresh
+// generation gives, and moving the eye or changing the mirror generates again.
+TEST_P(RenderModes, TurningTheViewReusesTheUvBuffer) {
+  Pose a = pose();
+  Pose turned = a;
+  turned.target = glm::vec3(0.3f, -0.1f, 0.0f);
+  render(a, RenderMode::AtlasProj);
+  const uint64_t before = renderer_->uv_reuses();
+  const Image reused = render(turned, RenderMode::AtlasProj);
+  EXPECT_EQ(renderer_->uv_reuses(), before + 1);
+  Pose moved = turned;
+  moved.eye += glm::vec3(0.1f, 0.0f, 0.0f);
+  render(moved, RenderMode::AtlasProj);
+  EXPECT_EQ(renderer_->uv_reuses(), before + 1) << "a new eye must generate again";
+  Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, kSphereTriangles);
+  ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
+  const Image fresh = render(turned, RenderMode::AtlasProj);
+  EXPECT_EQ(renderer_->uv_reuses(), before + 1) << "a new mirror must generate again";
+  EXPECT_EQ(reused.rgba, fresh.rgba);
+}
+
 TEST_P(RenderModes, EveryModeMatchesTheReference) {
   const Pose p = pose();
   psnr(p, RenderMode::Atlas, false, 14.0);

@@ -49,6 +49,24 @@ struct Renderer::Gpu {
 
 namespace {
 
+bool same_box(const std::optional<BoxProjection>& a, const std::optional<BoxProjection>& b) {
+  if (a.has_value() != b.has_value()) return false;
+  return !a || (a->min == b->min && a->max == b->max && a->centre == b->centre);
+}
+
+}  // namespace
+
+// Everything UvGenerator::generate reads besides the mirror, which mirror_version stands for.
+bool Renderer::same_uv_inputs(const UvInputs& in, glm::vec3 eye, const UvOptions& o, uint64_t mirror_version) {
+  const UvOptions& p = in.options;
+  return in.eye == eye && in.mirror_version == mirror_version && p.layout.face_size == o.layout.face_size &&
+         p.layout.gutter == o.layout.gutter && p.layout.arrangement == o.layout.arrangement &&
+         p.cull_backfaces == o.cull_backfaces && p.max_edge_angle_deg == o.max_edge_angle_deg &&
+         p.max_subdivision_depth == o.max_subdivision_depth && same_box(p.box_projection, o.box_projection);
+}
+
+namespace {
+
 constexpr GLenum kTextureCubeMapSeamless = 0x884F;  // desktop GL 3.2 / ARB_seamless_cube_map
 
 void delete_program(const GlApi& gl, GLuint& p) {
@@ -199,6 +217,7 @@ Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform) 
   mesh_ = mesh;
   transform_ = transform;
   has_mirror_ = true;
+  ++mirror_version_;
   if (Status s = context_->make_current(); !s) return s;
   return upload_mirror();
 }
@@ -335,7 +354,14 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& 
       UvOptions uv = frame.uv;
       uv.layout = layout;
       uv.box_projection = use_box ? std::optional<BoxProjection>(box) : std::nullopt;
-      if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_); !s) return s;
+      if (uv_inputs_ && same_uv_inputs(*uv_inputs_, pose.eye, uv, mirror_version_)) {
+        ++uv_reuses_;
+      } else {
+        uv_inputs_.reset();
+        if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_); !s) return s;
+        uv_inputs_ = UvInputs{pose.eye, uv, mirror_version_};
+        ++uv_generations_;
+      }
       const GLuint p = frame.mode == RenderMode::Atlas ? g.atlas_affine : g.atlas_proj;
       gl.UseProgram(p);
       set_mat4(gl, p, "u_view_proj", view_proj);

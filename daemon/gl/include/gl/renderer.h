@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 
 #include "geometry/atlas_layout.h"
 #include "geometry/image.h"
@@ -63,6 +64,11 @@ class Renderer {
   const Environment& environment() const { return environment_; }
   // The UV buffer of the last atlas-mode frame (statistics, the thin-client payload).
   const UvBuffer& uv_buffer() const { return uv_buffer_; }
+  // Atlas-mode frames whose UV buffer was reused: reflections depend on the eye position, the mirror
+  // and the UV options, not on where the camera looks, so a pose that only turns the view (or a
+  // re-render of the same pose) skips UV generation.
+  uint64_t uv_reuses() const { return uv_reuses_; }
+  uint64_t uv_generations() const { return uv_generations_; }
   int context_rebuilds() const { return rebuilds_; }
 
   // Makes the next render() find its context lost, as a reset would: the rebuild path then runs on
@@ -90,6 +96,17 @@ class Renderer {
   bool has_mirror_ = false;
   UvGenerator uv_generator_;
   UvBuffer uv_buffer_;
+  // What uv_buffer_ was generated from; mirror_version_ counts set_mirror calls.
+  struct UvInputs {
+    glm::vec3 eye{0.0f};
+    UvOptions options;
+    uint64_t mirror_version = 0;
+  };
+  std::optional<UvInputs> uv_inputs_;
+  static bool same_uv_inputs(const UvInputs& in, glm::vec3 eye, const UvOptions& options, uint64_t mirror_version);
+  uint64_t mirror_version_ = 0;
+  uint64_t uv_reuses_ = 0;
+  uint64_t uv_generations_ = 0;
   std::vector<float> vertex_scratch_;  // per-frame reflections, reused
   Image sphere_scratch_;
   int rebuilds_ = 0;

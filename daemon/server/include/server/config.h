@@ -1,0 +1,39 @@
+// Everything envmapd is configured with (command line, envmapd --help). Defaults are the documented
+// ones; every limit can only be lowered below the protocol's ceilings (protocol/limits.h).
+#pragma once
+
+#include <chrono>
+#include <optional>
+#include <string>
+
+#include "protocol/limits.h"
+#include "server/log.h"
+#include "server/render_service.h"
+#include "server/scene_state.h"
+
+namespace envmap::server {
+
+struct ServerConfig {
+  std::string socket_path;           // empty: default_socket_path()
+  unsigned socket_mode = 0660;
+  std::optional<std::string> tcp;    // HOST:PORT; absent: no TCP listener
+  bool tcp_allow_remote = false;
+
+  protocol::Limits limits;           // effective limits, announced in hello_reply
+  size_t max_clients = 64;           // further connections are accepted and closed at once
+  size_t max_meshes = 16;            // uploaded meshes alive at once, daemon-wide
+  // Per-client output bound. A reply that does not fit disconnects the client (logged): with the
+  // backpressure below this only happens to a client that stopped reading.
+  size_t max_output_bytes = 0;       // 0: limits.max_frame_bytes
+  size_t read_pause_bytes = 1 << 20; // stop reading a client's requests while this much is unsent
+  size_t render_ready_bytes = 256 << 10;  // render for a client only when at most this much is unsent
+  std::chrono::milliseconds stall_timeout{10000};    // unsent output with no progress: disconnect
+  std::chrono::milliseconds shutdown_timeout{5000};  // SIGTERM: the longest wait for in-flight replies
+
+  RenderServiceOptions render;
+  SceneConfig scene;
+  size_t uv_cache_entries = 8;
+  bool handle_signals = true;        // SIGTERM/SIGINT/SIGHUP through a signalfd
+};
+
+}  // namespace envmap::server

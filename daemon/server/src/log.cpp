@@ -1,0 +1,90 @@
+#include "server/log.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <string>
+
+#include "gl/log.h"
+
+namespace envmap::server {
+
+namespace {
+
+std::atomic<int> g_level{static_cast<int>(LogLevel::Info)};
+std::atomic<bool> g_journal{std::getenv("JOURNAL_STREAM") != nullptr};
+
+// sd-daemon(3) priorities: debug 7, info 6, warning 4, error 3.
+const char* journal_prefix(LogLevel level) {
+  switch (level) {
+    case LogLevel::Debug: return "<7>";
+    case LogLevel::Info: return "<6>";
+    case LogLevel::Warning: return "<4>";
+    case LogLevel::Error: return "<3>";
+  }
+  return "<6>";
+}
+
+const char* level_word(LogLevel level) {
+  switch (level) {
+    case LogLevel::Debug: return "debug: ";
+    case LogLevel::Info: return "info: ";
+    case LogLevel::Warning: return "warning: ";
+    case LogLevel::Error: return "error: ";
+  }
+  return "";
+}
+
+}  // namespace
+
+Result<LogLevel> parse_log_level(std::string_view name) {
+  if (name == "debug") return LogLevel::Debug;
+  if (name == "info") return LogLevel::Info;
+  if (name == "warning" || name == "warn") return LogLevel::Warning;
+  if (name == "error") return LogLevel::Error;
+  return Error{"unknown log level '" + std::string(name) + "' (debug, info, warning, error)"};
+}
+
+void set_log_level(LogLevel level) { g_level.store(static_cast<int>(level)); }
+LogLevel log_level() { return static_cast<LogLevel>(g_level.load()); }
+void set_log_journal_prefix(bool on) { g_journal.store(on); }
+
+void log(LogLevel level, std::string_view message) {
+  if (static_cast<int>(level) < g_level.load()) return;
+  std::string line;
+  line.reserve(message.size() + 24);
+  if (g_journal.load()) {
+    line += journal_prefix(level);
+  } else {
+    line += "envmapd: ";
+    line += level_word(level);
+  }
+  // One line per record: an embedded newline (a driver message) must not forge a second record.
+  for (char c : message) line += (c == '\n' || c == '\r') ? ' ' : c;
+  line += '\n';
+  // One write() per line, so lines from the render thread of a future design cannot interleave.
+  const char* p = line.data();
+  size_t left = line.size();
+  while (left > 0) {
+    const ssize_t n = ::write(STDERR_FILENO, p, left);
+    if (n <= 0) return;  // stderr gone: nothing better to do with a log line
+    p += n;
+    left -= static_cast<size_t>(n);
+  }
+}
+
+void route_gl_log() {
+  gl::set_log_sink([](gl::LogLevel level, std::string_view message) {
+    LogLevel mapped = LogLevel::Info;
+    switch (level) {
+      case gl::LogLevel::Debug: mapped = LogLevel::Debug; break;
+      case gl::LogLevel::Info: mapped = LogLevel::Info; break;
+      case gl::LogLevel::Warning: mapped = LogLevel::Warning; break;
+      case gl::LogLevel::Error: mapped = LogLevel::Error; break;
+    }
+    log(mapped, message);
+  });
+}
+
+}  // namespace envmap::server

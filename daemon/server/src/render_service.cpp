@@ -1,0 +1,48 @@
+#include "server/render_service.h"
+
+#include "geometry/raytracer.h"
+
+namespace envmap::server {
+
+Result<std::unique_ptr<RenderService>> RenderService::create(const RenderServiceOptions& options) {
+  if (options.backend == "none") return std::unique_ptr<RenderService>(new RenderService(nullptr));
+  gl::RendererOptions ro;
+  ro.context.backend = options.backend;
+  ro.atlas_gutter = options.atlas_gutter;
+  Result<std::unique_ptr<gl::Renderer>> r = gl::Renderer::create(ro);
+  if (!r) return r.error();
+  return std::unique_ptr<RenderService>(new RenderService(std::move(r.value())));
+}
+
+std::string RenderService::backend_name() const {
+  return renderer_ ? std::string(renderer_->context().backend_name()) : "none";
+}
+
+std::string RenderService::describe() const { return renderer_ ? renderer_->context().describe() : "no GL (backend none)"; }
+
+Status RenderService::sync(const SceneState& scene) {
+  if (uploaded_environment_ != scene.environment_generation()) {
+    if (Status s = renderer_->set_environment({scene.faces(), scene.room()}); !s) return s;
+    uploaded_environment_ = scene.environment_generation();
+  }
+  if (uploaded_geometry_ != scene.geometry_generation()) {
+    if (Status s = renderer_->set_mirror(scene.mesh(), scene.transform()); !s) return s;
+    uploaded_geometry_ = scene.geometry_generation();
+  }
+  return ok_status();
+}
+
+Status RenderService::render(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame, Image& out) {
+  if (frame.mode == gl::RenderMode::Raytrace) {
+    Result<ReferenceImage> ref = trace_reference(scene.scene(), pose);
+    if (!ref) return ref.error();
+    out = std::move(ref->image);
+    return ok_status();
+  }
+  if (!renderer_) return Error{"this daemon runs without GL (backend none)"};
+  // A room change moves the box too: the environment carries the room, so both re-upload.
+  if (Status s = sync(scene); !s) return s;
+  return renderer_->render(pose, frame, out);
+}
+
+}  // namespace envmap::server

@@ -1,0 +1,145 @@
+#include "server/scene_state.h"
+
+#include <string>
+
+#include "geometry/mesh_builtin.h"
+#include "gl/renderer.h"
+#include "server/wire_convert.h"
+
+namespace envmap::server {
+
+namespace {
+
+using protocol::ErrorCode;
+using protocol::MessageError;
+
+// Without a room the environment is "at infinity": a box this large around the capture centre
+// stands in for it, so the background and clip planes still have a box (box projection is refused).
+constexpr float kRoomlessHalfSize = 1000.0f;
+
+// Triangles of a built-in object, from its parameters, before anything is allocated.
+uint64_t builtin_triangles(const protocol::SceneObject& object) {
+  struct Count {
+    uint64_t operator()(const protocol::UvSphereParams& p) const { return 2ull * p.segments * (p.rings > 0 ? p.rings - 1 : 0); }
+    uint64_t operator()(const protocol::IcosphereParams& p) const { return p.level > 12 ? UINT64_MAX : 20ull << (2 * p.level); }
+    uint64_t operator()(const protocol::TorusParams& p) const { return 2ull * p.major_segments * p.minor_segments; }
+    uint64_t operator()(const protocol::SmoothCubeParams& p) const {
+      return p.subdivisions > (1u << 20) ? UINT64_MAX : 12ull * p.subdivisions * p.subdivisions;
+    }
+    uint64_t operator()(const protocol::MeshId&) const { return 0; }
+  };
+  return std::visit(Count{}, object);
+}
+
+Result<Mesh> build_object(const protocol::SceneObject& object, const MeshTable& meshes) {
+  struct Build {
+    const MeshTable& meshes;
+    Result<Mesh> operator()(const protocol::UvSphereParams& p) const {
+      return make_uv_sphere({.rings = static_cast<int>(p.rings), .segments = static_cast<int>(p.segments), .radius = p.radius});
+    }
+    Result<Mesh> operator()(const protocol::IcosphereParams& p) const {
+      return make_icosphere({.level = static_cast<int>(p.level), .radius = p.radius});
+    }
+    Result<Mesh> operator()(const protocol::TorusParams& p) const {
+      return make_torus({.major_radius = p.major_radius, .minor_radius = p.minor_radius,
+                         .major_segments = static_cast<int>(p.major_segments), .minor_segments = static_cast<int>(p.minor_segments)});
+    }
+    Result<Mesh> operator()(const protocol::SmoothCubeParams& p) const {
+      return make_smooth_cube({.subdivisions = static_cast<int>(p.subdivisions), .half_size = p.half_size});
+    }
+    Result<Mesh> operator()(const protocol::MeshId& id) const {
+      const Mesh* m = meshes.get(id);
+      if (!m) return Error{"mesh id does not name a live mesh"};
+      return *m;
+    }
+  };
+  return std::visit(Build{meshes}, object);
+}
+
+}  // namespace
+
+void SceneState::set_mirror(Mesh mesh, const ObjectTransform& transform) {
+  mesh_ = std::move(mesh);
+  transform_ = transform;
+  scene_.mirror = MirrorMesh{mesh_, transform_};
+  ++geometry_generation_;
+}
+
+Status SceneState::load_default() {
+  Scene scene = make_default_scene(config_.face_size);
+  Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, config_.sphere_triangles);
+  if (!mirror) return mirror.error();
+  faces_ = render_cube_faces(scene, config_.face_size);
+  scene_ = std::move(scene);
+  has_room_ = true;
+  set_mirror(std::move(mirror->mesh), mirror->transform);
+  ++environment_generation_;
+  return ok_status();
+}
+
+std::optional<MessageError> SceneState::select(const protocol::SelectScene& request, const MeshTable& meshes,
+                                               const protocol::Limits& limits) {
+  if (const auto* id = std::get_if<protocol::MeshId>(&request.object))
+    if (auto code = meshes.check(*id)) return MessageError{*code, "select_scene.object: mesh id names no live mesh"};
+  if (builtin_triangles(request.object) > limits.max_scene_triangles)
+    return MessageError{ErrorCode::LimitExceeded, "select_scene.object: more than max_scene_triangles = " +
+                                                      std::to_string(limits.max_scene_triangles)};
+  Result<ObjectTransform> transform = ObjectTransform::from_model(to_glm(request.object_transform));
+  if (!transform) return MessageError{ErrorCode::InvalidField, "select_scene.object_transform: " + transform.error().message};
+  Result<Mesh> mesh = build_object(request.object, meshes);
+  if (!mesh) return MessageError{ErrorCode::InvalidField, "select_scene.object: " + mesh.error().message};
+
+  Room room;
+  const bool builtin = request.room == protocol::RoomKind::BuiltinRoom;
+  const float h = builtin ? request.room_half_size : kRoomlessHalfSize;
+  if (!(h > 0.0f) || h > 1.0e6f) return MessageError{ErrorCode::InvalidField, "select_scene.room_half_size must be in (0, 1e6]"};
+  room.min = glm::vec3(-h);
+  room.max = glm::vec3(h);
+  if (Status s = validate_room(room); !s) return MessageError{ErrorCode::InvalidField, "select_scene.room: " + s.error().message};
+
+  Scene candidate;
+  candidate.room = room;
+  candidate.mirror = MirrorMesh{mesh.value(), transform.value()};
+  if (builtin) {
+    candidate.walls = make_wall_textures(config_.face_size);
+  } else {
+    candidate.walls = faces_;  // the uploaded (or current) environment, seen from the centre
+  }
+  if (Status s = validate_scene(candidate); !s) return MessageError{ErrorCode::InvalidField, "select_scene: " + s.error().message};
+
+  if (builtin) faces_ = render_cube_faces(candidate, config_.face_size);
+  ++environment_generation_;  // the renderer's environment carries the room, which changed
+  scene_ = std::move(candidate);
+  has_room_ = builtin;
+  set_mirror(std::move(mesh.value()), transform.value());
+  return std::nullopt;
+}
+
+std::optional<MessageError> SceneState::set_environment(const protocol::UploadEnvironment& request) {
+  if (request.layout != protocol::EnvironmentLayout::SixFaces)
+    return MessageError{ErrorCode::UnsupportedFormat, "upload_environment: only the six-faces layout is implemented"};
+  if (request.images.size() != 6) return MessageError{ErrorCode::InvalidField, "upload_environment: six faces expected"};
+  gl::CubeFaces faces;
+  for (size_t i = 0; i < 6; ++i) {
+    const protocol::EnvironmentImage& in = request.images[i];
+    if (in.format == protocol::ImageFormat::Png) {
+      Result<Image> decoded = decode_png(in.data.data(), in.data.size());
+      if (!decoded) return MessageError{ErrorCode::ImageDecodeFailed, "upload_environment.images[" + std::to_string(i) + "]: " + decoded.error().message};
+      faces[i] = std::move(decoded.value());
+    } else {
+      // 64-bit: the decoder has checked this already, but the product is cheap to recheck here.
+      const uint64_t expected = uint64_t{in.width} * in.height * 4;
+      if (in.data.size() != expected) return MessageError{ErrorCode::InvalidField, "upload_environment: raw image size mismatch"};
+      faces[i] = Image(static_cast<int>(in.width), static_cast<int>(in.height));
+      faces[i].rgba = in.data;
+    }
+  }
+  if (Status s = gl::validate_cube_faces(faces); !s) return MessageError{ErrorCode::InvalidField, "upload_environment: " + s.error().message};
+  // The walls of the reference become the faces: exact for a cube room centred on the capture centre.
+  faces_ = std::move(faces);
+  scene_.walls = faces_;
+  ++environment_generation_;
+  return std::nullopt;
+}
+
+}  // namespace envmap::server

@@ -1,0 +1,92 @@
+// Error codes of the error message, and the two kinds of failure a decoder reports (SPEC.md §7).
+//
+//  * A FramingError means the byte stream can no longer be split into frames safely: the receiver
+//    sends an error (request id 0) and closes the connection.
+//  * A MessageError means one well-framed message was bad: the frame has already been consumed, the
+//    receiver answers with an error carrying the request's id, and the connection stays usable.
+#pragma once
+
+#include <cassert>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <variant>
+
+namespace envmap::protocol {
+
+enum class ErrorCode : uint32_t {
+  // 1..15: framing errors. The connection is closed after the error is sent.
+  BadMagic = 1,               // the first four bytes of a header are not "EMAP"
+  UnsupportedFrameVersion = 2,  // the header's framing version is not 1
+  FrameTooLarge = 3,          // header + body_length exceeds max_frame_bytes
+  MisalignedBodyLength = 4,   // body_length is not a multiple of 8
+
+  // 16..31: message errors found by the decoder. The connection stays usable.
+  UnknownMessageType = 16,
+  WrongDirection = 17,        // a reply type sent to the daemon, or a request type to a client
+  TruncatedBody = 18,         // the body ends before the fields and arrays its counts announce
+  TrailingBytes = 19,         // the body continues past them
+  InvalidFlags = 20,          // a reserved flag bit, or the fd flag where the message has no fd
+  InvalidField = 21,          // a bad enum value, reserved field or padding not zero, bad geometry...
+  NonFiniteFloat = 22,        // NaN or infinity in a float field
+  LimitExceeded = 23,         // a length or count above a limit
+  InvalidRequestId = 24,      // request id 0 on a request
+
+  // 32..63: the request was well formed but the daemon cannot do it. The connection stays usable,
+  // except after UnsupportedVersion (no common version: the daemon closes).
+  UnsupportedVersion = 32,    // hello: no version in common
+  HelloRequired = 33,         // a request before hello
+  HelloRepeated = 34,         // a second hello on the connection
+  UnknownMeshId = 35,         // the mesh id's index names no slot
+  StaleMeshId = 36,           // the slot exists but the id's generation is old (mesh released)
+  UnsupportedMode = 37,       // a mode this daemon does not offer, or box projection where it cannot
+  UnsupportedFormat = 38,
+  UnsupportedDelivery = 39,   // memfd on a connection that cannot pass file descriptors (TCP)
+  ImageDecodeFailed = 40,     // a PNG that does not decode
+  NotReady = 41,              // the request needs something not set up yet (a scene, an environment)
+  Busy = 42,                  // the connection's request queue is full; retry later
+  Superseded = 43,            // a render dropped because a newer render on the connection replaced it
+  ShuttingDown = 44,
+  Internal = 63,              // a failure inside the daemon (GL error, out of memory)
+};
+
+bool is_framing_error(ErrorCode code);
+// "bad_magic", "truncated_body", ...; "unknown" for a value this library does not know.
+std::string_view error_code_name(ErrorCode code);
+// True for the values listed above (an error message carrying another value is invalid).
+bool is_known_error_code(uint32_t value);
+
+struct FramingError {
+  ErrorCode code = ErrorCode::BadMagic;
+  std::string detail;  // one line: what was found where
+};
+
+struct MessageError {
+  ErrorCode code = ErrorCode::InvalidField;
+  std::string detail;  // one line naming the message and field: "render.width 0 is outside [1, 8192]"
+};
+
+// A decoded value or the MessageError that stopped it (std::expected is C++23).
+template <class T>
+class [[nodiscard]] DecodeResult {
+ public:
+  DecodeResult(T value) : state_(std::in_place_index<0>, std::move(value)) {}             // NOLINT: implicit
+  DecodeResult(MessageError error) : state_(std::in_place_index<1>, std::move(error)) {}  // NOLINT: implicit
+
+  bool ok() const { return state_.index() == 0; }
+  explicit operator bool() const { return ok(); }
+
+  T& value() & { assert(ok()); return std::get<0>(state_); }
+  const T& value() const& { assert(ok()); return std::get<0>(state_); }
+  T&& value() && { assert(ok()); return std::get<0>(std::move(state_)); }
+  T* operator->() { return &value(); }
+  const T* operator->() const { return &value(); }
+
+  const MessageError& error() const { assert(!ok()); return std::get<1>(state_); }
+
+ private:
+  std::variant<T, MessageError> state_;
+};
+
+}  // namespace envmap::protocol

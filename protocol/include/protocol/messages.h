@@ -1,0 +1,316 @@
+// One struct per message (SPEC.md §5). A value-initialised struct holds the documented defaults, so
+// designated initialisers read well: Render{.eye = {0, 0, 3}, .width = 640, .height = 480}.
+//
+// The structs hold values, not wire bytes: counts and lengths are the sizes of the vectors and
+// strings, and the encoder derives them. The decoder fills every field and has already validated
+// each against the limits and the rules of SPEC.md.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <variant>
+#include <vector>
+
+#include "protocol/frame.h"
+#include "protocol/errors.h"
+#include "protocol/limits.h"
+#include "protocol/types.h"
+#include "protocol/version.h"
+
+namespace envmap::protocol {
+
+// ---- Requests (client to daemon) ----------------------------------------------------------------
+
+// The first request of every connection: the range of protocol versions the client speaks.
+struct Hello {
+  uint32_t min_version = kMinProtocolVersion;
+  uint32_t max_version = kMaxProtocolVersion;
+  std::string client_name{};  // for the daemon's logs; may be empty
+  friend bool operator==(const Hello&, const Hello&) = default;
+};
+
+// Built-in objects and their parameters (daemon/geometry/mesh_builtin.h has their meshes).
+struct UvSphereParams {
+  uint32_t rings = 32;     // latitude bands, >= 2
+  uint32_t segments = 64;  // longitude slices, >= 3
+  float radius = 1.0f;     // > 0
+  friend bool operator==(const UvSphereParams&, const UvSphereParams&) = default;
+};
+struct IcosphereParams {
+  uint32_t level = 3;  // 0..10 subdivisions of the icosahedron
+  float radius = 1.0f;
+  friend bool operator==(const IcosphereParams&, const IcosphereParams&) = default;
+};
+struct TorusParams {
+  float major_radius = 1.0f;   // > minor_radius
+  float minor_radius = 0.25f;  // > 0
+  uint32_t major_segments = 64;  // >= 3
+  uint32_t minor_segments = 32;  // >= 3
+  friend bool operator==(const TorusParams&, const TorusParams&) = default;
+};
+struct SmoothCubeParams {
+  uint32_t subdivisions = 8;  // >= 1 quads along each face edge
+  float half_size = 1.0f;     // > 0
+  friend bool operator==(const SmoothCubeParams&, const SmoothCubeParams&) = default;
+};
+using SceneObject = std::variant<UvSphereParams, IcosphereParams, TorusParams, SmoothCubeParams, MeshId>;
+
+struct SelectScene {
+  SceneObject object = UvSphereParams{};
+  Mat4f object_transform{};  // affine, invertible: model to world
+  RoomKind room = RoomKind::BuiltinRoom;
+  float room_half_size = 4.0f;  // metres (scene units) from the room's centre to a wall; 0 without a room
+  friend bool operator==(const SelectScene&, const SelectScene&) = default;
+};
+
+struct UploadMesh {
+  std::vector<Vec3f> positions{};  // object space
+  std::vector<Vec3f> normals{};    // one per position, not zero (the daemon normalises)
+  std::vector<uint32_t> indices{};  // counter-clockwise triangles, each < positions.size()
+  friend bool operator==(const UploadMesh&, const UploadMesh&) = default;
+};
+
+struct ReleaseMesh {
+  MeshId mesh{};
+  friend bool operator==(const ReleaseMesh&, const ReleaseMesh&) = default;
+};
+
+struct EnvironmentImage {
+  ImageFormat format = ImageFormat::RawRgba8;
+  uint32_t width = 0;   // texels; for PNG, equal to the PNG's own IHDR width
+  uint32_t height = 0;
+  std::vector<uint8_t> data{};  // RawRgba8: width * height * 4 bytes; Png: the file
+  friend bool operator==(const EnvironmentImage&, const EnvironmentImage&) = default;
+};
+
+struct UploadEnvironment {
+  EnvironmentLayout layout = EnvironmentLayout::SixFaces;
+  // SixFaces: six square images of one size, in face order +X -X +Y -Y +Z -Z.
+  // Otherwise one image holding the faces edge to edge without gutters in that arrangement.
+  std::vector<EnvironmentImage> images{};
+  friend bool operator==(const UploadEnvironment&, const UploadEnvironment&) = default;
+};
+
+struct Render {
+  Vec3f eye{0.0f, 0.0f, 3.0f};  // world space
+  Vec3f target{0.0f, 0.0f, 0.0f};
+  Vec3f up{0.0f, 1.0f, 0.0f};   // not parallel to target - eye
+  float vertical_fov_deg = 45.0f;  // (0, 180)
+  uint32_t width = 640;   // pixels, 1..max_image_dimension
+  uint32_t height = 480;
+  RenderMode mode = RenderMode::AtlasProj;
+  bool box_projection = false;
+  ImageFormat format = ImageFormat::RawRgba8;
+  Delivery delivery = Delivery::Inline;
+  friend bool operator==(const Render&, const Render&) = default;
+};
+
+// The widest gutter an atlas may have (geometry's AtlasLayout::kMaxGutter).
+inline constexpr uint32_t kMaxAtlasGutter = 64;
+
+struct GetUvs {
+  Vec3f eye{0.0f, 0.0f, 3.0f};
+  bool cull_backfaces = true;
+  Mat4f object_transform{};  // affine, invertible; replaces the scene's for this buffer only
+  UvKind uv_kind = UvKind::Both;
+  AtlasLayout atlas_layout = AtlasLayout::Grid3x2;
+  uint32_t face_size = 512;  // texels, 1..max_image_dimension
+  uint32_t gutter = 2;       // texels, 0..min(64, face_size)
+  friend bool operator==(const GetUvs&, const GetUvs&) = default;
+};
+
+struct GetStats {
+  friend bool operator==(const GetStats&, const GetStats&) = default;
+};
+
+struct Ping {
+  uint64_t payload = 0;  // echoed by pong (a client's timestamp, say)
+  friend bool operator==(const Ping&, const Ping&) = default;
+};
+
+// ---- Replies (daemon to client) -----------------------------------------------------------------
+
+// The answer to select_scene, upload_environment and release_mesh: done.
+struct Ack {
+  friend bool operator==(const Ack&, const Ack&) = default;
+};
+
+struct Capabilities {
+  std::vector<RenderMode> modes{};
+  std::vector<ImageFormat> formats{};
+  std::vector<Delivery> deliveries{};  // Memfd only on a connection that can pass fds
+  std::vector<Backend> backends{};     // built into this daemon
+  Backend active_backend = Backend::EglSurfaceless;
+  friend bool operator==(const Capabilities&, const Capabilities&) = default;
+};
+
+struct HelloReply {
+  uint32_t version = kMaxProtocolVersion;  // chosen: every later message uses its layouts
+  Capabilities capabilities{};
+  Limits limits{};  // the daemon's effective limits
+  std::string server_description{};  // "envmapd 0.1.0, egl-surfaceless: OpenGL ES 3.2 Mesa ..."
+  friend bool operator==(const HelloReply&, const HelloReply&) = default;
+};
+
+struct MeshUploaded {
+  MeshId mesh{};
+  friend bool operator==(const MeshUploaded&, const MeshUploaded&) = default;
+};
+
+// Nanoseconds spent on a render, as the daemon measured them (0 where a stage did not run).
+struct FrameTiming {
+  uint64_t queue_ns = 0;     // request received to render started
+  uint64_t uv_ns = 0;        // CPU texture coordinates (a cache hit costs 0)
+  uint64_t render_ns = 0;    // GL draw to finish
+  uint64_t readback_ns = 0;  // glReadPixels
+  uint64_t encode_ns = 0;    // PNG compression
+  friend bool operator==(const FrameTiming&, const FrameTiming&) = default;
+};
+
+// The reply to render (wire name "frame"). Its body is kFrameFixedBodySize bytes of fields, then the
+// inline image (padded to 8) when delivery is inline.
+inline constexpr uint32_t kFrameFixedBodySize = 80;
+struct RenderedFrame {
+  uint32_t width = 0;
+  uint32_t height = 0;
+  RenderMode mode = RenderMode::AtlasProj;
+  ImageFormat format = ImageFormat::RawRgba8;
+  Delivery delivery = Delivery::Inline;
+  uint64_t sequence = 0;  // the daemon's count of frames rendered so far, this one included
+  FrameTiming timing{};
+  // Inline: the image bytes. Memfd: empty, the image is in the fd that comes with the frame.
+  std::vector<uint8_t> inline_data{};
+  // Memfd: the image's length in bytes in the fd. Inline: 0 (inline_data.size() is the length).
+  uint64_t memfd_size = 0;
+
+  uint64_t image_size() const { return delivery == Delivery::Inline ? inline_data.size() : memfd_size; }
+  friend bool operator==(const RenderedFrame&, const RenderedFrame&) = default;
+};
+
+// One vertex of a UV buffer, 48 bytes, the layout of geometry's UvVertex and of one GL vertex buffer.
+struct UvVertex {
+  Vec3f position{};  // world space
+  Vec3f normal{};    // world space, unit length
+  Vec2f uv{};        // affine atlas coordinates
+  Vec3f uvq{};       // projective (u q, v q, q)
+  uint32_t face = 0;  // cube face 0..5: +X -X +Y -Y +Z -Z
+  friend bool operator==(const UvVertex&, const UvVertex&) = default;
+};
+static_assert(sizeof(UvVertex) == 48, "UvVertex is a wire layout");
+
+struct FaceRange {
+  uint32_t first_index = 0;  // into UvBufferReply::indices
+  uint32_t index_count = 0;  // a multiple of 3
+  friend bool operator==(const FaceRange&, const FaceRange&) = default;
+};
+
+// What the UV generator did for this buffer.
+struct UvCounters {
+  uint64_t triangles_in = 0;
+  uint64_t culled = 0;
+  uint64_t clipped = 0;
+  uint64_t subdivided = 0;
+  uint64_t triangles_out = 0;
+  uint64_t generate_ns = 0;  // 0 when the buffer came from the cache
+  friend bool operator==(const UvCounters&, const UvCounters&) = default;
+};
+
+// The reply to get_uvs (wire name "uv_buffer"): the mesh clipped against the cube faces.
+struct UvBufferReply {
+  UvKind uv_kind = UvKind::Both;
+  AtlasLayout atlas_layout = AtlasLayout::Grid3x2;
+  uint32_t face_size = 512;
+  uint32_t gutter = 2;
+  std::vector<UvVertex> vertices{};
+  std::vector<uint32_t> indices{};      // triangles grouped by face, in face order
+  std::array<FaceRange, 6> faces{};    // each face's slice of indices, contiguous and in order
+  UvCounters counters{};
+  friend bool operator==(const UvBufferReply&, const UvBufferReply&) = default;
+};
+
+// The reply to get_stats (wire name "stats"): the daemon's counters since it started.
+struct StatsReply {
+  uint64_t uptime_ns = 0;
+  uint64_t clients_connected = 0;  // now
+  uint64_t clients_total = 0;      // ever accepted
+  uint64_t requests_total = 0;
+  uint64_t message_errors = 0;     // error replies that left the connection open
+  uint64_t framing_errors = 0;     // connections closed for broken framing
+  uint64_t frames_rendered = 0;
+  uint64_t frames_superseded = 0;  // renders dropped for a newer one
+  uint64_t uv_buffers_generated = 0;
+  uint64_t uv_cache_hits = 0;
+  uint64_t meshes_live = 0;
+  uint64_t bytes_received = 0;
+  uint64_t bytes_sent = 0;
+  friend bool operator==(const StatsReply&, const StatsReply&) = default;
+};
+
+struct Pong {
+  uint64_t payload = 0;  // the ping's
+  friend bool operator==(const Pong&, const Pong&) = default;
+};
+
+// The reply to a request that failed. Its header carries the failed request's id (0 for a framing
+// error, which may not have a readable id).
+struct ErrorReply {
+  ErrorCode code = ErrorCode::Internal;
+  uint16_t failed_type = 0;  // the type of the failed request as it was sent, 0 if unknown
+  std::string message{};       // one line for humans; clients branch on code, never on this
+  friend bool operator==(const ErrorReply&, const ErrorReply&) = default;
+};
+
+using Request = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping,
+                             ReleaseMesh>;
+using Reply = std::variant<Ack, HelloReply, MeshUploaded, RenderedFrame, UvBufferReply, StatsReply, Pong,
+                           ErrorReply>;
+using Message = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping,
+                             ReleaseMesh, Ack, HelloReply, MeshUploaded, RenderedFrame, UvBufferReply, StatsReply,
+                             Pong, ErrorReply>;
+
+// The wire type of each message struct: message_type_of<Render>() == MessageType::Render.
+
+namespace detail {
+template <class T>
+inline constexpr bool kAlwaysFalse = false;
+}  // namespace detail
+
+template <class T>
+constexpr MessageType message_type_of() {
+  if constexpr (std::is_same_v<T, Hello>) return MessageType::Hello;
+  else if constexpr (std::is_same_v<T, SelectScene>) return MessageType::SelectScene;
+  else if constexpr (std::is_same_v<T, UploadMesh>) return MessageType::UploadMesh;
+  else if constexpr (std::is_same_v<T, UploadEnvironment>) return MessageType::UploadEnvironment;
+  else if constexpr (std::is_same_v<T, Render>) return MessageType::Render;
+  else if constexpr (std::is_same_v<T, GetUvs>) return MessageType::GetUvs;
+  else if constexpr (std::is_same_v<T, GetStats>) return MessageType::GetStats;
+  else if constexpr (std::is_same_v<T, Ping>) return MessageType::Ping;
+  else if constexpr (std::is_same_v<T, ReleaseMesh>) return MessageType::ReleaseMesh;
+  else if constexpr (std::is_same_v<T, Ack>) return MessageType::Ack;
+  else if constexpr (std::is_same_v<T, HelloReply>) return MessageType::HelloReply;
+  else if constexpr (std::is_same_v<T, MeshUploaded>) return MessageType::MeshUploaded;
+  else if constexpr (std::is_same_v<T, RenderedFrame>) return MessageType::Frame;
+  else if constexpr (std::is_same_v<T, UvBufferReply>) return MessageType::UvBuffer;
+  else if constexpr (std::is_same_v<T, StatsReply>) return MessageType::Stats;
+  else if constexpr (std::is_same_v<T, Pong>) return MessageType::Pong;
+  else if constexpr (std::is_same_v<T, ErrorReply>) return MessageType::Error;
+  else static_assert(detail::kAlwaysFalse<T>, "not a message struct");
+}
+
+// The atlas texture's size in texels for a layout (DESIGN.md §2: square cells of face_size + 2 gutter).
+// 64-bit, so that hostile sizes cannot wrap.
+struct AtlasExtent {
+  uint64_t width = 0;
+  uint64_t height = 0;
+};
+AtlasExtent atlas_extent(AtlasLayout layout, uint32_t face_size, uint32_t gutter);
+
+// Names used in SPEC.md and error details.
+std::string_view render_mode_name(RenderMode mode);   // "atlas", "atlas-proj", "cubemap-vertex", ...
+std::string_view image_format_name(ImageFormat format);  // "raw-rgba8", "png"
+std::string_view backend_name(Backend backend);       // "egl-device", "egl-gbm", "egl-surfaceless", "osmesa"
+
+}  // namespace envmap::protocol

@@ -1,0 +1,409 @@
+// The field rules of every message (SPEC.md §5): what the decoder applies after parsing, and what a
+// sender may call to learn the peer's verdict locally. Sizes are computed in 64 bits throughout.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+
+#include "png_header.h"
+#include "protocol/codec.h"
+#include "utf8.h"
+#include "wire_reader.h"
+
+namespace envmap::protocol {
+
+namespace {
+
+using detail::checked_mul;
+
+// Collects the first failure, prefixed with the message name.
+class Checker {
+ public:
+  explicit Checker(std::string_view message) : message_(message) {}
+
+  bool ok() const { return !error_.has_value(); }
+  std::optional<MessageError> result() && { return std::move(error_); }
+
+  void fail(ErrorCode code, const std::string& detail) {
+    if (!error_) error_ = MessageError{code, std::string(message_) + ": " + detail};
+  }
+  void require(bool condition, ErrorCode code, const std::string& detail) {
+    if (!condition) fail(code, detail);
+  }
+  void finite(float v, const std::string& field) {
+    if (!std::isfinite(v)) fail(ErrorCode::NonFiniteFloat, field + " is not finite");
+  }
+  void finite(const Vec3f& v, const std::string& field) {
+    finite(v.x, field + ".x");
+    finite(v.y, field + ".y");
+    finite(v.z, field + ".z");
+  }
+  void finite(const Vec2f& v, const std::string& field) {
+    finite(v.x, field + ".x");
+    finite(v.y, field + ".y");
+  }
+  void in_range(uint64_t v, uint64_t lo, uint64_t hi, const std::string& field) {
+    if (v < lo || v > hi)
+      fail(ErrorCode::InvalidField, field + " " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
+                                        std::to_string(hi) + "]");
+  }
+  void at_most(uint64_t v, uint64_t limit, const std::string& field, const char* limit_name) {
+    if (v > limit)
+      fail(ErrorCode::LimitExceeded,
+           field + " " + std::to_string(v) + " exceeds " + limit_name + " " + std::to_string(limit));
+  }
+  // For a struct built by a sender: the decoder refuses unknown values while parsing already.
+  template <class E>
+  void known(E value, uint32_t count, const std::string& field) {
+    if (static_cast<uint32_t>(value) >= count) fail(ErrorCode::InvalidField, field + " is not a known value");
+  }
+  void positive(float v, const std::string& field) {
+    finite(v, field);
+    if (ok() && !(v > 0.0f)) fail(ErrorCode::InvalidField, field + " must be > 0");
+  }
+  void text(std::string_view s, const Limits& limits, const std::string& field) {
+    at_most(s.size(), limits.max_string_bytes, field, "max_string_bytes");
+    if (ok() && !detail::is_valid_utf8(s)) fail(ErrorCode::InvalidField, field + " is not UTF-8");
+  }
+  // Triangles of a built-in object: the product is checked for 64-bit overflow before the limit.
+  void triangles(std::optional<uint64_t> count, const Limits& limits) {
+    if (!count) fail(ErrorCode::LimitExceeded, "triangle count overflows 64 bits");
+    else at_most(*count, limits.max_scene_triangles, "triangle count", "max_scene_triangles");
+  }
+
+ private:
+  std::string_view message_;
+  std::optional<MessageError> error_;
+};
+
+std::optional<uint64_t> mul3(uint64_t a, uint64_t b, uint64_t c) {
+  const std::optional<uint64_t> ab = checked_mul(a, b);
+  return ab ? checked_mul(*ab, c) : std::nullopt;
+}
+
+// Model-to-world transforms: finite, affine (bottom row 0 0 0 1) and invertible, since the daemon
+// transforms normals by the inverse transpose.
+void check_transform(Checker& c, const Mat4f& t, const std::string& field) {
+  for (size_t i = 0; i < 16; ++i) c.finite(t.m[i], field + "[" + std::to_string(i) + "]");
+  if (!c.ok()) return;
+  c.require(t.m[3] == 0.0f && t.m[7] == 0.0f && t.m[11] == 0.0f && t.m[15] == 1.0f, ErrorCode::InvalidField,
+            field + " is not affine (its bottom row must be 0 0 0 1)");
+  const auto e = [&](int row, int col) { return double{t.m[static_cast<size_t>(col * 4 + row)]}; };
+  const double det = e(0, 0) * (e(1, 1) * e(2, 2) - e(2, 1) * e(1, 2)) -
+                     e(0, 1) * (e(1, 0) * e(2, 2) - e(2, 0) * e(1, 2)) +
+                     e(0, 2) * (e(1, 0) * e(2, 1) - e(2, 0) * e(1, 1));
+  c.require(det != 0.0, ErrorCode::InvalidField, field + " is singular");
+}
+
+uint64_t raw_rgba8_size(uint64_t width, uint64_t height) { return width * height * 4; }  // each < 2^32: no wrap
+
+// One image of upload_environment or an inline frame: sizes, then the bytes agree with the format.
+void check_image(Checker& c, ImageFormat format, uint32_t width, uint32_t height, std::span<const uint8_t> data,
+                 const Limits& limits, const std::string& field) {
+  c.known(format, kImageFormatCount, field + ".format");
+  c.in_range(width, 1, limits.max_image_dimension, field + ".width");
+  c.in_range(height, 1, limits.max_image_dimension, field + ".height");
+  if (!c.ok()) return;
+  if (format == ImageFormat::RawRgba8) {
+    c.require(data.size() == raw_rgba8_size(width, height), ErrorCode::InvalidField,
+              field + ": " + std::to_string(data.size()) + " bytes of raw RGBA8, " + std::to_string(width) + "x" +
+                  std::to_string(height) + " needs " + std::to_string(raw_rgba8_size(width, height)));
+    return;
+  }
+  const std::optional<detail::PngSize> png = detail::read_png_size(data);
+  c.require(png.has_value(), ErrorCode::InvalidField, field + " is not a PNG (signature and IHDR)");
+  if (png)
+    c.require(png->width == width && png->height == height, ErrorCode::InvalidField,
+              field + ": the PNG is " + std::to_string(png->width) + "x" + std::to_string(png->height) +
+                  ", the message says " + std::to_string(width) + "x" + std::to_string(height));
+}
+
+template <class E>
+void check_unique(Checker& c, const std::vector<E>& values, uint32_t count, const std::string& field) {
+  uint64_t seen = 0;  // every enum of a list has fewer than 64 values
+  for (E v : values) {
+    c.known(v, count, field);
+    if (!c.ok()) return;
+    const uint64_t bit = uint64_t{1} << static_cast<uint32_t>(v);
+    c.require((seen & bit) == 0, ErrorCode::InvalidField, field + " lists a value twice");
+    seen |= bit;
+  }
+}
+
+template <class E>
+bool contains(const std::vector<E>& values, E v) {
+  return std::find(values.begin(), values.end(), v) != values.end();
+}
+
+void check(Checker& c, const Hello& m, const Limits& limits) {
+  c.require(m.min_version >= 1 && m.min_version <= m.max_version, ErrorCode::InvalidField,
+            "version range [" + std::to_string(m.min_version) + ", " + std::to_string(m.max_version) +
+                "] is empty or starts below 1");
+  c.text(m.client_name, limits, "client_name");
+}
+
+struct SceneObjectChecker {
+  Checker& c;
+  const Limits& limits;
+  void operator()(const UvSphereParams& p) const {
+    c.require(p.rings >= 2, ErrorCode::InvalidField, "uv_sphere.rings must be >= 2");
+    c.require(p.segments >= 3, ErrorCode::InvalidField, "uv_sphere.segments must be >= 3");
+    c.positive(p.radius, "uv_sphere.radius");
+    if (c.ok()) c.triangles(mul3(2, p.segments, p.rings - 1), limits);
+  }
+  void operator()(const IcosphereParams& p) const {
+    c.in_range(p.level, 0, 10, "icosphere.level");
+    c.positive(p.radius, "icosphere.radius");
+    if (c.ok()) c.triangles(uint64_t{20} << (2 * p.level), limits);
+  }
+  void operator()(const TorusParams& p) const {
+    c.positive(p.minor_radius, "torus.minor_radius");
+    c.finite(p.major_radius, "torus.major_radius");
+    if (c.ok())
+      c.require(p.major_radius > p.minor_radius, ErrorCode::InvalidField, "torus.major_radius must exceed minor_radius");
+    c.require(p.major_segments >= 3, ErrorCode::InvalidField, "torus.major_segments must be >= 3");
+    c.require(p.minor_segments >= 3, ErrorCode::InvalidField, "torus.minor_segments must be >= 3");
+    if (c.ok()) c.triangles(mul3(2, p.major_segments, p.minor_segments), limits);
+  }
+  void operator()(const SmoothCubeParams& p) const {
+    c.require(p.subdivisions >= 1, ErrorCode::InvalidField, "smooth_cube.subdivisions must be >= 1");
+    c.positive(p.half_size, "smooth_cube.half_size");
+    if (c.ok()) c.triangles(mul3(12, p.subdivisions, p.subdivisions), limits);
+  }
+  void operator()(const MeshId& id) const {
+    c.require(!id.is_null(), ErrorCode::InvalidField, "mesh id generation 0 names no mesh");
+  }
+};
+
+void check(Checker& c, const SelectScene& m, const Limits& limits) {
+  std::visit(SceneObjectChecker{c, limits}, m.object);
+  c.known(m.room, kRoomKindCount, "room");
+  if (m.room == RoomKind::BuiltinRoom) c.positive(m.room_half_size, "room_half_size");
+  else c.require(m.room_half_size == 0.0f, ErrorCode::InvalidField, "room_half_size must be 0 without a room");
+  check_transform(c, m.object_transform, "object_transform");
+}
+
+void check(Checker& c, const UploadMesh& m, const Limits& limits) {
+  c.at_most(m.positions.size(), limits.max_mesh_vertices, "vertex_count", "max_mesh_vertices");
+  c.at_most(m.indices.size(), limits.max_mesh_indices, "index_count", "max_mesh_indices");
+  c.require(m.normals.size() == m.positions.size(), ErrorCode::InvalidField, "normals and positions differ in count");
+  c.require(m.positions.size() >= 3, ErrorCode::InvalidField, "a mesh needs at least 3 vertices");
+  c.require(!m.indices.empty() && m.indices.size() % 3 == 0, ErrorCode::InvalidField,
+            "index_count " + std::to_string(m.indices.size()) + " is not a positive multiple of 3");
+  if (!c.ok()) return;
+  for (size_t i = 0; i < m.positions.size() && c.ok(); ++i) {
+    c.finite(m.positions[i], "positions[" + std::to_string(i) + "]");
+    c.finite(m.normals[i], "normals[" + std::to_string(i) + "]");
+    const Vec3f& n = m.normals[i];
+    if (c.ok()) c.require(n.x != 0.0f || n.y != 0.0f || n.z != 0.0f, ErrorCode::InvalidField,
+                          "normals[" + std::to_string(i) + "] is zero");
+  }
+  for (size_t i = 0; i < m.indices.size() && c.ok(); ++i)
+    c.require(m.indices[i] < m.positions.size(), ErrorCode::InvalidField,
+              "indices[" + std::to_string(i) + "] = " + std::to_string(m.indices[i]) + " is past the last vertex");
+}
+
+void check(Checker& c, const ReleaseMesh& m, const Limits&) {
+  c.require(!m.mesh.is_null(), ErrorCode::InvalidField, "mesh id generation 0 names no mesh");
+}
+
+void check(Checker& c, const UploadEnvironment& m, const Limits& limits) {
+  c.known(m.layout, kEnvironmentLayoutCount, "layout");
+  if (!c.ok()) return;
+  const size_t expected = m.layout == EnvironmentLayout::SixFaces ? 6 : 1;
+  c.require(m.images.size() == expected, ErrorCode::InvalidField,
+            std::to_string(m.images.size()) + " images, the layout needs " + std::to_string(expected));
+  for (size_t i = 0; i < m.images.size() && c.ok(); ++i) {
+    const EnvironmentImage& image = m.images[i];
+    check_image(c, image.format, image.width, image.height, image.data, limits, "images[" + std::to_string(i) + "]");
+  }
+  if (!c.ok()) return;
+  const uint64_t w = m.images[0].width, h = m.images[0].height;
+  switch (m.layout) {
+    case EnvironmentLayout::SixFaces:
+      for (const EnvironmentImage& image : m.images)
+        c.require(image.width == w && image.height == w, ErrorCode::InvalidField,
+                  "six faces must be square and of one size");
+      break;
+    case EnvironmentLayout::Grid3x2:
+      c.require(w % 3 == 0 && w * 2 == h * 3, ErrorCode::InvalidField, "a 3x2 atlas is 3 faces wide and 2 high");
+      break;
+    case EnvironmentLayout::Strip6x1:
+      c.require(w == h * 6, ErrorCode::InvalidField, "a 6x1 strip is 6 faces wide and 1 high");
+      break;
+    case EnvironmentLayout::HorizontalCross:
+      c.require(w % 4 == 0 && w * 3 == h * 4, ErrorCode::InvalidField, "a cross is 4 faces wide and 3 high");
+      break;
+  }
+}
+
+void check(Checker& c, const Render& m, const Limits& limits) {
+  c.known(m.mode, kRenderModeCount, "mode");
+  c.known(m.format, kImageFormatCount, "format");
+  c.known(m.delivery, kDeliveryCount, "delivery");
+  c.finite(m.eye, "eye");
+  c.finite(m.target, "target");
+  c.finite(m.up, "up");
+  c.finite(m.vertical_fov_deg, "vertical_fov_deg");
+  if (!c.ok()) return;
+  // In double, so that the cross product of float inputs is exact enough to be zero only when parallel.
+  const auto d = [](const Vec3f& v) { return std::array<double, 3>{double{v.x}, double{v.y}, double{v.z}}; };
+  const auto [ex, ey, ez] = d(m.eye);
+  const auto [tx, ty, tz] = d(m.target);
+  const auto [ux, uy, uz] = d(m.up);
+  const double fx = tx - ex, fy = ty - ey, fz = tz - ez;
+  c.require(fx != 0.0 || fy != 0.0 || fz != 0.0, ErrorCode::InvalidField, "target equals eye");
+  const double cx = fy * uz - fz * uy, cy = fz * ux - fx * uz, cz = fx * uy - fy * ux;
+  c.require(cx != 0.0 || cy != 0.0 || cz != 0.0, ErrorCode::InvalidField, "up is zero or parallel to the view direction");
+  c.require(m.vertical_fov_deg > 0.0f && m.vertical_fov_deg < 180.0f, ErrorCode::InvalidField,
+            "vertical_fov_deg must be in (0, 180)");
+  c.in_range(m.width, 1, limits.max_image_dimension, "width");
+  c.in_range(m.height, 1, limits.max_image_dimension, "height");
+  // An inline raw frame of this size could never be sent back: say so now, not after rendering.
+  if (c.ok() && m.delivery == Delivery::Inline && m.format == ImageFormat::RawRgba8)
+    c.at_most(kHeaderSize + kFrameFixedBodySize + raw_rgba8_size(m.width, m.height), limits.max_frame_bytes,
+              "inline raw frame size", "max_frame_bytes");
+}
+
+void check_uv_atlas(Checker& c, UvKind kind, AtlasLayout layout, uint32_t face_size, uint32_t gutter,
+                    const Limits& limits) {
+  c.known(kind, kUvKindCount, "uv_kind");
+  c.known(layout, kAtlasLayoutCount, "atlas_layout");
+  c.in_range(face_size, 1, limits.max_image_dimension, "face_size");
+  c.in_range(gutter, 0, std::min<uint32_t>(kMaxAtlasGutter, face_size), "gutter");
+}
+
+void check(Checker& c, const GetUvs& m, const Limits& limits) {
+  c.finite(m.eye, "eye");
+  check_transform(c, m.object_transform, "object_transform");
+  check_uv_atlas(c, m.uv_kind, m.atlas_layout, m.face_size, m.gutter, limits);
+}
+
+void check(Checker&, const GetStats&, const Limits&) {}
+void check(Checker&, const Ping&, const Limits&) {}
+void check(Checker&, const Ack&, const Limits&) {}
+void check(Checker&, const StatsReply&, const Limits&) {}
+void check(Checker&, const Pong&, const Limits&) {}
+
+void check(Checker& c, const HelloReply& m, const Limits& limits) {
+  c.require(m.version >= kMinProtocolVersion && m.version <= kMaxProtocolVersion, ErrorCode::InvalidField,
+            "version " + std::to_string(m.version) + " is not one this client speaks");
+  const Capabilities& caps = m.capabilities;
+  check_unique(c, caps.modes, kRenderModeCount, "modes");
+  check_unique(c, caps.formats, kImageFormatCount, "formats");
+  check_unique(c, caps.deliveries, kDeliveryCount, "deliveries");
+  check_unique(c, caps.backends, kBackendCount, "backends");
+  c.known(caps.active_backend, kBackendCount, "active_backend");
+  c.require(contains(caps.deliveries, Delivery::Inline), ErrorCode::InvalidField, "deliveries must include inline");
+  c.require(contains(caps.backends, caps.active_backend), ErrorCode::InvalidField, "active_backend is not in backends");
+  if (std::optional<std::string> bad = m.limits.check()) c.fail(ErrorCode::InvalidField, "limits: " + *bad);
+  c.text(m.server_description, limits, "server_description");
+}
+
+void check(Checker& c, const MeshUploaded& m, const Limits&) {
+  c.require(!m.mesh.is_null(), ErrorCode::InvalidField, "mesh id generation 0 names no mesh");
+}
+
+void check(Checker& c, const RenderedFrame& m, const Limits& limits) {
+  c.known(m.mode, kRenderModeCount, "mode");
+  c.known(m.delivery, kDeliveryCount, "delivery");
+  if (m.delivery == Delivery::Inline) {
+    c.require(m.memfd_size == 0, ErrorCode::InvalidField, "memfd_size must be 0 for inline delivery");
+    check_image(c, m.format, m.width, m.height, m.inline_data, limits, "image");
+    return;
+  }
+  c.require(m.inline_data.empty(), ErrorCode::InvalidField, "a memfd frame carries no inline bytes");
+  c.in_range(m.width, 1, limits.max_image_dimension, "width");
+  c.in_range(m.height, 1, limits.max_image_dimension, "height");
+  c.at_most(m.memfd_size, limits.max_frame_bytes, "byte_length", "max_frame_bytes");
+  if (m.format == ImageFormat::RawRgba8)
+    c.require(m.memfd_size == raw_rgba8_size(m.width, m.height), ErrorCode::InvalidField,
+              "byte_length disagrees with width x height x 4");
+  else
+    c.require(m.memfd_size > 0, ErrorCode::InvalidField, "an empty PNG");
+}
+
+void check(Checker& c, const UvBufferReply& m, const Limits& limits) {
+  check_uv_atlas(c, m.uv_kind, m.atlas_layout, m.face_size, m.gutter, limits);
+  c.at_most(m.vertices.size(), limits.max_uv_vertices, "vertex_count", "max_uv_vertices");
+  c.at_most(m.indices.size(), limits.max_uv_indices, "index_count", "max_uv_indices");
+  c.require(m.indices.size() % 3 == 0, ErrorCode::InvalidField, "index_count is not a multiple of 3");
+  if (!c.ok()) return;
+  // Face ranges tile the index array in face order, so a client can draw face by face.
+  uint64_t next_first = 0;
+  for (size_t f = 0; f < 6; ++f) {
+    const FaceRange& r = m.faces[f];
+    const std::string field = "faces[" + std::to_string(f) + "]";
+    c.require(r.first_index == next_first, ErrorCode::InvalidField, field + ".first_index is not where the last face ended");
+    c.require(r.index_count % 3 == 0, ErrorCode::InvalidField, field + ".index_count is not a multiple of 3");
+    next_first += r.index_count;
+  }
+  c.require(next_first == m.indices.size(), ErrorCode::InvalidField, "face ranges do not cover the indices");
+  c.require(m.counters.triangles_out == m.indices.size() / 3, ErrorCode::InvalidField,
+            "triangles_out disagrees with index_count");
+  const bool affine = m.uv_kind != UvKind::Projective, projective = m.uv_kind != UvKind::Affine;
+  for (size_t i = 0; i < m.vertices.size() && c.ok(); ++i) {
+    const UvVertex& v = m.vertices[i];
+    const std::string field = "vertices[" + std::to_string(i) + "]";
+    c.finite(v.position, field + ".position");
+    c.finite(v.normal, field + ".normal");
+    c.finite(v.uv, field + ".uv");
+    c.finite(v.uvq, field + ".uvq");
+    c.require(v.face < 6, ErrorCode::InvalidField, field + ".face is not 0..5");
+    // Coordinates not asked for are zero, so every buffer has one encoding.
+    c.require(affine || v.uv == Vec2f{}, ErrorCode::InvalidField, field + ".uv must be 0 for projective UVs");
+    c.require(projective || v.uvq == Vec3f{}, ErrorCode::InvalidField, field + ".uvq must be 0 for affine UVs");
+  }
+  for (size_t f = 0; f < 6 && c.ok(); ++f) {
+    const FaceRange& r = m.faces[f];
+    for (uint64_t i = r.first_index; i < uint64_t{r.first_index} + r.index_count && c.ok(); ++i) {
+      const uint32_t index = m.indices[i];
+      if (index >= m.vertices.size()) {
+        c.fail(ErrorCode::InvalidField, "indices[" + std::to_string(i) + "] is past the last vertex");
+      } else {
+        c.require(m.vertices[index].face == f, ErrorCode::InvalidField,
+                  "indices[" + std::to_string(i) + "] names a vertex of another face than its range's");
+      }
+    }
+  }
+}
+
+void check(Checker& c, const ErrorReply& m, const Limits& limits) {
+  c.require(is_known_error_code(static_cast<uint32_t>(m.code)), ErrorCode::InvalidField, "code is unknown");
+  c.text(m.message, limits, "message");
+}
+
+}  // namespace
+
+template <MessageStruct T>
+std::optional<MessageError> validate(const T& message, const Limits& limits) {
+  Checker checker(message_type_name(message_type_of<T>()));
+  check(checker, message, limits);
+  return std::move(checker).result();
+}
+
+std::optional<MessageError> validate(const Message& message, const Limits& limits) {
+  return std::visit([&](const auto& m) { return validate(m, limits); }, message);
+}
+
+#define ENVMAP_INSTANTIATE_VALIDATE(T) template std::optional<MessageError> validate<T>(const T&, const Limits&);
+ENVMAP_INSTANTIATE_VALIDATE(Hello)
+ENVMAP_INSTANTIATE_VALIDATE(SelectScene)
+ENVMAP_INSTANTIATE_VALIDATE(UploadMesh)
+ENVMAP_INSTANTIATE_VALIDATE(UploadEnvironment)
+ENVMAP_INSTANTIATE_VALIDATE(Render)
+ENVMAP_INSTANTIATE_VALIDATE(GetUvs)
+ENVMAP_INSTANTIATE_VALIDATE(GetStats)
+ENVMAP_INSTANTIATE_VALIDATE(Ping)
+ENVMAP_INSTANTIATE_VALIDATE(ReleaseMesh)
+ENVMAP_INSTANTIATE_VALIDATE(Ack)
+ENVMAP_INSTANTIATE_VALIDATE(HelloReply)
+ENVMAP_INSTANTIATE_VALIDATE(MeshUploaded)
+ENVMAP_INSTANTIATE_VALIDATE(RenderedFrame)
+ENVMAP_INSTANTIATE_VALIDATE(UvBufferReply)
+ENVMAP_INSTANTIATE_VALIDATE(StatsReply)
+ENVMAP_INSTANTIATE_VALIDATE(Pong)
+ENVMAP_INSTANTIATE_VALIDATE(ErrorReply)
+#undef ENVMAP_INSTANTIATE_VALIDATE
+
+}  // namespace envmap::protocol

@@ -1,0 +1,327 @@
+// Well-framed but bad messages: each gets a MessageError with its documented code, and the stream
+// goes on (the frame was consumed whole). Frames are built with the encoder, then patched.
+#include <limits>
+
+#include "protocol_test_util.h"
+
+namespace envmap::protocol {
+namespace {
+
+using testing::body_at;
+using testing::decode_encoded;
+using testing::frame_of;
+using testing::put_f32;
+using testing::put_u32;
+using testing::put_u64;
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// The decoder's error code for these frame bytes; fails the test if the frame decodes.
+ErrorCode code_of(const std::vector<uint8_t>& bytes, const Limits& limits = Limits{}) {
+  DecodeResult<Message> decoded = decode_message(frame_of(bytes, limits), limits);
+  if (decoded.ok()) {
+    ADD_FAILURE() << "decoded although hostile";
+    return ErrorCode::Internal;
+  }
+  EXPECT_FALSE(is_framing_error(decoded.error().code)) << decoded.error().detail;
+  EXPECT_FALSE(decoded.error().detail.empty());
+  return decoded.error().code;
+}
+
+template <class T>
+ErrorCode code_of_message(const T& message, const Limits& limits = Limits{}) {
+  return code_of(encode(message, 1), limits);
+}
+
+// Resizes a frame's body (keeping the header's body_length honest), as a sender with a wrong count would.
+void set_body_size(std::vector<uint8_t>& bytes, size_t body_size, uint8_t fill = 0) {
+  bytes.resize(kHeaderSize + body_size, fill);
+  put_u32(bytes, 12, static_cast<uint32_t>(body_size));
+}
+
+// Limits as wide as the 32-bit fields allow, to reach the arithmetic past the limit checks.
+Limits unlimited() {
+  Limits l;
+  l.max_string_bytes = l.max_image_dimension = l.max_mesh_vertices = l.max_mesh_indices = l.max_scene_triangles =
+      l.max_uv_vertices = l.max_uv_indices = std::numeric_limits<uint32_t>::max();
+  return l;
+}
+
+UploadMesh triangle_mesh() {
+  return UploadMesh{.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}},
+                    .normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}, {0, 0, 1}},
+                    .indices = {0, 1, 2, 0, 2, 3, 1, 2, 3}};
+}
+
+TEST(HostileMessage, UnknownTypeIsAMessageErrorAndTheStreamGoesOn) {
+  std::vector<uint8_t> stream = encode(Ping{.payload = 1}, 1);
+  stream[6] = 0x42;  // type 0x0042
+  encode_append(Ping{.payload = 2}, 2, stream);
+  const std::vector<Frame> frames = testing::frames_of(stream);
+  ASSERT_EQ(frames.size(), 2u);
+  DecodeResult<Message> first = decode_message(frames[0]);
+  ASSERT_FALSE(first.ok());
+  EXPECT_EQ(first.error().code, ErrorCode::UnknownMessageType);
+  EXPECT_NE(first.error().detail.find("0x0042"), std::string::npos) << first.error().detail;
+  EXPECT_TRUE(decode_message(frames[1]).ok());
+}
+
+TEST(HostileMessage, TruncatedBody) {
+  std::vector<uint8_t> render = encode(Render{}, 1);
+  set_body_size(render, 56);
+  EXPECT_EQ(code_of(render), ErrorCode::TruncatedBody);
+  std::vector<uint8_t> ping = encode(Ping{}, 1);
+  set_body_size(ping, 0);
+  EXPECT_EQ(code_of(ping), ErrorCode::TruncatedBody);
+}
+
+TEST(HostileMessage, TrailingGarbage) {
+  std::vector<uint8_t> ping = encode(Ping{}, 1);
+  set_body_size(ping, 16, 0xEE);
+  EXPECT_EQ(code_of(ping), ErrorCode::TrailingBytes);
+  std::vector<uint8_t> stats = encode(GetStats{}, 1);
+  set_body_size(stats, 8);
+  EXPECT_EQ(code_of(stats), ErrorCode::TrailingBytes);
+}
+
+TEST(HostileMessage, CountsInconsistentWithTheBody) {
+  std::vector<uint8_t> mesh = encode(triangle_mesh(), 1);
+  put_u32(mesh, body_at(0), 5);  // 5 vertices announced, 4 sent
+  EXPECT_EQ(code_of(mesh), ErrorCode::TruncatedBody);
+  mesh = encode(triangle_mesh(), 1);
+  put_u32(mesh, body_at(4), 6);  // 6 indices announced, 9 sent
+  EXPECT_EQ(code_of(mesh), ErrorCode::TrailingBytes);
+}
+
+TEST(HostileMessage, CountsPastTheLimits) {
+  std::vector<uint8_t> mesh = encode(triangle_mesh(), 1);
+  put_u32(mesh, body_at(0), Limits{}.max_mesh_vertices + 1);
+  EXPECT_EQ(code_of(mesh), ErrorCode::LimitExceeded);
+  Limits lowered;
+  lowered.max_mesh_indices = 6;
+  EXPECT_EQ(code_of_message(triangle_mesh(), lowered), ErrorCode::LimitExceeded);
+  std::vector<uint8_t> hello = encode(Hello{}, 1);
+  put_u32(hello, body_at(8), 0xFFFFFFFFu);  // client_name_length
+  EXPECT_EQ(code_of(hello), ErrorCode::LimitExceeded);
+  EXPECT_EQ(code_of_message(Render{.width = 8193}), ErrorCode::InvalidField);
+}
+
+TEST(HostileMessage, CountsWhoseByteSizesOverflow32Bits) {
+  // 0x40000000 vertices of 12 bytes is 12 GiB: wraps in 32 bits, not in 64, and the body is short.
+  std::vector<uint8_t> mesh = encode(triangle_mesh(), 1);
+  put_u32(mesh, body_at(0), 0x40000000u);
+  put_u32(mesh, body_at(4), 0xFFFFFFFFu);
+  EXPECT_EQ(code_of(mesh, unlimited()), ErrorCode::TruncatedBody);
+  std::vector<uint8_t> uv = encode(testing::first_sample<UvBufferReply>(), 1);
+  put_u32(uv, body_at(0), 0xFFFFFFFFu);  // 48 * 2^32 bytes of vertices
+  EXPECT_EQ(code_of(uv), ErrorCode::LimitExceeded);
+  EXPECT_EQ(code_of(uv, unlimited()), ErrorCode::TruncatedBody);
+  // Six images of 4 GiB each: their sum needs 35 bits.
+  std::vector<uint8_t> env = encode(testing::first_sample<UploadEnvironment>(), 1);
+  for (size_t i = 0; i < 6; ++i) put_u32(env, body_at(8 + 16 * i + 12), 0xFFFFFFFFu);
+  EXPECT_EQ(code_of(env), ErrorCode::TruncatedBody);
+}
+
+TEST(HostileMessage, CountsWhoseProductsOverflow64Bits) {
+  EXPECT_EQ(code_of_message(SelectScene{.object = SmoothCubeParams{.subdivisions = 0xFFFFFFFFu}}),
+            ErrorCode::LimitExceeded);
+  EXPECT_EQ(code_of_message(SelectScene{.object = UvSphereParams{.rings = 0xFFFFFFFFu, .segments = 0xFFFFFFFFu}},
+                            unlimited()),
+            ErrorCode::LimitExceeded);
+  std::vector<uint8_t> frame = encode(RenderedFrame{.width = 1, .height = 1, .inline_data = {1, 2, 3, 4}}, 1);
+  put_u64(frame, body_at(24), std::numeric_limits<uint64_t>::max());  // byte_length
+  EXPECT_EQ(code_of(frame), ErrorCode::LimitExceeded);
+  put_u64(frame, body_at(24), 1ull << 40);
+  EXPECT_EQ(code_of(frame, unlimited()), ErrorCode::LimitExceeded);  // max_frame_bytes is still 512 MiB
+}
+
+TEST(HostileMessage, NonFiniteFloats) {
+  EXPECT_EQ(code_of_message(Render{.eye = {kNaN, 0, 0}}), ErrorCode::NonFiniteFloat);
+  EXPECT_EQ(code_of_message(Render{.vertical_fov_deg = kInf}), ErrorCode::NonFiniteFloat);
+  EXPECT_EQ(code_of_message(Render{.up = {0, -kInf, 0}}), ErrorCode::NonFiniteFloat);
+  SelectScene scene;
+  scene.object_transform.m[13] = kNaN;
+  EXPECT_EQ(code_of_message(scene), ErrorCode::NonFiniteFloat);
+  EXPECT_EQ(code_of_message(SelectScene{.object = TorusParams{.major_radius = kNaN}}), ErrorCode::NonFiniteFloat);
+  EXPECT_EQ(code_of_message(SelectScene{.room_half_size = kInf}), ErrorCode::NonFiniteFloat);
+  UploadMesh mesh = triangle_mesh();
+  mesh.positions[2].y = kNaN;
+  EXPECT_EQ(code_of_message(mesh), ErrorCode::NonFiniteFloat);
+  EXPECT_EQ(code_of_message(GetUvs{.eye = {0, 0, kInf}}), ErrorCode::NonFiniteFloat);
+  UvBufferReply uv = testing::first_sample<UvBufferReply>();
+  uv.vertices[3].uvq.z = kNaN;
+  EXPECT_EQ(code_of_message(uv), ErrorCode::NonFiniteFloat);
+  // A signalling NaN pattern written straight into the bytes is refused too.
+  std::vector<uint8_t> render = encode(Render{}, 1);
+  put_u32(render, body_at(36), 0x7F800001u);
+  EXPECT_EQ(code_of(render), ErrorCode::NonFiniteFloat);
+}
+
+TEST(HostileMessage, BadEnumsBoolsReservedAndPadding) {
+  std::vector<uint8_t> render = encode(Render{}, 1);
+  put_u32(render, body_at(48), kRenderModeCount);  // mode
+  EXPECT_EQ(code_of(render), ErrorCode::InvalidField);
+  render = encode(Render{}, 1);
+  put_u32(render, body_at(52), 2);  // box_projection is 0 or 1
+  EXPECT_EQ(code_of(render), ErrorCode::InvalidField);
+  std::vector<uint8_t> hello = encode(Hello{.client_name = "abc"}, 1);
+  put_u32(hello, body_at(12), 1);  // reserved
+  EXPECT_EQ(code_of(hello), ErrorCode::InvalidField);
+  hello = encode(Hello{.client_name = "abc"}, 1);
+  hello[body_at(16 + 3)] = 'd';  // padding after the name
+  EXPECT_EQ(code_of(hello), ErrorCode::InvalidField);
+  std::vector<uint8_t> scene = encode(SelectScene{}, 1);
+  put_u32(scene, body_at(20), 1);  // the uv sphere's unused parameter word
+  EXPECT_EQ(code_of(scene), ErrorCode::InvalidField);
+  put_u32(scene, body_at(20), 0);
+  put_u32(scene, body_at(0), kObjectKindCount);
+  EXPECT_EQ(code_of(scene), ErrorCode::InvalidField);
+  std::vector<uint8_t> error = encode(ErrorReply{.code = ErrorCode::Busy}, 1);
+  put_u32(error, body_at(0), 999);
+  EXPECT_EQ(code_of(error), ErrorCode::InvalidField);
+}
+
+TEST(HostileMessage, FlagsMustMatchTheMessage) {
+  std::vector<uint8_t> ping = encode(Ping{}, 1);
+  put_u32(ping, 8, 1u << 7);  // a reserved bit
+  EXPECT_EQ(code_of(ping), ErrorCode::InvalidFlags);
+  put_u32(ping, 8, kFlagFdAttached);  // an fd where none belongs
+  EXPECT_EQ(code_of(ping), ErrorCode::InvalidFlags);
+  std::vector<uint8_t> memfd = encode(RenderedFrame{.width = 2, .height = 2, .delivery = Delivery::Memfd, .memfd_size = 16}, 1);
+  put_u32(memfd, 8, 0);  // memfd delivery, no fd
+  EXPECT_EQ(code_of(memfd), ErrorCode::InvalidFlags);
+}
+
+TEST(HostileMessage, RequestIdZeroIsReservedForStreamErrors) {
+  EXPECT_EQ(code_of(encode(Ping{}, 0)), ErrorCode::InvalidRequestId);
+  EXPECT_EQ(code_of(encode(Pong{}, 0)), ErrorCode::InvalidRequestId);
+  EXPECT_TRUE(decode_message(frame_of(encode(ErrorReply{.code = ErrorCode::BadMagic, .message = "x"}, 0))).ok());
+}
+
+TEST(HostileMessage, GeometryThatMakesNoSense) {
+  EXPECT_EQ(code_of_message(Render{.eye = {1, 2, 3}, .target = {1, 2, 3}}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(Render{.eye = {0, 5, 0}, .target = {0, 0, 0}, .up = {0, 2, 0}}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(Render{.vertical_fov_deg = 180}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(Render{.width = 0}), ErrorCode::InvalidField);
+  SelectScene projective;
+  projective.object_transform.m[3] = 0.5f;
+  EXPECT_EQ(code_of_message(projective), ErrorCode::InvalidField);
+  SelectScene flat;
+  flat.object_transform.m[10] = 0.0f;  // z scaled to nothing
+  EXPECT_EQ(code_of_message(flat), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(SelectScene{.room = RoomKind::None, .room_half_size = 1}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(SelectScene{.object = TorusParams{.major_radius = 0.2f, .minor_radius = 0.3f}}),
+            ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(SelectScene{.object = IcosphereParams{.level = 11}}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(SelectScene{.object = MeshId{.index = 1, .generation = 0}}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(GetUvs{.face_size = 8, .gutter = 9}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(GetUvs{.gutter = 65}), ErrorCode::InvalidField);
+}
+
+TEST(HostileMessage, MeshesThatPointOutside) {
+  UploadMesh mesh = triangle_mesh();
+  mesh.indices[4] = 4;
+  EXPECT_EQ(code_of_message(mesh), ErrorCode::InvalidField);
+  mesh = triangle_mesh();
+  mesh.indices.pop_back();
+  EXPECT_EQ(code_of_message(mesh), ErrorCode::InvalidField);
+  mesh = triangle_mesh();
+  mesh.normals[1] = {0, 0, 0};
+  EXPECT_EQ(code_of_message(mesh), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(ReleaseMesh{}), ErrorCode::InvalidField);
+}
+
+TEST(HostileMessage, ImagesThatDisagreeWithTheirSizes) {
+  const EnvironmentImage face{.width = 2, .height = 2, .data = testing::raw_image(2, 2, 0)};
+  UploadEnvironment env{.layout = EnvironmentLayout::SixFaces, .images = {face, face, face, face, face, face}};
+  EXPECT_FALSE(validate(env).has_value());
+  env.images[3].data.pop_back();
+  EXPECT_EQ(code_of_message(env), ErrorCode::InvalidField);
+  env.images[3] = {.width = 4, .height = 4, .data = testing::raw_image(4, 4, 0)};
+  EXPECT_EQ(code_of_message(env), ErrorCode::InvalidField);  // faces of two sizes
+  env.images[3] = {.format = ImageFormat::Png, .width = 2, .height = 2, .data = testing::fake_png(2, 3)};
+  EXPECT_EQ(code_of_message(env), ErrorCode::InvalidField);  // the PNG says 2x3
+  env.images[3].data = {1, 2, 3};
+  EXPECT_EQ(code_of_message(env), ErrorCode::InvalidField);  // not a PNG
+  env.images.pop_back();
+  EXPECT_EQ(code_of_message(env), ErrorCode::InvalidField);  // five faces
+  const UploadEnvironment strip{.layout = EnvironmentLayout::Strip6x1,
+                                .images = {{.width = 12, .height = 3, .data = testing::raw_image(12, 3, 0)}}};
+  EXPECT_EQ(code_of_message(strip), ErrorCode::InvalidField);  // 12x3 is not 6 faces of 3
+  EXPECT_EQ(code_of_message(RenderedFrame{.width = 2, .height = 2, .inline_data = {1, 2, 3, 4}}), ErrorCode::InvalidField);
+}
+
+TEST(HostileMessage, UvBuffersWhoseRangesLie) {
+  const UvBufferReply good = testing::first_sample<UvBufferReply>();
+  UvBufferReply uv = good;
+  uv.faces[4].first_index = 2;
+  EXPECT_EQ(code_of_message(uv), ErrorCode::InvalidField);
+  uv = good;
+  uv.vertices[0].face = 4;  // in face 0's range
+  EXPECT_EQ(code_of_message(uv), ErrorCode::InvalidField);
+  uv = good;
+  uv.uv_kind = UvKind::Affine;  // then uvq must be zero
+  EXPECT_EQ(code_of_message(uv), ErrorCode::InvalidField);
+  uv = good;
+  uv.counters.triangles_out = 3;
+  EXPECT_EQ(code_of_message(uv), ErrorCode::InvalidField);
+  std::vector<uint8_t> bytes = encode(good, 1);
+  put_u32(bytes, body_at(24), 1);  // atlas_width
+  EXPECT_EQ(code_of(bytes), ErrorCode::InvalidField);
+}
+
+TEST(HostileMessage, HandshakeFieldsThatContradictThemselves) {
+  EXPECT_EQ(code_of_message(Hello{.min_version = 2, .max_version = 1}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(Hello{.min_version = 0, .max_version = 1}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(Hello{.client_name = "bad \xC0\xAF utf-8"}), ErrorCode::InvalidField);
+  HelloReply reply = testing::first_sample<HelloReply>();
+  reply.capabilities.modes.push_back(RenderMode::Atlas);
+  EXPECT_EQ(code_of_message(reply), ErrorCode::InvalidField);
+  reply = testing::first_sample<HelloReply>();
+  reply.capabilities.active_backend = Backend::EglGbm;
+  EXPECT_EQ(code_of_message(reply), ErrorCode::InvalidField);
+  reply = testing::first_sample<HelloReply>();
+  reply.limits.max_frame_bytes = 100;
+  EXPECT_EQ(code_of_message(reply), ErrorCode::InvalidField);
+  reply = testing::first_sample<HelloReply>();
+  reply.version = 2;
+  EXPECT_EQ(code_of_message(reply), ErrorCode::InvalidField);
+}
+
+TEST(HostileMessage, InlineRawFrameThatCouldNotComeBack) {
+  Limits small;
+  small.max_frame_bytes = 1 << 20;
+  EXPECT_EQ(code_of_message(Render{.width = 1024, .height = 1024}, small), ErrorCode::LimitExceeded);
+  EXPECT_TRUE(decode_encoded(Render{.width = 1024, .height = 1024, .delivery = Delivery::Memfd}, small).ok());
+  EXPECT_TRUE(decode_encoded(Render{.width = 1024, .height = 1024, .format = ImageFormat::Png}, small).ok());
+}
+
+TEST(HostileMessage, WrongDirection) {
+  DecodeResult<Request> request = decode_request(frame_of(encode(Pong{}, 1)));
+  ASSERT_FALSE(request.ok());
+  EXPECT_EQ(request.error().code, ErrorCode::WrongDirection);
+  DecodeResult<Reply> reply = decode_reply(frame_of(encode(Ping{}, 1)));
+  ASSERT_FALSE(reply.ok());
+  EXPECT_EQ(reply.error().code, ErrorCode::WrongDirection);
+}
+
+}  // namespace
+}  // namespace envmap::protocol
+
+namespace envmap::protocol {
+namespace {
+
+TEST(HostileMessage, ValidateRefusesValuesNoDecoderCouldProduce) {
+  // A sender's struct with an out-of-range enum, checked before it is sent.
+  EXPECT_TRUE(validate(Render{.mode = static_cast<RenderMode>(99)}).has_value());
+  HelloReply reply = testing::first_sample<HelloReply>();
+  reply.capabilities.modes.push_back(static_cast<RenderMode>(200));  // must not shift past 64 bits
+  ASSERT_TRUE(validate(reply).has_value());
+  EXPECT_EQ(validate(reply)->code, ErrorCode::InvalidField);
+  EXPECT_TRUE(validate(GetUvs{.atlas_layout = static_cast<AtlasLayout>(3)}).has_value());
+  EXPECT_TRUE(validate(UploadEnvironment{.layout = static_cast<EnvironmentLayout>(4)}).has_value());
+}
+
+}  // namespace
+}  // namespace envmap::protocol

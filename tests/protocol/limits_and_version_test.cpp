@@ -1,0 +1,84 @@
+// Limits that configuration lowers, and version negotiation.
+#include <set>
+#include <string_view>
+
+#include "protocol_test_util.h"
+
+namespace envmap::protocol {
+namespace {
+
+TEST(Limits, DefaultsAreTheCeilingsAndPassTheirCheck) {
+  EXPECT_EQ(Limits{}, Limits::protocol_maximum());
+  EXPECT_FALSE(Limits{}.check().has_value());
+}
+
+TEST(Limits, LoweringTakesTheSmallerOfEachField) {
+  Limits config;
+  config.max_image_dimension = 1024;
+  config.max_frame_bytes = 64u << 20;
+  const Limits effective = Limits{}.lowered_to(config);
+  EXPECT_EQ(effective.max_image_dimension, 1024u);
+  EXPECT_EQ(effective.max_frame_bytes, 64u << 20);
+  EXPECT_EQ(effective.max_mesh_vertices, Limits{}.max_mesh_vertices);
+  Limits raised;
+  raised.max_string_bytes = 1u << 30;
+  EXPECT_EQ(Limits{}.lowered_to(raised).max_string_bytes, Limits{}.max_string_bytes);  // never raised
+}
+
+TEST(Limits, CheckNamesTheFieldOutsideItsRange) {
+  Limits too_big;
+  too_big.max_mesh_indices = Limits{}.max_mesh_indices + 1;
+  ASSERT_TRUE(too_big.check().has_value());
+  EXPECT_NE(too_big.check()->find("max_mesh_indices"), std::string::npos);
+  Limits too_small;
+  too_small.max_frame_bytes = 100;
+  ASSERT_TRUE(too_small.check().has_value());
+  EXPECT_NE(too_small.check()->find("max_frame_bytes"), std::string::npos);
+}
+
+TEST(Limits, LoweredLimitsAreEnforcedByTheDecoder) {
+  Limits config;
+  config.max_string_bytes = 64;
+  const Hello hello{.client_name = std::string(65, 'n')};
+  EXPECT_TRUE(testing::decode_encoded(hello).ok());
+  DecodeResult<Message> lowered = testing::decode_encoded(hello, config);
+  ASSERT_FALSE(lowered.ok());
+  EXPECT_EQ(lowered.error().code, ErrorCode::LimitExceeded);
+  EXPECT_NE(lowered.error().detail.find("max_string_bytes"), std::string::npos) << lowered.error().detail;
+}
+
+TEST(Version, NegotiationPicksTheHighestCommonVersion) {
+  EXPECT_EQ(negotiate_version({1, 1}), 1u);
+  EXPECT_EQ(negotiate_version({1, 5}, {1, 3}), 3u);
+  EXPECT_EQ(negotiate_version({2, 4}, {3, 9}), 4u);
+  EXPECT_EQ(negotiate_version({4, 5}, {1, 3}), std::nullopt);
+  EXPECT_EQ(negotiate_version({3, 2}, {1, 9}), std::nullopt);  // an empty client range
+}
+
+TEST(Version, HelloFromANewerClientStillDecodes) {
+  // A client that speaks 1..7 is valid; the daemon answers with version 1.
+  DecodeResult<Message> hello = testing::decode_encoded(Hello{.min_version = 1, .max_version = 7});
+  ASSERT_TRUE(hello.ok());
+  const Hello& h = std::get<Hello>(hello.value());
+  EXPECT_EQ(negotiate_version({h.min_version, h.max_version}), 1u);
+}
+
+TEST(Names, EveryCodeAndTypeHasAName) {
+  std::set<std::string_view> names;
+  size_t known = 0;
+  for (uint32_t code = 0; code < 256; ++code) {
+    if (!is_known_error_code(code)) continue;
+    ++known;
+    names.insert(error_code_name(static_cast<ErrorCode>(code)));
+  }
+  EXPECT_EQ(names.size(), known);  // no two codes share a name
+  EXPECT_EQ(known, 27u);           // SPEC.md §7 lists 27 codes
+  EXPECT_TRUE(is_framing_error(ErrorCode::FrameTooLarge));
+  EXPECT_FALSE(is_framing_error(ErrorCode::TruncatedBody));
+  EXPECT_EQ(render_mode_name(RenderMode::CubemapVertex), "cubemap-vertex");
+  EXPECT_EQ(message_type_name(MessageType::UvBuffer), "uv_buffer");
+  EXPECT_FALSE(is_known_message_type(0x0000));
+}
+
+}  // namespace
+}  // namespace envmap::protocol

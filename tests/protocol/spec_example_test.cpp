@@ -1,0 +1,126 @@
+// The worked examples of protocol/SPEC.md §9 are exactly what the encoder produces, so the document
+// cannot drift from the code. Each example is a fenced block after an <!-- example: NAME --> marker;
+// a line is "OFFSET  HEX BYTES ...  # comment".
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "protocol_test_util.h"
+
+namespace envmap::protocol {
+namespace {
+
+std::filesystem::path spec_path() {
+  // The source tree's layout: tests/protocol/this_file -> protocol/SPEC.md.
+  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "protocol" / "SPEC.md";
+}
+
+bool is_hex_byte(const std::string& token) {
+  return token.size() == 2 && std::isxdigit(static_cast<unsigned char>(token[0])) &&
+         std::isxdigit(static_cast<unsigned char>(token[1]));
+}
+
+// Every example block of the spec, by name. Offsets are checked against the bytes before them.
+std::map<std::string, std::vector<uint8_t>> read_examples() {
+  std::ifstream in(spec_path());
+  EXPECT_TRUE(in.good()) << spec_path();
+  std::map<std::string, std::vector<uint8_t>> examples;
+  const std::string marker = "<!-- example: ";
+  std::string line, name;
+  bool in_block = false;
+  while (std::getline(in, line)) {
+    if (line.rfind(marker, 0) == 0) {
+      name = line.substr(marker.size(), line.find(" -->") - marker.size());
+      continue;
+    }
+    if (!name.empty() && line.rfind("```", 0) == 0) {
+      in_block = !in_block;
+      if (!in_block) name.clear();
+      continue;
+    }
+    if (!in_block) continue;
+    std::vector<uint8_t>& bytes = examples[name];
+    std::istringstream words(line.substr(0, line.find('#')));
+    std::string offset;
+    words >> offset;
+    EXPECT_EQ(std::stoul(offset, nullptr, 16), bytes.size()) << name << ": " << line;
+    for (std::string token; words >> token;) {
+      EXPECT_TRUE(is_hex_byte(token)) << name << ": " << line;
+      bytes.push_back(static_cast<uint8_t>(std::stoul(token, nullptr, 16)));
+    }
+  }
+  return examples;
+}
+
+std::string hex_dump(const std::vector<uint8_t>& bytes) {
+  std::ostringstream out;
+  for (size_t i = 0; i < bytes.size(); ++i) {
+    static constexpr char kHex[] = "0123456789abcdef";
+    out << kHex[bytes[i] >> 4] << kHex[bytes[i] & 0xF] << ((i % 16 == 15) ? '\n' : ' ');
+  }
+  return out.str();
+}
+
+// The messages of SPEC.md §9, as a client and the daemon would build them.
+std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
+  HelloReply reply;
+  reply.version = 1;
+  reply.capabilities.modes = {RenderMode::Atlas,        RenderMode::AtlasProj, RenderMode::CubemapVertex,
+                              RenderMode::CubemapPixel, RenderMode::Spheremap, RenderMode::Raytrace};
+  reply.capabilities.formats = {ImageFormat::RawRgba8, ImageFormat::Png};
+  reply.capabilities.deliveries = {Delivery::Inline, Delivery::Memfd};
+  reply.capabilities.backends = {Backend::EglSurfaceless, Backend::OsMesa};
+  reply.capabilities.active_backend = Backend::EglSurfaceless;
+  reply.server_description = "envmapd 0.1.0";
+  return {
+      {"hello", {Hello{.min_version = 1, .max_version = 1, .client_name = "envmapctl"}, 1}},
+      {"hello_reply", {reply, 1}},
+      {"render",
+       {Render{.eye = {0, 0, 3}, .target = {0, 0, 0}, .up = {0, 1, 0}, .vertical_fov_deg = 45, .width = 2,
+               .height = 1, .mode = RenderMode::AtlasProj},
+        2}},
+      {"frame",
+       {RenderedFrame{.width = 2, .height = 1, .mode = RenderMode::AtlasProj, .sequence = 1,
+                      .timing = {.queue_ns = 1500, .uv_ns = 20000, .render_ns = 350000, .readback_ns = 12000},
+                      .inline_data = {0xff, 0x00, 0x00, 0xff, 0x00, 0x80, 0xff, 0xff}},
+        2}},
+  };
+}
+
+TEST(SpecExamples, EveryExampleIsTheEncodersOutput) {
+  const auto examples = read_examples();
+  const auto messages = spec_messages();
+  ASSERT_EQ(examples.size(), messages.size());
+  for (const auto& [name, message_and_id] : messages) {
+    SCOPED_TRACE(name);
+    ASSERT_TRUE(examples.count(name)) << "SPEC.md has no example " << name;
+    const std::vector<uint8_t> encoded = encode(message_and_id.first, message_and_id.second);
+    EXPECT_EQ(examples.at(name), encoded) << "the encoder now writes:\n" << hex_dump(encoded);
+  }
+}
+
+TEST(SpecExamples, EveryExampleDecodesToItsMessage) {
+  const auto messages = spec_messages();
+  for (const auto& [name, bytes] : read_examples()) {
+    SCOPED_TRACE(name);
+    DecodeResult<Message> decoded = decode_message(testing::frame_of(bytes));
+    ASSERT_TRUE(decoded.ok()) << decoded.error().detail;
+    EXPECT_EQ(decoded.value(), messages.at(name).first);
+  }
+}
+
+TEST(SpecExamples, MemfdVariantIsAsDescribed) {
+  // SPEC.md §9.2's last paragraph: flags 1, delivery 1, body_length 80, no pixels.
+  RenderedFrame frame = std::get<RenderedFrame>(spec_messages().at("frame").first);
+  frame.delivery = Delivery::Memfd;
+  frame.memfd_size = frame.inline_data.size();
+  frame.inline_data.clear();
+  const Frame framed = testing::frame_of(encode(frame, 2));
+  EXPECT_EQ(framed.header.flags, kFlagFdAttached);
+  EXPECT_EQ(framed.header.body_length, 80u);
+  EXPECT_EQ(framed.body[16], 1);
+}
+
+}  // namespace
+}  // namespace envmap::protocol

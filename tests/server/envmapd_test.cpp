@@ -1,0 +1,365 @@
+// End-to-end: the envmapd binary on a temporary socket with software GL (EGL surfaceless, llvmpipe),
+// driven by the protocol library. Skips when the machine has no GL.
+#include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+
+#include <random>
+#include <thread>
+
+#include "daemon_process.h"
+#include "geometry/scene.h"
+#include "geometry/uv_generator.h"
+#include "gl/renderer.h"
+#include "server/memfd.h"
+#include "server/wire_convert.h"
+
+namespace envmap::server {
+namespace {
+
+using testing::DaemonProcess;
+using testing::Received;
+using testing::TestClient;
+namespace p = protocol;
+
+constexpr int kFaceSize = 64;
+constexpr size_t kSphereTriangles = 800;
+const std::vector<std::string> kArgs = {"--backend", "egl-surfaceless", "--face-size", std::to_string(kFaceSize),
+                                        "--sphere-triangles", std::to_string(kSphereTriangles), "--stall-timeout-ms", "1500"};
+
+// The daemon's default scene rendered in this process: what every frame must equal.
+class Reference {
+ public:
+  bool init(std::string& why) {
+    gl::RendererOptions o;
+    o.context.backend = "egl-surfaceless";
+    auto r = gl::Renderer::create(o);
+    if (!r) {
+      why = r.error().message;
+      return false;
+    }
+    renderer_ = std::move(r.value());
+    const Scene scene = make_default_scene(kFaceSize);
+    mirror_ = gl::mirror_geometry(scene.mirror, kSphereTriangles).value();
+    return renderer_->set_environment({render_cube_faces(scene, kFaceSize), scene.room}) &&
+           renderer_->set_mirror(mirror_.mesh, mirror_.transform);
+  }
+  Image render(const p::Render& m) {
+    Image out;
+    gl::FrameOptions f;
+    f.mode = to_gl(m.mode);
+    f.box_projection = m.box_projection;
+    EXPECT_TRUE(renderer_->render(pose_of(m), f, out));
+    return out;
+  }
+  const gl::MirrorGeometry& mirror() const { return mirror_; }
+
+ private:
+  std::unique_ptr<gl::Renderer> renderer_;
+  gl::MirrorGeometry mirror_;
+};
+
+p::Render pose(float x, int w = 80, int h = 60) {
+  return p::Render{.eye = {x, 1.2f, 3.2f}, .target = {0, 0, 0}, .width = static_cast<uint32_t>(w), .height = static_cast<uint32_t>(h)};
+}
+
+std::vector<uint8_t> header_bytes(const char magic[4], uint16_t version, uint16_t type, uint32_t body, uint64_t id) {
+  std::vector<uint8_t> b(magic, magic + 4);
+  auto put = [&](uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) b.push_back(static_cast<uint8_t>(v >> (8 * i)));
+  };
+  put(version, 2), put(type, 2), put(0, 4), put(body, 4), put(id, 8);
+  return b;
+}
+
+class Envmapd : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string why;
+    if (!reference_.init(why)) GTEST_SKIP() << "no GL (egl-surfaceless): " << why;
+    if (!daemon_.start(kArgs, why)) GTEST_SKIP() << why;
+  }
+  void TearDown() override {
+    if (daemon_.pid() > 0) {
+      std::optional<int> status = daemon_.stop(SIGTERM);
+      EXPECT_EQ(status, std::optional<int>(0)) << daemon_.log_text();
+    }
+  }
+  TestClient client() {
+    std::optional<TestClient> c = TestClient::connect(daemon_.socket());
+    EXPECT_TRUE(c);
+    EXPECT_TRUE(c->hello());
+    return std::move(*c);
+  }
+  std::optional<p::StatsReply> stats(TestClient& c) {
+    c.send(p::GetStats{}, 999);
+    return c.expect<p::StatsReply>(999);
+  }
+  Reference reference_;
+  DaemonProcess daemon_;
+};
+
+TEST_F(Envmapd, HelloRenderRawAndPngUvsAndStats) {
+  std::optional<TestClient> c = TestClient::connect(daemon_.socket());
+  ASSERT_TRUE(c);
+  ASSERT_TRUE(c->send(p::Hello{.client_name = "it"}, 1));
+  std::optional<p::HelloReply> hello = c->expect<p::HelloReply>(1);
+  ASSERT_TRUE(hello);
+  EXPECT_EQ(hello->version, 1u);
+  EXPECT_EQ(hello->capabilities.active_backend, p::Backend::EglSurfaceless);
+  EXPECT_EQ(hello->capabilities.deliveries.size(), 2u) << "a Unix socket offers memfd";
+
+  const p::Render raw = pose(0.6f);
+  ASSERT_TRUE(c->send(raw, 2));
+  std::optional<p::RenderedFrame> frame = c->expect<p::RenderedFrame>(2);
+  ASSERT_TRUE(frame);
+  const Image expected = reference_.render(raw);
+  EXPECT_EQ(frame->width, 80u);
+  EXPECT_EQ(frame->inline_data, expected.rgba) << "the daemon's frame equals an in-process render";
+
+  p::Render png = raw;
+  png.format = p::ImageFormat::Png;
+  ASSERT_TRUE(c->send(png, 3));
+  std::optional<p::RenderedFrame> pf = c->expect<p::RenderedFrame>(3);
+  ASSERT_TRUE(pf);
+  Result<Image> decoded = decode_png(pf->inline_data.data(), pf->inline_data.size());
+  ASSERT_TRUE(decoded) << decoded.error().message;
+  EXPECT_EQ(decoded->rgba, expected.rgba);
+
+  const p::GetUvs uvs{.eye = {0.6f, 1.2f, 3.2f}, .cull_backfaces = false, .face_size = 64, .gutter = 2};
+  ASSERT_TRUE(c->send(uvs, 4));
+  std::optional<p::UvBufferReply> ub = c->expect<p::UvBufferReply>(4);
+  ASSERT_TRUE(ub);
+  UvGenerator gen;
+  UvBuffer direct;
+  UvOptions o;
+  o.layout.face_size = 64;
+  ASSERT_TRUE(gen.generate(reference_.mirror().mesh, ObjectTransform{}, {0.6f, 1.2f, 3.2f}, o, direct));
+  EXPECT_EQ(ub->indices, direct.indices);
+  ASSERT_EQ(ub->vertices.size(), direct.vertices.size());
+  EXPECT_EQ(std::memcmp(ub->vertices.data(), direct.vertices.data(), direct.vertices.size() * sizeof(UvVertex)), 0);
+  EXPECT_GT(ub->counters.generate_ns, 0u);
+
+  // The same eye, a different view direction: the UV buffer comes from the cache.
+  ASSERT_TRUE(c->send(uvs, 5));
+  std::optional<p::UvBufferReply> again = c->expect<p::UvBufferReply>(5);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->counters.generate_ns, 0u);
+  std::optional<p::StatsReply> s = stats(*c);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->frames_rendered, 2u);
+  // Generated: the raw render's and the first get_uvs'. Reused: the PNG render (same pose as the raw
+  // one) and the second get_uvs.
+  EXPECT_EQ(s->uv_buffers_generated, 2u);
+  EXPECT_EQ(s->uv_cache_hits, 2u);
+  EXPECT_EQ(s->clients_connected, 1u);
+}
+
+TEST_F(Envmapd, DeliversLargeFramesAsASealedMemfd) {
+  TestClient c = client();
+  p::Render m = pose(-0.8f, 256, 192);
+  m.delivery = p::Delivery::Memfd;
+  ASSERT_TRUE(c.send(m, 2));
+  Received raw;
+  std::optional<p::RenderedFrame> frame = c.expect<p::RenderedFrame>(2, &raw);
+  ASSERT_TRUE(frame);
+  ASSERT_TRUE(raw.fd.valid()) << "the fd travels with the frame";
+  EXPECT_TRUE(frame->inline_data.empty());
+  const Image expected = reference_.render(m);
+  ASSERT_EQ(frame->memfd_size, expected.rgba.size());
+  EXPECT_EQ(memfd_seals(raw.fd.get()), static_cast<int>(kFrameSeals));
+  struct stat st {};
+  ASSERT_EQ(::fstat(raw.fd.get(), &st), 0);
+  ASSERT_EQ(static_cast<uint64_t>(st.st_size), frame->memfd_size);
+  void* map = ::mmap(nullptr, frame->memfd_size, PROT_READ, MAP_SHARED, raw.fd.get(), 0);
+  ASSERT_NE(map, MAP_FAILED);
+  EXPECT_EQ(std::memcmp(map, expected.rgba.data(), expected.rgba.size()), 0);
+  ::munmap(map, frame->memfd_size);
+}
+
+TEST_F(Envmapd, ConcurrentClientsWithDifferentPosesGetTheirOwnFrames) {
+  constexpr int kClients = 4;
+  std::vector<TestClient> clients;
+  for (int i = 0; i < kClients; ++i) clients.push_back(client());
+  for (int i = 0; i < kClients; ++i) ASSERT_TRUE(clients[static_cast<size_t>(i)].send(pose(-1.5f + static_cast<float>(i)), 10 + static_cast<uint64_t>(i)));
+  for (int i = 0; i < kClients; ++i) {
+    std::optional<p::RenderedFrame> f = clients[static_cast<size_t>(i)].expect<p::RenderedFrame>(10 + static_cast<uint64_t>(i));
+    ASSERT_TRUE(f) << "client " << i;
+    EXPECT_EQ(f->inline_data, reference_.render(pose(-1.5f + static_cast<float>(i))).rgba) << "client " << i;
+  }
+}
+
+TEST_F(Envmapd, ANewerRenderSupersedesAPendingOne) {
+  TestClient c = client();
+  std::vector<uint8_t> burst;
+  for (uint64_t id = 10; id < 15; ++id) p::encode_append(pose(0.1f * static_cast<float>(id)), id, burst);
+  ASSERT_TRUE(c.send_raw(burst));  // one write: the daemon reads all five before it renders
+  int superseded = 0;
+  std::optional<p::RenderedFrame> last;
+  for (int i = 0; i < 5; ++i) {
+    std::optional<Received> r = c.receive();
+    ASSERT_TRUE(r && r->reply);
+    if (auto* e = std::get_if<p::ErrorReply>(&*r->reply)) {
+      EXPECT_EQ(e->code, p::ErrorCode::Superseded);
+      ++superseded;
+    } else if (auto* f = std::get_if<p::RenderedFrame>(&*r->reply)) {
+      EXPECT_EQ(r->header.request_id, 14u) << "the newest pose is the one rendered";
+      last = *f;
+    }
+  }
+  EXPECT_EQ(superseded, 4);
+  ASSERT_TRUE(last);
+  EXPECT_EQ(last->inline_data, reference_.render(pose(1.4f)).rgba);
+}
+
+TEST_F(Envmapd, HostileInputIsContainedAndLeavesNoDescriptorsBehind) {
+  TestClient good = client();
+  ASSERT_TRUE(good.send(p::Ping{.payload = 1}, 100));
+  ASSERT_TRUE(good.expect<p::Pong>(100));
+  // The start-up probe's connection may still be closing: measure once only this client is left.
+  for (int i = 0; i < 200; ++i) {
+    std::optional<p::StatsReply> s = stats(good);
+    ASSERT_TRUE(s);
+    if (s->clients_connected == 1) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const int baseline = daemon_.fd_count();
+  ASSERT_GT(baseline, 0);
+
+  struct Case {
+    std::string name;
+    std::vector<uint8_t> bytes;
+    std::optional<p::ErrorCode> code;  // the error reply expected, if any
+    bool closes;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"wrong magic", header_bytes("EMAX", 1, 1, 0, 1), p::ErrorCode::BadMagic, true});
+  cases.push_back({"wrong version", header_bytes("EMAP", 7, 1, 0, 1), p::ErrorCode::UnsupportedFrameVersion, true});
+  cases.push_back({"over-limit length", header_bytes("EMAP", 1, 5, 0xFFFFFFF8u, 1), p::ErrorCode::FrameTooLarge, true});
+  {
+    std::vector<uint8_t> unknown = p::encode(p::Hello{}, 1);
+    std::vector<uint8_t> u = header_bytes("EMAP", 1, 0x0077, 0, 2);
+    unknown.insert(unknown.end(), u.begin(), u.end());
+    cases.push_back({"unknown type", unknown, p::ErrorCode::UnknownMessageType, false});
+  }
+  {
+    std::vector<uint8_t> before_hello = p::encode(p::Ping{}, 5);
+    cases.push_back({"request before hello", before_hello, p::ErrorCode::HelloRequired, false});
+  }
+  {
+    std::vector<uint8_t> truncated = p::encode(p::Hello{}, 1);
+    std::vector<uint8_t> r = p::encode(pose(0.0f), 2);
+    truncated.insert(truncated.end(), r.begin(), r.begin() + 30);  // then hang up mid-message
+    cases.push_back({"disconnect mid-message", truncated, std::nullopt, false});
+  }
+  {
+    std::mt19937 rng(7);
+    std::vector<uint8_t> garbage(5000);
+    for (uint8_t& b : garbage) b = static_cast<uint8_t>(rng());
+    cases.push_back({"garbage", garbage, p::ErrorCode::BadMagic, true});
+  }
+
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.name);
+    std::optional<TestClient> bad = TestClient::connect(daemon_.socket());
+    ASSERT_TRUE(bad);
+    ASSERT_TRUE(bad->send_raw(k.bytes));
+    if (k.code) {
+      std::optional<Received> r;
+      // Skip the hello_reply of the cases that said hello first.
+      do r = bad->receive(); while (r && r->reply && std::holds_alternative<p::HelloReply>(*r->reply));
+      ASSERT_TRUE(r && r->reply);
+      auto* e = std::get_if<p::ErrorReply>(&*r->reply);
+      ASSERT_TRUE(e);
+      EXPECT_EQ(e->code, *k.code) << e->message;
+      if (k.closes) {
+        EXPECT_EQ(r->header.request_id, 0u);
+        EXPECT_TRUE(bad->wait_closed()) << "a framing error closes the connection";
+      } else {
+        ASSERT_TRUE(bad->send(p::Ping{.payload = 3}, 77)) << "a message error leaves it usable";
+        std::optional<Received> next = bad->receive();
+        ASSERT_TRUE(next && next->reply);
+      }
+    }
+    // The well-behaved client is unaffected.
+    ASSERT_TRUE(good.send(p::Ping{.payload = 42}, 101));
+    std::optional<p::Pong> pong = good.expect<p::Pong>(101);
+    ASSERT_TRUE(pong);
+    EXPECT_EQ(pong->payload, 42u);
+  }
+  // Every hostile client is gone: the daemon's descriptors return to the baseline.
+  int now = -1;
+  for (int i = 0; i < 200 && now != baseline; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    // A ping makes the daemon run a loop iteration, which closes what its peers left.
+    good.send(p::Ping{}, 102);
+    good.expect<p::Pong>(102);
+    now = daemon_.fd_count();
+  }
+  EXPECT_EQ(now, baseline);
+  std::optional<p::StatsReply> s = stats(good);
+  ASSERT_TRUE(s);
+  EXPECT_GE(s->framing_errors, 4u);
+  EXPECT_EQ(s->clients_connected, 1u);
+}
+
+TEST_F(Envmapd, AStalledClientDoesNotHoldUpOthersAndIsDisconnected) {
+  TestClient stalled = client();
+  int small = 4096;  // the kernel buffers little for it, so its replies back up in the daemon
+  ::setsockopt(stalled.fd(), SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+  std::vector<uint8_t> burst;
+  for (uint64_t id = 10; id < 40; ++id) p::encode_append(pose(0.05f * static_cast<float>(id), 512, 512), id, burst);
+  ASSERT_TRUE(stalled.send_raw(burst));  // ...and never reads a reply
+  TestClient good = client();
+  for (uint64_t id = 2; id < 6; ++id) {
+    ASSERT_TRUE(good.send(pose(0.5f), id));
+    std::optional<p::RenderedFrame> f = good.expect<p::RenderedFrame>(id);
+    ASSERT_TRUE(f) << "the well-behaved client is served while the other one stalls";
+    EXPECT_EQ(f->inline_data, reference_.render(pose(0.5f)).rgba);
+  }
+  // The stall timeout (1.5 s here) disconnects the client whose replies make no progress.
+  std::optional<p::StatsReply> s;
+  for (int i = 0; i < 100; ++i) {
+    s = stats(good);
+    ASSERT_TRUE(s);
+    if (s->clients_connected == 1) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(s->clients_connected, 1u);
+  EXPECT_LT(s->frames_rendered, 30u + 4u) << "the stalled client's backlog was not all rendered";
+}
+
+TEST_F(Envmapd, SighupReloadsTheConfiguredScene) {
+  TestClient c = client();
+  const p::Render m = pose(0.6f);
+  ASSERT_TRUE(c.send(p::SelectScene{.object = p::TorusParams{}, .room_half_size = 5.0f}, 2));
+  ASSERT_TRUE(c.expect<p::Ack>(2));
+  ASSERT_TRUE(c.send(m, 3));
+  std::optional<p::RenderedFrame> torus = c.expect<p::RenderedFrame>(3);
+  ASSERT_TRUE(torus);
+  const Image sphere = reference_.render(m);
+  EXPECT_NE(torus->inline_data, sphere.rgba);
+  daemon_.signal(SIGHUP);
+  // The reload happens on the daemon's loop; a later ping is answered after it.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_TRUE(c.send(m, 4));
+  std::optional<p::RenderedFrame> after = c.expect<p::RenderedFrame>(4);
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->inline_data, sphere.rgba);
+}
+
+TEST_F(Envmapd, SigtermAnswersThePendingRenderThenExitsZero) {
+  TestClient c = client();
+  ASSERT_TRUE(c.send(pose(0.3f, 320, 240), 2));
+  daemon_.signal(SIGTERM);
+  std::optional<Received> r = c.receive();
+  ASSERT_TRUE(r && r->reply);
+  // Either the render was read before the signal (a frame) or after it (ShuttingDown); never lost.
+  if (auto* e = std::get_if<p::ErrorReply>(&*r->reply)) EXPECT_EQ(e->code, p::ErrorCode::ShuttingDown);
+  else EXPECT_TRUE(std::holds_alternative<p::RenderedFrame>(*r->reply));
+  std::optional<int> status = daemon_.stop(0);  // signal 0: just wait
+  EXPECT_EQ(status, std::optional<int>(0)) << daemon_.log_text();
+}
+
+}  // namespace
+}  // namespace envmap::server

@@ -1,0 +1,77 @@
+#include "server/event_loop.h"
+
+#include <gtest/gtest.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
+
+#include <cstdint>
+
+#include "server_test_support.h"
+
+namespace envmap::server {
+namespace {
+
+void signal_eventfd(int fd) {
+  const uint64_t one = 1;
+  ASSERT_EQ(::write(fd, &one, sizeof one), static_cast<ssize_t>(sizeof one));
+}
+
+TEST(EventLoop, RunsTheHandlerOfAReadyDescriptor) {
+  Result<EventLoop> loop = EventLoop::create();
+  ASSERT_TRUE(loop) << loop.error().message;
+  UniqueFd efd(::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+  int calls = 0;
+  Result<EventLoop::Token> token = loop->add(efd.get(), EPOLLIN, [&](uint32_t events) {
+    EXPECT_TRUE(events & EPOLLIN);
+    uint64_t v;
+    ASSERT_EQ(::read(efd.get(), &v, sizeof v), 8);
+    ++calls;
+  });
+  ASSERT_TRUE(token);
+  Result<int> idle = loop->run_once(0);
+  ASSERT_TRUE(idle);
+  EXPECT_EQ(idle.value(), 0);
+  signal_eventfd(efd.get());
+  ASSERT_TRUE(loop->run_once(1000));
+  EXPECT_EQ(calls, 1);
+}
+
+TEST(EventLoop, AHandlerMayRemoveItselfAndOthersInTheSameBatch) {
+  Result<EventLoop> loop = EventLoop::create();
+  ASSERT_TRUE(loop);
+  UniqueFd a(::eventfd(1, EFD_NONBLOCK | EFD_CLOEXEC)), b(::eventfd(1, EFD_NONBLOCK | EFD_CLOEXEC));
+  EventLoop::Token ta = 0, tb = 0;
+  int calls = 0;
+  // Whichever runs first removes both: the other must not run in this batch.
+  auto handler = [&](uint32_t) {
+    ++calls;
+    std::string keep_alive(64, 'x');  // captures and locals stay valid after remove()
+    loop->remove(ta);
+    loop->remove(tb);
+    EXPECT_EQ(keep_alive.size(), 64u);
+  };
+  ta = loop->add(a.get(), EPOLLIN, handler).value();
+  tb = loop->add(b.get(), EPOLLIN, handler).value();
+  ASSERT_TRUE(loop->run_once(1000));
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(loop->size(), 0u);
+  EXPECT_FALSE(loop->contains(ta));
+}
+
+TEST(EventLoop, ModifySwitchesInterest) {
+  Result<EventLoop> loop = EventLoop::create();
+  ASSERT_TRUE(loop);
+  UniqueFd x, y;
+  testing::socket_pair(x, y);
+  uint32_t seen = 0;
+  EventLoop::Token t = loop->add(x.get(), EPOLLIN, [&](uint32_t ev) { seen |= ev; }).value();
+  ASSERT_TRUE(loop->run_once(0));
+  EXPECT_EQ(seen, 0u);  // nothing to read, and EPOLLOUT not asked for
+  ASSERT_TRUE(loop->modify(t, EPOLLIN | EPOLLOUT));
+  ASSERT_TRUE(loop->run_once(1000));
+  EXPECT_TRUE(seen & EPOLLOUT);
+  EXPECT_FALSE(loop->modify(t + 100, EPOLLIN));  // an unknown token is an error, not a crash
+}
+
+}  // namespace
+}  // namespace envmap::server

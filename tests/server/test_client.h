@@ -1,0 +1,118 @@
+// A minimal protocol client for the integration tests: blocking with timeouts, built on the protocol
+// library's encoder, framer and decoder, receiving descriptors with the frames that carry them.
+#pragma once
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+
+#include <chrono>
+#include <cstring>
+#include <deque>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "protocol/codec.h"
+#include "server/socket_io.h"
+#include "server/unique_fd.h"
+
+namespace envmap::server::testing {
+
+struct Received {
+  protocol::FrameHeader header;
+  std::optional<protocol::Reply> reply;  // empty when the frame did not decode
+  UniqueFd fd;                           // the descriptor that came with it, if any
+};
+
+class TestClient {
+ public:
+  static std::optional<TestClient> connect(const std::string& path) {
+    UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+    if (::connect(fd.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) return std::nullopt;
+    return TestClient(std::move(fd));
+  }
+
+  bool send_raw(const std::vector<uint8_t>& bytes) {
+    size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t n = ::send(fd_.get(), bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
+      if (n <= 0) return false;
+      done += static_cast<size_t>(n);
+    }
+    return true;
+  }
+  template <class T>
+  bool send(const T& message, uint64_t id) {
+    return send_raw(protocol::encode(message, id));
+  }
+
+  // The next frame, or nothing on timeout or end of stream (then closed() tells which).
+  std::optional<Received> receive(std::chrono::milliseconds timeout = std::chrono::milliseconds(20000)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      protocol::ReadStep step = reader_.next();
+      if (auto* frame = std::get_if<protocol::Frame>(&step)) {
+        Received r;
+        r.header = frame->header;
+        protocol::DecodeResult<protocol::Reply> d = protocol::decode_reply(*frame);
+        if (d) r.reply = std::move(d.value());
+        if (frame->header.fd_attached() && !fds_.empty()) {
+          r.fd = std::move(fds_.front());
+          fds_.pop_front();
+        }
+        return r;
+      }
+      if (std::holds_alternative<protocol::FramingError>(step) || closed_) return std::nullopt;
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return std::nullopt;
+      pollfd p{fd_.get(), POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
+      std::vector<UniqueFd> fds;
+      ReadResult rr = read_with_fds(fd_.get(), buffer_, fds);
+      for (UniqueFd& f : fds) fds_.push_back(std::move(f));
+      if (rr.status == IoStatus::Ok) reader_.feed(std::span<const uint8_t>(buffer_.data(), rr.bytes));
+      else if (rr.status != IoStatus::WouldBlock) closed_ = true;
+    }
+  }
+
+  template <class T>
+  std::optional<T> expect(uint64_t id, Received* raw = nullptr) {
+    std::optional<Received> r = receive();
+    if (!r || !r->reply || r->header.request_id != id) return std::nullopt;
+    T* v = std::get_if<T>(&*r->reply);
+    if (!v) return std::nullopt;
+    T out = std::move(*v);
+    if (raw) *raw = std::move(*r);
+    return out;
+  }
+
+  // True once the daemon has closed the connection (read returns end of stream within the timeout).
+  bool wait_closed(std::chrono::milliseconds timeout = std::chrono::milliseconds(5000)) {
+    while (!closed_) {
+      std::optional<Received> r = receive(timeout);
+      if (!r && !closed_) return false;
+    }
+    return true;
+  }
+
+  bool hello() {
+    if (!send(protocol::Hello{.client_name = "test"}, 1)) return false;
+    return expect<protocol::HelloReply>(1).has_value();
+  }
+
+  int fd() const { return fd_.get(); }
+
+ private:
+  explicit TestClient(UniqueFd fd) : fd_(std::move(fd)) {}
+  UniqueFd fd_;
+  protocol::FrameReader reader_;
+  std::deque<UniqueFd> fds_;
+  std::vector<uint8_t> buffer_ = std::vector<uint8_t>(1 << 16);
+  bool closed_ = false;
+};
+
+}  // namespace envmap::server::testing
