@@ -61,7 +61,13 @@ class Run {
  public:
   Run(const UvOptions& options, glm::vec3 eye, UvBuffer& out, UvGenerator::Scratch& s)
       : opt_(options), eye_(eye), out_(out), s_(s),
-        cos_max_(std::cos(glm::radians(options.max_edge_angle_deg))) {}
+        cos_max_(std::cos(glm::radians(options.max_edge_angle_deg))) {
+    // atlas_uv as one multiply-add per face: the hot loop writes a UV for every vertex.
+    for (CubeFace f : kAllCubeFaces) {
+      const glm::vec2 origin = options.layout.atlas_uv(f, glm::vec2(0.0f));
+      face_uv_[static_cast<size_t>(face_index(f))] = {origin, options.layout.atlas_uv(f, glm::vec2(1.0f)) - origin};
+    }
+  }
 
   bool make_corner(const glm::vec3& x, const glm::vec3& n, Corner& c) const {
     c.position = x;
@@ -77,13 +83,13 @@ class Run {
   }
 
   uint32_t add_vertex_st(CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st, float q) {
-    UvVertex v;
+    UvVertex& v = out_.vertices.emplace_back();
     v.position = position;
     v.normal = normal;
-    v.uv = out_.layout.atlas_uv(f, st);
+    const FaceUv& map = face_uv_[static_cast<size_t>(face_index(f))];
+    v.uv = map.origin + st * map.extent;
     v.uvq = glm::vec3(v.uv * q, q);
     v.face = static_cast<uint32_t>(face_index(f));
-    out_.vertices.push_back(v);
     return static_cast<uint32_t>(out_.vertices.size() - 1);
   }
 
@@ -229,6 +235,10 @@ class Run {
     add_triangle(f, idx[0], idx[1], idx[2]);
   }
 
+  struct FaceUv {
+    glm::vec2 origin, extent;  // atlas uv of (s, t) = (0, 0), and of (1, 1) minus it
+  };
+  std::array<FaceUv, 6> face_uv_;
   const UvOptions& opt_;
   glm::vec3 eye_;
   UvBuffer& out_;
@@ -273,16 +283,20 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   const size_t nt = mesh.triangle_count();
   out.stats.triangles_in = nt;
 
-  // Pass 1: world positions of every vertex (culling needs them before anything else).
-  s.world_position.resize(nv);
+  // Pass 1: world positions of every vertex (culling needs them before anything else). An identity
+  // transform uses the mesh's own array; every position is checked either way.
   const glm::mat4& model = transform.model();
+  const glm::vec3* world = mesh.positions.data();
+  if (!transform.is_identity()) {
+    s.world_position.resize(nv);
+    for (size_t v = 0; v < nv; ++v) s.world_position[v] = glm::vec3(model * glm::vec4(mesh.positions[v], 1.0f));
+    world = s.world_position.data();
+  }
   for (size_t v = 0; v < nv; ++v) {
-    const glm::vec3 p = transform.is_identity() ? mesh.positions[v] : glm::vec3(model * glm::vec4(mesh.positions[v], 1.0f));
-    if (!finite(p)) {
+    if (!finite(world[v])) {
       out.clear();
       return Error{vertex_error(v, "position is not finite (after the object transform)")};
     }
-    s.world_position[v] = p;
   }
 
   // Pass 2: index checks, back-face culling, and which vertices the kept triangles use.
@@ -299,8 +313,8 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
                    std::to_string(nv) + " vertices)"};
     }
     if (options.cull_backfaces) {
-      const glm::vec3 p0 = s.world_position[i0];
-      const glm::vec3 g = glm::cross(s.world_position[i1] - p0, s.world_position[i2] - p0);
+      const glm::vec3 p0 = world[i0];
+      const glm::vec3 g = glm::cross(world[i1] - p0, world[i2] - p0);
       if (!(glm::dot(g, eye - p0) > 0.0f)) {
         ++out.stats.culled;
         continue;
@@ -328,7 +342,7 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
       return Error{vertex_error(v, "normal is zero")};
     }
     Corner& c = s.corner[v];
-    if (!run.make_corner(s.world_position[v], n, c)) {
+    if (!run.make_corner(world[v], n, c)) {
       out.clear();
       return Error{vertex_error(v, "the eye coincides with the vertex; its reflection is undefined")};
     }

@@ -76,7 +76,9 @@ glm::vec<2, T> face_st(CubeFace f, const glm::vec<3, T>& r) {
   const T inv = T(1) / std::abs(c.z);
   const T s = (c.x * inv + T(1)) * T(0.5);
   const T t = (c.y * inv + T(1)) * T(0.5);
-  return {std::fmin(std::fmax(s, T(0)), T(1)), std::fmin(std::fmax(t, T(0)), T(1))};
+  // Comparisons rather than std::fmin/fmax, which compile to libm calls in the hot loop.
+  auto clamp01 = [](T x) { return x < T(0) ? T(0) : (x > T(1) ? T(1) : x); };
+  return {clamp01(s), clamp01(t)};
 }
 
 // |ma| of r for face f: the q of projective UVs.

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -18,7 +19,15 @@ bool finite(const glm::vec<3, T>& v) {
 // by an underflowed or overflowed length.
 template <class T>
 bool safe_normalize(const glm::vec<3, T>& v, glm::vec<3, T>& out) {
-  const T m = std::fmax(std::fabs(v.x), std::fmax(std::fabs(v.y), std::fabs(v.z)));
+  // Fast path: a squared length comfortably inside the normal range (the hot loop's case).
+  const T len2 = glm::dot(v, v);
+  if (len2 > std::numeric_limits<T>::min() * T(16) && len2 < std::numeric_limits<T>::max() / T(16)) {
+    out = v * (T(1) / std::sqrt(len2));
+    return true;
+  }
+  // Plain comparisons, not std::fmax: they compile to max instructions instead of libm calls.
+  const T ax = std::fabs(v.x), ay = std::fabs(v.y), az = std::fabs(v.z);
+  const T m = ax > ay ? (ax > az ? ax : az) : (ay > az ? ay : az);
   if (!(m > T(0)) || !std::isfinite(m)) return false;
   const glm::vec<3, T> s = v / m;
   out = s / std::sqrt(glm::dot(s, s));
