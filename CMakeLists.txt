@@ -27,6 +27,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(daemon)
 add_subdirectory(protocol)
+add_subdirectory(client)
 
 if(ENVMAP_BUILD_TESTS)
   enable_testing()
@@ -39,3 +40,4 @@ if(ENVMAP_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+include(cmake/Packaging.cmake)

@@ -1,6 +1,7 @@
 #include "gl/renderer.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstddef>
 #include <cmath>
 
@@ -285,7 +286,16 @@ Status Renderer::render(const Pose& pose, const FrameOptions& frame, Image& out)
   return draw_frame(pose, frame, out);
 }
 
+namespace {
+using FrameClock = std::chrono::steady_clock;
+double ms_since(FrameClock::time_point t) {
+  return std::chrono::duration<double, std::milli>(FrameClock::now() - t).count();
+}
+}  // namespace
+
 Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& out) {
+  const FrameClock::time_point frame_start = FrameClock::now();
+  timings_ = {};
   const GlApi& gl = context_->gl();
   Gpu& g = *gpu_;
   Result<Camera> camera = Camera::from_pose(pose);
@@ -356,9 +366,12 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& 
       uv.box_projection = use_box ? std::optional<BoxProjection>(box) : std::nullopt;
       if (uv_inputs_ && same_uv_inputs(*uv_inputs_, pose.eye, uv, mirror_version_)) {
         ++uv_reuses_;
+        timings_.uv_reused = true;
       } else {
         uv_inputs_.reset();
+        const FrameClock::time_point uv_start = FrameClock::now();
         if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_); !s) return s;
+        timings_.cpu_ms = ms_since(uv_start);
         uv_inputs_ = UvInputs{pose.eye, uv, mirror_version_};
         ++uv_generations_;
       }
@@ -383,6 +396,7 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& 
       // World positions and per-vertex reflections (reflection.h), recomputed for this eye.
       const glm::mat4& model = transform_.model();
       const glm::mat3& nm = transform_.normal_matrix();
+      const FrameClock::time_point cpu_start = FrameClock::now();
       vertex_scratch_.resize(mesh_.vertex_count() * 6);
       for (size_t i = 0; i < mesh_.vertex_count(); ++i) {
         const glm::vec3 x = glm::vec3(model * glm::vec4(mesh_.positions[i], 1.0f));
@@ -393,6 +407,7 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& 
         std::copy_n(glm::value_ptr(x), 3, &vertex_scratch_[i * 6]);
         std::copy_n(glm::value_ptr(r), 3, &vertex_scratch_[i * 6 + 3]);
       }
+      timings_.cpu_ms = ms_since(cpu_start);
       g.reflection_vbo.upload(gl, GL_ARRAY_BUFFER, vertex_scratch_.data(), static_cast<GLsizeiptr>(vertex_scratch_.size() * sizeof(float)));
       gl.UseProgram(g.cube_vertex);
       set_mat4(gl, g.cube_vertex, "u_view_proj", view_proj);
@@ -426,7 +441,9 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& 
       // The map belongs to this view's rotation: rebuilt on the CPU, uploaded in place.
       const glm::mat3 rotation(view);
       const int size = std::max(1, frame.sphere_map_size);
+      const FrameClock::time_point cpu_start = FrameClock::now();
       build_sphere_map(environment_.faces, rotation, size, sphere_scratch_);
+      timings_.cpu_ms = ms_since(cpu_start);
       gl.BindTexture(GL_TEXTURE_2D, g.sphere_texture);
       gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
       if (g.sphere_size != size) {
@@ -452,7 +469,13 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& 
     case RenderMode::Raytrace: break;  // refused in render()
   }
   if (Status s = check_gl(gl, std::string("drawing ") + std::string(mode_name(frame.mode))); !s) return s;
-  return g.target.read(gl, out, OffscreenTarget::RowOrder::TopFirst);
+  // glReadPixels waits for the draw anyway; finishing first separates the two in timings_.
+  gl.Finish();
+  timings_.draw_ms = std::max(0.0, ms_since(frame_start) - timings_.cpu_ms);
+  const FrameClock::time_point read_start = FrameClock::now();
+  Status read = g.target.read(gl, out, OffscreenTarget::RowOrder::TopFirst);
+  timings_.readback_ms = ms_since(read_start);
+  return read;
 }
 
 Result<MirrorGeometry> mirror_geometry(const MirrorObject& mirror, size_t sphere_triangles) {

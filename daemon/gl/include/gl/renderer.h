@@ -43,6 +43,17 @@ struct FrameOptions {
   UvOptions uv;
 };
 
+// Where the last render() spent its time (steady clock, milliseconds), for the benchmark (bench/).
+// cpu_ms: the per-frame CPU work of the mode: UV generation (atlas modes; 0 when the buffer was
+// reused), per-vertex reflections (cubemap-vertex), the sphere map (spheremap). draw_ms: the rest of
+// the GL work up to a glFinish. readback_ms: glReadPixels and the row flip.
+struct FrameTimings {
+  double cpu_ms = 0.0;
+  double draw_ms = 0.0;
+  double readback_ms = 0.0;
+  bool uv_reused = false;
+};
+
 class Renderer {
  public:
   static Result<std::unique_ptr<Renderer>> create(const RendererOptions& options = {});
@@ -70,6 +81,7 @@ class Renderer {
   uint64_t uv_reuses() const { return uv_reuses_; }
   uint64_t uv_generations() const { return uv_generations_; }
   int context_rebuilds() const { return rebuilds_; }
+  const FrameTimings& last_timings() const { return timings_; }
 
   // Makes the next render() find its context lost, as a reset would: the rebuild path then runs on
   // any driver, robust or not.
@@ -111,6 +123,7 @@ class Renderer {
   Image sphere_scratch_;
   int rebuilds_ = 0;
   bool simulated_loss_ = false;
+  FrameTimings timings_;
 };
 
 // The mirror of a scene as a mesh in the world: a sphere is tessellated with about

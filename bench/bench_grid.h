@@ -1,0 +1,46 @@
+// The benchmark grid of envmap-bench: which tessellations, resolutions, modes and box-projection
+// settings are measured, and how often, for each named setting (smoke, quick, full).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "geometry/result.h"
+#include "gl/render_mode.h"
+
+namespace envmap::bench {
+
+struct Resolution {
+  int width = 0;
+  int height = 0;
+};
+
+struct GridSettings {
+  std::string name;                    // "smoke", "quick", "full"
+  std::vector<size_t> triangles;       // sphere tessellations requested (make_uv_sphere_with_triangles)
+  std::vector<Resolution> resolutions;
+  int warmup = 1;                      // frames rendered and discarded before the timed ones
+  int repetitions = 5;                 // timed frames per cell; the median is reported
+  int raytrace_repetitions = 3;        // the CPU reference is slow at large sizes
+  int face_size = 256;                 // cube faces (and wall textures) of the built-in room
+  size_t uvgen_triangles = 1000000;    // the UV-generation throughput measurement (target 3); 0: skip
+  bool daemon = true;                  // the serving measurements (targets 4, 5)
+  size_t daemon_triangles = 10000;     // tessellation of the daemon's (and its in-process twin's) sphere
+  int daemon_repetitions = 15;
+};
+
+// smoke: a few seconds, for the CTest; quick: about a minute (CI); full: the README's figures.
+Result<GridSettings> grid_settings(std::string_view name);
+
+// One cell of the render grid: a GL mode (or raytrace) with or without box projection.
+struct ModeVariant {
+  gl::RenderMode mode;
+  bool box = false;
+};
+// Every mode, box projection off and on where the mode supports it (raytrace: once; it traces the
+// real room, so box projection does not apply).
+std::vector<ModeVariant> mode_variants();
+
+}  // namespace envmap::bench

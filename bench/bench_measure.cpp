@@ -1,0 +1,434 @@
+#include "bench_measure.h"
+
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <optional>
+#include <variant>
+
+#include "bench_stats.h"
+#include "daemon_client.h"
+#include "geometry/direction_error.h"
+#include "geometry/image.h"
+#include "geometry/image_metrics.h"
+#include "geometry/raytracer.h"
+#include "geometry/scene.h"
+#include "geometry/uv_generator.h"
+#include "gl/cube_faces.h"
+#include "gl/renderer.h"
+
+namespace envmap::bench {
+
+namespace {
+
+// Consecutive frames alternate between the pose's eye and one moved by this much, so that every
+// timed atlas frame generates its UVs (a viewer in motion) instead of reusing the last buffer.
+// 1e-4 of a 5-unit room changes nothing visible; errors are measured at the exact pose.
+constexpr float kEyeJitter = 1e-4f;
+
+Pose jittered(const Pose& pose, int frame) {
+  Pose p = pose;
+  if (frame % 2 == 1) p.eye.x += kEyeJitter;
+  return p;
+}
+
+BoxProjection room_box(const Room& room) { return BoxProjection{room.min, room.max, room.capture_centre}; }
+
+void common_columns(CsvRow& row, const RunOptions& o, std::string_view kind) {
+  row.set("kind", std::string(kind)).set("setting", o.grid.name).set_int("face_size", o.grid.face_size);
+}
+
+void error_columns(CsvRow& row, const Image& frame, const ReferenceImage& real, const ReferenceImage& distant) {
+  if (Result<ImageError> e = compare_to_reference(frame, real.image, real.mask)) {
+    row.set("psnr_db", e->psnr_db).set_int("max_abs", e->max_abs_error).set_int("pixels", static_cast<long long>(e->pixel_count));
+  }
+  if (Result<ImageError> e = compare_to_reference(frame, distant.image, distant.mask)) {
+    row.set("psnr_distant_db", e->psnr_db).set_int("max_abs_distant", e->max_abs_error);
+  }
+}
+
+void direction_columns(CsvRow& row, std::string_view kind, const DirectionErrorStats& s) {
+  row.set("dir_kind", std::string(kind))
+      .set("dir_mean_texels", s.mean_texels)
+      .set("dir_p95_texels", s.p95_texels)
+      .set("dir_max_texels", s.max_texels);
+}
+
+}  // namespace
+
+// ---- render grid ------------------------------------------------------------------------------------
+
+Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& log) {
+  const GridSettings& g = o.grid;
+  const Scene scene = make_default_scene(g.face_size);
+  gl::RendererOptions ropts;
+  ropts.context.backend = o.backend;
+  Result<std::unique_ptr<gl::Renderer>> created = gl::Renderer::create(ropts);
+  if (!created) return created.error();
+  gl::Renderer& renderer = *created.value();
+  const std::string backend(renderer.context().backend_name());
+  log << "envmap-bench: " << renderer.context().describe() << "\n";
+  if (Status s = renderer.set_environment({render_cube_faces(scene, g.face_size), scene.room}); !s) return s;
+
+  Result<RayTracer> tracer = RayTracer::create(scene);
+  if (!tracer) return tracer.error();
+  TraceOptions distant_options;
+  distant_options.distant_environment = true;
+
+  // The references, and the ray tracer's own time, per resolution.
+  struct References {
+    ReferenceImage real, distant;
+  };
+  std::vector<References> refs;
+  for (const Resolution& res : g.resolutions) {
+    Pose pose;
+    pose.width = res.width;
+    pose.height = res.height;
+    std::vector<double> times;
+    std::optional<ReferenceImage> real;
+    for (int r = 0; r < std::max(1, g.raytrace_repetitions); ++r) {
+      const Clock::time_point t0 = Clock::now();
+      Result<ReferenceImage> img = tracer->render(pose);
+      times.push_back(ms_between(t0, Clock::now()));
+      if (!img) return img.error();
+      real = std::move(img.value());
+    }
+    Result<ReferenceImage> distant = tracer->render(pose, distant_options);
+    if (!distant) return distant.error();
+    CsvRow row;
+    common_columns(row, o, "render");
+    row.set("backend", "cpu").set("mode", "raytrace").set_int("box", 0).set_int("triangles", 0);
+    row.set_int("width", res.width).set_int("height", res.height).set_int("repetitions", static_cast<long long>(times.size()));
+    row.set("frame_ms", median(times));
+    // Against itself the reference is exact; against the distant-environment image its difference is
+    // the parallax the cube map cannot represent.
+    if (Result<ImageError> e = compare_to_reference(real->image, distant->image, distant->mask))
+      row.set("psnr_distant_db", e->psnr_db).set_int("max_abs_distant", e->max_abs_error).set_int("pixels", static_cast<long long>(e->pixel_count));
+    row.set("note", "ground truth; psnr_distant = parallax alone");
+    const Clock::time_point e0 = Clock::now();
+    if (Result<std::vector<uint8_t>> png = encode_png(real->image)) row.set("encode_ms", ms_between(e0, Clock::now()));
+    rows.push_back(row);
+    log << "  raytrace " << res.width << "x" << res.height << ": " << median(times) << " ms\n";
+    refs.push_back({std::move(*real), std::move(distant.value())});
+  }
+
+  const std::vector<ModeVariant> variants = mode_variants();
+  for (size_t requested : g.triangles) {
+    Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, requested);
+    if (!mirror) return mirror.error();
+    if (Status s = renderer.set_mirror(mirror->mesh, mirror->transform); !s) return s;
+    const size_t triangles = mirror->mesh.triangle_count();
+    // Direction error depends on the mesh, the eye and box projection, not on the resolution: measured
+    // once per box setting on the first atlas frame's buffer (atlas and atlas-proj share one buffer).
+    std::map<bool, DirectionError> direction;
+    std::map<bool, UvStats> uv_stats;
+
+    for (size_t ri = 0; ri < g.resolutions.size(); ++ri) {
+      const Resolution& res = g.resolutions[ri];
+      Pose pose;
+      pose.width = res.width;
+      pose.height = res.height;
+      for (const ModeVariant& v : variants) {
+        if (v.mode == gl::RenderMode::Raytrace) continue;
+        gl::FrameOptions frame;
+        frame.mode = v.mode;
+        frame.box_projection = v.box;
+        frame.uv.cull_backfaces = o.cull_backfaces;
+        Image image;
+        int counter = 0;
+        for (int w = 0; w < g.warmup; ++w)
+          if (Status s = renderer.render(jittered(pose, counter++), frame, image); !s) return s;
+        std::vector<double> total, cpu, draw, read, encode, with_png;
+        for (int r = 0; r < g.repetitions; ++r) {
+          const Clock::time_point t0 = Clock::now();
+          if (Status s = renderer.render(jittered(pose, counter++), frame, image); !s) return s;
+          const double t = ms_between(t0, Clock::now());
+          const gl::FrameTimings& ft = renderer.last_timings();
+          const Clock::time_point e0 = Clock::now();
+          Result<std::vector<uint8_t>> png = encode_png(image);
+          const double e = ms_between(e0, Clock::now());
+          if (!png) return png.error();
+          total.push_back(t);
+          cpu.push_back(ft.cpu_ms);
+          draw.push_back(ft.draw_ms);
+          read.push_back(ft.readback_ms);
+          encode.push_back(e);
+          with_png.push_back(t + e);
+        }
+        // The error at the exact pose.
+        if (Status s = renderer.render(pose, frame, image); !s) return s;
+        CsvRow row;
+        common_columns(row, o, "render");
+        row.set("backend", backend).set("mode", std::string(gl::mode_name(v.mode))).set_int("box", v.box ? 1 : 0);
+        row.set_int("triangles", static_cast<long long>(triangles)).set_int("width", res.width).set_int("height", res.height);
+        row.set_int("repetitions", g.repetitions);
+        row.set("frame_ms", median(total)).set("cpu_uv_ms", median(cpu)).set("draw_ms", median(draw));
+        row.set("readback_ms", median(read)).set("encode_ms", median(encode)).set("frame_png_ms", median(with_png));
+        error_columns(row, image, refs[ri].real, refs[ri].distant);
+
+        const bool atlas_family = v.mode == gl::RenderMode::Atlas || v.mode == gl::RenderMode::AtlasProj;
+        if (atlas_family && !direction.count(v.box)) {
+          const std::optional<BoxProjection> box = v.box ? std::optional<BoxProjection>(room_box(scene.room)) : std::nullopt;
+          Result<DirectionError> d = measure_direction_error(renderer.uv_buffer(), pose.eye, box);
+          if (!d) return Error{"direction error: " + d.error().message};
+          direction[v.box] = d.value();
+          uv_stats[v.box] = renderer.uv_buffer().stats;
+        }
+        if (atlas_family) {
+          const UvStats& st = uv_stats[v.box];
+          row.set_int("uv_triangles_out", static_cast<long long>(st.triangles_out))
+              .set_int("uv_clipped", static_cast<long long>(st.clipped))
+              .set_int("uv_culled", static_cast<long long>(st.culled));
+        }
+        // cubemap-vertex interpolates the same per-vertex reflections linearly and projects per pixel:
+        // the projective UVs' direction (DESIGN.md §2), so it shares atlas-proj's figure.
+        if (auto it = direction.find(v.box); it != direction.end()) {
+          if (v.mode == gl::RenderMode::Atlas) direction_columns(row, "affine", it->second.affine);
+          if (v.mode == gl::RenderMode::AtlasProj || v.mode == gl::RenderMode::CubemapVertex)
+            direction_columns(row, "projective", it->second.projective);
+        }
+        rows.push_back(row);
+        log << "  " << gl::mode_name(v.mode) << (v.box ? " box" : "") << " " << triangles << " tris " << res.width << "x"
+            << res.height << ": " << median(total) << " ms, " << row.get("psnr_db") << " dB\n";
+      }
+    }
+  }
+  return ok_status();
+}
+
+// ---- UV generation throughput -------------------------------------------------------------------------
+
+Status run_uvgen(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& log) {
+  const GridSettings& g = o.grid;
+  if (g.uvgen_triangles == 0) return ok_status();
+  const Scene scene = make_default_scene(1);
+  Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, g.uvgen_triangles);
+  if (!mirror) return mirror.error();
+  const size_t triangles = mirror->mesh.triangle_count();
+  for (bool box : {false, true}) {
+    UvOptions uv;
+    uv.layout = AtlasLayout{.face_size = g.face_size, .gutter = 2, .arrangement = AtlasArrangement::Grid3x2};
+    uv.cull_backfaces = o.cull_backfaces;
+    if (box) uv.box_projection = room_box(scene.room);
+    UvGenerator generator;
+    UvBuffer buffer;
+    const Pose pose;
+    int counter = 0;
+    for (int w = 0; w < g.warmup; ++w)
+      if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer); !s) return s;
+    std::vector<double> wall, cpu;
+    for (int r = 0; r < std::max(9, g.repetitions); ++r) {
+      const double c0 = process_cpu_ms();
+      const Clock::time_point t0 = Clock::now();
+      if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer); !s) return s;
+      wall.push_back(ms_between(t0, Clock::now()));
+      cpu.push_back(process_cpu_ms() - c0);
+    }
+    const double w = median(wall), c = median(cpu);
+    CsvRow row;
+    common_columns(row, o, "uvgen");
+    row.set("mode", "atlas-proj").set_int("box", box ? 1 : 0).set_int("triangles", static_cast<long long>(triangles));
+    row.set_int("repetitions", static_cast<long long>(wall.size())).set("cpu_uv_ms", w);
+    row.set("uv_threads_cpu_ratio", c / w).set("uv_mtris_per_s", static_cast<double>(triangles) / (w * 1e3));
+    row.set("uv_mtris_per_core_s", static_cast<double>(triangles) / (c * 1e3));
+    row.set_int("uv_triangles_out", static_cast<long long>(buffer.stats.triangles_out))
+        .set_int("uv_clipped", static_cast<long long>(buffer.stats.clipped))
+        .set_int("uv_culled", static_cast<long long>(buffer.stats.culled));
+    row.set("note", o.cull_backfaces ? "culling on" : "culling off");
+    rows.push_back(row);
+    log << "  uvgen " << triangles << " tris box=" << box << ": " << w << " ms wall, " << c << " ms cpu\n";
+  }
+  return ok_status();
+}
+
+// ---- serving through the daemon ---------------------------------------------------------------------
+
+namespace {
+
+struct ServeSample {
+  double rtt_ms = 0, server_ms = 0, uv_ms = 0, render_ms = 0, encode_ms = 0, client_ms = 0;
+  uint64_t bytes = 0;
+};
+
+// Maps the memfd and touches every page, so that the frame counts as in the client's hands.
+Status take_memfd(int fd, uint64_t size) {
+  struct stat st{};
+  if (::fstat(fd, &st) != 0 || static_cast<uint64_t>(st.st_size) < size) return Error{"memfd smaller than announced"};
+  void* p = ::mmap(nullptr, size, PROT_READ, MAP_SHARED, fd, 0);
+  if (p == MAP_FAILED) return Error{"mmap of the frame's memfd failed"};
+  volatile uint8_t sink = 0;
+  const auto* bytes = static_cast<const uint8_t*>(p);
+  for (uint64_t i = 0; i < size; i += 4096) sink = static_cast<uint8_t>(sink + bytes[i]);
+  (void)sink;
+  ::munmap(p, size);
+  return ok_status();
+}
+
+Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& request) {
+  const Clock::time_point t0 = Clock::now();
+  Result<ReceivedReply> r = c.call(request);
+  if (!r) return r.error();
+  const int fd = r->fd;
+  const auto* frame = std::get_if<protocol::RenderedFrame>(&r->reply);
+  if (!frame) {
+    if (fd >= 0) ::close(fd);
+    if (const auto* e = std::get_if<protocol::ErrorReply>(&r->reply)) return Error{"envmapd: " + e->message};
+    return Error{"envmapd answered render with something else"};
+  }
+  double client_ms = 0;
+  if (request.delivery == protocol::Delivery::Memfd) {
+    if (fd < 0) return Error{"memfd frame without a descriptor"};
+    const Clock::time_point m0 = Clock::now();
+    Status s = take_memfd(fd, frame->memfd_size);
+    client_ms = ms_between(m0, Clock::now());
+    ::close(fd);
+    if (!s) return s.error();
+  } else if (fd >= 0) {
+    ::close(fd);
+  }
+  ServeSample out;
+  out.rtt_ms = ms_between(t0, Clock::now());
+  out.client_ms = client_ms;
+  const protocol::FrameTiming& t = frame->timing;
+  out.server_ms = static_cast<double>(t.queue_ns + t.uv_ns + t.render_ns + t.readback_ns + t.encode_ns) * 1e-6;
+  out.uv_ms = static_cast<double>(t.uv_ns) * 1e-6;
+  out.render_ms = static_cast<double>(t.render_ns + t.readback_ns) * 1e-6;
+  out.encode_ms = static_cast<double>(t.encode_ns) * 1e-6;
+  out.bytes = frame->image_size();
+  return out;
+}
+
+protocol::Render render_request(const Pose& pose, protocol::Delivery delivery) {
+  protocol::Render m;
+  m.eye = {pose.eye.x, pose.eye.y, pose.eye.z};
+  m.target = {pose.target.x, pose.target.y, pose.target.z};
+  m.up = {pose.up.x, pose.up.y, pose.up.z};
+  m.vertical_fov_deg = pose.vfov_deg;
+  m.width = static_cast<uint32_t>(pose.width);
+  m.height = static_cast<uint32_t>(pose.height);
+  m.mode = protocol::RenderMode::AtlasProj;
+  m.box_projection = false;
+  m.format = protocol::ImageFormat::RawRgba8;
+  m.delivery = delivery;
+  return m;
+}
+
+double p90(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(std::ceil(0.9 * static_cast<double>(v.size()))) - 1];
+}
+
+}  // namespace
+
+Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& log) {
+  const GridSettings& g = o.grid;
+  if (!g.daemon) return ok_status();
+  DaemonOptions dopts;
+  dopts.binary = o.envmapd_binary;
+  dopts.backend = o.daemon_backend;
+  dopts.face_size = g.face_size;
+  dopts.sphere_triangles = g.daemon_triangles;
+  Result<DaemonProcess> daemon = DaemonProcess::start(dopts);
+  if (!daemon) return daemon.error();
+  Result<DaemonConnection> conn = DaemonConnection::connect(daemon->socket_path());
+  if (!conn) return conn.error();
+  {
+    protocol::Hello hello;
+    hello.client_name = "envmap-bench";
+    Result<ReceivedReply> r = conn->call(hello);
+    if (!r) return r.error();
+    const auto* h = std::get_if<protocol::HelloReply>(&r->reply);
+    if (!h) return Error{"envmapd refused hello"};
+    log << "envmap-bench: daemon " << h->server_description << "\n";
+  }
+
+  // The in-process twin: the daemon's scene (the default room, the same sphere) and its frame options.
+  const Scene scene = make_default_scene(g.face_size);
+  gl::RendererOptions ropts;
+  ropts.context.backend = o.daemon_backend;
+  Result<std::unique_ptr<gl::Renderer>> created = gl::Renderer::create(ropts);
+  if (!created) return created.error();
+  gl::Renderer& renderer = *created.value();
+  if (Status s = renderer.set_environment({render_cube_faces(scene, g.face_size), scene.room}); !s) return s;
+  Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, g.daemon_triangles);
+  if (!mirror) return mirror.error();
+  if (Status s = renderer.set_mirror(mirror->mesh, mirror->transform); !s) return s;
+  const std::string backend(renderer.context().backend_name());
+
+  const Resolution sizes[] = {{512, 512}, {1920, 1080}};
+  for (const Resolution& res : sizes) {
+    Pose pose;
+    pose.width = res.width;
+    pose.height = res.height;
+    gl::FrameOptions frame;
+    frame.mode = gl::RenderMode::AtlasProj;
+    Image image;
+    std::vector<double> inproc;
+    std::map<protocol::Delivery, std::vector<ServeSample>> samples;
+    const protocol::Delivery deliveries[] = {protocol::Delivery::Inline, protocol::Delivery::Memfd};
+    int counter = 0;
+    // Warm-up, then the three paths interleaved frame by frame so that they share the machine's noise.
+    for (int r = -2; r < g.daemon_repetitions; ++r) {
+      // A new eye every frame: the daemon's UV cache holds several buffers, so alternating two eyes
+      // would let it skip the UV generation that the in-process twin does.
+      Pose p = pose;
+      p.eye.x += kEyeJitter * 0.1f * static_cast<float>(counter++);
+      const Clock::time_point t0 = Clock::now();
+      if (Status s = renderer.render(p, frame, image); !s) return s;
+      const double t = ms_between(t0, Clock::now());
+      if (r >= 0) inproc.push_back(t);
+      for (protocol::Delivery d : deliveries) {
+        Result<ServeSample> s = serve_once(conn.value(), render_request(p, d));
+        if (!s) return s.error();
+        if (r >= 0) samples[d].push_back(s.value());
+      }
+    }
+    const double inproc_ms = median(inproc);
+    {
+      CsvRow row;
+      common_columns(row, o, "serve");
+      row.set("backend", backend).set("mode", "atlas-proj").set_int("box", 0).set("path", "in-process").set("format", "raw");
+      row.set_int("triangles", static_cast<long long>(mirror->mesh.triangle_count()));
+      row.set_int("width", res.width).set_int("height", res.height).set_int("repetitions", static_cast<long long>(inproc.size()));
+      row.set("frame_ms", inproc_ms).set("rtt_ms", inproc_ms).set("rtt_p90_ms", p90(inproc));
+      row.set_int("image_bytes", static_cast<long long>(image.rgba.size()));
+      rows.push_back(row);
+    }
+    for (protocol::Delivery d : deliveries) {
+      const std::vector<ServeSample>& v = samples[d];
+      std::vector<double> rtt, server, handover, uv, render, encode, client;
+      for (const ServeSample& s : v) {
+        rtt.push_back(s.rtt_ms);
+        server.push_back(s.server_ms);
+        handover.push_back(s.rtt_ms - s.server_ms);
+        uv.push_back(s.uv_ms);
+        render.push_back(s.render_ms);
+        encode.push_back(s.encode_ms);
+        client.push_back(s.client_ms);
+      }
+      CsvRow row;
+      common_columns(row, o, "serve");
+      row.set("backend", o.daemon_backend).set("mode", "atlas-proj").set_int("box", 0);
+      row.set("path", d == protocol::Delivery::Inline ? "daemon-inline" : "daemon-memfd").set("format", "raw");
+      row.set_int("triangles", static_cast<long long>(mirror->mesh.triangle_count()));
+      row.set_int("width", res.width).set_int("height", res.height).set_int("repetitions", static_cast<long long>(v.size()));
+      row.set("rtt_ms", median(rtt)).set("rtt_p90_ms", p90(rtt)).set("server_ms", median(server)).set("handover_ms", median(handover));
+      if (d == protocol::Delivery::Memfd) row.set("client_map_ms", median(client));
+      row.set("uv_ms_server", median(uv)).set("render_ms_server", median(render)).set("encode_ms_server", median(encode));
+      row.set_int("image_bytes", v.empty() ? 0 : static_cast<long long>(v.front().bytes));
+      row.set("note", d == protocol::Delivery::Memfd ? "client maps the memfd and touches every page" : "");
+      rows.push_back(row);
+      log << "  serve " << res.width << "x" << res.height << " " << row.get("path") << ": rtt " << median(rtt)
+          << " ms (in-process " << inproc_ms << " ms), handover " << median(handover) << " ms\n";
+    }
+  }
+  daemon->stop();
+  return ok_status();
+}
+
+}  // namespace envmap::bench

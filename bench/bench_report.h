@@ -1,0 +1,26 @@
+// What envmap-bench prints to stdout: a markdown table of the render grid, the serving figures, and
+// the targets computed from rows measured side by side in the same run.
+#pragma once
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "bench_csv.h"
+
+namespace envmap::bench {
+
+struct TargetResult {
+  std::string name;      // "(1) atlas-proj vs cubemap-pixel at equal PSNR"
+  std::string goal;      // "<= 1.00"
+  std::string measured;  // "0.82 (256x256, box on)"
+  std::string verdict;   // "met" | "not met" | "not measured"
+  std::string detail;    // how it was computed, what limits it
+};
+
+std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows);
+
+void print_summary(const std::vector<CsvRow>& rows, std::ostream& out);
+void print_targets(const std::vector<TargetResult>& targets, std::ostream& out);
+
+}  // namespace envmap::bench

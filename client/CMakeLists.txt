@@ -1,0 +1,51 @@
+# envmapd clients: the C++ client library (installed, with a pkg-config file and a CMake package),
+# envmapctl, the thin-client example and the Python module. The library depends on envmap::protocol
+# only; envmapctl also uses geometry's OBJ loader.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+file(GLOB ENVMAPD_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(envmapd_client SHARED ${ENVMAPD_CLIENT_SOURCES})
+add_library(envmapd::client ALIAS envmapd_client)
+set_target_properties(envmapd_client PROPERTIES
+  OUTPUT_NAME envmapd-client
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME client)
+# The public headers use the protocol's message structs, so the protocol headers are installed with
+# them (under include/envmapd/, away from a generic "protocol/" directory) and the protocol's code is
+# linked into the shared library: consumers need nothing else.
+target_include_directories(envmapd_client PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/protocol/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/envmapd>)
+target_compile_features(envmapd_client PUBLIC cxx_std_20)
+# Whole archive: the installed protocol headers declare all of it (encode, validate, ...), so all of
+# it must be in the shared library, not only what the client itself calls.
+target_link_libraries(envmapd_client PRIVATE "$<LINK_LIBRARY:WHOLE_ARCHIVE,envmap::protocol>" envmap_warnings)
+
+install(TARGETS envmapd_client EXPORT envmapd_clientTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/envmapd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/protocol/include/protocol DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd)
+install(FILES ${PROJECT_SOURCE_DIR}/protocol/SPEC.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME PROTOCOL.md)
+
+# find_package(envmapd_client) -> envmapd::client
+install(EXPORT envmapd_clientTargets NAMESPACE envmapd:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/envmapd_client)
+configure_package_config_file(envmapd_clientConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/envmapd_client)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/envmapd_client)
+
+# pkg-config --cflags --libs envmapd-client
+configure_file(envmapd-client.pc.in ${CMAKE_CURRENT_BINARY_DIR}/envmapd-client.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/envmapd-client.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+add_subdirectory(envmapctl)
+add_subdirectory(examples)
+install(FILES python/envmapd_client.py DESTINATION ${CMAKE_INSTALL_DATADIR}/envmapd/python)

@@ -1,0 +1,81 @@
+// envmapctl stats, ping, info: what the daemon says about itself.
+#include <chrono>
+#include <cinttypes>
+#include <cstdio>
+
+#include "cli.h"
+
+namespace envmapctl {
+namespace p = envmap::protocol;
+
+namespace {
+
+int run_stats(const GlobalOptions& options) {
+  int exit_code = kExitOk;
+  std::optional<envmapd::Client> client = open_session(options, exit_code);
+  if (!client) return exit_code;
+  envmapd::Expected<p::StatsReply> s = client->stats();
+  if (!s) return report(s.error());
+  // "name value" lines: easy to grep, to awk, or to read into a dict.
+  const std::pair<const char*, uint64_t> rows[] = {
+      {"uptime_ns", s->uptime_ns},           {"clients_connected", s->clients_connected},
+      {"clients_total", s->clients_total},   {"requests_total", s->requests_total},
+      {"message_errors", s->message_errors}, {"framing_errors", s->framing_errors},
+      {"frames_rendered", s->frames_rendered}, {"frames_superseded", s->frames_superseded},
+      {"uv_buffers_generated", s->uv_buffers_generated}, {"uv_cache_hits", s->uv_cache_hits},
+      {"meshes_live", s->meshes_live},       {"bytes_received", s->bytes_received},
+      {"bytes_sent", s->bytes_sent}};
+  for (const auto& [name, value] : rows) std::printf("%s %" PRIu64 "\n", name, value);
+  return kExitOk;
+}
+
+int run_ping(const GlobalOptions& options) {
+  int exit_code = kExitOk;
+  std::optional<envmapd::Client> client = open_session(options, exit_code);
+  if (!client) return exit_code;
+  const auto start = std::chrono::steady_clock::now();
+  const uint64_t payload = static_cast<uint64_t>(start.time_since_epoch().count());
+  envmapd::Expected<uint64_t> echoed = client->ping(payload);
+  if (!echoed) return report(echoed.error());
+  if (echoed.value() != payload) return report_failure("pong carried a different payload than the ping");
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  std::printf("pong in %.3f ms\n", ms);
+  return kExitOk;
+}
+
+template <class T, class NameOf>
+std::string join(const std::vector<T>& values, NameOf name_of) {
+  std::string out;
+  for (const T& v : values) out += (out.empty() ? "" : " ") + std::string(name_of(v));
+  return out;
+}
+
+int run_info(const GlobalOptions& options) {
+  int exit_code = kExitOk;
+  std::optional<envmapd::Client> client = open_session(options, exit_code);
+  if (!client) return exit_code;
+  const p::HelloReply& h = *client->hello_reply();
+  const p::Capabilities& c = h.capabilities;
+  std::printf("server %s\nprotocol_version %u\nactive_backend %s\n", h.server_description.c_str(), h.version,
+              std::string(p::backend_name(c.active_backend)).c_str());
+  std::printf("modes %s\n", join(c.modes, p::render_mode_name).c_str());
+  std::printf("formats %s\n", join(c.formats, p::image_format_name).c_str());
+  std::printf("deliveries %s\n", join(c.deliveries, [](p::Delivery d) { return d == p::Delivery::Memfd ? "memfd" : "inline"; }).c_str());
+  std::printf("backends %s\n", join(c.backends, p::backend_name).c_str());
+  std::printf("max_frame_bytes %u\nmax_image_dimension %u\n", h.limits.max_frame_bytes, h.limits.max_image_dimension);
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_info_commands(CLI::App& app, Action& action) {
+  app.add_subcommand("stats", "print the daemon's counters, one \"name value\" per line")->callback([&action] {
+    action = run_stats;
+  });
+  app.add_subcommand("ping", "check the daemon answers; prints the round trip")->callback([&action] { action = run_ping; });
+  app.add_subcommand("info", "print the daemon's version, capabilities and limits (its hello reply)")->callback([&action] {
+    action = run_info;
+  });
+}
+
+}  // namespace envmapctl

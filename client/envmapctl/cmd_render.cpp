@@ -1,0 +1,65 @@
+// envmapctl render: one frame of the current scene, as PNG, to a file.
+#include <map>
+
+#include "cli.h"
+#include "file_io.h"
+
+namespace envmapctl {
+namespace p = envmap::protocol;
+
+namespace {
+
+const std::map<std::string, p::RenderMode> kModes = {
+    {"atlas", p::RenderMode::Atlas},          {"atlas-proj", p::RenderMode::AtlasProj},
+    {"cubemap-vertex", p::RenderMode::CubemapVertex}, {"cubemap-pixel", p::RenderMode::CubemapPixel},
+    {"spheremap", p::RenderMode::Spheremap},  {"raytrace", p::RenderMode::Raytrace}};
+
+struct RenderArgs {
+  std::string output;
+  std::vector<float> eye{0.6f, 1.2f, 3.2f}, target{0, 0, 0}, up{0, 1, 0};
+  float fov = 50.0f;
+  uint32_t width = 512, height = 512;
+  std::string mode = "atlas-proj";
+  bool box_projection = false;
+  bool memfd = false;
+  bool raw = false;
+};
+
+int run_render(const GlobalOptions& options, const RenderArgs& args) {
+  int exit_code = kExitOk;
+  std::optional<envmapd::Client> client = open_session(options, exit_code);
+  if (!client) return exit_code;
+  const p::Render request{.eye = vec3_of(args.eye), .target = vec3_of(args.target), .up = vec3_of(args.up),
+                          .vertical_fov_deg = args.fov, .width = args.width, .height = args.height,
+                          .mode = kModes.at(args.mode), .box_projection = args.box_projection,
+                          .format = args.raw ? p::ImageFormat::RawRgba8 : p::ImageFormat::Png,
+                          .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline};
+  envmapd::Expected<envmapd::Frame> frame = client->render(request);
+  if (!frame) return report(frame.error());
+  std::string why;
+  if (!write_file(args.output, frame->image.bytes(), why)) return report_failure(why);
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& app, Action& action) {
+  auto args = std::make_shared<RenderArgs>();
+  CLI::App* cmd = app.add_subcommand("render", "render one frame of the current scene to a PNG file");
+  cmd->add_option("-o,--output", args->output, "PNG file to write (- for stdout)")->required();
+  cmd->add_option("--eye", args->eye, "eye position X Y Z")->expected(3)->capture_default_str();
+  cmd->add_option("--target", args->target, "point looked at X Y Z")->expected(3)->capture_default_str();
+  cmd->add_option("--up", args->up, "up direction X Y Z")->expected(3)->capture_default_str();
+  cmd->add_option("--fov", args->fov, "vertical field of view, degrees")->capture_default_str();
+  cmd->add_option("--width", args->width, "pixels")->capture_default_str();
+  cmd->add_option("--height", args->height, "pixels")->capture_default_str();
+  std::vector<std::string> names;
+  for (const auto& [name, mode] : kModes) names.push_back(name);
+  cmd->add_option("--mode", args->mode, "render mode")->check(CLI::IsMember(names))->capture_default_str();
+  cmd->add_flag("--box-projection", args->box_projection, "parallax-correct reflections against the room's box");
+  cmd->add_flag("--memfd", args->memfd, "receive the image in a sealed memfd (Unix socket only)");
+  cmd->add_flag("--raw", args->raw, "write raw RGBA8 rows (top to bottom) instead of PNG");
+  cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_render(o, *args); }; });
+}
+
+}  // namespace envmapctl

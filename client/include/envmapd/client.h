@@ -1,0 +1,80 @@
+// A blocking client of envmapd (protocol/SPEC.md), built on envmap::protocol's codec.
+//
+//   envmapd::Expected<envmapd::Client> c = envmapd::Client::connect(envmapd::Endpoint::unix_socket(path));
+//   if (!c) { std::cerr << c.error().describe() << '\n'; return 3; }
+//   if (auto h = c->hello("my-tool"); !h) ...
+//   envmapd::Expected<envmapd::Frame> f = c->render({.width = 640, .height = 480, .format = Png});
+//   write(f->image.bytes());
+//
+// One request is outstanding at a time: each call sends its request, then reads until the answer
+// with its request id arrives or the request timeout passes. Any failure but a daemon error (the
+// daemon said no; the connection stays usable) leaves the client closed: after a timeout or a broken
+// reply the stream can no longer be trusted to be at a frame boundary. A Client is not thread-safe;
+// use one per thread.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "envmapd/client_error.h"
+#include "envmapd/endpoint.h"
+#include "envmapd/frame_image.h"
+#include "protocol/limits.h"
+#include "protocol/messages.h"
+
+namespace envmapd {
+
+struct ClientOptions {
+  std::chrono::milliseconds connect_timeout{5000};
+  std::chrono::milliseconds request_timeout{30000};  // per call, from send to answer
+  // Replies are decoded against these (SPEC.md §4: a client uses its own limits); lower them to
+  // bound what a daemon can make this process allocate.
+  envmap::protocol::Limits limits{};
+};
+
+// A rendered frame: the reply's fields, and the image however it travelled.
+struct Frame {
+  envmap::protocol::RenderedFrame info;  // width, height, mode, format, delivery, timings (no pixels)
+  FrameImage image;                      // raw RGBA8 rows top to bottom, or a whole PNG file
+};
+
+class Client {
+ public:
+  static Expected<Client> connect(const Endpoint& endpoint, const ClientOptions& options = {});
+  // Takes over a connected stream socket (socketpair in tests, an inherited fd); `fds_allowed` says
+  // whether it is a Unix socket that may carry memfd frames.
+  static Client adopt(int fd, bool fds_allowed, const ClientOptions& options = {});
+
+  Client(Client&&) noexcept;
+  Client& operator=(Client&&) noexcept;
+  ~Client();
+
+  // Version negotiation (SPEC.md §8): sends the range this library speaks, checks the daemon's choice
+  // lies in it, and keeps the reply (capabilities, the daemon's limits) for hello_reply().
+  Expected<envmap::protocol::HelloReply> hello(const std::string& client_name = "envmapd-client");
+  Expected<Done> select_scene(const envmap::protocol::SelectScene& scene);
+  Expected<envmap::protocol::MeshId> upload_mesh(const envmap::protocol::UploadMesh& mesh);
+  Expected<Done> release_mesh(envmap::protocol::MeshId mesh);
+  Expected<Done> upload_environment(const envmap::protocol::UploadEnvironment& environment);
+  // Memfd delivery needs a Unix socket; the daemon refuses it on TCP (unsupported_delivery).
+  Expected<Frame> render(const envmap::protocol::Render& request);
+  Expected<envmap::protocol::UvBufferReply> get_uvs(const envmap::protocol::GetUvs& request);
+  Expected<envmap::protocol::StatsReply> stats();
+  // Returns the payload the daemon echoed (equal to `payload` from a sound daemon).
+  Expected<uint64_t> ping(uint64_t payload = 0);
+
+  bool is_open() const;
+  bool fds_allowed() const;
+  // The last successful hello's reply; nullptr before it.
+  const envmap::protocol::HelloReply* hello_reply() const;
+  void close();
+
+ private:
+  struct Impl;
+  explicit Client(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace envmapd

@@ -1,0 +1,40 @@
+// The image bytes of a rendered frame, wherever they travelled: copied out of the frame body (inline
+// delivery) or mapped read-only from the sealed memfd the daemon passed (memfd delivery, zero copy).
+// Move-only; a mapping is unmapped when the FrameImage goes.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "envmapd/client_error.h"
+
+namespace envmapd {
+
+class FrameImage {
+ public:
+  FrameImage() = default;
+  static FrameImage from_bytes(std::vector<uint8_t> bytes);
+  // Checks that `fd` is a memfd sealed against shrinking, growing and writing (SPEC.md §6) and at
+  // least `size` bytes long, maps `size` bytes read-only and closes the fd in every case.
+  static Expected<FrameImage> map_sealed_memfd(int fd, uint64_t size);
+
+  FrameImage(FrameImage&& other) noexcept;
+  FrameImage& operator=(FrameImage&& other) noexcept;
+  FrameImage(const FrameImage&) = delete;
+  FrameImage& operator=(const FrameImage&) = delete;
+  ~FrameImage();
+
+  std::span<const uint8_t> bytes() const;
+  size_t size() const { return bytes().size(); }
+  bool mapped() const { return map_ != nullptr; }  // true for a memfd frame
+
+ private:
+  void reset();
+  std::vector<uint8_t> owned_;
+  void* map_ = nullptr;
+  size_t map_size_ = 0;
+};
+
+}  // namespace envmapd

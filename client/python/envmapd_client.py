@@ -1,0 +1,784 @@
+"""A client of envmapd, the environment-mapping render daemon, in one module (standard library only).
+
+It implements protocol/SPEC.md (version 1) by itself: framing, every request the daemon takes and every
+reply it sends, with the lengths and counts of each reply checked against limits before use.
+
+    with envmapd_client.Client.connect_unix("/run/envmapd/envmapd.sock") as c:
+        c.hello("my-script")
+        frame = c.render(Render(width=320, height=240, image_format=ImageFormat.PNG))
+        open("out.png", "wb").write(frame.data)
+
+Errors: a DaemonError carries the daemon's code and message exactly as it sent them (the connection stays
+usable); ProtocolError means the daemon's bytes broke the spec, ConnectionClosed that the stream ended,
+and socket.timeout / TimeoutError that no answer came in time. After anything but a DaemonError the
+client is closed, since the stream can no longer be trusted to be at a frame boundary.
+"""
+
+from __future__ import annotations
+
+import array
+import collections
+import dataclasses
+import enum
+import fcntl
+import mmap
+import os
+import socket
+import struct
+import sys
+from typing import Deque, List, Optional, Sequence, Tuple, Union
+
+PROTOCOL_VERSION = 1
+MAGIC = b"EMAP"
+FRAME_VERSION = 1
+HEADER = struct.Struct("<4sHHIIQ")  # magic, framing version, type, flags, body_length, request_id
+HEADER_SIZE = HEADER.size  # 24
+FLAG_FD_ATTACHED = 1
+REPLY_BIT = 0x8000
+
+
+class MessageType(enum.IntEnum):
+    HELLO = 0x0001
+    SELECT_SCENE = 0x0002
+    UPLOAD_MESH = 0x0003
+    UPLOAD_ENVIRONMENT = 0x0004
+    RENDER = 0x0005
+    GET_UVS = 0x0006
+    GET_STATS = 0x0007
+    PING = 0x0008
+    RELEASE_MESH = 0x0009
+    ACK = 0x8000
+    HELLO_REPLY = 0x8001
+    MESH_UPLOADED = 0x8003
+    FRAME = 0x8005
+    UV_BUFFER = 0x8006
+    STATS = 0x8007
+    PONG = 0x8008
+    ERROR = 0x80FF
+
+
+class ErrorCode(enum.IntEnum):
+    BAD_MAGIC = 1
+    UNSUPPORTED_FRAME_VERSION = 2
+    FRAME_TOO_LARGE = 3
+    MISALIGNED_BODY_LENGTH = 4
+    UNKNOWN_MESSAGE_TYPE = 16
+    WRONG_DIRECTION = 17
+    TRUNCATED_BODY = 18
+    TRAILING_BYTES = 19
+    INVALID_FLAGS = 20
+    INVALID_FIELD = 21
+    NON_FINITE_FLOAT = 22
+    LIMIT_EXCEEDED = 23
+    INVALID_REQUEST_ID = 24
+    UNSUPPORTED_VERSION = 32
+    HELLO_REQUIRED = 33
+    HELLO_REPEATED = 34
+    UNKNOWN_MESH_ID = 35
+    STALE_MESH_ID = 36
+    UNSUPPORTED_MODE = 37
+    UNSUPPORTED_FORMAT = 38
+    UNSUPPORTED_DELIVERY = 39
+    IMAGE_DECODE_FAILED = 40
+    NOT_READY = 41
+    BUSY = 42
+    SUPERSEDED = 43
+    SHUTTING_DOWN = 44
+    INTERNAL = 63
+
+
+class RenderMode(enum.IntEnum):
+    ATLAS = 0
+    ATLAS_PROJ = 1
+    CUBEMAP_VERTEX = 2
+    CUBEMAP_PIXEL = 3
+    SPHEREMAP = 4
+    RAYTRACE = 5
+
+
+class ImageFormat(enum.IntEnum):
+    RAW_RGBA8 = 0
+    PNG = 1
+
+
+class Delivery(enum.IntEnum):
+    INLINE = 0
+    MEMFD = 1
+
+
+class Backend(enum.IntEnum):
+    EGL_DEVICE = 0
+    EGL_GBM = 1
+    EGL_SURFACELESS = 2
+    OSMESA = 3
+
+
+class ObjectKind(enum.IntEnum):
+    UV_SPHERE = 0
+    ICOSPHERE = 1
+    TORUS = 2
+    SMOOTH_CUBE = 3
+    UPLOADED_MESH = 4
+
+
+class RoomKind(enum.IntEnum):
+    NONE = 0
+    BUILTIN_ROOM = 1
+
+
+class UvKind(enum.IntEnum):
+    AFFINE = 0
+    PROJECTIVE = 1
+    BOTH = 2
+
+
+class AtlasLayout(enum.IntEnum):
+    GRID_3X2 = 0
+    STRIP_6X1 = 1
+    CROSS = 2
+
+
+class EnvironmentLayout(enum.IntEnum):
+    SIX_FACES = 0
+    GRID_3X2 = 1
+    STRIP_6X1 = 2
+    CROSS = 3
+
+
+# ---- Errors ---------------------------------------------------------------------------------------
+
+
+class EnvmapdError(Exception):
+    """Base of every error this module raises on its own."""
+
+
+class DaemonError(EnvmapdError):
+    """The daemon answered with an error message: code and message exactly as it sent them."""
+
+    def __init__(self, code: int, failed_type: int, message: str, request_id: int):
+        self.code = code
+        self.failed_type = failed_type
+        self.message = message
+        self.request_id = request_id
+        try:
+            name = ErrorCode(code).name.lower()
+        except ValueError:
+            name = "unknown"
+        self.code_name = name
+        super().__init__(f"daemon error {code} ({name}): {message}")
+
+
+class ProtocolError(EnvmapdError):
+    """Bytes from the daemon that break SPEC.md."""
+
+
+class ConnectionClosed(EnvmapdError):
+    """The daemon closed the connection."""
+
+
+# ---- Limits ---------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class Limits:
+    """SPEC.md §4. Replies are checked against these before anything is allocated for them."""
+
+    max_frame_bytes: int = 512 << 20
+    max_string_bytes: int = 4096
+    max_image_dimension: int = 8192
+    max_mesh_vertices: int = 1 << 23
+    max_mesh_indices: int = 3 << 24
+    max_scene_triangles: int = 1 << 25
+    max_uv_vertices: int = 1 << 23
+    max_uv_indices: int = 3 << 24
+
+    def as_tuple(self) -> Tuple[int, ...]:
+        return dataclasses.astuple(self)
+
+
+# ---- Encoding -------------------------------------------------------------------------------------
+
+
+def _pad8(data: bytes) -> bytes:
+    return data + b"\0" * (-len(data) % 8)
+
+
+def encode_frame(msg_type: int, request_id: int, body: bytes, flags: int = 0) -> bytes:
+    """One whole frame: the 24-byte header, then the body (already a multiple of 8)."""
+    if len(body) % 8:
+        raise ValueError("a body is a multiple of 8 bytes")
+    return HEADER.pack(MAGIC, FRAME_VERSION, msg_type, flags, len(body), request_id) + body
+
+
+def _vec3(v: Sequence[float]) -> bytes:
+    if len(v) != 3:
+        raise ValueError("a vec3 has three components")
+    return struct.pack("<3f", *v)
+
+
+def _mat4(m: Optional[Sequence[float]]) -> bytes:
+    """Sixteen floats in column-major order; None is the identity."""
+    if m is None:
+        m = (1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1)
+    if len(m) != 16:
+        raise ValueError("a mat4 has sixteen components")
+    return struct.pack("<16f", *m)
+
+
+def translation(x: float, y: float, z: float) -> Tuple[float, ...]:
+    return (1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, x, y, z, 1)
+
+
+def encode_hello(request_id: int, client_name: str = "envmapd_client.py",
+                 min_version: int = PROTOCOL_VERSION, max_version: int = PROTOCOL_VERSION) -> bytes:
+    name = client_name.encode("utf-8")
+    body = struct.pack("<4I", min_version, max_version, len(name), 0) + _pad8(name)
+    return encode_frame(MessageType.HELLO, request_id, body)
+
+
+@dataclasses.dataclass
+class Render:
+    """SPEC.md §5.6; the defaults are the C++ library's."""
+
+    eye: Sequence[float] = (0.0, 0.0, 3.0)
+    target: Sequence[float] = (0.0, 0.0, 0.0)
+    up: Sequence[float] = (0.0, 1.0, 0.0)
+    vertical_fov_deg: float = 45.0
+    width: int = 640
+    height: int = 480
+    mode: int = RenderMode.ATLAS_PROJ
+    box_projection: bool = False
+    image_format: int = ImageFormat.RAW_RGBA8
+    delivery: int = Delivery.INLINE
+
+
+def encode_render(request_id: int, r: Render) -> bytes:
+    body = (_vec3(r.eye) + _vec3(r.target) + _vec3(r.up) +
+            struct.pack("<f6I", r.vertical_fov_deg, r.width, r.height, r.mode, int(bool(r.box_projection)),
+                        r.image_format, r.delivery))
+    return encode_frame(MessageType.RENDER, request_id, body)
+
+
+@dataclasses.dataclass
+class GetUvs:
+    """SPEC.md §5.8."""
+
+    eye: Sequence[float] = (0.0, 0.0, 3.0)
+    cull_backfaces: bool = True
+    object_transform: Optional[Sequence[float]] = None  # None: identity
+    uv_kind: int = UvKind.BOTH
+    atlas_layout: int = AtlasLayout.GRID_3X2
+    face_size: int = 512
+    gutter: int = 2
+
+
+def encode_get_uvs(request_id: int, g: GetUvs) -> bytes:
+    body = (_vec3(g.eye) + struct.pack("<I", int(bool(g.cull_backfaces))) + _mat4(g.object_transform) +
+            struct.pack("<4I", g.uv_kind, g.atlas_layout, g.face_size, g.gutter))
+    return encode_frame(MessageType.GET_UVS, request_id, body)
+
+
+def encode_select_scene(request_id: int, object_kind: int, params: Sequence[Union[int, float]],
+                        room: int = RoomKind.BUILTIN_ROOM, room_half_size: float = 4.0,
+                        object_transform: Optional[Sequence[float]] = None) -> bytes:
+    """params: the four words of SPEC.md §5.2's table; ints are packed as u32, floats as f32."""
+    if len(params) > 4:
+        raise ValueError("at most four parameters")
+    words = list(params) + [0] * (4 - len(params))
+    packed = b"".join(struct.pack("<f", w) if isinstance(w, float) else struct.pack("<I", w) for w in words)
+    if room == RoomKind.NONE:
+        room_half_size = 0.0
+    body = (struct.pack("<2I", object_kind, 0) + packed + struct.pack("<If", room, room_half_size) +
+            _mat4(object_transform))
+    return encode_frame(MessageType.SELECT_SCENE, request_id, body)
+
+
+def encode_upload_mesh(request_id: int, positions: Sequence[Sequence[float]], normals: Sequence[Sequence[float]],
+                       indices: Sequence[int]) -> bytes:
+    if len(positions) != len(normals):
+        raise ValueError("one normal per position")
+    pos = array.array("f", (c for p in positions for c in p))
+    nrm = array.array("f", (c for n in normals for c in n))
+    idx = array.array("I", indices)
+    if idx.itemsize != 4:
+        raise RuntimeError("this platform's unsigned int is not 32 bits")
+    if sys.byteorder != "little":
+        pos.byteswap(), nrm.byteswap(), idx.byteswap()
+    body = (struct.pack("<2I", len(positions), len(indices)) + _pad8(pos.tobytes()) + _pad8(nrm.tobytes()) +
+            _pad8(idx.tobytes()))
+    return encode_frame(MessageType.UPLOAD_MESH, request_id, body)
+
+
+@dataclasses.dataclass
+class EnvironmentImage:
+    image_format: int
+    width: int
+    height: int
+    data: bytes
+
+
+def png_size(data: bytes) -> Tuple[int, int]:
+    """Width and height from a PNG's IHDR, without decoding (the daemon decodes)."""
+    if len(data) < 24 or data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
+        raise ValueError("not a PNG file")
+    return struct.unpack(">II", data[16:24])
+
+
+def encode_upload_environment(request_id: int, layout: int, images: Sequence[EnvironmentImage]) -> bytes:
+    fixed = struct.pack("<2I", layout, len(images))
+    for im in images:
+        fixed += struct.pack("<4I", im.image_format, im.width, im.height, len(im.data))
+    body = _pad8(fixed) + b"".join(_pad8(bytes(im.data)) for im in images)
+    return encode_frame(MessageType.UPLOAD_ENVIRONMENT, request_id, body)
+
+
+def encode_get_stats(request_id: int) -> bytes:
+    return encode_frame(MessageType.GET_STATS, request_id, b"")
+
+
+def encode_ping(request_id: int, payload: int) -> bytes:
+    return encode_frame(MessageType.PING, request_id, struct.pack("<Q", payload))
+
+
+def encode_release_mesh(request_id: int, index: int, generation: int) -> bytes:
+    return encode_frame(MessageType.RELEASE_MESH, request_id, struct.pack("<2I", index, generation))
+
+
+# ---- Decoding -------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass
+class FrameHeader:
+    msg_type: int
+    flags: int
+    body_length: int
+    request_id: int
+
+
+def decode_header(data: bytes, limits: Limits = Limits()) -> FrameHeader:
+    """The 24 header bytes, checked as SPEC.md §3 says (a failure here breaks the stream)."""
+    if len(data) != HEADER_SIZE:
+        raise ProtocolError("a header is 24 bytes")
+    magic, version, msg_type, flags, body_length, request_id = HEADER.unpack(data)
+    if magic != MAGIC:
+        raise ProtocolError(f"bad magic {magic!r}")
+    if version != FRAME_VERSION:
+        raise ProtocolError(f"framing version {version}, expected 1")
+    if body_length % 8:
+        raise ProtocolError(f"body_length {body_length} is not a multiple of 8")
+    if HEADER_SIZE + body_length > limits.max_frame_bytes:
+        raise ProtocolError(f"frame of {HEADER_SIZE + body_length} bytes exceeds max_frame_bytes {limits.max_frame_bytes}")
+    if flags & ~FLAG_FD_ATTACHED:
+        raise ProtocolError(f"reserved flag bits set: {flags:#x}")
+    return FrameHeader(msg_type, flags, body_length, request_id)
+
+
+class _Body:
+    """Reads fixed fields and padded tail sections of one body, checking every length before use."""
+
+    def __init__(self, data: bytes, name: str):
+        self.data = memoryview(data)
+        self.pos = 0
+        self.name = name
+
+    def take(self, n: int, what: str) -> memoryview:
+        if n < 0 or self.pos + n > len(self.data):
+            raise ProtocolError(f"{self.name}: truncated body ({what} needs {n} bytes, {len(self.data) - self.pos} left)")
+        out = self.data[self.pos:self.pos + n]
+        self.pos += n
+        return out
+
+    def unpack(self, fmt: str, what: str) -> tuple:
+        s = struct.Struct("<" + fmt)
+        return s.unpack(self.take(s.size, what))
+
+    def tail(self, n: int, what: str) -> memoryview:
+        out = self.take(n, what)
+        pad = self.take(-self.pos % 8, what + " padding")
+        if any(pad):
+            raise ProtocolError(f"{self.name}: non-zero padding after {what}")
+        return out
+
+    def end(self) -> None:
+        if self.pos != len(self.data):
+            raise ProtocolError(f"{self.name}: {len(self.data) - self.pos} trailing bytes")
+
+
+def _utf8(raw: memoryview, what: str) -> str:
+    try:
+        return bytes(raw).decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ProtocolError(f"{what} is not UTF-8: {e}") from None
+
+
+def _check_count(value: int, limit: int, what: str) -> None:
+    if value > limit:
+        raise ProtocolError(f"{what} {value} exceeds the limit {limit}")
+
+
+@dataclasses.dataclass
+class HelloReply:
+    version: int
+    active_backend: int
+    modes: List[int]
+    formats: List[int]
+    deliveries: List[int]
+    backends: List[int]
+    limits: Limits
+    server_description: str
+
+
+@dataclasses.dataclass
+class Frame:
+    width: int
+    height: int
+    mode: int
+    image_format: int
+    delivery: int
+    byte_length: int
+    sequence: int
+    queue_ns: int
+    uv_ns: int
+    render_ns: int
+    readback_ns: int
+    encode_ns: int
+    data: Union[bytes, mmap.mmap, None] = None  # inline bytes, or the mapped memfd
+
+
+@dataclasses.dataclass
+class UvVertex:
+    position: Tuple[float, float, float]
+    normal: Tuple[float, float, float]
+    uv: Tuple[float, float]
+    uvq: Tuple[float, float, float]
+    face: int
+
+
+@dataclasses.dataclass
+class UvBuffer:
+    uv_kind: int
+    atlas_layout: int
+    face_size: int
+    gutter: int
+    atlas_width: int
+    atlas_height: int
+    faces: List[Tuple[int, int]]  # (first_index, index_count) per face
+    triangles_in: int
+    culled: int
+    clipped: int
+    subdivided: int
+    triangles_out: int
+    generate_ns: int
+    vertices: List[UvVertex]
+    indices: array.array
+
+
+STATS_FIELDS = ("uptime_ns", "clients_connected", "clients_total", "requests_total", "message_errors",
+                "framing_errors", "frames_rendered", "frames_superseded", "uv_buffers_generated", "uv_cache_hits",
+                "meshes_live", "bytes_received", "bytes_sent")
+
+_UV_VERTEX = struct.Struct("<3f3f2f3fI")  # 48 bytes
+_ATLAS_CELLS = {AtlasLayout.GRID_3X2: (3, 2), AtlasLayout.STRIP_6X1: (6, 1), AtlasLayout.CROSS: (4, 3)}
+
+
+def decode_hello_reply(body: bytes, limits: Limits = Limits()) -> HelloReply:
+    b = _Body(body, "hello_reply")
+    version, backend, nm, nf, nd, nb, nlen, reserved = b.unpack("8I", "fixed part")
+    announced = Limits(*b.unpack("8I", "limits"))
+    if reserved:
+        raise ProtocolError("hello_reply: reserved field not 0")
+    for count, cap, what in ((nm, 6, "mode_count"), (nf, 2, "format_count"), (nd, 2, "delivery_count"),
+                             (nb, 4, "backend_count"), (nlen, limits.max_string_bytes, "server_description_length")):
+        _check_count(count, cap, "hello_reply." + what)
+    lists = []
+    for count, what in ((nm, "modes"), (nf, "formats"), (nd, "deliveries"), (nb, "backends")):
+        lists.append(list(struct.unpack(f"<{count}I", b.tail(4 * count, what))))
+    description = _utf8(b.tail(nlen, "server_description"), "server_description")
+    b.end()
+    return HelloReply(version, backend, lists[0], lists[1], lists[2], lists[3], announced, description)
+
+
+def decode_frame(body: bytes, flags: int, limits: Limits = Limits()) -> Frame:
+    b = _Body(body, "frame")
+    width, height, mode, fmt, delivery, reserved, byte_length, *rest = b.unpack("6I7Q", "fixed part")
+    if reserved:
+        raise ProtocolError("frame: reserved field not 0")
+    if not (1 <= width <= limits.max_image_dimension and 1 <= height <= limits.max_image_dimension):
+        raise ProtocolError(f"frame: size {width}x{height} outside [1, {limits.max_image_dimension}]")
+    _check_count(byte_length, limits.max_frame_bytes, "frame.byte_length")
+    if fmt == ImageFormat.RAW_RGBA8 and byte_length != width * height * 4:
+        raise ProtocolError(f"frame: raw byte_length {byte_length} is not {width}x{height}x4")
+    if (delivery == Delivery.MEMFD) != bool(flags & FLAG_FD_ATTACHED):
+        raise ProtocolError("frame: FD_ATTACHED must be set exactly for memfd delivery")
+    frame = Frame(width, height, mode, fmt, delivery, byte_length, *rest)
+    if delivery == Delivery.INLINE:
+        frame.data = bytes(b.tail(byte_length, "image"))
+    elif delivery != Delivery.MEMFD:
+        raise ProtocolError(f"frame: delivery {delivery}")
+    b.end()
+    return frame
+
+
+def decode_uv_buffer(body: bytes, limits: Limits = Limits()) -> UvBuffer:
+    b = _Body(body, "uv_buffer")
+    nv, ni, kind, layout, face_size, gutter, aw, ah = b.unpack("8I", "fixed part")
+    faces = [b.unpack("2I", "faces") for _ in range(6)]
+    counters = b.unpack("6Q", "counters")
+    _check_count(nv, limits.max_uv_vertices, "uv_buffer.vertex_count")
+    _check_count(ni, limits.max_uv_indices, "uv_buffer.index_count")
+    if ni % 3:
+        raise ProtocolError("uv_buffer: index_count is not a multiple of 3")
+    cells = _ATLAS_CELLS.get(layout)
+    if cells is None or (aw, ah) != (cells[0] * (face_size + 2 * gutter), cells[1] * (face_size + 2 * gutter)):
+        raise ProtocolError("uv_buffer: atlas size does not match layout, face_size and gutter")
+    vertex_bytes = b.tail(nv * _UV_VERTEX.size, "vertices")  # the count is bounded above: no overflow
+    indices = array.array("I")
+    indices.frombytes(b.tail(ni * 4, "indices"))
+    b.end()
+    if sys.byteorder != "little":
+        indices.byteswap()
+    first = 0
+    for f, (start, count) in enumerate(faces):
+        if start != first or count % 3:
+            raise ProtocolError(f"uv_buffer: face {f} range ({start}, {count}) does not follow the previous one")
+        first += count
+    if first != ni:
+        raise ProtocolError("uv_buffer: face ranges do not sum to index_count")
+    if ni and max(indices) >= nv:
+        raise ProtocolError("uv_buffer: an index names no vertex")
+    vertices = []
+    for v in _UV_VERTEX.iter_unpack(vertex_bytes):
+        if v[11] > 5:
+            raise ProtocolError("uv_buffer: a vertex's face is not 0..5")
+        vertices.append(UvVertex(v[0:3], v[3:6], v[6:8], v[8:11], v[11]))
+    return UvBuffer(kind, layout, face_size, gutter, aw, ah, faces, *counters, vertices, indices)
+
+
+def decode_error(body: bytes, limits: Limits = Limits()) -> Tuple[int, int, str]:
+    b = _Body(body, "error")
+    code, failed_type, length, reserved = b.unpack("4I", "fixed part")
+    _check_count(length, limits.max_string_bytes, "error.message_length")
+    message = _utf8(b.tail(length, "message"), "error.message")
+    b.end()
+    return code, failed_type, message
+
+
+def decode_stats(body: bytes) -> dict:
+    b = _Body(body, "stats")
+    values = b.unpack("13Q", "counters")
+    b.end()
+    return dict(zip(STATS_FIELDS, values))
+
+
+def _decode_u64(body: bytes, name: str) -> int:
+    b = _Body(body, name)
+    (value,) = b.unpack("Q", "payload")
+    b.end()
+    return value
+
+
+def _decode_mesh_id(body: bytes) -> Tuple[int, int]:
+    b = _Body(body, "mesh_uploaded")
+    index, generation = b.unpack("2I", "mesh id")
+    b.end()
+    if generation == 0:
+        raise ProtocolError("mesh_uploaded: generation 0")
+    return index, generation
+
+
+# ---- The connection -------------------------------------------------------------------------------
+
+
+def default_socket_path() -> str:
+    """The daemon's default: $XDG_RUNTIME_DIR/envmapd.sock, else /run/envmapd/envmapd.sock."""
+    runtime = os.environ.get("XDG_RUNTIME_DIR")
+    return os.path.join(runtime, "envmapd.sock") if runtime else "/run/envmapd/envmapd.sock"
+
+
+def _map_sealed_memfd(fd: int, size: int) -> mmap.mmap:
+    """Checks the seals of SPEC.md §6 and the size, maps read-only, closes the fd in every case."""
+    try:
+        needed = fcntl.F_SEAL_SHRINK | fcntl.F_SEAL_GROW | fcntl.F_SEAL_WRITE
+        try:
+            seals = fcntl.fcntl(fd, fcntl.F_GET_SEALS)
+        except OSError as e:
+            raise ProtocolError(f"memfd frame: not a sealable memfd ({e})") from None
+        if seals & needed != needed:
+            raise ProtocolError("memfd frame: not sealed against shrink, grow and write")
+        if os.fstat(fd).st_size < size:
+            raise ProtocolError("memfd frame: the fd is smaller than byte_length")
+        if size == 0:
+            raise ProtocolError("memfd frame: an empty image")
+        return mmap.mmap(fd, size, flags=mmap.MAP_SHARED, prot=mmap.PROT_READ)
+    finally:
+        os.close(fd)
+
+
+class Client:
+    """A blocking client: one request at a time, each answered before the next is sent."""
+
+    def __init__(self, sock: socket.socket, timeout: float = 30.0, limits: Limits = Limits()):
+        self._sock = sock
+        self._sock.settimeout(timeout)
+        self._fds_allowed = sock.family == socket.AF_UNIX
+        self._limits = limits
+        self._buffer = bytearray()
+        self._fds: Deque[int] = collections.deque()  # received, not yet given to a frame (FIFO, §6)
+        self._next_id = 1
+        self.hello_reply: Optional[HelloReply] = None
+
+    @classmethod
+    def connect_unix(cls, path: Optional[str] = None, timeout: float = 30.0) -> "Client":
+        sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM | socket.SOCK_CLOEXEC)
+        sock.settimeout(timeout)
+        try:
+            sock.connect(path or default_socket_path())
+        except OSError:
+            sock.close()
+            raise
+        return cls(sock, timeout)
+
+    @classmethod
+    def connect_tcp(cls, host: str, port: int, timeout: float = 30.0) -> "Client":
+        sock = socket.create_connection((host, port), timeout=timeout)
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        return cls(sock, timeout)
+
+    def close(self) -> None:
+        while self._fds:
+            os.close(self._fds.popleft())
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
+
+    def __enter__(self) -> "Client":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- requests --
+
+    def hello(self, client_name: str = "envmapd_client.py") -> HelloReply:
+        body, _ = self._call(lambda rid: encode_hello(rid, client_name), MessageType.HELLO_REPLY)
+        reply = decode_hello_reply(body, self._limits)
+        if reply.version != PROTOCOL_VERSION:
+            self.close()
+            raise ProtocolError(f"the daemon chose protocol version {reply.version}")
+        self.hello_reply = reply
+        return reply
+
+    def select_scene(self, object_kind: int, params: Sequence[Union[int, float]], room: int = RoomKind.BUILTIN_ROOM,
+                     room_half_size: float = 4.0, object_transform: Optional[Sequence[float]] = None) -> None:
+        self._call(lambda rid: encode_select_scene(rid, object_kind, params, room, room_half_size, object_transform),
+                   MessageType.ACK)
+
+    def upload_mesh(self, positions, normals, indices) -> Tuple[int, int]:
+        body, _ = self._call(lambda rid: encode_upload_mesh(rid, positions, normals, indices), MessageType.MESH_UPLOADED)
+        return _decode_mesh_id(body)
+
+    def release_mesh(self, index: int, generation: int) -> None:
+        self._call(lambda rid: encode_release_mesh(rid, index, generation), MessageType.ACK)
+
+    def upload_environment(self, layout: int, images: Sequence[EnvironmentImage]) -> None:
+        self._call(lambda rid: encode_upload_environment(rid, layout, images), MessageType.ACK)
+
+    def render(self, request: Render) -> Frame:
+        body, header, fd = self._call(lambda rid: encode_render(rid, request), MessageType.FRAME, want_fd=True)
+        try:
+            frame = decode_frame(body, header.flags, self._limits)
+        except ProtocolError:
+            if fd is not None:
+                os.close(fd)
+            self.close()
+            raise
+        if frame.delivery == Delivery.MEMFD:
+            try:
+                frame.data = _map_sealed_memfd(fd, frame.byte_length)
+            except ProtocolError:
+                self.close()
+                raise
+        return frame
+
+    def get_uvs(self, request: GetUvs) -> UvBuffer:
+        body, _ = self._call(lambda rid: encode_get_uvs(rid, request), MessageType.UV_BUFFER)
+        return decode_uv_buffer(body, self._limits)
+
+    def stats(self) -> dict:
+        body, _ = self._call(encode_get_stats, MessageType.STATS)
+        return decode_stats(body)
+
+    def ping(self, payload: int = 0) -> int:
+        body, _ = self._call(lambda rid: encode_ping(rid, payload), MessageType.PONG)
+        return _decode_u64(body, "pong")
+
+    # -- plumbing --
+
+    def _call(self, encode, expected: int, want_fd: bool = False):
+        if self._sock is None:
+            raise ConnectionClosed("the connection is closed")
+        request_id = self._next_id
+        self._next_id += 1
+        try:
+            self._sock.sendall(encode(request_id))
+            while True:
+                header, body, fd = self._read_frame()
+                if header.request_id == request_id or header.request_id == 0:
+                    break
+                if fd is not None:  # an answer to nobody waiting: drop it
+                    os.close(fd)
+        except (OSError, EnvmapdError):
+            self.close()
+            raise
+        if header.msg_type == MessageType.ERROR:
+            code, failed_type, message = decode_error(body, self._limits)
+            if header.request_id == 0 or code == ErrorCode.UNSUPPORTED_VERSION:
+                self.close()  # the daemon closes after these (SPEC.md §3, §8)
+            raise DaemonError(code, failed_type, message, header.request_id)
+        if header.msg_type != expected:
+            if fd is not None:
+                os.close(fd)
+            self.close()
+            raise ProtocolError(f"expected message type {expected:#06x}, got {header.msg_type:#06x}")
+        if want_fd:
+            return body, header, fd
+        if fd is not None:
+            os.close(fd)
+            self.close()
+            raise ProtocolError("a file descriptor came with a message that carries none")
+        return body, header
+
+    def _read_frame(self) -> Tuple[FrameHeader, bytes, Optional[int]]:
+        header = decode_header(self._read_exact(HEADER_SIZE), self._limits)
+        body = self._read_exact(header.body_length)
+        fd = None
+        if header.flags & FLAG_FD_ATTACHED:
+            if not self._fds:
+                raise ProtocolError("a frame flagged FD_ATTACHED came without a file descriptor")
+            fd = self._fds.popleft()
+        if not self._buffer and self._fds:
+            raise ProtocolError("the daemon passed a file descriptor with no frame to carry it")
+        return header, body, fd
+
+    def _read_exact(self, n: int) -> bytes:
+        # The buffer grows with what arrives, not with what a header announces.
+        while len(self._buffer) < n:
+            self._receive()
+        out = bytes(self._buffer[:n])
+        del self._buffer[:n]
+        return out
+
+    def _receive(self) -> None:
+        space = socket.CMSG_SPACE(16 * 4) if self._fds_allowed else 0
+        flags = socket.MSG_CMSG_CLOEXEC if self._fds_allowed else 0
+        data, ancdata, msg_flags, _ = self._sock.recvmsg(256 * 1024, space, flags)
+        for level, kind, payload in ancdata:
+            if level == socket.SOL_SOCKET and kind == socket.SCM_RIGHTS:
+                fds = array.array("i")
+                fds.frombytes(payload[:len(payload) - len(payload) % fds.itemsize])
+                self._fds.extend(fds)
+        if msg_flags & socket.MSG_CTRUNC:
+            raise ProtocolError("more file descriptors than one read can hold")
+        if not data:
+            raise ConnectionClosed("the daemon closed the connection")
+        self._buffer += data

@@ -1,0 +1,132 @@
+"""Encoding and decoding against SPEC.md's worked examples, the C++ encoder, and hostile replies."""
+
+import os
+import struct
+import subprocess
+
+import pytest
+
+import envmapd_client as ec
+
+
+def test_hello_matches_spec_example(examples):
+    assert ec.encode_hello(1, "envmapctl") == examples["hello"]
+
+
+def test_render_matches_spec_example(examples):
+    r = ec.Render(eye=(0, 0, 3), target=(0, 0, 0), up=(0, 1, 0), vertical_fov_deg=45.0, width=2, height=1,
+                  mode=ec.RenderMode.ATLAS_PROJ)
+    assert ec.encode_render(2, r) == examples["render"]
+
+
+def test_hello_reply_example_decodes(examples):
+    frame = examples["hello_reply"]
+    header = ec.decode_header(frame[:24])
+    assert header.msg_type == ec.MessageType.HELLO_REPLY and header.request_id == 1
+    reply = ec.decode_hello_reply(frame[24:])
+    assert reply.version == 1
+    assert reply.active_backend == ec.Backend.EGL_SURFACELESS
+    assert reply.modes == [0, 1, 2, 3, 4, 5]
+    assert reply.formats == [0, 1] and reply.deliveries == [0, 1] and reply.backends == [2, 3]
+    assert reply.limits == ec.Limits()
+    assert reply.server_description == "envmapd 0.1.0"
+
+
+def test_frame_example_decodes(examples):
+    frame = examples["frame"]
+    header = ec.decode_header(frame[:24])
+    f = ec.decode_frame(frame[24:], header.flags)
+    assert (f.width, f.height, f.mode, f.sequence, f.queue_ns, f.render_ns) == (2, 1, 1, 1, 1500, 350000)
+    assert f.data == bytes([255, 0, 0, 255, 0, 128, 255, 255])
+
+
+# The same messages as tests/client/protocol_dump.cpp encodes with the C++ library.
+def python_messages():
+    return {
+        "hello": ec.encode_hello(7, "python"),
+        "render": ec.encode_render(8, ec.Render(eye=(0.5, 1.25, 3.0), width=64, height=48, mode=ec.RenderMode.ATLAS,
+                                                box_projection=True, image_format=ec.ImageFormat.PNG,
+                                                delivery=ec.Delivery.MEMFD)),
+        "get_uvs": ec.encode_get_uvs(9, ec.GetUvs(eye=(0.6, 1.2, 3.2), cull_backfaces=False,
+                                                  object_transform=ec.translation(0.25, -0.5, 1.0),
+                                                  uv_kind=ec.UvKind.PROJECTIVE, atlas_layout=ec.AtlasLayout.CROSS,
+                                                  face_size=64, gutter=3)),
+        "select_scene": ec.encode_select_scene(10, ec.ObjectKind.TORUS, [1.5, 0.5, 24, 12], ec.RoomKind.BUILTIN_ROOM,
+                                               5.0, ec.translation(0, 0.5, 0)),
+        "upload_mesh": ec.encode_upload_mesh(11, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 0, 1)] * 3, [0, 1, 2]),
+        "upload_environment": ec.encode_upload_environment(
+            12, ec.EnvironmentLayout.STRIP_6X1, [ec.EnvironmentImage(ec.ImageFormat.RAW_RGBA8, 6, 1, bytes(range(24)))]),
+        "get_stats": ec.encode_get_stats(13),
+        "ping": ec.encode_ping(14, 0x0123456789ABCDEF),
+        "release_mesh": ec.encode_release_mesh(15, 2, 3),
+    }
+
+
+def cxx_messages():
+    tool = os.environ.get("ENVMAP_PROTOCOL_DUMP")
+    if not tool:
+        pytest.skip("ENVMAP_PROTOCOL_DUMP is not set (ctest sets it)")
+    out = subprocess.run([tool], check=True, capture_output=True, text=True).stdout
+    return {name: bytes.fromhex(hexed) for name, hexed in (line.split() for line in out.splitlines())}
+
+
+def test_requests_match_the_cxx_encoder():
+    cxx = cxx_messages()
+    py = python_messages()
+    assert sorted(cxx) == sorted(py)
+    for name in py:
+        assert py[name] == cxx[name], name
+
+
+def error_body(code, failed_type, message):
+    raw = message.encode()
+    return struct.pack("<4I", code, failed_type, len(raw), 0) + raw + b"\0" * (-len(raw) % 8)
+
+
+def test_error_body_decodes_verbatim():
+    assert ec.decode_error(error_body(21, 5, "render: width 0 — bad")) == (21, 5, "render: width 0 — bad")
+
+
+@pytest.mark.parametrize("bad", [
+    b"EMAQ" + bytes(20),                                        # wrong magic
+    struct.pack("<4sHHIIQ", b"EMAP", 2, 0x8008, 0, 8, 1),       # framing version 2
+    struct.pack("<4sHHIIQ", b"EMAP", 1, 0x8008, 0, 9, 1),       # misaligned body length
+    struct.pack("<4sHHIIQ", b"EMAP", 1, 0x8008, 0, 1 << 30, 1), # over max_frame_bytes
+    struct.pack("<4sHHIIQ", b"EMAP", 1, 0x8008, 2, 8, 1),       # reserved flag
+])
+def test_bad_headers_are_refused(bad):
+    with pytest.raises(ec.ProtocolError):
+        ec.decode_header(bad)
+
+
+def uv_fixed(nv, ni, faces=None):
+    faces = faces or [(0, ni)] + [(ni, 0)] * 5
+    body = struct.pack("<8I", nv, ni, 2, 0, 4, 1, 18, 12)
+    body += b"".join(struct.pack("<2I", *f) for f in faces) + struct.pack("<6Q", 1, 0, 0, 0, ni // 3, 0)
+    return body
+
+
+def test_uv_buffer_counts_are_checked_before_use():
+    with pytest.raises(ec.ProtocolError, match="exceeds the limit"):
+        ec.decode_uv_buffer(uv_fixed(0xFFFFFFFF, 3))
+    with pytest.raises(ec.ProtocolError, match="truncated"):
+        ec.decode_uv_buffer(uv_fixed(1000, 3))  # announces 48000 bytes that are not there
+    vertex = struct.pack("<3f3f2f3fI", *([0.0] * 11), 0)
+    ok = uv_fixed(3, 3) + vertex * 3 + struct.pack("<3I", 0, 1, 2) + bytes(4)
+    assert len(ec.decode_uv_buffer(ok).vertices) == 3
+    with pytest.raises(ec.ProtocolError, match="names no vertex"):
+        ec.decode_uv_buffer(uv_fixed(3, 3) + vertex * 3 + struct.pack("<3I", 0, 1, 3) + bytes(4))
+    with pytest.raises(ec.ProtocolError, match="trailing"):
+        ec.decode_uv_buffer(ok + bytes(8))
+
+
+def test_error_message_length_is_checked():
+    with pytest.raises(ec.ProtocolError):
+        ec.decode_error(struct.pack("<4I", 21, 5, 1 << 20, 0))
+
+
+def test_png_size():
+    ihdr = b"\x89PNG\r\n\x1a\n" + struct.pack(">I", 13) + b"IHDR" + struct.pack(">II", 33, 17) + bytes(5)
+    assert ec.png_size(ihdr) == (33, 17)
+    with pytest.raises(ValueError):
+        ec.png_size(b"GIF89a" + bytes(30))

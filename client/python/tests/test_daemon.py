@@ -1,0 +1,62 @@
+"""The Python client against a real envmapd (started by the `daemon` fixture; skipped without it)."""
+
+import pytest
+
+import envmapd_client as ec
+
+
+@pytest.fixture
+def client(daemon):
+    with ec.Client.connect_unix(daemon, timeout=20) as c:
+        yield c
+
+
+def test_hello_negotiates_version_1(client):
+    reply = client.hello("pytest")
+    assert reply.version == 1
+    assert ec.RenderMode.ATLAS_PROJ in reply.modes
+    assert ec.Delivery.MEMFD in reply.deliveries
+    assert reply.server_description.startswith("envmapd")
+
+
+def test_request_before_hello_gets_hello_required(client):
+    with pytest.raises(ec.DaemonError) as err:
+        client.ping(1)
+    assert err.value.code == ec.ErrorCode.HELLO_REQUIRED
+    client.hello()
+    assert client.ping(42) == 42
+
+
+def test_raw_and_memfd_frames_agree(client):
+    client.hello()
+    request = ec.Render(eye=(0.6, 1.2, 3.2), width=64, height=48)
+    raw = client.render(request)
+    assert raw.delivery == ec.Delivery.INLINE and len(raw.data) == 64 * 48 * 4
+    request.delivery = ec.Delivery.MEMFD
+    mapped = client.render(request)
+    assert mapped.delivery == ec.Delivery.MEMFD
+    assert bytes(mapped.data) == raw.data
+    request.image_format, request.delivery = ec.ImageFormat.PNG, ec.Delivery.INLINE
+    png = client.render(request)
+    assert png.data[:8] == b"\x89PNG\r\n\x1a\n" and ec.png_size(png.data) == (64, 48)
+
+
+def test_invalid_render_error_passes_through(client):
+    client.hello()
+    with pytest.raises(ec.DaemonError) as err:
+        client.render(ec.Render(width=0))
+    assert err.value.code == ec.ErrorCode.INVALID_FIELD
+    assert err.value.failed_type == ec.MessageType.RENDER
+    assert "width" in err.value.message
+    assert client.ping(5) == 5  # still usable
+
+
+def test_uv_buffer_and_stats(client):
+    client.hello()
+    uvs = client.get_uvs(ec.GetUvs(eye=(0.6, 1.2, 3.2), cull_backfaces=False, face_size=64, gutter=2))
+    assert uvs.triangles_out == len(uvs.indices) // 3 > 0
+    assert (uvs.atlas_width, uvs.atlas_height) == (3 * 68, 2 * 68)
+    for f, (first, count) in enumerate(uvs.faces):
+        assert all(uvs.vertices[uvs.indices[i]].face == f for i in range(first, first + count))
+    stats = client.stats()
+    assert stats["uv_buffers_generated"] >= 1 and stats["clients_connected"] >= 1

@@ -1,0 +1,237 @@
+#include "envmapd/client.h"
+
+#include <deque>
+#include <optional>
+#include <stdexcept>
+#include <type_traits>
+#include <variant>
+
+#include "protocol/codec.h"
+#include "protocol/frame_reader.h"
+#include "protocol/version.h"
+#include "socket_stream.h"
+
+namespace envmapd {
+
+namespace p = envmap::protocol;
+using detail::Clock;
+using detail::SocketStream;
+using detail::UniqueFd;
+
+namespace {
+
+// One read from the socket; large frames simply take several.
+constexpr size_t kReceiveChunk = 256 * 1024;
+
+// A decoded answer to our request, with the fd that came with it (memfd frames only).
+struct Answer {
+  p::Reply reply;
+  UniqueFd fd;
+};
+
+std::string_view reply_name(const p::Reply& reply) {
+  return std::visit([](const auto& m) { return p::message_type_name(p::message_type_of<std::decay_t<decltype(m)>>()); },
+                    reply);
+}
+
+Error protocol_error(std::string message, p::ErrorCode code = p::ErrorCode::Internal) {
+  return Error{.kind = ErrorKind::Protocol, .code = code, .message = std::move(message)};
+}
+
+Error daemon_error(const p::ErrorReply& e) {
+  return Error{.kind = ErrorKind::Daemon, .code = e.code, .failed_type = e.failed_type, .message = e.message};
+}
+
+}  // namespace
+
+struct Client::Impl {
+  Impl(SocketStream s, const ClientOptions& o) : stream(std::move(s)), options(o), reader(o.limits) {
+    buffer.resize(kReceiveChunk);
+  }
+
+  SocketStream stream;
+  ClientOptions options;
+  p::FrameReader reader;
+  std::deque<UniqueFd> fds;  // received, not yet given to a frame (SPEC.md §6: a FIFO, as libwayland)
+  std::vector<uint8_t> buffer;
+  uint64_t next_request_id = 1;  // 0 is reserved for errors that answer no request
+  std::optional<p::HelloReply> hello;
+
+  // Every failure but a daemon's error reply leaves the stream at an unknown position: close it.
+  Error fail(Error e) {
+    stream.close();
+    fds.clear();
+    return e;
+  }
+
+  template <class Request>
+  Expected<Answer> call(const Request& request) {
+    if (!stream.valid()) return Error{.kind = ErrorKind::Closed, .message = "the connection is closed"};
+    const uint64_t id = next_request_id++;
+    std::vector<uint8_t> bytes;
+    try {
+      bytes = p::encode(request, id);
+    } catch (const std::length_error&) {
+      return Error{.kind = ErrorKind::Usage, .message = std::string(p::message_type_name(p::message_type_of<Request>())) +
+                                                        " is too large for one frame"};
+    }
+    // A frame over the daemon's limit is a framing error there, which would close the connection:
+    // refuse it here instead, where the caller can still do something else.
+    const uint64_t max_frame = hello ? hello->limits.max_frame_bytes : p::Limits{}.max_frame_bytes;
+    if (bytes.size() > max_frame) {
+      return Error{.kind = ErrorKind::Usage, .code = p::ErrorCode::FrameTooLarge,
+                   .message = std::string(p::message_type_name(p::message_type_of<Request>())) + " of " +
+                              std::to_string(bytes.size()) + " bytes exceeds the daemon's max_frame_bytes " +
+                              std::to_string(max_frame)};
+    }
+    const Clock::time_point deadline = Clock::now() + options.request_timeout;
+    if (Expected<Done> sent = stream.send_all(bytes, deadline); !sent) return fail(sent.error());
+    return read_answer(id, deadline);
+  }
+
+  Expected<Answer> read_answer(uint64_t id, Clock::time_point deadline) {
+    for (;;) {
+      p::ReadStep step = reader.next();
+      if (auto* frame = std::get_if<p::Frame>(&step)) {
+        UniqueFd fd;
+        if (frame->header.fd_attached()) {
+          if (fds.empty()) return fail(protocol_error("a frame flagged FD_ATTACHED came without a file descriptor"));
+          fd = std::move(fds.front());
+          fds.pop_front();
+        }
+        p::DecodeResult<p::Reply> reply = p::decode_reply(*frame, options.limits);
+        if (!reply) {
+          return fail(protocol_error("bad " + std::string(p::message_type_name(frame->header.message_type())) +
+                                         " from the daemon: " + reply.error().detail,
+                                     reply.error().code));
+        }
+        // An fd must belong to a frame whose first byte came with it: one with no frame left to
+        // claim it means a broken peer (SPEC.md §6).
+        if (!reader.mid_frame() && reader.frames_ready() == 0 && !fds.empty()) {
+          return fail(protocol_error("the daemon passed a file descriptor with no frame to carry it"));
+        }
+        if (frame->header.request_id == 0) {
+          // A framing error the daemon found in our stream: it closes the connection after this.
+          if (auto* e = std::get_if<p::ErrorReply>(&reply.value())) return fail(daemon_error(*e));
+          return fail(protocol_error("a reply with request id 0"));
+        }
+        // An answer to another request cannot come from a sound daemon while one call is waiting;
+        // skip it (and its fd) rather than hand it to the wrong caller.
+        if (frame->header.request_id != id) continue;
+        return Answer{std::move(reply).value(), std::move(fd)};
+      }
+      if (auto* broken = std::get_if<p::FramingError>(&step)) {
+        return fail(protocol_error("the daemon's byte stream broke: " + broken->detail, broken->code));
+      }
+      Expected<size_t> n = stream.receive(buffer, fds, deadline);
+      if (!n) return fail(n.error());
+      reader.feed(std::span<const uint8_t>(buffer.data(), n.value()));
+    }
+  }
+
+  // The reply a call expects, the daemon's error as it came, or a protocol error for anything else.
+  template <class T>
+  Expected<T> expect(Expected<Answer> answer) {
+    if (!answer) return answer.error();
+    if (auto* value = std::get_if<T>(&answer->reply)) return std::move(*value);
+    if (auto* e = std::get_if<p::ErrorReply>(&answer->reply)) {
+      // No common version: the daemon closes after saying so (SPEC.md §8).
+      if (e->code == p::ErrorCode::UnsupportedVersion) return fail(daemon_error(*e));
+      return daemon_error(*e);
+    }
+    return fail(protocol_error("expected " + std::string(p::message_type_name(p::message_type_of<T>())) + ", got " +
+                               std::string(reply_name(answer->reply))));
+  }
+};
+
+Client::Client(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Client::Client(Client&&) noexcept = default;
+Client& Client::operator=(Client&&) noexcept = default;
+Client::~Client() = default;
+
+Expected<Client> Client::connect(const Endpoint& endpoint, const ClientOptions& options) {
+  Expected<SocketStream> stream = SocketStream::connect(endpoint, options.connect_timeout);
+  if (!stream) return stream.error();
+  return Client(std::make_unique<Impl>(std::move(stream).value(), options));
+}
+
+Client Client::adopt(int fd, bool fds_allowed, const ClientOptions& options) {
+  return Client(std::make_unique<Impl>(SocketStream::adopt(fd, fds_allowed), options));
+}
+
+Expected<p::HelloReply> Client::hello(const std::string& client_name) {
+  const p::Hello request{.min_version = p::kMinProtocolVersion, .max_version = p::kMaxProtocolVersion,
+                         .client_name = client_name};
+  Expected<p::HelloReply> reply = impl_->expect<p::HelloReply>(impl_->call(request));
+  if (!reply) return reply;
+  if (reply->version < p::kMinProtocolVersion || reply->version > p::kMaxProtocolVersion) {
+    return impl_->fail(protocol_error("the daemon chose protocol version " + std::to_string(reply->version) +
+                                      ", outside the range this client speaks"));
+  }
+  impl_->hello = reply.value();
+  return reply;
+}
+
+Expected<Done> Client::select_scene(const p::SelectScene& scene) {
+  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(scene));
+  if (!ack) return ack.error();
+  return Done{};
+}
+
+Expected<p::MeshId> Client::upload_mesh(const p::UploadMesh& mesh) {
+  Expected<p::MeshUploaded> reply = impl_->expect<p::MeshUploaded>(impl_->call(mesh));
+  if (!reply) return reply.error();
+  return reply->mesh;
+}
+
+Expected<Done> Client::release_mesh(p::MeshId mesh) {
+  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::ReleaseMesh{.mesh = mesh}));
+  if (!ack) return ack.error();
+  return Done{};
+}
+
+Expected<Done> Client::upload_environment(const p::UploadEnvironment& environment) {
+  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(environment));
+  if (!ack) return ack.error();
+  return Done{};
+}
+
+Expected<Frame> Client::render(const p::Render& request) {
+  Expected<Answer> answer = impl_->call(request);
+  if (!answer) return answer.error();
+  UniqueFd fd = std::move(answer->fd);
+  Expected<p::RenderedFrame> reply = impl_->expect<p::RenderedFrame>(std::move(answer));
+  if (!reply) return reply.error();
+  Frame frame{.info = std::move(reply).value(), .image = {}};
+  if (frame.info.delivery == p::Delivery::Inline) {
+    frame.image = FrameImage::from_bytes(std::move(frame.info.inline_data));
+    frame.info.inline_data = {};
+    return frame;
+  }
+  // The decoder has checked FD_ATTACHED matches memfd delivery, and read_answer that the fd came.
+  Expected<FrameImage> mapped = FrameImage::map_sealed_memfd(fd.release(), frame.info.memfd_size);
+  if (!mapped) return impl_->fail(mapped.error());
+  frame.image = std::move(mapped).value();
+  return frame;
+}
+
+Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& request) {
+  return impl_->expect<p::UvBufferReply>(impl_->call(request));
+}
+
+Expected<p::StatsReply> Client::stats() { return impl_->expect<p::StatsReply>(impl_->call(p::GetStats{})); }
+
+Expected<uint64_t> Client::ping(uint64_t payload) {
+  Expected<p::Pong> pong = impl_->expect<p::Pong>(impl_->call(p::Ping{.payload = payload}));
+  if (!pong) return pong.error();
+  return pong->payload;
+}
+
+bool Client::is_open() const { return impl_ && impl_->stream.valid(); }
+bool Client::fds_allowed() const { return impl_ && impl_->stream.fds_allowed(); }
+const p::HelloReply* Client::hello_reply() const { return impl_ && impl_->hello ? &*impl_->hello : nullptr; }
+void Client::close() {
+  if (impl_) impl_->fail(Error{});
+}
+
+}  // namespace envmapd

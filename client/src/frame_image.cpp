@@ -1,0 +1,75 @@
+#include "envmapd/frame_image.h"
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <string>
+#include <utility>
+
+#include "unique_fd.h"
+
+namespace envmapd {
+
+FrameImage FrameImage::from_bytes(std::vector<uint8_t> bytes) {
+  FrameImage image;
+  image.owned_ = std::move(bytes);
+  return image;
+}
+
+Expected<FrameImage> FrameImage::map_sealed_memfd(int raw_fd, uint64_t size) {
+  const detail::UniqueFd fd(raw_fd);  // closed on every path: the mapping outlives it
+  auto fail = [](std::string what) { return Error{.kind = ErrorKind::Protocol, .message = "memfd frame: " + std::move(what)}; };
+  // Without these seals the daemon could shrink the file under our mapping (SIGBUS) or change it.
+  constexpr int kNeeded = F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_WRITE;
+  const int seals = ::fcntl(fd.get(), F_GET_SEALS);
+  if (seals < 0) return fail(std::string("not a sealable memfd (") + std::strerror(errno) + ")");
+  if ((seals & kNeeded) != kNeeded) return fail("the fd is not sealed against shrink, grow and write");
+  struct stat st {};
+  if (::fstat(fd.get(), &st) != 0) return fail(std::string("fstat: ") + std::strerror(errno));
+  if (st.st_size < 0 || static_cast<uint64_t>(st.st_size) < size) {
+    return fail("the fd holds " + std::to_string(st.st_size) + " bytes, the frame announces " + std::to_string(size));
+  }
+  if (size == 0) return FrameImage{};  // mmap of 0 bytes is an error; an empty image needs no map
+  if (size > SIZE_MAX) return fail("image larger than the address space");
+  void* map = ::mmap(nullptr, static_cast<size_t>(size), PROT_READ, MAP_SHARED, fd.get(), 0);
+  if (map == MAP_FAILED) return fail(std::string("mmap: ") + std::strerror(errno));
+  FrameImage image;
+  image.map_ = map;
+  image.map_size_ = static_cast<size_t>(size);
+  return image;
+}
+
+FrameImage::FrameImage(FrameImage&& other) noexcept
+    : owned_(std::move(other.owned_)),
+      map_(std::exchange(other.map_, nullptr)),
+      map_size_(std::exchange(other.map_size_, 0)) {}
+
+FrameImage& FrameImage::operator=(FrameImage&& other) noexcept {
+  if (this != &other) {
+    reset();
+    owned_ = std::move(other.owned_);
+    map_ = std::exchange(other.map_, nullptr);
+    map_size_ = std::exchange(other.map_size_, 0);
+  }
+  return *this;
+}
+
+FrameImage::~FrameImage() { reset(); }
+
+void FrameImage::reset() {
+  if (map_ != nullptr) ::munmap(map_, map_size_);
+  map_ = nullptr;
+  map_size_ = 0;
+  owned_.clear();
+}
+
+std::span<const uint8_t> FrameImage::bytes() const {
+  if (map_ != nullptr) return {static_cast<const uint8_t*>(map_), map_size_};
+  return owned_;
+}
+
+}  // namespace envmapd

@@ -1,0 +1,75 @@
+#include "kiosk/poll_set.h"
+
+#include <sys/epoll.h>
+#include <sys/eventfd.h>
+#include <sys/timerfd.h>
+
+#include <cerrno>
+#include <cstring>
+
+namespace envmap::kiosk {
+
+static Error errno_error(const char* what) { return Error{std::string(what) + ": " + std::strerror(errno)}; }
+
+Result<PollSet> PollSet::create() {
+  PollSet set;
+  set.epoll_.reset(epoll_create1(EPOLL_CLOEXEC));
+  if (!set.epoll_.valid()) return errno_error("epoll_create1");
+  return set;
+}
+
+Status PollSet::add(int fd, uint32_t tag) {
+  epoll_event ev{};
+  ev.events = EPOLLIN;
+  ev.data.u32 = tag;
+  if (epoll_ctl(epoll_.get(), EPOLL_CTL_ADD, fd, &ev) != 0) return errno_error("epoll_ctl");
+  return ok_status();
+}
+
+Result<uint32_t> PollSet::ready_mask() const {
+  epoll_event events[16];
+  int n;
+  do {
+    n = epoll_wait(epoll_.get(), events, 16, 0);
+  } while (n < 0 && errno == EINTR);
+  if (n < 0) return errno_error("epoll_wait");
+  uint32_t mask = 0;
+  for (int i = 0; i < n; ++i) mask |= 1u << events[i].data.u32;
+  return mask;
+}
+
+Result<Fd> make_periodic_timer(std::chrono::nanoseconds period) {
+  Fd fd(timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC));
+  if (!fd.valid()) return errno_error("timerfd_create");
+  itimerspec spec{};
+  spec.it_interval.tv_sec = static_cast<time_t>(period.count() / 1000000000);
+  spec.it_interval.tv_nsec = static_cast<long>(period.count() % 1000000000);
+  spec.it_value = spec.it_interval;
+  if (timerfd_settime(fd.get(), 0, &spec, nullptr) != 0) return errno_error("timerfd_settime");
+  return fd;
+}
+
+uint64_t drain_timer(int timer_fd) {
+  uint64_t expirations = 0;
+  if (read(timer_fd, &expirations, sizeof expirations) != sizeof expirations) return 0;
+  return expirations;
+}
+
+Result<Fd> make_event_flag() {
+  Fd fd(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+  if (!fd.valid()) return errno_error("eventfd");
+  return fd;
+}
+
+void signal_event_flag(int fd) {
+  const uint64_t one = 1;
+  // Can only fail when the counter would overflow, which a flag never gets near.
+  [[maybe_unused]] const ssize_t n = write(fd, &one, sizeof one);
+}
+
+void clear_event_flag(int fd) {
+  uint64_t value = 0;
+  [[maybe_unused]] const ssize_t n = read(fd, &value, sizeof value);  // EAGAIN when already clear
+}
+
+}  // namespace envmap::kiosk

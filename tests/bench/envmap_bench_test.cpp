@@ -1,0 +1,112 @@
+// envmap-bench --smoke: the tool runs, and its CSV has the documented columns and finite values.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef ENVMAP_BENCH_BINARY
+#error "ENVMAP_BENCH_BINARY must name the envmap-bench executable"
+#endif
+
+namespace {
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) {
+      out.push_back(field);
+      field.clear();
+    } else field += c;
+  }
+  out.push_back(field);
+  return out;
+}
+
+bool finite_number(const std::string& s) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  return end != s.c_str() && *end == '\0' && std::isfinite(v);
+}
+
+std::string out_dir() {
+  const std::filesystem::path dir = std::filesystem::path(ENVMAP_TEST_OUTPUT_DIR) / "envmap_bench";
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
+  const std::string dir = out_dir();
+  const std::string csv = dir + "/smoke.csv";
+  std::filesystem::remove(csv);
+  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) + " --smoke --no-daemon --no-plot --csv '" + csv + "' > '" + dir +
+                          "/smoke.md' 2> '" + dir + "/smoke.log'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir << "/smoke.log";
+
+  std::ifstream f(csv);
+  ASSERT_TRUE(f) << csv;
+  std::string line;
+  ASSERT_TRUE(std::getline(f, line));
+  const std::vector<std::string> header = split(line);
+  std::map<std::string, size_t> col;
+  for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  for (const char* c : {"kind", "mode", "box", "triangles", "width", "height", "frame_ms", "cpu_uv_ms", "draw_ms", "readback_ms",
+                        "encode_ms", "frame_png_ms", "psnr_db", "max_abs", "psnr_distant_db", "max_abs_distant",
+                        "dir_mean_texels", "dir_max_texels", "uv_mtris_per_core_s", "rtt_ms", "handover_ms"})
+    ASSERT_TRUE(col.count(c)) << "missing column " << c;
+
+  std::set<std::string> modes_seen;
+  int uvgen_rows = 0;
+  while (std::getline(f, line)) {
+    const std::vector<std::string> row = split(line);
+    ASSERT_EQ(row.size(), header.size()) << line;
+    auto at = [&](const char* c) { return row[col[c]]; };
+    // Every non-empty numeric cell is finite (a PSNR of identical images would be "inf": none here).
+    for (const char* c : {"frame_ms", "cpu_uv_ms", "draw_ms", "readback_ms", "encode_ms", "psnr_db", "psnr_distant_db",
+                          "dir_mean_texels", "uv_mtris_per_core_s"})
+      if (!at(c).empty()) {
+        EXPECT_TRUE(finite_number(at(c))) << c << " = " << at(c) << " in " << line;
+      }
+    if (at("kind") == "render") {
+      modes_seen.insert(at("mode") + (at("box") == "1" ? "+box" : ""));
+      EXPECT_TRUE(finite_number(at("frame_ms"))) << line;
+      EXPECT_GT(std::strtod(at("frame_ms").c_str(), nullptr), 0.0) << line;
+      if (at("mode") == "raytrace") {
+        EXPECT_TRUE(finite_number(at("psnr_distant_db"))) << line;
+        continue;
+      }
+      for (const char* c : {"cpu_uv_ms", "draw_ms", "readback_ms", "encode_ms", "psnr_db", "max_abs", "psnr_distant_db"})
+        EXPECT_TRUE(finite_number(at(c))) << c << " in " << line;
+      if (at("mode") == "atlas" || at("mode") == "atlas-proj" || at("mode") == "cubemap-vertex") {
+        EXPECT_TRUE(finite_number(at("dir_mean_texels"))) << line;
+      }
+    } else if (at("kind") == "uvgen") {
+      ++uvgen_rows;
+      EXPECT_TRUE(finite_number(at("uv_mtris_per_core_s"))) << line;
+    }
+  }
+  for (const char* m : {"atlas", "atlas+box", "atlas-proj", "atlas-proj+box", "cubemap-vertex", "cubemap-vertex+box",
+                        "cubemap-pixel", "cubemap-pixel+box", "spheremap", "raytrace"})
+    EXPECT_TRUE(modes_seen.count(m)) << "no row for " << m;
+  EXPECT_EQ(uvgen_rows, 2);
+}
+
+TEST(EnvmapBench, BadUsageExitsTwo) {
+  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) + " --quick --full > /dev/null 2>&1";
+  const int rc = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+}
+
+}  // namespace

@@ -1,0 +1,180 @@
+// The C++ client against a running envmapd on software GL: negotiation, the three ways a frame can
+// travel, UV buffers against the geometry library, stats, and daemon errors passed through verbatim.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "client_test_support.h"
+#include "geometry/image.h"
+#include "geometry/scene.h"
+#include "geometry/uv_generator.h"
+#include "gl/renderer.h"
+#include "protocol/codec.h"
+
+namespace envmapd {
+namespace {
+
+namespace p = envmap::protocol;
+
+class ClientDaemon : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    daemon_ = new testing::Daemon;
+    if (!daemon_->start(why_)) {
+      delete daemon_;
+      daemon_ = nullptr;
+    }
+  }
+  static void TearDownTestSuite() {
+    delete daemon_;
+    daemon_ = nullptr;
+  }
+  void SetUp() override {
+    if (daemon_ == nullptr) GTEST_SKIP() << why_;
+  }
+
+  Client hello_client() {
+    Expected<Client> c = Client::connect(daemon_->endpoint());
+    EXPECT_TRUE(c) << c.error().describe();
+    Expected<p::HelloReply> h = c->hello("client_daemon_test");
+    EXPECT_TRUE(h) << h.error().describe();
+    return std::move(c).value();
+  }
+
+  static inline testing::Daemon* daemon_ = nullptr;
+  static inline std::string why_;
+};
+
+const p::Render kPose{.eye = {0.6f, 1.2f, 3.2f}, .target = {0, 0, 0}, .vertical_fov_deg = 50.0f, .width = 96,
+                      .height = 72};
+
+TEST_F(ClientDaemon, HelloNegotiatesVersionOneAndAnnouncesCapabilities) {
+  Expected<Client> c = Client::connect(daemon_->endpoint());
+  ASSERT_TRUE(c) << c.error().describe();
+  EXPECT_TRUE(c->fds_allowed());
+  EXPECT_EQ(c->hello_reply(), nullptr);
+  Expected<p::HelloReply> h = c->hello("test");
+  ASSERT_TRUE(h) << h.error().describe();
+  EXPECT_EQ(h->version, 1u);
+  EXPECT_NE(std::find(h->capabilities.modes.begin(), h->capabilities.modes.end(), p::RenderMode::AtlasProj),
+            h->capabilities.modes.end());
+  EXPECT_NE(std::find(h->capabilities.deliveries.begin(), h->capabilities.deliveries.end(), p::Delivery::Memfd),
+            h->capabilities.deliveries.end());
+  ASSERT_NE(c->hello_reply(), nullptr);
+  EXPECT_EQ(c->hello_reply()->server_description, h->server_description);
+}
+
+TEST_F(ClientDaemon, RawPngAndMemfdFramesCarryTheSamePixels) {
+  Client c = hello_client();
+  Expected<Frame> raw = c.render(kPose);
+  ASSERT_TRUE(raw) << raw.error().describe();
+  EXPECT_FALSE(raw->image.mapped());
+  ASSERT_EQ(raw->image.size(), size_t{96} * 72 * 4);
+  EXPECT_EQ(raw->info.width, 96u);
+  EXPECT_EQ(raw->info.mode, p::RenderMode::AtlasProj);
+
+  p::Render png_request = kPose;
+  png_request.format = p::ImageFormat::Png;
+  Expected<Frame> png = c.render(png_request);
+  ASSERT_TRUE(png) << png.error().describe();
+  envmap::Result<envmap::Image> decoded = envmap::decode_png(png->image.bytes().data(), png->image.size());
+  ASSERT_TRUE(decoded) << decoded.error().message;
+  EXPECT_TRUE(std::equal(decoded->rgba.begin(), decoded->rgba.end(), raw->image.bytes().begin(), raw->image.bytes().end()));
+
+  p::Render memfd_request = kPose;
+  memfd_request.delivery = p::Delivery::Memfd;
+  Expected<Frame> memfd = c.render(memfd_request);
+  ASSERT_TRUE(memfd) << memfd.error().describe();
+  EXPECT_TRUE(memfd->image.mapped());
+  EXPECT_EQ(memfd->info.delivery, p::Delivery::Memfd);
+  ASSERT_EQ(memfd->image.size(), raw->image.size());
+  EXPECT_TRUE(std::equal(memfd->image.bytes().begin(), memfd->image.bytes().end(), raw->image.bytes().begin()));
+}
+
+TEST_F(ClientDaemon, UvBufferMatchesTheGeometryGenerator) {
+  Client c = hello_client();
+  const p::GetUvs request{.eye = {0.6f, 1.2f, 3.2f}, .cull_backfaces = true, .uv_kind = p::UvKind::Both,
+                          .face_size = testing::kFaceSize, .gutter = 2};
+  Expected<p::UvBufferReply> uvs = c.get_uvs(request);
+  ASSERT_TRUE(uvs) << uvs.error().describe();
+
+  // The daemon's default object: the scene's sphere, tessellated as the daemon does it.
+  const envmap::Scene scene = envmap::make_default_scene(testing::kFaceSize);
+  envmap::Result<envmap::gl::MirrorGeometry> mirror = envmap::gl::mirror_geometry(scene.mirror, testing::kSphereTriangles);
+  ASSERT_TRUE(mirror) << mirror.error().message;
+  envmap::UvGenerator generator;
+  envmap::UvBuffer direct;
+  envmap::UvOptions options;
+  options.layout.face_size = testing::kFaceSize;
+  options.layout.gutter = 2;
+  options.cull_backfaces = true;
+  ASSERT_TRUE(generator.generate(mirror->mesh, mirror->transform, {0.6f, 1.2f, 3.2f}, options, direct));
+
+  ASSERT_EQ(uvs->vertices.size(), direct.vertices.size());
+  ASSERT_EQ(uvs->indices.size(), direct.indices.size());
+  EXPECT_EQ(uvs->indices, direct.indices);
+  EXPECT_EQ(uvs->counters.triangles_out, direct.stats.triangles_out);
+  EXPECT_EQ(uvs->counters.culled, direct.stats.culled);
+  for (size_t f = 0; f < 6; ++f) {
+    EXPECT_EQ(uvs->faces[f].first_index, direct.faces[f].first_index);
+    EXPECT_EQ(uvs->faces[f].index_count, direct.faces[f].index_count);
+  }
+  float worst = 0.0f;
+  for (size_t i = 0; i < direct.vertices.size(); ++i) {
+    const p::UvVertex& a = uvs->vertices[i];
+    const envmap::UvVertex& b = direct.vertices[i];
+    ASSERT_EQ(a.face, b.face) << "vertex " << i;
+    worst = std::max({worst, std::abs(a.uv.x - b.uv.x), std::abs(a.uv.y - b.uv.y), std::abs(a.uvq.x - b.uvq.x),
+                      std::abs(a.uvq.y - b.uvq.y), std::abs(a.uvq.z - b.uvq.z), std::abs(a.position.x - b.position.x)});
+  }
+  EXPECT_LT(worst, 1e-5f);
+}
+
+TEST_F(ClientDaemon, StatsCountWhatThisClientDid) {
+  Client c = hello_client();
+  Expected<p::StatsReply> before = c.stats();
+  ASSERT_TRUE(before) << before.error().describe();
+  ASSERT_TRUE(c.render(kPose));
+  Expected<uint64_t> pong = c.ping(0xfeedULL);
+  ASSERT_TRUE(pong);
+  EXPECT_EQ(pong.value(), 0xfeedULL);
+  Expected<p::StatsReply> after = c.stats();
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->frames_rendered, before->frames_rendered + 1);
+  EXPECT_GE(after->requests_total, before->requests_total + 3);
+  EXPECT_GE(after->clients_connected, 1u);
+}
+
+TEST_F(ClientDaemon, DaemonErrorsComeThroughVerbatimAndTheConnectionStaysUsable) {
+  Expected<Client> c = Client::connect(daemon_->endpoint());
+  ASSERT_TRUE(c);
+  // Before hello: hello_required, and the connection stays open for a hello (SPEC.md §8).
+  Expected<uint64_t> early = c->ping(1);
+  ASSERT_FALSE(early);
+  EXPECT_EQ(early.error().kind, ErrorKind::Daemon);
+  EXPECT_EQ(early.error().code, p::ErrorCode::HelloRequired);
+  ASSERT_TRUE(c->hello());
+
+  p::Render bad = kPose;
+  bad.width = 0;
+  Expected<Frame> refused = c->render(bad);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().kind, ErrorKind::Daemon);
+  EXPECT_EQ(refused.error().code, p::ErrorCode::InvalidField);
+  EXPECT_EQ(refused.error().failed_type, static_cast<uint16_t>(p::MessageType::Render));
+  // The daemon's decoder and this process's validator are the same library: the daemon's message
+  // is exactly what validate() says, so anything the client changed would show.
+  std::optional<p::MessageError> expected = p::validate(bad);
+  ASSERT_TRUE(expected);
+  EXPECT_EQ(refused.error().message, p::make_error_reply(*expected, static_cast<uint16_t>(p::MessageType::Render)).message);
+  EXPECT_TRUE(c->is_open());
+  EXPECT_TRUE(c->ping(2));
+
+  Expected<Done> stale = c->release_mesh({.index = 0, .generation = 7});
+  ASSERT_FALSE(stale);
+  EXPECT_EQ(stale.error().kind, ErrorKind::Daemon);
+  EXPECT_FALSE(stale.error().message.empty());
+}
+
+}  // namespace
+}  // namespace envmapd

@@ -1,0 +1,28 @@
+# The client suites' extras (included from tests/CMakeLists.txt after envmap_add_test_dir(client)):
+# where the daemon and envmapctl are, the C++ encoder dump for the Python tests, the pytest run and
+# the thin-client comparison.
+foreach(t client_daemon_test envmapctl_test)
+  target_compile_definitions(${t} PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
+  add_dependencies(${t} envmapd)
+endforeach()
+target_compile_definitions(envmapctl_test PRIVATE ENVMAPCTL_BINARY="$<TARGET_FILE:envmapctl>")
+add_dependencies(envmapctl_test envmapctl)
+
+add_executable(envmap_protocol_dump ${CMAKE_CURRENT_SOURCE_DIR}/client/protocol_dump.cpp)
+target_link_libraries(envmap_protocol_dump PRIVATE envmap::protocol envmap_warnings)
+
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME client_python_pytest
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/client/python/tests)
+  set_tests_properties(client_python_pytest PROPERTIES
+    LABELS unit TIMEOUT 120
+    ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>;ENVMAP_PROTOCOL_DUMP=$<TARGET_FILE:envmap_protocol_dump>;ENVMAP_PROTOCOL_SPEC=${PROJECT_SOURCE_DIR}/protocol/SPEC.md")
+endif()
+
+if(TARGET envmapd_thin_client)
+  # 77: no daemon or no GL here; the example says why.
+  add_test(NAME client_thin_client_matches_atlas_proj
+    COMMAND envmapd_thin_client --spawn $<TARGET_FILE:envmapd> --min-psnr 30)
+  set_tests_properties(client_thin_client_matches_atlas_proj PROPERTIES LABELS unit TIMEOUT 120 SKIP_RETURN_CODE 77)
+endif()

@@ -1,0 +1,136 @@
+// envmapctl's exit codes and outputs, which scripts rely on: 0 ok, 1 daemon error, 2 usage,
+// 3 cannot connect (client/README.md).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "client_test_support.h"
+#include "geometry/image.h"
+
+namespace envmapd {
+namespace {
+
+struct CtlResult {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// Runs envmapctl with `args` (shell words, already quoted where needed).
+CtlResult envmapctl(const testing::TempDir& dir, const std::string& args) {
+  const std::string out = dir.file("stdout"), err = dir.file("stderr");
+  const std::string command = std::string(ENVMAPCTL_BINARY) + " " + args + " >" + out + " 2>" + err;
+  const int raw = std::system(command.c_str());
+  return CtlResult{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
+}
+
+TEST(Envmapctl, HelpAndUsageErrors) {
+  testing::TempDir dir;
+  for (const char* cmd : {"--help", "render --help", "uvs --help", "upload-faces --help", "upload-env --help",
+                          "upload-mesh --help", "stats --help", "ping --help", "info --help"}) {
+    const CtlResult r = envmapctl(dir, cmd);
+    EXPECT_EQ(r.status, 0) << cmd;
+    EXPECT_FALSE(r.out.empty()) << cmd;
+  }
+  EXPECT_EQ(envmapctl(dir, "").status, 2);
+  EXPECT_EQ(envmapctl(dir, "no-such-command").status, 2);
+  EXPECT_EQ(envmapctl(dir, "render").status, 2);  // -o is required
+  EXPECT_EQ(envmapctl(dir, "render -o x.png --mode nonsense").status, 2);
+  EXPECT_EQ(envmapctl(dir, "ping --tcp nonsense").status, 2);
+  EXPECT_EQ(envmapctl(dir, "upload-faces a b c").status, 2);
+}
+
+TEST(Envmapctl, NoDaemonExitsThree) {
+  testing::TempDir dir;
+  const CtlResult r = envmapctl(dir, "--socket " + dir.file("absent.sock") + " ping");
+  EXPECT_EQ(r.status, 3);
+  EXPECT_NE(r.err.find("cannot connect"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
+}
+
+class EnvmapctlDaemon : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    daemon_ = new testing::Daemon;
+    if (!daemon_->start(why_)) {
+      delete daemon_;
+      daemon_ = nullptr;
+    }
+  }
+  static void TearDownTestSuite() {
+    delete daemon_;
+    daemon_ = nullptr;
+  }
+  void SetUp() override {
+    if (daemon_ == nullptr) GTEST_SKIP() << why_;
+  }
+  CtlResult run(const std::string& args) { return envmapctl(dir_, "--socket " + daemon_->socket() + " " + args); }
+
+  testing::TempDir dir_;
+  static inline testing::Daemon* daemon_ = nullptr;
+  static inline std::string why_;
+};
+
+TEST_F(EnvmapctlDaemon, PingStatsAndInfo) {
+  EXPECT_EQ(run("ping").status, 0);
+  const CtlResult stats = run("stats");
+  EXPECT_EQ(stats.status, 0);
+  EXPECT_NE(stats.out.find("frames_rendered "), std::string::npos);
+  const CtlResult info = run("info");
+  EXPECT_EQ(info.status, 0);
+  EXPECT_NE(info.out.find("protocol_version 1"), std::string::npos);
+}
+
+TEST_F(EnvmapctlDaemon, RendersAPngFile) {
+  for (const char* delivery : {"", "--memfd"}) {
+    const std::string png = dir_.file("frame.png");
+    const CtlResult r = run("render -o " + png + " --width 80 --height 60 " + delivery);
+    ASSERT_EQ(r.status, 0) << r.err;
+    envmap::Result<envmap::Image> image = envmap::read_png(png);
+    ASSERT_TRUE(image) << image.error().message;
+    EXPECT_EQ(image->width, 80);
+    EXPECT_EQ(image->height, 60);
+  }
+}
+
+TEST_F(EnvmapctlDaemon, DaemonErrorExitsOneWithTheDaemonsMessage) {
+  const CtlResult r = run("render -o " + dir_.file("bad.png") + " --width 0");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("daemon error 21 (invalid_field): "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("width"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty());
+}
+
+TEST_F(EnvmapctlDaemon, WritesUvBuffersInEachFormat) {
+  const CtlResult bin = run("uvs -o " + dir_.file("u.bin") + " --face-size 64");
+  ASSERT_EQ(bin.status, 0) << bin.err;
+  const std::string body = slurp(dir_.file("u.bin"));
+  ASSERT_GE(body.size(), 128u);
+  uint32_t vertices = 0, indices = 0;
+  std::memcpy(&vertices, body.data(), 4);
+  std::memcpy(&indices, body.data() + 4, 4);
+  const auto pad8 = [](size_t n) { return (n + 7) / 8 * 8; };
+  EXPECT_EQ(body.size(), 128 + pad8(size_t{vertices} * 48) + pad8(size_t{indices} * 4));
+
+  const CtlResult obj = run("uvs -o " + dir_.file("u.obj") + " --format obj --face-size 64");
+  ASSERT_EQ(obj.status, 0) << obj.err;
+  const std::string text = slurp(dir_.file("u.obj"));
+  EXPECT_NE(text.find("\nvt "), std::string::npos);
+  EXPECT_NE(text.find("\nf "), std::string::npos);
+
+  const CtlResult json = run("uvs -o - --format json --face-size 64 --kind projective");
+  ASSERT_EQ(json.status, 0) << json.err;
+  EXPECT_NE(json.out.find("\"uv_kind\": \"projective\""), std::string::npos);
+}
+
+}  // namespace
+}  // namespace envmapd

@@ -1,0 +1,48 @@
+// Prints "name hex" lines: requests encoded by the C++ protocol library, which the Python client's
+// tests (client/python/tests/test_codec.py) compare with its own encoder, message by message.
+#include <cstdio>
+#include <vector>
+
+#include "protocol/codec.h"
+
+namespace p = envmap::protocol;
+
+namespace {
+
+void dump(const char* name, const std::vector<uint8_t>& bytes) {
+  std::printf("%s ", name);
+  for (uint8_t b : bytes) std::printf("%02x", b);
+  std::printf("\n");
+}
+
+}  // namespace
+
+int main() {
+  dump("hello", p::encode(p::Hello{.client_name = "python"}, 7));
+  dump("render", p::encode(p::Render{.eye = {0.5f, 1.25f, 3.0f}, .width = 64, .height = 48, .mode = p::RenderMode::Atlas,
+                                     .box_projection = true, .format = p::ImageFormat::Png, .delivery = p::Delivery::Memfd},
+                           8));
+  dump("get_uvs", p::encode(p::GetUvs{.eye = {0.6f, 1.2f, 3.2f}, .cull_backfaces = false,
+                                      .object_transform = p::Mat4f::translation({0.25f, -0.5f, 1.0f}),
+                                      .uv_kind = p::UvKind::Projective, .atlas_layout = p::AtlasLayout::HorizontalCross,
+                                      .face_size = 64, .gutter = 3},
+                            9));
+  dump("select_scene", p::encode(p::SelectScene{.object = p::TorusParams{1.5f, 0.5f, 24, 12},
+                                                .object_transform = p::Mat4f::translation({0.0f, 0.5f, 0.0f}),
+                                                .room = p::RoomKind::BuiltinRoom, .room_half_size = 5.0f},
+                                 10));
+  dump("upload_mesh", p::encode(p::UploadMesh{.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}},
+                                              .normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}}, .indices = {0, 1, 2}},
+                                11));
+  std::vector<uint8_t> texels(24);
+  for (size_t i = 0; i < texels.size(); ++i) texels[i] = static_cast<uint8_t>(i);
+  dump("upload_environment",
+       p::encode(p::UploadEnvironment{.layout = p::EnvironmentLayout::Strip6x1,
+                                      .images = {p::EnvironmentImage{.format = p::ImageFormat::RawRgba8, .width = 6,
+                                                                     .height = 1, .data = texels}}},
+                 12));
+  dump("get_stats", p::encode(p::GetStats{}, 13));
+  dump("ping", p::encode(p::Ping{.payload = 0x0123456789ABCDEFull}, 14));
+  dump("release_mesh", p::encode(p::ReleaseMesh{.mesh = {2, 3}}, 15));
+  return 0;
+}

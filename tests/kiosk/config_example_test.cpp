@@ -1,0 +1,62 @@
+// systemd/envmapd.toml.example, as shipped, passes --check-config; and with its commented hardware
+// sections enabled it still does (so the documentation of [gpio] and [camera] is valid TOML).
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "kiosk/config_file.h"
+#include "kiosk_test_support.h"
+
+using namespace envmap::kiosk;
+
+namespace {
+std::string example_path() { return (kiosk_test::source_dir() / "systemd" / "envmapd.toml.example").string(); }
+}  // namespace
+
+TEST(ConfigExample, PassesTheCheck) {
+  const ConfigCheck check = check_config(example_path());
+  EXPECT_TRUE(check.ok) << check.report;
+  EXPECT_NE(check.report.find(": OK"), std::string::npos);
+  EXPECT_NE(check.report.find("gpio: off"), std::string::npos) << check.report;
+  EXPECT_NE(check.report.find("camera: off"), std::string::npos) << check.report;
+}
+
+TEST(ConfigExample, CommentedHardwareSectionsAreValidToo) {
+  std::ifstream in(example_path());
+  std::stringstream text;
+  text << in.rdbuf();
+  // Uncomment "# [gpio]", "# chip = ...", ...: every "# " line after the hardware marker whose
+  // content looks like TOML (a header, key = value, or a blank comment line).
+  std::string body = text.str();
+  const size_t from = body.find("# [gpio]");
+  ASSERT_NE(from, std::string::npos);
+  std::string tail = body.substr(from);
+  tail = std::regex_replace(tail, std::regex("^# ?", std::regex::multiline), "");
+  const std::string enabled = body.substr(0, from) + tail;
+  envmap::Result<Config> c = parse_config(enabled, "example-enabled");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  ASSERT_TRUE(c->gpio);
+  ASSERT_TRUE(c->camera);
+  EXPECT_EQ(c->gpio->inputs.at(0).action, GpioAction::NextPose);
+  EXPECT_EQ(c->camera->faces.size(), 5u);
+  EXPECT_NE(describe_config(c.value()).find("camera: the first camera, fisheye-upper-hemisphere"), std::string::npos);
+}
+
+TEST(ConfigCheck, ReportsErrorsForABrokenFile) {
+  const auto dir = kiosk_test::fresh_dir("check");
+  const auto path = (dir / "bad.toml").string();
+  std::ofstream(path) << "[atlas]\nlayout = \"4x4\"\n";
+  const ConfigCheck check = check_config(path);
+  EXPECT_FALSE(check.ok);
+  EXPECT_NE(check.report.find(path + ":2:"), std::string::npos) << check.report;
+  EXPECT_NE(check.report.find("atlas.layout: expected one of \"3x2\", \"6x1\" or \"cross\", got \"4x4\""), std::string::npos)
+      << check.report;
+}
+
+TEST(ConfigCheck, OverridesAreChecked) {
+  const ConfigCheck check = check_config(example_path(), {{"atlas.gutter", "1000"}});
+  EXPECT_FALSE(check.ok);
+  EXPECT_NE(check.report.find("command line: atlas.gutter"), std::string::npos) << check.report;
+}

@@ -1,0 +1,223 @@
+// The configuration file: defaults, every section, and errors that name key, line and expectation.
+#include <gtest/gtest.h>
+
+#include "kiosk/config_file.h"
+
+using namespace envmap;
+using namespace envmap::kiosk;
+
+namespace {
+
+Config parse_ok(std::string_view text) {
+  Result<Config> c = parse_config(text, "test.toml");
+  EXPECT_TRUE(c.ok()) << (c.ok() ? "" : c.error().message);
+  return c.ok() ? c.value() : Config{};
+}
+
+std::string parse_error(std::string_view text) {
+  Result<Config> c = parse_config(text, "test.toml");
+  EXPECT_FALSE(c.ok());
+  return c.ok() ? "" : c.error().message;
+}
+
+}  // namespace
+
+TEST(ConfigParse, EmptyFileGivesDefaultsAndNoHardware) {
+  const Config c = parse_ok("");
+  EXPECT_EQ(c.sockets.unix_path, "/run/envmapd/envmapd.sock");
+  EXPECT_EQ(c.sockets.mode, 0660u);
+  EXPECT_FALSE(c.tcp.enabled);
+  EXPECT_EQ(c.tcp.host, "127.0.0.1");
+  EXPECT_EQ(c.gl.backend, "auto");
+  EXPECT_EQ(c.atlas.face_size, 512);
+  EXPECT_EQ(c.atlas.arrangement, AtlasArrangement::Grid3x2);
+  EXPECT_FALSE(c.limits.max_frame_bytes.has_value());
+  EXPECT_TRUE(std::holds_alternative<UvSphereParams>(c.scene.mesh));
+  EXPECT_FALSE(c.gpio.has_value());    // no section: the daemon never touches libgpiod
+  EXPECT_FALSE(c.camera.has_value());  // no section: no CameraManager
+}
+
+TEST(ConfigParse, EverySection) {
+  const Config c = parse_ok(R"(
+[sockets]
+unix_path = "/tmp/e.sock"
+mode = 0o600
+group = "kiosk"
+[tcp]
+enabled = true
+port = 9000
+[gl]
+backend = "osmesa"
+[atlas]
+face_size = 256
+gutter = 4
+layout = "cross"
+[limits]
+max_frame_bytes = 1048576
+max_clients = 8
+[scene]
+mesh = "torus"
+room = false
+[scene.params]
+minor_radius = 0.3
+major_segments = 48
+[scene.pose]
+eye = [1, 2, 3]
+fov_deg = 60
+[[presets]]
+name = "a"
+eye = [0, 0, 5]
+[[presets]]
+name = "b"
+eye = [5, 0, 0]
+[gpio]
+chip = "gpiochip0"
+[[gpio.inputs]]
+line = 17
+active_low = true
+debounce_ms = 50
+action = "next-pose"
+[[gpio.inputs]]
+line = 18
+action = "reload-environment"
+[[gpio.outputs]]
+line = 27
+mode = "rendering"
+[camera]
+mode = "single-face"
+faces = ["+Z"]
+refresh_hz = 2
+)");
+  EXPECT_EQ(c.sockets.unix_path, "/tmp/e.sock");
+  EXPECT_EQ(c.sockets.mode, 0600u);
+  EXPECT_EQ(c.sockets.group, "kiosk");
+  EXPECT_TRUE(c.tcp.enabled);
+  EXPECT_EQ(c.tcp.port, 9000);
+  EXPECT_EQ(c.gl.backend, "osmesa");
+  EXPECT_EQ(c.atlas.face_size, 256);
+  EXPECT_EQ(c.atlas.gutter, 4);
+  EXPECT_EQ(c.atlas.arrangement, AtlasArrangement::HorizontalCross);
+  EXPECT_EQ(c.limits.max_frame_bytes, 1048576u);
+  EXPECT_EQ(c.limits.max_clients, 8u);
+  ASSERT_TRUE(std::holds_alternative<TorusParams>(c.scene.mesh));
+  EXPECT_FLOAT_EQ(std::get<TorusParams>(c.scene.mesh).minor_radius, 0.3f);
+  EXPECT_EQ(std::get<TorusParams>(c.scene.mesh).major_segments, 48);
+  EXPECT_FALSE(c.scene.room);
+  EXPECT_EQ(c.scene.pose.eye, glm::vec3(1, 2, 3));
+  EXPECT_FLOAT_EQ(c.scene.pose.fov_deg, 60.0f);
+  ASSERT_EQ(c.presets.size(), 2u);
+  EXPECT_EQ(c.presets[1].name, "b");
+  ASSERT_TRUE(c.gpio.has_value());
+  ASSERT_EQ(c.gpio->inputs.size(), 2u);
+  EXPECT_EQ(c.gpio->inputs[0].line, 17u);
+  EXPECT_TRUE(c.gpio->inputs[0].active_low);
+  EXPECT_EQ(c.gpio->inputs[0].debounce_ms, 50u);
+  EXPECT_EQ(c.gpio->inputs[0].action, GpioAction::NextPose);
+  EXPECT_EQ(c.gpio->inputs[1].debounce_ms, 30u);
+  EXPECT_EQ(c.gpio->outputs[0].mode, GpioOutputMode::Rendering);
+  ASSERT_TRUE(c.camera.has_value());
+  EXPECT_EQ(c.camera->mode, CameraMode::SingleFace);
+  ASSERT_EQ(c.camera->faces.size(), 1u);
+  EXPECT_EQ(c.camera->faces[0], CubeFace::PosZ);
+  EXPECT_DOUBLE_EQ(c.camera->refresh_hz, 2.0);
+}
+
+TEST(ConfigErrors, UnknownKeyNamesKeyLineAndTheKnownKeys) {
+  const std::string e = parse_error("[atlas]\nface_size = 256\nfacesize = 128\n");
+  EXPECT_NE(e.find("test.toml:3:1: atlas.facesize: unknown key"), std::string::npos) << e;
+  EXPECT_NE(e.find("face_size, gutter, layout"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, UnknownSection) {
+  const std::string e = parse_error("\n[gpu]\nx = 1\n");
+  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("gpu: unknown key"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, WrongTypeSaysWhatWasExpectedAndWhatCame) {
+  const std::string e = parse_error("[atlas]\nface_size = \"big\"\n");
+  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("atlas.face_size: expected an integer in [1, 8192], got \"big\""), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, OutOfRange) {
+  const std::string e = parse_error("[atlas]\nface_size = 100000\n");
+  EXPECT_NE(e.find("atlas.face_size: expected an integer in [1, 8192], got 100000"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, BadEnumListsTheChoices) {
+  const std::string e = parse_error("[gl]\nbackend = \"vulkan\"\n");
+  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("gl.backend: expected one of \"auto\""), std::string::npos) << e;
+  EXPECT_NE(e.find("got \"vulkan\""), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, SyntaxErrorHasLineAndColumn) {
+  const std::string e = parse_error("[atlas]\nface_size = = 3\n");
+  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, AllErrorsAtOnceOnePerLine) {
+  const std::string e = parse_error("[atlas]\nface_size = 0\ngutter = -1\n[tcp]\nport = 0\n");
+  EXPECT_EQ(std::count(e.begin(), e.end(), '\n'), 2) << e;  // three errors
+}
+
+TEST(ConfigErrors, MissingRequiredKeyPointsAtItsTable) {
+  const std::string e = parse_error("[gpio]\nchip = \"gpiochip0\"\n\n[[gpio.inputs]]\nline = 4\n");
+  EXPECT_NE(e.find("test.toml:4:"), std::string::npos) << e;
+  EXPECT_NE(e.find("gpio.inputs[0].action: missing"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, GpioWithoutChipOrLines) {
+  const std::string e = parse_error("[gpio]\nconsumer = \"x\"\n");
+  EXPECT_NE(e.find("test.toml:1:"), std::string::npos) << e;
+  EXPECT_NE(e.find("gpio.chip: missing"), std::string::npos) << e;
+  EXPECT_NE(e.find("at least one"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, DuplicateGpioLine) {
+  const std::string e = parse_error(
+      "[gpio]\nchip = \"c\"\n[[gpio.inputs]]\nline = 3\naction = \"next-scene\"\n[[gpio.outputs]]\nline = 3\nmode = \"heartbeat\"\n");
+  EXPECT_NE(e.find("test.toml:7:1: gpio.outputs[0].line: line 3 is used twice"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, ParamsOfTheWrongMesh) {
+  const std::string e = parse_error("[scene]\nmesh = \"icosphere\"\n[scene.params]\nrings = 3\n");
+  EXPECT_NE(e.find("test.toml:4:1: scene.params.rings: unknown key (scene.params takes level, radius)"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, CameraFacesAgainstMode) {
+  std::string e = parse_error("[camera]\nfaces = [\"-Y\"]\n");
+  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("camera.faces: -Y lies below the horizon"), std::string::npos) << e;
+  e = parse_error("[camera]\nmode = \"single-face\"\nfaces = [\"+X\", \"+Z\"]\n");
+  EXPECT_NE(e.find("camera.faces: expected exactly one face"), std::string::npos) << e;
+  e = parse_error("[camera]\nfaces = [\"+X\", \"up\"]\n");
+  EXPECT_NE(e.find("camera.faces[1]: expected one of \"+X\""), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, RemoteTcpNeedsAllowRemote) {
+  const std::string e = parse_error("[tcp]\nenabled = true\nhost = \"0.0.0.0\"\n");
+  EXPECT_NE(e.find("test.toml:3:"), std::string::npos) << e;
+  EXPECT_NE(e.find("tcp.host: expected a loopback address"), std::string::npos) << e;
+  parse_ok("[tcp]\nenabled = true\nhost = \"0.0.0.0\"\nallow_remote = true\n");
+}
+
+TEST(ConfigErrors, DegeneratePose) {
+  const std::string e = parse_error("[scene.pose]\neye = [0, 3, 0]\n");
+  EXPECT_NE(e.find("scene.pose.up: expected an up vector not parallel"), std::string::npos) << e;
+}
+
+TEST(ConfigErrors, SocketModeAsStringOrOctal) {
+  EXPECT_EQ(parse_ok("[sockets]\nmode = \"0640\"\n").sockets.mode, 0640u);
+  const std::string e = parse_error("[sockets]\nmode = \"rw\"\n");
+  EXPECT_NE(e.find("sockets.mode: expected an octal mode"), std::string::npos) << e;
+}
+
+TEST(ConfigLoad, MissingFileNamesThePath) {
+  Result<Config> c = load_config("/nonexistent/envmapd.toml");
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.error().message.find("/nonexistent/envmapd.toml: cannot read"), std::string::npos);
+  EXPECT_TRUE(load_config_if_present("/nonexistent/envmapd.toml").ok());
+}
