@@ -88,7 +88,7 @@ void check_transform(Checker& c, const Mat4f& t, const std::string& field) {
   if (!c.ok()) return;
   c.require(t.m[3] == 0.0f && t.m[7] == 0.0f && t.m[11] == 0.0f && t.m[15] == 1.0f, ErrorCode::InvalidField,
             field + " is not affine (its bottom row must be 0 0 0 1)");
-  const auto e = [&](int row, int col) { return double{t.m[static_cast<size_t>(col * 4 + row)]}; };
+  const auto e = [&](int row, int col) { return static_cast<double>(t.m[static_cast<size_t>(col * 4 + row)]); };
   const double det = e(0, 0) * (e(1, 1) * e(2, 2) - e(2, 1) * e(1, 2)) -
                      e(0, 1) * (e(1, 0) * e(2, 2) - e(2, 0) * e(1, 2)) +
                      e(0, 2) * (e(1, 0) * e(2, 1) - e(2, 0) * e(1, 1));
@@ -247,7 +247,7 @@ void check(Checker& c, const Render& m, const Limits& limits) {
   c.finite(m.vertical_fov_deg, "vertical_fov_deg");
   if (!c.ok()) return;
   // In double, so that the cross product of float inputs is exact enough to be zero only when parallel.
-  const auto d = [](const Vec3f& v) { return std::array<double, 3>{double{v.x}, double{v.y}, double{v.z}}; };
+  const auto d = [](const Vec3f& v) { return std::array<double, 3>{static_cast<double>(v.x), static_cast<double>(v.y), static_cast<double>(v.z)}; };
   const auto [ex, ey, ez] = d(m.eye);
   const auto [tx, ty, tz] = d(m.target);
   const auto [ux, uy, uz] = d(m.up);
