@@ -23,6 +23,8 @@ envmap_add_test_dir(server envmap::server)
 # The envmapd suite starts the daemon itself.
 target_compile_definitions(envmapd_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
 add_dependencies(envmapd_test envmapd)
+target_compile_definitions(envmapd_kiosk_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
+add_dependencies(envmapd_kiosk_test envmapd)
 envmap_add_test_dir(gl envmap::gl)
 envmap_add_test_dir(tools envmap::gl)
 # The envmap-render suite runs the tool itself.

@@ -4,6 +4,8 @@
 #include <sys/mman.h>
 #include <sys/stat.h>
 
+#include <cstdlib>
+#include <fstream>
 #include <random>
 #include <thread>
 
@@ -177,6 +179,29 @@ TEST_F(Envmapd, DeliversLargeFramesAsASealedMemfd) {
   ::munmap(map, frame->memfd_size);
 }
 
+// The frame's timing fields carry the renderer's own split: UV generation, then the rest of the GL
+// work, then the readback. A second render of the same pose reuses the UV buffer (uv_ns 0).
+TEST_F(Envmapd, ReportsWhereAFrameSpentItsTime) {
+  TestClient c = client();
+  for (p::Delivery delivery : {p::Delivery::Inline, p::Delivery::Memfd}) {
+    p::Render m = pose(delivery == p::Delivery::Inline ? -0.45f : 0.45f, 160, 120);
+    m.mode = p::RenderMode::AtlasProj;
+    m.delivery = delivery;
+    ASSERT_TRUE(c.send(m, 10));
+    std::optional<p::RenderedFrame> fresh = c.expect<p::RenderedFrame>(10);
+    ASSERT_TRUE(fresh);
+    EXPECT_GT(fresh->timing.uv_ns, 0u) << "a new eye generates its UV buffer";
+    EXPECT_GT(fresh->timing.render_ns, 0u);
+    EXPECT_GT(fresh->timing.readback_ns, 0u);
+    EXPECT_EQ(fresh->timing.encode_ns, 0u) << "raw frames are not encoded";
+    ASSERT_TRUE(c.send(m, 11));
+    std::optional<p::RenderedFrame> again = c.expect<p::RenderedFrame>(11);
+    ASSERT_TRUE(again);
+    EXPECT_EQ(again->timing.uv_ns, 0u) << "the same eye reuses the UV buffer";
+    EXPECT_GT(again->timing.readback_ns, 0u);
+  }
+}
+
 TEST_F(Envmapd, ConcurrentClientsWithDifferentPosesGetTheirOwnFrames) {
   constexpr int kClients = 4;
   std::vector<TestClient> clients;
@@ -301,6 +326,55 @@ TEST_F(Envmapd, HostileInputIsContainedAndLeavesNoDescriptorsBehind) {
   ASSERT_TRUE(s);
   EXPECT_GE(s->framing_errors, 4u);
   EXPECT_EQ(s->clients_connected, 1u);
+}
+
+// The daemon's resident anonymous memory (its heap), from /proc/PID/status, in kB; -1 if unknown.
+// RssAnon rather than VmRSS: memfd frames the pool keeps ready are shared memory, not a leak.
+long resident_anon_kb(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("RssAnon:", 0) == 0) return std::strtol(line.c_str() + 8, nullptr, 10);
+  return -1;
+}
+
+// Clients that announce a large frame, send megabytes of it and hang up leave no memory behind:
+// after two rounds (which let the allocator settle on its high-water mark) six more do not grow the
+// daemon's heap by more than 32 MiB, where a leak of the buffered bytes would add 24 MiB per round
+// (144 MiB). The margin absorbs allocator fragmentation, which varies with how reads interleave.
+TEST_F(Envmapd, HostileClientsLeaveNoMemoryBehind) {
+  TestClient good = client();
+  constexpr size_t kClients = 6;
+  constexpr size_t kSent = 4u << 20;
+  auto round = [&] {
+    std::vector<TestClient> bad;
+    std::vector<uint8_t> bytes = header_bytes("EMAP", 1, 5, 64u << 20, 9);  // a 64 MiB render body...
+    bytes.resize(bytes.size() + kSent, 0xAB);                                  // ...of which 4 MiB arrive
+    for (size_t i = 0; i < kClients; ++i) {
+      std::optional<TestClient> c = TestClient::connect(daemon_.socket());
+      ASSERT_TRUE(c);
+      ASSERT_TRUE(c->send_raw(bytes));
+      bad.push_back(std::move(*c));
+    }
+    // Let the daemon read it all, then hang up mid-frame.
+    ASSERT_TRUE(good.send(p::Ping{.payload = 5}, 300));
+    ASSERT_TRUE(good.expect<p::Pong>(300));
+    bad.clear();
+    for (int i = 0; i < 200; ++i) {
+      std::optional<p::StatsReply> st = stats(good);
+      ASSERT_TRUE(st);
+      if (st->clients_connected == 1) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  };
+  round();
+  round();
+  const long settled = resident_anon_kb(daemon_.pid());
+  ASSERT_GT(settled, 0);
+  for (int i = 0; i < 6; ++i) round();
+  const long after = resident_anon_kb(daemon_.pid());
+  std::printf("daemon heap: %ld kB after two rounds, %ld kB after six more\n", settled, after);
+  EXPECT_LT(after, settled + 32 * 1024) << "the daemon's heap grew by " << (after - settled) << " kB";
 }
 
 TEST_F(Envmapd, AStalledClientDoesNotHoldUpOthersAndIsDisconnected) {

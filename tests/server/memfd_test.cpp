@@ -6,7 +6,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstring>
+#include <thread>
 #include <vector>
 
 namespace envmap::server {
@@ -42,6 +44,112 @@ TEST(Memfd, AnEmptyImageIsAnEmptySealedFile) {
   Result<UniqueFd> fd = make_sealed_memfd("empty", {});
   ASSERT_TRUE(fd) << fd.error().message;
   EXPECT_EQ(memfd_seals(fd->get()), static_cast<int>(kFrameSeals));
+}
+
+
+// The daemon's writer fills the mapping; once sealed, the fd holds those bytes and refuses every change.
+TEST(WritableMemfd, SealsWhatWasWrittenIntoItsMapping) {
+  constexpr size_t kSize = 3 * 4096 + 123;  // not a whole number of pages
+  Result<WritableMemfd> w = WritableMemfd::create("frame", kSize);
+  ASSERT_TRUE(w) << w.error().message;
+  ASSERT_EQ(w->size(), kSize);
+  std::span<uint8_t> bytes = w->bytes();
+  ASSERT_EQ(bytes.size(), kSize);
+  for (size_t i = 0; i < kSize; ++i) EXPECT_EQ(bytes[i], 0) << "fresh memory reads as zeros";
+  for (size_t i = 0; i < kSize; ++i) bytes[i] = static_cast<uint8_t>(i * 7 + 1);
+
+  Result<UniqueFd> fd = w->seal();
+  ASSERT_TRUE(fd) << fd.error().message;
+  EXPECT_EQ(w->size(), 0u) << "the writer's view is gone";
+  EXPECT_EQ(memfd_seals(fd->get()), static_cast<int>(kFrameSeals));
+  EXPECT_TRUE(::fcntl(fd->get(), F_GETFD) & FD_CLOEXEC);
+  struct stat st {};
+  ASSERT_EQ(::fstat(fd->get(), &st), 0);
+  EXPECT_EQ(static_cast<size_t>(st.st_size), kSize);
+  void* map = ::mmap(nullptr, kSize, PROT_READ, MAP_SHARED, fd->get(), 0);
+  ASSERT_NE(map, MAP_FAILED);
+  const auto* seen = static_cast<const uint8_t*>(map);
+  for (size_t i = 0; i < kSize; ++i) ASSERT_EQ(seen[i], static_cast<uint8_t>(i * 7 + 1)) << "byte " << i;
+  ::munmap(map, kSize);
+  const uint8_t byte = 0;
+  EXPECT_EQ(::pwrite(fd->get(), &byte, 1, 0), -1);
+  EXPECT_EQ(::mmap(nullptr, kSize, PROT_READ | PROT_WRITE, MAP_SHARED, fd->get(), 0), MAP_FAILED);
+
+  Result<UniqueFd> again = w->seal();
+  EXPECT_FALSE(again) << "a handed-over memfd cannot be sealed twice";
+}
+
+TEST(WritableMemfd, AnEmptyFrameSealsToAnEmptyFile) {
+  Result<WritableMemfd> w = WritableMemfd::create("empty", 0);
+  ASSERT_TRUE(w) << w.error().message;
+  EXPECT_TRUE(w->bytes().empty());
+  Result<UniqueFd> fd = w->seal();
+  ASSERT_TRUE(fd) << fd.error().message;
+  EXPECT_EQ(memfd_seals(fd->get()), static_cast<int>(kFrameSeals));
+}
+
+// Waits (bounded) for the pool's worker to have a memfd of `size` ready.
+bool wait_ready(const MemfdPool& pool, size_t size) {
+  for (int i = 0; i < 500; ++i) {
+    if (pool.ready(size)) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+TEST(MemfdPool, PreparesTheNextMemfdOfTheSizeLastTaken) {
+  MemfdPool pool;
+  constexpr size_t kSize = 1920 * 1080 * 4;
+  EXPECT_FALSE(pool.ready(kSize));
+  Result<WritableMemfd> first = pool.take(kSize);  // nothing prepared yet: made on the spot
+  ASSERT_TRUE(first) << first.error().message;
+  EXPECT_EQ(first->size(), kSize);
+  EXPECT_EQ(pool.stats().made_now, 1u);
+  ASSERT_TRUE(wait_ready(pool, kSize)) << "the worker prepares one after a take";
+
+  Result<WritableMemfd> second = pool.take(kSize);
+  ASSERT_TRUE(second) << second.error().message;
+  EXPECT_EQ(pool.stats().ready_hits, 1u);
+  ASSERT_EQ(second->size(), kSize);
+  // A prepared memfd is as good as a fresh one: zeroed, writable, sealable.
+  std::span<uint8_t> bytes = second->bytes();
+  EXPECT_EQ(bytes.front(), 0);
+  EXPECT_EQ(bytes.back(), 0);
+  bytes.front() = 1;
+  bytes.back() = 2;
+  Result<UniqueFd> fd = second->seal();
+  ASSERT_TRUE(fd) << fd.error().message;
+  EXPECT_EQ(memfd_seals(fd->get()), static_cast<int>(kFrameSeals));
+  uint8_t last = 0;
+  ASSERT_EQ(::pread(fd->get(), &last, 1, static_cast<off_t>(kSize - 1)), 1);
+  EXPECT_EQ(last, 2);
+}
+
+TEST(MemfdPool, KeepsOnlyTheMostRecentSizesAndItsByteBudget) {
+  MemfdPool pool(MemfdPool::Options{.name = "test", .sizes = 2, .max_ready_bytes = 1 << 20});
+  constexpr size_t kA = 64 << 10, kB = 128 << 10, kC = 256 << 10, kHuge = 2 << 20;
+  ASSERT_TRUE(pool.take(kA));
+  ASSERT_TRUE(wait_ready(pool, kA));
+  ASSERT_TRUE(pool.take(kB));
+  ASSERT_TRUE(pool.take(kC));  // A falls off the two most recent sizes: its ready memfd is dropped
+  EXPECT_FALSE(pool.ready(kA));
+  ASSERT_TRUE(wait_ready(pool, kB));
+  ASSERT_TRUE(wait_ready(pool, kC));
+  EXPECT_FALSE(pool.ready(kA));
+
+  // Larger than the budget: always made on demand, never prepared.
+  ASSERT_TRUE(pool.take(kHuge));
+  ASSERT_TRUE(pool.take(kC));
+  ASSERT_TRUE(wait_ready(pool, kC));
+  EXPECT_FALSE(pool.ready(kHuge));
+  EXPECT_EQ(pool.stats().made_now, 4u);  // A, B, C the first time, and the huge one
+}
+
+TEST(MemfdPool, StopsItsWorkerWhenDestroyed) {
+  for (int i = 0; i < 20; ++i) {  // destroyed while the worker may be preparing: no hang, no leak
+    MemfdPool pool;
+    ASSERT_TRUE(pool.take(size_t{1} << 20));
+  }
 }
 
 }  // namespace

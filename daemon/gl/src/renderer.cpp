@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cstddef>
 #include <cmath>
+#include <string>
+#include <string_view>
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
@@ -46,6 +48,8 @@ struct Renderer::Gpu {
   GLuint mirror_vbo = 0, mirror_ibo = 0;  // world position + world normal; the mesh's indices
   GLsizei mirror_index_count = 0;
   DynamicBuffer reflection_vbo, uv_vbo, uv_ibo;
+  // The glPixelStorei parameter that makes glReadPixels write the top row first, or 0 (none).
+  GLenum pack_reverse_rows = 0;
 };
 
 namespace {
@@ -69,6 +73,19 @@ bool Renderer::same_uv_inputs(const UvInputs& in, glm::vec3 eye, const UvOptions
 namespace {
 
 constexpr GLenum kTextureCubeMapSeamless = 0x884F;  // desktop GL 3.2 / ARB_seamless_cube_map
+constexpr GLenum kPackReverseRowOrderAngle = 0x93A4;  // GL_ANGLE_pack_reverse_row_order (GLES)
+constexpr GLenum kPackInvertMesa = 0x8758;            // GL_MESA_pack_invert (desktop GL)
+
+// glReadPixels returns the bottom row first and an Image wants the top row first. These extensions
+// (one switch inside Mesa) reverse the rows while the pixels are packed, so the readback writes the
+// destination once, top first, instead of writing it and then swapping every row pair.
+GLenum pack_reverse_rows_parameter(const GlApi& gl) {
+  const GLubyte* ext = gl.GetString(GL_EXTENSIONS);
+  if (ext == nullptr) return 0;
+  const std::string_view list(reinterpret_cast<const char*>(ext));
+  if (gl.caps.flavour == GlFlavour::Gles) return has_extension_token(list, "GL_ANGLE_pack_reverse_row_order") ? kPackReverseRowOrderAngle : 0;
+  return has_extension_token(list, "GL_MESA_pack_invert") ? kPackInvertMesa : 0;
+}
 
 void delete_program(const GlApi& gl, GLuint& p) {
   if (p != 0) gl.DeleteProgram(p);
@@ -154,6 +171,7 @@ Status Renderer::build_gpu() {
   gl.GenBuffers(1, &g.uv_ibo.name);
   gl.GenTextures(1, &g.sphere_texture);
   if (gl.caps.seamless_cube_enable) gl.Enable(kTextureCubeMapSeamless);
+  g.pack_reverse_rows = pack_reverse_rows_parameter(gl);
   if (Status s = check_gl(gl, "creating renderer objects"); !s) return s;
   if (has_environment_)
     if (Status s = upload_environment(); !s) return s;
@@ -268,9 +286,20 @@ Status Renderer::rebuild_after_loss() {
 }
 
 Status Renderer::render(const Pose& pose, const FrameOptions& frame, Image& out) {
+  // Validated before the Image is sized by it.
+  if (Status s = validate_pose(pose); !s) return s;
+  if (out.width != pose.width || out.height != pose.height) out = Image(pose.width, pose.height);
+  return render_into(pose, frame, out.rgba);
+}
+
+Status Renderer::render_into(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba) {
   if (frame.mode == RenderMode::Raytrace) return Error{"raytrace is the CPU reference: render it with raytracer.h"};
   if (!has_environment_ || !has_mirror_) return Error{"render needs an environment and a mirror first"};
   if (Status s = validate_pose(pose); !s) return s;
+  if (rgba.size() != static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4)
+    return Error{"render_into: the destination holds " + std::to_string(rgba.size()) + " bytes, a " + std::to_string(pose.width) +
+                 "x" + std::to_string(pose.height) + " RGBA frame needs " +
+                 std::to_string(static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4)};
   if (frame.box_projection && !mode_supports_box_projection(frame.mode))
     return Error{"box projection does not apply to mode " + std::string(mode_name(frame.mode))};
   if (Status s = context_->make_current(); !s) return s;
@@ -279,11 +308,11 @@ Status Renderer::render(const Pose& pose, const FrameOptions& frame, Image& out)
     if (context_lost()) {
       if (Status s = rebuild_after_loss(); !s) return s;
     }
-    Status drawn = draw_frame(pose, frame, out);
+    Status drawn = draw_frame(pose, frame, rgba);
     if (!context_lost()) return drawn;
     if (Status s = rebuild_after_loss(); !s) return s;
   }
-  return draw_frame(pose, frame, out);
+  return draw_frame(pose, frame, rgba);
 }
 
 namespace {
@@ -293,7 +322,7 @@ double ms_since(FrameClock::time_point t) {
 }
 }  // namespace
 
-Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& out) {
+Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba) {
   const FrameClock::time_point frame_start = FrameClock::now();
   timings_ = {};
   const GlApi& gl = context_->gl();
@@ -473,9 +502,35 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, Image& 
   gl.Finish();
   timings_.draw_ms = std::max(0.0, ms_since(frame_start) - timings_.cpu_ms);
   const FrameClock::time_point read_start = FrameClock::now();
-  Status read = g.target.read(gl, out, OffscreenTarget::RowOrder::TopFirst);
+  Status read = read_top_first(rgba);
   timings_.readback_ms = ms_since(read_start);
   return read;
+}
+
+Status Renderer::read_top_first(std::span<uint8_t> rgba) {
+  const GlApi& gl = context_->gl();
+  const Gpu& g = *gpu_;
+  const int width = g.target.width();
+  const int height = g.target.height();
+  gl.BindFramebuffer(GL_FRAMEBUFFER, g.target.framebuffer());
+  gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  if (g.pack_reverse_rows != 0) {
+    gl.PixelStorei(g.pack_reverse_rows, GL_TRUE);
+    gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+    // Back to GL's default: other readers on this context (room capture) want GL's row order.
+    gl.PixelStorei(g.pack_reverse_rows, GL_FALSE);
+    return check_gl(gl, "glReadPixels (rows reversed)");
+  }
+  gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  if (Status s = check_gl(gl, "glReadPixels"); !s) return s;
+  // No reversing readback: swap the rows in place (no scratch allocation).
+  const size_t row = static_cast<size_t>(width) * 4;
+  for (int y = 0; y < height / 2; ++y) {
+    uint8_t* a = rgba.data() + static_cast<size_t>(y) * row;
+    uint8_t* b = rgba.data() + static_cast<size_t>(height - 1 - y) * row;
+    std::swap_ranges(a, a + row, b);
+  }
+  return ok_status();
 }
 
 Result<MirrorGeometry> mirror_geometry(const MirrorObject& mirror, size_t sphere_triangles) {

@@ -149,7 +149,7 @@ void Server::handle(Session& s, uint64_t id, const protocol::Render& m) {
                       "a " + std::to_string(m.width) + "x" + std::to_string(m.height) + " frame exceeds max_frame_bytes = " +
                           std::to_string(config_.limits.max_frame_bytes));
   if (Status v = validate_pose(pose_of(m)); !v) return send_error(s, id, ErrorCode::InvalidField, type, "render: " + v.error().message);
-  std::optional<RenderJob> old = scheduler_.submit(s.id, RenderJob{id, m, std::chrono::steady_clock::now()});
+  std::optional<RenderJob> old = scheduler_.submit(s.id, RenderJob{id, with_kiosk_pose(m), std::chrono::steady_clock::now()});
   if (old) {
     ++stats_.frames_superseded;
     send_error(s, old->request_id, ErrorCode::Superseded, type, "a newer render on this connection replaced it");

@@ -1,6 +1,8 @@
-// envmapd: the environment-mapping daemon. Parses the command line into a ServerConfig and runs the
-// Server until SIGTERM. Exit status: 0 after a clean stop, 1 when start-up fails, 2 on a bad command
-// line. Logs go to stderr.
+// envmapd: the environment-mapping daemon. Reads the configuration file (--config, else
+// /etc/envmapd/envmapd.toml when it exists) and --set overrides, lets command-line flags override
+// both, and runs the Server until SIGTERM. Also envmapd --check-config [PATH] and --list-cameras.
+// Exit status: 0 after a clean stop, 1 when start-up fails (a configuration error included), 2 on a
+// bad command line. Logs go to stderr.
 // CLI11 2.1 trips GCC 12's -Wnull-dereference inside its own headers (a false positive); the pragma
 // covers only what is parsed here.
 #pragma GCC diagnostic push
@@ -9,24 +11,74 @@
 #pragma GCC diagnostic pop
 
 #include <cstdio>
+#include <filesystem>
+#include <iostream>
 #include <string>
 
+#include "kiosk/camera_source.h"
+#include "kiosk/config_file.h"
+#include "server/kiosk_config.h"
 #include "server/listener.h"
 #include "server/log.h"
 #include "server/server.h"
 
 using namespace envmap::server;
+namespace kiosk = envmap::kiosk;
+
+namespace {
+
+// envmapd --list-cameras: 0 with at least one camera, 1 (and why) otherwise.
+int list_cameras() {
+  envmap::Result<std::vector<kiosk::CameraInfo>> cameras = kiosk::list_cameras();
+  if (!cameras) {
+    std::fprintf(stderr, "envmapd: --list-cameras: %s\n", cameras.error().message.c_str());
+    return 1;
+  }
+  const std::string text = kiosk::format_camera_list(cameras.value());
+  std::fputs(text.c_str(), cameras->empty() ? stderr : stdout);
+  return cameras->empty() ? 1 : 0;
+}
+
+// The configuration file and the --set overrides; `used` says whether they say anything (a missing
+// default file and no --set: the daemon keeps its built-in defaults, as before there was a file).
+struct LoadedConfig {
+  kiosk::Config config;
+  bool used = false;
+};
+
+envmap::Result<LoadedConfig> load_file_config(const std::string& explicit_path, const kiosk::ConfigOverrides& overrides) {
+  LoadedConfig out;
+  envmap::Result<kiosk::Config> c = explicit_path.empty() ? kiosk::load_config_if_present(kiosk::kDefaultConfigPath)
+                                                           : kiosk::load_config(explicit_path);
+  if (!c) return c.error();
+  out.config = std::move(c.value());
+  std::error_code ec;
+  out.used = !explicit_path.empty() || !overrides.empty() || std::filesystem::exists(kiosk::kDefaultConfigPath, ec);
+  if (envmap::Status s = kiosk::apply_overrides(out.config, overrides); !s) return s.error();
+  return out;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   ServerConfig config;
   const envmap::protocol::Limits ceiling = envmap::protocol::Limits::protocol_maximum();
   envmap::protocol::Limits lowered = ceiling;
   std::string log_level = "info";
+  std::string config_path;
+  std::vector<std::string> assignments;
+  std::string check_path;
   std::string socket_mode = "0660";
   unsigned stall_ms = static_cast<unsigned>(config.stall_timeout.count());
   unsigned shutdown_ms = static_cast<unsigned>(config.shutdown_timeout.count());
 
   CLI::App app{"envmapd: renders mirror objects with omnidirectional environment mapping for clients on a socket"};
+  app.add_option("--config", config_path, std::string("configuration file (default ") + kiosk::kDefaultConfigPath + ", if it exists)");
+  app.add_option("--set", assignments, "override a configuration key, KEY=VALUE (repeatable), e.g. --set atlas.gutter=4");
+  app.add_option("--check-config", check_path, "validate the configuration file (default: --config or the default path), print the report, exit 0 or 1")
+      ->expected(0, 1);
+  bool want_cameras = false;
+  app.add_flag("--list-cameras", want_cameras, "list the cameras [camera] id can name, exit 0 (1 when there is none)");
   app.add_option("--socket", config.socket_path, "Unix socket path (default " + default_socket_path() + ")");
   app.add_option("--socket-mode", socket_mode, "permissions of the socket file, octal")->capture_default_str();
   auto* tcp = app.add_option("--tcp", config.tcp, "also listen on TCP HOST:PORT (loopback only unless --tcp-allow-remote)");
@@ -65,7 +117,44 @@ int main(int argc, char** argv) {
   }
   set_log_level(level.value());
   route_gl_log();
-  try {
+
+  if (want_cameras) return list_cameras();
+  kiosk::ConfigOverrides overrides;
+  for (const std::string& a : assignments) {
+    if (envmap::Status s = kiosk::add_override(overrides, a); !s) {
+      std::fprintf(stderr, "envmapd: --set: %s\n", s.error().message.c_str());
+      return 2;
+    }
+  }
+  if (app.count("--check-config")) {
+    const std::string path = !check_path.empty() ? check_path : !config_path.empty() ? config_path : kiosk::kDefaultConfigPath;
+    const kiosk::ConfigCheck check = kiosk::check_config(path, overrides);
+    std::fputs(check.report.c_str(), check.ok ? stdout : stderr);
+    return check.ok ? 0 : 1;
+  }
+  envmap::Result<LoadedConfig> file = load_file_config(config_path, overrides);
+  if (!file) {
+    log_error("configuration:\n" + file.error().message);
+    return 1;
+  }
+  const auto given = [&app](std::string_view flag) { return app.count(std::string(flag)) > 0; };
+  if (file->used) {
+    if (envmap::Status s = apply_file_config(file->config, given, lowered, config); !s) {
+      log_error("configuration: " + s.error().message);
+      return 1;
+    }
+    log_info("configuration:\n" + kiosk::describe_config(file->config));
+    // SIGHUP reads the same file and overrides again.
+    config.reread_settings = [config_path, overrides]() -> envmap::Result<KioskSettings> {
+      envmap::Result<LoadedConfig> again = load_file_config(config_path, overrides);
+      if (!again) return again.error();
+      return kiosk_settings_of(again->config);
+    };
+  } else {
+    config.limits = ceiling.lowered_to(lowered);
+  }
+
+  if (!file->used || given("--socket-mode")) try {
     size_t used = 0;
     config.socket_mode = static_cast<unsigned>(std::stoul(socket_mode, &used, 8));
     if (used != socket_mode.size() || config.socket_mode > 0777) throw std::invalid_argument("mode");
@@ -73,7 +162,6 @@ int main(int argc, char** argv) {
     log_error("--socket-mode must be an octal mode such as 0660");
     return 2;
   }
-  config.limits = ceiling.lowered_to(lowered);
   if (auto bad = config.limits.check()) {
     log_error("limits: " + *bad);
     return 2;
@@ -81,7 +169,7 @@ int main(int argc, char** argv) {
   config.stall_timeout = std::chrono::milliseconds(stall_ms);
   config.shutdown_timeout = std::chrono::milliseconds(shutdown_ms);
 
-  envmap::Result<std::unique_ptr<Server>> server = Server::create(config);
+  envmap::Result<std::unique_ptr<Server>> server = Server::create(config, KioskDevices::system());
   if (!server) {
     log_error(server.error().message);
     return 1;

@@ -1,34 +1,205 @@
 #include "server/memfd.h"
 
 #include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <string>
+#include <utility>
 
 namespace envmap::server {
 
 static_assert(kFrameSeals == (F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_WRITE | F_SEAL_SEAL));
 
-Result<UniqueFd> make_sealed_memfd(const char* name, std::span<const uint8_t> bytes) {
+namespace {
+
+std::string errno_text(const char* what) { return std::string(what) + ": " + std::strerror(errno); }
+
+Result<UniqueFd> sized_memfd(const char* name, size_t size) {
   UniqueFd fd(::memfd_create(name, MFD_CLOEXEC | MFD_ALLOW_SEALING));
-  if (!fd) return Error{std::string("memfd_create: ") + std::strerror(errno)};
-  if (::ftruncate(fd.get(), static_cast<off_t>(bytes.size())) != 0) return Error{std::string("memfd ftruncate: ") + std::strerror(errno)};
-  // pwrite rather than a shared mapping: F_SEAL_WRITE is refused while a writable mapping exists.
+  if (!fd) return Error{errno_text("memfd_create")};
+  if (::ftruncate(fd.get(), static_cast<off_t>(size)) != 0) return Error{errno_text("memfd ftruncate")};
+  return fd;
+}
+
+Status add_frame_seals(int fd) {
+  if (::fcntl(fd, F_ADD_SEALS, F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_WRITE | F_SEAL_SEAL) != 0)
+    return Error{errno_text("memfd F_ADD_SEALS")};
+  return ok_status();
+}
+
+}  // namespace
+
+Result<UniqueFd> make_sealed_memfd(const char* name, std::span<const uint8_t> bytes) {
+  Result<UniqueFd> fd = sized_memfd(name, bytes.size());
+  if (!fd) return fd.error();
+  // pwrite rather than a shared mapping: a small image (a PNG) does not pay for a map and unmap.
   size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::pwrite(fd.get(), bytes.data() + done, bytes.size() - done, static_cast<off_t>(done));
+    const ssize_t n = ::pwrite(fd->get(), bytes.data() + done, bytes.size() - done, static_cast<off_t>(done));
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return Error{std::string("memfd write: ") + std::strerror(errno)};
+    if (n <= 0) return Error{errno_text("memfd write")};
     done += static_cast<size_t>(n);
   }
-  if (::fcntl(fd.get(), F_ADD_SEALS, F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_WRITE | F_SEAL_SEAL) != 0)
-    return Error{std::string("memfd F_ADD_SEALS: ") + std::strerror(errno)};
+  if (Status s = add_frame_seals(fd->get()); !s) return s.error();
   return fd;
 }
 
 int memfd_seals(int fd) { return ::fcntl(fd, F_GET_SEALS); }
+
+// ---- WritableMemfd ----------------------------------------------------------------------------------
+
+Result<WritableMemfd> WritableMemfd::create(const char* name, size_t size) {
+  Result<UniqueFd> fd = sized_memfd(name, size);
+  if (!fd) return fd.error();
+  if (size == 0) return WritableMemfd(std::move(fd.value()), nullptr, 0);
+  void* map = ::mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_SHARED, fd->get(), 0);
+  if (map == MAP_FAILED) return Error{errno_text("memfd mmap")};
+  WritableMemfd memfd(std::move(fd.value()), static_cast<uint8_t*>(map), size);
+  // Advice before the pages exist, both best effort (an error changes nothing but speed):
+  //  * MADV_HUGEPAGE: where shmem THP is "advise" (/sys/kernel/mm/transparent_hugepage/shmem_enabled)
+  //    the frame gets 2 MiB folios, which makes allocating, unmapping, the client's faults and the
+  //    final free several times cheaper. With "never" (Debian's default) it is a no-op.
+  //  * MADV_RANDOM: no access-recency bookkeeping for this mapping. Unmapping it is on the frame path
+  //    (seal() needs it gone) and costs about half as much without marking 2025 folios accessed for
+  //    LRU aging, which a frame about to be handed over and freed has no use for.
+  ::madvise(map, size, MADV_HUGEPAGE);
+  ::madvise(map, size, MADV_RANDOM);
+  // Allocate (and zero) every page and fill the page table now, so that the frame's writer runs
+  // without faults: the work that MemfdPool moves onto its worker. MADV_POPULATE_WRITE is Linux 5.14;
+  // before it, a write per page does the same.
+  if (::madvise(map, size, MADV_POPULATE_WRITE) != 0) {
+    if (errno != EINVAL) return Error{errno_text("memfd MADV_POPULATE_WRITE")};  // ENOMEM and friends
+    const size_t page = static_cast<size_t>(::sysconf(_SC_PAGESIZE));
+    for (size_t offset = 0; offset < size; offset += page) memfd.map_[offset] = 0;
+  }
+  return memfd;
+}
+
+WritableMemfd::WritableMemfd(WritableMemfd&& other) noexcept
+    : fd_(std::move(other.fd_)), map_(std::exchange(other.map_, nullptr)), size_(std::exchange(other.size_, 0)) {}
+
+WritableMemfd& WritableMemfd::operator=(WritableMemfd&& other) noexcept {
+  if (this != &other) {
+    unmap();
+    fd_ = std::move(other.fd_);
+    map_ = std::exchange(other.map_, nullptr);
+    size_ = std::exchange(other.size_, 0);
+  }
+  return *this;
+}
+
+WritableMemfd::~WritableMemfd() { unmap(); }
+
+void WritableMemfd::unmap() {
+  if (map_ != nullptr) ::munmap(map_, size_);
+  map_ = nullptr;
+}
+
+Result<UniqueFd> WritableMemfd::seal() {
+  unmap();
+  size_ = 0;
+  UniqueFd fd = std::move(fd_);
+  if (!fd) return Error{"sealing a memfd that was already handed over"};
+  if (Status s = add_frame_seals(fd.get()); !s) return s.error();
+  return fd;
+}
+
+// ---- MemfdPool --------------------------------------------------------------------------------------
+
+MemfdPool::~MemfdPool() {
+  if (worker_.joinable()) {
+    worker_.request_stop();  // wakes the wait in run_worker
+    worker_.join();
+  }
+}
+
+Result<WritableMemfd> MemfdPool::take(size_t size) {
+  {
+    std::lock_guard lock(mutex_);
+    // This size becomes the most recent one; sizes that fall off the list lose their ready memfd.
+    std::erase(wanted_, size);
+    wanted_.push_back(size);
+    while (wanted_.size() > std::max<size_t>(options_.sizes, 1)) wanted_.erase(wanted_.begin());
+    std::erase_if(ready_, [&](const WritableMemfd& m) { return std::find(wanted_.begin(), wanted_.end(), m.size()) == wanted_.end(); });
+    worker_failed_ = false;
+    const auto it = std::find_if(ready_.begin(), ready_.end(), [&](const WritableMemfd& m) { return m.size() == size; });
+    if (it != ready_.end()) {
+      WritableMemfd taken = std::move(*it);
+      ready_.erase(it);
+      ++stats_.ready_hits;
+      wake_.notify_one();  // prepare the next one of this size
+      return taken;
+    }
+    ++stats_.made_now;
+    if (!worker_.joinable()) start_worker();
+    wake_.notify_one();
+  }
+  return WritableMemfd::create(options_.name, size);
+}
+
+MemfdPool::Stats MemfdPool::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+bool MemfdPool::ready(size_t size) const {
+  std::lock_guard lock(mutex_);
+  return std::any_of(ready_.begin(), ready_.end(), [&](const WritableMemfd& m) { return m.size() == size; });
+}
+
+void MemfdPool::start_worker() {
+  // The daemon takes SIGTERM, SIGINT and SIGHUP through a signalfd, which needs them blocked in every
+  // thread: one that does not block them could be picked for delivery, and the default action of
+  // SIGTERM ends the process. A new thread inherits the creator's mask, so block everything around
+  // the creation (the worker handles no signal at all) and restore the caller's mask after.
+  sigset_t all, previous;
+  sigfillset(&all);
+  pthread_sigmask(SIG_SETMASK, &all, &previous);
+  worker_ = std::jthread([this](std::stop_token stop) { run_worker(stop); });
+  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+}
+
+size_t MemfdPool::ready_bytes() const {
+  size_t total = 0;
+  for (const WritableMemfd& m : ready_) total += m.size();
+  return total;
+}
+
+size_t MemfdPool::next_to_prepare() const {
+  if (worker_failed_) return 0;
+  for (auto it = wanted_.rbegin(); it != wanted_.rend(); ++it) {  // the most recent size first
+    const size_t size = *it;
+    if (size == 0 || size > options_.max_ready_bytes - std::min(options_.max_ready_bytes, ready_bytes())) continue;
+    const bool have = std::any_of(ready_.begin(), ready_.end(), [&](const WritableMemfd& m) { return m.size() == size; });
+    if (!have) return size;
+  }
+  return 0;
+}
+
+void MemfdPool::run_worker(std::stop_token stop) {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    wake_.wait(lock, stop, [&] { return next_to_prepare() != 0; });
+    if (stop.stop_requested()) return;
+    const size_t size = next_to_prepare();
+    // Unlocked while the kernel allocates: take() goes on meanwhile (and makes its own on a miss).
+    lock.unlock();
+    Result<WritableMemfd> made = WritableMemfd::create(options_.name, size);
+    lock.lock();
+    if (!made) {
+      // Out of memory or descriptors: take() makes its own and reports any error; try again then.
+      worker_failed_ = true;
+      continue;
+    }
+    // Kept only if still wanted: a take() meanwhile may have moved on to other sizes.
+    if (std::find(wanted_.begin(), wanted_.end(), size) != wanted_.end()) ready_.push_back(std::move(made.value()));
+  }
+}
 
 }  // namespace envmap::server

@@ -1,5 +1,7 @@
 #include "server/render_service.h"
 
+#include <algorithm>
+
 #include "geometry/raytracer.h"
 
 namespace envmap::server {
@@ -9,6 +11,7 @@ Result<std::unique_ptr<RenderService>> RenderService::create(const RenderService
   gl::RendererOptions ro;
   ro.context.backend = options.backend;
   ro.atlas_gutter = options.atlas_gutter;
+  ro.atlas_arrangement = options.atlas_arrangement;
   Result<std::unique_ptr<gl::Renderer>> r = gl::Renderer::create(ro);
   if (!r) return r.error();
   return std::unique_ptr<RenderService>(new RenderService(std::move(r.value())));
@@ -32,17 +35,41 @@ Status RenderService::sync(const SceneState& scene) {
   return ok_status();
 }
 
+Status RenderService::prepare_gl(const SceneState& scene) {
+  if (!renderer_) return Error{"this daemon runs without GL (backend none)"};
+  // A room change moves the box too: the environment carries the room, so both re-upload.
+  return sync(scene);
+}
+
 Status RenderService::render(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame, Image& out) {
   if (frame.mode == gl::RenderMode::Raytrace) {
     Result<ReferenceImage> ref = trace_reference(scene.scene(), pose);
     if (!ref) return ref.error();
     out = std::move(ref->image);
+    last_timings_ = {};
     return ok_status();
   }
-  if (!renderer_) return Error{"this daemon runs without GL (backend none)"};
-  // A room change moves the box too: the environment carries the room, so both re-upload.
-  if (Status s = sync(scene); !s) return s;
-  return renderer_->render(pose, frame, out);
+  if (Status s = prepare_gl(scene); !s) return s;
+  if (Status s = renderer_->render(pose, frame, out); !s) return s;
+  last_timings_ = renderer_->last_timings();
+  return ok_status();
+}
+
+Status RenderService::render_into(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame,
+                                  std::span<uint8_t> rgba) {
+  if (frame.mode == gl::RenderMode::Raytrace) {
+    Result<ReferenceImage> ref = trace_reference(scene.scene(), pose);
+    if (!ref) return ref.error();
+    if (ref->image.rgba.size() != rgba.size())
+      return Error{"render_into: the destination does not have the traced frame's size"};
+    std::copy(ref->image.rgba.begin(), ref->image.rgba.end(), rgba.begin());
+    last_timings_ = {};
+    return ok_status();
+  }
+  if (Status s = prepare_gl(scene); !s) return s;
+  if (Status s = renderer_->render_into(pose, frame, rgba); !s) return s;
+  last_timings_ = renderer_->last_timings();
+  return ok_status();
 }
 
 }  // namespace envmap::server

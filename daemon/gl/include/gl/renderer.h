@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <optional>
+#include <span>
 
 #include "geometry/atlas_layout.h"
 #include "geometry/image.h"
@@ -46,7 +47,8 @@ struct FrameOptions {
 // Where the last render() spent its time (steady clock, milliseconds), for the benchmark (bench/).
 // cpu_ms: the per-frame CPU work of the mode: UV generation (atlas modes; 0 when the buffer was
 // reused), per-vertex reflections (cubemap-vertex), the sphere map (spheremap). draw_ms: the rest of
-// the GL work up to a glFinish. readback_ms: glReadPixels and the row flip.
+// the GL work up to a glFinish. readback_ms: glReadPixels, rows reversed while packing where the
+// driver can (GL_ANGLE_pack_reverse_row_order, GL_MESA_pack_invert), else followed by a row swap.
 struct FrameTimings {
   double cpu_ms = 0.0;
   double draw_ms = 0.0;
@@ -67,6 +69,10 @@ class Renderer {
   // Renders a GL mode (not Raytrace: that is the CPU's, raytracer.h) into `out`, RGBA8, row 0 top.
   // Needs an environment and a mirror.
   Status render(const Pose& pose, const FrameOptions& frame, Image& out);
+  // The same frame into `rgba`, which must hold exactly pose.width * pose.height * 4 bytes (RGBA8,
+  // row 0 top, no padding): glReadPixels writes straight into it, so a caller that delivers the
+  // pixels from its own memory (the daemon's memfd frames) needs no Image and no copy.
+  Status render_into(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba);
 
   const Context& context() const { return *context_; }
   // For one-off GL work on the renderer's context between frames (room_capture.h): every frame
@@ -94,7 +100,8 @@ class Renderer {
   void release_gpu();
   bool context_lost();
   Status rebuild_after_loss();
-  Status draw_frame(const Pose& pose, const FrameOptions& frame, Image& out);
+  Status draw_frame(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba);
+  Status read_top_first(std::span<uint8_t> rgba);
   Status upload_mirror();
   Status upload_environment();
 

@@ -1,11 +1,17 @@
-// Everything envmapd is configured with (command line, envmapd --help). Defaults are the documented
-// ones; every limit can only be lowered below the protocol's ceilings (protocol/limits.h).
+// Everything envmapd is configured with (the configuration file, kiosk_config.h, then the command
+// line, envmapd --help). Defaults are the documented ones; every limit can only be lowered below the
+// protocol's ceilings (protocol/limits.h).
 #pragma once
 
 #include <chrono>
+#include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
+#include "geometry/atlas_layout.h"
+#include "kiosk/config.h"
+#include "protocol/messages.h"
 #include "protocol/limits.h"
 #include "server/log.h"
 #include "server/render_service.h"
@@ -13,9 +19,28 @@
 
 namespace envmap::server {
 
+// What only the configuration file says: the kiosk's scene and poses and its hardware. A
+// value-initialised KioskSettings is a daemon without a file: the built-in default scene, no GPIO, no
+// camera (and so no libgpiod or libcamera call).
+struct KioskSettings {
+  // The scene selected after the built-in default is loaded (and again on SIGHUP); none: the default.
+  std::optional<protocol::SelectScene> scene;
+  // The kiosk view: renders that ask for exactly default_pose are rendered from the current kiosk
+  // pose, which next-pose steps through default_pose, then presets (server.h).
+  kiosk::Pose default_pose{.name = "default"};
+  std::vector<kiosk::Pose> presets;
+  std::optional<kiosk::GpioConfig> gpio;
+  std::optional<kiosk::CameraConfig> camera;
+  // The configured atlas. Its gutter and arrangement reach the renderer (RenderServiceOptions); the
+  // renderer builds its atlas at the environment faces' own size (scene.environment_face_size for the
+  // built-in room), so atlas.face_size is checked but does not resample uploaded faces.
+  AtlasLayout atlas;
+};
+
 struct ServerConfig {
   std::string socket_path;           // empty: default_socket_path()
   unsigned socket_mode = 0660;
+  std::string socket_group;          // chgrp of the socket file the daemon binds; empty: unchanged
   std::optional<std::string> tcp;    // HOST:PORT; absent: no TCP listener
   bool tcp_allow_remote = false;
 
@@ -34,6 +59,11 @@ struct ServerConfig {
   SceneConfig scene;
   size_t uv_cache_entries = 8;
   bool handle_signals = true;        // SIGTERM/SIGINT/SIGHUP through a signalfd
+
+  KioskSettings kiosk;
+  // SIGHUP re-reads the configuration through this (main.cpp: the file and --set again) and applies
+  // its scene and poses; empty: SIGHUP reloads the scene it has. Sockets, GL and devices need a restart.
+  std::function<Result<KioskSettings>()> reread_settings;
 };
 
 }  // namespace envmap::server

@@ -2,10 +2,24 @@
 // seals it against any change (F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_WRITE, then F_SEAL_SEAL so the
 // seals themselves are final) and passes it with SCM_RIGHTS; the client maps it read-only and can
 // trust that the size it checked stays true and that nobody rewrites the pixels under it.
+//
+// Why a fresh memfd per frame: the client keeps its mapping of a delivered frame for as long as it
+// likes, and F_SEAL_WRITE is permanent, so a delivered memfd can never be written again. (Keeping a
+// writable mapping and sealing with F_SEAL_FUTURE_WRITE instead would let the daemon recycle the
+// memory, but it would also let the daemon change pixels after delivery, and clients check for
+// F_SEAL_WRITE: SPEC.md §6.) What can be taken off the frame path is the cost of the new memory:
+// MemfdPool prepares memfds ahead of time, sized and with their pages allocated and mapped, so that a
+// frame is read back straight into one and then only has to be sealed and sent.
 #pragma once
 
+#include <condition_variable>
+#include <cstddef>
 #include <cstdint>
+#include <mutex>
 #include <span>
+#include <stop_token>
+#include <thread>
+#include <vector>
 
 #include "geometry/result.h"
 #include "server/unique_fd.h"
@@ -19,5 +33,84 @@ Result<UniqueFd> make_sealed_memfd(const char* name, std::span<const uint8_t> by
 
 // The seals on `fd` (F_GET_SEALS), or -1.
 int memfd_seals(int fd);
+
+// A memfd that is still being filled: close-on-exec, sealable, `size` bytes long and mapped writable
+// with every page already allocated (MADV_POPULATE_WRITE), so that writing the frame into bytes()
+// (with glReadPixels, say) takes no page faults. seal() ends the writing for good.
+class WritableMemfd {
+ public:
+  static Result<WritableMemfd> create(const char* name, size_t size);
+  WritableMemfd(WritableMemfd&& other) noexcept;
+  WritableMemfd& operator=(WritableMemfd&& other) noexcept;
+  WritableMemfd(const WritableMemfd&) = delete;
+  WritableMemfd& operator=(const WritableMemfd&) = delete;
+  ~WritableMemfd();  // unmaps and closes an unsealed memfd
+
+  size_t size() const { return size_; }
+  std::span<uint8_t> bytes() { return {map_, size_}; }
+
+  // Unmaps the daemon's writable mapping (the kernel refuses F_SEAL_WRITE while one exists: EBUSY),
+  // then seals with kFrameSeals and hands over the fd. Once this returns nothing, the daemon
+  // included, can change the bytes, so the client sees exactly what was written before the call.
+  // The object is empty afterwards, whatever the outcome.
+  Result<UniqueFd> seal();
+
+ private:
+  WritableMemfd(UniqueFd fd, uint8_t* map, size_t size) : fd_(std::move(fd)), map_(map), size_(size) {}
+  void unmap();
+  UniqueFd fd_;
+  uint8_t* map_ = nullptr;  // null for size 0: there is nothing to map
+  size_t size_ = 0;
+};
+
+// Ready WritableMemfds for the frame sizes asked for lately, prepared by a worker thread so that
+// creating, sizing and page-allocating (zeroing) a frame's memory happens while the daemon renders
+// or waits, not between the readback and the send. take() never waits for the worker: when nothing
+// of that size is ready it makes one itself, as it would without a pool.
+//
+// Bounded: one ready memfd per size, for at most `sizes` sizes (the most recently taken), and never
+// more than `max_ready_bytes` prepared at once; a frame larger than that is always made on demand.
+// The worker starts with the first take(), so a daemon that never serves memfd frames has no thread.
+class MemfdPool {
+ public:
+  struct Options {
+    const char* name = "envmapd-frame";  // shows in /proc/PID/fd, the daemon's and the client's
+    size_t sizes = 2;                    // e.g. two clients at different resolutions
+    size_t max_ready_bytes = size_t{64} << 20;
+  };
+  struct Stats {
+    uint64_t ready_hits = 0;  // take() found a prepared memfd
+    uint64_t made_now = 0;    // take() made one itself
+  };
+
+  MemfdPool() : MemfdPool(Options{}) {}
+  explicit MemfdPool(Options options) : options_(options) {}
+  ~MemfdPool();  // stops and joins the worker; prepared memfds are closed
+  MemfdPool(const MemfdPool&) = delete;
+  MemfdPool& operator=(const MemfdPool&) = delete;
+
+  // A writable memfd of exactly `size` bytes; the worker then prepares the next one of that size.
+  Result<WritableMemfd> take(size_t size);
+
+  Stats stats() const;
+  // Whether a memfd of `size` bytes is prepared now (tests wait on this).
+  bool ready(size_t size) const;
+
+ private:
+  void start_worker();
+  void run_worker(std::stop_token stop);
+  // The size the worker should prepare next, or 0 for none (the caller holds mutex_).
+  size_t next_to_prepare() const;
+  size_t ready_bytes() const;
+
+  Options options_;
+  mutable std::mutex mutex_;
+  std::condition_variable_any wake_;
+  std::vector<size_t> wanted_;         // the sizes to keep ready, most recently taken last
+  std::vector<WritableMemfd> ready_;   // at most one per wanted size
+  bool worker_failed_ = false;         // the last preparation failed: retry after the next take()
+  Stats stats_;
+  std::jthread worker_;  // last member: joined before the state above is destroyed
+};
 
 }  // namespace envmap::server

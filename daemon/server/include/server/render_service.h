@@ -2,14 +2,22 @@
 // environment or the mirror only when their generation changed), plus the CPU ray tracer for the
 // raytrace mode. Backend "none" runs without GL: UV buffers and raytrace still work, GL modes answer
 // UnsupportedMode (for GL-less hosts and tests).
+//
+// It also keeps the memfds that raw memfd frames are read back into (MemfdPool): a frame goes
+// take_frame_memfd -> render_into its mapping -> WritableMemfd::seal -> send, so its pixels are
+// written once, by glReadPixels, into the memory the client maps.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "geometry/image.h"
 #include "geometry/result.h"
 #include "gl/renderer.h"
+#include "server/memfd.h"
 #include "server/scene_state.h"
 
 namespace envmap::server {
@@ -17,6 +25,7 @@ namespace envmap::server {
 struct RenderServiceOptions {
   std::string backend = "auto";  // gl/context.h names, "auto", or "none"
   int atlas_gutter = 2;
+  AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
 };
 
 class RenderService {
@@ -29,6 +38,16 @@ class RenderService {
 
   // Renders `mode` for `pose` into `out`. The scene must be loaded.
   Status render(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame, Image& out);
+  // The same into `rgba`, exactly pose.width * pose.height * 4 bytes (row 0 top): a GL mode reads
+  // back straight into it; raytrace copies its image in.
+  Status render_into(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame, std::span<uint8_t> rgba);
+  // Where the last successful render spent its time (gl/renderer.h); all zero after a raytrace,
+  // whose time is all tracing.
+  const gl::FrameTimings& last_timings() const { return last_timings_; }
+
+  // A writable memfd of `size` bytes to render a memfd frame into, usually prepared ahead of time.
+  Result<WritableMemfd> take_frame_memfd(size_t size) { return frame_memfds_.take(size); }
+  MemfdPool::Stats frame_memfd_stats() const { return frame_memfds_.stats(); }
   // The UV buffer of the last atlas-mode frame (the UV cache takes a copy).
   const UvBuffer* last_uv_buffer() const { return renderer_ ? &renderer_->uv_buffer() : nullptr; }
   // Atlas-mode renders that reused the previous frame's UV buffer (same eye, mirror and options).
@@ -38,7 +57,11 @@ class RenderService {
  private:
   explicit RenderService(std::unique_ptr<gl::Renderer> renderer) : renderer_(std::move(renderer)) {}
   Status sync(const SceneState& scene);
+  // The checks and scene upload before a GL frame, shared by render and render_into.
+  Status prepare_gl(const SceneState& scene);
   std::unique_ptr<gl::Renderer> renderer_;
+  gl::FrameTimings last_timings_;
+  MemfdPool frame_memfds_;
   uint64_t uploaded_geometry_ = ~uint64_t{0};
   uint64_t uploaded_environment_ = ~uint64_t{0};
 };

@@ -1,0 +1,100 @@
+#include "server/kiosk_config.h"
+
+#include <variant>
+
+namespace envmap::server {
+
+namespace {
+
+protocol::SceneObject object_of(const kiosk::SceneMesh& mesh) {
+  struct Convert {
+    protocol::SceneObject operator()(const UvSphereParams& p) const {
+      return protocol::UvSphereParams{.rings = static_cast<uint32_t>(p.rings), .segments = static_cast<uint32_t>(p.segments), .radius = p.radius};
+    }
+    protocol::SceneObject operator()(const IcosphereParams& p) const {
+      return protocol::IcosphereParams{.level = static_cast<uint32_t>(p.level), .radius = p.radius};
+    }
+    protocol::SceneObject operator()(const TorusParams& p) const {
+      return protocol::TorusParams{.major_radius = p.major_radius, .minor_radius = p.minor_radius,
+                                   .major_segments = static_cast<uint32_t>(p.major_segments),
+                                   .minor_segments = static_cast<uint32_t>(p.minor_segments)};
+    }
+    protocol::SceneObject operator()(const SmoothCubeParams& p) const {
+      return protocol::SmoothCubeParams{.subdivisions = static_cast<uint32_t>(p.subdivisions), .half_size = p.half_size};
+    }
+  };
+  return std::visit(Convert{}, mesh);
+}
+
+// HOST:PORT as parse_tcp_address reads it (an IPv6 literal in brackets).
+std::string tcp_address(const kiosk::TcpConfig& tcp) {
+  const bool v6 = tcp.host.find(':') != std::string::npos;
+  return (v6 ? "[" + tcp.host + "]" : tcp.host) + ":" + std::to_string(tcp.port);
+}
+
+}  // namespace
+
+protocol::SelectScene select_scene_of(const kiosk::SceneConfig& scene) {
+  protocol::SelectScene s;
+  s.object = object_of(scene.mesh);
+  s.room = scene.room ? protocol::RoomKind::BuiltinRoom : protocol::RoomKind::None;
+  s.room_half_size = scene.room ? scene.room_half_size : 0.0f;
+  return s;
+}
+
+std::vector<protocol::SceneObject> scene_cycle(const protocol::SceneObject& configured) {
+  std::vector<protocol::SceneObject> out{configured};
+  const protocol::SceneObject defaults[] = {protocol::UvSphereParams{}, protocol::IcosphereParams{}, protocol::TorusParams{},
+                                            protocol::SmoothCubeParams{}};
+  for (const protocol::SceneObject& o : defaults)
+    if (o.index() != configured.index()) out.push_back(o);
+  return out;
+}
+
+KioskSettings kiosk_settings_of(const kiosk::Config& file) {
+  KioskSettings k;
+  k.scene = select_scene_of(file.scene);
+  k.default_pose = file.scene.pose;
+  k.presets = file.presets;
+  k.gpio = file.gpio;
+  k.camera = file.camera;
+  k.atlas = file.atlas;
+  return k;
+}
+
+Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, protocol::Limits lowered, ServerConfig& out) {
+  if (!given("--socket")) out.socket_path = file.sockets.unix_path;
+  if (!given("--socket-mode")) out.socket_mode = file.sockets.mode;
+  out.socket_group = file.sockets.group;
+  if (!given("--tcp") && file.tcp.enabled) {
+    out.tcp = tcp_address(file.tcp);
+    out.tcp_allow_remote = file.tcp.allow_remote;
+  }
+  if (!given("--backend")) out.render.backend = file.gl.backend;
+  if (!given("--gutter")) out.render.atlas_gutter = file.atlas.gutter;
+  out.render.atlas_arrangement = file.atlas.arrangement;
+  if (!given("--face-size")) out.scene.face_size = file.scene.environment_face_size;
+
+  const kiosk::LimitsConfig& l = file.limits;
+  auto lower = [&](std::string_view flag, const std::optional<uint32_t>& key, uint32_t& value) {
+    if (!given(flag) && key) value = *key;
+  };
+  lower("--max-frame-bytes", l.max_frame_bytes, lowered.max_frame_bytes);
+  lower("--max-string-bytes", l.max_string_bytes, lowered.max_string_bytes);
+  lower("--max-image-dimension", l.max_image_dimension, lowered.max_image_dimension);
+  lower("--max-mesh-vertices", l.max_mesh_vertices, lowered.max_mesh_vertices);
+  lower("--max-mesh-indices", l.max_mesh_indices, lowered.max_mesh_indices);
+  lower("--max-scene-triangles", l.max_scene_triangles, lowered.max_scene_triangles);
+  out.limits = protocol::Limits::protocol_maximum().lowered_to(lowered);
+  if (auto bad = out.limits.check()) return Error{"limits: " + *bad};
+  if (!given("--max-clients")) out.max_clients = l.max_clients;
+  if (!given("--max-meshes")) out.max_meshes = l.max_meshes;
+  if (!given("--max-output-bytes")) out.max_output_bytes = l.max_output_bytes;
+  out.read_pause_bytes = l.read_pause_bytes;
+  out.render_ready_bytes = l.render_ready_bytes;
+
+  out.kiosk = kiosk_settings_of(file);
+  return ok_status();
+}
+
+}  // namespace envmap::server
