@@ -106,6 +106,34 @@ TEST_P(RenderModes, TurningTheViewReusesTheUvBuffer) {
   EXPECT_EQ(reused.rgba, fresh.rgba);
 }
 
+// An atlas face size other than the faces' resamples them: a renderer told 64 texels per face and
+// given 128-texel faces renders as one given the faces already brought to 64.
+TEST_P(RenderModes, AtlasFaceSizeResamplesTheFaces) {
+  RendererOptions options;
+  options.context.backend = GetParam();
+  options.atlas_face_size = 64;
+  Result<std::unique_ptr<Renderer>> resampling = Renderer::create(options);
+  options.atlas_face_size = 0;
+  Result<std::unique_ptr<Renderer>> plain = Renderer::create(options);
+  ASSERT_TRUE(resampling && plain);
+  CubeFaces faces = render_cube_faces(scene_, kFaceSize);
+  CubeFaces small = faces;
+  for (Image& f : small) f = resample_bilinear(f, 64, 64);
+  ASSERT_TRUE(resampling.value()->set_environment({faces, scene_.room}).ok());
+  ASSERT_TRUE(plain.value()->set_environment({small, scene_.room}).ok());
+  EXPECT_EQ(resampling.value()->environment().faces[0].width, 64);
+  Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, kSphereTriangles);
+  ASSERT_TRUE(mirror.ok());
+  for (auto* r : {resampling.value().get(), plain.value().get()}) ASSERT_TRUE(r->set_mirror(mirror->mesh, mirror->transform).ok());
+  FrameOptions frame;
+  Image a, b;
+  ASSERT_TRUE(resampling.value()->render(pose(), frame, a).ok());
+  ASSERT_TRUE(plain.value()->render(pose(), frame, b).ok());
+  EXPECT_EQ(a.rgba, b.rgba);
+  options.atlas_face_size = -1;
+  EXPECT_FALSE(Renderer::create(options));
+}
+
 TEST_P(RenderModes, EveryModeMatchesTheReference) {
   const Pose p = pose();
   psnr(p, RenderMode::Atlas, false, 14.0);

@@ -29,7 +29,7 @@ TEST(ConfigParse, EmptyFileGivesDefaultsAndNoHardware) {
   EXPECT_FALSE(c.tcp.enabled);
   EXPECT_EQ(c.tcp.host, "127.0.0.1");
   EXPECT_EQ(c.gl.backend, "auto");
-  EXPECT_EQ(c.atlas.face_size, 512);
+  EXPECT_EQ(c.atlas.face_size, 256);
   EXPECT_EQ(c.atlas.arrangement, AtlasArrangement::Grid3x2);
   EXPECT_FALSE(c.limits.max_frame_bytes.has_value());
   EXPECT_TRUE(std::holds_alternative<UvSphereParams>(c.scene.mesh));

@@ -12,6 +12,7 @@
 #include "daemon_process.h"
 #include "geometry/scene.h"
 #include "geometry/uv_generator.h"
+#include "io/cube_layout.h"
 #include "gl/renderer.h"
 #include "server/memfd.h"
 #include "server/wire_convert.h"
@@ -375,6 +376,72 @@ TEST_F(Envmapd, HostileClientsLeaveNoMemoryBehind) {
   const long after = resident_anon_kb(daemon_.pid());
   std::printf("daemon heap: %ld kB after two rounds, %ld kB after six more\n", settled, after);
   EXPECT_LT(after, settled + 32 * 1024) << "the daemon's heap grew by " << (after - settled) << " kB";
+}
+
+p::EnvironmentImage raw_image(const Image& image) {
+  return p::EnvironmentImage{.format = p::ImageFormat::RawRgba8, .width = static_cast<uint32_t>(image.width),
+                             .height = static_cast<uint32_t>(image.height), .data = image.rgba};
+}
+
+// An environment uploaded as six faces and the same faces as one 3x2 PNG or one cross give the same
+// frame, which differs from the built-in room's; a cross of the wrong shape is refused and the
+// connection stays usable.
+TEST_F(Envmapd, UploadedEnvironmentsInEveryLayoutReplaceTheRoom) {
+  TestClient c = client();
+  const p::Render view = pose(0.6f);
+  ASSERT_TRUE(c.send(view, 1));
+  std::optional<p::RenderedFrame> room = c.expect<p::RenderedFrame>(1);
+  ASSERT_TRUE(room);
+
+  // The room's walls with their colours swapped around: a different environment of the same size.
+  std::array<Image, 6> faces = make_wall_textures(32);
+  std::swap(faces[0], faces[5]);
+  std::swap(faces[2], faces[3]);
+  p::UploadEnvironment six{.layout = p::EnvironmentLayout::SixFaces};
+  for (const Image& f : faces) six.images.push_back(raw_image(f));
+  ASSERT_TRUE(c.send(six, 2));
+  ASSERT_TRUE(c.expect<p::Ack>(2));
+  ASSERT_TRUE(c.send(view, 3));
+  std::optional<p::RenderedFrame> from_six = c.expect<p::RenderedFrame>(3);
+  ASSERT_TRUE(from_six);
+  EXPECT_NE(from_six->inline_data, room->inline_data);
+
+  Result<Image> grid = io::layout_from_faces(faces, io::CubeLayout::Grid3x2);
+  ASSERT_TRUE(grid);
+  Result<std::vector<uint8_t>> png = encode_png(grid.value());
+  ASSERT_TRUE(png);
+  p::UploadEnvironment one{.layout = p::EnvironmentLayout::Grid3x2};
+  one.images.push_back(p::EnvironmentImage{.format = p::ImageFormat::Png, .width = 96, .height = 64, .data = png.value()});
+  ASSERT_TRUE(c.send(one, 4));
+  ASSERT_TRUE(c.expect<p::Ack>(4));
+  ASSERT_TRUE(c.send(view, 5));
+  std::optional<p::RenderedFrame> from_grid = c.expect<p::RenderedFrame>(5);
+  ASSERT_TRUE(from_grid);
+  EXPECT_EQ(from_grid->inline_data, from_six->inline_data);
+
+  Result<Image> cross = io::layout_from_faces(faces, io::CubeLayout::HorizontalCross);
+  ASSERT_TRUE(cross);
+  p::UploadEnvironment crossed{.layout = p::EnvironmentLayout::HorizontalCross};
+  crossed.images.push_back(raw_image(cross.value()));
+  ASSERT_TRUE(c.send(crossed, 6));
+  ASSERT_TRUE(c.expect<p::Ack>(6));
+  ASSERT_TRUE(c.send(view, 7));
+  std::optional<p::RenderedFrame> from_cross = c.expect<p::RenderedFrame>(7);
+  ASSERT_TRUE(from_cross);
+  EXPECT_EQ(from_cross->inline_data, from_six->inline_data);
+
+  // A 3x2 image whose cells are not square is an error reply; the connection keeps working.
+  Image wrong(90, 64);
+  p::UploadEnvironment bad{.layout = p::EnvironmentLayout::Grid3x2};
+  bad.images.push_back(raw_image(wrong));
+  ASSERT_TRUE(c.send(bad, 8));
+  std::optional<Received> r = c.receive();
+  ASSERT_TRUE(r && r->reply);
+  const auto* e = std::get_if<p::ErrorReply>(&*r->reply);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(r->header.request_id, 8u);
+  ASSERT_TRUE(c.send(p::Ping{.payload = 9}, 9));
+  EXPECT_TRUE(c.expect<p::Pong>(9));
 }
 
 TEST_F(Envmapd, AStalledClientDoesNotHoldUpOthersAndIsDisconnected) {

@@ -1,6 +1,7 @@
 #include "geometry/image.h"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 
@@ -145,6 +146,19 @@ Result<Image> decode_png(const uint8_t* data, size_t size) {
   PngImage png;
   if (png_image_begin_read_from_memory(png.get(), data, size) == 0) return Error{kWhat + ": " + png.message()};
   return finish_read(kWhat, png);
+}
+
+Image resample_bilinear(const Image& image, int width, int height) {
+  assert(!image.empty() && width > 0 && height > 0);
+  Image out(width, height);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x) {
+      const glm::vec4 c = sample_bilinear(image, (static_cast<float>(x) + 0.5f) / static_cast<float>(width),
+                                          (static_cast<float>(y) + 0.5f) / static_cast<float>(height));
+      uint8_t* p = out.pixel(x, y);
+      for (int k = 0; k < 4; ++k) p[k] = static_cast<uint8_t>(std::lround(std::clamp(c[k], 0.0f, 255.0f)));
+    }
+  return out;
 }
 
 }  // namespace envmap

@@ -121,6 +121,9 @@ Renderer::~Renderer() {
 }
 
 Result<std::unique_ptr<Renderer>> Renderer::create(const RendererOptions& options) {
+  if (options.atlas_face_size < 0 || options.atlas_face_size > AtlasLayout::kMaxFaceSize)
+    return Error{"renderer: atlas face size " + std::to_string(options.atlas_face_size) + " out of range [0, " +
+                 std::to_string(AtlasLayout::kMaxFaceSize) + "]"};
   std::unique_ptr<Renderer> r(new Renderer(options));
   Result<std::unique_ptr<Context>> ctx = create_context(options.context);
   if (!ctx) return ctx.error();
@@ -199,6 +202,9 @@ Status Renderer::set_environment(const Environment& environment) {
   if (Status s = validate_cube_faces(environment.faces); !s) return s;
   if (Status s = validate_room(environment.room); !s) return s;
   environment_ = environment;
+  const int size = options_.atlas_face_size;
+  if (size > 0 && environment_.faces[0].width != size)
+    for (Image& face : environment_.faces) face = resample_bilinear(face, size, size);
   has_environment_ = true;
   if (Status s = context_->make_current(); !s) return s;
   return upload_environment();

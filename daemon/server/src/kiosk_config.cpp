@@ -73,6 +73,7 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
   if (!given("--backend")) out.render.backend = file.gl.backend;
   if (!given("--gutter")) out.render.atlas_gutter = file.atlas.gutter;
   out.render.atlas_arrangement = file.atlas.arrangement;
+  out.render.atlas_face_size = file.atlas.face_size;
   if (!given("--face-size")) out.scene.face_size = file.scene.environment_face_size;
 
   const kiosk::LimitsConfig& l = file.limits;

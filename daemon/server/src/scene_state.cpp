@@ -4,6 +4,7 @@
 
 #include "geometry/mesh_builtin.h"
 #include "gl/renderer.h"
+#include "io/cube_layout.h"
 #include "server/wire_convert.h"
 
 namespace envmap::server {
@@ -115,24 +116,52 @@ std::optional<MessageError> SceneState::select(const protocol::SelectScene& requ
   return std::nullopt;
 }
 
+namespace {
+
+// One uploaded image, decoded (PNG) or taken as it is (raw RGBA8, its size already checked).
+std::optional<MessageError> image_of(const protocol::EnvironmentImage& in, const std::string& what, Image& out) {
+  if (in.format == protocol::ImageFormat::Png) {
+    Result<Image> decoded = decode_png(in.data.data(), in.data.size());
+    if (!decoded) return MessageError{ErrorCode::ImageDecodeFailed, what + ": " + decoded.error().message};
+    out = std::move(decoded.value());
+    return std::nullopt;
+  }
+  // 64-bit: the decoder has checked this already, but the product is cheap to recheck here.
+  const uint64_t expected = uint64_t{in.width} * in.height * 4;
+  if (in.data.size() != expected) return MessageError{ErrorCode::InvalidField, what + ": raw image size mismatch"};
+  out = Image(static_cast<int>(in.width), static_cast<int>(in.height));
+  out.rgba = in.data;
+  return std::nullopt;
+}
+
+// SPEC.md §5.5: the one-image layouts place the faces as the atlas layouts do, without gutters, all
+// in GL orientation; io's layouts of the same names are exactly these.
+io::CubeLayout cube_layout_of(protocol::EnvironmentLayout layout) {
+  switch (layout) {
+    case protocol::EnvironmentLayout::Grid3x2: return io::CubeLayout::Grid3x2;
+    case protocol::EnvironmentLayout::Strip6x1: return io::CubeLayout::Strip6x1;
+    case protocol::EnvironmentLayout::HorizontalCross: return io::CubeLayout::HorizontalCross;
+    case protocol::EnvironmentLayout::SixFaces: break;
+  }
+  return io::CubeLayout::Auto;
+}
+
+}  // namespace
+
 std::optional<MessageError> SceneState::set_environment(const protocol::UploadEnvironment& request) {
-  if (request.layout != protocol::EnvironmentLayout::SixFaces)
-    return MessageError{ErrorCode::UnsupportedFormat, "upload_environment: only the six-faces layout is implemented"};
-  if (request.images.size() != 6) return MessageError{ErrorCode::InvalidField, "upload_environment: six faces expected"};
   gl::CubeFaces faces;
-  for (size_t i = 0; i < 6; ++i) {
-    const protocol::EnvironmentImage& in = request.images[i];
-    if (in.format == protocol::ImageFormat::Png) {
-      Result<Image> decoded = decode_png(in.data.data(), in.data.size());
-      if (!decoded) return MessageError{ErrorCode::ImageDecodeFailed, "upload_environment.images[" + std::to_string(i) + "]: " + decoded.error().message};
-      faces[i] = std::move(decoded.value());
-    } else {
-      // 64-bit: the decoder has checked this already, but the product is cheap to recheck here.
-      const uint64_t expected = uint64_t{in.width} * in.height * 4;
-      if (in.data.size() != expected) return MessageError{ErrorCode::InvalidField, "upload_environment: raw image size mismatch"};
-      faces[i] = Image(static_cast<int>(in.width), static_cast<int>(in.height));
-      faces[i].rgba = in.data;
-    }
+  if (request.layout == protocol::EnvironmentLayout::SixFaces) {
+    if (request.images.size() != 6) return MessageError{ErrorCode::InvalidField, "upload_environment: six faces expected"};
+    for (size_t i = 0; i < 6; ++i)
+      if (auto err = image_of(request.images[i], "upload_environment.images[" + std::to_string(i) + "]", faces[i]))
+        return err;
+  } else {
+    if (request.images.size() != 1) return MessageError{ErrorCode::InvalidField, "upload_environment: one image expected"};
+    Image whole;
+    if (auto err = image_of(request.images[0], "upload_environment.images[0]", whole)) return err;
+    Result<io::FaceImages> split = io::faces_from_layout(whole, cube_layout_of(request.layout));
+    if (!split) return MessageError{ErrorCode::InvalidField, "upload_environment: " + split.error().message};
+    faces = std::move(split.value());
   }
   if (Status s = gl::validate_cube_faces(faces); !s) return MessageError{ErrorCode::InvalidField, "upload_environment: " + s.error().message};
   // The walls of the reference become the faces: exact for a cube room centred on the capture centre.

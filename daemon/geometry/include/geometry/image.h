@@ -56,6 +56,10 @@ struct Mask {
 // The image must not be empty and s, t must be finite (asserted).
 glm::vec4 sample_bilinear(const Image& image, float s, float t);
 
+// The image resampled to width x height, one bilinear sample at each new texel centre (a face
+// brought to the atlas's face size; for large reductions, box-filter first to avoid aliasing).
+Image resample_bilinear(const Image& image, int width, int height);
+
 // Stores components in [0, 255] (clamped) rounded to the nearest byte: the inverse of a lookup, so
 // that sampling a texel centre and storing it gives the texel back.
 void put_pixel(Image& image, int x, int y, glm::vec4 rgba);

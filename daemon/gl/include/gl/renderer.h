@@ -31,7 +31,10 @@ struct Environment {
 
 struct RendererOptions {
   ContextOptions context;
-  int atlas_gutter = 2;  // texels; the face size is the faces'
+  int atlas_gutter = 2;  // texels
+  // Texels per face of the atlas and the cube map; 0: the environment faces' own size. Faces of
+  // another size are resampled (bilinear) when the environment is set.
+  int atlas_face_size = 0;
   AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
   bool mipmaps = false;  // off by default: the reference takes one bilinear sample per pixel
 };

@@ -119,7 +119,9 @@ struct Config {
   SocketsConfig sockets;
   TcpConfig tcp;
   GlConfig gl;
-  AtlasLayout atlas;              // face_size, gutter, arrangement ("layout")
+  // face_size, gutter, arrangement ("layout"). The face size defaults to the built-in room's capture
+  // size, so a default daemon resamples nothing.
+  AtlasLayout atlas{.face_size = 256};
   LimitsConfig limits;
   SceneConfig scene;
   std::vector<Pose> presets;      // next-pose cycles scene.pose, then these in order

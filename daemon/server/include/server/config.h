@@ -31,9 +31,8 @@ struct KioskSettings {
   std::vector<kiosk::Pose> presets;
   std::optional<kiosk::GpioConfig> gpio;
   std::optional<kiosk::CameraConfig> camera;
-  // The configured atlas. Its gutter and arrangement reach the renderer (RenderServiceOptions); the
-  // renderer builds its atlas at the environment faces' own size (scene.environment_face_size for the
-  // built-in room), so atlas.face_size is checked but does not resample uploaded faces.
+  // The configured atlas: its face size, gutter and arrangement reach the renderer
+  // (RenderServiceOptions), which resamples environment faces of another size to the face size.
   AtlasLayout atlas;
 };
 

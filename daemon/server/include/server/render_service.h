@@ -26,6 +26,7 @@ struct RenderServiceOptions {
   std::string backend = "auto";  // gl/context.h names, "auto", or "none"
   int atlas_gutter = 2;
   AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
+  int atlas_face_size = 0;  // 0: the environment faces' own size (gl::RendererOptions)
 };
 
 class RenderService {
