@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "envmapd/client.h"
+#include "text_file.h"
 
 namespace envmapd::testing {
 
@@ -96,14 +97,7 @@ class Daemon {
   const TempDir& dir() const { return dir_; }
 
   std::string log_text() const {
-    std::string out;
-    if (FILE* f = std::fopen(log_.c_str(), "r")) {
-      char buf[4096];
-      size_t n;
-      while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
-      std::fclose(f);
-    }
-    return out;
+    return envmap::test::read_text_file(log_);
   }
 
  private:

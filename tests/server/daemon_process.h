@@ -13,6 +13,7 @@
 
 #include "server_test_support.h"
 #include "test_client.h"
+#include "text_file.h"
 
 namespace envmap::server::testing {
 
@@ -91,14 +92,7 @@ class DaemonProcess {
   const std::string& socket() const { return socket_; }
   pid_t pid() const { return pid_; }
   std::string log_text() const {
-    std::string out;
-    if (FILE* f = std::fopen(log_.c_str(), "r")) {
-      char buf[4096];
-      size_t n;
-      while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
-      std::fclose(f);
-    }
-    return out;
+    return envmap::test::read_text_file(log_);
   }
 
  private:

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "server_test_support.h"
+#include "text_file.h"
 
 namespace envmap::server::testing {
 
@@ -71,14 +72,7 @@ class KioskProcess {
   bool running() const { return pid_ > 0; }
 
   std::string output() const {
-    std::string out;
-    if (FILE* f = std::fopen(log_.c_str(), "r")) {
-      char buf[4096];
-      size_t n;
-      while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) out.append(buf, n);
-      std::fclose(f);
-    }
-    return out;
+    return envmap::test::read_text_file(log_);
   }
 
  private:

@@ -52,22 +52,9 @@ struct Renderer::Gpu {
   GLenum pack_reverse_rows = 0;
 };
 
-namespace {
-
-bool same_box(const std::optional<BoxProjection>& a, const std::optional<BoxProjection>& b) {
-  if (a.has_value() != b.has_value()) return false;
-  return !a || (a->min == b->min && a->max == b->max && a->centre == b->centre);
-}
-
-}  // namespace
-
 // Everything UvGenerator::generate reads besides the mirror, which mirror_version stands for.
 bool Renderer::same_uv_inputs(const UvInputs& in, glm::vec3 eye, const UvOptions& o, uint64_t mirror_version) {
-  const UvOptions& p = in.options;
-  return in.eye == eye && in.mirror_version == mirror_version && p.layout.face_size == o.layout.face_size &&
-         p.layout.gutter == o.layout.gutter && p.layout.arrangement == o.layout.arrangement &&
-         p.cull_backfaces == o.cull_backfaces && p.max_edge_angle_deg == o.max_edge_angle_deg &&
-         p.max_subdivision_depth == o.max_subdivision_depth && same_box(p.box_projection, o.box_projection);
+  return in.eye == eye && in.mirror_version == mirror_version && in.options == o;
 }
 
 namespace {

@@ -51,6 +51,8 @@ struct AtlasLayout {
   // The face's inner rectangle in normalised atlas coordinates: {min, max}.
   struct UvRect { glm::vec2 min, max; };
   UvRect inner_rect_uv(CubeFace f) const;
+
+  friend bool operator==(const AtlasLayout&, const AtlasLayout&) = default;
 };
 
 }  // namespace envmap

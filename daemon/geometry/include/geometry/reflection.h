@@ -24,6 +24,7 @@ struct BoxProjection {
   glm::vec3 min{-1.0f};
   glm::vec3 max{1.0f};
   glm::vec3 centre{0.0f};
+  friend bool operator==(const BoxProjection&, const BoxProjection&) = default;
 };
 
 // Box projection ("parallax-corrected" lookup): the direction from the capture centre to where the

@@ -29,6 +29,8 @@ struct UvOptions {
   float max_edge_angle_deg = 90.0f;
   int max_subdivision_depth = 4;  // split levels per mesh triangle, 0 = never split
   std::optional<BoxProjection> box_projection;  // parallax correction for a box room
+  // Equal options give equal buffers for the same mesh, transform and eye (caches key on this).
+  friend bool operator==(const UvOptions&, const UvOptions&) = default;
 };
 
 class UvGenerator {
