@@ -16,23 +16,8 @@ namespace {
 
 namespace p = envmap::protocol;
 
-class ClientDaemon : public ::testing::Test {
+class ClientDaemon : public testing::SharedDaemonTest {
  protected:
-  static void SetUpTestSuite() {
-    daemon_ = new testing::Daemon;
-    if (!daemon_->start(why_)) {
-      delete daemon_;
-      daemon_ = nullptr;
-    }
-  }
-  static void TearDownTestSuite() {
-    delete daemon_;
-    daemon_ = nullptr;
-  }
-  void SetUp() override {
-    if (daemon_ == nullptr) GTEST_SKIP() << why_;
-  }
-
   Client hello_client() {
     Expected<Client> c = Client::connect(daemon_->endpoint());
     EXPECT_TRUE(c) << c.error().describe();
@@ -40,9 +25,6 @@ class ClientDaemon : public ::testing::Test {
     EXPECT_TRUE(h) << h.error().describe();
     return std::move(c).value();
   }
-
-  static inline testing::Daemon* daemon_ = nullptr;
-  static inline std::string why_;
 };
 
 const p::Render kPose{.eye = {0.6f, 1.2f, 3.2f}, .target = {0, 0, 0}, .vertical_fov_deg = 50.0f, .width = 96,

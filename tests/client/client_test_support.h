@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "envmapd/client.h"
 #include "text_file.h"
 
@@ -105,6 +107,29 @@ class Daemon {
   std::string socket_;
   std::string log_;
   pid_t pid_ = -1;
+};
+
+// A suite that shares one daemon: started before its first test, stopped after its last; every test
+// skips with the reason when it could not start (no binary, no GL).
+class SharedDaemonTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    daemon_ = new Daemon;
+    if (!daemon_->start(why_)) {
+      delete daemon_;
+      daemon_ = nullptr;
+    }
+  }
+  static void TearDownTestSuite() {
+    delete daemon_;
+    daemon_ = nullptr;
+  }
+  void SetUp() override {
+    if (daemon_ == nullptr) GTEST_SKIP() << why_;
+  }
+
+  static inline Daemon* daemon_ = nullptr;
+  static inline std::string why_;
 };
 
 }  // namespace envmapd::testing

@@ -57,27 +57,11 @@ TEST(Envmapctl, NoDaemonExitsThree) {
   EXPECT_TRUE(r.out.empty());
 }
 
-class EnvmapctlDaemon : public ::testing::Test {
+class EnvmapctlDaemon : public testing::SharedDaemonTest {
  protected:
-  static void SetUpTestSuite() {
-    daemon_ = new testing::Daemon;
-    if (!daemon_->start(why_)) {
-      delete daemon_;
-      daemon_ = nullptr;
-    }
-  }
-  static void TearDownTestSuite() {
-    delete daemon_;
-    daemon_ = nullptr;
-  }
-  void SetUp() override {
-    if (daemon_ == nullptr) GTEST_SKIP() << why_;
-  }
   CtlResult run(const std::string& args) { return envmapctl(dir_, "--socket " + daemon_->socket() + " " + args); }
 
   testing::TempDir dir_;
-  static inline testing::Daemon* daemon_ = nullptr;
-  static inline std::string why_;
 };
 
 TEST_F(EnvmapctlDaemon, PingStatsAndInfo) {
