@@ -23,6 +23,7 @@
 #pragma once
 
 #include <array>
+#include <bitset>
 #include <cmath>
 #include <cstdint>
 #include <string_view>
@@ -39,6 +40,9 @@ inline constexpr std::array<CubeFace, 6> kAllCubeFaces = {CubeFace::PosX, CubeFa
                                                           CubeFace::NegY, CubeFace::PosZ, CubeFace::NegZ};
 
 inline constexpr int face_index(CubeFace f) { return static_cast<int>(f); }
+
+// A set of faces, bit face_index(f): which faces a camera changed, a view samples, an upload touches.
+using FaceMask = std::bitset<kCubeFaceCount>;
 inline constexpr int face_axis(CubeFace f) { return face_index(f) / 2; }              // 0 x, 1 y, 2 z
 inline constexpr bool face_is_positive(CubeFace f) { return face_index(f) % 2 == 0; }
 

@@ -32,7 +32,8 @@ struct FaceRange {
 // What the generator did, for summaries and for the benchmark.
 struct UvStats {
   uint64_t triangles_in = 0;      // triangles of the mesh
-  uint64_t culled = 0;            // dropped by back-face culling before any other work
+  uint64_t outside_view = 0;      // dropped by view-frustum culling before any other work
+  uint64_t culled = 0;            // dropped by back-face culling (of those inside the view)
   uint64_t single_face = 0;       // took the fast path: all of it inside one face
   uint64_t clipped = 0;           // (sub)triangles that straddled faces and were clipped
   uint64_t subdivided = 0;        // triangles split because their reflections spread too wide

@@ -1,10 +1,15 @@
 // Generates the UV buffer for a mesh, an object transform and an eye position: reflection vectors
 // per vertex, cube clipping for triangles that straddle faces, atlas UVs (affine and projective).
 //
-// The work a pose does not need is skipped: back-face culling (optional) happens before any
-// reflection or clipping; a vertex's reflection is computed once however many triangles share it;
-// triangles wholly inside one face take a fast path that only writes three indices; scratch memory
-// lives in the generator and is reused, so the hot loop does not allocate per triangle.
+// The work a pose does not need is skipped: view-frustum and back-face culling (each optional)
+// happen before any reflection or clipping; a vertex's reflection is computed once however many
+// triangles share it, and only for vertices of kept triangles; triangles wholly inside one face take
+// a fast path that only writes three indices; scratch memory lives in the generator and is reused,
+// so the hot loop does not allocate per triangle.
+//
+// Large meshes are spread over the generator's worker threads: every pass is split into tasks of
+// contiguous vertex or triangle ranges whose results are merged in range order, so the buffer is
+// bit for bit the same whatever the thread count.
 #pragma once
 
 #include <memory>
@@ -17,6 +22,7 @@
 #include "geometry/result.h"
 #include "geometry/transform.h"
 #include "geometry/uv_buffer.h"
+#include "geometry/view_pyramid.h"
 
 namespace envmap {
 
@@ -29,16 +35,24 @@ struct UvOptions {
   float max_edge_angle_deg = 90.0f;
   int max_subdivision_depth = 4;  // split levels per mesh triangle, 0 = never split
   std::optional<BoxProjection> box_projection;  // parallax correction for a box room
+  // View-frustum culling: triangles wholly outside one side of this pyramid are dropped first. Its
+  // apex is normally the eye; the buffer then only serves views inside the pyramid.
+  std::optional<ViewPyramid> view_culling;
   // Equal options give equal buffers for the same mesh, transform and eye (caches key on this).
   friend bool operator==(const UvOptions&, const UvOptions&) = default;
 };
 
 class UvGenerator {
  public:
-  UvGenerator();
+  UvGenerator() : UvGenerator(1) {}
+  // `threads` counts the caller: 1 (the default) runs on the caller alone, 0 uses one per hardware
+  // thread. Meshes too small to split run on the caller whatever the count.
+  explicit UvGenerator(unsigned threads);
   ~UvGenerator();
   UvGenerator(UvGenerator&&) noexcept;
   UvGenerator& operator=(UvGenerator&&) noexcept;
+
+  unsigned threads() const;
 
   // Fills `out` (its storage is reused). Fails, naming the element, on a mesh that does not
   // validate, an eye that coincides with a vertex, a non-finite eye, or invalid options; `out` is

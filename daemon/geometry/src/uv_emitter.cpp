@@ -1,0 +1,174 @@
+#include "uv_emitter.h"
+
+#include <cmath>
+
+#include <glm/common.hpp>
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
+
+#include "geometry/reflection.h"
+#include "geometry/vector_util.h"
+
+namespace envmap::uv_detail {
+
+AtlasUvMap::AtlasUvMap(const AtlasLayout& layout) {
+  for (CubeFace f : kAllCubeFaces) {
+    const glm::vec2 origin = layout.atlas_uv(f, glm::vec2(0.0f));
+    face_uv_[static_cast<size_t>(face_index(f))] = {origin, layout.atlas_uv(f, glm::vec2(1.0f)) - origin};
+  }
+}
+
+TriangleEmitter::TriangleEmitter(const UvOptions& options, glm::vec3 eye, const AtlasUvMap& uv_map, uint32_t base,
+                                 ChunkOutput& out)
+    : opt_(options), box_(options.box_projection ? &*options.box_projection : nullptr), eye_(eye), uv_map_(uv_map),
+      base_(base), out_(out), cos_max_(std::cos(glm::radians(options.max_edge_angle_deg))) {}
+
+bool TriangleEmitter::make_corner(const glm::vec3& x, const glm::vec3& n, Corner& c) const {
+  c.position = x;
+  c.normal = n;
+  if (!lookup_direction(x, n, eye_, box_, c.unit)) return false;
+  c.face = select_face(c.unit);
+  c.vertex = kNoVertex;
+  return true;
+}
+
+bool TriangleEmitter::wide(const Corner& a, const Corner& b) const { return glm::dot(a.unit, b.unit) < cos_max_; }
+
+bool TriangleEmitter::edges_within_limit(const Corner& a, const Corner& b, const Corner& c) const {
+  return !wide(a, b) && !wide(b, c) && !wide(c, a);
+}
+
+void TriangleEmitter::triangle(const Corner& a, const Corner& b, const Corner& c) {
+  if (edges_within_limit(a, b, c)) {
+    leaf(a, b, c);
+    return;
+  }
+  if (opt_.max_subdivision_depth == 0) {
+    wide_leaf(a, b, c);
+    return;
+  }
+  ++out_.stats.subdivided;
+  out_.stack.clear();
+  out_.stack.push_back(SubTriangle{{a, b, c}, 0});
+  while (!out_.stack.empty()) {
+    const SubTriangle t = out_.stack.back();
+    out_.stack.pop_back();
+    subdivide_or_leaf(t);
+  }
+}
+
+// The midpoint of an edge with the true reflection there. Symmetric in (a, b), so the triangle
+// across the edge computes the same bits. False when the edge cannot be split (opposite normals,
+// or the eye on the midpoint).
+bool TriangleEmitter::midpoint(const Corner& a, const Corner& b, Corner& m) const {
+  glm::vec3 n;
+  if (!safe_normalize(a.normal + b.normal, n)) return false;
+  return make_corner((a.position + b.position) * 0.5f, n, m);
+}
+
+void TriangleEmitter::subdivide_or_leaf(const SubTriangle& t) {
+  const std::array<Corner, 3>& c = t.c;
+  std::array<bool, 3> split{};
+  std::array<Corner, 3> m;
+  int splits = 0;
+  if (t.depth < opt_.max_subdivision_depth)
+    for (int e = 0; e < 3; ++e) {
+      const Corner& p = c[static_cast<size_t>(e)];
+      const Corner& q = c[static_cast<size_t>((e + 1) % 3)];
+      split[static_cast<size_t>(e)] = wide(p, q) && midpoint(p, q, m[static_cast<size_t>(e)]);
+      splits += split[static_cast<size_t>(e)] ? 1 : 0;
+    }
+  if (splits == 0) {
+    if (edges_within_limit(c[0], c[1], c[2])) leaf(c[0], c[1], c[2]);
+    else wide_leaf(c[0], c[1], c[2]);
+    return;
+  }
+  const int d = t.depth + 1;
+  auto push = [&](const Corner& x, const Corner& y, const Corner& z) { out_.stack.push_back(SubTriangle{{x, y, z}, d}); };
+  if (splits == 3) {
+    push(c[0], m[0], m[2]);
+    push(m[0], c[1], m[1]);
+    push(m[2], m[1], c[2]);
+    push(m[0], m[1], m[2]);
+    return;
+  }
+  // Rotate so the pattern is canonical: one split on edge 0, or two splits with edge 2 unsplit.
+  int r = 0;
+  if (splits == 1) while (!split[static_cast<size_t>(r)]) ++r;
+  else while (split[static_cast<size_t>((r + 2) % 3)]) ++r;
+  auto C = [&](int k) -> const Corner& { return c[static_cast<size_t>((k + r) % 3)]; };
+  auto M = [&](int k) -> const Corner& { return m[static_cast<size_t>((k + r) % 3)]; };
+  if (splits == 1) {
+    push(C(0), M(0), C(2));
+    push(M(0), C(1), C(2));
+  } else {
+    push(M(0), C(1), M(1));
+    push(C(0), M(0), M(1));
+    push(C(0), M(1), C(2));
+  }
+}
+
+uint32_t TriangleEmitter::add_vertex(const UvVertex& v) {
+  out_.extra.push_back(v);
+  return base_ + static_cast<uint32_t>(out_.extra.size() - 1);
+}
+
+uint32_t TriangleEmitter::vertex_on(const Corner& c, CubeFace f) {
+  if (c.vertex != kNoVertex && c.face == f) return c.vertex;
+  return add_vertex(uv_map_.vertex(f, c.position, c.normal, c.unit));
+}
+
+void TriangleEmitter::leaf(const Corner& a, const Corner& b, const Corner& c) {
+  if (a.face == b.face && b.face == c.face) {
+    ++out_.stats.single_face;
+    add_triangle(a.face, vertex_on(a, a.face), vertex_on(b, a.face), vertex_on(c, a.face));
+    return;
+  }
+  ++out_.stats.clipped;
+  const std::array<const Corner*, 3> k = {&a, &b, &c};
+  std::array<ClipCorner<float>, 3> in;
+  for (size_t i = 0; i < 3; ++i) in[i] = {k[i]->position, k[i]->normal, k[i]->unit};
+  clip_triangle(in, out_.clip);
+  const glm::vec3 fallback_normal = a.normal;
+  for (int p = 0; p < out_.clip.piece_count; ++p) {
+    const ClipPiece<float>& piece = out_.clip.pieces[static_cast<size_t>(p)];
+    std::array<uint32_t, kMaxPiecePoints> idx;
+    for (int i = 0; i < piece.count; ++i) {
+      const ClipPoint<float>& pt = piece.points[static_cast<size_t>(i)];
+      if (pt.corner >= 0) {
+        idx[static_cast<size_t>(i)] = vertex_on(*k[static_cast<size_t>(pt.corner)], piece.face);
+      } else {
+        glm::vec3 n;
+        if (!safe_normalize(pt.normal, n)) n = fallback_normal;
+        idx[static_cast<size_t>(i)] = add_vertex(uv_map_.vertex(piece.face, pt.position, n, pt.direction));
+      }
+    }
+    for (int i = 1; i + 1 < piece.count; ++i)
+      add_triangle(piece.face, idx[0], idx[static_cast<size_t>(i)], idx[static_cast<size_t>(i + 1)]);
+  }
+}
+
+// Still too wide at the depth limit. If the corners are pairwise within 90 degrees, clipping is
+// still well conditioned and runs as usual; otherwise the triangle is snapped to one face, each
+// corner projected onto it and clamped (finite, inside the face, visibly approximate).
+void TriangleEmitter::wide_leaf(const Corner& a, const Corner& b, const Corner& c) {
+  ++out_.stats.depth_limited;
+  if (glm::dot(a.unit, b.unit) >= 0.0f && glm::dot(b.unit, c.unit) >= 0.0f && glm::dot(c.unit, a.unit) >= 0.0f) {
+    leaf(a, b, c);
+    return;
+  }
+  const glm::vec3 sum = a.unit + b.unit + c.unit;
+  const CubeFace f = glm::dot(sum, sum) > 1e-12f ? select_face(sum) : a.face;
+  const float sign = face_is_positive(f) ? 1.0f : -1.0f;
+  std::array<uint32_t, 3> idx;
+  const std::array<const Corner*, 3> k = {&a, &b, &c};
+  for (size_t i = 0; i < 3; ++i) {
+    const glm::vec3 scm = face_sc_tc_ma(f, k[i]->unit);
+    const float ma = std::fmax(scm.z * sign, 1e-3f);
+    const glm::vec2 st = glm::clamp((glm::vec2(scm.x, scm.y) / ma + 1.0f) * 0.5f, 0.0f, 1.0f);
+    idx[i] = add_vertex(uv_map_.vertex(f, k[i]->position, k[i]->normal, st, ma));
+  }
+  add_triangle(f, idx[0], idx[1], idx[2]);
+}
+
+}  // namespace envmap::uv_detail

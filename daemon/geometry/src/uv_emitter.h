@@ -1,0 +1,123 @@
+// Internal to the UV generator: the per-triangle work of its last pass (subdivision of wide
+// triangles, the one-face fast path, cube clipping) and the vertex format it writes. One
+// TriangleEmitter runs per task; each writes only its own ChunkOutput, which the generator merges in
+// task order, so the buffer does not depend on how many threads made it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "geometry/cube_clip.h"
+#include "geometry/cube_face.h"
+#include "geometry/uv_buffer.h"
+#include "geometry/uv_generator.h"
+
+namespace envmap::uv_detail {
+
+inline constexpr uint32_t kNoVertex = std::numeric_limits<uint32_t>::max();
+
+// A corner of a (sub)triangle as the emitter sees it.
+struct Corner {
+  glm::vec3 position;  // world
+  glm::vec3 normal;    // world, unit
+  glm::vec3 unit;      // the lookup direction (reflection, or its box projection), unit length:
+                       // the clipper is best conditioned on unit directions
+  CubeFace face;       // face of `unit` by the tie rule
+  uint32_t vertex;     // the shared output vertex on `face`, kNoVertex for subdivision points
+};
+
+struct SubTriangle {
+  std::array<Corner, 3> c;
+  int depth;
+};
+
+// atlas_uv as one multiply-add per face: every output vertex needs one.
+class AtlasUvMap {
+ public:
+  explicit AtlasUvMap(const AtlasLayout& layout);
+  UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st, float q) const {
+    UvVertex v;
+    v.position = position;
+    v.normal = normal;
+    const FaceUv& map = face_uv_[static_cast<size_t>(face_index(f))];
+    v.uv = map.origin + st * map.extent;
+    v.uvq = glm::vec3(v.uv * q, q);
+    v.face = static_cast<uint32_t>(face_index(f));
+    return v;
+  }
+  UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, const glm::vec3& direction) const {
+    return vertex(f, position, normal, face_st(f, direction), face_major(f, direction));
+  }
+
+ private:
+  struct FaceUv {
+    glm::vec2 origin, extent;  // atlas uv of (s, t) = (0, 0), and of (1, 1) minus it
+  };
+  std::array<FaceUv, 6> face_uv_;
+};
+
+// What one task of the triangle pass produces.
+struct ChunkOutput {
+  // Triangles of the task's range that survived culling: the first kept_count of `kept`, which only
+  // grows (resizing it down and up again each frame would zero it each time).
+  std::vector<uint32_t> kept;
+  size_t kept_count = 0;
+  std::array<std::vector<uint32_t>, 6> face_indices;
+  // Vertices made by clipping and subdivision. Indices refer to them as base + k, where base is the
+  // number of shared mesh vertices; the merge moves them behind the previous tasks' extras.
+  std::vector<UvVertex> extra;
+  UvStats stats;  // the counts this task made (culled, single_face, clipped, ...)
+  std::vector<SubTriangle> stack;  // subdivision work list, capacity reused
+  ClipResult<float> clip;
+  size_t first_bad_triangle = kNoVertex;  // index check failure in this task's range, if any
+
+  void reset() {
+    kept_count = 0;
+    for (std::vector<uint32_t>& list : face_indices) list.clear();
+    extra.clear();
+    stats = {};
+    first_bad_triangle = kNoVertex;
+  }
+};
+
+class TriangleEmitter {
+ public:
+  TriangleEmitter(const UvOptions& options, glm::vec3 eye, const AtlasUvMap& uv_map, uint32_t base, ChunkOutput& out);
+
+  // The corner at x with unit normal n; false when its reflection is undefined (eye on x).
+  bool make_corner(const glm::vec3& x, const glm::vec3& n, Corner& c) const;
+  // The whole treatment of one mesh triangle: subdivision, fast path or clipping.
+  void triangle(const Corner& a, const Corner& b, const Corner& c);
+
+  void add_triangle(CubeFace f, uint32_t a, uint32_t b, uint32_t c) {
+    std::vector<uint32_t>& list = out_.face_indices[static_cast<size_t>(face_index(f))];
+    list.push_back(a);
+    list.push_back(b);
+    list.push_back(c);
+  }
+
+ private:
+  bool wide(const Corner& a, const Corner& b) const;
+  bool edges_within_limit(const Corner& a, const Corner& b, const Corner& c) const;
+  bool midpoint(const Corner& a, const Corner& b, Corner& m) const;
+  void subdivide_or_leaf(const SubTriangle& t);
+  uint32_t add_vertex(const UvVertex& v);
+  uint32_t vertex_on(const Corner& c, CubeFace f);
+  void leaf(const Corner& a, const Corner& b, const Corner& c);
+  void wide_leaf(const Corner& a, const Corner& b, const Corner& c);
+
+  const UvOptions& opt_;
+  const BoxProjection* box_;
+  glm::vec3 eye_;
+  const AtlasUvMap& uv_map_;
+  uint32_t base_;
+  ChunkOutput& out_;
+  float cos_max_;
+};
+
+}  // namespace envmap::uv_detail
