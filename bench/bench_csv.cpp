@@ -15,9 +15,11 @@ namespace envmap::bench {
 
 namespace {
 
-constexpr std::array<std::string_view, 43> kColumns = {
+constexpr std::array<std::string_view, 49> kColumns = {
     // what the row is
-    "kind",        // render | uvgen | serve
+    "kind",        // render | uvgen | serve | refresh | skip
+    "skip",        // skip rows: which skipped work (bench_skips.h)
+    "enabled",     // skip rows: 0 | 1, the skip off or on
     "setting",     // smoke | quick | full
     "backend",     // the GL context's backend (render rows of GL modes, serve rows)
     "mode",        // a render mode name; serve rows: the mode the daemon rendered
@@ -53,8 +55,13 @@ constexpr std::array<std::string_view, 43> kColumns = {
     "handover_ms",     // rtt - server: protocol, socket (or memfd) and client-side work
     "image_bytes",
     "client_map_ms",   // memfd rows: the client's mmap and page touching, part of handover_ms
+    "client_release_ms",  // memfd rows: munmap and close once done (frees the pages), not in rtt_ms
     "uv_ms_server", "render_ms_server", "encode_ms_server",
     "rtt_p90_ms",
+    // refresh rows: a dynamic environment's upload (bench_refresh.h), medians over the repetitions
+    "refresh_call",    // set_environment (every face, whole) | update_faces (the changed ones)
+    "faces_changed",
+    "upload_ms",       // the call and a glFinish
     "note",
 };
 

@@ -13,6 +13,7 @@ Result<GridSettings> grid_settings(std::string_view name) {
     g.raytrace_repetitions = 1;
     g.face_size = 128;
     g.uvgen_triangles = 20000;
+    g.skip_triangles = 20000;
     g.daemon = false;
     g.daemon_triangles = 2000;
     g.daemon_repetitions = 3;
@@ -23,6 +24,7 @@ Result<GridSettings> grid_settings(std::string_view name) {
     g.repetitions = 7;
     g.raytrace_repetitions = 3;
     g.uvgen_triangles = 1000000;
+    g.skip_triangles = 200000;
     g.daemon_repetitions = 11;
   } else if (name == "full") {
     g.triangles = {100, 1000, 10000, 100000, 1000000};
@@ -31,6 +33,7 @@ Result<GridSettings> grid_settings(std::string_view name) {
     g.repetitions = 15;
     g.raytrace_repetitions = 3;
     g.uvgen_triangles = 1000000;
+    g.skip_triangles = 1000000;
     g.daemon_repetitions = 31;
   } else {
     return Error{"unknown setting '" + std::string(name) + "' (smoke, quick, full)"};

@@ -26,6 +26,7 @@ struct GridSettings {
   int raytrace_repetitions = 3;        // the CPU reference is slow at large sizes
   int face_size = 256;                 // cube faces (and wall textures) of the built-in room
   size_t uvgen_triangles = 1000000;    // the UV-generation throughput measurement (target 3); 0: skip
+  size_t skip_triangles = 200000;      // the skipped-work measurements (bench_skips.h); 0: skip
   bool daemon = true;                  // the serving measurements (targets 4, 5)
   size_t daemon_triangles = 10000;     // tessellation of the daemon's (and its in-process twin's) sphere
   int daemon_repetitions = 15;

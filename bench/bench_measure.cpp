@@ -209,12 +209,15 @@ Status run_uvgen(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, g.uvgen_triangles);
   if (!mirror) return mirror.error();
   const size_t triangles = mirror->mesh.triangle_count();
+  // One thread (the per-core figure of target 3), then one per hardware thread (the renderer's
+  // default): the same buffer, so the CPU time per triangle should hardly move.
+  for (unsigned threads : {1u, 0u})
   for (bool box : {false, true}) {
     UvOptions uv;
     uv.layout = AtlasLayout{.face_size = g.face_size, .gutter = 2, .arrangement = AtlasArrangement::Grid3x2};
     uv.cull_backfaces = o.cull_backfaces;
     if (box) uv.box_projection = room_box(scene.room);
-    UvGenerator generator;
+    UvGenerator generator(threads);
     UvBuffer buffer;
     const Pose pose;
     int counter = 0;
@@ -238,9 +241,11 @@ Status run_uvgen(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
     row.set_int("uv_triangles_out", static_cast<long long>(buffer.stats.triangles_out))
         .set_int("uv_clipped", static_cast<long long>(buffer.stats.clipped))
         .set_int("uv_culled", static_cast<long long>(buffer.stats.culled));
-    row.set("note", o.cull_backfaces ? "culling on" : "culling off");
+    row.set("note", std::string(o.cull_backfaces ? "culling on" : "culling off") + ", " + std::to_string(generator.threads()) +
+                        (generator.threads() == 1 ? " thread" : " threads"));
     rows.push_back(row);
-    log << "  uvgen " << triangles << " tris box=" << box << ": " << w << " ms wall, " << c << " ms cpu\n";
+    log << "  uvgen " << triangles << " tris box=" << box << " threads=" << generator.threads() << ": " << w << " ms wall, "
+        << c << " ms cpu\n";
   }
   return ok_status();
 }
@@ -250,23 +255,45 @@ Status run_uvgen(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
 namespace {
 
 struct ServeSample {
-  double rtt_ms = 0, server_ms = 0, uv_ms = 0, render_ms = 0, encode_ms = 0, client_ms = 0;
+  double rtt_ms = 0, server_ms = 0, uv_ms = 0, render_ms = 0, encode_ms = 0, client_ms = 0, release_ms = 0;
   uint64_t bytes = 0;
 };
 
-// Maps the memfd and touches every page, so that the frame counts as in the client's hands.
-Status take_memfd(int fd, uint64_t size) {
-  struct stat st{};
-  if (::fstat(fd, &st) != 0 || static_cast<uint64_t>(st.st_size) < size) return Error{"memfd smaller than announced"};
-  void* p = ::mmap(nullptr, size, PROT_READ, MAP_SHARED, fd, 0);
-  if (p == MAP_FAILED) return Error{"mmap of the frame's memfd failed"};
-  volatile uint8_t sink = 0;
-  const auto* bytes = static_cast<const uint8_t*>(p);
-  for (uint64_t i = 0; i < size; i += 4096) sink = static_cast<uint8_t>(sink + bytes[i]);
-  (void)sink;
-  ::munmap(p, size);
-  return ok_status();
-}
+// A delivered memfd frame in the client's hands: mapped, every page touched. Releasing it (unmap,
+// close: the last reference frees the pages) is the client's business once it is done with the
+// frame, as freeing an inline reply's buffer is, so it is timed apart from the handover.
+class TakenFrame {
+ public:
+  TakenFrame() = default;
+  TakenFrame(const TakenFrame&) = delete;
+  TakenFrame& operator=(const TakenFrame&) = delete;
+  Status take(int fd, uint64_t size) {
+    fd_ = fd;
+    struct stat st{};
+    if (::fstat(fd, &st) != 0 || static_cast<uint64_t>(st.st_size) < size) return Error{"memfd smaller than announced"};
+    void* p = ::mmap(nullptr, size, PROT_READ, MAP_SHARED, fd, 0);
+    if (p == MAP_FAILED) return Error{"mmap of the frame's memfd failed"};
+    map_ = p;
+    size_ = size;
+    volatile uint8_t sink = 0;
+    const auto* bytes = static_cast<const uint8_t*>(p);
+    for (uint64_t i = 0; i < size; i += 4096) sink = static_cast<uint8_t>(sink + bytes[i]);
+    (void)sink;
+    return ok_status();
+  }
+  void release() {
+    if (map_) ::munmap(map_, size_);
+    if (fd_ >= 0) ::close(fd_);
+    map_ = nullptr;
+    fd_ = -1;
+  }
+  ~TakenFrame() { release(); }
+
+ private:
+  int fd_ = -1;
+  void* map_ = nullptr;
+  uint64_t size_ = 0;
+};
 
 Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& request) {
   const Clock::time_point t0 = Clock::now();
@@ -280,12 +307,12 @@ Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& requ
     return Error{"envmapd answered render with something else"};
   }
   double client_ms = 0;
+  TakenFrame taken;
   if (request.delivery == protocol::Delivery::Memfd) {
     if (fd < 0) return Error{"memfd frame without a descriptor"};
     const Clock::time_point m0 = Clock::now();
-    Status s = take_memfd(fd, frame->memfd_size);
+    Status s = taken.take(fd, frame->memfd_size);
     client_ms = ms_between(m0, Clock::now());
-    ::close(fd);
     if (!s) return s.error();
   } else if (fd >= 0) {
     ::close(fd);
@@ -293,6 +320,9 @@ Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& requ
   ServeSample out;
   out.rtt_ms = ms_between(t0, Clock::now());
   out.client_ms = client_ms;
+  const Clock::time_point r0 = Clock::now();
+  taken.release();
+  out.release_ms = ms_between(r0, Clock::now());
   const protocol::FrameTiming& t = frame->timing;
   out.server_ms = static_cast<double>(t.queue_ns + t.uv_ns + t.render_ns + t.readback_ns + t.encode_ns) * 1e-6;
   out.uv_ms = static_cast<double>(t.uv_ns) * 1e-6;
@@ -401,7 +431,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
     }
     for (protocol::Delivery d : deliveries) {
       const std::vector<ServeSample>& v = samples[d];
-      std::vector<double> rtt, server, handover, uv, render, encode, client;
+      std::vector<double> rtt, server, handover, uv, render, encode, client, release;
       for (const ServeSample& s : v) {
         rtt.push_back(s.rtt_ms);
         server.push_back(s.server_ms);
@@ -410,6 +440,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
         render.push_back(s.render_ms);
         encode.push_back(s.encode_ms);
         client.push_back(s.client_ms);
+        release.push_back(s.release_ms);
       }
       CsvRow row;
       common_columns(row, o, "serve");
@@ -418,7 +449,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
       row.set_int("triangles", static_cast<long long>(mirror->mesh.triangle_count()));
       row.set_int("width", res.width).set_int("height", res.height).set_int("repetitions", static_cast<long long>(v.size()));
       row.set("rtt_ms", median(rtt)).set("rtt_p90_ms", p90(rtt)).set("server_ms", median(server)).set("handover_ms", median(handover));
-      if (d == protocol::Delivery::Memfd) row.set("client_map_ms", median(client));
+      if (d == protocol::Delivery::Memfd) row.set("client_map_ms", median(client)).set("client_release_ms", median(release));
       row.set("uv_ms_server", median(uv)).set("render_ms_server", median(render)).set("encode_ms_server", median(encode));
       row.set_int("image_bytes", v.empty() ? 0 : static_cast<long long>(v.front().bytes));
       row.set("note", d == protocol::Delivery::Memfd ? "client maps the memfd and touches every page" : "");

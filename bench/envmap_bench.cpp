@@ -24,7 +24,9 @@
 #include "bench_csv.h"
 #include "bench_grid.h"
 #include "bench_measure.h"
+#include "bench_refresh.h"
 #include "bench_report.h"
+#include "bench_skips.h"
 #include "bench_stats.h"
 
 #ifndef ENVMAPD_BINARY
@@ -59,11 +61,14 @@ int main(int argc, char** argv) {
   app.add_option("--csv", csv_path, "CSV path (default <out-dir>/envmap_bench_<setting>.csv)");
   std::string plot_path;
   app.add_option("--plot", plot_path, "plot path (default <out-dir>/envmap_bench_<setting>.png)");
-  bool no_plot = false, no_daemon = false, no_cull = false, no_uvgen = false;
+  bool no_plot = false, no_daemon = false, no_cull = false, no_uvgen = false, no_refresh = false;
   app.add_flag("--no-plot", no_plot, "do not run bench/plot_pareto.py");
   app.add_flag("--no-daemon", no_daemon, "skip the serving measurements (envmapd over its Unix socket)");
   app.add_flag("--no-uvgen", no_uvgen, "skip the UV-generation throughput measurement");
   app.add_flag("--no-cull", no_cull, "UV generation without back-face culling");
+  bool no_skips = false;
+  app.add_flag("--no-skips", no_skips, "skip the skipped-work measurements (each skip off and on)");
+  app.add_flag("--no-refresh", no_refresh, "skip the environment refresh timings (refresh_<setting>.csv next to the CSV)");
   RunOptions run;
   app.add_option("--backend", run.backend, "in-process GL backend (auto, egl-surfaceless, osmesa, ...)")->capture_default_str();
   app.add_option("--daemon-backend", run.daemon_backend, "envmapd's backend, and its in-process twin's")->capture_default_str();
@@ -99,6 +104,7 @@ int main(int argc, char** argv) {
   if (!triangles.empty()) run.grid.triangles = triangles;
   if (no_daemon) run.grid.daemon = false;
   if (no_uvgen) run.grid.uvgen_triangles = 0;
+  if (no_skips) run.grid.skip_triangles = 0;
   run.cull_backfaces = !no_cull;
 
   if (csv_path.empty()) csv_path = out_dir + "/envmap_bench_" + setting + ".csv";
@@ -119,13 +125,22 @@ int main(int argc, char** argv) {
   if (envmap::Status s = run_render_grid(run, rows, std::cerr); !s) return fail("render grid", s.error());
   if (envmap::Status s = run_uvgen(run, rows, std::cerr); !s) return fail("uv generation", s.error());
   if (envmap::Status s = run_serve(run, rows, std::cerr); !s) return fail("serving", s.error());
+  if (envmap::Status s = run_skips(run, rows, std::cerr); !s) return fail("skipped work", s.error());
   if (envmap::Status s = write_csv(csv_path, rows); !s) return fail("csv", s.error());
 
   std::cout << "# envmap-bench --" << setting << "\n\n";
   print_summary(rows, std::cout);
+  std::cout << "## Skipped work (off and on side by side in this run)\n\n";
+  print_skips(rows, std::cout);
   std::cout << "## Targets (measured side by side in this run)\n\n";
   print_targets(compute_targets(rows), std::cout);
   std::cout << "\nCSV: " << csv_path << "\n";
+  if (!no_refresh) {
+    const RefreshOptions refresh{.backend = run.backend, .setting = setting, .repetitions = std::max(3, run.grid.repetitions)};
+    const std::string refresh_csv = (std::filesystem::path(csv_path).parent_path() / ("refresh_" + setting + ".csv")).string();
+    std::cout << "\n";
+    if (envmap::Status s = run_refresh(refresh, refresh_csv, std::cout, std::cerr); !s) return fail("refresh", s.error());
+  }
   if (!no_plot) {
     const std::string cmd = shell_quote(python) + " " + shell_quote(plot_script) + " " + shell_quote(csv_path) + " " + shell_quote(plot_path);
     if (std::system(cmd.c_str()) == 0)

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -66,7 +67,8 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
                         "dir_mean_texels", "dir_max_texels", "uv_mtris_per_core_s", "rtt_ms", "handover_ms"})
     ASSERT_TRUE(col.count(c)) << "missing column " << c;
 
-  std::set<std::string> modes_seen;
+  std::set<std::string> modes_seen, skips_seen;
+  std::map<std::string, std::array<double, 2>> culled_out;  // skip -> triangles drawn off, on
   int uvgen_rows = 0;
   while (std::getline(f, line)) {
     const std::vector<std::string> row = split(line);
@@ -94,12 +96,55 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
     } else if (at("kind") == "uvgen") {
       ++uvgen_rows;
       EXPECT_TRUE(finite_number(at("uv_mtris_per_core_s"))) << line;
+    } else if (at("kind") == "skip") {
+      skips_seen.insert(at("skip") + " " + at("enabled"));
+      EXPECT_TRUE(finite_number(at("frame_ms"))) << line;
+      EXPECT_GT(std::strtod(at("frame_ms").c_str(), nullptr), 0.0) << line;
+      EXPECT_TRUE(finite_number(at("uv_triangles_out"))) << line;
+      if (at("skip") == "view-frustum culling" || at("skip") == "back-face culling")
+        culled_out[at("skip")][at("enabled") == "1"] = std::strtod(at("uv_triangles_out").c_str(), nullptr);
     }
   }
+  for (const char* skip : {"view-frustum culling", "back-face culling", "one-face fast path", "UV buffer reuse", "threads"})
+    for (const char* enabled : {"0", "1"})
+      EXPECT_TRUE(skips_seen.count(std::string(skip) + " " + enabled)) << "no skip row for " << skip << " " << enabled;
+  for (const auto& [skip, out] : culled_out) EXPECT_LT(out[1], out[0]) << skip << " on must draw fewer triangles";
   for (const char* m : {"atlas", "atlas+box", "atlas-proj", "atlas-proj+box", "cubemap-vertex", "cubemap-vertex+box",
                         "cubemap-pixel", "cubemap-pixel+box", "spheremap", "raytrace"})
     EXPECT_TRUE(modes_seen.count(m)) << "no row for " << m;
-  EXPECT_EQ(uvgen_rows, 2);
+  EXPECT_EQ(uvgen_rows, 4);  // box off and on, one thread and one per hardware thread
+}
+
+// The environment refresh rows, next to the main CSV: a whole upload and 1, 3, 6 changed faces at
+// both face sizes, each with a finite positive time.
+TEST(EnvmapBench, SmokeWritesTheRefreshCsv) {
+  const std::string dir = out_dir() + "/refresh";
+  std::filesystem::create_directories(dir);
+  const std::string csv = dir + "/refresh_smoke.csv";
+  std::filesystem::remove(csv);
+  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) + " --smoke --no-daemon --no-uvgen --no-plot --triangles 200 --csv '" + dir +
+                          "/smoke.csv' > '" + dir + "/smoke.md' 2> '" + dir + "/smoke.log'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir << "/smoke.log";
+  std::ifstream f(csv);
+  ASSERT_TRUE(f) << csv;
+  std::string line;
+  ASSERT_TRUE(std::getline(f, line));
+  const std::vector<std::string> header = split(line);
+  std::map<std::string, size_t> col;
+  for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  for (const char* c : {"kind", "face_size", "refresh_call", "faces_changed", "upload_ms"}) ASSERT_TRUE(col.count(c)) << "missing column " << c;
+  std::set<std::string> cells;
+  while (std::getline(f, line)) {
+    const std::vector<std::string> row = split(line);
+    ASSERT_EQ(row.size(), header.size()) << line;
+    EXPECT_EQ(row[col["kind"]], "refresh");
+    EXPECT_TRUE(finite_number(row[col["upload_ms"]])) << line;
+    EXPECT_GT(std::strtod(row[col["upload_ms"]].c_str(), nullptr), 0.0) << line;
+    cells.insert(row[col["face_size"]] + " " + row[col["refresh_call"]] + " " + row[col["faces_changed"]]);
+  }
+  for (const char* size : {"256", "512"})
+    for (const char* cell : {"set_environment 6", "update_faces 1", "update_faces 3", "update_faces 6"})
+      EXPECT_TRUE(cells.count(std::string(size) + " " + cell)) << "no row for " << size << " " << cell;
 }
 
 TEST(EnvmapBench, BadUsageExitsTwo) {

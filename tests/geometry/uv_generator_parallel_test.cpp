@@ -128,6 +128,22 @@ TEST(UvGeneratorViewCulling, DropsExactlyTheTrianglesOutsideOnePlane) {
   EXPECT_LT(both.stats.triangles_out, culled.stats.triangles_out);
 }
 
+TEST(UvGeneratorFastPath, OffClipsEveryTriangleIntoTheSameBuffer) {
+  const Mesh m = make_uv_sphere_with_triangles(20000).value();
+  UvGenerator g;
+  UvBuffer fast, slow;
+  UvOptions o;
+  o.cull_backfaces = true;
+  ASSERT_TRUE(g.generate(m, {}, kEye, o, fast));
+  o.fast_path = false;
+  ASSERT_TRUE(g.generate(m, {}, kEye, o, slow));
+  EXPECT_EQ(slow.stats.single_face, 0u);
+  EXPECT_EQ(slow.stats.clipped, fast.stats.clipped + fast.stats.single_face);
+  ASSERT_EQ(fast.vertices.size(), slow.vertices.size());
+  EXPECT_EQ(std::memcmp(fast.vertices.data(), slow.vertices.data(), fast.vertices.size() * sizeof(UvVertex)), 0);
+  EXPECT_EQ(fast.indices, slow.indices);
+}
+
 TEST(UvGeneratorViewCulling, InvalidPyramidIsAnError) {
   const Mesh m = make_uv_sphere_with_triangles(100).value();
   UvOptions o;

@@ -87,6 +87,34 @@ TEST_P(RoomCapture, OffCentreCaptureInABoxRoomMatches) {
   expect_matches_cpu(scene, 48, 45.0, 16);
 }
 
+// A re-capture of some faces renders exactly those, as the six-face capture renders them, and leaves
+// the others as the caller had them.
+TEST_P(RoomCapture, RecapturesOnlyTheRequestedFaces) {
+  ENVMAP_CONTEXT_OR_SKIP(ctx, GetParam());
+  Scene scene = make_default_scene(32);
+  Result<CubeFaces> before = capture_room_faces(*ctx, scene, 32);
+  ASSERT_TRUE(before.ok()) << before.error().message;
+  // Repaint the +Y wall: in the centred cube room only the +Y face sees it.
+  for (size_t i = 0; i < scene.walls[2].rgba.size(); i += 4) scene.walls[2].rgba[i] = static_cast<uint8_t>(255 - scene.walls[2].rgba[i]);
+  Result<CubeFaces> after = capture_room_faces(*ctx, scene, 32);
+  ASSERT_TRUE(after.ok());
+  ASSERT_NE(after.value()[2].rgba, before.value()[2].rgba);
+
+  CubeFaces faces = before.value();
+  faces[4] = Image(3, 3);  // a face outside the mask stays exactly as it is, whatever it holds
+  const FaceMask plus_y = FaceMask().set(face_index(CubeFace::PosY));
+  ASSERT_TRUE(capture_room_faces(*ctx, scene, 32, plus_y, faces).ok());
+  EXPECT_EQ(faces[2].rgba, after.value()[2].rgba) << "the requested face, as the full capture renders it";
+  for (size_t i : {0u, 1u, 3u, 5u}) EXPECT_EQ(faces[i].rgba, before.value()[i].rgba) << "face " << i << " untouched";
+  EXPECT_EQ(faces[4].width, 3);
+
+  const CubeFaces kept = faces;
+  EXPECT_TRUE(capture_room_faces(*ctx, scene, 32, FaceMask(), faces).ok());
+  for (size_t i = 0; i < 6; ++i) EXPECT_EQ(faces[i].rgba, kept[i].rgba) << "an empty mask renders nothing";
+  EXPECT_FALSE(capture_room_faces(*ctx, scene, 0, plus_y, faces).ok());
+  EXPECT_EQ(faces[2].rgba, kept[2].rgba) << "a refused capture changes nothing";
+}
+
 TEST_P(RoomCapture, RefusesBadFaceSizes) {
   ENVMAP_CONTEXT_OR_SKIP(ctx, GetParam());
   const Scene scene = make_default_scene(8);

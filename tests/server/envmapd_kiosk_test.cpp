@@ -406,6 +406,37 @@ TEST_F(KioskServer, CameraRefreshesPlusYOnlyWhileAViewUsesIt) {
   EXPECT_NE(render(default_view()), before) << "the sphere now reflects the camera's red +Y";
 }
 
+// The camera feeds one face; the render after its frame re-uploads that face alone (its atlas
+// rectangle and the gutters it feeds), not the environment.
+TEST_F(KioskServer, CameraFrameFeedingOneFaceUploadsOneFace) {
+  ServerConfig c = base_config();
+  kiosk::CameraConfig cam;
+  cam.mode = kiosk::CameraMode::SingleFace;
+  cam.faces = {CubeFace::PosY};
+  cam.refresh_hz = 30.0;
+  c.kiosk.camera = cam;
+  for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i + 1] = 255, camera_frame_.rgba[i + 3] = 255;  // green
+  start(c);
+  if (!server_) return;
+
+  const std::vector<uint8_t> before = render(default_view());  // the sphere: every face is in use
+  const uint64_t full = server_->environment_full_uploads();
+  const uint64_t faces = server_->environment_face_uploads();
+  EXPECT_GE(full, 1u);
+  EXPECT_EQ(faces, 6 * full) << "so far only whole uploads";
+
+  const uint64_t generation = server_->environment_generation();
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (server_->environment_generation() == generation && std::chrono::steady_clock::now() < deadline) server_->step(5);
+  ASSERT_NE(server_->environment_generation(), generation) << "the camera refreshed +Y";
+  EXPECT_EQ(server_->environment_face_uploads(), faces) << "nothing is uploaded before a render needs it";
+
+  const std::vector<uint8_t> after = render(default_view());
+  EXPECT_NE(after, before) << "the sphere now reflects the camera's green +Y";
+  EXPECT_EQ(server_->environment_full_uploads(), full) << "no whole upload for a camera frame";
+  EXPECT_EQ(server_->environment_face_uploads(), faces + 1) << "one face fed, one face uploaded";
+}
+
 TEST_F(KioskServer, NotifierStoppingOnShutdown) {
   start(base_config());
   if (!server_) return;

@@ -119,7 +119,7 @@ uint32_t TriangleEmitter::vertex_on(const Corner& c, CubeFace f) {
 }
 
 void TriangleEmitter::leaf(const Corner& a, const Corner& b, const Corner& c) {
-  if (a.face == b.face && b.face == c.face) {
+  if (opt_.fast_path && a.face == b.face && b.face == c.face) {
     ++out_.stats.single_face;
     add_triangle(a.face, vertex_on(a, a.face), vertex_on(b, a.face), vertex_on(c, a.face));
     return;

@@ -125,7 +125,10 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   for (ChunkOutput& c : s.chunks) c.reset();
 
   // Pass 1, per vertex: world positions (culling needs them before anything else; an identity
-  // transform uses the mesh's own array), their check, and which view planes they are outside of.
+  // transform uses the mesh's own array) and which view planes they are outside of. Nothing to do
+  // for an identity transform without view culling. Positions are checked in pass 3, which reads
+  // every vertex anyway: culling a triangle with a non-finite corner is harmless, as the error
+  // then discards the buffer.
   const glm::mat4& model = transform.model();
   const bool moved = !transform.is_identity();
   if (moved) s.world_position.resize(nv);
@@ -133,17 +136,14 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   const ViewPyramid* view = options.view_culling ? &*options.view_culling : nullptr;
   if (view) s.outside.resize(nv);
   s.used.assign(nv, 0);
-  s.pool.run(tasks, [&](size_t k) {
-    const Range r = task_range(k, tasks, nv);
-    VertexTask& task = s.vertex_tasks[k];
-    for (size_t v = r.begin; v < r.end; ++v) {
-      if (moved) s.world_position[v] = glm::vec3(model * glm::vec4(mesh.positions[v], 1.0f));
-      if (!finite(world[v])) task.fail(v, "position is not finite (after the object transform)");
-      if (view) s.outside[v] = outside_planes(*view, world[v]);
-    }
-  });
-  for (const VertexTask& task : s.vertex_tasks)
-    if (task.bad_vertex != kNoVertex) return fail(Error{vertex_error(task.bad_vertex, task.what)});
+  if (moved || view)
+    s.pool.run(tasks, [&](size_t k) {
+      const Range r = task_range(k, tasks, nv);
+      for (size_t v = r.begin; v < r.end; ++v) {
+        if (moved) s.world_position[v] = glm::vec3(model * glm::vec4(mesh.positions[v], 1.0f));
+        if (view) s.outside[v] = outside_planes(*view, world[v]);
+      }
+    });
 
   // Pass 2, per triangle: index checks, culling, and which vertices the kept triangles use.
   const uint32_t* idx = mesh.indices.data();
@@ -198,8 +198,9 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
                         std::to_string(nv) + " vertices)"});
     }
 
-  // Pass 3, per used vertex: one reflection however many triangles share it. Output vertices keep
-  // the mesh's order: each task counts its used vertices first, so it knows where its own start.
+  // Pass 3, per used vertex: one reflection however many triangles share it (and, for every
+  // vertex, the position check). Output vertices keep the mesh's order: each task counts its used
+  // vertices first, so it knows where its own start.
   s.pool.run(tasks, [&](size_t k) {
     const Range r = task_range(k, tasks, nv);
     size_t n = 0;
@@ -227,6 +228,10 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     VertexTask& task = s.vertex_tasks[k];
     uint32_t next = task.first_output;
     for (size_t v = r.begin; v < r.end; ++v) {
+      if (!finite(pos[v])) {
+        task.fail(v, "position is not finite (after the object transform)");
+        return;
+      }
       if (!used[v]) continue;
       const glm::vec3 n_obj = normals[v];
       if (!finite(n_obj)) {
@@ -256,6 +261,7 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   // by the merge below.
   const UvVertex* shared = out.vertices.data();
   const float cos_max = std::cos(glm::radians(options.max_edge_angle_deg));
+  const bool fast = options.fast_path;
   s.pool.run(tasks, [&](size_t k) {
     ChunkOutput& c = s.chunks[k];
     TriangleEmitter emit(options, eye, uv_map, static_cast<uint32_t>(base_count), c);
@@ -268,8 +274,9 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
       const VertexLookup& a = s.lookup[idx[3 * t]];
       const VertexLookup& b = s.lookup[idx[3 * t + 1]];
       const VertexLookup& d = s.lookup[idx[3 * t + 2]];
-      // The fast path (TriangleEmitter::fast_path) on the compact records, without building corners.
-      if (a.face == b.face && b.face == d.face && glm::dot(a.unit, b.unit) >= cos_max &&
+      // The one-face fast path on the compact records, without building corners: one face and every
+      // edge within the angle limit, as TriangleEmitter::triangle would decide.
+      if (fast && a.face == b.face && b.face == d.face && glm::dot(a.unit, b.unit) >= cos_max &&
           glm::dot(b.unit, d.unit) >= cos_max && glm::dot(d.unit, a.unit) >= cos_max) {
         ++c.stats.single_face;
         emit.add_triangle(a.face, a.output, b.output, d.output);

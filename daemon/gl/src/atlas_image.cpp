@@ -1,8 +1,11 @@
 #include "gl/atlas_image.h"
 
+#include <algorithm>
 #include <array>
 #include <cassert>
 #include <cmath>
+#include <cstring>
+#include <optional>
 #include <string>
 
 namespace envmap::gl {
@@ -65,25 +68,82 @@ NeighbourTable derive_neighbours() {
 
 uint8_t to_byte(float v) { return static_cast<uint8_t>(std::fmin(std::fmax(v + 0.5f, 0.0f), 255.0f)); }
 
-void fill_cell(const CubeFaces& faces, const AtlasLayout& layout, CubeFace f, Image& out) {
+// The direction the gutter rule extends gutter texel (i, j) of face f to (inv_n = 1/N). Double for the
+// direction (far gutter texels of large faces need the sub-texel placement), then float, as the
+// sample is taken: classifying a texel by the face it samples and sampling it see the same vector.
+glm::vec3 gutter_direction(CubeFace f, int i, int j, double inv_n) {
+  return glm::vec3(face_direction(f, glm::dvec2((i + 0.5) * inv_n, (j + 0.5) * inv_n)));
+}
+
+// A face's gutter in face texel coordinates, [i0, i1) x [j0, j1), as eight regions. An edge strip lies
+// beyond one edge only, and every texel of it samples the face across that edge: its direction's
+// component past the edge exceeds the face's own (1) by at least 1/N and the third stays under 1, a
+// margin far beyond float rounding, so select_face gives edge_neighbour's face throughout. A corner
+// (g x g, beyond two edges) lands on either corner face and is classified texel by texel. A face
+// refresh so finds the gutter texels of a changed face without recomputing every direction.
+struct GutterRegion {
+  int i0, i1, j0, j1;
+  std::optional<FaceEdge> edge;  // an edge strip; none: a corner
+};
+std::array<GutterRegion, 8> gutter_regions(int n, int g) {
+  return {{{-g, 0, 0, n, FaceEdge::SMin},
+           {n, n + g, 0, n, FaceEdge::SMax},
+           {0, n, -g, 0, FaceEdge::TMin},
+           {0, n, n, n + g, FaceEdge::TMax},
+           {-g, 0, -g, 0, std::nullopt},
+           {n, n + g, -g, 0, std::nullopt},
+           {-g, 0, n, n + g, std::nullopt},
+           {n, n + g, n, n + g, std::nullopt}}};
+}
+
+bool in_mask(FaceMask mask, CubeFace f) { return mask.test(static_cast<size_t>(face_index(f))); }
+
+// Writes face f's cell: its inner rectangle when f is in `changed`, and the gutter texels whose
+// sample comes from a face in `changed`. The full build passes every face, a face refresh only the
+// changed ones; one code path, so the two cannot differ by a bit.
+void fill_cell(const CubeFaces& faces, const AtlasLayout& layout, CubeFace f, FaceMask changed, Image& out) {
   const int n = layout.face_size, g = layout.gutter;
   const glm::ivec2 origin = layout.inner_origin(f);
-  const Image& face = faces[static_cast<size_t>(face_index(f))];
-  const double inv_n = 1.0 / static_cast<double>(n);
-  for (int j = -g; j < n + g; ++j) {
-    uint8_t* row = out.pixel(origin.x - g, origin.y + j);
-    for (int i = -g; i < n + g; ++i, row += 4) {
-      if (i >= 0 && i < n && j >= 0 && j < n) {
-        const uint8_t* p = face.pixel(i, j);
-        row[0] = p[0], row[1] = p[1], row[2] = p[2], row[3] = p[3];
-        continue;
-      }
-      // Double for the direction: far gutter texels of large faces need the sub-texel placement.
-      const glm::dvec2 st((i + 0.5) * inv_n, (j + 0.5) * inv_n);
-      const glm::vec4 c = sample_cube(faces, glm::vec3(face_direction(f, st)));
-      for (int k = 0; k < 4; ++k) row[k] = to_byte(c[k]);
-    }
+  if (in_mask(changed, f)) {
+    const Image& face = faces[static_cast<size_t>(face_index(f))];
+    for (int j = 0; j < n; ++j) std::memcpy(out.pixel(origin.x, origin.y + j), face.pixel(0, j), static_cast<size_t>(n) * 4);
   }
+  const double inv_n = 1.0 / static_cast<double>(n);
+  // sample_cube(faces, d), with the face it selects known first.
+  auto put_sample = [&](int i, int j, CubeFace source, glm::vec3 d) {
+    const glm::vec2 st = face_st(source, d);
+    const glm::vec4 c = sample_bilinear(faces[static_cast<size_t>(face_index(source))], st.x, st.y);
+    uint8_t* p = out.pixel(origin.x + i, origin.y + j);
+    for (int k = 0; k < 4; ++k) p[k] = to_byte(c[k]);
+  };
+  for (const GutterRegion& r : gutter_regions(n, g)) {
+    if (r.edge) {
+      const CubeFace source = edge_neighbour(f, *r.edge).face;
+      if (!in_mask(changed, source)) continue;
+      for (int j = r.j0; j < r.j1; ++j)
+        for (int i = r.i0; i < r.i1; ++i) {
+          const glm::vec3 d = gutter_direction(f, i, j, inv_n);
+          assert(select_face(d) == source);
+          put_sample(i, j, source, d);
+        }
+      continue;
+    }
+    for (int j = r.j0; j < r.j1; ++j)
+      for (int i = r.i0; i < r.i1; ++i) {
+        const glm::vec3 d = gutter_direction(f, i, j, inv_n);
+        const CubeFace source = select_face(d);
+        if (in_mask(changed, source)) put_sample(i, j, source, d);
+      }
+  }
+}
+
+Status check_faces_fit(const CubeFaces& faces, const AtlasLayout& layout) {
+  if (Status s = layout.validate(); !s) return s;
+  if (Status s = validate_cube_faces(faces); !s) return s;
+  if (faces[0].width != layout.face_size)
+    return Error{"cube faces are " + std::to_string(faces[0].width) + " texels wide, the atlas layout wants " +
+                 std::to_string(layout.face_size)};
+  return ok_status();
 }
 
 bool is_used_cell(const AtlasLayout& layout, glm::ivec2 cell) {
@@ -100,11 +160,7 @@ EdgeNeighbour edge_neighbour(CubeFace face, FaceEdge edge) {
 }
 
 Status build_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, Image& out) {
-  if (Status s = layout.validate(); !s) return s;
-  if (Status s = validate_cube_faces(faces); !s) return s;
-  if (faces[0].width != layout.face_size)
-    return Error{"cube faces are " + std::to_string(faces[0].width) + " texels wide, the atlas layout wants " +
-                 std::to_string(layout.face_size)};
+  if (Status s = check_faces_fit(faces, layout); !s) return s;
   if (out.width != layout.width() || out.height != layout.height()) out = Image(layout.width(), layout.height());
 
   const glm::ivec2 cells = layout.grid_cells();
@@ -119,8 +175,51 @@ Status build_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, Imag
           p[3] = 255;
         }
     }
-  for (CubeFace f : kAllCubeFaces) fill_cell(faces, layout, f, out);
+  for (CubeFace f : kAllCubeFaces) fill_cell(faces, layout, f, FaceMask().set(), out);
   return ok_status();
+}
+
+Status update_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, FaceMask changed, Image& atlas) {
+  if (Status s = check_faces_fit(faces, layout); !s) return s;
+  if (atlas.width != layout.width() || atlas.height != layout.height() ||
+      atlas.rgba.size() != static_cast<size_t>(atlas.width) * static_cast<size_t>(atlas.height) * 4)
+    return Error{"atlas update: the atlas image is " + std::to_string(atlas.width) + "x" + std::to_string(atlas.height) +
+                 ", the layout's is " + std::to_string(layout.width()) + "x" + std::to_string(layout.height())};
+  if (changed.none()) return ok_status();
+  for (CubeFace f : kAllCubeFaces) fill_cell(faces, layout, f, changed, atlas);
+  return ok_status();
+}
+
+std::vector<AtlasRect> changed_atlas_rects(const AtlasLayout& layout, FaceMask changed) {
+  std::vector<AtlasRect> rects;
+  if (!layout.validate() || changed.none()) return rects;
+  const int n = layout.face_size, g = layout.gutter;
+  for (CubeFace f : kAllCubeFaces)
+    if (in_mask(changed, f)) {
+      const glm::ivec2 o = layout.inner_origin(f);
+      rects.push_back({o.x, o.y, n, n});
+    }
+  const double inv_n = 1.0 / static_cast<double>(n);
+  for (CubeFace f : kAllCubeFaces) {
+    const glm::ivec2 o = layout.inner_origin(f);
+    for (const GutterRegion& r : gutter_regions(n, g)) {
+      if (r.i1 <= r.i0 || r.j1 <= r.j0) continue;  // no gutter
+      if (r.edge) {
+        if (in_mask(changed, edge_neighbour(f, *r.edge).face)) rects.push_back({o.x + r.i0, o.y + r.j0, r.i1 - r.i0, r.j1 - r.j0});
+        continue;
+      }
+      // A corner: the bounding box of its texels that sample a changed face.
+      int i_min = r.i1, i_max = r.i0 - 1, j_min = r.j1, j_max = r.j0 - 1;
+      for (int j = r.j0; j < r.j1; ++j)
+        for (int i = r.i0; i < r.i1; ++i) {
+          if (!in_mask(changed, select_face(gutter_direction(f, i, j, inv_n)))) continue;
+          i_min = std::min(i_min, i), i_max = std::max(i_max, i);
+          j_min = std::min(j_min, j), j_max = std::max(j_max, j);
+        }
+      if (i_max >= i_min) rects.push_back({o.x + i_min, o.y + j_min, i_max - i_min + 1, j_max - j_min + 1});
+    }
+  }
+  return rects;
 }
 
 int exact_atlas_levels(const AtlasLayout& layout) {

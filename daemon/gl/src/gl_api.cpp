@@ -104,6 +104,8 @@ Status load_gl_api(GetProcFn get_proc, void* user, GlFlavour flavour, GlApi& api
   caps.npot_mipmaps = desktop || gles3 || has_extension_token(ext, "GL_OES_texture_npot");
   caps.depth24 = desktop || gles3 || has_extension_token(ext, "GL_OES_depth24");
   caps.texture_max_level = desktop || gles3;
+  // GLES 2 (even with GL_EXT_unpack_subimage) packs a sub-rectangle itself: the floor keeps one path.
+  caps.unpack_row_length = desktop || gles3;
   caps.seamless_cube_enable =
       desktop && (caps.major > 3 || (caps.major == 3 && caps.minor >= 2) || has_extension_token(ext, "GL_ARB_seamless_cube_map"));
 

@@ -48,13 +48,20 @@ struct Renderer::Gpu {
   GLuint mirror_vbo = 0, mirror_ibo = 0;  // world position + world normal; the mesh's indices
   GLsizei mirror_index_count = 0;
   DynamicBuffer reflection_vbo, uv_vbo, uv_ibo;
+  bool uv_uploaded = false;  // uv_vbo and uv_ibo hold the renderer's current UV buffer
   // The glPixelStorei parameter that makes glReadPixels write the top row first, or 0 (none).
   GLenum pack_reverse_rows = 0;
 };
 
-// Everything UvGenerator::generate reads besides the mirror, which mirror_version stands for.
-bool Renderer::same_uv_inputs(const UvInputs& in, glm::vec3 eye, const UvOptions& o, uint64_t mirror_version) {
-  return in.eye == eye && in.mirror_version == mirror_version && in.options == o;
+// Everything UvGenerator::generate reads besides the mirror, which mirror_version stands for; `o`
+// without view culling. A buffer culled to a view pyramid serves every view inside that pyramid.
+bool Renderer::uv_buffer_serves(const UvInputs& in, glm::vec3 eye, const UvOptions& o, uint64_t mirror_version,
+                                const std::optional<ViewPyramid>& view) {
+  if (in.eye != eye || in.mirror_version != mirror_version) return false;
+  UvOptions stored = in.options;
+  stored.view_culling.reset();
+  if (!(stored == o)) return false;
+  return !in.options.view_culling || (view && contains(*in.options.view_culling, *view));
 }
 
 namespace {
@@ -101,7 +108,7 @@ void clip_planes(const Room& room, glm::vec3 eye, float& near_plane, float& far_
 
 }  // namespace
 
-Renderer::Renderer(const RendererOptions& options) : options_(options) {}
+Renderer::Renderer(const RendererOptions& options) : options_(options), uv_generator_(options.uv_threads) {}
 
 Renderer::~Renderer() {
   if (context_ && gpu_ && context_->make_current()) release_gpu();
@@ -197,6 +204,36 @@ Status Renderer::set_environment(const Environment& environment) {
   return upload_environment();
 }
 
+Status Renderer::update_environment_faces(const CubeFaces& faces, FaceMask changed) {
+  if (!has_environment_) return Error{"update_environment_faces needs an environment first (set_environment)"};
+  if (Status s = validate_cube_faces(faces); !s) return s;
+  if (changed.none()) return ok_status();
+  const int size = options_.atlas_face_size;
+  // Without a configured face size the faces' own is the atlas's: a new one moves every texel.
+  if (size == 0 && faces[0].width != environment_.faces[0].width) return set_environment({faces, environment_.room});
+  for (size_t f = 0; f < 6; ++f) {
+    if (!changed.test(f)) continue;
+    // Per face, as set_environment resamples: the unchanged faces' copies are already at this size.
+    environment_.faces[f] = size > 0 && faces[f].width != size ? resample_bilinear(faces[f], size, size) : faces[f];
+  }
+  if (Status s = context_->make_current(); !s) return s;
+  return upload_environment_faces(changed);
+}
+
+Status Renderer::upload_environment_faces(FaceMask changed) {
+  const GlApi& gl = context_->gl();
+  Gpu& g = *gpu_;
+  Status updated = g.atlas.update_faces(gl, environment_.faces, changed);
+  if (updated) updated = g.cube.update_faces(gl, environment_.faces, changed);
+  if (!updated) {
+    // The textures may hold part of the update; a whole upload from the CPU copies puts them right.
+    log(LogLevel::Warning, "environment face update failed (" + updated.error().message + "); uploading the whole environment");
+    return upload_environment();
+  }
+  environment_face_uploads_ += changed.count();
+  return ok_status();
+}
+
 Status Renderer::upload_environment() {
   const GlApi& gl = context_->gl();
   Gpu& g = *gpu_;
@@ -221,7 +258,10 @@ Status Renderer::upload_environment() {
   gl.BufferData(GL_ARRAY_BUFFER, sizeof corners, corners, GL_STATIC_DRAW);
   gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.room_ibo);
   gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof kBoxIndices, kBoxIndices, GL_STATIC_DRAW);
-  return check_gl(gl, "uploading the environment");
+  if (Status s = check_gl(gl, "uploading the environment"); !s) return s;
+  ++environment_full_uploads_;
+  environment_face_uploads_ += kCubeFaceCount;
+  return ok_status();
 }
 
 Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform) {
@@ -386,11 +426,17 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       UvOptions uv = frame.uv;
       uv.layout = layout;
       uv.box_projection = use_box ? std::optional<BoxProjection>(box) : std::nullopt;
-      if (uv_inputs_ && same_uv_inputs(*uv_inputs_, pose.eye, uv, mirror_version_)) {
+      uv.view_culling.reset();
+      const std::optional<ViewPyramid> seen =
+          frame.frustum_culling ? view_pyramid(pose, 0.0f) : std::optional<ViewPyramid>();
+      if (uv_inputs_ && uv_buffer_serves(*uv_inputs_, pose.eye, uv, mirror_version_, seen)) {
         ++uv_reuses_;
         timings_.uv_reused = true;
       } else {
         uv_inputs_.reset();
+        g.uv_uploaded = false;
+        // Culled to a pyramid wider than this view, so that the buffer outlives small turns.
+        if (seen) uv.view_culling = view_pyramid(pose, std::max(frame.frustum_margin_deg, 0.0f));
         const FrameClock::time_point uv_start = FrameClock::now();
         if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_); !s) return s;
         timings_.cpu_ms = ms_since(uv_start);
@@ -402,10 +448,13 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       set_mat4(gl, p, "u_view_proj", view_proj);
       gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
       gl.Uniform1i(uniform(gl, p, "u_atlas"), 0);
-      g.uv_vbo.upload(gl, GL_ARRAY_BUFFER, uv_buffer_.vertices.data(),
-                      static_cast<GLsizeiptr>(uv_buffer_.vertices.size() * sizeof(UvVertex)));
-      g.uv_ibo.upload(gl, GL_ELEMENT_ARRAY_BUFFER, uv_buffer_.indices.data(),
-                      static_cast<GLsizeiptr>(uv_buffer_.indices.size() * sizeof(uint32_t)));
+      if (!g.uv_uploaded) {  // a reused buffer is on the GPU already
+        g.uv_vbo.upload(gl, GL_ARRAY_BUFFER, uv_buffer_.vertices.data(),
+                        static_cast<GLsizeiptr>(uv_buffer_.vertices.size() * sizeof(UvVertex)));
+        g.uv_ibo.upload(gl, GL_ELEMENT_ARRAY_BUFFER, uv_buffer_.indices.data(),
+                        static_cast<GLsizeiptr>(uv_buffer_.indices.size() * sizeof(uint32_t)));
+        g.uv_uploaded = true;
+      }
       gl.BindBuffer(GL_ARRAY_BUFFER, g.uv_vbo.name);
       attrib(sh::kAttrPosition, 3, sizeof(UvVertex), offsetof(UvVertex, position));
       attrib(sh::kAttrUv, 2, sizeof(UvVertex), offsetof(UvVertex, uv));

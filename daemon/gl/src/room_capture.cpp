@@ -4,6 +4,7 @@
 #include <array>
 #include <cstddef>
 #include <string>
+#include <utility>
 
 #include "geometry/atlas_layout.h"
 #include "gl/environment_textures.h"
@@ -119,10 +120,17 @@ glm::mat4 cube_face_view_projection(CubeFace f, glm::vec3 centre, float near_pla
 }
 
 Result<CubeFaces> capture_room_faces(Context& context, const Scene& scene, int face_size) {
-  if (Status s = validate_scene(scene); !s) return s.error();
+  CubeFaces faces;
+  if (Status s = capture_room_faces(context, scene, face_size, FaceMask().set(), faces); !s) return s.error();
+  return faces;
+}
+
+Status capture_room_faces(Context& context, const Scene& scene, int face_size, FaceMask which, CubeFaces& faces) {
+  if (Status s = validate_scene(scene); !s) return s;
   if (face_size < 1 || face_size > AtlasLayout::kMaxFaceSize)
     return Error{"room capture: face size " + str(face_size) + " is outside [1, " + str(AtlasLayout::kMaxFaceSize) + "]"};
-  if (Status s = context.make_current(); !s) return s.error();
+  if (which.none()) return ok_status();  // nothing to render: no GL objects either
+  if (Status s = context.make_current(); !s) return s;
   const GlApi& gl = context.gl();
   CaptureObjects objects(gl);
 
@@ -159,7 +167,7 @@ Result<CubeFaces> capture_room_faces(Context& context, const Scene& scene, int f
   gl.BufferData(GL_ARRAY_BUFFER, sizeof vertices, vertices.data(), GL_STATIC_DRAW);
   gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, objects.ibo);
   gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof indices, indices.data(), GL_STATIC_DRAW);
-  if (Status s = check_gl(gl, "room capture: creating textures and buffers"); !s) return s.error();
+  if (Status s = check_gl(gl, "room capture: creating textures and buffers"); !s) return s;
 
   if (Status s = objects.target.create(gl, face_size, face_size); !s) return Error{"room capture: " + s.error().message};
 
@@ -182,8 +190,9 @@ Result<CubeFaces> capture_room_faces(Context& context, const Scene& scene, int f
   gl.DepthMask(GL_TRUE);
   gl.ClearColor(0.0f, 0.0f, 0.0f, 1.0f);
 
-  CubeFaces faces;
+  CubeFaces rendered;  // moved into `faces` once every requested face is read: a failure changes none
   for (CubeFace f : kAllCubeFaces) {
+    if (!which.test(static_cast<size_t>(face_index(f)))) continue;  // left as the caller has it
     objects.target.bind(gl);
     gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     const glm::mat4 m = cube_face_view_projection(f, scene.room.capture_centre, near_plane, far_plane);
@@ -192,12 +201,14 @@ Result<CubeFaces> capture_room_faces(Context& context, const Scene& scene, int f
       gl.BindTexture(GL_TEXTURE_2D, objects.walls[w]);
       gl.DrawElements(GL_TRIANGLES, 6, GL_UNSIGNED_SHORT, reinterpret_cast<const void*>(static_cast<size_t>(w) * 6 * sizeof(GLushort)));
     }
-    if (Status s = check_gl(gl, std::string("room capture: drawing face ") + std::string(face_name(f))); !s) return s.error();
+    if (Status s = check_gl(gl, std::string("room capture: drawing face ") + std::string(face_name(f))); !s) return s;
     // GL's row 0 is the bottom, which is t = 0 of a face: no flip.
-    if (Status s = objects.target.read(gl, faces[static_cast<size_t>(face_index(f))], OffscreenTarget::RowOrder::BottomFirst); !s)
-      return s.error();
+    if (Status s = objects.target.read(gl, rendered[static_cast<size_t>(face_index(f))], OffscreenTarget::RowOrder::BottomFirst); !s)
+      return s;
   }
-  return faces;
+  for (size_t i = 0; i < faces.size(); ++i)
+    if (which.test(i)) faces[i] = std::move(rendered[i]);
+  return ok_status();
 }
 
 }  // namespace envmap::gl

@@ -148,12 +148,9 @@ void Server::on_camera_ready() {
     return;
   }
   if (changed->none()) return;
-  protocol::UploadEnvironment upload;
-  for (const Image& face : camera_faces_)
-    upload.images.push_back({.format = protocol::ImageFormat::RawRgba8, .width = static_cast<uint32_t>(face.width),
-                             .height = static_cast<uint32_t>(face.height), .data = face.rgba});
-  if (auto err = scene_.set_environment(upload)) {
-    log_warning("camera: " + err->detail);
+  // Only the changed faces go in: the next render re-uploads just them (RenderService::sync).
+  if (Status s = scene_.update_faces(camera_faces_, changed.value()); !s) {
+    log_warning("camera: " + s.error().message);
     return;
   }
   camera_faces_generation_ = scene_.environment_generation();

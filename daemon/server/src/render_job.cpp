@@ -96,9 +96,17 @@ void Server::render_job(Session& s, RenderJob& job) {
   if (memfd) {
     // The size was checked against max_frame_bytes when the request arrived (dispatch.cpp).
     reply.memfd_size = memfd->size();
+    const Clock::time_point seal_start = Clock::now();
     Result<UniqueFd> sealed = memfd->seal();
     if (!sealed) return send_error(s, job.request_id, ErrorCode::Internal, type, sealed.error().message);
+    const Clock::time_point sealed_at = Clock::now();
     send(s, reply, job.request_id, std::move(sealed.value()));
+    // The memfd handover's own cost, for whoever tunes it (bench/README.md): sealing is dominated
+    // by unmapping the daemon's writable mapping, which the kernel requires before F_SEAL_WRITE.
+    if (log_level() == LogLevel::Debug)
+      log_debug(s.name + ": memfd frame " + std::to_string(reply.memfd_size) + " bytes: seal " +
+                std::to_string(ns_between(seal_start, sealed_at) / 1000) + " us, send " +
+                std::to_string(ns_between(sealed_at, Clock::now()) / 1000) + " us");
     return;
   }
 

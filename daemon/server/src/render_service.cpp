@@ -1,8 +1,10 @@
 #include "server/render_service.h"
 
 #include <algorithm>
+#include <string>
 
 #include "geometry/raytracer.h"
+#include "server/log.h"
 
 namespace envmap::server {
 
@@ -26,7 +28,15 @@ std::string RenderService::describe() const { return renderer_ ? renderer_->cont
 
 Status RenderService::sync(const SceneState& scene) {
   if (uploaded_environment_ != scene.environment_generation()) {
-    if (Status s = renderer_->set_environment({scene.faces(), scene.room()}); !s) return s;
+    const SceneState::EnvironmentChanges changes = scene.environment_changes_since(uploaded_environment_);
+    if (changes.whole) {
+      if (Status s = renderer_->set_environment({scene.faces(), scene.room()}); !s) return s;
+    } else {
+      // A camera refreshed some faces: their texels, and the gutters they feed, are all that moves.
+      if (Status s = renderer_->update_environment_faces(scene.faces(), changes.faces); !s) return s;
+      log_debug("environment: re-uploaded " + std::to_string(changes.faces.count()) + " of 6 faces (" +
+                std::to_string(renderer_->environment_face_uploads()) + " face uploads in all)");
+    }
     uploaded_environment_ = scene.environment_generation();
   }
   if (uploaded_geometry_ != scene.geometry_generation()) {

@@ -66,6 +66,12 @@ void SceneState::set_mirror(Mesh mesh, const ObjectTransform& transform) {
   ++geometry_generation_;
 }
 
+void SceneState::environment_replaced() {
+  ++environment_generation_;
+  whole_environment_generation_ = environment_generation_;
+  face_generations_.fill(environment_generation_);
+}
+
 Status SceneState::load_default() {
   Scene scene = make_default_scene(config_.face_size);
   Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, config_.sphere_triangles);
@@ -74,7 +80,7 @@ Status SceneState::load_default() {
   scene_ = std::move(scene);
   has_room_ = true;
   set_mirror(std::move(mirror->mesh), mirror->transform);
-  ++environment_generation_;
+  environment_replaced();
   return ok_status();
 }
 
@@ -109,7 +115,7 @@ std::optional<MessageError> SceneState::select(const protocol::SelectScene& requ
   if (Status s = validate_scene(candidate); !s) return MessageError{ErrorCode::InvalidField, "select_scene: " + s.error().message};
 
   if (builtin) faces_ = render_cube_faces(candidate, config_.face_size);
-  ++environment_generation_;  // the renderer's environment carries the room, which changed
+  environment_replaced();  // the renderer's environment carries the room, which changed
   scene_ = std::move(candidate);
   has_room_ = builtin;
   set_mirror(std::move(mesh.value()), transform.value());
@@ -167,8 +173,41 @@ std::optional<MessageError> SceneState::set_environment(const protocol::UploadEn
   // The walls of the reference become the faces: exact for a cube room centred on the capture centre.
   faces_ = std::move(faces);
   scene_.walls = faces_;
-  ++environment_generation_;
+  environment_replaced();
   return std::nullopt;
+}
+
+Status SceneState::update_faces(const gl::CubeFaces& faces, FaceMask changed) {
+  for (CubeFace f : kAllCubeFaces) {
+    const size_t i = static_cast<size_t>(face_index(f));
+    if (!changed.test(i)) continue;
+    const Image& face = faces[i];
+    const int n = faces_[i].width;
+    if (face.width != n || face.height != n || face.rgba.size() != static_cast<size_t>(n) * static_cast<size_t>(n) * 4)
+      return Error{"face " + std::string(face_name(f)) + " is " + std::to_string(face.width) + "x" + std::to_string(face.height) +
+                   ", the environment's faces are " + std::to_string(n) + "x" + std::to_string(n)};
+  }
+  if (changed.none()) return ok_status();
+  ++environment_generation_;
+  for (size_t i = 0; i < faces.size(); ++i) {
+    if (!changed.test(i)) continue;
+    faces_[i] = faces[i];
+    scene_.walls[i] = faces_[i];
+    face_generations_[i] = environment_generation_;
+  }
+  return ok_status();
+}
+
+SceneState::EnvironmentChanges SceneState::environment_changes_since(uint64_t generation) const {
+  // Generations only grow: one from the future is not ours, one before a whole change saw none of it.
+  if (generation > environment_generation_ || generation < whole_environment_generation_) return {};
+  EnvironmentChanges changes{.whole = false, .faces = {}};
+  for (size_t i = 0; i < face_generations_.size(); ++i)
+    if (face_generations_[i] > generation) changes.faces.set(i);
+  // Every face new since: a partial upload would cost what a whole one does, and the whole one also
+  // renews what is not per face.
+  if (changes.faces.all()) return {};
+  return changes;
 }
 
 }  // namespace envmap::server

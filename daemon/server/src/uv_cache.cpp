@@ -46,6 +46,12 @@ UvCacheKey UvCacheKey::make(uint64_t scene_generation, const ObjectTransform& tr
   w.v3(box.min);
   w.v3(box.max);
   w.v3(box.centre);
+  // Every UvOptions field is part of the key: a field left out would serve one request's buffer for another's.
+  w.u(options.fast_path ? 1u : 0u);
+  w.u(options.view_culling ? 1u : 0u);
+  const ViewPyramid view = options.view_culling.value_or(ViewPyramid{});
+  w.v3(view.apex);
+  for (const glm::vec3& n : view.inward) w.v3(n);
   assert(w.count() == kWords);
   return key;
 }

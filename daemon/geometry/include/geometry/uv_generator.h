@@ -38,6 +38,9 @@ struct UvOptions {
   // View-frustum culling: triangles wholly outside one side of this pyramid are dropped first. Its
   // apex is normally the eye; the buffer then only serves views inside the pyramid.
   std::optional<ViewPyramid> view_culling;
+  // The one-face fast path. Off sends every triangle through the clipper: the same buffer (only the
+  // single_face and clipped counts differ), slower; it exists to measure what the fast path saves.
+  bool fast_path = true;
   // Equal options give equal buffers for the same mesh, transform and eye (caches key on this).
   friend bool operator==(const UvOptions&, const UvOptions&) = default;
 };

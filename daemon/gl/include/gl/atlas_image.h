@@ -40,6 +40,24 @@ EdgeNeighbour edge_neighbour(CubeFace face, FaceEdge edge);
 // validate and be layout.face_size wide, and the layout must validate.
 Status build_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, Image& out);
 
+// A rectangle of atlas texels (column x, row y of its first texel).
+struct AtlasRect {
+  int x = 0, y = 0, width = 0, height = 0;
+  friend bool operator==(const AtlasRect&, const AtlasRect&) = default;
+};
+
+// After the faces in `changed` were replaced, rewrites in `atlas` (built by build_atlas_image with this
+// layout) exactly the texels whose content comes from them: their inner rectangles, and the gutter
+// texels (of any face) that the gutter rule samples from a changed face. The result equals
+// build_atlas_image of the same faces bit for bit; it is the same per-texel code.
+Status update_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, FaceMask changed, Image& atlas);
+
+// Where update_atlas_image writes, as rectangles to re-upload: each changed face's inner rectangle,
+// the g-texel gutter strip along every edge whose neighbour across it changed (all of a strip samples
+// that neighbour), and in each g x g gutter corner the bounding box of its texels sampled from a
+// changed face.
+std::vector<AtlasRect> changed_atlas_rects(const AtlasLayout& layout, FaceMask changed);
+
 // Mip levels whose faces and gutters are exact: level k has faces of N/2^k and gutters of g/2^k
 // texels, which needs both to stay integers and the gutter at least one texel (so a 3x2 atlas of
 // N = 128, g = 4 has levels 0..2). Always >= 1.

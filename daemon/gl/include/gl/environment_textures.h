@@ -1,12 +1,15 @@
 // The environment as GL textures: the atlas (one 2D texture, faces plus neighbour-filled gutters,
 // optional mipmaps that keep their gutters) and the same faces as a native cube map. Both are created
-// once and updated in place (glTexSubImage2D) when new faces of the same size arrive.
+// once and updated in place (glTexSubImage2D) when new faces of the same size arrive; update_faces
+// re-uploads only what some changed faces feed, so a camera refreshing one face pays for one.
 #pragma once
 
 #include <vector>
 
 #include "geometry/atlas_layout.h"
+#include "geometry/cube_face.h"
 #include "geometry/result.h"
+#include "gl/atlas_levels.h"
 #include "gl/cube_faces.h"
 #include "gl/gl_api.h"
 
@@ -18,6 +21,10 @@ class AtlasTexture {
   // support (OES_texture_npot, GLES 3 or desktop); without it the call fails rather than silently
   // drawing unfiltered.
   Status upload(const GlApi& gl, const CubeFaces& faces, const AtlasLayout& layout, bool mipmaps);
+  // `faces` are those of the last upload with the ones in `changed` replaced (same size): rebuilds on
+  // the CPU and re-uploads, at every level, only the texels they feed (atlas_levels.h). The texture
+  // then holds what upload(faces) would give, bit for bit.
+  Status update_faces(const GlApi& gl, const CubeFaces& faces, FaceMask changed);
   void release(const GlApi& gl);
   void abandon() { *this = AtlasTexture{}; }
 
@@ -28,12 +35,15 @@ class AtlasTexture {
   GLuint texture_ = 0;
   AtlasLayout layout_{};
   int width_ = 0, height_ = 0, levels_ = 0;
-  Image level0_;  // reused CPU storage of the mip-less atlas
+  AtlasLevels cpu_;                 // what the texture holds, kept for update_faces
+  std::vector<uint8_t> scratch_;    // a rectangle packed for upload (GLES 2 has no UNPACK_ROW_LENGTH)
 };
 
 class CubeMapTexture {
  public:
   Status upload(const GlApi& gl, const CubeFaces& faces, bool mipmaps);
+  // Re-uploads the faces in `changed` (and their mip levels); they must have the uploaded size.
+  Status update_faces(const GlApi& gl, const CubeFaces& faces, FaceMask changed);
   void release(const GlApi& gl);
   void abandon() { *this = CubeMapTexture{}; }
   GLuint texture() const { return texture_; }

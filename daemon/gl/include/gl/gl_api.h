@@ -93,6 +93,7 @@ struct GlCaps {
   bool npot_mipmaps = false;        // OES_texture_npot, GLES 3, or desktop
   bool depth24 = false;             // OES_depth24, GLES 3, or desktop
   bool texture_max_level = false;   // GL_TEXTURE_MAX_LEVEL exists (GLES 3, desktop)
+  bool unpack_row_length = false;   // GL_UNPACK_ROW_LENGTH exists (GLES 3, desktop): sub-rectangle uploads
   bool seamless_cube_enable = false;  // desktop: glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS) is needed
   bool reset_status = false;        // a glGetGraphicsResetStatus* entry point was found
 };

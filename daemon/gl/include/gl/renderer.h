@@ -9,6 +9,7 @@
 #include <span>
 
 #include "geometry/atlas_layout.h"
+#include "geometry/cube_face.h"
 #include "geometry/image.h"
 #include "geometry/mesh.h"
 #include "geometry/result.h"
@@ -16,6 +17,7 @@
 #include "geometry/transform.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/uv_generator.h"
+#include "geometry/view_pyramid.h"
 #include "gl/context.h"
 #include "gl/cube_faces.h"
 #include "gl/render_mode.h"
@@ -37,14 +39,23 @@ struct RendererOptions {
   int atlas_face_size = 0;
   AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
   bool mipmaps = false;  // off by default: the reference takes one bilinear sample per pixel
+  // Threads of UV generation (UvGenerator): 0 = one per hardware thread. The buffer is the same for
+  // any count; meshes too small to split run on the calling thread.
+  unsigned uv_threads = 0;
 };
 
 struct FrameOptions {
   RenderMode mode = RenderMode::AtlasProj;
   bool box_projection = false;  // for modes where mode_supports_box_projection
   int sphere_map_size = 512;
-  // UV generation (atlas modes). Its layout and box projection are set by the renderer.
+  // UV generation (atlas modes). Its layout, box projection and view culling are set by the renderer.
   UvOptions uv;
+  // View-frustum culling (atlas modes): triangles outside the view widened by frustum_margin_deg are
+  // dropped before any reflection work. The image is the same either way (a culled triangle would
+  // not have reached a pixel); the UV buffer stays reusable while the view turns by less than the
+  // margin, and a thin client's buffer (get_uvs) is never culled.
+  bool frustum_culling = true;
+  float frustum_margin_deg = 10.0f;
 };
 
 // Where the last render() spent its time (steady clock, milliseconds), for the benchmark (bench/).
@@ -67,6 +78,14 @@ class Renderer {
   Renderer& operator=(const Renderer&) = delete;
 
   Status set_environment(const Environment& environment);
+  // A dynamic environment's refresh: the faces in `changed` replaced by those of `faces` (all six, as
+  // set_environment takes them, resampled to atlas_face_size the same way), the room kept. Re-uploads
+  // only the changed cube-map faces and, in the atlas, the changed faces' rectangles plus the gutter
+  // texels sampled from them, at every mip level (environment_textures.h); the textures then hold
+  // exactly what set_environment({faces, room}) would upload. Faces of another size than the
+  // current ones (with atlas_face_size 0) change the atlas's size: that is a full set_environment.
+  // Needs an environment; an empty mask does nothing.
+  Status update_environment_faces(const CubeFaces& faces, FaceMask changed);
   Status set_mirror(const Mesh& mesh, const ObjectTransform& transform);
 
   // Renders a GL mode (not Raytrace: that is the CPU's, raytracer.h) into `out`, RGBA8, row 0 top.
@@ -85,11 +104,16 @@ class Renderer {
   // The UV buffer of the last atlas-mode frame (statistics, the thin-client payload).
   const UvBuffer& uv_buffer() const { return uv_buffer_; }
   // Atlas-mode frames whose UV buffer was reused: reflections depend on the eye position, the mirror
-  // and the UV options, not on where the camera looks, so a pose that only turns the view (or a
-  // re-render of the same pose) skips UV generation.
+  // and the UV options, not on where the camera looks, so a pose that only turns the view (within the
+  // frustum-culling margin) or a re-render of the same pose skips UV generation and its upload.
   uint64_t uv_reuses() const { return uv_reuses_; }
   uint64_t uv_generations() const { return uv_generations_; }
   int context_rebuilds() const { return rebuilds_; }
+  // Environment uploads: whole ones (set_environment, a context rebuild) and faces re-uploaded in all
+  // (six per whole upload, the changed ones per update_environment_faces), so that a test or the
+  // daemon's log can show a camera refreshing one face costs one face.
+  uint64_t environment_full_uploads() const { return environment_full_uploads_; }
+  uint64_t environment_face_uploads() const { return environment_face_uploads_; }
   const FrameTimings& last_timings() const { return timings_; }
 
   // Makes the next render() find its context lost, as a reset would: the rebuild path then runs on
@@ -107,12 +131,15 @@ class Renderer {
   Status read_top_first(std::span<uint8_t> rgba);
   Status upload_mirror();
   Status upload_environment();
+  Status upload_environment_faces(FaceMask changed);
 
   RendererOptions options_;
   std::unique_ptr<Context> context_;
   std::unique_ptr<Gpu> gpu_;
   Environment environment_;
   bool has_environment_ = false;
+  uint64_t environment_full_uploads_ = 0;
+  uint64_t environment_face_uploads_ = 0;
   Mesh mesh_;
   ObjectTransform transform_;
   bool has_mirror_ = false;
@@ -125,7 +152,8 @@ class Renderer {
     uint64_t mirror_version = 0;
   };
   std::optional<UvInputs> uv_inputs_;
-  static bool same_uv_inputs(const UvInputs& in, glm::vec3 eye, const UvOptions& options, uint64_t mirror_version);
+  static bool uv_buffer_serves(const UvInputs& in, glm::vec3 eye, const UvOptions& options, uint64_t mirror_version,
+                               const std::optional<ViewPyramid>& view);
   uint64_t mirror_version_ = 0;
   uint64_t uv_reuses_ = 0;
   uint64_t uv_generations_ = 0;

@@ -36,4 +36,11 @@ glm::mat4 cube_face_view_projection(CubeFace f, glm::vec3 centre, float near_pla
 // into six faces of face_size (in [1, AtlasLayout::kMaxFaceSize] and within the GL limits).
 Result<CubeFaces> capture_room_faces(Context& context, const Scene& scene, int face_size);
 
+// A re-capture of some faces: renders only the faces in `which` into `faces` (each becomes face_size
+// square) and leaves the others exactly as they are, so a room whose walls changed where only some
+// faces see them costs those faces (update_environment_faces then uploads only them). A face
+// rendered here equals the same face of the six-face capture bit for bit (the same draws). An empty
+// mask renders nothing. On failure `faces` is unchanged.
+Status capture_room_faces(Context& context, const Scene& scene, int face_size, FaceMask which, CubeFaces& faces);
+
 }  // namespace envmap::gl

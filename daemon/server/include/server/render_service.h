@@ -1,5 +1,6 @@
 // The one GL context of the daemon: a Renderer kept in step with the SceneState (re-uploading the
-// environment or the mirror only when their generation changed), plus the CPU ray tracer for the
+// environment or the mirror only when their generation changed, and of the environment only the
+// faces changed since the last upload when nothing else did), plus the CPU ray tracer for the
 // raytrace mode. Backend "none" runs without GL: UV buffers and raytrace still work, GL modes answer
 // UnsupportedMode (for GL-less hosts and tests).
 //
@@ -54,6 +55,9 @@ class RenderService {
   // Atlas-mode renders that reused the previous frame's UV buffer (same eye, mirror and options).
   uint64_t uv_reuses() const { return renderer_ ? renderer_->uv_reuses() : 0; }
   uint64_t uv_generations() const { return renderer_ ? renderer_->uv_generations() : 0; }
+  // Environment uploads (gl/renderer.h): whole ones, and faces re-uploaded in all.
+  uint64_t environment_full_uploads() const { return renderer_ ? renderer_->environment_full_uploads() : 0; }
+  uint64_t environment_face_uploads() const { return renderer_ ? renderer_->environment_face_uploads() : 0; }
 
  private:
   explicit RenderService(std::unique_ptr<gl::Renderer> renderer) : renderer_(std::move(renderer)) {}

@@ -1,11 +1,15 @@
 // The daemon's current scene, on the CPU: the mirror mesh and its transform, the room, the six
 // environment faces, and generation numbers that change whenever something a cached result depends
-// on changes (the UV cache keys on geometry_generation; the renderer re-uploads on either).
+// on changes (the UV cache keys on geometry_generation; the renderer re-uploads on either). The
+// environment also records which faces each change touched, so that the renderer re-uploads only
+// the faces a camera refreshed since its last upload (environment_changes_since).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 
+#include "geometry/cube_face.h"
 #include "geometry/mesh.h"
 #include "geometry/scene.h"
 #include "geometry/transform.h"
@@ -34,6 +38,19 @@ class SceneState {
                                                const protocol::Limits& limits);
   // upload_environment: six faces (raw RGBA8 or PNG). On failure the scene is unchanged.
   std::optional<protocol::MessageError> set_environment(const protocol::UploadEnvironment& request);
+  // A camera's refresh: the faces in `changed` replaced by those of `faces`, each of the current
+  // faces' size (the room, the mirror and the other faces stay; the reference's walls of those faces
+  // become the faces, as upload_environment's do). On failure the scene is unchanged.
+  Status update_faces(const gl::CubeFaces& faces, FaceMask changed);
+
+  // What changed in the environment after `generation` (an environment_generation() seen earlier):
+  // the whole of it (the room, the face size, every face; or a generation this scene never had), or
+  // the faces in `faces`.
+  struct EnvironmentChanges {
+    bool whole = true;
+    FaceMask faces;
+  };
+  EnvironmentChanges environment_changes_since(uint64_t generation) const;
 
   const Mesh& mesh() const { return mesh_; }
   const ObjectTransform& transform() const { return transform_; }
@@ -47,6 +64,7 @@ class SceneState {
 
  private:
   void set_mirror(Mesh mesh, const ObjectTransform& transform);
+  void environment_replaced();  // a new generation in which everything changed
   SceneConfig config_;
   Scene scene_;
   Mesh mesh_;
@@ -55,6 +73,8 @@ class SceneState {
   bool has_room_ = true;
   uint64_t geometry_generation_ = 0;
   uint64_t environment_generation_ = 0;
+  uint64_t whole_environment_generation_ = 0;  // the last generation that replaced everything
+  std::array<uint64_t, 6> face_generations_{};  // the last generation that changed each face
 };
 
 }  // namespace envmap::server

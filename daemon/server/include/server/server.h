@@ -74,6 +74,10 @@ class Server {
   // The pose a render asking for the configured default pose gets now.
   const kiosk::Pose& kiosk_pose() const;
   uint64_t environment_generation() const { return scene_.environment_generation(); }
+  // Environment uploads to the renderer: whole ones, and faces in all (a camera frame feeding one
+  // face costs one). Not in the stats reply: its layout is frozen for protocol version 1.
+  uint64_t environment_full_uploads() const { return renderer_->environment_full_uploads(); }
+  uint64_t environment_face_uploads() const { return renderer_->environment_face_uploads(); }
 
  private:
   struct RenderJob {

@@ -30,7 +30,7 @@ class UvCacheKey {
 
  private:
   // generation (2 words), model (16), eye (3), layout (3), cull, edge angle, depth, box (1 + 9).
-  static constexpr size_t kWords = 2 + 16 + 3 + 3 + 3 + 10;
+  static constexpr size_t kWords = 2 + 16 + 3 + 3 + 3 + 10 + 2 + 15;  // ... + fast path, view culling
   std::array<uint32_t, kWords> words_{};
 };
 

@@ -1,0 +1,100 @@
+// View-frustum culling in the renderer's atlas modes: it may only skip work, never change a pixel,
+// and it keeps the UV buffer reusable while the view turns by less than the margin.
+#include <gtest/gtest.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "geometry/raytracer.h"
+#include "geometry/scene.h"
+#include "gl/renderer.h"
+#include "gl_test_support.h"
+
+namespace envmap::gl {
+namespace {
+
+constexpr int kFaceSize = 64;
+
+class FrustumCulling : public ::testing::TestWithParam<const char*> {
+ protected:
+  void SetUp() override {
+    RendererOptions options;
+    options.context.backend = GetParam();
+    options.uv_threads = 2;
+    Result<std::unique_ptr<Renderer>> r = Renderer::create(options);
+    if (!r) GTEST_SKIP() << "no GL renderer on " << GetParam() << ": " << r.error().message;
+    renderer_ = std::move(r.value());
+    ASSERT_TRUE(renderer_->set_environment({render_cube_faces(scene_, kFaceSize), scene_.room}).ok());
+    Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, 40000);
+    ASSERT_TRUE(mirror.ok());
+    ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
+  }
+
+  // Close to the sphere and looking past its side: most of it is outside the view.
+  static Pose close_up() {
+    Pose p;
+    p.eye = glm::vec3(0.3f, 0.4f, 1.6f);
+    p.target = glm::vec3(0.6f, 0.1f, 0.0f);
+    p.vfov_deg = 40.0f;
+    p.width = 200;
+    p.height = 150;
+    return p;
+  }
+
+  static Pose turned(const Pose& p, float deg) {
+    Pose q = p;
+    const glm::mat4 rot = glm::rotate(glm::mat4(1.0f), glm::radians(deg), glm::vec3(0, 1, 0));
+    q.target = p.eye + glm::vec3(rot * glm::vec4(p.target - p.eye, 0.0f));
+    return q;
+  }
+
+  Image render(const Pose& p, RenderMode mode, bool culling) {
+    FrameOptions frame;
+    frame.mode = mode;
+    frame.frustum_culling = culling;
+    Image out;
+    const Status s = renderer_->render(p, frame, out);
+    EXPECT_TRUE(s.ok()) << (s ? "" : s.error().message);
+    return out;
+  }
+
+  Scene scene_ = make_default_scene(kFaceSize);
+  std::unique_ptr<Renderer> renderer_;
+};
+
+TEST_P(FrustumCulling, SkipsTrianglesButNotPixels) {
+  for (RenderMode mode : {RenderMode::Atlas, RenderMode::AtlasProj}) {
+    Pose p = close_up();
+    p.eye.x += mode == RenderMode::Atlas ? 0.0f : 0.01f;  // a new eye: the previous buffer does not serve it
+    // Culled first: an unculled buffer would serve the culled frame too (it serves every view).
+    const Image culled = render(p, mode, true);
+    const UvStats stats = renderer_->uv_buffer().stats;
+    const Image all = render(p, mode, false);
+    const UvStats unculled = renderer_->uv_buffer().stats;
+    EXPECT_EQ(unculled.outside_view, 0u);
+    EXPECT_GT(stats.outside_view, stats.triangles_in / 4) << mode_name(mode);
+    EXPECT_LT(stats.triangles_out, unculled.triangles_out) << mode_name(mode);
+    EXPECT_EQ(all.rgba, culled.rgba) << mode_name(mode) << ": culling changed pixels";
+  }
+}
+
+TEST_P(FrustumCulling, BufferServesTurnsWithinTheMargin) {
+  render(close_up(), RenderMode::AtlasProj, true);
+  const uint64_t generated = renderer_->uv_generations();
+  const Image within = render(turned(close_up(), 6.0f), RenderMode::AtlasProj, true);
+  EXPECT_EQ(renderer_->uv_generations(), generated) << "a 6-degree turn stays inside the 10-degree margin";
+  EXPECT_TRUE(renderer_->last_timings().uv_reused);
+  render(turned(close_up(), 25.0f), RenderMode::AtlasProj, true);
+  EXPECT_EQ(renderer_->uv_generations(), generated + 1) << "a 25-degree turn leaves the culled pyramid";
+  // The reused buffer drew the same picture a fresh unculled one does.
+  const Image fresh = render(turned(close_up(), 6.0f), RenderMode::AtlasProj, false);
+  EXPECT_EQ(within.rgba, fresh.rgba);
+  // An unculled buffer serves any view with the same eye.
+  const uint64_t after = renderer_->uv_generations();
+  render(turned(close_up(), -30.0f), RenderMode::AtlasProj, true);
+  EXPECT_EQ(renderer_->uv_generations(), after);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, FrustumCulling, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+
+}  // namespace
+}  // namespace envmap::gl
