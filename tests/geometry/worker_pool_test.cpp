@@ -1,6 +1,10 @@
 #include "geometry/worker_pool.h"
 
+#include <pthread.h>
+#include <signal.h>
+
 #include <atomic>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -26,6 +30,26 @@ TEST(WorkerPool, OneThreadRunsOnTheCallerInOrder) {
   std::vector<size_t> order;
   pool.run(5, [&](size_t k) { order.push_back(k); });
   EXPECT_EQ(order, (std::vector<size_t>{0, 1, 2, 3, 4}));
+}
+
+// envmapd takes SIGTERM through a signalfd: a worker that did not block it would be killed by it.
+TEST(WorkerPool, WorkersBlockEverySignal) {
+  WorkerPool pool(3);
+  const std::thread::id caller = std::this_thread::get_id();
+  std::atomic<int> worker_tasks{0}, unblocked{0};
+  for (int run = 0; run < 50 && worker_tasks == 0; ++run)
+    pool.run(64, [&](size_t) {
+      if (std::this_thread::get_id() == caller) return;
+      ++worker_tasks;
+      sigset_t mask;
+      pthread_sigmask(SIG_BLOCK, nullptr, &mask);
+      if (!sigismember(&mask, SIGTERM) || !sigismember(&mask, SIGINT) || !sigismember(&mask, SIGHUP)) ++unblocked;
+    });
+  ASSERT_GT(worker_tasks.load(), 0) << "no task ever ran on a worker";
+  EXPECT_EQ(unblocked.load(), 0);
+  sigset_t mine;
+  pthread_sigmask(SIG_BLOCK, nullptr, &mine);
+  EXPECT_FALSE(sigismember(&mine, SIGTERM)) << "the creating thread's mask must be restored";
 }
 
 TEST(WorkerPool, ZeroMeansOnePerHardwareThread) {

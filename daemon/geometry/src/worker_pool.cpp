@@ -1,5 +1,8 @@
 #include "geometry/worker_pool.h"
 
+#include <pthread.h>
+#include <signal.h>
+
 #include <algorithm>
 
 namespace envmap {
@@ -7,7 +10,14 @@ namespace envmap {
 WorkerPool::WorkerPool(unsigned threads) {
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   workers_.reserve(threads - 1);
+  // The workers start with every signal blocked (a new thread inherits its creator's mask): a
+  // process that takes its signals through signalfd, as envmapd does, blocks them only in the
+  // threads it knows of, and a SIGTERM delivered to a worker would kill it instead.
+  sigset_t all, previous;
+  sigfillset(&all);
+  pthread_sigmask(SIG_SETMASK, &all, &previous);
   for (unsigned i = 1; i < threads; ++i) workers_.emplace_back([this] { worker_loop(); });
+  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
 }
 
 WorkerPool::~WorkerPool() {

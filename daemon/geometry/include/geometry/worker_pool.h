@@ -6,7 +6,9 @@
 //
 // The workers are started once and sleep between runs: a frame's passes cost a wake-up each, not a
 // thread creation. A pool of one thread runs everything on the caller and starts no thread at all.
-// run() is not reentrant and is meant for one caller at a time (the pool belongs to one generator).
+// Workers block every signal, so they never take a signal meant for the process's own threads.
+// run() is not reentrant and is meant for one caller at a time (the pool belongs to one generator);
+// fn must not throw.
 #pragma once
 
 #include <condition_variable>

@@ -166,7 +166,7 @@ class Server {
   MeshTable meshes_;
   RenderScheduler<RenderJob> scheduler_;
   UvCache uv_cache_;
-  UvGenerator uv_generator_;
+  UvGenerator uv_generator_{0};  // get_uvs buffers, on every core (the same buffer for any count)
   Image frame_;                                   // reused by every render
   protocol::UvBufferReply uv_reply_;              // reused by every get_uvs
 
