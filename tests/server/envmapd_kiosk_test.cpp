@@ -437,6 +437,47 @@ TEST_F(KioskServer, CameraFrameFeedingOneFaceUploadsOneFace) {
   EXPECT_EQ(server_->environment_face_uploads(), faces + 1) << "one face fed, one face uploaded";
 }
 
+// Frustum culling narrows what a close-up samples, and with it what the camera captures and the
+// daemon uploads: a camera feeding all six faces refreshes only the faces the close-up uses.
+TEST_F(KioskServer, CloseUpViewRefreshesOnlyTheFacesItSamples) {
+  ServerConfig c = base_config();
+  kiosk::CameraConfig cam;
+  cam.mode = kiosk::CameraMode::SingleFace;
+  cam.faces = {CubeFace::PosX, CubeFace::NegX, CubeFace::PosY, CubeFace::NegY, CubeFace::PosZ, CubeFace::NegZ};
+  cam.refresh_hz = 30.0;
+  c.kiosk.camera = cam;
+  for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i + 2] = 255, camera_frame_.rgba[i + 3] = 255;  // blue
+  start(c);
+  if (!server_) return;
+
+  // Close to the sphere, looking at its upper edge through a narrow view: the culled buffer samples
+  // four faces (back faces are kept: a render does not cull them, the mesh need not be closed).
+  p::Render close_up = default_view();
+  close_up.eye = {0.3f, 0.4f, 1.6f};
+  close_up.target = {0.2f, 0.9f, 0.5f};
+  close_up.vertical_fov_deg = 10.0f;
+  auto wait_for_camera = [&] {
+    const uint64_t generation = server_->environment_generation();
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (server_->environment_generation() == generation && std::chrono::steady_clock::now() < deadline) server_->step(5);
+    return server_->environment_generation() != generation;
+  };
+  const std::vector<uint8_t> before = render(close_up);  // from now on the close-up's faces are the ones in use
+  // A capture requested before that render may still bring every face; the one after it may not.
+  ASSERT_TRUE(wait_for_camera());
+  render(close_up);
+  const uint64_t full = server_->environment_full_uploads();
+  const uint64_t faces = server_->environment_face_uploads();
+  ASSERT_TRUE(wait_for_camera());
+
+  const std::vector<uint8_t> after = render(close_up);
+  EXPECT_NE(after, before) << "the close-up now reflects the camera";
+  EXPECT_EQ(server_->environment_full_uploads(), full) << "no whole upload for a camera frame";
+  const uint64_t uploaded = server_->environment_face_uploads() - faces;
+  EXPECT_GE(uploaded, 1u);
+  EXPECT_LT(uploaded, 6u) << "the culled close-up samples only some faces, and only those were captured";
+}
+
 TEST_F(KioskServer, NotifierStoppingOnShutdown) {
   start(base_config());
   if (!server_) return;
