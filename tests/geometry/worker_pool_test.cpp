@@ -4,6 +4,7 @@
 #include <signal.h>
 
 #include <atomic>
+#include <chrono>
 #include <thread>
 #include <vector>
 
@@ -37,14 +38,19 @@ TEST(WorkerPool, WorkersBlockEverySignal) {
   WorkerPool pool(3);
   const std::thread::id caller = std::this_thread::get_id();
   std::atomic<int> worker_tasks{0}, unblocked{0};
-  for (int run = 0; run < 50 && worker_tasks == 0; ++run)
-    pool.run(64, [&](size_t) {
-      if (std::this_thread::get_id() == caller) return;
-      ++worker_tasks;
-      sigset_t mask;
-      pthread_sigmask(SIG_BLOCK, nullptr, &mask);
-      if (!sigismember(&mask, SIGTERM) || !sigismember(&mask, SIGINT) || !sigismember(&mask, SIGHUP)) ++unblocked;
-    });
+  // The caller's tasks wait for a worker to take one, so that a worker surely runs some.
+  pool.run(16, [&](size_t) {
+    if (std::this_thread::get_id() == caller) {
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (worker_tasks == 0 && std::chrono::steady_clock::now() < deadline)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      return;
+    }
+    sigset_t mask;
+    pthread_sigmask(SIG_BLOCK, nullptr, &mask);
+    if (!sigismember(&mask, SIGTERM) || !sigismember(&mask, SIGINT) || !sigismember(&mask, SIGHUP)) ++unblocked;
+    ++worker_tasks;
+  });
   ASSERT_GT(worker_tasks.load(), 0) << "no task ever ran on a worker";
   EXPECT_EQ(unblocked.load(), 0);
   sigset_t mine;
