@@ -25,17 +25,6 @@ namespace envmap::bench {
 
 namespace {
 
-// Consecutive frames alternate between the pose's eye and one moved by this much, so that every
-// timed atlas frame generates its UVs (a viewer in motion) instead of reusing the last buffer.
-// 1e-4 of a 5-unit room changes nothing visible; errors are measured at the exact pose.
-constexpr float kEyeJitter = 1e-4f;
-
-Pose jittered(const Pose& pose, int frame) {
-  Pose p = pose;
-  if (frame % 2 == 1) p.eye.x += kEyeJitter;
-  return p;
-}
-
 BoxProjection room_box(const Room& room) { return BoxProjection{room.min, room.max, room.capture_centre}; }
 
 void common_columns(CsvRow& row, const RunOptions& o, std::string_view kind) {

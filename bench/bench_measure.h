@@ -14,6 +14,7 @@
 #include "bench_csv.h"
 #include "bench_grid.h"
 #include "geometry/result.h"
+#include "geometry/scene.h"
 
 namespace envmap::bench {
 
@@ -24,6 +25,17 @@ struct RunOptions {
   std::string envmapd_binary;
   bool cull_backfaces = true;                   // the grid's and uvgen's UV generation
 };
+
+// Consecutive frames alternate between the pose's eye and one moved by this much, so that every
+// timed atlas frame generates its UVs (a viewer in motion) instead of reusing the last buffer.
+// 1e-4 of a 5-unit room changes nothing visible; errors are measured at the exact pose.
+inline constexpr float kEyeJitter = 1e-4f;
+
+inline Pose jittered(const Pose& pose, int frame) {
+  Pose p = pose;
+  if (frame % 2 == 1) p.eye.x += kEyeJitter;
+  return p;
+}
 
 Status run_render_grid(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log);
 Status run_uvgen(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log);

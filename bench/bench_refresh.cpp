@@ -1,6 +1,5 @@
 #include "bench_refresh.h"
 
-#include <cstdio>
 #include <memory>
 #include <random>
 #include <string>
@@ -8,6 +7,7 @@
 #include <vector>
 
 #include "bench_csv.h"
+#include "bench_report.h"
 #include "bench_stats.h"
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
@@ -57,12 +57,6 @@ Status check(const RefreshOptions& o) {
   return ok_status();
 }
 
-std::string fixed(double v, int decimals) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
-
 }  // namespace
 
 Status run_refresh(const RefreshOptions& options, const std::string& csv_path, std::ostream& out, std::ostream& log) {
@@ -108,8 +102,8 @@ Status run_refresh(const RefreshOptions& options, const std::string& csv_path, s
                          .set("refresh_call", cell.call)
                          .set_int("faces_changed", static_cast<long long>(cell.changed.count()))
                          .set("upload_ms", ms));
-      out << "| " << n << " | " << cell.call << " | " << cell.changed.count() << " | " << fixed(ms, 2) << " | "
-          << fixed(ms / whole_ms, 2) << " |\n";
+      out << "| " << n << " | " << cell.call << " | " << cell.changed.count() << " | " << fmt(ms, "%.2f") << " | "
+          << fmt(ms / whole_ms, "%.2f") << " |\n";
     }
   }
   out << "\nrefresh CSV: " << csv_path << "\n";

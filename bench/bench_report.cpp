@@ -9,18 +9,18 @@
 
 namespace envmap::bench {
 
-namespace {
-
-std::string fmt(double v, const char* f = "%.3g") {
+std::string fmt(double v, const char* f) {
   if (std::isnan(v)) return "–";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   char buf[64];
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wformat-nonliteral"
-  std::snprintf(buf, sizeof buf, f, v);  // f is one of this file's literals
+  std::snprintf(buf, sizeof buf, f, v);  // f is a caller's literal
 #pragma GCC diagnostic pop
   return buf;
 }
+
+namespace {
 
 int mode_order(const std::string& m) {
   static constexpr std::string_view kOrder[] = {"atlas", "atlas-proj", "cubemap-vertex", "cubemap-pixel", "spheremap", "raytrace"};
@@ -304,6 +304,21 @@ void print_summary(const std::vector<CsvRow>& rows, std::ostream& out) {
           << " | " << fmt(r->get_double("handover_ms"), "%.3f") << " | " << r->get("image_bytes") << " |\n";
     out << "\n";
   }
+}
+
+void print_skips(const std::vector<CsvRow>& rows, std::ostream& out) {
+  const std::vector<const CsvRow*> skip = of_kind(rows, "skip");  // off, then on, per skip
+  if (skip.empty()) return;
+  out << "| skipped work | triangles | off ms | on ms | on / off | triangles drawn off / on | measured on |\n"
+      << "|---|---|---|---|---|---|---|\n";
+  for (size_t i = 0; i + 1 < skip.size(); i += 2) {
+    const CsvRow& off = *skip[i];
+    const CsvRow& on = *skip[i + 1];
+    const double a = off.get_double("frame_ms"), b = on.get_double("frame_ms");
+    out << "| " << off.get("skip") << " | " << off.get("triangles") << " | " << fmt(a) << " | " << fmt(b) << " | " << fmt(b / a)
+        << " | " << off.get("uv_triangles_out") << " / " << on.get("uv_triangles_out") << " | " << off.get("note") << " |\n";
+  }
+  out << "\n";
 }
 
 void print_targets(const std::vector<TargetResult>& targets, std::ostream& out) {

@@ -18,9 +18,14 @@ struct TargetResult {
   std::string detail;    // how it was computed, what limits it
 };
 
+// One number for a table: f is a printf format for one double (a literal); NaN prints as a dash.
+std::string fmt(double v, const char* f = "%.3g");
+
 std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows);
 
 void print_summary(const std::vector<CsvRow>& rows, std::ostream& out);
+// The skip rows (bench_skips.h): off, on, and on/off per skip.
+void print_skips(const std::vector<CsvRow>& rows, std::ostream& out);
 void print_targets(const std::vector<TargetResult>& targets, std::ostream& out);
 
 }  // namespace envmap::bench

@@ -1,6 +1,5 @@
 #include "bench_skips.h"
 
-#include <cstdio>
 #include <functional>
 #include <memory>
 #include <string>
@@ -16,8 +15,6 @@
 
 namespace envmap::bench {
 namespace {
-
-constexpr float kEyeJitter = 1e-4f;  // as the render grid: a moving eye regenerates every frame
 
 // Close to the sphere and looking past its side: about two thirds of it is outside the view.
 Pose close_up(int size) {
@@ -90,13 +87,14 @@ Status run_skips(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   // One renderer per state: each keeps its own UV buffer, so the off frames cannot hand a buffer to
   // the on frames (an unculled buffer serves a culled view, a buffer made for one eye the next frame).
   std::unique_ptr<gl::Renderer> renderers[2];
+  const gl::CubeFaces faces = render_cube_faces(scene, g.face_size);
   for (std::unique_ptr<gl::Renderer>& r : renderers) {
     gl::RendererOptions ropts;
     ropts.context.backend = o.backend;
     Result<std::unique_ptr<gl::Renderer>> created = gl::Renderer::create(ropts);
     if (!created) return created.error();
     r = std::move(created.value());
-    if (Status s = r->set_environment({render_cube_faces(scene, g.face_size), scene.room}); !s) return s;
+    if (Status s = r->set_environment({faces, scene.room}); !s) return s;
     if (Status s = r->set_mirror(mirror->mesh, mirror->transform); !s) return s;
   }
 
@@ -111,16 +109,11 @@ Status run_skips(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
     if (Status s = renderer.render(pose, f, frame_image); !s) return s.error();
     return Sample{ms_between(t0, Clock::now()), renderer.last_timings().cpu_ms, renderer.uv_buffer().stats};
   };
-  auto moving = [](Pose p, int n) {
-    p.eye.x += (n % 2) ? kEyeJitter : 0.0f;
-    return p;
-  };
-
   UvGenerator one_thread(1), all_threads(0);
   UvBuffer buffer;
   auto generate = [&](UvGenerator& generator, const UvOptions& uv, int n) -> Result<Sample> {
     const Clock::time_point t0 = Clock::now();
-    if (Status s = generator.generate(mirror->mesh, mirror->transform, moving(Pose{}, n).eye, uv, buffer); !s) return s.error();
+    if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(Pose{}, n).eye, uv, buffer); !s) return s.error();
     const double ms = ms_between(t0, Clock::now());
     return Sample{ms, ms, buffer.stats};
   };
@@ -131,7 +124,7 @@ Status run_skips(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   const std::string threads = std::to_string(all_threads.threads()) + " threads";
   const std::vector<Skip> skips = {
       {"view-frustum culling", "close-up 512x512 frames, eye moving; most of the sphere off screen",
-       [&](bool on, int n) { return frame(on, moving(close_up(size), n), on); }},
+       [&](bool on, int n) { return frame(on, jittered(close_up(size), n), on); }},
       {"back-face culling", "UV generation alone, default pose",
        [&](bool on, int n) {
          UvOptions uv = base;
@@ -148,7 +141,7 @@ Status run_skips(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
        [&](bool on, int n) {
          Pose p;
          p.width = p.height = size;
-         return on ? frame(on, turned(p, (n % 2) ? 3.0f : 0.0f), true) : frame(on, moving(p, n), true);
+         return on ? frame(on, turned(p, (n % 2) ? 3.0f : 0.0f), true) : frame(on, jittered(p, n), true);
        }},
       {"threads", "UV generation alone, default pose: 1 thread off, " + threads + " on",
        [&](bool on, int n) { return generate(on ? all_threads : one_thread, base, n); }},
@@ -157,28 +150,6 @@ Status run_skips(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   for (const Skip& skip : skips)
     if (Status s = run_one(skip, o, triangles, size, rows, log); !s) return s;
   return ok_status();
-}
-
-void print_skips(const std::vector<CsvRow>& rows, std::ostream& out) {
-  std::vector<const CsvRow*> skip;
-  for (const CsvRow& r : rows)
-    if (r.get("kind") == "skip") skip.push_back(&r);
-  if (skip.empty()) return;
-  auto fmt = [](double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3g", v);
-    return std::string(buf);
-  };
-  out << "| skipped work | triangles | off ms | on ms | on / off | triangles drawn off / on | measured on |\n"
-      << "|---|---|---|---|---|---|---|\n";
-  for (size_t i = 0; i + 1 < skip.size(); i += 2) {
-    const CsvRow& off = *skip[i];
-    const CsvRow& on = *skip[i + 1];
-    const double a = off.get_double("frame_ms"), b = on.get_double("frame_ms");
-    out << "| " << off.get("skip") << " | " << off.get("triangles") << " | " << fmt(a) << " | " << fmt(b) << " | " << fmt(b / a)
-        << " | " << off.get("uv_triangles_out") << " / " << on.get("uv_triangles_out") << " | " << off.get("note") << " |\n";
-  }
-  out << "\n";
 }
 
 }  // namespace envmap::bench

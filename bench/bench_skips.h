@@ -19,7 +19,4 @@ namespace envmap::bench {
 
 Status run_skips(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log);
 
-// The markdown table of the skip rows: off, on, and on/off per skip.
-void print_skips(const std::vector<CsvRow>& rows, std::ostream& out);
-
 }  // namespace envmap::bench

@@ -4,11 +4,11 @@
 
 #include <cmath>
 #include <cstring>
-#include <random>
 
 #include <glm/geometric.hpp>
 
 #include "gl/atlas_image.h"
+#include "noise_faces.h"
 
 namespace envmap::gl {
 namespace {
@@ -36,15 +36,7 @@ CubeFaces field_faces(int n) {
   return faces;
 }
 
-CubeFaces noise_faces(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  CubeFaces faces;
-  for (Image& img : faces) {
-    img = Image(n, n);
-    for (uint8_t& b : img.rgba) b = static_cast<uint8_t>(rng() & 0xff);
-  }
-  return faces;
-}
+using testing::noise_faces;
 
 TEST(EdgeNeighbour, MatchesTheGlTable) {
   // Spot checks read off the table by hand: +X at s = 1 has sc = -rz = 1, so z = -1: face -Z, whose

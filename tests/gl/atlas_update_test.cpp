@@ -5,24 +5,16 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
-#include <random>
 #include <vector>
 
 #include "gl/atlas_image.h"
 #include "gl/atlas_levels.h"
+#include "noise_faces.h"
 
 namespace envmap::gl {
 namespace {
 
-CubeFaces noise_faces(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  CubeFaces faces;
-  for (Image& img : faces) {
-    img = Image(n, n);
-    for (uint8_t& b : img.rgba) b = static_cast<uint8_t>(rng() & 0xff);
-  }
-  return faces;
-}
+using testing::noise_faces;
 
 // `base` with the faces in `changed` taken from `other`.
 CubeFaces with_faces(const CubeFaces& base, const CubeFaces& other, FaceMask changed) {

@@ -6,13 +6,13 @@
 // The counters show what each step uploaded.
 #include <gtest/gtest.h>
 
-#include <random>
 #include <string>
 #include <vector>
 
 #include "geometry/scene.h"
 #include "gl/renderer.h"
 #include "gl_test_support.h"
+#include "noise_faces.h"
 
 namespace envmap::gl {
 namespace {
@@ -20,15 +20,8 @@ namespace {
 constexpr int kFrame = 64;
 constexpr size_t kSphereTriangles = 600;
 
-CubeFaces noise_faces(int n, unsigned seed) {
-  std::mt19937 rng(seed);
-  CubeFaces faces;
-  for (Image& img : faces) {
-    img = Image(n, n);
-    for (size_t i = 0; i < img.rgba.size(); ++i) img.rgba[i] = i % 4 == 3 ? 255 : static_cast<uint8_t>(rng() & 0xff);
-  }
-  return faces;
-}
+// Drawn faces: opaque noise.
+CubeFaces noise_faces(int n, unsigned seed) { return testing::noise_faces(n, seed, /*opaque=*/true); }
 
 // Eyes around the sphere, inside the room: between them the mirror and the background sample every
 // face and every face edge.

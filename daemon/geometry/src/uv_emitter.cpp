@@ -32,12 +32,6 @@ bool TriangleEmitter::make_corner(const glm::vec3& x, const glm::vec3& n, Corner
   return true;
 }
 
-bool TriangleEmitter::wide(const Corner& a, const Corner& b) const { return glm::dot(a.unit, b.unit) < cos_max_; }
-
-bool TriangleEmitter::edges_within_limit(const Corner& a, const Corner& b, const Corner& c) const {
-  return !wide(a, b) && !wide(b, c) && !wide(c, a);
-}
-
 void TriangleEmitter::triangle(const Corner& a, const Corner& b, const Corner& c) {
   if (edges_within_limit(a, b, c)) {
     leaf(a, b, c);

@@ -9,6 +9,7 @@
 #include <limits>
 #include <vector>
 
+#include <glm/geometric.hpp>
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
@@ -20,6 +21,7 @@
 namespace envmap::uv_detail {
 
 inline constexpr uint32_t kNoVertex = std::numeric_limits<uint32_t>::max();
+inline constexpr size_t kNoElement = std::numeric_limits<size_t>::max();  // no failing vertex or triangle
 
 // A corner of a (sub)triangle as the emitter sees it.
 struct Corner {
@@ -74,14 +76,17 @@ struct ChunkOutput {
   UvStats stats;  // the counts this task made (culled, single_face, clipped, ...)
   std::vector<SubTriangle> stack;  // subdivision work list, capacity reused
   ClipResult<float> clip;
-  size_t first_bad_triangle = kNoVertex;  // index check failure in this task's range, if any
+  size_t first_bad_triangle = kNoElement;  // index check failure in this task's range, if any
+  // Where the merge puts this task's output: its first extra vertex, and each face's first index.
+  size_t extra_at = 0;
+  std::array<size_t, 6> index_at{};
 
   void reset() {
     kept_count = 0;
     for (std::vector<uint32_t>& list : face_indices) list.clear();
     extra.clear();
     stats = {};
-    first_bad_triangle = kNoVertex;
+    first_bad_triangle = kNoElement;
   }
 };
 
@@ -93,6 +98,11 @@ class TriangleEmitter {
   bool make_corner(const glm::vec3& x, const glm::vec3& n, Corner& c) const;
   // The whole treatment of one mesh triangle: subdivision, fast path or clipping.
   void triangle(const Corner& a, const Corner& b, const Corner& c);
+  // Whether no edge between these lookup directions is wider than max_edge_angle_deg: with one face
+  // for all three, the condition of the one-face fast path.
+  bool edges_within_limit(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c) const {
+    return !wide(a, b) && !wide(b, c) && !wide(c, a);
+  }
 
   void add_triangle(CubeFace f, uint32_t a, uint32_t b, uint32_t c) {
     std::vector<uint32_t>& list = out_.face_indices[static_cast<size_t>(face_index(f))];
@@ -102,8 +112,11 @@ class TriangleEmitter {
   }
 
  private:
-  bool wide(const Corner& a, const Corner& b) const;
-  bool edges_within_limit(const Corner& a, const Corner& b, const Corner& c) const;
+  bool wide(const glm::vec3& a, const glm::vec3& b) const { return glm::dot(a, b) < cos_max_; }
+  bool wide(const Corner& a, const Corner& b) const { return wide(a.unit, b.unit); }
+  bool edges_within_limit(const Corner& a, const Corner& b, const Corner& c) const {
+    return edges_within_limit(a.unit, b.unit, c.unit);
+  }
   bool midpoint(const Corner& a, const Corner& b, Corner& m) const;
   void subdivide_or_leaf(const SubTriangle& t);
   uint32_t add_vertex(const UvVertex& v);

@@ -2,12 +2,10 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cmath>
 #include <cstring>
 #include <string>
 
 #include <glm/geometric.hpp>
-#include <glm/trigonometric.hpp>
 #include <glm/vector_relational.hpp>
 
 #include "geometry/vector_util.h"
@@ -20,6 +18,7 @@ namespace {
 using uv_detail::AtlasUvMap;
 using uv_detail::ChunkOutput;
 using uv_detail::Corner;
+using uv_detail::kNoElement;
 using uv_detail::kNoVertex;
 using uv_detail::TriangleEmitter;
 
@@ -40,10 +39,10 @@ Range task_range(size_t k, size_t tasks, size_t n) { return {n * k / tasks, n * 
 struct VertexTask {
   size_t used = 0;                 // vertices of kept triangles in the range
   uint32_t first_output = 0;       // output index of the range's first used vertex
-  size_t bad_vertex = kNoVertex;
+  size_t bad_vertex = kNoElement;
   const char* what = nullptr;
   void fail(size_t v, const char* why) {
-    if (bad_vertex == kNoVertex) {
+    if (bad_vertex == kNoElement) {
       bad_vertex = v;
       what = why;
     }
@@ -190,7 +189,7 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     c.stats.culled = culled;
   });
   for (const ChunkOutput& c : s.chunks)
-    if (c.first_bad_triangle != kNoVertex) {
+    if (c.first_bad_triangle != kNoElement) {
       const size_t t = c.first_bad_triangle;
       const uint32_t i0 = idx[3 * t], i1 = idx[3 * t + 1], i2 = idx[3 * t + 2];
       const uint32_t bad = i0 >= nv ? i0 : (i1 >= nv ? i1 : i2);
@@ -254,13 +253,12 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     }
   });
   for (const VertexTask& task : s.vertex_tasks)
-    if (task.bad_vertex != kNoVertex) return fail(Error{vertex_error(task.bad_vertex, task.what)});
+    if (task.bad_vertex != kNoElement) return fail(Error{vertex_error(task.bad_vertex, task.what)});
 
   // Pass 4, per kept triangle: the fast path for one-face triangles, subdivision and clipping for
   // the rest. Vertices they make are numbered from base_count within their task, moved into place
   // by the merge below.
   const UvVertex* shared = out.vertices.data();
-  const float cos_max = std::cos(glm::radians(options.max_edge_angle_deg));
   const bool fast = options.fast_path;
   s.pool.run(tasks, [&](size_t k) {
     ChunkOutput& c = s.chunks[k];
@@ -276,8 +274,7 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
       const VertexLookup& d = s.lookup[idx[3 * t + 2]];
       // The one-face fast path on the compact records, without building corners: one face and every
       // edge within the angle limit, as TriangleEmitter::triangle would decide.
-      if (fast && a.face == b.face && b.face == d.face && glm::dot(a.unit, b.unit) >= cos_max &&
-          glm::dot(b.unit, d.unit) >= cos_max && glm::dot(d.unit, a.unit) >= cos_max) {
+      if (fast && a.face == b.face && b.face == d.face && emit.edges_within_limit(a.unit, b.unit, d.unit)) {
         ++c.stats.single_face;
         emit.add_triangle(a.face, a.output, b.output, d.output);
       } else {
@@ -287,11 +284,10 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   });
 
   // Merge in task order: extra vertices behind the shared ones, indices grouped by face.
-  std::vector<size_t> extra_at(tasks);
   size_t total_vertices = base_count;
-  for (size_t k = 0; k < tasks; ++k) {
-    extra_at[k] = total_vertices;
-    total_vertices += s.chunks[k].extra.size();
+  for (ChunkOutput& c : s.chunks) {
+    c.extra_at = total_vertices;
+    total_vertices += c.extra.size();
   }
   if (total_vertices >= kNoVertex) return fail(Error{"UV buffer: too many vertices (" + std::to_string(total_vertices) + ")"});
   std::array<size_t, 6> face_at{};
@@ -306,20 +302,19 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   }
   out.vertices.resize(total_vertices);
   out.indices.resize(total_indices);
-  std::vector<std::array<size_t, 6>> index_at(tasks);
-  for (size_t k = 0; k < tasks; ++k)
+  for (ChunkOutput& c : s.chunks)
     for (size_t f = 0; f < 6; ++f) {
-      index_at[k][f] = face_at[f];
-      face_at[f] += s.chunks[k].face_indices[f].size();
+      c.index_at[f] = face_at[f];
+      face_at[f] += c.face_indices[f].size();
     }
   s.pool.run(tasks, [&](size_t k) {
     const ChunkOutput& c = s.chunks[k];
-    if (!c.extra.empty()) std::memcpy(out.vertices.data() + extra_at[k], c.extra.data(), c.extra.size() * sizeof(UvVertex));
-    const uint32_t shift = static_cast<uint32_t>(extra_at[k] - base_count);
+    if (!c.extra.empty()) std::memcpy(out.vertices.data() + c.extra_at, c.extra.data(), c.extra.size() * sizeof(UvVertex));
+    const uint32_t shift = static_cast<uint32_t>(c.extra_at - base_count);
     const uint32_t first_extra = static_cast<uint32_t>(base_count);
     for (size_t f = 0; f < 6; ++f) {
       const std::vector<uint32_t>& list = c.face_indices[f];
-      uint32_t* dst = out.indices.data() + index_at[k][f];
+      uint32_t* dst = out.indices.data() + c.index_at[f];
       if (shift == 0) {
         if (!list.empty()) std::memcpy(dst, list.data(), list.size() * sizeof(uint32_t));
       } else {

@@ -181,8 +181,7 @@ Status build_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, Imag
 
 Status update_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, FaceMask changed, Image& atlas) {
   if (Status s = check_faces_fit(faces, layout); !s) return s;
-  if (atlas.width != layout.width() || atlas.height != layout.height() ||
-      atlas.rgba.size() != static_cast<size_t>(atlas.width) * static_cast<size_t>(atlas.height) * 4)
+  if (!atlas.is(layout.width(), layout.height()))
     return Error{"atlas update: the atlas image is " + std::to_string(atlas.width) + "x" + std::to_string(atlas.height) +
                  ", the layout's is " + std::to_string(layout.width()) + "x" + std::to_string(layout.height())};
   if (changed.none()) return ok_status();

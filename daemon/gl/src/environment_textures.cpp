@@ -127,8 +127,7 @@ Status CubeMapTexture::update_faces(const GlApi& gl, const CubeFaces& faces, Fac
   if (texture_ == 0) return Error{"cube map: a face update needs a full upload first"};
   for (CubeFace f : kAllCubeFaces) {
     const Image& face = faces[static_cast<size_t>(face_index(f))];
-    if (changed.test(static_cast<size_t>(face_index(f))) &&
-        (face.width != size_ || face.height != size_ || face.rgba.size() != static_cast<size_t>(size_) * static_cast<size_t>(size_) * 4))
+    if (changed.test(static_cast<size_t>(face_index(f))) && !face.is(size_, size_))
       return Error{"cube map: face " + std::string(face_name(f)) + " is " + std::to_string(face.width) + "x" +
                    std::to_string(face.height) + ", the cube map's faces are " + std::to_string(size_)};
   }

@@ -183,7 +183,7 @@ Status SceneState::update_faces(const gl::CubeFaces& faces, FaceMask changed) {
     if (!changed.test(i)) continue;
     const Image& face = faces[i];
     const int n = faces_[i].width;
-    if (face.width != n || face.height != n || face.rgba.size() != static_cast<size_t>(n) * static_cast<size_t>(n) * 4)
+    if (!face.is(n, n))
       return Error{"face " + std::string(face_name(f)) + " is " + std::to_string(face.width) + "x" + std::to_string(face.height) +
                    ", the environment's faces are " + std::to_string(n) + "x" + std::to_string(n)};
   }

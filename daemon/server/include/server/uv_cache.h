@@ -29,8 +29,9 @@ class UvCacheKey {
   friend bool operator==(const UvCacheKey&, const UvCacheKey&) = default;
 
  private:
-  // generation (2 words), model (16), eye (3), layout (3), cull, edge angle, depth, box (1 + 9).
-  static constexpr size_t kWords = 2 + 16 + 3 + 3 + 3 + 10 + 2 + 15;  // ... + fast path, view culling
+  // generation (2 words), model (16), eye (3), layout (3), cull, edge angle, depth, box (1 + 9),
+  // fast path, view culling (1 + 15).
+  static constexpr size_t kWords = 2 + 16 + 3 + 3 + 3 + 10 + 1 + 16;
   std::array<uint32_t, kWords> words_{};
 };
 
