@@ -34,6 +34,13 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
+// Column name -> its position in a CSV header.
+std::map<std::string, size_t> column_index(const std::vector<std::string>& header) {
+  std::map<std::string, size_t> col;
+  for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  return col;
+}
+
 bool finite_number(const std::string& s) {
   if (s.empty()) return false;
   char* end = nullptr;
@@ -60,8 +67,7 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
   std::string line;
   ASSERT_TRUE(std::getline(f, line));
   const std::vector<std::string> header = split(line);
-  std::map<std::string, size_t> col;
-  for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  std::map<std::string, size_t> col = column_index(header);
   for (const char* c : {"kind", "mode", "box", "triangles", "width", "height", "frame_ms", "cpu_uv_ms", "draw_ms", "readback_ms",
                         "encode_ms", "frame_png_ms", "psnr_db", "max_abs", "psnr_distant_db", "max_abs_distant",
                         "dir_mean_texels", "dir_max_texels", "uv_mtris_per_core_s", "rtt_ms", "handover_ms"})
@@ -130,8 +136,7 @@ TEST(EnvmapBench, SmokeWritesTheRefreshCsv) {
   std::string line;
   ASSERT_TRUE(std::getline(f, line));
   const std::vector<std::string> header = split(line);
-  std::map<std::string, size_t> col;
-  for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  std::map<std::string, size_t> col = column_index(header);
   for (const char* c : {"kind", "face_size", "refresh_call", "faces_changed", "upload_ms"}) ASSERT_TRUE(col.count(c)) << "missing column " << c;
   std::set<std::string> cells;
   while (std::getline(f, line)) {

@@ -304,6 +304,14 @@ class KioskServer : public ::testing::Test {
     std::optional<testing::Received> hello = await_reply(*server_, *client_);
     ASSERT_TRUE(hello && hello->reply && std::holds_alternative<p::HelloReply>(*hello->reply));
   }
+  // Runs the server until the camera changes the environment (or 10 s pass); whether it did.
+  bool wait_for_camera() {
+    const uint64_t generation = server_->environment_generation();
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (server_->environment_generation() == generation && std::chrono::steady_clock::now() < deadline) server_->step(5);
+    return server_->environment_generation() != generation;
+  }
+
   std::vector<uint8_t> render(const p::Render& r) {
     std::optional<p::RenderedFrame> f = request<p::RenderedFrame>(*server_, *client_, r, ++id_);
     EXPECT_TRUE(f);
@@ -398,11 +406,9 @@ TEST_F(KioskServer, CameraRefreshesPlusYOnlyWhileAViewUsesIt) {
   // The sphere reflects the whole room, +Y included.
   ASSERT_TRUE(request<p::Ack>(*server_, *client_, p::SelectScene{}, ++id_));
   const std::vector<uint8_t> before = render(default_view());
-  const uint64_t sphere_generation = server_->environment_generation();
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
-  while (server_->environment_generation() == sphere_generation && std::chrono::steady_clock::now() < deadline) server_->step(5);
+  const bool refreshed = wait_for_camera();
   EXPECT_GT(camera_->captures(), 0u);
-  ASSERT_NE(server_->environment_generation(), sphere_generation) << "the +Y face was refreshed";
+  ASSERT_TRUE(refreshed) << "the +Y face was refreshed";
   EXPECT_NE(render(default_view()), before) << "the sphere now reflects the camera's red +Y";
 }
 
@@ -425,10 +431,7 @@ TEST_F(KioskServer, CameraFrameFeedingOneFaceUploadsOneFace) {
   EXPECT_GE(full, 1u);
   EXPECT_EQ(faces, 6 * full) << "so far only whole uploads";
 
-  const uint64_t generation = server_->environment_generation();
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
-  while (server_->environment_generation() == generation && std::chrono::steady_clock::now() < deadline) server_->step(5);
-  ASSERT_NE(server_->environment_generation(), generation) << "the camera refreshed +Y";
+  ASSERT_TRUE(wait_for_camera()) << "the camera refreshed +Y";
   EXPECT_EQ(server_->environment_face_uploads(), faces) << "nothing is uploaded before a render needs it";
 
   const std::vector<uint8_t> after = render(default_view());
@@ -456,12 +459,6 @@ TEST_F(KioskServer, CloseUpViewRefreshesOnlyTheFacesItSamples) {
   close_up.eye = {0.3f, 0.4f, 1.6f};
   close_up.target = {0.2f, 0.9f, 0.5f};
   close_up.vertical_fov_deg = 10.0f;
-  auto wait_for_camera = [&] {
-    const uint64_t generation = server_->environment_generation();
-    const auto deadline = std::chrono::steady_clock::now() + 10s;
-    while (server_->environment_generation() == generation && std::chrono::steady_clock::now() < deadline) server_->step(5);
-    return server_->environment_generation() != generation;
-  };
   const std::vector<uint8_t> before = render(close_up);  // from now on the close-up's faces are the ones in use
   // A capture requested before that render may still bring every face; the one after it may not.
   ASSERT_TRUE(wait_for_camera());
