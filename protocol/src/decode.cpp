@@ -225,6 +225,17 @@ GetStats parse_get_stats(WireReader&, const Limits&) { return {}; }
 
 Ping parse_ping(WireReader& r, const Limits&) { return Ping{r.u64()}; }
 
+ReleaseFrame parse_release_frame(WireReader& r, const Limits&) { return ReleaseFrame{r.u64()}; }
+
+GetResources parse_get_resources(WireReader&, const Limits&) { return {}; }
+
+KeepMesh parse_keep_mesh(WireReader& r, const Limits&) {
+  KeepMesh m;
+  m.mesh.index = r.u32();
+  m.mesh.generation = r.u32();
+  return m;
+}
+
 Ack parse_ack(WireReader&, const Limits&) { return {}; }
 
 Limits read_limits(WireReader& r) {
@@ -345,6 +356,19 @@ StatsReply parse_stats(WireReader& r, const Limits&) {
 
 Pong parse_pong(WireReader& r, const Limits&) { return Pong{r.u64()}; }
 
+ResourcesReply parse_resources(WireReader& r, const Limits&) {
+  ResourcesReply m;
+  for (uint64_t* v : {&m.memory_budget, &m.memory_used, &m.memory_peak, &m.meshes_bytes, &m.scene_bytes,
+                      &m.input_bytes, &m.output_bytes, &m.memfd_bytes, &m.work_bytes, &m.over_budget_refusals,
+                      &m.jobs_cancelled})
+    *v = r.u64();
+  for (uint32_t* v : {&m.clients_connected, &m.max_clients, &m.peer_connections, &m.max_connections_per_peer,
+                      &m.connection_meshes, &m.max_meshes_per_peer, &m.memfd_frames_in_flight, &m.max_memfd_frames,
+                      &m.hello_timeout_ms, &m.idle_timeout_ms})
+    *v = r.u32();
+  return m;
+}
+
 ErrorReply parse_error(WireReader& r, const Limits& limits) {
   ErrorReply m;
   const uint32_t code = r.u32();
@@ -412,6 +436,9 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
     case MessageType::GetStats: return decode_body<GetStats>(header, body, limits, parse_get_stats);
     case MessageType::Ping: return decode_body<Ping>(header, body, limits, parse_ping);
     case MessageType::ReleaseMesh: return decode_body<ReleaseMesh>(header, body, limits, parse_release_mesh);
+    case MessageType::ReleaseFrame: return decode_body<ReleaseFrame>(header, body, limits, parse_release_frame);
+    case MessageType::GetResources: return decode_body<GetResources>(header, body, limits, parse_get_resources);
+    case MessageType::KeepMesh: return decode_body<KeepMesh>(header, body, limits, parse_keep_mesh);
     case MessageType::Ack: return decode_body<Ack>(header, body, limits, parse_ack);
     case MessageType::HelloReply: return decode_body<HelloReply>(header, body, limits, parse_hello_reply);
     case MessageType::MeshUploaded: return decode_body<MeshUploaded>(header, body, limits, parse_mesh_uploaded);
@@ -419,6 +446,7 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
     case MessageType::UvBuffer: return decode_body<UvBufferReply>(header, body, limits, parse_uv_buffer);
     case MessageType::Stats: return decode_body<StatsReply>(header, body, limits, parse_stats);
     case MessageType::Pong: return decode_body<Pong>(header, body, limits, parse_pong);
+    case MessageType::Resources: return decode_body<ResourcesReply>(header, body, limits, parse_resources);
     case MessageType::Error: return decode_body<ErrorReply>(header, body, limits, parse_error);
   }
   return MessageError{ErrorCode::UnknownMessageType, "unknown message " + type_text};

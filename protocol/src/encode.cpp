@@ -106,6 +106,13 @@ void write_body(WireWriter& w, const GetUvs& m) {
 
 void write_body(WireWriter&, const GetStats&) {}
 void write_body(WireWriter& w, const Ping& m) { w.u64(m.payload); }
+void write_body(WireWriter& w, const ReleaseFrame& m) { w.u64(m.sequence); }
+void write_body(WireWriter&, const GetResources&) {}
+
+void write_body(WireWriter& w, const KeepMesh& m) {
+  w.u32(m.mesh.index);
+  w.u32(m.mesh.generation);
+}
 void write_body(WireWriter&, const Ack&) {}
 
 void write_limits(WireWriter& w, const Limits& l) {
@@ -199,6 +206,16 @@ void write_body(WireWriter& w, const StatsReply& m) {
 
 void write_body(WireWriter& w, const Pong& m) { w.u64(m.payload); }
 
+void write_body(WireWriter& w, const ResourcesReply& m) {
+  for (uint64_t v : {m.memory_budget, m.memory_used, m.memory_peak, m.meshes_bytes, m.scene_bytes, m.input_bytes,
+                     m.output_bytes, m.memfd_bytes, m.work_bytes, m.over_budget_refusals, m.jobs_cancelled})
+    w.u64(v);
+  for (uint32_t v : {m.clients_connected, m.max_clients, m.peer_connections, m.max_connections_per_peer,
+                     m.connection_meshes, m.max_meshes_per_peer, m.memfd_frames_in_flight, m.max_memfd_frames,
+                     m.hello_timeout_ms, m.idle_timeout_ms})
+    w.u32(v);
+}
+
 void write_body(WireWriter& w, const ErrorReply& m) {
   w.enumeration(m.code);
   w.u32(m.failed_type);
@@ -264,6 +281,9 @@ ENVMAP_INSTANTIATE_ENCODE(GetUvs)
 ENVMAP_INSTANTIATE_ENCODE(GetStats)
 ENVMAP_INSTANTIATE_ENCODE(Ping)
 ENVMAP_INSTANTIATE_ENCODE(ReleaseMesh)
+ENVMAP_INSTANTIATE_ENCODE(ReleaseFrame)
+ENVMAP_INSTANTIATE_ENCODE(GetResources)
+ENVMAP_INSTANTIATE_ENCODE(KeepMesh)
 ENVMAP_INSTANTIATE_ENCODE(Ack)
 ENVMAP_INSTANTIATE_ENCODE(HelloReply)
 ENVMAP_INSTANTIATE_ENCODE(MeshUploaded)
@@ -271,6 +291,7 @@ ENVMAP_INSTANTIATE_ENCODE(RenderedFrame)
 ENVMAP_INSTANTIATE_ENCODE(UvBufferReply)
 ENVMAP_INSTANTIATE_ENCODE(StatsReply)
 ENVMAP_INSTANTIATE_ENCODE(Pong)
+ENVMAP_INSTANTIATE_ENCODE(ResourcesReply)
 ENVMAP_INSTANTIATE_ENCODE(ErrorReply)
 #undef ENVMAP_INSTANTIATE_ENCODE
 

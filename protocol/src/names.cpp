@@ -16,6 +16,9 @@ std::string_view message_type_name(MessageType type) {
     case MessageType::GetStats: return "get_stats";
     case MessageType::Ping: return "ping";
     case MessageType::ReleaseMesh: return "release_mesh";
+    case MessageType::ReleaseFrame: return "release_frame";
+    case MessageType::GetResources: return "get_resources";
+    case MessageType::KeepMesh: return "keep_mesh";
     case MessageType::Ack: return "ack";
     case MessageType::HelloReply: return "hello_reply";
     case MessageType::MeshUploaded: return "mesh_uploaded";
@@ -23,6 +26,7 @@ std::string_view message_type_name(MessageType type) {
     case MessageType::UvBuffer: return "uv_buffer";
     case MessageType::Stats: return "stats";
     case MessageType::Pong: return "pong";
+    case MessageType::Resources: return "resources";
     case MessageType::Error: return "error";
   }
   return "unknown";
@@ -58,6 +62,9 @@ std::string_view error_code_name(ErrorCode code) {
     case ErrorCode::Busy: return "busy";
     case ErrorCode::Superseded: return "superseded";
     case ErrorCode::ShuttingDown: return "shutting_down";
+    case ErrorCode::OverBudget: return "over_budget";
+    case ErrorCode::NotOwner: return "not_owner";
+    case ErrorCode::TimedOut: return "timed_out";
     case ErrorCode::Internal: return "internal";
   }
   return "unknown";

@@ -207,6 +207,15 @@ void check(Checker& c, const ReleaseMesh& m, const Limits&) {
   c.require(!m.mesh.is_null(), ErrorCode::InvalidField, "mesh id generation 0 names no mesh");
 }
 
+void check(Checker& c, const ReleaseFrame& m, const Limits&) {
+  // Sequences count from 1 (the daemon's count of frames, this one included), so 0 names no frame.
+  c.require(m.sequence != 0, ErrorCode::InvalidField, "sequence 0 names no frame");
+}
+
+void check(Checker& c, const KeepMesh& m, const Limits&) {
+  c.require(!m.mesh.is_null(), ErrorCode::InvalidField, "mesh id generation 0 names no mesh");
+}
+
 void check(Checker& c, const UploadEnvironment& m, const Limits& limits) {
   c.known(m.layout, kEnvironmentLayoutCount, "layout");
   if (!c.ok()) return;
@@ -284,6 +293,10 @@ void check(Checker&, const Ping&, const Limits&) {}
 void check(Checker&, const Ack&, const Limits&) {}
 void check(Checker&, const StatsReply&, const Limits&) {}
 void check(Checker&, const Pong&, const Limits&) {}
+void check(Checker&, const GetResources&, const Limits&) {}
+// Every value of every field is valid and no field constrains another (memory_used <= memory_peak is
+// not checked): the figures are the daemon's own, and a client only shows them.
+void check(Checker&, const ResourcesReply&, const Limits&) {}
 
 void check(Checker& c, const HelloReply& m, const Limits& limits) {
   c.require(m.version >= kMinProtocolVersion && m.version <= kMaxProtocolVersion, ErrorCode::InvalidField,
@@ -396,6 +409,9 @@ ENVMAP_INSTANTIATE_VALIDATE(GetUvs)
 ENVMAP_INSTANTIATE_VALIDATE(GetStats)
 ENVMAP_INSTANTIATE_VALIDATE(Ping)
 ENVMAP_INSTANTIATE_VALIDATE(ReleaseMesh)
+ENVMAP_INSTANTIATE_VALIDATE(ReleaseFrame)
+ENVMAP_INSTANTIATE_VALIDATE(GetResources)
+ENVMAP_INSTANTIATE_VALIDATE(KeepMesh)
 ENVMAP_INSTANTIATE_VALIDATE(Ack)
 ENVMAP_INSTANTIATE_VALIDATE(HelloReply)
 ENVMAP_INSTANTIATE_VALIDATE(MeshUploaded)
@@ -403,6 +419,7 @@ ENVMAP_INSTANTIATE_VALIDATE(RenderedFrame)
 ENVMAP_INSTANTIATE_VALIDATE(UvBufferReply)
 ENVMAP_INSTANTIATE_VALIDATE(StatsReply)
 ENVMAP_INSTANTIATE_VALIDATE(Pong)
+ENVMAP_INSTANTIATE_VALIDATE(ResourcesReply)
 ENVMAP_INSTANTIATE_VALIDATE(ErrorReply)
 #undef ENVMAP_INSTANTIATE_VALIDATE
 

@@ -230,6 +230,38 @@ TEST(HostileMessage, MeshesThatPointOutside) {
   mesh.normals[1] = {0, 0, 0};
   EXPECT_EQ(code_of_message(mesh), ErrorCode::InvalidField);
   EXPECT_EQ(code_of_message(ReleaseMesh{}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(KeepMesh{}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(KeepMesh{.mesh = {.index = 3, .generation = 0}}), ErrorCode::InvalidField);
+}
+
+TEST(HostileMessage, VersionTwoMessagesKeepTheirFixedSizes) {
+  EXPECT_EQ(code_of_message(ReleaseFrame{}), ErrorCode::InvalidField);  // sequence 0 names no frame
+  std::vector<uint8_t> release = encode(ReleaseFrame{.sequence = 1}, 1);
+  set_body_size(release, 0);
+  EXPECT_EQ(code_of(release), ErrorCode::TruncatedBody);
+  std::vector<uint8_t> get = encode(GetResources{}, 1);
+  set_body_size(get, 8);
+  EXPECT_EQ(code_of(get), ErrorCode::TrailingBytes);
+  std::vector<uint8_t> resources = encode(testing::first_sample<ResourcesReply>(), 1);
+  set_body_size(resources, kResourcesBodySize - 8);
+  EXPECT_EQ(code_of(resources), ErrorCode::TruncatedBody);
+  resources = encode(testing::first_sample<ResourcesReply>(), 1);
+  set_body_size(resources, kResourcesBodySize + 8);
+  EXPECT_EQ(code_of(resources), ErrorCode::TrailingBytes);
+  put_u32(resources, 8, kFlagFdAttached);  // no fd with a resources reply
+  set_body_size(resources, kResourcesBodySize);
+  EXPECT_EQ(code_of(resources), ErrorCode::InvalidFlags);
+}
+
+TEST(HostileMessage, ResourcesAcceptsAnyCounterValues) {
+  // Nothing in the reply constrains another field: a peak below the current use still decodes.
+  ResourcesReply odd{.memory_budget = 0, .memory_used = 100, .memory_peak = 1, .idle_timeout_ms = 0};
+  EXPECT_TRUE(decode_encoded(odd).ok());
+  std::vector<uint8_t> all_ones = encode(ResourcesReply{}, 1);
+  std::fill(all_ones.begin() + kHeaderSize, all_ones.end(), 0xFF);
+  DecodeResult<Message> decoded = decode_message(frame_of(all_ones));
+  ASSERT_TRUE(decoded.ok()) << decoded.error().detail;
+  EXPECT_EQ(std::get<ResourcesReply>(decoded.value()).max_memfd_frames, 0xFFFFFFFFu);
 }
 
 TEST(HostileMessage, ImagesThatDisagreeWithTheirSizes) {
@@ -285,7 +317,9 @@ TEST(HostileMessage, HandshakeFieldsThatContradictThemselves) {
   reply.limits.max_frame_bytes = 100;
   EXPECT_EQ(code_of_message(reply), ErrorCode::InvalidField);
   reply = testing::first_sample<HelloReply>();
-  reply.version = 2;
+  reply.version = kMaxProtocolVersion + 1;
+  EXPECT_EQ(code_of_message(reply), ErrorCode::InvalidField);
+  reply.version = 0;
   EXPECT_EQ(code_of_message(reply), ErrorCode::InvalidField);
 }
 

@@ -56,11 +56,32 @@ TEST(Version, NegotiationPicksTheHighestCommonVersion) {
 }
 
 TEST(Version, HelloFromANewerClientStillDecodes) {
-  // A client that speaks 1..7 is valid; the daemon answers with version 1.
+  // A client that speaks 1..7 is valid; this library answers with its newest version, 2.
   DecodeResult<Message> hello = testing::decode_encoded(Hello{.min_version = 1, .max_version = 7});
   ASSERT_TRUE(hello.ok());
   const Hello& h = std::get<Hello>(hello.value());
-  EXPECT_EQ(negotiate_version({h.min_version, h.max_version}), 1u);
+  EXPECT_EQ(negotiate_version({h.min_version, h.max_version}), 2u);
+}
+
+TEST(Version, VersionTwoIsServedBesideVersionOne) {
+  EXPECT_EQ(kMinProtocolVersion, 1u);
+  EXPECT_EQ(kMaxProtocolVersion, 2u);
+  EXPECT_EQ(negotiate_version(VersionRange{}), 2u);          // a client of this library, a daemon of it
+  EXPECT_EQ(negotiate_version({1, 1}), 1u);                  // a version 1 client is still served
+  EXPECT_EQ(negotiate_version({1, 2}, {1, 1}), 1u);          // a version 1 daemon is still usable
+  EXPECT_EQ(negotiate_version({3, 3}), std::nullopt);
+  EXPECT_EQ(Hello{}.max_version, 2u);
+}
+
+TEST(Version, NoVersionOneLayoutChanged) {
+  // Version 2 only adds: the body sizes of every version 1 message are what SPEC.md §5 gave them.
+  EXPECT_EQ(encode(Render{}, 1).size(), kHeaderSize + 64);
+  EXPECT_EQ(encode(GetUvs{}, 1).size(), kHeaderSize + 96);
+  EXPECT_EQ(encode(SelectScene{}, 1).size(), kHeaderSize + 96);
+  EXPECT_EQ(encode(StatsReply{}, 1).size(), kHeaderSize + 104);
+  EXPECT_EQ(encode(ReleaseMesh{.mesh = {1, 1}}, 1).size(), kHeaderSize + 8);
+  EXPECT_EQ(encode(HelloReply{}, 1).size(), kHeaderSize + 64);
+  EXPECT_EQ(encode(ResourcesReply{}, 1).size(), kHeaderSize + kResourcesBodySize);
 }
 
 TEST(Names, EveryCodeAndTypeHasAName) {
@@ -72,11 +93,17 @@ TEST(Names, EveryCodeAndTypeHasAName) {
     names.insert(error_code_name(static_cast<ErrorCode>(code)));
   }
   EXPECT_EQ(names.size(), known);  // no two codes share a name
-  EXPECT_EQ(known, 27u);           // SPEC.md §7 lists 27 codes
+  EXPECT_EQ(known, 30u);           // SPEC.md §7 lists 30 codes (3 of them from version 2 on)
   EXPECT_TRUE(is_framing_error(ErrorCode::FrameTooLarge));
   EXPECT_FALSE(is_framing_error(ErrorCode::TruncatedBody));
   EXPECT_EQ(render_mode_name(RenderMode::CubemapVertex), "cubemap-vertex");
   EXPECT_EQ(message_type_name(MessageType::UvBuffer), "uv_buffer");
+  EXPECT_EQ(message_type_name(MessageType::ReleaseFrame), "release_frame");
+  EXPECT_EQ(message_type_name(MessageType::Resources), "resources");
+  EXPECT_EQ(error_code_name(ErrorCode::OverBudget), "over_budget");
+  EXPECT_EQ(error_code_name(ErrorCode::NotOwner), "not_owner");
+  EXPECT_EQ(error_code_name(ErrorCode::TimedOut), "timed_out");
+  EXPECT_EQ(static_cast<uint32_t>(ErrorCode::TimedOut), 47u);
   EXPECT_FALSE(is_known_message_type(0x0000));
 }
 

@@ -112,6 +112,9 @@ inline std::vector<Message> sample_messages() {
                        .face_size = 128, .gutter = 4});
   all.push_back(GetStats{});
   all.push_back(Ping{.payload = 0x0123456789ABCDEFull});
+  all.push_back(ReleaseFrame{.sequence = 0x8000000000000001ull});
+  all.push_back(GetResources{});
+  all.push_back(KeepMesh{.mesh = {.index = 5, .generation = 2}});
   all.push_back(Ack{});
   all.push_back(HelloReply{
       .version = 1,
@@ -147,6 +150,13 @@ inline std::vector<Message> sample_messages() {
                            .uv_buffers_generated = 9, .uv_cache_hits = 10, .meshes_live = 11, .bytes_received = 12,
                            .bytes_sent = 13});
   all.push_back(Pong{.payload = 99});
+  all.push_back(ResourcesReply{.memory_budget = 1ull << 32, .memory_used = 3000000, .memory_peak = 4000000,
+                               .meshes_bytes = 1000, .scene_bytes = 2000, .input_bytes = 3000, .output_bytes = 4000,
+                               .memfd_bytes = 5000, .work_bytes = 6000, .over_budget_refusals = 7, .jobs_cancelled = 8,
+                               .clients_connected = 9, .max_clients = 64, .peer_connections = 2,
+                               .max_connections_per_peer = 16, .connection_meshes = 3, .max_meshes_per_peer = 32,
+                               .memfd_frames_in_flight = 1, .max_memfd_frames = 4, .hello_timeout_ms = 5000,
+                               .idle_timeout_ms = 0xFFFFFFFFu});
   all.push_back(ErrorReply{.code = ErrorCode::StaleMeshId, .failed_type = 0x0002, .message = "mesh 7/3 was released"});
   return all;
 }

@@ -34,7 +34,7 @@ enum class ErrorCode : uint32_t {
   InvalidRequestId = 24,      // request id 0 on a request
 
   // 32..63: the request was well formed but the daemon cannot do it. The connection stays usable,
-  // except after UnsupportedVersion (no common version: the daemon closes).
+  // except after UnsupportedVersion (no common version) and TimedOut: the daemon then closes.
   UnsupportedVersion = 32,    // hello: no version in common
   HelloRequired = 33,         // a request before hello
   HelloRepeated = 34,         // a second hello on the connection
@@ -48,6 +48,10 @@ enum class ErrorCode : uint32_t {
   Busy = 42,                  // the connection's request queue is full; retry later
   Superseded = 43,            // a render dropped because a newer render on the connection replaced it
   ShuttingDown = 44,
+  // 45..47 exist from version 2 on (SPEC.md §8); a v1 connection gets the older code in brackets.
+  OverBudget = 45,            // the memory budget (or this peer's share of it) cannot take it now [busy]
+  NotOwner = 46,              // the mesh is another connection's, or this peer may not keep meshes [unknown_mesh_id]
+  TimedOut = 47,              // idle too long, or no hello in time; the daemon then closes [busy, hello_required]
   Internal = 63,              // a failure inside the daemon (GL error, out of memory)
 };
 

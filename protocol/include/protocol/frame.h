@@ -33,8 +33,9 @@ inline constexpr uint32_t kFlagFdAttached = 1u << 0;
 inline constexpr uint32_t kKnownFlags = kFlagFdAttached;
 
 // Requests (client to daemon) have bit 15 clear; replies (daemon to client) have it set. A reply to
-// request X is 0x8000 | X, except that select_scene, upload_environment and release_mesh answer with
-// ack, and any request may be answered with error.
+// request X is 0x8000 | X, except that select_scene, upload_environment, release_mesh, release_frame and
+// keep_mesh answer with ack, and any request may be answered with error. Types marked v2 exist only on
+// connections that negotiated version 2 or later (SPEC.md §8).
 enum class MessageType : uint16_t {
   Hello = 0x0001,
   SelectScene = 0x0002,
@@ -45,6 +46,9 @@ enum class MessageType : uint16_t {
   GetStats = 0x0007,
   Ping = 0x0008,
   ReleaseMesh = 0x0009,
+  ReleaseFrame = 0x000A,  // v2
+  GetResources = 0x000B,  // v2
+  KeepMesh = 0x000C,      // v2
 
   Ack = 0x8000,
   HelloReply = 0x8001,
@@ -53,6 +57,7 @@ enum class MessageType : uint16_t {
   UvBuffer = 0x8006,
   Stats = 0x8007,
   Pong = 0x8008,
+  Resources = 0x800B,  // v2
   Error = 0x80FF,
 };
 

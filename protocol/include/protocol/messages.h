@@ -131,9 +131,28 @@ struct Ping {
   friend bool operator==(const Ping&, const Ping&) = default;
 };
 
+// Version 2 (SPEC.md §6): the client is done with the memfd frame of this sequence (it has unmapped and
+// closed it), so the daemon stops counting it among the connection's frames in flight.
+struct ReleaseFrame {
+  uint64_t sequence = 0;  // as the frame message carried it; not 0
+  friend bool operator==(const ReleaseFrame&, const ReleaseFrame&) = default;
+};
+
+// Version 2: asks for the daemon's resource model at a glance (answered by ResourcesReply).
+struct GetResources {
+  friend bool operator==(const GetResources&, const GetResources&) = default;
+};
+
+// Version 2: asks that a mesh this connection uploaded outlive the connection. The daemon allows it
+// only for peers its configuration lists, and refuses it (not_owner) for another connection's mesh.
+struct KeepMesh {
+  MeshId mesh{};
+  friend bool operator==(const KeepMesh&, const KeepMesh&) = default;
+};
+
 // ---- Replies (daemon to client) -----------------------------------------------------------------
 
-// The answer to select_scene, upload_environment and release_mesh: done.
+// The answer to select_scene, upload_environment, release_mesh, release_frame and keep_mesh: done.
 struct Ack {
   friend bool operator==(const Ack&, const Ack&) = default;
 };
@@ -254,6 +273,36 @@ struct Pong {
   friend bool operator==(const Pong&, const Pong&) = default;
 };
 
+// The reply to get_resources (wire name "resources", version 2): the daemon's memory budget and what
+// holds it, and the bounds on connections, meshes and memfd frames, with where the asking connection
+// stands against each (SPEC.md §5.16, §10). A fixed body of kResourcesBodySize bytes: the u64 fields
+// in this order, then the u32 fields.
+inline constexpr uint32_t kResourcesBodySize = 128;
+struct ResourcesReply {
+  uint64_t memory_budget = 0;          // bytes
+  uint64_t memory_used = 0;            // bytes counted against the budget now
+  uint64_t memory_peak = 0;            // the most memory_used has been
+  uint64_t meshes_bytes = 0;           // parts of memory_used, by what holds them (SPEC.md §10)
+  uint64_t scene_bytes = 0;
+  uint64_t input_bytes = 0;
+  uint64_t output_bytes = 0;
+  uint64_t memfd_bytes = 0;
+  uint64_t work_bytes = 0;
+  uint64_t over_budget_refusals = 0;   // requests refused with over_budget (or busy on v1)
+  uint64_t jobs_cancelled = 0;
+  uint32_t clients_connected = 0;
+  uint32_t max_clients = 0;
+  uint32_t peer_connections = 0;       // the asking peer's connections
+  uint32_t max_connections_per_peer = 0;
+  uint32_t connection_meshes = 0;      // meshes the asking connection owns
+  uint32_t max_meshes_per_peer = 0;
+  uint32_t memfd_frames_in_flight = 0;  // the asking connection's (SPEC.md §6)
+  uint32_t max_memfd_frames = 0;
+  uint32_t hello_timeout_ms = 0;
+  uint32_t idle_timeout_ms = 0;        // 0: connections never time out for idleness
+  friend bool operator==(const ResourcesReply&, const ResourcesReply&) = default;
+};
+
 // The reply to a request that failed. Its header carries the failed request's id (0 for a framing
 // error, which may not have a readable id).
 struct ErrorReply {
@@ -263,13 +312,15 @@ struct ErrorReply {
   friend bool operator==(const ErrorReply&, const ErrorReply&) = default;
 };
 
+// In wire type order. The codec is version-unaware: it decodes the version 2 types on any connection,
+// and the daemon refuses them on a version 1 one.
 using Request = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping,
-                             ReleaseMesh>;
+                             ReleaseMesh, ReleaseFrame, GetResources, KeepMesh>;
 using Reply = std::variant<Ack, HelloReply, MeshUploaded, RenderedFrame, UvBufferReply, StatsReply, Pong,
-                           ErrorReply>;
+                           ResourcesReply, ErrorReply>;
 using Message = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping,
-                             ReleaseMesh, Ack, HelloReply, MeshUploaded, RenderedFrame, UvBufferReply, StatsReply,
-                             Pong, ErrorReply>;
+                             ReleaseMesh, ReleaseFrame, GetResources, KeepMesh, Ack, HelloReply, MeshUploaded,
+                             RenderedFrame, UvBufferReply, StatsReply, Pong, ResourcesReply, ErrorReply>;
 
 // The wire type of each message struct: message_type_of<Render>() == MessageType::Render.
 
@@ -289,6 +340,9 @@ constexpr MessageType message_type_of() {
   else if constexpr (std::is_same_v<T, GetStats>) return MessageType::GetStats;
   else if constexpr (std::is_same_v<T, Ping>) return MessageType::Ping;
   else if constexpr (std::is_same_v<T, ReleaseMesh>) return MessageType::ReleaseMesh;
+  else if constexpr (std::is_same_v<T, ReleaseFrame>) return MessageType::ReleaseFrame;
+  else if constexpr (std::is_same_v<T, GetResources>) return MessageType::GetResources;
+  else if constexpr (std::is_same_v<T, KeepMesh>) return MessageType::KeepMesh;
   else if constexpr (std::is_same_v<T, Ack>) return MessageType::Ack;
   else if constexpr (std::is_same_v<T, HelloReply>) return MessageType::HelloReply;
   else if constexpr (std::is_same_v<T, MeshUploaded>) return MessageType::MeshUploaded;
@@ -296,6 +350,7 @@ constexpr MessageType message_type_of() {
   else if constexpr (std::is_same_v<T, UvBufferReply>) return MessageType::UvBuffer;
   else if constexpr (std::is_same_v<T, StatsReply>) return MessageType::Stats;
   else if constexpr (std::is_same_v<T, Pong>) return MessageType::Pong;
+  else if constexpr (std::is_same_v<T, ResourcesReply>) return MessageType::Resources;
   else if constexpr (std::is_same_v<T, ErrorReply>) return MessageType::Error;
   else static_assert(detail::kAlwaysFalse<T>, "not a message struct");
 }

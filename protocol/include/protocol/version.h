@@ -10,9 +10,11 @@
 
 namespace envmap::protocol {
 
-// The versions this library speaks.
+// The versions this library speaks. Version 2 is version 1 plus messages and error codes (SPEC.md §8);
+// no v1 layout changed, so the codec itself needs no version: a daemon refuses the v2-only types on a
+// v1 connection (unknown_message_type) and sends v1 connections only v1 error codes.
 inline constexpr uint32_t kMinProtocolVersion = 1;
-inline constexpr uint32_t kMaxProtocolVersion = 1;
+inline constexpr uint32_t kMaxProtocolVersion = 2;
 
 struct VersionRange {
   uint32_t min = kMinProtocolVersion;
