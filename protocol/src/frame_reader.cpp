@@ -27,6 +27,12 @@ uint32_t le32(const uint8_t* p) {
   return uint32_t{p[0]} | uint32_t{p[1]} << 8 | uint32_t{p[2]} << 16 | uint32_t{p[3]} << 24;
 }
 
+// What a ready entry holds: a frame its header and body, a refused frame its header only.
+size_t held_bytes(const std::variant<Frame, RefusedFrame>& entry) {
+  if (const Frame* frame = std::get_if<Frame>(&entry)) return kHeaderSize + frame->body.size();
+  return kHeaderSize;
+}
+
 }  // namespace
 
 FrameReader::FrameReader(const Limits& limits) : limits_(limits) {}
@@ -62,11 +68,14 @@ std::optional<FramingError> FrameReader::check_header_prefix() const {
 }
 
 void FrameReader::finish_frame() {
-  ready_bytes_ += kHeaderSize + body_.size();
-  ready_.push_back(Frame{header_, std::move(body_)});
+  if (refusal_) ready_.push_back(RefusedFrame{header_, *std::move(refusal_)});
+  else ready_.push_back(Frame{header_, std::move(body_)});
+  ready_bytes_ += held_bytes(ready_.back());
   stream_offset_ += kHeaderSize + header_.body_length;
   header_filled_ = 0;
   body_ = {};
+  body_received_ = 0;
+  refusal_.reset();
 }
 
 void FrameReader::feed(std::span<const uint8_t> bytes) {
@@ -80,23 +89,27 @@ void FrameReader::feed(std::span<const uint8_t> bytes) {
       if ((error_ = check_header_prefix())) return;
       if (header_filled_ < kHeaderSize) return;  // all input used
       header_ = *read_header(header_bytes_);
-      body_.reserve(std::min<size_t>(header_.body_length, kInitialBodyReserve));
+      if (policy_) refusal_ = policy_(header_);
+      if (!refusal_) body_.reserve(std::min<size_t>(header_.body_length, kInitialBodyReserve));
     } else {
-      const size_t n = std::min<size_t>(header_.body_length - body_.size(), bytes.size() - pos);
-      body_.insert(body_.end(), bytes.begin() + static_cast<std::ptrdiff_t>(pos),
-                   bytes.begin() + static_cast<std::ptrdiff_t>(pos + n));
+      const size_t n = static_cast<size_t>(std::min<uint64_t>(header_.body_length - body_received_, bytes.size() - pos));
+      // A refused body is only counted: the receiver's memory stays what it was.
+      if (!refusal_)
+        body_.insert(body_.end(), bytes.begin() + static_cast<std::ptrdiff_t>(pos),
+                     bytes.begin() + static_cast<std::ptrdiff_t>(pos + n));
+      body_received_ += n;
       pos += n;
     }
-    if (body_.size() == header_.body_length) finish_frame();
+    if (body_received_ == header_.body_length) finish_frame();
   }
 }
 
 ReadStep FrameReader::next() {
   if (!ready_.empty()) {
-    Frame frame = std::move(ready_.front());
+    std::variant<Frame, RefusedFrame> entry = std::move(ready_.front());
     ready_.pop_front();
-    ready_bytes_ -= kHeaderSize + frame.body.size();
-    return frame;
+    ready_bytes_ -= held_bytes(entry);
+    return std::visit([](auto&& step) -> ReadStep { return std::move(step); }, std::move(entry));
   }
   if (error_) return *error_;
   return NeedMoreBytes{};

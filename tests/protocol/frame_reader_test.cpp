@@ -1,6 +1,9 @@
 // The framer: frames in any split, and each framing error at the first byte that proves it.
+#include <algorithm>
 #include <random>
+#include <string>
 
+#include "protocol/body_limits.h"
 #include "protocol_test_util.h"
 
 namespace envmap::protocol {
@@ -164,6 +167,209 @@ TEST(FrameReader, EmptyBodiesCompleteWithTheirHeader) {
   FrameReader reader;
   reader.feed(bytes);
   EXPECT_EQ(reader.frames_ready(), 1u);
+}
+
+// ---- Body policy: refusing a frame from its header -----------------------------------------------
+
+// One step as a comparable line: "frame ping 1", "refused ping 2 limit_exceeded", "need", "broken".
+std::string describe(const ReadStep& step) {
+  if (const Frame* f = std::get_if<Frame>(&step))
+    return "frame " + std::string(message_type_name(f->header.message_type())) + " " +
+           std::to_string(f->header.request_id) + " " + std::to_string(f->body.size());
+  if (const RefusedFrame* r = std::get_if<RefusedFrame>(&step))
+    return "refused " + std::string(message_type_name(r->header.message_type())) + " " +
+           std::to_string(r->header.request_id) + " " + std::string(error_code_name(r->error.code));
+  if (std::holds_alternative<FramingError>(step)) return "broken";
+  return "need";
+}
+
+std::vector<std::string> drain_steps(FrameReader& reader) {
+  std::vector<std::string> steps;
+  for (;;) {
+    ReadStep step = reader.next();
+    if (std::holds_alternative<NeedMoreBytes>(step) || std::holds_alternative<FramingError>(step)) return steps;
+    steps.push_back(describe(step));
+  }
+}
+
+// The daemon's policy (body_limits.h), which refuses oversized request bodies from the header.
+void use_request_policy(FrameReader& reader) {
+  const Limits limits = reader.limits();
+  reader.set_body_policy([limits](const FrameHeader& h) { return check_request_body(h, limits); });
+}
+
+// A ping header announcing `body_length` bytes of body, and that many zero bytes.
+std::vector<uint8_t> oversized_ping(uint64_t request_id, uint32_t body_length) {
+  std::vector<uint8_t> bytes = encode(Ping{}, request_id);
+  put_u32(bytes, 12, body_length);
+  bytes.resize(kHeaderSize + body_length, 0);
+  return bytes;
+}
+
+TEST(FrameReaderBodyPolicy, A512MiBPingIsSkippedInBoundedMemoryAndTheStreamGoesOn) {
+  const uint32_t huge = Limits{}.max_frame_bytes - kHeaderSize;  // the largest frame the framing allows
+  std::vector<uint8_t> before = encode(Ping{.payload = 1}, 1);
+  std::vector<uint8_t> header = encode(Ping{}, 2);
+  put_u32(header, 12, huge);
+  std::vector<uint8_t> after = encode(Ping{.payload = 3}, 3);
+  encode_append(GetStats{}, 4, after);
+
+  FrameReader reader;
+  use_request_policy(reader);
+  reader.feed(before);
+  reader.feed(std::span(header).first(kHeaderSize));
+  EXPECT_TRUE(reader.mid_frame());
+  const std::vector<uint8_t> chunk(1u << 20, 0xAB);  // 1 MiB of body at a time, as a socket would give
+  size_t most_buffered = 0;
+  uint64_t fed = 0;
+  while (fed < huge) {
+    const size_t n = static_cast<size_t>(std::min<uint64_t>(chunk.size(), huge - fed));
+    reader.feed(std::span(chunk).first(n));
+    fed += n;
+    most_buffered = std::max(most_buffered, reader.buffered_bytes());
+  }
+  reader.feed(after);
+  // The ping before it, the header of the refused one: never a byte of its body.
+  EXPECT_LE(most_buffered, before.size() + kHeaderSize);
+  EXPECT_FALSE(reader.mid_frame());
+
+  ReadStep first = reader.next();
+  ASSERT_TRUE(std::holds_alternative<Frame>(first));
+  EXPECT_EQ(std::get<Ping>(decode_message(std::get<Frame>(first)).value()).payload, 1u);
+  ReadStep refused = reader.next();
+  ASSERT_TRUE(std::holds_alternative<RefusedFrame>(refused)) << describe(refused);
+  const RefusedFrame& r = std::get<RefusedFrame>(refused);
+  EXPECT_EQ(r.header.request_id, 2u);
+  EXPECT_EQ(r.header.body_length, huge);
+  EXPECT_EQ(r.error.code, ErrorCode::LimitExceeded);
+  EXPECT_NE(r.error.detail.find("ping"), std::string::npos) << r.error.detail;
+  ReadStep third = reader.next();
+  ASSERT_TRUE(std::holds_alternative<Frame>(third));
+  DecodeResult<Message> ping = decode_message(std::get<Frame>(third));
+  ASSERT_TRUE(ping.ok()) << ping.error().detail;
+  EXPECT_EQ(std::get<Ping>(ping.value()).payload, 3u);
+  EXPECT_EQ(describe(reader.next()), "frame get_stats 4 0");
+  EXPECT_TRUE(std::holds_alternative<NeedMoreBytes>(reader.next()));
+  EXPECT_EQ(reader.buffered_bytes(), 0u);
+  EXPECT_FALSE(reader.broken());
+}
+
+// A stream mixing accepted frames, refusals of each kind, and an empty refused body.
+std::vector<uint8_t> mixed_stream() {
+  std::vector<uint8_t> stream = encode(Ping{.payload = 1}, 1);
+  const std::vector<uint8_t> big = oversized_ping(2, 64);
+  stream.insert(stream.end(), big.begin(), big.end());
+  encode_append(UploadMesh{.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, .normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}},
+                           .indices = {0, 1, 2}},
+                3, stream);
+  std::vector<uint8_t> unknown = encode(GetStats{}, 4);  // an unknown type with an empty body
+  unknown[6] = 0x42;
+  stream.insert(stream.end(), unknown.begin(), unknown.end());
+  encode_append(Pong{.payload = 5}, 5, stream);          // a reply sent to the daemon
+  encode_append(GetResources{}, 6, stream);
+  std::vector<uint8_t> fat_stats = encode(GetStats{}, 7);  // get_stats has an empty body: 8 is too long
+  put_u32(fat_stats, 12, 8);
+  fat_stats.resize(kHeaderSize + 8, 0);
+  stream.insert(stream.end(), fat_stats.begin(), fat_stats.end());
+  encode_append(Ping{.payload = 8}, 8, stream);
+  return stream;
+}
+
+const std::vector<std::string> kMixedSteps = {
+    "frame ping 1 8",
+    "refused ping 2 limit_exceeded",
+    "frame upload_mesh 3 " + std::to_string(8 + 40 + 40 + 16),
+    "refused unknown 4 unknown_message_type",
+    "refused pong 5 wrong_direction",
+    "frame get_resources 6 0",
+    "refused get_stats 7 limit_exceeded",
+    "frame ping 8 8",
+};
+
+TEST(FrameReaderBodyPolicy, RefusalsComeInStreamOrderAtEverySplit) {
+  const std::vector<uint8_t> stream = mixed_stream();
+  {
+    FrameReader whole;
+    use_request_policy(whole);
+    whole.feed(stream);
+    EXPECT_EQ(drain_steps(whole), kMixedSteps);
+  }
+  // Two feeds split at every byte boundary, draining after each.
+  for (size_t cut = 0; cut <= stream.size(); ++cut) {
+    FrameReader reader;
+    use_request_policy(reader);
+    reader.feed(std::span(stream).first(cut));
+    std::vector<std::string> steps = drain_steps(reader);
+    reader.feed(std::span(stream).subspan(cut));
+    for (std::string& s : drain_steps(reader)) steps.push_back(std::move(s));
+    ASSERT_EQ(steps, kMixedSteps) << "split at " << cut;
+    EXPECT_FALSE(reader.mid_frame());
+    EXPECT_EQ(reader.buffered_bytes(), 0u);
+  }
+  // One byte at a time.
+  FrameReader reader;
+  use_request_policy(reader);
+  std::vector<std::string> steps;
+  for (uint8_t b : stream) {
+    reader.feed(std::span(&b, 1));
+    for (std::string& s : drain_steps(reader)) steps.push_back(std::move(s));
+  }
+  EXPECT_EQ(steps, kMixedSteps);
+}
+
+TEST(FrameReaderBodyPolicy, ThePolicySeesEachCompleteHeaderOnce) {
+  const std::vector<uint8_t> stream = mixed_stream();
+  std::vector<uint64_t> seen;
+  FrameReader reader;
+  reader.set_body_policy([&seen](const FrameHeader& h) -> std::optional<MessageError> {
+    seen.push_back(h.request_id);
+    return std::nullopt;
+  });
+  for (uint8_t b : stream) reader.feed(std::span(&b, 1));
+  EXPECT_EQ(seen, (std::vector<uint64_t>{1, 2, 3, 4, 5, 6, 7, 8}));
+  EXPECT_EQ(reader.frames_ready(), 8u);
+  while (std::holds_alternative<Frame>(reader.next())) {
+  }
+  EXPECT_EQ(reader.frames_ready(), 0u);
+}
+
+TEST(FrameReaderBodyPolicy, WithoutAPolicyOrWithOneThatAcceptsNothingChanges) {
+  const std::vector<uint8_t> stream = mixed_stream();
+  FrameReader plain;
+  plain.feed(stream);
+  FrameReader accepting;
+  accepting.set_body_policy([](const FrameHeader&) { return std::optional<MessageError>{}; });
+  accepting.feed(stream);
+  const std::vector<std::string> steps = drain_steps(plain);
+  EXPECT_EQ(steps.size(), kMixedSteps.size());
+  for (const std::string& s : steps) EXPECT_EQ(s.rfind("frame ", 0), 0u) << s;
+  EXPECT_EQ(drain_steps(accepting), steps);
+}
+
+TEST(FrameReaderBodyPolicy, FramingErrorsStillBreakTheStreamFirst) {
+  // The policy sees only headers that passed the framing checks.
+  bool called = false;
+  FrameReader reader;
+  reader.set_body_policy([&called](const FrameHeader&) {
+    called = true;
+    return std::optional<MessageError>{MessageError{ErrorCode::LimitExceeded, "no"}};
+  });
+  std::vector<uint8_t> bytes = encode(Ping{}, 1);
+  put_u32(bytes, 12, 13);  // misaligned
+  reader.feed(bytes);
+  EXPECT_TRUE(reader.broken());
+  EXPECT_FALSE(called);
+  EXPECT_TRUE(std::holds_alternative<FramingError>(reader.next()));
+}
+
+TEST(FrameReaderBodyPolicy, RefusedFramesBeforeABreakAreYieldedFirst) {
+  FrameReader reader;
+  use_request_policy(reader);
+  std::vector<uint8_t> stream = oversized_ping(1, 16);
+  stream.insert(stream.end(), {'j', 'u', 'n', 'k'});
+  reader.feed(stream);
+  EXPECT_EQ(describe(reader.next()), "refused ping 1 limit_exceeded");
+  EXPECT_TRUE(std::holds_alternative<FramingError>(reader.next()));
 }
 
 }  // namespace
