@@ -268,10 +268,11 @@ void check(Checker& c, const Render& m, const Limits& limits) {
             "vertical_fov_deg must be in (0, 180)");
   c.in_range(m.width, 1, limits.max_image_dimension, "width");
   c.in_range(m.height, 1, limits.max_image_dimension, "height");
-  // An inline raw frame of this size could never be sent back: say so now, not after rendering.
+  // An inline raw frame of this size could never be sent back: say so now, not after rendering. The
+  // pixels are a tail section, padded to 8 like any other.
   if (c.ok() && m.delivery == Delivery::Inline && m.format == ImageFormat::RawRgba8)
-    c.at_most(kHeaderSize + kFrameFixedBodySize + raw_rgba8_size(m.width, m.height), limits.max_frame_bytes,
-              "inline raw frame size", "max_frame_bytes");
+    c.at_most(kHeaderSize + kFrameFixedBodySize + detail::align8(raw_rgba8_size(m.width, m.height)),
+              limits.max_frame_bytes, "inline raw frame size", "max_frame_bytes");
 }
 
 void check_uv_atlas(Checker& c, UvKind kind, AtlasLayout layout, uint32_t face_size, uint32_t gutter,

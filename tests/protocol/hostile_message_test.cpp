@@ -329,6 +329,11 @@ TEST(HostileMessage, InlineRawFrameThatCouldNotComeBack) {
   EXPECT_EQ(code_of_message(Render{.width = 1024, .height = 1024}, small), ErrorCode::LimitExceeded);
   EXPECT_TRUE(decode_encoded(Render{.width = 1024, .height = 1024, .delivery = Delivery::Memfd}, small).ok());
   EXPECT_TRUE(decode_encoded(Render{.width = 1024, .height = 1024, .format = ImageFormat::Png}, small).ok());
+  // The pixels are padded to 8 (SPEC.md §5.6): 999 texels are 3996 bytes, 4000 with their padding.
+  Limits odd;
+  odd.max_frame_bytes = 4100;
+  EXPECT_TRUE(decode_encoded(Render{.width = 998, .height = 1}, odd).ok());  // 24 + 80 + 3992 = 4096
+  EXPECT_EQ(code_of_message(Render{.width = 999, .height = 1}, odd), ErrorCode::LimitExceeded);  // 4104
 }
 
 TEST(HostileMessage, WrongDirection) {
