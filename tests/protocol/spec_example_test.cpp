@@ -85,6 +85,16 @@ std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
                       .timing = {.queue_ns = 1500, .uv_ns = 20000, .render_ns = 350000, .readback_ns = 12000},
                       .inline_data = {0xff, 0x00, 0x00, 0xff, 0x00, 0x80, 0xff, 0xff}},
         2}},
+      {"get_resources", {GetResources{}, 3}},
+      {"resources",
+       {ResourcesReply{.memory_budget = 1ull << 30, .memory_used = 12u << 20, .memory_peak = 16u << 20,
+                       .meshes_bytes = 1u << 20, .scene_bytes = 6u << 20, .input_bytes = 0, .output_bytes = 3u << 20,
+                       .memfd_bytes = 1u << 20, .work_bytes = 1u << 20, .over_budget_refusals = 2,
+                       .jobs_cancelled = 1, .clients_connected = 3, .max_clients = 64, .peer_connections = 2,
+                       .max_connections_per_peer = 16, .connection_meshes = 1, .max_meshes_per_peer = 64,
+                       .memfd_frames_in_flight = 1, .max_memfd_frames = 4, .hello_timeout_ms = 5000,
+                       .idle_timeout_ms = 0},
+        3}},
   };
 }
 
