@@ -9,8 +9,18 @@
 
 namespace envmap {
 
+// Why a call failed, for a caller that answers differently: a daemon refuses LimitExceeded with
+// limit_exceeded and drops a Cancelled job silently, where Failed means bad input or a broken system.
+enum class ErrorKind {
+  Failed,         // anything else: bad input, an invalid option, a system call that failed
+  LimitExceeded,  // the work or its output would grow past a limit the caller set
+  Cancelled,      // the caller's CancelToken asked the work to stop (cancel.h)
+};
+
+// Error{"message"} stays a plain Failed error; the kind is set where a limit or a cancel is the cause.
 struct Error {
   std::string message;  // one line, names the element at fault ("vertex 12: normal is zero")
+  ErrorKind kind = ErrorKind::Failed;
 };
 
 struct Ok {};
