@@ -19,9 +19,20 @@ AtlasUvMap::AtlasUvMap(const AtlasLayout& layout) {
 }
 
 TriangleEmitter::TriangleEmitter(const UvOptions& options, glm::vec3 eye, const AtlasUvMap& uv_map, uint32_t base,
-                                 ChunkOutput& out)
+                                 ChunkOutput& out, PassLimits& limits)
     : opt_(options), box_(options.box_projection ? &*options.box_projection : nullptr), eye_(eye), uv_map_(uv_map),
-      base_(base), out_(out), cos_max_(std::cos(glm::radians(options.max_edge_angle_deg))) {}
+      base_(base), out_(out), cos_max_(std::cos(glm::radians(options.max_edge_angle_deg))), limits_(limits),
+      vertices_(limits.vertices), indices_(limits.indices), extra_cap_(limits.vertices.limit - base),
+      index_cap_(limits.indices.limit) {}
+
+void TriangleEmitter::over(ChunkOutput::Over what, size_t reached) {
+  if (out_.over == ChunkOutput::Over::None) {
+    out_.over = what;
+    out_.over_reached = reached;
+  }
+  halted_ = true;
+  limits_.stop.raise();
+}
 
 bool TriangleEmitter::make_corner(const glm::vec3& x, const glm::vec3& n, Corner& c) const {
   c.position = x;
@@ -45,6 +56,7 @@ void TriangleEmitter::triangle(const Corner& a, const Corner& b, const Corner& c
   out_.stack.clear();
   out_.stack.push_back(SubTriangle{{a, b, c}, 0});
   while (!out_.stack.empty()) {
+    if (tick(kClipWork)) return;  // a triangle may split into 4^depth sub-triangles: poll among them
     const SubTriangle t = out_.stack.back();
     out_.stack.pop_back();
     subdivide_or_leaf(t);
@@ -103,6 +115,11 @@ void TriangleEmitter::subdivide_or_leaf(const SubTriangle& t) {
 }
 
 uint32_t TriangleEmitter::add_vertex(const UvVertex& v) {
+  if (!vertices_.take(1)) {
+    over(ChunkOutput::Over::Vertices, vertices_.reached());
+    return kNoVertex;  // never written: the buffer is discarded
+  }
+  if (out_.extra.size() == out_.extra.capacity()) reserve_within(out_.extra, out_.extra.size() + 1, extra_cap_);
   out_.extra.push_back(v);
   return base_ + static_cast<uint32_t>(out_.extra.size() - 1);
 }

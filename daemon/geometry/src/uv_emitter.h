@@ -1,7 +1,9 @@
 // Internal to the UV generator: the per-triangle work of its last pass (subdivision of wide
 // triangles, the one-face fast path, cube clipping) and the vertex format it writes. One
 // TriangleEmitter runs per task; each writes only its own ChunkOutput, which the generator merges in
-// task order, so the buffer does not depend on how many threads made it.
+// task order, so the buffer does not depend on how many threads made it. Every vertex and index it
+// adds is first counted against the call's limits (uv_budget.h), and it polls for a stop between
+// triangles and between sub-triangles: a task that must stop leaves its output incomplete and says so.
 #pragma once
 
 #include <array>
@@ -17,6 +19,7 @@
 #include "geometry/cube_face.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/uv_generator.h"
+#include "uv_budget.h"
 
 namespace envmap::uv_detail {
 
@@ -37,6 +40,14 @@ struct SubTriangle {
   std::array<Corner, 3> c;
   int depth;
 };
+
+// What the triangle pass needs of a used mesh vertex, in one 20-byte record: the fast path reads three.
+struct VertexLookup {
+  glm::vec3 unit;   // the lookup direction
+  uint32_t output;  // its output vertex
+  CubeFace face;    // the face of `unit`
+};
+static_assert(sizeof(VertexLookup) == 20, "estimate_uv_buffer counts 20 bytes per mesh vertex");
 
 // atlas_uv as one multiply-add per face: every output vertex needs one.
 class AtlasUvMap {
@@ -77,6 +88,11 @@ struct ChunkOutput {
   std::vector<SubTriangle> stack;  // subdivision work list, capacity reused
   ClipResult<float> clip;
   size_t first_bad_triangle = kNoElement;  // index check failure in this task's range, if any
+  // A limit this task found exceeded, the total it reached and the mesh triangle that crossed it.
+  enum class Over : uint8_t { None, Vertices, Indices };
+  Over over = Over::None;
+  size_t over_reached = 0;
+  size_t over_triangle = kNoElement;
   // Where the merge puts this task's output: its first extra vertex, and each face's first index.
   size_t extra_at = 0;
   std::array<size_t, 6> index_at{};
@@ -87,12 +103,24 @@ struct ChunkOutput {
     extra.clear();
     stats = {};
     first_bad_triangle = kNoElement;
+    over = Over::None;
+    over_reached = 0;
+    over_triangle = kNoElement;
   }
+};
+
+// What the triangle pass's tasks share besides the options: the limits of the buffer and the stop flag.
+struct PassLimits {
+  SharedCount& vertices;  // every output vertex: the shared ones, then each task's extras
+  SharedCount& indices;
+  StopFlag& stop;
 };
 
 class TriangleEmitter {
  public:
-  TriangleEmitter(const UvOptions& options, glm::vec3 eye, const AtlasUvMap& uv_map, uint32_t base, ChunkOutput& out);
+  // `base` output vertices are the shared ones (base <= limits.vertices.limit).
+  TriangleEmitter(const UvOptions& options, glm::vec3 eye, const AtlasUvMap& uv_map, uint32_t base, ChunkOutput& out,
+                  PassLimits& limits);
 
   // The corner at x with unit normal n; false when its reflection is undefined (eye on x).
   bool make_corner(const glm::vec3& x, const glm::vec3& n, Corner& c) const;
@@ -105,11 +133,25 @@ class TriangleEmitter {
   }
 
   void add_triangle(CubeFace f, uint32_t a, uint32_t b, uint32_t c) {
+    if (!indices_.take(3)) return over(ChunkOutput::Over::Indices, indices_.reached());
     std::vector<uint32_t>& list = out_.face_indices[static_cast<size_t>(face_index(f))];
+    if (list.size() + 3 > list.capacity()) reserve_within(list, list.size() + 3, index_cap_);
     list.push_back(a);
     list.push_back(b);
     list.push_back(c);
   }
+
+  // Counts `units` of work (a fast-path triangle is 1) and polls the stop flag every kPollWork;
+  // true once this task must stop: a cancel, another task's failure, or a limit it crossed itself.
+  bool tick(uint32_t units) {
+    work_ += units;
+    if (work_ >= kPollWork) {
+      work_ = 0;
+      if (limits_.stop.poll()) halted_ = true;
+    }
+    return halted_;
+  }
+  bool halted() const { return halted_; }
 
  private:
   bool wide(const glm::vec3& a, const glm::vec3& b) const { return glm::dot(a, b) < cos_max_; }
@@ -123,6 +165,7 @@ class TriangleEmitter {
   uint32_t vertex_on(const Corner& c, CubeFace f);
   void leaf(const Corner& a, const Corner& b, const Corner& c);
   void wide_leaf(const Corner& a, const Corner& b, const Corner& c);
+  void over(ChunkOutput::Over what, size_t reached);  // a limit crossed: record it, stop every task
 
   const UvOptions& opt_;
   const BoxProjection* box_;
@@ -131,6 +174,12 @@ class TriangleEmitter {
   uint32_t base_;
   ChunkOutput& out_;
   float cos_max_;
+  PassLimits& limits_;
+  TaskCount vertices_, indices_;
+  size_t extra_cap_;  // the most extra vertices the limit lets one task hold
+  size_t index_cap_;  // the most indices one face list may hold
+  uint32_t work_ = 0;
+  bool halted_ = false;
 };
 
 }  // namespace envmap::uv_detail

@@ -10,6 +10,7 @@
 
 #include "geometry/vector_util.h"
 #include "geometry/worker_pool.h"
+#include "uv_budget.h"
 #include "uv_emitter.h"
 
 namespace envmap {
@@ -19,14 +20,30 @@ using uv_detail::AtlasUvMap;
 using uv_detail::ChunkOutput;
 using uv_detail::Corner;
 using uv_detail::kNoElement;
+using uv_detail::kClipWork;
 using uv_detail::kNoVertex;
+using uv_detail::kPollBlock;
+using uv_detail::PassLimits;
+using uv_detail::reserve_within;
+using uv_detail::SharedCount;
+using uv_detail::StopFlag;
 using uv_detail::TriangleEmitter;
+using uv_detail::VertexLookup;
 
 constexpr int kMaxDepthCap = 8;
 // Below this many triangles per task the wake-ups cost more than the split saves.
 constexpr size_t kTrianglesPerTask = 16384;
+// Elements the merge copies between polls (1.5 MB of vertices).
+constexpr size_t kCopyBlock = size_t{1} << 15;
 
 std::string vertex_error(size_t v, const char* what) { return "vertex " + std::to_string(v) + ": " + what; }
+
+// "UV buffer: more than max_vertices = 1000 vertices (reached 1001 at triangle 12)"
+Error limit_error(const char* limit_name, size_t limit, const char* what, size_t reached, const std::string& where) {
+  return Error{"UV buffer: more than " + std::string(limit_name) + " = " + std::to_string(limit) + " " + what + " (reached " +
+                   std::to_string(reached) + " at " + where + ")",
+               ErrorKind::LimitExceeded};
+}
 
 // [begin, end) of task k of `tasks` over n elements.
 struct Range {
@@ -47,13 +64,6 @@ struct VertexTask {
       what = why;
     }
   }
-};
-
-// What the triangle pass needs of a used vertex, in one 20-byte record: the fast path reads three.
-struct VertexLookup {
-  glm::vec3 unit;   // the lookup direction
-  uint32_t output;  // its output vertex
-  CubeFace face;    // the face of `unit`
 };
 
 Status validate_options(const UvOptions& o, glm::vec3 eye) {
@@ -97,7 +107,7 @@ UvGenerator& UvGenerator::operator=(UvGenerator&&) noexcept = default;
 unsigned UvGenerator::threads() const { return scratch_->pool.threads(); }
 
 Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
-                             const UvOptions& options, UvBuffer& out) {
+                             const UvOptions& options, UvBuffer& out, const UvLimits& limits) {
   // The vectors keep their size between calls and every element is overwritten: resizing to about
   // the same size again costs nothing, where clear() then resize() would zero megabytes per frame.
   out.layout = options.layout;
@@ -107,6 +117,9 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     out.clear();
     return e;
   };
+  StopFlag stop(limits.cancel);
+  auto cancelled = [&] { return fail(Error{"UV generation cancelled", ErrorKind::Cancelled}); };
+  if (stop.poll()) return cancelled();
   if (Status s = validate_options(options, eye); !s) return fail(s.error());
   const size_t nv = mesh.positions.size();
   if (mesh.normals.size() != nv)
@@ -114,6 +127,18 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   if (mesh.indices.size() % 3 != 0)
     return fail(Error{"mesh: index count " + std::to_string(mesh.indices.size()) + " is not a multiple of 3"});
   if (nv >= kNoVertex) return fail(Error{"mesh: too many vertices (" + std::to_string(nv) + ")"});
+  // Output vertices are addressed by 32-bit indices: that caps the count whatever the caller allows.
+  const size_t vertex_limit = std::min(limits.max_vertices, size_t{kNoVertex} - 1);
+  // FaceRange holds 32-bit index offsets: the same for indices.
+  const size_t index_limit = std::min<size_t>(limits.max_indices, UINT32_MAX);
+  auto over_vertices = [&](size_t reached, const std::string& where) {
+    return fail(limit_error(limits.max_vertices < kNoVertex ? "max_vertices" : "32-bit vertex indices", vertex_limit,
+                            "vertices", reached, where));
+  };
+  auto over_indices = [&](size_t reached, const std::string& where) {
+    return fail(limit_error(limits.max_indices <= UINT32_MAX ? "max_indices" : "32-bit index ranges", index_limit,
+                            "indices", reached, where));
+  };
 
   Scratch& s = *scratch_;
   const size_t nt = mesh.triangle_count();
@@ -138,11 +163,15 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   if (moved || view)
     s.pool.run(tasks, [&](size_t k) {
       const Range r = task_range(k, tasks, nv);
-      for (size_t v = r.begin; v < r.end; ++v) {
-        if (moved) s.world_position[v] = glm::vec3(model * glm::vec4(mesh.positions[v], 1.0f));
-        if (view) s.outside[v] = outside_planes(*view, world[v]);
+      for (size_t b = r.begin; b < r.end; b += kPollBlock) {
+        if (stop.poll()) return;
+        for (size_t v = b, e = std::min(r.end, b + kPollBlock); v < e; ++v) {
+          if (moved) s.world_position[v] = glm::vec3(model * glm::vec4(mesh.positions[v], 1.0f));
+          if (view) s.outside[v] = outside_planes(*view, world[v]);
+        }
       }
     });
+  if (stop.raised()) return cancelled();
 
   // Pass 2, per triangle: index checks, culling, and which vertices the kept triangles use.
   const uint32_t* idx = mesh.indices.data();
@@ -162,32 +191,36 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     uint32_t* const kept = c.kept.data();
     size_t kept_count = 0;
     uint64_t outside_view = 0, culled = 0;
-    for (size_t t = r.begin; t < r.end; ++t) {
-      const uint32_t i0 = ix[3 * t], i1 = ix[3 * t + 1], i2 = ix[3 * t + 2];
-      if (i0 >= n || i1 >= n || i2 >= n) {
-        c.first_bad_triangle = t;
-        break;
-      }
-      if (outside && (outside[i0] & outside[i1] & outside[i2]) != 0) {
-        ++outside_view;
-        continue;
-      }
-      if (cull) {
-        const glm::vec3 p0 = pos[i0];
-        const glm::vec3 g = glm::cross(pos[i1] - p0, pos[i2] - p0);
-        if (!(glm::dot(g, e - p0) > 0.0f)) {
-          ++culled;
+    for (size_t b = r.begin; b < r.end && c.first_bad_triangle == kNoElement; b += kPollBlock) {
+      if (stop.poll()) return;
+      for (size_t t = b, end = std::min(r.end, b + kPollBlock); t < end; ++t) {
+        const uint32_t i0 = ix[3 * t], i1 = ix[3 * t + 1], i2 = ix[3 * t + 2];
+        if (i0 >= n || i1 >= n || i2 >= n) {
+          c.first_bad_triangle = t;
+          break;
+        }
+        if (outside && (outside[i0] & outside[i1] & outside[i2]) != 0) {
+          ++outside_view;
           continue;
         }
+        if (cull) {
+          const glm::vec3 p0 = pos[i0];
+          const glm::vec3 g = glm::cross(pos[i1] - p0, pos[i2] - p0);
+          if (!(glm::dot(g, e - p0) > 0.0f)) {
+            ++culled;
+            continue;
+          }
+        }
+        kept[kept_count++] = static_cast<uint32_t>(t);
+        // Tasks share vertices at their borders; they all store the same value.
+        for (uint32_t i : {i0, i1, i2}) std::atomic_ref<uint8_t>(used[i]).store(1, std::memory_order_relaxed);
       }
-      kept[kept_count++] = static_cast<uint32_t>(t);
-      // Tasks share vertices at their borders; they all store the same value.
-      for (uint32_t i : {i0, i1, i2}) std::atomic_ref<uint8_t>(used[i]).store(1, std::memory_order_relaxed);
     }
     c.kept_count = kept_count;
     c.stats.outside_view = outside_view;
     c.stats.culled = culled;
   });
+  if (stop.raised()) return cancelled();
   for (const ChunkOutput& c : s.chunks)
     if (c.first_bad_triangle != kNoElement) {
       const size_t t = c.first_bad_triangle;
@@ -203,15 +236,28 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   s.pool.run(tasks, [&](size_t k) {
     const Range r = task_range(k, tasks, nv);
     size_t n = 0;
-    for (size_t v = r.begin; v < r.end; ++v) n += s.used[v];
+    for (size_t b = r.begin; b < r.end; b += kPollBlock) {
+      if (stop.poll()) return;
+      for (size_t v = b, e = std::min(r.end, b + kPollBlock); v < e; ++v) n += s.used[v];
+    }
     s.vertex_tasks[k].used = n;
   });
+  if (stop.raised()) return cancelled();
   size_t base_count = 0;
   for (VertexTask& task : s.vertex_tasks) {
     task.first_output = static_cast<uint32_t>(base_count);
     base_count += task.used;
   }
+  // The shared vertices alone may be too many: refused before the buffer is sized for them, naming
+  // the used vertex that crosses the limit.
+  if (base_count > vertex_limit) {
+    size_t v = 0;
+    for (size_t count = 0; count <= vertex_limit; ++v) count += s.used[v];
+    return over_vertices(vertex_limit + 1, "mesh vertex " + std::to_string(v - 1) + "; the kept triangles use " +
+                                               std::to_string(base_count) + " mesh vertices");
+  }
   s.lookup.resize(nv);
+  reserve_within(out.vertices, base_count, vertex_limit);
   out.vertices.resize(base_count);
   const AtlasUvMap uv_map(options.layout);
   const glm::mat3& nmat = transform.normal_matrix();
@@ -226,43 +272,50 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     const Range r = task_range(k, tasks, nv);
     VertexTask& task = s.vertex_tasks[k];
     uint32_t next = task.first_output;
-    for (size_t v = r.begin; v < r.end; ++v) {
-      if (!finite(pos[v])) {
-        task.fail(v, "position is not finite (after the object transform)");
-        return;
+    for (size_t b = r.begin; b < r.end; b += kPollBlock) {
+      if (stop.poll()) return;
+      for (size_t v = b, end = std::min(r.end, b + kPollBlock); v < end; ++v) {
+        if (!finite(pos[v])) {
+          task.fail(v, "position is not finite (after the object transform)");
+          return;
+        }
+        if (!used[v]) continue;
+        const glm::vec3 n_obj = normals[v];
+        if (!finite(n_obj)) {
+          task.fail(v, "normal is not finite");
+          return;
+        }
+        glm::vec3 n;
+        if (!safe_normalize(moved ? nmat * n_obj : n_obj, n)) {
+          task.fail(v, "normal is zero");
+          return;
+        }
+        glm::vec3 unit;
+        if (!lookup_direction(pos[v], n, e, box, unit)) {
+          task.fail(v, "the eye coincides with the vertex; its reflection is undefined");
+          return;
+        }
+        const CubeFace f = select_face(unit);
+        lookup[v] = VertexLookup{unit, next, f};
+        vertices[next++] = uv_map.vertex(f, pos[v], n, unit);
       }
-      if (!used[v]) continue;
-      const glm::vec3 n_obj = normals[v];
-      if (!finite(n_obj)) {
-        task.fail(v, "normal is not finite");
-        return;
-      }
-      glm::vec3 n;
-      if (!safe_normalize(moved ? nmat * n_obj : n_obj, n)) {
-        task.fail(v, "normal is zero");
-        return;
-      }
-      glm::vec3 unit;
-      if (!lookup_direction(pos[v], n, e, box, unit)) {
-        task.fail(v, "the eye coincides with the vertex; its reflection is undefined");
-        return;
-      }
-      const CubeFace f = select_face(unit);
-      lookup[v] = VertexLookup{unit, next, f};
-      vertices[next++] = uv_map.vertex(f, pos[v], n, unit);
     }
   });
+  if (stop.raised()) return cancelled();
   for (const VertexTask& task : s.vertex_tasks)
     if (task.bad_vertex != kNoElement) return fail(Error{vertex_error(task.bad_vertex, task.what)});
 
   // Pass 4, per kept triangle: the fast path for one-face triangles, subdivision and clipping for
   // the rest. Vertices they make are numbered from base_count within their task, moved into place
-  // by the merge below.
+  // by the merge below. Every vertex and index is counted against the limits as it is added.
   const UvVertex* shared = out.vertices.data();
   const bool fast = options.fast_path;
+  SharedCount vertex_count(vertex_limit, base_count, s.pool.threads());
+  SharedCount index_count(index_limit, 0, s.pool.threads());
+  PassLimits pass_limits{vertex_count, index_count, stop};
   s.pool.run(tasks, [&](size_t k) {
     ChunkOutput& c = s.chunks[k];
-    TriangleEmitter emit(options, eye, uv_map, static_cast<uint32_t>(base_count), c);
+    TriangleEmitter emit(options, eye, uv_map, static_cast<uint32_t>(base_count), c, pass_limits);
     auto corner = [&](const VertexLookup& l) {
       const UvVertex& sv = shared[l.output];
       return Corner{sv.position, sv.normal, l.unit, l.face, l.output};
@@ -274,22 +327,36 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
       const VertexLookup& d = s.lookup[idx[3 * t + 2]];
       // The one-face fast path on the compact records, without building corners: one face and every
       // edge within the angle limit, as TriangleEmitter::triangle would decide.
+      uint32_t work = 1;
       if (fast && a.face == b.face && b.face == d.face && emit.edges_within_limit(a.unit, b.unit, d.unit)) {
         ++c.stats.single_face;
         emit.add_triangle(a.face, a.output, b.output, d.output);
       } else {
         emit.triangle(corner(a), corner(b), corner(d));
+        work = kClipWork;
+      }
+      if (emit.tick(work)) {
+        if (c.over != ChunkOutput::Over::None) c.over_triangle = t;
+        return;
       }
     }
   });
+  // The first task (in mesh order) that crossed a limit names it; failing that, a stop is a cancel.
+  for (const ChunkOutput& c : s.chunks) {
+    const std::string where = "triangle " + std::to_string(c.over_triangle);
+    if (c.over == ChunkOutput::Over::Vertices) return over_vertices(c.over_reached, where);
+    if (c.over == ChunkOutput::Over::Indices) return over_indices(c.over_reached, where);
+  }
+  if (stop.raised()) return cancelled();
 
-  // Merge in task order: extra vertices behind the shared ones, indices grouped by face.
+  // Merge in task order: extra vertices behind the shared ones, indices grouped by face. The exact
+  // totals are checked once more: with several threads, tasks may each stay under the limit with
+  // counts they had not yet published.
   size_t total_vertices = base_count;
   for (ChunkOutput& c : s.chunks) {
     c.extra_at = total_vertices;
     total_vertices += c.extra.size();
   }
-  if (total_vertices >= kNoVertex) return fail(Error{"UV buffer: too many vertices (" + std::to_string(total_vertices) + ")"});
   std::array<size_t, 6> face_at{};
   size_t total_indices = 0;
   for (int f = 0; f < 6; ++f) {
@@ -300,6 +367,10 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     out.stats.triangles_per_face[static_cast<size_t>(f)] = n / 3;
     total_indices += n;
   }
+  if (total_vertices > vertex_limit) return over_vertices(total_vertices, "the merge");
+  if (total_indices > index_limit) return over_indices(total_indices, "the merge");
+  reserve_within(out.vertices, total_vertices, vertex_limit);
+  reserve_within(out.indices, total_indices, index_limit);
   out.vertices.resize(total_vertices);
   out.indices.resize(total_indices);
   for (ChunkOutput& c : s.chunks)
@@ -309,19 +380,29 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     }
   s.pool.run(tasks, [&](size_t k) {
     const ChunkOutput& c = s.chunks[k];
-    if (!c.extra.empty()) std::memcpy(out.vertices.data() + c.extra_at, c.extra.data(), c.extra.size() * sizeof(UvVertex));
+    // Copied in blocks, polling between them: one task's share may be hundreds of megabytes.
+    for (size_t i = 0; i < c.extra.size(); i += kCopyBlock) {
+      if (stop.poll()) return;
+      std::memcpy(out.vertices.data() + c.extra_at + i, c.extra.data() + i,
+                  std::min(kCopyBlock, c.extra.size() - i) * sizeof(UvVertex));
+    }
     const uint32_t shift = static_cast<uint32_t>(c.extra_at - base_count);
     const uint32_t first_extra = static_cast<uint32_t>(base_count);
     for (size_t f = 0; f < 6; ++f) {
       const std::vector<uint32_t>& list = c.face_indices[f];
       uint32_t* dst = out.indices.data() + c.index_at[f];
-      if (shift == 0) {
-        if (!list.empty()) std::memcpy(dst, list.data(), list.size() * sizeof(uint32_t));
-      } else {
-        for (size_t i = 0; i < list.size(); ++i) dst[i] = list[i] + (list[i] >= first_extra ? shift : 0u);
+      for (size_t i0 = 0; i0 < list.size(); i0 += kCopyBlock) {
+        if (stop.poll()) return;
+        const size_t n = std::min(kCopyBlock, list.size() - i0);
+        if (shift == 0) {
+          std::memcpy(dst + i0, list.data() + i0, n * sizeof(uint32_t));
+        } else {
+          for (size_t i = i0; i < i0 + n; ++i) dst[i] = list[i] + (list[i] >= first_extra ? shift : 0u);
+        }
       }
     }
   });
+  if (stop.raised()) return cancelled();
   for (const ChunkOutput& c : s.chunks) {
     out.stats.outside_view += c.stats.outside_view;
     out.stats.culled += c.stats.culled;
@@ -332,6 +413,18 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   }
   out.stats.triangles_out = total_indices / 3;
   return ok_status();
+}
+
+size_t UvGenerator::scratch_bytes() const {
+  const Scratch& s = *scratch_;
+  auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
+  size_t n = bytes(s.world_position) + bytes(s.outside) + bytes(s.used) + bytes(s.lookup) + bytes(s.vertex_tasks) +
+             bytes(s.chunks);
+  for (const ChunkOutput& c : s.chunks) {
+    n += bytes(c.kept) + bytes(c.extra) + bytes(c.stack);
+    for (const std::vector<uint32_t>& list : c.face_indices) n += bytes(list);
+  }
+  return n;
 }
 
 }  // namespace envmap

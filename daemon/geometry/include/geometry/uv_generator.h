@@ -10,13 +10,20 @@
 // Large meshes are spread over the generator's worker threads: every pass is split into tasks of
 // contiguous vertex or triangle ranges whose results are merged in range order, so the buffer is
 // bit for bit the same whatever the thread count.
+//
+// A caller that serves meshes it does not trust (the daemon) bounds each call with UvLimits: the
+// buffer's size, checked as it grows, and a cancel token, polled in every pass. What a call holds is
+// then proportional to the mesh and to the limits, never to the buffer the mesh would have made.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 
 #include <glm/vec3.hpp>
 
+#include "geometry/cancel.h"
 #include "geometry/mesh.h"
 #include "geometry/reflection.h"
 #include "geometry/result.h"
@@ -45,6 +52,22 @@ struct UvOptions {
   friend bool operator==(const UvOptions&, const UvOptions&) = default;
 };
 
+// Bounds on one generate() call. Not part of UvOptions: those say what buffer to make (and key the
+// caches, compared with ==); these only say when to give up making it.
+struct UvLimits {
+  // UvBuffer::vertices (shared mesh vertices and those clipping and subdivision add) and
+  // UvBuffer::indices. Checked before each element is added: a buffer of exactly the limit passes,
+  // one more fails with ErrorKind::LimitExceeded, naming the limit and the count reached. Neither the
+  // output nor the generator's scratch grows past what the limits allow (uv_budget.h: every vector is
+  // capped at its limit; while several threads find a limit crossed, their lists together may hold
+  // up to (threads - 1) * 4096 elements more).
+  size_t max_vertices = SIZE_MAX;
+  size_t max_indices = SIZE_MAX;
+  // Polled every few thousand vertices or triangles in every pass (about every 0.1 ms of work); once
+  // it is set, generate() returns ErrorKind::Cancelled. Must outlive the call.
+  const CancelToken* cancel = nullptr;
+};
+
 class UvGenerator {
  public:
   UvGenerator() : UvGenerator(1) {}
@@ -58,10 +81,14 @@ class UvGenerator {
   unsigned threads() const;
 
   // Fills `out` (its storage is reused). Fails, naming the element, on a mesh that does not
-  // validate, an eye that coincides with a vertex, a non-finite eye, or invalid options; `out` is
-  // then empty. The output never holds NaN or Inf.
+  // validate, an eye that coincides with a vertex, a non-finite eye, or invalid options; with kind
+  // LimitExceeded or Cancelled as `limits` say. `out` is then empty. The output never holds NaN or Inf.
   Status generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
-                  const UvOptions& options, UvBuffer& out);
+                  const UvOptions& options, UvBuffer& out, const UvLimits& limits = {});
+
+  // Bytes the generator holds between calls (its scratch vectors' capacities): proportional to the
+  // largest mesh it saw and to the buffers it made, within the limits of the calls that made them.
+  size_t scratch_bytes() const;
 
   struct Scratch;  // reused buffers; defined in the .cpp
 
