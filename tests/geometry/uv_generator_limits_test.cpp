@@ -197,5 +197,44 @@ TEST(UvLimits, AnEmptyMeshFitsAZeroLimit) {
   EXPECT_TRUE(b.vertices.empty() && b.indices.empty());
 }
 
+// The estimate is for a typical call: every triangle kept, a smooth closed mesh. There it should be
+// an honest figure, neither below what the call makes nor far above.
+TEST(UvEstimate, IsCloseAboveWhatTypicalCallsMake) {
+  struct Case {
+    const char* name;
+    Mesh mesh;
+    UvOptions options;
+  };
+  UvOptions fine;
+  fine.max_edge_angle_deg = 5.0f;
+  fine.max_subdivision_depth = 8;
+  std::vector<Case> cases;
+  cases.push_back({"uv sphere 1k", make_uv_sphere_with_triangles(1000).value(), {}});
+  cases.push_back({"uv sphere 100k", make_uv_sphere_with_triangles(100000).value(), {}});
+  cases.push_back({"icosphere 4", make_icosphere({.level = 4}).value(), {}});
+  cases.push_back({"torus", make_torus({}).value(), {}});
+  cases.push_back({"smooth cube", make_smooth_cube({.subdivisions = 32}).value(), {}});
+  cases.push_back({"icosphere 0 (subdivided)", make_icosphere({.level = 0}).value(), {}});
+  cases.push_back({"icosphere 2, 5 degree edges", make_icosphere({.level = 2}).value(), fine});
+  for (const Case& c : cases) {
+    UvGenerator g;
+    UvBuffer b;
+    ASSERT_TRUE(g.generate(c.mesh, {}, kEye, c.options, b)) << c.name;
+    const UvEstimate e = estimate_uv_buffer(c.mesh, c.options);
+    const double v = static_cast<double>(e.vertices) / static_cast<double>(b.vertices.size());
+    const double i = static_cast<double>(e.indices) / static_cast<double>(b.indices.size());
+    EXPECT_GE(v, 1.0) << c.name;
+    EXPECT_LE(v, 2.0) << c.name;
+    EXPECT_GE(i, 1.0) << c.name;
+    EXPECT_LE(i, 2.0) << c.name;
+    EXPECT_EQ(e.output_bytes, e.vertices * sizeof(UvVertex) + e.indices * sizeof(uint32_t)) << c.name;
+    // Scratch capacities grow by doubling: the estimate counts sizes.
+    const double scratch = static_cast<double>(e.scratch_bytes) / static_cast<double>(g.scratch_bytes());
+    EXPECT_GE(scratch, 0.5) << c.name;
+    EXPECT_LE(scratch, 2.0) << c.name;
+  }
+  EXPECT_EQ(estimate_uv_buffer(Mesh{}, {}).vertices, 0u);
+}
+
 }  // namespace
 }  // namespace envmap

@@ -68,6 +68,30 @@ struct UvLimits {
   const CancelToken* cancel = nullptr;
 };
 
+// What a call will probably make and hold, before any work (estimate_uv_buffer).
+struct UvEstimate {
+  size_t vertices = 0;       // UvBuffer::vertices
+  size_t indices = 0;        // UvBuffer::indices
+  // The generator's scratch at these sizes, for a moved mesh (an identity transform needs 12 bytes
+  // per vertex less); its vectors grow by doubling, so their capacities may reach twice the sizes.
+  size_t scratch_bytes = 0;
+  size_t output_bytes = 0;  // the buffer's vertices and indices
+
+};
+
+// A cheap estimate (constant time, whatever the mesh's size) of a generate() call's buffer and
+// memory, for a caller that refuses or budgets work up front. It assumes a typical call: every
+// triangle kept (no culling: back-face culling typically halves it), every mesh vertex used, and a
+// closed smooth mesh whose normals cover the sphere about evenly, like the built-in shapes. Then
+// nearly every triangle takes the fast path; those crossing a cube edge are clipped, and they add
+// about 40 sqrt(triangles) vertices and 20 sqrt(triangles) triangles (measured on spheres, cubes and
+// tori from 20 to 10^6 triangles; a torus, whose normals cover the sphere twice, adds about 60 and
+// 30): the estimate takes 64 and 32. A mesh too coarse for max_edge_angle_deg is assumed split
+// evenly to the depth its triangles' size calls for. Within a factor of 2 above the actual buffer on
+// those meshes (tests/geometry/uv_generator_limits_test.cpp). It is not a bound: a mesh of jagged normals can
+// need far more (up to 4^max_subdivision_depth times as many triangles); UvLimits is the hard bound.
+UvEstimate estimate_uv_buffer(const Mesh& mesh, const UvOptions& options);
+
 class UvGenerator {
  public:
   UvGenerator() : UvGenerator(1) {}
