@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -21,6 +22,9 @@ namespace envmap {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
+// Pixels a render thread shades between cancel polls: at most a few hundred microseconds of work even
+// for a mesh traced with every bounce.
+constexpr int kPixelsPerPoll = 256;
 
 // r = d - 2(d.n)n, renormalised so that rounding does not accumulate over bounces.
 glm::vec3 reflect_ray(glm::vec3 d, glm::vec3 n) { return glm::normalize(d - 2.0f * glm::dot(d, n) * n); }
@@ -406,15 +410,27 @@ Result<ReferenceImage> RayTracer::render(const Pose& pose, const TraceOptions& o
   if (options.max_bounces < 1) return Error{"trace options: max_bounces must be at least 1"};
   if (options.threads < 0) return Error{"trace options: threads must not be negative"};
 
+  if (stop_requested(options.cancel)) return Error{"trace cancelled", ErrorKind::Cancelled};
   ReferenceImage out{Image(pose.width, pose.height), Mask(pose.width, pose.height)};
   std::atomic<int> next_row{0};
+  // The first thread to see the token raises this; the others stop at their next poll.
+  std::atomic<bool> stopped{false};
+  auto stop = [&] {
+    if (stopped.load(std::memory_order_relaxed)) return true;
+    if (!stop_requested(options.cancel)) return false;
+    stopped.store(true, std::memory_order_relaxed);
+    return true;
+  };
   auto work = [&] {
     for (int y = next_row.fetch_add(1); y < pose.height; y = next_row.fetch_add(1)) {
-      for (int x = 0; x < pose.width; ++x) {
-        bool on_mirror = false;
-        const glm::vec4 c = shade_pixel(camera.value(), x, y, options, &on_mirror);
-        put_pixel(out.image, x, y, glm::vec4(c.r, c.g, c.b, 255.0f));
-        out.mask.at(x, y) = on_mirror ? 1 : 0;
+      for (int x0 = 0; x0 < pose.width; x0 += kPixelsPerPoll) {
+        if (stop()) return;
+        for (int x = x0, end = std::min(pose.width, x0 + kPixelsPerPoll); x < end; ++x) {
+          bool on_mirror = false;
+          const glm::vec4 c = shade_pixel(camera.value(), x, y, options, &on_mirror);
+          put_pixel(out.image, x, y, glm::vec4(c.r, c.g, c.b, 255.0f));
+          out.mask.at(x, y) = on_mirror ? 1 : 0;
+        }
       }
     }
   };
@@ -425,7 +441,22 @@ Result<ReferenceImage> RayTracer::render(const Pose& pose, const TraceOptions& o
   for (int i = 1; i < threads; ++i) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
+  if (stopped.load(std::memory_order_relaxed)) return Error{"trace cancelled", ErrorKind::Cancelled};
   return out;
+}
+
+uint64_t estimate_trace_work(const Scene& scene, const Pose& pose, const TraceOptions& options) {
+  if (pose.width <= 0 || pose.height <= 0) return 0;
+  const uint64_t pixels = static_cast<uint64_t>(pose.width) * static_cast<uint64_t>(pose.height);
+  const uint64_t bounces = options.self_reflection ? static_cast<uint64_t>(std::max(options.max_bounces, 1)) : 1;
+  uint64_t per_ray = 1;
+  if (const auto* mirror = std::get_if<MirrorMesh>(&scene.mirror))
+    per_ray = static_cast<uint64_t>(std::bit_width(std::max<uint64_t>(mirror->mesh.triangle_count(), 1)));
+  // Saturates rather than wraps for an absurd max_bounces: the caller compares it with a bound.
+  uint64_t work = 0;
+  if (__builtin_mul_overflow(pixels, 1 + bounces, &work) || __builtin_mul_overflow(work, per_ray, &work))
+    return std::numeric_limits<uint64_t>::max();
+  return work;
 }
 
 Result<ReferenceImage> trace_reference(const Scene& scene, const Pose& pose, const TraceOptions& options) {

@@ -11,11 +11,13 @@
 // on the sphere (the discriminant is computed in the stable form) and degenerate triangles (skipped).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 
 #include <glm/vec3.hpp>
 
+#include "geometry/cancel.h"
 #include "geometry/image.h"
 #include "geometry/result.h"
 #include "geometry/scene.h"
@@ -34,6 +36,9 @@ struct TraceOptions {
   // isolates its interpolation error from the parallax error that only box projection addresses.
   bool distant_environment = false;
   int threads = 0;  // rows are shared among this many threads; 0 = std::thread::hardware_concurrency()
+  // Polled by every thread before each row and every 256 pixels within it (well under a
+  // millisecond of work); once set, render() returns ErrorKind::Cancelled. Must outlive the call.
+  const CancelToken* cancel = nullptr;
 };
 
 // Where a ray meets the mirror, and what it sees there.
@@ -61,7 +66,8 @@ class RayTracer {
   ~RayTracer();
 
   // The reference picture for a pose. Fails on an invalid pose, an eye outside the room or, for the
-  // sphere, inside the mirror, or invalid options (max_bounces < 1, threads < 0).
+  // sphere, inside the mirror, or invalid options (max_bounces < 1, threads < 0); with kind
+  // Cancelled once options.cancel is set.
   Result<ReferenceImage> render(const Pose& pose, const TraceOptions& options = {}) const;
 
   // The first hit of the ray from origin along dir on the mirror further than t_min (a Euclidean
@@ -90,5 +96,15 @@ class RayTracer {
 
 // create + render in one call, for a single picture.
 Result<ReferenceImage> trace_reference(const Scene& scene, const Pose& pose, const TraceOptions& options = {});
+
+// What render(pose, options) costs, in ray-triangle units, from the counts alone (constant time), so
+// a caller can bound the work before it starts:
+//   pixels * (1 + bounces) * (1 for the analytic sphere, floor(log2(triangles)) + 1 for a mesh)
+// with bounces = 1 (the reflected ray), or max_bounces with self_reflection. One unit is about one
+// ray-primitive test: a BVH ray visits about log2(triangles) levels. It is the work a pixel may take
+// (every ray hitting the mirror, every bounce used), not a measured time: misses cost less, and a
+// ray that grazes many boxes of a badly shaped mesh more. 0 for an empty or invalid pose size;
+// saturates at UINT64_MAX.
+uint64_t estimate_trace_work(const Scene& scene, const Pose& pose, const TraceOptions& options = {});
 
 }  // namespace envmap
