@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <string_view>
 
@@ -23,14 +24,17 @@ namespace envmap::gl {
 
 namespace sh = shaders;
 
-// A dynamic buffer that grows geometrically and is otherwise updated in place.
+// A dynamic buffer that grows geometrically and is otherwise updated in place. Growth stops at
+// `max_bytes` (what the frame's limits allow, at least `bytes`): with a software driver the buffer is
+// process memory like any other.
 struct DynamicBuffer {
   GLuint name = 0;
   GLsizeiptr capacity = 0;
-  void upload(const GlApi& gl, GLenum target, const void* data, GLsizeiptr bytes) {
+  void upload(const GlApi& gl, GLenum target, const void* data, GLsizeiptr bytes,
+              GLsizeiptr max_bytes = std::numeric_limits<GLsizeiptr>::max()) {
     gl.BindBuffer(target, name);
     if (bytes > capacity) {
-      capacity = std::max<GLsizeiptr>(bytes, capacity + capacity / 2);
+      capacity = std::max<GLsizeiptr>(bytes, std::min(max_bytes, capacity + capacity / 2));
       gl.BufferData(target, capacity, nullptr, GL_DYNAMIC_DRAW);
     }
     if (bytes > 0) gl.BufferSubData(target, 0, bytes, data);
@@ -98,6 +102,15 @@ void set_mat4(const GlApi& gl, GLuint program, const char* name, const glm::mat4
 void set_vec3(const GlApi& gl, GLuint program, const char* name, const glm::vec3& v) {
   gl.Uniform3fv(uniform(gl, program, name), 1, glm::value_ptr(v));
 }
+
+// Bytes of `count` elements of `size` each, as a GL size; saturates (a limit of SIZE_MAX is none).
+GLsizeiptr bytes_within(size_t count, size_t size) {
+  const size_t most = static_cast<size_t>(std::numeric_limits<GLsizeiptr>::max());
+  return static_cast<GLsizeiptr>(count > most / size ? most : count * size);
+}
+
+// Mesh vertices between cancel polls in cubemap-vertex's reflections (well under a millisecond).
+constexpr size_t kVerticesPerPoll = 4096;
 
 // Near and far planes that hold the whole room from this eye.
 void clip_planes(const Room& room, glm::vec3 eye, float& near_plane, float& far_plane) {
@@ -438,7 +451,8 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
         // Culled to a pyramid wider than this view, so that the buffer outlives small turns.
         if (seen) uv.view_culling = view_pyramid(pose, std::max(frame.frustum_margin_deg, 0.0f));
         const FrameClock::time_point uv_start = FrameClock::now();
-        if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_); !s) return s;
+        // A failure leaves uv_buffer_ empty and uv_inputs_ unset: nothing half-built to reuse.
+        if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_, frame.uv_limits); !s) return s;
         timings_.cpu_ms = ms_since(uv_start);
         uv_inputs_ = UvInputs{pose.eye, uv, mirror_version_};
         ++uv_generations_;
@@ -449,10 +463,13 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
       gl.Uniform1i(uniform(gl, p, "u_atlas"), 0);
       if (!g.uv_uploaded) {  // a reused buffer is on the GPU already
+        const UvLimits& limits = frame.uv_limits;
         g.uv_vbo.upload(gl, GL_ARRAY_BUFFER, uv_buffer_.vertices.data(),
-                        static_cast<GLsizeiptr>(uv_buffer_.vertices.size() * sizeof(UvVertex)));
+                        static_cast<GLsizeiptr>(uv_buffer_.vertices.size() * sizeof(UvVertex)),
+                        bytes_within(limits.max_vertices, sizeof(UvVertex)));
         g.uv_ibo.upload(gl, GL_ELEMENT_ARRAY_BUFFER, uv_buffer_.indices.data(),
-                        static_cast<GLsizeiptr>(uv_buffer_.indices.size() * sizeof(uint32_t)));
+                        static_cast<GLsizeiptr>(uv_buffer_.indices.size() * sizeof(uint32_t)),
+                        bytes_within(limits.max_indices, sizeof(uint32_t)));
         g.uv_uploaded = true;
       }
       gl.BindBuffer(GL_ARRAY_BUFFER, g.uv_vbo.name);
@@ -468,15 +485,24 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       const glm::mat4& model = transform_.model();
       const glm::mat3& nm = transform_.normal_matrix();
       const FrameClock::time_point cpu_start = FrameClock::now();
-      vertex_scratch_.resize(mesh_.vertex_count() * 6);
-      for (size_t i = 0; i < mesh_.vertex_count(); ++i) {
-        const glm::vec3 x = glm::vec3(model * glm::vec4(mesh_.positions[i], 1.0f));
-        const glm::vec3 n = glm::normalize(nm * mesh_.normals[i]);
-        // The same per-vertex directions as the UV generator's, so atlas-proj and this mode agree.
-        glm::vec3 r(0.0f, 0.0f, 1.0f);
-        if (!lookup_direction(x, n, pose.eye, use_box ? &box : nullptr, r)) r = n;
-        std::copy_n(glm::value_ptr(x), 3, &vertex_scratch_[i * 6]);
-        std::copy_n(glm::value_ptr(r), 3, &vertex_scratch_[i * 6 + 3]);
+      const size_t nv = mesh_.vertex_count();
+      const UvLimits& limits = frame.uv_limits;
+      if (nv > limits.max_vertices)
+        return Error{"cubemap-vertex: more than max_vertices = " + std::to_string(limits.max_vertices) +
+                         " vertices (the mirror has " + std::to_string(nv) + ")",
+                     ErrorKind::LimitExceeded};
+      vertex_scratch_.resize(nv * 6);
+      for (size_t b = 0; b < nv; b += kVerticesPerPoll) {
+        if (stop_requested(limits.cancel)) return Error{"cubemap-vertex reflections cancelled", ErrorKind::Cancelled};
+        for (size_t i = b, end = std::min(nv, b + kVerticesPerPoll); i < end; ++i) {
+          const glm::vec3 x = glm::vec3(model * glm::vec4(mesh_.positions[i], 1.0f));
+          const glm::vec3 n = glm::normalize(nm * mesh_.normals[i]);
+          // The same per-vertex directions as the UV generator's, so atlas-proj and this mode agree.
+          glm::vec3 r(0.0f, 0.0f, 1.0f);
+          if (!lookup_direction(x, n, pose.eye, use_box ? &box : nullptr, r)) r = n;
+          std::copy_n(glm::value_ptr(x), 3, &vertex_scratch_[i * 6]);
+          std::copy_n(glm::value_ptr(r), 3, &vertex_scratch_[i * 6 + 3]);
+        }
       }
       timings_.cpu_ms = ms_since(cpu_start);
       g.reflection_vbo.upload(gl, GL_ARRAY_BUFFER, vertex_scratch_.data(), static_cast<GLsizeiptr>(vertex_scratch_.size() * sizeof(float)));

@@ -56,6 +56,13 @@ struct FrameOptions {
   // margin, and a thin client's buffer (get_uvs) is never culled.
   bool frustum_culling = true;
   float frustum_margin_deg = 10.0f;
+  // Bounds on the frame's CPU work, for a caller that renders meshes it does not trust: the atlas
+  // modes' UV generation (UvLimits as UvGenerator::generate takes them) and cubemap-vertex's
+  // per-vertex reflections (max_vertices against the mirror's vertex count; the cancel token polled
+  // every 4096 vertices). A limit or a cancel fails render() with its kind (LimitExceeded,
+  // Cancelled). Not part of what a UV buffer is reused for: a buffer reused from an earlier frame
+  // costs no work, whatever limits that frame had.
+  UvLimits uv_limits{};
 };
 
 // Where the last render() spent its time (steady clock, milliseconds), for the benchmark (bench/).
@@ -105,7 +112,8 @@ class Renderer {
   const UvBuffer& uv_buffer() const { return uv_buffer_; }
   // Atlas-mode frames whose UV buffer was reused: reflections depend on the eye position, the mirror
   // and the UV options, not on where the camera looks, so a pose that only turns the view (within the
-  // frustum-culling margin) or a re-render of the same pose skips UV generation and its upload.
+  // frustum-culling margin) or a re-render of the same pose skips UV generation and its upload. Only
+  // a generation that succeeded is reused: a failed one (a limit, a cancel) leaves nothing to reuse.
   uint64_t uv_reuses() const { return uv_reuses_; }
   uint64_t uv_generations() const { return uv_generations_; }
   int context_rebuilds() const { return rebuilds_; }
