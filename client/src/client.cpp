@@ -123,10 +123,22 @@ struct Client::Impl {
       if (auto* broken = std::get_if<p::FramingError>(&step)) {
         return fail(protocol_error("the daemon's byte stream broke: " + broken->detail, broken->code));
       }
+      // The reader has no body policy, so it refuses nothing; a refusal would mean a skipped reply.
+      if (std::holds_alternative<p::RefusedFrame>(step)) return fail(protocol_error("a reply was refused unread"));
       Expected<size_t> n = stream.receive(buffer, fds, deadline);
       if (!n) return fail(n.error());
       reader.feed(std::span<const uint8_t>(buffer.data(), n.value()));
     }
+  }
+
+  // A version 2 request on a session that settled on version 1 would only be refused
+  // (unknown_message_type): say so without sending it. Before hello the daemon answers it itself
+  // (hello_required).
+  std::optional<Error> needs_version_2(std::string_view what) const {
+    if (!hello || hello->version >= 2) return std::nullopt;
+    return Error{.kind = ErrorKind::Usage, .code = p::ErrorCode::UnknownMessageType,
+                 .message = std::string(what) + " needs protocol version 2; the daemon chose version " +
+                            std::to_string(hello->version)};
   }
 
   // The reply a call expects, the daemon's error as it came, or a protocol error for anything else.
@@ -160,11 +172,11 @@ Client Client::adopt(int fd, bool fds_allowed, const ClientOptions& options) {
 }
 
 Expected<p::HelloReply> Client::hello(const std::string& client_name) {
-  const p::Hello request{.min_version = p::kMinProtocolVersion, .max_version = p::kMaxProtocolVersion,
-                         .client_name = client_name};
+  const p::VersionRange offered = impl_->options.versions;
+  const p::Hello request{.min_version = offered.min, .max_version = offered.max, .client_name = client_name};
   Expected<p::HelloReply> reply = impl_->expect<p::HelloReply>(impl_->call(request));
   if (!reply) return reply;
-  if (reply->version < p::kMinProtocolVersion || reply->version > p::kMaxProtocolVersion) {
+  if (reply->version < offered.min || reply->version > offered.max) {
     return impl_->fail(protocol_error("the daemon chose protocol version " + std::to_string(reply->version) +
                                       ", outside the range this client speaks"));
   }
@@ -221,6 +233,25 @@ Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& request) {
 
 Expected<p::StatsReply> Client::stats() { return impl_->expect<p::StatsReply>(impl_->call(p::GetStats{})); }
 
+Expected<Done> Client::release_frame(uint64_t sequence) {
+  if (std::optional<Error> refused = impl_->needs_version_2("release_frame")) return *refused;
+  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::ReleaseFrame{.sequence = sequence}));
+  if (!ack) return ack.error();
+  return Done{};
+}
+
+Expected<p::ResourcesReply> Client::resources() {
+  if (std::optional<Error> refused = impl_->needs_version_2("get_resources")) return *refused;
+  return impl_->expect<p::ResourcesReply>(impl_->call(p::GetResources{}));
+}
+
+Expected<Done> Client::keep_mesh(p::MeshId mesh) {
+  if (std::optional<Error> refused = impl_->needs_version_2("keep_mesh")) return *refused;
+  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::KeepMesh{.mesh = mesh}));
+  if (!ack) return ack.error();
+  return Done{};
+}
+
 Expected<uint64_t> Client::ping(uint64_t payload) {
   Expected<p::Pong> pong = impl_->expect<p::Pong>(impl_->call(p::Ping{.payload = payload}));
   if (!pong) return pong.error();
@@ -230,6 +261,7 @@ Expected<uint64_t> Client::ping(uint64_t payload) {
 bool Client::is_open() const { return impl_ && impl_->stream.valid(); }
 bool Client::fds_allowed() const { return impl_ && impl_->stream.fds_allowed(); }
 const p::HelloReply* Client::hello_reply() const { return impl_ && impl_->hello ? &*impl_->hello : nullptr; }
+uint32_t Client::protocol_version() const { return impl_ && impl_->hello ? impl_->hello->version : 0; }
 void Client::close() {
   if (impl_) impl_->fail(Error{});
 }

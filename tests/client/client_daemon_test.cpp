@@ -1,5 +1,6 @@
-// The C++ client against a running envmapd on software GL: negotiation, the three ways a frame can
-// travel, UV buffers against the geometry library, stats, and daemon errors passed through verbatim.
+// The C++ client against a running envmapd on software GL: negotiation (version 2, and version 1
+// still served), the three ways a frame can travel, UV buffers against the geometry library, stats,
+// resources and released memfd frames, and daemon errors passed through verbatim.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -30,14 +31,16 @@ class ClientDaemon : public testing::SharedDaemonTest {
 const p::Render kPose{.eye = {0.6f, 1.2f, 3.2f}, .target = {0, 0, 0}, .vertical_fov_deg = 50.0f, .width = 96,
                       .height = 72};
 
-TEST_F(ClientDaemon, HelloNegotiatesVersionOneAndAnnouncesCapabilities) {
+TEST_F(ClientDaemon, HelloNegotiatesTheNewestCommonVersionAndAnnouncesCapabilities) {
   Expected<Client> c = Client::connect(daemon_->endpoint());
   ASSERT_TRUE(c) << c.error().describe();
   EXPECT_TRUE(c->fds_allowed());
   EXPECT_EQ(c->hello_reply(), nullptr);
   Expected<p::HelloReply> h = c->hello("test");
   ASSERT_TRUE(h) << h.error().describe();
-  EXPECT_EQ(h->version, 1u);
+  EXPECT_GE(h->version, 1u);  // 2, unless the daemon speaks only version 1
+  EXPECT_LE(h->version, p::kMaxProtocolVersion);
+  EXPECT_EQ(c->protocol_version(), h->version);
   EXPECT_NE(std::find(h->capabilities.modes.begin(), h->capabilities.modes.end(), p::RenderMode::AtlasProj),
             h->capabilities.modes.end());
   EXPECT_NE(std::find(h->capabilities.deliveries.begin(), h->capabilities.deliveries.end(), p::Delivery::Memfd),
@@ -156,6 +159,46 @@ TEST_F(ClientDaemon, DaemonErrorsComeThroughVerbatimAndTheConnectionStaysUsable)
   ASSERT_FALSE(stale);
   EXPECT_EQ(stale.error().kind, ErrorKind::Daemon);
   EXPECT_FALSE(stale.error().message.empty());
+}
+
+TEST_F(ClientDaemon, AVersionOneClientIsStillServed) {
+  ClientOptions v1;
+  v1.versions = {1, 1};
+  Expected<Client> c = Client::connect(daemon_->endpoint(), v1);
+  ASSERT_TRUE(c) << c.error().describe();
+  Expected<p::HelloReply> h = c->hello("client_daemon_test v1");
+  ASSERT_TRUE(h) << h.error().describe();
+  EXPECT_EQ(h->version, 1u);
+  Expected<p::ResourcesReply> r = c->resources();  // a version 2 call: refused here, nothing sent
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().kind, ErrorKind::Usage);
+  p::Render memfd = kPose;
+  memfd.delivery = p::Delivery::Memfd;
+  for (int i = 0; i < 6; ++i) {  // more than a connection may have in flight: reading them releases them
+    Expected<Frame> f = c->render(memfd);
+    ASSERT_TRUE(f) << f.error().describe();
+  }
+  EXPECT_TRUE(c->ping(3));
+}
+
+TEST_F(ClientDaemon, VersionTwoResourcesAndReleasedMemfdFrames) {
+  Client c = hello_client();
+  if (c.protocol_version() < 2) GTEST_SKIP() << "the daemon speaks only version 1";
+  Expected<p::ResourcesReply> r = c.resources();
+  ASSERT_TRUE(r) << r.error().describe();
+  EXPECT_GE(r->max_memfd_frames, 1u);
+  EXPECT_GE(r->clients_connected, 1u);
+  p::Render memfd = kPose;
+  memfd.delivery = p::Delivery::Memfd;
+  for (uint32_t i = 0; i < 2 * r->max_memfd_frames; ++i) {  // twice the bound: each is released
+    Expected<Frame> f = c.render(memfd);
+    ASSERT_TRUE(f) << f.error().describe();
+    const uint64_t sequence = f->info.sequence;
+    f->image = FrameImage{};  // unmap, then release (SPEC.md §6.1)
+    Expected<Done> released = c.release_frame(sequence);
+    ASSERT_TRUE(released) << released.error().describe();
+  }
+  EXPECT_TRUE(c.ping(4));
 }
 
 }  // namespace

@@ -24,12 +24,13 @@ class Peer {
  public:
   using Answer = std::function<void(int fd, const p::Frame& request)>;
 
-  Peer() {
+  explicit Peer(p::VersionRange versions = {}) {
     int fds[2];
     EXPECT_EQ(::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, fds), 0);
     ours_ = fds[0];
     ClientOptions o;
     o.request_timeout = std::chrono::milliseconds(2000);
+    o.versions = versions;
     client_ = std::make_unique<Client>(Client::adopt(fds[1], true, o));
   }
   ~Peer() {
@@ -37,6 +38,10 @@ class Peer {
     ::close(ours_);
   }
   Client& client() { return *client_; }
+  // Waits for the answer in progress to be done, so the test may read what it captured.
+  void wait() {
+    if (thread_.joinable()) thread_.join();
+  }
 
   // Reads one request, then answers it.
   void serve(Answer answer) {
@@ -164,11 +169,162 @@ TEST(ClientFakePeer, DaemonErrorsArePassedThroughVerbatim) {
 TEST(ClientFakePeer, ARefusedVersionIsAProtocolError) {
   Peer peer;
   peer.serve([](int fd, const p::Frame& req) {
-    send_bytes(fd, p::encode(p::HelloReply{.version = 2}, req.header.request_id));
+    send_bytes(fd, p::encode(p::HelloReply{.version = 3}, req.header.request_id));
   });
   Expected<p::HelloReply> h = peer.client().hello();
   ASSERT_FALSE(h);
   EXPECT_EQ(h.error().kind, ErrorKind::Protocol);
+}
+
+// ---- Version 2 ----------------------------------------------------------------------------------
+
+// A hello_reply a sound daemon could send, with the version it chose.
+p::HelloReply hello_reply(uint32_t version) {
+  return p::HelloReply{.version = version,
+                       .capabilities = {.modes = {p::RenderMode::AtlasProj},
+                                        .formats = {p::ImageFormat::RawRgba8},
+                                        .deliveries = {p::Delivery::Inline, p::Delivery::Memfd},
+                                        .backends = {p::Backend::EglSurfaceless},
+                                        .active_backend = p::Backend::EglSurfaceless},
+                       .server_description = "fake"};
+}
+
+// Says hello, the peer choosing `version`; returns the range the client offered.
+p::VersionRange hello_at(Peer& peer, uint32_t version) {
+  p::VersionRange offered{0, 0};
+  peer.serve([&offered, version](int fd, const p::Frame& req) {
+    const p::Hello h = std::get<p::Hello>(p::decode_request(req).value());
+    offered = {h.min_version, h.max_version};
+    send_bytes(fd, p::encode(hello_reply(version), req.header.request_id));
+  });
+  Expected<p::HelloReply> h = peer.client().hello();
+  EXPECT_TRUE(h) << h.error().describe();
+  peer.wait();
+  return offered;
+}
+
+// Answers the next request with a pong if it is a ping, else with an error naming what came.
+void expect_ping_next(Peer& peer) {
+  peer.serve([](int fd, const p::Frame& req) {
+    if (req.header.message_type() == p::MessageType::Ping)
+      return send_bytes(fd, p::encode(p::Pong{.payload = 6}, req.header.request_id));
+    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::Internal, .message = "got another request first"},
+                             req.header.request_id));
+  });
+  Expected<uint64_t> pong = peer.client().ping(6);
+  ASSERT_TRUE(pong) << pong.error().describe();
+}
+
+TEST(ClientFakePeer, HelloOffersVersionsOneToTwoByDefault) {
+  Peer peer;
+  const p::VersionRange offered = hello_at(peer, 2);
+  EXPECT_EQ(offered.min, 1u);
+  EXPECT_EQ(offered.max, 2u);
+  EXPECT_EQ(peer.client().protocol_version(), 2u);
+}
+
+TEST(ClientFakePeer, AVersionOneClientOffersOnlyVersionOneAndRefusesTwo) {
+  Peer v1({1, 1});
+  EXPECT_EQ(v1.client().protocol_version(), 0u);
+  const p::VersionRange offered = hello_at(v1, 1);
+  EXPECT_EQ(offered.max, 1u);
+  EXPECT_EQ(v1.client().protocol_version(), 1u);
+
+  Peer stubborn({1, 1});
+  stubborn.serve([](int fd, const p::Frame& req) { send_bytes(fd, p::encode(hello_reply(2), req.header.request_id)); });
+  Expected<p::HelloReply> h = stubborn.client().hello();
+  ASSERT_FALSE(h);
+  EXPECT_EQ(h.error().kind, ErrorKind::Protocol);
+  EXPECT_FALSE(stubborn.client().is_open());
+}
+
+TEST(ClientFakePeer, VersionTwoCallsOnAVersionTwoSession) {
+  Peer peer;
+  hello_at(peer, 2);
+  uint64_t released = 0;
+  peer.serve([&released](int fd, const p::Frame& req) {
+    released = std::get<p::ReleaseFrame>(p::decode_request(req).value()).sequence;
+    send_bytes(fd, p::encode(p::Ack{}, req.header.request_id));
+  });
+  Expected<Done> r = peer.client().release_frame(77);
+  ASSERT_TRUE(r) << r.error().describe();
+  peer.wait();
+  EXPECT_EQ(released, 77u);
+
+  const p::ResourcesReply figures{.memory_budget = 1ull << 30, .memory_used = 5, .max_memfd_frames = 4,
+                                  .idle_timeout_ms = 60000};
+  peer.serve([&figures](int fd, const p::Frame& req) {
+    EXPECT_TRUE(std::holds_alternative<p::GetResources>(p::decode_request(req).value()));
+    send_bytes(fd, p::encode(figures, req.header.request_id));
+  });
+  Expected<p::ResourcesReply> got = peer.client().resources();
+  ASSERT_TRUE(got) << got.error().describe();
+  EXPECT_EQ(got.value(), figures);
+
+  peer.serve([](int fd, const p::Frame& req) {
+    EXPECT_EQ(std::get<p::KeepMesh>(p::decode_request(req).value()).mesh, (p::MeshId{3, 1}));
+    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::NotOwner, .failed_type = 0x000C,
+                                           .message = "keep_mesh: not this peer"},
+                             req.header.request_id));
+  });
+  Expected<Done> kept = peer.client().keep_mesh({3, 1});
+  ASSERT_FALSE(kept);
+  EXPECT_EQ(kept.error().kind, ErrorKind::Daemon);
+  EXPECT_EQ(kept.error().describe(), "daemon error 46 (not_owner): keep_mesh: not this peer");
+  expect_ping_next(peer);
+}
+
+TEST(ClientFakePeer, VersionTwoCallsOnAVersionOneSessionSendNothing) {
+  Peer peer;
+  hello_at(peer, 1);  // an old daemon: it speaks only version 1
+  for (Error e : {peer.client().release_frame(1).error(), peer.client().resources().error(),
+                  peer.client().keep_mesh({0, 1}).error()}) {
+    EXPECT_EQ(e.kind, ErrorKind::Usage);
+    EXPECT_NE(e.message.find("needs protocol version 2"), std::string::npos) << e.message;
+  }
+  EXPECT_TRUE(peer.client().is_open());
+  expect_ping_next(peer);  // the ping is the first thing the peer reads after hello
+}
+
+TEST(ClientFakePeer, AnUnknownTypeAnswerToAVersionTwoRequestLeavesTheConnectionUsable) {
+  // A daemon that chose version 2 and refuses a version 2 request anyway, as an old one would.
+  Peer peer;
+  hello_at(peer, 2);
+  peer.serve([](int fd, const p::Frame& req) {
+    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::UnknownMessageType, .failed_type = req.header.type,
+                                           .message = "unknown message type 0x000b"},
+                             req.header.request_id));
+  });
+  Expected<p::ResourcesReply> r = peer.client().resources();
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().kind, ErrorKind::Daemon);
+  EXPECT_EQ(r.error().code, p::ErrorCode::UnknownMessageType);
+  EXPECT_TRUE(peer.client().is_open());
+  expect_ping_next(peer);
+}
+
+TEST(ClientFakePeer, AMemfdFrameIsReleasedBySequenceAfterUnmapping) {
+  Peer peer;
+  hello_at(peer, 2);
+  peer.serve([](int fd, const p::Frame& req) {
+    const int memfd = sealed_memfd(kPixels, true);
+    p::RenderedFrame frame = memfd_frame(kPixels.size());
+    frame.sequence = 12;
+    send_bytes(fd, p::encode(frame, req.header.request_id), memfd);
+    ::close(memfd);
+  });
+  Expected<Frame> f = peer.client().render(p::Render{.width = 2, .height = 1, .delivery = p::Delivery::Memfd});
+  ASSERT_TRUE(f) << f.error().describe();
+  const uint64_t sequence = f->info.sequence;
+  f->image = FrameImage{};  // unmapped
+  uint64_t released = 0;
+  peer.serve([&released](int fd, const p::Frame& req) {
+    released = std::get<p::ReleaseFrame>(p::decode_request(req).value()).sequence;
+    send_bytes(fd, p::encode(p::Ack{}, req.header.request_id));
+  });
+  ASSERT_TRUE(peer.client().release_frame(sequence));
+  peer.wait();
+  EXPECT_EQ(released, 12u);
 }
 
 TEST(ClientFakePeer, ASilentPeerTimesOut) {

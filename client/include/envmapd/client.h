@@ -11,6 +11,14 @@
 // daemon said no; the connection stays usable) leaves the client closed: after a timeout or a broken
 // reply the stream can no longer be trusted to be at a frame boundary. A Client is not thread-safe;
 // use one per thread.
+//
+// Versions: hello offers ClientOptions::versions (1..2 by default) and the daemon picks the highest it
+// shares. The version 2 calls (release_frame, resources, keep_mesh) on a session that settled on
+// version 1 fail locally with ErrorKind::Usage and send nothing; a daemon that refuses one anyway
+// (unknown_message_type) is an ordinary daemon error, and the connection stays usable.
+//
+// Memfd frames on a version 2 session count against the daemon's per-connection bound until released
+// (SPEC.md §6.1): drop the Frame (which unmaps it), then call release_frame(frame.info.sequence).
 #pragma once
 
 #include <chrono>
@@ -23,6 +31,7 @@
 #include "envmapd/frame_image.h"
 #include "protocol/limits.h"
 #include "protocol/messages.h"
+#include "protocol/version.h"
 
 namespace envmapd {
 
@@ -32,6 +41,8 @@ struct ClientOptions {
   // Replies are decoded against these (SPEC.md §4: a client uses its own limits); lower them to
   // bound what a daemon can make this process allocate.
   envmap::protocol::Limits limits{};
+  // The protocol versions hello offers; {1, 1} makes a version 1 client.
+  envmap::protocol::VersionRange versions{};
 };
 
 // A rendered frame: the reply's fields, and the image however it travelled.
@@ -51,8 +62,8 @@ class Client {
   Client& operator=(Client&&) noexcept;
   ~Client();
 
-  // Version negotiation (SPEC.md §8): sends the range this library speaks, checks the daemon's choice
-  // lies in it, and keeps the reply (capabilities, the daemon's limits) for hello_reply().
+  // Version negotiation (SPEC.md §8): sends ClientOptions::versions, checks the daemon's choice lies in
+  // it, and keeps the reply (capabilities, the daemon's limits) for hello_reply().
   Expected<envmap::protocol::HelloReply> hello(const std::string& client_name = "envmapd-client");
   Expected<Done> select_scene(const envmap::protocol::SelectScene& scene);
   Expected<envmap::protocol::MeshId> upload_mesh(const envmap::protocol::UploadMesh& mesh);
@@ -65,10 +76,19 @@ class Client {
   // Returns the payload the daemon echoed (equal to `payload` from a sound daemon).
   Expected<uint64_t> ping(uint64_t payload = 0);
 
+  // Version 2 (SPEC.md §5.14-5.16). release_frame: the memfd frame of `sequence` is unmapped and closed
+  // here, so the daemon may stop counting it in flight. keep_mesh: let a mesh this connection uploaded
+  // outlive it (the daemon allows it only for peers its configuration lists: else not_owner).
+  Expected<Done> release_frame(uint64_t sequence);
+  Expected<envmap::protocol::ResourcesReply> resources();
+  Expected<Done> keep_mesh(envmap::protocol::MeshId mesh);
+
   bool is_open() const;
   bool fds_allowed() const;
   // The last successful hello's reply; nullptr before it.
   const envmap::protocol::HelloReply* hello_reply() const;
+  // The version hello settled on; 0 before it.
+  uint32_t protocol_version() const;
   void close();
 
  private:
