@@ -1,4 +1,4 @@
-// envmapctl stats, ping, info: what the daemon says about itself.
+// envmapctl stats, resources, ping, info: what the daemon says about itself.
 #include <chrono>
 #include <cinttypes>
 #include <cstdio>
@@ -25,6 +25,40 @@ int run_stats(const GlobalOptions& options) {
       {"uv_buffers_generated", s->uv_buffers_generated}, {"uv_cache_hits", s->uv_cache_hits},
       {"meshes_live", s->meshes_live},       {"bytes_received", s->bytes_received},
       {"bytes_sent", s->bytes_sent}};
+  for (const auto& [name, value] : rows) std::printf("%s %" PRIu64 "\n", name, value);
+  return kExitOk;
+}
+
+// Version 2 only: against a daemon that settled on version 1 the client refuses it (exit 2).
+int run_resources(const GlobalOptions& options) {
+  int exit_code = kExitOk;
+  std::optional<envmapd::Client> client = open_session(options, exit_code);
+  if (!client) return exit_code;
+  envmapd::Expected<p::ResourcesReply> r = client->resources();
+  if (!r) return report(r.error());
+  // The fields of SPEC.md §5.16 in wire order, "name value" like stats.
+  const std::pair<const char*, uint64_t> rows[] = {
+      {"memory_budget", r->memory_budget},
+      {"memory_used", r->memory_used},
+      {"memory_peak", r->memory_peak},
+      {"meshes_bytes", r->meshes_bytes},
+      {"scene_bytes", r->scene_bytes},
+      {"input_bytes", r->input_bytes},
+      {"output_bytes", r->output_bytes},
+      {"memfd_bytes", r->memfd_bytes},
+      {"work_bytes", r->work_bytes},
+      {"over_budget_refusals", r->over_budget_refusals},
+      {"jobs_cancelled", r->jobs_cancelled},
+      {"clients_connected", r->clients_connected},
+      {"max_clients", r->max_clients},
+      {"peer_connections", r->peer_connections},
+      {"max_connections_per_peer", r->max_connections_per_peer},
+      {"connection_meshes", r->connection_meshes},
+      {"max_meshes_per_peer", r->max_meshes_per_peer},
+      {"memfd_frames_in_flight", r->memfd_frames_in_flight},
+      {"max_memfd_frames", r->max_memfd_frames},
+      {"hello_timeout_ms", r->hello_timeout_ms},
+      {"idle_timeout_ms", r->idle_timeout_ms}};
   for (const auto& [name, value] : rows) std::printf("%s %" PRIu64 "\n", name, value);
   return kExitOk;
 }
@@ -72,6 +106,8 @@ void add_info_commands(CLI::App& app, Action& action) {
   app.add_subcommand("stats", "print the daemon's counters, one \"name value\" per line")->callback([&action] {
     action = run_stats;
   });
+  app.add_subcommand("resources", "print the daemon's memory budget and bounds, one \"name value\" per line (protocol v2)")
+      ->callback([&action] { action = run_resources; });
   app.add_subcommand("ping", "check the daemon answers; prints the round trip")->callback([&action] { action = run_ping; });
   app.add_subcommand("info", "print the daemon's version, capabilities and limits (its hello reply)")->callback([&action] {
     action = run_info;

@@ -1,4 +1,6 @@
-// envmapctl render: one frame of the current scene, as PNG, to a file.
+// envmapctl render: one frame of the current scene, as PNG, to a file. A memfd frame is released once
+// written out (version 2: SPEC.md §6.1), as every client should: map, use, unmap, close, release.
+#include <cstdio>
 #include <map>
 
 #include "cli.h"
@@ -38,6 +40,12 @@ int run_render(const GlobalOptions& options, const RenderArgs& args) {
   if (!frame) return report(frame.error());
   std::string why;
   if (!write_file(args.output, frame->image.bytes(), why)) return report_failure(why);
+  if (frame->info.delivery == p::Delivery::Memfd && client->protocol_version() >= 2) {
+    frame->image = envmapd::FrameImage{};  // unmapped (the fd was closed when it was mapped)
+    // The image is written, so a daemon that will not take the release costs nothing but a warning.
+    if (envmapd::Expected<envmapd::Done> released = client->release_frame(frame->info.sequence); !released)
+      std::fprintf(stderr, "envmapctl: warning: release_frame: %s\n", released.error().describe().c_str());
+  }
   return kExitOk;
 }
 

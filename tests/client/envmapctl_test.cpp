@@ -6,6 +6,8 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "client_test_support.h"
 #include "geometry/image.h"
@@ -36,7 +38,7 @@ CtlResult envmapctl(const testing::TempDir& dir, const std::string& args) {
 TEST(Envmapctl, HelpAndUsageErrors) {
   testing::TempDir dir;
   for (const char* cmd : {"--help", "render --help", "uvs --help", "upload-faces --help", "upload-env --help",
-                          "upload-mesh --help", "stats --help", "ping --help", "info --help"}) {
+                          "upload-mesh --help", "stats --help", "resources --help", "ping --help", "info --help"}) {
     const CtlResult r = envmapctl(dir, cmd);
     EXPECT_EQ(r.status, 0) << cmd;
     EXPECT_FALSE(r.out.empty()) << cmd;
@@ -71,7 +73,28 @@ TEST_F(EnvmapctlDaemon, PingStatsAndInfo) {
   EXPECT_NE(stats.out.find("frames_rendered "), std::string::npos);
   const CtlResult info = run("info");
   EXPECT_EQ(info.status, 0);
-  EXPECT_NE(info.out.find("protocol_version 1"), std::string::npos);
+  EXPECT_NE(info.out.find("protocol_version "), std::string::npos);
+}
+
+TEST_F(EnvmapctlDaemon, ResourcesPrintsEveryFieldOrSaysItNeedsVersionTwo) {
+  const bool v1 = run("info").out.find("protocol_version 1\n") != std::string::npos;
+  const CtlResult r = run("resources");
+  if (v1) {  // a daemon that speaks only version 1: the client refuses locally
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("needs protocol version 2"), std::string::npos) << r.err;
+    return;
+  }
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::vector<std::string> names;
+  for (std::string name, value; lines >> name >> value;) {
+    names.push_back(name);
+    EXPECT_EQ(value.find_first_not_of("0123456789"), std::string::npos) << name << " " << value;
+  }
+  ASSERT_EQ(names.size(), 21u) << r.out;
+  EXPECT_EQ(names.front(), "memory_budget");
+  EXPECT_EQ(names[11], "clients_connected");
+  EXPECT_EQ(names.back(), "idle_timeout_ms");
 }
 
 TEST_F(EnvmapctlDaemon, RendersAPngFile) {
@@ -79,6 +102,7 @@ TEST_F(EnvmapctlDaemon, RendersAPngFile) {
     const std::string png = dir_.file("frame.png");
     const CtlResult r = run("render -o " + png + " --width 80 --height 60 " + delivery);
     ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.err, "");  // a version 2 memfd frame is released without a warning
     envmap::Result<envmap::Image> image = envmap::read_png(png);
     ASSERT_TRUE(image) << image.error().message;
     EXPECT_EQ(image->width, 80);
