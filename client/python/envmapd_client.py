@@ -1,7 +1,7 @@
 """A client of envmapd, the environment-mapping render daemon, in one module (standard library only).
 
-It implements protocol/SPEC.md (version 1) by itself: framing, every request the daemon takes and every
-reply it sends, with the lengths and counts of each reply checked against limits before use.
+It implements protocol/SPEC.md (versions 1 and 2) by itself: framing, every request the daemon takes and
+every reply it sends, with the lengths and counts of each reply checked against limits before use.
 
     with envmapd_client.Client.connect_unix("/run/envmapd/envmapd.sock") as c:
         c.hello("my-script")
@@ -12,6 +12,12 @@ Errors: a DaemonError carries the daemon's code and message exactly as it sent t
 usable); ProtocolError means the daemon's bytes broke the spec, ConnectionClosed that the stream ended,
 and socket.timeout / TimeoutError that no answer came in time. After anything but a DaemonError the
 client is closed, since the stream can no longer be trusted to be at a frame boundary.
+
+Versions: hello offers 1..2 unless the Client was made with other min_version / max_version (1, 1 makes
+a version 1 client). The version 2 calls (release_frame, resources, keep_mesh) on a session that settled
+on version 1 raise VersionError and send nothing. On a version 2 session, memfd frames count against the
+daemon's per-connection bound until released (SPEC.md §6.1): close frame.data, then
+release_frame(frame.sequence).
 """
 
 from __future__ import annotations
@@ -28,7 +34,9 @@ import struct
 import sys
 from typing import Deque, List, Optional, Sequence, Tuple, Union
 
-PROTOCOL_VERSION = 1
+MIN_PROTOCOL_VERSION = 1
+MAX_PROTOCOL_VERSION = 2  # version 2: version 1 plus release_frame, get_resources, keep_mesh (SPEC.md §8)
+PROTOCOL_VERSION = MAX_PROTOCOL_VERSION  # the newest this module speaks
 MAGIC = b"EMAP"
 FRAME_VERSION = 1
 HEADER = struct.Struct("<4sHHIIQ")  # magic, framing version, type, flags, body_length, request_id
@@ -47,6 +55,9 @@ class MessageType(enum.IntEnum):
     GET_STATS = 0x0007
     PING = 0x0008
     RELEASE_MESH = 0x0009
+    RELEASE_FRAME = 0x000A  # v2
+    GET_RESOURCES = 0x000B  # v2
+    KEEP_MESH = 0x000C  # v2
     ACK = 0x8000
     HELLO_REPLY = 0x8001
     MESH_UPLOADED = 0x8003
@@ -54,6 +65,7 @@ class MessageType(enum.IntEnum):
     UV_BUFFER = 0x8006
     STATS = 0x8007
     PONG = 0x8008
+    RESOURCES = 0x800B  # v2
     ERROR = 0x80FF
 
 
@@ -84,6 +96,9 @@ class ErrorCode(enum.IntEnum):
     BUSY = 42
     SUPERSEDED = 43
     SHUTTING_DOWN = 44
+    OVER_BUDGET = 45  # v2 (a v1 connection gets BUSY)
+    NOT_OWNER = 46  # v2 (a v1 connection gets UNKNOWN_MESH_ID)
+    TIMED_OUT = 47  # v2, request id 0, then the daemon closes (v1: HELLO_REQUIRED or BUSY)
     INTERNAL = 63
 
 
@@ -176,6 +191,10 @@ class ConnectionClosed(EnvmapdError):
     """The daemon closed the connection."""
 
 
+class VersionError(EnvmapdError):
+    """A version 2 call on a session that settled on version 1: nothing was sent, the client stays open."""
+
+
 # ---- Limits ---------------------------------------------------------------------------------------
 
 
@@ -230,7 +249,7 @@ def translation(x: float, y: float, z: float) -> Tuple[float, ...]:
 
 
 def encode_hello(request_id: int, client_name: str = "envmapd_client.py",
-                 min_version: int = PROTOCOL_VERSION, max_version: int = PROTOCOL_VERSION) -> bytes:
+                 min_version: int = MIN_PROTOCOL_VERSION, max_version: int = MAX_PROTOCOL_VERSION) -> bytes:
     name = client_name.encode("utf-8")
     body = struct.pack("<4I", min_version, max_version, len(name), 0) + _pad8(name)
     return encode_frame(MessageType.HELLO, request_id, body)
@@ -342,6 +361,20 @@ def encode_ping(request_id: int, payload: int) -> bytes:
 
 def encode_release_mesh(request_id: int, index: int, generation: int) -> bytes:
     return encode_frame(MessageType.RELEASE_MESH, request_id, struct.pack("<2I", index, generation))
+
+
+def encode_release_frame(request_id: int, sequence: int) -> bytes:
+    """v2: the memfd frame of `sequence` is unmapped and closed here (SPEC.md §5.14)."""
+    return encode_frame(MessageType.RELEASE_FRAME, request_id, struct.pack("<Q", sequence))
+
+
+def encode_get_resources(request_id: int) -> bytes:
+    return encode_frame(MessageType.GET_RESOURCES, request_id, b"")
+
+
+def encode_keep_mesh(request_id: int, index: int, generation: int) -> bytes:
+    """v2: let a mesh this connection uploaded outlive it (SPEC.md §5.15)."""
+    return encode_frame(MessageType.KEEP_MESH, request_id, struct.pack("<2I", index, generation))
 
 
 # ---- Decoding -------------------------------------------------------------------------------------
@@ -473,6 +506,36 @@ class UvBuffer:
     indices: array.array
 
 
+@dataclasses.dataclass
+class Resources:
+    """The reply to get_resources (SPEC.md §5.16, version 2): fields in wire order, u64s then u32s."""
+
+    memory_budget: int
+    memory_used: int
+    memory_peak: int
+    meshes_bytes: int
+    scene_bytes: int
+    input_bytes: int
+    output_bytes: int
+    memfd_bytes: int
+    work_bytes: int
+    over_budget_refusals: int
+    jobs_cancelled: int
+    clients_connected: int
+    max_clients: int
+    peer_connections: int
+    max_connections_per_peer: int
+    connection_meshes: int
+    max_meshes_per_peer: int
+    memfd_frames_in_flight: int
+    max_memfd_frames: int
+    hello_timeout_ms: int
+    idle_timeout_ms: int  # 0: no idle timeout
+
+
+RESOURCES_FIELDS = tuple(f.name for f in dataclasses.fields(Resources))
+_RESOURCES_FORMAT = "11Q10I"  # 128 bytes
+
 STATS_FIELDS = ("uptime_ns", "clients_connected", "clients_total", "requests_total", "message_errors",
                 "framing_errors", "frames_rendered", "frames_superseded", "uv_buffers_generated", "uv_cache_hits",
                 "meshes_live", "bytes_received", "bytes_sent")
@@ -570,6 +633,13 @@ def decode_stats(body: bytes) -> dict:
     return dict(zip(STATS_FIELDS, values))
 
 
+def decode_resources(body: bytes) -> Resources:
+    b = _Body(body, "resources")
+    values = b.unpack(_RESOURCES_FORMAT, "fields")
+    b.end()
+    return Resources(*values)
+
+
 def _decode_u64(body: bytes, name: str) -> int:
     b = _Body(body, name)
     (value,) = b.unpack("Q", "payload")
@@ -617,18 +687,24 @@ def _map_sealed_memfd(fd: int, size: int) -> mmap.mmap:
 class Client:
     """A blocking client: one request at a time, each answered before the next is sent."""
 
-    def __init__(self, sock: socket.socket, timeout: float = 30.0, limits: Limits = Limits()):
+    def __init__(self, sock: socket.socket, timeout: float = 30.0, limits: Limits = Limits(),
+                 min_version: int = MIN_PROTOCOL_VERSION, max_version: int = MAX_PROTOCOL_VERSION):
+        if not MIN_PROTOCOL_VERSION <= min_version <= max_version <= MAX_PROTOCOL_VERSION:
+            raise ValueError(f"versions {min_version}..{max_version} are not within "
+                             f"{MIN_PROTOCOL_VERSION}..{MAX_PROTOCOL_VERSION}")
         self._sock = sock
         self._sock.settimeout(timeout)
         self._fds_allowed = sock.family == socket.AF_UNIX
         self._limits = limits
+        self._versions = (min_version, max_version)  # what hello offers
         self._buffer = bytearray()
         self._fds: Deque[int] = collections.deque()  # received, not yet given to a frame (FIFO, §6)
         self._next_id = 1
         self.hello_reply: Optional[HelloReply] = None
 
     @classmethod
-    def connect_unix(cls, path: Optional[str] = None, timeout: float = 30.0) -> "Client":
+    def connect_unix(cls, path: Optional[str] = None, timeout: float = 30.0, **options) -> "Client":
+        """options: limits, min_version, max_version (as the constructor's)."""
         sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM | socket.SOCK_CLOEXEC)
         sock.settimeout(timeout)
         try:
@@ -636,13 +712,18 @@ class Client:
         except OSError:
             sock.close()
             raise
-        return cls(sock, timeout)
+        return cls(sock, timeout, **options)
 
     @classmethod
-    def connect_tcp(cls, host: str, port: int, timeout: float = 30.0) -> "Client":
+    def connect_tcp(cls, host: str, port: int, timeout: float = 30.0, **options) -> "Client":
         sock = socket.create_connection((host, port), timeout=timeout)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        return cls(sock, timeout)
+        return cls(sock, timeout, **options)
+
+    @property
+    def version(self) -> int:
+        """The protocol version hello settled on; 0 before hello."""
+        return self.hello_reply.version if self.hello_reply else 0
 
     def close(self) -> None:
         while self._fds:
@@ -660,11 +741,12 @@ class Client:
     # -- requests --
 
     def hello(self, client_name: str = "envmapd_client.py") -> HelloReply:
-        body, _ = self._call(lambda rid: encode_hello(rid, client_name), MessageType.HELLO_REPLY)
+        low, high = self._versions
+        body, _ = self._call(lambda rid: encode_hello(rid, client_name, low, high), MessageType.HELLO_REPLY)
         reply = decode_hello_reply(body, self._limits)
-        if reply.version != PROTOCOL_VERSION:
+        if not low <= reply.version <= high:
             self.close()
-            raise ProtocolError(f"the daemon chose protocol version {reply.version}")
+            raise ProtocolError(f"the daemon chose protocol version {reply.version}, outside {low}..{high}")
         self.hello_reply = reply
         return reply
 
@@ -712,7 +794,29 @@ class Client:
         body, _ = self._call(lambda rid: encode_ping(rid, payload), MessageType.PONG)
         return _decode_u64(body, "pong")
 
+    # -- version 2 --
+
+    def release_frame(self, sequence: int) -> None:
+        """Done with the memfd frame of `sequence`: call it after frame.data.close() (SPEC.md §6.1)."""
+        self._need_version_2("release_frame")
+        self._call(lambda rid: encode_release_frame(rid, sequence), MessageType.ACK)
+
+    def resources(self) -> Resources:
+        self._need_version_2("get_resources")
+        body, _ = self._call(encode_get_resources, MessageType.RESOURCES)
+        return decode_resources(body)
+
+    def keep_mesh(self, index: int, generation: int) -> None:
+        self._need_version_2("keep_mesh")
+        self._call(lambda rid: encode_keep_mesh(rid, index, generation), MessageType.ACK)
+
     # -- plumbing --
+
+    def _need_version_2(self, what: str) -> None:
+        # A version 1 session would only get unknown_message_type; before hello the daemon answers
+        # hello_required itself.
+        if self.hello_reply is not None and self.hello_reply.version < 2:
+            raise VersionError(f"{what} needs protocol version 2; the daemon chose version {self.hello_reply.version}")
 
     def _call(self, encode, expected: int, want_fd: bool = False):
         if self._sock is None:

@@ -44,5 +44,8 @@ int main() {
   dump("get_stats", p::encode(p::GetStats{}, 13));
   dump("ping", p::encode(p::Ping{.payload = 0x0123456789ABCDEFull}, 14));
   dump("release_mesh", p::encode(p::ReleaseMesh{.mesh = {2, 3}}, 15));
+  dump("release_frame", p::encode(p::ReleaseFrame{.sequence = 0x0102030405060708ull}, 16));
+  dump("get_resources", p::encode(p::GetResources{}, 17));
+  dump("keep_mesh", p::encode(p::KeepMesh{.mesh = {4, 5}}, 18));
   return 0;
 }

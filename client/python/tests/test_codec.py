@@ -10,7 +10,9 @@ import envmapd_client as ec
 
 
 def test_hello_matches_spec_example(examples):
-    assert ec.encode_hello(1, "envmapctl") == examples["hello"]
+    # The example's client speaks only version 1; by default this module offers 1..2.
+    assert ec.encode_hello(1, "envmapctl", 1, 1) == examples["hello"]
+    assert struct.unpack("<2I", ec.encode_hello(1, "envmapctl")[24:32]) == (1, 2)
 
 
 def test_render_matches_spec_example(examples):
@@ -30,6 +32,35 @@ def test_hello_reply_example_decodes(examples):
     assert reply.formats == [0, 1] and reply.deliveries == [0, 1] and reply.backends == [2, 3]
     assert reply.limits == ec.Limits()
     assert reply.server_description == "envmapd 0.1.0"
+
+
+def test_resources_example(examples):
+    assert ec.encode_get_resources(3) == examples["get_resources"]
+    frame = examples["resources"]
+    header = ec.decode_header(frame[:24])
+    assert header.msg_type == ec.MessageType.RESOURCES and header.request_id == 3 and header.body_length == 128
+    r = ec.decode_resources(frame[24:])
+    assert (r.memory_budget, r.memory_used, r.memory_peak) == (1 << 30, 12 << 20, 16 << 20)
+    assert (r.over_budget_refusals, r.jobs_cancelled, r.clients_connected, r.max_clients) == (2, 1, 3, 64)
+    assert (r.memfd_frames_in_flight, r.max_memfd_frames, r.hello_timeout_ms, r.idle_timeout_ms) == (1, 4, 5000, 0)
+    assert ec.RESOURCES_FIELDS[0] == "memory_budget" and ec.RESOURCES_FIELDS[-1] == "idle_timeout_ms"
+
+
+def test_resources_body_is_exactly_128_bytes():
+    body = struct.pack("<11Q10I", *range(1, 22))
+    assert ec.decode_resources(body).idle_timeout_ms == 21
+    with pytest.raises(ec.ProtocolError, match="truncated"):
+        ec.decode_resources(body[:120])
+    with pytest.raises(ec.ProtocolError, match="trailing"):
+        ec.decode_resources(body + bytes(8))
+
+
+def test_version_2_codes_and_types():
+    assert (ec.ErrorCode.OVER_BUDGET, ec.ErrorCode.NOT_OWNER, ec.ErrorCode.TIMED_OUT) == (45, 46, 47)
+    assert ec.DaemonError(46, 0x000C, "x", 1).code_name == "not_owner"
+    assert (ec.MessageType.RELEASE_FRAME, ec.MessageType.GET_RESOURCES, ec.MessageType.KEEP_MESH) == (0xA, 0xB, 0xC)
+    assert ec.MessageType.RESOURCES == 0x800B
+    assert (ec.MIN_PROTOCOL_VERSION, ec.MAX_PROTOCOL_VERSION) == (1, 2)
 
 
 def test_frame_example_decodes(examples):
@@ -59,6 +90,9 @@ def python_messages():
         "get_stats": ec.encode_get_stats(13),
         "ping": ec.encode_ping(14, 0x0123456789ABCDEF),
         "release_mesh": ec.encode_release_mesh(15, 2, 3),
+        "release_frame": ec.encode_release_frame(16, 0x0102030405060708),
+        "get_resources": ec.encode_get_resources(17),
+        "keep_mesh": ec.encode_keep_mesh(18, 4, 5),
     }
 
 

@@ -11,9 +11,9 @@ def client(daemon):
         yield c
 
 
-def test_hello_negotiates_version_1(client):
+def test_hello_negotiates_the_newest_common_version(client):
     reply = client.hello("pytest")
-    assert reply.version == 1
+    assert ec.MIN_PROTOCOL_VERSION <= reply.version <= ec.MAX_PROTOCOL_VERSION  # 2 unless the daemon is older
     assert ec.RenderMode.ATLAS_PROJ in reply.modes
     assert ec.Delivery.MEMFD in reply.deliveries
     assert reply.server_description.startswith("envmapd")
@@ -60,3 +60,30 @@ def test_uv_buffer_and_stats(client):
         assert all(uvs.vertices[uvs.indices[i]].face == f for i in range(first, first + count))
     stats = client.stats()
     assert stats["uv_buffers_generated"] >= 1 and stats["clients_connected"] >= 1
+
+
+def test_a_version_1_client_is_still_served(daemon):
+    with ec.Client.connect_unix(daemon, timeout=20, min_version=1, max_version=1) as c:
+        assert c.hello("pytest-v1").version == 1
+        with pytest.raises(ec.VersionError):
+            c.resources()  # refused here, not sent
+        frame = c.render(ec.Render(eye=(0.6, 1.2, 3.2), width=32, height=24, delivery=ec.Delivery.MEMFD))
+        assert len(frame.data) == 32 * 24 * 4
+        frame.data.close()
+        assert c.ping(3) == 3
+
+
+def test_version_2_resources_and_release_frame(client):
+    reply = client.hello()
+    if reply.version < 2:
+        with pytest.raises(ec.VersionError):
+            client.resources()
+        return
+    r = client.resources()
+    assert r.max_memfd_frames >= 1 and r.clients_connected >= 1
+    request = ec.Render(eye=(0.6, 1.2, 3.2), width=32, height=24, delivery=ec.Delivery.MEMFD)
+    for _ in range(2 * r.max_memfd_frames):  # more frames than may be in flight: each is released
+        frame = client.render(request)
+        frame.data.close()
+        client.release_frame(frame.sequence)
+    assert client.ping(4) == 4

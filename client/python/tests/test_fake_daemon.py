@@ -11,10 +11,10 @@ import pytest
 import envmapd_client as ec
 
 
-def hello_reply_frame(request_id):
+def hello_reply_frame(request_id, version=1):
     limits = ec.Limits().as_tuple()
     desc = b"fake"
-    body = struct.pack("<8I", 1, 2, 1, 1, 2, 1, len(desc), 0) + struct.pack("<8I", *limits)
+    body = struct.pack("<8I", version, 2, 1, 1, 2, 1, len(desc), 0) + struct.pack("<8I", *limits)
     body += struct.pack("<I", 1) + bytes(4) + struct.pack("<I", 0) + bytes(4) + struct.pack("<2I", 0, 1)
     body += struct.pack("<I", 2) + bytes(4) + desc + bytes(4)
     return ec.encode_frame(ec.MessageType.HELLO_REPLY, request_id, body)
@@ -28,13 +28,14 @@ def frame_body(width, height, delivery, pixels=b""):
 class Peer:
     """Reads one request at a time and answers with what the test scripted."""
 
-    def __init__(self):
+    def __init__(self, **options):
         self.ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
-        self.client = ec.Client(theirs, timeout=5)
+        self.client = ec.Client(theirs, timeout=5, **options)
+        self.bodies = []  # of the requests read, in order
 
     def read_request(self):
         header = ec.decode_header(self._exact(24))
-        self._exact(header.body_length)
+        self.bodies.append(self._exact(header.body_length))
         return header
 
     def _exact(self, n):
@@ -125,3 +126,109 @@ def test_peer_closing_mid_frame_is_connection_closed():
     peer.serve(answer)
     with pytest.raises(ec.ConnectionClosed):
         peer.client.ping(1)
+
+
+# ---- Version 2 ------------------------------------------------------------------------------------
+
+
+def hello_at(peer, version):
+    """The client says hello and the peer chooses `version`; returns the (min, max) the client offered."""
+    answering = peer.serve(lambda s, h: s.sendall(hello_reply_frame(h.request_id, version)))
+    peer.client.hello()
+    answering.join()
+    return struct.unpack("<2I", peer.bodies[-1][:8])
+
+
+def pong(s, h):
+    body = struct.pack("<Q", 6) if h.msg_type == ec.MessageType.PING else None
+    if body is None:  # anything but the expected ping: make the test fail on the client's side
+        s.sendall(ec.encode_frame(ec.MessageType.ERROR, h.request_id, struct.pack("<4I", 63, h.msg_type, 0, 0)))
+    else:
+        s.sendall(ec.encode_frame(ec.MessageType.PONG, h.request_id, body))
+
+
+def test_hello_offers_versions_1_to_2_and_a_v1_client_is_possible():
+    peer = Peer()
+    assert hello_at(peer, 2) == (1, 2)
+    assert peer.client.version == 2
+    old = Peer(min_version=1, max_version=1)
+    assert hello_at(old, 1) == (1, 1)
+    assert old.client.version == 1
+    with pytest.raises(ValueError):
+        ec.Client(socket.socketpair()[0], min_version=1, max_version=3)
+
+
+def test_a_v1_client_refuses_a_v2_choice():
+    peer = Peer(min_version=1, max_version=1)
+    peer.serve(lambda s, h: s.sendall(hello_reply_frame(h.request_id, 2)))
+    with pytest.raises(ec.ProtocolError, match="version 2"):
+        peer.client.hello()
+    with pytest.raises(ec.ConnectionClosed):
+        peer.client.ping()
+
+
+def test_version_2_calls_on_a_v2_session():
+    peer = Peer()
+    hello_at(peer, 2)
+    peer.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.ACK, h.request_id, b"")))
+    peer.client.release_frame(77)
+    assert peer.bodies[-1] == struct.pack("<Q", 77)
+    figures = struct.pack("<11Q10I", *range(100, 121))
+    peer.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.RESOURCES, h.request_id, figures)))
+    r = peer.client.resources()
+    assert (r.memory_budget, r.work_bytes, r.max_memfd_frames, r.idle_timeout_ms) == (100, 108, 118, 120)
+    message = b"keep_mesh: not this peer"
+    err = struct.pack("<4I", 46, 0x000C, len(message), 0) + message + bytes(-len(message) % 8)
+    peer.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.ERROR, h.request_id, err)))
+    with pytest.raises(ec.DaemonError) as e:
+        peer.client.keep_mesh(3, 1)
+    assert e.value.code == ec.ErrorCode.NOT_OWNER and e.value.code_name == "not_owner"
+    assert peer.bodies[-1] == struct.pack("<2I", 3, 1)
+    peer.serve(pong)
+    assert peer.client.ping(6) == 6
+
+
+def test_version_2_calls_on_a_v1_session_send_nothing():
+    peer = Peer()
+    hello_at(peer, 1)  # an old daemon
+    for call in (lambda: peer.client.release_frame(1), peer.client.resources, lambda: peer.client.keep_mesh(0, 1)):
+        with pytest.raises(ec.VersionError, match="needs protocol version 2"):
+            call()
+    peer.serve(pong)
+    assert peer.client.ping(6) == 6  # the first request the peer read after hello
+
+
+def test_unknown_type_answer_to_a_v2_request_leaves_the_client_usable():
+    peer = Peer()
+    hello_at(peer, 2)
+    message = b"unknown message type 0x000b"
+    err = struct.pack("<4I", 16, 0x000B, len(message), 0) + message + bytes(-len(message) % 8)
+    peer.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.ERROR, h.request_id, err)))
+    with pytest.raises(ec.DaemonError) as e:
+        peer.client.resources()
+    assert e.value.code == ec.ErrorCode.UNKNOWN_MESSAGE_TYPE
+    peer.serve(pong)
+    assert peer.client.ping(6) == 6
+
+
+def test_memfd_frame_then_release_frame():
+    peer = Peer()
+    hello_at(peer, 2)
+    pixels = bytes(range(8))
+
+    def answer(s, h):
+        fd = os.memfd_create("frame", os.MFD_CLOEXEC | os.MFD_ALLOW_SEALING)
+        os.write(fd, pixels)
+        fcntl.fcntl(fd, fcntl.F_ADD_SEALS, fcntl.F_SEAL_SHRINK | fcntl.F_SEAL_GROW | fcntl.F_SEAL_WRITE | fcntl.F_SEAL_SEAL)
+        body = struct.pack("<6I7Q", 2, 1, 1, 0, 1, 0, 8, 12, 0, 0, 0, 0, 0)
+        frame = ec.encode_frame(ec.MessageType.FRAME, h.request_id, body, ec.FLAG_FD_ATTACHED)
+        s.sendmsg([frame], [(socket.SOL_SOCKET, socket.SCM_RIGHTS, struct.pack("i", fd))])
+        os.close(fd)
+
+    peer.serve(answer)
+    frame = peer.client.render(ec.Render(width=2, height=1, delivery=ec.Delivery.MEMFD))
+    assert bytes(frame.data) == pixels and frame.sequence == 12
+    frame.data.close()  # map, use, unmap (the fd is closed already), then release
+    peer.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.ACK, h.request_id, b"")))
+    peer.client.release_frame(frame.sequence)
+    assert peer.bodies[-1] == struct.pack("<Q", 12)
