@@ -34,6 +34,12 @@ envmap_add_test_dir(protocol envmap::protocol)
 envmap_add_test_dir(kiosk envmap::kiosk)
 envmap_add_test_dir(client envmapd::client envmap::gl envmap::io)
 include(client/client_tests.cmake)
+# The hostile-client suite (tests/hostile, pytest; Python3 found by client_tests.cmake): run alone, it
+# measures a good client's latency and the daemon's memory while the attacks run.
+if(Python3_FOUND)
+  add_test(NAME hostile_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/hostile)
+  set_tests_properties(hostile_pytest PROPERTIES LABELS hostile TIMEOUT 600 RUN_SERIAL TRUE ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
+endif()
 if(ENVMAP_BUILD_BENCH)  # envmap-bench --smoke and its CSV (bench/README.md)
   envmap_add_test_dir(bench)
   target_compile_definitions(envmap_bench_test PRIVATE ENVMAP_BENCH_BINARY="$<TARGET_FILE:envmap-bench>")
