@@ -1104,12 +1104,13 @@ class AttackResult:
         f = lambda v: "nan" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.1f}"  # noqa: E731
         return [self.name, f(p["p50"]), f(p["p99"]), f(p["max"]), str(p["n"]),
                 f"{self.before.rss / MiB:.0f}/{self.peak_rss / MiB:.0f}/{self.after.rss / MiB:.0f}",
-                f"{(self.peak_shmem - self.before.shmem) / MiB:+.0f}",
+                f"{self.peak_rss_shmem / MiB:.0f} / {(self.peak_shmem - self.before.shmem) / MiB:+.0f}",
                 f"{self.before.fds}/{self.peak_fds}/{self.after.fds}", f"{self.seconds:.1f}",
                 _fmt_notes(self.notes)]
 
 
-TABLE_HEAD = ["attack", "p50 ms", "p99 ms", "max ms", "pings", "RSS before/peak/after MiB", "Shmem Δ MiB",
+TABLE_HEAD = ["attack", "p50 ms", "p99 ms", "max ms", "pings", "RSS before/peak/after MiB",
+              "RssShmem peak / system Shmem Δ MiB",
               "fds before/peak/after", "s", "outcome"]
 
 

@@ -151,6 +151,27 @@ class TestDefaultLimits:
 
         attack(env, record, "upload_mesh 384 MiB ×2", run)
 
+    def test_upload_over_budget_v2(self, env, record):
+        """v2: a request that does not fit the budget gets over_budget (45), not busy; the connection stays.
+        Skipped until envmapd_client.py and the daemon speak v2 (upload_mesh's layout assumed unchanged)."""
+        version = getattr(ec, "PROTOCOL_VERSION", 1)
+        if version < 2:
+            pytest.skip("envmapd_client.py speaks v1 only")
+
+        def run():
+            fails = []
+            with h.Conn(env.daemon.sock, 60) as c:
+                c.hello("over-budget-v2", max_version=version)
+                if c.version < 2:
+                    pytest.skip("the daemon chose v1")
+                m = h.upload_mesh(c, h.MeshUpload(128), timeout=60)
+                if not m.is_error or m.code != h.code("over_budget"):
+                    fails.append(f"a 384 MiB upload under a 256 MiB budget on v2: {m.describe()} (expected over_budget)")
+                c.expect(lambda rid: ec.encode_ping(rid, 1), h.T_PONG)
+            return {"answer": h._outcome(m), "_fail": fails}
+
+        attack(env, record, "upload 384 MiB, v2", run)
+
     def test_mesh_96mib_render_and_get_uvs(self, env, record):
         """A ~96 MiB mesh uploaded, selected, one atlas-proj render and one get_uvs: each answered (a
         result or busy/limit_exceeded/timed_out); RSS bounded, pings fast."""
