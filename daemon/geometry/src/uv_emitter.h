@@ -151,7 +151,6 @@ class TriangleEmitter {
     }
     return halted_;
   }
-  bool halted() const { return halted_; }
 
  private:
   bool wide(const glm::vec3& a, const glm::vec3& b) const { return glm::dot(a, b) < cos_max_; }
