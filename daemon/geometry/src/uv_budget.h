@@ -35,7 +35,8 @@ inline constexpr uint32_t kClipWork = 16;
 
 // One limit and the total every task has published against it.
 struct SharedCount {
-  SharedCount(size_t limit_, size_t start, unsigned threads_) : limit(limit_), threads(std::max(threads_, 1u)), published(start) {}
+  SharedCount(size_t limit_, size_t start, unsigned threads_)
+      : limit(limit_), threads(std::max(threads_, 1u)), published(start) {}
   const size_t limit;
   const unsigned threads;  // tasks that may run at once: they share the headroom near the limit
   std::atomic<size_t> published;

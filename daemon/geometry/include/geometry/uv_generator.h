@@ -56,15 +56,17 @@ struct UvOptions {
 // caches, compared with ==); these only say when to give up making it.
 struct UvLimits {
   // UvBuffer::vertices (shared mesh vertices and those clipping and subdivision add) and
-  // UvBuffer::indices. Checked before each element is added: a buffer of exactly the limit passes,
-  // one more fails with ErrorKind::LimitExceeded, naming the limit and the count reached. Neither the
+  // UvBuffer::indices. Checked before each element is added: a limit equal to the buffer's size
+  // passes, one less fails with ErrorKind::LimitExceeded, naming the limit and the count reached,
+  // whatever the thread count (a buffer that fits is the same bit for bit). Neither the
   // output nor the generator's scratch grows past what the limits allow (uv_budget.h: every vector is
   // capped at its limit; while several threads find a limit crossed, their lists together may hold
   // up to (threads - 1) * 4096 elements more).
   size_t max_vertices = SIZE_MAX;
   size_t max_indices = SIZE_MAX;
-  // Polled every few thousand vertices or triangles in every pass (about every 0.1 ms of work); once
-  // it is set, generate() returns ErrorKind::Cancelled. Must outlive the call.
+  // Polled by every task every 4096 vertices or triangles in every pass, and among the sub-triangles
+  // of a subdivided one (a tenth to a few tenths of a millisecond of work); once it is set,
+  // generate() returns ErrorKind::Cancelled. Must outlive the call.
   const CancelToken* cancel = nullptr;
 };
 
@@ -76,7 +78,6 @@ struct UvEstimate {
   // per vertex less); its vectors grow by doubling, so their capacities may reach twice the sizes.
   size_t scratch_bytes = 0;
   size_t output_bytes = 0;  // the buffer's vertices and indices
-
 };
 
 // A cheap estimate (constant time, whatever the mesh's size) of a generate() call's buffer and
@@ -87,8 +88,8 @@ struct UvEstimate {
 // about 40 sqrt(triangles) vertices and 20 sqrt(triangles) triangles (measured on spheres, cubes and
 // tori from 20 to 10^6 triangles; a torus, whose normals cover the sphere twice, adds about 60 and
 // 30): the estimate takes 64 and 32. A mesh too coarse for max_edge_angle_deg is assumed split
-// evenly to the depth its triangles' size calls for. Within a factor of 2 above the actual buffer on
-// those meshes (tests/geometry/uv_generator_limits_test.cpp). It is not a bound: a mesh of jagged normals can
+// evenly to the depth its triangles' size calls for. On those meshes it is at most twice the actual
+// buffer, never below (uv_generator_limits_test). It is not a bound: a mesh of jagged normals can
 // need far more (up to 4^max_subdivision_depth times as many triangles); UvLimits is the hard bound.
 UvEstimate estimate_uv_buffer(const Mesh& mesh, const UvOptions& options);
 
