@@ -60,8 +60,7 @@ TEST_F(SceneStateChanges, EveryFaceARoomOrAnUploadIsWhole) {
   EXPECT_TRUE(scene_.environment_changes_since(g).whole) << "six faces: a whole upload costs the same";
 
   g = scene_.environment_generation();
-  const MeshTable meshes(4);
-  ASSERT_FALSE(scene_.select(p::SelectScene{.room_half_size = 6.0f}, meshes, p::Limits{}).has_value());
+  ASSERT_FALSE(scene_.select(p::SelectScene{.room_half_size = 6.0f}, nullptr, p::Limits{}).has_value());
   EXPECT_TRUE(scene_.environment_changes_since(g).whole) << "a new room";
 
   g = scene_.environment_generation();
@@ -70,7 +69,9 @@ TEST_F(SceneStateChanges, EveryFaceARoomOrAnUploadIsWhole) {
   p::UploadEnvironment upload;
   for (const Image& f : scene_.faces())
     upload.images.push_back({.format = p::ImageFormat::RawRgba8, .width = kFace, .height = kFace, .data = f.rgba});
-  ASSERT_FALSE(scene_.set_environment(upload).has_value());
+  gl::CubeFaces decoded;
+  ASSERT_FALSE(decode_environment(upload, decoded).has_value());
+  ASSERT_FALSE(scene_.set_environment(std::move(decoded)).has_value());
   EXPECT_TRUE(scene_.environment_changes_since(before_upload).whole) << "an upload replaces everything";
   EXPECT_TRUE(scene_.environment_changes_since(g).whole);
 }

@@ -117,6 +117,36 @@ Field limits_field(Config& c, Diagnostics& d) {
                 {"render_ready_bytes", [&](const toml::node& v, const std::string& k) {
                    read_uint(v, k, 0, int64_t{1} << 40, d, l.render_ready_bytes);
                  }},
+                {"memory_budget", [&](const toml::node& v, const std::string& k) {
+                   read_uint(v, k, int64_t{16} << 20, int64_t{1} << 44, d, l.memory_budget);
+                 }},
+                {"max_connections_per_peer", [&](const toml::node& v, const std::string& k) {
+                   read_uint(v, k, 1, 4096, d, l.max_connections_per_peer);
+                 }},
+                {"max_meshes_per_peer", [&](const toml::node& v, const std::string& k) { read_uint(v, k, 1, 1024, d, l.max_meshes_per_peer); }},
+                {"max_mesh_bytes_per_peer", [&](const toml::node& v, const std::string& k) {
+                   read_uint(v, k, 0, int64_t{1} << 44, d, l.max_mesh_bytes_per_peer);
+                 }},
+                {"max_memfd_frames", [&](const toml::node& v, const std::string& k) { read_uint(v, k, 1, 1024, d, l.max_memfd_frames); }},
+                {"max_memfd_bytes", [&](const toml::node& v, const std::string& k) {
+                   read_uint(v, k, 0, int64_t{1} << 44, d, l.max_memfd_bytes);
+                 }},
+                {"hello_timeout_ms", [&](const toml::node& v, const std::string& k) {
+                   read_uint(v, k, 100, 3600000, d, l.hello_timeout_ms);
+                 }},
+                {"idle_timeout_ms", [&](const toml::node& v, const std::string& k) { read_uint(v, k, 0, 86400000, d, l.idle_timeout_ms); }},
+                {"persistent_mesh_uids", [&](const toml::node& v, const std::string& k) {
+                   const auto* a = v.as_array();
+                   if (!a) {
+                     d.error(k, "expected an array of uids, e.g. [0, 1000]");
+                     return;
+                   }
+                   l.persistent_mesh_uids.clear();
+                   for (const toml::node& e : *a) {
+                     uint32_t uid = 0;
+                     if (read_uint(e, k, 0, std::numeric_limits<uint32_t>::max(), d, uid)) l.persistent_mesh_uids.push_back(uid);
+                   }
+                 }},
             }, d);
           }};
 }

@@ -14,8 +14,8 @@ Status WatchdogPinger::start() {
   return ok_status();
 }
 
-void WatchdogPinger::dispatch() {
-  if (timer_.valid() && drain_timer(timer_.get()) > 0) notifier_.watchdog();
+void WatchdogPinger::dispatch(bool alive) {
+  if (timer_.valid() && drain_timer(timer_.get()) > 0 && alive) notifier_.watchdog();
 }
 
 }  // namespace envmap::kiosk

@@ -93,6 +93,15 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
   if (!given("--max-output-bytes")) out.max_output_bytes = l.max_output_bytes;
   out.read_pause_bytes = l.read_pause_bytes;
   out.render_ready_bytes = l.render_ready_bytes;
+  if (!given("--memory-budget")) out.memory_budget = l.memory_budget;
+  if (!given("--max-connections-per-peer")) out.max_connections_per_peer = l.max_connections_per_peer;
+  if (!given("--max-meshes-per-peer")) out.max_meshes_per_peer = l.max_meshes_per_peer;
+  if (!given("--max-mesh-bytes-per-peer")) out.max_mesh_bytes_per_peer = l.max_mesh_bytes_per_peer;
+  if (!given("--max-memfd-frames")) out.max_memfd_frames = l.max_memfd_frames;
+  if (!given("--max-memfd-bytes")) out.max_memfd_bytes = l.max_memfd_bytes;
+  if (!given("--hello-timeout-ms")) out.hello_timeout = std::chrono::milliseconds(l.hello_timeout_ms);
+  if (!given("--idle-timeout-ms")) out.idle_timeout = std::chrono::milliseconds(l.idle_timeout_ms);
+  out.persistent_mesh_uids = l.persistent_mesh_uids;
 
   out.kiosk = kiosk_settings_of(file);
   return ok_status();

@@ -57,28 +57,35 @@ Status Server::start_devices() {
     if (!camera_source_) return Error{"[camera]: this daemon was started without a camera backend"};
     camera_ = std::make_unique<kiosk::CameraFaceFeeder>(*c, *camera_source_);
     if (Status s = camera_->start(); !s) return Error{"[camera]: " + s.error().message};
-    if (auto t = loop_->add(camera_->fd(), EPOLLIN, [this](uint32_t) { on_camera_ready(); }); !t) return t.error();
+    Result<EventLoop::Token> t = loop_->add(camera_->fd(), EPOLLIN, [this](uint32_t) { on_camera_ready(); });
+    if (!t) return t.error();
+    camera_token_ = t.value();
     log_info("camera: " + camera_source_->description() + ", feeding " + std::to_string(kiosk::fed_faces(*c).count()) + " face(s)");
   }
   return ok_status();
 }
 
 Status Server::load_configured_scene() {
-  if (Status s = scene_.load_default(); !s) return s;
-  const std::optional<protocol::SelectScene>& configured = config_.kiosk.scene;
+  Status loaded = ok_status();
+  const std::optional<protocol::SelectScene> configured = config_.kiosk.scene;
+  gl_thread_->run_and_wait([&] { loaded = gl_->load_scene(configured); });
   scene_cycle_ = scene_cycle(configured ? configured->object : protocol::SceneObject{protocol::UvSphereParams{}});
   scene_index_ = 0;
-  if (!configured) return ok_status();  // the built-in default scene, as without a configuration file
-  if (auto err = scene_.select(*configured, meshes_, config_.limits)) return Error{"[scene]: " + err->detail};
-  return ok_status();
+  return loaded;
 }
 
-Status Server::select_scene_object(const protocol::SceneObject& object) {
+void Server::select_scene_object(const protocol::SceneObject& object, std::function<void(bool)> done) {
   protocol::SelectScene request = config_.kiosk.scene.value_or(protocol::SelectScene{});
   request.object = object;
-  if (auto err = scene_.select(request, meshes_, config_.limits)) return Error{err->detail};
-  uv_cache_.clear();
-  return ok_status();
+  ++jobs_in_flight_;
+  gl_thread_->post([this, request, done] {
+    std::optional<protocol::MessageError> err = gl_->select(request, nullptr);
+    mailbox_->post([this, err, done] {
+      --jobs_in_flight_;
+      if (err) log_warning("scene: " + err->detail);
+      done(!err);
+    });
+  });
 }
 
 void Server::on_gpio_action(kiosk::GpioAction action, unsigned line) {
@@ -92,12 +99,11 @@ void Server::on_gpio_action(kiosk::GpioAction action, unsigned line) {
 
 void Server::next_scene() {
   const size_t next = (scene_index_ + 1) % scene_cycle_.size();
-  if (Status s = select_scene_object(scene_cycle_[next]); !s) {
-    log_warning("next scene: " + s.error().message);
-    return;
-  }
-  scene_index_ = next;
-  notifier_->status("ready: scene " + std::to_string(next + 1) + " of " + std::to_string(scene_cycle_.size()));
+  select_scene_object(scene_cycle_[next], [this, next](bool selected) {
+    if (!selected) return;
+    scene_index_ = next;
+    notifier_->status("ready: scene " + std::to_string(next + 1) + " of " + std::to_string(scene_cycle_.size()));
+  });
 }
 
 const kiosk::Pose& Server::kiosk_pose() const {
@@ -114,11 +120,14 @@ void Server::reload_environment() {
   // With a camera the environment is what it sees: capture now rather than at the next tick.
   // Without one, the current scene is selected again: the built-in room's faces are re-captured and
   // an uploaded environment is dropped.
+  // The camera is driven from the GL thread, like its frames.
   if (camera_) {
-    if (Status s = camera_->on_refresh_tick(); !s) log_warning("camera: " + s.error().message);
+    gl_thread_->post([this] {
+      if (Status s = camera_->on_refresh_tick(); !s) log_warning("camera: " + s.error().message);
+    });
     return;
   }
-  if (Status s = select_scene_object(scene_cycle_[scene_index_]); !s) log_warning("reload environment: " + s.error().message);
+  select_scene_object(scene_cycle_[scene_index_], [](bool) {});
 }
 
 protocol::Render Server::with_kiosk_pose(const protocol::Render& request) const {
@@ -136,46 +145,23 @@ protocol::Render Server::with_kiosk_pose(const protocol::Render& request) const 
 }
 
 void Server::on_camera_ready() {
-  // The camera writes into a copy of the scene's faces, refreshed whenever something else (a
-  // client's upload_environment, a reload) replaced the environment.
-  if (camera_faces_generation_ != scene_.environment_generation()) {
-    camera_faces_ = scene_.faces();
-    camera_faces_generation_ = scene_.environment_generation();
-  }
-  Result<kiosk::FaceMask> changed = camera_->dispatch(camera_faces_);
-  if (!changed) {
-    log_warning("camera: " + changed.error().message);
-    return;
-  }
-  if (changed->none()) return;
-  // Only the changed faces go in: the next render re-uploads just them (RenderService::sync).
-  if (Status s = scene_.update_faces(camera_faces_, changed.value()); !s) {
-    log_warning("camera: " + s.error().message);
-    return;
-  }
-  camera_faces_generation_ = scene_.environment_generation();
-  log_debug("camera: refreshed " + std::to_string(changed->count()) + " face(s)");
+  // The frame is taken on the GL thread (GlWorker::camera_frame, where the scene's faces are); until
+  // it has been, the camera's fd is not watched, so a ready frame does not wake the loop again.
+  if (camera_job_in_flight_) return;
+  camera_job_in_flight_ = true;
+  if (Status s = loop_->modify(camera_token_, 0); !s) log_warning("camera: " + s.error().message);
+  gl_thread_->post([this] {
+    gl_->camera_frame(*camera_);
+    mailbox_->post([this] {
+      camera_job_in_flight_ = false;
+      if (Status s = loop_->modify(camera_token_, EPOLLIN); !s) log_warning("camera: " + s.error().message);
+    });
+  });
 }
 
-void Server::on_render_begin() {
-  if (gpio_) {
-    if (Status s = gpio_->set_rendering(true); !s) log_debug("GPIO: " + s.error().message);
-  }
-  frames_before_render_ = stats_.frames_rendered;
-  uv_count_before_render_ = renderer_->uv_generations() + renderer_->uv_reuses();
-}
-
-void Server::on_render_end() {
-  if (gpio_) {
-    if (Status s = gpio_->set_rendering(false); !s) log_debug("GPIO: " + s.error().message);
-  }
-  if (!camera_ || stats_.frames_rendered == frames_before_render_) return;
-  // An atlas-mode frame drew from its UV buffer's faces; any other mode may sample every face.
-  kiosk::FaceMask used;
-  const UvBuffer* uv = renderer_->last_uv_buffer();
-  if (uv && renderer_->uv_generations() + renderer_->uv_reuses() != uv_count_before_render_) used = kiosk::used_faces(*uv);
-  else used.set();
-  camera_->set_used_faces(used);
+void Server::set_rendering_output(bool on) {
+  if (!gpio_) return;
+  if (Status s = gpio_->set_rendering(on); !s) log_debug("GPIO: " + s.error().message);
 }
 
 }  // namespace envmap::server

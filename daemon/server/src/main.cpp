@@ -58,6 +58,26 @@ envmap::Result<LoadedConfig> load_file_config(const std::string& explicit_path, 
   return out;
 }
 
+// "512M", "1G", "300000000": a byte count with an optional K, M or G suffix (powers of 1024).
+bool parse_bytes(const std::string& text, uint64_t& out) {
+  size_t used = 0;
+  unsigned long long n = 0;
+  try {
+    n = std::stoull(text, &used);
+  } catch (const std::exception&) {
+    return false;
+  }
+  const std::string suffix = text.substr(used);
+  unsigned shift = 0;
+  if (suffix == "K" || suffix == "k") shift = 10;
+  else if (suffix == "M" || suffix == "m") shift = 20;
+  else if (suffix == "G" || suffix == "g") shift = 30;
+  else if (!suffix.empty()) return false;
+  if (n > (~0ull >> shift)) return false;
+  out = static_cast<uint64_t>(n) << shift;
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -71,6 +91,10 @@ int main(int argc, char** argv) {
   std::string socket_mode = "0660";
   unsigned stall_ms = static_cast<unsigned>(config.stall_timeout.count());
   unsigned shutdown_ms = static_cast<unsigned>(config.shutdown_timeout.count());
+  unsigned hello_ms = static_cast<unsigned>(config.hello_timeout.count());
+  unsigned idle_ms = static_cast<unsigned>(config.idle_timeout.count());
+  unsigned hang_ms = static_cast<unsigned>(config.hang_timeout.count());
+  std::string memory_budget = "512M";
 
   CLI::App app{"envmapd: renders mirror objects with omnidirectional environment mapping for clients on a socket"};
   app.add_option("--config", config_path, std::string("configuration file (default ") + kiosk::kDefaultConfigPath + ", if it exists)");
@@ -102,6 +126,25 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--stall-timeout-ms", stall_ms, "disconnect a client whose unsent replies make no progress this long")->capture_default_str();
   app.add_option("--shutdown-timeout-ms", shutdown_ms, "on SIGTERM, the longest wait for in-flight replies")->capture_default_str();
+  app.add_option("--memory-budget", memory_budget,
+                 "memory all clients together may make the daemon hold (meshes, scene, bodies, replies, memfd frames, work), "
+                 "bytes with an optional K/M/G suffix")
+      ->capture_default_str();
+  app.add_option("--max-connections-per-peer", config.max_connections_per_peer, "connections per uid of a Unix peer (all TCP peers count as one)")
+      ->check(CLI::Range(size_t{1}, size_t{4096}))->capture_default_str();
+  app.add_option("--max-meshes-per-peer", config.max_meshes_per_peer, "uploaded meshes per peer")
+      ->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
+  app.add_option("--max-mesh-bytes-per-peer", config.max_mesh_bytes_per_peer, "bytes of uploaded meshes per peer (0: a quarter of the budget)")
+      ->capture_default_str();
+  app.add_option("--max-memfd-frames", config.max_memfd_frames, "memfd frames in flight per connection (SPEC.md section 6)")
+      ->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
+  app.add_option("--max-memfd-bytes", config.max_memfd_bytes, "bytes of memfd frames in flight per connection (0: an eighth of the budget)")
+      ->capture_default_str();
+  app.add_option("--hello-timeout-ms", hello_ms, "close a connection that sends no hello this long")
+      ->check(CLI::Range(100u, 3600000u))->capture_default_str();
+  app.add_option("--idle-timeout-ms", idle_ms, "close a connection idle this long (0: never)")->capture_default_str();
+  app.add_option("--hang-timeout-ms", hang_ms, "a worker job without progress this long stops the watchdog pings")
+      ->check(CLI::Range(1000u, 3600000u))->capture_default_str();
   app.add_option("--uv-cache-entries", config.uv_cache_entries, "UV buffers kept")->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
   app.add_option("--log-level", log_level, "debug, info, warning or error")->capture_default_str();
   try {
@@ -137,6 +180,13 @@ int main(int argc, char** argv) {
     log_error("configuration:\n" + file.error().message);
     return 1;
   }
+  if (!parse_bytes(memory_budget, config.memory_budget) || config.memory_budget < (uint64_t{16} << 20)) {
+    log_error("--memory-budget must be a byte count of at least 16M, such as 512M or 1G");
+    return 2;
+  }
+  config.hello_timeout = std::chrono::milliseconds(hello_ms);
+  config.idle_timeout = std::chrono::milliseconds(idle_ms);
+  config.hang_timeout = std::chrono::milliseconds(hang_ms);
   const auto given = [&app](std::string_view flag) { return app.count(std::string(flag)) > 0; };
   if (file->used) {
     if (envmap::Status s = apply_file_config(file->config, given, lowered, config); !s) {

@@ -4,12 +4,16 @@
 
 namespace envmap::server {
 
-bool OutputQueue::push(std::vector<uint8_t> bytes, UniqueFd fd) {
-  assert(!bytes.empty() && "a frame has at least a header");
+bool OutputQueue::push(std::vector<uint8_t> bytes, UniqueFd fd, Reservation memory) {
   if (!fits(bytes.size())) return false;
-  queued_ += bytes.size();
-  messages_.push_back(Message{std::move(bytes), std::move(fd), 0});
+  push_unbounded(std::move(bytes), std::move(fd), std::move(memory));
   return true;
+}
+
+void OutputQueue::push_unbounded(std::vector<uint8_t> bytes, UniqueFd fd, Reservation memory) {
+  assert(!bytes.empty() && "a frame has at least a header");
+  queued_ += bytes.size();
+  messages_.push_back(Message{std::move(bytes), std::move(fd), std::move(memory), 0});
 }
 
 OutputQueue::Flush OutputQueue::flush(int socket_fd, int* error) {
@@ -31,7 +35,8 @@ OutputQueue::Flush OutputQueue::flush(int socket_fd, int* error) {
     queued_ -= w.bytes;
     sent_total_ += w.bytes;
     if (m.offset < m.bytes.size()) continue;  // short write: try again, the socket may take more
-    if (spare_.size() < kSpareBuffers) {
+    // Spare buffers are for the small, frequent replies; a large one goes back to the allocator.
+    if (spare_.size() < kSpareBuffers && m.bytes.capacity() <= kSpareBufferMax) {
       m.bytes.clear();
       spare_.push_back(std::move(m.bytes));
     }

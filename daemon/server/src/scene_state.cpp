@@ -18,7 +18,8 @@ using protocol::MessageError;
 // stands in for it, so the background and clip planes still have a box (box projection is refused).
 constexpr float kRoomlessHalfSize = 1000.0f;
 
-// Triangles of a built-in object, from its parameters, before anything is allocated.
+}  // namespace
+
 uint64_t builtin_triangles(const protocol::SceneObject& object) {
   struct Count {
     uint64_t operator()(const protocol::UvSphereParams& p) const { return 2ull * p.segments * (p.rings > 0 ? p.rings - 1 : 0); }
@@ -32,9 +33,11 @@ uint64_t builtin_triangles(const protocol::SceneObject& object) {
   return std::visit(Count{}, object);
 }
 
-Result<Mesh> build_object(const protocol::SceneObject& object, const MeshTable& meshes) {
+namespace {
+
+Result<Mesh> build_object(const protocol::SceneObject& object, const Mesh* uploaded) {
   struct Build {
-    const MeshTable& meshes;
+    const Mesh* uploaded;
     Result<Mesh> operator()(const protocol::UvSphereParams& p) const {
       return make_uv_sphere({.rings = static_cast<int>(p.rings), .segments = static_cast<int>(p.segments), .radius = p.radius});
     }
@@ -48,13 +51,12 @@ Result<Mesh> build_object(const protocol::SceneObject& object, const MeshTable& 
     Result<Mesh> operator()(const protocol::SmoothCubeParams& p) const {
       return make_smooth_cube({.subdivisions = static_cast<int>(p.subdivisions), .half_size = p.half_size});
     }
-    Result<Mesh> operator()(const protocol::MeshId& id) const {
-      const Mesh* m = meshes.get(id);
-      if (!m) return Error{"mesh id does not name a live mesh"};
-      return *m;
+    Result<Mesh> operator()(const protocol::MeshId&) const {
+      if (!uploaded) return Error{"mesh id does not name a live mesh"};
+      return *uploaded;
     }
   };
-  return std::visit(Build{meshes}, object);
+  return std::visit(Build{uploaded}, object);
 }
 
 }  // namespace
@@ -84,16 +86,16 @@ Status SceneState::load_default() {
   return ok_status();
 }
 
-std::optional<MessageError> SceneState::select(const protocol::SelectScene& request, const MeshTable& meshes,
+std::optional<MessageError> SceneState::select(const protocol::SelectScene& request, const Mesh* uploaded,
                                                const protocol::Limits& limits) {
-  if (const auto* id = std::get_if<protocol::MeshId>(&request.object))
-    if (auto code = meshes.check(*id)) return MessageError{*code, "select_scene.object: mesh id names no live mesh"};
+  if (std::holds_alternative<protocol::MeshId>(request.object) && !uploaded)
+    return MessageError{ErrorCode::UnknownMeshId, "select_scene.object: mesh id names no live mesh"};
   if (builtin_triangles(request.object) > limits.max_scene_triangles)
     return MessageError{ErrorCode::LimitExceeded, "select_scene.object: more than max_scene_triangles = " +
                                                       std::to_string(limits.max_scene_triangles)};
   Result<ObjectTransform> transform = ObjectTransform::from_model(to_glm(request.object_transform));
   if (!transform) return MessageError{ErrorCode::InvalidField, "select_scene.object_transform: " + transform.error().message};
-  Result<Mesh> mesh = build_object(request.object, meshes);
+  Result<Mesh> mesh = build_object(request.object, uploaded);
   if (!mesh) return MessageError{ErrorCode::InvalidField, "select_scene.object: " + mesh.error().message};
 
   Room room;
@@ -154,8 +156,13 @@ io::CubeLayout cube_layout_of(protocol::EnvironmentLayout layout) {
 
 }  // namespace
 
-std::optional<MessageError> SceneState::set_environment(const protocol::UploadEnvironment& request) {
-  gl::CubeFaces faces;
+uint64_t decoded_environment_bytes(const protocol::UploadEnvironment& request) {
+  uint64_t decoded = 0;
+  for (const protocol::EnvironmentImage& image : request.images) decoded += uint64_t{image.width} * image.height * 4;
+  return 2 * decoded;  // the decoded image, then the faces split out of it (or copied)
+}
+
+std::optional<MessageError> decode_environment(const protocol::UploadEnvironment& request, gl::CubeFaces& faces) {
   if (request.layout == protocol::EnvironmentLayout::SixFaces) {
     if (request.images.size() != 6) return MessageError{ErrorCode::InvalidField, "upload_environment: six faces expected"};
     for (size_t i = 0; i < 6; ++i)
@@ -169,6 +176,11 @@ std::optional<MessageError> SceneState::set_environment(const protocol::UploadEn
     if (!split) return MessageError{ErrorCode::InvalidField, "upload_environment: " + split.error().message};
     faces = std::move(split.value());
   }
+  if (Status s = gl::validate_cube_faces(faces); !s) return MessageError{ErrorCode::InvalidField, "upload_environment: " + s.error().message};
+  return std::nullopt;
+}
+
+std::optional<MessageError> SceneState::set_environment(gl::CubeFaces faces) {
   if (Status s = gl::validate_cube_faces(faces); !s) return MessageError{ErrorCode::InvalidField, "upload_environment: " + s.error().message};
   // The walls of the reference become the faces: exact for a cube room centred on the capture centre.
   faces_ = std::move(faces);

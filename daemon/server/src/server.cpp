@@ -10,24 +10,35 @@
 #include <cstring>
 #include <string>
 
+#include "server/kiosk_config.h"
 #include "server/log.h"
-#include "server_send.h"
 #include "server/signals.h"
 
 namespace envmap::server {
 
 namespace {
-constexpr int kTickMs = 500;          // stall checks and the shutdown deadline need no finer grain
-constexpr int kReadsPerEvent = 16;    // 1 MiB per client per loop iteration, then others get a turn
+constexpr int kTickMs = 500;        // timeouts and the shutdown deadline need no finer grain
+constexpr int kMemfdPollMs = 5;     // while a v1 client's render waits for it to read its memfd frames
+
+MeshTable::Limits mesh_limits(const ServerConfig& c) {
+  return MeshTable::Limits{.max_meshes = c.max_meshes,
+                           .max_meshes_per_peer = c.max_meshes_per_peer,
+                           .max_bytes_per_peer = c.max_mesh_bytes_per_peer ? c.max_mesh_bytes_per_peer : c.memory_budget / 4};
+}
 }  // namespace
 
 Server::Server(const ServerConfig& config, KioskDevices devices)
-    : config_(config), devices_(std::move(devices)), scene_(config.scene), meshes_(config.max_meshes),
-      uv_cache_(config.uv_cache_entries) {
+    : config_(config), budget_(config.memory_budget), devices_(std::move(devices)), meshes_(mesh_limits(config)) {
   if (config_.max_output_bytes == 0) config_.max_output_bytes = config_.limits.max_frame_bytes;
+  if (config_.max_memfd_bytes == 0) config_.max_memfd_bytes = config_.memory_budget / 8;
 }
 
-Server::~Server() = default;
+Server::~Server() {
+  // Long jobs stop at their next poll; then the GL state goes on the thread its context is current on.
+  for (auto& [id, s] : sessions_)
+    for (auto& token : s->jobs) token->request_stop();
+  if (gl_thread_) gl_thread_->run_and_wait([this] { gl_.reset(); });
+}
 
 Result<std::unique_ptr<Server>> Server::create(const ServerConfig& config, KioskDevices devices) {
   if (auto bad = config.limits.check()) return Error{"limits: " + *bad};
@@ -41,6 +52,10 @@ Status Server::start() {
   Result<EventLoop> loop = EventLoop::create();
   if (!loop) return loop.error();
   loop_.emplace(std::move(loop.value()));
+  Result<std::unique_ptr<LoopMailbox>> mailbox = LoopMailbox::create();
+  if (!mailbox) return mailbox.error();
+  mailbox_ = std::move(mailbox.value());
+  if (auto t = loop_->add(mailbox_->fd(), EPOLLIN, [this](uint32_t) { mailbox_->drain(); }); !t) return t.error();
   ignore_sigpipe();
   if (config_.handle_signals) {
     Result<UniqueFd> sfd = open_signal_fd();
@@ -49,12 +64,20 @@ Status Server::start() {
     if (auto t = loop_->add(signals_.get(), EPOLLIN, [this](uint32_t) { on_signal(); }); !t) return t.error();
   }
 
-  // GL and the scene before the socket: a client that connects finds a daemon ready to render.
+  // GL and the scene before the socket: a client that connects finds a daemon ready to render. The
+  // context is made on the GL thread, the one that will use it.
   notifier_->status("creating the GL context");
-  Result<std::unique_ptr<RenderService>> r = RenderService::create(config_.render);
-  if (!r) return Error{"GL: " + r.error().message};
-  renderer_ = std::move(r.value());
-  log_info("renderer: " + renderer_->describe());
+  gl_thread_ = std::make_unique<JobThread>("envmapd-gl");
+  trace_thread_ = std::make_unique<JobThread>("envmapd-trace");
+  decode_thread_ = std::make_unique<JobThread>("envmapd-decode");
+  Result<std::unique_ptr<GlWorker>> worker = Error{"not created"};
+  const GlWorkerOptions options{.render = config_.render, .scene = config_.scene, .uv_cache_entries = config_.uv_cache_entries,
+                                .limits = config_.limits};
+  gl_thread_->run_and_wait([&] { worker = GlWorker::create(options, budget_); });
+  if (!worker) return Error{"GL: " + worker.error().message};
+  gl_ = std::move(worker.value());
+  log_info("renderer: " + gl_->describe());
+  log_info("memory budget: " + format_bytes(config_.memory_budget) + " (" + format_bytes(budget_.snapshot().used) + " in use)");
   notifier_->status("loading the scene");
   if (Status s = load_configured_scene(); !s) return Error{"scene: " + s.error().message};
   log_info("scene: environment faces " + std::to_string(config_.scene.face_size) + "x" + std::to_string(config_.scene.face_size) +
@@ -73,7 +96,7 @@ Status Server::start() {
   watchdog_.emplace(*notifier_);
   if (Status s = watchdog_->start(); !s) return Error{"watchdog: " + s.error().message};
   if (watchdog_->enabled()) {
-    if (auto t = loop_->add(watchdog_->fd(), EPOLLIN, [this](uint32_t) { watchdog_->dispatch(); }); !t) return t.error();
+    if (auto t = loop_->add(watchdog_->fd(), EPOLLIN, [this](uint32_t) { on_watchdog_timer(); }); !t) return t.error();
   }
   return ok_status();
 }
@@ -166,24 +189,23 @@ int Server::run() {
 }
 
 std::optional<int> Server::step(int max_wait_ms) {
-  // Pending renders: poll, so a frame follows as soon as I/O is handled; else sleep until a tick.
-  const int timeout = scheduler_.empty() ? max_wait_ms : 0;
-  Result<int> n = loop_->run_once(timeout);
+  // Workers wake the loop through the mailbox; only a render waiting for a v1 client to read its
+  // memfd frames needs polling (the kernel says nothing when a peer reads).
+  bool memfd_waiting = false;
+  for (const auto& [id, s] : sessions_)
+    if (!s->memfd_frames.empty() && s->version < 2 && (gl_renders_.has_pending(id) || trace_renders_.has_pending(id))) memfd_waiting = true;
+  Result<int> n = loop_->run_once(memfd_waiting ? std::min(max_wait_ms, kMemfdPollMs) : max_wait_ms);
   if (!n) {
     log_error(n.error().message);
     return 1;
   }
-  if (!scheduler_.empty()) {
-    on_render_begin();
-    run_one_render();
-    on_render_end();
-  }
   const auto now = std::chrono::steady_clock::now();
-  if (now - last_stall_check_ >= std::chrono::milliseconds(kTickMs)) {
-    last_stall_check_ = now;
-    check_stalls();
+  if (now - last_timer_check_ >= std::chrono::milliseconds(kTickMs)) {
+    last_timer_check_ = now;
+    check_timers();
   }
   close_dead_sessions();
+  pump_renders();
   if (stopping_ && (shutdown_complete() || now >= stop_deadline_)) {
     if (!shutdown_complete()) log_warning("shutdown: timed out waiting for clients to read their replies");
     log_info("stopped");
@@ -223,14 +245,21 @@ void Server::reload() {
       pose_index_ = 0;
     }
   }
-  if (Status s = load_configured_scene(); !s) {
-    log_error("SIGHUP: reloading the scene failed, keeping the old one: " + s.error().message);
-  } else {
-    uv_cache_.clear();
-    log_info("SIGHUP: scene and environment reloaded");
-  }
-  notifier_->ready();
-  notifier_->status("ready");
+  // The scene is the GL thread's: it reloads there, and READY=1 follows once it has.
+  const std::optional<protocol::SelectScene> configured = config_.kiosk.scene;
+  ++jobs_in_flight_;
+  gl_thread_->post([this, configured] {
+    Status s = gl_->load_scene(configured);
+    mailbox_->post([this, s] {
+      --jobs_in_flight_;
+      if (!s) log_error("SIGHUP: reloading the configured scene failed, the built-in default is shown: " + s.error().message);
+      else log_info("SIGHUP: scene and environment reloaded");
+      scene_cycle_ = scene_cycle(config_.kiosk.scene ? config_.kiosk.scene->object : protocol::SceneObject{protocol::UvSphereParams{}});
+      scene_index_ = 0;
+      notifier_->ready();
+      notifier_->status("ready");
+    });
+  });
 }
 
 void Server::begin_shutdown() {
@@ -238,6 +267,17 @@ void Server::begin_shutdown() {
   stopping_ = true;
   notifier_->stopping();
   notifier_->status("stopping: finishing in-flight replies");
+  // Long jobs (traces, UV buffers, uploads) stop at their next poll and are answered shutting_down;
+  // pending traces are answered now. GL renders, a frame each, are finished.
+  for (auto& [id, s] : sessions_) {
+    for (auto& token : s->jobs) token->request_stop();
+    if (s->render_is_trace && s->render_token) s->render_token->request_stop();
+  }
+  trace_renders_.drain([this](ClientId client, RenderJob job) {
+    if (Session* s = find(client))
+      send_error(*s, job.request_id, protocol::ErrorCode::ShuttingDown, static_cast<uint16_t>(protocol::MessageType::Render),
+                 "the daemon is shutting down");
+  });
   stop_deadline_ = std::chrono::steady_clock::now() + config_.shutdown_timeout;
   for (EventLoop::Token t : listener_tokens_) loop_->remove(t);
   listener_tokens_.clear();
@@ -247,152 +287,32 @@ void Server::begin_shutdown() {
 }
 
 bool Server::shutdown_complete() const {
-  if (!scheduler_.empty()) return false;
+  if (!gl_renders_.empty() || !trace_renders_.empty() || gl_render_in_flight_ || trace_in_flight_ || jobs_in_flight_ > 0) return false;
   for (const auto& [id, s] : sessions_)
     if (!s->dead && !s->output.empty()) return false;
   return true;
 }
 
-void Server::on_accept(int listen_fd) {
-  for (int i = 0; i < 16; ++i) {  // a burst of connections, but not forever
-    Result<UniqueFd> fd = accept_connection(listen_fd);
-    if (!fd) {
-      log_warning(fd.error().message);  // EMFILE and friends: the daemon goes on
-      return;
-    }
-    if (!fd->valid()) return;
-    if (sessions_.size() >= config_.max_clients) {
-      log_warning("refusing a connection: " + std::to_string(sessions_.size()) + " clients already (--max-clients)");
-      continue;  // closed by its destructor
-    }
-    const ClientId id = next_client_++;
-    const bool unix_socket = is_unix_socket(fd->get());
-    auto session = std::make_unique<Session>(id, std::move(fd.value()), unix_socket, config_.limits, config_.max_output_bytes);
-    session->name = "client " + std::to_string(id);
-    Session* raw = session.get();
-    Result<EventLoop::Token> t = loop_->add(raw->socket.get(), EPOLLIN, [this, raw](uint32_t ev) { on_session_event(*raw, ev); });
-    if (!t) {
-      log_warning(t.error().message);
-      continue;
-    }
-    raw->token = t.value();
-    raw->interest = EPOLLIN;
-    sessions_.emplace(id, std::move(session));
-    ++stats_.clients_total;
-    log_debug(raw->name + " connected");
-  }
-}
-
-Session* Server::find(ClientId id) {
-  auto it = sessions_.find(id);
-  return it == sessions_.end() || it->second->dead ? nullptr : it->second.get();
-}
-
-void Server::on_session_event(Session& s, uint32_t events) {
-  if (s.dead) return;
-  if (events & EPOLLOUT) flush(s);
-  if ((events & (EPOLLIN | EPOLLHUP | EPOLLRDHUP)) && !s.dead) read_requests(s);
-  if ((events & EPOLLERR) && !s.dead) {
-    log_debug(s.name + ": socket error");
-    s.dead = true;
-  }
-  if (!s.dead) update_interest(s);
-}
-
-void Server::read_requests(Session& s) {
-  for (int i = 0; i < kReadsPerEvent && !s.dead && !s.closing; ++i) {
-    if (s.output.bytes_queued() > config_.read_pause_bytes) return;  // backpressure: read later
-    std::vector<UniqueFd> fds;
-    const ReadResult r = read_with_fds(s.socket.get(), read_scratch_, fds);
-    // No request of this protocol carries a descriptor: whatever arrived is closed right here.
-    if (!fds.empty()) log_debug(s.name + ": closed " + std::to_string(fds.size()) + " unexpected file descriptor(s)");
-    if (r.status == IoStatus::WouldBlock) return;
-    if (r.status != IoStatus::Ok) {
-      if (s.reader.mid_frame()) log_info(s.name + " disconnected in the middle of a message");
-      else log_debug(s.name + " disconnected");
-      s.dead = true;
-      return;
-    }
-    stats_.bytes_received += r.bytes;
-    s.reader.feed(std::span<const uint8_t>(read_scratch_.data(), r.bytes));
-    for (;;) {
-      protocol::ReadStep step = s.reader.next();
-      if (auto* frame = std::get_if<protocol::Frame>(&step)) {
-        handle_frame(s, *frame);
-        if (s.dead || s.closing) return;
-      } else if (auto* err = std::get_if<protocol::FramingError>(&step)) {
-        ++stats_.framing_errors;
-        log_info(s.name + ": framing error, closing: " + err->detail);
-        send(s, protocol::make_error_reply(*err, config_.limits), 0);
-        s.closing = true;
-        return;
-      } else {
-        break;
-      }
-    }
-  }
-}
-
-void Server::flush(Session& s) {
-  if (s.dead || s.output.empty()) return;
-  const uint64_t before = s.output.bytes_sent();
-  int err = 0;
-  const OutputQueue::Flush f = s.output.flush(s.socket.get(), &err);
-  stats_.bytes_sent += s.output.bytes_sent() - before;
-  if (s.output.bytes_sent() != before) s.last_progress = std::chrono::steady_clock::now();
-  if (f == OutputQueue::Flush::Closed || f == OutputQueue::Flush::Error) {
-    if (f == OutputQueue::Flush::Error) log_info(s.name + ": write failed: " + std::strerror(err));
-    s.dead = true;
-  }
-}
-
-void Server::update_interest(Session& s) {
-  if (s.dead) return;
-  if (s.closing && s.output.empty()) {
-    s.dead = true;  // the framing error (or the last reply) is out: close
-    return;
-  }
-  uint32_t want = 0;
-  if (!s.closing && s.output.bytes_queued() <= config_.read_pause_bytes) want |= EPOLLIN;
-  if (!s.output.empty()) {
-    want |= EPOLLOUT;
-    // A fresh wait for the peer starts now (stall detection measures progress from here).
-    if (!(s.interest & EPOLLOUT)) s.last_progress = std::chrono::steady_clock::now();
-  }
-  if (want == s.interest) return;
-  if (Status st = loop_->modify(s.token, want); !st) {
-    log_warning(s.name + ": " + st.error().message);
-    s.dead = true;
-    return;
-  }
-  s.interest = want;
-}
-
-void Server::check_stalls() {
+bool Server::workers_progressing() {
   const auto now = std::chrono::steady_clock::now();
-  for (auto& [id, s] : sessions_) {
-    if (s->dead || s->output.empty()) continue;
-    if (now - s->last_progress > config_.stall_timeout) {
-      log_warning(s->name + ": " + std::to_string(s->output.bytes_queued()) + " bytes unread for longer than the stall timeout; disconnecting");
-      s->dead = true;
+  for (JobThread* t : {gl_thread_.get(), trace_thread_.get(), decode_thread_.get()}) {
+    const auto stalled = t->stalled_for(now);
+    if (stalled > config_.hang_timeout) {
+      if (!watchdog_withheld_)
+        log_error(t->name() + ": one job has made no progress for " +
+                  std::to_string(std::chrono::duration_cast<std::chrono::seconds>(stalled).count()) +
+                  " s; no longer feeding the watchdog, so the service manager can restart the daemon");
+      return false;
     }
   }
+  return true;
 }
 
-void Server::close_dead_sessions() {
-  for (auto it = sessions_.begin(); it != sessions_.end();) {
-    Session& s = *it->second;
-    if (!s.dead) update_interest(s);  // the render or a reply may have changed what it waits for
-    if (!s.dead) {
-      ++it;
-      continue;
-    }
-    if (scheduler_.cancel(s.id)) log_debug(s.name + ": pending render dropped with the connection");
-    loop_->remove(s.token);
-    log_debug(s.name + " closed");
-    it = sessions_.erase(it);  // closes the socket
-  }
-  stats_.clients_connected = sessions_.size();
+void Server::on_watchdog_timer() {
+  // The loop is alive (it is running this); the workers must be too.
+  const bool healthy = workers_progressing();
+  watchdog_->dispatch(healthy);
+  watchdog_withheld_ = !healthy;
 }
 
 }  // namespace envmap::server

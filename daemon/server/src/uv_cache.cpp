@@ -98,6 +98,20 @@ void UvCache::clear() {
   for (Entry& e : entries_) e.last_used = 0;
 }
 
+void UvCache::clear_and_free() {
+  for (Entry& e : entries_) {
+    e.last_used = 0;
+    e.buffer = UvBuffer{};
+  }
+}
+
+uint64_t UvCache::memory_bytes() const {
+  uint64_t n = 0;
+  for (const Entry& e : entries_)
+    n += uint64_t{e.buffer.vertices.capacity()} * sizeof(UvVertex) + uint64_t{e.buffer.indices.capacity()} * sizeof(uint32_t);
+  return n;
+}
+
 size_t UvCache::size() const {
   return static_cast<size_t>(std::count_if(entries_.begin(), entries_.end(), [](const Entry& e) { return e.last_used != 0; }));
 }

@@ -56,6 +56,16 @@ struct LimitsConfig {
   uint64_t max_output_bytes = 0;             // 0: max_frame_bytes
   uint64_t read_pause_bytes = 1u << 20;
   uint64_t render_ready_bytes = 256u << 10;
+  // The resource model (server::ServerConfig has what each means).
+  uint64_t memory_budget = uint64_t{512} << 20;
+  uint32_t max_connections_per_peer = 16;
+  uint32_t max_meshes_per_peer = 8;
+  uint64_t max_mesh_bytes_per_peer = 0;      // 0: a quarter of memory_budget
+  uint32_t max_memfd_frames = 4;
+  uint64_t max_memfd_bytes = 0;              // 0: an eighth of memory_budget
+  uint32_t hello_timeout_ms = 5000;
+  uint32_t idle_timeout_ms = 0;              // 0: none
+  std::vector<uint32_t> persistent_mesh_uids{0};
 };
 
 // A viewpoint: what a render request's eye/target/up/fov say.

@@ -44,8 +44,21 @@ struct ServerConfig {
   bool tcp_allow_remote = false;
 
   protocol::Limits limits;           // effective limits, announced in hello_reply
-  size_t max_clients = 64;           // further connections are accepted and closed at once
+  size_t max_clients = 64;           // further connections get one busy error and are closed
   size_t max_meshes = 16;            // uploaded meshes alive at once, daemon-wide
+
+  // The resource model (server.h, SPEC.md §10).
+  uint64_t memory_budget = uint64_t{512} << 20;  // everything clients can make the daemon hold
+  size_t max_connections_per_peer = 16;          // per uid of a Unix peer (all TCP peers are one)
+  size_t max_meshes_per_peer = 8;
+  uint64_t max_mesh_bytes_per_peer = 0;          // 0: a quarter of the memory budget
+  size_t max_memfd_frames = 4;                   // in flight per connection
+  uint64_t max_memfd_bytes = 0;                  // in flight per connection; 0: an eighth of the budget
+  std::vector<uint32_t> persistent_mesh_uids{0}; // peers whose keep_mesh is honoured (root by default)
+  std::chrono::milliseconds hello_timeout{5000}; // a connection must say hello within this
+  std::chrono::milliseconds idle_timeout{0};     // 0: none; else close connections idle this long
+  std::chrono::milliseconds hang_timeout{30000}; // a worker job without progress this long is hung:
+                                                 // the watchdog is no longer fed
   // Per-client output bound. A reply that does not fit disconnects the client (logged): with the
   // backpressure below this only happens to a client that stopped reading.
   size_t max_output_bytes = 0;       // 0: limits.max_frame_bytes

@@ -80,6 +80,11 @@ class RenderScheduler {
   }
 
   bool has_pending(ClientId client) const { return pending_.count(client) != 0; }
+  // The client's pending job, or null: what a readiness check needs to look at.
+  const Job* peek(ClientId client) const {
+    auto it = pending_.find(client);
+    return it == pending_.end() ? nullptr : &it->second;
+  }
   size_t pending() const { return pending_.size(); }
   bool empty() const { return pending_.empty(); }
   uint64_t superseded_total() const { return superseded_; }

@@ -16,7 +16,6 @@
 #include "gl/cube_faces.h"
 #include "protocol/errors.h"
 #include "protocol/messages.h"
-#include "server/mesh_table.h"
 
 namespace envmap::server {
 
@@ -25,6 +24,18 @@ struct SceneConfig {
   size_t sphere_triangles = 4000;   // tessellation of the default scene's mirror sphere
 };
 
+// upload_environment's images as six faces: PNGs decoded, a one-image layout split. Pure CPU work
+// with no scene state, so it runs on the decode thread while the GL thread renders.
+std::optional<protocol::MessageError> decode_environment(const protocol::UploadEnvironment& request, gl::CubeFaces& out);
+// The bytes decode_environment will hold at its peak, from the image descriptors alone (a PNG's
+// width and height were checked against its IHDR by the protocol decoder): the decoded images and
+// the split faces.
+uint64_t decoded_environment_bytes(const protocol::UploadEnvironment& request);
+
+// Triangles of a built-in object, from its parameters, before anything is allocated (0 for a mesh
+// id).
+uint64_t builtin_triangles(const protocol::SceneObject& object);
+
 class SceneState {
  public:
   explicit SceneState(const SceneConfig& config) : config_(config) {}
@@ -32,12 +43,14 @@ class SceneState {
   // The paper's scene: the built-in room, its captured faces, the unit mirror sphere (as a mesh).
   Status load_default();
 
-  // select_scene: builds the object (built-in or an uploaded mesh), places it, sets the room. On
-  // failure the scene is unchanged.
-  std::optional<protocol::MessageError> select(const protocol::SelectScene& request, const MeshTable& meshes,
+  // select_scene: builds the object (built-in, or `uploaded`: the mesh the request's id names, which
+  // the caller looked up; null when the id names none), places it, sets the room. On failure the
+  // scene is unchanged.
+  std::optional<protocol::MessageError> select(const protocol::SelectScene& request, const Mesh* uploaded,
                                                const protocol::Limits& limits);
-  // upload_environment: six faces (raw RGBA8 or PNG). On failure the scene is unchanged.
-  std::optional<protocol::MessageError> set_environment(const protocol::UploadEnvironment& request);
+  // upload_environment, once decoded (decode_environment): the six faces. On failure the scene is
+  // unchanged.
+  std::optional<protocol::MessageError> set_environment(gl::CubeFaces faces);
   // A camera's refresh: the faces in `changed` replaced by those of `faces`, each of the current
   // faces' size (the room, the mirror and the other faces stay; the reference's walls of those faces
   // become the faces, as upload_environment's do). On failure the scene is unchanged.

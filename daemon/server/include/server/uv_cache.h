@@ -49,8 +49,13 @@ class UvCache {
   // find(), or insert() and `generate` into it; a failed generate leaves no entry.
   Result<const UvBuffer*> get_or_generate(const UvCacheKey& key, const std::function<Status(UvBuffer&)>& generate);
 
-  // Everything depends on the scene: a new scene or environment layout empties the cache.
+  // Everything depends on the scene: a new scene or environment layout empties the cache (the
+  // entries keep their storage for the next buffers).
   void clear();
+  // The same, and the storage goes back to the allocator: when the memory budget needs it.
+  void clear_and_free();
+  // The storage the entries hold (their capacity), for the memory budget.
+  uint64_t memory_bytes() const;
 
   size_t size() const;
   size_t capacity() const { return entries_.size(); }

@@ -1,0 +1,111 @@
+// The state the GL thread owns, and the jobs it runs on it: the one GL context (RenderService), the
+// scene, the UV cache and the UV generator, and the kiosk camera's copy of the faces. Created on the
+// GL thread and used only there (server.h posts closures that call it through the GL JobThread), so
+// none of it needs a lock; what the event loop may read (counters, the scene snapshot for the ray
+// tracer) is published through atomics and a mutex below.
+//
+// Memory: every job reserves from the budget before it allocates (work_estimates.h), and after every
+// scene change the scene's footprint is measured again into one Scene reservation, so the budget
+// reports what the scene really holds. A UV cache entry that would not fit the budget is not kept.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <optional>
+
+#include "geometry/cancel.h"
+#include "geometry/image.h"
+#include "geometry/scene.h"
+#include "geometry/uv_generator.h"
+#include "kiosk/camera_face_feeder.h"
+#include "protocol/messages.h"
+#include "server/job_outcome.h"
+#include "server/memory_budget.h"
+#include "server/render_service.h"
+#include "server/scene_state.h"
+#include "server/uv_cache.h"
+
+namespace envmap::server {
+
+struct GlWorkerOptions {
+  RenderServiceOptions render;
+  SceneConfig scene;
+  size_t uv_cache_entries = 8;
+  protocol::Limits limits;
+};
+
+class GlWorker {
+ public:
+  // On the GL thread: creates the context. The scene is empty until load_scene().
+  static Result<std::unique_ptr<GlWorker>> create(const GlWorkerOptions& options, MemoryBudget& budget);
+
+  // ---- Jobs (GL thread) ----
+  // The built-in default scene, then `configured` (the configuration's [scene]) when given.
+  Status load_scene(const std::optional<protocol::SelectScene>& configured);
+  // A GL render (not raytrace: trace_job.h). `memfd` is the connection's memfd charge already
+  // reserved for a raw memfd frame (empty otherwise).
+  JobOutcome render(const RenderTask& task, const CancelToken& cancel, Reservation memfd);
+  JobOutcome get_uvs(const protocol::GetUvs& request, uint64_t request_id, const CancelToken& cancel);
+  std::optional<protocol::MessageError> select(const protocol::SelectScene& request, std::shared_ptr<const Mesh> uploaded);
+  std::optional<protocol::MessageError> set_environment(gl::CubeFaces faces);
+  // The kiosk camera: a frame is ready (dispatch into the faces, update the scene's changed faces).
+  void camera_frame(kiosk::CameraFaceFeeder& camera);
+  // Which faces the views sample, after a frame: from the last atlas-mode frame's UV buffer, or
+  // every face for other modes (`all`).
+  void note_used_faces(kiosk::CameraFaceFeeder& camera, bool all);
+
+  // ---- Any thread ----
+  // The scene as the ray tracer needs it, as of the last scene change (shared, immutable).
+  std::shared_ptr<const Scene> scene_snapshot() const;
+  bool scene_has_room() const { return has_room_.load(std::memory_order_acquire); }
+  uint64_t environment_generation() const { return environment_generation_.load(std::memory_order_acquire); }
+  struct Counters {
+    uint64_t frames_rendered = 0;
+    uint64_t uv_buffers_generated = 0;  // get_uvs misses and atlas-mode renders that generated
+    uint64_t uv_cache_hits = 0;         // get_uvs hits and renders that reused the renderer's buffer
+    uint64_t environment_full_uploads = 0;
+    uint64_t environment_face_uploads = 0;
+  };
+  Counters counters() const;
+  // Set at creation, never changed: safe anywhere.
+  bool has_gl() const { return has_gl_; }
+  const std::string& backend_name() const { return backend_name_; }
+  const std::string& describe() const { return describe_; }
+  // The next frame sequence number (shared with the trace thread: one count of frames for the daemon).
+  uint64_t next_frame_sequence() { return frames_rendered_.fetch_add(1, std::memory_order_acq_rel) + 1; }
+
+ private:
+  GlWorker(std::unique_ptr<RenderService> service, const GlWorkerOptions& options, MemoryBudget& budget);
+  // After any change of the scene: the snapshot, the published values and the Scene reservation.
+  void scene_changed();
+  // The bytes the scene, the caches and the renderer's buffers hold now (work_estimates.h).
+  uint64_t footprint() const;
+  void publish_counters();
+
+  std::unique_ptr<RenderService> service_;
+  GlWorkerOptions options_;
+  MemoryBudget& budget_;
+  SceneState scene_;
+  UvCache uv_cache_;
+  UvGenerator uv_generator_{0};  // get_uvs buffers, on every core (the same buffer for any count)
+  Image frame_;                  // reused by renders; given back when large (footprint())
+  protocol::UvBufferReply uv_reply_;
+  kiosk::FaceImages camera_faces_;  // the faces the camera writes into, synced with scene_
+  uint64_t camera_faces_generation_ = ~uint64_t{0};
+  Reservation scene_memory_;
+  uint64_t uv_generated_ = 0;
+  uint64_t uv_hits_ = 0;
+
+  const bool has_gl_;
+  const std::string backend_name_;
+  const std::string describe_;
+  mutable std::mutex snapshot_mutex_;
+  std::shared_ptr<const Scene> snapshot_;
+  std::atomic<bool> has_room_{true};
+  std::atomic<uint64_t> environment_generation_{0};
+  std::atomic<uint64_t> frames_rendered_{0};
+  std::atomic<uint64_t> pub_uv_generated_{0}, pub_uv_hits_{0}, pub_env_full_{0}, pub_env_faces_{0};
+};
+
+}  // namespace envmap::server

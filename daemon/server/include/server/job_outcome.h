@@ -1,0 +1,44 @@
+// What a job sends back to the event loop for a request: the reply already encoded (so a large frame
+// or UV buffer is never copied or encoded on the loop's thread), or the error to answer with. The
+// loop only queues it on the connection, or drops it when the connection has gone.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "protocol/errors.h"
+#include "protocol/limits.h"
+#include "protocol/messages.h"
+#include "server/memory_budget.h"
+#include "server/unique_fd.h"
+
+namespace envmap::server {
+
+struct JobOutcome {
+  std::optional<protocol::MessageError> error;  // set: answer this instead of `reply`
+  std::vector<uint8_t> reply;                   // one whole encoded frame
+  UniqueFd fd;                                  // travels with `reply` (a memfd frame)
+  Reservation reply_memory;                     // Output: `reply`'s bytes, until they are sent
+  Reservation memfd_memory;                     // Memfd: until the client releases the frame (SPEC.md §6)
+  uint64_t frame_sequence = 0;                  // a frame reply's sequence
+  bool cancelled = false;                       // the job stopped on its CancelToken
+
+  static JobOutcome failed(protocol::ErrorCode code, std::string detail) {
+    JobOutcome o;
+    o.error = protocol::MessageError{code, std::move(detail)};
+    return o;
+  }
+};
+
+// A render as the GL or trace thread gets it: the request (the kiosk pose already applied), when it
+// arrived, and the connection's limits.
+struct RenderTask {
+  uint64_t request_id = 0;
+  protocol::Render request;
+  std::chrono::steady_clock::time_point received;
+  protocol::Limits limits;
+};
+
+}  // namespace envmap::server

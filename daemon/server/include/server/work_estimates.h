@@ -1,0 +1,59 @@
+// The memory a request will need, estimated from sizes known before any work (SPEC.md §10): what
+// the daemon reserves from its budget (memory_budget.h) before it starts. Each estimate names what
+// it assumes; where the work can grow past it (UV clipping), the work itself is bounded by a hard
+// limit derived from the same numbers (UvLimits), so an estimate that is too small fails the
+// request cleanly instead of growing the process.
+#pragma once
+
+#include <cstdint>
+
+#include "geometry/mesh.h"
+#include "geometry/uv_generator.h"
+#include "protocol/limits.h"
+#include "protocol/messages.h"
+
+namespace envmap::server {
+
+inline constexpr uint64_t kFrameReplyOverhead = 24 + protocol::kFrameFixedBodySize;  // header + fixed body
+
+constexpr uint64_t pad8(uint64_t n) { return (n + 7) & ~uint64_t{7}; }
+
+// SPEC.md §5.6: the whole frame message of a raw inline render (its tail padded to 8).
+inline uint64_t raw_inline_frame_bytes(uint32_t width, uint32_t height) {
+  return kFrameReplyOverhead + pad8(uint64_t{width} * height * 4);
+}
+
+// A PNG of an RGBA8 image is at most a little larger than the pixels (stored deflate blocks, a filter
+// byte per row, chunk headers): the bound zlib's deflateBound gives, rounded up.
+inline uint64_t png_bound(uint32_t width, uint32_t height) {
+  const uint64_t raw = uint64_t{height} * (uint64_t{width} * 4 + 1);
+  return raw + raw / 1000 + 64 * 1024;
+}
+
+// A UV buffer's memory, from the generator's own estimate (geometry's estimate_uv_buffer, which
+// assumes a smooth, closed mesh and is within a factor of 2 above the real buffer on those): what is
+// reserved is twice its buffer (vectors grow by doubling) and its scratch, plus the encoded reply.
+struct UvWork {
+  uint64_t reserve_bytes = 0;  // the buffer and the generator's scratch
+  uint64_t reply_bytes = 0;    // the encoded uv_buffer reply
+  UvLimits caps;               // the hard bound the generation runs under (no cancel token set)
+};
+// The caps are the protocol's limits and four times the estimate (and never below a small floor, so
+// a tiny mesh that clips a lot still fits): a mesh that clips far more than a smooth one is refused
+// with limit_exceeded rather than allowed to grow past what was reserved by more than that factor.
+UvWork uv_work(const Mesh& mesh, const UvOptions& options, const protocol::Limits& limits);
+
+// What the current scene holds for a mirror of `mesh_bytes` and six faces of `face_size` texels:
+// the CPU copies (the scene, the ray tracer's scene and its snapshot), the GL buffers and textures
+// (host memory on llvmpipe: atlas with gutters, cube map, mip levels). Multiples measured by reading
+// the code (gl_worker.cpp); a GPU keeps its textures elsewhere, so this errs on the safe side there.
+uint64_t scene_bytes(uint64_t mesh_bytes, uint64_t face_size);
+
+// The mirror mesh a built-in object (select_scene) will have, from its parameters: vertices of
+// 24 bytes (position, normal) and 12 bytes of indices per triangle.
+uint64_t builtin_mesh_bytes(uint64_t triangles);
+
+// The CPU ray tracer: the image, the hit mask and the mesh's BVH.
+uint64_t trace_bytes(uint32_t width, uint32_t height, uint64_t triangles);
+
+}  // namespace envmap::server

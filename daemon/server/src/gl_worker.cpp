@@ -1,0 +1,289 @@
+#include "server/gl_worker.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "protocol/codec.h"
+#include "server/frame_reply.h"
+#include "server/log.h"
+#include "server/mesh_table.h"
+#include "server/wire_convert.h"
+#include "server/work_estimates.h"
+
+namespace envmap::server {
+
+using protocol::ErrorCode;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// A frame image kept between renders up to this size; a larger one is given back after its render,
+// so one 8192x8192 request does not keep 256 MiB for good.
+constexpr size_t kKeptFrameBytes = size_t{16} << 20;
+
+uint64_t ns_between(Clock::time_point a, Clock::time_point b) {
+  return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count());
+}
+uint64_t ms_to_ns(double ms) { return ms > 0.0 ? static_cast<uint64_t>(std::llround(ms * 1e6)) : 0; }
+
+// The protocol's split of a render that took `render_total_ns`, from the renderer's own timings.
+// uv_ns is the CPU's texture coordinates: the UV buffer of the atlas modes (0 when it was reused) and
+// the per-vertex reflections that cubemap-vertex looks the cube map up with. The sphere map's CPU
+// rebuild is a texture, not coordinates: it stays in render_ns with the draw. render_ns is the rest
+// of the render (scene upload, draw, glFinish), so the three add up to the render's whole time.
+void split_render_time(uint64_t render_total_ns, gl::RenderMode mode, const gl::FrameTimings& t, protocol::FrameTiming& out) {
+  const bool cpu_is_coordinates = mode == gl::RenderMode::Atlas || mode == gl::RenderMode::AtlasProj || mode == gl::RenderMode::CubemapVertex;
+  out.uv_ns = cpu_is_coordinates ? ms_to_ns(t.cpu_ms) : 0;
+  out.readback_ns = ms_to_ns(t.readback_ms);
+  const uint64_t measured = out.uv_ns + out.readback_ns;
+  out.render_ns = render_total_ns > measured ? render_total_ns - measured : 0;
+}
+
+bool is_atlas_mode(gl::RenderMode mode) { return mode == gl::RenderMode::Atlas || mode == gl::RenderMode::AtlasProj; }
+
+// A failure of the libraries, as the protocol says it: a limit, a cancellation, or the rest.
+JobOutcome outcome_of(const Error& e, std::string_view what) {
+  if (e.kind == ErrorKind::Cancelled) {
+    JobOutcome o = JobOutcome::failed(ErrorCode::Superseded, std::string(what) + ": cancelled");
+    o.cancelled = true;
+    return o;
+  }
+  if (e.kind == ErrorKind::LimitExceeded) return JobOutcome::failed(ErrorCode::LimitExceeded, std::string(what) + ": " + e.message);
+  return JobOutcome::failed(ErrorCode::Internal, std::string(what) + ": " + e.message);
+}
+
+uint64_t uv_buffer_capacity_bytes(const UvBuffer& b) {
+  return uint64_t{b.vertices.capacity()} * sizeof(UvVertex) + uint64_t{b.indices.capacity()} * sizeof(uint32_t);
+}
+
+}  // namespace
+
+Result<std::unique_ptr<GlWorker>> GlWorker::create(const GlWorkerOptions& options, MemoryBudget& budget) {
+  Result<std::unique_ptr<RenderService>> service = RenderService::create(options.render);
+  if (!service) return service.error();
+  return std::unique_ptr<GlWorker>(new GlWorker(std::move(service.value()), options, budget));
+}
+
+GlWorker::GlWorker(std::unique_ptr<RenderService> service, const GlWorkerOptions& options, MemoryBudget& budget)
+    : service_(std::move(service)), options_(options), budget_(budget), scene_(options.scene), uv_cache_(options.uv_cache_entries),
+      has_gl_(service_->has_gl()), backend_name_(service_->backend_name()), describe_(service_->describe()) {
+  scene_memory_ = budget_.reserve_anyway(MemoryUse::Scene, 0);
+}
+
+Status GlWorker::load_scene(const std::optional<protocol::SelectScene>& configured) {
+  Status s = scene_.load_default();
+  if (s && configured)
+    if (auto err = scene_.select(*configured, nullptr, options_.limits)) s = Error{"[scene]: " + err->detail};
+  uv_cache_.clear();
+  scene_changed();
+  return s;
+}
+
+uint64_t GlWorker::footprint() const {
+  const uint64_t face = scene_.faces()[0].width > 0 ? static_cast<uint64_t>(scene_.faces()[0].width) : 0;
+  uint64_t bytes = scene_bytes(mesh_bytes(scene_.mesh()), face);
+  if (const UvBuffer* b = service_->last_uv_buffer()) bytes += uv_buffer_capacity_bytes(*b);
+  bytes += uv_cache_.memory_bytes() + uv_generator_.scratch_bytes();
+  bytes += frame_.rgba.capacity();
+  return bytes;
+}
+
+void GlWorker::scene_changed() {
+  {
+    auto snapshot = std::make_shared<const Scene>(scene_.scene());
+    std::lock_guard lock(snapshot_mutex_);
+    snapshot_ = std::move(snapshot);
+  }
+  has_room_.store(scene_.has_room(), std::memory_order_release);
+  environment_generation_.store(scene_.environment_generation(), std::memory_order_release);
+  scene_memory_.resize_anyway(footprint());
+  publish_counters();
+}
+
+void GlWorker::publish_counters() {
+  pub_uv_generated_.store(uv_generated_ + service_->uv_generations(), std::memory_order_relaxed);
+  pub_uv_hits_.store(uv_hits_ + service_->uv_reuses(), std::memory_order_relaxed);
+  pub_env_full_.store(service_->environment_full_uploads(), std::memory_order_relaxed);
+  pub_env_faces_.store(service_->environment_face_uploads(), std::memory_order_relaxed);
+}
+
+GlWorker::Counters GlWorker::counters() const {
+  return Counters{.frames_rendered = frames_rendered_.load(std::memory_order_relaxed),
+                  .uv_buffers_generated = pub_uv_generated_.load(std::memory_order_relaxed),
+                  .uv_cache_hits = pub_uv_hits_.load(std::memory_order_relaxed),
+                  .environment_full_uploads = pub_env_full_.load(std::memory_order_relaxed),
+                  .environment_face_uploads = pub_env_faces_.load(std::memory_order_relaxed)};
+}
+
+std::shared_ptr<const Scene> GlWorker::scene_snapshot() const {
+  std::lock_guard lock(snapshot_mutex_);
+  return snapshot_;
+}
+
+JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, Reservation memfd) {
+  const protocol::Render& m = task.request;
+  if (cancel.stop_requested()) {
+    JobOutcome o = JobOutcome::failed(ErrorCode::Superseded, "render: cancelled before it started");
+    o.cancelled = true;
+    return o;
+  }
+  const Clock::time_point dequeued = Clock::now();
+  gl::FrameOptions frame;
+  frame.mode = to_gl(m.mode);
+  frame.box_projection = m.box_projection;
+  const Pose pose = pose_of(m);
+  const bool raw_memfd = m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd;
+
+  // The work's memory, before any of it is spent: the frame image (unless it is read back straight
+  // into its memfd), the encoded reply, and the UV buffer of an atlas mode.
+  const uint64_t pixels = uint64_t{m.width} * m.height * 4;
+  uint64_t work = 0;
+  if (!raw_memfd) work += pixels > frame_.rgba.capacity() ? pixels : 0;
+  if (m.format == protocol::ImageFormat::Png) work += png_bound(m.width, m.height) * (m.delivery == protocol::Delivery::Memfd ? 2 : 1);
+  else if (!raw_memfd) work += raw_inline_frame_bytes(m.width, m.height);
+  if (is_atlas_mode(frame.mode)) {
+    const UvWork uv = uv_work(scene_.mesh(), frame.uv, task.limits);
+    work += uv.reserve_bytes;
+    frame.uv_limits = uv.caps;
+  }
+  frame.uv_limits.cancel = &cancel;
+  Reservation work_memory = budget_.try_reserve(MemoryUse::Work, work);
+  if (work_memory.empty() && work > 0) return JobOutcome::failed(ErrorCode::OverBudget, budget_.refusal("this render", work));
+
+  std::optional<WritableMemfd> target;
+  if (raw_memfd) {
+    Result<WritableMemfd> taken = service_->take_frame_memfd(pixels);
+    if (!taken) return JobOutcome::failed(ErrorCode::Internal, "memfd: " + taken.error().message);
+    target.emplace(std::move(taken.value()));
+  }
+  const Clock::time_point start = Clock::now();
+  const Status rendered = target ? service_->render_into(scene_, pose, frame, target->bytes()) : service_->render(scene_, pose, frame, frame_);
+  publish_counters();
+  if (!rendered) {
+    if (rendered.error().kind == ErrorKind::Failed) log_warning("render failed: " + rendered.error().message);
+    JobOutcome o = outcome_of(rendered.error(), "render");
+    scene_memory_.resize_anyway(footprint());
+    return o;
+  }
+  const Clock::time_point rendered_at = Clock::now();
+
+  FrameReplyInput in{.task = task, .sequence = next_frame_sequence()};
+  in.timing.queue_ns = ns_between(task.received, dequeued);
+  split_render_time(ns_between(start, rendered_at), frame.mode, service_->last_timings(), in.timing);
+  JobOutcome outcome = target ? frame_reply_from_memfd(in, std::move(*target), std::move(memfd), budget_)
+                              : frame_reply_from_image(in, frame_, std::move(memfd), budget_);
+  if (frame_.rgba.capacity() > kKeptFrameBytes) frame_ = Image{};
+  scene_memory_.resize_anyway(footprint());
+  return outcome;
+}
+
+JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, const CancelToken& cancel) {
+  const auto start = Clock::now();
+  Result<ObjectTransform> transform = ObjectTransform::from_model(to_glm(m.object_transform));
+  if (!transform) return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs.object_transform: " + transform.error().message);
+  UvOptions options;
+  options.layout.face_size = static_cast<int>(std::min<uint32_t>(m.face_size, AtlasLayout::kMaxFaceSize + 1u));
+  options.layout.gutter = static_cast<int>(std::min<uint32_t>(m.gutter, AtlasLayout::kMaxGutter + 1u));
+  options.layout.arrangement = to_geometry(m.atlas_layout);
+  options.cull_backfaces = m.cull_backfaces;
+  if (Status v = options.layout.validate(); !v) return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs: " + v.error().message);
+  const glm::vec3 eye = to_glm(m.eye);
+  const Mesh& mesh = scene_.mesh();
+  const UvCacheKey key = UvCacheKey::make(scene_.geometry_generation(), transform.value(), eye, options);
+
+  // The buffer (unless cached), its scratch and the encoded reply, reserved before generating.
+  const UvWork estimate = uv_work(mesh, options, options_.limits);
+  const UvBuffer* cached = uv_cache_.find(key);
+  const uint64_t work = cached ? estimate.reply_bytes : estimate.reserve_bytes + estimate.reply_bytes;
+  Reservation work_memory = budget_.try_reserve(MemoryUse::Work, work);
+  if (work_memory.empty()) return JobOutcome::failed(ErrorCode::OverBudget, budget_.refusal("this UV buffer", work));
+
+  const UvBuffer* buffer = cached;
+  if (cached) {
+    ++uv_hits_;
+  } else {
+    UvLimits limits = estimate.caps;
+    limits.cancel = &cancel;
+    UvBuffer& slot = uv_cache_.insert(key);
+    if (Status s = uv_generator_.generate(mesh, transform.value(), eye, options, slot, limits); !s) {
+      uv_cache_.erase(key);
+      scene_memory_.resize_anyway(footprint());
+      return outcome_of(s.error(), "get_uvs");
+    }
+    ++uv_generated_;
+    buffer = &slot;
+  }
+  publish_counters();
+  const UvBuffer& b = *buffer;
+  if (b.vertices.size() > options_.limits.max_uv_vertices || b.indices.size() > options_.limits.max_uv_indices)
+    return JobOutcome::failed(ErrorCode::LimitExceeded, "the UV buffer exceeds max_uv_vertices or max_uv_indices");
+  fill_uv_reply(b, m.uv_kind, uv_reply_);
+  uv_reply_.counters.generate_ns = cached ? 0 : ns_between(start, Clock::now());
+  JobOutcome outcome;
+  protocol::encode_append(uv_reply_, request_id, outcome.reply);
+  uv_reply_.vertices.clear();  // the reply's copy lives in the encoded bytes now
+  uv_reply_.indices.clear();
+  if (outcome.reply.size() > options_.limits.max_frame_bytes)
+    return JobOutcome::failed(ErrorCode::LimitExceeded, "the UV buffer (" + format_bytes(outcome.reply.size()) + ") exceeds max_frame_bytes");
+  outcome.reply_memory = budget_.reserve_anyway(MemoryUse::Output, outcome.reply.size());
+  work_memory.release();
+  // The cache keeps the new buffer only while the budget has room for it.
+  if (!scene_memory_.resize(footprint())) {
+    uv_cache_.clear_and_free();
+    scene_memory_.resize_anyway(footprint());
+  }
+  return outcome;
+}
+
+std::optional<protocol::MessageError> GlWorker::select(const protocol::SelectScene& request, std::shared_ptr<const Mesh> uploaded) {
+  // The new scene's mirror and faces exist beside the old ones until the switch.
+  const uint64_t mesh = uploaded ? mesh_bytes(*uploaded) : builtin_mesh_bytes(builtin_triangles(request.object));
+  const uint64_t wanted = scene_bytes(mesh, static_cast<uint64_t>(options_.scene.face_size));
+  Reservation transition = budget_.try_reserve(MemoryUse::Work, wanted);
+  if (transition.empty()) return protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("the new scene", wanted)};
+  auto err = scene_.select(request, uploaded.get(), options_.limits);
+  if (!err) uv_cache_.clear_and_free();
+  scene_changed();
+  return err;
+}
+
+std::optional<protocol::MessageError> GlWorker::set_environment(gl::CubeFaces faces) {
+  auto err = scene_.set_environment(std::move(faces));
+  scene_changed();
+  return err;
+}
+
+void GlWorker::camera_frame(kiosk::CameraFaceFeeder& camera) {
+  // The camera writes into a copy of the scene's faces, refreshed whenever something else (a
+  // client's upload_environment, a reload) replaced the environment.
+  if (camera_faces_generation_ != scene_.environment_generation()) {
+    camera_faces_ = scene_.faces();
+    camera_faces_generation_ = scene_.environment_generation();
+  }
+  Result<kiosk::FaceMask> changed = camera.dispatch(camera_faces_);
+  if (!changed) {
+    log_warning("camera: " + changed.error().message);
+    return;
+  }
+  if (changed->none()) return;
+  // Only the changed faces go in: the next render re-uploads just them (RenderService::sync).
+  if (Status s = scene_.update_faces(camera_faces_, changed.value()); !s) {
+    log_warning("camera: " + s.error().message);
+    return;
+  }
+  camera_faces_generation_ = scene_.environment_generation();
+  scene_changed();
+  log_debug("camera: refreshed " + std::to_string(changed->count()) + " face(s)");
+}
+
+void GlWorker::note_used_faces(kiosk::CameraFaceFeeder& camera, bool all) {
+  // An atlas-mode frame drew from its UV buffer's faces; any other mode may sample every face.
+  kiosk::FaceMask used;
+  const UvBuffer* uv = service_->last_uv_buffer();
+  if (!all && uv) used = kiosk::used_faces(*uv);
+  else used.set();
+  camera.set_used_faces(used);
+}
+
+}  // namespace envmap::server
