@@ -97,8 +97,11 @@ bool wait_ready(const MemfdPool& pool, size_t size) {
   return false;
 }
 
+// Long enough that the idle release never happens in a test that does not ask for it.
+constexpr std::chrono::milliseconds kNeverIdle = std::chrono::hours(1);
+
 TEST(MemfdPool, PreparesTheNextMemfdOfTheSizeLastTaken) {
-  MemfdPool pool;
+  MemfdPool pool(MemfdPool::Options{.idle_release = kNeverIdle});
   constexpr size_t kSize = 1920 * 1080 * 4;
   EXPECT_FALSE(pool.ready(kSize));
   Result<WritableMemfd> first = pool.take(kSize);  // nothing prepared yet: made on the spot
@@ -126,7 +129,7 @@ TEST(MemfdPool, PreparesTheNextMemfdOfTheSizeLastTaken) {
 }
 
 TEST(MemfdPool, KeepsOnlyTheMostRecentSizesAndItsByteBudget) {
-  MemfdPool pool(MemfdPool::Options{.name = "test", .sizes = 2, .max_ready_bytes = 1 << 20});
+  MemfdPool pool(MemfdPool::Options{.name = "test", .sizes = 2, .max_ready_bytes = 1 << 20, .idle_release = kNeverIdle});
   constexpr size_t kA = 64 << 10, kB = 128 << 10, kC = 256 << 10, kHuge = 2 << 20;
   ASSERT_TRUE(pool.take(kA));
   ASSERT_TRUE(wait_ready(pool, kA));
@@ -143,6 +146,24 @@ TEST(MemfdPool, KeepsOnlyTheMostRecentSizesAndItsByteBudget) {
   ASSERT_TRUE(wait_ready(pool, kC));
   EXPECT_FALSE(pool.ready(kHuge));
   EXPECT_EQ(pool.stats().made_now, 4u);  // A, B, C the first time, and the huge one
+}
+
+TEST(MemfdPool, GivesPreparedMemoryBackWhenIdle) {
+  MemfdPool pool(MemfdPool::Options{.name = "test", .idle_release = std::chrono::milliseconds(50)});
+  constexpr size_t kSize = 256 << 10;
+  ASSERT_TRUE(pool.take(kSize));
+  ASSERT_TRUE(wait_ready(pool, kSize));
+  bool released = false;
+  for (int i = 0; i < 500 && !released; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    released = !pool.ready(kSize);
+  }
+  EXPECT_TRUE(released) << "the ready memfd outlived the idle release";
+  // Nor is it prepared again by itself; the next take makes one and the pool prepares again.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_FALSE(pool.ready(kSize));
+  ASSERT_TRUE(pool.take(kSize));
+  EXPECT_TRUE(wait_ready(pool, kSize));
 }
 
 TEST(MemfdPool, StopsItsWorkerWhenDestroyed) {

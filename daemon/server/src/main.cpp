@@ -10,6 +10,8 @@
 #include <CLI/CLI.hpp>
 #pragma GCC diagnostic pop
 
+#include <malloc.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -78,9 +80,21 @@ bool parse_bytes(const std::string& text, uint64_t& out) {
   return true;
 }
 
+// Makes freed memory go back to the system, so that the RSS falls again after a client released a
+// large mesh or environment (the memory budget counts what the daemon holds, and systemd's MemoryMax
+// counts what the kernel sees). glibc serves large blocks with mmap and unmaps them on free, but by
+// default it raises that threshold to the size of each large block freed (up to 32 MiB): after the
+// first mesh is released, later meshes come from the heap, whose free space is kept. A fixed
+// threshold turns that adjustment off; the trim threshold bounds what a heap keeps at its top.
+void return_freed_memory_to_the_system() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 10);
+  mallopt(M_TRIM_THRESHOLD, 1 << 20);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  return_freed_memory_to_the_system();
   ServerConfig config;
   const envmap::protocol::Limits ceiling = envmap::protocol::Limits::protocol_maximum();
   envmap::protocol::Limits lowered = ceiling;

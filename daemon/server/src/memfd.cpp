@@ -122,6 +122,7 @@ MemfdPool::~MemfdPool() {
 Result<WritableMemfd> MemfdPool::take(size_t size) {
   {
     std::lock_guard lock(mutex_);
+    last_take_ = std::chrono::steady_clock::now();
     // This size becomes the most recent one; sizes that fall off the list lose their ready memfd.
     std::erase(wanted_, size);
     wanted_.push_back(size);
@@ -185,8 +186,23 @@ size_t MemfdPool::next_to_prepare() const {
 void MemfdPool::run_worker(std::stop_token stop) {
   std::unique_lock lock(mutex_);
   for (;;) {
-    wake_.wait(lock, stop, [&] { return next_to_prepare() != 0; });
+    const auto work = [&] { return next_to_prepare() != 0; };
+    if (ready_.empty()) {
+      wake_.wait(lock, stop, work);
+    } else if (!wake_.wait_until(lock, stop, last_take_ + options_.idle_release, work) && !stop.stop_requested() &&
+               std::chrono::steady_clock::now() >= last_take_ + options_.idle_release) {
+      // Idle: give the prepared memory back. Forgetting the sizes stops the worker from preparing
+      // them again until a take() asks; the memfds are unmapped and closed outside the lock.
+      std::vector<WritableMemfd> idle = std::move(ready_);
+      ready_.clear();
+      wanted_.clear();
+      lock.unlock();
+      idle.clear();
+      lock.lock();
+      continue;
+    }
     if (stop.stop_requested()) return;
+    if (!work()) continue;
     const size_t size = next_to_prepare();
     // Unlocked while the kernel allocates: take() goes on meanwhile (and makes its own on a miss).
     lock.unlock();

@@ -12,6 +12,7 @@
 // frame is read back straight into one and then only has to be sealed and sent.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
@@ -71,12 +72,15 @@ class WritableMemfd {
 // Bounded: one ready memfd per size, for at most `sizes` sizes (the most recently taken), and never
 // more than `max_ready_bytes` prepared at once; a frame larger than that is always made on demand.
 // The worker starts with the first take(), so a daemon that never serves memfd frames has no thread.
+// Ready memfds are dropped when nothing has been taken for `idle_release`: a client that stopped
+// asking for memfd frames leaves no shmem and no descriptor behind (the next frame is made on demand).
 class MemfdPool {
  public:
   struct Options {
     const char* name = "envmapd-frame";  // shows in /proc/PID/fd, the daemon's and the client's
     size_t sizes = 2;                    // e.g. two clients at different resolutions
     size_t max_ready_bytes = size_t{64} << 20;
+    std::chrono::milliseconds idle_release{2000};
   };
   struct Stats {
     uint64_t ready_hits = 0;  // take() found a prepared memfd
@@ -108,6 +112,7 @@ class MemfdPool {
   std::condition_variable_any wake_;
   std::vector<size_t> wanted_;         // the sizes to keep ready, most recently taken last
   std::vector<WritableMemfd> ready_;   // at most one per wanted size
+  std::chrono::steady_clock::time_point last_take_{};
   bool worker_failed_ = false;         // the last preparation failed: retry after the next take()
   Stats stats_;
   std::jthread worker_;  // last member: joined before the state above is destroyed
