@@ -3,9 +3,12 @@
 // through the fakes, in-process on the real Server and event loop (Server::step drives it from the
 // test's thread, so the fakes need no locking).
 #include <gtest/gtest.h>
+#include <dirent.h>
+#include <sys/ptrace.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
 #include <sys/un.h>
+#include <sys/wait.h>
 
 #include <fstream>
 
@@ -207,6 +210,71 @@ TEST(EnvmapdNotify, StatusReadyWatchdogReloadStop) {
   d.signal(SIGTERM);
   EXPECT_TRUE(notify.wait_for("STOPPING=1", 10000ms));
   EXPECT_EQ(d.wait(20000ms), std::optional<int>(0)) << d.output();
+}
+
+// The threads of process `pid` named `name` (/proc/PID/task/TID/comm; a thread inherits the name of
+// the thread that created it).
+std::vector<pid_t> threads_named(pid_t pid, const std::string& name) {
+  const std::string tasks = "/proc/" + std::to_string(pid) + "/task";
+  std::vector<pid_t> found;
+  DIR* dir = ::opendir(tasks.c_str());
+  if (dir == nullptr) return found;
+  while (dirent* e = ::readdir(dir)) {
+    if (e->d_name[0] == '.') continue;
+    std::string comm;
+    std::getline(std::ifstream(tasks + "/" + e->d_name + "/comm"), comm);
+    if (comm == name) found.push_back(static_cast<pid_t>(std::stoi(e->d_name)));
+  }
+  ::closedir(dir);
+  return found;
+}
+
+// A hung worker, not a hung loop: the ray trace's threads are stopped in the middle of a job (ptrace
+// stops single threads; SIGSTOP would stop the process) while the event loop goes on answering
+// pings. The watchdog pings must stop after --hang-timeout-ms, so that systemd restarts the daemon,
+// and come back once the worker moves again.
+TEST(EnvmapdNotify, WatchdogStopsWhileAWorkerIsHung) {
+  NotifyHarness notify;
+  TempDir dir;
+  const std::string sock = dir.file("s.sock");
+  KioskProcess d({testing::envmapd_binary(), "--backend", "egl-surfaceless", "--face-size", "32", "--socket", sock,
+                  "--hang-timeout-ms", "1000"},
+                 {{"NOTIFY_SOCKET", notify.path()}, {"WATCHDOG_USEC", "200000"}});
+  d.start();
+  if (!notify.wait_for("READY=1")) {
+    d.wait(5000ms);
+    GTEST_SKIP() << "the daemon did not come up (no GL?): " << d.output();
+  }
+  ASSERT_TRUE(notify.wait_for("WATCHDOG=1", 2000ms));
+  std::optional<TestClient> c = TestClient::connect(sock);
+  ASSERT_TRUE(c && c->hello()) << d.output();
+  // A 4096² ray trace takes seconds: its threads are inside it when they are stopped.
+  ASSERT_TRUE(c->send(p::Render{.width = 4096, .height = 4096, .mode = p::RenderMode::Raytrace}, 2));
+  std::this_thread::sleep_for(300ms);
+  const std::vector<pid_t> trace = threads_named(d.pid(), "envmapd-trace");
+  ASSERT_FALSE(trace.empty()) << "no envmapd-trace thread";
+  for (pid_t t : trace) {
+    if (::ptrace(PTRACE_SEIZE, t, nullptr, nullptr) != 0) GTEST_SKIP() << "ptrace is not allowed here: " << std::strerror(errno);
+    ASSERT_EQ(::ptrace(PTRACE_INTERRUPT, t, nullptr, nullptr), 0) << std::strerror(errno);
+    int status = 0;
+    ASSERT_EQ(::waitpid(t, &status, __WALL), t);
+  }
+
+  // Pings go on for about hang_timeout, then stop: a gap of 600 ms (three intervals) within 10 s...
+  bool withheld = false;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (!withheld && std::chrono::steady_clock::now() < deadline) withheld = !notify.wait_for("WATCHDOG=1", 600ms);
+  EXPECT_TRUE(withheld) << "the watchdog was still fed with the trace threads stopped";
+  // ...and stay stopped, while the event loop itself answers.
+  EXPECT_FALSE(notify.wait_for("WATCHDOG=1", 1000ms));
+  ASSERT_TRUE(c->send(p::Ping{.payload = 5}, 3));
+  std::optional<p::Pong> pong = c->expect<p::Pong>(3);
+  EXPECT_TRUE(pong) << "the loop answers while a worker hangs";
+  EXPECT_TRUE(contains(d.output(), "no longer feeding the watchdog")) << d.output();
+
+  for (pid_t t : trace) EXPECT_EQ(::ptrace(PTRACE_DETACH, t, nullptr, nullptr), 0) << std::strerror(errno);
+  EXPECT_TRUE(notify.wait_for("WATCHDOG=1", 5000ms)) << "pings come back when the worker progresses again";
+  EXPECT_EQ(d.stop(SIGTERM), std::optional<int>(0)) << d.output();
 }
 
 TEST(EnvmapdSocketActivation, UsesThePassedSocket) {

@@ -70,6 +70,7 @@ class KioskProcess {
   }
   void signal(int sig) { ::kill(pid_, sig); }
   bool running() const { return pid_ > 0; }
+  pid_t pid() const { return pid_; }
 
   std::string output() const {
     return envmap::test::read_text_file(log_);

@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-mesh-vertices", lowered.max_mesh_vertices, "largest upload_mesh")->capture_default_str();
   app.add_option("--max-mesh-indices", lowered.max_mesh_indices, "largest upload_mesh index count")->capture_default_str();
   app.add_option("--max-scene-triangles", lowered.max_scene_triangles, "largest built-in object")->capture_default_str();
-  app.add_option("--max-output-bytes", config.max_output_bytes, "unsent reply bytes per client before it is disconnected (0: max frame bytes)")
+  app.add_option("--max-output-bytes", config.max_output_bytes, "unsent reply bytes per client; a reply that does not fit is answered limit_exceeded (0: max frame bytes)")
       ->capture_default_str();
   app.add_option("--stall-timeout-ms", stall_ms, "disconnect a client whose unsent replies make no progress this long")->capture_default_str();
   app.add_option("--shutdown-timeout-ms", shutdown_ms, "on SIGTERM, the longest wait for in-flight replies")->capture_default_str();
