@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(envmapd VERSION 0.1.0 LANGUAGES CXX)
+project(envmapd VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -19,6 +19,10 @@ target_compile_options(envmap_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align -Wunused
   -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion -Wformat=2
   $<$<BOOL:${ENVMAP_WERROR}>:-Werror>)
+
+# The release every program reports (--version, hello_reply): ENVMAPD_VERSION, from project() above.
+add_library(envmap_version INTERFACE)
+target_compile_definitions(envmap_version INTERFACE ENVMAPD_VERSION="${PROJECT_VERSION}")
 
 find_package(glm REQUIRED)
 find_package(PNG REQUIRED)

@@ -2,6 +2,14 @@
 // client/README.md for the exit codes (0 ok, 1 daemon error, 2 usage, 3 cannot connect, 4 other).
 #include "cli.h"
 
+namespace {
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace envmapctl;
   CLI::App app{"envmapctl: talk to envmapd, the environment-mapping render daemon"};
@@ -9,9 +17,10 @@ int main(int argc, char** argv) {
       "Exit status: 0 ok; 1 the daemon answered with an error (printed on stderr as it came); 2 bad\n"
       "command line or input file; 3 cannot connect to the daemon; 4 any other failure (timeout,\n"
       "connection lost, broken reply, output file not written).");
+  app.set_version_flag("--version", "envmapctl " ENVMAPD_VERSION);
   app.require_subcommand(1);
   GlobalOptions options;
-  app.add_option("--socket", options.socket, "envmapd's Unix socket (default " + envmapd::default_socket_path() + ")");
+  app.add_option("--socket", options.socket, "envmapd's Unix socket (default: the first of " + join(envmapd::default_socket_paths()) + " that answers)");
   app.add_option("--tcp", options.tcp, "connect over TCP to HOST:PORT instead of the Unix socket");
   app.add_option("--timeout-ms", options.timeout_ms, "longest wait for each answer")->capture_default_str();
   app.fallthrough();  // global options may come after the subcommand too

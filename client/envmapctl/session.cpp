@@ -26,20 +26,23 @@ int report_failure(const std::string& message) {
 }
 
 std::optional<envmapd::Client> open_session(const GlobalOptions& options, int& exit_code) {
-  envmapd::Endpoint endpoint = envmapd::Endpoint::unix_socket(options.socket.empty() ? envmapd::default_socket_path()
-                                                                                    : options.socket);
+  envmapd::ClientOptions client_options;
+  client_options.request_timeout = std::chrono::milliseconds(options.timeout_ms);
+  client_options.connect_timeout = std::chrono::milliseconds(std::min(options.timeout_ms, 5000u));
+  std::optional<envmapd::Expected<envmapd::Client>> connected;
   if (!options.tcp.empty()) {
     envmapd::Expected<envmapd::Endpoint> tcp = envmapd::Endpoint::parse_tcp(options.tcp);
     if (!tcp) {
       exit_code = report(tcp.error());
       return std::nullopt;
     }
-    endpoint = tcp.value();
+    connected = envmapd::Client::connect(tcp.value(), client_options);
+  } else if (!options.socket.empty()) {
+    connected = envmapd::Client::connect(envmapd::Endpoint::unix_socket(options.socket), client_options);
+  } else {
+    connected = envmapd::Client::connect_default(client_options);  // the user's daemon, then the system's
   }
-  envmapd::ClientOptions client_options;
-  client_options.request_timeout = std::chrono::milliseconds(options.timeout_ms);
-  client_options.connect_timeout = std::chrono::milliseconds(std::min(options.timeout_ms, 5000u));
-  envmapd::Expected<envmapd::Client> client = envmapd::Client::connect(endpoint, client_options);
+  envmapd::Expected<envmapd::Client>& client = *connected;
   if (!client) {
     exit_code = report(client.error());
     return std::nullopt;

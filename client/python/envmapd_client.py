@@ -659,10 +659,21 @@ def _decode_mesh_id(body: bytes) -> Tuple[int, int]:
 # ---- The connection -------------------------------------------------------------------------------
 
 
+SYSTEM_SOCKET_PATH = "/run/envmapd/envmapd.sock"  # envmapd.socket's ListenStream
+
+
 def default_socket_path() -> str:
     """The daemon's default: $XDG_RUNTIME_DIR/envmapd.sock, else /run/envmapd/envmapd.sock."""
     runtime = os.environ.get("XDG_RUNTIME_DIR")
-    return os.path.join(runtime, "envmapd.sock") if runtime else "/run/envmapd/envmapd.sock"
+    return os.path.join(runtime, "envmapd.sock") if runtime else SYSTEM_SOCKET_PATH
+
+
+def default_socket_paths() -> List[str]:
+    """Where a client looks without a path, in order: the user's daemon ($XDG_RUNTIME_DIR/envmapd.sock,
+    when set), then the system service's socket (a desktop session sets XDG_RUNTIME_DIR even where
+    the daemon is the system service)."""
+    runtime = os.environ.get("XDG_RUNTIME_DIR")
+    return ([os.path.join(runtime, "envmapd.sock")] if runtime else []) + [SYSTEM_SOCKET_PATH]
 
 
 def _map_sealed_memfd(fd: int, size: int) -> mmap.mmap:
@@ -704,15 +715,22 @@ class Client:
 
     @classmethod
     def connect_unix(cls, path: Optional[str] = None, timeout: float = 30.0, **options) -> "Client":
-        """options: limits, min_version, max_version (as the constructor's)."""
-        sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM | socket.SOCK_CLOEXEC)
-        sock.settimeout(timeout)
-        try:
-            sock.connect(path or default_socket_path())
-        except OSError:
-            sock.close()
-            raise
-        return cls(sock, timeout, **options)
+        """options: limits, min_version, max_version (as the constructor's). Without a path, tries
+        default_socket_paths() in order; when none answers, the OSError names each one tried."""
+        failures = []
+        for candidate in [path] if path else default_socket_paths():
+            sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM | socket.SOCK_CLOEXEC)
+            sock.settimeout(timeout)
+            try:
+                sock.connect(candidate)
+            except OSError as e:
+                sock.close()
+                if path:
+                    raise
+                failures.append(f"{candidate}: {e.strerror or e}")
+                continue
+            return cls(sock, timeout, **options)
+        raise ConnectionError("no envmapd found (tried the default sockets in order): " + "; ".join(failures))
 
     @classmethod
     def connect_tcp(cls, host: str, port: int, timeout: float = 30.0, **options) -> "Client":

@@ -167,6 +167,16 @@ Expected<Client> Client::connect(const Endpoint& endpoint, const ClientOptions& 
   return Client(std::make_unique<Impl>(std::move(stream).value(), options));
 }
 
+Expected<Client> Client::connect_default(const ClientOptions& options) {
+  std::string tried;
+  for (const std::string& path : default_socket_paths()) {
+    Expected<Client> c = connect(Endpoint::unix_socket(path), options);
+    if (c) return c;
+    tried += (tried.empty() ? "" : "; ") + c.error().message;
+  }
+  return Error{.kind = ErrorKind::Connect, .message = "no envmapd found (tried the default sockets in order): " + tried};
+}
+
 Client Client::adopt(int fd, bool fds_allowed, const ClientOptions& options) {
   return Client(std::make_unique<Impl>(SocketStream::adopt(fd, fds_allowed), options));
 }

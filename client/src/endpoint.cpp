@@ -5,6 +5,10 @@
 
 namespace envmapd {
 
+namespace {
+constexpr const char* kSystemSocketPath = "/run/envmapd/envmapd.sock";  // envmapd.socket's ListenStream
+}  // namespace
+
 Endpoint Endpoint::unix_socket(std::string path) {
   Endpoint e;
   e.kind = Kind::Unix;
@@ -40,11 +44,20 @@ std::string Endpoint::describe() const {
   return "tcp " + (v6 ? "[" + host + "]" : host) + ":" + std::to_string(port);
 }
 
+std::vector<std::string> default_socket_paths() {
+  std::vector<std::string> paths;
+  if (const char* runtime = std::getenv("XDG_RUNTIME_DIR"); runtime != nullptr && runtime[0] != '\0') {
+    paths.push_back(std::string(runtime) + "/envmapd.sock");
+  }
+  paths.push_back(kSystemSocketPath);
+  return paths;
+}
+
 std::string default_socket_path() {
   if (const char* runtime = std::getenv("XDG_RUNTIME_DIR"); runtime != nullptr && runtime[0] != '\0') {
     return std::string(runtime) + "/envmapd.sock";
   }
-  return "/run/envmapd/envmapd.sock";
+  return kSystemSocketPath;
 }
 
 }  // namespace envmapd

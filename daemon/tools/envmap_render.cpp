@@ -227,6 +227,7 @@ int run(int argc, char** argv) {
       "generator makes for the same pose. Mode raytrace needs no GL.\n"
       "Exit codes: 0 ok, 1 runtime failure, 2 bad usage.",
       "envmap-render"};
+  app.set_version_flag("--version", "envmap-render " ENVMAPD_VERSION);
   app.option_defaults()->always_capture_default();
   app.failure_message([](const CLI::App* failed, const CLI::Error& e) {
     return "envmap-render: " + CLI::FailureMessage::simple(failed, e);  // the error, then "Run with --help"

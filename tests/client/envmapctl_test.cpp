@@ -2,6 +2,7 @@
 // 3 cannot connect (client/README.md).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstring>
 #include <fstream>
@@ -27,10 +28,13 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-// Runs envmapctl with `args` (shell words, already quoted where needed).
-CtlResult envmapctl(const testing::TempDir& dir, const std::string& args) {
+// Runs envmapctl with `args` (shell words, already quoted where needed) and `env` set for it.
+CtlResult envmapctl(const testing::TempDir& dir, const std::string& args,
+                    const std::vector<std::pair<std::string, std::string>>& env = {}) {
   const std::string out = dir.file("stdout"), err = dir.file("stderr");
-  const std::string command = std::string(ENVMAPCTL_BINARY) + " " + args + " >" + out + " 2>" + err;
+  std::string assignments;
+  for (const auto& [name, value] : env) assignments += name + "='" + value + "' ";
+  const std::string command = "env " + assignments + std::string(ENVMAPCTL_BINARY) + " " + args + " >" + out + " 2>" + err;
   const int raw = std::system(command.c_str());
   return CtlResult{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
 }
@@ -57,6 +61,26 @@ TEST(Envmapctl, NoDaemonExitsThree) {
   EXPECT_EQ(r.status, 3);
   EXPECT_NE(r.err.find("cannot connect"), std::string::npos) << r.err;
   EXPECT_TRUE(r.out.empty());
+}
+
+TEST(Envmapctl, VersionOnStdout) {
+  testing::TempDir dir;
+  const CtlResult r = envmapctl(dir, "--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.out, std::string("envmapctl ") + ENVMAPD_VERSION + "\n");
+}
+
+// Without --socket a client tries the user's daemon, then the system service's socket; when neither
+// answers it says which it tried (an XDG_RUNTIME_DIR without a daemon must not hide the system one).
+TEST(Envmapctl, DefaultSocketsAreTriedInOrderAndNamed) {
+  testing::TempDir dir;
+  if (::access("/run/envmapd/envmapd.sock", F_OK) == 0) GTEST_SKIP() << "a system envmapd runs here";
+  const CtlResult x = envmapctl(dir, "ping", {{"XDG_RUNTIME_DIR", dir.path()}});
+  EXPECT_EQ(x.status, 3);
+  const size_t user = x.err.find(dir.file("envmapd.sock")), system = x.err.find("/run/envmapd/envmapd.sock");
+  EXPECT_NE(user, std::string::npos) << x.err;
+  EXPECT_NE(system, std::string::npos) << x.err;
+  EXPECT_LT(user, system) << "the user's socket first: " << x.err;
 }
 
 class EnvmapctlDaemon : public testing::SharedDaemonTest {

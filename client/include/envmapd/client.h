@@ -54,6 +54,9 @@ struct Frame {
 class Client {
  public:
   static Expected<Client> connect(const Endpoint& endpoint, const ClientOptions& options = {});
+  // Tries each of default_socket_paths() in order; when none answers, the error names each path
+  // tried and why it failed.
+  static Expected<Client> connect_default(const ClientOptions& options = {});
   // Takes over a connected stream socket (socketpair in tests, an inherited fd); `fds_allowed` says
   // whether it is a Unix socket that may carry memfd frames.
   static Client adopt(int fd, bool fds_allowed, const ClientOptions& options = {});

@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "envmapd/client_error.h"
 
@@ -28,5 +29,11 @@ struct Endpoint {
 // $XDG_RUNTIME_DIR/envmapd.sock when XDG_RUNTIME_DIR is set (a user's daemon), else
 // /run/envmapd/envmapd.sock (the system service's RuntimeDirectory).
 std::string default_socket_path();
+
+// Where a client looks when it was given no socket, in order: the user's daemon
+// ($XDG_RUNTIME_DIR/envmapd.sock, when XDG_RUNTIME_DIR is set), then the system service's socket.
+// A desktop session has XDG_RUNTIME_DIR set even on a kiosk whose daemon is the system service, so
+// trying only the first (the daemon's own rule) would never find that service.
+std::vector<std::string> default_socket_paths();
 
 }  // namespace envmapd

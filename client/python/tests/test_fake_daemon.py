@@ -232,3 +232,29 @@ def test_memfd_frame_then_release_frame():
     peer.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.ACK, h.request_id, b"")))
     peer.client.release_frame(frame.sequence)
     assert peer.bodies[-1] == struct.pack("<Q", 12)
+
+
+def test_default_sockets_user_first_then_system(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
+    assert ec.default_socket_paths() == [str(tmp_path / "envmapd.sock"), ec.SYSTEM_SOCKET_PATH]
+    monkeypatch.delenv("XDG_RUNTIME_DIR")
+    assert ec.default_socket_paths() == [ec.SYSTEM_SOCKET_PATH]
+
+
+def test_connect_without_a_path_falls_back_to_the_system_socket_and_names_both(tmp_path, monkeypatch):
+    if os.path.exists(ec.SYSTEM_SOCKET_PATH):
+        pytest.skip("a system envmapd runs here")
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(tmp_path))
+    with pytest.raises(ConnectionError) as info:
+        ec.Client.connect_unix()
+    message = str(info.value)
+    assert message.index(str(tmp_path / "envmapd.sock")) < message.index(ec.SYSTEM_SOCKET_PATH)
+    # The user's daemon, when there is one, is the first tried.
+    listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    listener.bind(str(tmp_path / "envmapd.sock"))
+    listener.listen(1)
+    try:
+        client = ec.Client.connect_unix(timeout=1.0)
+        client.close()
+    finally:
+        listener.close()

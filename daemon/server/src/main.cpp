@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
   std::string memory_budget = "512M";
 
   CLI::App app{"envmapd: renders mirror objects with omnidirectional environment mapping for clients on a socket"};
+  app.set_version_flag("--version", "envmapd " ENVMAPD_VERSION);
   app.add_option("--config", config_path, std::string("configuration file (default ") + kiosk::kDefaultConfigPath + ", if it exists)");
   app.add_option("--set", assignments, "override a configuration key, KEY=VALUE (repeatable), e.g. --set atlas.gutter=4");
   app.add_option("--check-config", check_path, "validate the configuration file (default: --config or the default path), print the report, exit 0 or 1")
@@ -164,7 +165,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e, std::cerr, std::cerr) == 0 ? 0 : 2;  // --help goes to stderr too: stdout is unused
+    return app.exit(e) == 0 ? 0 : 2;  // --help and --version on stdout (help2man reads them), errors on stderr
   }
 
   envmap::Result<LogLevel> level = parse_log_level(log_level);
