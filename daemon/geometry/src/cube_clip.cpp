@@ -8,10 +8,13 @@
 namespace envmap {
 namespace {
 
-// ---- The twelve planes through the origin that bound the face cones ---------------------------
-// Plane p pairs axes kPairAxes[p / 2] and is d(r) = r[a] - r[b] (p even) or r[a] + r[b] (p odd).
-constexpr int kPlaneCount = 12;
-constexpr int kPairAxes[3][2] = {{0, 1}, {0, 2}, {1, 2}};
+// ---- The six planes through the origin that bound the face cones ------------------------------
+// Plane p pairs axes kPairAxes[p / 2] and is d(r) = r[a] - r[b] (p even) or r[a] + r[b] (p odd):
+// x = +-y, x = +-z, y = +-z. Every loop over planes, and every plane mask bit, counts to kPlaneCount.
+constexpr int kPairCount = 3;
+constexpr int kPairAxes[kPairCount][2] = {{0, 1}, {0, 2}, {1, 2}};
+constexpr int kPlaneCount = 2 * kPairCount;
+static_assert(kPlaneCount <= 16, "plane masks are 16 bits");
 
 template <class T>
 T plane_value(int p, const glm::vec<3, T>& r) {
