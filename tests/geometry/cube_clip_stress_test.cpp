@@ -16,11 +16,12 @@
 //     kFloatVsDouble in (s, t);
 //   - the float and double clips give the same per-face areas within 1e-5 of the triangle, where the
 //     triangle of directions is shaped no worse than 1:8 (for slivers the shares are ill-conditioned);
-//   - boundary points on the shared edge are bit-identical in both triangles.
+//   - boundary points on the shared edge are bit-identical in both triangles, each way.
 #include <cstdlib>
 #include <cstring>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -278,13 +279,16 @@ TEST(CubeClipStress, RandomAndAdversarialTriangles) {
     ClipResult<float> a, b;
     clip_triangle(tri, a);
     clip_triangle(other, b);
-    const std::vector<glm::vec3> pa = shared_edge_points(a, false), pb = shared_edge_points(b, true);
-    for (const glm::vec3& p : pa) {
-      bool found = false;
-      for (const glm::vec3& q : pb) found = found || std::memcmp(&p, &q, sizeof p) == 0;
-      ASSERT_TRUE(found) << "case " << i << ": boundary point (" << p.x << ", " << p.y << ", " << p.z
-                         << ") on the shared edge is missing from the neighbour";
-      ++shared_points;
+    // Both ways: a point either side has alone is a T-junction (uv_watertight.h checks whole buffers).
+    for (const auto& [from, to] : {std::pair{&a, &b}, std::pair{&b, &a}}) {
+      const std::vector<glm::vec3> pa = shared_edge_points(*from, false), pb = shared_edge_points(*to, true);
+      for (const glm::vec3& p : pa) {
+        bool found = false;
+        for (const glm::vec3& q : pb) found = found || std::memcmp(&p, &q, sizeof p) == 0;
+        ASSERT_TRUE(found) << "case " << i << ": boundary point (" << p.x << ", " << p.y << ", " << p.z
+                           << ") on the shared edge is missing from the " << (from == &a ? "neighbour" : "triangle");
+        ++shared_points;
+      }
     }
   }
   std::printf("triangles %zu, pieces %zu, multi-face %zu, shared boundary points %zu\n", worst.triangles,

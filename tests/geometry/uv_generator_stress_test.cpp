@@ -4,7 +4,10 @@
 // projection. Runs until ENVMAP_STRESS_TRIANGLES mesh triangles have been processed (default 100000;
 // `scripts/dev stress` runs 10^6). Each buffer must be well formed (test::buffer_problem: finite, UVs
 // in their faces, q > 0, projective consistent with affine, grouped by face) and, without culling,
-// tile the mesh: output area equals input area within 1e-5 relative.
+// tile the mesh: output area equals input area within 1e-5 relative. A second run, as many mesh
+// triangles again, draws issue 11's adversarial inputs (watertight_cases.h: wild normal fields, eyes
+// on the surface, reflections tied on cube edges and corners) and requires every buffer to be
+// watertight (geometry/uv_watertight.h): tiling by area does not see T-junctions.
 #include <cstdlib>
 #include <random>
 
@@ -13,7 +16,9 @@
 
 #include "geometry/mesh_builtin.h"
 #include "geometry/uv_generator.h"
+#include "geometry/uv_watertight.h"
 #include "uv_checks.h"
+#include "watertight_cases.h"
 
 namespace envmap {
 namespace {
@@ -91,6 +96,31 @@ TEST(UvGeneratorStress, RandomTransformsAndAdversarialEyes) {
               static_cast<unsigned long long>(depth_limited));
   EXPECT_GT(clipped, 0u);
   EXPECT_GT(subdivided, 0u);
+}
+
+TEST(UvGeneratorStress, AdversarialInputsAreWatertight) {
+  const size_t target = stress_count();
+  std::mt19937 rng(1111);
+  UvGenerator gen;
+  UvBuffer out;
+  size_t triangles = 0, runs = 0;
+  uint64_t triangles_out = 0, depth_limited = 0;
+  while (triangles < target) {
+    const auto kind = static_cast<test::WatertightCase>(runs % test::kWatertightCaseCount);
+    const test::WatertightInput in = test::make_watertight_input(kind, rng, 1 + static_cast<int>(rng() % 3));
+    const Status s = gen.generate(in.mesh, {}, in.eye, in.options, out);
+    ASSERT_TRUE(s) << "run " << runs << " (" << test::case_name(kind) << "): " << s.error().message;
+    ASSERT_EQ(test::buffer_problem(out), "") << "run " << runs << " (" << test::case_name(kind) << ")";
+    const WatertightReport r = check_watertight(out);
+    ASSERT_TRUE(r.watertight()) << "run " << runs << " (" << test::case_name(kind) << "): " << r.summary();
+    triangles += in.mesh.triangle_count();
+    triangles_out += out.stats.triangles_out;
+    depth_limited += out.stats.depth_limited;
+    ++runs;
+  }
+  std::printf("runs %zu, mesh triangles %zu, output triangles %llu, depth-limited %llu: all watertight\n", runs, triangles,
+              static_cast<unsigned long long>(triangles_out), static_cast<unsigned long long>(depth_limited));
+  EXPECT_GT(depth_limited, 0u) << "the cases should reach the depth limit";
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 #include "geometry/cube_clip.h"
 
 #include <cassert>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <glm/geometric.hpp>
 
@@ -116,6 +118,7 @@ class TriangleClipper {
       for (int p = 0; p < kPlaneCount; ++p)
         if (d_[p][e] == T(0) && d_[p][(e + 1) % 3] == T(0))
           edge_in_plane_[e] = static_cast<uint16_t>(edge_in_plane_[e] | (1u << p));
+    for (int e = 0; e < 3; ++e) find_corner_crossings(e);
   }
 
   void run(ClipResult<T>& out) {
@@ -219,6 +222,57 @@ class TriangleClipper {
     return static_cast<uint16_t>((1u << planes[0]) | (1u << planes[1]) | (1u << planes[2]));
   }
 
+  // The four cube-corner lines (x = +1): index 2 * (y < 0) + (z < 0).
+  static glm::ivec3 corner_of(int line) { return {1, (line & 2) ? -1 : 1, (line & 1) ? -1 : 1}; }
+  static int line_of(const glm::ivec3& c) { return 2 * (c.y * c.x < 0 ? 1 : 0) + (c.z * c.x < 0 ? 1 : 0); }
+
+  // Where a cube-corner line passes through an edge (or within rounding of it), its three planes
+  // cross the edge at three points a few ulps apart, each computed from its own plane, in an order
+  // rounding picks: the two triangles of the edge then build different, overlapping slivers there,
+  // and one of them may solve the corner point just outside itself. So such a crossing is one point:
+  // when two or more of a corner's planes cross the edge within rounding of each other (measured in
+  // direction space, from the edge's own data only, so both triangles decide alike), every one of
+  // them cuts the edge at the crossing of the lowest, and that point lies on all three planes.
+  void find_corner_crossings(int e) {
+    const int i = e, j = (e + 1) % 3;
+    const bool i_first = !precedes(c_[static_cast<size_t>(j)], c_[static_cast<size_t>(i)]);
+    const int a = i_first ? i : j, b = i_first ? j : i;
+    const glm::vec<3, T> span = c_[static_cast<size_t>(b)].direction - c_[static_cast<size_t>(a)].direction;
+    // 32 ulps in direction space, but at most 64 ulps of the edge: on an edge short in direction
+    // space, merging crossings further apart would move a face's share of the triangle visibly.
+    const T eps = std::numeric_limits<T>::epsilon();
+    const T tolerance = std::min(T(32) * eps / std::max(glm::length(span), eps), T(64) * eps);
+    for (int line = 0; line < 4; ++line) {
+      const std::array<int, 3> planes = corner_planes(corner_of(line));
+      corner_crossing_[e][line] = -1;
+      if (edge_in_plane_[e] & mask_of(planes)) continue;  // canonical_crossing_plane's case
+      T lo = T(2), hi = T(-1);
+      int first = -1, crossing = 0;
+      for (int q : planes) {
+        const T da = d_[q][a], db = d_[q][b];
+        if (!((da <= T(0) && db >= T(0)) || (da >= T(0) && db <= T(0)))) continue;
+        const T t = da / (da - db);
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+        if (first < 0) first = q;
+        ++crossing;
+      }
+      // Not near an end: there the corner line passes (nearly) through a triangle corner, which the
+      // corner's other edge, and so another neighbour, must see the same way; corners are exact.
+      if (crossing >= 2 && hi - lo <= tolerance && lo > tolerance && hi < T(1) - tolerance)
+        corner_crossing_[e][line] = static_cast<int8_t>(first);
+    }
+  }
+
+  // The corner line whose clustered crossing of edge e plane p belongs to, or -1.
+  int corner_crossing_line(int e, int p) const {
+    for (int line = 0; line < 4; ++line)
+      if (corner_crossing_[e][line] >= 0)
+        for (int q : corner_planes(corner_of(line)))
+          if (q == p) return line;
+    return -1;
+  }
+
   // An edge lying in one boundary plane meets the planes of the other pairs where a cube-corner line
   // crosses it: two or three planes cross it at one point. That point is computed once, from the
   // lowest plane of the corner that does not contain the edge, whichever plane asked for it.
@@ -238,7 +292,12 @@ class TriangleClipper {
 
   Vert<T> edge_point(int e, int requested_plane) const {
     uint16_t corner_mask = 0;
-    const int p = canonical_crossing_plane(e, requested_plane, corner_mask);
+    int p = canonical_crossing_plane(e, requested_plane, corner_mask);
+    const int line = corner_crossing_line(e, requested_plane);
+    if (line >= 0) {
+      p = corner_crossing_[e][line];
+      corner_mask = mask_of(corner_planes(corner_of(line)));
+    }
     const int i = e, j = (e + 1) % 3;
     const bool i_first = !precedes(c_[static_cast<size_t>(j)], c_[static_cast<size_t>(i)]);
     const int a = i_first ? i : j, b = i_first ? j : i;
@@ -267,6 +326,7 @@ class TriangleClipper {
     v.bary[b] = t;
     v.edge_mask = static_cast<uint8_t>(1u << e);
     v.plane_mask = static_cast<uint16_t>((1u << p) | (1u << requested_plane) | corner_mask | edge_in_plane_[e]);
+    if (line >= 0) v.cube_corner = corner_of(line);
     return v;
   }
 
@@ -278,6 +338,12 @@ class TriangleClipper {
     if (!corner_line(p1, p2, c)) return false;
     const std::array<int, 3> planes = corner_planes(c);
     const int pa = planes[0], pb = planes[1];
+    // A corner line through an edge (to rounding) meets the triangle at that edge's one crossing.
+    for (int e = 0; e < 3; ++e)
+      if (const int8_t q = corner_crossing_[e][line_of(c)]; q >= 0) {
+        v = edge_point(e, q);
+        return true;
+      }
     // If an edge lies in one of the corner's planes, the corner line meets the triangle on that edge:
     // it is an edge point, and the triangle across the edge must get the same bits.
     for (int e = 0; e < 3; ++e)
@@ -391,6 +457,9 @@ class TriangleClipper {
   const std::array<ClipCorner<T>, 3>& c_;
   T d_[kPlaneCount][3];
   std::array<uint16_t, 3> edge_in_plane_{};  // per edge: the planes that contain it entirely
+  // Per edge and cube-corner line: the plane whose crossing stands for the line's clustered
+  // crossings (find_corner_crossings), or -1.
+  std::array<std::array<int8_t, 4>, 3> corner_crossing_{};
 };
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "uv_emitter.h"
 
 #include <cmath>
+#include <tuple>
 
 #include <glm/common.hpp>
 #include <glm/geometric.hpp>
@@ -140,46 +141,48 @@ void TriangleEmitter::leaf(const Corner& a, const Corner& b, const Corner& c) {
   std::array<ClipCorner<float>, 3> in;
   for (size_t i = 0; i < 3; ++i) in[i] = {k[i]->position, k[i]->normal, k[i]->unit};
   clip_triangle(in, out_.clip);
-  const glm::vec3 fallback_normal = a.normal;
   for (int p = 0; p < out_.clip.piece_count; ++p) {
     const ClipPiece<float>& piece = out_.clip.pieces[static_cast<size_t>(p)];
     std::array<uint32_t, kMaxPiecePoints> idx;
     for (int i = 0; i < piece.count; ++i) {
       const ClipPoint<float>& pt = piece.points[static_cast<size_t>(i)];
-      if (pt.corner >= 0) {
-        idx[static_cast<size_t>(i)] = vertex_on(*k[static_cast<size_t>(pt.corner)], piece.face);
-      } else {
-        glm::vec3 n;
-        if (!safe_normalize(pt.normal, n)) n = fallback_normal;
-        idx[static_cast<size_t>(i)] = add_vertex(uv_map_.vertex(piece.face, pt.position, n, pt.direction));
-      }
+      idx[static_cast<size_t>(i)] = pt.corner >= 0 ? vertex_on(*k[static_cast<size_t>(pt.corner)], piece.face)
+                                                   : clip_vertex(piece.face, pt, k);
     }
     for (int i = 1; i + 1 < piece.count; ++i)
       add_triangle(piece.face, idx[0], idx[static_cast<size_t>(i)], idx[static_cast<size_t>(i + 1)]);
   }
 }
 
+// A clip point's normal is its interpolated one, normalised. Where that vanishes (opposite normals
+// at an edge's ends) it falls back to the normal of the corner with the largest weight, ties broken
+// by the normals' bits: a choice from the point's own data, so the triangle across an edge makes
+// the same one.
+uint32_t TriangleEmitter::clip_vertex(CubeFace f, const ClipPoint<float>& p, const std::array<const Corner*, 3>& k) {
+  glm::vec3 n;
+  if (!safe_normalize(p.normal, n)) {
+    size_t best = 0;
+    for (size_t i = 1; i < 3; ++i) {
+      const glm::vec3 &ni = k[i]->normal, &nb = k[best]->normal;
+      if (p.bary[i] > p.bary[best] ||
+          (p.bary[i] == p.bary[best] && std::tie(ni.x, ni.y, ni.z) < std::tie(nb.x, nb.y, nb.z)))
+        best = i;
+    }
+    n = k[best]->normal;
+  }
+  return add_vertex(uv_map_.vertex(f, p.position, n, p.direction));
+}
+
 // Still too wide at the depth limit. If the corners are pairwise within 90 degrees, clipping is
-// still well conditioned and runs as usual; otherwise the triangle is snapped to one face, each
-// corner projected onto it and clamped (finite, inside the face, visibly approximate).
+// still well conditioned and runs as usual; otherwise the triangle is snapped onto one face
+// (uv_snapped_leaf.cpp).
 void TriangleEmitter::wide_leaf(const Corner& a, const Corner& b, const Corner& c) {
   ++out_.stats.depth_limited;
   if (glm::dot(a.unit, b.unit) >= 0.0f && glm::dot(b.unit, c.unit) >= 0.0f && glm::dot(c.unit, a.unit) >= 0.0f) {
     leaf(a, b, c);
     return;
   }
-  const glm::vec3 sum = a.unit + b.unit + c.unit;
-  const CubeFace f = glm::dot(sum, sum) > 1e-12f ? select_face(sum) : a.face;
-  const float sign = face_is_positive(f) ? 1.0f : -1.0f;
-  std::array<uint32_t, 3> idx;
-  const std::array<const Corner*, 3> k = {&a, &b, &c};
-  for (size_t i = 0; i < 3; ++i) {
-    const glm::vec3 scm = face_sc_tc_ma(f, k[i]->unit);
-    const float ma = std::fmax(scm.z * sign, 1e-3f);
-    const glm::vec2 st = glm::clamp((glm::vec2(scm.x, scm.y) / ma + 1.0f) * 0.5f, 0.0f, 1.0f);
-    idx[i] = add_vertex(uv_map_.vertex(f, k[i]->position, k[i]->normal, st, ma));
-  }
-  add_triangle(f, idx[0], idx[1], idx[2]);
+  snapped_leaf(a, b, c);
 }
 
 }  // namespace envmap::uv_detail

@@ -164,6 +164,9 @@ class TriangleEmitter {
   uint32_t vertex_on(const Corner& c, CubeFace f);
   void leaf(const Corner& a, const Corner& b, const Corner& c);
   void wide_leaf(const Corner& a, const Corner& b, const Corner& c);
+  void snapped_leaf(const Corner& a, const Corner& b, const Corner& c);  // uv_snapped_leaf.cpp
+  // The output vertex of a clip point that is not a corner; its normal from the point's data alone.
+  uint32_t clip_vertex(CubeFace f, const ClipPoint<float>& p, const std::array<const Corner*, 3>& k);
   void over(ChunkOutput::Over what, size_t reached);  // a limit crossed: record it, stop every task
 
   const UvOptions& opt_;

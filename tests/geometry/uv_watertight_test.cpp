@@ -1,0 +1,112 @@
+// The watertightness check (geometry/uv_watertight.h) and the generator's buffers under it: the check
+// must find a T-junction when there is one, and every adversarial case of issue 11 must come out
+// watertight. Each case prints its counts, so a failure shows how many segments are open.
+#include "geometry/uv_watertight.h"
+
+#include <cstdio>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "geometry/mesh_builtin.h"
+#include "geometry/uv_generator.h"
+#include "watertight_cases.h"
+
+namespace envmap {
+namespace {
+
+UvVertex at(glm::vec3 p, uint32_t face = 0) {
+  UvVertex v{};
+  v.position = p;
+  v.normal = glm::vec3(0, 0, 1);
+  v.uvq = glm::vec3(0, 0, 1);
+  v.face = face;
+  return v;
+}
+
+UvBuffer buffer_of(std::vector<UvVertex> vertices, std::vector<uint32_t> indices) {
+  UvBuffer b;
+  b.vertices = std::move(vertices);
+  b.indices = std::move(indices);
+  return b;
+}
+
+// A tetrahedron, wound consistently: closed, each of its six edges used once in each direction.
+std::vector<UvVertex> tetrahedron_vertices() { return {at({0, 0, 0}), at({1, 0, 0}), at({0, 1, 0}), at({0, 0, 1})}; }
+const std::vector<uint32_t> kTetrahedron = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+
+TEST(UvWatertight, ClosedTetrahedronIsWatertight) {
+  const WatertightReport r = check_watertight(buffer_of(tetrahedron_vertices(), kTetrahedron));
+  EXPECT_TRUE(r.watertight()) << r.summary();
+  EXPECT_EQ(r.segments, 6u);
+}
+
+TEST(UvWatertight, FindsATJunction) {
+  // The tetrahedron with edge (0, 1) cut at its midpoint 4 in one of its two triangles only.
+  std::vector<UvVertex> v = tetrahedron_vertices();
+  v.push_back(at({0.5f, 0, 0}));
+  const WatertightReport r = check_watertight(buffer_of(v, {0, 2, 1, 0, 4, 3, 4, 1, 3, 0, 3, 2, 1, 2, 3}));
+  EXPECT_FALSE(r.watertight());
+  EXPECT_EQ(r.open_segments, 3u) << r.summary();  // (0, 1) on one side, (0, 4) and (4, 1) on the other
+}
+
+TEST(UvWatertight, FindsFlippedWindingAndTornUvs) {
+  std::vector<UvVertex> v = tetrahedron_vertices();
+  std::vector<uint32_t> flipped = kTetrahedron;
+  std::swap(flipped[10], flipped[11]);
+  EXPECT_EQ(check_watertight(buffer_of(v, flipped)).same_direction, 3u);
+  // Triangle (1, 2, 3) takes a copy of vertex 3 with other UVs on the same face: its two segments
+  // at that corner tear.
+  v.push_back(v[3]);
+  v.back().uv = glm::vec2(0.5f);
+  std::vector<uint32_t> torn = kTetrahedron;
+  torn[11] = 4;
+  WatertightReport r = check_watertight(buffer_of(v, torn));
+  EXPECT_EQ(r.open_segments, 0u) << r.summary();
+  EXPECT_EQ(r.attribute_mismatches, 2u) << r.summary();
+  // On another face the UVs may differ (a face boundary), the normal may not.
+  v.back().face = 1;
+  EXPECT_TRUE(check_watertight(buffer_of(v, torn)).watertight());
+  v.back().normal = glm::vec3(0, 1, 0);
+  EXPECT_EQ(check_watertight(buffer_of(v, torn)).attribute_mismatches, 2u);
+}
+
+TEST(UvWatertight, BuiltInMeshesAtAPlainPoseAreWatertight) {
+  UvGenerator gen;
+  UvBuffer out;
+  for (const Mesh& m : {make_icosphere({.level = 3}).value(), make_smooth_cube({.subdivisions = 4}).value(),
+                        make_torus({}).value(), make_uv_sphere({.rings = 8, .segments = 12}).value()}) {
+    ASSERT_TRUE(gen.generate(m, {}, glm::vec3(0.6f, 1.2f, 3.2f), {}, out));
+    const WatertightReport r = check_watertight(out);
+    EXPECT_TRUE(r.watertight()) << r.summary();
+  }
+}
+
+// Issue 11's cases, 40 inputs each. The printed counts are the figures of the issue's table:
+//   build/tests/uv_watertight_test --gtest_filter='*IssueCases*'
+TEST(UvWatertight, IssueCasesAreWatertight) {
+  UvGenerator gen;
+  UvBuffer out;
+  for (int c = 0; c < test::kWatertightCaseCount; ++c) {
+    const auto kind = static_cast<test::WatertightCase>(c);
+    std::mt19937 rng(1100u + static_cast<unsigned>(c));
+    size_t open = 0, other = 0, inputs = 0, triangles_out = 0, depth_limited = 0;
+    for (int i = 0; i < 40; ++i) {
+      const test::WatertightInput in = test::make_watertight_input(kind, rng, 1 + i % 3);
+      const Status s = gen.generate(in.mesh, {}, in.eye, in.options, out);
+      ASSERT_TRUE(s) << test::case_name(kind) << " " << i << ": " << s.error().message;
+      const WatertightReport r = check_watertight(out);
+      open += r.open_segments;
+      other += r.overused_segments + r.same_direction + r.attribute_mismatches;
+      triangles_out += out.indices.size() / 3;
+      depth_limited += out.stats.depth_limited;
+      ++inputs;
+      EXPECT_TRUE(r.watertight()) << test::case_name(kind) << " input " << i << ": " << r.summary();
+    }
+    std::printf("%-32s inputs %zu, output triangles %zu, depth-limited %zu: once-used segments %zu, other defects %zu\n",
+                test::case_name(kind), inputs, triangles_out, depth_limited, open, other);
+  }
+}
+
+}  // namespace
+}  // namespace envmap
