@@ -253,7 +253,7 @@ int run(int argc, char** argv) {
   app.add_option("--fov", fov, "Vertical field of view, degrees, in (0, 180)")->check(open_interval(0.0, 180.0));
   app.add_option("--face-size", command.face_size, "Cube face (and wall texture) size in texels")
       ->check(CLI::Range(1, kMaxFaceSize));
-  app.add_option("--gutter", command.gutter, "Atlas gutter in texels, at most min(64, face size)")
+  app.add_option("--gutter", command.gutter, "Atlas gutter in texels, 1 to min(64, face size) (0 is refused: it gives a seam)")
       ->check(CLI::Range(0, AtlasLayout::kMaxGutter));
   app.add_option("--layout", layout_name, "Atlas arrangement of the UV summary (the GL atlas is 3x2)")
       ->check(CLI::IsMember(layout_names));

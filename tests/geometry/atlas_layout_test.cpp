@@ -83,6 +83,16 @@ TEST(AtlasLayout, ValidateRejectsBadSizes) {
   EXPECT_FALSE(layout.validate());
   layout.gutter = 4;
   EXPECT_TRUE(layout.validate());
+  layout.gutter = 1;
+  EXPECT_TRUE(layout.validate());
+}
+
+TEST(AtlasLayout, GutterZeroIsRefusedWithTheReason) {
+  AtlasLayout layout;
+  layout.gutter = 0;
+  const Status s = layout.validate();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("seam"), std::string::npos) << s.error().message;
 }
 
 TEST(AtlasLayout, ParseArrangement) {

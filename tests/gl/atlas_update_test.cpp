@@ -45,7 +45,7 @@ TEST(AtlasUpdate, EverySubsetOfChangedFacesEqualsAFreshBuild) {
   const int n = 12;
   const CubeFaces old_faces = noise_faces(n, 1), new_faces = noise_faces(n, 2);
   for (AtlasArrangement arrangement : {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross})
-    for (int gutter : {0, 1, 3}) {
+    for (int gutter : {1, 3}) {  // 0 is refused (atlas_layout.h)
       const AtlasLayout layout{.face_size = n, .gutter = gutter, .arrangement = arrangement};
       Image old_atlas;
       ASSERT_TRUE(build_atlas_image(old_faces, layout, old_atlas).ok());

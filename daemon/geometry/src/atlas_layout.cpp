@@ -25,8 +25,12 @@ Status AtlasLayout::validate() const {
     return Error{"atlas face size " + std::to_string(face_size) + " out of range [1, " +
                  std::to_string(kMaxFaceSize) + "]"};
   const int max_gutter = std::min(kMaxGutter, face_size);
-  if (gutter < 0 || gutter > max_gutter)
-    return Error{"atlas gutter " + std::to_string(gutter) + " out of range [0, " + std::to_string(max_gutter) + "]"};
+  if (gutter == 0)
+    return Error{"atlas gutter 0 is refused: bilinear filtering at a face's edge would read the next cell's texels, "
+                 "a visible seam; use at least 1 (default 2)"};
+  if (gutter < kMinGutter || gutter > max_gutter)
+    return Error{"atlas gutter " + std::to_string(gutter) + " out of range [" + std::to_string(kMinGutter) + ", " +
+                 std::to_string(max_gutter) + "]"};
   return ok_status();
 }
 

@@ -6,6 +6,11 @@
 // first row glTexImage2D uploads); a face's (s, t) maps into its inner rectangle with s along +u and
 // t along +v, with no rotation, in every arrangement.
 //
+// A gutter of 0 is refused (validate), wherever the layout comes from (envmapd's option and config,
+// a get_uvs request, envmap-render --gutter): bilinear filtering at a face's edge then mixes in the
+// texels of whatever cell is next in the atlas, a seam with errors up to 128/255 (issue 11), and no
+// mode needs it: the native cube-map modes use no atlas at all.
+//
 //   Grid3x2 (default)    Strip6x1                   HorizontalCross (4x3 cells)
 //   +X -X +Y             +X -X +Y -Y +Z -Z           .  +Y  .  .
 //   -Y +Z -Z                                        -X +Z +X -Z
@@ -32,9 +37,10 @@ struct AtlasLayout {
   AtlasArrangement arrangement = AtlasArrangement::Grid3x2;
 
   static constexpr int kMaxFaceSize = 8192;
+  static constexpr int kMinGutter = 1;
   static constexpr int kMaxGutter = 64;
 
-  Status validate() const;  // face_size in [1, kMaxFaceSize], gutter in [0, min(kMaxGutter, face_size)]
+  Status validate() const;  // face_size in [1, kMaxFaceSize], gutter in [1, min(kMaxGutter, face_size)]
 
   int cell_size() const { return face_size + 2 * gutter; }
   glm::ivec2 grid_cells() const;            // cells across and down
