@@ -275,18 +275,21 @@ void check(Checker& c, const Render& m, const Limits& limits) {
               limits.max_frame_bytes, "inline raw frame size", "max_frame_bytes");
 }
 
+// `min_gutter`: a request must ask for at least one texel of gutter (with none, bilinear filtering at
+// a face edge reads the neighbouring cell: a seam); a reply is read as it comes (an older daemon
+// may have made one without gutters).
 void check_uv_atlas(Checker& c, UvKind kind, AtlasLayout layout, uint32_t face_size, uint32_t gutter,
-                    const Limits& limits) {
+                    uint32_t min_gutter, const Limits& limits) {
   c.known(kind, kUvKindCount, "uv_kind");
   c.known(layout, kAtlasLayoutCount, "atlas_layout");
   c.in_range(face_size, 1, limits.max_image_dimension, "face_size");
-  c.in_range(gutter, 0, std::min<uint32_t>(kMaxAtlasGutter, face_size), "gutter");
+  c.in_range(gutter, min_gutter, std::min<uint32_t>(kMaxAtlasGutter, face_size), "gutter");
 }
 
 void check(Checker& c, const GetUvs& m, const Limits& limits) {
   c.finite(m.eye, "eye");
   check_transform(c, m.object_transform, "object_transform");
-  check_uv_atlas(c, m.uv_kind, m.atlas_layout, m.face_size, m.gutter, limits);
+  check_uv_atlas(c, m.uv_kind, m.atlas_layout, m.face_size, m.gutter, 1, limits);
 }
 
 void check(Checker&, const GetStats&, const Limits&) {}
@@ -338,7 +341,7 @@ void check(Checker& c, const RenderedFrame& m, const Limits& limits) {
 }
 
 void check(Checker& c, const UvBufferReply& m, const Limits& limits) {
-  check_uv_atlas(c, m.uv_kind, m.atlas_layout, m.face_size, m.gutter, limits);
+  check_uv_atlas(c, m.uv_kind, m.atlas_layout, m.face_size, m.gutter, 0, limits);
   c.at_most(m.vertices.size(), limits.max_uv_vertices, "vertex_count", "max_uv_vertices");
   c.at_most(m.indices.size(), limits.max_uv_indices, "index_count", "max_uv_indices");
   c.require(m.indices.size() % 3 == 0, ErrorCode::InvalidField, "index_count is not a multiple of 3");

@@ -170,7 +170,8 @@ TEST(AtlasImage, MarkerAcrossAnEdgeLandsWhereTheTableSays) {
 }
 
 // Bilinear lookups of the atlas (as GL_LINEAR does) at points just inside a face edge read the gutter;
-// with gutters they follow the field, without them they would clamp or bleed.
+// with gutters they follow the field. Without them they would bleed from the neighbouring cell, so an
+// atlas without gutters is refused (AtlasLayout::kMinGutter).
 TEST(AtlasImage, BilinearAcrossFaceEdgesIsSeamless) {
   const int n = 32;
   const CubeFaces faces = field_faces(n);
@@ -193,10 +194,10 @@ TEST(AtlasImage, BilinearAcrossFaceEdgesIsSeamless) {
       }
     return worst;
   };
-  const double seamless = worst_edge_error(2);
-  EXPECT_LT(seamless, 2.5);
-  // Without gutters, neighbouring cells of the atlas bleed into each other at the same points.
-  EXPECT_GT(worst_edge_error(0), 4.0 * seamless);
+  EXPECT_LT(worst_edge_error(2), 2.5);
+  EXPECT_LT(worst_edge_error(1), 2.5) << "one texel is all a bilinear lookup reaches";
+  Image atlas;
+  EXPECT_FALSE(build_atlas_image(faces, AtlasLayout{.face_size = n, .gutter = 0}, atlas).ok());
 }
 
 TEST(AtlasMips, LevelsKeepTheirGutters) {

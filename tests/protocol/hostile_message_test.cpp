@@ -217,6 +217,7 @@ TEST(HostileMessage, GeometryThatMakesNoSense) {
   EXPECT_EQ(code_of_message(SelectScene{.object = MeshId{.index = 1, .generation = 0}}), ErrorCode::InvalidField);
   EXPECT_EQ(code_of_message(GetUvs{.face_size = 8, .gutter = 9}), ErrorCode::InvalidField);
   EXPECT_EQ(code_of_message(GetUvs{.gutter = 65}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(GetUvs{.gutter = 0}), ErrorCode::InvalidField) << "no gutter: a seam at every face edge";
 }
 
 TEST(HostileMessage, MeshesThatPointOutside) {

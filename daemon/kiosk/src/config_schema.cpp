@@ -76,7 +76,7 @@ Field atlas_field(Config& c, Diagnostics& d) {
                    read_uint(v, k, 1, AtlasLayout::kMaxFaceSize, d, a.face_size);
                  }},
                 {"gutter", [&](const toml::node& v, const std::string& k) {
-                   read_uint(v, k, 0, AtlasLayout::kMaxGutter, d, a.gutter);
+                   read_uint(v, k, AtlasLayout::kMinGutter, AtlasLayout::kMaxGutter, d, a.gutter);
                  }},
                 {"layout", [&](const toml::node& v, const std::string& k) {
                    static const std::vector<std::string_view> names = {"3x2", "6x1", "cross"};

@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 4096))->capture_default_str();
   app.add_option("--sphere-triangles", config.scene.sphere_triangles, "tessellation of the default mirror sphere")
       ->check(CLI::Range(size_t{6}, size_t{4} << 20))->capture_default_str();
-  app.add_option("--gutter", config.render.atlas_gutter, "atlas gutter, texels")->check(CLI::Range(0, 64))->capture_default_str();
+  app.add_option("--gutter", config.render.atlas_gutter, "atlas gutter, texels (0 is refused: a seam at every face edge)")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_option("--max-clients", config.max_clients, "connections served at once")->check(CLI::Range(size_t{1}, size_t{4096}))->capture_default_str();
   app.add_option("--max-meshes", config.max_meshes, "uploaded meshes alive at once")->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
   app.add_option("--max-frame-bytes", lowered.max_frame_bytes, "largest frame either way (lowers the protocol limit)")->capture_default_str();
