@@ -26,7 +26,7 @@ struct KioskSettings {
   // The scene selected after the built-in default is loaded (and again on SIGHUP); none: the default.
   std::optional<protocol::SelectScene> scene;
   // The kiosk view: renders that ask for exactly default_pose are rendered from the current kiosk
-  // pose, which next-pose steps through default_pose, then presets (server.h).
+  // pose, which next-pose steps through default_pose, then presets (kiosk_controller.h).
   kiosk::Pose default_pose{.name = "default"};
   std::vector<kiosk::Pose> presets;
   std::optional<kiosk::GpioConfig> gpio;
@@ -47,7 +47,7 @@ struct ServerConfig {
   size_t max_clients = 64;           // further connections get one busy error and are closed
   size_t max_meshes = 16;            // uploaded meshes alive at once, daemon-wide
 
-  // The resource model (server.h, SPEC.md §10).
+  // The resource model (transport.h, request_handler.h, work_queue.h; SPEC.md §10).
   uint64_t memory_budget = uint64_t{512} << 20;  // everything clients can make the daemon hold
   size_t max_connections_per_peer = 16;          // per uid of a Unix peer (all TCP peers are one)
   size_t max_meshes_per_peer = 8;

@@ -1,8 +1,8 @@
 // The state the GL thread owns, and the jobs it runs on it: the one GL context (RenderService), the
 // scene, the UV cache and the UV generator, and the kiosk camera's copy of the faces. Created on the
-// GL thread and used only there (server.h posts closures that call it through the GL JobThread), so
-// none of it needs a lock; what the event loop may read (counters, the scene snapshot for the ray
-// tracer) is published through atomics and a mutex below.
+// GL thread and used only there (the work queue and the request handler post closures that call it
+// through the GL JobThread, work_queue.h), so none of it needs a lock; what the event loop may read
+// (counters, the scene snapshot for the ray tracer) is published through atomics and a mutex below.
 //
 // Memory: every job reserves from the budget before it allocates (work_estimates.h), and after every
 // scene change the scene's footprint is measured again into one Scene reservation, so the budget

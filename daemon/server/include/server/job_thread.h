@@ -1,7 +1,7 @@
 // Where heavy work runs: one thread per JobThread, running posted jobs one at a time in the order
 // they were posted, and a LoopMailbox through which a job hands its result back to the event loop.
 //
-// The daemon has three (server.h): the GL thread (renders, UV buffers, scene changes: it owns the GL
+// The daemon has three (work_queue.h): the GL thread (renders, UV buffers, scene changes: it owns the GL
 // context and the scene), the trace thread (the CPU ray tracer) and the decode thread (uploads:
 // parsing, validation, PNG decoding). The event loop thread only posts jobs and reads results, so
 // however long a job takes, the loop keeps answering pings, accepting and reading.
@@ -9,7 +9,7 @@
 // Progress, for the watchdog: a job may register the CancelToken it polls; the loop calls
 // stalled_for() to learn how long the thread has been inside one job without a poll. A ray trace or
 // a UV generation polls every millisecond or so; a GL call that never returns stops the polls, and
-// the daemon then stops feeding systemd's watchdog (server.cpp).
+// the daemon then stops feeding systemd's watchdog (server.cpp, WorkQueue::workers_progressing).
 #pragma once
 
 #include <atomic>

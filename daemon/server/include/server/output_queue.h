@@ -2,8 +2,9 @@
 // socket accepts them, each with an optional descriptor that travels with its first byte.
 //
 // Bounded: push() refuses a message that would take the queued bytes past the limit, and the caller
-// applies the documented policy (server.h: the client is disconnected). Sent buffers are kept (a few)
-// and handed out again by take_buffer(), so steady-state replies reuse their memory.
+// applies the documented policy (transport.h: the reply becomes a limit_exceeded error). Sent
+// buffers are kept (a few) and handed out again by take_buffer(), so steady-state replies reuse
+// their memory.
 #pragma once
 
 #include <cstddef>

@@ -1,7 +1,7 @@
 // One client connection: its socket, the protocol framer that splits its byte stream, its bounded
 // output queue, its protocol state (hello done, version), and what it has in flight (jobs, memfd
 // frames, the body being received) so that all of it can be cancelled and released when it closes.
-// The Server owns sessions and drives them from the event loop thread; a session does no request
+// The Transport owns sessions and drives them from the event loop thread; a session does no request
 // handling itself.
 #pragma once
 

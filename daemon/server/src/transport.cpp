@@ -1,9 +1,15 @@
-// The transport side of the daemon: accepting (with the connection limits), reading and framing
-// (with the per-type body limits, checked from each header), writing, and the per-connection timers
-// (hello deadline, idle timeout, stalled output). Event-loop thread only.
-#include <sys/ioctl.h>
-#include <sys/socket.h>
+// The transport (transport.h): listeners, accepting (with the connection limits), reading and
+// framing (with the per-type body limits, checked from each header), writing, the per-connection
+// timers (hello deadline, idle timeout, stalled output) and queuing replies. Event-loop thread only.
+#include "server/transport.h"
 
+#include <fcntl.h>
+#include <grp.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <string>
@@ -11,10 +17,7 @@
 #include "protocol/body_limits.h"
 #include "protocol/codec.h"
 #include "server/log.h"
-#include "server/server.h"
-#include "server_send.h"
 #include "server/socket_io.h"
-#include "server/work_estimates.h"
 
 namespace envmap::server {
 
@@ -25,26 +28,126 @@ namespace {
 constexpr int kReadsPerEvent = 16;  // 1 MiB per client per loop iteration, then others get a turn
 constexpr int kAcceptsPerEvent = 16;
 
-// Peak memory of an upload while it is received and decoded, per byte of body: the body itself, and
-// for a mesh the decoded arrays and the Mesh they become (both about the size of the body).
-uint64_t upload_input_bytes(protocol::MessageType type, uint64_t body) {
-  return type == protocol::MessageType::UploadMesh ? 3 * body : body;
+// Version 2 added codes a version 1 client cannot know; it gets the nearest version 1 meaning.
+ErrorCode for_version(ErrorCode code, uint32_t version) {
+  if (version >= 2) return code;
+  switch (code) {
+    case ErrorCode::OverBudget: return ErrorCode::Busy;
+    case ErrorCode::NotOwner: return ErrorCode::UnknownMeshId;
+    case ErrorCode::TimedOut: return ErrorCode::Busy;
+    default: return code;
+  }
 }
 }  // namespace
 
-Session* Server::find(ClientId id) {
+Transport::Transport(const ServerConfig& config, EventLoop& loop, protocol::StatsReply& stats)
+    : config_(config), loop_(loop), stats_(stats) {}
+
+Status Transport::listen(RequestSink& sink, std::vector<kiosk::PassedSocket> passed) {
+  sink_ = &sink;
+  if (!passed.empty()) return take_passed_sockets(std::move(passed));
+  return bind_own_sockets();
+}
+
+void Transport::stop_listening() {
+  for (EventLoop::Token t : listener_tokens_) loop_.remove(t);
+  listener_tokens_.clear();
+  unix_.reset();  // unlinks the socket file: new clients fail to connect instead of hanging
+  tcp_.reset();
+  passed_.clear();  // the service manager keeps its own copies for the next activation
+}
+
+Status Transport::add_listener(int fd) {
+  Result<EventLoop::Token> t = loop_.add(fd, EPOLLIN, [this, fd](uint32_t) { on_accept(fd); });
+  if (!t) return t.error();
+  listener_tokens_.push_back(t.value());
+  return ok_status();
+}
+
+Status Transport::take_passed_sockets(std::vector<kiosk::PassedSocket> passed) {
+  // Owned from here on, also the ones refused below (closed with `owned`).
+  std::vector<UniqueFd> owned;
+  for (const kiosk::PassedSocket& p : passed) owned.emplace_back(p.fd);
+  for (size_t i = 0; i < passed.size(); ++i) {
+    const kiosk::PassedSocket& p = passed[i];
+    const bool usable = p.listening && (p.family == AF_UNIX || p.family == AF_INET || p.family == AF_INET6);
+    if (!usable) {
+      log_warning("ignoring passed socket " + std::to_string(p.fd) + " (" + p.name + "): not a listening Unix or TCP stream socket");
+      continue;
+    }
+    // accept_connection loops until EAGAIN: the listening socket itself must not block.
+    const int flags = ::fcntl(p.fd, F_GETFL);
+    if (flags < 0 || ::fcntl(p.fd, F_SETFL, flags | O_NONBLOCK) != 0)
+      return Error{"passed socket " + std::to_string(p.fd) + ": O_NONBLOCK: " + std::strerror(errno)};
+    if (Status s = add_listener(p.fd); !s) return s;
+    if (p.family == AF_UNIX) {
+      sockaddr_un addr{};
+      socklen_t len = sizeof addr;
+      if (::getsockname(p.fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0 && socket_path_.empty()) socket_path_ = addr.sun_path;
+      log_info("listening on passed socket " + std::string(addr.sun_path) + " (" + p.name + ")");
+    } else {
+      Result<uint16_t> port = bound_port(p.fd);
+      if (port && !tcp_port_) tcp_port_ = port.value();
+      log_info("listening on passed tcp socket, port " + std::to_string(port ? port.value() : 0) + " (" + p.name + ")");
+    }
+    passed_.push_back(std::move(owned[i]));
+  }
+  if (passed_.empty()) return Error{"socket activation: none of the " + std::to_string(passed.size()) + " passed sockets is usable"};
+  return ok_status();
+}
+
+Status Transport::bind_own_sockets() {
+  UnixListenOptions uo;
+  uo.path = config_.socket_path.empty() ? default_socket_path() : config_.socket_path;
+  uo.mode = static_cast<mode_t>(config_.socket_mode);
+  Result<UnixListener> ul = UnixListener::listen(uo);
+  if (!ul) return ul.error();
+  unix_.emplace(std::move(ul.value()));
+  socket_path_ = unix_->path();
+  if (!config_.socket_group.empty()) {
+    // The group clients belong to ([sockets] group); under systemd the socket unit sets it instead.
+    const group* g = ::getgrnam(config_.socket_group.c_str());
+    if (!g) return Error{"[sockets] group \"" + config_.socket_group + "\": no such group"};
+    if (::chown(socket_path_.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0)
+      return Error{"chgrp " + config_.socket_group + " " + socket_path_ + ": " + std::strerror(errno)};
+  }
+  if (Status s = add_listener(unix_->fd()); !s) return s;
+  log_info("listening on " + unix_->path());
+
+  if (config_.tcp) {
+    Result<TcpListenOptions> to = parse_tcp_address(*config_.tcp);
+    if (!to) return to.error();
+    to->allow_non_loopback = config_.tcp_allow_remote;
+    Result<UniqueFd> tl = listen_tcp(to.value());
+    if (!tl) return tl.error();
+    tcp_ = std::move(tl.value());
+    if (Result<uint16_t> p = bound_port(tcp_.get())) tcp_port_ = p.value();
+    if (Status s = add_listener(tcp_.get()); !s) return s;
+    log_info("listening on tcp " + to->host + ":" + std::to_string(tcp_port_.value_or(0)));
+  }
+  return ok_status();
+}
+
+
+bool Transport::all_sent() const {
+  for (const auto& [id, s] : sessions_)
+    if (!s->dead && !s->output.empty()) return false;
+  return true;
+}
+
+Session* Transport::find(ClientId id) {
   auto it = sessions_.find(id);
   return it == sessions_.end() || it->second->dead ? nullptr : it->second.get();
 }
 
-size_t Server::connections_of(const PeerKey& peer) const {
+size_t Transport::connections_of(const PeerKey& peer) const {
   size_t n = 0;
   for (const auto& [id, s] : sessions_)
     if (!s->dead && s->peer == peer) ++n;
   return n;
 }
 
-void Server::refuse_connection(UniqueFd fd, const std::string& why) {
+void Transport::refuse_connection(UniqueFd fd, const std::string& why) {
   // A client that is turned away learns why: one error frame (request id 0), written straight into
   // the fresh socket's empty buffer, then the connection is closed.
   log_warning("refusing a connection: " + why);
@@ -54,7 +157,7 @@ void Server::refuse_connection(UniqueFd fd, const std::string& why) {
   ::shutdown(fd.get(), SHUT_WR);
 }
 
-void Server::on_accept(int listen_fd) {
+void Transport::on_accept(int listen_fd) {
   for (int i = 0; i < kAcceptsPerEvent; ++i) {  // a burst of connections, but not forever
     Result<UniqueFd> fd = accept_connection(listen_fd);
     if (!fd) {
@@ -78,7 +181,7 @@ void Server::on_accept(int listen_fd) {
     session->name = "client " + std::to_string(id);
     Session* raw = session.get();
     raw->reader.set_body_policy([this, raw](const protocol::FrameHeader& h) { return admit_body(*raw, h); });
-    Result<EventLoop::Token> t = loop_->add(raw->socket.get(), EPOLLIN, [this, raw](uint32_t ev) { on_session_event(*raw, ev); });
+    Result<EventLoop::Token> t = loop_.add(raw->socket.get(), EPOLLIN, [this, raw](uint32_t ev) { on_session_event(*raw, ev); });
     if (!t) {
       log_warning(t.error().message);
       continue;
@@ -91,9 +194,9 @@ void Server::on_accept(int listen_fd) {
   }
 }
 
-std::optional<protocol::MessageError> Server::admit_body(Session& s, const protocol::FrameHeader& h) {
+std::optional<protocol::MessageError> Transport::admit_body(Session& s, const protocol::FrameHeader& h) {
   // Called by the framer as soon as a header is complete: a body that this type cannot have, or
-  // that the budget cannot take, is refused now and discarded as it arrives, never stored. The
+  // that the sink cannot take (the budget), is refused now and discarded as it arrives, never stored. The
   // client hears it at once, not after it has sent the whole body (the framer's RefusedFrame, which
   // comes once the body has been read past, is then only counted: handle_buffered).
   std::optional<protocol::MessageError> refused = body_refusal(s, h);
@@ -101,7 +204,7 @@ std::optional<protocol::MessageError> Server::admit_body(Session& s, const proto
   return refused;
 }
 
-std::optional<protocol::MessageError> Server::body_refusal(Session& s, const protocol::FrameHeader& h) {
+std::optional<protocol::MessageError> Transport::body_refusal(Session& s, const protocol::FrameHeader& h) {
   const std::optional<uint64_t> ceiling = protocol::max_request_body_bytes(h.type, config_.limits);
   if (!ceiling) {
     // Unknown or reply types: small bodies go to the decoder, which names the problem exactly.
@@ -117,31 +220,11 @@ std::optional<protocol::MessageError> Server::body_refusal(Session& s, const pro
                                                                 std::to_string(*ceiling) + "; body discarded"};
   const auto type = h.message_type();
   if (type != protocol::MessageType::UploadMesh && type != protocol::MessageType::UploadEnvironment) return std::nullopt;
-  // Reserved whatever the connection's state: handle_frame may still refuse it (no hello yet,
-  // shutting down) and the reservation then goes with the frame.
-  if (type == protocol::MessageType::UploadMesh) {
-    // The mesh will be about as large as its body: the per-peer share is checked before it arrives.
-    switch (meshes_.admits(s.peer, h.body_length)) {
-      case MeshTable::Refusal::None: break;
-      case MeshTable::Refusal::NoSlot:
-        return protocol::MessageError{ErrorCode::Busy, "every mesh slot is taken (max_meshes); release one"};
-      case MeshTable::Refusal::PeerCount:
-        return protocol::MessageError{ErrorCode::OverBudget, describe(s.peer) + " holds " + std::to_string(meshes_.live_of(s.peer)) +
-                                                                 " meshes already (max_meshes_per_peer); release one"};
-      case MeshTable::Refusal::PeerBytes:
-        return protocol::MessageError{ErrorCode::OverBudget, describe(s.peer) + " holds " + format_bytes(meshes_.bytes_of(s.peer)) +
-                                                                 " of meshes; this one would pass max_mesh_bytes_per_peer = " +
-                                                                 format_bytes(meshes_.limits().max_bytes_per_peer)};
-    }
-  }
-  const uint64_t wanted = upload_input_bytes(type, h.body_length);
-  Reservation r = budget_.try_reserve(MemoryUse::Input, wanted);
-  if (r.empty()) return protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("this upload", wanted) + "; body discarded"};
-  s.inputs.push_back(std::move(r));
-  return std::nullopt;
+  // An upload's body is large by nature: whether it may come now (memory, mesh slots) is the sink's.
+  return sink_->admit_upload(s, h);
 }
 
-void Server::on_session_event(Session& s, uint32_t events) {
+void Transport::on_session_event(Session& s, uint32_t events) {
   if (s.dead) return;
   if (events & EPOLLOUT) flush(s);
   if ((events & (EPOLLIN | EPOLLHUP | EPOLLRDHUP)) && !s.dead) read_requests(s);
@@ -152,13 +235,13 @@ void Server::on_session_event(Session& s, uint32_t events) {
   if (!s.dead) update_interest(s);
 }
 
-bool Server::reading_paused(const Session& s) const {
+bool Transport::reading_paused(const Session& s) const {
   // Backpressure on a client that does not read its replies, and on one whose requests wait for its
   // job: it may finish sending a frame, but whole frames are not piled up behind the job.
   return s.output.bytes_queued() > config_.read_pause_bytes || (s.awaiting_job && s.reader.frames_ready() > 0);
 }
 
-void Server::read_requests(Session& s) {
+void Transport::read_requests(Session& s) {
   for (int i = 0; i < kReadsPerEvent && !s.dead && !s.closing; ++i) {
     if (reading_paused(s)) return;
     std::vector<UniqueFd> fds;
@@ -179,11 +262,12 @@ void Server::read_requests(Session& s) {
   }
 }
 
-void Server::handle_buffered(Session& s) {
+void Transport::handle_buffered(Session& s) {
   while (!s.dead && !s.closing && !s.awaiting_job) {
     protocol::ReadStep step = s.reader.next();
     if (auto* frame = std::get_if<protocol::Frame>(&step)) {
-      handle_frame(s, *frame);
+      ++stats_.requests_total;
+      sink_->on_frame(s, *frame);
     } else if (std::holds_alternative<protocol::RefusedFrame>(step)) {
       ++stats_.requests_total;  // answered from its header already (admit_body)
     } else if (auto* err = std::get_if<protocol::FramingError>(&step)) {
@@ -199,7 +283,7 @@ void Server::handle_buffered(Session& s) {
   }
 }
 
-void Server::flush(Session& s) {
+void Transport::flush(Session& s) {
   if (s.dead || s.output.empty()) return;
   const uint64_t before = s.output.bytes_sent();
   int err = 0;
@@ -212,7 +296,7 @@ void Server::flush(Session& s) {
   }
 }
 
-void Server::update_interest(Session& s) {
+void Transport::update_interest(Session& s) {
   if (s.dead) return;
   if (s.closing && s.output.empty()) {
     s.dead = true;  // the framing error (or the last reply) is out: close
@@ -226,7 +310,7 @@ void Server::update_interest(Session& s) {
     if (!(s.interest & EPOLLOUT)) s.last_progress = Clock::now();
   }
   if (want == s.interest) return;
-  if (Status st = loop_->modify(s.token, want); !st) {
+  if (Status st = loop_.modify(s.token, want); !st) {
     log_warning(s.name + ": " + st.error().message);
     s.dead = true;
     return;
@@ -234,7 +318,7 @@ void Server::update_interest(Session& s) {
   s.interest = want;
 }
 
-void Server::check_timers() {
+void Transport::check_timers() {
   const auto now = Clock::now();
   for (auto& [id, s] : sessions_) {
     if (s->dead || s->closing) continue;
@@ -251,7 +335,7 @@ void Server::check_timers() {
       continue;
     }
     const bool idle = s->hello_done && s->output.empty() && s->jobs.empty() && !s->render_in_flight && !s->awaiting_job &&
-                      !gl_renders_.has_pending(id) && !trace_renders_.has_pending(id) && !s->reader.mid_frame();
+                      !sink_->has_pending_work(*s) && !s->reader.mid_frame();
     if (config_.idle_timeout.count() > 0 && idle && now - s->last_activity > config_.idle_timeout) {
       log_info(s->name + ": idle for longer than the idle timeout; closing");
       send_error(*s, 0, ErrorCode::TimedOut, 0, "idle for " + std::to_string(config_.idle_timeout.count()) + " ms (idle_timeout); closing");
@@ -260,17 +344,14 @@ void Server::check_timers() {
   }
 }
 
-void Server::close_session(Session& s) {
+void Transport::close_session(Session& s) {
   // Everything the connection had in flight stops and everything it held goes back to the budget.
-  for (auto& token : s.jobs) token->request_stop();
-  if (s.render_token && s.render_is_trace) s.render_token->request_stop();
-  if (gl_renders_.cancel(s.id) || trace_renders_.cancel(s.id)) log_debug(s.name + ": pending render dropped with the connection");
-  if (size_t n = meshes_.release_owned_by(s.id)) log_debug(s.name + ": released its " + std::to_string(n) + " mesh(es)");
-  loop_->remove(s.token);
+  sink_->on_session_closed(s);
+  loop_.remove(s.token);
   log_debug(s.name + " closed");
 }
 
-void Server::close_dead_sessions() {
+void Transport::close_dead_sessions() {
   for (auto it = sessions_.begin(); it != sessions_.end();) {
     Session& s = *it->second;
     if (!s.dead) update_interest(s);  // a reply or a finished job may have changed what it waits for
@@ -282,6 +363,41 @@ void Server::close_dead_sessions() {
     it = sessions_.erase(it);  // closes the socket; its output, memfd frames and inputs are released
   }
   stats_.clients_connected = sessions_.size();
+}
+
+void Transport::send_error(Session& s, uint64_t request_id, uint16_t failed_type, const protocol::MessageError& error) {
+  send_error(s, request_id, error.code, failed_type, error.detail);
+}
+
+void Transport::send_error(Session& s, uint64_t request_id, ErrorCode code, uint16_t failed_type, std::string detail) {
+  if (s.dead) return;
+  ++stats_.message_errors;
+  log_debug(s.name + ": " + std::string(protocol::error_code_name(code)) + ": " + detail);
+  const protocol::MessageError error{for_version(code, s.version), std::move(detail)};
+  // Small, and a connection is never dropped without one: error frames bypass the output bound.
+  s.output.push_unbounded(protocol::encode(protocol::make_error_reply(error, failed_type, config_.limits), request_id));
+  flush(s);
+}
+
+void Transport::queue_reply(Session& s, uint64_t request_id, uint16_t type, JobOutcome outcome) {
+  if (s.dead) return;
+  if (outcome.error) return send_error(s, request_id, type, *outcome.error);
+  const size_t size = outcome.reply.size();
+  const bool memfd = outcome.fd.valid();
+  Reservation memfd_memory = std::move(outcome.memfd_memory);
+  if (!s.output.push(std::move(outcome.reply), std::move(outcome.fd), std::move(outcome.reply_memory))) {
+    // The documented policy for a client that does not read its replies: this reply is replaced by
+    // an error saying why (the client learns it must read, or ask for less), and the connection
+    // stays; one that makes no progress at all is closed by the stall timeout.
+    log_warning(s.name + ": reply of " + std::to_string(size) + " bytes does not fit its output queue (" +
+                std::to_string(s.output.bytes_queued()) + " of " + std::to_string(s.output.max_bytes()) + " bytes unsent)");
+    return send_error(s, request_id, ErrorCode::LimitExceeded, type,
+                      "the reply (" + std::to_string(size) + " bytes) does not fit this connection's output bound (" +
+                          std::to_string(s.output.max_bytes() - std::min(s.output.max_bytes(), s.output.bytes_queued())) +
+                          " bytes free; max_output_bytes): read the replies already sent");
+  }
+  if (memfd) s.memfd_frames.push_back(Session::MemfdFrame{outcome.frame_sequence, s.output.bytes_pushed(), std::move(memfd_memory)});
+  flush(s);
 }
 
 }  // namespace envmap::server

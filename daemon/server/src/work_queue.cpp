@@ -1,0 +1,237 @@
+// The work queue (work_queue.h): the worker threads, the order of a connection's jobs, render
+// scheduling and the memfd frames renders leave in flight. The posted closures run on the workers;
+// the callbacks they post back run here, on the event loop, and find their connection by id (it may
+// have gone meanwhile: then the result is dropped and its memory released).
+#include "server/work_queue.h"
+
+#include <sys/ioctl.h>
+#include <linux/sockios.h>
+
+#include <string>
+
+#include "protocol/codec.h"
+#include "server/log.h"
+#include "server/trace_job.h"
+#include "server/work_estimates.h"
+
+namespace envmap::server {
+
+using protocol::ErrorCode;
+using protocol::MessageType;
+
+namespace {
+constexpr uint16_t type_of(MessageType t) { return static_cast<uint16_t>(t); }
+}  // namespace
+
+WorkQueue::WorkQueue(const ServerConfig& config, MemoryBudget& budget, LoopMailbox& mailbox, Transport& transport,
+                     protocol::StatsReply& stats)
+    : config_(config), budget_(budget), mailbox_(mailbox), transport_(transport), stats_(stats) {
+  gl_thread_ = std::make_unique<JobThread>("envmapd-gl");
+  trace_thread_ = std::make_unique<JobThread>("envmapd-trace");
+  decode_thread_ = std::make_unique<JobThread>("envmapd-decode");
+}
+
+WorkQueue::~WorkQueue() {
+  // The GL state goes on the thread its context is current on.
+  gl_thread_->run_and_wait([this] { gl_.reset(); });
+}
+
+Status WorkQueue::start_gl(const GlWorkerOptions& options) {
+  Result<std::unique_ptr<GlWorker>> worker = Error{"not created"};
+  gl_thread_->run_and_wait([&] { worker = GlWorker::create(options, budget_); });
+  if (!worker) return worker.error();
+  gl_ = std::move(worker.value());
+  return ok_status();
+}
+
+void WorkQueue::observe_renders(kiosk::CameraFaceFeeder* camera, std::function<void(bool)> rendering) {
+  camera_ = camera;
+  rendering_ = std::move(rendering);
+}
+
+std::shared_ptr<CancelToken> WorkQueue::start_job(Session& s) {
+  auto token = std::make_shared<CancelToken>();
+  s.jobs.push_back(token);
+  s.awaiting_job = true;
+  ++jobs_in_flight_;
+  return token;
+}
+
+void WorkQueue::finish_job(ClientId client, const std::shared_ptr<CancelToken>& token) {
+  --jobs_in_flight_;
+  if (token->stop_requested()) ++jobs_cancelled_;
+  Session* s = transport_.find(client);
+  if (!s) return;
+  std::erase(s->jobs, token);
+  s->awaiting_job = false;
+  // The requests that waited behind the job go on now.
+  transport_.handle_buffered(*s);
+}
+
+void WorkQueue::submit_render(Session& s, uint64_t request_id, protocol::Render request) {
+  const uint16_t type = type_of(MessageType::Render);
+  const bool trace = request.mode == protocol::RenderMode::Raytrace;
+  // One pending render per connection, whichever thread it is for: the newest wins.
+  RenderScheduler<RenderJob>& mine = trace ? trace_renders_ : gl_renders_;
+  RenderScheduler<RenderJob>& other = trace ? gl_renders_ : trace_renders_;
+  std::optional<RenderJob> old = other.cancel(s.id);
+  if (std::optional<RenderJob> replaced = mine.submit(s.id, RenderJob{request_id, std::move(request), std::chrono::steady_clock::now()}))
+    old = replaced;
+  if (old) {
+    ++stats_.frames_superseded;
+    transport_.send_error(s, old->request_id, ErrorCode::Superseded, type, "a newer render on this connection replaced it");
+  }
+  // A trace in flight is stopped by a newer pose: its answer (superseded) comes from the job.
+  if (s.render_in_flight && s.render_is_trace && s.render_token) s.render_token->request_stop();
+}
+
+bool WorkQueue::waits_for_memfd_reads() {
+  // Workers wake the loop through the mailbox; only a render waiting for a v1 client to read its
+  // memfd frames needs polling (the kernel says nothing when a peer reads).
+  bool waiting = false;
+  transport_.for_each_session([&](Session& s) {
+    if (!s.memfd_frames.empty() && s.version < 2 && has_pending_render(s.id)) waiting = true;
+  });
+  return waiting;
+}
+
+void WorkQueue::forget(Session& s) {
+  for (auto& token : s.jobs) token->request_stop();
+  if (s.render_token && s.render_is_trace) s.render_token->request_stop();
+  if (gl_renders_.cancel(s.id) || trace_renders_.cancel(s.id)) log_debug(s.name + ": pending render dropped with the connection");
+}
+
+void WorkQueue::cancel_all() {
+  transport_.for_each_session([](Session& s) {
+    for (auto& token : s.jobs) token->request_stop();
+  });
+}
+
+void WorkQueue::begin_shutdown() {
+  stopping_ = true;
+  // Long jobs (traces, UV buffers, uploads) stop at their next poll and are answered shutting_down;
+  // pending traces are answered now. GL renders, a frame each, are finished.
+  transport_.for_each_session([](Session& s) {
+    for (auto& token : s.jobs) token->request_stop();
+    if (s.render_is_trace && s.render_token) s.render_token->request_stop();
+  });
+  trace_renders_.drain([this](ClientId client, RenderJob job) {
+    if (Session* s = transport_.find(client))
+      transport_.send_error(*s, job.request_id, ErrorCode::ShuttingDown, type_of(MessageType::Render), "the daemon is shutting down");
+  });
+}
+
+bool WorkQueue::idle() const {
+  return gl_renders_.empty() && trace_renders_.empty() && !gl_render_in_flight_ && !trace_in_flight_ && jobs_in_flight_ == 0;
+}
+
+bool WorkQueue::workers_progressing(bool report) {
+  const auto now = std::chrono::steady_clock::now();
+  for (JobThread* t : {gl_thread_.get(), trace_thread_.get(), decode_thread_.get()}) {
+    const auto stalled = t->stalled_for(now);
+    if (stalled > config_.hang_timeout) {
+      if (report)
+        log_error(t->name() + ": one job has made no progress for " +
+                  std::to_string(std::chrono::duration_cast<std::chrono::seconds>(stalled).count()) +
+                  " s; no longer feeding the watchdog, so the service manager can restart the daemon");
+      return false;
+    }
+  }
+  return true;
+}
+
+void WorkQueue::release_read_memfd_frames(Session& s) {
+  // Version 1 has no release_frame: a frame counts as released once the client has read it, i.e.
+  // once nothing the daemon sent is unread (SIOCOUTQ is the socket's unread send queue).
+  if (s.version >= 2 || s.memfd_frames.empty() || !s.output.empty()) return;
+  int unread = 0;
+  if (::ioctl(s.socket.get(), SIOCOUTQ, &unread) == 0 && unread == 0) s.memfd_frames.clear();
+}
+
+bool WorkQueue::memfd_room(Session& s, const protocol::Render& m) {
+  if (m.delivery != protocol::Delivery::Memfd) return true;
+  release_read_memfd_frames(s);
+  const uint64_t size = m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
+  return s.memfd_frames.size() < config_.max_memfd_frames && s.memfd_bytes() + size <= config_.max_memfd_bytes;
+}
+
+bool WorkQueue::render_ready(ClientId client, bool trace) {
+  Session* s = transport_.find(client);
+  if (!s) return true;  // popped and dropped
+  if (s->render_in_flight) return false;
+  // A client still holding unsent frames, or its share of memfd frames, waits (its render stays
+  // pending and supersedable).
+  if (s->output.bytes_queued() > config_.render_ready_bytes) return false;
+  const RenderJob* job = (trace ? trace_renders_ : gl_renders_).peek(client);
+  return job == nullptr || memfd_room(*s, job->request);
+}
+
+void WorkQueue::pump_renders() {
+  if (!gl_render_in_flight_)
+    if (auto next = gl_renders_.pop_next([this](ClientId c) { return render_ready(c, false); })) dispatch_render(next->first, std::move(next->second), false);
+  if (!trace_in_flight_)
+    if (auto next = trace_renders_.pop_next([this](ClientId c) { return render_ready(c, true); })) dispatch_render(next->first, std::move(next->second), true);
+}
+
+void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
+  Session* s = transport_.find(client);
+  if (!s) return;
+  const protocol::Render& m = job.request;
+  const uint16_t type = type_of(MessageType::Render);
+  // A memfd frame's memory is the connection's until the client releases it (SPEC.md §6).
+  Reservation memfd;
+  if (m.delivery == protocol::Delivery::Memfd) {
+    const uint64_t size = m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
+    memfd = budget_.try_reserve(MemoryUse::Memfd, size);
+    if (memfd.empty()) return transport_.send_error(*s, job.request_id, ErrorCode::OverBudget, type, budget_.refusal("this memfd frame", size));
+  }
+  auto token = std::make_shared<CancelToken>();
+  s->render_in_flight = true;
+  s->render_token = token;
+  s->render_is_trace = trace;
+  ++jobs_in_flight_;
+  auto task = std::make_shared<RenderTask>(RenderTask{job.request_id, m, job.received, config_.limits});
+  auto memory = std::make_shared<Reservation>(std::move(memfd));
+  const bool atlas = m.mode == protocol::RenderMode::Atlas || m.mode == protocol::RenderMode::AtlasProj;
+  if (!trace) {
+    gl_render_in_flight_ = true;
+    if (rendering_) rendering_(true);
+    gl_thread_->post([this, client, task, token, memory, atlas] {
+      auto outcome = std::make_shared<JobOutcome>(gl_->render(*task, *token, std::move(*memory)));
+      if (camera_) gl_->note_used_faces(*camera_, !atlas);
+      mailbox_.post([this, client, task, outcome] { on_render_done(client, task->request_id, false, std::move(*outcome)); });
+    }, token);
+    return;
+  }
+  trace_in_flight_ = true;
+  std::shared_ptr<const Scene> scene = gl_->scene_snapshot();
+  trace_thread_->post([this, client, task, token, memory, scene] {
+    auto outcome = std::make_shared<JobOutcome>(
+        trace_render(*scene, *task, *token, std::move(*memory), budget_, [this] { return gl_->next_frame_sequence(); }));
+    mailbox_.post([this, client, task, outcome] { on_render_done(client, task->request_id, true, std::move(*outcome)); });
+  }, token);
+}
+
+void WorkQueue::on_render_done(ClientId client, uint64_t id, bool trace, JobOutcome outcome) {
+  --jobs_in_flight_;
+  if (trace) {
+    trace_in_flight_ = false;
+    // A traced view may sample any face: the camera keeps them all fresh.
+    if (camera_) gl_thread_->post([this] { gl_->note_used_faces(*camera_, true); });
+  } else {
+    gl_render_in_flight_ = false;
+    if (rendering_) rendering_(false);
+  }
+  if (outcome.cancelled) ++jobs_cancelled_;
+  Session* s = transport_.find(client);
+  if (!s) return;
+  s->render_in_flight = false;
+  s->render_token.reset();
+  if (outcome.cancelled && stopping_) outcome.error = protocol::MessageError{ErrorCode::ShuttingDown, "the daemon is shutting down"};
+  else if (outcome.cancelled) outcome.error = protocol::MessageError{ErrorCode::Superseded, "a newer render on this connection replaced it"};
+  if (outcome.cancelled) ++stats_.frames_superseded;
+  transport_.queue_reply(*s, id, type_of(MessageType::Render), std::move(outcome));
+  pump_renders();
+}
+
+}  // namespace envmap::server
