@@ -42,7 +42,22 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfi
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/envmapd_client)
 
-# pkg-config --cflags --libs envmapd-client
+# pkg-config --cflags --libs envmapd-client. With relative install dirs (the usual case) every path
+# is relative to the .pc file's own directory, so it holds whatever prefix the install uses.
+if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+  set(ENVMAPD_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
+  set(ENVMAPD_PC_LIBDIR "${CMAKE_INSTALL_LIBDIR}")
+else()
+  file(RELATIVE_PATH pc_to_prefix "/prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/prefix")
+  string(REGEX REPLACE "/$" "" pc_to_prefix "${pc_to_prefix}")
+  set(ENVMAPD_PC_PREFIX "\${pcfiledir}/${pc_to_prefix}")
+  set(ENVMAPD_PC_LIBDIR "\${prefix}/${CMAKE_INSTALL_LIBDIR}")
+endif()
+if(IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")
+  set(ENVMAPD_PC_INCLUDEDIR "${CMAKE_INSTALL_INCLUDEDIR}")
+else()
+  set(ENVMAPD_PC_INCLUDEDIR "\${prefix}/${CMAKE_INSTALL_INCLUDEDIR}")
+endif()
 configure_file(envmapd-client.pc.in ${CMAKE_CURRENT_BINARY_DIR}/envmapd-client.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/envmapd-client.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 

@@ -47,3 +47,8 @@ if(ENVMAP_BUILD_BENCH)  # envmap-bench --smoke and its CSV (bench/README.md)
   target_compile_definitions(envmap_bench_test PRIVATE ENVMAP_BENCH_BINARY="$<TARGET_FILE:envmap-bench>")
   add_dependencies(envmap_bench_test envmap-bench)
 endif()
+# The installed client library through pkg-config and find_package, from a DESTDIR install of this
+# build tree (tests/packaging/install_consumer_test.sh).
+add_test(NAME install_consumer COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_consumer_test.sh
+         ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)

@@ -1,6 +1,7 @@
 // The installed kiosk files: `cmake --install --component kiosk` into a DESTDIR, the layout, then
 // systemd's own tools on the result: systemd-analyze verify, systemd-analyze security (score checked
-// against the 2.0 target), and systemd-sysusers / systemd-tmpfiles as the postinst runs them.
+// against the 2.0 target), systemd-sysusers / systemd-tmpfiles as the package's postinst runs them,
+// and what debian/ declares.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -109,16 +110,23 @@ TEST(SystemdUnits, SysusersAndTmpfilesCreateUserGroupAndSocketDirectory) {
             fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec);
 }
 
-TEST(Packaging, MaintainerScriptsAreValidShell) {
-  for (const char* s : {"postinst", "prerm", "postrm"}) {
-    const fs::path p = kiosk_test::source_dir() / "cmake/debian" / s;
-    ASSERT_TRUE(fs::exists(p)) << p;
-    EXPECT_NE(fs::status(p).permissions() & fs::perms::owner_exec, fs::perms::none) << s;
-    const auto r = run("sh -n '" + p.string() + "'");
-    EXPECT_EQ(r.status, 0) << s << ": " << r.output;
-  }
-  const std::string postinst = read_file(kiosk_test::source_dir() / "cmake/debian/postinst");
-  EXPECT_NE(postinst.find("systemd-sysusers"), std::string::npos);
-  EXPECT_NE(postinst.find("systemd-tmpfiles --create"), std::string::npos);
-  EXPECT_NE(postinst.find("deb-systemd-helper enable envmapd.socket"), std::string::npos);
+// The Debian packaging (debian/, built by `scripts/dev package`): what the daemon's package must
+// carry for a minimal system, checked without building it.
+TEST(Packaging, DebianPackagesDeclareWhatAMinimalSystemLacks) {
+  const fs::path debian = kiosk_test::source_dir() / "debian";
+  const std::string control = read_file(debian / "control");
+  for (const char* package : {"envmapd", "libenvmapd-client0", "libenvmapd-client-dev", "envmapd-tools",
+                              "python3-envmapd-client"})
+    EXPECT_NE(control.find(std::string("\nPackage: ") + package + "\n"), std::string::npos) << package;
+  // Without Mesa's DRI drivers EGL finds no swrast and the daemon falls back to OSMesa.
+  EXPECT_NE(control.find("libgl1-mesa-dri"), std::string::npos);
+  EXPECT_NE(fs::status(debian / "rules").permissions() & fs::perms::owner_exec, fs::perms::none);
+  const fs::path postinst = debian / "envmapd.postinst";
+  const auto r = run("sh -n '" + postinst.string() + "'");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(read_file(postinst).find("#DEBHELPER#"), std::string::npos) << "debhelper's snippets";
+  // procps (/bin/kill) is not in minimal images: the unit must reload without it.
+  const std::string unit = read_file(kiosk_test::source_dir() / "systemd/envmapd.service");
+  EXPECT_EQ(unit.find("ExecReload=/bin/kill"), std::string::npos);
+  EXPECT_EQ(unit.find("ExecReload=/usr/bin/kill"), std::string::npos);
 }

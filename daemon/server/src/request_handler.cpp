@@ -130,7 +130,7 @@ protocol::HelloReply RequestHandler::hello_reply(const Session& s, uint32_t vers
       if (auto b = wire_backend(name)) r.capabilities.backends.push_back(*b);
   r.capabilities.active_backend = wire_backend(work_.gl().backend_name()).value_or(protocol::Backend::EglSurfaceless);
   r.limits = config_.limits;
-  r.server_description = "envmapd 0.2.0, " + work_.gl().describe();
+  r.server_description = "envmapd " ENVMAPD_VERSION ", " + work_.gl().describe();
   return r;
 }
 
@@ -245,6 +245,9 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetUvs& m) 
   work_.gl_thread().post([this, client, id, m, token] {
     auto outcome = std::make_shared<JobOutcome>(work_.gl().get_uvs(m, id, *token));
     work_.mailbox().post([this, client, id, outcome, token] {
+      // Cancelled here means SIGTERM (a disconnect leaves nobody to answer): say so, not superseded.
+      if (outcome->cancelled && stopping_)
+        outcome->error = protocol::MessageError{ErrorCode::ShuttingDown, "get_uvs: the daemon is shutting down"};
       if (Session* live = transport_.find(client)) transport_.queue_reply(*live, id, type_of(MessageType::GetUvs), std::move(*outcome));
       work_.finish_job(client, token);
     });
