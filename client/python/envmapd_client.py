@@ -718,14 +718,15 @@ class Client:
         """options: limits, min_version, max_version (as the constructor's). Without a path, tries
         default_socket_paths() in order; when none answers, the OSError names each one tried."""
         failures = []
-        for candidate in [path] if path else default_socket_paths():
+        candidates = [path] if path else default_socket_paths()
+        for candidate in candidates:
             sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM | socket.SOCK_CLOEXEC)
             sock.settimeout(timeout)
             try:
                 sock.connect(candidate)
             except OSError as e:
                 sock.close()
-                if path:
+                if len(candidates) == 1:  # one place to look: its own error says it all
                     raise
                 failures.append(f"{candidate}: {e.strerror or e}")
                 continue

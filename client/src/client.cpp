@@ -168,10 +168,11 @@ Expected<Client> Client::connect(const Endpoint& endpoint, const ClientOptions& 
 }
 
 Expected<Client> Client::connect_default(const ClientOptions& options) {
+  const std::vector<std::string> paths = default_socket_paths();
   std::string tried;
-  for (const std::string& path : default_socket_paths()) {
+  for (const std::string& path : paths) {
     Expected<Client> c = connect(Endpoint::unix_socket(path), options);
-    if (c) return c;
+    if (c || paths.size() == 1) return c;  // one place to look: its own error says it all
     tried += (tried.empty() ? "" : "; ") + c.error().message;
   }
   return Error{.kind = ErrorKind::Connect, .message = "no envmapd found (tried the default sockets in order): " + tried};
