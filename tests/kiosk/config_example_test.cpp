@@ -55,6 +55,23 @@ TEST(ConfigCheck, ReportsErrorsForABrokenFile) {
       << check.report;
 }
 
+// The schema reads keys in its own order (face_size before gutter, scene before atlas...); the report
+// lists them as the file has them, so a person fixes them top to bottom.
+TEST(ConfigCheck, ErrorsAreListedInTheFilesOrder) {
+  const auto dir = kiosk_test::fresh_dir("check-order");
+  const auto path = (dir / "bad.toml").string();
+  std::ofstream(path) << "[atlas]\ngutter = 0\nface_size = -3\n[scene]\nnonsense = 1\n";
+  const ConfigCheck check = check_config(path);
+  EXPECT_FALSE(check.ok);
+  const size_t gutter = check.report.find(path + ":2:"), face = check.report.find(path + ":3:"),
+               nonsense = check.report.find(path + ":5:");
+  ASSERT_NE(gutter, std::string::npos) << check.report;
+  ASSERT_NE(face, std::string::npos) << check.report;
+  ASSERT_NE(nonsense, std::string::npos) << check.report;
+  EXPECT_LT(gutter, face) << check.report;
+  EXPECT_LT(face, nonsense) << check.report;
+}
+
 TEST(ConfigCheck, OverridesAreChecked) {
   const ConfigCheck check = check_config(example_path(), {{"atlas.gutter", "1000"}});
   EXPECT_FALSE(check.ok);

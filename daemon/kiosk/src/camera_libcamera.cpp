@@ -230,7 +230,12 @@ class LibcameraSource : public CameraSource {
 }  // namespace
 
 Result<std::vector<CameraInfo>> list_cameras() {
-  quiet_libcamera_logs();
+  // envmapd --list-cameras prints a list for a person: libcamera's own lines (the pipeline probes,
+  // "No IPA found", in colour) would bury it, so only its errors, uncoloured, unless the person
+  // asked for more. libcamera reads these when its logger starts, which is here: the command runs
+  // on one thread, so setenv is safe (the daemon's camera source uses logSetLevel instead).
+  ::setenv("LIBCAMERA_LOG_LEVELS", "*:ERROR", /*overwrite=*/0);
+  ::setenv("LIBCAMERA_LOG_NO_COLOR", "1", 0);
   lc::CameraManager manager;
   if (const int err = manager.start(); err != 0)
     return Error{"libcamera cannot start its camera manager: " + std::string(std::strerror(-err))};

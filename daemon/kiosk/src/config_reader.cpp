@@ -1,19 +1,24 @@
 #include "config_reader.h"
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <sstream>
 
 namespace envmap::kiosk::detail {
 
 void Diagnostics::error(const std::string& key, std::string_view what) {
   std::string line = source_;
+  uint32_t at_line = 0, at_column = 0;
   if (has_locations_) {
     // The key itself, else the closest enclosing key that was given ("gpio.inputs[0]", "gpio").
     std::string k = key;
     for (;;) {
       auto it = regions_.find(k);
       if (it != regions_.end()) {
-        line += ":" + std::to_string(it->second.begin.line) + ":" + std::to_string(it->second.begin.column);
+        at_line = it->second.begin.line;
+        at_column = it->second.begin.column;
+        line += ":" + std::to_string(at_line) + ":" + std::to_string(at_column);
         break;
       }
       const size_t cut = k.find_last_of(".[");
@@ -25,14 +30,17 @@ void Diagnostics::error(const std::string& key, std::string_view what) {
   line += key;
   line += ": ";
   line += what;
-  errors_.push_back(std::move(line));
+  errors_.push_back(Entry{at_line, at_column, std::move(line)});
 }
 
 std::string Diagnostics::joined() const {
+  std::vector<Entry> sorted = errors_;
+  std::stable_sort(sorted.begin(), sorted.end(),
+                   [](const Entry& a, const Entry& b) { return std::tie(a.line, a.column) < std::tie(b.line, b.column); });
   std::string out;
-  for (const auto& e : errors_) {
+  for (const Entry& e : sorted) {
     if (!out.empty()) out += '\n';
-    out += e;
+    out += e.text;
   }
   return out;
 }

@@ -26,13 +26,19 @@ class Diagnostics {
   void note_region(const std::string& key, const toml::source_region& region) { regions_[key] = region; }
   void error(const std::string& key, std::string_view what);
   bool failed() const { return !errors_.empty(); }
-  std::string joined() const;  // one error per line
+  std::string joined() const;  // one error per line, in the order of the file (line, then column)
 
  private:
   std::string source_;
   bool has_locations_;
   std::map<std::string, toml::source_region> regions_;
-  std::vector<std::string> errors_;
+  // Errors come in the order the schema reads keys, not the file's order: each keeps its position
+  // (0 for an error without one, such as an override, which sorts first) for joined().
+  struct Entry {
+    uint32_t line = 0, column = 0;
+    std::string text;
+  };
+  std::vector<Entry> errors_;
 };
 
 std::string_view type_name(const toml::node& node);
