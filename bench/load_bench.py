@@ -55,7 +55,7 @@ SOAK_ATTACKS = [
     ("100 connections", lambda d: h.attack_flood(d, 100)),
     ("upload_mesh 32 MiB", lambda d: h.attack_big_upload(d, 32 * MiB)),
     ("upload cut mid-body", lambda d: h.attack_disconnect_mid_upload(d, 16 * MiB, 2)),
-    ("memfd 1024², never read", lambda d: h.attack_memfd_never_read(d, 1024, 8)),
+    ("memfd 1024², never read", lambda d: h.attack_memfd_never_read(d, 1024, 8, solo=False)),
     ("64 MiB body, ping", lambda d: h.attack_announced_body(d, h.T_PING, h.code("limit_exceeded"), 64 * MiB)),
     ("64 MiB body, unknown", lambda d: h.attack_announced_body(d, h.T_UNKNOWN, h.code("unknown_message_type"),
                                                                 64 * MiB)),
@@ -317,12 +317,16 @@ def soak(args) -> int:
         good.stop()
         rc, secs = d.terminate()
         d.close()
-    xs = [m[0] for m in minutes]
-    rss_slope = least_squares_slope(xs, [m[1] for m in minutes])
-    fd_slope = least_squares_slope(xs, [m[2] for m in minutes])
+    # Minute 0 is before any load: the first minute of load allocates what every code path keeps (the
+    # UV cache, llvmpipe's buffers at each size, malloc's arenas), a step and not a leak. The slopes
+    # are from minute 1 on when there are at least three samples from there.
+    steady = [m for m in minutes if m[0] >= 1] if len(minutes) >= 4 else minutes
+    xs = [m[0] for m in steady]
+    rss_slope = least_squares_slope(xs, [m[1] for m in steady])
+    fd_slope = least_squares_slope(xs, [m[2] for m in steady])
     rl = renderer.rtts_ms
     print(f"\nRSS slope {fmt(rss_slope, 3)} MiB/min, fd slope {fmt(fd_slope, 3)} /min (least squares over "
-          f"{len(minutes)} minutes)")
+          f"minutes {steady[0][0]}..{steady[-1][0]}; minute 0 is before the load)")
     print("\n| good client | samples | p50 ms | p99 ms | p99.9 ms | max ms | errors |\n|---|---:|---:|---:|---:|---:|---:|")
     lat = w["latencies"]
     print(f"| ping every 10 ms | {len(lat)} | {fmt(h.percentile(lat, 50))} | {fmt(h.percentile(lat, 99))} | "

@@ -1362,9 +1362,12 @@ def _wait_rendered(stats_conn: Conn, before: int, timeout: float) -> int:
 
 
 def attack_memfd_never_read(d: Daemon, size: int = 2048, requests: int = 12, fmt: int = 0,
-                            delivery: int = 1, name: str = "memfd") -> dict:
+                            delivery: int = 1, name: str = "memfd", solo: bool = True) -> dict:
     """Render requests paced one per finished render (or per 1.5 s when none finishes), never read; then
-    everything is drained and every request must have had its one answer."""
+    everything is drained and every request must have had its one answer. `solo`: no other client
+    renders meanwhile, so the daemon-wide frames_rendered counts this connection's frames alone and
+    the bound on frames rendered while none was read can be checked (the soak runs a good renderer
+    beside it, so it passes solo=False; the test suite checks that bound)."""
     max_frames = d.int_setting("--max-memfd-frames")
     frame_bytes = size * size * 4
     fails: List[str] = []
@@ -1427,7 +1430,7 @@ def attack_memfd_never_read(d: Daemon, size: int = 2048, requests: int = 12, fmt
         if delta > cap:
             fails.append(f"Shmem grew by {delta / MiB:.0f} MiB > max-memfd-frames {max_frames} × "
                          f"{frame_bytes / MiB:.0f} MiB + {SHMEM_MARGIN / MiB:.0f} MiB")
-        if rendered_unread > max_frames + 1:
+        if solo and rendered_unread > max_frames + 1:
             fails.append(f"{rendered_unread} memfd frames rendered while none was read (max-memfd-frames "
                          f"{max_frames})")
         if closed:
