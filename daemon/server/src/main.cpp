@@ -12,6 +12,7 @@
 
 #include <malloc.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -208,7 +209,14 @@ int main(int argc, char** argv) {
       log_error("configuration: " + s.error().message);
       return 1;
     }
-    log_info("configuration:\n" + kiosk::describe_config(file->config));
+    // One journal record per line of the summary: log() folds newlines (a record is one line), and
+    // one record of every section would be a line too long to read in `journalctl`.
+    const std::string summary = kiosk::describe_config(file->config);
+    for (size_t at = 0; at < summary.size();) {
+      const size_t end = std::min(summary.find('\n', at), summary.size());
+      if (end > at) log_info("configuration: " + summary.substr(at, end - at));
+      at = end + 1;
+    }
     // SIGHUP reads the same file and overrides again.
     config.reread_settings = [config_path, overrides]() -> envmap::Result<KioskSettings> {
       envmap::Result<LoadedConfig> again = load_file_config(config_path, overrides);
