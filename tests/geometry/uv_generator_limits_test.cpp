@@ -171,7 +171,9 @@ TEST_P(UvLimitsThreads, ATokenSetFromAnotherThreadCancelsTheWorkUnderWay) {
     ASSERT_FALSE(s);
     EXPECT_EQ(s.error().kind, ErrorKind::Cancelled) << s.error().message;
     EXPECT_TRUE(b.vertices.empty() && b.indices.empty());
-    EXPECT_GT(token.polls(), 1u);
+    // Stopped under way: polled before the stop and once after. (After a fixed delay the stop may
+    // come before the work's first poll on a loaded machine, so only the waiting variant says so.)
+    if (wait_for_polls) EXPECT_GT(token.polls(), 100u);
   }
 }
 

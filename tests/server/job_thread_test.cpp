@@ -59,10 +59,13 @@ TEST(JobThread, AJobThatPollsIsNotStalled) {
     while (!token->stop_requested()) std::this_thread::sleep_for(1ms);
   }, token);
   while (!started) std::this_thread::sleep_for(1ms);
-  // Polling: each look finds new polls, so the stall never accumulates.
+  // Polling: each look finds new polls, so the stall never accumulates. (Waiting for the polls, not
+  // for a time: on a loaded machine the job may not run at all for a while.)
   worker.stalled_for(JobThread::Clock::now());
-  std::this_thread::sleep_for(20ms);
-  EXPECT_EQ(worker.stalled_for(JobThread::Clock::now()), JobThread::Clock::duration::zero());
+  const uint64_t seen = token->polls();
+  while (token->polls() < seen + 2) std::this_thread::sleep_for(1ms);
+  EXPECT_EQ(worker.stalled_for(JobThread::Clock::now() + 5s), JobThread::Clock::duration::zero())
+      << "new polls since the last look: no stall, however long ago that look was";
   token->request_stop();
   worker.run_and_wait([] {});
   EXPECT_FALSE(worker.busy());
