@@ -173,7 +173,9 @@ TEST_P(UvLimitsThreads, ATokenSetFromAnotherThreadCancelsTheWorkUnderWay) {
     EXPECT_TRUE(b.vertices.empty() && b.indices.empty());
     // Stopped under way: polled before the stop and once after. (After a fixed delay the stop may
     // come before the work's first poll on a loaded machine, so only the waiting variant says so.)
-    if (wait_for_polls) EXPECT_GT(token.polls(), 100u);
+    if (wait_for_polls) {
+      EXPECT_GT(token.polls(), 100u);
+    }
   }
 }
 
