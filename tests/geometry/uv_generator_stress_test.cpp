@@ -100,14 +100,14 @@ TEST(UvGeneratorStress, RandomTransformsAndAdversarialEyes) {
 
 TEST(UvGeneratorStress, AdversarialInputsAreWatertight) {
   const size_t target = stress_count();
-  std::mt19937 rng(1111);
+  std::mt19937 rng(test::kWatertightStressSeed);
   UvGenerator gen;
   UvBuffer out;
   size_t triangles = 0, runs = 0;
   uint64_t triangles_out = 0, depth_limited = 0;
   while (triangles < target) {
     const auto kind = static_cast<test::WatertightCase>(runs % test::kWatertightCaseCount);
-    const test::WatertightInput in = test::make_watertight_input(kind, rng, 1 + static_cast<int>(rng() % 3));
+    const test::WatertightInput in = test::next_stress_watertight_input(rng, runs);
     const Status s = gen.generate(in.mesh, {}, in.eye, in.options, out);
     ASSERT_TRUE(s) << "run " << runs << " (" << test::case_name(kind) << "): " << s.error().message;
     ASSERT_EQ(test::buffer_problem(out), "") << "run " << runs << " (" << test::case_name(kind) << ")";

@@ -64,11 +64,71 @@ TEST(UvWatertight, FindsFlippedWindingAndTornUvs) {
   WatertightReport r = check_watertight(buffer_of(v, torn));
   EXPECT_EQ(r.open_segments, 0u) << r.summary();
   EXPECT_EQ(r.attribute_mismatches, 2u) << r.summary();
-  // On another face the UVs may differ (a face boundary), the normal may not.
+  // On another face the UVs may differ (a face boundary), the normal may not: with another normal the
+  // copy is another point, and the two segments at it are open on both sides.
   v.back().face = 1;
   EXPECT_TRUE(check_watertight(buffer_of(v, torn)).watertight());
   v.back().normal = glm::vec3(0, 1, 0);
-  EXPECT_EQ(check_watertight(buffer_of(v, torn)).attribute_mismatches, 2u);
+  r = check_watertight(buffer_of(v, torn));
+  EXPECT_FALSE(r.watertight());
+  EXPECT_EQ(r.open_segments, 4u) << r.summary();
+}
+
+TEST(UvWatertight, PointsOnOnePositionAreJoinedByTheirZeroExtentTriangles) {
+  // Vertex 4 is at vertex 3's position with another normal (two points of the surface that round to
+  // one position): triangle (1, 2, 3) ends at 4, and two triangles with no extent in position join 3
+  // and 4 point by point. Closed: each segment used once in each direction.
+  std::vector<UvVertex> v = tetrahedron_vertices();
+  v.push_back(v[3]);
+  v.back().normal = glm::normalize(glm::vec3(0, 1, 1));
+  std::vector<uint32_t> bridged = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 4, 3, 1, 4, 2, 3, 4};
+  WatertightReport r = check_watertight(buffer_of(v, bridged));
+  EXPECT_TRUE(r.watertight()) << r.summary();
+  EXPECT_EQ(r.degenerate_triangles, 0u);
+  // Without the joining triangles the two sides end at different points: open, not a mismatch.
+  bridged.resize(12);
+  r = check_watertight(buffer_of(v, bridged));
+  EXPECT_EQ(r.open_segments, 4u) << r.summary();
+  EXPECT_EQ(r.attribute_mismatches, 0u) << r.summary();
+}
+
+// The two inputs of the stress suite (AdversarialInputsAreWatertight at 10^6) that once failed.
+// An eye one ulp from a vertex, depth limit 0: the vertex's edge to the icosphere's pole has
+// directions 180 degrees apart, so both of its triangles are snapped, and their clips found one
+// crossing and two on it (three open segments; uv_snapped_leaf.cpp).
+TEST(UvWatertight, EyeOneUlpFromAVertexWithOppositeEdgeDirections) {
+  test::WatertightInput in;  // run 838
+  in.mesh = make_icosphere({.level = 1}).value();
+  in.eye = glm::vec3(-0x1.3c6ef4p-2f, 0x1.9e377cp-1f, -0x1p-1f);
+  in.options.max_subdivision_depth = 0;
+  UvGenerator gen;
+  UvBuffer out;
+  ASSERT_TRUE(gen.generate(in.mesh, {}, in.eye, in.options, out));
+  ASSERT_GT(out.stats.depth_limited, 0u);
+  const WatertightReport r = check_watertight(out);
+  EXPECT_TRUE(r.watertight()) << r.summary();
+}
+
+// Random normals, depth 4, 30 degrees: two clip points of one sub-triangle round to the same position
+// with different normals, joined by triangles with no extent in position (two attribute mismatches
+// when the check keyed points by position alone; uv_watertight.h).
+TEST(UvWatertight, RandomNormalsWithClipPointsOnOnePosition) {
+  const test::WatertightInput in = test::replay_stress_watertight_input(886);
+  ASSERT_EQ(in.eye, glm::vec3(0x1.d9f0f4p+0f, 0x1.3db1dap+1f, 0x1.b4e404p+1f)) << "the stress sequence changed";
+  ASSERT_EQ(in.options.max_subdivision_depth, 4);
+  UvGenerator gen;
+  UvBuffer out;
+  ASSERT_TRUE(gen.generate(in.mesh, {}, in.eye, in.options, out));
+  const WatertightReport r = check_watertight(out);
+  EXPECT_TRUE(r.watertight()) << r.summary();
+  size_t joining = 0;  // triangles with two corners on one position but not on one point
+  for (size_t t = 0; t < out.indices.size(); t += 3) {
+    const UvVertex &a = out.vertices[out.indices[t]], &b = out.vertices[out.indices[t + 1]],
+                   &c = out.vertices[out.indices[t + 2]];
+    joining += (a.position == b.position && a.normal != b.normal) || (b.position == c.position && b.normal != c.normal) ||
+               (c.position == a.position && c.normal != a.normal);
+  }
+  EXPECT_GT(joining, 0u) << "the case this input was kept for";
 }
 
 TEST(UvWatertight, BuiltInMeshesAtAPlainPoseAreWatertight) {

@@ -87,4 +87,22 @@ inline WatertightInput make_watertight_input(WatertightCase c, std::mt19937& rng
   return in;
 }
 
+// The stress suite's sequence (uv_generator_stress_test, AdversarialInputsAreWatertight): input
+// `run` of the draws from seed kWatertightStressSeed, the kinds in turn, icosphere levels 1 to 3.
+inline constexpr unsigned kWatertightStressSeed = 1111;
+
+inline WatertightInput next_stress_watertight_input(std::mt19937& rng, size_t run) {
+  const auto kind = static_cast<WatertightCase>(run % kWatertightCaseCount);
+  const int level = 1 + static_cast<int>(rng() % 3);
+  return make_watertight_input(kind, rng, level);
+}
+
+// One input of that sequence on its own, replayed from the seed (a regression case for a run that
+// failed). Cheap: drawing an input builds a small icosphere and no buffer.
+inline WatertightInput replay_stress_watertight_input(size_t run) {
+  std::mt19937 rng(kWatertightStressSeed);
+  for (size_t r = 0; r < run; ++r) next_stress_watertight_input(rng, r);
+  return next_stress_watertight_input(rng, run);
+}
+
 }  // namespace envmap::test

@@ -6,6 +6,7 @@
 // triangles and between sub-triangles: a task that must stop leaves its output incomplete and says so.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <limits>
@@ -165,6 +166,12 @@ class TriangleEmitter {
   void leaf(const Corner& a, const Corner& b, const Corner& c);
   void wide_leaf(const Corner& a, const Corner& b, const Corner& c);
   void snapped_leaf(const Corner& a, const Corner& b, const Corner& c);  // uv_snapped_leaf.cpp
+  // Whether an edge between these corners may belong to a clipped (not snapped) leaf, whose clip
+  // points on it a snapped leaf must then repeat: its ends within 90 degrees (wide_leaf's test) or
+  // within max_edge_angle_deg (leaf's). Symmetric in (a, b).
+  bool edge_clip_points_shared(const Corner& a, const Corner& b) const {
+    return glm::dot(a.unit, b.unit) >= std::min(cos_max_, 0.0f);
+  }
   // The output vertex of a clip point that is not a corner; its normal from the point's data alone.
   uint32_t clip_vertex(CubeFace f, const ClipPoint<float>& p, const std::array<const Corner*, 3>& k);
   void over(ChunkOutput::Over what, size_t reached);  // a limit crossed: record it, stop every task

@@ -14,6 +14,16 @@
 // T-junctions they are meant to close). Interior clip points are not used: they are the
 // ill-conditioned part, and nothing outside the triangle shares them.
 //
+// One kind of edge is not taken from the clip: one whose end directions are more than 90 degrees
+// apart (an eye on a vertex, whose reflection turns over along its edges; opposite normals). Its
+// chord of directions passes near the cube's centre, where all six boundary planes cross it within
+// rounding of each other, in an order the third corner's rounding decides: the two triangles of
+// such an edge find different points on it (run 838 of the stress suite: one crossing on one side,
+// two a few ulps apart on the other). No regular leaf has such an edge (every leaf that is clipped
+// has its corners pairwise within 90 degrees and within max_edge_angle_deg), so both of its
+// triangles are snapped, and both apply this rule: the edge runs corner to corner, with no points.
+// The decision is the dot product of the two ends' directions, which both triangles compute alike.
+//
 // The snapped face comes from the corner sum, or by the tie rule from the first corner when the sum
 // vanishes; it never changes the border's positions, only where the triangle samples.
 #include <algorithm>
@@ -89,6 +99,8 @@ void TriangleEmitter::snapped_leaf(const Corner& a, const Corner& b, const Corne
     const Corner& corner = *k[static_cast<size_t>(i)];
     loop[n++] = corner.face == f && corner.vertex != kNoVertex ? corner.vertex
                                                                : snapped(corner.position, corner.normal, corner.unit);
+    const Corner& next = *k[static_cast<size_t>((i + 1) % 3)];
+    if (!edge_clip_points_shared(corner, next)) continue;
     const EdgePoints edge = points_on_edge(out_.clip, i, (i + 1) % 3);
     for (size_t q = 0; q < edge.count; ++q) {
       const ClipPoint<float>& p = *edge.p[q];

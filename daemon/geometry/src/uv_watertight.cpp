@@ -9,23 +9,26 @@
 namespace envmap {
 namespace {
 
-using PositionBits = std::array<uint32_t, 3>;
+// A point of the surface, whatever face samples it: its position and normal bits (uv_watertight.h).
+using PointBits = std::array<uint32_t, 6>;
 
-PositionBits bits_of(const glm::vec3& p) {
-  return {std::bit_cast<uint32_t>(p.x), std::bit_cast<uint32_t>(p.y), std::bit_cast<uint32_t>(p.z)};
+PointBits bits_of(const UvVertex& v) {
+  return {std::bit_cast<uint32_t>(v.position.x), std::bit_cast<uint32_t>(v.position.y),
+          std::bit_cast<uint32_t>(v.position.z), std::bit_cast<uint32_t>(v.normal.x),
+          std::bit_cast<uint32_t>(v.normal.y),   std::bit_cast<uint32_t>(v.normal.z)};
 }
 
 // A segment with its ends in a canonical order (lexicographic on the bits), so both triangles
 // beside it build the same key whatever their winding.
 struct SegmentKey {
-  PositionBits lo, hi;
+  PointBits lo, hi;
   friend bool operator==(const SegmentKey&, const SegmentKey&) = default;
 };
 
 struct SegmentKeyHash {
   size_t operator()(const SegmentKey& k) const {
     uint64_t h = 1469598103934665603ull;
-    for (const PositionBits* p : {&k.lo, &k.hi})
+    for (const PointBits* p : {&k.lo, &k.hi})
       for (uint32_t x : *p) h = (h ^ x) * 1099511628211ull;
     return static_cast<size_t>(h);
   }
@@ -40,10 +43,9 @@ struct SegmentUse {
 
 bool same_bits(const glm::vec3& a, const glm::vec3& b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-// Whether two output vertices at the same position agree where they must: everything on one face,
-// the normal across faces.
+// Whether two output vertices of the same point (position and normal, the key) agree where they
+// must: on one face, in the atlas UVs and q too; across faces the UVs differ by design.
 bool attributes_agree(const UvVertex& a, const UvVertex& b) {
-  if (!same_bits(a.normal, b.normal)) return false;
   if (a.face != b.face) return true;
   return std::memcmp(&a.uv, &b.uv, sizeof a.uv) == 0 && same_bits(a.uvq, b.uvq);
 }
@@ -63,8 +65,8 @@ WatertightReport check_watertight(const UvBuffer& buffer) {
   segments.reserve(buffer.indices.size());
   for (size_t t = 0; t + 2 < buffer.indices.size(); t += 3) {
     const std::array<uint32_t, 3> v = {buffer.indices[t], buffer.indices[t + 1], buffer.indices[t + 2]};
-    std::array<PositionBits, 3> p;
-    for (size_t k = 0; k < 3; ++k) p[k] = bits_of(buffer.vertices[v[k]].position);
+    std::array<PointBits, 3> p;
+    for (size_t k = 0; k < 3; ++k) p[k] = bits_of(buffer.vertices[v[k]]);
     if (p[0] == p[1] || p[1] == p[2] || p[2] == p[0]) {
       ++report.degenerate_triangles;
       continue;
