@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -34,6 +35,7 @@
 
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
+#include "geometry/direction_error.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/reflection.h"
 #include "geometry/result.h"
@@ -148,11 +150,18 @@ struct UvSummaryOptions {
   bool cull = false;
   bool box = false;
   size_t sphere_triangles = 4000;
+  float max_direction_error = 0.0f;
+};
+
+struct UvSummary {
+  UvBuffer buffer;
+  double generation_ms = 0.0;  // one generate() call, single-threaded
+  std::optional<DirectionError> direction_error;
 };
 
 // The UV buffer of the scene's mirror, tessellated exactly as the GL modes tessellate it
 // (gl::mirror_geometry), for the pose's eye.
-Result<UvBuffer> generate_uv_buffer(const Pose& pose, const UvSummaryOptions& options) {
+Result<UvSummary> generate_uv_buffer(const Pose& pose, const UvSummaryOptions& options) {
   // The room and the mirror do not depend on the wall texture size: the smallest walls will do.
   const Scene scene = make_default_scene(1);
   Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, options.sphere_triangles);
@@ -160,20 +169,38 @@ Result<UvBuffer> generate_uv_buffer(const Pose& pose, const UvSummaryOptions& op
   UvOptions uv;
   uv.layout = options.layout;
   uv.cull_backfaces = options.cull;
+  uv.max_direction_error = options.max_direction_error;
   if (options.box) uv.box_projection = BoxProjection{scene.room.min, scene.room.max, scene.room.capture_centre};
   UvGenerator generator;
-  UvBuffer buffer;
-  if (Status s = generator.generate(mirror->mesh, mirror->transform, pose.eye, uv, buffer); !s)
+  UvSummary summary;
+  const auto start = std::chrono::steady_clock::now();
+  if (Status s = generator.generate(mirror->mesh, mirror->transform, pose.eye, uv, summary.buffer); !s)
     return Error{"UV generation: " + s.error().message};
-  return buffer;
+  summary.generation_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  // The interpolation error of the buffer against its own surface (direction_error.h): what refinement bounds.
+  if (Result<DirectionError> e = measure_direction_error(summary.buffer, pose.eye, uv.box_projection); e)
+    summary.direction_error = e.value();
+  return summary;
 }
 
-void print_uv_summary(std::ostream& out, const UvBuffer& buffer, const UvSummaryOptions& options) {
+void print_uv_summary(std::ostream& out, const UvSummary& summary, const UvSummaryOptions& options) {
+  const UvBuffer& buffer = summary.buffer;
   const UvStats& st = buffer.stats;
   out << "uv buffer: layout=" << arrangement_name(options.layout.arrangement)
       << " face_size=" << options.layout.face_size << " gutter=" << options.layout.gutter
       << " cull=" << (options.cull ? "on" : "off") << " box=" << (options.box ? "on" : "off")
-      << " atlas=" << options.layout.width() << "x" << options.layout.height() << "\n";
+      << " max_direction_error=" << options.max_direction_error << " atlas=" << options.layout.width() << "x"
+      << options.layout.height() << "\n";
+  char line[160];
+  std::snprintf(line, sizeof line, "  generation %.2f ms", summary.generation_ms);
+  out << line << "\n";
+  if (summary.direction_error) {
+    const DirectionErrorStats& a = summary.direction_error->affine;
+    const DirectionErrorStats& p = summary.direction_error->projective;
+    std::snprintf(line, sizeof line, "  direction error, texels: affine mean %.3f p99 %.3f max %.3f; projective mean %.3f p99 %.3f max %.3f",
+                  a.mean_texels, a.p99_texels, a.max_texels, p.mean_texels, p.p99_texels, p.max_texels);
+    out << line << "\n";
+  }
 
   std::vector<std::pair<std::string, uint64_t>> rows = {
       {"triangles in", st.triangles_in},
@@ -182,6 +209,7 @@ void print_uv_summary(std::ostream& out, const UvBuffer& buffer, const UvSummary
       {"clipped", st.clipped},
       {"subdivided", st.subdivided},
       {"depth-limited", st.depth_limited},
+      {"refined", st.refined},
       {"triangles out", st.triangles_out},
       {"vertices out", static_cast<uint64_t>(buffer.vertices.size())},
   };
@@ -261,6 +289,9 @@ int run(int argc, char** argv) {
   CLI::Option* cull_opt = app.add_flag("--cull", cull, "Back-face culling in the UV summary (off: as the GL modes)");
   app.add_flag_callback("--no-cull", [&cull] { cull = false; }, "No back-face culling in the UV summary (the default)")
       ->excludes(cull_opt);
+  app.add_option("--max-direction-error", command.max_direction_error,
+                 "Error-bounded refinement of the atlas modes' UV buffer: texels of the face, 0 = off")
+      ->check(CLI::Range(0.0f, 1000.0f));
   app.add_option("--sphere-triangles", command.sphere_triangles, "Triangles of the mirror sphere's tessellation")
       ->check(CLI::Range(size_t{1}, static_cast<size_t>(kMaxBuiltinTriangles)));
   app.add_option("--out", command.out_png, "PNG of the rendered image (none if not given)")->type_name("PATH");
@@ -340,6 +371,7 @@ int run(int argc, char** argv) {
   uv.cull = cull;
   uv.box = command.box_projection;
   uv.sphere_triangles = command.sphere_triangles;
+  uv.max_direction_error = command.max_direction_error;
   if (Status s = uv.layout.validate(); !s) return usage_error("bad atlas layout: " + s.error().message);
 
   // The render and its error (one line), then the UV summary.
@@ -350,7 +382,7 @@ int run(int argc, char** argv) {
   if (!command.out_png.empty()) std::cout << "wrote " << command.out_png << "\n";
   if (!command.reference_png.empty()) std::cout << "wrote " << command.reference_png << " (reference)\n";
 
-  Result<UvBuffer> buffer = generate_uv_buffer(command.pose, uv);
+  Result<UvSummary> buffer = generate_uv_buffer(command.pose, uv);
   if (!buffer) {
     std::cerr << "envmap-render: " << buffer.error().message << "\n";
     return kExitRuntime;

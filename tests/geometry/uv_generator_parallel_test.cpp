@@ -57,12 +57,15 @@ TEST(UvGeneratorThreads, EveryThreadCountGivesTheSameBuffer) {
   culled.cull_backfaces = true;
   UvOptions boxed;
   boxed.box_projection = BoxProjection{glm::vec3(-4), glm::vec3(4), glm::vec3(0.2f, 0.1f, 0.0f)};
+  UvOptions refined = culled;  // error-bounded refinement before the passes (uv_refine.h)
+  refined.max_direction_error = 0.25f;
   UvOptions viewed = culled;
   viewed.view_culling = view_pyramid(close_up(), 0.0f);
   const std::vector<Case> cases = {{"sphere", &sphere, {}, {}},
                                    {"sphere culled", &sphere, {}, culled},
                                    {"sphere boxed", &sphere, moved, boxed},
                                    {"torus moved", &torus, moved, culled},
+                                   {"torus moved and refined", &torus, moved, refined},
                                    {"sphere view-culled", &sphere, {}, viewed}};
   UvGenerator one(1), two(2), three(3);
   ASSERT_EQ(two.threads(), 2u);

@@ -1,6 +1,7 @@
 #include "geometry/uv_generator.h"
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <cstring>
 #include <string>
@@ -12,6 +13,7 @@
 #include "geometry/worker_pool.h"
 #include "uv_budget.h"
 #include "uv_emitter.h"
+#include "uv_refine.h"
 
 namespace envmap {
 namespace {
@@ -70,6 +72,8 @@ Status validate_options(const UvOptions& o, glm::vec3 eye) {
   if (Status s = o.layout.validate(); !s) return s;
   if (!(o.max_edge_angle_deg > 0.0f && o.max_edge_angle_deg <= 90.0f))
     return Error{"max_edge_angle_deg must be in (0, 90], got " + std::to_string(o.max_edge_angle_deg)};
+  if (!(o.max_direction_error >= 0.0f && std::isfinite(o.max_direction_error)))
+    return Error{"max_direction_error must be finite and at least 0 (0 = off), got " + std::to_string(o.max_direction_error)};
   if (o.max_subdivision_depth < 0 || o.max_subdivision_depth > kMaxDepthCap)
     return Error{"max_subdivision_depth must be in [0, " + std::to_string(kMaxDepthCap) + "], got " +
                  std::to_string(o.max_subdivision_depth)};
@@ -98,6 +102,7 @@ struct UvGenerator::Scratch {
   std::vector<VertexLookup> lookup;       // per used mesh vertex
   std::vector<VertexTask> vertex_tasks;
   std::vector<ChunkOutput> chunks;        // per triangle task
+  uv_detail::RefineScratch refine;        // the refined mesh (max_direction_error)
 };
 
 UvGenerator::UvGenerator(unsigned threads) : scratch_(std::make_unique<Scratch>(threads)) {}
@@ -142,6 +147,26 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
 
   Scratch& s = *scratch_;
   const size_t nt = mesh.triangle_count();
+  // Refinement makes a world-space mesh (uv_refine.h) that the passes below then take as it is; when
+  // it gives up, they run on the mesh itself and report what it met.
+  if (options.max_direction_error > 0.0f) {
+    Result<uv_detail::RefineOutcome> refined = uv_detail::refine_mesh(mesh, transform, eye, options, limits, s.refine);
+    if (!refined) return fail(refined.error());
+    if (refined.value() == uv_detail::RefineOutcome::Refined) {
+      UvOptions flat = options;
+      flat.max_direction_error = 0.0f;
+      flat.cull_backfaces = false;  // culled on the mesh triangles already, as the generator culls
+      flat.view_culling.reset();
+      const size_t refined_triangles = s.refine.mesh.triangle_count();
+      if (Status st = generate(s.refine.mesh, ObjectTransform{}, eye, flat, out, limits); !st) return st;
+      out.layout = options.layout;
+      out.stats.triangles_in = nt;
+      out.stats.refined = refined_triangles;
+      out.stats.outside_view = s.refine.outside_view;
+      out.stats.culled = s.refine.culled;
+      return ok_status();
+    }
+  }
   out.stats.triangles_in = nt;
   const size_t tasks = s.pool.threads() == 1 ? 1 : std::clamp<size_t>(nt / kTrianglesPerTask, 1, 4 * s.pool.threads());
   s.vertex_tasks.assign(tasks, VertexTask{});
@@ -418,7 +443,7 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
 size_t UvGenerator::scratch_bytes() const {
   const Scratch& s = *scratch_;
   auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  size_t n = bytes(s.world_position) + bytes(s.outside) + bytes(s.used) + bytes(s.lookup) + bytes(s.vertex_tasks) +
+  size_t n = s.refine.bytes() + bytes(s.world_position) + bytes(s.outside) + bytes(s.used) + bytes(s.lookup) + bytes(s.vertex_tasks) +
              bytes(s.chunks);
   for (const ChunkOutput& c : s.chunks) {
     n += bytes(c.kept) + bytes(c.extra) + bytes(c.stack);

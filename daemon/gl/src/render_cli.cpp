@@ -54,6 +54,7 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
     FrameOptions frame_options;
     frame_options.mode = mode.value();
     frame_options.box_projection = command.box_projection;
+    frame_options.uv.max_direction_error = command.max_direction_error;
     if (Status s = renderer.value()->render(command.pose, frame_options, frame); !s) return s;
   }
   if (!command.out_png.empty())

@@ -38,6 +38,7 @@ struct UvStats {
   uint64_t clipped = 0;           // (sub)triangles that straddled faces and were clipped
   uint64_t subdivided = 0;        // triangles split because their reflections spread too wide
   uint64_t depth_limited = 0;     // sub-triangles still too wide at the depth limit (snapped to one face)
+  uint64_t refined = 0;           // triangles of the refined mesh (UvOptions::max_direction_error), 0 if off
   uint64_t triangles_out = 0;     // triangles in the buffer
   std::array<uint64_t, 6> triangles_per_face{};
 };

@@ -45,6 +45,15 @@ struct UvOptions {
   // View-frustum culling: triangles wholly outside one side of this pyramid are dropped first. Its
   // apex is normally the eye; the buffer then only serves views inside the pyramid.
   std::optional<ViewPyramid> view_culling;
+  // Error-bounded refinement, in texels of the face (layout.face_size); 0 = off. Before clipping,
+  // mesh edges are split where the direction interpolated between their ends' lookup directions
+  // misses the true one at their midpoint by more than this, recursively (edges down to 1/64 of
+  // their mesh triangle), with the new vertices on the Phong surface through the mesh (Boubekeur and
+  // Alexa 2008; phong_tessellation.h), whose positions and normals the buffer carries. Splits are
+  // decided per edge, so the buffer stays watertight (uv_refine.h). The bound is on the midpoints
+  // that decide the splits, not a guarantee everywhere: a triangle whose edges all pass is kept
+  // whole. The refined mesh counts against UvLimits like the buffer.
+  float max_direction_error = 0.0f;
   // The one-face fast path. Off sends every triangle through the clipper: the same buffer (only the
   // single_face and clipped counts differ), slower; it exists to measure what the fast path saves.
   bool fast_path = true;

@@ -24,6 +24,7 @@ struct RenderCommand {
   int face_size = 256;              // cube faces (and wall textures) of the built-in room
   int gutter = 2;
   size_t sphere_triangles = 4000;   // tessellation of the mirror sphere for the GL modes
+  float max_direction_error = 0.0f; // UvOptions::max_direction_error of the atlas modes (0 = off)
   std::string out_png;              // empty: no file
   std::string reference_png;        // empty: no file; else the ray-traced reference is written here
   bool compare = true;              // trace the reference and report PSNR / max abs error

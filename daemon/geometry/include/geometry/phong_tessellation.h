@@ -1,0 +1,56 @@
+// Phong tessellation (Boubekeur and Alexa, "Phong Tessellation", SIGGRAPH Asia 2008): the smooth
+// surface through a triangle mesh with per-vertex normals that error-bounded refinement samples
+// (UvOptions::max_direction_error). A point with barycentric weights w over corners p_i with unit
+// normals n_i is the flat point p = sum w_i p_i, projected onto each corner's tangent plane,
+// pi_i(p) = p - ((p - p_i) . n_i) n_i, blended with the same weights and mixed with the flat point by
+// the shape factor alpha: (1 - alpha) p + alpha sum w_i pi_i(p). Its normal is the interpolated one,
+// normalised. The surface passes through the corners, and along an edge it depends on that edge's
+// two ends alone, so the two triangles of an edge agree on it: refined edges stay shared.
+//
+// Chosen over PN triangles because it needs nothing beyond positions and normals, costs a few dot
+// products per point, and with alpha = 3/4 (the paper's choice) puts the points of an 80-triangle
+// icosphere, whose flat triangles sag by up to 5 %, within 2.5 % of the true sphere (it overshoots a
+// little on triangles that coarse; uv_refinement_test). Where normals disagree wildly the surface is
+// still finite (every term is), only less smooth.
+#pragma once
+
+#include <utility>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+#include "geometry/vector_util.h"
+
+namespace envmap {
+
+inline constexpr float kPhongShapeFactor = 0.75f;
+
+struct SurfacePoint {
+  glm::vec3 position;
+  glm::vec3 normal;  // unit
+};
+
+// The point of the edge (a, b) at weight t of b. Callers that share the edge pass its ends in one
+// canonical order, so both triangles of the edge compute the same bits. False when the interpolated
+// normal vanishes (opposite normals at the ends).
+inline bool phong_edge_point(const SurfacePoint& a, const SurfacePoint& b, float t, SurfacePoint& out) {
+  const float s = 1.0f - t;
+  const glm::vec3 p = s * a.position + t * b.position;
+  const glm::vec3 pa = p - glm::dot(p - a.position, a.normal) * a.normal;
+  const glm::vec3 pb = p - glm::dot(p - b.position, b.normal) * b.normal;
+  out.position = (1.0f - kPhongShapeFactor) * p + kPhongShapeFactor * (s * pa + t * pb);
+  return safe_normalize(s * a.normal + t * b.normal, out.normal);
+}
+
+// The point of triangle (c0, c1, c2) at weights w (summing to one).
+inline bool phong_triangle_point(const SurfacePoint& c0, const SurfacePoint& c1, const SurfacePoint& c2,
+                                 const glm::vec3& w, SurfacePoint& out) {
+  const glm::vec3 p = w.x * c0.position + w.y * c1.position + w.z * c2.position;
+  glm::vec3 blended(0.0f);
+  for (const auto& [c, weight] : {std::pair{&c0, w.x}, std::pair{&c1, w.y}, std::pair{&c2, w.z}})
+    blended += weight * (p - glm::dot(p - c->position, c->normal) * c->normal);
+  out.position = (1.0f - kPhongShapeFactor) * p + kPhongShapeFactor * blended;
+  return safe_normalize(w.x * c0.normal + w.y * c1.normal + w.z * c2.normal, out.normal);
+}
+
+}  // namespace envmap
