@@ -189,18 +189,8 @@ void print_uv_summary(std::ostream& out, const UvSummary& summary, const UvSumma
   out << "uv buffer: layout=" << arrangement_name(options.layout.arrangement)
       << " face_size=" << options.layout.face_size << " gutter=" << options.layout.gutter
       << " cull=" << (options.cull ? "on" : "off") << " box=" << (options.box ? "on" : "off")
-      << " max_direction_error=" << options.max_direction_error << " atlas=" << options.layout.width() << "x"
-      << options.layout.height() << "\n";
-  char line[160];
-  std::snprintf(line, sizeof line, "  generation %.2f ms", summary.generation_ms);
-  out << line << "\n";
-  if (summary.direction_error) {
-    const DirectionErrorStats& a = summary.direction_error->affine;
-    const DirectionErrorStats& p = summary.direction_error->projective;
-    std::snprintf(line, sizeof line, "  direction error, texels: affine mean %.3f p99 %.3f max %.3f; projective mean %.3f p99 %.3f max %.3f",
-                  a.mean_texels, a.p99_texels, a.max_texels, p.mean_texels, p.p99_texels, p.max_texels);
-    out << line << "\n";
-  }
+      << " atlas=" << options.layout.width() << "x" << options.layout.height()
+      << " max_direction_error=" << options.max_direction_error << "\n";
 
   std::vector<std::pair<std::string, uint64_t>> rows = {
       {"triangles in", st.triangles_in},
@@ -224,6 +214,19 @@ void print_uv_summary(std::ostream& out, const UvSummary& summary, const UvSumma
   for (const auto& [label, value] : rows) {
     const std::string v = std::to_string(value);
     out << "  " << label << std::string(label_width - label.size() + 2 + value_width - v.size(), ' ') << v << "\n";
+  }
+  // After the rows (which hold counts only): the generation time and the buffer's interpolation
+  // error against its own surface (direction_error.h), the figure refinement bounds.
+  char line[200];
+  std::snprintf(line, sizeof line, "uv generation: %.2f ms", summary.generation_ms);
+  out << line << "\n";
+  if (summary.direction_error) {
+    const DirectionErrorStats& a = summary.direction_error->affine;
+    const DirectionErrorStats& p = summary.direction_error->projective;
+    std::snprintf(line, sizeof line,
+                  "uv direction error (texels): affine mean %.3f p99 %.3f max %.3f, projective mean %.3f p99 %.3f max %.3f",
+                  a.mean_texels, a.p99_texels, a.max_texels, p.mean_texels, p.p99_texels, p.max_texels);
+    out << line << "\n";
   }
 }
 

@@ -121,6 +121,21 @@ TEST_F(EnvmapRender, RaytraceWritesPngsReportAndUvSummary) {
   EXPECT_EQ(rows.at("culled"), 0) << r.out;
 }
 
+TEST_F(EnvmapRender, MaxDirectionErrorRefinesTheUvBuffer) {
+  const ToolRun plain = run("--size 32 --face-size 64");
+  const ToolRun refined = run("--size 32 --face-size 64 --max-direction-error 0.1");
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  ASSERT_EQ(refined.exit_code, 0) << refined.err;
+  EXPECT_NE(refined.out.find(" max_direction_error=0.1\n"), std::string::npos) << refined.out;
+  EXPECT_NE(refined.out.find("\nuv direction error (texels): affine mean "), std::string::npos) << refined.out;
+  const auto rows = summary_rows(refined.out);
+  expect_consistent_summary(rows, refined.out);
+  EXPECT_EQ(summary_rows(plain.out).at("refined"), 0) << plain.out;
+  EXPECT_GT(rows.at("refined"), rows.at("triangles in")) << refined.out;
+  EXPECT_GT(rows.at("triangles out"), summary_rows(plain.out).at("triangles out")) << refined.out;
+  EXPECT_EQ(run("--max-direction-error -1").exit_code, 2);
+}
+
 TEST_F(EnvmapRender, RaytraceIgnoresTheGlBackend) {
   // egl-gbm fails on a machine without a DRM node; raytrace must not even try it.
   const ToolRun r = run("--size 16x12 --face-size 16 --backend egl-gbm");

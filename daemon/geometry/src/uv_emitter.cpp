@@ -9,6 +9,7 @@
 
 #include "geometry/reflection.h"
 #include "geometry/vector_util.h"
+#include "uv_split_pattern.h"
 
 namespace envmap::uv_detail {
 
@@ -91,28 +92,8 @@ void TriangleEmitter::subdivide_or_leaf(const SubTriangle& t) {
     return;
   }
   const int d = t.depth + 1;
-  auto push = [&](const Corner& x, const Corner& y, const Corner& z) { out_.stack.push_back(SubTriangle{{x, y, z}, d}); };
-  if (splits == 3) {
-    push(c[0], m[0], m[2]);
-    push(m[0], c[1], m[1]);
-    push(m[2], m[1], c[2]);
-    push(m[0], m[1], m[2]);
-    return;
-  }
-  // Rotate so the pattern is canonical: one split on edge 0, or two splits with edge 2 unsplit.
-  int r = 0;
-  if (splits == 1) while (!split[static_cast<size_t>(r)]) ++r;
-  else while (split[static_cast<size_t>((r + 2) % 3)]) ++r;
-  auto C = [&](int k) -> const Corner& { return c[static_cast<size_t>((k + r) % 3)]; };
-  auto M = [&](int k) -> const Corner& { return m[static_cast<size_t>((k + r) % 3)]; };
-  if (splits == 1) {
-    push(C(0), M(0), C(2));
-    push(M(0), C(1), C(2));
-  } else {
-    push(M(0), C(1), M(1));
-    push(C(0), M(0), M(1));
-    push(C(0), M(1), C(2));
-  }
+  split_triangle(c, m, split,
+                 [&](const Corner& x, const Corner& y, const Corner& z) { out_.stack.push_back(SubTriangle{{x, y, z}, d}); });
 }
 
 uint32_t TriangleEmitter::add_vertex(const UvVertex& v) {

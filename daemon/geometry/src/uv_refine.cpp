@@ -15,6 +15,7 @@
 #include "geometry/view_pyramid.h"
 #include "uv_budget.h"
 #include "uv_emitter.h"
+#include "uv_split_pattern.h"
 
 namespace envmap::uv_detail {
 namespace {
@@ -64,7 +65,7 @@ class Refiner {
         if (Status st = emit(c, t); !st) return st;
         continue;
       }
-      split(c, m, splits);
+      split(c, m);
     }
     return ok_status();
   }
@@ -139,31 +140,16 @@ class Refiner {
     return ok_status();
   }
 
-  // The generator's patterns (uv_emitter.cpp, subdivide_or_leaf): 4-way, or rotated so that one split
-  // is on edge 0, or two splits leave edge 2 whole.
-  void split(const SubTriangle3& c, const std::array<uint32_t, 3>& m, int splits) {
-    auto mid = [&](size_t e) { return SubCorner{m[e], (c[e].bary + c[(e + 1) % 3].bary) * 0.5f}; };
-    auto push = [&](const SubCorner& x, const SubCorner& y, const SubCorner& z) { stack_.push_back({x, y, z}); };
-    if (splits == 3) {
-      push(c[0], mid(0), mid(2));
-      push(mid(0), c[1], mid(1));
-      push(mid(2), mid(1), c[2]);
-      push(mid(0), mid(1), mid(2));
-      return;
+  // The generator's split patterns (uv_split_pattern.h).
+  void split(const SubTriangle3& c, const std::array<uint32_t, 3>& m) {
+    SubTriangle3 mid;
+    std::array<bool, 3> split{};
+    for (size_t e = 0; e < 3; ++e) {
+      mid[e] = SubCorner{m[e], (c[e].bary + c[(e + 1) % 3].bary) * 0.5f};
+      split[e] = m[e] != kNoSplit;
     }
-    size_t r = 0;
-    if (splits == 1) while (m[r] == kNoSplit) ++r;
-    else while (m[(r + 2) % 3] != kNoSplit) ++r;
-    auto C = [&](size_t k) { return c[(k + r) % 3]; };
-    auto M = [&](size_t k) { return mid((k + r) % 3); };
-    if (splits == 1) {
-      push(C(0), M(0), C(2));
-      push(M(0), C(1), C(2));
-    } else {
-      push(M(0), C(1), M(1));
-      push(C(0), M(0), M(1));
-      push(C(0), M(1), C(2));
-    }
+    split_triangle(c, mid, split,
+                   [&](const SubCorner& x, const SubCorner& y, const SubCorner& z) { stack_.push_back({x, y, z}); });
   }
 
   glm::vec3 eye_;
