@@ -12,4 +12,6 @@ AtlasExtent atlas_extent(AtlasLayout layout, uint32_t face_size, uint32_t gutter
   return {};
 }
 
+AtlasExtent AtlasReply::extent() const { return atlas_extent(atlas_layout, face_size, gutter); }
+
 }  // namespace envmap::protocol

@@ -236,6 +236,20 @@ KeepMesh parse_keep_mesh(WireReader& r, const Limits&) {
   return m;
 }
 
+GetAtlas parse_get_atlas(WireReader& r, const Limits&) {
+  GetAtlas m;
+  m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
+  m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
+  return m;
+}
+
+Subscribe parse_subscribe(WireReader& r, const Limits&) {
+  Subscribe m;
+  m.events = r.u32();
+  r.reserved_u32("reserved");
+  return m;
+}
+
 Ack parse_ack(WireReader&, const Limits&) { return {}; }
 
 Limits read_limits(WireReader& r) {
@@ -278,7 +292,7 @@ MeshUploaded parse_mesh_uploaded(WireReader& r, const Limits&) {
   return m;
 }
 
-RenderedFrame parse_frame(WireReader& r, const Limits& limits) {
+RenderedFrame parse_frame(WireReader& r, const Limits& limits, uint32_t version) {
   RenderedFrame m;
   m.width = r.u32();
   m.height = r.u32();
@@ -293,6 +307,7 @@ RenderedFrame parse_frame(WireReader& r, const Limits& limits) {
   m.timing.render_ns = r.u64();
   m.timing.readback_ns = r.u64();
   m.timing.encode_ns = r.u64();
+  if (version >= 2) m.environment_generation = r.u64();
   if (!check_count(r, byte_length, limits.max_frame_bytes, "byte_length", "max_frame_bytes")) return m;
   if (m.delivery == Delivery::Memfd) {
     m.memfd_size = byte_length;  // the image is in the fd; nothing follows in the body
@@ -304,7 +319,7 @@ RenderedFrame parse_frame(WireReader& r, const Limits& limits) {
   return m;
 }
 
-UvBufferReply parse_uv_buffer(WireReader& r, const Limits& limits) {
+UvBufferReply parse_uv_buffer(WireReader& r, const Limits& limits, uint32_t version) {
   UvBufferReply m;
   const uint32_t vertex_count = r.u32();
   const uint32_t index_count = r.u32();
@@ -321,6 +336,7 @@ UvBufferReply parse_uv_buffer(WireReader& r, const Limits& limits) {
   UvCounters& c = m.counters;
   for (uint64_t* v : {&c.triangles_in, &c.culled, &c.clipped, &c.subdivided, &c.triangles_out, &c.generate_ns})
     *v = r.u64();
+  if (version >= 2) m.environment_generation = r.u64();
   if (!r.ok()) return m;
   // The atlas size is redundant on the wire (a client need not know the layout rules); it must agree.
   const AtlasExtent extent = atlas_extent(m.atlas_layout, m.face_size, m.gutter);
@@ -369,6 +385,48 @@ ResourcesReply parse_resources(WireReader& r, const Limits&) {
   return m;
 }
 
+AtlasReply parse_atlas(WireReader& r, const Limits& limits) {
+  AtlasReply m;
+  const uint32_t width = r.u32();
+  const uint32_t height = r.u32();
+  m.atlas_layout = r.enumeration<AtlasLayout>("atlas_layout", kAtlasLayoutCount);
+  m.face_size = r.u32();
+  m.gutter = r.u32();
+  m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
+  m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
+  r.reserved_u32("reserved");
+  const uint64_t byte_length = r.u64();
+  m.environment_generation = r.u64();
+  m.sequence = r.u64();
+  m.encode_ns = r.u64();
+  if (!r.ok()) return m;
+  // As uv_buffer's: the size is redundant on the wire and must agree with the layout.
+  const AtlasExtent extent = m.extent();
+  if (extent.width != width || extent.height != height) {
+    r.fail(ErrorCode::InvalidField, "atlas size " + std::to_string(width) + "x" + std::to_string(height) +
+                                        " disagrees with its layout (" + std::to_string(extent.width) + "x" +
+                                        std::to_string(extent.height) + ")");
+    return m;
+  }
+  if (!check_count(r, byte_length, limits.max_frame_bytes, "byte_length", "max_frame_bytes")) return m;
+  if (m.delivery == Delivery::Memfd) {
+    m.memfd_size = byte_length;
+    return m;
+  }
+  const std::span<const uint8_t> data = r.bytes(byte_length, "inline image");
+  m.inline_data.assign(data.begin(), data.end());
+  r.pad8("inline image");
+  return m;
+}
+
+Event parse_event(WireReader& r, const Limits&) {
+  Event m;
+  m.kind = r.enumeration<EventKind>("kind", kEventKindCount);
+  m.faces = r.u32();
+  m.generation = r.u64();
+  return m;
+}
+
 ErrorReply parse_error(WireReader& r, const Limits& limits) {
   ErrorReply m;
   const uint32_t code = r.u32();
@@ -403,7 +461,7 @@ DecodeResult<Message> decode_body(const FrameHeader& header, std::span<const uin
   // Only a memfd frame carries an fd, and it always does: the flag tells the receiver's I/O layer to
   // take one from its queue, so flag and delivery must agree.
   bool wants_fd = false;
-  if constexpr (std::is_same_v<T, RenderedFrame>) wants_fd = message.delivery == Delivery::Memfd;
+  if constexpr (std::is_same_v<T, RenderedFrame> || std::is_same_v<T, AtlasReply>) wants_fd = message.delivery == Delivery::Memfd;
   if (header.fd_attached() != wants_fd)
     return MessageError{ErrorCode::InvalidFlags, std::string(message_type_name(message_type_of<T>())) +
                                                      (wants_fd ? ": memfd delivery without the fd flag"
@@ -413,17 +471,23 @@ DecodeResult<Message> decode_body(const FrameHeader& header, std::span<const uin
 
 }  // namespace
 
-DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const uint8_t> body, const Limits& limits) {
+DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const uint8_t> body, const Limits& limits,
+                                     uint32_t version) {
   const std::string type_text = "type " + hex16(header.type);
   if (!is_known_message_type(header.type))
     return MessageError{ErrorCode::UnknownMessageType, "unknown message " + type_text};
   const std::string_view name = message_type_name(header.message_type());
   if ((header.flags & ~kKnownFlags) != 0)
     return MessageError{ErrorCode::InvalidFlags, std::string(name) + ": reserved flag bits set"};
-  // Id 0 is reserved for errors not tied to a request (a broken stream), so a request must not use it
-  // and only an error reply may carry it.
-  if (header.request_id == 0 && header.message_type() != MessageType::Error)
+  // Id 0 is reserved for what answers no request: an error not tied to one (a broken stream), and a
+  // pushed event, which always carries it. A request must not use it.
+  const bool pushed = header.message_type() == MessageType::Event;
+  if (header.request_id == 0 && header.message_type() != MessageType::Error && !pushed)
     return MessageError{ErrorCode::InvalidRequestId, std::string(name) + ": request id 0 is reserved"};
+  if (pushed && header.request_id != 0)
+    return MessageError{ErrorCode::InvalidRequestId, std::string(name) + ": an event answers no request; its id must be 0"};
+  const auto parse_frame_v = [version](WireReader& r, const Limits& l) { return parse_frame(r, l, version); };
+  const auto parse_uv_buffer_v = [version](WireReader& r, const Limits& l) { return parse_uv_buffer(r, l, version); };
 
   switch (header.message_type()) {
     case MessageType::Hello: return decode_body<Hello>(header, body, limits, parse_hello);
@@ -439,14 +503,18 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
     case MessageType::ReleaseFrame: return decode_body<ReleaseFrame>(header, body, limits, parse_release_frame);
     case MessageType::GetResources: return decode_body<GetResources>(header, body, limits, parse_get_resources);
     case MessageType::KeepMesh: return decode_body<KeepMesh>(header, body, limits, parse_keep_mesh);
+    case MessageType::GetAtlas: return decode_body<GetAtlas>(header, body, limits, parse_get_atlas);
+    case MessageType::Subscribe: return decode_body<Subscribe>(header, body, limits, parse_subscribe);
     case MessageType::Ack: return decode_body<Ack>(header, body, limits, parse_ack);
     case MessageType::HelloReply: return decode_body<HelloReply>(header, body, limits, parse_hello_reply);
     case MessageType::MeshUploaded: return decode_body<MeshUploaded>(header, body, limits, parse_mesh_uploaded);
-    case MessageType::Frame: return decode_body<RenderedFrame>(header, body, limits, parse_frame);
-    case MessageType::UvBuffer: return decode_body<UvBufferReply>(header, body, limits, parse_uv_buffer);
+    case MessageType::Frame: return decode_body<RenderedFrame>(header, body, limits, parse_frame_v);
+    case MessageType::UvBuffer: return decode_body<UvBufferReply>(header, body, limits, parse_uv_buffer_v);
     case MessageType::Stats: return decode_body<StatsReply>(header, body, limits, parse_stats);
     case MessageType::Pong: return decode_body<Pong>(header, body, limits, parse_pong);
     case MessageType::Resources: return decode_body<ResourcesReply>(header, body, limits, parse_resources);
+    case MessageType::Atlas: return decode_body<AtlasReply>(header, body, limits, parse_atlas);
+    case MessageType::Event: return decode_body<Event>(header, body, limits, parse_event);
     case MessageType::Error: return decode_body<ErrorReply>(header, body, limits, parse_error);
   }
   return MessageError{ErrorCode::UnknownMessageType, "unknown message " + type_text};
@@ -476,11 +544,11 @@ DecodeResult<Request> decode_request(const Frame& frame, const Limits& limits) {
   return narrow<Request>(decode_message(frame, limits));
 }
 
-DecodeResult<Reply> decode_reply(const Frame& frame, const Limits& limits) {
+DecodeResult<Reply> decode_reply(const Frame& frame, const Limits& limits, uint32_t version) {
   if (is_known_message_type(frame.header.type) && is_request_type(frame.header.type))
     return MessageError{ErrorCode::WrongDirection,
                         std::string(message_type_name(frame.header.message_type())) + " is a request, not a reply"};
-  return narrow<Reply>(decode_message(frame, limits));
+  return narrow<Reply>(decode_message(frame, limits, version));
 }
 
 }  // namespace envmap::protocol

@@ -150,6 +150,16 @@ void write_body(WireWriter& w, const MeshUploaded& m) {
   w.u32(m.mesh.generation);
 }
 
+void write_body(WireWriter& w, const GetAtlas& m) {
+  w.enumeration(m.format);
+  w.enumeration(m.delivery);
+}
+
+void write_body(WireWriter& w, const Subscribe& m) {
+  w.u32(m.events);
+  w.u32(0);  // reserved
+}
+
 void write_body(WireWriter& w, const RenderedFrame& m) {
   w.u32(m.width);
   w.u32(m.height);
@@ -164,6 +174,7 @@ void write_body(WireWriter& w, const RenderedFrame& m) {
   w.u64(m.timing.render_ns);
   w.u64(m.timing.readback_ns);
   w.u64(m.timing.encode_ns);
+  if (m.environment_generation) w.u64(*m.environment_generation);  // the version 2 layout
   if (m.delivery == Delivery::Inline) {
     w.bytes(m.inline_data);
     w.pad8();
@@ -186,6 +197,7 @@ void write_body(WireWriter& w, const UvBufferReply& m) {
   }
   const UvCounters& c = m.counters;
   for (uint64_t v : {c.triangles_in, c.culled, c.clipped, c.subdivided, c.triangles_out, c.generate_ns}) w.u64(v);
+  if (m.environment_generation) w.u64(*m.environment_generation);  // the version 2 layout
   for (const UvVertex& v : m.vertices) {
     w.vec3(v.position);
     w.vec3(v.normal);
@@ -216,6 +228,32 @@ void write_body(WireWriter& w, const ResourcesReply& m) {
     w.u32(v);
 }
 
+void write_body(WireWriter& w, const AtlasReply& m) {
+  const AtlasExtent extent = m.extent();
+  w.u32(static_cast<uint32_t>(extent.width));
+  w.u32(static_cast<uint32_t>(extent.height));
+  w.enumeration(m.atlas_layout);
+  w.u32(m.face_size);
+  w.u32(m.gutter);
+  w.enumeration(m.format);
+  w.enumeration(m.delivery);
+  w.u32(0);  // reserved
+  w.u64(m.image_size());
+  w.u64(m.environment_generation);
+  w.u64(m.sequence);
+  w.u64(m.encode_ns);
+  if (m.delivery == Delivery::Inline) {
+    w.bytes(m.inline_data);
+    w.pad8();
+  }
+}
+
+void write_body(WireWriter& w, const Event& m) {
+  w.enumeration(m.kind);
+  w.u32(m.faces);
+  w.u64(m.generation);
+}
+
 void write_body(WireWriter& w, const ErrorReply& m) {
   w.enumeration(m.code);
   w.u32(m.failed_type);
@@ -227,7 +265,7 @@ void write_body(WireWriter& w, const ErrorReply& m) {
 
 template <class T>
 uint32_t header_flags(const T& message) {
-  if constexpr (std::is_same_v<T, RenderedFrame>) {
+  if constexpr (std::is_same_v<T, RenderedFrame> || std::is_same_v<T, AtlasReply>) {
     if (message.delivery == Delivery::Memfd) return kFlagFdAttached;
   }
   (void)message;
@@ -284,6 +322,8 @@ ENVMAP_INSTANTIATE_ENCODE(ReleaseMesh)
 ENVMAP_INSTANTIATE_ENCODE(ReleaseFrame)
 ENVMAP_INSTANTIATE_ENCODE(GetResources)
 ENVMAP_INSTANTIATE_ENCODE(KeepMesh)
+ENVMAP_INSTANTIATE_ENCODE(GetAtlas)
+ENVMAP_INSTANTIATE_ENCODE(Subscribe)
 ENVMAP_INSTANTIATE_ENCODE(Ack)
 ENVMAP_INSTANTIATE_ENCODE(HelloReply)
 ENVMAP_INSTANTIATE_ENCODE(MeshUploaded)
@@ -292,6 +332,8 @@ ENVMAP_INSTANTIATE_ENCODE(UvBufferReply)
 ENVMAP_INSTANTIATE_ENCODE(StatsReply)
 ENVMAP_INSTANTIATE_ENCODE(Pong)
 ENVMAP_INSTANTIATE_ENCODE(ResourcesReply)
+ENVMAP_INSTANTIATE_ENCODE(AtlasReply)
+ENVMAP_INSTANTIATE_ENCODE(Event)
 ENVMAP_INSTANTIATE_ENCODE(ErrorReply)
 #undef ENVMAP_INSTANTIATE_ENCODE
 

@@ -19,6 +19,8 @@ std::string_view message_type_name(MessageType type) {
     case MessageType::ReleaseFrame: return "release_frame";
     case MessageType::GetResources: return "get_resources";
     case MessageType::KeepMesh: return "keep_mesh";
+    case MessageType::GetAtlas: return "get_atlas";
+    case MessageType::Subscribe: return "subscribe";
     case MessageType::Ack: return "ack";
     case MessageType::HelloReply: return "hello_reply";
     case MessageType::MeshUploaded: return "mesh_uploaded";
@@ -27,6 +29,8 @@ std::string_view message_type_name(MessageType type) {
     case MessageType::Stats: return "stats";
     case MessageType::Pong: return "pong";
     case MessageType::Resources: return "resources";
+    case MessageType::Atlas: return "atlas";
+    case MessageType::Event: return "event";
     case MessageType::Error: return "error";
   }
   return "unknown";

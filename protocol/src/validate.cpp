@@ -216,6 +216,16 @@ void check(Checker& c, const KeepMesh& m, const Limits&) {
   c.require(!m.mesh.is_null(), ErrorCode::InvalidField, "mesh id generation 0 names no mesh");
 }
 
+void check(Checker& c, const GetAtlas& m, const Limits&) {
+  c.known(m.format, kImageFormatCount, "format");
+  c.known(m.delivery, kDeliveryCount, "delivery");
+}
+
+void check(Checker& c, const Subscribe& m, const Limits&) {
+  c.require((m.events & ~kAllEvents) == 0, ErrorCode::InvalidField,
+            "events " + std::to_string(m.events) + " has bits for no event kind (known: " + std::to_string(kAllEvents) + ")");
+}
+
 void check(Checker& c, const UploadEnvironment& m, const Limits& limits) {
   c.known(m.layout, kEnvironmentLayoutCount, "layout");
   if (!c.ok()) return;
@@ -385,6 +395,56 @@ void check(Checker& c, const UvBufferReply& m, const Limits& limits) {
   }
 }
 
+void check(Checker& c, const AtlasReply& m, const Limits& limits) {
+  c.known(m.atlas_layout, kAtlasLayoutCount, "atlas_layout");
+  c.known(m.format, kImageFormatCount, "format");
+  c.known(m.delivery, kDeliveryCount, "delivery");
+  c.in_range(m.face_size, 1, limits.max_image_dimension, "face_size");
+  if (!c.ok()) return;
+  c.in_range(m.gutter, 1, std::min<uint64_t>(kMaxAtlasGutter, m.face_size), "gutter");
+  if (!c.ok()) return;
+  // The atlas is as wide as its layout makes it (up to 4 x (8192 + 128) texels): the image is checked
+  // against that, not against max_image_dimension, which bounds face_size.
+  const AtlasExtent e = m.extent();
+  c.at_most(m.image_size(), limits.max_frame_bytes, "byte_length", "max_frame_bytes");
+  if (m.delivery == Delivery::Inline) {
+    c.require(m.memfd_size == 0, ErrorCode::InvalidField, "memfd_size must be 0 for inline delivery");
+    c.require(m.sequence == 0, ErrorCode::InvalidField, "an inline atlas has sequence 0");
+  } else {
+    c.require(m.inline_data.empty(), ErrorCode::InvalidField, "a memfd atlas carries no inline bytes");
+    c.require(m.sequence >= kAtlasSequenceBase, ErrorCode::InvalidField, "a memfd atlas's sequence is 2^63 or more");
+  }
+  if (!c.ok()) return;
+  if (m.format == ImageFormat::RawRgba8) {
+    c.require(m.image_size() == e.width * e.height * 4, ErrorCode::InvalidField, "byte_length disagrees with the atlas's width x height x 4");
+    return;
+  }
+  c.require(m.image_size() > 0, ErrorCode::InvalidField, "an empty PNG");
+  if (m.delivery != Delivery::Inline || !c.ok()) return;
+  const std::optional<detail::PngSize> png = detail::read_png_size(m.inline_data);
+  c.require(png.has_value(), ErrorCode::InvalidField, "image is not a PNG (signature and IHDR)");
+  if (png)
+    c.require(png->width == e.width && png->height == e.height, ErrorCode::InvalidField,
+              "the PNG is " + std::to_string(png->width) + "x" + std::to_string(png->height) + ", the atlas " +
+                  std::to_string(e.width) + "x" + std::to_string(e.height));
+}
+
+void check(Checker& c, const Event& m, const Limits&) {
+  c.known(m.kind, kEventKindCount, "kind");
+  if (!c.ok()) return;
+  switch (m.kind) {
+    case EventKind::EnvironmentChanged:
+      c.require(m.faces != 0 && (m.faces & ~kAllFaces) == 0, ErrorCode::InvalidField, "faces must name 1 to 6 faces (bits 0..5)");
+      break;
+    case EventKind::SceneChanged:
+      c.require(m.faces == 0, ErrorCode::InvalidField, "faces must be 0 for scene_changed");
+      break;
+    case EventKind::ShuttingDown:
+      c.require(m.faces == 0 && m.generation == 0, ErrorCode::InvalidField, "faces and generation must be 0 for shutting_down");
+      break;
+  }
+}
+
 void check(Checker& c, const ErrorReply& m, const Limits& limits) {
   c.require(is_known_error_code(static_cast<uint32_t>(m.code)), ErrorCode::InvalidField, "code is unknown");
   c.text(m.message, limits, "message");
@@ -416,6 +476,8 @@ ENVMAP_INSTANTIATE_VALIDATE(ReleaseMesh)
 ENVMAP_INSTANTIATE_VALIDATE(ReleaseFrame)
 ENVMAP_INSTANTIATE_VALIDATE(GetResources)
 ENVMAP_INSTANTIATE_VALIDATE(KeepMesh)
+ENVMAP_INSTANTIATE_VALIDATE(GetAtlas)
+ENVMAP_INSTANTIATE_VALIDATE(Subscribe)
 ENVMAP_INSTANTIATE_VALIDATE(Ack)
 ENVMAP_INSTANTIATE_VALIDATE(HelloReply)
 ENVMAP_INSTANTIATE_VALIDATE(MeshUploaded)
@@ -424,6 +486,8 @@ ENVMAP_INSTANTIATE_VALIDATE(UvBufferReply)
 ENVMAP_INSTANTIATE_VALIDATE(StatsReply)
 ENVMAP_INSTANTIATE_VALIDATE(Pong)
 ENVMAP_INSTANTIATE_VALIDATE(ResourcesReply)
+ENVMAP_INSTANTIATE_VALIDATE(AtlasReply)
+ENVMAP_INSTANTIATE_VALIDATE(Event)
 ENVMAP_INSTANTIATE_VALIDATE(ErrorReply)
 #undef ENVMAP_INSTANTIATE_VALIDATE
 

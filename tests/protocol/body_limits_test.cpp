@@ -37,6 +37,8 @@ TEST(BodyLimits, FixedSizeRequestsHaveExactlyTheirSize) {
       {MessageType::ReleaseFrame, 8},
       {MessageType::GetResources, 0},
       {MessageType::KeepMesh, 8},
+      {MessageType::GetAtlas, encode(GetAtlas{}, 1).size() - kHeaderSize},
+      {MessageType::Subscribe, encode(Subscribe{}, 1).size() - kHeaderSize},
   };
   for (const auto& [type, size] : fixed) {
     SCOPED_TRACE(std::string(message_type_name(type)));

@@ -15,7 +15,7 @@ using testing::sample_messages;
 std::vector<uint8_t> sample_stream() {
   std::vector<uint8_t> stream;
   uint64_t id = 1;
-  for (const Message& m : sample_messages()) encode_append(m, id++, stream);
+  for (const Message& m : sample_messages()) encode_append(m, testing::request_id_for(m, id++), stream);
   return stream;
 }
 

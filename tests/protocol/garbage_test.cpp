@@ -79,7 +79,7 @@ TEST(Garbage, RandomBodiesBehindValidHeadersNeverCrash) {
 TEST(Garbage, MutatedValidStreamsNeverCrash) {
   std::vector<uint8_t> stream;
   uint64_t id = 1;
-  for (const Message& m : testing::sample_messages()) encode_append(m, id++, stream);
+  for (const Message& m : testing::sample_messages()) encode_append(m, testing::request_id_for(m, id++), stream);
   std::mt19937 rng(99);
   Limits tight;
   tight.max_frame_bytes = 4096;

@@ -254,6 +254,76 @@ TEST(HostileMessage, VersionTwoMessagesKeepTheirFixedSizes) {
   EXPECT_EQ(code_of(resources), ErrorCode::InvalidFlags);
 }
 
+TEST(HostileMessage, GetAtlasAndSubscribeFieldsAreChecked) {
+  std::vector<uint8_t> get = encode(GetAtlas{}, 1);
+  put_u32(get, body_at(0), 2);  // format
+  EXPECT_EQ(code_of(get), ErrorCode::InvalidField);
+  get = encode(GetAtlas{}, 1);
+  put_u32(get, body_at(4), 2);  // delivery
+  EXPECT_EQ(code_of(get), ErrorCode::InvalidField);
+  get = encode(GetAtlas{}, 1);
+  set_body_size(get, 16);
+  EXPECT_EQ(code_of(get), ErrorCode::TrailingBytes);
+  EXPECT_EQ(code_of_message(Subscribe{.events = 8}), ErrorCode::InvalidField);  // no fourth kind
+  std::vector<uint8_t> sub = encode(Subscribe{.events = 1}, 1);
+  put_u32(sub, body_at(4), 1);  // reserved
+  EXPECT_EQ(code_of(sub), ErrorCode::InvalidField);
+  sub = encode(Subscribe{.events = 1}, 1);
+  set_body_size(sub, 0);
+  EXPECT_EQ(code_of(sub), ErrorCode::TruncatedBody);
+  EXPECT_TRUE(decode_encoded(Subscribe{.events = 0}).ok());  // unsubscribes
+}
+
+TEST(HostileMessage, AtlasRepliesThatLie) {
+  const AtlasReply good = testing::first_sample<AtlasReply>();  // 6x1, face 2, gutter 1: 24 x 4
+  EXPECT_TRUE(decode_encoded(good).ok());
+  std::vector<uint8_t> bytes = encode(good, 1);
+  put_u32(bytes, body_at(0), 25);  // width disagrees with the layout
+  EXPECT_EQ(code_of(bytes), ErrorCode::InvalidField);
+  AtlasReply short_image = good;
+  short_image.inline_data.resize(good.inline_data.size() - 4);
+  EXPECT_EQ(code_of_message(short_image), ErrorCode::InvalidField);
+  AtlasReply wide_gutter = good;
+  wide_gutter.gutter = 3;  // more than face_size
+  wide_gutter.inline_data.resize(size_t{wide_gutter.extent().width} * wide_gutter.extent().height * 4);
+  EXPECT_EQ(code_of_message(wide_gutter), ErrorCode::InvalidField);
+  AtlasReply png = good;
+  png.format = ImageFormat::Png;
+  png.inline_data = testing::fake_png(24, 5);  // the PNG is not the atlas's size
+  EXPECT_EQ(code_of_message(png), ErrorCode::InvalidField);
+  png.inline_data = testing::fake_png(24, 4);
+  EXPECT_TRUE(decode_encoded(png).ok());
+  AtlasReply memfd = good;
+  memfd.delivery = Delivery::Memfd;
+  memfd.inline_data.clear();
+  memfd.memfd_size = 24 * 4 * 4;
+  memfd.sequence = 5;  // a frame's sequence, not an atlas's
+  EXPECT_EQ(code_of_message(memfd), ErrorCode::InvalidField);
+  memfd.sequence = kAtlasSequenceBase;
+  EXPECT_TRUE(decode_encoded(memfd).ok());
+  bytes = encode(memfd, 1);
+  put_u32(bytes, 8, 0);  // memfd delivery without the fd flag
+  EXPECT_EQ(code_of(bytes), ErrorCode::InvalidFlags);
+  bytes = encode(memfd, 1);
+  put_u64(bytes, body_at(32), uint64_t{1} << 40);  // byte_length past max_frame_bytes
+  EXPECT_EQ(code_of(bytes), ErrorCode::LimitExceeded);
+}
+
+TEST(HostileMessage, EventsThatMakeNoSense) {
+  const auto code_of_event = [](const Event& e) { return code_of(encode(e, 0)); };
+  EXPECT_EQ(code_of_event(Event{.kind = EventKind::EnvironmentChanged, .faces = 0, .generation = 1}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_event(Event{.kind = EventKind::EnvironmentChanged, .faces = 0x40, .generation = 1}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_event(Event{.kind = EventKind::SceneChanged, .faces = 1}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_event(Event{.kind = EventKind::ShuttingDown, .generation = 1}), ErrorCode::InvalidField);
+  std::vector<uint8_t> bytes = encode(Event{.kind = EventKind::SceneChanged}, 0);
+  put_u32(bytes, body_at(0), 3);  // kind
+  EXPECT_EQ(code_of(bytes), ErrorCode::InvalidField);
+  bytes = encode(Event{.kind = EventKind::SceneChanged}, 0);
+  set_body_size(bytes, 24);
+  EXPECT_EQ(code_of(bytes), ErrorCode::TrailingBytes);
+  EXPECT_EQ(code_of(encode(Event{.kind = EventKind::SceneChanged}, 1)), ErrorCode::InvalidRequestId);
+}
+
 TEST(HostileMessage, ResourcesAcceptsAnyCounterValues) {
   // Nothing in the reply constrains another field: a peak below the current use still decodes.
   ResourcesReply odd{.memory_budget = 0, .memory_used = 100, .memory_peak = 1, .idle_timeout_ms = 0};

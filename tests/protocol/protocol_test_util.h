@@ -115,6 +115,8 @@ inline std::vector<Message> sample_messages() {
   all.push_back(ReleaseFrame{.sequence = 0x8000000000000001ull});
   all.push_back(GetResources{});
   all.push_back(KeepMesh{.mesh = {.index = 5, .generation = 2}});
+  all.push_back(GetAtlas{.format = ImageFormat::RawRgba8, .delivery = Delivery::Memfd});
+  all.push_back(Subscribe{.events = event_bit(EventKind::EnvironmentChanged) | event_bit(EventKind::ShuttingDown)});
   all.push_back(Ack{});
   all.push_back(HelloReply{
       .version = 1,
@@ -157,7 +159,35 @@ inline std::vector<Message> sample_messages() {
                                .max_connections_per_peer = 16, .connection_meshes = 3, .max_meshes_per_peer = 32,
                                .memfd_frames_in_flight = 1, .max_memfd_frames = 4, .hello_timeout_ms = 5000,
                                .idle_timeout_ms = 0xFFFFFFFFu});
+  all.push_back(AtlasReply{.atlas_layout = AtlasLayout::Strip6x1, .face_size = 2, .gutter = 1,
+                           .format = ImageFormat::RawRgba8, .environment_generation = 7, .encode_ns = 11,
+                           .inline_data = raw_image(24, 4, 3)});
+  all.push_back(AtlasReply{.face_size = 512, .gutter = 2, .format = ImageFormat::Png, .delivery = Delivery::Memfd,
+                           .environment_generation = 1, .sequence = kAtlasSequenceBase + 1, .memfd_size = 9999});
+  all.push_back(Event{.kind = EventKind::EnvironmentChanged, .faces = 0x05, .generation = 12});
+  all.push_back(Event{.kind = EventKind::ShuttingDown});
   all.push_back(ErrorReply{.code = ErrorCode::StaleMeshId, .failed_type = 0x0002, .message = "mesh 7/3 was released"});
+  return all;
+}
+
+// The request id a sample travels with: an event is pushed with 0, everything else with `id`.
+inline uint64_t request_id_for(const Message& m, uint64_t id) { return std::holds_alternative<Event>(m) ? 0 : id; }
+
+// The messages whose layout differs in version 2 (frame and uv_buffer carry the environment
+// generation), as version 2 sends them: they decode only with version 2.
+inline std::vector<Message> sample_messages_v2_layouts() {
+  std::vector<Message> all;
+  for (const Message& m : sample_messages()) {
+    if (const auto* f = std::get_if<RenderedFrame>(&m)) {
+      RenderedFrame v2 = *f;
+      v2.environment_generation = 0x1122334455667788ull;
+      all.push_back(std::move(v2));
+    } else if (const auto* uv = std::get_if<UvBufferReply>(&m)) {
+      UvBufferReply v2 = *uv;
+      v2.environment_generation = 3;
+      all.push_back(std::move(v2));
+    }
+  }
   return all;
 }
 

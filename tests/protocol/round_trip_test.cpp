@@ -14,17 +14,60 @@ TEST(RoundTrip, EveryMessageDecodesToItself) {
   uint64_t request_id = 100;
   for (const Message& message : sample_messages()) {
     SCOPED_TRACE(type_name_of(message));
-    const std::vector<uint8_t> bytes = encode(message, ++request_id);
+    const uint64_t id = testing::request_id_for(message, ++request_id);
+    const std::vector<uint8_t> bytes = encode(message, id);
     EXPECT_EQ(bytes.size() % 8, 0u);
     const Frame frame = frame_of(bytes);
-    EXPECT_EQ(frame.header.request_id, request_id);
+    EXPECT_EQ(frame.header.request_id, id);
     EXPECT_EQ(frame.header.version, kFrameVersion);
     DecodeResult<Message> decoded = decode_message(frame);
     ASSERT_TRUE(decoded.ok()) << decoded.error().detail;
     EXPECT_EQ(decoded.value(), message);
-    EXPECT_EQ(encode(decoded.value(), request_id), bytes);
+    EXPECT_EQ(encode(decoded.value(), id), bytes);
     EXPECT_FALSE(validate(message).has_value());
   }
+}
+
+TEST(RoundTrip, VersionTwoLayoutsDecodeOnlyAsVersionTwo) {
+  for (const Message& message : testing::sample_messages_v2_layouts()) {
+    SCOPED_TRACE(type_name_of(message));
+    const std::vector<uint8_t> bytes = encode(message, 9);
+    const Frame frame = frame_of(bytes);
+    DecodeResult<Message> decoded = decode_message(frame, Limits{}, 2);
+    ASSERT_TRUE(decoded.ok()) << decoded.error().detail;
+    EXPECT_EQ(decoded.value(), message);
+    EXPECT_EQ(encode(decoded.value(), 9), bytes);
+    // Version 1 has 8 bytes fewer in the fixed part: the generation's bytes are not its.
+    EXPECT_FALSE(decode_message(frame, Limits{}, 1).ok());
+  }
+}
+
+TEST(RoundTrip, VersionOneLayoutsAreUnchangedAndRefusedAsVersionTwo) {
+  const RenderedFrame v1{.width = 1, .height = 1, .inline_data = {1, 2, 3, 4}};
+  const Frame framed = frame_of(encode(v1, 3));
+  EXPECT_EQ(framed.body.size(), kFrameFixedBodySize + 8);
+  EXPECT_FALSE(decode_message(framed, Limits{}, 2).ok());
+  RenderedFrame v2 = v1;
+  v2.environment_generation = 5;
+  const Frame framed2 = frame_of(encode(v2, 3));
+  EXPECT_EQ(framed2.body.size(), kFrameFixedBodySizeV2 + 8);
+  // The generation sits right after the fixed fields of version 1, before the pixels.
+  EXPECT_EQ(framed2.body[kFrameFixedBodySize], 5);
+  EXPECT_EQ(framed2.body[kFrameFixedBodySizeV2], 1);
+  const Frame uv1 = frame_of(encode(testing::first_sample<UvBufferReply>(), 3));
+  UvBufferReply uv = testing::first_sample<UvBufferReply>();
+  uv.environment_generation = 1;
+  const Frame uv2 = frame_of(encode(uv, 3));
+  EXPECT_EQ(uv2.body.size(), uv1.body.size() + 8);
+}
+
+TEST(RoundTrip, EventsTravelWithRequestIdZeroOnly) {
+  const Event event{.kind = EventKind::SceneChanged, .generation = 4};
+  EXPECT_TRUE(decode_message(frame_of(encode(event, 0))).ok());
+  DecodeResult<Message> with_id = decode_message(frame_of(encode(event, 7)));
+  ASSERT_FALSE(with_id.ok());
+  EXPECT_EQ(with_id.error().code, ErrorCode::InvalidRequestId);
+  EXPECT_TRUE(decode_reply(frame_of(encode(event, 0))).ok());
 }
 
 TEST(RoundTrip, SamplesCoverEveryMessageType) {
@@ -40,7 +83,7 @@ TEST(RoundTrip, SamplesCoverEveryMessageType) {
 TEST(RoundTrip, RequestsAndRepliesDecodeOnTheirOwnSide) {
   for (const Message& message : sample_messages()) {
     SCOPED_TRACE(type_name_of(message));
-    const Frame frame = frame_of(encode(message, 5));
+    const Frame frame = frame_of(encode(message, testing::request_id_for(message, 5)));
     const bool is_request = is_request_type(frame.header.type);
     DecodeResult<Request> as_request = decode_request(frame);
     DecodeResult<Reply> as_reply = decode_reply(frame);

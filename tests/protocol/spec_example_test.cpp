@@ -95,8 +95,25 @@ std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
                        .memfd_frames_in_flight = 1, .max_memfd_frames = 4, .hello_timeout_ms = 5000,
                        .idle_timeout_ms = 0},
         3}},
+      {"subscribe", {Subscribe{.events = event_bit(EventKind::EnvironmentChanged) | event_bit(EventKind::SceneChanged)}, 4}},
+      {"event", {Event{.kind = EventKind::EnvironmentChanged, .faces = 0x01, .generation = 7}, 0}},
+      {"get_atlas", {GetAtlas{.format = ImageFormat::RawRgba8, .delivery = Delivery::Inline}, 5}},
+      {"atlas",
+       {AtlasReply{.atlas_layout = AtlasLayout::Strip6x1, .face_size = 1, .gutter = 1, .format = ImageFormat::Png,
+                   .delivery = Delivery::Memfd, .environment_generation = 7, .sequence = kAtlasSequenceBase + 1,
+                   .encode_ns = 90000, .memfd_size = 1234},
+        5}},
+      {"frame_v2",
+       {RenderedFrame{.width = 2, .height = 1, .mode = RenderMode::AtlasProj, .sequence = 1,
+                      .timing = {.queue_ns = 1500, .uv_ns = 20000, .render_ns = 350000, .readback_ns = 12000},
+                      .inline_data = {0xff, 0x00, 0x00, 0xff, 0x00, 0x80, 0xff, 0xff},
+                      .environment_generation = 7},
+        2}},
   };
 }
+
+// The examples whose layout is version 2's (SPEC.md §5.7: the frame with its environment generation).
+uint32_t example_version(const std::string& name) { return name == "frame_v2" ? 2 : 1; }
 
 TEST(SpecExamples, EveryExampleIsTheEncodersOutput) {
   const auto examples = read_examples();
@@ -114,7 +131,7 @@ TEST(SpecExamples, EveryExampleDecodesToItsMessage) {
   const auto messages = spec_messages();
   for (const auto& [name, bytes] : read_examples()) {
     SCOPED_TRACE(name);
-    DecodeResult<Message> decoded = decode_message(testing::frame_of(bytes));
+    DecodeResult<Message> decoded = decode_message(testing::frame_of(bytes), Limits{}, example_version(name));
     ASSERT_TRUE(decoded.ok()) << decoded.error().detail;
     EXPECT_EQ(decoded.value(), messages.at(name).first);
   }

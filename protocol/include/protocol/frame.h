@@ -34,7 +34,8 @@ inline constexpr uint32_t kKnownFlags = kFlagFdAttached;
 
 // Requests (client to daemon) have bit 15 clear; replies (daemon to client) have it set. A reply to
 // request X is 0x8000 | X, except that select_scene, upload_environment, release_mesh, release_frame and
-// keep_mesh answer with ack, and any request may be answered with error. Types marked v2 exist only on
+// keep_mesh and subscribe answer with ack, and any request may be answered with error. event answers
+// no request: the daemon pushes it (request id 0) to a subscriber. Types marked v2 exist only on
 // connections that negotiated version 2 or later (SPEC.md §8).
 enum class MessageType : uint16_t {
   Hello = 0x0001,
@@ -49,6 +50,8 @@ enum class MessageType : uint16_t {
   ReleaseFrame = 0x000A,  // v2
   GetResources = 0x000B,  // v2
   KeepMesh = 0x000C,      // v2
+  GetAtlas = 0x000D,      // v2
+  Subscribe = 0x000E,     // v2
 
   Ack = 0x8000,
   HelloReply = 0x8001,
@@ -58,6 +61,8 @@ enum class MessageType : uint16_t {
   Stats = 0x8007,
   Pong = 0x8008,
   Resources = 0x800B,  // v2
+  Atlas = 0x800D,      // v2
+  Event = 0x8010,      // v2: pushed by the daemon, request id 0, answers no request
   Error = 0x80FF,
 };
 

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -21,6 +22,14 @@
 #include "protocol/version.h"
 
 namespace envmap::protocol {
+
+// The atlas texture's size in texels for a layout (DESIGN.md §2: square cells of face_size + 2 gutter).
+// 64-bit, so that hostile sizes cannot wrap.
+struct AtlasExtent {
+  uint64_t width = 0;
+  uint64_t height = 0;
+};
+AtlasExtent atlas_extent(AtlasLayout layout, uint32_t face_size, uint32_t gutter);
 
 // ---- Requests (client to daemon) ----------------------------------------------------------------
 
@@ -150,6 +159,32 @@ struct KeepMesh {
   friend bool operator==(const KeepMesh&, const KeepMesh&) = default;
 };
 
+// Version 2: asks for the daemon's current atlas texture (answered by AtlasReply), the faces and the
+// gutters it draws from, so that a thin client can draw uv_buffers with plain 2D texturing.
+struct GetAtlas {
+  ImageFormat format = ImageFormat::Png;
+  Delivery delivery = Delivery::Inline;
+  friend bool operator==(const GetAtlas&, const GetAtlas&) = default;
+};
+
+// The events a connection may subscribe to (SPEC.md §5.18); each kind's bit in Subscribe::events is
+// 1 << kind.
+enum class EventKind : uint32_t {
+  EnvironmentChanged = 0,  // the environment's generation advanced (an upload, the camera, SIGHUP)
+  SceneChanged = 1,        // the mirror, its transform or the room changed (select_scene, SIGHUP)
+  ShuttingDown = 2,        // the daemon is stopping (SIGTERM)
+};
+inline constexpr uint32_t kEventKindCount = 3;
+inline constexpr uint32_t event_bit(EventKind kind) { return 1u << static_cast<uint32_t>(kind); }
+inline constexpr uint32_t kAllEvents = (1u << kEventKindCount) - 1;
+
+// Version 2: the events this connection wants pushed from now on (replacing any earlier mask; 0
+// unsubscribes). Answered by ack.
+struct Subscribe {
+  uint32_t events = 0;  // EventKind bits; no other bit
+  friend bool operator==(const Subscribe&, const Subscribe&) = default;
+};
+
 // ---- Replies (daemon to client) -----------------------------------------------------------------
 
 // The answer to select_scene, upload_environment, release_mesh, release_frame and keep_mesh: done.
@@ -189,9 +224,11 @@ struct FrameTiming {
   friend bool operator==(const FrameTiming&, const FrameTiming&) = default;
 };
 
-// The reply to render (wire name "frame"). Its body is kFrameFixedBodySize bytes of fields, then the
-// inline image (padded to 8) when delivery is inline.
+// The reply to render (wire name "frame"). Its body is kFrameFixedBodySize bytes of fields (version 1;
+// kFrameFixedBodySizeV2 on version 2, which appends the environment generation), then the inline
+// image (padded to 8) when delivery is inline.
 inline constexpr uint32_t kFrameFixedBodySize = 80;
+inline constexpr uint32_t kFrameFixedBodySizeV2 = 88;
 struct RenderedFrame {
   uint32_t width = 0;
   uint32_t height = 0;
@@ -204,6 +241,9 @@ struct RenderedFrame {
   std::vector<uint8_t> inline_data{};
   // Memfd: the image's length in bytes in the fd. Inline: 0 (inline_data.size() is the length).
   uint64_t memfd_size = 0;
+  // Version 2 only: the environment generation the frame was rendered from. The encoder writes the
+  // version 2 layout exactly when it is set; the decoder sets it exactly when decoding version 2.
+  std::optional<uint64_t> environment_generation{};
 
   uint64_t image_size() const { return delivery == Delivery::Inline ? inline_data.size() : memfd_size; }
   friend bool operator==(const RenderedFrame&, const RenderedFrame&) = default;
@@ -247,6 +287,9 @@ struct UvBufferReply {
   std::vector<uint32_t> indices{};      // triangles grouped by face, in face order
   std::array<FaceRange, 6> faces{};    // each face's slice of indices, contiguous and in order
   UvCounters counters{};
+  // Version 2 only, as RenderedFrame's: the environment generation when the buffer was made, so a
+  // client refetches the atlas (get_atlas) only when it changed. Fixed body 128 bytes, 136 on v2.
+  std::optional<uint64_t> environment_generation{};
   friend bool operator==(const UvBufferReply&, const UvBufferReply&) = default;
 };
 
@@ -303,6 +346,44 @@ struct ResourcesReply {
   friend bool operator==(const ResourcesReply&, const ResourcesReply&) = default;
 };
 
+// The reply to get_atlas (wire name "atlas", version 2): the atlas texture the daemon draws atlas
+// modes with, texel for texel (faces plus neighbour-filled gutters, DESIGN.md §2), and what it was
+// made from. A fixed body of kAtlasFixedBodySize bytes, then the inline image (padded to 8).
+inline constexpr uint32_t kAtlasFixedBodySize = 64;
+struct AtlasReply {
+  AtlasLayout atlas_layout = AtlasLayout::Grid3x2;
+  uint32_t face_size = 0;  // texels
+  uint32_t gutter = 0;     // texels, 1..min(64, face_size)
+  ImageFormat format = ImageFormat::Png;
+  Delivery delivery = Delivery::Inline;
+  uint64_t environment_generation = 0;
+  // Memfd: what release_frame names it by (2^63 + a count of atlas memfds, never a frame's). Inline: 0.
+  uint64_t sequence = 0;
+  uint64_t encode_ns = 0;  // building the atlas and encoding it
+  std::vector<uint8_t> inline_data{};  // Inline: the image; Memfd: empty
+  uint64_t memfd_size = 0;             // Memfd: the image's length in the fd; Inline: 0
+
+  AtlasExtent extent() const;  // width and height in texels, from the layout (the wire carries both)
+  uint64_t image_size() const { return delivery == Delivery::Inline ? inline_data.size() : memfd_size; }
+  friend bool operator==(const AtlasReply&, const AtlasReply&) = default;
+};
+inline constexpr uint64_t kAtlasSequenceBase = uint64_t{1} << 63;
+
+// A pushed event (wire name "event", version 2): request id 0, answers no request, sent only for the
+// kinds the connection subscribed to. The daemon coalesces what a slow reader has not taken yet
+// (SPEC.md §5.19): a client may miss intermediate generations, never the newest.
+struct Event {
+  EventKind kind = EventKind::EnvironmentChanged;
+  // EnvironmentChanged: the faces that changed since the last event sent (bit f = face f, +X -X +Y -Y
+  // +Z -Z), not 0. Other kinds: 0.
+  uint32_t faces = 0;
+  // EnvironmentChanged: the new environment generation; SceneChanged: the new scene generation;
+  // ShuttingDown: 0.
+  uint64_t generation = 0;
+  friend bool operator==(const Event&, const Event&) = default;
+};
+inline constexpr uint32_t kAllFaces = 0x3F;
+
 // The reply to a request that failed. Its header carries the failed request's id (0 for a framing
 // error, which may not have a readable id).
 struct ErrorReply {
@@ -312,15 +393,17 @@ struct ErrorReply {
   friend bool operator==(const ErrorReply&, const ErrorReply&) = default;
 };
 
-// In wire type order. The codec is version-unaware: it decodes the version 2 types on any connection,
-// and the daemon refuses them on a version 1 one.
+// In wire type order. The codec decodes the version 2 types on any connection (the daemon refuses
+// them on a version 1 one); only frame and uv_buffer differ between the versions (the environment
+// generation), so only their decoding takes the connection's version.
 using Request = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping,
-                             ReleaseMesh, ReleaseFrame, GetResources, KeepMesh>;
+                             ReleaseMesh, ReleaseFrame, GetResources, KeepMesh, GetAtlas, Subscribe>;
 using Reply = std::variant<Ack, HelloReply, MeshUploaded, RenderedFrame, UvBufferReply, StatsReply, Pong,
-                           ResourcesReply, ErrorReply>;
+                           ResourcesReply, AtlasReply, Event, ErrorReply>;
 using Message = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping,
-                             ReleaseMesh, ReleaseFrame, GetResources, KeepMesh, Ack, HelloReply, MeshUploaded,
-                             RenderedFrame, UvBufferReply, StatsReply, Pong, ResourcesReply, ErrorReply>;
+                             ReleaseMesh, ReleaseFrame, GetResources, KeepMesh, GetAtlas, Subscribe, Ack, HelloReply,
+                             MeshUploaded, RenderedFrame, UvBufferReply, StatsReply, Pong, ResourcesReply, AtlasReply,
+                             Event, ErrorReply>;
 
 // The wire type of each message struct: message_type_of<Render>() == MessageType::Render.
 
@@ -343,6 +426,8 @@ constexpr MessageType message_type_of() {
   else if constexpr (std::is_same_v<T, ReleaseFrame>) return MessageType::ReleaseFrame;
   else if constexpr (std::is_same_v<T, GetResources>) return MessageType::GetResources;
   else if constexpr (std::is_same_v<T, KeepMesh>) return MessageType::KeepMesh;
+  else if constexpr (std::is_same_v<T, GetAtlas>) return MessageType::GetAtlas;
+  else if constexpr (std::is_same_v<T, Subscribe>) return MessageType::Subscribe;
   else if constexpr (std::is_same_v<T, Ack>) return MessageType::Ack;
   else if constexpr (std::is_same_v<T, HelloReply>) return MessageType::HelloReply;
   else if constexpr (std::is_same_v<T, MeshUploaded>) return MessageType::MeshUploaded;
@@ -351,17 +436,12 @@ constexpr MessageType message_type_of() {
   else if constexpr (std::is_same_v<T, StatsReply>) return MessageType::Stats;
   else if constexpr (std::is_same_v<T, Pong>) return MessageType::Pong;
   else if constexpr (std::is_same_v<T, ResourcesReply>) return MessageType::Resources;
+  else if constexpr (std::is_same_v<T, AtlasReply>) return MessageType::Atlas;
+  else if constexpr (std::is_same_v<T, Event>) return MessageType::Event;
   else if constexpr (std::is_same_v<T, ErrorReply>) return MessageType::Error;
   else static_assert(detail::kAlwaysFalse<T>, "not a message struct");
 }
 
-// The atlas texture's size in texels for a layout (DESIGN.md §2: square cells of face_size + 2 gutter).
-// 64-bit, so that hostile sizes cannot wrap.
-struct AtlasExtent {
-  uint64_t width = 0;
-  uint64_t height = 0;
-};
-AtlasExtent atlas_extent(AtlasLayout layout, uint32_t face_size, uint32_t gutter);
 
 // Names used in SPEC.md and error details.
 std::string_view render_mode_name(RenderMode mode);   // "atlas", "atlas-proj", "cubemap-vertex", ...
