@@ -147,7 +147,10 @@ Result<ReceivedReply> DaemonConnection::receive(uint64_t id, std::chrono::millis
         fd = fds_.front();
         fds_.pop_front();
       }
-      protocol::DecodeResult<protocol::Reply> reply = protocol::decode_reply(*frame);
+      // frame and uv_buffer are laid out by the version hello chose (SPEC.md §8).
+      protocol::DecodeResult<protocol::Reply> reply = protocol::decode_reply(*frame, protocol::Limits{}, version_);
+      if (reply)
+        if (const auto* hello = std::get_if<protocol::HelloReply>(&reply.value())) version_ = hello->version;
       if (!reply) {
         if (fd >= 0) ::close(fd);
         return Error{"undecodable reply from envmapd"};

@@ -76,6 +76,7 @@ class DaemonConnection {
   int fd_ = -1;
   uint64_t next_id_ = 0;
   protocol::FrameReader reader_;
+  uint32_t version_ = protocol::kMinProtocolVersion;  // set by the hello reply
   std::deque<int> fds_;
   std::vector<uint8_t> buffer_ = std::vector<uint8_t>(size_t{1} << 20);
 };

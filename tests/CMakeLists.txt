@@ -27,6 +27,8 @@ target_compile_definitions(envmapd_kiosk_test PRIVATE ENVMAPD_BINARY="$<TARGET_F
 add_dependencies(envmapd_kiosk_test envmapd)
 target_compile_definitions(envmapd_resources_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
 add_dependencies(envmapd_resources_test envmapd)
+target_compile_definitions(envmapd_atlas_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
+add_dependencies(envmapd_atlas_test envmapd)
 envmap_add_test_dir(gl envmap::gl)
 envmap_add_test_dir(tools envmap::gl)
 # The envmap-render suite runs the tool itself.

@@ -47,6 +47,7 @@ void add_render_command(CLI::App& app, Action& action);
 void add_uvs_command(CLI::App& app, Action& action);
 void add_upload_commands(CLI::App& app, Action& action);
 void add_info_commands(CLI::App& app, Action& action);
+void add_atlas_command(CLI::App& app, Action& action);
 
 // 3 floats from a "--eye X Y Z" style option.
 envmap::protocol::Vec3f vec3_of(const std::vector<float>& v);

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   Action action;
   add_render_command(app, action);
   add_uvs_command(app, action);
+  add_atlas_command(app, action);
   add_upload_commands(app, action);
   add_info_commands(app, action);
   try {

@@ -32,10 +32,11 @@ import os
 import socket
 import struct
 import sys
+import time
 from typing import Deque, List, Optional, Sequence, Tuple, Union
 
 MIN_PROTOCOL_VERSION = 1
-MAX_PROTOCOL_VERSION = 2  # version 2: version 1 plus release_frame, get_resources, keep_mesh (SPEC.md §8)
+MAX_PROTOCOL_VERSION = 2  # version 2: v1 plus release_frame, get_resources, keep_mesh, get_atlas, events (SPEC.md §8)
 PROTOCOL_VERSION = MAX_PROTOCOL_VERSION  # the newest this module speaks
 MAGIC = b"EMAP"
 FRAME_VERSION = 1
@@ -58,6 +59,8 @@ class MessageType(enum.IntEnum):
     RELEASE_FRAME = 0x000A  # v2
     GET_RESOURCES = 0x000B  # v2
     KEEP_MESH = 0x000C  # v2
+    GET_ATLAS = 0x000D  # v2
+    SUBSCRIBE = 0x000E  # v2
     ACK = 0x8000
     HELLO_REPLY = 0x8001
     MESH_UPLOADED = 0x8003
@@ -66,6 +69,8 @@ class MessageType(enum.IntEnum):
     STATS = 0x8007
     PONG = 0x8008
     RESOURCES = 0x800B  # v2
+    ATLAS = 0x800D  # v2
+    EVENT = 0x8010  # v2: pushed with request id 0
     ERROR = 0x80FF
 
 
@@ -372,6 +377,14 @@ def encode_get_resources(request_id: int) -> bytes:
     return encode_frame(MessageType.GET_RESOURCES, request_id, b"")
 
 
+def encode_get_atlas(request_id: int, image_format: int = 1, delivery: int = 0) -> bytes:
+    return encode_frame(MessageType.GET_ATLAS, request_id, struct.pack("<2I", image_format, delivery))
+
+
+def encode_subscribe(request_id: int, events: int) -> bytes:
+    return encode_frame(MessageType.SUBSCRIBE, request_id, struct.pack("<2I", events, 0))
+
+
 def encode_keep_mesh(request_id: int, index: int, generation: int) -> bytes:
     """v2: let a mesh this connection uploaded outlive it (SPEC.md §5.15)."""
     return encode_frame(MessageType.KEEP_MESH, request_id, struct.pack("<2I", index, generation))
@@ -476,6 +489,7 @@ class Frame:
     readback_ns: int
     encode_ns: int
     data: Union[bytes, mmap.mmap, None] = None  # inline bytes, or the mapped memfd
+    environment_generation: Optional[int] = None  # version 2 only (SPEC.md §5.7)
 
 
 @dataclasses.dataclass
@@ -504,6 +518,43 @@ class UvBuffer:
     generate_ns: int
     vertices: List[UvVertex]
     indices: array.array
+    environment_generation: Optional[int] = None  # version 2 only (SPEC.md §5.9)
+
+
+class EventKind(enum.IntEnum):
+    ENVIRONMENT_CHANGED = 0
+    SCENE_CHANGED = 1
+    SHUTTING_DOWN = 2
+
+
+ALL_EVENTS = 0b111  # subscribe mask: bit k = EventKind k
+
+
+@dataclasses.dataclass
+class Event:
+    """A pushed event (SPEC.md §5.19, version 2)."""
+
+    kind: int
+    faces: int  # environment_changed: bit f = face f changed
+    generation: int
+
+
+@dataclasses.dataclass
+class Atlas:
+    """The reply to get_atlas (SPEC.md §5.17, version 2)."""
+
+    width: int
+    height: int
+    atlas_layout: int
+    face_size: int
+    gutter: int
+    image_format: int
+    delivery: int
+    byte_length: int
+    environment_generation: int
+    sequence: int  # memfd: what release_frame names it by
+    encode_ns: int
+    data: Union[bytes, mmap.mmap, None] = None
 
 
 @dataclasses.dataclass
@@ -561,9 +612,11 @@ def decode_hello_reply(body: bytes, limits: Limits = Limits()) -> HelloReply:
     return HelloReply(version, backend, lists[0], lists[1], lists[2], lists[3], announced, description)
 
 
-def decode_frame(body: bytes, flags: int, limits: Limits = Limits()) -> Frame:
+def decode_frame(body: bytes, flags: int, limits: Limits = Limits(), version: int = 1) -> Frame:
+    """`version`: the connection's; a version 2 frame carries the environment generation."""
     b = _Body(body, "frame")
     width, height, mode, fmt, delivery, reserved, byte_length, *rest = b.unpack("6I7Q", "fixed part")
+    generation = b.unpack("Q", "environment_generation")[0] if version >= 2 else None
     if reserved:
         raise ProtocolError("frame: reserved field not 0")
     if not (1 <= width <= limits.max_image_dimension and 1 <= height <= limits.max_image_dimension):
@@ -573,7 +626,7 @@ def decode_frame(body: bytes, flags: int, limits: Limits = Limits()) -> Frame:
         raise ProtocolError(f"frame: raw byte_length {byte_length} is not {width}x{height}x4")
     if (delivery == Delivery.MEMFD) != bool(flags & FLAG_FD_ATTACHED):
         raise ProtocolError("frame: FD_ATTACHED must be set exactly for memfd delivery")
-    frame = Frame(width, height, mode, fmt, delivery, byte_length, *rest)
+    frame = Frame(width, height, mode, fmt, delivery, byte_length, *rest, environment_generation=generation)
     if delivery == Delivery.INLINE:
         frame.data = bytes(b.tail(byte_length, "image"))
     elif delivery != Delivery.MEMFD:
@@ -582,11 +635,12 @@ def decode_frame(body: bytes, flags: int, limits: Limits = Limits()) -> Frame:
     return frame
 
 
-def decode_uv_buffer(body: bytes, limits: Limits = Limits()) -> UvBuffer:
+def decode_uv_buffer(body: bytes, limits: Limits = Limits(), version: int = 1) -> UvBuffer:
     b = _Body(body, "uv_buffer")
     nv, ni, kind, layout, face_size, gutter, aw, ah = b.unpack("8I", "fixed part")
     faces = [b.unpack("2I", "faces") for _ in range(6)]
     counters = b.unpack("6Q", "counters")
+    generation = b.unpack("Q", "environment_generation")[0] if version >= 2 else None
     _check_count(nv, limits.max_uv_vertices, "uv_buffer.vertex_count")
     _check_count(ni, limits.max_uv_indices, "uv_buffer.index_count")
     if ni % 3:
@@ -614,7 +668,38 @@ def decode_uv_buffer(body: bytes, limits: Limits = Limits()) -> UvBuffer:
         if v[11] > 5:
             raise ProtocolError("uv_buffer: a vertex's face is not 0..5")
         vertices.append(UvVertex(v[0:3], v[3:6], v[6:8], v[8:11], v[11]))
-    return UvBuffer(kind, layout, face_size, gutter, aw, ah, faces, *counters, vertices, indices)
+    return UvBuffer(kind, layout, face_size, gutter, aw, ah, faces, *counters, vertices, indices, generation)
+
+
+def decode_atlas(body: bytes, flags: int, limits: Limits = Limits()) -> Atlas:
+    b = _Body(body, "atlas")
+    width, height, layout, face_size, gutter, fmt, delivery, reserved, *rest = b.unpack("8I4Q", "fixed part")
+    if reserved:
+        raise ProtocolError("atlas: reserved field not 0")
+    cells = _ATLAS_CELLS.get(layout)
+    if cells is None or (width, height) != (cells[0] * (face_size + 2 * gutter), cells[1] * (face_size + 2 * gutter)):
+        raise ProtocolError("atlas: size does not match layout, face_size and gutter")
+    atlas = Atlas(width, height, layout, face_size, gutter, fmt, delivery, *rest)
+    _check_count(atlas.byte_length, limits.max_frame_bytes, "atlas.byte_length")
+    if fmt == ImageFormat.RAW_RGBA8 and atlas.byte_length != width * height * 4:
+        raise ProtocolError(f"atlas: raw byte_length {atlas.byte_length} is not {width}x{height}x4")
+    if (delivery == Delivery.MEMFD) != bool(flags & FLAG_FD_ATTACHED):
+        raise ProtocolError("atlas: FD_ATTACHED must be set exactly for memfd delivery")
+    if delivery == Delivery.INLINE:
+        atlas.data = bytes(b.tail(atlas.byte_length, "image"))
+    elif delivery != Delivery.MEMFD:
+        raise ProtocolError(f"atlas: delivery {delivery}")
+    b.end()
+    return atlas
+
+
+def decode_event(body: bytes) -> Event:
+    b = _Body(body, "event")
+    kind, faces, generation = b.unpack("2IQ", "fixed part")
+    b.end()
+    if kind > EventKind.SHUTTING_DOWN:
+        raise ProtocolError(f"event: kind {kind}")
+    return Event(kind, faces, generation)
 
 
 def decode_error(body: bytes, limits: Limits = Limits()) -> Tuple[int, int, str]:
@@ -712,6 +797,7 @@ class Client:
         self._fds: Deque[int] = collections.deque()  # received, not yet given to a frame (FIFO, §6)
         self._next_id = 1
         self.hello_reply: Optional[HelloReply] = None
+        self._events: Deque[Event] = collections.deque(maxlen=64)  # pushed, not yet taken
 
     @classmethod
     def connect_unix(cls, path: Optional[str] = None, timeout: float = 30.0, **options) -> "Client":
@@ -786,7 +872,7 @@ class Client:
     def render(self, request: Render) -> Frame:
         body, header, fd = self._call(lambda rid: encode_render(rid, request), MessageType.FRAME, want_fd=True)
         try:
-            frame = decode_frame(body, header.flags, self._limits)
+            frame = decode_frame(body, header.flags, self._limits, self.version)
         except ProtocolError:
             if fd is not None:
                 os.close(fd)
@@ -802,7 +888,7 @@ class Client:
 
     def get_uvs(self, request: GetUvs) -> UvBuffer:
         body, _ = self._call(lambda rid: encode_get_uvs(rid, request), MessageType.UV_BUFFER)
-        return decode_uv_buffer(body, self._limits)
+        return decode_uv_buffer(body, self._limits, self.version)
 
     def stats(self) -> dict:
         body, _ = self._call(encode_get_stats, MessageType.STATS)
@@ -828,6 +914,59 @@ class Client:
         self._need_version_2("keep_mesh")
         self._call(lambda rid: encode_keep_mesh(rid, index, generation), MessageType.ACK)
 
+    def get_atlas(self, image_format: int = ImageFormat.PNG, delivery: int = Delivery.INLINE) -> Atlas:
+        """The daemon's atlas (SPEC.md §5.17); a memfd one is released like a frame (release_frame)."""
+        self._need_version_2("get_atlas")
+        body, header, fd = self._call(lambda rid: encode_get_atlas(rid, image_format, delivery), MessageType.ATLAS,
+                                      want_fd=True)
+        try:
+            atlas = decode_atlas(body, header.flags, self._limits)
+            if atlas.delivery == Delivery.MEMFD:
+                atlas.data = _map_sealed_memfd(fd, atlas.byte_length)
+                fd = None
+        except ProtocolError:
+            if fd is not None:
+                os.close(fd)
+            self.close()
+            raise
+        return atlas
+
+    def subscribe(self, events: int = ALL_EVENTS) -> None:
+        """Push these EventKind bits from now on (0: none)."""
+        self._need_version_2("subscribe")
+        self._call(lambda rid: encode_subscribe(rid, events), MessageType.ACK)
+
+    def take_events(self) -> List[Event]:
+        """The events received so far (during calls or wait_event), oldest first."""
+        out = list(self._events)
+        self._events.clear()
+        return out
+
+    def wait_event(self, timeout: float) -> Optional[Event]:
+        """The next event, waiting at most `timeout` seconds; None when none came."""
+        if self._events:
+            return self._events.popleft()
+        if self._sock is None:
+            raise ConnectionClosed("the connection is closed")
+        previous = self._sock.gettimeout()
+        deadline = time.monotonic() + timeout
+        try:
+            while not self._events:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return None
+                self._sock.settimeout(left)
+                try:
+                    header, body, fd = self._read_frame(keep_partial=True)
+                except socket.timeout:
+                    return None
+                if fd is not None:
+                    os.close(fd)
+        finally:
+            if self._sock is not None:
+                self._sock.settimeout(previous)
+        return self._events.popleft()
+
     # -- plumbing --
 
     def _need_version_2(self, what: str) -> None:
@@ -845,6 +984,8 @@ class Client:
             self._sock.sendall(encode(request_id))
             while True:
                 header, body, fd = self._read_frame()
+                if header.msg_type == MessageType.EVENT:
+                    continue  # kept by _read_frame
                 if header.request_id == request_id or header.request_id == 0:
                     break
                 if fd is not None:  # an answer to nobody waiting: drop it
@@ -870,9 +1011,18 @@ class Client:
             raise ProtocolError("a file descriptor came with a message that carries none")
         return body, header
 
-    def _read_frame(self) -> Tuple[FrameHeader, bytes, Optional[int]]:
+    def _read_frame(self, keep_partial: bool = False) -> Tuple[FrameHeader, bytes, Optional[int]]:
+        # keep_partial: a timeout may interrupt only before a whole frame is buffered (wait_event).
+        if keep_partial:
+            while len(self._buffer) < HEADER_SIZE or \
+                    len(self._buffer) < HEADER_SIZE + decode_header(bytes(self._buffer[:HEADER_SIZE]), self._limits).body_length:
+                self._receive()
         header = decode_header(self._read_exact(HEADER_SIZE), self._limits)
         body = self._read_exact(header.body_length)
+        if header.msg_type == MessageType.EVENT:
+            if header.request_id != 0 or header.flags:
+                raise ProtocolError("an event with a request id or flags")
+            self._events.append(decode_event(body))
         fd = None
         if header.flags & FLAG_FD_ATTACHED:
             if not self._fds:

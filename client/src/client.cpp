@@ -56,6 +56,12 @@ struct Client::Impl {
   std::vector<uint8_t> buffer;
   uint64_t next_request_id = 1;  // 0 is reserved for errors that answer no request
   std::optional<p::HelloReply> hello;
+  std::deque<p::Event> events;  // pushed, not yet taken (the newest kEventBacklog)
+
+  void keep_event(const p::Event& e) {
+    events.push_back(e);
+    if (events.size() > Client::kEventBacklog) events.pop_front();
+  }
 
   // Every failure but a daemon's error reply leaves the stream at an unknown position: close it.
   Error fail(Error e) {
@@ -89,7 +95,9 @@ struct Client::Impl {
     return read_answer(id, deadline);
   }
 
-  Expected<Answer> read_answer(uint64_t id, Clock::time_point deadline) {
+  // Reads until the answer to `id` arrives (id 0: until an event arrives, or the deadline passes,
+  // which is then no failure: `timed_out` says so and the stream is still at a frame boundary).
+  Expected<Answer> read_answer(uint64_t id, Clock::time_point deadline, bool* timed_out = nullptr) {
     for (;;) {
       p::ReadStep step = reader.next();
       if (auto* frame = std::get_if<p::Frame>(&step)) {
@@ -99,7 +107,8 @@ struct Client::Impl {
           fd = std::move(fds.front());
           fds.pop_front();
         }
-        p::DecodeResult<p::Reply> reply = p::decode_reply(*frame, options.limits);
+        // frame and uv_buffer are laid out by the version hello chose (SPEC.md §8).
+        p::DecodeResult<p::Reply> reply = p::decode_reply(*frame, options.limits, hello ? hello->version : p::kMinProtocolVersion);
         if (!reply) {
           return fail(protocol_error("bad " + std::string(p::message_type_name(frame->header.message_type())) +
                                          " from the daemon: " + reply.error().detail,
@@ -109,6 +118,11 @@ struct Client::Impl {
         // claim it means a broken peer (SPEC.md §6).
         if (!reader.mid_frame() && reader.frames_ready() == 0 && !fds.empty()) {
           return fail(protocol_error("the daemon passed a file descriptor with no frame to carry it"));
+        }
+        if (auto* event = std::get_if<p::Event>(&reply.value())) {
+          keep_event(*event);
+          if (id == 0) return Answer{std::move(reply).value(), std::move(fd)};
+          continue;
         }
         if (frame->header.request_id == 0) {
           // A framing error the daemon found in our stream: it closes the connection after this.
@@ -125,7 +139,15 @@ struct Client::Impl {
       }
       // The reader has no body policy, so it refuses nothing; a refusal would mean a skipped reply.
       if (std::holds_alternative<p::RefusedFrame>(step)) return fail(protocol_error("a reply was refused unread"));
+      if (timed_out && Clock::now() >= deadline) {
+        *timed_out = true;
+        return Error{.kind = ErrorKind::Timeout, .message = "no event"};
+      }
       Expected<size_t> n = stream.receive(buffer, fds, deadline);
+      if (!n && timed_out && n.error().kind == ErrorKind::Timeout && !reader.mid_frame()) {
+        *timed_out = true;
+        return n.error();
+      }
       if (!n) return fail(n.error());
       reader.feed(std::span<const uint8_t>(buffer.data(), n.value()));
     }
@@ -260,6 +282,55 @@ Expected<Done> Client::keep_mesh(p::MeshId mesh) {
   Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::KeepMesh{.mesh = mesh}));
   if (!ack) return ack.error();
   return Done{};
+}
+
+Expected<Atlas> Client::get_atlas(const p::GetAtlas& request) {
+  if (std::optional<Error> refused = impl_->needs_version_2("get_atlas")) return *refused;
+  Expected<Answer> answer = impl_->call(request);
+  if (!answer) return answer.error();
+  UniqueFd fd = std::move(answer->fd);
+  Expected<p::AtlasReply> reply = impl_->expect<p::AtlasReply>(std::move(answer));
+  if (!reply) return reply.error();
+  Atlas atlas{.info = std::move(reply).value(), .image = {}};
+  if (atlas.info.delivery == p::Delivery::Inline) {
+    atlas.image = FrameImage::from_bytes(std::move(atlas.info.inline_data));
+    atlas.info.inline_data = {};
+    return atlas;
+  }
+  Expected<FrameImage> mapped = FrameImage::map_sealed_memfd(fd.release(), atlas.info.memfd_size);
+  if (!mapped) return impl_->fail(mapped.error());
+  atlas.image = std::move(mapped).value();
+  return atlas;
+}
+
+Expected<Done> Client::subscribe(uint32_t events) {
+  if (std::optional<Error> refused = impl_->needs_version_2("subscribe")) return *refused;
+  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::Subscribe{.events = events}));
+  if (!ack) return ack.error();
+  return Done{};
+}
+
+std::vector<p::Event> Client::take_events() {
+  std::vector<p::Event> out(impl_->events.begin(), impl_->events.end());
+  impl_->events.clear();
+  return out;
+}
+
+Expected<std::optional<p::Event>> Client::wait_event(std::chrono::milliseconds timeout) {
+  if (!impl_->events.empty()) {
+    p::Event e = impl_->events.front();
+    impl_->events.pop_front();
+    return std::optional<p::Event>(e);
+  }
+  if (!impl_->stream.valid()) return Error{.kind = ErrorKind::Closed, .message = "the connection is closed"};
+  bool timed_out = false;
+  Expected<Answer> answer = impl_->read_answer(0, Clock::now() + timeout, &timed_out);
+  if (!answer) {
+    if (timed_out) return std::optional<p::Event>{};
+    return answer.error();
+  }
+  impl_->events.pop_back();  // read_answer kept it too
+  return std::optional<p::Event>(std::get<p::Event>(answer->reply));
 }
 
 Expected<uint64_t> Client::ping(uint64_t payload) {

@@ -203,3 +203,49 @@ TEST_F(ClientDaemon, VersionTwoResourcesAndReleasedMemfdFrames) {
 
 }  // namespace
 }  // namespace envmapd
+
+namespace envmapd {
+namespace {
+
+class ClientAtlas : public testing::SharedDaemonTest {};
+
+TEST_F(ClientAtlas, InlineAndMemfdAtlasesAgreeAndWaitingForNoEventKeepsTheConnection) {
+  Expected<Client> c = Client::connect(daemon_->endpoint());
+  ASSERT_TRUE(c) << c.error().describe();
+  ASSERT_TRUE(c->hello("client_atlas_test"));
+  Expected<Atlas> raw = c->get_atlas({.format = p::ImageFormat::RawRgba8});
+  ASSERT_TRUE(raw) << raw.error().describe();
+  const p::AtlasExtent extent = raw->info.extent();
+  ASSERT_EQ(raw->image.size(), extent.width * extent.height * 4);
+  Expected<Atlas> mapped = c->get_atlas({.format = p::ImageFormat::RawRgba8, .delivery = p::Delivery::Memfd});
+  ASSERT_TRUE(mapped) << mapped.error().describe();
+  EXPECT_TRUE(mapped->image.mapped());
+  EXPECT_TRUE(std::equal(raw->image.bytes().begin(), raw->image.bytes().end(), mapped->image.bytes().begin(),
+                         mapped->image.bytes().end()));
+  const uint64_t sequence = mapped->info.sequence;
+  mapped->image = FrameImage{};
+  EXPECT_TRUE(c->release_frame(sequence));
+  ASSERT_TRUE(c->subscribe(p::kAllEvents));
+  Expected<std::optional<p::Event>> none = c->wait_event(std::chrono::milliseconds(200));
+  ASSERT_TRUE(none) << none.error().describe();
+  EXPECT_FALSE(none->has_value());
+  Expected<uint64_t> pong = c->ping(9);
+  ASSERT_TRUE(pong) << pong.error().describe();
+  EXPECT_EQ(pong.value(), 9u);
+}
+
+TEST_F(ClientAtlas, AVersionOneSessionRefusesTheVersionTwoCallsLocally) {
+  Expected<Client> c = Client::connect(daemon_->endpoint(), ClientOptions{.versions = {1, 1}});
+  ASSERT_TRUE(c) << c.error().describe();
+  ASSERT_TRUE(c->hello("client_atlas_v1"));
+  Expected<Atlas> a = c->get_atlas();
+  ASSERT_FALSE(a);
+  EXPECT_EQ(a.error().kind, ErrorKind::Usage);
+  EXPECT_FALSE(c->subscribe(1));
+  Expected<Frame> f = c->render(kPose);
+  ASSERT_TRUE(f) << f.error().describe();
+  EXPECT_FALSE(f->info.environment_generation);
+}
+
+}  // namespace
+}  // namespace envmapd

@@ -47,5 +47,7 @@ int main() {
   dump("release_frame", p::encode(p::ReleaseFrame{.sequence = 0x0102030405060708ull}, 16));
   dump("get_resources", p::encode(p::GetResources{}, 17));
   dump("keep_mesh", p::encode(p::KeepMesh{.mesh = {4, 5}}, 18));
+  dump("get_atlas", p::encode(p::GetAtlas{.format = p::ImageFormat::RawRgba8, .delivery = p::Delivery::Memfd}, 19));
+  dump("subscribe", p::encode(p::Subscribe{.events = p::kAllEvents}, 20));
   return 0;
 }

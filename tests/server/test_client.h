@@ -58,8 +58,11 @@ class TestClient {
       if (auto* frame = std::get_if<protocol::Frame>(&step)) {
         Received r;
         r.header = frame->header;
-        protocol::DecodeResult<protocol::Reply> d = protocol::decode_reply(*frame);
+        // frame and uv_buffer are laid out by the version the connection's hello chose.
+        protocol::DecodeResult<protocol::Reply> d = protocol::decode_reply(*frame, protocol::Limits{}, version_);
         if (d) r.reply = std::move(d.value());
+        if (d)
+          if (auto* hello = std::get_if<protocol::HelloReply>(&*r.reply)) version_ = hello->version;
         if (frame->header.fd_attached() && !fds_.empty()) {
           r.fd = std::move(fds_.front());
           fds_.pop_front();
@@ -113,6 +116,7 @@ class TestClient {
   std::deque<UniqueFd> fds_;
   std::vector<uint8_t> buffer_ = std::vector<uint8_t>(1 << 16);
   bool closed_ = false;
+  uint32_t version_ = protocol::kMinProtocolVersion;
 };
 
 }  // namespace envmap::server::testing

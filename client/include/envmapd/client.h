@@ -17,6 +17,10 @@
 // version 1 fail locally with ErrorKind::Usage and send nothing; a daemon that refuses one anyway
 // (unknown_message_type) is an ordinary daemon error, and the connection stays usable.
 //
+// Events (version 2, SPEC.md §5.19): after subscribe(), the daemon pushes events between replies; the
+// client keeps those that arrive while a call waits (the newest kEventBacklog) and hands them out by
+// take_events(), or waits for the next one with wait_event().
+//
 // Memfd frames on a version 2 session count against the daemon's per-connection bound until released
 // (SPEC.md §6.1): drop the Frame (which unmaps it), then call release_frame(frame.info.sequence).
 #pragma once
@@ -24,7 +28,9 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "envmapd/client_error.h"
 #include "envmapd/endpoint.h"
@@ -49,6 +55,14 @@ struct ClientOptions {
 struct Frame {
   envmap::protocol::RenderedFrame info;  // width, height, mode, format, delivery, timings (no pixels)
   FrameImage image;                      // raw RGBA8 rows top to bottom, or a whole PNG file
+};
+
+// The daemon's atlas (get_atlas): its layout, face size, gutter and environment generation, and
+// the image (raw RGBA8 or a PNG) however it travelled. A memfd atlas is released as a frame is:
+// drop it, then release_frame(atlas.info.sequence).
+struct Atlas {
+  envmap::protocol::AtlasReply info;  // no pixels
+  FrameImage image;
 };
 
 class Client {
@@ -85,6 +99,14 @@ class Client {
   Expected<Done> release_frame(uint64_t sequence);
   Expected<envmap::protocol::ResourcesReply> resources();
   Expected<Done> keep_mesh(envmap::protocol::MeshId mesh);
+  // Version 2 (SPEC.md §5.17-5.19): the atlas; the events to push from now on (EventKind bits, 0 for
+  // none); the events received so far (oldest first); the next event, waiting at most `timeout`
+  // (nothing when none came: the connection stays usable).
+  Expected<Atlas> get_atlas(const envmap::protocol::GetAtlas& request = {});
+  Expected<Done> subscribe(uint32_t events);
+  std::vector<envmap::protocol::Event> take_events();
+  Expected<std::optional<envmap::protocol::Event>> wait_event(std::chrono::milliseconds timeout);
+  static constexpr size_t kEventBacklog = 64;
 
   bool is_open() const;
   bool fds_allowed() const;

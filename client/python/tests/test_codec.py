@@ -71,6 +71,36 @@ def test_frame_example_decodes(examples):
     assert f.data == bytes([255, 0, 0, 255, 0, 128, 255, 255])
 
 
+def test_frame_v2_example_carries_the_generation(examples):
+    frame = examples["frame_v2"]
+    header = ec.decode_header(frame[:24])
+    f = ec.decode_frame(frame[24:], header.flags, version=2)
+    assert f.environment_generation == 7 and f.data == bytes([255, 0, 0, 255, 0, 128, 255, 255])
+    with pytest.raises(ec.ProtocolError):
+        ec.decode_frame(frame[24:], header.flags, version=1)  # 8 bytes too many for version 1
+    assert ec.decode_frame(examples["frame"][24:], 0, version=1).environment_generation is None
+
+
+def test_atlas_event_and_subscribe_examples(examples):
+    assert ec.encode_subscribe(4, (1 << ec.EventKind.ENVIRONMENT_CHANGED) | (1 << ec.EventKind.SCENE_CHANGED)) == examples["subscribe"]
+    assert ec.encode_get_atlas(5, ec.ImageFormat.RAW_RGBA8, ec.Delivery.INLINE) == examples["get_atlas"]
+    event = examples["event"]
+    header = ec.decode_header(event[:24])
+    assert header.msg_type == ec.MessageType.EVENT and header.request_id == 0
+    assert ec.decode_event(event[24:]) == ec.Event(ec.EventKind.ENVIRONMENT_CHANGED, 1, 7)
+    atlas = examples["atlas"]
+    header = ec.decode_header(atlas[:24])
+    a = ec.decode_atlas(atlas[24:], header.flags)
+    assert (a.width, a.height, a.atlas_layout, a.face_size, a.gutter) == (18, 3, ec.AtlasLayout.STRIP_6X1, 1, 1)
+    assert (a.delivery, a.byte_length, a.environment_generation, a.sequence) == (ec.Delivery.MEMFD, 1234, 7, (1 << 63) + 1)
+    with pytest.raises(ec.ProtocolError, match="FD_ATTACHED"):
+        ec.decode_atlas(atlas[24:], 0)
+    body = bytearray(atlas[24:])
+    body[0] = 19  # width disagrees with the layout
+    with pytest.raises(ec.ProtocolError, match="size"):
+        ec.decode_atlas(bytes(body), header.flags)
+
+
 # The same messages as tests/client/protocol_dump.cpp encodes with the C++ library.
 def python_messages():
     return {
@@ -93,6 +123,8 @@ def python_messages():
         "release_frame": ec.encode_release_frame(16, 0x0102030405060708),
         "get_resources": ec.encode_get_resources(17),
         "keep_mesh": ec.encode_keep_mesh(18, 4, 5),
+        "get_atlas": ec.encode_get_atlas(19, ec.ImageFormat.RAW_RGBA8, ec.Delivery.MEMFD),
+        "subscribe": ec.encode_subscribe(20, ec.ALL_EVENTS),
     }
 
 

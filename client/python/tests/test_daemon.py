@@ -87,3 +87,36 @@ def test_version_2_resources_and_release_frame(client):
         frame.data.close()
         client.release_frame(frame.sequence)
     assert client.ping(4) == 4
+
+
+def test_atlas_inline_and_memfd_agree_and_name_the_uv_options(client):
+    assert client.hello().version == 2
+    png = client.get_atlas()
+    assert png.data[:8] == b"\x89PNG\r\n\x1a\n" and ec.png_size(png.data) == (png.width, png.height)
+    assert (png.atlas_layout, png.face_size, png.gutter) == (ec.AtlasLayout.GRID_3X2, 64, 2)
+    raw = client.get_atlas(ec.ImageFormat.RAW_RGBA8, ec.Delivery.INLINE)
+    mapped = client.get_atlas(ec.ImageFormat.RAW_RGBA8, ec.Delivery.MEMFD)
+    assert mapped.sequence >= 1 << 63 and bytes(mapped.data) == raw.data
+    mapped.data.close()
+    client.release_frame(mapped.sequence)
+    uvs = client.get_uvs(ec.GetUvs(atlas_layout=raw.atlas_layout, face_size=raw.face_size, gutter=raw.gutter))
+    assert (uvs.atlas_width, uvs.atlas_height) == (raw.width, raw.height)
+    assert uvs.environment_generation == raw.environment_generation
+
+
+def test_events_follow_an_upload_by_another_client(daemon, client):
+    client.hello()
+    client.subscribe(1 << ec.EventKind.ENVIRONMENT_CHANGED)
+    before = client.get_atlas(ec.ImageFormat.RAW_RGBA8).environment_generation
+    with ec.Client.connect_unix(daemon, timeout=20) as other:
+        other.hello()
+        face = bytes([10, 200, 30, 255]) * (64 * 64)
+        other.upload_environment(ec.EnvironmentLayout.SIX_FACES,
+                                 [ec.EnvironmentImage(ec.ImageFormat.RAW_RGBA8, 64, 64, face)] * 6)
+    event = client.wait_event(10.0)
+    assert event is not None and event.kind == ec.EventKind.ENVIRONMENT_CHANGED
+    assert event.generation > before and event.faces == 0x3F
+    atlas = client.get_atlas(ec.ImageFormat.RAW_RGBA8)
+    assert atlas.environment_generation == event.generation
+    assert atlas.data[:4] == bytes([10, 200, 30, 255])  # every texel, gutters included, is the new face
+    assert client.wait_event(0.2) is None  # one upload, one event

@@ -23,6 +23,7 @@ protocol::RenderedFrame frame_fields(const FrameReplyInput& in) {
   reply.delivery = m.delivery;
   reply.sequence = in.sequence;
   reply.timing = in.timing;
+  if (in.task.version >= 2) reply.environment_generation = in.environment_generation;  // v2's layout
   return reply;
 }
 
@@ -60,7 +61,7 @@ JobOutcome frame_reply_from_image(const FrameReplyInput& in, Image& image, Reser
   }
   // Raw frames skip encoding: the pixels travel as read back.
   std::vector<uint8_t>& bytes = m.format == protocol::ImageFormat::Png ? png : image.rgba;
-  const uint64_t frame_bytes = kFrameReplyOverhead + (m.delivery == protocol::Delivery::Inline ? pad8(bytes.size()) : 0);
+  const uint64_t frame_bytes = frame_reply_overhead(in.task.version) + (m.delivery == protocol::Delivery::Inline ? pad8(bytes.size()) : 0);
   if (frame_bytes > in.task.limits.max_frame_bytes || bytes.size() > in.task.limits.max_frame_bytes)
     return JobOutcome::failed(ErrorCode::LimitExceeded, "the encoded frame (" + std::to_string(bytes.size()) +
                                                             " bytes) exceeds max_frame_bytes = " + std::to_string(in.task.limits.max_frame_bytes));

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "protocol/codec.h"
+#include "server/atlas_job.h"
 #include "server/frame_reply.h"
 #include "server/log.h"
 #include "server/mesh_table.h"
@@ -97,8 +98,26 @@ void GlWorker::scene_changed() {
   }
   has_room_.store(scene_.has_room(), std::memory_order_release);
   environment_generation_.store(scene_.environment_generation(), std::memory_order_release);
+  face_width_.store(scene_.faces()[0].width, std::memory_order_release);
   scene_memory_.resize_anyway(footprint());
   publish_counters();
+  notify_changes();
+}
+
+void GlWorker::notify_changes() {
+  std::vector<protocol::Event> events;
+  if (const uint64_t g = scene_.environment_generation(); g != notified_environment_) {
+    const SceneState::EnvironmentChanges changes = scene_.environment_changes_since(notified_environment_);
+    uint32_t faces = changes.whole ? protocol::kAllFaces : static_cast<uint32_t>(changes.faces.to_ulong());
+    if (faces == 0) faces = protocol::kAllFaces;  // a new generation always changed something
+    events.push_back(protocol::Event{.kind = protocol::EventKind::EnvironmentChanged, .faces = faces, .generation = g});
+    notified_environment_ = g;
+  }
+  if (const uint64_t g = scene_.geometry_generation(); g != notified_geometry_) {
+    events.push_back(protocol::Event{.kind = protocol::EventKind::SceneChanged, .generation = g});
+    notified_geometry_ = g;
+  }
+  if (!events.empty() && change_listener_) change_listener_(std::move(events));
 }
 
 void GlWorker::publish_counters() {
@@ -141,7 +160,7 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   uint64_t work = 0;
   if (!raw_memfd) work += pixels > frame_.rgba.capacity() ? pixels : 0;
   if (m.format == protocol::ImageFormat::Png) work += png_bound(m.width, m.height) * (m.delivery == protocol::Delivery::Memfd ? 2 : 1);
-  else if (!raw_memfd) work += raw_inline_frame_bytes(m.width, m.height);
+  else if (!raw_memfd) work += raw_inline_frame_bytes(m.width, m.height, task.version);
   if (is_atlas_mode(frame.mode)) {
     const UvWork uv = uv_work(scene_.mesh(), frame.uv, task.limits);
     work += uv.reserve_bytes;
@@ -168,7 +187,7 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   }
   const Clock::time_point rendered_at = Clock::now();
 
-  FrameReplyInput in{.task = task, .sequence = next_frame_sequence()};
+  FrameReplyInput in{.task = task, .sequence = next_frame_sequence(), .environment_generation = scene_.environment_generation()};
   in.timing.queue_ns = ns_between(task.received, dequeued);
   split_render_time(ns_between(start, rendered_at), frame.mode, service_->last_timings(), in.timing);
   JobOutcome outcome = target ? frame_reply_from_memfd(in, std::move(*target), std::move(memfd), budget_)
@@ -178,7 +197,18 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   return outcome;
 }
 
-JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, const CancelToken& cancel) {
+AtlasLayout GlWorker::atlas_layout() const {
+  return daemon_atlas_layout(options_.render, face_width_.load(std::memory_order_acquire));
+}
+
+JobOutcome GlWorker::get_atlas(const protocol::GetAtlas& request, uint64_t request_id, Reservation memfd) {
+  AtlasJob job{.request = request, .request_id = request_id, .limits = options_.limits,
+               .environment_generation = scene_.environment_generation()};
+  if (request.delivery == protocol::Delivery::Memfd) job.memfd_sequence = protocol::kAtlasSequenceBase + ++atlas_memfds_;
+  return atlas_reply(job, scene_.faces(), daemon_atlas_layout(options_.render, scene_.faces()[0].width), std::move(memfd), budget_);
+}
+
+JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uint32_t version, const CancelToken& cancel) {
   const auto start = Clock::now();
   Result<ObjectTransform> transform = ObjectTransform::from_model(to_glm(m.object_transform));
   if (!transform) return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs.object_transform: " + transform.error().message);
@@ -220,6 +250,8 @@ JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, con
     return JobOutcome::failed(ErrorCode::LimitExceeded, "the UV buffer exceeds max_uv_vertices or max_uv_indices");
   fill_uv_reply(b, m.uv_kind, uv_reply_);
   uv_reply_.counters.generate_ns = cached ? 0 : ns_between(start, Clock::now());
+  uv_reply_.environment_generation.reset();
+  if (version >= 2) uv_reply_.environment_generation = scene_.environment_generation();  // v2's layout
   JobOutcome outcome;
   protocol::encode_append(uv_reply_, request_id, outcome.reply);
   uv_reply_.vertices.clear();  // the reply's copy lives in the encoded bytes now

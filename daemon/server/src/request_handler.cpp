@@ -37,7 +37,8 @@ constexpr uint16_t type_of(MessageType t) { return static_cast<uint16_t>(t); }
 
 // The types version 2 added: a version 1 connection does not have them (SPEC.md §8).
 bool version2_only(uint16_t type) {
-  return type == type_of(MessageType::ReleaseFrame) || type == type_of(MessageType::GetResources) || type == type_of(MessageType::KeepMesh);
+  return type == type_of(MessageType::ReleaseFrame) || type == type_of(MessageType::GetResources) || type == type_of(MessageType::KeepMesh) ||
+         type == type_of(MessageType::GetAtlas) || type == type_of(MessageType::Subscribe);
 }
 
 uint32_t clamp32(uint64_t v) { return static_cast<uint32_t>(std::min<uint64_t>(v, UINT32_MAX)); }
@@ -221,11 +222,11 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
     return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, "box projection needs a room (select_scene.room)");
   if (m.delivery == protocol::Delivery::Memfd && !s.can_pass_fds)
     return transport_.send_error(s, id, ErrorCode::UnsupportedDelivery, type, "memfd delivery needs a Unix socket");
-  // SPEC §5.6: a raw inline frame (24 header + 80 fixed body + the pixels padded to 8) must fit
-  // max_frame_bytes, and a raw memfd image too. 64-bit: the decoder bounded width and height.
-  // A PNG's size is known only once encoded: the job checks it then.
+  // SPEC §5.6: a raw inline frame (24 header + 80 fixed body, 88 on version 2, + the pixels padded to
+  // 8) must fit max_frame_bytes, and a raw memfd image too. 64-bit: the decoder bounded width and
+  // height. A PNG's size is known only once encoded: the job checks it then.
   const uint64_t raw = uint64_t{m.width} * m.height * 4;
-  const uint64_t frame_bytes = m.delivery == protocol::Delivery::Inline ? raw_inline_frame_bytes(m.width, m.height) : raw;
+  const uint64_t frame_bytes = m.delivery == protocol::Delivery::Inline ? raw_inline_frame_bytes(m.width, m.height, s.version) : raw;
   if (m.format == protocol::ImageFormat::RawRgba8 && frame_bytes > config_.limits.max_frame_bytes)
     return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
                                  "a " + std::to_string(m.width) + "x" + std::to_string(m.height) + " raw frame is " + std::to_string(frame_bytes) +
@@ -242,8 +243,9 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetUvs& m) {
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
-  work_.gl_thread().post([this, client, id, m, token] {
-    auto outcome = std::make_shared<JobOutcome>(work_.gl().get_uvs(m, id, *token));
+  const uint32_t version = s.version;
+  work_.gl_thread().post([this, client, id, m, version, token] {
+    auto outcome = std::make_shared<JobOutcome>(work_.gl().get_uvs(m, id, version, *token));
     work_.mailbox().post([this, client, id, outcome, token] {
       // Cancelled here means SIGTERM (a disconnect leaves nobody to answer): say so, not superseded.
       if (outcome->cancelled && stopping_)
@@ -252,6 +254,52 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetUvs& m) 
       work_.finish_job(client, token);
     });
   }, token);
+}
+
+void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetAtlas& m) {
+  const uint16_t type = type_of(MessageType::GetAtlas);
+  if (m.delivery == protocol::Delivery::Memfd && !s.can_pass_fds)
+    return transport_.send_error(s, id, ErrorCode::UnsupportedDelivery, type, "memfd delivery needs a Unix socket");
+  // What the atlas will be, from the last scene change (the job measures it again: an upload may come
+  // between): checked against the limits before anything is reserved.
+  const AtlasLayout layout = work_.gl().atlas_layout();
+  const uint64_t w = static_cast<uint64_t>(layout.width()), h = static_cast<uint64_t>(layout.height());
+  const uint64_t raw = w * h * 4;
+  const bool png = m.format == protocol::ImageFormat::Png;
+  if (!png && m.delivery == protocol::Delivery::Inline && 24 + protocol::kAtlasFixedBodySize + pad8(raw) > config_.limits.max_frame_bytes)
+    return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
+                                 "a raw " + std::to_string(w) + "x" + std::to_string(h) + " atlas does not fit max_frame_bytes = " +
+                                     std::to_string(config_.limits.max_frame_bytes) + "; ask for png or memfd");
+  Reservation memfd;
+  if (m.delivery == protocol::Delivery::Memfd) {
+    const uint64_t size = png ? png_bound(static_cast<uint32_t>(w), static_cast<uint32_t>(h)) : raw;
+    if (size > config_.max_memfd_bytes)
+      return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
+                                   "a " + format_bytes(size) + " memfd atlas is more than a connection may have in flight (max_memfd_bytes = " +
+                                       format_bytes(config_.max_memfd_bytes) + ")");
+    if (s.memfd_frames.size() >= config_.max_memfd_frames || s.memfd_bytes() + size > config_.max_memfd_bytes)
+      return transport_.send_error(s, id, ErrorCode::Busy, type,
+                                   std::to_string(s.memfd_frames.size()) + " memfd frames in flight (max_memfd_frames = " +
+                                       std::to_string(config_.max_memfd_frames) + "); release_frame one and ask again");
+    memfd = budget_.try_reserve(MemoryUse::Memfd, size);
+    if (memfd.empty()) return transport_.send_error(s, id, ErrorCode::OverBudget, type, budget_.refusal("this memfd atlas", size));
+  }
+  std::shared_ptr<CancelToken> token = work_.start_job(s);
+  const ClientId client = s.id;
+  auto memory = std::make_shared<Reservation>(std::move(memfd));
+  work_.gl_thread().post([this, client, id, m, memory, token] {
+    auto outcome = std::make_shared<JobOutcome>(work_.gl().get_atlas(m, id, std::move(*memory)));
+    work_.mailbox().post([this, client, id, outcome, token] {
+      if (Session* live = transport_.find(client)) transport_.queue_reply(*live, id, type_of(MessageType::GetAtlas), std::move(*outcome));
+      work_.finish_job(client, token);
+    });
+  }, token);
+}
+
+void RequestHandler::handle(Session& s, uint64_t id, const protocol::Subscribe& m) {
+  s.event_mask = m.events;
+  log_debug(s.name + ": subscribed to events " + std::to_string(m.events));
+  transport_.send(s, protocol::Ack{}, id);
 }
 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetStats&) {

@@ -84,6 +84,8 @@ Status Server::start() {
   // could connect to a daemon that is about to exit.
   if (Status s = kiosk_->start_devices(); !s) return s;
   work_->observe_renders(kiosk_->camera(), [this](bool on) { kiosk_->set_rendering_output(on); });
+  // Environment and scene changes, whoever made them (an upload, the camera, SIGHUP), become events.
+  work_->observe_scene([this](const protocol::Event& event) { transport_->raise_event(event); });
   notifier_->status("opening the sockets");
   Result<std::vector<kiosk::PassedSocket>> passed = passed_sockets();
   if (!passed) return passed.error();
@@ -182,6 +184,7 @@ void Server::begin_shutdown() {
   notifier_->stopping();
   notifier_->status("stopping: finishing in-flight replies");
   requests_->begin_shutdown();
+  transport_->raise_event(protocol::Event{.kind = protocol::EventKind::ShuttingDown});
   work_->begin_shutdown();
   stop_deadline_ = std::chrono::steady_clock::now() + config_.shutdown_timeout;
   transport_->stop_listening();

@@ -30,7 +30,7 @@ JobOutcome trace_render(const Scene& scene, const RenderTask& task, const Cancel
   // The traced image and its mask, and the encoded reply (a PNG's bound, or the raw frame).
   uint64_t work = trace_bytes(m.width, m.height, mirror_triangles(scene));
   if (m.format == protocol::ImageFormat::Png) work += png_bound(m.width, m.height);
-  else if (m.delivery == protocol::Delivery::Inline) work += raw_inline_frame_bytes(m.width, m.height);
+  else if (m.delivery == protocol::Delivery::Inline) work += raw_inline_frame_bytes(m.width, m.height, task.version);
   Reservation work_memory = budget.try_reserve(MemoryUse::Work, work);
   if (work_memory.empty()) return JobOutcome::failed(ErrorCode::OverBudget, budget.refusal("this ray trace", work));
 
@@ -45,7 +45,7 @@ JobOutcome trace_render(const Scene& scene, const RenderTask& task, const Cancel
     return o;
   }
   traced->mask = {};  // only the image travels
-  FrameReplyInput in{.task = task, .sequence = next_sequence()};
+  FrameReplyInput in{.task = task, .sequence = next_sequence(), .environment_generation = task.environment_generation};
   in.timing.queue_ns = ns_between(task.received, dequeued);
   in.timing.render_ns = ns_between(start, Clock::now());  // all of a trace is tracing
   if (m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd) {

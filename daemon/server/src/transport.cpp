@@ -293,7 +293,27 @@ void Transport::flush(Session& s) {
   if (f == OutputQueue::Flush::Closed || f == OutputQueue::Flush::Error) {
     if (f == OutputQueue::Flush::Error) log_info(s.name + ": write failed: " + std::strerror(err));
     s.dead = true;
+    return;
   }
+  if (f == OutputQueue::Flush::Drained) deliver_events(s);
+}
+
+void Transport::raise_event(const protocol::Event& event) {
+  const uint32_t bit = protocol::event_bit(event.kind);
+  for (auto& [id, s] : sessions_) {
+    if (s->dead || !(s->event_mask & bit)) continue;
+    s->pending_events.merge(event);
+    deliver_events(*s);
+  }
+}
+
+void Transport::deliver_events(Session& s) {
+  if (s.dead || s.pending_events.empty() || !s.output.empty()) return;
+  for (const protocol::Event& event : s.pending_events.take()) {
+    std::vector<uint8_t> bytes = protocol::encode(event, 0);
+    if (!s.output.push(std::move(bytes))) break;  // only a max_output_bytes below one event: drop
+  }
+  flush(s);
 }
 
 void Transport::update_interest(Session& s) {

@@ -49,6 +49,16 @@ void WorkQueue::observe_renders(kiosk::CameraFaceFeeder* camera, std::function<v
   rendering_ = std::move(rendering);
 }
 
+void WorkQueue::observe_scene(std::function<void(const protocol::Event&)> on_loop) {
+  gl_thread_->run_and_wait([this, on_loop] {
+    gl_->set_change_listener([this, on_loop](std::vector<protocol::Event> events) {
+      mailbox_.post([on_loop, events] {
+        for (const protocol::Event& e : events) on_loop(e);
+      });
+    });
+  });
+}
+
 std::shared_ptr<CancelToken> WorkQueue::start_job(Session& s) {
   auto token = std::make_shared<CancelToken>();
   s.jobs.push_back(token);
@@ -190,7 +200,7 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
   s->render_token = token;
   s->render_is_trace = trace;
   ++jobs_in_flight_;
-  auto task = std::make_shared<RenderTask>(RenderTask{job.request_id, m, job.received, config_.limits});
+  auto task = std::make_shared<RenderTask>(RenderTask{job.request_id, m, job.received, config_.limits, s->version, gl_->environment_generation()});
   auto memory = std::make_shared<Reservation>(std::move(memfd));
   const bool atlas = m.mode == protocol::RenderMode::Atlas || m.mode == protocol::RenderMode::AtlasProj;
   if (!trace) {

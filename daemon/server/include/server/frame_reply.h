@@ -19,6 +19,7 @@ struct FrameReplyInput {
   const RenderTask& task;
   uint64_t sequence = 0;
   protocol::FrameTiming timing{};
+  uint64_t environment_generation = 0;  // sent on version 2 connections (task.version)
 };
 
 // From pixels in `image` (row 0 top, width x height of the request). `memfd_memory` pays for a memfd

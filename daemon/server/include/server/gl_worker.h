@@ -10,6 +10,7 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -46,7 +47,8 @@ class GlWorker {
   // A GL render (not raytrace: trace_job.h). `memfd` is the connection's memfd charge already
   // reserved for a raw memfd frame (empty otherwise).
   JobOutcome render(const RenderTask& task, const CancelToken& cancel, Reservation memfd);
-  JobOutcome get_uvs(const protocol::GetUvs& request, uint64_t request_id, const CancelToken& cancel);
+  // `version`: the connection's (a version 2 buffer carries the environment generation).
+  JobOutcome get_uvs(const protocol::GetUvs& request, uint64_t request_id, uint32_t version, const CancelToken& cancel);
   std::optional<protocol::MessageError> select(const protocol::SelectScene& request, std::shared_ptr<const Mesh> uploaded);
   std::optional<protocol::MessageError> set_environment(gl::CubeFaces faces);
   // The kiosk camera: a frame is ready (dispatch into the faces, update the scene's changed faces).
@@ -55,7 +57,19 @@ class GlWorker {
   // every face for other modes (`all`).
   void note_used_faces(kiosk::CameraFaceFeeder& camera, bool all);
 
+  // Hears, on the GL thread, each change of the environment (its new generation and the faces it
+  // changed) and of the scene (the mirror, its transform, the room) as events (SPEC.md §5.19).
+  void set_change_listener(std::function<void(std::vector<protocol::Event>)> listener) { change_listener_ = std::move(listener); }
+
+  // The atlas texture as get_atlas delivers it (SPEC.md §5.17): built from the renderer's faces with
+  // its layout (the very texels its atlas texture holds), reserved from the budget first, encoded
+  // here. `memfd` is the connection's memfd charge already reserved (empty for inline).
+  JobOutcome get_atlas(const protocol::GetAtlas& request, uint64_t request_id, Reservation memfd);
+
   // ---- Any thread ----
+  // The atlas get_atlas would send now, as of the last scene change (what the loop checks a
+  // get_atlas against before it becomes a job).
+  AtlasLayout atlas_layout() const;
   // The scene as the ray tracer needs it, as of the last scene change (shared, immutable).
   std::shared_ptr<const Scene> scene_snapshot() const;
   bool scene_has_room() const { return has_room_.load(std::memory_order_acquire); }
@@ -79,6 +93,8 @@ class GlWorker {
   GlWorker(std::unique_ptr<RenderService> service, const GlWorkerOptions& options, MemoryBudget& budget);
   // After any change of the scene: the snapshot, the published values and the Scene reservation.
   void scene_changed();
+  // The events of what changed since the listener last heard (scene_changed calls it).
+  void notify_changes();
   // The bytes the scene, the caches and the renderer's buffers hold now (work_estimates.h).
   uint64_t footprint() const;
   void publish_counters();
@@ -93,6 +109,10 @@ class GlWorker {
   protocol::UvBufferReply uv_reply_;
   kiosk::FaceImages camera_faces_;  // the faces the camera writes into, synced with scene_
   uint64_t camera_faces_generation_ = ~uint64_t{0};
+  std::function<void(std::vector<protocol::Event>)> change_listener_;
+  uint64_t notified_environment_ = 0;  // the generations the listener last heard of
+  uint64_t notified_geometry_ = 0;
+  uint64_t atlas_memfds_ = 0;          // atlas memfds made: their sequences are kAtlasSequenceBase + this
   Reservation scene_memory_;
   uint64_t uv_generated_ = 0;
   uint64_t uv_hits_ = 0;
@@ -104,6 +124,7 @@ class GlWorker {
   std::shared_ptr<const Scene> snapshot_;
   std::atomic<bool> has_room_{true};
   std::atomic<uint64_t> environment_generation_{0};
+  std::atomic<int> face_width_{0};
   std::atomic<uint64_t> frames_rendered_{0};
   std::atomic<uint64_t> pub_uv_generated_{0}, pub_uv_hits_{0}, pub_env_full_{0}, pub_env_faces_{0};
 };

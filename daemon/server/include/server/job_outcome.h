@@ -39,6 +39,8 @@ struct RenderTask {
   protocol::Render request;
   std::chrono::steady_clock::time_point received;
   protocol::Limits limits;
+  uint32_t version = protocol::kMinProtocolVersion;  // the connection's: the reply's layout
+  uint64_t environment_generation = 0;  // as of dispatch (what a trace's scene snapshot shows)
 };
 
 }  // namespace envmap::server

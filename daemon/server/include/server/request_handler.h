@@ -14,6 +14,10 @@
 //  * A render that does not fit the limits is refused before it is scheduled: a raw frame past
 //    max_frame_bytes (SPEC §5.6, with the padding), a memfd image past max_memfd_bytes, a mode the
 //    renderer has not got. A render that asks for exactly [scene.pose] gets the current kiosk pose.
+//  * get_atlas is a job on the GL thread like get_uvs; with memfd delivery it counts among the
+//    connection's memfd frames (SPEC.md §6.1) and, at that bound, is answered busy at once rather than
+//    waiting (a render waits instead, because it can be superseded; an atlas request cannot).
+//  * subscribe sets the connection's event mask; the events themselves come from the transport.
 //  * SIGTERM: every request but hello is answered shutting_down.
 #pragma once
 
@@ -63,6 +67,8 @@ class RequestHandler final : public RequestSink {
   void handle(Session& s, uint64_t id, const protocol::ReleaseFrame& m);
   void handle(Session& s, uint64_t id, const protocol::GetResources& m);
   void handle(Session& s, uint64_t id, const protocol::KeepMesh& m);
+  void handle(Session& s, uint64_t id, const protocol::GetAtlas& m);
+  void handle(Session& s, uint64_t id, const protocol::Subscribe& m);
   protocol::HelloReply hello_reply(const Session& s, uint32_t version) const;
 
   // Uploads (uploads.cpp): decoded on the decode thread, an environment then applied on the GL thread.

@@ -17,6 +17,7 @@
 #include "server/event_loop.h"
 #include "server/memory_budget.h"
 #include "server/output_queue.h"
+#include "server/pending_events.h"
 #include "server/peer.h"
 #include "server/unique_fd.h"
 
@@ -61,6 +62,10 @@ struct Session {
     Reservation memory;
   };
   std::deque<MemfdFrame> memfd_frames;
+  // Version 2 events (SPEC.md §5.19): the kinds subscribed to (EventKind bits) and those raised and
+  // not yet written, one slot per kind.
+  uint32_t event_mask = 0;
+  PendingEvents pending_events;
   uint64_t memfd_bytes() const {
     uint64_t n = 0;
     for (const MemfdFrame& f : memfd_frames) n += f.memory.bytes();

@@ -15,6 +15,9 @@
 //    job is in flight and a whole frame waits, its requests are not read. A reply that does not fit
 //    max_output_bytes is replaced by a limit_exceeded error; output that makes no progress for
 //    stall_timeout disconnects that client only.
+//  * Events (version 2): pushed to the connections subscribed to their kind, coalesced per connection
+//    (pending_events.h) and written only while its output queue is empty, so a slow subscriber never
+//    makes the daemon queue more than one event of each kind.
 //  * A message error gets an error reply and the connection stays usable; a framing error gets an
 //    error (request id 0) and the connection is closed once it has been sent. Error frames bypass
 //    the output bound: a connection is never dropped without one.
@@ -110,6 +113,8 @@ class Transport {
   void queue_reply(Session& s, uint64_t request_id, uint16_t type, JobOutcome outcome);
   void send_error(Session& s, uint64_t request_id, protocol::ErrorCode code, uint16_t failed_type, std::string detail);
   void send_error(Session& s, uint64_t request_id, uint16_t failed_type, const protocol::MessageError& error);
+  // An event for every live connection subscribed to its kind (request id 0, SPEC.md §5.19).
+  void raise_event(const protocol::Event& event);
 
  private:
   Status take_passed_sockets(std::vector<kiosk::PassedSocket> passed);
@@ -123,6 +128,8 @@ class Transport {
   bool reading_paused(const Session& s) const;
   void read_requests(Session& s);
   void flush(Session& s);
+  // Writes the connection's pending events once its output queue is empty.
+  void deliver_events(Session& s);
   void update_interest(Session& s);
   void close_session(Session& s);
 

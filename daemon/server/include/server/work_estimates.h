@@ -14,13 +14,17 @@
 
 namespace envmap::server {
 
-inline constexpr uint64_t kFrameReplyOverhead = 24 + protocol::kFrameFixedBodySize;  // header + fixed body
+// A frame message's header and fixed body: version 2 appends the environment generation (SPEC §5.7).
+constexpr uint64_t frame_reply_overhead(uint32_t version) {
+  return 24 + (version >= 2 ? protocol::kFrameFixedBodySizeV2 : protocol::kFrameFixedBodySize);
+}
 
 constexpr uint64_t pad8(uint64_t n) { return (n + 7) & ~uint64_t{7}; }
 
-// SPEC.md §5.6: the whole frame message of a raw inline render (its tail padded to 8).
-inline uint64_t raw_inline_frame_bytes(uint32_t width, uint32_t height) {
-  return kFrameReplyOverhead + pad8(uint64_t{width} * height * 4);
+// SPEC.md §5.6: the whole frame message of a raw inline render (its tail padded to 8) on a
+// connection of `version`.
+inline uint64_t raw_inline_frame_bytes(uint32_t width, uint32_t height, uint32_t version) {
+  return frame_reply_overhead(version) + pad8(uint64_t{width} * height * 4);
 }
 
 // A PNG of an RGBA8 image is at most a little larger than the pixels (stored deflate blocks, a filter
@@ -28,6 +32,19 @@ inline uint64_t raw_inline_frame_bytes(uint32_t width, uint32_t height) {
 inline uint64_t png_bound(uint32_t width, uint32_t height) {
   const uint64_t raw = uint64_t{height} * (uint64_t{width} * 4 + 1);
   return raw + raw / 1000 + 64 * 1024;
+}
+
+// get_atlas (SPEC.md §5.17): the atlas reply for an image of `width` x `height` texels (the raw
+// pixels, or a PNG within png_bound), and the work of making it: the image, the encoded PNG (moved,
+// not copied, into a memfd or the reply) and the encoded reply frame.
+inline uint64_t atlas_reply_bytes(uint64_t width, uint64_t height, protocol::ImageFormat format) {
+  const uint64_t pixels = width * height * 4;
+  const uint64_t encoded = format == protocol::ImageFormat::Png ? png_bound(static_cast<uint32_t>(width), static_cast<uint32_t>(height)) : pixels;
+  return 24 + protocol::kAtlasFixedBodySize + pad8(encoded);
+}
+inline uint64_t atlas_work_bytes(uint64_t width, uint64_t height, protocol::ImageFormat format) {
+  const uint64_t png = format == protocol::ImageFormat::Png ? atlas_reply_bytes(width, height, format) : 0;
+  return width * height * 4 + png + atlas_reply_bytes(width, height, format);
 }
 
 // A UV buffer's memory, from the generator's own estimate (geometry's estimate_uv_buffer, which

@@ -73,6 +73,9 @@ class WorkQueue {
   // the camera, when there is one, is told which faces each view sampled.
   void observe_renders(kiosk::CameraFaceFeeder* camera, std::function<void(bool)> rendering);
   kiosk::CameraFaceFeeder* camera() const { return camera_; }
+  // Every change of the environment or the scene the GL thread makes, as the event clients may
+  // subscribe to (SPEC.md §5.19); `on_loop` runs on the event loop.
+  void observe_scene(std::function<void(const protocol::Event&)> on_loop);
 
   // A job of the connection: its later requests wait until finish_job() (then they go on).
   std::shared_ptr<CancelToken> start_job(Session& s);

@@ -1,0 +1,65 @@
+// envmapctl atlas: the daemon's atlas texture (get_atlas, version 2) to a file, PNG by default, and
+// its layout, face size, gutter and environment generation on stdout ("name value" lines), so a thin
+// client's script knows which get_uvs options match it. A memfd atlas is released once written out.
+#include <cinttypes>
+#include <cstdio>
+
+#include "cli.h"
+#include "file_io.h"
+
+namespace envmapctl {
+namespace p = envmap::protocol;
+
+namespace {
+
+struct AtlasArgs {
+  std::string output;
+  bool memfd = false;
+  bool raw = false;
+};
+
+const char* layout_name(p::AtlasLayout layout) {
+  switch (layout) {
+    case p::AtlasLayout::Grid3x2: return "3x2";
+    case p::AtlasLayout::Strip6x1: return "6x1";
+    case p::AtlasLayout::HorizontalCross: return "cross";
+  }
+  return "?";
+}
+
+int run_atlas(const GlobalOptions& options, const AtlasArgs& args) {
+  int exit_code = kExitOk;
+  std::optional<envmapd::Client> client = open_session(options, exit_code);
+  if (!client) return exit_code;
+  envmapd::Expected<envmapd::Atlas> atlas =
+      client->get_atlas({.format = args.raw ? p::ImageFormat::RawRgba8 : p::ImageFormat::Png,
+                         .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline});
+  if (!atlas) return report(atlas.error());
+  std::string why;
+  if (!write_file(args.output, atlas->image.bytes(), why)) return report_failure(why);
+  const p::AtlasExtent extent = atlas->info.extent();
+  // On stderr when the image goes to stdout, so the two never mix.
+  std::FILE* out = args.output == "-" ? stderr : stdout;
+  std::fprintf(out, "width %" PRIu64 "\nheight %" PRIu64 "\nlayout %s\nface_size %u\ngutter %u\nenvironment_generation %" PRIu64 "\n",
+               extent.width, extent.height, layout_name(atlas->info.atlas_layout), atlas->info.face_size, atlas->info.gutter,
+               atlas->info.environment_generation);
+  if (atlas->info.delivery == p::Delivery::Memfd) {
+    atlas->image = envmapd::FrameImage{};
+    if (envmapd::Expected<envmapd::Done> released = client->release_frame(atlas->info.sequence); !released)
+      std::fprintf(stderr, "envmapctl: warning: release_frame: %s\n", released.error().describe().c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_atlas_command(CLI::App& app, Action& action) {
+  auto args = std::make_shared<AtlasArgs>();
+  CLI::App* cmd = app.add_subcommand("atlas", "fetch the daemon's atlas texture (protocol version 2) to a PNG file");
+  cmd->add_option("-o,--output", args->output, "PNG file to write (- for stdout)")->required();
+  cmd->add_flag("--memfd", args->memfd, "receive the image in a sealed memfd (Unix socket only)");
+  cmd->add_flag("--raw", args->raw, "write raw RGBA8 rows (top to bottom) instead of PNG");
+  cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_atlas(o, *args); }; });
+}
+
+}  // namespace envmapctl
