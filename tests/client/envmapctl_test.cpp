@@ -6,6 +6,7 @@
 
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -42,7 +43,8 @@ CtlResult envmapctl(const testing::TempDir& dir, const std::string& args,
 TEST(Envmapctl, HelpAndUsageErrors) {
   testing::TempDir dir;
   for (const char* cmd : {"--help", "render --help", "uvs --help", "upload-faces --help", "upload-env --help",
-                          "upload-mesh --help", "stats --help", "resources --help", "ping --help", "info --help"}) {
+                          "upload-mesh --help", "stats --help", "resources --help", "ping --help", "info --help",
+                          "atlas --help"}) {
     const CtlResult r = envmapctl(dir, cmd);
     EXPECT_EQ(r.status, 0) << cmd;
     EXPECT_FALSE(r.out.empty()) << cmd;
@@ -131,6 +133,24 @@ TEST_F(EnvmapctlDaemon, RendersAPngFile) {
     ASSERT_TRUE(image) << image.error().message;
     EXPECT_EQ(image->width, 80);
     EXPECT_EQ(image->height, 60);
+  }
+}
+
+TEST_F(EnvmapctlDaemon, AtlasWritesThePngItsLinesDescribe) {
+  for (const char* delivery : {"", "--memfd"}) {
+    const std::string png = dir_.file("atlas.png");
+    const CtlResult r = run("atlas -o " + png + " " + delivery);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(r.err, "");  // a memfd atlas is released without a warning
+    std::istringstream lines(r.out);
+    std::map<std::string, std::string> fields;
+    for (std::string name, value; lines >> name >> value;) fields[name] = value;
+    envmap::Result<envmap::Image> image = envmap::read_png(png);
+    ASSERT_TRUE(image) << image.error().message;
+    EXPECT_EQ(std::to_string(image->width), fields["width"]);
+    EXPECT_EQ(std::to_string(image->height), fields["height"]);
+    EXPECT_EQ(fields["layout"], "3x2");
+    EXPECT_FALSE(fields["environment_generation"].empty());
   }
 }
 
