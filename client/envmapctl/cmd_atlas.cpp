@@ -18,15 +18,6 @@ struct AtlasArgs {
   bool raw = false;
 };
 
-const char* layout_name(p::AtlasLayout layout) {
-  switch (layout) {
-    case p::AtlasLayout::Grid3x2: return "3x2";
-    case p::AtlasLayout::Strip6x1: return "6x1";
-    case p::AtlasLayout::HorizontalCross: return "cross";
-  }
-  return "?";
-}
-
 int run_atlas(const GlobalOptions& options, const AtlasArgs& args) {
   int exit_code = kExitOk;
   std::optional<envmapd::Client> client = open_session(options, exit_code);
@@ -41,7 +32,7 @@ int run_atlas(const GlobalOptions& options, const AtlasArgs& args) {
   // On stderr when the image goes to stdout, so the two never mix.
   std::FILE* out = args.output == "-" ? stderr : stdout;
   std::fprintf(out, "width %" PRIu64 "\nheight %" PRIu64 "\nlayout %s\nface_size %u\ngutter %u\nenvironment_generation %" PRIu64 "\n",
-               extent.width, extent.height, layout_name(atlas->info.atlas_layout), atlas->info.face_size, atlas->info.gutter,
+               extent.width, extent.height, std::string(p::atlas_layout_name(atlas->info.atlas_layout)).c_str(), atlas->info.face_size, atlas->info.gutter,
                atlas->info.environment_generation);
   if (atlas->info.delivery == p::Delivery::Memfd) {
     atlas->image = envmapd::FrameImage{};

@@ -18,15 +18,6 @@ std::string num(double v) {
   return buf;
 }
 
-const char* layout_name(p::AtlasLayout layout) {
-  switch (layout) {
-    case p::AtlasLayout::Grid3x2: return "3x2";
-    case p::AtlasLayout::Strip6x1: return "6x1";
-    case p::AtlasLayout::HorizontalCross: return "cross";
-  }
-  return "?";
-}
-
 const char* kind_name(p::UvKind kind) {
   switch (kind) {
     case p::UvKind::Affine: return "affine";
@@ -39,7 +30,11 @@ const char* kind_name(p::UvKind kind) {
 }  // namespace
 
 std::vector<uint8_t> uv_buffer_binary(const p::UvBufferReply& uvs) {
-  std::vector<uint8_t> frame = p::encode(uvs, /*request_id=*/1);
+  // The file is version 1's body whatever the session negotiated, so its layout never depends on
+  // the daemon: version 2's environment generation is not part of it.
+  p::UvBufferReply v1 = uvs;
+  v1.environment_generation.reset();
+  std::vector<uint8_t> frame = p::encode(v1, /*request_id=*/1);
   return std::vector<uint8_t>(frame.begin() + p::kHeaderSize, frame.end());
 }
 
@@ -47,7 +42,7 @@ std::string uv_buffer_obj(const p::UvBufferReply& uvs) {
   const p::AtlasExtent atlas = p::atlas_extent(uvs.atlas_layout, uvs.face_size, uvs.gutter);
   std::string out = "# envmapd uv_buffer: " + std::to_string(uvs.vertices.size()) + " vertices, " +
                     std::to_string(uvs.indices.size() / 3) + " triangles, uv_kind " + kind_name(uvs.uv_kind) +
-                    ", atlas " + layout_name(uvs.atlas_layout) + " " + std::to_string(atlas.width) + "x" +
+                    ", atlas " + std::string(p::atlas_layout_name(uvs.atlas_layout)) + " " + std::to_string(atlas.width) + "x" +
                     std::to_string(atlas.height) + " (face " + std::to_string(uvs.face_size) + ", gutter " +
                     std::to_string(uvs.gutter) + ")\n";
   const bool affine = uvs.uv_kind != p::UvKind::Projective;
@@ -82,7 +77,7 @@ std::string uv_buffer_json(const p::UvBufferReply& uvs) {
   const p::UvCounters& c = uvs.counters;
   std::string out = "{\n";
   out += "  \"uv_kind\": \"" + std::string(kind_name(uvs.uv_kind)) + "\",\n";
-  out += "  \"atlas_layout\": \"" + std::string(layout_name(uvs.atlas_layout)) + "\",\n";
+  out += "  \"atlas_layout\": \"" + std::string(p::atlas_layout_name(uvs.atlas_layout)) + "\",\n";
   out += "  \"face_size\": " + std::to_string(uvs.face_size) + ",\n  \"gutter\": " + std::to_string(uvs.gutter) + ",\n";
   out += "  \"atlas_width\": " + std::to_string(atlas.width) + ",\n  \"atlas_height\": " + std::to_string(atlas.height) + ",\n";
   out += "  \"counters\": {\"triangles_in\": " + std::to_string(c.triangles_in) + ", \"culled\": " + std::to_string(c.culled) +

@@ -9,7 +9,7 @@
 
 namespace envmapctl {
 
-// The uv_buffer message body exactly as on the wire (SPEC.md §5.9: little-endian, 128-byte fixed
+// The uv_buffer message body as version 1 lays it out (SPEC.md §5.9: little-endian, 128-byte fixed
 // part, then vertices of 48 bytes, then u32 indices, each padded to 8), without the frame header.
 std::vector<uint8_t> uv_buffer_binary(const envmap::protocol::UvBufferReply& uvs);
 // Wavefront OBJ: v (world position), vn, vt (atlas u, v: the affine ones, or uvq divided by q for a

@@ -163,6 +163,26 @@ struct Client::Impl {
                             std::to_string(hello->version)};
   }
 
+  // A reply that carries an image (frame, atlas): its fields, and the image inline or mapped from its
+  // memfd. The decoder has checked FD_ATTACHED matches memfd delivery, and read_answer that the fd came.
+  template <class Reply, class Result>
+  Expected<Result> with_image(Expected<Answer> answer) {
+    if (!answer) return answer.error();
+    UniqueFd fd = std::move(answer->fd);
+    Expected<Reply> reply = expect<Reply>(std::move(answer));
+    if (!reply) return reply.error();
+    Result out{.info = std::move(reply).value(), .image = {}};
+    if (out.info.delivery == p::Delivery::Inline) {
+      out.image = FrameImage::from_bytes(std::move(out.info.inline_data));
+      out.info.inline_data = {};
+      return out;
+    }
+    Expected<FrameImage> mapped = FrameImage::map_sealed_memfd(fd.release(), out.info.memfd_size);
+    if (!mapped) return fail(mapped.error());
+    out.image = std::move(mapped).value();
+    return out;
+  }
+
   // The reply a call expects, the daemon's error as it came, or a protocol error for anything else.
   template <class T>
   Expected<T> expect(Expected<Answer> answer) {
@@ -241,22 +261,7 @@ Expected<Done> Client::upload_environment(const p::UploadEnvironment& environmen
 }
 
 Expected<Frame> Client::render(const p::Render& request) {
-  Expected<Answer> answer = impl_->call(request);
-  if (!answer) return answer.error();
-  UniqueFd fd = std::move(answer->fd);
-  Expected<p::RenderedFrame> reply = impl_->expect<p::RenderedFrame>(std::move(answer));
-  if (!reply) return reply.error();
-  Frame frame{.info = std::move(reply).value(), .image = {}};
-  if (frame.info.delivery == p::Delivery::Inline) {
-    frame.image = FrameImage::from_bytes(std::move(frame.info.inline_data));
-    frame.info.inline_data = {};
-    return frame;
-  }
-  // The decoder has checked FD_ATTACHED matches memfd delivery, and read_answer that the fd came.
-  Expected<FrameImage> mapped = FrameImage::map_sealed_memfd(fd.release(), frame.info.memfd_size);
-  if (!mapped) return impl_->fail(mapped.error());
-  frame.image = std::move(mapped).value();
-  return frame;
+  return impl_->with_image<p::RenderedFrame, Frame>(impl_->call(request));
 }
 
 Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& request) {
@@ -286,21 +291,7 @@ Expected<Done> Client::keep_mesh(p::MeshId mesh) {
 
 Expected<Atlas> Client::get_atlas(const p::GetAtlas& request) {
   if (std::optional<Error> refused = impl_->needs_version_2("get_atlas")) return *refused;
-  Expected<Answer> answer = impl_->call(request);
-  if (!answer) return answer.error();
-  UniqueFd fd = std::move(answer->fd);
-  Expected<p::AtlasReply> reply = impl_->expect<p::AtlasReply>(std::move(answer));
-  if (!reply) return reply.error();
-  Atlas atlas{.info = std::move(reply).value(), .image = {}};
-  if (atlas.info.delivery == p::Delivery::Inline) {
-    atlas.image = FrameImage::from_bytes(std::move(atlas.info.inline_data));
-    atlas.info.inline_data = {};
-    return atlas;
-  }
-  Expected<FrameImage> mapped = FrameImage::map_sealed_memfd(fd.release(), atlas.info.memfd_size);
-  if (!mapped) return impl_->fail(mapped.error());
-  atlas.image = std::move(mapped).value();
-  return atlas;
+  return impl_->with_image<p::AtlasReply, Atlas>(impl_->call(request));
 }
 
 Expected<Done> Client::subscribe(uint32_t events) {

@@ -36,6 +36,15 @@ std::string_view message_type_name(MessageType type) {
   return "unknown";
 }
 
+std::string_view atlas_layout_name(AtlasLayout layout) {
+  switch (layout) {
+    case AtlasLayout::Grid3x2: return "3x2";
+    case AtlasLayout::Strip6x1: return "6x1";
+    case AtlasLayout::HorizontalCross: return "cross";
+  }
+  return "unknown";
+}
+
 bool is_known_message_type(uint16_t value) { return message_type_name(static_cast<MessageType>(value)) != "unknown"; }
 
 std::string_view error_code_name(ErrorCode code) {

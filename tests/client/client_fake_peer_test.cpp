@@ -310,6 +310,7 @@ TEST(ClientFakePeer, AMemfdFrameIsReleasedBySequenceAfterUnmapping) {
     const int memfd = sealed_memfd(kPixels, true);
     p::RenderedFrame frame = memfd_frame(kPixels.size());
     frame.sequence = 12;
+    frame.environment_generation = 3;  // a version 2 session: the version 2 layout
     send_bytes(fd, p::encode(frame, req.header.request_id), memfd);
     ::close(memfd);
   });

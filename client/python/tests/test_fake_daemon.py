@@ -220,7 +220,7 @@ def test_memfd_frame_then_release_frame():
         fd = os.memfd_create("frame", os.MFD_CLOEXEC | os.MFD_ALLOW_SEALING)
         os.write(fd, pixels)
         fcntl.fcntl(fd, fcntl.F_ADD_SEALS, fcntl.F_SEAL_SHRINK | fcntl.F_SEAL_GROW | fcntl.F_SEAL_WRITE | fcntl.F_SEAL_SEAL)
-        body = struct.pack("<6I7Q", 2, 1, 1, 0, 1, 0, 8, 12, 0, 0, 0, 0, 0)
+        body = struct.pack("<6I8Q", 2, 1, 1, 0, 1, 0, 8, 12, 0, 0, 0, 0, 0, 3)  # version 2: + the generation
         frame = ec.encode_frame(ec.MessageType.FRAME, h.request_id, body, ec.FLAG_FD_ATTACHED)
         s.sendmsg([frame], [(socket.SOL_SOCKET, socket.SCM_RIGHTS, struct.pack("i", fd))])
         os.close(fd)
