@@ -25,6 +25,9 @@ install(CODE "
   file(WRITE \"\${dir}/envmapd.service\" \"\${unit}\")
 " COMPONENT kiosk)
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/envmapd.socket DESTINATION ${ENVMAP_SYSTEMD_UNIT_DIR} COMPONENT kiosk)
+# The browser thin client and its websockify bridge (client/web/README.md); the unit is not enabled.
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/envmapd-web.service DESTINATION ${ENVMAP_SYSTEMD_UNIT_DIR} COMPONENT kiosk)
+install(FILES ${PROJECT_SOURCE_DIR}/client/web/index.html DESTINATION ${CMAKE_INSTALL_DATADIR}/envmapd/web COMPONENT kiosk)
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/envmapd.sysusers DESTINATION ${ENVMAP_SYSUSERS_DIR}
         RENAME envmapd.conf COMPONENT kiosk)
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/envmapd.tmpfiles DESTINATION ${ENVMAP_TMPFILES_DIR}

@@ -44,6 +44,13 @@ if(Python3_FOUND)
   add_test(NAME hostile_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/hostile)
   set_tests_properties(hostile_pytest PROPERTIES LABELS hostile TIMEOUT 600 RUN_SERIAL TRUE ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
 endif()
+# The browser thin client in headless Chromium through websockify (tests/browser; exit 77: skipped
+# when chromium, websockify or GL is missing).
+if(Python3_FOUND)
+  add_test(NAME browser_thin_client COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/browser_test.py)
+  set_tests_properties(browser_thin_client PROPERTIES LABELS browser TIMEOUT 300 SKIP_RETURN_CODE 77
+                       ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
+endif()
 if(ENVMAP_BUILD_BENCH)  # envmap-bench --smoke and its CSV (bench/README.md)
   envmap_add_test_dir(bench)
   target_compile_definitions(envmap_bench_test PRIVATE ENVMAP_BENCH_BINARY="$<TARGET_FILE:envmap-bench>")
