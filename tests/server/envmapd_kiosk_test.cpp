@@ -508,6 +508,32 @@ TEST_F(KioskServer, CameraFrameFeedingOneFaceUploadsOneFace) {
   EXPECT_EQ(server_->environment_face_uploads(), faces + 1) << "one face fed, one face uploaded";
 }
 
+// A camera refresh is an environment change like an upload: a subscriber hears it, naming the face the
+// camera fed and the generation it made (SPEC.md §5.19).
+TEST_F(KioskServer, CameraRefreshIsAnEnvironmentChangedEventNamingItsFace) {
+  ServerConfig c = base_config();
+  kiosk::CameraConfig cam;
+  cam.mode = kiosk::CameraMode::SingleFace;
+  cam.faces = {CubeFace::PosY};
+  cam.refresh_hz = 30.0;
+  c.kiosk.camera = cam;
+  for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i] = 255, camera_frame_.rgba[i + 3] = 255;
+  start(c);
+  if (!server_) return;
+  ASSERT_TRUE(request<p::Ack>(*server_, *client_, p::Subscribe{.events = p::event_bit(p::EventKind::EnvironmentChanged)}, ++id_));
+  render(default_view());  // the sphere samples +Y, so the camera feeds it
+  ASSERT_TRUE(wait_for_camera());
+  std::optional<testing::Received> r = await_reply(*server_, *client_);
+  ASSERT_TRUE(r && r->reply);
+  const p::Event* event = std::get_if<p::Event>(&*r->reply);
+  ASSERT_NE(event, nullptr);
+  EXPECT_EQ(r->header.request_id, 0u);
+  EXPECT_EQ(event->kind, p::EventKind::EnvironmentChanged);
+  EXPECT_EQ(event->faces, 1u << static_cast<uint32_t>(CubeFace::PosY));
+  EXPECT_GT(event->generation, 0u);
+  EXPECT_LE(event->generation, server_->environment_generation());
+}
+
 // Frustum culling narrows what a close-up samples, and with it what the camera captures and the
 // daemon uploads: a camera feeding all six faces refreshes only the faces the close-up uses.
 TEST_F(KioskServer, CloseUpViewRefreshesOnlyTheFacesItSamples) {
