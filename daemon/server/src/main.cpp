@@ -151,7 +151,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
   app.add_option("--max-mesh-bytes-per-peer", config.max_mesh_bytes_per_peer, "bytes of uploaded meshes per peer (0: a quarter of the budget)")
       ->capture_default_str();
-  app.add_option("--max-memfd-frames", config.max_memfd_frames, "memfd frames in flight per connection (SPEC.md section 6)")
+  app.add_option("--max-memfd-frames", config.max_memfd_frames, "memfd frames (and version 2 memfd atlases) in flight per connection (SPEC.md section 6)")
       ->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
   app.add_option("--max-memfd-bytes", config.max_memfd_bytes, "bytes of memfd frames in flight per connection (0: an eighth of the budget)")
       ->capture_default_str();
