@@ -46,7 +46,9 @@ class Atlas : public ::testing::Test {
     if (!daemon_.start(kArgs, why)) GTEST_SKIP() << why;
   }
   void TearDown() override {
-    if (daemon_.pid() > 0) EXPECT_EQ(daemon_.stop(SIGTERM), std::optional<int>(0)) << daemon_.log_text();
+    if (daemon_.pid() > 0) {
+      EXPECT_EQ(daemon_.stop(SIGTERM), std::optional<int>(0)) << daemon_.log_text();
+    }
   }
   TestClient client(uint32_t max_version = 2) {
     std::optional<TestClient> c = TestClient::connect(daemon_.socket());
