@@ -27,6 +27,8 @@ target_compile_definitions(envmapd_kiosk_test PRIVATE ENVMAPD_BINARY="$<TARGET_F
 add_dependencies(envmapd_kiosk_test envmapd)
 target_compile_definitions(envmapd_resources_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
 add_dependencies(envmapd_resources_test envmapd)
+target_compile_definitions(envmapd_atlas_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
+add_dependencies(envmapd_atlas_test envmapd)
 envmap_add_test_dir(gl envmap::gl)
 envmap_add_test_dir(tools envmap::gl)
 # The envmap-render suite runs the tool itself.
@@ -41,6 +43,13 @@ include(client/client_tests.cmake)
 if(Python3_FOUND)
   add_test(NAME hostile_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/hostile)
   set_tests_properties(hostile_pytest PROPERTIES LABELS hostile TIMEOUT 600 RUN_SERIAL TRUE ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
+endif()
+# The browser thin client in headless Chromium through websockify (tests/browser; exit 77: skipped
+# when chromium, websockify or GL is missing).
+if(Python3_FOUND)
+  add_test(NAME browser_thin_client COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/browser_test.py)
+  set_tests_properties(browser_thin_client PROPERTIES LABELS browser TIMEOUT 300 SKIP_RETURN_CODE 77
+                       ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
 endif()
 if(ENVMAP_BUILD_BENCH)  # envmap-bench --smoke and its CSV (bench/README.md)
   envmap_add_test_dir(bench)
