@@ -174,7 +174,7 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
               .set_int("uv_culled", static_cast<long long>(st.culled));
         }
         // cubemap-vertex interpolates the same per-vertex reflections linearly and projects per pixel:
-        // the projective UVs' direction (DESIGN.md §2), so it shares atlas-proj's figure.
+        // the projective UVs' direction (docs/DESIGN.md §2), so it shares atlas-proj's figure.
         if (auto it = direction.find(v.box); it != direction.end()) {
           if (v.mode == gl::RenderMode::Atlas) direction_columns(row, "affine", it->second.affine);
           if (v.mode == gl::RenderMode::AtlasProj || v.mode == gl::RenderMode::CubemapVertex)

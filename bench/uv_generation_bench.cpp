@@ -1,5 +1,5 @@
 // UV generation throughput (UvGenerator::generate) on UV spheres of 1k to 1M triangles, with and
-// without back-face culling, and the direction error of the buffers it makes (DESIGN.md §2).
+// without back-face culling, and the direction error of the buffers it makes (docs/DESIGN.md §2).
 //
 //   ./build/bench/uv_generation_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //

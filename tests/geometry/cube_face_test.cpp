@@ -27,7 +27,7 @@ TEST(CubeFace, TieRuleIsXThenYThenZ) {
   EXPECT_EQ(select_face(glm::vec3(0.5f, 1, -1)), CubeFace::PosY);
 }
 
-// The table of DESIGN.md, spot-checked at the centre and the corners of each face.
+// The table of docs/DESIGN.md, spot-checked at the centre and the corners of each face.
 TEST(CubeFace, StFollowsTheOpenGlTable) {
   auto st = [](CubeFace f, glm::vec3 r) { return face_st(f, r); };
   EXPECT_EQ(st(CubeFace::PosX, {1, 0, 0}), glm::vec2(0.5f, 0.5f));

@@ -1,5 +1,5 @@
 // The direction error metric: exact where the answer is known (mesh vertices, an independent
-// re-derivation of both modes), the O(h^2) convergence DESIGN.md §2 predicts, projective below
+// re-derivation of both modes), the O(h^2) convergence docs/DESIGN.md §2 predicts, projective below
 // affine, honest quantiles, and failures on buffers it cannot measure.
 #include "geometry/direction_error.h"
 

@@ -23,7 +23,7 @@
 
 namespace envmap::protocol {
 
-// The atlas texture's size in texels for a layout (DESIGN.md §2: square cells of face_size + 2 gutter).
+// The atlas texture's size in texels for a layout (docs/DESIGN.md §2: square cells of face_size + 2 gutter).
 // 64-bit, so that hostile sizes cannot wrap.
 struct AtlasExtent {
   uint64_t width = 0;
@@ -347,7 +347,7 @@ struct ResourcesReply {
 };
 
 // The reply to get_atlas (wire name "atlas", version 2): the atlas texture the daemon draws atlas
-// modes with, texel for texel (faces plus neighbour-filled gutters, DESIGN.md §2), and what it was
+// modes with, texel for texel (faces plus neighbour-filled gutters, docs/DESIGN.md §2), and what it was
 // made from. A fixed body of kAtlasFixedBodySize bytes, then the inline image (padded to 8).
 inline constexpr uint32_t kAtlasFixedBodySize = 64;
 struct AtlasReply {

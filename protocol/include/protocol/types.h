@@ -103,7 +103,7 @@ enum class UvKind : uint32_t {
 };
 inline constexpr uint32_t kUvKindCount = 3;
 
-// The arrangement of the six faces in one atlas (DESIGN.md §2, geometry/atlas_layout.h).
+// The arrangement of the six faces in one atlas (docs/DESIGN.md §2, geometry/atlas_layout.h).
 enum class AtlasLayout : uint32_t {
   Grid3x2 = 0,          // +X -X +Y / -Y +Z -Z
   Strip6x1 = 1,         // +X -X +Y -Y +Z -Z

@@ -1,4 +1,4 @@
-// Cube clipping (DESIGN.md §2): splits a triangle whose reflection directions fall on different cube
+// Cube clipping (docs/DESIGN.md §2): splits a triangle whose reflection directions fall on different cube
 // faces into convex pieces, each inside one face, by clipping the flat triangle of directions
 // conv(d0, d1, d2) against the faces' cones.
 //

@@ -1,4 +1,4 @@
-// Direction error of a UV buffer (DESIGN.md §2, "Errors to measure"): the angle between the
+// Direction error of a UV buffer (docs/DESIGN.md §2, "Errors to measure"): the angle between the
 // direction a UV mode samples at a surface point and the direction a per-pixel cube-map lookup would
 // use there, in texels of the face resolution (one texel = (pi/2) / face_size radians).
 //

@@ -1,4 +1,4 @@
-// Image error of a rendering against the ray-traced reference (DESIGN.md §2 "Errors to measure"):
+// Image error of a rendering against the ray-traced reference (docs/DESIGN.md §2 "Errors to measure"):
 // PSNR and max abs error over the mirror object's pixels, with the object mask eroded by one pixel so
 // that silhouette pixels (where a one-sample reference and a rasteriser legitimately disagree about
 // coverage) are left out. Only R, G and B count; alpha is ignored.

@@ -1,4 +1,4 @@
-// The ray-traced reference of the test scene (DESIGN.md §1.4, §2 "Errors to measure").
+// The ray-traced reference of the test scene (docs/DESIGN.md §1.4, §2 "Errors to measure").
 //
 // One sample per pixel centre (Camera::ray). A primary ray that hits the mirror is reflected,
 // r = d - 2(d.n)n with the exact sphere normal or the mesh's interpolated, normalised vertex normal,

@@ -1,4 +1,4 @@
-// Per-vertex reflection vectors in world space (DESIGN.md §2) and box projection.
+// Per-vertex reflection vectors in world space (docs/DESIGN.md §2) and box projection.
 #pragma once
 
 #include <cmath>

@@ -17,7 +17,7 @@
 // left edge, +Y's bottom edge is +Z's top edge, and so on), so no face is turned. In the vertical cross
 // -Z sits below -Y, where only a half turn makes its edge meet -Y's bottom edge: that is the
 // convention of those tools too. Strip and grid faces are all in GL orientation, in face_index order
-// (the grid is the atlas's default 3x2 arrangement, DESIGN.md). Cells a cross leaves empty are
+// (the grid is the atlas's default 3x2 arrangement, docs/DESIGN.md). Cells a cross leaves empty are
 // ignored on input and opaque black on output.
 #pragma once
 
