@@ -298,6 +298,7 @@ TEST(EnvmapdSocketActivation, UsesThePassedSocket) {
   EXPECT_EQ(pong->payload, 42u);
   EXPECT_NE(::access(own.c_str(), F_OK), 0) << "with a passed socket the daemon binds none of its own";
   EXPECT_TRUE(contains(d.output(), "passed socket")) << d.output();
+  EXPECT_FALSE(contains(d.output(), "(unknown)")) << "no LISTEN_FDNAMES: no name, not \"unknown\"";
   EXPECT_EQ(d.stop(SIGTERM), std::optional<int>(0)) << d.output();
 }
 

@@ -68,11 +68,14 @@ Status Transport::take_passed_sockets(std::vector<kiosk::PassedSocket> passed) {
   // Owned from here on, also the ones refused below (closed with `owned`).
   std::vector<UniqueFd> owned;
   for (const kiosk::PassedSocket& p : passed) owned.emplace_back(p.fd);
+  // The fd's name as the service manager gave it (FileDescriptorName=, the unit's name by default);
+  // sd_listen_fds_with_names says "unknown" when none was given (systemd-socket-activate, say).
+  const auto named = [](const kiosk::PassedSocket& p) { return p.name.empty() || p.name == "unknown" ? std::string() : " (" + p.name + ")"; };
   for (size_t i = 0; i < passed.size(); ++i) {
     const kiosk::PassedSocket& p = passed[i];
     const bool usable = p.listening && (p.family == AF_UNIX || p.family == AF_INET || p.family == AF_INET6);
     if (!usable) {
-      log_warning("ignoring passed socket " + std::to_string(p.fd) + " (" + p.name + "): not a listening Unix or TCP stream socket");
+      log_warning("ignoring passed socket " + std::to_string(p.fd) + named(p) + ": not a listening Unix or TCP stream socket");
       continue;
     }
     // accept_connection loops until EAGAIN: the listening socket itself must not block.
@@ -84,11 +87,11 @@ Status Transport::take_passed_sockets(std::vector<kiosk::PassedSocket> passed) {
       sockaddr_un addr{};
       socklen_t len = sizeof addr;
       if (::getsockname(p.fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0 && socket_path_.empty()) socket_path_ = addr.sun_path;
-      log_info("listening on passed socket " + std::string(addr.sun_path) + " (" + p.name + ")");
+      log_info("listening on passed socket " + std::string(addr.sun_path) + named(p));
     } else {
       Result<uint16_t> port = bound_port(p.fd);
       if (port && !tcp_port_) tcp_port_ = port.value();
-      log_info("listening on passed tcp socket, port " + std::to_string(port ? port.value() : 0) + " (" + p.name + ")");
+      log_info("listening on passed tcp socket, port " + std::to_string(port ? port.value() : 0) + named(p));
     }
     passed_.push_back(std::move(owned[i]));
   }
