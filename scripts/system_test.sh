@@ -114,34 +114,34 @@ sleep 1
 inside journalctl -u envmapd.service --no-pager -o cat | grep -qi "reload" || fail "no reload in the journal"
 inside runuser -u kiosk -- envmapctl ping || fail "ping after reload"
 
+# Waits up to $2 s for envmapd.service to be active again under a main PID other than $1; sets $new.
+restarted_after() {
+  local old=$1 limit=$2 t0
+  t0=$(date +%s)
+  while [ "$(($(date +%s) - t0))" -lt "$limit" ]; do
+    new=$(inside systemctl show -p MainPID --value envmapd.service)
+    if [ "$new" != "$old" ] && [ "$new" != 0 ] && [ "$(inside systemctl is-active envmapd.service)" = active ]; then
+      echo "restarted as $new after $(($(date +%s) - t0)) s"
+      return 0
+    fi
+    sleep 0.5
+  done
+  return 1
+}
+
 step "the watchdog restarts a SIGSTOPped daemon"
 pid=$(inside systemctl show -p MainPID --value envmapd.service)
 watchdog_us=$(inside systemctl show -p WatchdogUSec --value envmapd.service)
 echo "WatchdogUSec=$watchdog_us, stopping $pid"
 inside sh -c "kill -STOP $pid"  # the shell's kill: procps is not installed
-t0=$(date +%s)
-new=$pid
-while [ "$(($(date +%s) - t0))" -lt 40 ]; do
-  new=$(inside systemctl show -p MainPID --value envmapd.service)
-  [ "$new" != "$pid" ] && [ "$new" != 0 ] && [ "$(inside systemctl is-active envmapd.service)" = active ] && break
-  sleep 0.5
-done
-[ "$new" != "$pid" ] || fail "not restarted within 40 s"
-echo "restarted as $new after $(($(date +%s) - t0)) s"
+restarted_after "$pid" 40 || fail "not restarted within 40 s"
 inside journalctl -u envmapd.service --no-pager -o cat | grep -qi "watchdog" || fail "the journal does not say watchdog"
 inside runuser -u kiosk -- envmapctl ping || fail "ping after the watchdog restart"
 
 step "Restart=on-failure after a crash (SIGSEGV)"
 pid=$new
 inside sh -c "kill -SEGV $pid"
-t0=$(date +%s)
-while [ "$(($(date +%s) - t0))" -lt 30 ]; do
-  new=$(inside systemctl show -p MainPID --value envmapd.service)
-  [ "$new" != "$pid" ] && [ "$new" != 0 ] && [ "$(inside systemctl is-active envmapd.service)" = active ] && break
-  sleep 0.5
-done
-[ "$new" != "$pid" ] || fail "not restarted after the crash"
-echo "restarted as $new after $(($(date +%s) - t0)) s"
+restarted_after "$pid" 30 || fail "not restarted after the crash"
 inside runuser -u kiosk -- envmapctl ping || fail "ping after the crash restart"
 
 step "systemd-analyze verify and security on the installed units"

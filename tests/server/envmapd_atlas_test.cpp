@@ -6,13 +6,12 @@
 #include <chrono>
 #include <string>
 
-#include "daemon_process.h"
+#include "daemon_fixture.h"
 
 namespace envmap::server {
 namespace {
 
 using namespace std::chrono_literals;
-using testing::DaemonProcess;
 using testing::Received;
 using testing::TestClient;
 namespace p = protocol;
@@ -39,31 +38,14 @@ std::optional<T> reply_as(const std::optional<Received>& r) {
   return std::nullopt;
 }
 
-class Atlas : public ::testing::Test {
+class Atlas : public testing::DaemonTest {
  protected:
-  void SetUp() override {
-    std::string why;
-    if (!daemon_.start(kArgs, why)) GTEST_SKIP() << why;
-  }
-  void TearDown() override {
-    if (daemon_.pid() > 0) {
-      EXPECT_EQ(daemon_.stop(SIGTERM), std::optional<int>(0)) << daemon_.log_text();
-    }
-  }
-  TestClient client(uint32_t max_version = 2) {
-    std::optional<TestClient> c = TestClient::connect(daemon_.socket());
-    EXPECT_TRUE(c);
-    EXPECT_TRUE(c->send(p::Hello{.min_version = 1, .max_version = max_version, .client_name = "atlas-test"}, 1));
-    std::optional<p::HelloReply> h = c->expect<p::HelloReply>(1);
-    EXPECT_TRUE(h && h->version == max_version);
-    return std::move(*c);
-  }
+  Atlas() : DaemonTest(kArgs, "atlas-test") {}
   std::optional<p::AtlasReply> atlas(TestClient& c, uint64_t id, p::ImageFormat format = p::ImageFormat::RawRgba8,
                                      p::Delivery delivery = p::Delivery::Inline, Received* raw = nullptr) {
     EXPECT_TRUE(c.send(p::GetAtlas{.format = format, .delivery = delivery}, id));
     return c.expect<p::AtlasReply>(id, raw);
   }
-  DaemonProcess daemon_;
 };
 
 TEST_F(Atlas, IsTheRenderersLayoutWithItsFacesInTheirCells) {

@@ -342,6 +342,17 @@ class KioskServer : public ::testing::Test {
     c.handle_signals = false;
     return c;
   }
+  // base_config() with a 30 Hz camera feeding face +Y, and the fake camera's frames red.
+  ServerConfig red_camera_on_plus_y() {
+    ServerConfig c = base_config();
+    kiosk::CameraConfig cam;
+    cam.mode = kiosk::CameraMode::SingleFace;
+    cam.faces = {CubeFace::PosY};
+    cam.refresh_hz = 30.0;
+    c.kiosk.camera = cam;
+    for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i] = 255, camera_frame_.rgba[i + 3] = 255;
+    return c;
+  }
   // Starts the server with fakes that count their creation; skips without GL.
   void start(const ServerConfig& config) {
     KioskDevices devices;
@@ -445,14 +456,7 @@ TEST_F(KioskServer, GpioNextPoseUsesThePresetForTheNextRender) {
 }
 
 TEST_F(KioskServer, CameraRefreshesPlusYOnlyWhileAViewUsesIt) {
-  ServerConfig c = base_config();
-  kiosk::CameraConfig cam;
-  cam.mode = kiosk::CameraMode::SingleFace;
-  cam.faces = {CubeFace::PosY};
-  cam.refresh_hz = 30.0;
-  c.kiosk.camera = cam;
-  for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i] = 255, camera_frame_.rgba[i + 3] = 255;  // red
-  start(c);
+  start(red_camera_on_plus_y());
   if (!server_) return;
   EXPECT_EQ(camera_created_, 1);
   EXPECT_EQ(gpio_created_, 0) << "no [gpio]: no GPIO backend";
@@ -512,14 +516,7 @@ TEST_F(KioskServer, CameraFrameFeedingOneFaceUploadsOneFace) {
 // A camera refresh is an environment change like an upload: a subscriber hears it, naming the face the
 // camera fed and the generation it made (SPEC.md §5.19).
 TEST_F(KioskServer, CameraRefreshIsAnEnvironmentChangedEventNamingItsFace) {
-  ServerConfig c = base_config();
-  kiosk::CameraConfig cam;
-  cam.mode = kiosk::CameraMode::SingleFace;
-  cam.faces = {CubeFace::PosY};
-  cam.refresh_hz = 30.0;
-  c.kiosk.camera = cam;
-  for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i] = 255, camera_frame_.rgba[i + 3] = 255;
-  start(c);
+  start(red_camera_on_plus_y());
   if (!server_) return;
   ASSERT_TRUE(request<p::Ack>(*server_, *client_, p::Subscribe{.events = p::event_bit(p::EventKind::EnvironmentChanged)}, ++id_));
   render(default_view());  // the sphere samples +Y, so the camera feeds it

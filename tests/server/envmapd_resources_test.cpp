@@ -11,7 +11,7 @@
 #include <string>
 #include <thread>
 
-#include "daemon_process.h"
+#include "daemon_fixture.h"
 
 namespace envmap::server {
 namespace {
@@ -56,28 +56,12 @@ std::optional<p::ErrorReply> expect_error(TestClient& c, uint64_t id, std::chron
   return std::nullopt;
 }
 
-class Resources : public ::testing::Test {
+class Resources : public testing::DaemonTest {
  protected:
-  void SetUp() override {
-    std::string why;
-    if (!daemon_.start(kArgs, why)) GTEST_SKIP() << why;
-  }
-  void TearDown() override {
-    if (daemon_.pid() > 0) {
-      EXPECT_EQ(daemon_.stop(SIGTERM), std::optional<int>(0)) << daemon_.log_text();
-    }
-  }
-  TestClient client(uint32_t max_version = 2) {
-    std::optional<TestClient> c = TestClient::connect(daemon_.socket());
-    EXPECT_TRUE(c);
-    EXPECT_TRUE(c->send(p::Hello{.min_version = 1, .max_version = max_version, .client_name = "resources"}, 1));
-    EXPECT_TRUE(c->expect<p::HelloReply>(1));
-    return std::move(*c);
-  }
+  Resources() : DaemonTest(kArgs, "resources") {}
   bool pings(TestClient& c, uint64_t id) {
     return c.send(p::Ping{.payload = id}, id) && c.expect<p::Pong>(id).has_value();
   }
-  DaemonProcess daemon_;
 };
 
 TEST_F(Resources, ASilentConnectionIsToldItMustSayHelloThenClosed) {
