@@ -68,6 +68,8 @@ TEST(JobThread, AJobThatPollsIsNotStalled) {
       << "new polls since the last look: no stall, however long ago that look was";
   token->request_stop();
   worker.run_and_wait([] {});
+  // run_and_wait returns when its job has run; the thread marks itself idle just after (bounded wait).
+  for (int i = 0; i < 5000 && worker.busy(); ++i) std::this_thread::sleep_for(1ms);
   EXPECT_FALSE(worker.busy());
 }
 
