@@ -28,6 +28,7 @@ find_package(glm REQUIRED)
 find_package(PNG REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+include(cmake/Fuzzers.cmake)
 
 add_subdirectory(daemon)
 add_subdirectory(protocol)

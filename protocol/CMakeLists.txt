@@ -10,15 +10,8 @@ target_link_libraries(envmap_protocol PRIVATE envmap_warnings)
 # The client library is shared; it links this one in.
 set_target_properties(envmap_protocol PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-# libFuzzer exists only in clang. The fuzzer compiles the library's sources itself, so that they are
-# instrumented for coverage too (linking the plain library would fuzz blind).
-option(ENVMAP_BUILD_FUZZERS "Build the protocol's libFuzzer targets (clang only)" ON)
-if(ENVMAP_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  add_executable(envmap_protocol_decode_fuzzer fuzz/decode_fuzzer.cpp ${ENVMAP_PROTOCOL_SOURCES})
+# The framer and decoder under libFuzzer (cmake/Fuzzers.cmake).
+envmap_add_fuzzer(envmap_protocol_decode_fuzzer SOURCES fuzz/decode_fuzzer.cpp ${ENVMAP_PROTOCOL_SOURCES})
+if(TARGET envmap_protocol_decode_fuzzer)
   target_include_directories(envmap_protocol_decode_fuzzer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-  target_compile_options(envmap_protocol_decode_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined -g)
-  target_link_options(envmap_protocol_decode_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(envmap_protocol_decode_fuzzer PRIVATE envmap_warnings)
-elseif(ENVMAP_BUILD_FUZZERS)
-  message(STATUS "envmap protocol: the libFuzzer target needs clang (compiler is ${CMAKE_CXX_COMPILER_ID}); skipped")
 endif()

@@ -9,3 +9,6 @@ target_link_libraries(envmap_geometry PUBLIC glm::glm PRIVATE PNG::PNG Threads::
 # GLM's experimental extensions (gtx) are used for a few helpers.
 target_compile_definitions(envmap_geometry PUBLIC GLM_ENABLE_EXPERIMENTAL)
 set_target_properties(envmap_geometry PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The OBJ loader under libFuzzer (cmake/Fuzzers.cmake): uploaded meshes are untrusted text.
+envmap_add_fuzzer(envmap_obj_fuzzer SOURCES fuzz/obj_fuzzer.cpp src/obj_loader.cpp src/mesh.cpp LIBRARIES envmap::geometry)

@@ -65,3 +65,10 @@ if(ENVMAP_LIBCAMERA_USE)
   target_link_libraries(envmap_kiosk PRIVATE PkgConfig::ENVMAP_LIBCAMERA)
 endif()
 set_target_properties(envmap_kiosk PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The configuration reader under libFuzzer (cmake/Fuzzers.cmake): the config_* sources instrumented,
+# toml++ (header-only) with them; the rest of the library from the plain archive.
+file(GLOB ENVMAP_CONFIG_READER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/config_*.cpp)
+list(REMOVE_ITEM ENVMAP_CONFIG_READER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/config_check.cpp)
+envmap_add_fuzzer(envmap_config_fuzzer SOURCES fuzz/config_fuzzer.cpp ${ENVMAP_CONFIG_READER_SOURCES}
+                  LIBRARIES envmap::kiosk tomlplusplus::tomlplusplus)

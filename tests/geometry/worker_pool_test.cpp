@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <thread>
@@ -60,7 +61,7 @@ TEST(WorkerPool, WorkersBlockEverySignal) {
 
 TEST(WorkerPool, ZeroMeansOnePerHardwareThread) {
   WorkerPool pool(0);
-  EXPECT_GE(pool.threads(), 1u);
+  EXPECT_EQ(pool.threads(), std::max(1u, std::thread::hardware_concurrency()));
   std::atomic<size_t> sum{0};
   pool.run(100, [&](size_t k) { sum += k; });
   EXPECT_EQ(sum.load(), 4950u);

@@ -105,10 +105,28 @@ TEST(Notifier, OutsideSystemdEverythingIsANoOp) {
   EXPECT_FALSE(pinger.enabled());
 }
 
-TEST(Notifier, FakeRecordsMessages) {
-  FakeNotifier f(std::chrono::seconds(10));
-  f.status("up");
-  f.ready();
-  EXPECT_EQ(f.messages, (std::vector<std::string>{"STATUS=up", "READY=1"}));
-  EXPECT_EQ(f.watchdog_period()->count(), 5000000);
+// Tests elsewhere check the daemon through FakeNotifier: it must record exactly the datagrams the
+// systemd notifier sends for the same calls, and derive the same watchdog period.
+TEST(Notifier, TheFakeRecordsWhatTheSystemdNotifierSends) {
+  NotifyHarness harness;
+  setenv("WATCHDOG_USEC", "10000000", 1);
+  setenv("WATCHDOG_PID", std::to_string(getpid()).c_str(), 1);
+  auto real = make_systemd_notifier();
+  FakeNotifier fake(std::chrono::seconds(10));
+  for (Notifier* n : {static_cast<Notifier*>(real.get()), static_cast<Notifier*>(&fake)}) {
+    n->status("up");
+    n->ready();
+    n->status("two\nlines");
+    n->watchdog();
+    n->reloading();
+    n->stopping();
+  }
+  std::vector<std::string> sent;
+  for (size_t i = 0; i < fake.messages.size(); ++i) sent.push_back(harness.next());
+  EXPECT_EQ(harness.next(50), "") << "the systemd notifier sent more than the fake recorded";
+  EXPECT_EQ(fake.messages, sent);
+  EXPECT_EQ(fake.messages.front(), "STATUS=up");
+  ASSERT_TRUE(real->watchdog_period() && fake.watchdog_period());
+  EXPECT_EQ(*fake.watchdog_period(), *real->watchdog_period());
+  EXPECT_EQ(real->watchdog_period()->count(), 5000000);
 }

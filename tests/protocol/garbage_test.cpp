@@ -85,6 +85,7 @@ TEST(Garbage, MutatedValidStreamsNeverCrash) {
   tight.max_frame_bytes = 4096;
   tight.max_string_bytes = 64;
   tight.max_image_dimension = 4;
+  size_t accepted = 0, refused = 0, broken = 0;
   for (int trial = 0; trial < 3000; ++trial) {
     std::vector<uint8_t> bytes = stream;
     const int flips = std::uniform_int_distribution<int>(1, 8)(rng);
@@ -93,8 +94,28 @@ TEST(Garbage, MutatedValidStreamsNeverCrash) {
       b = (rng() % 2) ? static_cast<uint8_t>(rng()) : static_cast<uint8_t>(b ^ (1u << (rng() % 8)));
     }
     if (rng() % 4 == 0) bytes.resize(rng() % bytes.size());  // cut anywhere
-    feed_and_decode(bytes, rng, (trial % 2) ? tight : Limits{});
+    const Outcome outcome = feed_and_decode(bytes, rng, (trial % 2) ? tight : Limits{});
+    EXPECT_LE(outcome.accepted, outcome.frames);
+    accepted += outcome.accepted;
+    refused += outcome.frames - outcome.accepted;
+    broken += outcome.broken ? 1 : 0;
   }
+  // The damage reaches every outcome: frames that still decode (and re-encode exactly, checked in
+  // feed_and_decode), frames the decoder refuses, and streams whose framing breaks.
+  EXPECT_GT(accepted, 0u);
+  EXPECT_GT(refused, 0u);
+  EXPECT_GT(broken, 0u);
+}
+
+TEST(Garbage, TheUndamagedStreamDecodesWhole) {
+  std::vector<uint8_t> stream;
+  uint64_t id = 1;
+  for (const Message& m : testing::sample_messages()) encode_append(m, testing::request_id_for(m, id++), stream);
+  std::mt19937 rng(99);
+  const Outcome outcome = feed_and_decode(stream, rng);
+  EXPECT_EQ(outcome.frames, testing::sample_messages().size());
+  EXPECT_EQ(outcome.accepted, outcome.frames);
+  EXPECT_FALSE(outcome.broken);
 }
 
 }  // namespace

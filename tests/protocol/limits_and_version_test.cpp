@@ -84,7 +84,9 @@ TEST(Version, NoVersionOneLayoutChanged) {
   EXPECT_EQ(encode(ResourcesReply{}, 1).size(), kHeaderSize + kResourcesBodySize);
 }
 
-TEST(Names, EveryCodeAndTypeHasAName) {
+// The names themselves are checked against SPEC.md's tables (spec_tables_test.cpp); here, that they
+// are distinct and that a value outside every table has none.
+TEST(Names, EveryCodeAndTypeHasADistinctName) {
   std::set<std::string_view> names;
   size_t known = 0;
   for (uint32_t code = 0; code < 256; ++code) {
@@ -93,18 +95,17 @@ TEST(Names, EveryCodeAndTypeHasAName) {
     names.insert(error_code_name(static_cast<ErrorCode>(code)));
   }
   EXPECT_EQ(names.size(), known);  // no two codes share a name
-  EXPECT_EQ(known, 30u);           // SPEC.md §7 lists 30 codes (3 of them from version 2 on)
-  EXPECT_TRUE(is_framing_error(ErrorCode::FrameTooLarge));
-  EXPECT_FALSE(is_framing_error(ErrorCode::TruncatedBody));
-  EXPECT_EQ(render_mode_name(RenderMode::CubemapVertex), "cubemap-vertex");
-  EXPECT_EQ(message_type_name(MessageType::UvBuffer), "uv_buffer");
-  EXPECT_EQ(message_type_name(MessageType::ReleaseFrame), "release_frame");
-  EXPECT_EQ(message_type_name(MessageType::Resources), "resources");
-  EXPECT_EQ(error_code_name(ErrorCode::OverBudget), "over_budget");
-  EXPECT_EQ(error_code_name(ErrorCode::NotOwner), "not_owner");
-  EXPECT_EQ(error_code_name(ErrorCode::TimedOut), "timed_out");
-  EXPECT_EQ(static_cast<uint32_t>(ErrorCode::TimedOut), 47u);
+  std::set<std::string_view> type_names;
+  size_t known_types = 0;
+  for (uint32_t type = 0; type <= 0xFFFF; ++type) {
+    if (!is_known_message_type(static_cast<uint16_t>(type))) continue;
+    ++known_types;
+    type_names.insert(message_type_name(static_cast<MessageType>(type)));
+  }
+  EXPECT_EQ(type_names.size(), known_types);
   EXPECT_FALSE(is_known_message_type(0x0000));
+  EXPECT_FALSE(is_known_error_code(0));
+  EXPECT_EQ(error_code_name(static_cast<ErrorCode>(255)), "unknown");
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -30,7 +31,9 @@ class DaemonTest : public ::testing::Test {
   // Offers versions 1..max_version; the daemon takes the newest it speaks, which is max_version here.
   TestClient client(uint32_t max_version = 2) {
     std::optional<TestClient> c = TestClient::connect(daemon_.socket());
-    EXPECT_TRUE(c);
+    // A helper returning a value cannot ASSERT: leave the test by an exception (GoogleTest reports
+    // it as a failure) rather than dereference an empty optional.
+    if (!c) throw std::runtime_error("cannot connect to " + daemon_.socket());
     EXPECT_TRUE(c->send(protocol::Hello{.min_version = 1, .max_version = max_version, .client_name = client_name_}, 1));
     std::optional<protocol::HelloReply> h = c->expect<protocol::HelloReply>(1);
     EXPECT_TRUE(h && h->version == max_version);

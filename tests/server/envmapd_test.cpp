@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 #include <thread>
 
 #include "daemon_process.h"
@@ -90,7 +91,9 @@ class Envmapd : public ::testing::Test {
   }
   TestClient client() {
     std::optional<TestClient> c = TestClient::connect(daemon_.socket());
-    EXPECT_TRUE(c);
+    // A helper returning a value cannot ASSERT: fail the test and leave it by an exception (which
+    // GoogleTest reports) rather than dereference an empty optional.
+    if (!c) throw std::runtime_error("cannot connect to " + daemon_.socket());
     EXPECT_TRUE(c->hello());
     return std::move(*c);
   }

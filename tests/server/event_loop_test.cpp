@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstdint>
+#include <memory>
 
 #include "server_test_support.h"
 
@@ -42,20 +43,34 @@ TEST(EventLoop, AHandlerMayRemoveItselfAndOthersInTheSameBatch) {
   UniqueFd a(::eventfd(1, EFD_NONBLOCK | EFD_CLOEXEC)), b(::eventfd(1, EFD_NONBLOCK | EFD_CLOEXEC));
   EventLoop::Token ta = 0, tb = 0;
   int calls = 0;
-  // Whichever runs first removes both: the other must not run in this batch.
-  auto handler = [&](uint32_t) {
-    ++calls;
-    std::string keep_alive(64, 'x');  // captures and locals stay valid after remove()
-    loop->remove(ta);
-    loop->remove(tb);
-    EXPECT_EQ(keep_alive.size(), 64u);
+  // Each handler owns a sentinel through a shared_ptr (copies of the closure share it), so the
+  // sentinel lives exactly as long as the loop keeps some copy of that handler.
+  struct Sentinel {
+    bool* alive;
+    explicit Sentinel(bool* flag) : alive(flag) { *alive = true; }
+    ~Sentinel() { *alive = false; }
   };
-  ta = loop->add(a.get(), EPOLLIN, handler).value();
-  tb = loop->add(b.get(), EPOLLIN, handler).value();
+  bool a_alive = false, b_alive = false;
+  // Whichever runs first removes both: the other must not run in this batch, and the running
+  // closure (its captures included) must outlive its own remove().
+  auto make_handler = [&](bool* alive) {
+    return [&, sentinel = std::make_shared<Sentinel>(alive)](uint32_t) {
+      ++calls;
+      loop->remove(ta);
+      loop->remove(tb);
+      EXPECT_TRUE(*sentinel->alive) << "the running handler was destroyed by its own remove()";
+    };
+  };
+  ta = loop->add(a.get(), EPOLLIN, make_handler(&a_alive)).value();
+  tb = loop->add(b.get(), EPOLLIN, make_handler(&b_alive)).value();
+  ASSERT_TRUE(a_alive && b_alive);
   ASSERT_TRUE(loop->run_once(1000));
   EXPECT_EQ(calls, 1);
   EXPECT_EQ(loop->size(), 0u);
   EXPECT_FALSE(loop->contains(ta));
+  // ...and once the batch is over, both removed handlers are released, not leaked.
+  EXPECT_FALSE(a_alive);
+  EXPECT_FALSE(b_alive);
 }
 
 TEST(EventLoop, ModifySwitchesInterest) {

@@ -1,5 +1,7 @@
 #include "server/uv_cache.h"
 
+#include <cstring>
+
 #include <gtest/gtest.h>
 
 #include "geometry/mesh_builtin.h"
@@ -27,32 +29,49 @@ TEST(UvCacheKey, DependsOnEyeTransformSceneAndOptionsOnly) {
   EXPECT_FALSE(base == UvCacheKey::make(1, identity, {0, 0, 3}, gutter));
 }
 
-TEST(UvCache, ATurnOfTheViewHitsAndReturnsTheGeneratorsBuffer) {
+// Byte for byte: UvVertex is a packed wire layout (48 bytes, no padding), so memcmp is exact.
+bool same_buffer(const UvBuffer& a, const UvBuffer& b) {
+  return a.indices == b.indices && a.vertices.size() == b.vertices.size() &&
+         std::memcmp(a.vertices.data(), b.vertices.data(), a.vertices.size() * sizeof(UvVertex)) == 0;
+}
+
+// get_uvs carries an eye and no view direction, so every request from one eye (a client turning its
+// view on the spot) maps to one key: it is generated once and served from the cache afterwards, and
+// what the cache returns is the generator's buffer for that eye, not merely one of the same size.
+TEST(UvCache, TheSameEyeHitsAndReturnsTheGeneratorsBuffer) {
   const Mesh mesh = make_uv_sphere({.rings = 8, .segments = 16}).value();
   const ObjectTransform transform;
   UvGenerator generator;
   UvCache cache(4);
   UvOptions options;
   options.layout.face_size = 64;
-  const glm::vec3 eye(0.5f, 1.0f, 3.0f);
+  const glm::vec3 eye(0.5f, 1.0f, 3.0f), other_eye(-2.0f, 0.5f, 1.0f);
   int generated = 0;
+  glm::vec3 generating_for = eye;
   auto generate = [&](UvBuffer& out) {
     ++generated;
-    return generator.generate(mesh, transform, eye, options, out);
+    return generator.generate(mesh, transform, generating_for, options, out);
   };
-  // Two renders from the same eye looking different ways: the key has no view direction at all.
   const UvCacheKey key = UvCacheKey::make(7, transform, eye, options);
   Result<const UvBuffer*> first = cache.get_or_generate(key, generate);
   ASSERT_TRUE(first) << first.error().message;
-  Result<const UvBuffer*> second = cache.get_or_generate(key, generate);
+  Result<const UvBuffer*> second = cache.get_or_generate(UvCacheKey::make(7, transform, eye, options), generate);
   ASSERT_TRUE(second);
   EXPECT_EQ(generated, 1);
   EXPECT_EQ(cache.hits(), 1u);
   EXPECT_EQ(cache.misses(), 1u);
+  EXPECT_EQ(second.value(), first.value()) << "a hit hands out the cached buffer itself";
   UvBuffer fresh;
   ASSERT_TRUE(generator.generate(mesh, transform, eye, options, fresh));
-  EXPECT_EQ(second.value()->indices, fresh.indices);
-  ASSERT_EQ(second.value()->vertices.size(), fresh.vertices.size());
+  EXPECT_TRUE(same_buffer(*second.value(), fresh));
+
+  // Another eye misses, and gets its own buffer, which differs from the first.
+  generating_for = other_eye;
+  Result<const UvBuffer*> third = cache.get_or_generate(UvCacheKey::make(7, transform, other_eye, options), generate);
+  ASSERT_TRUE(third);
+  EXPECT_EQ(generated, 2);
+  EXPECT_EQ(cache.misses(), 2u);
+  EXPECT_FALSE(same_buffer(*third.value(), fresh));
 }
 
 TEST(UvCache, EvictsTheLeastRecentlyUsedAndForgetsFailures) {

@@ -19,12 +19,7 @@ class SystemdNotifier : public Notifier {
     if (sd_watchdog_enabled(0, &usec) > 0 && usec > 0) interval_ = std::chrono::microseconds(usec);
   }
   void ready() override { send("READY=1"); }
-  void status(std::string_view text) override {
-    // One line: a newline would start a new assignment in the notify datagram.
-    std::string line = "STATUS=";
-    for (char c : text) line += (c == '\n' ? ' ' : c);
-    send(line);
-  }
+  void status(std::string_view text) override { send(status_assignment(text)); }
   void watchdog() override { send("WATCHDOG=1"); }
   void reloading() override { send("RELOADING=1"); }
   void stopping() override { send("STOPPING=1"); }

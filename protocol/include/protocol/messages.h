@@ -446,7 +446,7 @@ constexpr MessageType message_type_of() {
 // Names used in SPEC.md and error details.
 std::string_view render_mode_name(RenderMode mode);   // "atlas", "atlas-proj", "cubemap-vertex", ...
 std::string_view image_format_name(ImageFormat format);  // "raw-rgba8", "png"
-std::string_view backend_name(Backend backend);
-std::string_view atlas_layout_name(AtlasLayout layout);  // "3x2", "6x1", "cross"       // "egl-device", "egl-gbm", "egl-surfaceless", "osmesa"
+std::string_view backend_name(Backend backend);          // "egl-device", "egl-gbm", "egl-surfaceless", "osmesa"
+std::string_view atlas_layout_name(AtlasLayout layout);  // "3x2", "6x1", "cross"
 
 }  // namespace envmap::protocol

@@ -20,6 +20,14 @@
 
 namespace envmap::kiosk {
 
+// The STATUS= assignment for `text`, on one line: a newline would start a new assignment in the
+// notify datagram. Shared by the systemd notifier and the fake, so tests see what systemd sees.
+inline std::string status_assignment(std::string_view text) {
+  std::string line = "STATUS=";
+  for (char c : text) line += (c == '\n' ? ' ' : c);
+  return line;
+}
+
 class Notifier {
  public:
   virtual ~Notifier() = default;
@@ -47,7 +55,7 @@ class FakeNotifier : public Notifier {
  public:
   explicit FakeNotifier(std::optional<std::chrono::microseconds> interval = std::nullopt) : interval_(interval) {}
   void ready() override { messages.emplace_back("READY=1"); }
-  void status(std::string_view text) override { messages.push_back("STATUS=" + std::string(text)); }
+  void status(std::string_view text) override { messages.push_back(status_assignment(text)); }
   void watchdog() override { messages.emplace_back("WATCHDOG=1"); }
   void reloading() override { messages.emplace_back("RELOADING=1"); }
   void stopping() override { messages.emplace_back("STOPPING=1"); }

@@ -1,0 +1,116 @@
+// SPEC.md and the protocol library agree on every name and number a client writer reads off the
+// spec's tables: the message types of §5, the enumerations under it, and the error codes of §7. The
+// spec is parsed here (not copied), so a type, value or code added to one side only fails this test.
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "protocol_test_util.h"
+
+namespace envmap::protocol {
+namespace {
+
+std::string read_spec() {
+  std::ifstream in(ENVMAP_SPEC_MD);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The lines of the section whose heading starts with `heading` ("## 5.", "## 7."), up to the next
+// heading of the same level.
+std::vector<std::string> section_lines(const std::string& spec, const std::string& heading) {
+  std::vector<std::string> lines;
+  std::istringstream in(spec);
+  bool inside = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("## ", 0) == 0) inside = line.rfind(heading, 0) == 0;
+    else if (inside) lines.push_back(line);
+  }
+  return lines;
+}
+
+class SpecTables : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    spec_ = read_spec();
+    ASSERT_FALSE(spec_.empty()) << "cannot read " << ENVMAP_SPEC_MD;
+  }
+  std::string spec_;
+};
+
+TEST_F(SpecTables, MessageTypesMatchSection5) {
+  // | 0x0005 | render | → daemon | 64 | frame |   (a "(v2)" after the name marks version 2 types)
+  const std::regex row(R"(^\| 0x([0-9A-F]{4}) \| ([a-z_]+)( \(v2\))? \|)");
+  std::map<uint16_t, std::string> listed;
+  for (const std::string& line : section_lines(spec_, "## 5.")) {
+    std::smatch m;
+    if (!std::regex_search(line, m, row)) continue;
+    const auto type = static_cast<uint16_t>(std::stoul(m[1].str(), nullptr, 16));
+    EXPECT_TRUE(listed.emplace(type, m[2].str()).second) << "listed twice: " << line;
+  }
+  ASSERT_GE(listed.size(), 20u) << "the §5 message table was not found";
+  for (const auto& [type, name] : listed) {
+    EXPECT_TRUE(is_known_message_type(type)) << name;
+    EXPECT_EQ(message_type_name(static_cast<MessageType>(type)), name) << std::hex << type;
+  }
+  size_t known = 0;
+  for (uint32_t type = 0; type <= 0xFFFF; ++type) known += is_known_message_type(static_cast<uint16_t>(type)) ? 1 : 0;
+  EXPECT_EQ(known, listed.size()) << "the library knows a type that §5 does not list";
+}
+
+TEST_F(SpecTables, ErrorCodesMatchSection7) {
+  // | 45 | over_budget | v2: ... |
+  const std::regex row(R"(^\| (\d+) \| ([a-z_]+) \|)");
+  std::map<uint32_t, std::string> listed;
+  for (const std::string& line : section_lines(spec_, "## 7.")) {
+    std::smatch m;
+    if (std::regex_search(line, m, row)) listed.emplace(static_cast<uint32_t>(std::stoul(m[1].str())), m[2].str());
+  }
+  ASSERT_GE(listed.size(), 20u) << "the §7 code table was not found";
+  for (const auto& [code, name] : listed) {
+    EXPECT_TRUE(is_known_error_code(code)) << code;
+    EXPECT_EQ(error_code_name(static_cast<ErrorCode>(code)), name) << code;
+    // §7's classes: 1-15 framing, 16-31 message, 32-63 request.
+    EXPECT_EQ(is_framing_error(static_cast<ErrorCode>(code)), code >= 1 && code <= 15) << name;
+  }
+  size_t known = 0;
+  for (uint32_t code = 0; code < 256; ++code) known += is_known_error_code(code) ? 1 : 0;
+  EXPECT_EQ(known, listed.size()) << "the library knows a code that §7 does not list";
+}
+
+// The values of one enumeration row of §5's enum table: "| image_format | 0 `raw-rgba8` (...), 1 `png` ..."
+std::map<uint32_t, std::string> enum_row(const std::string& spec, const std::string& enum_name) {
+  std::map<uint32_t, std::string> values;
+  for (const std::string& line : section_lines(spec, "## 5.")) {
+    if (line.rfind("| " + enum_name + " |", 0) != 0) continue;
+    const std::regex value(R"((\d+) `([^`]+)`)");
+    const std::string cells = line.substr(enum_name.size() + 4);
+    for (std::sregex_iterator it(cells.begin(), cells.end(), value), end; it != end; ++it) {
+      values.emplace(static_cast<uint32_t>(std::stoul((*it)[1].str())), (*it)[2].str());
+    }
+  }
+  return values;
+}
+
+template <typename Enum, typename NameOf>
+void expect_enum_matches(const std::string& spec, const std::string& enum_name, NameOf name_of) {
+  const std::map<uint32_t, std::string> listed = enum_row(spec, enum_name);
+  ASSERT_FALSE(listed.empty()) << enum_name << " is not in §5's enum table";
+  for (const auto& [value, name] : listed) EXPECT_EQ(name_of(static_cast<Enum>(value)), name) << enum_name << " " << value;
+  // Values are dense from 0: the one after the last listed has no name.
+  EXPECT_EQ(name_of(static_cast<Enum>(listed.rbegin()->first + 1)), std::string_view("unknown")) << enum_name << " has an unlisted value";
+  EXPECT_EQ(listed.rbegin()->first + 1, listed.size()) << enum_name << " skips a value";
+}
+
+TEST_F(SpecTables, EnumerationsMatchSection5) {
+  expect_enum_matches<RenderMode>(spec_, "render_mode", render_mode_name);
+  expect_enum_matches<ImageFormat>(spec_, "image_format", image_format_name);
+  expect_enum_matches<Backend>(spec_, "backend", backend_name);
+  expect_enum_matches<AtlasLayout>(spec_, "atlas_layout", atlas_layout_name);
+}
+
+}  // namespace
+}  // namespace envmap::protocol
