@@ -46,6 +46,11 @@ if(Python3_FOUND)
   add_test(NAME hostile_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/hostile)
   set_tests_properties(hostile_pytest PROPERTIES LABELS hostile TIMEOUT 600 RUN_SERIAL TRUE ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
 endif()
+# The dependency rule of README.md and docs/DESIGN.md §3, on the sources' includes.
+if(Python3_FOUND)
+  add_test(NAME dependency_rule COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/ci/dependency_rule_test.py)
+  set_tests_properties(dependency_rule PROPERTIES LABELS unit)
+endif()
 # The browser thin client in headless Chromium through websockify (tests/browser; exit 77: skipped
 # when chromium, websockify or GL is missing).
 if(Python3_FOUND)

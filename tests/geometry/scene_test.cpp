@@ -211,6 +211,30 @@ TEST(CameraTest, RejectsBadPoses) {
   EXPECT_FALSE(Camera::from_pose(p).ok());
 }
 
+// The tolerances SPEC.md §5.6 documents for a camera built in binary32, each refused with a message
+// that says which, and the edges just inside them accepted.
+TEST(CameraTest, TheSinglePrecisionTolerancesOfSpecSection5_6) {
+  auto message = [](const Pose& p) {
+    Status s = validate_pose(p);
+    return s ? std::string("ok") : s.error().message;
+  };
+  Pose p;
+  p.eye = p.target + glm::vec3(0.0f, 0.0f, 1e-30f);  // distinct floats, but the squared distance underflows
+  EXPECT_NE(message(p).find("coincide"), std::string::npos) << message(p);
+  p.eye = p.target + glm::vec3(0.0f, 0.0f, 1e-18f);
+  EXPECT_EQ(message(p), "ok");
+  p = Pose{};
+  p.eye = glm::vec3(1e38f, 0.0f, 0.0f);  // the squared distance overflows
+  EXPECT_NE(message(p).find("too far apart"), std::string::npos) << message(p);
+  p.eye = glm::vec3(1e18f, 0.0f, 0.0f);
+  EXPECT_EQ(message(p), "ok");
+  p = Pose{};
+  p.up = glm::vec3(0.0f, 1e-40f, 0.0f);  // a denormal up: lost in the cross product
+  EXPECT_NE(message(p).find("parallel"), std::string::npos) << message(p);
+  p.up = glm::vec3(0.0f, 1e-18f, 0.0f);
+  EXPECT_EQ(message(p), "ok");
+}
+
 TEST(CameraTest, RowZeroIsTheTopAndTheCentreRayLooksAtTheTarget) {
   Pose pose;
   pose.width = 201;  // odd sizes: a pixel centre lies on the optical axis

@@ -103,6 +103,17 @@ TEST(EnvmapdConfig, MissingExplicitConfigIsAnError) {
   EXPECT_TRUE(contains(d.output(), "absent.toml")) << d.output();
 }
 
+// The --max-* flags lower the protocol's limits: above a ceiling is an error like below a floor, not
+// a silent clamp, and the message names the field.
+TEST(EnvmapdConfig, ALimitFlagOutsideItsRangeIsAnError) {
+  TempDir dir;
+  for (const char* value : {"1073741824", "100"}) {  // 1 GiB over the 512 MiB ceiling; under the 4096 floor
+    KioskProcess d({testing::envmapd_binary(), "--socket", dir.file("s.sock"), "--backend", "none", "--max-frame-bytes", value});
+    EXPECT_EQ(d.run(), std::optional<int>(2)) << value << ": " << d.output();
+    EXPECT_TRUE(contains(d.output(), "max_frame_bytes")) << d.output();
+  }
+}
+
 TEST(EnvmapdConfig, CheckConfigOnTheExample) {
   KioskProcess ok({testing::envmapd_binary(), "--check-config", source_dir() + "/systemd/envmapd.toml.example"});
   EXPECT_EQ(ok.run(), std::optional<int>(0)) << ok.output();

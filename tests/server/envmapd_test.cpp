@@ -161,6 +161,23 @@ TEST_F(Envmapd, HelloRenderRawAndPngUvsAndStats) {
   EXPECT_EQ(s->clients_connected, 1u);
 }
 
+// An eye exactly on a mesh vertex leaves that vertex's reflection undefined: the request's fault,
+// answered invalid_field naming the vertex (SPEC.md §5.6), not internal; the connection goes on.
+TEST_F(Envmapd, AnEyeOnAMeshVertexIsTheRequestsFault) {
+  TestClient c = client();
+  const glm::vec3 pole = reference_.mirror().mesh.positions[0];
+  ASSERT_TRUE(c.send(p::GetUvs{.eye = {pole.x, pole.y, pole.z}, .cull_backfaces = false, .face_size = 64, .gutter = 2}, 3));
+  std::optional<Received> r = c.receive();
+  ASSERT_TRUE(r && r->reply);
+  const auto* e = std::get_if<p::ErrorReply>(&*r->reply);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(r->header.request_id, 3u);
+  EXPECT_EQ(e->code, p::ErrorCode::InvalidField);
+  EXPECT_NE(e->message.find("vertex 0"), std::string::npos) << e->message;
+  ASSERT_TRUE(c.send(p::Ping{.payload = 4}, 4));
+  EXPECT_TRUE(c.expect<p::Pong>(4));
+}
+
 TEST_F(Envmapd, DeliversLargeFramesAsASealedMemfd) {
   TestClient c = client();
   p::Render m = pose(-0.8f, 256, 192);

@@ -227,8 +227,13 @@ std::array<Image, 6> render_cube_faces(const Scene& scene, int face_size) {
 Status validate_pose(const Pose& pose) {
   if (!finite(pose.eye) || !finite(pose.target) || !finite(pose.up))
     return Error{"pose: eye, target and up must be finite"};
+  // The camera is built in binary32 (SPEC.md §5.6): the squared distance must be a normal float, so
+  // eye and target may be from about 1e-19 to 1e19 apart.
   const glm::vec3 forward = pose.target - pose.eye;
-  if (glm::dot(forward, forward) <= 0.0f) return Error{"pose: eye and target coincide at " + to_string(pose.eye)};
+  const float distance_squared = glm::dot(forward, forward);
+  if (!(distance_squared >= std::numeric_limits<float>::min()))
+    return Error{"pose: eye and target coincide at " + to_string(pose.eye) + " (closer than about 1e-19)"};
+  if (!std::isfinite(distance_squared)) return Error{"pose: eye and target are too far apart for single precision (over about 1e19)"};
   const glm::vec3 side = glm::cross(glm::normalize(forward), pose.up);
   // Relative to |up|: an up within ~0.06 degrees of the view direction leaves no usable basis.
   if (!(glm::length(side) > 1e-3f * glm::length(pose.up)))

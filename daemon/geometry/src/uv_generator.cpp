@@ -328,7 +328,7 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   });
   if (stop.raised()) return cancelled();
   for (const VertexTask& task : s.vertex_tasks)
-    if (task.bad_vertex != kNoElement) return fail(Error{vertex_error(task.bad_vertex, task.what)});
+    if (task.bad_vertex != kNoElement) return fail(Error{vertex_error(task.bad_vertex, task.what), ErrorKind::InvalidInput});
 
   // Pass 4, per kept triangle: the fast path for one-face triangles, subdivision and clipping for
   // the rest. Vertices they make are numbered from base_count within their task, moved into place

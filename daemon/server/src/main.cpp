@@ -204,6 +204,12 @@ int main(int argc, char** argv) {
   config.idle_timeout = std::chrono::milliseconds(idle_ms);
   config.hang_timeout = std::chrono::milliseconds(hang_ms);
   const auto given = [&app](std::string_view flag) { return app.count(std::string(flag)) > 0; };
+  // The --max-* flags lower the protocol's limits, never raise them: a value above a ceiling is as
+  // much an error as one below a floor (it used to be clamped silently).
+  if (auto bad = lowered.check()) {
+    log_error("limits: " + *bad);
+    return 2;
+  }
   if (file->used) {
     if (envmap::Status s = apply_file_config(file->config, given, lowered, config); !s) {
       log_error("configuration: " + s.error().message);

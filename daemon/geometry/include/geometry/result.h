@@ -15,6 +15,10 @@ enum class ErrorKind {
   Failed,         // anything else: bad input, an invalid option, a system call that failed
   LimitExceeded,  // the work or its output would grow past a limit the caller set
   Cancelled,      // the caller's CancelToken asked the work to stop (cancel.h)
+  // The caller's data, each part valid alone, makes the work impossible: an eye on a mesh vertex (its
+  // reflection is undefined), a normal that vanishes under the transform. The daemon answers it as
+  // the request's fault (invalid_field), not its own (internal).
+  InvalidInput,
 };
 
 // Error{"message"} stays a plain Failed error; the kind is set where a limit or a cancel is the cause.

@@ -1,0 +1,54 @@
+#!/usr/bin/env python3
+"""The dependency rule of README.md ("Layout") and docs/DESIGN.md §3, checked on the sources.
+
+Every module may include the public headers (#include "<module>/...") of the modules listed for it
+below and of no other; a module's own headers are always allowed. The table is the rule: change it
+here, in the README and in docs/DESIGN.md together. Exits 1 listing every include that breaks it.
+"""
+import pathlib
+import re
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+# module -> (source directories, the include prefix its public headers use, modules it may use)
+MODULES = {
+    "geometry": (["daemon/geometry"], "geometry", set()),
+    "io": (["daemon/io"], "io", {"geometry"}),
+    "gl": (["daemon/gl"], "gl", {"io", "geometry"}),
+    "protocol": (["protocol"], "protocol", set()),
+    "kiosk": (["daemon/kiosk"], "kiosk", {"geometry"}),
+    "server": (["daemon/server"], "server", {"protocol", "gl", "io", "geometry", "kiosk"}),
+    "tools": (["daemon/tools"], None, {"gl", "io", "geometry"}),
+    "client": (["client/src", "client/include"], "envmapd", {"protocol"}),
+    # envmapctl reads OBJ files with geometry's loader to upload them; nothing else of the daemon.
+    "envmapctl": (["client/envmapctl"], None, {"envmapd", "protocol", "geometry"}),
+    # The thin-client example draws with the daemon's GL context code: it needs a window-less context.
+    "examples": (["client/examples"], None, {"envmapd", "protocol", "gl", "io", "geometry"}),
+}
+PREFIXES = {prefix: name for name, (_, prefix, _) in MODULES.items() if prefix}
+INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/', re.M)
+
+
+def main():
+    broken = []
+    for name, (dirs, own, allowed) in MODULES.items():
+        allowed_prefixes = {MODULES[m][1] for m in allowed if m in MODULES} | {p for p in allowed if p in PREFIXES}
+        for d in dirs:
+            for path in sorted((ROOT / d).rglob("*")):
+                if path.suffix not in (".h", ".hpp", ".cpp", ".cc"):
+                    continue
+                for prefix in INCLUDE.findall(path.read_text(encoding="utf-8")):
+                    if prefix not in PREFIXES or prefix == own:
+                        continue  # a library's own headers, or not a module ("uv_budget.h" and the like)
+                    if prefix not in allowed_prefixes:
+                        broken.append(f"{path.relative_to(ROOT)}: {name} includes {prefix}/ ({PREFIXES[prefix]})")
+    for line in broken:
+        print(line, file=sys.stderr)
+    checked = sum(1 for _ in MODULES)
+    print(f"dependency rule: {checked} modules, {len(broken)} includes outside the rule")
+    return 1 if broken else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
