@@ -8,7 +8,10 @@ function(envmap_add_test_dir dir)
     add_executable(${name} ${src})
     target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main envmap_version envmap_warnings)
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
-    target_compile_definitions(${name} PRIVATE ENVMAP_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output")
+    # The source root as CMake knows it, for tests that read the tree's files (SPEC.md, the example
+    # configuration, debian/): __FILE__ is not reliable for that (ccache's base_dir makes it relative).
+    target_compile_definitions(${name} PRIVATE ENVMAP_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output"
+                               ENVMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     set(labels unit)
     if(name MATCHES "stress")
       set(labels stress)
@@ -35,9 +38,7 @@ envmap_add_test_dir(tools envmap::gl)
 target_compile_definitions(envmap_render_test PRIVATE ENVMAP_RENDER_BINARY="$<TARGET_FILE:envmap-render>")
 add_dependencies(envmap_render_test envmap-render)
 envmap_add_test_dir(protocol envmap::protocol)
-target_compile_definitions(spec_tables_test PRIVATE ENVMAP_SPEC_MD="${PROJECT_SOURCE_DIR}/protocol/SPEC.md")
 envmap_add_test_dir(kiosk envmap::kiosk)
-target_compile_definitions(fuzz_regression_test PRIVATE ENVMAP_FUZZ_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/fuzz-regressions")
 envmap_add_test_dir(client envmapd::client envmap::gl envmap::io)
 include(client/client_tests.cmake)
 # The hostile-client suite (tests/hostile, pytest; Python3 found by client_tests.cmake): run alone, it

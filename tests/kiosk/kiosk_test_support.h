@@ -11,10 +11,8 @@
 
 namespace kiosk_test {
 
-// tests/kiosk/<this file> -> the source root (CMake compiles with absolute source paths).
-inline std::filesystem::path source_dir() {
-  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path();
-}
+// The source root (tests/CMakeLists.txt defines it for every test).
+inline std::filesystem::path source_dir() { return ENVMAP_SOURCE_DIR; }
 // ENVMAP_TEST_OUTPUT_DIR is <build>/test-output.
 inline std::filesystem::path binary_dir() { return std::filesystem::path(ENVMAP_TEST_OUTPUT_DIR).parent_path(); }
 

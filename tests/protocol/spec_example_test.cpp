@@ -12,8 +12,7 @@ namespace envmap::protocol {
 namespace {
 
 std::filesystem::path spec_path() {
-  // The source tree's layout: tests/protocol/this_file -> protocol/SPEC.md.
-  return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path() / "protocol" / "SPEC.md";
+  return std::filesystem::path(ENVMAP_SOURCE_DIR) / "protocol" / "SPEC.md";
 }
 
 bool is_hex_byte(const std::string& token) {

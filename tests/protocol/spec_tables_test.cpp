@@ -12,8 +12,10 @@
 namespace envmap::protocol {
 namespace {
 
+#define ENVMAP_SPEC_PATH ENVMAP_SOURCE_DIR "/protocol/SPEC.md"
+
 std::string read_spec() {
-  std::ifstream in(ENVMAP_SPEC_MD);
+  std::ifstream in(ENVMAP_SPEC_PATH);
   std::stringstream text;
   text << in.rdbuf();
   return text.str();
@@ -36,7 +38,7 @@ class SpecTables : public ::testing::Test {
  protected:
   void SetUp() override {
     spec_ = read_spec();
-    ASSERT_FALSE(spec_.empty()) << "cannot read " << ENVMAP_SPEC_MD;
+    ASSERT_FALSE(spec_.empty()) << "cannot read " << ENVMAP_SPEC_PATH;
   }
   std::string spec_;
 };

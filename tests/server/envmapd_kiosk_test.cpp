@@ -33,10 +33,7 @@ std::string write_file(const TempDir& dir, const std::string& name, const std::s
   return path;
 }
 
-std::string source_dir() {
-  const std::string here = __FILE__;  // .../tests/server/envmapd_kiosk_test.cpp
-  return here.substr(0, here.rfind("/tests/"));
-}
+std::string source_dir() { return ENVMAP_SOURCE_DIR; }
 
 bool contains(const std::string& haystack, const std::string& needle) { return haystack.find(needle) != std::string::npos; }
 
