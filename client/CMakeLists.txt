@@ -63,4 +63,5 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/envmapd-client.pc DESTINATION ${CMAKE_
 
 add_subdirectory(envmapctl)
 add_subdirectory(examples)
-install(FILES python/envmapd_client.py DESTINATION ${CMAKE_INSTALL_DATADIR}/envmapd/python)
+install(FILES python/envmapd_client/__init__.py python/envmapd_client/py.typed
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/envmapd/python/envmapd_client)

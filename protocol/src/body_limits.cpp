@@ -31,7 +31,7 @@ std::optional<uint64_t> max_request_body_bytes(uint16_t type, const Limits& limi
     case MessageType::ReleaseFrame: return 8;
     case MessageType::GetResources: return 0;
     case MessageType::KeepMesh: return 8;
-    case MessageType::GetAtlas: return 8;
+    case MessageType::GetAtlas: return 16;
     case MessageType::Subscribe: return 8;
     // Arrays and images: no bound below the frame's own. A FrameReader has refused larger frames already.
     case MessageType::UploadMesh:

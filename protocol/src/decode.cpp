@@ -240,6 +240,8 @@ GetAtlas parse_get_atlas(WireReader& r, const Limits&) {
   GetAtlas m;
   m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
   m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
+  m.level = r.u32();
+  r.reserved_u32("reserved");
   return m;
 }
 
@@ -394,12 +396,18 @@ AtlasReply parse_atlas(WireReader& r, const Limits& limits) {
   m.gutter = r.u32();
   m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
   m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
-  r.reserved_u32("reserved");
+  m.level = r.u32();
   const uint64_t byte_length = r.u64();
   m.environment_generation = r.u64();
   m.sequence = r.u64();
   m.encode_ns = r.u64();
   if (!r.ok()) return m;
+  // No atlas has a level past 6 (gutters of at most 64 texels); which levels this one has, validate()
+  // checks with the face size and gutter ranges.
+  if (m.level > kMaxAtlasLevel) {
+    r.fail(ErrorCode::InvalidField, "atlas level " + std::to_string(m.level) + " is outside [0, " + std::to_string(kMaxAtlasLevel) + "]");
+    return m;
+  }
   // As uv_buffer's: the size is redundant on the wire and must agree with the layout.
   const AtlasExtent extent = m.extent();
   if (extent.width != width || extent.height != height) {

@@ -153,6 +153,8 @@ void write_body(WireWriter& w, const MeshUploaded& m) {
 void write_body(WireWriter& w, const GetAtlas& m) {
   w.enumeration(m.format);
   w.enumeration(m.delivery);
+  w.u32(m.level);
+  w.u32(0);  // reserved
 }
 
 void write_body(WireWriter& w, const Subscribe& m) {
@@ -237,7 +239,7 @@ void write_body(WireWriter& w, const AtlasReply& m) {
   w.u32(m.gutter);
   w.enumeration(m.format);
   w.enumeration(m.delivery);
-  w.u32(0);  // reserved
+  w.u32(m.level);
   w.u64(m.image_size());
   w.u64(m.environment_generation);
   w.u64(m.sequence);

@@ -219,6 +219,8 @@ void check(Checker& c, const KeepMesh& m, const Limits&) {
 void check(Checker& c, const GetAtlas& m, const Limits&) {
   c.known(m.format, kImageFormatCount, "format");
   c.known(m.delivery, kDeliveryCount, "delivery");
+  // Which levels exist depends on the daemon's atlas (it answers limit_exceeded); none past 6 can.
+  c.in_range(m.level, 0, kMaxAtlasLevel, "level");
 }
 
 void check(Checker& c, const Subscribe& m, const Limits&) {
@@ -402,6 +404,10 @@ void check(Checker& c, const AtlasReply& m, const Limits& limits) {
   c.in_range(m.face_size, 1, limits.max_image_dimension, "face_size");
   if (!c.ok()) return;
   c.in_range(m.gutter, 1, std::min<uint64_t>(kMaxAtlasGutter, m.face_size), "gutter");
+  if (!c.ok()) return;
+  c.require(m.level < atlas_level_count(m.face_size, m.gutter), ErrorCode::InvalidField,
+            "level " + std::to_string(m.level) + " is past the atlas's " + std::to_string(atlas_level_count(m.face_size, m.gutter)) +
+                " levels (face size and gutter halve exactly, the gutter at least 1 texel)");
   if (!c.ok()) return;
   // The atlas is as wide as its layout makes it (up to 4 x (8192 + 128) texels): the image is checked
   // against that, not against max_image_dimension, which bounds face_size.

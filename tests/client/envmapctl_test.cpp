@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -152,6 +153,29 @@ TEST_F(EnvmapctlDaemon, AtlasWritesThePngItsLinesDescribe) {
     EXPECT_EQ(fields["layout"], "3x2");
     EXPECT_FALSE(fields["environment_generation"].empty());
   }
+}
+
+TEST_F(EnvmapctlDaemon, AtlasLevelsHalveTheImageAndPastTheGutterAreRefused) {
+  const CtlResult zero = run("atlas -o " + dir_.file("l0.png"));
+  ASSERT_EQ(zero.status, 0) << zero.err;
+  const CtlResult one = run("atlas --raw --level 1 -o " + dir_.file("l1.rgba"));
+  ASSERT_EQ(one.status, 0) << one.err;
+  std::map<std::string, std::string> f0, f1;
+  std::istringstream l0(zero.out), l1(one.out);
+  for (std::string name, value; l0 >> name >> value;) f0[name] = value;
+  for (std::string name, value; l1 >> name >> value;) f1[name] = value;
+  EXPECT_EQ(f1["level"], "1");
+  EXPECT_EQ(f0["level"], "0");
+  EXPECT_EQ(f1["face_size"], f0["face_size"]);  // level 0's, what get_uvs names
+  EXPECT_EQ(std::stoi(f1["width"]) * 2, std::stoi(f0["width"]));
+  EXPECT_EQ(std::stoi(f1["height"]) * 2, std::stoi(f0["height"]));
+  EXPECT_EQ(std::filesystem::file_size(dir_.file("l1.rgba")), std::stoull(f1["width"]) * std::stoull(f1["height"]) * 4);
+  // The default gutter of 2 has levels 0 and 1 only.
+  const CtlResult two = run("atlas --level 2 -o " + dir_.file("l2.png"));
+  EXPECT_EQ(two.status, 1);
+  EXPECT_NE(two.err.find("limit_exceeded"), std::string::npos) << two.err;
+  EXPECT_NE(two.err.find("mip levels 0..1"), std::string::npos) << two.err;
+  EXPECT_EQ(run("atlas --level 7 -o " + dir_.file("l7.png")).status, 2);  // past any atlas: usage
 }
 
 TEST_F(EnvmapctlDaemon, DaemonErrorExitsOneWithTheDaemonsMessage) {

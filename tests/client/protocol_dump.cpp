@@ -48,6 +48,7 @@ int main() {
   dump("get_resources", p::encode(p::GetResources{}, 17));
   dump("keep_mesh", p::encode(p::KeepMesh{.mesh = {4, 5}}, 18));
   dump("get_atlas", p::encode(p::GetAtlas{.format = p::ImageFormat::RawRgba8, .delivery = p::Delivery::Memfd}, 19));
+  dump("get_atlas_level", p::encode(p::GetAtlas{.format = p::ImageFormat::Png, .delivery = p::Delivery::Inline, .level = 2}, 21));
   dump("subscribe", p::encode(p::Subscribe{.events = p::kAllEvents}, 20));
   return 0;
 }

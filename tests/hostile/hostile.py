@@ -9,7 +9,7 @@ another uid:
     python3 hostile.py oneshot SOCKET ACTION              # hello-ping | upload-mesh: one JSON line
 
 (the tests fork these instead, and drop to uid/gid 65534 in the child: nothing is read from disk there).
-Encoding and decoding come from client/python/envmapd_client.py (read only). Names the v2 protocol adds
+Encoding and decoding come from client/python/envmapd_client (read only). Names the v2 protocol adds
 (over_budget, not_owner, timed_out, release_frame, ...) are looked up there lazily, with the numbers
 of the contract as fallback, so this file works with the v1 module of today and the v2 one to come.
 

@@ -262,8 +262,18 @@ TEST(HostileMessage, GetAtlasAndSubscribeFieldsAreChecked) {
   put_u32(get, body_at(4), 2);  // delivery
   EXPECT_EQ(code_of(get), ErrorCode::InvalidField);
   get = encode(GetAtlas{}, 1);
-  set_body_size(get, 16);
+  put_u32(get, body_at(8), kMaxAtlasLevel + 1);  // level: no atlas has a 7th
+  EXPECT_EQ(code_of(get), ErrorCode::InvalidField);
+  EXPECT_TRUE(decode_encoded(GetAtlas{.level = kMaxAtlasLevel}).ok());  // the daemon's atlas decides
+  get = encode(GetAtlas{}, 1);
+  put_u32(get, body_at(12), 1);  // reserved
+  EXPECT_EQ(code_of(get), ErrorCode::InvalidField);
+  get = encode(GetAtlas{}, 1);
+  set_body_size(get, 24);
   EXPECT_EQ(code_of(get), ErrorCode::TrailingBytes);
+  get = encode(GetAtlas{}, 1);
+  set_body_size(get, 8);  // the 8-byte body of an earlier draft
+  EXPECT_EQ(code_of(get), ErrorCode::TruncatedBody);
   EXPECT_EQ(code_of_message(Subscribe{.events = 8}), ErrorCode::InvalidField);  // no fourth kind
   std::vector<uint8_t> sub = encode(Subscribe{.events = 1}, 1);
   put_u32(sub, body_at(4), 1);  // reserved
@@ -307,6 +317,30 @@ TEST(HostileMessage, AtlasRepliesThatLie) {
   bytes = encode(memfd, 1);
   put_u64(bytes, body_at(32), uint64_t{1} << 40);  // byte_length past max_frame_bytes
   EXPECT_EQ(code_of(bytes), ErrorCode::LimitExceeded);
+}
+
+TEST(HostileMessage, AtlasLevelsMustBeOnesTheAtlasHas) {
+  EXPECT_EQ(atlas_level_count(64, 2), 2u);    // 64/2, gutter 1
+  EXPECT_EQ(atlas_level_count(128, 4), 3u);   // the chain of gl/atlas_image.h's example
+  EXPECT_EQ(atlas_level_count(64, 3), 1u);    // an odd gutter does not halve
+  EXPECT_EQ(atlas_level_count(6, 2), 2u);     // 3-texel faces, gutter 1; 3 does not halve
+  EXPECT_EQ(atlas_level_count(64, 64), 7u);   // gutter 64: levels 0..6, the most any atlas has
+  EXPECT_EQ(atlas_level_count(1, 1), 1u);
+  // Level 1 of a 3x2 atlas of 8-texel faces and gutter 2: faces of 4, gutters of 1, 3·6 x 2·6.
+  AtlasReply level1{.face_size = 8, .gutter = 2, .level = 1, .format = ImageFormat::RawRgba8, .inline_data = testing::raw_image(18, 12, 1)};
+  EXPECT_EQ(level1.extent().width, 18u);
+  EXPECT_EQ(level1.extent().height, 12u);
+  EXPECT_TRUE(decode_encoded(level1).ok());
+  std::vector<uint8_t> bytes = encode(level1, 1);
+  put_u32(bytes, body_at(0), 3 * 12);  // level 0's width with level 1
+  EXPECT_EQ(code_of(bytes), ErrorCode::InvalidField);
+  AtlasReply past = level1;
+  past.level = 2;  // gutter 2 / 4 is no texel
+  past.inline_data = testing::raw_image(static_cast<uint32_t>(past.extent().width), static_cast<uint32_t>(past.extent().height), 1);
+  EXPECT_EQ(code_of_message(past), ErrorCode::InvalidField);
+  bytes = encode(level1, 1);
+  put_u32(bytes, body_at(28), kMaxAtlasLevel + 1);
+  EXPECT_EQ(code_of(bytes), ErrorCode::InvalidField);
 }
 
 TEST(HostileMessage, EventsThatMakeNoSense) {

@@ -116,6 +116,7 @@ inline std::vector<Message> sample_messages() {
   all.push_back(GetResources{});
   all.push_back(KeepMesh{.mesh = {.index = 5, .generation = 2}});
   all.push_back(GetAtlas{.format = ImageFormat::RawRgba8, .delivery = Delivery::Memfd});
+  all.push_back(GetAtlas{.level = 3});
   all.push_back(Subscribe{.events = event_bit(EventKind::EnvironmentChanged) | event_bit(EventKind::ShuttingDown)});
   all.push_back(Ack{});
   all.push_back(HelloReply{
@@ -164,6 +165,8 @@ inline std::vector<Message> sample_messages() {
                            .inline_data = raw_image(24, 4, 3)});
   all.push_back(AtlasReply{.face_size = 512, .gutter = 2, .format = ImageFormat::Png, .delivery = Delivery::Memfd,
                            .environment_generation = 1, .sequence = kAtlasSequenceBase + 1, .memfd_size = 9999});
+  all.push_back(AtlasReply{.face_size = 512, .gutter = 4, .level = 2, .format = ImageFormat::RawRgba8, .delivery = Delivery::Memfd,
+                           .environment_generation = 3, .sequence = kAtlasSequenceBase + 2, .memfd_size = 390u * 260u * 4u});
   all.push_back(Event{.kind = EventKind::EnvironmentChanged, .faces = 0x05, .generation = 12});
   all.push_back(Event{.kind = EventKind::ShuttingDown});
   all.push_back(ErrorReply{.code = ErrorCode::StaleMeshId, .failed_type = 0x0002, .message = "mesh 7/3 was released"});

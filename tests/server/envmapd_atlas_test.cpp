@@ -2,11 +2,14 @@
 // environment generation that frames and UV buffers carry, subscribe and the pushed events, against
 // the envmapd binary on llvmpipe. Version 1 connections must see none of it, byte for byte.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <string>
 
 #include "daemon_fixture.h"
+#include "geometry/image.h"
+#include "gl/atlas_image.h"
 
 namespace envmap::server {
 namespace {
@@ -88,6 +91,58 @@ TEST_F(Atlas, IsTheRenderersLayoutWithItsFacesInTheirCells) {
   ASSERT_TRUE(b);
   EXPECT_GT(b->environment_generation, a->environment_generation);
   EXPECT_EQ(b->inline_data[((2 + 32) * kAtlasWidth + 2 + 32) * 4], 10);
+}
+
+TEST_F(Atlas, MipLevelsAreTheTexturesMipChainAndStopWhereTheGutterDoes) {
+  // Faces of noise-like texels, so that a box filter or a gutter taken from the wrong face shows.
+  p::UploadEnvironment env{.layout = p::EnvironmentLayout::SixFaces};
+  gl::CubeFaces faces;
+  for (uint8_t f = 0; f < 6; ++f) {
+    Image face(64, 64);
+    for (size_t i = 0; i < face.rgba.size(); ++i) face.rgba[i] = i % 4 == 3 ? 255 : static_cast<uint8_t>((i * 2654435761u + f * 97u) >> 7);
+    env.images.push_back({.format = p::ImageFormat::RawRgba8, .width = 64, .height = 64, .data = face.rgba});
+    faces[f] = std::move(face);
+  }
+  TestClient c = client();
+  ASSERT_TRUE(c.send(env, 2));
+  ASSERT_TRUE(c.expect<p::Ack>(2));
+  const AtlasLayout layout{.face_size = 64, .gutter = 2};
+  Result<std::vector<Image>> chain = gl::build_atlas_mip_chain(faces, layout, false);
+  ASSERT_TRUE(chain);
+  ASSERT_EQ(chain->size(), 2u);  // gutter 2: levels 0 and 1
+  for (uint32_t level = 0; level < 2; ++level) {
+    for (p::Delivery delivery : {p::Delivery::Inline, p::Delivery::Memfd}) {
+      ASSERT_TRUE(c.send(p::GetAtlas{.format = p::ImageFormat::RawRgba8, .delivery = delivery, .level = level}, 3));
+      Received raw;
+      std::optional<p::AtlasReply> a = c.expect<p::AtlasReply>(3, &raw);
+      ASSERT_TRUE(a) << "level " << level;
+      EXPECT_EQ(a->level, level);
+      EXPECT_EQ(a->face_size, 64u);  // level 0's: what get_uvs names
+      EXPECT_EQ(a->gutter, 2u);
+      EXPECT_EQ(a->extent().width, kAtlasWidth >> level);
+      EXPECT_EQ(a->extent().height, kAtlasHeight >> level);
+      const Image& expected = chain.value()[level];
+      ASSERT_TRUE(expected.is(static_cast<int>(a->extent().width), static_cast<int>(a->extent().height)));
+      std::vector<uint8_t> got = a->inline_data;
+      if (delivery == p::Delivery::Memfd) {
+        ASSERT_TRUE(raw.fd.valid());
+        got.resize(a->memfd_size);
+        ASSERT_EQ(pread(raw.fd.get(), got.data(), got.size(), 0), static_cast<ssize_t>(got.size()));
+        ASSERT_TRUE(c.send(p::ReleaseFrame{.sequence = a->sequence}, 4));
+        ASSERT_TRUE(c.expect<p::Ack>(4));
+      }
+      EXPECT_TRUE(got == expected.rgba) << "level " << level << " differs from the texture's mip chain";
+    }
+  }
+  // Level 2 would need a gutter of half a texel: refused, the connection stays usable.
+  ASSERT_TRUE(c.send(p::GetAtlas{.level = 2}, 5));
+  std::optional<p::ErrorReply> e = reply_as<p::ErrorReply>(c.receive());
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, p::ErrorCode::LimitExceeded);
+  EXPECT_NE(e->message.find("mip levels 0..1"), std::string::npos) << e->message;
+  EXPECT_NE(e->message.find("gutter 2"), std::string::npos) << e->message;
+  ASSERT_TRUE(c.send(p::GetAtlas{.level = 1}, 6));
+  EXPECT_TRUE(c.expect<p::AtlasReply>(6));
 }
 
 TEST_F(Atlas, VersionOneConnectionsGetExactlyTheVersionOneLayouts) {

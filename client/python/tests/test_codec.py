@@ -101,6 +101,23 @@ def test_atlas_event_and_subscribe_examples(examples):
         ec.decode_atlas(bytes(body), header.flags)
 
 
+def test_atlas_levels():
+    assert [ec.atlas_level_count(n, g) for n, g in [(64, 2), (128, 4), (64, 3), (6, 2), (64, 64), (1, 1)]] == [2, 3, 1, 2, 7, 1]
+    with pytest.raises(ValueError, match="level 7"):
+        ec.encode_get_atlas(1, ec.ImageFormat.PNG, ec.Delivery.INLINE, 7)
+    # Level 1 of a 3x2 atlas of 8-texel faces and gutter 2: 4-texel faces, gutter 1, 18 x 12.
+    def body(width, height, level):
+        fixed = struct.pack("<8I4Q", width, height, ec.AtlasLayout.GRID_3X2, 8, 2, ec.ImageFormat.RAW_RGBA8,
+                            ec.Delivery.INLINE, level, width * height * 4, 1, 0, 0)
+        return fixed + bytes(width * height * 4)
+    a = ec.decode_atlas(body(18, 12, 1), 0)
+    assert (a.width, a.height, a.level, a.face_size, a.gutter) == (18, 12, 1, 8, 2)
+    with pytest.raises(ec.ProtocolError, match="size"):
+        ec.decode_atlas(body(36, 24, 1), 0)  # level 0's size with level 1
+    with pytest.raises(ec.ProtocolError, match="level 2"):
+        ec.decode_atlas(body(9, 6, 2), 0)  # a gutter of half a texel
+
+
 # The same messages as tests/client/protocol_dump.cpp encodes with the C++ library.
 def python_messages():
     return {
@@ -124,6 +141,7 @@ def python_messages():
         "get_resources": ec.encode_get_resources(17),
         "keep_mesh": ec.encode_keep_mesh(18, 4, 5),
         "get_atlas": ec.encode_get_atlas(19, ec.ImageFormat.RAW_RGBA8, ec.Delivery.MEMFD),
+        "get_atlas_level": ec.encode_get_atlas(21, ec.ImageFormat.PNG, ec.Delivery.INLINE, 2),
         "subscribe": ec.encode_subscribe(20, ec.ALL_EVENTS),
     }
 

@@ -104,6 +104,19 @@ def test_atlas_inline_and_memfd_agree_and_name_the_uv_options(client):
     assert uvs.environment_generation == raw.environment_generation
 
 
+def test_atlas_levels_halve_the_image_and_stop_where_the_gutter_does(client):
+    client.hello()
+    base = client.get_atlas(ec.ImageFormat.RAW_RGBA8)
+    one = client.get_atlas(ec.ImageFormat.RAW_RGBA8, ec.Delivery.INLINE, level=1)
+    assert (one.level, one.face_size, one.gutter) == (1, base.face_size, base.gutter)
+    assert (one.width * 2, one.height * 2) == (base.width, base.height)
+    assert len(one.data) == one.width * one.height * 4
+    with pytest.raises(ec.DaemonError, match="mip levels 0..1") as refused:
+        client.get_atlas(ec.ImageFormat.PNG, ec.Delivery.INLINE, level=2)  # gutter 2 / 4: no texel
+    assert refused.value.code == ec.ErrorCode.LIMIT_EXCEEDED
+    assert client.ping(5) == 5  # the connection stays usable
+
+
 def test_events_follow_an_upload_by_another_client(daemon, client):
     client.hello()
     client.subscribe(1 << ec.EventKind.ENVIRONMENT_CHANGED)

@@ -21,30 +21,55 @@ AtlasLayout daemon_atlas_layout(const RenderServiceOptions& options, int face_wi
   return AtlasLayout{.face_size = face, .gutter = std::min(options.atlas_gutter, face), .arrangement = options.atlas_arrangement};
 }
 
+std::optional<std::string> atlas_level_refusal(const AtlasLayout& layout, uint32_t level) {
+  const int levels = gl::exact_atlas_levels(layout);
+  if (level < static_cast<uint32_t>(levels)) return std::nullopt;
+  return "get_atlas: level " + std::to_string(level) + " is past the atlas's mip levels 0.." + std::to_string(levels - 1) +
+         " (face size " + std::to_string(layout.face_size) + ", gutter " + std::to_string(layout.gutter) +
+         "): a level needs the face size and gutter to halve exactly and the gutter to keep at least one texel";
+}
+
 JobOutcome atlas_reply(const AtlasJob& job, const gl::CubeFaces& faces, const AtlasLayout& layout, Reservation memfd,
                        MemoryBudget& budget) {
   const protocol::GetAtlas& m = job.request;
   const Clock::time_point start = Clock::now();
   if (Status v = layout.validate(); !v) return JobOutcome::failed(ErrorCode::NotReady, "get_atlas: " + v.error().message);
-  const uint64_t width = static_cast<uint64_t>(layout.width()), height = static_cast<uint64_t>(layout.height());
-  const uint64_t work = atlas_work_bytes(width, height, m.format);
+  if (std::optional<std::string> refused = atlas_level_refusal(layout, m.level)) return JobOutcome::failed(ErrorCode::LimitExceeded, *refused);
+  const int level = static_cast<int>(m.level);
+  const AtlasLayout level_layout = gl::atlas_level_layout(layout, level);
+  const bool resample = faces[0].width != layout.face_size;
+  const uint64_t width = static_cast<uint64_t>(level_layout.width()), height = static_cast<uint64_t>(level_layout.height());
+  const uint64_t work = atlas_work_bytes(width, height, m.format) +
+                        atlas_faces_work_bytes(static_cast<uint64_t>(layout.face_size), m.level, resample);
   Reservation work_memory = budget.try_reserve(MemoryUse::Work, work);
   if (work_memory.empty()) return JobOutcome::failed(ErrorCode::OverBudget, budget.refusal("this atlas", work));
 
   // The faces as the renderer holds them: resampled to the atlas face size when they differ.
   const gl::CubeFaces* source = &faces;
   gl::CubeFaces resampled;
-  if (faces[0].width != layout.face_size) {
+  if (resample) {
     for (size_t f = 0; f < faces.size(); ++f) resampled[f] = resample_bilinear(faces[f], layout.face_size, layout.face_size);
     source = &resampled;
   }
+  // Down the mip chain as build_atlas_mip_chain goes: each level's faces box-filtered from the level
+  // above (two buffers, alternating).
+  gl::CubeFaces filtered[2];
+  for (int k = 1; k <= level; ++k) {
+    gl::CubeFaces& next = filtered[k % 2];
+    for (size_t f = 0; f < next.size(); ++f) gl::box_downsample((*source)[f], next[f]);
+    source = &next;
+  }
   Image atlas;
-  if (Status s = gl::build_atlas_image(*source, layout, atlas); !s) return JobOutcome::failed(ErrorCode::Internal, "get_atlas: " + s.error().message);
+  if (Status s = gl::build_atlas_image(*source, level_layout, atlas); !s)
+    return JobOutcome::failed(ErrorCode::Internal, "get_atlas: " + s.error().message);
+  for (gl::CubeFaces& f : filtered) f = gl::CubeFaces{};
+  resampled = gl::CubeFaces{};
 
   protocol::AtlasReply reply;
   reply.atlas_layout = to_wire(layout.arrangement);
   reply.face_size = static_cast<uint32_t>(layout.face_size);
   reply.gutter = static_cast<uint32_t>(layout.gutter);
+  reply.level = m.level;
   reply.format = m.format;
   reply.delivery = m.delivery;
   reply.environment_generation = job.environment_generation;

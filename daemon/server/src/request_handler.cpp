@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <string>
 
+#include "gl/atlas_image.h"
 #include "gl/context.h"
+#include "server/atlas_job.h"
 #include "server/kiosk_controller.h"
 #include "server/log.h"
 #include "server/wire_convert.h"
@@ -263,7 +265,10 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetAtlas& m
   // What the atlas will be, from the last scene change (the job measures it again: an upload may come
   // between): checked against the limits before anything is reserved.
   const AtlasLayout layout = work_.gl().atlas_layout();
-  const uint64_t w = static_cast<uint64_t>(layout.width()), h = static_cast<uint64_t>(layout.height());
+  if (std::optional<std::string> refused = atlas_level_refusal(layout, m.level))
+    return transport_.send_error(s, id, ErrorCode::LimitExceeded, type, *refused);
+  const AtlasLayout level_layout = gl::atlas_level_layout(layout, static_cast<int>(m.level));
+  const uint64_t w = static_cast<uint64_t>(level_layout.width()), h = static_cast<uint64_t>(level_layout.height());
   const uint64_t raw = w * h * 4;
   const bool png = m.format == protocol::ImageFormat::Png;
   if (!png && m.delivery == protocol::Delivery::Inline && 24 + protocol::kAtlasFixedBodySize + pad8(raw) > config_.limits.max_frame_bytes)

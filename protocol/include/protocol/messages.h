@@ -161,11 +161,21 @@ struct KeepMesh {
 
 // Version 2: asks for the daemon's current atlas texture (answered by AtlasReply), the faces and the
 // gutters it draws from, so that a thin client can draw uv_buffers with plain 2D texturing.
+// `level` picks a mip level of it (SPEC.md §5.17): level k is the atlas of the faces box-filtered k
+// times, with faces of face_size / 2^k and gutters of gutter / 2^k texels, each gutter refilled from
+// the neighbours at that level: what the daemon's mipmapped atlas texture holds there
+// (gl/atlas_image.h). Only levels whose face size and gutter halve exactly and whose gutter keeps at
+// least one texel exist (atlas_level_count); the gutter is at most 64, so no atlas has a level past 6.
+inline constexpr uint32_t kMaxAtlasLevel = 6;
 struct GetAtlas {
   ImageFormat format = ImageFormat::Png;
   Delivery delivery = Delivery::Inline;
+  uint32_t level = 0;  // 0..kMaxAtlasLevel; the daemon refuses one its atlas does not have (limit_exceeded)
   friend bool operator==(const GetAtlas&, const GetAtlas&) = default;
 };
+// How many exact levels an atlas of level-0 face size and gutter has (>= 1 for a valid atlas): level k
+// exists when 2^k divides both and gutter / 2^k >= 1. The rule the daemon's mip chain is built by.
+uint32_t atlas_level_count(uint32_t face_size, uint32_t gutter);
 
 // The events a connection may subscribe to (SPEC.md §5.18); each kind's bit in Subscribe::events is
 // 1 << kind.
@@ -352,8 +362,9 @@ struct ResourcesReply {
 inline constexpr uint32_t kAtlasFixedBodySize = 64;
 struct AtlasReply {
   AtlasLayout atlas_layout = AtlasLayout::Grid3x2;
-  uint32_t face_size = 0;  // texels
-  uint32_t gutter = 0;     // texels, 1..min(64, face_size)
+  uint32_t face_size = 0;  // texels, of level 0 (what get_uvs names; the level's faces are face_size >> level)
+  uint32_t gutter = 0;     // texels, of level 0, 1..min(64, face_size)
+  uint32_t level = 0;      // the mip level the image is, < atlas_level_count(face_size, gutter)
   ImageFormat format = ImageFormat::Png;
   Delivery delivery = Delivery::Inline;
   uint64_t environment_generation = 0;
@@ -363,7 +374,9 @@ struct AtlasReply {
   std::vector<uint8_t> inline_data{};  // Inline: the image; Memfd: empty
   uint64_t memfd_size = 0;             // Memfd: the image's length in the fd; Inline: 0
 
-  AtlasExtent extent() const;  // width and height in texels, from the layout (the wire carries both)
+  // The image's width and height in texels: the level's, from the layout, face size and gutter halved
+  // `level` times (the wire carries both).
+  AtlasExtent extent() const;
   uint64_t image_size() const { return delivery == Delivery::Inline ? inline_data.size() : memfd_size; }
   friend bool operator==(const AtlasReply&, const AtlasReply&) = default;
 };

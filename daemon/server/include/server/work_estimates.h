@@ -46,6 +46,18 @@ inline uint64_t atlas_work_bytes(uint64_t width, uint64_t height, protocol::Imag
   const uint64_t png = format == protocol::ImageFormat::Png ? atlas_reply_bytes(width, height, format) : 0;
   return width * height * 4 + png + atlas_reply_bytes(width, height, format);
 }
+// The faces a get_atlas builds its level from (SPEC.md §5.17), for level-0 faces of `face_size`
+// texels: their copy resampled to the atlas face size when the environment's differ, and the six
+// box-filtered faces of every level 1..level (each a quarter of the one above; at most two are alive
+// at once, all are counted).
+inline uint64_t atlas_faces_work_bytes(uint64_t face_size, uint32_t level, bool resampled) {
+  uint64_t bytes = resampled ? 6 * face_size * face_size * 4 : 0;
+  for (uint32_t k = 1; k <= level && k < 32; ++k) {
+    const uint64_t n = face_size >> k;
+    bytes += 6 * n * n * 4;
+  }
+  return bytes;
+}
 
 // A UV buffer's memory, from the generator's own estimate (geometry's estimate_uv_buffer, which
 // assumes a smooth, closed mesh and is within a factor of 2 above the real buffer on those): what is

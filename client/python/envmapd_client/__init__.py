@@ -1,4 +1,5 @@
-"""A client of envmapd, the environment-mapping render daemon, in one module (standard library only).
+"""A client of envmapd, the environment-mapping render daemon, in one module (standard library only;
+typed throughout and shipped with py.typed, so mypy --strict checks the programs that use it).
 
 It implements protocol/SPEC.md (versions 1 and 2) by itself: framing, every request the daemon takes and
 every reply it sends, with the lengths and counts of each reply checked against limits before use.
@@ -33,7 +34,7 @@ import socket
 import struct
 import sys
 import time
-from typing import Deque, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple, Union
 
 MIN_PROTOCOL_VERSION = 1
 MAX_PROTOCOL_VERSION = 2  # version 2: v1 plus release_frame, get_resources, keep_mesh, get_atlas, events (SPEC.md §8)
@@ -327,7 +328,9 @@ def encode_upload_mesh(request_id: int, positions: Sequence[Sequence[float]], no
     if idx.itemsize != 4:
         raise RuntimeError("this platform's unsigned int is not 32 bits")
     if sys.byteorder != "little":
-        pos.byteswap(), nrm.byteswap(), idx.byteswap()
+        for a in (pos, nrm):
+            a.byteswap()
+        idx.byteswap()
     body = (struct.pack("<2I", len(positions), len(indices)) + _pad8(pos.tobytes()) + _pad8(nrm.tobytes()) +
             _pad8(idx.tobytes()))
     return encode_frame(MessageType.UPLOAD_MESH, request_id, body)
@@ -345,7 +348,8 @@ def png_size(data: bytes) -> Tuple[int, int]:
     """Width and height from a PNG's IHDR, without decoding (the daemon decodes)."""
     if len(data) < 24 or data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
         raise ValueError("not a PNG file")
-    return struct.unpack(">II", data[16:24])
+    width, height = struct.unpack(">II", data[16:24])
+    return int(width), int(height)
 
 
 def encode_upload_environment(request_id: int, layout: int, images: Sequence[EnvironmentImage]) -> bytes:
@@ -377,8 +381,28 @@ def encode_get_resources(request_id: int) -> bytes:
     return encode_frame(MessageType.GET_RESOURCES, request_id, b"")
 
 
-def encode_get_atlas(request_id: int, image_format: int = 1, delivery: int = 0) -> bytes:
-    return encode_frame(MessageType.GET_ATLAS, request_id, struct.pack("<2I", image_format, delivery))
+MAX_ATLAS_LEVEL = 6  # the largest gutter, 64, halves 6 times (SPEC.md §5.17)
+
+
+def encode_get_atlas(request_id: int, image_format: int = 1, delivery: int = 0, level: int = 0) -> bytes:
+    """v2: the daemon's atlas, or its mip `level` (faces and gutter halved `level` times, SPEC.md §5.17)."""
+    if not 0 <= level <= MAX_ATLAS_LEVEL:
+        raise ValueError(f"atlas level {level} is outside [0, {MAX_ATLAS_LEVEL}]")
+    return encode_frame(MessageType.GET_ATLAS, request_id, struct.pack("<4I", image_format, delivery, level, 0))
+
+
+def atlas_level_count(face_size: int, gutter: int) -> int:
+    """How many mip levels an atlas of these level-0 sizes has: level k exists while 2^k divides both
+    and the gutter keeps at least one texel (SPEC.md §5.17)."""
+    if face_size <= 0 or gutter <= 0:
+        return 0
+    levels = 1
+    while levels <= MAX_ATLAS_LEVEL:
+        d = 1 << levels
+        if face_size % d or gutter % d or gutter // d < 1:
+            break
+        levels += 1
+    return levels
 
 
 def encode_subscribe(request_id: int, events: int) -> bytes:
@@ -434,7 +458,7 @@ class _Body:
         self.pos += n
         return out
 
-    def unpack(self, fmt: str, what: str) -> tuple:
+    def unpack(self, fmt: str, what: str) -> Tuple[Any, ...]:
         s = struct.Struct("<" + fmt)
         return s.unpack(self.take(s.size, what))
 
@@ -491,6 +515,10 @@ class Frame:
     data: Union[bytes, mmap.mmap, None] = None  # inline bytes, or the mapped memfd
     environment_generation: Optional[int] = None  # version 2 only (SPEC.md §5.7)
 
+    def save(self, path: str) -> None:
+        """Writes the image as it came (a PNG file, or raw RGBA8 rows) to `path`."""
+        _save_image(self.data, path)
+
 
 @dataclasses.dataclass
 class UvVertex:
@@ -517,7 +545,7 @@ class UvBuffer:
     triangles_out: int
     generate_ns: int
     vertices: List[UvVertex]
-    indices: array.array
+    indices: array.array[int]
     environment_generation: Optional[int] = None  # version 2 only (SPEC.md §5.9)
 
 
@@ -541,7 +569,8 @@ class Event:
 
 @dataclasses.dataclass
 class Atlas:
-    """The reply to get_atlas (SPEC.md §5.17, version 2)."""
+    """The reply to get_atlas (SPEC.md §5.17, version 2). width and height are the image's (the
+    level's); face_size and gutter are level 0's, what get_uvs names."""
 
     width: int
     height: int
@@ -550,11 +579,23 @@ class Atlas:
     gutter: int
     image_format: int
     delivery: int
+    level: int
     byte_length: int
     environment_generation: int
     sequence: int  # memfd: what release_frame names it by
     encode_ns: int
     data: Union[bytes, mmap.mmap, None] = None
+
+    def save(self, path: str) -> None:
+        """Writes the image as it came (a PNG file, or raw RGBA8 rows) to `path`."""
+        _save_image(self.data, path)
+
+
+def _save_image(data: Union[bytes, mmap.mmap, None], path: str) -> None:
+    if data is None:
+        raise ValueError("no image: a memfd reply that was never mapped")
+    with open(path, "wb") as f:
+        f.write(data)
 
 
 @dataclasses.dataclass
@@ -615,7 +656,8 @@ def decode_hello_reply(body: bytes, limits: Limits = Limits()) -> HelloReply:
 def decode_frame(body: bytes, flags: int, limits: Limits = Limits(), version: int = 1) -> Frame:
     """`version`: the connection's; a version 2 frame carries the environment generation."""
     b = _Body(body, "frame")
-    width, height, mode, fmt, delivery, reserved, byte_length, *rest = b.unpack("6I7Q", "fixed part")
+    (width, height, mode, fmt, delivery, reserved, byte_length, sequence, queue_ns, uv_ns, render_ns, readback_ns,
+     encode_ns) = b.unpack("6I7Q", "fixed part")
     generation = b.unpack("Q", "environment_generation")[0] if version >= 2 else None
     if reserved:
         raise ProtocolError("frame: reserved field not 0")
@@ -626,7 +668,8 @@ def decode_frame(body: bytes, flags: int, limits: Limits = Limits(), version: in
         raise ProtocolError(f"frame: raw byte_length {byte_length} is not {width}x{height}x4")
     if (delivery == Delivery.MEMFD) != bool(flags & FLAG_FD_ATTACHED):
         raise ProtocolError("frame: FD_ATTACHED must be set exactly for memfd delivery")
-    frame = Frame(width, height, mode, fmt, delivery, byte_length, *rest, environment_generation=generation)
+    frame = Frame(width, height, mode, fmt, delivery, byte_length, sequence, queue_ns, uv_ns, render_ns, readback_ns,
+                  encode_ns, environment_generation=generation)
     if delivery == Delivery.INLINE:
         frame.data = bytes(b.tail(byte_length, "image"))
     elif delivery != Delivery.MEMFD:
@@ -638,8 +681,11 @@ def decode_frame(body: bytes, flags: int, limits: Limits = Limits(), version: in
 def decode_uv_buffer(body: bytes, limits: Limits = Limits(), version: int = 1) -> UvBuffer:
     b = _Body(body, "uv_buffer")
     nv, ni, kind, layout, face_size, gutter, aw, ah = b.unpack("8I", "fixed part")
-    faces = [b.unpack("2I", "faces") for _ in range(6)]
-    counters = b.unpack("6Q", "counters")
+    faces: List[Tuple[int, int]] = []
+    for _ in range(6):
+        start, count = b.unpack("2I", "faces")
+        faces.append((start, count))
+    triangles_in, culled, clipped, subdivided, triangles_out, generate_ns = b.unpack("6Q", "counters")
     generation = b.unpack("Q", "environment_generation")[0] if version >= 2 else None
     _check_count(nv, limits.max_uv_vertices, "uv_buffer.vertex_count")
     _check_count(ni, limits.max_uv_indices, "uv_buffer.index_count")
@@ -667,19 +713,26 @@ def decode_uv_buffer(body: bytes, limits: Limits = Limits(), version: int = 1) -
     for v in _UV_VERTEX.iter_unpack(vertex_bytes):
         if v[11] > 5:
             raise ProtocolError("uv_buffer: a vertex's face is not 0..5")
-        vertices.append(UvVertex(v[0:3], v[3:6], v[6:8], v[8:11], v[11]))
-    return UvBuffer(kind, layout, face_size, gutter, aw, ah, faces, *counters, vertices, indices, generation)
+        vertices.append(UvVertex((v[0], v[1], v[2]), (v[3], v[4], v[5]), (v[6], v[7]), (v[8], v[9], v[10]), v[11]))
+    return UvBuffer(kind, layout, face_size, gutter, aw, ah, faces, triangles_in, culled, clipped, subdivided,
+                    triangles_out, generate_ns, vertices, indices, generation)
 
 
 def decode_atlas(body: bytes, flags: int, limits: Limits = Limits()) -> Atlas:
     b = _Body(body, "atlas")
-    width, height, layout, face_size, gutter, fmt, delivery, reserved, *rest = b.unpack("8I4Q", "fixed part")
-    if reserved:
-        raise ProtocolError("atlas: reserved field not 0")
+    (width, height, layout, face_size, gutter, fmt, delivery, level, byte_length, generation, sequence,
+     encode_ns) = b.unpack("8I4Q", "fixed part")
+    if not 1 <= gutter <= min(64, face_size):
+        raise ProtocolError(f"atlas: gutter {gutter} is outside [1, min(64, face_size {face_size})]")
+    if level >= atlas_level_count(face_size, gutter):
+        raise ProtocolError(f"atlas: level {level} is not one of the {atlas_level_count(face_size, gutter)} levels "
+                            f"of face size {face_size} and gutter {gutter}")
     cells = _ATLAS_CELLS.get(layout)
-    if cells is None or (width, height) != (cells[0] * (face_size + 2 * gutter), cells[1] * (face_size + 2 * gutter)):
-        raise ProtocolError("atlas: size does not match layout, face_size and gutter")
-    atlas = Atlas(width, height, layout, face_size, gutter, fmt, delivery, *rest)
+    cell = (face_size >> level) + 2 * (gutter >> level)
+    if cells is None or (width, height) != (cells[0] * cell, cells[1] * cell):
+        raise ProtocolError("atlas: size does not match layout, face_size, gutter and level")
+    atlas = Atlas(width, height, layout, face_size, gutter, fmt, delivery, level, byte_length, generation, sequence,
+                  encode_ns)
     _check_count(atlas.byte_length, limits.max_frame_bytes, "atlas.byte_length")
     if fmt == ImageFormat.RAW_RGBA8 and atlas.byte_length != width * height * 4:
         raise ProtocolError(f"atlas: raw byte_length {atlas.byte_length} is not {width}x{height}x4")
@@ -711,7 +764,7 @@ def decode_error(body: bytes, limits: Limits = Limits()) -> Tuple[int, int, str]
     return code, failed_type, message
 
 
-def decode_stats(body: bytes) -> dict:
+def decode_stats(body: bytes) -> Dict[str, int]:
     b = _Body(body, "stats")
     values = b.unpack("13Q", "counters")
     b.end()
@@ -729,7 +782,7 @@ def _decode_u64(body: bytes, name: str) -> int:
     b = _Body(body, name)
     (value,) = b.unpack("Q", "payload")
     b.end()
-    return value
+    return int(value)
 
 
 def _decode_mesh_id(body: bytes) -> Tuple[int, int]:
@@ -788,19 +841,23 @@ class Client:
         if not MIN_PROTOCOL_VERSION <= min_version <= max_version <= MAX_PROTOCOL_VERSION:
             raise ValueError(f"versions {min_version}..{max_version} are not within "
                              f"{MIN_PROTOCOL_VERSION}..{MAX_PROTOCOL_VERSION}")
-        self._sock = sock
-        self._sock.settimeout(timeout)
+        self._sock: Optional[socket.socket] = sock
+        sock.settimeout(timeout)
         self._fds_allowed = sock.family == socket.AF_UNIX
         self._limits = limits
         self._versions = (min_version, max_version)  # what hello offers
         self._buffer = bytearray()
         self._fds: Deque[int] = collections.deque()  # received, not yet given to a frame (FIFO, §6)
         self._next_id = 1
+        # What this connection has moved through the socket: whole frames, headers included (a memfd
+        # frame's image travels in the fd, not here). For measuring a thin client's traffic.
+        self.bytes_sent = 0
+        self.bytes_received = 0
         self.hello_reply: Optional[HelloReply] = None
         self._events: Deque[Event] = collections.deque(maxlen=64)  # pushed, not yet taken
 
     @classmethod
-    def connect_unix(cls, path: Optional[str] = None, timeout: float = 30.0, **options) -> "Client":
+    def connect_unix(cls, path: Optional[str] = None, timeout: float = 30.0, **options: Any) -> "Client":
         """options: limits, min_version, max_version (as the constructor's). Without a path, tries
         default_socket_paths() in order; when none answers, the OSError names each one tried."""
         failures = []
@@ -820,7 +877,7 @@ class Client:
         raise ConnectionError("no envmapd found (tried the default sockets in order): " + "; ".join(failures))
 
     @classmethod
-    def connect_tcp(cls, host: str, port: int, timeout: float = 30.0, **options) -> "Client":
+    def connect_tcp(cls, host: str, port: int, timeout: float = 30.0, **options: Any) -> "Client":
         sock = socket.create_connection((host, port), timeout=timeout)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         return cls(sock, timeout, **options)
@@ -840,7 +897,7 @@ class Client:
     def __enter__(self) -> "Client":
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
     # -- requests --
@@ -860,7 +917,8 @@ class Client:
         self._call(lambda rid: encode_select_scene(rid, object_kind, params, room, room_half_size, object_transform),
                    MessageType.ACK)
 
-    def upload_mesh(self, positions, normals, indices) -> Tuple[int, int]:
+    def upload_mesh(self, positions: Sequence[Sequence[float]], normals: Sequence[Sequence[float]],
+                    indices: Sequence[int]) -> Tuple[int, int]:
         body, _ = self._call(lambda rid: encode_upload_mesh(rid, positions, normals, indices), MessageType.MESH_UPLOADED)
         return _decode_mesh_id(body)
 
@@ -871,7 +929,7 @@ class Client:
         self._call(lambda rid: encode_upload_environment(rid, layout, images), MessageType.ACK)
 
     def render(self, request: Render) -> Frame:
-        body, header, fd = self._call(lambda rid: encode_render(rid, request), MessageType.FRAME, want_fd=True)
+        body, header, fd = self._call_with_fd(lambda rid: encode_render(rid, request), MessageType.FRAME)
         try:
             frame = decode_frame(body, header.flags, self._limits, self.version)
         except ProtocolError:
@@ -881,6 +939,8 @@ class Client:
             raise
         if frame.delivery == Delivery.MEMFD:
             try:
+                if fd is None:  # decode_frame checked FD_ATTACHED, and _read_frame gave it its fd
+                    raise ProtocolError("frame: memfd delivery without a file descriptor")
                 frame.data = _map_sealed_memfd(fd, frame.byte_length)
             except ProtocolError:
                 self.close()
@@ -891,7 +951,7 @@ class Client:
         body, _ = self._call(lambda rid: encode_get_uvs(rid, request), MessageType.UV_BUFFER)
         return decode_uv_buffer(body, self._limits, self.version)
 
-    def stats(self) -> dict:
+    def stats(self) -> Dict[str, int]:
         body, _ = self._call(encode_get_stats, MessageType.STATS)
         return decode_stats(body)
 
@@ -915,14 +975,17 @@ class Client:
         self._need_version_2("keep_mesh")
         self._call(lambda rid: encode_keep_mesh(rid, index, generation), MessageType.ACK)
 
-    def get_atlas(self, image_format: int = ImageFormat.PNG, delivery: int = Delivery.INLINE) -> Atlas:
-        """The daemon's atlas (SPEC.md §5.17); a memfd one is released like a frame (release_frame)."""
+    def get_atlas(self, image_format: int = ImageFormat.PNG, delivery: int = Delivery.INLINE, level: int = 0) -> Atlas:
+        """The daemon's atlas, or one of its mip levels (SPEC.md §5.17); a memfd one is released like a
+        frame (release_frame). A level the atlas does not have is the daemon's limit_exceeded."""
         self._need_version_2("get_atlas")
-        body, header, fd = self._call(lambda rid: encode_get_atlas(rid, image_format, delivery), MessageType.ATLAS,
-                                      want_fd=True)
+        body, header, fd = self._call_with_fd(lambda rid: encode_get_atlas(rid, image_format, delivery, level),
+                                              MessageType.ATLAS)
         try:
             atlas = decode_atlas(body, header.flags, self._limits)
             if atlas.delivery == Delivery.MEMFD:
+                if fd is None:  # as for a frame: the flag was checked, the fd given
+                    raise ProtocolError("atlas: memfd delivery without a file descriptor")
                 atlas.data = _map_sealed_memfd(fd, atlas.byte_length)
                 fd = None
         except ProtocolError:
@@ -976,13 +1039,25 @@ class Client:
         if self.hello_reply is not None and self.hello_reply.version < 2:
             raise VersionError(f"{what} needs protocol version 2; the daemon chose version {self.hello_reply.version}")
 
-    def _call(self, encode, expected: int, want_fd: bool = False):
+    def _call(self, encode: Callable[[int], bytes], expected: int) -> Tuple[bytes, FrameHeader]:
+        """Sends one request and returns its reply's body and header; a reply that carries an fd is a
+        broken daemon here (only frame and atlas do, through _call_with_fd)."""
+        body, header, fd = self._call_with_fd(encode, expected)
+        if fd is not None:
+            os.close(fd)
+            self.close()
+            raise ProtocolError("a file descriptor came with a message that carries none")
+        return body, header
+
+    def _call_with_fd(self, encode: Callable[[int], bytes], expected: int) -> Tuple[bytes, FrameHeader, Optional[int]]:
         if self._sock is None:
             raise ConnectionClosed("the connection is closed")
         request_id = self._next_id
         self._next_id += 1
         try:
-            self._sock.sendall(encode(request_id))
+            request = encode(request_id)
+            self._sock.sendall(request)
+            self.bytes_sent += len(request)
             while True:
                 header, body, fd = self._read_frame()
                 if header.msg_type == MessageType.EVENT:
@@ -1004,13 +1079,7 @@ class Client:
                 os.close(fd)
             self.close()
             raise ProtocolError(f"expected message type {expected:#06x}, got {header.msg_type:#06x}")
-        if want_fd:
-            return body, header, fd
-        if fd is not None:
-            os.close(fd)
-            self.close()
-            raise ProtocolError("a file descriptor came with a message that carries none")
-        return body, header
+        return body, header, fd
 
     def _read_frame(self, keep_partial: bool = False) -> Tuple[FrameHeader, bytes, Optional[int]]:
         # keep_partial: a timeout may interrupt only before a whole frame is buffered (wait_event).
@@ -1020,6 +1089,7 @@ class Client:
                 self._receive()
         header = decode_header(self._read_exact(HEADER_SIZE), self._limits)
         body = self._read_exact(header.body_length)
+        self.bytes_received += HEADER_SIZE + header.body_length
         if header.msg_type == MessageType.EVENT:
             if header.request_id != 0 or header.flags:
                 raise ProtocolError("an event with a request id or flags")
@@ -1044,6 +1114,8 @@ class Client:
     def _receive(self) -> None:
         space = socket.CMSG_SPACE(16 * 4) if self._fds_allowed else 0
         flags = socket.MSG_CMSG_CLOEXEC if self._fds_allowed else 0
+        if self._sock is None:
+            raise ConnectionClosed("the connection is closed")
         data, ancdata, msg_flags, _ = self._sock.recvmsg(256 * 1024, space, flags)
         for level, kind, payload in ancdata:
             if level == socket.SOL_SOCKET and kind == socket.SCM_RIGHTS:
