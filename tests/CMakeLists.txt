@@ -51,6 +51,13 @@ if(Python3_FOUND)
   set_tests_properties(browser_thin_client PROPERTIES LABELS browser TIMEOUT 300 SKIP_RETURN_CODE 77
                        ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
 endif()
+# The thin-client benchmark (bench/thin_client_bench.py) at its smallest, so that it keeps working.
+if(Python3_FOUND)
+  add_test(NAME bench_thin_client_smoke COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/thin_client_bench.py
+           --reps 1 --poses 2 --csv ${CMAKE_BINARY_DIR}/test-output/thin_client.csv)
+  set_tests_properties(bench_thin_client_smoke PROPERTIES LABELS unit TIMEOUT 300
+                       ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
+endif()
 if(ENVMAP_BUILD_BENCH)  # envmap-bench --smoke and its CSV (bench/README.md)
   envmap_add_test_dir(bench)
   target_compile_definitions(envmap_bench_test PRIVATE ENVMAP_BENCH_BINARY="$<TARGET_FILE:envmap-bench>")
