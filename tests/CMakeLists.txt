@@ -19,6 +19,9 @@ endfunction()
 
 envmap_add_test_dir(geometry envmap::geometry)
 envmap_add_test_dir(io envmap::io)
+# hdr_image_test writes an OpenEXR file with channels of its own (a depth-only image).
+# (PkgConfig::OPENEXR is global: daemon/io found it.)
+target_link_libraries(hdr_image_test PRIVATE PkgConfig::OPENEXR)
 envmap_add_test_dir(server envmap::server)
 # The envmapd suite starts the daemon itself.
 target_compile_definitions(envmapd_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
@@ -34,6 +37,9 @@ envmap_add_test_dir(tools envmap::gl)
 # The envmap-render suite runs the tool itself.
 target_compile_definitions(envmap_render_test PRIVATE ENVMAP_RENDER_BINARY="$<TARGET_FILE:envmap-render>")
 add_dependencies(envmap_render_test envmap-render)
+# ... and envmap-sky, for an HDR environment to render.
+target_compile_definitions(envmap_render_test PRIVATE ENVMAP_SKY_BINARY="$<TARGET_FILE:envmap-sky>")
+add_dependencies(envmap_render_test envmap-sky)
 envmap_add_test_dir(protocol envmap::protocol)
 envmap_add_test_dir(kiosk envmap::kiosk)
 envmap_add_test_dir(client envmapd::client envmap::gl envmap::io)

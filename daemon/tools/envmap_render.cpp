@@ -304,7 +304,7 @@ int run(int argc, char** argv) {
   // The environment: the built-in room's walls unless one of these names image files.
   std::vector<std::string> env_faces;
   std::string env_image, env_layout = "auto", env_equirect;
-  CLI::Option* faces_opt = app.add_option("--env-faces", env_faces, "Six face images (PNG/JPEG), +X -X +Y -Y +Z -Z, in GL orientation")
+  CLI::Option* faces_opt = app.add_option("--env-faces", env_faces, "Six face images (PNG, JPEG, Radiance .hdr, OpenEXR .exr), +X -X +Y -Y +Z -Z, in GL orientation")
                                ->expected(6)->delimiter(',')->type_name("F1,...,F6");
   CLI::Option* image_opt = app.add_option("--env-image", env_image, "One image holding the six faces in a layout (see --env-layout)")
                                ->type_name("PATH")->excludes(faces_opt);
@@ -312,6 +312,11 @@ int run(int argc, char** argv) {
       ->needs(image_opt);
   app.add_option("--env-equirect", env_equirect, "An equirectangular (2:1) panorama, resampled to --face-size faces")
       ->type_name("PATH")->excludes(faces_opt)->excludes(image_opt);
+  float env_exposure = 0.0f;
+  app.add_option("--env-exposure", env_exposure,
+                 "Exposure in stops for HDR environment files (.hdr, .exr): each linear value times 2^stops, then the "
+                 "fitted ACES curve and sRGB (io/tone_map.h); 8-bit files are not tone-mapped")
+      ->check(CLI::Range(io::kMinExposureStops, io::kMaxExposureStops));
 
   try {
     app.parse(argc, argv);
@@ -366,6 +371,8 @@ int run(int argc, char** argv) {
     source.face_size = command.face_size;
     command.environment = source;
   }
+  if (command.environment) command.environment->tone.exposure_stops = env_exposure;
+  else if (app.count("--env-exposure") > 0) return usage_error("--env-exposure needs --env-faces, --env-image or --env-equirect");
 
   UvSummaryOptions uv;
   uv.layout.face_size = command.face_size;

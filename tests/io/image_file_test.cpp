@@ -46,13 +46,13 @@ TEST(ImageFile, ErrorsNameThePath) {
   expect_error_naming(dir + "/missing.png", "cannot open");
   expect_error_naming(dir, "not a regular file");
   write_bytes(dir + "/text.png", {'h', 'e', 'l', 'l', 'o'});
-  expect_error_naming(dir + "/text.png", "neither a PNG nor a JPEG");
+  expect_error_naming(dir + "/text.png", "not a PNG, JPEG, Radiance HDR or OpenEXR file");
   std::vector<uint8_t> png = encode_png(marked_face(1, 16)).value();
   png.resize(png.size() / 2);
   write_bytes(dir + "/truncated.png", png);
   expect_error_naming(dir + "/truncated.png", "truncated.png: ");
   write_bytes(dir + "/empty.jpg", {});
-  expect_error_naming(dir + "/empty.jpg", "neither");
+  expect_error_naming(dir + "/empty.jpg", "not a PNG, JPEG, Radiance HDR or OpenEXR file");
 }
 
 TEST(ImageFile, SizeCapIsCheckedBeforeReading) {

@@ -15,10 +15,12 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "geometry/image.h"
 #include "geometry/mesh_builtin.h"
 #include "gl/context.h"
+#include "io/file_bytes.h"
 
 namespace envmap {
 namespace {
@@ -247,6 +249,53 @@ TEST_F(EnvmapRender, EnvironmentFacesReplaceTheWalls) {
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("nope.png"), std::string::npos) << missing.err;
   EXPECT_EQ(run("--size 8 --env-layout auto").exit_code, 2);
+}
+
+// The sample HDR sky (envmap-sky) as an environment: it renders, its exposure in stops brightens or
+// darkens the frame, and broken or unsupported files are runtime errors naming the file and why.
+TEST_F(EnvmapRender, HdrPanoramasRenderWithAnExposure) {
+  const std::string sky = path("sky.hdr");
+  const std::string make = "'" ENVMAP_SKY_BINARY "' --width 128 --out " + sky;
+  FILE* pipe = popen(make.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::array<char, 512> line{};
+  const std::string said = fgets(line.data(), static_cast<int>(line.size()), pipe) ? line.data() : "";
+  ASSERT_EQ(pclose(pipe), 0);
+  EXPECT_NE(said.find("128x64 Radiance HDR, brightest value 2"), std::string::npos) << said;  // the sun: 20000
+
+  auto mean = [](const Image& img) {
+    double sum = 0;
+    for (size_t i = 0; i < img.rgba.size(); i += 4) sum += img.rgba[i] + img.rgba[i + 1] + img.rgba[i + 2];
+    return sum / static_cast<double>(img.rgba.size());
+  };
+  const std::string common = "--mode raytrace --no-compare --size 32 --face-size 16 --env-equirect " + sky;
+  const ToolRun dark = run(common + " --env-exposure -2 --out " + path("dark.png"));
+  const ToolRun plain = run(common + " --out " + path("plain.png"));
+  const ToolRun bright = run(common + " --env-exposure 2 --out " + path("bright.png"));
+  ASSERT_EQ(dark.exit_code, 0) << dark.err;
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  ASSERT_EQ(bright.exit_code, 0) << bright.err;
+  const double d = mean(read_png(path("dark.png")).value()), p = mean(read_png(path("plain.png")).value()),
+               b = mean(read_png(path("bright.png")).value());
+  EXPECT_LT(d + 10, p);
+  EXPECT_LT(p + 10, b);
+
+  // A cut file, a file of no known format, an exposure out of range, an exposure with no file.
+  {
+    const std::vector<uint8_t> bytes = io::read_file_bytes(sky).value();
+    std::ofstream(path("cut.hdr"), std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size() / 2));
+    std::ofstream(path("text.exr"), std::ios::binary) << "not an image";
+  }
+  const ToolRun cut = run(common.substr(0, common.find(sky)) + path("cut.hdr"));
+  EXPECT_EQ(cut.exit_code, 1);
+  EXPECT_NE(cut.err.find(path("cut.hdr") + ": Radiance HDR: truncated"), std::string::npos) << cut.err;
+  const ToolRun text = run(common.substr(0, common.find(sky)) + path("text.exr"));
+  EXPECT_EQ(text.exit_code, 1);
+  EXPECT_NE(text.err.find(path("text.exr") + ": not a PNG, JPEG, Radiance HDR or OpenEXR file"), std::string::npos) << text.err;
+  const ToolRun high = run(common + " --env-exposure 17");
+  EXPECT_EQ(high.exit_code, 2);
+  EXPECT_NE(high.err.find("--env-exposure"), std::string::npos) << high.err;
+  EXPECT_EQ(run("--size 8 --env-exposure 1").exit_code, 2);
 }
 
 }  // namespace

@@ -10,14 +10,18 @@
 #include "geometry/result.h"
 #include "io/cube_layout.h"
 #include "io/face_images.h"
+#include "io/tone_map.h"
 
 namespace envmap::io {
 
 enum class EnvironmentKind : uint8_t {
-  FaceFiles,     // six PNG/JPEG files, one per face, in GL orientation (face_images.h)
-  LayoutFile,    // one PNG/JPEG holding all six faces in a layout (cube_layout.h)
-  EquirectFile,  // one 2:1 PNG/JPEG equirectangular panorama (equirect.h)
+  FaceFiles,     // six image files, one per face, in GL orientation (face_images.h)
+  LayoutFile,    // one image file holding all six faces in a layout (cube_layout.h)
+  EquirectFile,  // one 2:1 image file, an equirectangular panorama (equirect.h)
 };
+// Each file may be PNG, JPEG, Radiance HDR or OpenEXR (io/image_file.h, by content, not by name);
+// HDR files are tone-mapped to RGBA8 with `tone` as they are decoded, before any resampling, so the
+// faces are always RGBA8 (io/tone_map.h).
 
 struct EnvironmentSource {
   EnvironmentKind kind = EnvironmentKind::FaceFiles;
@@ -25,6 +29,7 @@ struct EnvironmentSource {
   std::string path;                       // LayoutFile, EquirectFile
   CubeLayout layout = CubeLayout::Auto;   // LayoutFile: Auto detects it from the aspect ratio
   int face_size = 0;                      // EquirectFile: 0 means equirect_face_size (height / 2)
+  ToneMapping tone{};                     // HDR files: the exposure (io/tone_map.h)
 };
 
 // Reads and decodes the file(s) and returns the faces, which always pass check_face_images. Errors
