@@ -5,31 +5,43 @@
 #include "envmapd/png_info.h"
 #include "file_io.h"
 #include "geometry/obj_loader.h"
+#include "io/hdr_image.h"
 
 namespace envmapctl {
 namespace p = envmap::protocol;
 
 namespace {
 
-// PNG files go to the daemon as they are (it decodes them); only their declared size is read here,
-// for the image descriptors.
-std::optional<p::EnvironmentImage> png_image(const std::string& path, std::string& why) {
+// Image files go to the daemon as they are (it decodes them, and tone-maps HDR files); only their
+// format (by signature) and declared size are read here, for the image descriptors.
+std::optional<p::EnvironmentImage> file_image(const std::string& path, std::string& why) {
   std::optional<std::vector<uint8_t>> bytes = read_file(path, why);
   if (!bytes) return std::nullopt;
-  std::optional<envmapd::PngSize> size = envmapd::png_size(*bytes);
-  if (!size) {
-    why = path + " is not a PNG file";
+  if (std::optional<envmapd::PngSize> size = envmapd::png_size(*bytes))
+    return p::EnvironmentImage{.format = p::ImageFormat::Png, .width = size->width, .height = size->height,
+                               .data = std::move(*bytes)};
+  const bool radiance = envmap::io::is_radiance_hdr(bytes->data(), bytes->size());
+  if (!radiance && !envmap::io::is_openexr(bytes->data(), bytes->size())) {
+    why = path + " is not a PNG, Radiance HDR or OpenEXR file";
     return std::nullopt;
   }
-  return p::EnvironmentImage{.format = p::ImageFormat::Png, .width = size->width, .height = size->height,
+  envmap::Result<envmap::io::ImageSize> size = radiance ? envmap::io::radiance_size(bytes->data(), bytes->size(), path)
+                                                        : envmap::io::openexr_size(bytes->data(), bytes->size(), path);
+  if (!size) {
+    why = size.error().message;
+    return std::nullopt;
+  }
+  return p::EnvironmentImage{.format = radiance ? p::ImageFormat::RadianceHdr : p::ImageFormat::OpenExr,
+                             .width = static_cast<uint32_t>(size->width), .height = static_cast<uint32_t>(size->height),
                              .data = std::move(*bytes)};
 }
 
-int upload_environment(const GlobalOptions& options, p::EnvironmentLayout layout, const std::vector<std::string>& files) {
-  p::UploadEnvironment request{.layout = layout, .images = {}};
+int upload_environment(const GlobalOptions& options, p::EnvironmentLayout layout, const std::vector<std::string>& files,
+                       std::optional<float> exposure) {
+  p::UploadEnvironment request{.layout = layout, .images = {}, .exposure_stops = exposure};
   for (const std::string& file : files) {
     std::string why;
-    std::optional<p::EnvironmentImage> image = png_image(file, why);
+    std::optional<p::EnvironmentImage> image = file_image(file, why);
     if (!image) return report_usage(why);
     request.images.push_back(std::move(*image));
   }
@@ -71,24 +83,39 @@ int upload_mesh(const GlobalOptions& options, const MeshArgs& args) {
 }  // namespace
 
 void add_upload_commands(CLI::App& app, Action& action) {
+  // The exposure of HDR files, in stops (SPEC.md §5.5: added to the daemon's --env-exposure); sent
+  // only when given, and then it needs protocol version 2, as HDR files do.
+  auto exposure = std::make_shared<std::optional<float>>();
+  auto add_exposure = [exposure](CLI::App* sub) {
+    sub->add_option("--exposure", *exposure,
+                    "HDR files: stops added to the daemon's --env-exposure (linear values times 2^stops before tone mapping)")
+        ->check(CLI::Range(p::kMinExposureStops, p::kMaxExposureStops));
+  };
   auto faces = std::make_shared<std::vector<std::string>>();
-  CLI::App* f = app.add_subcommand("upload-faces", "upload six PNG cube faces as the environment");
-  f->add_option("faces", *faces, "six square PNG files of one size, in the order +X -X +Y -Y +Z -Z")
+  CLI::App* f = app.add_subcommand("upload-faces", "upload six cube faces (PNG, .hdr or .exr) as the environment");
+  f->add_option("faces", *faces, "six square PNG, Radiance .hdr or OpenEXR .exr files of one size, in the order +X -X +Y -Y +Z -Z")
       ->expected(6)->required()->check(CLI::ExistingFile);
-  f->callback([faces, &action] {
-    action = [faces](const GlobalOptions& o) { return upload_environment(o, p::EnvironmentLayout::SixFaces, *faces); };
+  add_exposure(f);
+  f->callback([faces, exposure, &action] {
+    action = [faces, exposure](const GlobalOptions& o) {
+      return upload_environment(o, p::EnvironmentLayout::SixFaces, *faces, *exposure);
+    };
   });
 
   auto env = std::make_shared<std::pair<std::string, std::string>>("", "3x2");
   const std::map<std::string, p::EnvironmentLayout> layouts = {{"3x2", p::EnvironmentLayout::Grid3x2},
                                                                 {"6x1", p::EnvironmentLayout::Strip6x1},
                                                                 {"cross", p::EnvironmentLayout::HorizontalCross}};
-  CLI::App* e = app.add_subcommand("upload-env", "upload one PNG holding all six faces as the environment");
-  e->add_option("image", env->first, "PNG file: faces edge to edge, no gutters")->required()->check(CLI::ExistingFile);
+  CLI::App* e = app.add_subcommand("upload-env", "upload one image (PNG, .hdr or .exr) holding all six faces as the environment");
+  e->add_option("image", env->first, "PNG, Radiance .hdr or OpenEXR .exr file: faces edge to edge, no gutters")
+      ->required()->check(CLI::ExistingFile);
   e->add_option("--layout", env->second, "3x2 (+X -X +Y / -Y +Z -Z), 6x1, or cross (4x3)")
       ->check(CLI::IsMember({"3x2", "6x1", "cross"}))->capture_default_str();
-  e->callback([env, layouts, &action] {
-    action = [env, layouts](const GlobalOptions& o) { return upload_environment(o, layouts.at(env->second), {env->first}); };
+  add_exposure(e);
+  e->callback([env, layouts, exposure, &action] {
+    action = [env, layouts, exposure](const GlobalOptions& o) {
+      return upload_environment(o, layouts.at(env->second), {env->first}, *exposure);
+    };
   });
 
   auto mesh = std::make_shared<MeshArgs>();

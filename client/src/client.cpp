@@ -1,5 +1,6 @@
 #include "envmapd/client.h"
 
+#include <algorithm>
 #include <deque>
 #include <optional>
 #include <stdexcept>
@@ -256,7 +257,18 @@ Expected<Done> Client::release_mesh(p::MeshId mesh) {
 }
 
 Expected<Done> Client::upload_environment(const p::UploadEnvironment& environment) {
-  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(environment));
+  // The layout follows the session's version (SPEC.md §5.5): version 2 carries the exposure (0 when
+  // the caller set none), version 1 cannot, nor the HDR formats.
+  p::UploadEnvironment request = environment;
+  const bool v2 = impl_->hello && impl_->hello->version >= 2;
+  const bool hdr = std::any_of(request.images.begin(), request.images.end(), [](const p::EnvironmentImage& image) {
+    return image.format == p::ImageFormat::RadianceHdr || image.format == p::ImageFormat::OpenExr;
+  });
+  if (!v2 && (hdr || request.exposure_stops))
+    if (std::optional<Error> refused = impl_->needs_version_2("upload_environment with HDR images or an exposure")) return *refused;
+  if (v2 && !request.exposure_stops) request.exposure_stops = 0.0f;
+  if (!v2) request.exposure_stops.reset();
+  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(request));
   if (!ack) return ack.error();
   return Done{};
 }

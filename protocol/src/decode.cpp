@@ -160,11 +160,17 @@ ReleaseMesh parse_release_mesh(WireReader& r, const Limits&) {
   return m;
 }
 
-// Image sizes are checked by validate(), against the data then in hand.
-UploadEnvironment parse_upload_environment(WireReader& r, const Limits&) {
+// Image sizes are checked by validate(), against the data then in hand. Version 2 adds the exposure
+// (and a reserved word) after image_count, and the HDR formats.
+UploadEnvironment parse_upload_environment(WireReader& r, const Limits&, uint32_t version) {
   UploadEnvironment m;
   m.layout = r.enumeration<EnvironmentLayout>("layout", kEnvironmentLayoutCount);
   const uint32_t image_count = r.u32();
+  if (version >= 2) {
+    m.exposure_stops = r.f32();
+    r.reserved_u32("reserved");
+  }
+  const uint32_t format_count = version >= 2 ? kEnvironmentImageFormatCount : kImageFormatCount;
   const uint32_t expected = m.layout == EnvironmentLayout::SixFaces ? 6 : 1;
   if (r.ok() && image_count != expected) {
     r.fail(ErrorCode::InvalidField, "image_count " + std::to_string(image_count) + " is not " +
@@ -175,7 +181,7 @@ UploadEnvironment parse_upload_environment(WireReader& r, const Limits&) {
   for (uint32_t i = 0; i < image_count && r.ok(); ++i) {
     const std::string field = "images[" + std::to_string(i) + "]";
     EnvironmentImage image;
-    image.format = r.enumeration<ImageFormat>(field + ".format", kImageFormatCount);
+    image.format = r.enumeration<ImageFormat>(field + ".format", format_count);
     image.width = r.u32();
     image.height = r.u32();
     byte_lengths.push_back(r.u32());
@@ -488,13 +494,16 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
     return MessageError{ErrorCode::InvalidRequestId, std::string(name) + ": an event answers no request; its id must be 0"};
   const auto parse_frame_v = [version](WireReader& r, const Limits& l) { return parse_frame(r, l, version); };
   const auto parse_uv_buffer_v = [version](WireReader& r, const Limits& l) { return parse_uv_buffer(r, l, version); };
+  const auto parse_upload_environment_v = [version](WireReader& r, const Limits& l) {
+    return parse_upload_environment(r, l, version);
+  };
 
   switch (header.message_type()) {
     case MessageType::Hello: return decode_body<Hello>(header, body, limits, parse_hello);
     case MessageType::SelectScene: return decode_body<SelectScene>(header, body, limits, parse_select_scene);
     case MessageType::UploadMesh: return decode_body<UploadMesh>(header, body, limits, parse_upload_mesh);
     case MessageType::UploadEnvironment:
-      return decode_body<UploadEnvironment>(header, body, limits, parse_upload_environment);
+      return decode_body<UploadEnvironment>(header, body, limits, parse_upload_environment_v);
     case MessageType::Render: return decode_body<Render>(header, body, limits, parse_render);
     case MessageType::GetUvs: return decode_body<GetUvs>(header, body, limits, parse_get_uvs);
     case MessageType::GetStats: return decode_body<GetStats>(header, body, limits, parse_get_stats);
@@ -537,11 +546,11 @@ DecodeResult<V> narrow(DecodeResult<Message> decoded) {
 
 }  // namespace
 
-DecodeResult<Request> decode_request(const Frame& frame, const Limits& limits) {
+DecodeResult<Request> decode_request(const Frame& frame, const Limits& limits, uint32_t version) {
   if (is_known_message_type(frame.header.type) && !is_request_type(frame.header.type))
     return MessageError{ErrorCode::WrongDirection,
                         std::string(message_type_name(frame.header.message_type())) + " is a reply, not a request"};
-  return narrow<Request>(decode_message(frame, limits));
+  return narrow<Request>(decode_message(frame, limits, version));
 }
 
 DecodeResult<Reply> decode_reply(const Frame& frame, const Limits& limits, uint32_t version) {

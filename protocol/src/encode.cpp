@@ -69,6 +69,10 @@ void write_body(WireWriter& w, const ReleaseMesh& m) {
 void write_body(WireWriter& w, const UploadEnvironment& m) {
   w.enumeration(m.layout);
   w.u32(static_cast<uint32_t>(m.images.size()));
+  if (m.exposure_stops) {  // the version 2 layout
+    w.f32(*m.exposure_stops);
+    w.u32(0);
+  }
   for (const EnvironmentImage& image : m.images) {
     w.enumeration(image.format);
     w.u32(image.width);

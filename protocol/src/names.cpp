@@ -103,6 +103,8 @@ std::string_view image_format_name(ImageFormat format) {
   switch (format) {
     case ImageFormat::RawRgba8: return "raw-rgba8";
     case ImageFormat::Png: return "png";
+    case ImageFormat::RadianceHdr: return "radiance-hdr";
+    case ImageFormat::OpenExr: return "openexr";
   }
   return "unknown";
 }

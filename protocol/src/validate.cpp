@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "png_header.h"
@@ -116,6 +117,34 @@ void check_image(Checker& c, ImageFormat format, uint32_t width, uint32_t height
     c.require(png->width == width && png->height == height, ErrorCode::InvalidField,
               field + ": the PNG is " + std::to_string(png->width) + "x" + std::to_string(png->height) +
                   ", the message says " + std::to_string(width) + "x" + std::to_string(height));
+}
+
+// An image of upload_environment: the 8-bit formats as check_image; an HDR file (version 2 layout
+// only) by its signature, its size then checked by the daemon against the file's header before any
+// pixel is decoded.
+void check_environment_image(Checker& c, const EnvironmentImage& image, bool v2_layout, const Limits& limits,
+                             const std::string& field) {
+  c.known(image.format, kEnvironmentImageFormatCount, field + ".format");
+  if (!c.ok()) return;
+  if (image.format != ImageFormat::RadianceHdr && image.format != ImageFormat::OpenExr)
+    return check_image(c, image.format, image.width, image.height, image.data, limits, field);
+  c.require(v2_layout, ErrorCode::InvalidField, field + ".format " + std::string(image_format_name(image.format)) +
+                                                    " needs the version 2 layout (with exposure_stops)");
+  c.in_range(image.width, 1, limits.max_image_dimension, field + ".width");
+  c.in_range(image.height, 1, limits.max_image_dimension, field + ".height");
+  if (!c.ok()) return;
+  const std::span<const uint8_t> d = image.data;
+  static constexpr std::string_view kRadiance = "#?RADIANCE", kRgbe = "#?RGBE";
+  static constexpr std::array<uint8_t, 4> kExrMagic = {0x76, 0x2f, 0x31, 0x01};
+  auto starts = [&d](auto sig) {
+    return d.size() >= sig.size() && std::equal(sig.begin(), sig.end(), d.begin(),
+                                                [](auto a, uint8_t b) { return static_cast<uint8_t>(a) == b; });
+  };
+  if (image.format == ImageFormat::RadianceHdr)
+    c.require(starts(kRadiance) || starts(kRgbe), ErrorCode::InvalidField,
+              field + " is not a Radiance HDR file (no #?RADIANCE or #?RGBE signature)");
+  else
+    c.require(starts(kExrMagic), ErrorCode::InvalidField, field + " is not an OpenEXR file (no magic number 76 2f 31 01)");
 }
 
 template <class E>
@@ -232,10 +261,18 @@ void check(Checker& c, const UploadEnvironment& m, const Limits& limits) {
   const size_t expected = m.layout == EnvironmentLayout::SixFaces ? 6 : 1;
   c.require(m.images.size() == expected, ErrorCode::InvalidField,
             std::to_string(m.images.size()) + " images, the layout needs " + std::to_string(expected));
-  for (size_t i = 0; i < m.images.size() && c.ok(); ++i) {
-    const EnvironmentImage& image = m.images[i];
-    check_image(c, image.format, image.width, image.height, image.data, limits, "images[" + std::to_string(i) + "]");
+  if (m.exposure_stops) {
+    c.finite(*m.exposure_stops, "exposure_stops");
+    if (c.ok() && !(*m.exposure_stops >= kMinExposureStops && *m.exposure_stops <= kMaxExposureStops))
+    {
+      char text[64];
+      std::snprintf(text, sizeof text, "exposure_stops %g is outside [%g, %g]", static_cast<double>(*m.exposure_stops),
+                    static_cast<double>(kMinExposureStops), static_cast<double>(kMaxExposureStops));
+      c.fail(ErrorCode::InvalidField, text);
+    }
   }
+  for (size_t i = 0; i < m.images.size() && c.ok(); ++i)
+    check_environment_image(c, m.images[i], m.exposure_stops.has_value(), limits, "images[" + std::to_string(i) + "]");
   if (!c.ok()) return;
   const uint64_t w = m.images[0].width, h = m.images[0].height;
   switch (m.layout) {

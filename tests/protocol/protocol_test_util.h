@@ -186,8 +186,22 @@ inline std::vector<Message> sample_messages_v2_layouts() {
       UvBufferReply v2 = *uv;
       v2.environment_generation = 3;
       all.push_back(std::move(v2));
+    } else if (const auto* env = std::get_if<UploadEnvironment>(&m)) {
+      UploadEnvironment v2 = *env;
+      v2.exposure_stops = 1.5f;
+      all.push_back(std::move(v2));
     }
   }
+  // The HDR formats exist only in the version 2 layout (the daemon reads the sizes from the files).
+  const std::string radiance = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 12\n";
+  all.push_back(UploadEnvironment{.layout = EnvironmentLayout::Strip6x1,
+                                  .images = {EnvironmentImage{.format = ImageFormat::RadianceHdr, .width = 12, .height = 2,
+                                                              .data = std::vector<uint8_t>(radiance.begin(), radiance.end())}},
+                                  .exposure_stops = -2.0f});
+  all.push_back(UploadEnvironment{.layout = EnvironmentLayout::Grid3x2,
+                                  .images = {EnvironmentImage{.format = ImageFormat::OpenExr, .width = 3, .height = 2,
+                                                              .data = {0x76, 0x2f, 0x31, 0x01, 2, 0, 0, 0, 9}}},
+                                  .exposure_stops = 0.0f});
   return all;
 }
 

@@ -2,6 +2,7 @@
 // library's encoder, framer and decoder, receiving descriptors with the frames that carry them.
 #pragma once
 
+#include <type_traits>
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -45,8 +46,15 @@ class TestClient {
     }
     return true;
   }
+  // upload_environment goes in the layout of the connection's version (SPEC.md §5.5), as the client
+  // library sends it: version 2 with an exposure (0 unless the test set one), version 1 without.
   template <class T>
   bool send(const T& message, uint64_t id) {
+    if constexpr (std::is_same_v<T, protocol::UploadEnvironment>) {
+      protocol::UploadEnvironment m = message;
+      if (version_ >= 2 && !m.exposure_stops) m.exposure_stops = 0.0f;
+      return send_raw(protocol::encode(m, id));
+    }
     return send_raw(protocol::encode(message, id));
   }
 

@@ -85,6 +85,8 @@ class Client {
   Expected<Done> select_scene(const envmap::protocol::SelectScene& scene);
   Expected<envmap::protocol::MeshId> upload_mesh(const envmap::protocol::UploadMesh& mesh);
   Expected<Done> release_mesh(envmap::protocol::MeshId mesh);
+  // Sent in the layout of the session's version: on version 2 with exposure_stops (0 when unset);
+  // on version 1 HDR images or an exposure are refused here (ErrorKind::Usage), without sending.
   Expected<Done> upload_environment(const envmap::protocol::UploadEnvironment& environment);
   // Memfd delivery needs a Unix socket; the daemon refuses it on TCP (unsupported_delivery).
   Expected<Frame> render(const envmap::protocol::Render& request);

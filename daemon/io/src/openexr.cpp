@@ -61,6 +61,23 @@ bool is_openexr(const uint8_t* data, size_t size) {
   return data != nullptr && size >= sizeof kMagic && std::memcmp(data, kMagic, sizeof kMagic) == 0;
 }
 
+Result<ImageSize> openexr_size(const uint8_t* data, size_t size, std::string_view what) {
+  const std::string who = std::string(what) + ": OpenEXR: ";
+  if (!is_openexr(data, size)) return Error{who + "not an OpenEXR file (no magic number 76 2f 31 01)"};
+  try {
+    MemoryIStream stream(data, size);
+    Imf::RgbaInputFile file(stream, 0);
+    const Imath::Box2i window = file.dataWindow();
+    const int64_t w = int64_t{window.max.x} - window.min.x + 1, h = int64_t{window.max.y} - window.min.y + 1;
+    if (w < 1 || h < 1 || w > kMaxImageDimension || h > kMaxImageDimension)
+      return Error{who + "data window " + std::to_string(w) + "x" + std::to_string(h) + " is outside 1.." +
+                   std::to_string(kMaxImageDimension) + " texels a side"};
+    return ImageSize{static_cast<int>(w), static_cast<int>(h)};
+  } catch (const std::exception& e) {
+    return Error{who + e.what()};
+  }
+}
+
 Result<Image> decode_openexr(const uint8_t* data, size_t size, std::string_view what, const ToneMapping& tone,
                              std::optional<ImageSize> expected) {
   const std::string who = std::string(what) + ": OpenEXR: ";

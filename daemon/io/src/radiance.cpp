@@ -114,6 +114,16 @@ bool is_radiance_hdr(const uint8_t* data, size_t size) {
   return starts(kRadiance, sizeof kRadiance - 1) || starts(kRgbe, sizeof kRgbe - 1);
 }
 
+Result<ImageSize> radiance_size(const uint8_t* data, size_t size, std::string_view what) {
+  const std::string who = std::string(what) + ": Radiance HDR: ";
+  if (data == nullptr || size == 0) return Error{who + "the file is empty"};
+  if (size > static_cast<size_t>(INT_MAX)) return Error{who + std::to_string(size) + " bytes is too large"};
+  ImageSize got;
+  int comp = 0;
+  if (!stbi_info_from_memory(data, static_cast<int>(size), &got.width, &got.height, &comp)) return Error{who + header_problem(data, size)};
+  return got;
+}
+
 Result<Image> decode_radiance(const uint8_t* data, size_t size, std::string_view what, const ToneMapping& tone,
                               std::optional<ImageSize> expected) {
   const std::string who = std::string(what) + ": Radiance HDR: ";

@@ -19,7 +19,8 @@ std::string describe_config(const Config& c) {
     << c.atlas.gutter << " (" << c.atlas.width() << "x" << c.atlas.height() << ")\n";
   s << "limits: " << c.limits.max_clients << " clients, " << c.limits.max_meshes << " meshes\n";
   s << "scene: " << scene_mesh_name(c.scene.mesh) << (c.scene.room ? " in the built-in room" : " without a room")
-    << ", environment faces " << c.scene.environment_face_size << "\n";
+    << ", environment faces " << c.scene.environment_face_size << ", HDR exposure " << c.scene.environment_exposure
+    << " stops\n";
   s << "poses: default";
   for (const Pose& p : c.presets) s << ", " << p.name;
   s << "\n";

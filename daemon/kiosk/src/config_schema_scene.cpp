@@ -74,6 +74,11 @@ Field scene_field(Config& c, Diagnostics& d) {
                 {"environment_face_size", [&](const toml::node& v, const std::string& k) {
                    read_uint(v, k, 1, 4096, d, s.environment_face_size);
                  }},
+                {"environment_exposure", [&](const toml::node& v, const std::string& k) {
+                   // io::kMinExposureStops..kMaxExposureStops, as envmapd --env-exposure (kiosk does not link io).
+                   double e = 0;
+                   if (read_double(v, k, -16.0, 16.0, d, e)) s.environment_exposure = static_cast<float>(e);
+                 }},
                 {"pose", [&](const toml::node& v, const std::string& k) { walk_table(v, k, pose_fields(s.pose, d), d); }},
             }, d);
           }};

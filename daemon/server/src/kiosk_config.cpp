@@ -75,6 +75,7 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
   out.render.atlas_arrangement = file.atlas.arrangement;
   out.render.atlas_face_size = file.atlas.face_size;
   if (!given("--face-size")) out.scene.face_size = file.scene.environment_face_size;
+  if (!given("--env-exposure")) out.scene.environment_exposure_stops = file.scene.environment_exposure;
 
   const kiosk::LimitsConfig& l = file.limits;
   auto lower = [&](std::string_view flag, const std::optional<uint32_t>& key, uint32_t& value) {

@@ -18,6 +18,7 @@
 #include <iostream>
 #include <string>
 
+#include "io/tone_map.h"
 #include "kiosk/camera_source.h"
 #include "kiosk/config_file.h"
 #include "server/kiosk_config.h"
@@ -127,6 +128,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--face-size", config.scene.face_size, "cube face size of the built-in room, texels")
       ->check(CLI::Range(1, 4096))->capture_default_str();
+  app.add_option("--env-exposure", config.scene.environment_exposure_stops,
+                 "exposure in stops of uploaded HDR environments (.hdr, .exr; each upload adds its own): "
+                 "linear values times 2^stops, then the fitted ACES curve and sRGB")
+      ->check(CLI::Range(envmap::io::kMinExposureStops, envmap::io::kMaxExposureStops))->capture_default_str();
   app.add_option("--sphere-triangles", config.scene.sphere_triangles, "tessellation of the default mirror sphere")
       ->check(CLI::Range(size_t{6}, size_t{4} << 20))->capture_default_str();
   app.add_option("--gutter", config.render.atlas_gutter, "atlas gutter, texels (0 is refused: a seam at every face edge)")->check(CLI::Range(1, 64))->capture_default_str();

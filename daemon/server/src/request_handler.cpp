@@ -111,7 +111,7 @@ void RequestHandler::on_frame(Session& s, protocol::Frame& frame) {
     // Parsing a large body is work: the decode thread does it, with the body's reservation.
     return post_upload(s, std::move(frame), std::move(input));
   }
-  protocol::DecodeResult<protocol::Request> request = protocol::decode_request(frame, config_.limits);
+  protocol::DecodeResult<protocol::Request> request = protocol::decode_request(frame, config_.limits, s.version);
   if (!request) return transport_.send_error(s, id, request.error().code, type, request.error().detail);
   std::visit([&](auto& m) { handle(s, id, m); }, request.value());
 }

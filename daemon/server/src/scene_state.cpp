@@ -1,10 +1,13 @@
 #include "server/scene_state.h"
 
+#include <algorithm>
 #include <string>
 
 #include "geometry/mesh_builtin.h"
 #include "gl/renderer.h"
 #include "io/cube_layout.h"
+#include "io/hdr_image.h"
+#include "io/image_file.h"
 #include "server/wire_convert.h"
 
 namespace envmap::server {
@@ -126,8 +129,23 @@ std::optional<MessageError> SceneState::select(const protocol::SelectScene& requ
 
 namespace {
 
-// One uploaded image, decoded (PNG) or taken as it is (raw RGBA8, its size already checked).
-std::optional<MessageError> image_of(const protocol::EnvironmentImage& in, const std::string& what, Image& out) {
+// One range for the exposure everywhere: the wire (SPEC.md §5.5), --env-exposure and the config key.
+static_assert(io::kMinExposureStops == protocol::kMinExposureStops && io::kMaxExposureStops == protocol::kMaxExposureStops);
+
+// One uploaded image, decoded (PNG), decoded and tone-mapped (HDR), or taken as it is (raw RGBA8,
+// its size already checked).
+std::optional<MessageError> image_of(const protocol::EnvironmentImage& in, const std::string& what, float exposure_stops,
+                                     Image& out) {
+  if (in.format == protocol::ImageFormat::RadianceHdr || in.format == protocol::ImageFormat::OpenExr) {
+    io::DecodeOptions options;
+    options.tone.exposure_stops = exposure_stops;
+    options.expected = io::ImageSize{static_cast<int>(in.width), static_cast<int>(in.height)};
+    options.require = in.format == protocol::ImageFormat::RadianceHdr ? io::ImageFormat::RadianceHdr : io::ImageFormat::OpenExr;
+    Result<Image> decoded = io::decode_image(in.data.data(), in.data.size(), what, options);
+    if (!decoded) return MessageError{ErrorCode::ImageDecodeFailed, decoded.error().message};
+    out = std::move(decoded.value());
+    return std::nullopt;
+  }
   if (in.format == protocol::ImageFormat::Png) {
     Result<Image> decoded = decode_png(in.data.data(), in.data.size());
     if (!decoded) return MessageError{ErrorCode::ImageDecodeFailed, what + ": " + decoded.error().message};
@@ -157,21 +175,29 @@ io::CubeLayout cube_layout_of(protocol::EnvironmentLayout layout) {
 }  // namespace
 
 uint64_t decoded_environment_bytes(const protocol::UploadEnvironment& request) {
-  uint64_t decoded = 0;
-  for (const protocol::EnvironmentImage& image : request.images) decoded += uint64_t{image.width} * image.height * 4;
-  return 2 * decoded;  // the decoded image, then the faces split out of it (or copied)
+  uint64_t decoded = 0, hdr_work = 0;
+  for (const protocol::EnvironmentImage& image : request.images) {
+    const uint64_t texels = uint64_t{image.width} * image.height;
+    decoded += texels * 4;
+    // One HDR image is decoded at a time; its float pixels live until it is tone-mapped.
+    if (image.format == protocol::ImageFormat::RadianceHdr || image.format == protocol::ImageFormat::OpenExr)
+      hdr_work = std::max(hdr_work, io::hdr_decode_peak_bytes(image.width, image.height) - texels * 4);
+  }
+  return 2 * decoded + hdr_work;  // the decoded images, then the faces split out of them (or copied)
 }
 
-std::optional<MessageError> decode_environment(const protocol::UploadEnvironment& request, gl::CubeFaces& faces) {
+std::optional<MessageError> decode_environment(const protocol::UploadEnvironment& request, gl::CubeFaces& faces,
+                                               float base_exposure_stops) {
+  const float exposure = base_exposure_stops + request.exposure_stops.value_or(0.0f);
   if (request.layout == protocol::EnvironmentLayout::SixFaces) {
     if (request.images.size() != 6) return MessageError{ErrorCode::InvalidField, "upload_environment: six faces expected"};
     for (size_t i = 0; i < 6; ++i)
-      if (auto err = image_of(request.images[i], "upload_environment.images[" + std::to_string(i) + "]", faces[i]))
+      if (auto err = image_of(request.images[i], "upload_environment.images[" + std::to_string(i) + "]", exposure, faces[i]))
         return err;
   } else {
     if (request.images.size() != 1) return MessageError{ErrorCode::InvalidField, "upload_environment: one image expected"};
     Image whole;
-    if (auto err = image_of(request.images[0], "upload_environment.images[0]", whole)) return err;
+    if (auto err = image_of(request.images[0], "upload_environment.images[0]", exposure, whole)) return err;
     Result<io::FaceImages> split = io::faces_from_layout(whole, cube_layout_of(request.layout));
     if (!split) return MessageError{ErrorCode::InvalidField, "upload_environment: " + split.error().message};
     faces = std::move(split.value());

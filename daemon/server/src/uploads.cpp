@@ -45,8 +45,9 @@ void RequestHandler::post_upload(Session& s, protocol::Frame frame, Reservation 
   };
   auto upload = std::make_shared<Upload>(Upload{std::move(frame), std::move(input)});
   const protocol::Limits limits = config_.limits;
-  work_.decode_thread().post([this, upload, token, client, id, limits] {
-    protocol::DecodeResult<protocol::Request> request = protocol::decode_request(upload->frame, limits);
+  const uint32_t version = s.version;  // upload_environment's layout depends on it
+  work_.decode_thread().post([this, upload, token, client, id, limits, version] {
+    protocol::DecodeResult<protocol::Request> request = protocol::decode_request(upload->frame, limits, version);
     upload->frame.body = {};  // the decoded message holds what is needed
     const uint16_t type = upload->frame.header.type;
     if (!request) {
@@ -76,7 +77,7 @@ void RequestHandler::post_upload(Session& s, protocol::Frame frame, Reservation 
     std::optional<protocol::MessageError> err;
     if (work.empty()) err = protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("this environment", wanted)};
     else if (token->stop_requested()) err = protocol::MessageError{ErrorCode::ShuttingDown, "upload_environment: cancelled"};
-    else err = decode_environment(env, faces);
+    else err = decode_environment(env, faces, config_.scene.environment_exposure_stops);
     upload->input.release();
     if (err) {
       work_.mailbox().post([this, client, id, token, err] {

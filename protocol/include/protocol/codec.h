@@ -47,15 +47,18 @@ std::vector<uint8_t> encode(const Message& message, uint64_t request_id);
 // Any message, either direction (a proxy, the fuzzer, tests). The header is one FrameReader yielded
 // (its magic, framing version and length already checked); the body is its whole body. `version` is
 // the connection's negotiated protocol version: it matters only to frame and uv_buffer, whose version 2
-// layout carries the environment generation (every other layout is the same in both versions).
+// layout carries the environment generation, and upload_environment, whose version 2 layout carries
+// an exposure and may hold HDR images (every other layout is the same in both versions).
 DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const uint8_t> body,
                                      const Limits& limits = Limits{}, uint32_t version = kMinProtocolVersion);
 inline DecodeResult<Message> decode_message(const Frame& frame, const Limits& limits = Limits{},
                                             uint32_t version = kMinProtocolVersion) {
   return decode_message(frame.header, frame.body, limits, version);
 }
-// The daemon's side: a reply type is WrongDirection. Requests have one layout in every version.
-DecodeResult<Request> decode_request(const Frame& frame, const Limits& limits = Limits{});
+// The daemon's side: a reply type is WrongDirection. `version` as decode_message's (of the requests,
+// only upload_environment's layout depends on it).
+DecodeResult<Request> decode_request(const Frame& frame, const Limits& limits = Limits{},
+                                     uint32_t version = kMinProtocolVersion);
 // The client's side: a request type is WrongDirection. `version` as decode_message's: pass the one
 // hello_reply chose (hello_reply itself decodes the same in every version).
 DecodeResult<Reply> decode_reply(const Frame& frame, const Limits& limits = Limits{},

@@ -91,15 +91,22 @@ struct EnvironmentImage {
   ImageFormat format = ImageFormat::RawRgba8;
   uint32_t width = 0;   // texels; for PNG, equal to the PNG's own IHDR width
   uint32_t height = 0;
-  std::vector<uint8_t> data{};  // RawRgba8: width * height * 4 bytes; Png: the file
+  std::vector<uint8_t> data{};  // RawRgba8: width * height * 4 bytes; otherwise the file
   friend bool operator==(const EnvironmentImage&, const EnvironmentImage&) = default;
 };
+// (For RadianceHdr and OpenExr, width and height must equal the file's own; the daemon checks them
+// against the file's header before it decodes a pixel.)
 
 struct UploadEnvironment {
   EnvironmentLayout layout = EnvironmentLayout::SixFaces;
   // SixFaces: six square images of one size, in face order +X -X +Y -Y +Z -Z.
   // Otherwise one image holding the faces edge to edge without gutters in that arrangement.
   std::vector<EnvironmentImage> images{};
+  // The version 2 layout's exposure in stops, [kMinExposureStops, kMaxExposureStops], added to the
+  // daemon's own for the HDR images (the 8-bit ones are not tone-mapped). Set: the version 2 layout
+  // is encoded (a version 2 connection needs it, and decodes it always); unset: the version 1 layout,
+  // which cannot carry HDR images.
+  std::optional<float> exposure_stops{};
   friend bool operator==(const UploadEnvironment&, const UploadEnvironment&) = default;
 };
 

@@ -60,8 +60,16 @@ inline constexpr uint32_t kRenderModeCount = 6;
 enum class ImageFormat : uint32_t {
   RawRgba8 = 0,  // 4 bytes per texel R, G, B, A; rows top to bottom, no row padding
   Png = 1,       // a complete PNG file
+  RadianceHdr = 2,  // v2, upload_environment only: a complete Radiance RGBE (.hdr) file
+  OpenExr = 3,      // v2, upload_environment only: a complete OpenEXR (.exr) file
 };
+// The formats of frames and atlases, and of a version 1 upload_environment.
 inline constexpr uint32_t kImageFormatCount = 2;
+// The formats of a version 2 upload_environment: also the HDR files, which the daemon tone-maps.
+inline constexpr uint32_t kEnvironmentImageFormatCount = 4;
+// The range of upload_environment's exposure (v2), in stops (the daemon's --env-exposure has the same).
+inline constexpr float kMinExposureStops = -16.0f;
+inline constexpr float kMaxExposureStops = 16.0f;
 
 // How a Frame's image travels.
 enum class Delivery : uint32_t {

@@ -40,6 +40,11 @@ bool is_openexr(const uint8_t* data, size_t size);
 // the RGBA8 result (4 bytes per texel).
 inline uint64_t hdr_decode_peak_bytes(uint64_t width, uint64_t height) { return width * height * (16 + 4); }
 
+// The width and height from the file's header alone, nothing decoded (envmapctl fills an upload's
+// image descriptor with them). Errors as the decoders'.
+Result<ImageSize> radiance_size(const uint8_t* data, size_t size, std::string_view what);
+Result<ImageSize> openexr_size(const uint8_t* data, size_t size, std::string_view what);
+
 Result<Image> decode_radiance(const uint8_t* data, size_t size, std::string_view what, const ToneMapping& tone,
                               std::optional<ImageSize> expected = std::nullopt);
 Result<Image> decode_openexr(const uint8_t* data, size_t size, std::string_view what, const ToneMapping& tone,

@@ -86,6 +86,7 @@ struct SceneConfig {
   bool room = true;                 // the built-in six-wall room around the object
   float room_half_size = 4.0f;
   int environment_face_size = 256;  // texels of the built-in room's captured faces
+  float environment_exposure = 0.0f;  // stops for uploaded HDR environments, [-16, 16] (io/tone_map.h)
   Pose pose{.name = "default"};
 };
 

@@ -22,14 +22,21 @@ namespace envmap::server {
 struct SceneConfig {
   int face_size = 256;              // environment faces (and wall textures) of the built-in room
   size_t sphere_triangles = 4000;   // tessellation of the default scene's mirror sphere
+  // --env-exposure / scene.environment_exposure: stops for uploaded HDR images, to which each
+  // upload adds its own exposure_stops (io/tone_map.h).
+  float environment_exposure_stops = 0.0f;
 };
 
-// upload_environment's images as six faces: PNGs decoded, a one-image layout split. Pure CPU work
-// with no scene state, so it runs on the decode thread while the GL thread renders.
-std::optional<protocol::MessageError> decode_environment(const protocol::UploadEnvironment& request, gl::CubeFaces& out);
+// upload_environment's images as six faces: PNGs decoded, HDR files (version 2) decoded and
+// tone-mapped with base_exposure_stops plus the request's exposure_stops, a one-image layout split.
+// Pure CPU work with no scene state, so it runs on the decode thread while the GL thread renders. An
+// HDR file whose header disagrees with its descriptor's size is refused before a pixel is decoded.
+std::optional<protocol::MessageError> decode_environment(const protocol::UploadEnvironment& request, gl::CubeFaces& out,
+                                                         float base_exposure_stops = 0.0f);
 // The bytes decode_environment will hold at its peak, from the image descriptors alone (a PNG's
-// width and height were checked against its IHDR by the protocol decoder): the decoded images and
-// the split faces.
+// width and height were checked against its IHDR by the protocol decoder, an HDR file's are checked
+// against its header before decoding): the decoded images (an HDR image also its float pixels before
+// tone mapping, 16 bytes per texel: io::hdr_decode_peak_bytes) and the split faces.
 uint64_t decoded_environment_bytes(const protocol::UploadEnvironment& request);
 
 // Triangles of a built-in object, from its parameters, before anything is allocated (0 for a mesh
