@@ -119,6 +119,8 @@ class RenderMode(enum.IntEnum):
 class ImageFormat(enum.IntEnum):
     RAW_RGBA8 = 0
     PNG = 1
+    RADIANCE_HDR = 2  # version 2, upload_environment only: a whole Radiance .hdr file
+    OPENEXR = 3       # version 2, upload_environment only: a whole OpenEXR file
 
 
 class Delivery(enum.IntEnum):
@@ -348,8 +350,13 @@ def png_size(data: bytes) -> Tuple[int, int]:
     return struct.unpack(">II", data[16:24])
 
 
-def encode_upload_environment(request_id: int, layout: int, images: Sequence[EnvironmentImage]) -> bytes:
+def encode_upload_environment(request_id: int, layout: int, images: Sequence[EnvironmentImage],
+                              exposure_stops: Optional[float] = None) -> bytes:
+    """The version 1 layout without exposure_stops; with it, the version 2 layout (SPEC.md §5.5), which a
+    version 2 session needs and which alone can carry the HDR formats."""
     fixed = struct.pack("<2I", layout, len(images))
+    if exposure_stops is not None:
+        fixed += struct.pack("<fI", exposure_stops, 0)
     for im in images:
         fixed += struct.pack("<4I", im.image_format, im.width, im.height, len(im.data))
     body = _pad8(fixed) + b"".join(_pad8(bytes(im.data)) for im in images)
@@ -867,8 +874,15 @@ class Client:
     def release_mesh(self, index: int, generation: int) -> None:
         self._call(lambda rid: encode_release_mesh(rid, index, generation), MessageType.ACK)
 
-    def upload_environment(self, layout: int, images: Sequence[EnvironmentImage]) -> None:
-        self._call(lambda rid: encode_upload_environment(rid, layout, images), MessageType.ACK)
+    def upload_environment(self, layout: int, images: Sequence[EnvironmentImage],
+                           exposure_stops: Optional[float] = None) -> None:
+        """In the session's layout: version 2 with exposure_stops (0 unless given: stops added to the
+        daemon's --env-exposure for HDR images); version 1 cannot carry an exposure or HDR images."""
+        hdr = any(im.image_format in (ImageFormat.RADIANCE_HDR, ImageFormat.OPENEXR) for im in images)
+        if hdr or exposure_stops is not None:
+            self._need_version_2("upload_environment with HDR images or an exposure")
+        exposure = (0.0 if exposure_stops is None else exposure_stops) if self.version >= 2 else None
+        self._call(lambda rid: encode_upload_environment(rid, layout, images, exposure), MessageType.ACK)
 
     def render(self, request: Render) -> Frame:
         body, header, fd = self._call(lambda rid: encode_render(rid, request), MessageType.FRAME, want_fd=True)

@@ -41,6 +41,13 @@ int main() {
                                       .images = {p::EnvironmentImage{.format = p::ImageFormat::RawRgba8, .width = 6,
                                                                      .height = 1, .data = texels}}},
                  12));
+  const std::string radiance = "#?RADIANCE\n";
+  dump("upload_environment_v2",
+       p::encode(p::UploadEnvironment{.layout = p::EnvironmentLayout::Strip6x1,
+                                      .images = {p::EnvironmentImage{.format = p::ImageFormat::RadianceHdr, .width = 6,
+                                                                     .height = 1, .data = {radiance.begin(), radiance.end()}}},
+                                      .exposure_stops = -1.5f},
+                 21));
   dump("get_stats", p::encode(p::GetStats{}, 13));
   dump("ping", p::encode(p::Ping{.payload = 0x0123456789ABCDEFull}, 14));
   dump("release_mesh", p::encode(p::ReleaseMesh{.mesh = {2, 3}}, 15));

@@ -221,3 +221,13 @@ TEST(ConfigLoad, MissingFileNamesThePath) {
   EXPECT_NE(c.error().message.find("/nonexistent/envmapd.toml: cannot read"), std::string::npos);
   EXPECT_TRUE(load_config_if_present("/nonexistent/envmapd.toml").ok());
 }
+
+// scene.environment_exposure: stops for uploaded HDR environments, the range of --env-exposure.
+TEST(ConfigParse, EnvironmentExposureInStops) {
+  EXPECT_EQ(parse_ok("").scene.environment_exposure, 0.0f);
+  EXPECT_EQ(parse_ok("[scene]\nenvironment_exposure = -2.5\n").scene.environment_exposure, -2.5f);
+  EXPECT_EQ(parse_ok("[scene]\nenvironment_exposure = 16\n").scene.environment_exposure, 16.0f);
+  const std::string e = parse_error("[scene]\nenvironment_exposure = 17.0\n");
+  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("scene.environment_exposure: expected a number in [-16, 16], got 17"), std::string::npos) << e;
+}

@@ -13,6 +13,8 @@
 #include "geometry/scene.h"
 #include "geometry/uv_generator.h"
 #include "io/cube_layout.h"
+#include "io/hdr_image.h"
+#include "io/image_file.h"
 #include "gl/renderer.h"
 #include "server/memfd.h"
 #include "server/wire_convert.h"
@@ -500,6 +502,84 @@ TEST_F(Envmapd, SigtermAnswersThePendingRenderThenExitsZero) {
   else EXPECT_TRUE(std::holds_alternative<p::RenderedFrame>(*r->reply));
   std::optional<int> status = daemon_.stop(0);  // signal 0: just wait
   EXPECT_EQ(status, std::optional<int>(0)) << daemon_.log_text();
+}
+
+}  // namespace
+}  // namespace envmap::server
+
+namespace envmap::server {
+namespace {
+
+// HDR environments over the socket (SPEC.md §5.5): on version 2 a Radiance strip is tone-mapped by
+// the daemon exactly as io decodes it (so its frame is the frame of those RGBA8 texels uploaded raw),
+// and its exposure changes the frame; a broken file is image_decode_failed naming the image; a
+// version 1 connection refuses the format as any unknown format.
+TEST_F(Envmapd, HdrEnvironmentsAreToneMappedOnVersionTwoAndUnknownOnVersionOne) {
+  std::vector<float> rgb(96 * 16 * 3);
+  for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<float>((i * 37) % 101) * 0.05f + (i % 3 == 0 ? 30.0f : 0.0f);
+  const std::vector<uint8_t> hdr = io::encode_radiance(rgb.data(), 96, 16).value();
+  const p::Render view = pose(0.6f);
+
+  TestClient c = client();
+  p::UploadEnvironment upload{.layout = p::EnvironmentLayout::Strip6x1, .images = {}, .exposure_stops = -1.0f};
+  upload.images.push_back(p::EnvironmentImage{.format = p::ImageFormat::RadianceHdr, .width = 96, .height = 16, .data = hdr});
+  ASSERT_TRUE(c.send(upload, 2));
+  ASSERT_TRUE(c.expect<p::Ack>(2));
+  ASSERT_TRUE(c.send(view, 3));
+  std::optional<p::RenderedFrame> from_hdr = c.expect<p::RenderedFrame>(3);
+  ASSERT_TRUE(from_hdr);
+
+  io::DecodeOptions options;
+  options.tone.exposure_stops = -1.0f;
+  const Image mapped = io::decode_image(hdr.data(), hdr.size(), "strip", options).value();
+  p::UploadEnvironment raw{.layout = p::EnvironmentLayout::Strip6x1};
+  raw.images.push_back(raw_image(mapped));
+  ASSERT_TRUE(c.send(raw, 4));
+  ASSERT_TRUE(c.expect<p::Ack>(4));
+  ASSERT_TRUE(c.send(view, 5));
+  std::optional<p::RenderedFrame> from_raw = c.expect<p::RenderedFrame>(5);
+  ASSERT_TRUE(from_raw);
+  EXPECT_EQ(from_hdr->inline_data, from_raw->inline_data);
+
+  upload.exposure_stops = 2.0f;
+  ASSERT_TRUE(c.send(upload, 6));
+  ASSERT_TRUE(c.expect<p::Ack>(6));
+  ASSERT_TRUE(c.send(view, 7));
+  std::optional<p::RenderedFrame> brighter = c.expect<p::RenderedFrame>(7);
+  ASSERT_TRUE(brighter);
+  EXPECT_NE(brighter->inline_data, from_hdr->inline_data);
+
+  // Cut short: refused, and the environment is the last good one.
+  upload.images[0].data.resize(hdr.size() - 40);
+  ASSERT_TRUE(c.send(upload, 8));
+  std::optional<Received> r = c.receive();
+  ASSERT_TRUE(r && r->reply);
+  const auto* e = std::get_if<p::ErrorReply>(&*r->reply);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, p::ErrorCode::ImageDecodeFailed);
+  EXPECT_EQ(e->message.rfind("upload_environment.images[0]: Radiance HDR: truncated", 0), 0u) << e->message;
+  ASSERT_TRUE(c.send(view, 9));
+  std::optional<p::RenderedFrame> after = c.expect<p::RenderedFrame>(9);
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->inline_data, brighter->inline_data);
+
+  // Version 1: format 2 is unknown there, exactly like format 9.
+  std::optional<TestClient> old_conn = TestClient::connect(daemon_.socket());
+  ASSERT_TRUE(old_conn);
+  TestClient& old = *old_conn;
+  ASSERT_TRUE(old.send(p::Hello{.min_version = 1, .max_version = 1, .client_name = "v1"}, 1));
+  ASSERT_TRUE(old.expect<p::HelloReply>(1));
+  std::vector<uint8_t> bytes = p::encode(raw, 10);
+  bytes[p::kHeaderSize + 8] = 2;
+  ASSERT_TRUE(old.send_raw(bytes));
+  r = old.receive();
+  ASSERT_TRUE(r && r->reply);
+  e = std::get_if<p::ErrorReply>(&*r->reply);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, p::ErrorCode::InvalidField);
+  EXPECT_EQ(e->message, "upload_environment: images[0].format = 2 is not a known value");
+  ASSERT_TRUE(old.send(p::Ping{.payload = 11}, 11));
+  EXPECT_TRUE(old.expect<p::Pong>(11));
 }
 
 }  // namespace

@@ -117,6 +117,9 @@ def python_messages():
         "upload_mesh": ec.encode_upload_mesh(11, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 0, 1)] * 3, [0, 1, 2]),
         "upload_environment": ec.encode_upload_environment(
             12, ec.EnvironmentLayout.STRIP_6X1, [ec.EnvironmentImage(ec.ImageFormat.RAW_RGBA8, 6, 1, bytes(range(24)))]),
+        "upload_environment_v2": ec.encode_upload_environment(
+            21, ec.EnvironmentLayout.STRIP_6X1, [ec.EnvironmentImage(ec.ImageFormat.RADIANCE_HDR, 6, 1, b"#?RADIANCE\n")],
+            exposure_stops=-1.5),
         "get_stats": ec.encode_get_stats(13),
         "ping": ec.encode_ping(14, 0x0123456789ABCDEF),
         "release_mesh": ec.encode_release_mesh(15, 2, 3),
