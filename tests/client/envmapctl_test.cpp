@@ -13,6 +13,7 @@
 
 #include "client_test_support.h"
 #include "geometry/image.h"
+#include "io/hdr_image.h"
 
 namespace envmapd {
 namespace {
@@ -182,6 +183,42 @@ TEST_F(EnvmapctlDaemon, WritesUvBuffersInEachFormat) {
   const CtlResult json = run("uvs -o - --format json --face-size 64 --kind projective");
   ASSERT_EQ(json.status, 0) << json.err;
   EXPECT_NE(json.out.find("\"uv_kind\": \"projective\""), std::string::npos);
+}
+
+// HDR files as they come: envmapctl reads only their format and size, the daemon decodes and
+// tone-maps them (protocol version 2); a cut file is the daemon's image_decode_failed naming the
+// reason, a file of no known format or an exposure out of range a usage error.
+TEST_F(EnvmapctlDaemon, UploadsHdrEnvironments) {
+  auto write = [](const std::string& path, const std::vector<uint8_t>& bytes, size_t keep) {
+    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(keep));
+  };
+  std::vector<float> rgb(32 * 24 * 3);
+  for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<float>(i % 13) * 0.3f;
+  const std::vector<uint8_t> exr = envmap::io::encode_openexr(rgb.data(), 32, 24).value();
+  write(dir_.file("cross.exr"), exr, exr.size());
+  const CtlResult cross = run("upload-env --layout cross " + dir_.file("cross.exr") + " --exposure -1.5");
+  EXPECT_EQ(cross.status, 0) << cross.err;
+
+  std::string faces;
+  const std::vector<uint8_t> face = envmap::io::encode_radiance(rgb.data(), 8, 8).value();
+  for (int f = 0; f < 6; ++f) {
+    write(dir_.file("f" + std::to_string(f) + ".hdr"), face, face.size());
+    faces += " " + dir_.file("f" + std::to_string(f) + ".hdr");
+  }
+  const CtlResult six = run("upload-faces" + faces);
+  EXPECT_EQ(six.status, 0) << six.err;
+
+  write(dir_.file("f5.hdr"), face, face.size() - 20);
+  const CtlResult cut = run("upload-faces" + faces);
+  EXPECT_EQ(cut.status, 1);
+  EXPECT_NE(cut.err.find("daemon error 40 (image_decode_failed): upload_environment.images[5]: Radiance HDR: truncated"),
+            std::string::npos) << cut.err;
+
+  write(dir_.file("text.hdr"), {'h', 'i', '\n'}, 3);
+  const CtlResult text = run("upload-env --layout 6x1 " + dir_.file("text.hdr"));
+  EXPECT_EQ(text.status, 2);
+  EXPECT_NE(text.err.find("text.hdr is not a PNG, Radiance HDR or OpenEXR file"), std::string::npos) << text.err;
+  EXPECT_EQ(run("upload-env --layout cross " + dir_.file("cross.exr") + " --exposure 20").status, 2);
 }
 
 }  // namespace

@@ -156,7 +156,7 @@ TEST(RadianceHdr, BadHeadersSayWhy) {
 TEST(RadianceHdr, ExpectedSizeAndRequiredFormatAreChecked) {
   const std::vector<uint8_t> file = radiance(powers_of_two(16, 8), 16, 8);
   EXPECT_NE(decode_error(file, sized(ImageSize{16, 9})).find("the file is 16x8, the request says 16x9"), std::string::npos);
-  EXPECT_NE(decode_error(file, requiring(ImageFormat::OpenExr)).find("not a OpenEXR file (its signature is Radiance HDR)"),
+  EXPECT_NE(decode_error(file, requiring(ImageFormat::OpenExr)).find("declared OpenEXR, but its signature is Radiance HDR"),
             std::string::npos);
   EXPECT_EQ(decode_error(file, sized(ImageSize{16, 8}, ImageFormat::RadianceHdr)), "decoded");
 }

@@ -76,7 +76,7 @@ TEST(EnvironmentDecode, BadHdrFilesAreDecodeFailuresNamingTheImage) {
   // A Radiance file declared as OpenEXR.
   err = decode_environment(grid_upload(p::ImageFormat::OpenExr, file, 0.0f), faces);
   ASSERT_TRUE(err.has_value());
-  EXPECT_EQ(err->detail, "upload_environment.images[0]: not a OpenEXR file (its signature is Radiance HDR)");
+  EXPECT_EQ(err->detail, "upload_environment.images[0]: declared OpenEXR, but its signature is Radiance HDR");
 }
 
 TEST(EnvironmentDecode, TheEstimateCountsAnHdrDecodesFloatPixels) {

@@ -34,10 +34,9 @@ Result<Image> decode_image(const uint8_t* data, size_t size, std::string_view wh
   const std::string who(what);
   const ImageFormat format = sniff_image_format(data, size);
   if (options.require != ImageFormat::Unknown && format != options.require)
-    return Error{who + ": not a " + std::string(image_format_label(options.require)) + " file (" +
-                 (format == ImageFormat::Unknown ? "its signature is none this reader knows"
-                                                 : "its signature is " + std::string(image_format_label(format))) +
-                 ")"};
+    return Error{who + ": declared " + std::string(image_format_label(options.require)) + ", but " +
+                 (format == ImageFormat::Unknown ? std::string("its signature is none this reader knows")
+                                                 : "its signature is " + std::string(image_format_label(format)))};
   switch (format) {
     case ImageFormat::Png: {
       Result<Image> img = decode_png(data, size);
