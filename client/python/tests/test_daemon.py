@@ -120,3 +120,31 @@ def test_events_follow_an_upload_by_another_client(daemon, client):
     assert atlas.environment_generation == event.generation
     assert atlas.data[:4] == bytes([10, 200, 30, 255])  # every texel, gutters included, is the new face
     assert client.wait_event(0.2) is None  # one upload, one event
+
+
+def radiance_strip(value: int) -> bytes:
+    """A 6x1 Radiance file (flat scanline: under 8 texels wide), every texel RGBE (value, value, value, 129): 2·value/256."""
+    return b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 6\n" + bytes([value, value, value, 129]) * 6
+
+
+def test_hdr_environments_need_version_2_and_are_tone_mapped(daemon, client):
+    client.hello()
+    strip = [ec.EnvironmentImage(ec.ImageFormat.RADIANCE_HDR, 6, 1, radiance_strip(128))]  # linear 1.0
+    client.upload_environment(ec.EnvironmentLayout.STRIP_6X1, strip)
+    dark = client.get_atlas(ec.ImageFormat.RAW_RGBA8)
+    client.upload_environment(ec.EnvironmentLayout.STRIP_6X1, strip, exposure_stops=3.0)  # 8.0: white
+    bright = client.get_atlas(ec.ImageFormat.RAW_RGBA8)
+    # The atlas is 8-bit; a linear 1.0 is the fitted ACES curve's 0.80, sRGB code 232, at exposure 0.
+    assert bright.environment_generation > dark.environment_generation
+    assert bytes(dark.data).count(bytes([232, 232, 232, 255])) > 0
+    assert bytes(bright.data).count(bytes([255, 255, 255, 255])) > 0
+    with pytest.raises(ec.DaemonError) as err:
+        client.upload_environment(ec.EnvironmentLayout.STRIP_6X1,
+                                  [ec.EnvironmentImage(ec.ImageFormat.RADIANCE_HDR, 6, 1, radiance_strip(128)[:-4])])
+    assert err.value.code == ec.ErrorCode.IMAGE_DECODE_FAILED
+    assert "Radiance HDR: truncated" in str(err.value)
+    with ec.Client.connect_unix(daemon, timeout=20, min_version=1, max_version=1) as old:
+        old.hello()
+        with pytest.raises(ec.VersionError):
+            old.upload_environment(ec.EnvironmentLayout.STRIP_6X1, strip)
+        assert old.ping(3) == 3
