@@ -8,9 +8,10 @@
 //
 // Both check the file's width and height against [1, kMaxImageDimension] (and against `expected`,
 // when the caller knows the size, as the daemon does from an upload's descriptor) before a pixel is
-// decoded. Errors name `what` and say why: "sky.hdr: Radiance HDR: truncated (the pixels end after
-// 4096 of 16384 bytes)", "sun.exr: OpenEXR: no R, G, B or Y channel". A decode holds at most
-// hdr_decode_peak_bytes at once.
+// decoded; a Radiance file's scanlines are also checked complete and well formed before stb sees them
+// (radiance.cpp says why). Errors name `what` and say why: "sky.hdr: Radiance HDR: truncated (the
+// file's 3000 bytes end in row 7 of 512)", "sun.exr: OpenEXR: no R, G, B or Y channel (...)". A
+// decode holds at most hdr_decode_peak_bytes at once.
 #pragma once
 
 #include <cstddef>
