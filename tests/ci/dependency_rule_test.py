@@ -21,8 +21,9 @@ MODULES = {
     "server": (["daemon/server"], "server", {"protocol", "gl", "io", "geometry", "kiosk"}),
     "tools": (["daemon/tools"], None, {"gl", "io", "geometry"}),
     "client": (["client/src", "client/include"], "envmapd", {"protocol"}),
-    # envmapctl reads OBJ files with geometry's loader to upload them; nothing else of the daemon.
-    "envmapctl": (["client/envmapctl"], None, {"envmapd", "protocol", "geometry"}),
+    # envmapctl reads OBJ files with geometry's loader and image headers (HDR sizes) with io's, to
+    # upload them; nothing else of the daemon.
+    "envmapctl": (["client/envmapctl"], None, {"envmapd", "protocol", "io", "geometry"}),
     # The thin-client example draws with the daemon's GL context code: it needs a window-less context.
     "examples": (["client/examples"], None, {"envmapd", "protocol", "gl", "io", "geometry"}),
 }
