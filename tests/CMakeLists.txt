@@ -29,6 +29,10 @@ target_compile_definitions(envmapd_resources_test PRIVATE ENVMAPD_BINARY="$<TARG
 add_dependencies(envmapd_resources_test envmapd)
 target_compile_definitions(envmapd_atlas_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
 add_dependencies(envmapd_atlas_test envmapd)
+# The fallback suite runs the daemon and envmapctl against it.
+target_compile_definitions(envmapd_backend_fallback_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>"
+                           ENVMAPCTL_BINARY="$<TARGET_FILE:envmapctl>")
+add_dependencies(envmapd_backend_fallback_test envmapd envmapctl)
 envmap_add_test_dir(gl envmap::gl)
 envmap_add_test_dir(tools envmap::gl)
 # The envmap-render suite runs the tool itself.

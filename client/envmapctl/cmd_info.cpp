@@ -10,6 +10,11 @@ namespace p = envmap::protocol;
 
 namespace {
 
+// Version 2's hello_reply says whether the daemon's GL backend is a fallback (SPEC.md §5.12).
+bool fell_back(const p::HelloReply& h) {
+  return h.version >= 2 && !h.capabilities.backend_fallback_reason.empty();
+}
+
 int run_stats(const GlobalOptions& options) {
   int exit_code = kExitOk;
   std::optional<envmapd::Client> client = open_session(options, exit_code);
@@ -26,6 +31,16 @@ int run_stats(const GlobalOptions& options) {
       {"meshes_live", s->meshes_live},       {"bytes_received", s->bytes_received},
       {"bytes_sent", s->bytes_sent}};
   for (const auto& [name, value] : rows) std::printf("%s %" PRIu64 "\n", name, value);
+  // Not a counter of get_stats (its layout is frozen) but of the hello reply: 0 or 1, version 2 only;
+  // the reason goes to stderr, so the lines stay "name number".
+  if (const p::HelloReply& h = *client->hello_reply(); h.version >= 2) {
+    std::printf("backend_fallback %d\n", fell_back(h) ? 1 : 0);
+    if (fell_back(h))
+      std::fprintf(stderr, "envmapctl: warning: the daemon's GL backend is a fallback: asked for %s, running %s: %s\n",
+                   std::string(p::backend_request_name(h.capabilities.requested_backend)).c_str(),
+                   std::string(p::backend_name(h.capabilities.active_backend)).c_str(),
+                   h.capabilities.backend_fallback_reason.c_str());
+  }
   return kExitOk;
 }
 
@@ -92,6 +107,10 @@ int run_info(const GlobalOptions& options) {
   const p::Capabilities& c = h.capabilities;
   std::printf("server %s\nprotocol_version %u\nactive_backend %s\n", h.server_description.c_str(), h.version,
               std::string(p::backend_name(c.active_backend)).c_str());
+  if (h.version >= 2) {  // "backend_fallback none", or the reason (which starts with a backend's name)
+    std::printf("requested_backend %s\n", std::string(p::backend_request_name(c.requested_backend)).c_str());
+    std::printf("backend_fallback %s\n", fell_back(h) ? c.backend_fallback_reason.c_str() : "none");
+  }
   std::printf("modes %s\n", join(c.modes, p::render_mode_name).c_str());
   std::printf("formats %s\n", join(c.formats, p::image_format_name).c_str());
   std::printf("deliveries %s\n", join(c.deliveries, [](p::Delivery d) { return d == p::Delivery::Memfd ? "memfd" : "inline"; }).c_str());

@@ -133,6 +133,17 @@ class Backend(enum.IntEnum):
     OSMESA = 3
 
 
+class BackendRequest(enum.IntEnum):
+    """What the daemon's configuration asked for (hello_reply, version 2): Backend's values, auto, none."""
+
+    EGL_DEVICE = 0
+    EGL_GBM = 1
+    EGL_SURFACELESS = 2
+    OSMESA = 3
+    AUTO = 4
+    NONE = 5
+
+
 class ObjectKind(enum.IntEnum):
     UV_SPHERE = 0
     ICOSPHERE = 1
@@ -472,6 +483,9 @@ class HelloReply:
     backends: List[int]
     limits: Limits
     server_description: str
+    # Version 2 (SPEC.md §5.12): what was asked for, and why active_backend is another one ("": no fallback).
+    requested_backend: int = BackendRequest.AUTO
+    backend_fallback_reason: str = ""
 
 
 @dataclasses.dataclass
@@ -601,6 +615,13 @@ def decode_hello_reply(body: bytes, limits: Limits = Limits()) -> HelloReply:
     announced = Limits(*b.unpack("8I", "limits"))
     if reserved:
         raise ProtocolError("hello_reply: reserved field not 0")
+    # The layout follows the reply's own version: version 2 adds two u32 after the limits, one string last.
+    requested, reason_len = BackendRequest.AUTO, 0
+    if version >= 2:
+        requested, reason_len = b.unpack("2I", "version 2 fields")
+        if requested >= len(BackendRequest):
+            raise ProtocolError(f"hello_reply: requested_backend {requested} is not a known value")
+        _check_count(reason_len, limits.max_string_bytes, "hello_reply.backend_fallback_reason_length")
     for count, cap, what in ((nm, 6, "mode_count"), (nf, 2, "format_count"), (nd, 2, "delivery_count"),
                              (nb, 4, "backend_count"), (nlen, limits.max_string_bytes, "server_description_length")):
         _check_count(count, cap, "hello_reply." + what)
@@ -608,8 +629,10 @@ def decode_hello_reply(body: bytes, limits: Limits = Limits()) -> HelloReply:
     for count, what in ((nm, "modes"), (nf, "formats"), (nd, "deliveries"), (nb, "backends")):
         lists.append(list(struct.unpack(f"<{count}I", b.tail(4 * count, what))))
     description = _utf8(b.tail(nlen, "server_description"), "server_description")
+    reason = _utf8(b.tail(reason_len, "backend_fallback_reason"), "backend_fallback_reason") if version >= 2 else ""
     b.end()
-    return HelloReply(version, backend, lists[0], lists[1], lists[2], lists[3], announced, description)
+    return HelloReply(version, backend, lists[0], lists[1], lists[2], lists[3], announced, description,
+                      BackendRequest(requested), reason)
 
 
 def decode_frame(body: bytes, flags: int, limits: Limits = Limits(), version: int = 1) -> Frame:

@@ -277,11 +277,19 @@ HelloReply parse_hello_reply(WireReader& r, const Limits& limits) {
   r.reserved_u32("reserved");
   m.limits = read_limits(r);
   Capabilities& c = m.capabilities;
+  // The layout follows the message's own version (offset 0, frozen): the decoder does not know the
+  // connection's version yet.
+  uint32_t reason_length = 0;
+  if (m.version >= 2) {
+    c.requested_backend = r.enumeration<BackendRequest>("requested_backend", kBackendRequestCount);
+    reason_length = r.u32();
+  }
   c.modes = read_enum_list<RenderMode>(r, mode_count, kRenderModeCount, "modes");
   c.formats = read_enum_list<ImageFormat>(r, format_count, kImageFormatCount, "formats");
   c.deliveries = read_enum_list<Delivery>(r, delivery_count, kDeliveryCount, "deliveries");
   c.backends = read_enum_list<Backend>(r, backend_count, kBackendCount, "backends");
   m.server_description = read_string(r, description_length, limits, "server_description");
+  if (m.version >= 2) c.backend_fallback_reason = read_string(r, reason_length, limits, "backend_fallback_reason");
   return m;
 }
 

@@ -137,12 +137,20 @@ void write_body(WireWriter& w, const HelloReply& m) {
   w.u32(static_cast<uint32_t>(m.server_description.size()));
   w.u32(0);  // reserved
   write_limits(w, m.limits);
+  if (m.version >= 2) {  // the version 2 layout (its own version field says which)
+    w.enumeration(c.requested_backend);
+    w.u32(static_cast<uint32_t>(c.backend_fallback_reason.size()));
+  }
   write_list(w, c.modes);
   write_list(w, c.formats);
   write_list(w, c.deliveries);
   write_list(w, c.backends);
   w.text(m.server_description);
   w.pad8();
+  if (m.version >= 2) {
+    w.text(c.backend_fallback_reason);
+    w.pad8();
+  }
 }
 
 void write_body(WireWriter& w, const MeshUploaded& m) {

@@ -117,4 +117,12 @@ std::string_view backend_name(Backend backend) {
   return "unknown";
 }
 
+std::string_view backend_request_name(BackendRequest request) {
+  switch (request) {
+    case BackendRequest::Auto: return "auto";
+    case BackendRequest::None: return "none";
+    default: return backend_name(static_cast<Backend>(request));  // the first four are Backend's
+  }
+}
+
 }  // namespace envmap::protocol

@@ -325,6 +325,23 @@ void check(Checker& c, const HelloReply& m, const Limits& limits) {
   c.require(contains(caps.backends, caps.active_backend), ErrorCode::InvalidField, "active_backend is not in backends");
   if (std::optional<std::string> bad = m.limits.check()) c.fail(ErrorCode::InvalidField, "limits: " + *bad);
   c.text(m.server_description, limits, "server_description");
+  if (m.version < 2) {  // the version 1 layout has no place for them
+    c.require(caps.requested_backend == BackendRequest::Auto && caps.backend_fallback_reason.empty(), ErrorCode::InvalidField,
+              "requested_backend and backend_fallback_reason exist only in version 2");
+    return;
+  }
+  c.known(caps.requested_backend, kBackendRequestCount, "requested_backend");
+  c.text(caps.backend_fallback_reason, limits, "backend_fallback_reason");
+  // A named backend: it runs and there is no reason, or another one runs and the reason says why.
+  const auto requested = static_cast<uint32_t>(caps.requested_backend);
+  if (requested < kBackendCount) {
+    const bool runs = static_cast<Backend>(requested) == caps.active_backend;
+    c.require(runs == caps.backend_fallback_reason.empty(), ErrorCode::InvalidField,
+              runs ? "backend_fallback_reason must be empty when the requested backend is active"
+                   : "active_backend differs from requested_backend without a backend_fallback_reason");
+  } else if (caps.requested_backend == BackendRequest::None) {
+    c.require(caps.backend_fallback_reason.empty(), ErrorCode::InvalidField, "backend_fallback_reason with requested_backend none");
+  }
 }
 
 void check(Checker& c, const MeshUploaded& m, const Limits&) {

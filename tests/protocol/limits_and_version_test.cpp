@@ -80,7 +80,7 @@ TEST(Version, NoVersionOneLayoutChanged) {
   EXPECT_EQ(encode(SelectScene{}, 1).size(), kHeaderSize + 96);
   EXPECT_EQ(encode(StatsReply{}, 1).size(), kHeaderSize + 104);
   EXPECT_EQ(encode(ReleaseMesh{.mesh = {1, 1}}, 1).size(), kHeaderSize + 8);
-  EXPECT_EQ(encode(HelloReply{}, 1).size(), kHeaderSize + 64);
+  EXPECT_EQ(encode(HelloReply{.version = 1}, 1).size(), kHeaderSize + 64);
   EXPECT_EQ(encode(ResourcesReply{}, 1).size(), kHeaderSize + kResourcesBodySize);
 }
 

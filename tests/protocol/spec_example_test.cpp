@@ -73,9 +73,20 @@ std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
   reply.capabilities.backends = {Backend::EglSurfaceless, Backend::OsMesa};
   reply.capabilities.active_backend = Backend::EglSurfaceless;
   reply.server_description = "envmapd 0.1.0";
+  HelloReply reply_v2;  // §9.1's second hello_reply: egl-gbm asked for, egl-surfaceless after a fallback
+  reply_v2.version = 2;
+  reply_v2.capabilities.modes = {RenderMode::AtlasProj};
+  reply_v2.capabilities.formats = {ImageFormat::RawRgba8};
+  reply_v2.capabilities.deliveries = {Delivery::Inline};
+  reply_v2.capabilities.backends = {Backend::EglSurfaceless, Backend::OsMesa};
+  reply_v2.capabilities.active_backend = Backend::EglSurfaceless;
+  reply_v2.capabilities.requested_backend = BackendRequest::EglGbm;
+  reply_v2.capabilities.backend_fallback_reason = "egl-gbm: no DRM render node under /dev/dri (not on this machine)";
+  reply_v2.server_description = "envmapd 0.2.0";
   return {
       {"hello", {Hello{.min_version = 1, .max_version = 1, .client_name = "envmapctl"}, 1}},
       {"hello_reply", {reply, 1}},
+      {"hello_reply_v2", {reply_v2, 1}},
       {"render",
        {Render{.eye = {0, 0, 3}, .target = {0, 0, 0}, .up = {0, 1, 0}, .vertical_fov_deg = 45, .width = 2,
                .height = 1, .mode = RenderMode::AtlasProj},
@@ -113,7 +124,8 @@ std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
 }
 
 // The examples whose layout is version 2's (SPEC.md §5.7: the frame with its environment generation).
-uint32_t example_version(const std::string& name) { return name == "frame_v2" ? 2 : 1; }
+// hello_reply_v2 decodes by its own version field whatever is passed; 2 says which it is.
+uint32_t example_version(const std::string& name) { return name == "frame_v2" || name == "hello_reply_v2" ? 2 : 1; }
 
 TEST(SpecExamples, EveryExampleIsTheEncodersOutput) {
   const auto examples = read_examples();

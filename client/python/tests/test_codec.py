@@ -34,6 +34,35 @@ def test_hello_reply_example_decodes(examples):
     assert reply.server_description == "envmapd 0.1.0"
 
 
+def test_hello_reply_v2_example_decodes(examples):
+    frame = examples["hello_reply_v2"]
+    reply = ec.decode_hello_reply(frame[24:])
+    assert reply.version == 2
+    assert reply.active_backend == ec.Backend.EGL_SURFACELESS
+    assert reply.requested_backend == ec.BackendRequest.EGL_GBM
+    assert reply.backend_fallback_reason == "egl-gbm: no DRM render node under /dev/dri (not on this machine)"
+    assert reply.modes == [1] and reply.backends == [2, 3] and reply.server_description == "envmapd 0.2.0"
+
+
+def test_hello_reply_v1_has_no_fallback_fields(examples):
+    reply = ec.decode_hello_reply(examples["hello_reply"][24:])
+    assert reply.requested_backend == ec.BackendRequest.AUTO and reply.backend_fallback_reason == ""
+
+
+def test_hello_reply_v2_hostile_fields(examples):
+    body = bytearray(examples["hello_reply_v2"][24:])
+    bad = bytearray(body)
+    struct.pack_into("<I", bad, 64, 6)  # no such requested_backend
+    with pytest.raises(ec.ProtocolError, match="requested_backend"):
+        ec.decode_hello_reply(bytes(bad))
+    bad = bytearray(body)
+    struct.pack_into("<I", bad, 68, 5000)  # past max_string_bytes
+    with pytest.raises(ec.ProtocolError, match="backend_fallback_reason_length"):
+        ec.decode_hello_reply(bytes(bad))
+    with pytest.raises(ec.ProtocolError, match="truncated"):
+        ec.decode_hello_reply(bytes(body[:-8]))
+
+
 def test_resources_example(examples):
     assert ec.encode_get_resources(3) == examples["get_resources"]
     frame = examples["resources"]

@@ -15,6 +15,8 @@ def hello_reply_frame(request_id, version=1):
     limits = ec.Limits().as_tuple()
     desc = b"fake"
     body = struct.pack("<8I", version, 2, 1, 1, 2, 1, len(desc), 0) + struct.pack("<8I", *limits)
+    if version >= 2:  # requested_backend auto, no fallback reason (SPEC.md §5.12)
+        body += struct.pack("<2I", ec.BackendRequest.AUTO, 0)
     body += struct.pack("<I", 1) + bytes(4) + struct.pack("<I", 0) + bytes(4) + struct.pack("<2I", 0, 1)
     body += struct.pack("<I", 2) + bytes(4) + desc + bytes(4)
     return ec.encode_frame(ec.MessageType.HELLO_REPLY, request_id, body)

@@ -17,17 +17,17 @@ Result<std::unique_ptr<Context>> create_egl_device_context(const ContextOptions&
     if (!egl_has_client_extension(token)) {
       // EGL_EXT_device_base implies enumeration (it is enumeration + query).
       if (std::string(token) == "EGL_EXT_device_enumeration" && egl_has_client_extension("EGL_EXT_device_base")) continue;
-      return Error{prefix + "EGL client extension " + token + " is missing"};
+      return Error{prefix + "EGL client extension " + token + " is missing", ErrorKind::Unavailable};
     }
   auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
   auto query_device_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
-  if (query_devices == nullptr) return Error{prefix + "eglQueryDevicesEXT is missing"};
+  if (query_devices == nullptr) return Error{prefix + "eglQueryDevicesEXT is missing", ErrorKind::Unavailable};
 
   constexpr EGLint kMaxDevices = 16;
   EGLDeviceEXT devices[kMaxDevices];
   EGLint count = 0;
   if (!query_devices(kMaxDevices, devices, &count)) return Error{prefix + egl_failure("eglQueryDevicesEXT")};
-  if (count == 0) return Error{prefix + "no EGL devices"};
+  if (count == 0) return Error{prefix + "no EGL devices", ErrorKind::Unavailable};
 
   int wanted = -1;
   if (!options.device.empty()) {
@@ -39,6 +39,7 @@ Result<std::unique_ptr<Context>> create_egl_device_context(const ContextOptions&
   }
 
   std::string tried;
+  bool attempted = false;  // a device other than a skipped software one was there
   for (EGLint i = 0; i < count; ++i) {
     if (wanted >= 0 && i != wanted) continue;
     const char* dext = query_device_string ? query_device_string(devices[i], EGL_EXTENSIONS) : nullptr;
@@ -47,6 +48,7 @@ Result<std::unique_ptr<Context>> create_egl_device_context(const ContextOptions&
       tried += (tried.empty() ? "" : "; ") + std::string("device ") + std::to_string(i) + ": software, skipped";
       continue;
     }
+    attempted = true;
     Result<EGLDisplay> d = egl_platform_display(EGL_PLATFORM_DEVICE_EXT, devices[i]);
     if (!d) {
       tried += (tried.empty() ? "" : "; ") + std::string("device ") + std::to_string(i) + ": " + d.error().message;
@@ -56,7 +58,8 @@ Result<std::unique_ptr<Context>> create_egl_device_context(const ContextOptions&
     if (ctx) return ctx;
     tried += (tried.empty() ? "" : "; ") + std::string("device ") + std::to_string(i) + ": " + ctx.error().message;
   }
-  return Error{prefix + "no usable device (" + tried + ")"};
+  // Only software devices, skipped: no device of this backend's kind is here (not a broken one).
+  return Error{prefix + "no usable device (" + tried + ")", attempted ? ErrorKind::Failed : ErrorKind::Unavailable};
 }
 
 }  // namespace envmap::gl

@@ -1,4 +1,5 @@
-// Chooses the backend, once: by name, or "auto" in the documented order (gl/context.h).
+// Chooses the backend, once: by name (then, with fallback, the rest of the order), or "auto" in the
+// documented order; and records what failed first, so a fallback is never silent (gl/context.h).
 #include <array>
 #include <string>
 
@@ -36,26 +37,56 @@ std::string Context::describe() const {
   return s;
 }
 
+bool BackendSelection::fell_back() const {
+  if (failed.empty()) return false;
+  if (requested != "auto") return true;  // the named one is the first that failed
+  for (const BackendAttempt& a : failed)
+    if (!a.unavailable) return true;
+  return false;
+}
+
+std::string BackendSelection::fallback_reason() const {
+  if (!fell_back()) return "";
+  std::string reason;
+  for (const BackendAttempt& a : failed)
+    reason += (reason.empty() ? "" : "; ") + a.error + (a.unavailable ? " (not on this machine)" : "");
+  return reason;
+}
+
 Result<std::unique_ptr<Context>> create_context(const ContextOptions& options) {
-  if (options.backend != "auto") {
-    for (const Backend& b : kBackends)
-      if (b.name == options.backend) return b.create(options);
-    std::string known;
-    for (const Backend& b : kBackends) known += (known.empty() ? "" : ", ") + std::string(b.name);
-    return Error{"unknown GL backend '" + options.backend + "' (known: auto, " + known + ")"};
+  const bool is_auto = options.backend == "auto";
+  size_t first = 0;
+  if (!is_auto) {
+    while (first < kBackends.size() && kBackends[first].name != options.backend) ++first;
+    if (first == kBackends.size()) {
+      std::string known;
+      for (const Backend& b : kBackends) known += (known.empty() ? "" : ", ") + std::string(b.name);
+      return Error{"unknown GL backend '" + options.backend + "' (known: auto, " + known + ")"};
+    }
   }
-  std::string failures;
-  for (size_t i = 0; i < kBackends.size(); ++i) {
+  // A named backend without fallback is tried alone; otherwise the rest of the order follows it.
+  const size_t last = is_auto || options.fallback ? kBackends.size() : first + 1;
+  BackendSelection selection{.requested = options.backend, .failed = {}};
+  for (size_t i = first; i < last; ++i) {
     Result<std::unique_ptr<Context>> ctx = kBackends[i].create(options);
     if (ctx) {
+      ctx.value()->selection_ = selection;
+      if (selection.fell_back())
+        log(LogLevel::Warning, "GL backend fallback: asked for " + options.backend + ", running " +
+                                   std::string(kBackends[i].name) + " after: " + selection.fallback_reason());
       log(LogLevel::Debug, "GL context: " + ctx.value()->describe());
       return ctx;
     }
-    failures += (failures.empty() ? "" : "; ") + ctx.error().message;
-    const std::string next = i + 1 < kBackends.size() ? "trying " + std::string(kBackends[i + 1].name) : "no backend left";
-    log(LogLevel::Info, ctx.error().message + "; " + next);
+    const Error& e = ctx.error();
+    selection.failed.push_back({std::string(kBackends[i].name), e.message, e.kind == ErrorKind::Unavailable});
+    if (last - first == 1) return e;  // the named backend alone: its own error, as it came
+    const std::string next = i + 1 < last ? "trying " + std::string(kBackends[i + 1].name) : "no backend left";
+    log(LogLevel::Info, e.message + "; " + next);
   }
-  return Error{"no GL backend could be created: " + failures};
+  std::string failures;
+  for (const BackendAttempt& a : selection.failed) failures += (failures.empty() ? "" : "; ") + a.error;
+  const std::string asked = is_auto ? "" : " (asked for " + options.backend + ", fallback on)";
+  return Error{"no GL backend could be created" + asked + ": " + failures};
 }
 
 }  // namespace envmap::gl

@@ -14,7 +14,8 @@ std::string describe_config(const Config& c) {
     s << "tcp: " << c.tcp.host << ":" << c.tcp.port << (c.tcp.allow_remote ? " (remote allowed)" : " (loopback)") << "\n";
   else
     s << "tcp: off\n";
-  s << "gl: backend " << c.gl.backend << "\n";
+  s << "gl: backend " << c.gl.backend << (c.gl.fallback && c.gl.backend != "auto" ? ", falling back to the rest of the auto order" : "")
+    << "\n";
   s << "atlas: " << arrangement_name(c.atlas.arrangement) << ", face " << c.atlas.face_size << ", gutter "
     << c.atlas.gutter << " (" << c.atlas.width() << "x" << c.atlas.height() << ")\n";
   s << "limits: " << c.limits.max_clients << " clients, " << c.limits.max_meshes << " meshes\n";

@@ -64,6 +64,7 @@ Field gl_field(Config& c, Diagnostics& d) {
                    size_t i = 0;
                    if (read_enum(v, k, names, d, i)) c.gl.backend = std::string(names[i]);
                  }},
+                {"fallback", [&](const toml::node& v, const std::string& k) { read_bool(v, k, d, c.gl.fallback); }},
             }, d);
           }};
 }

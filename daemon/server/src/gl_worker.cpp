@@ -68,7 +68,8 @@ Result<std::unique_ptr<GlWorker>> GlWorker::create(const GlWorkerOptions& option
 
 GlWorker::GlWorker(std::unique_ptr<RenderService> service, const GlWorkerOptions& options, MemoryBudget& budget)
     : service_(std::move(service)), options_(options), budget_(budget), scene_(options.scene), uv_cache_(options.uv_cache_entries),
-      has_gl_(service_->has_gl()), backend_name_(service_->backend_name()), describe_(service_->describe()) {
+      has_gl_(service_->has_gl()), backend_name_(service_->backend_name()), describe_(service_->describe()),
+      backend_selection_(service_->backend_selection()) {
   scene_memory_ = budget_.reserve_anyway(MemoryUse::Scene, 0);
 }
 

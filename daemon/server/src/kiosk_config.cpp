@@ -71,6 +71,7 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
     out.tcp_allow_remote = file.tcp.allow_remote;
   }
   if (!given("--backend")) out.render.backend = file.gl.backend;
+  if (!given("--backend-fallback")) out.render.backend_fallback = file.gl.fallback;
   if (!given("--gutter")) out.render.atlas_gutter = file.atlas.gutter;
   out.render.atlas_arrangement = file.atlas.arrangement;
   out.render.atlas_face_size = file.atlas.face_size;

@@ -125,6 +125,8 @@ int main(int argc, char** argv) {
   app.add_flag("--tcp-allow-remote", config.tcp_allow_remote, "allow --tcp on a non-loopback address")->needs(tcp);
   app.add_option("--backend", config.render.backend, "GL backend: auto, egl-device, egl-gbm, egl-surfaceless, osmesa, none")
       ->capture_default_str();
+  app.add_flag("--backend-fallback", config.render.backend_fallback,
+               "if the named --backend fails, try the ones after it in the auto order (logged as a warning)");
   app.add_option("--face-size", config.scene.face_size, "cube face size of the built-in room, texels")
       ->check(CLI::Range(1, 4096))->capture_default_str();
   app.add_option("--sphere-triangles", config.scene.sphere_triangles, "tessellation of the default mirror sphere")

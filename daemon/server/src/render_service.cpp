@@ -12,6 +12,7 @@ Result<std::unique_ptr<RenderService>> RenderService::create(const RenderService
   if (options.backend == "none") return std::unique_ptr<RenderService>(new RenderService(nullptr));
   gl::RendererOptions ro;
   ro.context.backend = options.backend;
+  ro.context.fallback = options.backend_fallback;
   ro.atlas_gutter = options.atlas_gutter;
   ro.atlas_arrangement = options.atlas_arrangement;
   ro.atlas_face_size = options.atlas_face_size;
@@ -22,6 +23,10 @@ Result<std::unique_ptr<RenderService>> RenderService::create(const RenderService
 
 std::string RenderService::backend_name() const {
   return renderer_ ? std::string(renderer_->context().backend_name()) : "none";
+}
+
+gl::BackendSelection RenderService::backend_selection() const {
+  return renderer_ ? renderer_->context().selection() : gl::BackendSelection{.requested = "none", .failed = {}};
 }
 
 std::string RenderService::describe() const { return renderer_ ? renderer_->context().describe() : "no GL (backend none)"; }

@@ -33,6 +33,16 @@ std::optional<protocol::Backend> wire_backend(std::string_view name) {
   return std::nullopt;
 }
 
+// `text` cut to at most `max` bytes at a UTF-8 character boundary, "..." marking the cut (a fallback
+// reason naming many EGL devices may pass a lowered max_string_bytes).
+std::string fit_string(std::string text, size_t max) {
+  if (text.size() <= max) return text;
+  size_t cut = max >= 3 ? max - 3 : 0;
+  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  text.resize(cut);
+  return max >= 3 ? text + "..." : text;
+}
+
 constexpr uint16_t type_of(MessageType t) { return static_cast<uint16_t>(t); }
 
 // The types version 2 added: a version 1 connection does not have them (SPEC.md §8).
@@ -130,6 +140,13 @@ protocol::HelloReply RequestHandler::hello_reply(const Session& s, uint32_t vers
     if (name != "osmesa" || gl::osmesa_built())
       if (auto b = wire_backend(name)) r.capabilities.backends.push_back(*b);
   r.capabilities.active_backend = wire_backend(work_.gl().backend_name()).value_or(protocol::Backend::EglSurfaceless);
+  if (version >= 2) {  // what was asked for, and a fallback's reason (gl/context.h; SPEC.md §5.12)
+    const gl::BackendSelection& selection = work_.gl().backend_selection();
+    if (selection.requested == "auto") r.capabilities.requested_backend = protocol::BackendRequest::Auto;
+    else if (selection.requested == "none") r.capabilities.requested_backend = protocol::BackendRequest::None;
+    else if (auto b = wire_backend(selection.requested)) r.capabilities.requested_backend = static_cast<protocol::BackendRequest>(*b);
+    r.capabilities.backend_fallback_reason = fit_string(selection.fallback_reason(), config_.limits.max_string_bytes);
+  }
   r.limits = config_.limits;
   r.server_description = "envmapd " ENVMAPD_VERSION ", " + work_.gl().describe();
   return r;

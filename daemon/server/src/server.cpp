@@ -74,6 +74,10 @@ Status Server::start() {
                                 .limits = config_.limits};
   if (Status s = work_->start_gl(options); !s) return Error{"GL: " + s.error().message};
   log_info("renderer: " + work_->gl().describe());
+  // The GL layer logged the fallback as a warning; the service's status says it for as long as it runs.
+  if (const gl::BackendSelection& selection = work_->gl().backend_selection(); selection.fell_back())
+    ready_status_ = "ready; GL backend fallback: asked for " + selection.requested + ", running " + work_->gl().backend_name() +
+                    " (" + selection.fallback_reason() + ")";
   log_info("memory budget: " + format_bytes(config_.memory_budget) + " (" + format_bytes(budget_.snapshot().used) + " in use)");
   notifier_->status("loading the scene");
   if (Status s = kiosk_->load_configured_scene(); !s) return Error{"scene: " + s.error().message};
@@ -94,7 +98,7 @@ Status Server::start() {
   // Ready: GL, the scene, the devices and the sockets are all up. The watchdog starts with it, so
   // its first ping comes with READY=1 (start-up may have used part of the interval).
   notifier_->ready();
-  notifier_->status("ready");
+  notifier_->status(ready_status_);
   watchdog_.emplace(*notifier_);
   if (Status s = watchdog_->start(); !s) return Error{"watchdog: " + s.error().message};
   if (watchdog_->enabled()) {
@@ -174,7 +178,7 @@ void Server::reload() {
   // READY=1 follows once the GL thread has reloaded the scene.
   kiosk_->reload_scene([this] {
     notifier_->ready();
-    notifier_->status("ready");
+    notifier_->status(ready_status_);
   });
 }
 

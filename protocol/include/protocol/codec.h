@@ -47,7 +47,8 @@ std::vector<uint8_t> encode(const Message& message, uint64_t request_id);
 // Any message, either direction (a proxy, the fuzzer, tests). The header is one FrameReader yielded
 // (its magic, framing version and length already checked); the body is its whole body. `version` is
 // the connection's negotiated protocol version: it matters only to frame and uv_buffer, whose version 2
-// layout carries the environment generation (every other layout is the same in both versions).
+// layout carries the environment generation (hello_reply's layout follows its own version field;
+// every other layout is the same in both versions).
 DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const uint8_t> body,
                                      const Limits& limits = Limits{}, uint32_t version = kMinProtocolVersion);
 inline DecodeResult<Message> decode_message(const Frame& frame, const Limits& limits = Limits{},
@@ -57,7 +58,7 @@ inline DecodeResult<Message> decode_message(const Frame& frame, const Limits& li
 // The daemon's side: a reply type is WrongDirection. Requests have one layout in every version.
 DecodeResult<Request> decode_request(const Frame& frame, const Limits& limits = Limits{});
 // The client's side: a request type is WrongDirection. `version` as decode_message's: pass the one
-// hello_reply chose (hello_reply itself decodes the same in every version).
+// hello_reply chose (hello_reply itself needs none: its first field is its version).
 DecodeResult<Reply> decode_reply(const Frame& frame, const Limits& limits = Limits{},
                                  uint32_t version = kMinProtocolVersion);
 

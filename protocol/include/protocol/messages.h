@@ -198,6 +198,10 @@ struct Capabilities {
   std::vector<Delivery> deliveries{};  // Memfd only on a connection that can pass fds
   std::vector<Backend> backends{};     // built into this daemon
   Backend active_backend = Backend::EglSurfaceless;
+  // Version 2 only (a version 1 hello_reply has neither; they stay Auto and empty): what the
+  // configuration asked for, and why active_backend is another one. Empty: no fallback.
+  BackendRequest requested_backend = BackendRequest::Auto;
+  std::string backend_fallback_reason{};  // "egl-gbm: /dev/dri/renderD128: ...; ..."
   friend bool operator==(const Capabilities&, const Capabilities&) = default;
 };
 
@@ -447,6 +451,7 @@ constexpr MessageType message_type_of() {
 std::string_view render_mode_name(RenderMode mode);   // "atlas", "atlas-proj", "cubemap-vertex", ...
 std::string_view image_format_name(ImageFormat format);  // "raw-rgba8", "png"
 std::string_view backend_name(Backend backend);
+std::string_view backend_request_name(BackendRequest request);  // backend_name's, "auto", "none"
 std::string_view atlas_layout_name(AtlasLayout layout);  // "3x2", "6x1", "cross"       // "egl-device", "egl-gbm", "egl-surfaceless", "osmesa"
 
 }  // namespace envmap::protocol

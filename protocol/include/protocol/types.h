@@ -79,6 +79,18 @@ enum class Backend : uint32_t {
 };
 inline constexpr uint32_t kBackendCount = 4;
 
+// What the daemon's configuration asked for (hello_reply, version 2): one backend (the same numbers
+// as Backend), the "auto" order, or no GL at all.
+enum class BackendRequest : uint32_t {
+  EglDevice = 0,
+  EglGbm = 1,
+  EglSurfaceless = 2,
+  OsMesa = 3,
+  Auto = 4,
+  None = 5,
+};
+inline constexpr uint32_t kBackendRequestCount = 6;
+
 // The built-in objects of select_scene, plus a mesh uploaded earlier.
 enum class ObjectKind : uint32_t {
   UvSphere = 0,

@@ -11,10 +11,13 @@ namespace envmap {
 
 // Why a call failed, for a caller that answers differently: a daemon refuses LimitExceeded with
 // limit_exceeded and drops a Cancelled job silently, where Failed means bad input or a broken system.
+// Unavailable tells "not on this machine" from "there and broken": a GL backend without its device or
+// extension, which "auto" passes over without calling it a fallback (gl/context.h).
 enum class ErrorKind {
   Failed,         // anything else: bad input, an invalid option, a system call that failed
   LimitExceeded,  // the work or its output would grow past a limit the caller set
   Cancelled,      // the caller's CancelToken asked the work to stop (cancel.h)
+  Unavailable,    // what the work needs is not on this machine (no such device, no such extension)
 };
 
 // Error{"message"} stays a plain Failed error; the kind is set where a limit or a cancel is the cause.

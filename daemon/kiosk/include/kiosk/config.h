@@ -38,6 +38,8 @@ struct TcpConfig {
 
 struct GlConfig {
   std::string backend = "auto";  // auto, egl-device, egl-gbm, egl-surfaceless, osmesa, none
+  // A named backend that fails gives way to the ones after it in the auto order (gl/context.h).
+  bool fallback = false;
 };
 
 // Lowering the protocol's ceilings (protocol/limits.h): an unset value keeps the ceiling, so this

@@ -86,6 +86,7 @@ class GlWorker {
   bool has_gl() const { return has_gl_; }
   const std::string& backend_name() const { return backend_name_; }
   const std::string& describe() const { return describe_; }
+  const gl::BackendSelection& backend_selection() const { return backend_selection_; }
   // The next frame sequence number (shared with the trace thread: one count of frames for the daemon).
   uint64_t next_frame_sequence() { return frames_rendered_.fetch_add(1, std::memory_order_acq_rel) + 1; }
 
@@ -120,6 +121,7 @@ class GlWorker {
   const bool has_gl_;
   const std::string backend_name_;
   const std::string describe_;
+  const gl::BackendSelection backend_selection_;
   mutable std::mutex snapshot_mutex_;
   std::shared_ptr<const Scene> snapshot_;
   std::atomic<bool> has_room_{true};

@@ -25,6 +25,7 @@ namespace envmap::server {
 
 struct RenderServiceOptions {
   std::string backend = "auto";  // gl/context.h names, "auto", or "none"
+  bool backend_fallback = false;  // a named backend that fails gives way to the rest of the auto order
   int atlas_gutter = 2;
   AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
   int atlas_face_size = 0;  // 0: the environment faces' own size (gl::RendererOptions)
@@ -37,6 +38,8 @@ class RenderService {
   bool has_gl() const { return renderer_ != nullptr; }
   std::string backend_name() const;  // "none" without GL
   std::string describe() const;
+  // What the configuration asked for and what failed first (gl/context.h); "none": no GL was asked for.
+  gl::BackendSelection backend_selection() const;
 
   // Renders `mode` for `pose` into `out`. The scene must be loaded.
   Status render(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame, Image& out);

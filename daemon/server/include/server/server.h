@@ -33,6 +33,7 @@
 #include <chrono>
 #include <memory>
 #include <optional>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -112,6 +113,8 @@ class Server {
   bool watchdog_withheld_ = false;
 
   bool stopping_ = false;
+  // STATUS= once up: "ready", and what the GL backend fell back from when it did (gl/context.h).
+  std::string ready_status_ = "ready";
   std::chrono::steady_clock::time_point stop_deadline_;
   std::chrono::steady_clock::time_point last_timer_check_ = std::chrono::steady_clock::now();
 
