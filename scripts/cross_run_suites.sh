@@ -10,11 +10,22 @@ emulator=$1 jobs=$2
 shift 2
 logs=cross-logs
 rm -rf "$logs" && mkdir -p "$logs"
-# Per suite; a 10^5-triangle stress sample under qemu takes minutes, not the hour of the timeout.
+# Tests that user-mode emulation cannot run without binfmt_misc, and why; with qemu registered there
+# (/proc/sys/fs/binfmt_misc/qemu-aarch64) they run like the rest.
+# exclude_SUITE holds the gtest filter of what SUITE leaves out.
+if [ ! -e /proc/sys/fs/binfmt_misc/qemu-aarch64 ]; then
+  # systemd-socket-activate, a program of the build machine, execs the arm64 test binary itself.
+  export exclude_listen_fds_test=ListenFds.ThroughSystemdSocketActivate
+  echo "excluded without binfmt_misc: $exclude_listen_fds_test"
+fi
+# Per suite; the slowest (uv_refinement_test, the 10^5-triangle stress samples) take about a minute
+# under qemu, far from the half hour of the timeout.
 run_one() {
-  local name=$1 t0 rc
+  local name=$1 t0 rc excluded="exclude_$1"
+  local filter=()
+  [ -n "${!excluded:-}" ] && filter=("--gtest_filter=-${!excluded}")
   t0=$(date +%s)
-  timeout 1800 "$emulator" "tests/$name" --gtest_color=no >"$logs/$name.log" 2>&1
+  timeout 1800 "$emulator" "tests/$name" --gtest_color=no "${filter[@]}" >"$logs/$name.log" 2>&1
   rc=$?
   echo "$rc $(($(date +%s) - t0))" >"$logs/$name.rc"
 }
