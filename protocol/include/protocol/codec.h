@@ -48,7 +48,8 @@ std::vector<uint8_t> encode(const Message& message, uint64_t request_id);
 // (its magic, framing version and length already checked); the body is its whole body. `version` is
 // the connection's negotiated protocol version: it matters only to frame and uv_buffer, whose version 2
 // layout carries the environment generation, and upload_environment, whose version 2 layout carries
-// an exposure and may hold HDR images (every other layout is the same in both versions).
+// an exposure and may hold HDR images (hello_reply's layout follows its own version field; every
+// other layout is the same in both versions).
 DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const uint8_t> body,
                                      const Limits& limits = Limits{}, uint32_t version = kMinProtocolVersion);
 inline DecodeResult<Message> decode_message(const Frame& frame, const Limits& limits = Limits{},
@@ -60,7 +61,7 @@ inline DecodeResult<Message> decode_message(const Frame& frame, const Limits& li
 DecodeResult<Request> decode_request(const Frame& frame, const Limits& limits = Limits{},
                                      uint32_t version = kMinProtocolVersion);
 // The client's side: a request type is WrongDirection. `version` as decode_message's: pass the one
-// hello_reply chose (hello_reply itself decodes the same in every version).
+// hello_reply chose (hello_reply itself needs none: its first field is its version).
 DecodeResult<Reply> decode_reply(const Frame& frame, const Limits& limits = Limits{},
                                  uint32_t version = kMinProtocolVersion);
 
