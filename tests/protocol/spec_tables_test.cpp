@@ -87,9 +87,12 @@ TEST_F(SpecTables, ErrorCodesMatchSection7) {
 std::map<uint32_t, std::string> enum_row(const std::string& spec, const std::string& enum_name) {
   std::map<uint32_t, std::string> values;
   for (const std::string& line : section_lines(spec, "## 5.")) {
-    if (line.rfind("| " + enum_name + " |", 0) != 0) continue;
+    // "| image_format | ..." or, for a version 2 enumeration, "| backend_request (v2) | ...".
+    std::string head = "| " + enum_name + " |";
+    if (line.rfind(head, 0) != 0) head = "| " + enum_name + " (v2) |";
+    if (line.rfind(head, 0) != 0) continue;
     const std::regex value(R"((\d+) `([^`]+)`)");
-    const std::string cells = line.substr(enum_name.size() + 4);
+    const std::string cells = line.substr(head.size());
     for (std::sregex_iterator it(cells.begin(), cells.end(), value), end; it != end; ++it) {
       values.emplace(static_cast<uint32_t>(std::stoul((*it)[1].str())), (*it)[2].str());
     }
@@ -111,6 +114,7 @@ TEST_F(SpecTables, EnumerationsMatchSection5) {
   expect_enum_matches<RenderMode>(spec_, "render_mode", render_mode_name);
   expect_enum_matches<ImageFormat>(spec_, "image_format", image_format_name);
   expect_enum_matches<Backend>(spec_, "backend", backend_name);
+  expect_enum_matches<BackendRequest>(spec_, "backend_request", backend_request_name);
   expect_enum_matches<AtlasLayout>(spec_, "atlas_layout", atlas_layout_name);
 }
 
