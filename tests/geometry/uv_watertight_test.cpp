@@ -6,6 +6,10 @@
 #include <cstdio>
 #include <random>
 
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "geometry/mesh_builtin.h"
@@ -112,9 +116,51 @@ TEST(UvWatertight, EyeOneUlpFromAVertexWithOppositeEdgeDirections) {
 // Random normals, depth 4, 30 degrees: two clip points of one sub-triangle round to the same position
 // with different normals, joined by triangles with no extent in position (two attribute mismatches
 // when the check keyed points by position alone; uv_watertight.h).
+// Stress run 886's input, kept as data (hex floats) rather than replayed from the RNG: the replay
+// depends on libm (std::normal_distribution) and comes out differently on aarch64.
+test::WatertightInput load_watertight_input(const std::string& path) {
+  test::WatertightInput in;
+  std::ifstream f(path);
+  std::string word;
+  auto hex = [&f] {
+    std::string t;
+    f >> t;
+    return std::strtof(t.c_str(), nullptr);
+  };
+  size_t count = 0;
+  while (f >> word) {
+    if (word.starts_with("#")) {
+      std::getline(f, word);
+    } else if (word == "eye") {
+      in.eye = {hex(), hex(), hex()};
+    } else if (word == "max_subdivision_depth") {
+      f >> in.options.max_subdivision_depth;
+    } else if (word == "max_edge_angle_deg") {
+      in.options.max_edge_angle_deg = hex();
+    } else if (word == "vertices") {
+      f >> count;
+      for (size_t v = 0; v < count; ++v) {
+        in.mesh.positions.push_back({hex(), hex(), hex()});
+        in.mesh.normals.push_back({hex(), hex(), hex()});
+      }
+    } else if (word == "triangles") {
+      f >> count;
+      for (size_t i = 0; i < 3 * count; ++i) {
+        uint32_t index = 0;
+        f >> index;
+        in.mesh.indices.push_back(index);
+      }
+    }
+  }
+  return in;
+}
+
 TEST(UvWatertight, RandomNormalsWithClipPointsOnOnePosition) {
-  const test::WatertightInput in = test::replay_stress_watertight_input(886);
-  ASSERT_EQ(in.eye, glm::vec3(0x1.d9f0f4p+0f, 0x1.3db1dap+1f, 0x1.b4e404p+1f)) << "the stress sequence changed";
+  const test::WatertightInput in =
+      load_watertight_input(std::string(ENVMAP_SOURCE_DIR) + "/tests/geometry/data/watertight_stress_run886.txt");
+  ASSERT_EQ(in.mesh.positions.size(), 642u);
+  ASSERT_EQ(in.mesh.triangle_count(), 1280u);
+  ASSERT_EQ(in.eye, glm::vec3(0x1.d9f0f4p+0f, 0x1.3db1dap+1f, 0x1.b4e404p+1f));
   ASSERT_EQ(in.options.max_subdivision_depth, 4);
   UvGenerator gen;
   UvBuffer out;
