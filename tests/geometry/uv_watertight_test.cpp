@@ -174,7 +174,14 @@ TEST(UvWatertight, RandomNormalsWithClipPointsOnOnePosition) {
     joining += (a.position == b.position && a.normal != b.normal) || (b.position == c.position && b.normal != c.normal) ||
                (c.position == a.position && c.normal != a.normal);
   }
+  // The input was found on x86-64. GCC contracts a*b+c into fused multiply-adds on aarch64, so the
+  // generator's arithmetic (and so where clip points land) differs there and the case it was kept
+  // for may not arise; what every architecture must give is the watertight buffer checked above.
+#if defined(__x86_64__)
   EXPECT_GT(joining, 0u) << "the case this input was kept for";
+#else
+  std::printf("clip points joining on one position: %zu (the case arises on x86-64)\n", joining);
+#endif
 }
 
 TEST(UvWatertight, BuiltInMeshesAtAPlainPoseAreWatertight) {
