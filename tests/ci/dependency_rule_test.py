@@ -46,8 +46,7 @@ def main():
                         broken.append(f"{path.relative_to(ROOT)}: {name} includes {prefix}/ ({PREFIXES[prefix]})")
     for line in broken:
         print(line, file=sys.stderr)
-    checked = sum(1 for _ in MODULES)
-    print(f"dependency rule: {checked} modules, {len(broken)} includes outside the rule")
+    print(f"dependency rule: {len(MODULES)} modules, {len(broken)} includes outside the rule")
     return 1 if broken else 0
 
 

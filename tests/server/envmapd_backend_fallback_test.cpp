@@ -17,6 +17,7 @@
 namespace envmap::server {
 namespace {
 
+using testing::contains;
 using testing::KioskProcess;
 using testing::NotifyHarness;
 using testing::TempDir;
@@ -24,7 +25,6 @@ using testing::TestClient;
 namespace p = protocol;
 using namespace std::chrono_literals;
 
-bool contains(const std::string& haystack, const std::string& needle) { return haystack.find(needle) != std::string::npos; }
 
 // The daemon with `backend_args`, its notify socket read by the test, the journal's priority prefixes
 // on (JOURNAL_STREAM), so a warning's priority is on its line.

@@ -22,6 +22,7 @@
 namespace envmap::server {
 namespace {
 
+using testing::contains;
 using testing::KioskProcess;
 using testing::NotifyHarness;
 using testing::TempDir;
@@ -37,7 +38,6 @@ std::string write_file(const TempDir& dir, const std::string& name, const std::s
 
 std::string source_dir() { return ENVMAP_SOURCE_DIR; }
 
-bool contains(const std::string& haystack, const std::string& needle) { return haystack.find(needle) != std::string::npos; }
 
 // ---- The binary -------------------------------------------------------------------------------
 
@@ -316,17 +316,19 @@ class KioskServer : public ::testing::Test {
     c.handle_signals = false;
     return c;
   }
-  // base_config() with a 30 Hz camera feeding face +Y, and the fake camera's frames red.
-  ServerConfig red_camera_on_plus_y() {
+  // base_config() with a 30 Hz single-face camera feeding `faces`, and the fake camera's frames one
+  // opaque primary colour (channel 0 red, 1 green, 2 blue).
+  ServerConfig camera_feeding(std::vector<CubeFace> faces, size_t channel) {
     ServerConfig c = base_config();
     kiosk::CameraConfig cam;
     cam.mode = kiosk::CameraMode::SingleFace;
-    cam.faces = {CubeFace::PosY};
+    cam.faces = std::move(faces);
     cam.refresh_hz = 30.0;
     c.kiosk.camera = cam;
-    for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i] = 255, camera_frame_.rgba[i + 3] = 255;
+    for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i + channel] = 255, camera_frame_.rgba[i + 3] = 255;
     return c;
   }
+  ServerConfig red_camera_on_plus_y() { return camera_feeding({CubeFace::PosY}, 0); }
   // Starts the server with fakes that count their creation; skips without GL.
   void start(const ServerConfig& config) {
     KioskDevices devices;
@@ -462,14 +464,7 @@ TEST_F(KioskServer, CameraRefreshesPlusYOnlyWhileAViewUsesIt) {
 // The camera feeds one face; the render after its frame re-uploads that face alone (its atlas
 // rectangle and the gutters it feeds), not the environment.
 TEST_F(KioskServer, CameraFrameFeedingOneFaceUploadsOneFace) {
-  ServerConfig c = base_config();
-  kiosk::CameraConfig cam;
-  cam.mode = kiosk::CameraMode::SingleFace;
-  cam.faces = {CubeFace::PosY};
-  cam.refresh_hz = 30.0;
-  c.kiosk.camera = cam;
-  for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i + 1] = 255, camera_frame_.rgba[i + 3] = 255;  // green
-  start(c);
+  start(camera_feeding({CubeFace::PosY}, 1));  // green
   if (!server_) return;
 
   const std::vector<uint8_t> before = render(default_view());  // the sphere: every face is in use
@@ -509,14 +504,7 @@ TEST_F(KioskServer, CameraRefreshIsAnEnvironmentChangedEventNamingItsFace) {
 // Frustum culling narrows what a close-up samples, and with it what the camera captures and the
 // daemon uploads: a camera feeding all six faces refreshes only the faces the close-up uses.
 TEST_F(KioskServer, CloseUpViewRefreshesOnlyTheFacesItSamples) {
-  ServerConfig c = base_config();
-  kiosk::CameraConfig cam;
-  cam.mode = kiosk::CameraMode::SingleFace;
-  cam.faces = {CubeFace::PosX, CubeFace::NegX, CubeFace::PosY, CubeFace::NegY, CubeFace::PosZ, CubeFace::NegZ};
-  cam.refresh_hz = 30.0;
-  c.kiosk.camera = cam;
-  for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i + 2] = 255, camera_frame_.rgba[i + 3] = 255;  // blue
-  start(c);
+  start(camera_feeding({CubeFace::PosX, CubeFace::NegX, CubeFace::PosY, CubeFace::NegY, CubeFace::PosZ, CubeFace::NegZ}, 2));  // blue
   if (!server_) return;
 
   // Close to the sphere, looking at its upper edge through a narrow view: the culled buffer samples

@@ -20,6 +20,9 @@
 
 namespace envmap::server::testing {
 
+// What the daemon suites ask of a process's output.
+inline bool contains(const std::string& haystack, const std::string& needle) { return haystack.find(needle) != std::string::npos; }
+
 class KioskProcess {
  public:
   KioskProcess(std::vector<std::string> args, std::vector<std::pair<std::string, std::string>> env = {})
