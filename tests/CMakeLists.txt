@@ -26,15 +26,11 @@ envmap_add_test_dir(io envmap::io)
 # (PkgConfig::OPENEXR is global: daemon/io found it.)
 target_link_libraries(hdr_image_test PRIVATE PkgConfig::OPENEXR)
 envmap_add_test_dir(server envmap::server)
-# The envmapd suite starts the daemon itself.
-target_compile_definitions(envmapd_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
-add_dependencies(envmapd_test envmapd)
-target_compile_definitions(envmapd_kiosk_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
-add_dependencies(envmapd_kiosk_test envmapd)
-target_compile_definitions(envmapd_resources_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
-add_dependencies(envmapd_resources_test envmapd)
-target_compile_definitions(envmapd_atlas_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
-add_dependencies(envmapd_atlas_test envmapd)
+# The envmapd suites start the daemon themselves.
+foreach(suite envmapd_test envmapd_kiosk_test envmapd_resources_test envmapd_atlas_test envmapd_quality_test)
+  target_compile_definitions(${suite} PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
+  add_dependencies(${suite} envmapd)
+endforeach()
 # The fallback suite runs the daemon and envmapctl against it.
 target_compile_definitions(envmapd_backend_fallback_test PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>"
                            ENVMAPCTL_BINARY="$<TARGET_FILE:envmapctl>")

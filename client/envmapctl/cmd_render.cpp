@@ -25,7 +25,27 @@ struct RenderArgs {
   bool box_projection = false;
   bool memfd = false;
   bool raw = false;
+  // Version 3's quality (SPEC.md §5.6); none given: the version 2 request, the daemon's settings.
+  std::optional<float> max_direction_error;
+  std::string filter = "default";
+  uint32_t reference_samples = 0;
+  bool exact_pose = false;
 };
+
+const std::map<std::string, p::TextureFilter> kFilters = {
+    {"default", p::TextureFilter::Default}, {"bilinear", p::TextureFilter::Bilinear}, {"trilinear", p::TextureFilter::Trilinear}};
+
+// A quality only when one was asked for, so that a plain render works with any daemon version.
+std::optional<p::RenderQuality> quality_of(const RenderArgs& args) {
+  if (!args.max_direction_error && args.filter == "default" && args.reference_samples == 0 && !args.exact_pose) return std::nullopt;
+  p::RenderQuality q{.texture_filter = kFilters.at(args.filter), .reference_samples = args.reference_samples};
+  if (args.exact_pose) q.flags |= p::kQualityExactPose;
+  if (args.max_direction_error) {
+    q.flags |= p::kQualityDirectionErrorSet;
+    q.max_direction_error = *args.max_direction_error;
+  }
+  return q;
+}
 
 int run_render(const GlobalOptions& options, const RenderArgs& args) {
   int exit_code = kExitOk;
@@ -35,7 +55,8 @@ int run_render(const GlobalOptions& options, const RenderArgs& args) {
                           .vertical_fov_deg = args.fov, .width = args.width, .height = args.height,
                           .mode = kModes.at(args.mode), .box_projection = args.box_projection,
                           .format = args.raw ? p::ImageFormat::RawRgba8 : p::ImageFormat::Png,
-                          .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline};
+                          .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline,
+                          .quality = quality_of(args)};
   envmapd::Expected<envmapd::Frame> frame = client->render(request);
   if (!frame) return report(frame.error());
   std::string why;
@@ -67,6 +88,17 @@ void add_render_command(CLI::App& app, Action& action) {
   cmd->add_flag("--box-projection", args->box_projection, "parallax-correct reflections against the room's box");
   cmd->add_flag("--memfd", args->memfd, "receive the image in a sealed memfd (Unix socket only)");
   cmd->add_flag("--raw", args->raw, "write raw RGBA8 rows (top to bottom) instead of PNG");
+  // Version 3 (a daemon that speaks only 1 or 2 gets none of these: envmapctl says so and sends nothing).
+  cmd->add_option("--max-direction-error", args->max_direction_error,
+                  "refine the atlas modes' UV buffer to this error, texels of a face (0: off; default: the daemon's setting)")
+      ->check(CLI::Range(0.0f, p::kMaxDirectionErrorTexels));
+  std::vector<std::string> filters;
+  for (const auto& [name, filter] : kFilters) filters.push_back(name);
+  cmd->add_option("--filter", args->filter, "texture filter: default (the daemon's --mipmaps), bilinear, trilinear")
+      ->check(CLI::IsMember(filters))->capture_default_str();
+  cmd->add_option("--reference-samples", args->reference_samples, "raytrace: N x N rays per pixel (1..8)")
+      ->check(CLI::Range(1u, p::kMaxReferenceSamples));
+  cmd->add_flag("--exact-pose", args->exact_pose, "draw this pose even where it is the kiosk's default pose (no preset substitution)");
   cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_render(o, *args); }; });
 }
 

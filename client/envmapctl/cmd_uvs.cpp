@@ -25,6 +25,7 @@ struct UvsArgs {
   std::string layout = "3x2";
   uint32_t face_size = 512;
   uint32_t gutter = 2;
+  std::optional<float> max_direction_error;  // version 3; none: the daemon's setting
 };
 
 template <class T>
@@ -41,7 +42,11 @@ int run_uvs(const GlobalOptions& options, const UvsArgs& args) {
   const p::GetUvs request{.eye = vec3_of(args.eye), .cull_backfaces = !args.no_cull,
                           .object_transform = p::Mat4f::translation(vec3_of(args.translate)),
                           .uv_kind = kKinds.at(args.kind), .atlas_layout = kLayouts.at(args.layout),
-                          .face_size = args.face_size, .gutter = args.gutter};
+                          .face_size = args.face_size, .gutter = args.gutter,
+                          .quality = args.max_direction_error
+                                         ? std::optional<p::UvQuality>(p::UvQuality{.flags = p::kQualityDirectionErrorSet,
+                                                                                    .max_direction_error = *args.max_direction_error})
+                                         : std::nullopt};
   envmapd::Expected<p::UvBufferReply> uvs = client->get_uvs(request);
   if (!uvs) return report(uvs.error());
   std::string why;
@@ -68,6 +73,9 @@ void add_uvs_command(CLI::App& app, Action& action) {
   cmd->add_option("--layout", args->layout, "atlas arrangement")->check(CLI::IsMember(keys(kLayouts)))->capture_default_str();
   cmd->add_option("--face-size", args->face_size, "atlas face size, texels")->capture_default_str();
   cmd->add_option("--gutter", args->gutter, "atlas gutter, texels")->capture_default_str();
+  cmd->add_option("--max-direction-error", args->max_direction_error,
+                  "refine the buffer to this error, texels of a face (0: off; default: the daemon's setting; protocol version 3)")
+      ->check(CLI::Range(0.0f, p::kMaxDirectionErrorTexels));
   cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_uvs(o, *args); }; });
 }
 

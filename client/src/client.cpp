@@ -157,11 +157,22 @@ struct Client::Impl {
   // A version 2 request on a session that settled on version 1 would only be refused
   // (unknown_message_type): say so without sending it. Before hello the daemon answers it itself
   // (hello_required).
-  std::optional<Error> needs_version_2(std::string_view what) const {
-    if (!hello || hello->version >= 2) return std::nullopt;
+  std::optional<Error> needs_version(uint32_t version, std::string_view what) const {
+    if (!hello || hello->version >= version) return std::nullopt;
     return Error{.kind = ErrorKind::Usage, .code = p::ErrorCode::UnknownMessageType,
-                 .message = std::string(what) + " needs protocol version 2; the daemon chose version " +
-                            std::to_string(hello->version)};
+                 .message = std::string(what) + " needs protocol version " + std::to_string(version) +
+                            "; the daemon chose version " + std::to_string(hello->version)};
+  }
+  std::optional<Error> needs_version_2(std::string_view what) const { return needs_version(2, what); }
+
+  // render and get_uvs in the session's layout (SPEC.md §5.6, §5.8): version 3 always carries the
+  // quality (the daemon's settings when the caller set none); older versions cannot carry one.
+  template <class Request, class Quality>
+  std::optional<Error> fit_quality(Request& request, std::string_view what) const {
+    const bool v3 = hello && hello->version >= 3;
+    if (!v3 && request.quality) return needs_version(3, what);
+    if (v3 && !request.quality) request.quality = Quality{};
+    return std::nullopt;
   }
 
   // A reply that carries an image (frame, atlas): its fields, and the image inline or mapped from its
@@ -273,11 +284,15 @@ Expected<Done> Client::upload_environment(const p::UploadEnvironment& environmen
   return Done{};
 }
 
-Expected<Frame> Client::render(const p::Render& request) {
+Expected<Frame> Client::render(const p::Render& render) {
+  p::Render request = render;
+  if (std::optional<Error> refused = impl_->fit_quality<p::Render, p::RenderQuality>(request, "render with a quality")) return *refused;
   return impl_->with_image<p::RenderedFrame, Frame>(impl_->call(request));
 }
 
-Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& request) {
+Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& uvs) {
+  p::GetUvs request = uvs;
+  if (std::optional<Error> refused = impl_->fit_quality<p::GetUvs, p::UvQuality>(request, "get_uvs with a quality")) return *refused;
   return impl_->expect<p::UvBufferReply>(impl_->call(request));
 }
 

@@ -23,8 +23,8 @@ std::optional<uint64_t> max_request_body_bytes(uint16_t type, const Limits& limi
   switch (static_cast<MessageType>(type)) {
     case MessageType::Hello: return 16 + detail::align8(limits.max_string_bytes);  // fixed part, client_name
     case MessageType::SelectScene: return 96;
-    case MessageType::Render: return 64;
-    case MessageType::GetUvs: return 96;
+    case MessageType::Render: return 80;  // version 3; 64 before
+    case MessageType::GetUvs: return 104;  // version 3; 96 before
     case MessageType::GetStats: return 0;
     case MessageType::Ping: return 8;
     case MessageType::ReleaseMesh: return 8;

@@ -200,7 +200,8 @@ UploadEnvironment parse_upload_environment(WireReader& r, const Limits&, uint32_
   return m;
 }
 
-Render parse_render(WireReader& r, const Limits&) {
+// Version 3 adds the request's quality after delivery (SPEC.md §5.6).
+Render parse_render(WireReader& r, const Limits&, uint32_t version) {
   Render m;
   m.eye = r.vec3();
   m.target = r.vec3();
@@ -212,10 +213,18 @@ Render parse_render(WireReader& r, const Limits&) {
   m.box_projection = r.boolean("box_projection");
   m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
   m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
+  if (version >= 3) {
+    RenderQuality& q = m.quality.emplace();
+    q.flags = r.u32();
+    q.max_direction_error = r.f32();
+    q.texture_filter = r.enumeration<TextureFilter>("texture_filter", kTextureFilterCount);
+    q.reference_samples = r.u32();
+  }
   return m;
 }
 
-GetUvs parse_get_uvs(WireReader& r, const Limits&) {
+// Version 3 adds the request's refinement after gutter (SPEC.md §5.8).
+GetUvs parse_get_uvs(WireReader& r, const Limits&, uint32_t version) {
   GetUvs m;
   m.eye = r.vec3();
   m.cull_backfaces = r.boolean("cull_backfaces");
@@ -224,6 +233,11 @@ GetUvs parse_get_uvs(WireReader& r, const Limits&) {
   m.atlas_layout = r.enumeration<AtlasLayout>("atlas_layout", kAtlasLayoutCount);
   m.face_size = r.u32();
   m.gutter = r.u32();
+  if (version >= 3) {
+    UvQuality& q = m.quality.emplace();
+    q.flags = r.u32();
+    q.max_direction_error = r.f32();
+  }
   return m;
 }
 
@@ -510,6 +524,8 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
     return MessageError{ErrorCode::InvalidRequestId, std::string(name) + ": an event answers no request; its id must be 0"};
   const auto parse_frame_v = [version](WireReader& r, const Limits& l) { return parse_frame(r, l, version); };
   const auto parse_uv_buffer_v = [version](WireReader& r, const Limits& l) { return parse_uv_buffer(r, l, version); };
+  const auto parse_render_v = [version](WireReader& r, const Limits& l) { return parse_render(r, l, version); };
+  const auto parse_get_uvs_v = [version](WireReader& r, const Limits& l) { return parse_get_uvs(r, l, version); };
   const auto parse_upload_environment_v = [version](WireReader& r, const Limits& l) {
     return parse_upload_environment(r, l, version);
   };
@@ -520,8 +536,8 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
     case MessageType::UploadMesh: return decode_body<UploadMesh>(header, body, limits, parse_upload_mesh);
     case MessageType::UploadEnvironment:
       return decode_body<UploadEnvironment>(header, body, limits, parse_upload_environment_v);
-    case MessageType::Render: return decode_body<Render>(header, body, limits, parse_render);
-    case MessageType::GetUvs: return decode_body<GetUvs>(header, body, limits, parse_get_uvs);
+    case MessageType::Render: return decode_body<Render>(header, body, limits, parse_render_v);
+    case MessageType::GetUvs: return decode_body<GetUvs>(header, body, limits, parse_get_uvs_v);
     case MessageType::GetStats: return decode_body<GetStats>(header, body, limits, parse_get_stats);
     case MessageType::Ping: return decode_body<Ping>(header, body, limits, parse_ping);
     case MessageType::ReleaseMesh: return decode_body<ReleaseMesh>(header, body, limits, parse_release_mesh);

@@ -96,6 +96,12 @@ void write_body(WireWriter& w, const Render& m) {
   w.boolean(m.box_projection);
   w.enumeration(m.format);
   w.enumeration(m.delivery);
+  if (m.quality) {  // the version 3 layout
+    w.u32(m.quality->flags);
+    w.f32(m.quality->max_direction_error);
+    w.enumeration(m.quality->texture_filter);
+    w.u32(m.quality->reference_samples);
+  }
 }
 
 void write_body(WireWriter& w, const GetUvs& m) {
@@ -106,6 +112,10 @@ void write_body(WireWriter& w, const GetUvs& m) {
   w.enumeration(m.atlas_layout);
   w.u32(m.face_size);
   w.u32(m.gutter);
+  if (m.quality) {  // the version 3 layout
+    w.u32(m.quality->flags);
+    w.f32(m.quality->max_direction_error);
+  }
 }
 
 void write_body(WireWriter&, const GetStats&) {}

@@ -36,6 +36,15 @@ std::string_view message_type_name(MessageType type) {
   return "unknown";
 }
 
+std::string_view texture_filter_name(TextureFilter filter) {
+  switch (filter) {
+    case TextureFilter::Default: return "default";
+    case TextureFilter::Bilinear: return "bilinear";
+    case TextureFilter::Trilinear: return "trilinear";
+  }
+  return "unknown";
+}
+
 std::string_view atlas_layout_name(AtlasLayout layout) {
   switch (layout) {
     case AtlasLayout::Grid3x2: return "3x2";

@@ -295,7 +295,26 @@ void check(Checker& c, const UploadEnvironment& m, const Limits& limits) {
   }
 }
 
+// Version 3's refinement bound: finite, 0..kMaxDirectionErrorTexels, and 0 unless the flag says the
+// request sets it (so that every bound has one encoding).
+void check_direction_error(Checker& c, uint32_t flags, float bound) {
+  c.finite(bound, "max_direction_error");
+  if (!c.ok()) return;
+  c.require(bound >= 0.0f && bound <= kMaxDirectionErrorTexels && !std::signbit(bound), ErrorCode::InvalidField,
+            "max_direction_error must be in [0, " + std::to_string(static_cast<int>(kMaxDirectionErrorTexels)) + "] texels");
+  c.require((flags & kQualityDirectionErrorSet) != 0 || bound == 0.0f, ErrorCode::InvalidField,
+            "max_direction_error must be 0 unless flags has direction_error_set");
+}
+
+void check(Checker& c, const RenderQuality& q) {
+  c.require((q.flags & ~kRenderQualityFlags) == 0, ErrorCode::InvalidField, "render flags: reserved bits set");
+  check_direction_error(c, q.flags, q.max_direction_error);
+  c.known(q.texture_filter, kTextureFilterCount, "texture_filter");
+  c.in_range(q.reference_samples, 0, kMaxReferenceSamples, "reference_samples");
+}
+
 void check(Checker& c, const Render& m, const Limits& limits) {
+  if (m.quality) check(c, *m.quality);
   c.known(m.mode, kRenderModeCount, "mode");
   c.known(m.format, kImageFormatCount, "format");
   c.known(m.delivery, kDeliveryCount, "delivery");
@@ -339,6 +358,10 @@ void check(Checker& c, const GetUvs& m, const Limits& limits) {
   c.finite(m.eye, "eye");
   check_transform(c, m.object_transform, "object_transform");
   check_uv_atlas(c, m.uv_kind, m.atlas_layout, m.face_size, m.gutter, 1, limits);
+  if (m.quality) {
+    c.require((m.quality->flags & ~kUvQualityFlags) == 0, ErrorCode::InvalidField, "get_uvs flags: reserved bits set");
+    check_direction_error(c, m.quality->flags, m.quality->max_direction_error);
+  }
 }
 
 void check(Checker&, const GetStats&, const Limits&) {}

@@ -215,12 +215,41 @@ void expect_ping_next(Peer& peer) {
   ASSERT_TRUE(pong) << pong.error().describe();
 }
 
-TEST(ClientFakePeer, HelloOffersVersionsOneToTwoByDefault) {
+TEST(ClientFakePeer, HelloOffersVersionsOneToThreeByDefault) {
   Peer peer;
-  const p::VersionRange offered = hello_at(peer, 2);
+  const p::VersionRange offered = hello_at(peer, 3);
   EXPECT_EQ(offered.min, 1u);
-  EXPECT_EQ(offered.max, 2u);
-  EXPECT_EQ(peer.client().protocol_version(), 2u);
+  EXPECT_EQ(offered.max, 3u);
+  EXPECT_EQ(peer.client().protocol_version(), 3u);
+}
+
+// render and get_uvs follow the session's layout (SPEC.md §5.6, §5.8): version 3 always carries a
+// quality (the daemon's settings when the caller set none), version 2 cannot carry one.
+TEST(ClientFakePeer, RenderAndGetUvsGoInTheSessionsLayout) {
+  Peer v3;
+  hello_at(v3, 3);
+  std::optional<p::Render> sent;
+  v3.serve([&sent](int fd, const p::Frame& req) {
+    EXPECT_EQ(req.body.size(), 80u);
+    sent = std::get<p::Render>(p::decode_request(req, p::Limits{}, 3).value());
+    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::Busy, .failed_type = 0x0005, .message = "enough"}, req.header.request_id));
+  });
+  EXPECT_FALSE(v3.client().render(p::Render{}));
+  v3.wait();
+  ASSERT_TRUE(sent);
+  EXPECT_EQ(sent->quality, std::optional<p::RenderQuality>(p::RenderQuality{}));
+
+  Peer v2;
+  hello_at(v2, 2);
+  Expected<Frame> refused = v2.client().render(p::Render{.quality = p::RenderQuality{.reference_samples = 2}});
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().kind, ErrorKind::Usage);
+  EXPECT_NE(refused.error().message.find("needs protocol version 3"), std::string::npos) << refused.error().message;
+  Expected<p::UvBufferReply> refused_uvs = v2.client().get_uvs(p::GetUvs{.quality = p::UvQuality{}});
+  ASSERT_FALSE(refused_uvs);
+  EXPECT_EQ(refused_uvs.error().kind, ErrorKind::Usage);
+  EXPECT_TRUE(v2.client().is_open());
+  expect_ping_next(v2);  // nothing was sent
 }
 
 TEST(ClientFakePeer, AVersionOneClientOffersOnlyVersionOneAndRefusesTwo) {

@@ -27,6 +27,15 @@ int main() {
                                       .uv_kind = p::UvKind::Projective, .atlas_layout = p::AtlasLayout::HorizontalCross,
                                       .face_size = 64, .gutter = 3},
                             9));
+  dump("render_v3", p::encode(p::Render{.width = 32, .height = 16, .mode = p::RenderMode::Raytrace,
+                                        .quality = p::RenderQuality{.flags = p::kQualityExactPose | p::kQualityDirectionErrorSet,
+                                                                    .max_direction_error = 0.25f,
+                                                                    .texture_filter = p::TextureFilter::Bilinear,
+                                                                    .reference_samples = 4}},
+                              22));
+  dump("get_uvs_v3", p::encode(p::GetUvs{.face_size = 128, .quality = p::UvQuality{.flags = p::kQualityDirectionErrorSet,
+                                                                                   .max_direction_error = 0.5f}},
+                               23));
   dump("select_scene", p::encode(p::SelectScene{.object = p::TorusParams{1.5f, 0.5f, 24, 12},
                                                 .object_transform = p::Mat4f::translation({0.0f, 0.5f, 0.0f}),
                                                 .room = p::RoomKind::BuiltinRoom, .room_half_size = 5.0f},

@@ -240,5 +240,36 @@ TEST(UvEstimate, IsCloseAboveWhatTypicalCallsMake) {
   EXPECT_EQ(estimate_uv_buffer(Mesh{}, {}).vertices, 0u);
 }
 
+// With refinement the estimate grows as the bound tightens. The daemon caps a call at four times its
+// estimate (server/work_estimates.h), so what a refined call makes must stay under that, at the
+// default pose and with the eye close to the surface; and the estimate must not be wildly above the
+// typical call, or the budget would refuse honest requests.
+TEST(UvEstimate, CoversRefinedCallsWithinTheDaemonsCaps) {
+  const Mesh sphere = make_uv_sphere_with_triangles(4000).value();
+  for (int face : {128, 256, 512}) {
+    for (float bound : {1.0f, 0.5f, 0.25f, 0.1f}) {
+      for (const glm::vec3 eye : {kEye, glm::vec3(0.0f, 0.0f, 1.25f)}) {
+        SCOPED_TRACE("face " + std::to_string(face) + ", bound " + std::to_string(bound) + ", eye z " + std::to_string(eye.z));
+        UvOptions o;
+        o.layout.face_size = face;
+        o.max_direction_error = bound;
+        o.cull_backfaces = false;  // the estimate's typical call keeps every triangle
+        UvGenerator g;
+        UvBuffer b;
+        ASSERT_TRUE(g.generate(sphere, {}, eye, o, b));
+        const UvEstimate e = estimate_uv_buffer(sphere, o);
+        const double v = static_cast<double>(b.vertices.size()) / static_cast<double>(e.vertices);
+        const double i = static_cast<double>(b.indices.size()) / static_cast<double>(e.indices);
+        EXPECT_LE(v, 4.0);
+        EXPECT_LE(i, 4.0);
+        if (eye == kEye) {
+          EXPECT_GE(v, 1.0 / 16);
+          EXPECT_GE(i, 1.0 / 16);
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace envmap

@@ -29,8 +29,8 @@ TEST(BodyLimits, FixedSizeRequestsHaveExactlyTheirSize) {
   const Limits limits;
   const std::pair<MessageType, uint64_t> fixed[] = {
       {MessageType::SelectScene, encode(SelectScene{}, 1).size() - kHeaderSize},
-      {MessageType::Render, encode(Render{}, 1).size() - kHeaderSize},
-      {MessageType::GetUvs, encode(GetUvs{}, 1).size() - kHeaderSize},
+      {MessageType::Render, encode(Render{.quality = RenderQuality{}}, 1).size() - kHeaderSize},  // version 3: the longest
+      {MessageType::GetUvs, encode(GetUvs{.quality = UvQuality{}}, 1).size() - kHeaderSize},
       {MessageType::GetStats, 0},
       {MessageType::Ping, 8},
       {MessageType::ReleaseMesh, 8},
@@ -45,8 +45,8 @@ TEST(BodyLimits, FixedSizeRequestsHaveExactlyTheirSize) {
     EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(type), limits), size);
   }
   EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::SelectScene), limits), 96u);
-  EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::Render), limits), 64u);
-  EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::GetUvs), limits), 96u);
+  EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::Render), limits), 80u);
+  EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::GetUvs), limits), 104u);
 }
 
 TEST(BodyLimits, HelloIsBoundedByTheLongestName) {

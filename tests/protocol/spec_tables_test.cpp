@@ -90,6 +90,7 @@ std::map<uint32_t, std::string> enum_row(const std::string& spec, const std::str
     // "| image_format | ..." or, for a version 2 enumeration, "| backend_request (v2) | ...".
     std::string head = "| " + enum_name + " |";
     if (line.rfind(head, 0) != 0) head = "| " + enum_name + " (v2) |";
+    if (line.rfind(head, 0) != 0) head = "| " + enum_name + " (v3) |";
     if (line.rfind(head, 0) != 0) continue;
     const std::regex value(R"((\d+) `([^`]+)`)");
     const std::string cells = line.substr(head.size());
@@ -116,6 +117,7 @@ TEST_F(SpecTables, EnumerationsMatchSection5) {
   expect_enum_matches<Backend>(spec_, "backend", backend_name);
   expect_enum_matches<BackendRequest>(spec_, "backend_request", backend_request_name);
   expect_enum_matches<AtlasLayout>(spec_, "atlas_layout", atlas_layout_name);
+  expect_enum_matches<TextureFilter>(spec_, "texture_filter", texture_filter_name);
 }
 
 }  // namespace

@@ -418,6 +418,9 @@ TEST_F(KioskServer, GpioNextPoseUsesThePresetForTheNextRender) {
   p::Render other = default_view();
   other.eye = {0.5f, 1.0f, 3.0f};
   EXPECT_NE(render(other), from_preset) << "an explicit pose is not replaced";
+  p::Render exact = default_view();  // version 3 (the test client offers 1..3): it can say so
+  exact.quality = p::RenderQuality{.flags = p::kQualityExactPose};
+  EXPECT_EQ(render(exact), before) << "exact_pose: the default pose itself, not the preset";
 
   gpio_->inject({.line = 3, .active = false, .timestamp = 1100ms});
   gpio_->inject({.line = 3, .active = true, .timestamp = 2s});

@@ -113,7 +113,7 @@ TEST_F(Envmapd, HelloRenderRawAndPngUvsAndStats) {
   ASSERT_TRUE(c->send(p::Hello{.client_name = "it"}, 1));
   std::optional<p::HelloReply> hello = c->expect<p::HelloReply>(1);
   ASSERT_TRUE(hello);
-  EXPECT_EQ(hello->version, 2u);
+  EXPECT_EQ(hello->version, 3u);
   EXPECT_EQ(hello->capabilities.active_backend, p::Backend::EglSurfaceless);
   EXPECT_EQ(hello->capabilities.deliveries.size(), 2u) << "a Unix socket offers memfd";
 
@@ -240,7 +240,7 @@ TEST_F(Envmapd, ConcurrentClientsWithDifferentPosesGetTheirOwnFrames) {
 TEST_F(Envmapd, ANewerRenderSupersedesAPendingOne) {
   TestClient c = client();
   std::vector<uint8_t> burst;
-  for (uint64_t id = 10; id < 15; ++id) p::encode_append(pose(0.1f * static_cast<float>(id)), id, burst);
+  for (uint64_t id = 10; id < 15; ++id) c.append(pose(0.1f * static_cast<float>(id)), id, burst);
   ASSERT_TRUE(c.send_raw(burst));  // one write: the daemon reads all five before it renders
   int superseded = 0;
   std::optional<p::RenderedFrame> last;
@@ -471,7 +471,7 @@ TEST_F(Envmapd, AStalledClientDoesNotHoldUpOthersAndIsDisconnected) {
   int small = 4096;  // the kernel buffers little for it, so its replies back up in the daemon
   ::setsockopt(stalled.fd(), SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
   std::vector<uint8_t> burst;
-  for (uint64_t id = 10; id < 40; ++id) p::encode_append(pose(0.05f * static_cast<float>(id), 512, 512), id, burst);
+  for (uint64_t id = 10; id < 40; ++id) stalled.append(pose(0.05f * static_cast<float>(id), 512, 512), id, burst);
   ASSERT_TRUE(stalled.send_raw(burst));  // ...and never reads a reply
   TestClient good = client();
   for (uint64_t id = 2; id < 6; ++id) {

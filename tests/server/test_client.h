@@ -46,16 +46,31 @@ class TestClient {
     }
     return true;
   }
-  // upload_environment goes in the layout of the connection's version (SPEC.md §5.5), as the client
-  // library sends it: version 2 with an exposure (0 unless the test set one), version 1 without.
+  // upload_environment, render and get_uvs go in the layout of the connection's version (SPEC.md
+  // §5.5, §5.6, §5.8), as the client library sends them: upload_environment on version 2 with an
+  // exposure (0 unless the test set one), render and get_uvs on version 3 with a quality (the
+  // daemon's settings unless the test set one). A test that sets a field the version lacks sends it
+  // anyway, to see the daemon refuse it.
   template <class T>
   bool send(const T& message, uint64_t id) {
+    std::vector<uint8_t> bytes;
+    append(message, id, bytes);
+    return send_raw(bytes);
+  }
+  // The same bytes appended to `out`, for a test that sends several requests in one write.
+  template <class T>
+  void append(const T& message, uint64_t id, std::vector<uint8_t>& out) const {
     if constexpr (std::is_same_v<T, protocol::UploadEnvironment>) {
       protocol::UploadEnvironment m = message;
       if (version_ >= 2 && !m.exposure_stops) m.exposure_stops = 0.0f;
-      return send_raw(protocol::encode(m, id));
+      protocol::encode_append(m, id, out);
+    } else if constexpr (std::is_same_v<T, protocol::Render> || std::is_same_v<T, protocol::GetUvs>) {
+      T m = message;
+      if (version_ >= 3 && !m.quality) m.quality.emplace();
+      protocol::encode_append(m, id, out);
+    } else {
+      protocol::encode_append(message, id, out);
     }
-    return send_raw(protocol::encode(message, id));
   }
 
   // The next frame, or nothing on timeout or end of stream (then closed() tells which).

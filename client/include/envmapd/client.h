@@ -12,7 +12,7 @@
 // reply the stream can no longer be trusted to be at a frame boundary. A Client is not thread-safe;
 // use one per thread.
 //
-// Versions: hello offers ClientOptions::versions (1..2 by default) and the daemon picks the highest it
+// Versions: hello offers ClientOptions::versions (1..3 by default) and the daemon picks the highest it
 // shares. The version 2 calls (release_frame, resources, keep_mesh) on a session that settled on
 // version 1 fail locally with ErrorKind::Usage and send nothing; a daemon that refuses one anyway
 // (unknown_message_type) is an ordinary daemon error, and the connection stays usable.
@@ -88,7 +88,9 @@ class Client {
   // Sent in the layout of the session's version: on version 2 with exposure_stops (0 when unset);
   // on version 1 HDR images or an exposure are refused here (ErrorKind::Usage), without sending.
   Expected<Done> upload_environment(const envmap::protocol::UploadEnvironment& environment);
-  // Memfd delivery needs a Unix socket; the daemon refuses it on TCP (unsupported_delivery).
+  // Memfd delivery needs a Unix socket; the daemon refuses it on TCP (unsupported_delivery). Sent in
+  // the layout of the session's version: on version 3 with the request's quality (the daemon's
+  // settings when unset); on versions 1 and 2 a quality is refused here (ErrorKind::Usage).
   Expected<Frame> render(const envmap::protocol::Render& request);
   Expected<envmap::protocol::UvBufferReply> get_uvs(const envmap::protocol::GetUvs& request);
   Expected<envmap::protocol::StatsReply> stats();

@@ -14,9 +14,10 @@ usable); ProtocolError means the daemon's bytes broke the spec, ConnectionClosed
 and socket.timeout / TimeoutError that no answer came in time. After anything but a DaemonError the
 client is closed, since the stream can no longer be trusted to be at a frame boundary.
 
-Versions: hello offers 1..2 unless the Client was made with other min_version / max_version (1, 1 makes
+Versions: hello offers 1..3 unless the Client was made with other min_version / max_version (1, 1 makes
 a version 1 client). The version 2 calls (release_frame, resources, keep_mesh) on a session that settled
-on version 1 raise VersionError and send nothing. On a version 2 session, memfd frames count against the
+on version 1 raise VersionError and send nothing, as does a quality (Render.quality, GetUvs.quality) on a
+session older than version 3. On a version 2 session, memfd frames count against the
 daemon's per-connection bound until released (SPEC.md §6.1): close frame.data, then
 release_frame(frame.sequence).
 """
@@ -37,7 +38,9 @@ import time
 from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple, Union
 
 MIN_PROTOCOL_VERSION = 1
-MAX_PROTOCOL_VERSION = 2  # version 2: v1 plus release_frame, get_resources, keep_mesh, get_atlas, events (SPEC.md §8)
+# version 2: v1 plus release_frame, get_resources, keep_mesh, get_atlas, events; version 3: render and
+# get_uvs carry the request's quality (SPEC.md §8)
+MAX_PROTOCOL_VERSION = 3
 PROTOCOL_VERSION = MAX_PROTOCOL_VERSION  # the newest this module speaks
 MAGIC = b"EMAP"
 FRAME_VERSION = 1
@@ -127,6 +130,42 @@ class ImageFormat(enum.IntEnum):
 class Delivery(enum.IntEnum):
     INLINE = 0
     MEMFD = 1
+
+
+class TextureFilter(enum.IntEnum):
+    """Version 3 (SPEC.md §5.6)."""
+
+    DEFAULT = 0    # the daemon's --mipmaps setting
+    BILINEAR = 1
+    TRILINEAR = 2  # needs a daemon started with --mipmaps
+
+
+QUALITY_EXACT_POSE = 1 << 0           # render: draw this pose even where it is the kiosk's default pose
+QUALITY_DIRECTION_ERROR_SET = 1 << 1  # max_direction_error replaces the daemon's --max-direction-error
+
+
+@dataclasses.dataclass
+class RenderQuality:
+    """Version 3's render fields (SPEC.md §5.6); the defaults leave everything to the daemon."""
+
+    flags: int = 0
+    max_direction_error: float = 0.0  # texels of a face; needs QUALITY_DIRECTION_ERROR_SET in flags
+    texture_filter: int = TextureFilter.DEFAULT
+    reference_samples: int = 0        # raytrace: N x N rays per pixel (0, 1: one)
+
+    @staticmethod
+    def refined(max_direction_error: float, **kwargs: Any) -> "RenderQuality":
+        """Refinement to this bound (0: off), whatever the daemon's setting."""
+        flags = kwargs.pop("flags", 0) | QUALITY_DIRECTION_ERROR_SET
+        return RenderQuality(flags=flags, max_direction_error=max_direction_error, **kwargs)
+
+
+@dataclasses.dataclass
+class UvQuality:
+    """Version 3's get_uvs fields (SPEC.md §5.8)."""
+
+    flags: int = 0
+    max_direction_error: float = 0.0
 
 
 class Backend(enum.IntEnum):
@@ -288,12 +327,17 @@ class Render:
     box_projection: bool = False
     image_format: int = ImageFormat.RAW_RGBA8
     delivery: int = Delivery.INLINE
+    quality: Optional[RenderQuality] = None  # set: the version 3 layout
 
 
 def encode_render(request_id: int, r: Render) -> bytes:
+    """The version 1 and 2 layout without r.quality; with it, the version 3 layout (SPEC.md §5.6)."""
     body = (_vec3(r.eye) + _vec3(r.target) + _vec3(r.up) +
             struct.pack("<f6I", r.vertical_fov_deg, r.width, r.height, r.mode, int(bool(r.box_projection)),
                         r.image_format, r.delivery))
+    if r.quality is not None:
+        q = r.quality
+        body += struct.pack("<IfII", q.flags, q.max_direction_error, q.texture_filter, q.reference_samples)
     return encode_frame(MessageType.RENDER, request_id, body)
 
 
@@ -308,11 +352,15 @@ class GetUvs:
     atlas_layout: int = AtlasLayout.GRID_3X2
     face_size: int = 512
     gutter: int = 2
+    quality: Optional[UvQuality] = None  # set: the version 3 layout
 
 
 def encode_get_uvs(request_id: int, g: GetUvs) -> bytes:
+    """The version 1 and 2 layout without g.quality; with it, the version 3 layout (SPEC.md §5.8)."""
     body = (_vec3(g.eye) + struct.pack("<I", int(bool(g.cull_backfaces))) + _mat4(g.object_transform) +
             struct.pack("<4I", g.uv_kind, g.atlas_layout, g.face_size, g.gutter))
+    if g.quality is not None:
+        body += struct.pack("<If", g.quality.flags, g.quality.max_direction_error)
     return encode_frame(MessageType.GET_UVS, request_id, body)
 
 
@@ -966,6 +1014,12 @@ class Client:
         self._call(lambda rid: encode_upload_environment(rid, layout, images, exposure), MessageType.ACK)
 
     def render(self, request: Render) -> Frame:
+        """In the session's layout: version 3 with request.quality (the daemon's settings when None);
+        versions 1 and 2 cannot carry a quality (VersionError)."""
+        if request.quality is not None:
+            self._need_version(3, "render with a quality")
+        elif self.version >= 3:
+            request = dataclasses.replace(request, quality=RenderQuality())
         body, header, fd = self._call_with_fd(lambda rid: encode_render(rid, request), MessageType.FRAME)
         try:
             frame = decode_frame(body, header.flags, self._limits, self.version)
@@ -985,6 +1039,11 @@ class Client:
         return frame
 
     def get_uvs(self, request: GetUvs) -> UvBuffer:
+        """In the session's layout, as render's."""
+        if request.quality is not None:
+            self._need_version(3, "get_uvs with a quality")
+        elif self.version >= 3:
+            request = dataclasses.replace(request, quality=UvQuality())
         body, _ = self._call(lambda rid: encode_get_uvs(rid, request), MessageType.UV_BUFFER)
         return decode_uv_buffer(body, self._limits, self.version)
 
@@ -1071,10 +1130,13 @@ class Client:
     # -- plumbing --
 
     def _need_version_2(self, what: str) -> None:
-        # A version 1 session would only get unknown_message_type; before hello the daemon answers
-        # hello_required itself.
-        if self.hello_reply is not None and self.hello_reply.version < 2:
-            raise VersionError(f"{what} needs protocol version 2; the daemon chose version {self.hello_reply.version}")
+        self._need_version(2, what)
+
+    def _need_version(self, version: int, what: str) -> None:
+        # An older session would only get unknown_message_type (or a body of the wrong length); before
+        # hello the daemon answers hello_required itself.
+        if self.hello_reply is not None and self.hello_reply.version < version:
+            raise VersionError(f"{what} needs protocol version {version}; the daemon chose version {self.hello_reply.version}")
 
     def _call(self, encode: Callable[[int], bytes], expected: int) -> Tuple[bytes, FrameHeader]:
         """Sends one request and returns its reply's body and header; a reply that carries an fd is a

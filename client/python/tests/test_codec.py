@@ -12,7 +12,7 @@ import envmapd_client as ec
 def test_hello_matches_spec_example(examples):
     # The example's client speaks only version 1; by default this module offers 1..2.
     assert ec.encode_hello(1, "envmapctl", 1, 1) == examples["hello"]
-    assert struct.unpack("<2I", ec.encode_hello(1, "envmapctl")[24:32]) == (1, 2)
+    assert struct.unpack("<2I", ec.encode_hello(1, "envmapctl")[24:32]) == (1, 3)
 
 
 def test_render_matches_spec_example(examples):
@@ -89,7 +89,7 @@ def test_version_2_codes_and_types():
     assert ec.DaemonError(46, 0x000C, "x", 1).code_name == "not_owner"
     assert (ec.MessageType.RELEASE_FRAME, ec.MessageType.GET_RESOURCES, ec.MessageType.KEEP_MESH) == (0xA, 0xB, 0xC)
     assert ec.MessageType.RESOURCES == 0x800B
-    assert (ec.MIN_PROTOCOL_VERSION, ec.MAX_PROTOCOL_VERSION) == (1, 2)
+    assert (ec.MIN_PROTOCOL_VERSION, ec.MAX_PROTOCOL_VERSION) == (1, 3)
 
 
 def test_frame_example_decodes(examples):
@@ -158,6 +158,12 @@ def python_messages():
                                                   object_transform=ec.translation(0.25, -0.5, 1.0),
                                                   uv_kind=ec.UvKind.PROJECTIVE, atlas_layout=ec.AtlasLayout.CROSS,
                                                   face_size=64, gutter=3)),
+        "render_v3": ec.encode_render(22, ec.Render(width=32, height=16, mode=ec.RenderMode.RAYTRACE,
+                                                    quality=ec.RenderQuality.refined(
+                                                        0.25, flags=ec.QUALITY_EXACT_POSE,
+                                                        texture_filter=ec.TextureFilter.BILINEAR, reference_samples=4))),
+        "get_uvs_v3": ec.encode_get_uvs(23, ec.GetUvs(face_size=128, quality=ec.UvQuality(
+            flags=ec.QUALITY_DIRECTION_ERROR_SET, max_direction_error=0.5))),
         "select_scene": ec.encode_select_scene(10, ec.ObjectKind.TORUS, [1.5, 0.5, 24, 12], ec.RoomKind.BUILTIN_ROOM,
                                                5.0, ec.translation(0, 0.5, 0)),
         "upload_mesh": ec.encode_upload_mesh(11, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 0, 1)] * 3, [0, 1, 2]),

@@ -149,15 +149,15 @@ def pong(s, h):
         s.sendall(ec.encode_frame(ec.MessageType.PONG, h.request_id, body))
 
 
-def test_hello_offers_versions_1_to_2_and_a_v1_client_is_possible():
+def test_hello_offers_versions_1_to_3_and_a_v1_client_is_possible():
     peer = Peer()
-    assert hello_at(peer, 2) == (1, 2)
-    assert peer.client.version == 2
+    assert hello_at(peer, 3) == (1, 3)
+    assert peer.client.version == 3
     old = Peer(min_version=1, max_version=1)
     assert hello_at(old, 1) == (1, 1)
     assert old.client.version == 1
     with pytest.raises(ValueError):
-        ec.Client(socket.socketpair()[0], min_version=1, max_version=3)
+        ec.Client(socket.socketpair()[0], min_version=1, max_version=4)
 
 
 def test_a_v1_client_refuses_a_v2_choice():
@@ -260,3 +260,22 @@ def test_connect_without_a_path_falls_back_to_the_system_socket_and_names_both(t
         client.close()
     finally:
         listener.close()
+
+
+def test_render_and_get_uvs_follow_the_sessions_layout():
+    # Version 3 always carries a quality (the daemon's settings when none is given: 80 and 104 bytes);
+    # version 2 cannot carry one and sends nothing.
+    v3 = Peer()
+    hello_at(v3, 3)
+    refusal = struct.pack("<4I", 42, 5, 0, 0)
+    answering = v3.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.ERROR, h.request_id, refusal)))
+    with pytest.raises(ec.DaemonError):
+        v3.client.render(ec.Render())
+    answering.join()
+    assert len(v3.bodies[-1]) == 80 and v3.bodies[-1][64:] == bytes(16)
+    v2 = Peer()
+    hello_at(v2, 2)
+    with pytest.raises(ec.VersionError, match="needs protocol version 3"):
+        v2.client.render(ec.Render(quality=ec.RenderQuality.refined(0.25)))
+    with pytest.raises(ec.VersionError, match="needs protocol version 3"):
+        v2.client.get_uvs(ec.GetUvs(quality=ec.UvQuality()))

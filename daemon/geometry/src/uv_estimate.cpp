@@ -32,11 +32,32 @@ int subdivision_levels(double triangles, const UvOptions& options) {
   return std::min(options.max_subdivision_depth, static_cast<int>(std::ceil(std::log2(spread_deg / limit_deg))));
 }
 
+// How many times the mesh's triangles error-bounded refinement makes (UvOptions::max_direction_error),
+// for the same closed smooth mesh. Its edges' lookup directions are about 2 * edge apart (above);
+// interpolating across such an arc misses its midpoint by about arc^2 / 8 radians, which is
+// 14.5 / triangles, or 9.2 * face_size / triangles texels of a face (a texel is about (pi / 2) /
+// face_size). Halving an edge quarters the error and quadruples the triangles, so meeting a bound T
+// takes error / T times the triangles. The largest error of a mesh is about twice that typical one
+// (the default 4030-triangle sphere, faces of 256: 1.17 texels at most), and a close eye turns
+// lookup directions faster still: the estimate takes 40 * face_size / (triangles * T), at most the
+// refinement grid's 4^kMaxRefineLevel (uv_refine.h).
+double refinement_factor(double triangles, const UvOptions& options) {
+  if (!(options.max_direction_error > 0.0f) || triangles < 1.0) return 1.0;
+  constexpr double kErrorTexelsPerFaceTexel = 40.0;
+  constexpr double kGridMultiple = 4096.0;  // 4^6
+  const double typical = kErrorTexelsPerFaceTexel * static_cast<double>(options.layout.face_size) / triangles;
+  return std::clamp(typical / static_cast<double>(options.max_direction_error), 1.0, kGridMultiple);
+}
+
 }  // namespace
 
 UvEstimate estimate_uv_buffer(const Mesh& mesh, const UvOptions& options) {
-  const double nv = static_cast<double>(mesh.vertex_count());
-  const double nt = static_cast<double>(mesh.triangle_count());
+  // Refinement hands the generator a refined mesh (identity transform, no further refinement), and
+  // keeps it beside the buffer: its positions, normals, indices, lookup directions and edge table.
+  const double refine = refinement_factor(static_cast<double>(mesh.triangle_count()), options);
+  const double nv = static_cast<double>(mesh.vertex_count()) * refine;
+  const double nt = static_cast<double>(mesh.triangle_count()) * refine;
+  const double refine_scratch = refine > 1.0 ? nv * (2 * sizeof(glm::vec3) + sizeof(glm::vec3) + 48.0) + nt * 3 * sizeof(uint32_t) : 0.0;
   const int levels = subdivision_levels(nt, options);
   // Leaves of the subdivision; each has its own vertices wherever a corner is a split point.
   const double leaves = nt * std::pow(4.0, levels);
@@ -52,7 +73,7 @@ UvEstimate estimate_uv_buffer(const Mesh& mesh, const UvOptions& options) {
   const double per_vertex = static_cast<double>(sizeof(glm::vec3) + (options.view_culling ? 1 : 0) + 1 +
                                                 sizeof(uv_detail::VertexLookup));
   e.scratch_bytes = saturate(nv * per_vertex + nt * sizeof(uint32_t) + extra * sizeof(UvVertex) +
-                             static_cast<double>(e.indices) * sizeof(uint32_t));
+                             static_cast<double>(e.indices) * sizeof(uint32_t) + refine_scratch);
   e.output_bytes = saturate(static_cast<double>(e.vertices) * sizeof(UvVertex) + static_cast<double>(e.indices) * sizeof(uint32_t));
   return e;
 }

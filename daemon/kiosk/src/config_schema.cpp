@@ -84,6 +84,11 @@ Field atlas_field(Config& c, Diagnostics& d) {
                    size_t i = 0;
                    if (read_enum(v, k, names, d, i)) a.arrangement = parse_arrangement(names[i]).value();
                  }},
+                {"mipmaps", [&](const toml::node& v, const std::string& k) { read_bool(v, k, d, c.quality.mipmaps); }},
+                {"max_direction_error", [&](const toml::node& v, const std::string& k) {
+                   double e = 0.0;
+                   if (read_double(v, k, 0.0, 1000.0, d, e)) c.quality.max_direction_error = static_cast<float>(e);
+                 }},
             }, d);
           }};
 }

@@ -9,6 +9,7 @@
 #include "server/frame_reply.h"
 #include "server/log.h"
 #include "server/mesh_table.h"
+#include "server/render_quality.h"
 #include "server/wire_convert.h"
 #include "server/work_estimates.h"
 
@@ -154,6 +155,8 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   gl::FrameOptions frame;
   frame.mode = to_gl(m.mode);
   frame.box_projection = m.box_projection;
+  const ResolvedQuality quality = resolve_quality(m, options_.render);
+  if (is_atlas_mode(frame.mode)) frame.uv.max_direction_error = quality.max_direction_error;
   const Pose pose = pose_of(m);
   const bool raw_memfd = m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd;
 
@@ -165,7 +168,9 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   if (m.format == protocol::ImageFormat::Png) work += png_bound(m.width, m.height) * (m.delivery == protocol::Delivery::Memfd ? 2 : 1);
   else if (!raw_memfd) work += raw_inline_frame_bytes(m.width, m.height, task.version);
   if (is_atlas_mode(frame.mode)) {
-    const UvWork uv = uv_work(scene_.mesh(), frame.uv, task.limits);
+    UvOptions estimated = frame.uv;  // the renderer draws with the daemon's atlas layout
+    estimated.layout = atlas_layout();
+    const UvWork uv = uv_work(scene_.mesh(), estimated, task.limits);
     work += uv.reserve_bytes;
     frame.uv_limits = uv.caps;
   }
@@ -220,6 +225,7 @@ JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
   options.layout.gutter = static_cast<int>(std::min<uint32_t>(m.gutter, AtlasLayout::kMaxGutter + 1u));
   options.layout.arrangement = to_geometry(m.atlas_layout);
   options.cull_backfaces = m.cull_backfaces;
+  options.max_direction_error = resolve_direction_error(m, options_.render);
   if (Status v = options.layout.validate(); !v) return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs: " + v.error().message);
   const glm::vec3 eye = to_glm(m.eye);
   const Mesh& mesh = scene_.mesh();

@@ -75,6 +75,8 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
   if (!given("--gutter")) out.render.atlas_gutter = file.atlas.gutter;
   out.render.atlas_arrangement = file.atlas.arrangement;
   out.render.atlas_face_size = file.atlas.face_size;
+  if (!given("--mipmaps")) out.render.mipmaps = file.quality.mipmaps;
+  if (!given("--max-direction-error")) out.render.max_direction_error = file.quality.max_direction_error;
   if (!given("--face-size")) out.scene.face_size = file.scene.environment_face_size;
   if (!given("--env-exposure")) out.scene.environment_exposure_stops = file.scene.environment_exposure;
 

@@ -141,7 +141,8 @@ protocol::Render KioskController::with_kiosk_pose(const protocol::Render& reques
   const kiosk::Pose& d = settings_.default_pose;
   const bool asks_for_default = same(request.eye, d.eye) && same(request.target, d.target) && same(request.up, d.up) &&
                                 request.vertical_fov_deg == d.fov_deg;
-  if (!asks_for_default || pose_index_ == 0) return request;
+  const bool exact = request.quality && (request.quality->flags & protocol::kQualityExactPose) != 0;
+  if (!asks_for_default || pose_index_ == 0 || exact) return request;
   protocol::Render r = request;
   const kiosk::Pose& p = pose();
   r.eye = wire(p.eye);

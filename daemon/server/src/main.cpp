@@ -137,6 +137,11 @@ int main(int argc, char** argv) {
   app.add_option("--sphere-triangles", config.scene.sphere_triangles, "tessellation of the default mirror sphere")
       ->check(CLI::Range(size_t{6}, size_t{4} << 20))->capture_default_str();
   app.add_option("--gutter", config.render.atlas_gutter, "atlas gutter, texels (0 is refused: a seam at every face edge)")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_flag("--mipmaps", config.render.mipmaps,
+               "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render may ask for bilinear)");
+  app.add_option("--max-direction-error", config.render.max_direction_error,
+                 "error-bounded refinement of the atlas modes' UV buffers, texels of the atlas face (0: off; a version 3 request may set its own)")
+      ->check(CLI::Range(0.0f, 1000.0f))->capture_default_str();
   app.add_option("--max-clients", config.max_clients, "connections served at once")->check(CLI::Range(size_t{1}, size_t{4096}))->capture_default_str();
   app.add_option("--max-meshes", config.max_meshes, "uploaded meshes alive at once")->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
   app.add_option("--max-frame-bytes", lowered.max_frame_bytes, "largest frame either way (lowers the protocol limit)")->capture_default_str();

@@ -16,6 +16,7 @@ Result<std::unique_ptr<RenderService>> RenderService::create(const RenderService
   ro.atlas_gutter = options.atlas_gutter;
   ro.atlas_arrangement = options.atlas_arrangement;
   ro.atlas_face_size = options.atlas_face_size;
+  ro.mipmaps = options.mipmaps;
   Result<std::unique_ptr<gl::Renderer>> r = gl::Renderer::create(ro);
   if (!r) return r.error();
   return std::unique_ptr<RenderService>(new RenderService(std::move(r.value())));

@@ -13,6 +13,7 @@
 #include "server/atlas_job.h"
 #include "server/kiosk_controller.h"
 #include "server/log.h"
+#include "server/render_quality.h"
 #include "server/wire_convert.h"
 #include "server/work_estimates.h"
 
@@ -239,6 +240,8 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
     return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, "box projection does not apply to mode " + std::string(gl::mode_name(mode)));
   if (m.box_projection && !work_.gl().scene_has_room())
     return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, "box projection needs a room (select_scene.room)");
+  if (std::optional<std::string> refused = quality_refusal(m, mode, config_.render))
+    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, *refused);
   if (m.delivery == protocol::Delivery::Memfd && !s.can_pass_fds)
     return transport_.send_error(s, id, ErrorCode::UnsupportedDelivery, type, "memfd delivery needs a Unix socket");
   // SPEC §5.6: a raw inline frame (24 header + 80 fixed body, 88 on version 2, + the pixels padded to
@@ -255,6 +258,7 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
     return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
                                  "a " + format_bytes(raw) + " memfd frame is more than a connection may have in flight (max_memfd_bytes = " +
                           format_bytes(config_.max_memfd_bytes) + ")");
+  if (std::optional<std::string> refused = trace_rays_refusal(m)) return transport_.send_error(s, id, ErrorCode::LimitExceeded, type, *refused);
   if (Status v = validate_pose(pose_of(m)); !v) return transport_.send_error(s, id, ErrorCode::InvalidField, type, "render: " + v.error().message);
   work_.submit_render(s, id, kiosk_.with_kiosk_pose(m));
 }

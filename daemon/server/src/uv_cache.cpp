@@ -52,6 +52,7 @@ UvCacheKey UvCacheKey::make(uint64_t scene_generation, const ObjectTransform& tr
   const ViewPyramid view = options.view_culling.value_or(ViewPyramid{});
   w.v3(view.apex);
   for (const glm::vec3& n : view.inward) w.v3(n);
+  w.f(options.max_direction_error);
   assert(w.count() == kWords);
   return key;
 }

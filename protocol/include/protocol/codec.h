@@ -47,9 +47,10 @@ std::vector<uint8_t> encode(const Message& message, uint64_t request_id);
 // Any message, either direction (a proxy, the fuzzer, tests). The header is one FrameReader yielded
 // (its magic, framing version and length already checked); the body is its whole body. `version` is
 // the connection's negotiated protocol version: it matters only to frame and uv_buffer, whose version 2
-// layout carries the environment generation, and upload_environment, whose version 2 layout carries
-// an exposure and may hold HDR images (hello_reply's layout follows its own version field; every
-// other layout is the same in both versions).
+// layout carries the environment generation, upload_environment, whose version 2 layout carries an
+// exposure and may hold HDR images, and render and get_uvs, whose version 3 layout carries the
+// request's quality (hello_reply's layout follows its own version field; every other layout is the
+// same in every version).
 DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const uint8_t> body,
                                      const Limits& limits = Limits{}, uint32_t version = kMinProtocolVersion);
 inline DecodeResult<Message> decode_message(const Frame& frame, const Limits& limits = Limits{},
@@ -57,7 +58,7 @@ inline DecodeResult<Message> decode_message(const Frame& frame, const Limits& li
   return decode_message(frame.header, frame.body, limits, version);
 }
 // The daemon's side: a reply type is WrongDirection. `version` as decode_message's (of the requests,
-// only upload_environment's layout depends on it).
+// upload_environment's, render's and get_uvs's layouts depend on it).
 DecodeResult<Request> decode_request(const Frame& frame, const Limits& limits = Limits{},
                                      uint32_t version = kMinProtocolVersion);
 // The client's side: a request type is WrongDirection. `version` as decode_message's: pass the one

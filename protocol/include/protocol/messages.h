@@ -110,6 +110,30 @@ struct UploadEnvironment {
   friend bool operator==(const UploadEnvironment&, const UploadEnvironment&) = default;
 };
 
+// Version 3: the quality a render or get_uvs asks for itself (SPEC.md §5.6, §5.8). Version 1 and 2
+// requests cannot say; they get the daemon's settings (--max-direction-error, --mipmaps) and the
+// kiosk's pose substitution, which is what these fields default to.
+inline constexpr uint32_t kQualityExactPose = 1u << 0;           // render only: never the kiosk's preset
+inline constexpr uint32_t kQualityDirectionErrorSet = 1u << 1;  // max_direction_error replaces the daemon's
+inline constexpr uint32_t kRenderQualityFlags = kQualityExactPose | kQualityDirectionErrorSet;
+inline constexpr uint32_t kUvQualityFlags = kQualityDirectionErrorSet;
+inline constexpr float kMaxDirectionErrorTexels = 1000.0f;  // as envmap-render's --max-direction-error
+inline constexpr uint32_t kMaxReferenceSamples = 8;         // raytrace: up to 8x8 rays per pixel
+
+struct RenderQuality {
+  uint32_t flags = 0;                // kQuality* bits of kRenderQualityFlags
+  float max_direction_error = 0.0f;  // texels of the atlas face, 0 = off; must be 0 without kQualityDirectionErrorSet
+  TextureFilter texture_filter = TextureFilter::Default;
+  uint32_t reference_samples = 0;    // raytrace: N x N rays per pixel, 0 and 1 = one ray
+  friend bool operator==(const RenderQuality&, const RenderQuality&) = default;
+};
+
+struct UvQuality {
+  uint32_t flags = 0;                // kQuality* bits of kUvQualityFlags
+  float max_direction_error = 0.0f;  // as RenderQuality's
+  friend bool operator==(const UvQuality&, const UvQuality&) = default;
+};
+
 struct Render {
   Vec3f eye{0.0f, 0.0f, 3.0f};  // world space
   Vec3f target{0.0f, 0.0f, 0.0f};
@@ -121,6 +145,9 @@ struct Render {
   bool box_projection = false;
   ImageFormat format = ImageFormat::RawRgba8;
   Delivery delivery = Delivery::Inline;
+  // Set: the version 3 layout is encoded (a version 3 connection needs it, and decodes it always);
+  // unset: the version 1 and 2 layout.
+  std::optional<RenderQuality> quality{};
   friend bool operator==(const Render&, const Render&) = default;
 };
 
@@ -134,7 +161,8 @@ struct GetUvs {
   UvKind uv_kind = UvKind::Both;
   AtlasLayout atlas_layout = AtlasLayout::Grid3x2;
   uint32_t face_size = 512;  // texels, 1..max_image_dimension
-  uint32_t gutter = 2;       // texels, 0..min(64, face_size)
+  uint32_t gutter = 2;       // texels, 1..min(64, face_size)
+  std::optional<UvQuality> quality{};  // set: the version 3 layout, as Render's
   friend bool operator==(const GetUvs&, const GetUvs&) = default;
 };
 
@@ -473,5 +501,6 @@ std::string_view image_format_name(ImageFormat format);  // "raw-rgba8", "png"
 std::string_view backend_name(Backend backend);          // "egl-device", "egl-gbm", "egl-surfaceless", "osmesa"
 std::string_view backend_request_name(BackendRequest request);  // backend_name's, "auto", "none"
 std::string_view atlas_layout_name(AtlasLayout layout);  // "3x2", "6x1", "cross"
+std::string_view texture_filter_name(TextureFilter filter);  // "default", "bilinear", "trilinear"
 
 }  // namespace envmap::protocol

@@ -140,4 +140,13 @@ enum class EnvironmentLayout : uint32_t {
 };
 inline constexpr uint32_t kEnvironmentLayoutCount = 4;
 
+// Version 3's render: how the environment textures are sampled. Trilinear needs the mip chains,
+// which a daemon builds only when started with --mipmaps (config `[render] mipmaps`).
+enum class TextureFilter : uint32_t {
+  Default = 0,    // the daemon's setting (its --mipmaps): what version 1 and 2 renders get
+  Bilinear = 1,   // one level, bilinear
+  Trilinear = 2,  // mipmapped, linear between levels
+};
+inline constexpr uint32_t kTextureFilterCount = 3;
+
 }  // namespace envmap::protocol

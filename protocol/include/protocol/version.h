@@ -10,11 +10,12 @@
 
 namespace envmap::protocol {
 
-// The versions this library speaks. Version 2 is version 1 plus messages and error codes (SPEC.md §8);
-// no v1 layout changed, so the codec itself needs no version: a daemon refuses the v2-only types on a
-// v1 connection (unknown_message_type) and sends v1 connections only v1 error codes.
+// The versions this library speaks (SPEC.md §8). Version 2 is version 1 plus messages and error codes
+// and a few longer layouts; version 3 is version 2 with render and get_uvs carrying the request's own
+// quality. The codec takes the connection's version for the layouts that differ; a daemon refuses
+// the newer types on an older connection (unknown_message_type) and sends it only its error codes.
 inline constexpr uint32_t kMinProtocolVersion = 1;
-inline constexpr uint32_t kMaxProtocolVersion = 2;
+inline constexpr uint32_t kMaxProtocolVersion = 3;
 
 struct VersionRange {
   uint32_t min = kMinProtocolVersion;

@@ -52,6 +52,8 @@ class KioskController {
 
   // The pose a render asking for the configured default pose gets now.
   const kiosk::Pose& pose() const;
+  // The request as it is drawn: one asking for exactly the default pose gets pose() instead, unless
+  // it is a version 3 request with exact_pose (SPEC.md §5.6).
   protocol::Render with_kiosk_pose(const protocol::Render& request) const;
   kiosk::CameraFaceFeeder* camera() const { return camera_.get(); }
   // The "rendering" GPIO outputs.

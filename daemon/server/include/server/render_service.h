@@ -29,6 +29,10 @@ struct RenderServiceOptions {
   int atlas_gutter = 2;
   AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
   int atlas_face_size = 0;  // 0: the environment faces' own size (gl::RendererOptions)
+  // The daemon's quality settings (--mipmaps, --max-direction-error; [atlas] mipmaps,
+  // max_direction_error): what version 1 and 2 requests get, and version 3 ones that leave them to it.
+  bool mipmaps = false;              // the mip chains are built; frames sample them unless asked not to
+  float max_direction_error = 0.0f;  // texels of the atlas face; 0 = off
 };
 
 class RenderService {

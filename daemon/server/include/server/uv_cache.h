@@ -30,8 +30,8 @@ class UvCacheKey {
 
  private:
   // generation (2 words), model (16), eye (3), layout (3), cull, edge angle, depth, box (1 + 9),
-  // fast path, view culling (1 + 15).
-  static constexpr size_t kWords = 2 + 16 + 3 + 3 + 3 + 10 + 1 + 16;
+  // fast path, view culling (1 + 15), max_direction_error.
+  static constexpr size_t kWords = 2 + 16 + 3 + 3 + 3 + 10 + 1 + 16 + 1;
   std::array<uint32_t, kWords> words_{};
 };
 

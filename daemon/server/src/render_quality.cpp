@@ -1,0 +1,58 @@
+#include "server/render_quality.h"
+
+namespace envmap::server {
+
+namespace {
+
+bool is_atlas_mode(gl::RenderMode mode) { return mode == gl::RenderMode::Atlas || mode == gl::RenderMode::AtlasProj; }
+
+// The modes that sample the environment textures (atlas or cube map), where a filter means something.
+bool samples_environment_textures(gl::RenderMode mode) {
+  return is_atlas_mode(mode) || mode == gl::RenderMode::CubemapVertex || mode == gl::RenderMode::CubemapPixel;
+}
+
+bool sets_direction_error(uint32_t flags) { return (flags & protocol::kQualityDirectionErrorSet) != 0; }
+
+}  // namespace
+
+ResolvedQuality resolve_quality(const protocol::Render& request, const RenderServiceOptions& daemon) {
+  ResolvedQuality q{.max_direction_error = daemon.max_direction_error, .mipmapped = daemon.mipmaps};
+  if (!request.quality) return q;
+  const protocol::RenderQuality& asked = *request.quality;
+  if (sets_direction_error(asked.flags)) q.max_direction_error = asked.max_direction_error;
+  if (asked.texture_filter != protocol::TextureFilter::Default) q.mipmapped = asked.texture_filter == protocol::TextureFilter::Trilinear;
+  q.reference_samples = asked.reference_samples > 1 ? static_cast<int>(asked.reference_samples) : 1;
+  return q;
+}
+
+float resolve_direction_error(const protocol::GetUvs& request, const RenderServiceOptions& daemon) {
+  if (request.quality && sets_direction_error(request.quality->flags)) return request.quality->max_direction_error;
+  return daemon.max_direction_error;
+}
+
+std::optional<std::string> quality_refusal(const protocol::Render& request, gl::RenderMode mode, const RenderServiceOptions& daemon) {
+  if (!request.quality) return std::nullopt;
+  const protocol::RenderQuality& q = *request.quality;
+  const std::string name(gl::mode_name(mode));
+  if (sets_direction_error(q.flags) && q.max_direction_error > 0.0f && !is_atlas_mode(mode))
+    return "max_direction_error refines the UV buffer of atlas and atlas-proj, not mode " + name;
+  if (q.texture_filter == protocol::TextureFilter::Trilinear) {
+    if (!samples_environment_textures(mode)) return "texture_filter trilinear: mode " + name + " samples no environment texture";
+    if (!daemon.mipmaps) return "texture_filter trilinear needs mip chains: this daemon runs without --mipmaps";
+  }
+  if (q.reference_samples > 1 && mode != gl::RenderMode::Raytrace)
+    return "reference_samples supersamples the ray tracer (mode raytrace), not mode " + name;
+  return std::nullopt;
+}
+
+std::optional<std::string> trace_rays_refusal(const protocol::Render& request) {
+  if (!request.quality || request.quality->reference_samples <= 1) return std::nullopt;
+  const uint64_t n = request.quality->reference_samples;
+  const uint64_t rays = uint64_t{request.width} * request.height * n * n;
+  if (rays <= kMaxSupersampledRays) return std::nullopt;
+  return "a " + std::to_string(request.width) + "x" + std::to_string(request.height) + " trace at " + std::to_string(n) + "x" +
+         std::to_string(n) + " rays per pixel is " + std::to_string(rays) + " rays, more than the " +
+         std::to_string(kMaxSupersampledRays) + " a supersampled trace may cast";
+}
+
+}  // namespace envmap::server
