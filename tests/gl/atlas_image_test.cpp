@@ -240,6 +240,29 @@ TEST(AtlasMips, CompleteChainReachesOneTexel) {
   }
 }
 
+// The gutter of a mipmapped atlas: wide enough for exact levels down to faces of 16 texels, a power of
+// two, never below the one asked for, within the layout's bounds.
+TEST(AtlasMips, MipmappedGutterReachesFacesOfSixteen) {
+  struct Case {
+    int face_size, gutter, want_gutter, want_last_face;
+  };
+  for (const Case c : {Case{256, 2, 16, 16}, Case{512, 2, 32, 16}, Case{128, 2, 8, 16}, Case{1024, 2, 64, 16},
+                       Case{2048, 2, 64, 32},   // past the largest gutter
+                       Case{256, 64, 64, 4},    // an asked gutter of N/4 reaches faces of 4
+                       Case{256, 20, 32, 8},    // rounded up to a power of two
+                       Case{48, 2, 4, 12},      // the first level at or under 16 texels
+                       Case{24, 2, 2, 12},      // 24 -> 12: the default suffices
+                       Case{100, 2, 4, 25},     // 25 does not halve: the chain ends there
+                       Case{8, 2, 2, 4}, Case{2, 2, 2, 1}, Case{1, 2, 1, 1}}) {
+    SCOPED_TRACE(std::to_string(c.face_size) + "/" + std::to_string(c.gutter));
+    const int g = mipmapped_gutter(c.face_size, std::min(c.gutter, c.face_size));
+    EXPECT_EQ(g, c.want_gutter);
+    const AtlasLayout layout{.face_size = c.face_size, .gutter = g};
+    ASSERT_TRUE(layout.validate().ok());
+    EXPECT_EQ(atlas_level_layout(layout, exact_atlas_levels(layout) - 1).face_size, c.want_last_face);
+  }
+}
+
 TEST(AtlasImage, RejectsMismatchedFaces) {
   CubeFaces faces = field_faces(16);
   Image atlas;

@@ -62,14 +62,16 @@ class EnvironmentUpdate : public ::testing::TestWithParam<const char*> {
     return std::move(r.value());
   }
 
-  // Every GL mode from every pose, concatenated.
-  static std::vector<uint8_t> frames(Renderer& r) {
+  // Every GL mode from every pose, concatenated; mipmapped (trilinear, reading every level) when the
+  // renderer has the chains.
+  static std::vector<uint8_t> frames(Renderer& r, bool mipmapped) {
     std::vector<uint8_t> all;
     for (const Pose& p : poses())
       for (RenderMode mode : {RenderMode::Atlas, RenderMode::AtlasProj, RenderMode::CubemapVertex, RenderMode::CubemapPixel,
                               RenderMode::Spheremap}) {
         FrameOptions frame;
         frame.mode = mode;
+        frame.mipmapped = mipmapped;
         frame.sphere_map_size = 64;
         Image out;
         Status s = r.render(p, frame, out);
@@ -105,7 +107,7 @@ class EnvironmentUpdate : public ::testing::TestWithParam<const char*> {
       ASSERT_TRUE(whole->set_environment({faces, scene.room}).ok()) << what;
       face_uploads += changed.count();
       EXPECT_EQ(partial->environment_face_uploads(), face_uploads) << what;
-      EXPECT_EQ(frames(*partial), frames(*whole)) << what << ": frames after a face refresh differ from a whole upload's";
+      EXPECT_EQ(frames(*partial, c.mipmaps), frames(*whole, c.mipmaps)) << what << ": frames after a face refresh differ from a whole upload's";
     };
     step(FaceMask().set(face_index(CubeFace::PosY)), "+Y");
     step(FaceMask().set(face_index(CubeFace::PosX)).set(face_index(CubeFace::NegZ)), "+X -Z (neighbours)");
@@ -115,7 +117,7 @@ class EnvironmentUpdate : public ::testing::TestWithParam<const char*> {
 
     // The rebuild after a loss starts from the CPU copies, which the refreshes kept up to date.
     partial->simulate_context_loss_for_testing();
-    EXPECT_EQ(frames(*partial), frames(*whole)) << "after the context rebuild";
+    EXPECT_EQ(frames(*partial, c.mipmaps), frames(*whole, c.mipmaps)) << "after the context rebuild";
     EXPECT_EQ(partial->context_rebuilds(), 1);
     face_uploads += 6;  // the rebuild's whole upload
     step(FaceMask().set(face_index(CubeFace::NegZ)), "-Z after the rebuild");

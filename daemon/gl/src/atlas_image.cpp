@@ -232,6 +232,14 @@ int exact_atlas_levels(const AtlasLayout& layout) {
   return levels;
 }
 
+int mipmapped_gutter(int face_size, int gutter) {
+  int levels_needed = 0;  // k: faces of face_size / 2^k <= kMipChainFaceSize, each halving exact
+  while ((face_size >> levels_needed) > kMipChainFaceSize && face_size % (2 << levels_needed) == 0) ++levels_needed;
+  int power = 1;
+  while (power < gutter) power *= 2;
+  return std::min({std::max(power, 1 << levels_needed), AtlasLayout::kMaxGutter, face_size});
+}
+
 AtlasLayout atlas_level_layout(const AtlasLayout& layout, int level) {
   assert(level >= 0 && level < exact_atlas_levels(layout));
   AtlasLayout l = layout;

@@ -51,14 +51,24 @@ void put_cube_face(const GlApi& gl, CubeFace f, const Image& face, int levels, b
   }
 }
 
+// The min filter of the texture bound to `target`, set when it differs from `current`.
+Status switch_min_filter(const GlApi& gl, GLenum target, GLuint texture, bool has_chain, bool& current, bool trilinear) {
+  if (trilinear && !has_chain) return Error{"trilinear sampling needs the texture's mip chain (uploaded with mipmaps)"};
+  if (trilinear == current) return ok_status();
+  gl.BindTexture(target, texture);
+  gl.TexParameteri(target, GL_TEXTURE_MIN_FILTER, trilinear ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
+  current = trilinear;
+  return check_gl(gl, "switching the environment's texture filter");
+}
+
 }  // namespace
 
-void set_environment_sampling(const GlApi& gl, GLenum target, bool mipmapped, int level_count) {
-  gl.TexParameteri(target, GL_TEXTURE_MIN_FILTER, mipmapped ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
+void set_environment_sampling(const GlApi& gl, GLenum target, bool trilinear, int level_count) {
+  gl.TexParameteri(target, GL_TEXTURE_MIN_FILTER, trilinear ? GL_LINEAR_MIPMAP_LINEAR : GL_LINEAR);
   gl.TexParameteri(target, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   gl.TexParameteri(target, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
   gl.TexParameteri(target, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-  if (gl.caps.texture_max_level) gl.TexParameteri(target, kTextureMaxLevel, mipmapped ? level_count - 1 : 0);
+  if (gl.caps.texture_max_level) gl.TexParameteri(target, kTextureMaxLevel, level_count - 1);
 }
 
 Status AtlasTexture::upload(const GlApi& gl, const CubeFaces& faces, const AtlasLayout& layout, bool mipmaps) {
@@ -78,7 +88,9 @@ Status AtlasTexture::upload(const GlApi& gl, const CubeFaces& faces, const Atlas
   gl.BindTexture(GL_TEXTURE_2D, texture_);
   gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
   for (int k = 0; k < levels; ++k) put_level(gl, GL_TEXTURE_2D, k, cpu_.images[static_cast<size_t>(k)], redefine);
-  set_environment_sampling(gl, GL_TEXTURE_2D, mipmaps, levels);
+  set_environment_sampling(gl, GL_TEXTURE_2D, false, levels);
+  mipmaps_ = mipmaps;
+  trilinear_ = false;
   layout_ = layout;
   width_ = layout.width();
   height_ = layout.height();
@@ -95,6 +107,10 @@ Status AtlasTexture::update_faces(const GlApi& gl, const CubeFaces& faces, FaceM
   for (size_t k = 0; k < rects->size(); ++k)
     for (const AtlasRect& r : rects.value()[k]) put_rect(gl, GL_TEXTURE_2D, static_cast<int>(k), cpu_.images[k], r, scratch_);
   return check_gl(gl, "updating atlas faces");
+}
+
+Status AtlasTexture::set_trilinear(const GlApi& gl, bool trilinear) {
+  return switch_min_filter(gl, GL_TEXTURE_2D, texture_, has_mipmaps(), trilinear_, trilinear);
 }
 
 void AtlasTexture::release(const GlApi& gl) {
@@ -117,7 +133,9 @@ Status CubeMapTexture::upload(const GlApi& gl, const CubeFaces& faces, bool mipm
   gl.BindTexture(GL_TEXTURE_CUBE_MAP, texture_);
   gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
   for (CubeFace f : kAllCubeFaces) put_cube_face(gl, f, faces[static_cast<size_t>(face_index(f))], levels, redefine);
-  set_environment_sampling(gl, GL_TEXTURE_CUBE_MAP, mipmaps, levels);
+  set_environment_sampling(gl, GL_TEXTURE_CUBE_MAP, false, levels);
+  mipmaps_ = mipmaps;
+  trilinear_ = false;
   size_ = n;
   levels_ = levels;
   return check_gl(gl, "uploading the cube map");
@@ -136,6 +154,10 @@ Status CubeMapTexture::update_faces(const GlApi& gl, const CubeFaces& faces, Fac
   for (CubeFace f : kAllCubeFaces)
     if (changed.test(static_cast<size_t>(face_index(f)))) put_cube_face(gl, f, faces[static_cast<size_t>(face_index(f))], levels_, false);
   return check_gl(gl, "updating cube-map faces");
+}
+
+Status CubeMapTexture::set_trilinear(const GlApi& gl, bool trilinear) {
+  return switch_min_filter(gl, GL_TEXTURE_CUBE_MAP, texture_, has_mipmaps(), trilinear_, trilinear);
 }
 
 void CubeMapTexture::release(const GlApi& gl) {

@@ -13,6 +13,7 @@
 
 #include "geometry/mesh_builtin.h"
 #include "geometry/reflection.h"
+#include "gl/atlas_image.h"
 #include "gl/environment_textures.h"
 #include "gl/log.h"
 #include "gl/offscreen_target.h"
@@ -247,12 +248,17 @@ Status Renderer::upload_environment_faces(FaceMask changed) {
   return ok_status();
 }
 
+AtlasLayout atlas_layout_for(const RendererOptions& options, int face_size) {
+  const int gutter = std::min(options.atlas_gutter, face_size);
+  return AtlasLayout{.face_size = face_size,
+                     .gutter = options.mipmaps ? mipmapped_gutter(face_size, gutter) : gutter,
+                     .arrangement = options.atlas_arrangement};
+}
+
 Status Renderer::upload_environment() {
   const GlApi& gl = context_->gl();
   Gpu& g = *gpu_;
-  const AtlasLayout layout{.face_size = environment_.faces[0].width,
-                           .gutter = std::min(options_.atlas_gutter, environment_.faces[0].width),
-                           .arrangement = options_.atlas_arrangement};
+  const AtlasLayout layout = atlas_layout_for(options_, environment_.faces[0].width);
   if (Status s = g.atlas.upload(gl, environment_.faces, layout, options_.mipmaps); !s) return s;
   if (Status s = g.cube.upload(gl, environment_.faces, options_.mipmaps); !s) return s;
 
@@ -348,6 +354,8 @@ Status Renderer::render_into(const Pose& pose, const FrameOptions& frame, std::s
                  std::to_string(static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4)};
   if (frame.box_projection && !mode_supports_box_projection(frame.mode))
     return Error{"box projection does not apply to mode " + std::string(mode_name(frame.mode))};
+  if (frame.mipmapped && !options_.mipmaps)
+    return Error{"a mipmapped frame needs a renderer created with mipmaps (its mip chains are not built)", ErrorKind::InvalidInput};
   if (Status s = context_->make_current(); !s) return s;
   // A reset between frames, then one during this frame: each rebuilds once and draws again.
   for (int attempt = 0; attempt < 2; ++attempt) {
@@ -395,6 +403,9 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
   gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   for (GLuint a = 0; a <= sh::kAttrReflection; ++a) gl.DisableVertexAttribArray(a);
   gl.ActiveTexture(GL_TEXTURE0);
+  // The frame's filter, on both environment textures (the background may draw from either).
+  if (Status s = g.atlas.set_trilinear(gl, frame.mipmapped); !s) return s;
+  if (Status s = g.cube.set_trilinear(gl, frame.mipmapped); !s) return s;
 
   const bool atlas_family = frame.mode == RenderMode::Atlas || frame.mode == RenderMode::AtlasProj;
   const AtlasLayout& layout = g.atlas.layout();

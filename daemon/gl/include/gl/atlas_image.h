@@ -60,13 +60,36 @@ std::vector<AtlasRect> changed_atlas_rects(const AtlasLayout& layout, FaceMask c
 
 // Mip levels whose faces and gutters are exact: level k has faces of N/2^k and gutters of g/2^k
 // texels, which needs both to stay integers and the gutter at least one texel (so a 3x2 atlas of
-// N = 128, g = 4 has levels 0..2). Always >= 1.
+// N = 128, g = 4 has levels 0..2). Always >= 1. Every level is in the same layout as level 0, so
+// normalised (u, v) address the same face texel at each, and each level's gutters are filled by the
+// gutter rule from that level's faces (build_atlas_mip_chain): the chain is seamless as deep as it
+// goes. Deeper it cannot be: the gutter's share of the atlas is fixed, and below one texel of it a
+// bilinear lookup at a face edge reads the next cell. The protocol's atlas_level_count is this rule.
 int exact_atlas_levels(const AtlasLayout& layout);
+
+// How deep a mipmapped atlas needs to go: down to faces of this many texels. Measured (512², the
+// default pose and 4000-triangle sphere, mipmapped atlas-proj against mipmapped cubemap-vertex):
+// the agreement depends on the last level's face size, whatever N: chains ending at faces of 32,
+// 16, 8 and 4 texels give about 45, 53.4, 56.6 and 56.6 dB (N = 128, 256, 512 alike); with N = 256
+// and the default gutter 2 (levels 0..1, faces of 128) 33.8 dB.
+inline constexpr int kMipChainFaceSize = 16;
+
+// The gutter of a mipmapped atlas of faces of `face_size` texels when `gutter` is asked for: the gutter
+// rounded up to a power of two 2^k, and at least the 2^k whose level k has faces of
+// kMipChainFaceSize texels or fewer (k stops earlier where face_size stops halving exactly), capped
+// at min(AtlasLayout::kMaxGutter, face_size). The asked gutter is a minimum. With it exact_atlas_levels
+// reaches faces of 16 (N = 256: gutter 16, levels 0..4; N = 512: 32; N = 1024: 64), or, past the cap
+// (N >= 2048), faces of N/64; an asked gutter of N/4 (N <= 256) reaches faces of 4. What it costs:
+// an atlas of (1 + 2g/N)^2 times the faces' texels, about 1.27 at g = N/16 against 1.03 for N = 256,
+// g = 2 (+23%), then 4/3 of that for the chain.
+int mipmapped_gutter(int face_size, int gutter);
 // The layout of level `level` (< exact_atlas_levels).
 AtlasLayout atlas_level_layout(const AtlasLayout& layout, int level);
 
-// Level 0 .. exact_atlas_levels - 1, each built from box-filtered faces with its own gutters refilled
-// (a box filter of the level above would smear gutters and faces into each other). With
+// Level 0 .. exact_atlas_levels - 1, each built from box-filtered faces (level k's faces: level 0's
+// box-filtered k times, the same texels as the native cube map's level k) with its own gutters
+// refilled from the neighbouring faces of that level by the gutter rule above (a box filter of the
+// level above would smear gutters and faces into each other). With
 // complete_to_1x1 (GLES 2 has no GL_TEXTURE_MAX_LEVEL, so a mipmapped texture needs every level) the
 // chain continues down to 1x1 by box-filtering the last exact atlas level: those levels are only
 // approximately seamless, and only minified far enough to reach them.

@@ -2,6 +2,11 @@
 // optional mipmaps that keep their gutters) and the same faces as a native cube map. Both are created
 // once and updated in place (glTexSubImage2D) when new faces of the same size arrive; update_faces
 // re-uploads only what some changed faces feed, so a camera refreshing one face pays for one.
+//
+// A texture uploaded with its mip chain samples either way, chosen per frame (set_trilinear): bilinear
+// from level 0 only (GL_LINEAR; the chain is then never read) or trilinear over the chain. So one
+// renderer built with mipmaps serves frames of both kinds, and a bilinear frame from it is the frame a
+// texture without the chain gives.
 #pragma once
 
 #include <vector>
@@ -25,6 +30,11 @@ class AtlasTexture {
   // the CPU and re-uploads, at every level, only the texels they feed (atlas_levels.h). The texture
   // then holds what upload(faces) would give, bit for bit.
   Status update_faces(const GlApi& gl, const CubeFaces& faces, FaceMask changed);
+  // Trilinear over the mip chain or bilinear from level 0 for the draws that follow; sets
+  // GL_TEXTURE_MIN_FILTER (binding the texture) only when that changes. Trilinear needs the chain
+  // (upload with mipmaps). An upload starts bilinear.
+  Status set_trilinear(const GlApi& gl, bool trilinear);
+  bool has_mipmaps() const { return mipmaps_; }
   void release(const GlApi& gl);
   void abandon() { *this = AtlasTexture{}; }
 
@@ -35,6 +45,8 @@ class AtlasTexture {
   GLuint texture_ = 0;
   AtlasLayout layout_{};
   int width_ = 0, height_ = 0, levels_ = 0;
+  bool mipmaps_ = false;  // uploaded with its mip chain
+  bool trilinear_ = false;
   AtlasLevels cpu_;                 // what the texture holds, kept for update_faces
   std::vector<uint8_t> scratch_;    // a rectangle packed for upload (GLES 2 has no UNPACK_ROW_LENGTH)
 };
@@ -44,6 +56,9 @@ class CubeMapTexture {
   Status upload(const GlApi& gl, const CubeFaces& faces, bool mipmaps);
   // Re-uploads the faces in `changed` (and their mip levels); they must have the uploaded size.
   Status update_faces(const GlApi& gl, const CubeFaces& faces, FaceMask changed);
+  // As AtlasTexture::set_trilinear.
+  Status set_trilinear(const GlApi& gl, bool trilinear);
+  bool has_mipmaps() const { return mipmaps_; }
   void release(const GlApi& gl);
   void abandon() { *this = CubeMapTexture{}; }
   GLuint texture() const { return texture_; }
@@ -51,10 +66,14 @@ class CubeMapTexture {
  private:
   GLuint texture_ = 0;
   int size_ = 0, levels_ = 0;
+  bool mipmaps_ = false;  // uploaded with its mip chain
+  bool trilinear_ = false;
 };
 
-// Sampler state shared by every environment texture: bilinear (the reference's lookup), trilinear
-// when mipmapped, clamped to the edge (the gutters, not wrapping, supply the neighbours).
-void set_environment_sampling(const GlApi& gl, GLenum target, bool mipmapped, int level_count);
+// Sampler state shared by every environment texture: bilinear (the reference's lookup) or trilinear,
+// clamped to the edge (the gutters, not wrapping, supply the neighbours), and where GL has
+// GL_TEXTURE_MAX_LEVEL the chain's end at level_count - 1 (whichever filter: a bilinear texture reads
+// level 0 only, and a later switch to trilinear then needs no other parameter).
+void set_environment_sampling(const GlApi& gl, GLenum target, bool trilinear, int level_count);
 
 }  // namespace envmap::gl

@@ -33,20 +33,35 @@ struct Environment {
 
 struct RendererOptions {
   ContextOptions context;
-  int atlas_gutter = 2;  // texels
+  // Texels; with mipmaps a minimum: the atlas gets mipmapped_gutter (atlas_image.h), wide enough for
+  // a seamless chain down to faces of 16 texels (atlas_layout_for says which layout is built).
+  int atlas_gutter = 2;
   // Texels per face of the atlas and the cube map; 0: the environment faces' own size. Faces of
   // another size are resampled (bilinear) when the environment is set.
   int atlas_face_size = 0;
   AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
-  bool mipmaps = false;  // off by default: the reference takes one bilinear sample per pixel
+  // Builds the mip chains of the atlas (seamless at every level, atlas_image.h) and of the cube map,
+  // so that frames may ask for trilinear sampling (FrameOptions::mipmapped). Off by default: the
+  // reference takes one bilinear sample per pixel, and the chains and the wider gutter cost memory
+  // (N = 256: atlas 780x520 -> 864x576 texels, and 4/3 of each texture for its chain).
+  bool mipmaps = false;
   // Threads of UV generation (UvGenerator): 0 = one per hardware thread. The buffer is the same for
   // any count; meshes too small to split run on the calling thread.
   unsigned uv_threads = 0;
 };
 
+// The atlas layout a renderer with these options builds for faces of `face_size` texels (after
+// atlas_face_size): the UV buffers of its atlas modes are generated for this layout, and a thin
+// client drawing its atlas needs UVs for the same one.
+AtlasLayout atlas_layout_for(const RendererOptions& options, int face_size);
+
 struct FrameOptions {
   RenderMode mode = RenderMode::AtlasProj;
   bool box_projection = false;  // for modes where mode_supports_box_projection
+  // Trilinear sampling over the mip chains (the atlas's and the cube map's, the room's walls too)
+  // instead of one bilinear sample from level 0; needs a renderer created with mipmaps (else
+  // render() fails, ErrorKind::InvalidInput). Spheremap's own map, rebuilt per frame, has no chain.
+  bool mipmapped = false;
   int sphere_map_size = 512;
   // UV generation (atlas modes). Its layout, box projection and view culling are set by the renderer.
   UvOptions uv;
