@@ -42,6 +42,7 @@
 #include "geometry/scene.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/uv_generator.h"
+#include "gl/atlas_image.h"
 #include "gl/context.h"
 #include "gl/render_cli.h"
 #include "io/environment_source.h"
@@ -287,6 +288,8 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(1, kMaxFaceSize));
   app.add_option("--gutter", command.gutter, "Atlas gutter in texels, 1 to min(64, face size) (0 is refused: it gives a seam)")
       ->check(CLI::Range(0, AtlasLayout::kMaxGutter));
+  app.add_flag("--mipmaps", command.mipmaps,
+               "GL modes: mip chains (the atlas gutter widened to reach faces of 16 texels), trilinear sampling");
   app.add_option("--layout", layout_name, "Atlas arrangement of the UV summary (the GL atlas is 3x2)")
       ->check(CLI::IsMember(layout_names));
   CLI::Option* cull_opt = app.add_flag("--cull", cull, "Back-face culling in the UV summary (off: as the GL modes)");
@@ -376,7 +379,7 @@ int run(int argc, char** argv) {
 
   UvSummaryOptions uv;
   uv.layout.face_size = command.face_size;
-  uv.layout.gutter = command.gutter;
+  uv.layout.gutter = command.mipmaps ? gl::mipmapped_gutter(command.face_size, command.gutter) : command.gutter;  // the GL atlas's
   uv.layout.arrangement = parse_arrangement(layout_name).value();
   uv.cull = cull;
   uv.box = command.box_projection;

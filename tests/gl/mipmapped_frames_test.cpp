@@ -4,16 +4,20 @@
 // the default gutter, on GLES 3 (the exact chain, GL_TEXTURE_MAX_LEVEL) and GLES 2 (the chain
 // completed to 1x1); a bilinear frame from such a renderer is the frame of a renderer without mips
 // and the same layout (atlas_layout_for: the gutter is the mipmapped one for both), bit for bit; a
-// mipmapped frame from a renderer without mips is refused as the request's fault.
+// mipmapped frame from a renderer without mips is refused as the request's fault; envmap-render's
+// --mipmaps (RenderCommand::mipmaps) reaches them.
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <filesystem>
+#include <sstream>
 #include <string>
 
 #include "geometry/image_metrics.h"
 #include "geometry/raytracer.h"
 #include "geometry/scene.h"
 #include "gl/atlas_image.h"
+#include "gl/render_cli.h"
 #include "gl/renderer.h"
 #include "gl_test_support.h"
 #include "golden_support.h"
@@ -171,6 +175,29 @@ TEST_P(MipmappedFrames, TheFilterSurvivesAContextRebuild) {
   r->simulate_context_loss_for_testing();
   EXPECT_EQ(render(*r, RenderMode::AtlasProj, true, true, pose).rgba, trilinear.rgba);
   EXPECT_EQ(r->context_rebuilds(), 1);
+}
+
+// envmap-render --mipmaps: run_render_command builds the chains and samples the frame trilinear.
+TEST(MipmappedRenderCommand, SamplesTrilinear) {
+  RenderCommand command;
+  command.backend = "egl-surfaceless";
+  command.face_size = 64;
+  command.pose.width = command.pose.height = 64;
+  command.sphere_triangles = 500;
+  std::filesystem::create_directories(ENVMAP_TEST_OUTPUT_DIR);
+  const std::string dir = std::string(ENVMAP_TEST_OUTPUT_DIR) + "/";
+  command.out_png = dir + "render_cli_bilinear.png";
+  std::ostringstream bilinear_report, mipmapped_report;
+  Status s = run_render_command(command, bilinear_report);
+  if (!s && s.error().message.find("egl-surfaceless") != std::string::npos) GTEST_SKIP() << s.error().message;
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  command.mipmaps = true;
+  command.out_png = dir + "render_cli_mipmapped.png";
+  ASSERT_TRUE(run_render_command(command, mipmapped_report).ok());
+  EXPECT_NE(mipmapped_report.str().find(" psnr_db="), std::string::npos) << mipmapped_report.str();
+  Result<Image> bilinear = read_png(dir + "render_cli_bilinear.png"), mipmapped = read_png(command.out_png);
+  ASSERT_TRUE(bilinear.ok() && mipmapped.ok());
+  EXPECT_NE(bilinear->rgba, mipmapped->rgba);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, MipmappedFrames, ::testing::ValuesIn(kBackends), backend_name);

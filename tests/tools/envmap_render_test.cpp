@@ -180,7 +180,7 @@ TEST_F(EnvmapRender, HelpListsEveryOptionWithDefaults) {
   const ToolRun r = run("--help");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* opt : {"--mode", "--backend", "--box", "--size", "--width", "--height", "--eye", "--target", "--up",
-                          "--fov", "--face-size", "--gutter", "--layout", "--cull", "--no-cull", "--sphere-triangles",
+                          "--fov", "--face-size", "--gutter", "--mipmaps", "--layout", "--cull", "--no-cull", "--sphere-triangles",
                           "--out", "--reference-out"})
     EXPECT_NE(r.out.find(opt), std::string::npos) << opt << " missing from:\n" << r.out;
   for (const char* def : {"=raytrace", "=auto", "=512", "=0.6,1.2,3.2", "=50", "=256", "=2", "=3x2", "=4000"})

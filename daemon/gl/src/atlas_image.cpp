@@ -233,6 +233,7 @@ int exact_atlas_levels(const AtlasLayout& layout) {
 }
 
 int mipmapped_gutter(int face_size, int gutter) {
+  if (gutter < AtlasLayout::kMinGutter || gutter > face_size) return gutter;  // for validate to refuse
   int levels_needed = 0;  // k: faces of face_size / 2^k <= kMipChainFaceSize, each halving exact
   while ((face_size >> levels_needed) > kMipChainFaceSize && face_size % (2 << levels_needed) == 0) ++levels_needed;
   int power = 1;

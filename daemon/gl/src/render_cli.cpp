@@ -40,6 +40,7 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
     RendererOptions options;
     options.context.backend = command.backend;
     options.atlas_gutter = command.gutter;
+    options.mipmaps = command.mipmaps;
     Result<std::unique_ptr<Renderer>> renderer = Renderer::create(options);
     if (!renderer) return renderer.error();
     backend = std::string(renderer.value()->context().backend_name());
@@ -55,6 +56,7 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
     frame_options.mode = mode.value();
     frame_options.box_projection = command.box_projection;
     frame_options.uv.max_direction_error = command.max_direction_error;
+    frame_options.mipmapped = command.mipmaps;
     if (Status s = renderer.value()->render(command.pose, frame_options, frame); !s) return s;
   }
   if (!command.out_png.empty())

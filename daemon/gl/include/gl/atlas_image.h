@@ -81,7 +81,8 @@ inline constexpr int kMipChainFaceSize = 16;
 // reaches faces of 16 (N = 256: gutter 16, levels 0..4; N = 512: 32; N = 1024: 64), or, past the cap
 // (N >= 2048), faces of N/64; an asked gutter of N/4 (N <= 256) reaches faces of 4. What it costs:
 // an atlas of (1 + 2g/N)^2 times the faces' texels, about 1.27 at g = N/16 against 1.03 for N = 256,
-// g = 2 (+23%), then 4/3 of that for the chain.
+// g = 2 (+23%), then 4/3 of that for the chain. A gutter outside [1, face_size] is returned as it
+// is, for AtlasLayout::validate to refuse (a gutter of 0 stays a refused seam, mipmaps or not).
 int mipmapped_gutter(int face_size, int gutter);
 // The layout of level `level` (< exact_atlas_levels).
 AtlasLayout atlas_level_layout(const AtlasLayout& layout, int level);

@@ -34,6 +34,9 @@ struct RenderCommand {
   // reference traces the same one. face_size stays the size of the faces the GL path maps (resampled
   // from the user's when they differ); an equirectangular source with face_size 0 uses H/2.
   std::optional<io::EnvironmentSource> environment;
+  // The renderer built with mip chains (RendererOptions::mipmaps: the atlas's gutter then widened to
+  // gl::mipmapped_gutter) and the frame sampled trilinear (FrameOptions::mipmapped).
+  bool mipmaps = false;
 };
 
 // Renders, writes the PNG(s), and writes a one-line report to `report`:
