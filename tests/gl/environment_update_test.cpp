@@ -1,8 +1,9 @@
 // Renderer::update_environment_faces against set_environment: one renderer only ever refreshes the
 // changed faces, a second takes every new environment whole, and their frames (every GL mode, eyes
 // that see every face in the mirror and the walls) are equal bit for bit after each step, with and
-// without mipmaps (GLES 3's exact chain and GLES 2's chain down to 1x1), with faces resampled to the
-// atlas face size, after a context loss, and when a new face size makes the refresh a whole upload.
+// without mipmaps (then mipmapped frames, which read GLES 3's exact chain and GLES 2's chain down to
+// 1x1), with faces resampled to the atlas face size, after a context loss, and when a new face size
+// makes the refresh a whole upload.
 // The counters show what each step uploaded.
 #include <gtest/gtest.h>
 

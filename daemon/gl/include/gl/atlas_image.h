@@ -68,7 +68,7 @@ std::vector<AtlasRect> changed_atlas_rects(const AtlasLayout& layout, FaceMask c
 int exact_atlas_levels(const AtlasLayout& layout);
 
 // How deep a mipmapped atlas needs to go: down to faces of this many texels. Measured (512², the
-// default pose and 4000-triangle sphere, mipmapped atlas-proj against mipmapped cubemap-vertex):
+// default pose and sphere (4030 triangles), mipmapped atlas-proj against mipmapped cubemap-vertex):
 // the agreement depends on the last level's face size, whatever N: chains ending at faces of 32,
 // 16, 8 and 4 texels give about 45, 53.4, 56.6 and 56.6 dB (N = 128, 256, 512 alike); with N = 256
 // and the default gutter 2 (levels 0..1, faces of 128) 33.8 dB.

@@ -22,7 +22,9 @@ namespace envmap::gl {
 
 class AtlasTexture {
  public:
-  // Builds the atlas image(s) on the CPU (atlas_image.h) and uploads them. Mipmaps need NPOT mipmap
+  // Builds the atlas image(s) on the CPU (atlas_image.h) and uploads them. With mipmaps the chain goes
+  // as deep as the layout's gutter keeps it exact (exact_atlas_levels; the renderer widens the gutter
+  // for it, mipmapped_gutter), then on GLES 2 on to 1x1 (atlas_levels.h). Mipmaps need NPOT mipmap
   // support (OES_texture_npot, GLES 3 or desktop); without it the call fails rather than silently
   // drawing unfiltered.
   Status upload(const GlApi& gl, const CubeFaces& faces, const AtlasLayout& layout, bool mipmaps);
