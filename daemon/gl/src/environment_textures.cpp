@@ -51,7 +51,7 @@ void put_cube_face(const GlApi& gl, CubeFace f, const Image& face, int levels, b
   }
 }
 
-// The min filter of the texture bound to `target`, set when it differs from `current`.
+// Binds `texture` and sets its min filter, only when `trilinear` differs from `current` (its state).
 Status switch_min_filter(const GlApi& gl, GLenum target, GLuint texture, bool has_chain, bool& current, bool trilinear) {
   if (trilinear && !has_chain) return Error{"trilinear sampling needs the texture's mip chain (uploaded with mipmaps)"};
   if (trilinear == current) return ok_status();
