@@ -6,6 +6,7 @@
 
 #include "geometry/image.h"
 #include "gl/atlas_image.h"
+#include "gl/renderer.h"
 #include "protocol/codec.h"
 #include "server/memfd.h"
 #include "server/wire_convert.h"
@@ -17,8 +18,11 @@ using protocol::ErrorCode;
 using Clock = std::chrono::steady_clock;
 
 AtlasLayout daemon_atlas_layout(const RenderServiceOptions& options, int face_width) {
-  const int face = options.atlas_face_size > 0 ? options.atlas_face_size : face_width;
-  return AtlasLayout{.face_size = face, .gutter = std::min(options.atlas_gutter, face), .arrangement = options.atlas_arrangement};
+  gl::RendererOptions renderer;
+  renderer.atlas_gutter = options.atlas_gutter;
+  renderer.atlas_arrangement = options.atlas_arrangement;
+  renderer.mipmaps = options.mipmaps;
+  return gl::atlas_layout_for(renderer, options.atlas_face_size > 0 ? options.atlas_face_size : face_width);
 }
 
 std::optional<std::string> atlas_level_refusal(const AtlasLayout& layout, uint32_t level) {

@@ -157,6 +157,7 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   frame.box_projection = m.box_projection;
   const ResolvedQuality quality = resolve_quality(m, options_.render);
   if (is_atlas_mode(frame.mode)) frame.uv.max_direction_error = quality.max_direction_error;
+  frame.mipmapped = quality.mipmapped && options_.render.mipmaps;  // the handler refused trilinear without chains
   const Pose pose = pose_of(m);
   const bool raw_memfd = m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd;
 

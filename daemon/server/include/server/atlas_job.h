@@ -24,8 +24,9 @@
 
 namespace envmap::server {
 
-// The layout of the daemon's atlas for environment faces `face_width` texels wide (the renderer's:
-// atlas_face_size when set, else the faces' own size; the gutter never wider than a face).
+// The layout of the daemon's atlas for environment faces `face_width` texels wide: the renderer's
+// (gl::atlas_layout_for): atlas_face_size when set, else the faces' own size; the gutter never wider
+// than a face, and with --mipmaps widened for a seamless chain (gl::mipmapped_gutter).
 AtlasLayout daemon_atlas_layout(const RenderServiceOptions& options, int face_width);
 
 // Why `level` of the atlas `layout` cannot be delivered (it is not one of its exact mip levels), or

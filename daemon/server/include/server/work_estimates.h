@@ -76,6 +76,8 @@ UvWork uv_work(const Mesh& mesh, const UvOptions& options, const protocol::Limit
 // the CPU copies (the scene, the ray tracer's scene and its snapshot), the GL buffers and textures
 // (host memory on llvmpipe: atlas with gutters, cube map, mip levels). Multiples measured by reading
 // the code (gl_worker.cpp); a GPU keeps its textures elsewhere, so this errs on the safe side there.
+// With --mipmaps the atlas's wider gutter and both chains take about 3 of the 6 face sets (faces of
+// 256: the 864x576 atlas and its chain 1.69, the cube map's chain 1.33), without them about 2.4.
 uint64_t scene_bytes(uint64_t mesh_bytes, uint64_t face_size);
 
 // The mirror mesh a built-in object (select_scene) will have, from its parameters: vertices of
