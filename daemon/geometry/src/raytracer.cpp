@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -382,7 +383,10 @@ std::optional<SurfaceSample> RayTracer::sample_pixel(const Camera& camera, int x
 
 glm::vec4 RayTracer::shade_pixel(const Camera& camera, int x, int y, const TraceOptions& options,
                                  bool* on_mirror) const {
-  const Ray ray = camera.ray(x, y);
+  return shade_ray(camera.ray(x, y), options, on_mirror);
+}
+
+glm::vec4 RayTracer::shade_ray(const Ray& ray, const TraceOptions& options, bool* on_mirror) const {
   std::optional<SurfaceSample> hit = intersect_mirror(ray.origin, ray.direction);
   if (on_mirror != nullptr) *on_mirror = hit.has_value();
   if (!hit) return trace_walls(*scene_, ray.origin, ray.direction);
@@ -398,6 +402,29 @@ glm::vec4 RayTracer::shade_pixel(const Camera& camera, int x, int y, const Trace
   return trace_walls(*scene_, options.distant_environment ? scene_->room.capture_centre : origin, dir);
 }
 
+glm::vec4 RayTracer::shade_supersampled(const Camera& camera, int x, int y, int n, const TraceOptions& options,
+                                        bool& on_mirror) const {
+  // Sub-pixel centres (i + 0.5) / n. For an odd n the middle one is 0.5 exactly ((k + 0.5) / (2k + 1)
+  // rounds to 0.5 in float), so its ray is camera.ray(x, y) to the bit and gives the mask; an even n
+  // has no sample there and shoots the centre ray for the mask alone.
+  glm::vec4 sum(0.0f);
+  on_mirror = false;
+  for (int j = 0; j < n; ++j) {
+    const float py = static_cast<float>(y) + (static_cast<float>(j) + 0.5f) / static_cast<float>(n);
+    for (int i = 0; i < n; ++i) {
+      const float px = static_cast<float>(x) + (static_cast<float>(i) + 0.5f) / static_cast<float>(n);
+      bool hit = false;
+      sum += shade_ray(camera.ray_through(px, py), options, &hit);
+      if (n % 2 == 1 && 2 * i + 1 == n && 2 * j + 1 == n) on_mirror = hit;
+    }
+  }
+  if (n % 2 == 0) {
+    const Ray centre = camera.ray(x, y);
+    on_mirror = intersect_mirror(centre.origin, centre.direction).has_value();
+  }
+  return sum / static_cast<float>(n * n);
+}
+
 Result<ReferenceImage> RayTracer::render(const Pose& pose, const TraceOptions& options) const {
   Result<Camera> camera = Camera::from_pose(pose);
   if (!camera) return camera.error();
@@ -409,6 +436,10 @@ Result<ReferenceImage> RayTracer::render(const Pose& pose, const TraceOptions& o
   }
   if (options.max_bounces < 1) return Error{"trace options: max_bounces must be at least 1"};
   if (options.threads < 0) return Error{"trace options: threads must not be negative"};
+  const int n = options.samples_per_axis;
+  if (n < 1 || n > kMaxSamplesPerAxis)
+    return Error{"trace options: samples_per_axis must be in [1, " + std::to_string(kMaxSamplesPerAxis) + "], got " +
+                 std::to_string(n)};
 
   if (stop_requested(options.cancel)) return Error{"trace cancelled", ErrorKind::Cancelled};
   ReferenceImage out{Image(pose.width, pose.height), Mask(pose.width, pose.height)};
@@ -421,13 +452,16 @@ Result<ReferenceImage> RayTracer::render(const Pose& pose, const TraceOptions& o
     stopped.store(true, std::memory_order_relaxed);
     return true;
   };
+  // The same work between polls at every N.
+  const int pixels_per_poll = std::max(1, kPixelsPerPoll / (n * n));
   auto work = [&] {
     for (int y = next_row.fetch_add(1); y < pose.height; y = next_row.fetch_add(1)) {
-      for (int x0 = 0; x0 < pose.width; x0 += kPixelsPerPoll) {
+      for (int x0 = 0; x0 < pose.width; x0 += pixels_per_poll) {
         if (stop()) return;
-        for (int x = x0, end = std::min(pose.width, x0 + kPixelsPerPoll); x < end; ++x) {
+        for (int x = x0, end = std::min(pose.width, x0 + pixels_per_poll); x < end; ++x) {
           bool on_mirror = false;
-          const glm::vec4 c = shade_pixel(camera.value(), x, y, options, &on_mirror);
+          const glm::vec4 c = n == 1 ? shade_pixel(camera.value(), x, y, options, &on_mirror)
+                                     : shade_supersampled(camera.value(), x, y, n, options, on_mirror);
           put_pixel(out.image, x, y, glm::vec4(c.r, c.g, c.b, 255.0f));
           out.mask.at(x, y) = on_mirror ? 1 : 0;
         }
@@ -449,12 +483,13 @@ uint64_t estimate_trace_work(const Scene& scene, const Pose& pose, const TraceOp
   if (pose.width <= 0 || pose.height <= 0) return 0;
   const uint64_t pixels = static_cast<uint64_t>(pose.width) * static_cast<uint64_t>(pose.height);
   const uint64_t bounces = options.self_reflection ? static_cast<uint64_t>(std::max(options.max_bounces, 1)) : 1;
+  const uint64_t n = static_cast<uint64_t>(std::clamp(options.samples_per_axis, 1, kMaxSamplesPerAxis));
   uint64_t per_ray = 1;
   if (const auto* mirror = std::get_if<MirrorMesh>(&scene.mirror))
     per_ray = static_cast<uint64_t>(std::bit_width(std::max<uint64_t>(mirror->mesh.triangle_count(), 1)));
   // Saturates rather than wraps for an absurd max_bounces: the caller compares it with a bound.
   uint64_t work = 0;
-  if (__builtin_mul_overflow(pixels, 1 + bounces, &work) || __builtin_mul_overflow(work, per_ray, &work))
+  if (__builtin_mul_overflow(pixels * n * n, 1 + bounces, &work) || __builtin_mul_overflow(work, per_ray, &work))
     return std::numeric_limits<uint64_t>::max();
   return work;
 }

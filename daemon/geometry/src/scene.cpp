@@ -262,8 +262,13 @@ Camera::Camera(const Pose& pose) : pose_(pose) {
 
 Ray Camera::ray(int x, int y) const {
   assert(x >= 0 && x < pose_.width && y >= 0 && y < pose_.height);
-  const float ndc_x = 2.0f * (static_cast<float>(x) + 0.5f) / static_cast<float>(pose_.width) - 1.0f;
-  const float ndc_y = 1.0f - 2.0f * (static_cast<float>(y) + 0.5f) / static_cast<float>(pose_.height);  // row 0 on top
+  return ray_through(static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
+}
+
+Ray Camera::ray_through(float px, float py) const {
+  assert(px >= 0.0f && px <= static_cast<float>(pose_.width) && py >= 0.0f && py <= static_cast<float>(pose_.height));
+  const float ndc_x = 2.0f * px / static_cast<float>(pose_.width) - 1.0f;
+  const float ndc_y = 1.0f - 2.0f * py / static_cast<float>(pose_.height);  // row 0 on top
   const glm::vec3 d = forward_ + (ndc_x * tan_half_x_) * right_ + (ndc_y * tan_half_y_) * up_;
   return {pose_.eye, glm::normalize(d)};
 }

@@ -12,7 +12,7 @@
 //
 // Camera convention (Pose): right-handed lookAt (glm::lookAt(eye, target, up)); vfov_deg is the full
 // vertical field of view, the horizontal one follows from aspect = width / height; one ray through
-// each pixel centre; image row 0 is the top of the picture, column 0 the left. The GL path renders the
+// each pixel centre (the ray tracer's supersampled reference averages a grid of sub-pixel rays); image row 0 is the top of the picture, column 0 the left. The GL path renders the
 // same picture with glm::perspective(vfov, aspect, near, far) * glm::lookAt(...) and flips rows on
 // read-back (GL's row 0 is the bottom).
 #pragma once
@@ -145,7 +145,13 @@ class Camera {
   int height() const { return pose_.height; }
 
   // The ray through the centre of pixel (x, y), row 0 at the top. x, y in range (asserted).
+  // It is ray_through(x + 0.5, y + 0.5), to the bit.
   Ray ray(int x, int y) const;
+
+  // The ray through image point (px, py) in pixel units: pixel (x, y) covers [x, x + 1) x [y, y + 1),
+  // so (0, 0) is the top-left corner of the picture. For the sub-pixel samples of a supersampled
+  // reference (raytracer.h). px in [0, width], py in [0, height] (asserted).
+  Ray ray_through(float px, float py) const;
 
   // The matrices that render the same picture with GL (see the convention above).
   glm::mat4 view_matrix() const;
