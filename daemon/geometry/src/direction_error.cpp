@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -191,11 +192,49 @@ class ErrorAccumulator {
 
 const BoxProjection* box_pointer(const std::optional<BoxProjection>& box) { return box ? &*box : nullptr; }
 
+// O'Neill's PCG32 (XSH RR): small, fast, and the same numbers everywhere, unlike the distributions of
+// <random>, whose algorithms the standard leaves to the library.
+class Pcg32 {
+ public:
+  Pcg32(uint64_t seed, uint64_t stream) : increment_((stream << 1u) | 1u) {
+    next();
+    state_ += seed;
+    next();
+  }
+  uint32_t next() {
+    const uint64_t old = state_;
+    state_ = old * 6364136223846793005ull + increment_;
+    const uint32_t xorshifted = static_cast<uint32_t>(((old >> 18u) ^ old) >> 27u);
+    const uint32_t rot = static_cast<uint32_t>(old >> 59u);
+    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+  }
+  double uniform() { return (static_cast<double>(next()) + 0.5) * 0x1p-32; }  // in (0, 1)
+
+ private:
+  uint64_t state_ = 0;
+  uint64_t increment_;
+};
+
+// A point uniform over the triangle's area: with r = sqrt(u1), (1 - r, r (1 - u2), r u2).
+glm::dvec3 uniform_barycentric(Pcg32& rng) {
+  const double r = std::sqrt(rng.uniform()), u2 = rng.uniform();
+  return {1.0 - r, r * (1.0 - u2), r * u2};
+}
+
 }  // namespace
 
 double texel_angle(int face_size) { return (std::numbers::pi / 2.0) / static_cast<double>(face_size); }
 
 std::span<const glm::dvec3> direction_error_sample_weights() { return kSampleWeights; }
+
+std::vector<glm::dvec3> direction_error_random_weights(const DirectionErrorOptions& options, size_t triangle) {
+  std::vector<glm::dvec3> weights;
+  if (options.random_samples < 1 || options.random_samples > kMaxRandomDirectionSamples) return weights;
+  weights.reserve(static_cast<size_t>(options.random_samples));
+  Pcg32 rng(options.seed, triangle);
+  for (int i = 0; i < options.random_samples; ++i) weights.push_back(uniform_barycentric(rng));
+  return weights;
+}
 
 Result<PointDirectionError> point_direction_error(const UvBuffer& buffer, size_t triangle, const glm::dvec3& weights,
                                                   glm::vec3 eye, const std::optional<BoxProjection>& box) {
@@ -210,7 +249,12 @@ Result<PointDirectionError> point_direction_error(const UvBuffer& buffer, size_t
 }
 
 Result<DirectionError> measure_direction_error(const UvBuffer& buffer, glm::vec3 eye,
-                                               const std::optional<BoxProjection>& box) {
+                                               const std::optional<BoxProjection>& box,
+                                               const DirectionErrorOptions& options) {
+  const bool random = options.pattern == DirectionErrorPattern::Random;
+  if (random && (options.random_samples < 1 || options.random_samples > kMaxRandomDirectionSamples))
+    return Error{"direction error: random_samples must be in [1, " + std::to_string(kMaxRandomDirectionSamples) +
+                 "], got " + std::to_string(options.random_samples)};
   if (buffer.indices.empty()) return Error{"direction error: the buffer has no triangles"};
   if (buffer.indices.size() % 3 != 0) return Error{"direction error: index count is not a multiple of 3"};
   if (Status s = buffer.layout.validate(); !s) return s.error();
@@ -220,7 +264,8 @@ Result<DirectionError> measure_direction_error(const UvBuffer& buffer, glm::vec3
   const glm::dvec3 e(eye);
   const BoxProjection* b = box_pointer(box);
   const double texel = texel_angle(buffer.layout.face_size);
-  const double per_sample = 1.0 / static_cast<double>(kSampleWeights.size());
+  const size_t samples_per_triangle = random ? static_cast<size_t>(options.random_samples) : kSampleWeights.size();
+  const double per_sample = 1.0 / static_cast<double>(samples_per_triangle);
   ErrorAccumulator affine, projective, affine_vs_projective;
   DirectionError out;
   double total_area = 0.0;
@@ -231,15 +276,21 @@ Result<DirectionError> measure_direction_error(const UvBuffer& buffer, glm::vec3
     const double area = tri->area();
     total_area += area;
     const double weight = area * per_sample;
-    for (const glm::dvec3& w : kSampleWeights) {
+    auto add = [&](const glm::dvec3& w) {
       Angles a;
       if (!sample_angles(tri.value(), atlas, w, e, b, a)) {
         ++out.skipped_samples;
-        continue;
+        return;
       }
       affine.add(a.affine / texel, weight);
       projective.add(a.projective / texel, weight);
       affine_vs_projective.add(a.affine_vs_projective / texel, weight);
+    };
+    if (random) {
+      Pcg32 rng(options.seed, t);
+      for (size_t i = 0; i < samples_per_triangle; ++i) add(uniform_barycentric(rng));
+    } else {
+      for (const glm::dvec3& w : kSampleWeights) add(w);
     }
   }
   if (!(total_area > 0.0)) return Error{"direction error: every triangle has zero area"};

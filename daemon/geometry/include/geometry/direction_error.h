@@ -11,8 +11,10 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include <glm/vec3.hpp>
 
@@ -22,8 +24,9 @@
 
 namespace envmap {
 
-// Area-weighted over the sampled surface: every output triangle gets the same barycentric sample
-// pattern, each of its samples weighing area / pattern size. `max_texels` is over all samples.
+// Area-weighted over the sampled surface: every output triangle gets the same number of samples,
+// each weighing area / samples in the triangle. `max_texels` is over all samples, so it is a lower
+// bound of the true maximum, and a tighter one with random points (DirectionErrorOptions).
 // Quantiles come from a histogram with 32 log-spaced bins per octave, so they are within one bin
 // (2.2%) of the exact weighted quantile at any buffer size, in constant memory.
 struct DirectionErrorStats {
@@ -64,10 +67,33 @@ struct PointDirectionError {
 Result<PointDirectionError> point_direction_error(const UvBuffer& buffer, size_t triangle, const glm::dvec3& weights,
                                                   glm::vec3 eye, const std::optional<BoxProjection>& box);
 
+// Where in each output triangle the error is sampled.
+//   Fixed   direction_error_sample_weights(): cheap and the same for every buffer, what the benchmark
+//           reports; but ten points never see the worst of a triangle, so its max is optimistic.
+//   Random  random_samples points uniform over the triangle's area (barycentrics by the square-root
+//           map of two uniforms), from a PCG32 stream seeded per triangle by (seed, triangle index):
+//           the same buffer gives the same figures on every run and machine, and a triangle's points
+//           do not depend on the others. Points may land next to edges and corners, where the
+//           interpolation error peaks.
+enum class DirectionErrorPattern { Fixed, Random };
+
+struct DirectionErrorOptions {
+  DirectionErrorPattern pattern = DirectionErrorPattern::Fixed;
+  int random_samples = 64;  // per triangle, in [1, kMaxRandomDirectionSamples]; Random only
+  uint64_t seed = 0x9e3779b97f4a7c15ull;
+};
+inline constexpr int kMaxRandomDirectionSamples = 4096;
+
+// The barycentric weights the Random pattern samples in output triangle `triangle`
+// (options.random_samples of them; none when that is out of range).
+std::vector<glm::dvec3> direction_error_random_weights(const DirectionErrorOptions& options, size_t triangle);
+
 // Measures the whole buffer. `eye` and `box` must be the ones the buffer was generated with. Fails on
 // an empty buffer, an invalid layout, a non-finite eye, a malformed triangle, a buffer whose
-// triangles all have zero area, or one where no sample has a true direction.
+// triangles all have zero area, one where no sample has a true direction, or random_samples out of
+// range. Without options: the fixed pattern.
 Result<DirectionError> measure_direction_error(const UvBuffer& buffer, glm::vec3 eye,
-                                               const std::optional<BoxProjection>& box);
+                                               const std::optional<BoxProjection>& box,
+                                               const DirectionErrorOptions& options = {});
 
 }  // namespace envmap
