@@ -1,6 +1,7 @@
 // envmap-render: renders the built-in scene (scene.h) for a mode, pose and size to a PNG, prints its
-// error against the ray-traced reference (gl::run_render_command), then a summary of the UV buffer the
-// CPU generator makes for the same pose and mirror mesh.
+// error against the two ray-traced references, the real room and the distant environment
+// (gl::run_render_command), then a summary of the UV buffer the CPU generator makes for the same pose
+// and mirror mesh, with its direction error at random points (direction_error.h).
 //
 // Exit codes: 0 success; 1 a runtime failure (no GL context, a file that cannot be written, an eye
 // outside the room, ...); 2 bad usage (unknown option, a value out of range, options that do not go
@@ -37,6 +38,7 @@
 #include "geometry/cube_face.h"
 #include "geometry/direction_error.h"
 #include "geometry/mesh_builtin.h"
+#include "geometry/raytracer.h"
 #include "geometry/reflection.h"
 #include "geometry/result.h"
 #include "geometry/scene.h"
@@ -153,6 +155,9 @@ struct UvSummaryOptions {
   float max_direction_error = 0.0f;
 };
 
+// Random points per output triangle of the direction error (DirectionErrorPattern::Random).
+constexpr int kDirectionErrorSamples = 64;
+
 struct UvSummary {
   UvBuffer buffer;
   double generation_ms = 0.0;  // one generate() call, single-threaded
@@ -177,8 +182,12 @@ Result<UvSummary> generate_uv_buffer(const Pose& pose, const UvSummaryOptions& o
   if (Status s = generator.generate(mirror->mesh, mirror->transform, pose.eye, uv, summary.buffer); !s)
     return Error{"UV generation: " + s.error().message};
   summary.generation_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  // The interpolation error of the buffer against its own surface (direction_error.h): what refinement bounds.
-  if (Result<DirectionError> e = measure_direction_error(summary.buffer, pose.eye, uv.box_projection); e)
+  // The interpolation error of the buffer against its own surface (direction_error.h): what refinement
+  // bounds. Random points, not the fixed ten of the benchmark, whose max misses the worst of a triangle.
+  DirectionErrorOptions sampling;
+  sampling.pattern = DirectionErrorPattern::Random;
+  sampling.random_samples = kDirectionErrorSamples;
+  if (Result<DirectionError> e = measure_direction_error(summary.buffer, pose.eye, uv.box_projection, sampling); e)
     summary.direction_error = e.value();
   return summary;
 }
@@ -224,8 +233,10 @@ void print_uv_summary(std::ostream& out, const UvSummary& summary, const UvSumma
     const DirectionErrorStats& a = summary.direction_error->affine;
     const DirectionErrorStats& p = summary.direction_error->projective;
     std::snprintf(line, sizeof line,
-                  "uv direction error (texels): affine mean %.3f p99 %.3f max %.3f, projective mean %.3f p99 %.3f max %.3f",
-                  a.mean_texels, a.p99_texels, a.max_texels, p.mean_texels, p.p99_texels, p.max_texels);
+                  "uv direction error (texels, %d random points per triangle, area-weighted): affine mean %.3f p99 %.3f "
+                  "max %.3f, projective mean %.3f p99 %.3f max %.3f",
+                  kDirectionErrorSamples, a.mean_texels, a.p99_texels, a.max_texels, p.mean_texels, p.p99_texels,
+                  p.max_texels);
     out << line << "\n";
   }
 }
@@ -300,7 +311,12 @@ int run(int argc, char** argv) {
   app.add_option("--out", command.out_png, "PNG of the rendered image (none if not given)")->type_name("PATH");
   app.add_option("--reference-out", command.reference_png, "PNG of the ray-traced reference (none if not given)")
       ->type_name("PATH");
-  app.add_flag("--no-compare", no_compare, "Skip the reference and its error (GL modes)");
+  app.add_flag("--no-compare", no_compare, "Skip the references and their errors (GL modes)");
+  app.add_option("--reference-samples", command.reference_samples,
+                 "Rays per pixel along each axis of both references (real room, distant environment), N x N in\n"
+                 "all; with mode raytrace the written image is this supersampled trace")
+      ->type_name("N")
+      ->check(CLI::Range(1, kMaxSamplesPerAxis));
   // The environment: the built-in room's walls unless one of these names image files.
   std::vector<std::string> env_faces;
   std::string env_image, env_layout = "auto", env_equirect;

@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <sstream>
+#include <string>
 
 #include "gl/render_cli.h"
 
@@ -39,6 +40,14 @@ RenderCommand small_command(const std::string& mode, const std::string& png) {
   return c;
 }
 
+// The report line without its frame_ms= (a wall time: it differs from run to run).
+std::string without_frame_time(std::string report) {
+  const size_t at = report.find(" frame_ms=");
+  if (at == std::string::npos) return report;
+  const size_t end = report.find_first_of(" \n", at + 1);
+  return report.erase(at, end == std::string::npos ? std::string::npos : end - at);
+}
+
 TEST(RenderCliEnvironment, BuiltinWallsAsFilesRenderTheSameFrame) {
   for (const std::string mode : {"raytrace", "cubemap-pixel"}) {
     SCOPED_TRACE(mode);
@@ -51,7 +60,7 @@ TEST(RenderCliEnvironment, BuiltinWallsAsFilesRenderTheSameFrame) {
     ASSERT_TRUE(s.ok()) << s.error().message;
     Status u = run_render_command(user, r2);
     ASSERT_TRUE(u.ok()) << u.error().message;
-    EXPECT_EQ(r1.str(), r2.str());
+    EXPECT_EQ(without_frame_time(r1.str()), without_frame_time(r2.str()));
     EXPECT_EQ(read_png(builtin.out_png).value().rgba, read_png(user.out_png).value().rgba);
   }
 }

@@ -5,6 +5,10 @@
 
 #include "gl/render_cli.h"
 
+#include "geometry/image.h"
+#include "geometry/raytracer.h"
+#include "geometry/scene.h"
+
 namespace envmap::gl {
 namespace {
 
@@ -22,6 +26,9 @@ TEST(RenderCli, RendersAModeToPngAndReportsItsError) {
   if (!s && s.error().message.find("egl-surfaceless") != std::string::npos) GTEST_SKIP() << s.error().message;
   ASSERT_TRUE(s.ok()) << s.error().message;
   EXPECT_NE(report.str().find("mode=cubemap-pixel box=1 size=96x96 backend=egl-surfaceless psnr_db="), std::string::npos) << report.str();
+  // Both references, then the reference's samples and the frame time.
+  for (const char* key : {" max_abs=", " pixels=", " psnr_distant_db=", " max_abs_distant=", " ref_samples=1 frame_ms="})
+    EXPECT_NE(report.str().find(key), std::string::npos) << key << " in " << report.str();
   Result<Image> png = read_png(command.out_png);
   ASSERT_TRUE(png.ok());
   EXPECT_EQ(png->width, 96);
@@ -36,6 +43,50 @@ TEST(RenderCli, RaytraceNeedsNoGl) {
   std::ostringstream report;
   ASSERT_TRUE(run_render_command(command, report).ok());
   EXPECT_NE(report.str().find("psnr_db=inf"), std::string::npos) << report.str();
+}
+
+// The written raytrace frame is the supersampled trace of the real room; against itself it is exact,
+// against the distant environment it shows the parallax.
+TEST(RenderCli, RaytraceWithReferenceSamplesWritesTheSupersampledTrace) {
+  RenderCommand command;
+  command.mode = "raytrace";
+  command.face_size = 32;
+  command.pose.width = command.pose.height = 40;
+  command.reference_samples = 3;
+  std::filesystem::create_directories(ENVMAP_TEST_OUTPUT_DIR);
+  command.out_png = std::string(ENVMAP_TEST_OUTPUT_DIR) + "/render_cli_ss3.png";
+  std::ostringstream report;
+  const Status s = run_render_command(command, report);
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  EXPECT_NE(report.str().find(" psnr_db=inf max_abs=0 pixels="), std::string::npos) << report.str();
+  EXPECT_NE(report.str().find(" ref_samples=3 frame_ms="), std::string::npos) << report.str();
+  EXPECT_EQ(report.str().find("psnr_distant_db=inf"), std::string::npos) << report.str();
+
+  const Scene scene = make_default_scene(32);
+  TraceOptions three;
+  three.samples_per_axis = 3;
+  const Result<ReferenceImage> expected = trace_reference(scene, command.pose, three);
+  const Result<ReferenceImage> single = trace_reference(scene, command.pose);
+  ASSERT_TRUE(expected.ok() && single.ok());
+  const Result<Image> png = read_png(command.out_png);
+  ASSERT_TRUE(png.ok());
+  EXPECT_EQ(png->rgba, expected->image.rgba);
+  EXPECT_NE(png->rgba, single->image.rgba);
+}
+
+TEST(RenderCli, ReferenceSamplesOutsideOneToEightAreRefused) {
+  RenderCommand command;
+  command.mode = "raytrace";
+  command.face_size = 8;
+  command.pose.width = command.pose.height = 8;
+  std::ostringstream report;
+  for (int n : {0, 9}) {
+    command.reference_samples = n;
+    const Status s = run_render_command(command, report);
+    ASSERT_FALSE(s.ok()) << n;
+    EXPECT_NE(s.error().message.find("reference samples must be in [1, 8]"), std::string::npos) << s.error().message;
+  }
+  EXPECT_TRUE(report.str().empty()) << report.str();
 }
 
 TEST(RenderCli, BadModeAndBoxAreRefused) {

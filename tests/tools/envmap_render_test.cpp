@@ -129,13 +129,38 @@ TEST_F(EnvmapRender, MaxDirectionErrorRefinesTheUvBuffer) {
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
   ASSERT_EQ(refined.exit_code, 0) << refined.err;
   EXPECT_NE(refined.out.find(" max_direction_error=0.1\n"), std::string::npos) << refined.out;
-  EXPECT_NE(refined.out.find("\nuv direction error (texels): affine mean "), std::string::npos) << refined.out;
+  EXPECT_NE(refined.out.find("\nuv direction error (texels, 64 random points per triangle, area-weighted): affine mean "),
+            std::string::npos)
+      << refined.out;
   const auto rows = summary_rows(refined.out);
   expect_consistent_summary(rows, refined.out);
   EXPECT_EQ(summary_rows(plain.out).at("refined"), 0) << plain.out;
   EXPECT_GT(rows.at("refined"), rows.at("triangles in")) << refined.out;
   EXPECT_GT(rows.at("triangles out"), summary_rows(plain.out).at("triangles out")) << refined.out;
   EXPECT_EQ(run("--max-direction-error -1").exit_code, 2);
+}
+
+// Both references on the report line, traced with --reference-samples N x N rays per pixel; the
+// raytrace frame is the supersampled trace of the real room.
+TEST_F(EnvmapRender, ReportsBothReferencesAndTheirSamples) {
+  const ToolRun one = run("--size 32 --face-size 32 --out " + path("one.png"));
+  const ToolRun four = run("--size 32 --face-size 32 --reference-samples 4 --out " + path("four.png"));
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  ASSERT_EQ(four.exit_code, 0) << four.err;
+  for (const ToolRun* r : {&one, &four}) {
+    EXPECT_NE(r->out.find(" psnr_db=inf max_abs=0 pixels="), std::string::npos) << r->out;
+    EXPECT_NE(r->out.find(" psnr_distant_db="), std::string::npos) << r->out;
+    EXPECT_NE(r->out.find(" max_abs_distant="), std::string::npos) << r->out;
+    EXPECT_NE(r->out.find(" frame_ms="), std::string::npos) << r->out;
+  }
+  EXPECT_NE(one.out.find(" ref_samples=1 "), std::string::npos) << one.out;
+  EXPECT_NE(four.out.find(" ref_samples=4 "), std::string::npos) << four.out;
+  EXPECT_NE(read_png(path("one.png")).value().rgba, read_png(path("four.png")).value().rgba);
+  for (const char* bad : {"--reference-samples 0", "--reference-samples 9", "--reference-samples x"}) {
+    const ToolRun r = run(bad);
+    EXPECT_EQ(r.exit_code, 2) << bad;
+    EXPECT_NE(r.err.find("--reference-samples"), std::string::npos) << r.err;
+  }
 }
 
 TEST_F(EnvmapRender, RaytraceIgnoresTheGlBackend) {
@@ -181,7 +206,7 @@ TEST_F(EnvmapRender, HelpListsEveryOptionWithDefaults) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* opt : {"--mode", "--backend", "--box", "--size", "--width", "--height", "--eye", "--target", "--up",
                           "--fov", "--face-size", "--gutter", "--layout", "--cull", "--no-cull", "--sphere-triangles",
-                          "--out", "--reference-out"})
+                          "--out", "--reference-out", "--reference-samples"})
     EXPECT_NE(r.out.find(opt), std::string::npos) << opt << " missing from:\n" << r.out;
   for (const char* def : {"=raytrace", "=auto", "=512", "=0.6,1.2,3.2", "=50", "=256", "=2", "=3x2", "=4000"})
     EXPECT_NE(r.out.find(def), std::string::npos) << "default " << def << " missing from:\n" << r.out;

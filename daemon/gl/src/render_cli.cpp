@@ -1,7 +1,9 @@
 #include "gl/render_cli.h"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "geometry/image_metrics.h"
 #include "geometry/raytracer.h"
@@ -10,6 +12,16 @@
 #include "gl/room_capture.h"
 
 namespace envmap::gl {
+namespace {
+
+std::string format_psnr(double db) {
+  if (std::isinf(db)) return "inf";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f", db);
+  return text;
+}
+
+}  // namespace
 
 Status run_render_command(const RenderCommand& command, std::ostream& report) {
   Result<RenderMode> mode = parse_mode(command.mode);
@@ -18,6 +30,8 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
     return Error{"--box does not apply to mode " + command.mode};
   if (command.face_size < 1 || command.face_size > 4096) return Error{"face size must be in [1, 4096]"};
   if (Status s = validate_pose(command.pose); !s) return s;
+  if (command.reference_samples < 1 || command.reference_samples > kMaxSamplesPerAxis)
+    return Error{"reference samples must be in [1, " + std::to_string(kMaxSamplesPerAxis) + "]"};
 
   // With a user environment the procedural walls are replaced at once: make the smallest.
   Scene scene = make_default_scene(command.environment ? 1 : command.face_size);
@@ -28,11 +42,24 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
   }
   Image frame;
   std::string backend = "cpu";
-  std::optional<ReferenceImage> reference;
+  double frame_ms = 0.0;
+  std::optional<ReferenceImage> reference, distant;
   if (command.compare || mode.value() == RenderMode::Raytrace || !command.reference_png.empty()) {
-    Result<ReferenceImage> ref = trace_reference(scene, command.pose);
+    Result<RayTracer> tracer = RayTracer::create(scene);
+    if (!tracer) return tracer.error();
+    TraceOptions trace;
+    trace.samples_per_axis = command.reference_samples;
+    const auto start = std::chrono::steady_clock::now();
+    Result<ReferenceImage> ref = tracer->render(command.pose, trace);
+    frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (!ref) return ref.error();
     reference = std::move(ref.value());
+    if (command.compare) {
+      trace.distant_environment = true;
+      Result<ReferenceImage> far = tracer->render(command.pose, trace);
+      if (!far) return far.error();
+      distant = std::move(far.value());
+    }
   }
   if (mode.value() == RenderMode::Raytrace) {
     frame = reference->image;
@@ -55,7 +82,9 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
     frame_options.mode = mode.value();
     frame_options.box_projection = command.box_projection;
     frame_options.uv.max_direction_error = command.max_direction_error;
+    const auto start = std::chrono::steady_clock::now();
     if (Status s = renderer.value()->render(command.pose, frame_options, frame); !s) return s;
+    frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
   if (!command.out_png.empty())
     if (Status s = write_png(command.out_png, frame); !s) return s;
@@ -64,17 +93,19 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
 
   report << "mode=" << command.mode << " box=" << (command.box_projection ? 1 : 0) << " size=" << command.pose.width << "x"
          << command.pose.height << " backend=" << backend;
-  if (command.compare && reference) {
+  if (command.compare && reference && distant) {
     Result<ImageError> err = compare_to_reference(frame, reference->image, reference->mask);
     if (!err) return err.error();
-    char psnr[32];
-    if (std::isinf(err->psnr_db))
-      std::snprintf(psnr, sizeof psnr, "inf");
-    else
-      std::snprintf(psnr, sizeof psnr, "%.2f", err->psnr_db);
-    report << " psnr_db=" << psnr << " max_abs=" << err->max_abs_error << " pixels=" << err->pixel_count;
+    Result<ImageError> far = compare_to_reference(frame, distant->image, distant->mask);
+    if (!far) return far.error();
+    report << " psnr_db=" << format_psnr(err->psnr_db) << " max_abs=" << err->max_abs_error
+           << " pixels=" << err->pixel_count << " psnr_distant_db=" << format_psnr(far->psnr_db)
+           << " max_abs_distant=" << far->max_abs_error;
   }
-  report << "\n";
+  char ms[32];
+  std::snprintf(ms, sizeof ms, "%.2f", frame_ms);
+  if (reference) report << " ref_samples=" << command.reference_samples;
+  report << " frame_ms=" << ms << "\n";
   return ok_status();
 }
 
