@@ -404,9 +404,10 @@ glm::vec4 RayTracer::shade_ray(const Ray& ray, const TraceOptions& options, bool
 
 glm::vec4 RayTracer::shade_supersampled(const Camera& camera, int x, int y, int n, const TraceOptions& options,
                                         bool& on_mirror) const {
-  // Sub-pixel centres (i + 0.5) / n. For an odd n the middle one is 0.5 exactly ((k + 0.5) / (2k + 1)
-  // rounds to 0.5 in float), so its ray is camera.ray(x, y) to the bit and gives the mask; an even n
-  // has no sample there and shoots the centre ray for the mask alone.
+  // Sub-pixel centres (i + 0.5) / n. For an odd n = 2k + 1 the middle one is (k + 0.5) / (2k + 1), 0.5
+  // exactly in float (both operands and the quotient are representable), so its ray is
+  // camera.ray(x, y) to the bit and gives the mask; an even n has no sample there and shoots the
+  // centre ray for the mask alone.
   glm::vec4 sum(0.0f);
   on_mirror = false;
   for (int j = 0; j < n; ++j) {
