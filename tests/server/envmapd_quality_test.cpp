@@ -123,6 +123,61 @@ TEST_F(Quality, SupersampledTracesAreBoundedBeforeAnyWork) {
   EXPECT_TRUE(c.expect<p::RenderedFrame>(3));
 }
 
+TEST_F(Quality, ASupersampledTraceBlendsTheSilhouette) {
+  TestClient c = client(3);
+  const auto trace = [&c](uint32_t samples, uint64_t id) {
+    EXPECT_TRUE(c.send(small_render(p::RenderMode::Raytrace, p::RenderQuality{.reference_samples = samples}), id));
+    std::optional<p::RenderedFrame> f = c.expect<p::RenderedFrame>(id);
+    return f ? f->inline_data : std::vector<uint8_t>{};
+  };
+  const std::vector<uint8_t> one = trace(0, 2), also_one = trace(1, 3), four = trace(4, 4);
+  ASSERT_FALSE(one.empty());
+  EXPECT_EQ(one, also_one) << "0 and 1 are both one ray per pixel";
+  ASSERT_EQ(one.size(), four.size());
+  size_t changed = 0;
+  for (size_t i = 0; i < one.size(); ++i) changed += one[i] != four[i] ? 1 : 0;
+  EXPECT_GT(changed, 0u) << "4x4 rays average edges that one ray does not";
+}
+
+// A daemon started with --mipmaps: the wider gutter its chain needs, trilinear by default, bilinear
+// on request (and then the frame differs).
+class QualityMipmapped : public testing::DaemonTest {
+ protected:
+  QualityMipmapped()
+      : DaemonTest({"--backend", "egl-surfaceless", "--face-size", "64", "--sphere-triangles", "800", "--mipmaps"}, "mip-test") {}
+};
+
+TEST_F(QualityMipmapped, SamplesTheChainUnlessARenderAsksForBilinear) {
+  TestClient c = client(3);
+  ASSERT_TRUE(c.send(p::GetAtlas{}, 2));
+  std::optional<p::AtlasReply> atlas = c.expect<p::AtlasReply>(2);
+  ASSERT_TRUE(atlas);
+  EXPECT_EQ(atlas->gutter, 4u) << "faces of 64 down to 16 texels take a gutter of 4";
+  const auto frame = [&c](std::optional<p::RenderQuality> q, uint64_t id) {
+    p::Render r = small_render(p::RenderMode::AtlasProj, q);
+    r.width = r.height = 256;
+    r.eye = {0.0f, 0.3f, 2.2f};  // close enough that the rim minifies
+    EXPECT_TRUE(c.send(r, id));
+    std::optional<p::RenderedFrame> f = c.expect<p::RenderedFrame>(id);
+    return f ? f->inline_data : std::vector<uint8_t>{};
+  };
+  const std::vector<uint8_t> daemons = frame(std::nullopt, 3);
+  const std::vector<uint8_t> trilinear = frame(p::RenderQuality{.texture_filter = p::TextureFilter::Trilinear}, 4);
+  const std::vector<uint8_t> bilinear = frame(p::RenderQuality{.texture_filter = p::TextureFilter::Bilinear}, 5);
+  ASSERT_FALSE(daemons.empty());
+  EXPECT_EQ(daemons, trilinear);
+  EXPECT_NE(daemons, bilinear);
+  // A version 2 connection gets the daemon's setting too.
+  TestClient v2 = client(2);
+  p::Render r = small_render(p::RenderMode::AtlasProj, std::nullopt);
+  r.width = r.height = 256;
+  r.eye = {0.0f, 0.3f, 2.2f};
+  ASSERT_TRUE(v2.send(r, 2));
+  std::optional<p::RenderedFrame> f = v2.expect<p::RenderedFrame>(2);
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->inline_data, trilinear);
+}
+
 TEST_F(Quality, AVersionTwoConnectionCannotSendTheVersionThreeLayout) {
   TestClient c = client(2);
   // The test client sends what it is given: a version 3 body on a version 2 connection is 16 bytes

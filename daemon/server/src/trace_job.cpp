@@ -36,6 +36,8 @@ JobOutcome trace_render(const Scene& scene, const RenderTask& task, const Cancel
 
   TraceOptions options;
   options.cancel = &cancel;
+  // A version 3 render may supersample (SPEC.md §5.6); the handler bounded its rays already.
+  if (m.quality && m.quality->reference_samples > 1) options.samples_per_axis = static_cast<int>(m.quality->reference_samples);
   const Clock::time_point start = Clock::now();
   Result<ReferenceImage> traced = trace_reference(scene, pose_of(m), options);
   if (!traced) {
