@@ -70,7 +70,7 @@ measure() {
     "$(sed -n 's/^uv generation: \([0-9.]*\) ms$/\1/p' <<<"$out")" "$(key frame_ms)"
 }
 
-VARIANTS=("cubemap-pixel" "atlas-proj" "atlas-proj 1" "atlas-proj 0.5" "atlas-proj 0.25" "atlas-proj 0.1")
+VARIANTS=("cubemap-pixel" "atlas-proj" "atlas-proj 1" "atlas-proj 0.5" "atlas-proj 0.25" "atlas-proj 0.1" "atlas-proj 0.05")
 
 # table <box: 0|1> <title>
 table() {

@@ -50,9 +50,10 @@ TEST(UvRefinement, TighterBoundsGiveSmallerErrorsAndMoreTriangles) {
 
 TEST(UvRefinement, NewVerticesLieOnTheCurvedSurface) {
   // An 80-triangle icosphere sags by up to 5 % between its vertices (its face centres at 0.95).
-  // Phong tessellation (alpha 3/4) bulges its points back out, overshooting a little on triangles
-  // this coarse: every vertex refinement adds lies within 2.5 % of the unit sphere, and some are
-  // further out than any flat edge point could be.
+  // Phong tessellation (alpha 1/2, phong_tessellation.h) lifts its points back onto the sphere to
+  // within 0.6 %; the buffer's other points, where the refined triangles are clipped at face edges,
+  // lie on the refined (shorter) chords: every point is within 2 % of the unit sphere, and many
+  // are further out than any point of the unrefined flat triangles' edges could be.
   const Mesh sphere = make_icosphere({.level = 1}).value();
   UvGenerator gen;
   UvBuffer out;
@@ -61,8 +62,8 @@ TEST(UvRefinement, NewVerticesLieOnTheCurvedSurface) {
   size_t bulging = 0;
   for (const UvVertex& v : out.vertices) {
     const float r = glm::length(v.position);
-    EXPECT_NEAR(r, 1.0f, 0.025f);
-    bulging += r >= 0.9999f ? 1 : 0;  // flat points (chords) are inside the sphere
+    EXPECT_NEAR(r, 1.0f, 0.02f);
+    bulging += r >= 0.995f ? 1 : 0;  // flat points on these chords lie inside 0.95..0.99
   }
   EXPECT_GT(bulging, sphere.vertex_count()) << "refined points should leave the flat triangles";
 }

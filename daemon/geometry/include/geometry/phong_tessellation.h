@@ -7,11 +7,17 @@
 // normalised. The surface passes through the corners, and along an edge it depends on that edge's
 // two ends alone, so the two triangles of an edge agree on it: refined edges stay shared.
 //
-// Chosen over PN triangles because it needs nothing beyond positions and normals, costs a few dot
-// products per point, and with alpha = 3/4 (the paper's choice) puts the points of an 80-triangle
-// icosphere, whose flat triangles sag by up to 5 %, within 2.5 % of the true sphere (it overshoots a
-// little on triangles that coarse; uv_refinement_test). Where normals disagree wildly the surface is
-// still finite (every term is), only less smooth.
+// Chosen over PN triangles because it needs nothing beyond positions and normals and costs a few dot
+// products per point. The shape factor is 1/2, not the paper's 3/4: along an edge of chord L on a
+// curve of curvature k, the two projections lift the midpoint by k L^2 / 4 on average, and half of
+// that is the curve's own sagitta, k L^2 / 8, so alpha = 1/2 follows the surface the mesh was sampled
+// from to second order, where 3/4 overshoots it by half the sagitta (the paper chose 3/4 for looks on
+// very coarse meshes). Measured on a sphere: over a triangle of the default 4030-triangle sphere
+// (edges of 0.085 rad) the surface strays 2e-6 from the sphere with 1/2 and 6e-4 with 3/4; on an
+// 80-triangle icosphere, whose flat triangles sag by up to 5 %, 0.6 % and 2.3 %. Refined frames of
+// the default sphere then keep improving as the bound tightens (40.2 dB at 0.1 texel, 42.9 at 0.05,
+// where 3/4 stalled at 37 dB: README.md). Where normals disagree wildly the surface is still finite
+// (every term is), only less smooth.
 #pragma once
 
 #include <utility>
@@ -23,7 +29,7 @@
 
 namespace envmap {
 
-inline constexpr float kPhongShapeFactor = 0.75f;
+inline constexpr float kPhongShapeFactor = 0.5f;
 
 struct SurfacePoint {
   glm::vec3 position;
