@@ -4,13 +4,25 @@
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
+# The ABI promise: while the project is at 0.x every minor release may change the protocol structs
+# the API passes (0.3.0 added render's quality), so the SONAME carries major.minor
+# (libenvmapd-client.so.0.3, Debian package libenvmapd-client0.3) and the CMake package accepts the
+# same minor version only. From 1.0 on the major version alone.
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(ENVMAPD_CLIENT_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+  set(ENVMAPD_CLIENT_COMPATIBILITY SameMinorVersion)
+else()
+  set(ENVMAPD_CLIENT_SOVERSION ${PROJECT_VERSION_MAJOR})
+  set(ENVMAPD_CLIENT_COMPATIBILITY SameMajorVersion)
+endif()
+
 file(GLOB ENVMAPD_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(envmapd_client SHARED ${ENVMAPD_CLIENT_SOURCES})
 add_library(envmapd::client ALIAS envmapd_client)
 set_target_properties(envmapd_client PROPERTIES
   OUTPUT_NAME envmapd-client
   VERSION ${PROJECT_VERSION}
-  SOVERSION ${PROJECT_VERSION_MAJOR}
+  SOVERSION ${ENVMAPD_CLIENT_SOVERSION}
   EXPORT_NAME client)
 # The public headers use the protocol's message structs, so the protocol headers are installed with
 # them (under include/envmapd/, away from a generic "protocol/" directory) and the protocol's code is
@@ -38,7 +50,7 @@ install(EXPORT envmapd_clientTargets NAMESPACE envmapd:: DESTINATION ${CMAKE_INS
 configure_package_config_file(envmapd_clientConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/envmapd_client)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfigVersion.cmake
-  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+  VERSION ${PROJECT_VERSION} COMPATIBILITY ${ENVMAPD_CLIENT_COMPATIBILITY})
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/envmapd_clientConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/envmapd_client)
 
