@@ -179,6 +179,28 @@ TEST_F(EnvmapctlDaemon, AtlasLevelsHalveTheImageAndPastTheGutterAreRefused) {
   EXPECT_EQ(run("atlas --level 7 -o " + dir_.file("l7.png")).status, 2);  // past any atlas: usage
 }
 
+// Version 3's quality options: a refined UV buffer has more vertices than the daemon's default
+// (refinement off), and a quality a mode cannot honour is the daemon's unsupported_mode.
+TEST_F(EnvmapctlDaemon, QualityOptionsReachTheDaemon) {
+  const auto vertices = [this](const std::string& extra) {
+    const CtlResult r = run("uvs -o " + dir_.file("q.bin") + " --face-size 64 " + extra);
+    EXPECT_EQ(r.status, 0) << r.err;
+    const std::string body = slurp(dir_.file("q.bin"));
+    uint32_t n = 0;
+    if (body.size() >= 4) std::memcpy(&n, body.data(), 4);
+    return n;
+  };
+  EXPECT_GT(vertices("--max-direction-error 0.1"), vertices(""));
+  const CtlResult fine = run("render -o " + dir_.file("fine.png") + " --width 64 --height 48 --max-direction-error 0.25 --exact-pose");
+  EXPECT_EQ(fine.status, 0) << fine.err;
+  const CtlResult traced = run("render -o " + dir_.file("ref.png") + " --width 32 --height 24 --mode raytrace --reference-samples 2");
+  EXPECT_EQ(traced.status, 0) << traced.err;
+  const CtlResult refused = run("render -o " + dir_.file("no.png") + " --width 32 --height 24 --reference-samples 2");
+  EXPECT_EQ(refused.status, 1);
+  EXPECT_NE(refused.err.find("unsupported_mode"), std::string::npos) << refused.err;
+  EXPECT_EQ(run("render -o x.png --reference-samples 9").status, 2) << "outside 1..8: a usage error";
+}
+
 TEST_F(EnvmapctlDaemon, DaemonErrorExitsOneWithTheDaemonsMessage) {
   const CtlResult r = run("render -o " + dir_.file("bad.png") + " --width 0");
   EXPECT_EQ(r.status, 1);
