@@ -21,18 +21,12 @@ int run_stats(const GlobalOptions& options) {
   if (!client) return exit_code;
   envmapd::Expected<p::StatsReply> s = client->stats();
   if (!s) return report(s.error());
-  // "name value" lines: easy to grep, to awk, or to read into a dict.
-  const std::pair<const char*, uint64_t> rows[] = {
-      {"uptime_ns", s->uptime_ns},           {"clients_connected", s->clients_connected},
-      {"clients_total", s->clients_total},   {"requests_total", s->requests_total},
-      {"message_errors", s->message_errors}, {"framing_errors", s->framing_errors},
-      {"frames_rendered", s->frames_rendered}, {"frames_superseded", s->frames_superseded},
-      {"uv_buffers_generated", s->uv_buffers_generated}, {"uv_cache_hits", s->uv_cache_hits},
-      {"meshes_live", s->meshes_live},       {"bytes_received", s->bytes_received},
-      {"bytes_sent", s->bytes_sent}};
-  for (const auto& [name, value] : rows) std::printf("%s %" PRIu64 "\n", name, value);
-  // Not a counter of get_stats (its layout is frozen) but of the hello reply: 0 or 1, version 2 only;
-  // the reason goes to stderr, so the lines stay "name number".
+  // "name value" lines: easy to grep, to awk, or to read into a dict. The named counters, then
+  // whatever else a version 3 daemon counts (names this envmapctl need not know).
+  for (const p::StatsField& f : p::kStatsFields) std::printf("%s %" PRIu64 "\n", std::string(f.name).c_str(), (*s).*f.member);
+  for (const p::StatsCounter& c : s->more) std::printf("%s %" PRIu64 "\n", c.name.c_str(), c.value);
+  // Not a counter of get_stats but of the hello reply: 0 or 1, version 2 and later; the reason goes
+  // to stderr, so the lines stay "name number".
   if (const p::HelloReply& h = *client->hello_reply(); h.version >= 2) {
     std::printf("backend_fallback %d\n", fell_back(h) ? 1 : 0);
     if (fell_back(h))

@@ -2,8 +2,10 @@
 //
 // The input is a byte stream as a peer might send it. It is fed to a FrameReader in pieces whose
 // sizes come from the input itself (so splits across headers and bodies are explored), under the
-// default limits and under tight ones. Every frame is decoded; each message the decoder accepts must
-// re-encode to exactly the bytes it came from (the encoding is canonical), else the fuzzer aborts.
+// default limits and under tight ones. Every frame is decoded as every protocol version reads it (the
+// layouts of upload_environment, render, get_uvs, frame, uv_buffer and stats differ); each message
+// the decoder accepts must re-encode to exactly the bytes it came from (the encoding is canonical),
+// else the fuzzer aborts.
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -33,11 +35,13 @@ void run(std::span<const uint8_t> data, const Limits& limits) {
     for (;;) {
       ReadStep step = reader.next();
       if (const Frame* frame = std::get_if<Frame>(&step)) {
-        DecodeResult<Message> decoded = decode_message(*frame, limits);
-        if (decoded) check_round_trip(*frame, decoded.value());
-        else if (is_framing_error(decoded.error().code)) std::abort();  // the framer owns those
-        (void)decode_request(*frame, limits);
-        (void)decode_reply(*frame, limits);
+        for (uint32_t version = kMinProtocolVersion; version <= kMaxProtocolVersion; ++version) {
+          DecodeResult<Message> decoded = decode_message(*frame, limits, version);
+          if (decoded) check_round_trip(*frame, decoded.value());
+          else if (is_framing_error(decoded.error().code)) std::abort();  // the framer owns those
+          (void)decode_request(*frame, limits, version);
+          (void)decode_reply(*frame, limits, version);
+        }
       } else {
         break;
       }

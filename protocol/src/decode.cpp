@@ -391,12 +391,48 @@ UvBufferReply parse_uv_buffer(WireReader& r, const Limits& limits, uint32_t vers
   return m;
 }
 
-StatsReply parse_stats(WireReader& r, const Limits&) {
+// Version 3: a count, a reserved word, then the counters (a NUL-padded name, a u64), the named fields
+// among them by name; validate() checks the names of the rest.
+StatsReply parse_stats(WireReader& r, const Limits&, uint32_t version) {
   StatsReply m;
-  for (uint64_t* v : {&m.uptime_ns, &m.clients_connected, &m.clients_total, &m.requests_total, &m.message_errors,
-                      &m.framing_errors, &m.frames_rendered, &m.frames_superseded, &m.uv_buffers_generated,
-                      &m.uv_cache_hits, &m.meshes_live, &m.bytes_received, &m.bytes_sent})
-    *v = r.u64();
+  if (version < 3) {
+    for (const StatsField& f : kStatsFields) m.*f.member = r.u64();
+    return m;
+  }
+  const uint32_t count = r.u32();
+  r.reserved_u32("reserved");
+  if (r.ok() && count > kMaxStatsCounters) {
+    r.fail(ErrorCode::InvalidField, "count " + std::to_string(count) + " is more than " + std::to_string(kMaxStatsCounters) + " counters");
+    return m;
+  }
+  if (!r.has(uint64_t{count} * (kStatsNameBytes + 8), "counters")) return m;
+  m.counter_list = true;
+  std::vector<StatsCounter>& more = m.more;
+  std::vector<bool> named(kStatsFields.size(), false);
+  for (uint32_t i = 0; i < count && r.ok(); ++i) {
+    const std::span<const uint8_t> field = r.bytes(kStatsNameBytes, "counter name");
+    std::string name(field.begin(), field.end());
+    const size_t nul = name.find('\0');
+    // Everything after the first NUL must be NUL too (one encoding per name).
+    if (nul == std::string::npos || name.find_first_not_of('\0', nul) != std::string::npos) {
+      r.fail(ErrorCode::InvalidField, "counters[" + std::to_string(i) + "].name is not NUL-padded");
+      return m;
+    }
+    name.resize(nul);
+    const uint64_t value = r.u64();
+    const auto known = std::find_if(kStatsFields.begin(), kStatsFields.end(), [&](const StatsField& f) { return f.name == name; });
+    if (known == kStatsFields.end()) {
+      more.push_back({std::move(name), value});
+      continue;
+    }
+    const size_t k = static_cast<size_t>(known - kStatsFields.begin());
+    if (named[k]) {
+      r.fail(ErrorCode::InvalidField, "counter " + name + " appears twice");
+      return m;
+    }
+    named[k] = true;
+    m.*known->member = value;
+  }
   return m;
 }
 
@@ -524,6 +560,7 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
     return MessageError{ErrorCode::InvalidRequestId, std::string(name) + ": an event answers no request; its id must be 0"};
   const auto parse_frame_v = [version](WireReader& r, const Limits& l) { return parse_frame(r, l, version); };
   const auto parse_uv_buffer_v = [version](WireReader& r, const Limits& l) { return parse_uv_buffer(r, l, version); };
+  const auto parse_stats_v = [version](WireReader& r, const Limits& l) { return parse_stats(r, l, version); };
   const auto parse_render_v = [version](WireReader& r, const Limits& l) { return parse_render(r, l, version); };
   const auto parse_get_uvs_v = [version](WireReader& r, const Limits& l) { return parse_get_uvs(r, l, version); };
   const auto parse_upload_environment_v = [version](WireReader& r, const Limits& l) {
@@ -551,7 +588,7 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
     case MessageType::MeshUploaded: return decode_body<MeshUploaded>(header, body, limits, parse_mesh_uploaded);
     case MessageType::Frame: return decode_body<RenderedFrame>(header, body, limits, parse_frame_v);
     case MessageType::UvBuffer: return decode_body<UvBufferReply>(header, body, limits, parse_uv_buffer_v);
-    case MessageType::Stats: return decode_body<StatsReply>(header, body, limits, parse_stats);
+    case MessageType::Stats: return decode_body<StatsReply>(header, body, limits, parse_stats_v);
     case MessageType::Pong: return decode_body<Pong>(header, body, limits, parse_pong);
     case MessageType::Resources: return decode_body<ResourcesReply>(header, body, limits, parse_resources);
     case MessageType::Atlas: return decode_body<AtlasReply>(header, body, limits, parse_atlas);

@@ -233,11 +233,22 @@ void write_body(WireWriter& w, const UvBufferReply& m) {
   w.pad8();
 }
 
+void write_stats_counter(WireWriter& w, std::string_view name, uint64_t value) {
+  std::array<uint8_t, kStatsNameBytes> field{};  // NUL-padded; validate() checked the length
+  std::copy(name.begin(), name.begin() + static_cast<std::ptrdiff_t>(std::min(name.size(), field.size() - 1)), field.begin());
+  w.bytes(field);
+  w.u64(value);
+}
+
 void write_body(WireWriter& w, const StatsReply& m) {
-  for (uint64_t v : {m.uptime_ns, m.clients_connected, m.clients_total, m.requests_total, m.message_errors,
-                     m.framing_errors, m.frames_rendered, m.frames_superseded, m.uv_buffers_generated,
-                     m.uv_cache_hits, m.meshes_live, m.bytes_received, m.bytes_sent})
-    w.u64(v);
+  if (!m.counter_list) {  // the version 1 and 2 layout
+    for (const StatsField& f : kStatsFields) w.u64(m.*f.member);
+    return;
+  }
+  w.u32(static_cast<uint32_t>(kStatsFields.size() + m.more.size()));
+  w.u32(0);
+  for (const StatsField& f : kStatsFields) write_stats_counter(w, f.name, m.*f.member);
+  for (const StatsCounter& c : m.more) write_stats_counter(w, c.name, c.value);
 }
 
 void write_body(WireWriter& w, const Pong& m) { w.u64(m.payload); }

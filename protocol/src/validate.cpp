@@ -367,7 +367,25 @@ void check(Checker& c, const GetUvs& m, const Limits& limits) {
 void check(Checker&, const GetStats&, const Limits&) {}
 void check(Checker&, const Ping&, const Limits&) {}
 void check(Checker&, const Ack&, const Limits&) {}
-void check(Checker&, const StatsReply&, const Limits&) {}
+// Version 3's extra counters: names SPEC.md §5.10 allows, none twice, none a named field's.
+void check(Checker& c, const StatsReply& m, const Limits&) {
+  if (!m.counter_list) {
+    c.require(m.more.empty(), ErrorCode::InvalidField, "the version 1 and 2 stats have no place for more counters");
+    return;
+  }
+  c.require(kStatsFields.size() + m.more.size() <= kMaxStatsCounters, ErrorCode::InvalidField,
+            "more than " + std::to_string(kMaxStatsCounters) + " counters");
+  std::vector<std::string_view> seen;
+  for (const StatsCounter& counter : m.more) {
+    const std::string& n = counter.name;
+    const bool well_formed = !n.empty() && n.size() < kStatsNameBytes && n[0] >= 'a' && n[0] <= 'z' &&
+                             std::all_of(n.begin(), n.end(), [](char ch) { return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_'; });
+    c.require(well_formed, ErrorCode::InvalidField, "counter name '" + n + "' is not 1 to 31 of [a-z0-9_] starting with a letter");
+    const bool named = std::any_of(kStatsFields.begin(), kStatsFields.end(), [&](const StatsField& f) { return f.name == n; });
+    c.require(!named && std::find(seen.begin(), seen.end(), n) == seen.end(), ErrorCode::InvalidField, "counter " + n + " appears twice");
+    seen.push_back(n);
+  }
+}
 void check(Checker&, const Pong&, const Limits&) {}
 void check(Checker&, const GetResources&, const Limits&) {}
 // Every value of every field is valid and no field constrains another (memory_used <= memory_peak is

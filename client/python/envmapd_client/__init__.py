@@ -842,11 +842,32 @@ def decode_error(body: bytes, limits: Limits = Limits()) -> Tuple[int, int, str]
     return code, failed_type, message
 
 
-def decode_stats(body: bytes) -> Dict[str, int]:
+STATS_NAME_BYTES = 32  # version 3: a counter's name, NUL-padded
+MAX_STATS_COUNTERS = 256
+
+
+def decode_stats(body: bytes, version: int = 1) -> Dict[str, int]:
+    """Versions 1 and 2: the thirteen STATS_FIELDS. Version 3: every counter the daemon sent, by name
+    (SPEC.md §5.10), so counters this module does not know are kept too."""
     b = _Body(body, "stats")
-    values = b.unpack("13Q", "counters")
+    if version < 3:
+        values = b.unpack("13Q", "counters")
+        b.end()
+        return dict(zip(STATS_FIELDS, values))
+    count, reserved = b.unpack("2I", "count")
+    if reserved != 0 or count > MAX_STATS_COUNTERS:
+        raise ProtocolError(f"stats: count {count} or its reserved word {reserved} is out of range")
+    counters: Dict[str, int] = {}
+    for i in range(count):
+        (raw, value) = b.unpack(f"{STATS_NAME_BYTES}sQ", "counter")
+        name_bytes, _, padding = raw.partition(b"\0")
+        name = name_bytes.decode("ascii", "replace")
+        if not name or padding.strip(b"\0") or not name[0].islower() or \
+                any(not (ch.islower() or ch.isdigit() or ch == "_") for ch in name) or name in counters:
+            raise ProtocolError(f"stats: counters[{i}] has a bad or repeated name {raw!r}")
+        counters[name] = int(value)
     b.end()
-    return dict(zip(STATS_FIELDS, values))
+    return counters
 
 
 def decode_resources(body: bytes) -> Resources:
@@ -1049,7 +1070,7 @@ class Client:
 
     def stats(self) -> Dict[str, int]:
         body, _ = self._call(encode_get_stats, MessageType.STATS)
-        return decode_stats(body)
+        return decode_stats(body, self.version)
 
     def ping(self, payload: int = 0) -> int:
         body, _ = self._call(lambda rid: encode_ping(rid, payload), MessageType.PONG)

@@ -60,6 +60,12 @@ def test_uv_buffer_and_stats(client):
         assert all(uvs.vertices[uvs.indices[i]].face == f for i in range(first, first + count))
     stats = client.stats()
     assert stats["uv_buffers_generated"] >= 1 and stats["clients_connected"] >= 1
+    # Version 3's list: the thirteen named counters first, then the daemon's own (SPEC.md §5.10).
+    assert list(stats)[:13] == list(ec.STATS_FIELDS)
+    assert "environment_full_uploads" in stats and "environment_face_uploads" in stats
+    refined = client.get_uvs(ec.GetUvs(eye=(0.6, 1.2, 3.2), cull_backfaces=False, face_size=64, gutter=2,
+                                       quality=ec.UvQuality(ec.QUALITY_DIRECTION_ERROR_SET, 0.1)))
+    assert len(refined.vertices) > len(uvs.vertices)
 
 
 def test_a_version_1_client_is_still_served(daemon):

@@ -339,6 +339,11 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetStats&) 
   r.frames_rendered = c.frames_rendered;
   r.uv_buffers_generated = c.uv_buffers_generated;
   r.uv_cache_hits = c.uv_cache_hits;
+  // Version 3's list has room for counters the fixed layout never had (SPEC.md §5.10).
+  if (s.version >= 3) {
+    r.counter_list = true;
+    r.more = {{"environment_full_uploads", c.environment_full_uploads}, {"environment_face_uploads", c.environment_face_uploads}};
+  }
   transport_.send(s, r, id);
 }
 

@@ -343,6 +343,16 @@ struct UvBufferReply {
 };
 
 // The reply to get_stats (wire name "stats"): the daemon's counters since it started.
+// A counter of version 3's stats beyond the thirteen named fields (SPEC.md §5.10): its name is 1 to
+// 31 bytes of [a-z0-9_], starting with a letter, and no counter's name appears twice.
+inline constexpr size_t kStatsNameBytes = 32;  // on the wire: the name, NUL-padded
+inline constexpr uint32_t kMaxStatsCounters = 256;
+struct StatsCounter {
+  std::string name;
+  uint64_t value = 0;
+  friend bool operator==(const StatsCounter&, const StatsCounter&) = default;
+};
+
 struct StatsReply {
   uint64_t uptime_ns = 0;
   uint64_t clients_connected = 0;  // now
@@ -357,8 +367,34 @@ struct StatsReply {
   uint64_t meshes_live = 0;
   uint64_t bytes_received = 0;
   uint64_t bytes_sent = 0;
+  // True: the version 3 layout, a list of named counters (the fields above by their names, then
+  // `more`), so that a daemon adds counters without a new version and a client shows what it does
+  // not know. False: the version 1 and 2 layout, the thirteen fields alone (`more` must be empty).
+  bool counter_list = false;
+  std::vector<StatsCounter> more{};
   friend bool operator==(const StatsReply&, const StatsReply&) = default;
 };
+
+// The thirteen named counters, in the version 1 layout's order, as SPEC.md §5.10 names them.
+struct StatsField {
+  std::string_view name;
+  uint64_t StatsReply::*member;
+};
+inline constexpr std::array<StatsField, 13> kStatsFields = {{
+    {"uptime_ns", &StatsReply::uptime_ns},
+    {"clients_connected", &StatsReply::clients_connected},
+    {"clients_total", &StatsReply::clients_total},
+    {"requests_total", &StatsReply::requests_total},
+    {"message_errors", &StatsReply::message_errors},
+    {"framing_errors", &StatsReply::framing_errors},
+    {"frames_rendered", &StatsReply::frames_rendered},
+    {"frames_superseded", &StatsReply::frames_superseded},
+    {"uv_buffers_generated", &StatsReply::uv_buffers_generated},
+    {"uv_cache_hits", &StatsReply::uv_cache_hits},
+    {"meshes_live", &StatsReply::meshes_live},
+    {"bytes_received", &StatsReply::bytes_received},
+    {"bytes_sent", &StatsReply::bytes_sent},
+}};
 
 struct Pong {
   uint64_t payload = 0;  // the ping's

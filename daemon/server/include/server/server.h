@@ -81,7 +81,8 @@ class Server {
   const kiosk::Pose& kiosk_pose() const;
   uint64_t environment_generation() const { return work_->gl().environment_generation(); }
   // Environment uploads to the renderer: whole ones, and faces in all (a camera frame feeding one
-  // face costs one). Not in the stats reply: its layout is frozen for protocol version 1.
+  // face costs one). In version 3's stats list (environment_full_uploads, environment_face_uploads);
+  // versions 1 and 2 have no place for them.
   uint64_t environment_full_uploads() const { return work_->gl().counters().environment_full_uploads; }
   uint64_t environment_face_uploads() const { return work_->gl().counters().environment_face_uploads; }
   // Jobs posted and not yet answered (tests wait for them to settle).
