@@ -4,6 +4,9 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
+
+#include "geometry/mesh_topology.h"
 #include "geometry/raytracer.h"
 #include "geometry/scene.h"
 #include "gl/renderer.h"
@@ -75,6 +78,28 @@ TEST_P(FrustumCulling, SkipsTrianglesButNotPixels) {
     EXPECT_LT(stats.triangles_out, unculled.triangles_out) << mode_name(mode);
     EXPECT_EQ(all.rgba, culled.rgba) << mode_name(mode) << ": culling changed pixels";
   }
+}
+
+// What the daemon does for a closed mirror seen from outside (geometry/mesh_topology.h): back faces
+// left out of the UV buffer. The default sphere is closed, and from the default pose the picture is
+// the same but for pixels whose centres lie exactly on a silhouette edge, which the rasteriser may
+// give to the back triangle of the edge instead of the front one.
+TEST_P(FrustumCulling, BackFacesOfAClosedMirrorAreNotSeen) {
+  ASSERT_TRUE(analyse_topology(mirror_geometry(scene_.mirror, 40000)->mesh).closed);
+  Pose p;
+  p.width = 200;
+  p.height = 150;
+  FrameOptions frame;
+  Image all, front;
+  ASSERT_TRUE(renderer_->render(p, frame, all).ok());
+  const uint64_t drawn_all = renderer_->uv_buffer().stats.triangles_out;
+  frame.uv.cull_backfaces = true;
+  ASSERT_TRUE(renderer_->render(p, frame, front).ok());
+  EXPECT_LT(renderer_->uv_buffer().stats.triangles_out, drawn_all * 2 / 3);
+  ASSERT_EQ(all.rgba.size(), front.rgba.size());
+  size_t differing = 0;
+  for (size_t i = 0; i < all.rgba.size(); i += 4) differing += std::equal(&all.rgba[i], &all.rgba[i] + 4, &front.rgba[i]) ? 0 : 1;
+  EXPECT_LE(differing, 20u) << "of " << all.rgba.size() / 4 << " pixels";
 }
 
 TEST_P(FrustumCulling, BufferServesTurnsWithinTheMargin) {

@@ -159,6 +159,9 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   if (is_atlas_mode(frame.mode)) frame.uv.max_direction_error = quality.max_direction_error;
   frame.mipmapped = quality.mipmapped && options_.render.mipmaps;  // the handler refused trilinear without chains
   const Pose pose = pose_of(m);
+  // Back faces of a closed mirror seen from outside cannot reach a pixel (mesh_topology.h): the UV
+  // buffer leaves them out, and the close-up samples (and a camera captures) fewer faces.
+  if (is_atlas_mode(frame.mode)) frame.uv.cull_backfaces = backfaces_hidden(scene_.mirror_topology(), scene_.transform(), pose.eye);
   const bool raw_memfd = m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd;
 
   // The work's memory, before any of it is spent: the frame image (unless it is read back straight

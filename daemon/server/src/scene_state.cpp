@@ -66,6 +66,7 @@ Result<Mesh> build_object(const protocol::SceneObject& object, const Mesh* uploa
 
 void SceneState::set_mirror(Mesh mesh, const ObjectTransform& transform) {
   mesh_ = std::move(mesh);
+  topology_ = analyse_topology(mesh_);
   transform_ = transform;
   scene_.mirror = MirrorMesh{mesh_, transform_};
   ++geometry_generation_;

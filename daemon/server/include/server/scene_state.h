@@ -12,6 +12,7 @@
 #include "geometry/cube_face.h"
 #include "geometry/mesh.h"
 #include "geometry/scene.h"
+#include "geometry/mesh_topology.h"
 #include "geometry/transform.h"
 #include "gl/cube_faces.h"
 #include "protocol/errors.h"
@@ -73,6 +74,9 @@ class SceneState {
   EnvironmentChanges environment_changes_since(uint64_t generation) const;
 
   const Mesh& mesh() const { return mesh_; }
+  // Whether the mirror is closed and outward (geometry/mesh_topology.h), found once per mirror: a
+  // render of a closed mirror from outside skips its back faces.
+  const MeshTopology& mirror_topology() const { return topology_; }
   const ObjectTransform& transform() const { return transform_; }
   const Room& room() const { return scene_.room; }
   const gl::CubeFaces& faces() const { return faces_; }
@@ -88,6 +92,7 @@ class SceneState {
   SceneConfig config_;
   Scene scene_;
   Mesh mesh_;
+  MeshTopology topology_;
   ObjectTransform transform_;
   gl::CubeFaces faces_;
   bool has_room_ = true;
