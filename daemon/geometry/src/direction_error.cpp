@@ -44,6 +44,10 @@ struct Triangle {
   CubeFace face = CubeFace::PosX;
 
   double area() const { return 0.5 * glm::length(glm::cross(position[1] - position[0], position[2] - position[0])); }
+  // The generator's back-face test (uv_generator.cpp), in double: a zero-area sliver faces nowhere.
+  bool faces(const glm::dvec3& eye) const {
+    return glm::dot(glm::cross(position[1] - position[0], position[2] - position[0]), eye - position[0]) > 0.0;
+  }
 };
 
 Error triangle_error(size_t t, const std::string& what) { return Error{"triangle " + std::to_string(t) + ": " + what}; }
@@ -272,6 +276,10 @@ Result<DirectionError> measure_direction_error(const UvBuffer& buffer, glm::vec3
   for (size_t t = 0; t < buffer.indices.size() / 3; ++t) {
     Result<Triangle> tri = load_triangle(buffer, t);
     if (!tri) return tri.error();
+    if (options.visible_only && !tri->faces(e)) {
+      ++out.hidden_triangles;
+      continue;
+    }
     // Zero-area slivers (clip pieces along a face edge) add samples but no weight.
     const double area = tri->area();
     total_area += area;
@@ -293,7 +301,9 @@ Result<DirectionError> measure_direction_error(const UvBuffer& buffer, glm::vec3
       for (const glm::dvec3& w : kSampleWeights) add(w);
     }
   }
-  if (!(total_area > 0.0)) return Error{"direction error: every triangle has zero area"};
+  if (!(total_area > 0.0))
+    return Error{options.visible_only ? "direction error: no triangle of non-zero area faces the eye"
+                                      : "direction error: every triangle has zero area"};
   out.affine = affine.finish();
   out.projective = projective.finish();
   out.affine_vs_projective = affine_vs_projective.finish();

@@ -47,6 +47,8 @@ struct DirectionError {
   DirectionErrorStats affine_vs_projective;
   // Samples left out because the true direction does not exist there (the eye on the surface).
   size_t skipped_samples = 0;
+  // Output triangles left out because they face away from the eye (DirectionErrorOptions::visible_only).
+  size_t hidden_triangles = 0;
 };
 
 // One texel of a face, in radians: (pi/2) / face_size.
@@ -81,6 +83,10 @@ struct DirectionErrorOptions {
   DirectionErrorPattern pattern = DirectionErrorPattern::Fixed;
   int random_samples = 64;  // per triangle, in [1, kMaxRandomDirectionSamples]; Random only
   uint64_t seed = 0x9e3779b97f4a7c15ull;
+  // Only output triangles that face `eye` (their geometric normal, from the winding, towards it: the
+  // test back-face culling applies to mesh triangles): a buffer made without culling then counts
+  // what a viewer sees, as one made with culling does; the others get no samples and no weight.
+  bool visible_only = false;
 };
 inline constexpr int kMaxRandomDirectionSamples = 4096;
 
@@ -90,8 +96,8 @@ std::vector<glm::dvec3> direction_error_random_weights(const DirectionErrorOptio
 
 // Measures the whole buffer. `eye` and `box` must be the ones the buffer was generated with. Fails on
 // an empty buffer, an invalid layout, a non-finite eye, a malformed triangle, a buffer whose
-// triangles all have zero area, one where no sample has a true direction, or random_samples out of
-// range. Without options: the fixed pattern.
+// (with visible_only: visible) triangles all have zero area, one where no sample has a true
+// direction, or random_samples out of range. Without options: the fixed pattern, every triangle.
 Result<DirectionError> measure_direction_error(const UvBuffer& buffer, glm::vec3 eye,
                                                const std::optional<BoxProjection>& box,
                                                const DirectionErrorOptions& options = {});
