@@ -15,20 +15,21 @@ namespace envmap::bench {
 
 namespace {
 
-constexpr std::array<std::string_view, 49> kColumns = {
+constexpr std::array<std::string_view, 50> kColumns = {
     // what the row is
     "kind",        // render | uvgen | serve | refresh | skip
     "skip",        // skip rows: which skipped work (bench_skips.h)
     "enabled",     // skip rows: 0 | 1, the skip off or on
     "setting",     // smoke | quick | full
     "backend",     // the GL context's backend (render rows of GL modes, serve rows)
-    "mode",        // a render mode name; serve rows: the mode the daemon rendered
+    "mode",        // a render mode name, or atlas-proj-refined (bench_measure.h); serve rows: the daemon's mode
     "box",         // 0 | 1: box projection (parallax correction)
     "path",        // serve rows: in-process | daemon-inline | daemon-memfd
     "format",      // serve rows: raw | png
     "triangles",   // the mirror mesh's triangles (raytrace: 0, the analytic sphere)
     "width", "height", "face_size",
     "repetitions",
+    "max_direction_error",  // render rows of GL modes: UvOptions::max_direction_error, texels; 0 = off
     // time, medians over the repetitions, milliseconds
     "frame_ms",        // render(): CPU work + GL draw + readback (raytrace: the trace)
     "cpu_uv_ms",       // UV generation (atlas modes), per-vertex reflections (cubemap-vertex), sphere map
@@ -43,7 +44,8 @@ constexpr std::array<std::string_view, 49> kColumns = {
     "psnr_distant_db", "max_abs_distant",    // reference with distant_environment: interpolation only
     "pixels",
     // direction error of the sampled direction vs the per-pixel reflection, texels of a face
-    "dir_kind",   // affine (atlas) | projective (atlas-proj, cubemap-vertex)
+    // over the output triangles that face the eye (DirectionErrorOptions::visible_only)
+    "dir_kind",   // affine (atlas) | projective (atlas-proj, its refined series, cubemap-vertex)
     "dir_mean_texels", "dir_p95_texels", "dir_max_texels",
     // uvgen rows: UV generation alone
     "uv_threads_cpu_ratio",   // process CPU time / wall time while generating (cores in use)

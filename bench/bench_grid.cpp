@@ -17,6 +17,8 @@ Result<GridSettings> grid_settings(std::string_view name) {
     g.daemon = false;
     g.daemon_triangles = 2000;
     g.daemon_repetitions = 3;
+    g.refine_triangles = {200};
+    g.refine_bounds = {0.5f};
   } else if (name == "quick") {
     g.triangles = {200, 2000, 20000, 200000};
     g.resolutions = {{256, 256}};
@@ -26,6 +28,8 @@ Result<GridSettings> grid_settings(std::string_view name) {
     g.uvgen_triangles = 1000000;
     g.skip_triangles = 200000;
     g.daemon_repetitions = 11;
+    g.refine_triangles = {2000};
+    g.refine_bounds = {1.0f, 0.25f};
   } else if (name == "full") {
     g.triangles = {100, 1000, 10000, 100000, 1000000};
     g.resolutions = {{256, 256}, {512, 512}, {1920, 1080}};
@@ -35,6 +39,8 @@ Result<GridSettings> grid_settings(std::string_view name) {
     g.uvgen_triangles = 1000000;
     g.skip_triangles = 1000000;
     g.daemon_repetitions = 31;
+    g.refine_triangles = {1000, 10000};
+    g.refine_bounds = {2.0f, 1.0f, 0.5f, 0.25f, 0.1f, 0.05f};
   } else {
     return Error{"unknown setting '" + std::string(name) + "' (smoke, quick, full)"};
   }

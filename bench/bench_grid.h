@@ -30,6 +30,11 @@ struct GridSettings {
   bool daemon = true;                  // the serving measurements (targets 4, 5)
   size_t daemon_triangles = 10000;     // tessellation of the daemon's (and its in-process twin's) sphere
   int daemon_repetitions = 15;
+  // The refined series (atlas-proj with UvOptions::max_direction_error): these tessellations, each
+  // bound (texels of a face), box off and on, at every resolution. Its own list, not --triangles': the
+  // refinement is what makes a coarse mesh good, and on a fine one it has nothing left to split.
+  std::vector<size_t> refine_triangles;
+  std::vector<float> refine_bounds;
 };
 
 // smoke: a few seconds, for the CTest; quick: about a minute (CI); full: the README's figures.

@@ -47,6 +47,71 @@ void direction_columns(CsvRow& row, std::string_view kind, const DirectionErrorS
       .set("dir_max_texels", s.max_texels);
 }
 
+Pose pose_at(const Resolution& res) {
+  Pose pose;
+  pose.width = res.width;
+  pose.height = res.height;
+  return pose;
+}
+
+std::optional<BoxProjection> box_for(const Scene& scene, bool box) {
+  return box ? std::optional<BoxProjection>(room_box(scene.room)) : std::nullopt;
+}
+
+// Over the output triangles that face the eye: with culling off the back faces are in the buffer but
+// no viewer sees them, so the culling-off and culling-on figures describe the same surface.
+Result<DirectionError> visible_direction_error(const UvBuffer& buffer, const Pose& pose, const std::optional<BoxProjection>& box) {
+  DirectionErrorOptions options;
+  options.visible_only = true;
+  Result<DirectionError> d = measure_direction_error(buffer, pose.eye, box, options);
+  if (!d) return Error{"direction error: " + d.error().message};
+  return d;
+}
+
+void uv_columns(CsvRow& row, const UvStats& st) {
+  row.set_int("uv_triangles_out", static_cast<long long>(st.triangles_out))
+      .set_int("uv_clipped", static_cast<long long>(st.clipped))
+      .set_int("uv_culled", static_cast<long long>(st.culled));
+}
+
+struct References {
+  ReferenceImage real, distant;
+};
+
+// One cell: warm-up frames, timed frames whose eye alternates (so atlas frames regenerate their UVs),
+// then one frame at the exact pose for the error; fills the time and image-error columns. The
+// renderer's UV buffer is the exact pose's afterwards.
+Status measure_cell(gl::Renderer& renderer, const GridSettings& g, const Pose& pose, const gl::FrameOptions& frame,
+                    const References& refs, CsvRow& row) {
+  Image image;
+  int counter = 0;
+  for (int w = 0; w < g.warmup; ++w)
+    if (Status s = renderer.render(jittered(pose, counter++), frame, image); !s) return s;
+  std::vector<double> total, cpu, draw, read, encode, with_png;
+  for (int r = 0; r < g.repetitions; ++r) {
+    const Clock::time_point t0 = Clock::now();
+    if (Status s = renderer.render(jittered(pose, counter++), frame, image); !s) return s;
+    const double t = ms_between(t0, Clock::now());
+    const gl::FrameTimings& ft = renderer.last_timings();
+    const Clock::time_point e0 = Clock::now();
+    Result<std::vector<uint8_t>> png = encode_png(image);
+    const double e = ms_between(e0, Clock::now());
+    if (!png) return png.error();
+    total.push_back(t);
+    cpu.push_back(ft.cpu_ms);
+    draw.push_back(ft.draw_ms);
+    read.push_back(ft.readback_ms);
+    encode.push_back(e);
+    with_png.push_back(t + e);
+  }
+  if (Status s = renderer.render(pose, frame, image); !s) return s;
+  row.set_int("width", pose.width).set_int("height", pose.height).set_int("repetitions", g.repetitions);
+  row.set("frame_ms", median(total)).set("cpu_uv_ms", median(cpu)).set("draw_ms", median(draw));
+  row.set("readback_ms", median(read)).set("encode_ms", median(encode)).set("frame_png_ms", median(with_png));
+  error_columns(row, image, refs.real, refs.distant);
+  return ok_status();
+}
+
 }  // namespace
 
 // ---- render grid ------------------------------------------------------------------------------------
@@ -69,9 +134,6 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
   distant_options.distant_environment = true;
 
   // The references, and the ray tracer's own time, per resolution.
-  struct References {
-    ReferenceImage real, distant;
-  };
   std::vector<References> refs;
   for (const Resolution& res : g.resolutions) {
     Pose pose;
@@ -118,61 +180,27 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
 
     for (size_t ri = 0; ri < g.resolutions.size(); ++ri) {
       const Resolution& res = g.resolutions[ri];
-      Pose pose;
-      pose.width = res.width;
-      pose.height = res.height;
+      const Pose pose = pose_at(res);
       for (const ModeVariant& v : variants) {
         if (v.mode == gl::RenderMode::Raytrace) continue;
         gl::FrameOptions frame;
         frame.mode = v.mode;
         frame.box_projection = v.box;
         frame.uv.cull_backfaces = o.cull_backfaces;
-        Image image;
-        int counter = 0;
-        for (int w = 0; w < g.warmup; ++w)
-          if (Status s = renderer.render(jittered(pose, counter++), frame, image); !s) return s;
-        std::vector<double> total, cpu, draw, read, encode, with_png;
-        for (int r = 0; r < g.repetitions; ++r) {
-          const Clock::time_point t0 = Clock::now();
-          if (Status s = renderer.render(jittered(pose, counter++), frame, image); !s) return s;
-          const double t = ms_between(t0, Clock::now());
-          const gl::FrameTimings& ft = renderer.last_timings();
-          const Clock::time_point e0 = Clock::now();
-          Result<std::vector<uint8_t>> png = encode_png(image);
-          const double e = ms_between(e0, Clock::now());
-          if (!png) return png.error();
-          total.push_back(t);
-          cpu.push_back(ft.cpu_ms);
-          draw.push_back(ft.draw_ms);
-          read.push_back(ft.readback_ms);
-          encode.push_back(e);
-          with_png.push_back(t + e);
-        }
-        // The error at the exact pose.
-        if (Status s = renderer.render(pose, frame, image); !s) return s;
         CsvRow row;
         common_columns(row, o, "render");
         row.set("backend", backend).set("mode", std::string(gl::mode_name(v.mode))).set_int("box", v.box ? 1 : 0);
-        row.set_int("triangles", static_cast<long long>(triangles)).set_int("width", res.width).set_int("height", res.height);
-        row.set_int("repetitions", g.repetitions);
-        row.set("frame_ms", median(total)).set("cpu_uv_ms", median(cpu)).set("draw_ms", median(draw));
-        row.set("readback_ms", median(read)).set("encode_ms", median(encode)).set("frame_png_ms", median(with_png));
-        error_columns(row, image, refs[ri].real, refs[ri].distant);
+        row.set_int("triangles", static_cast<long long>(triangles)).set("max_direction_error", 0.0);
+        if (Status s = measure_cell(renderer, g, pose, frame, refs[ri], row); !s) return s;
 
         const bool atlas_family = v.mode == gl::RenderMode::Atlas || v.mode == gl::RenderMode::AtlasProj;
         if (atlas_family && !direction.count(v.box)) {
-          const std::optional<BoxProjection> box = v.box ? std::optional<BoxProjection>(room_box(scene.room)) : std::nullopt;
-          Result<DirectionError> d = measure_direction_error(renderer.uv_buffer(), pose.eye, box);
-          if (!d) return Error{"direction error: " + d.error().message};
+          Result<DirectionError> d = visible_direction_error(renderer.uv_buffer(), pose, box_for(scene, v.box));
+          if (!d) return d.error();
           direction[v.box] = d.value();
           uv_stats[v.box] = renderer.uv_buffer().stats;
         }
-        if (atlas_family) {
-          const UvStats& st = uv_stats[v.box];
-          row.set_int("uv_triangles_out", static_cast<long long>(st.triangles_out))
-              .set_int("uv_clipped", static_cast<long long>(st.clipped))
-              .set_int("uv_culled", static_cast<long long>(st.culled));
-        }
+        if (atlas_family) uv_columns(row, uv_stats[v.box]);
         // cubemap-vertex interpolates the same per-vertex reflections linearly and projects per pixel:
         // the projective UVs' direction (docs/DESIGN.md §2), so it shares atlas-proj's figure.
         if (auto it = direction.find(v.box); it != direction.end()) {
@@ -182,8 +210,48 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
         }
         rows.push_back(row);
         log << "  " << gl::mode_name(v.mode) << (v.box ? " box" : "") << " " << triangles << " tris " << res.width << "x"
-            << res.height << ": " << median(total) << " ms, " << row.get("psnr_db") << " dB\n";
+            << res.height << ": " << row.get("frame_ms") << " ms, " << row.get("psnr_db") << " dB\n";
       }
+    }
+  }
+
+  // The refined series: atlas-proj with error-bounded refinement on the coarse meshes, each bound.
+  for (size_t requested : g.refine_triangles) {
+    Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, requested);
+    if (!mirror) return mirror.error();
+    if (Status s = renderer.set_mirror(mirror->mesh, mirror->transform); !s) return s;
+    const size_t triangles = mirror->mesh.triangle_count();
+    // The refined buffer, like the plain one, does not depend on the resolution: one measurement per
+    // box setting and bound.
+    std::map<std::pair<bool, float>, std::pair<DirectionError, UvStats>> measured;
+    for (size_t ri = 0; ri < g.resolutions.size(); ++ri) {
+      const Resolution& res = g.resolutions[ri];
+      const Pose pose = pose_at(res);
+      for (bool box : {false, true})
+        for (float bound : g.refine_bounds) {
+          gl::FrameOptions frame;
+          frame.mode = gl::RenderMode::AtlasProj;
+          frame.box_projection = box;
+          frame.uv.cull_backfaces = o.cull_backfaces;
+          frame.uv.max_direction_error = bound;
+          CsvRow row;
+          common_columns(row, o, "render");
+          row.set("backend", backend).set("mode", std::string(kRefinedSeries)).set_int("box", box ? 1 : 0);
+          row.set_int("triangles", static_cast<long long>(triangles)).set("max_direction_error", static_cast<double>(bound));
+          if (Status s = measure_cell(renderer, g, pose, frame, refs[ri], row); !s) return s;
+          const std::pair key{box, bound};
+          if (!measured.count(key)) {
+            Result<DirectionError> d = visible_direction_error(renderer.uv_buffer(), pose, box_for(scene, box));
+            if (!d) return d.error();
+            measured[key] = {d.value(), renderer.uv_buffer().stats};
+          }
+          uv_columns(row, measured[key].second);
+          direction_columns(row, "projective", measured[key].first.projective);
+          rows.push_back(row);
+          log << "  " << kRefinedSeries << (box ? " box" : "") << " T=" << bound << " " << triangles << " tris " << res.width
+              << "x" << res.height << ": " << row.get("frame_ms") << " ms, " << row.get("psnr_db") << " dB, "
+              << row.get("uv_triangles_out") << " drawn\n";
+        }
     }
   }
   return ok_status();

@@ -1,6 +1,7 @@
 // The measurements of envmap-bench, each filling CSV rows (bench_csv.h):
 //   render grid  every mode x box x tessellation x resolution, in-process, with its image and
 //                direction error against the ray-traced reference, and the ray tracer's own time;
+//                then the refined series (atlas-proj, each error bound, on the coarse meshes);
 //   uvgen        UV generation alone at a large mesh (input triangles per second per core);
 //   serve        the same poses through envmapd over its Unix socket, inline and memfd, next to the
 //                same frame rendered in-process in the same loop.
@@ -9,6 +10,7 @@
 
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "bench_csv.h"
@@ -30,6 +32,10 @@ struct RunOptions {
 // timed atlas frame generates its UVs (a viewer in motion) instead of reusing the last buffer.
 // 1e-4 of a 5-unit room changes nothing visible; errors are measured at the exact pose.
 inline constexpr float kEyeJitter = 1e-4f;
+
+// The mode column of the refined series: atlas-proj with UvOptions::max_direction_error set (the
+// max_direction_error column), on GridSettings::refine_triangles.
+inline constexpr std::string_view kRefinedSeries = "atlas-proj-refined";
 
 inline Pose jittered(const Pose& pose, int frame) {
   Pose p = pose;

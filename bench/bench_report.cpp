@@ -23,10 +23,11 @@ std::string fmt(double v, const char* f) {
 namespace {
 
 int mode_order(const std::string& m) {
-  static constexpr std::string_view kOrder[] = {"atlas", "atlas-proj", "cubemap-vertex", "cubemap-pixel", "spheremap", "raytrace"};
-  for (int i = 0; i < 6; ++i)
+  static constexpr std::string_view kOrder[] = {"atlas",         "atlas-proj", "atlas-proj-refined", "cubemap-vertex",
+                                                "cubemap-pixel", "spheremap",  "raytrace"};
+  for (int i = 0; i < 7; ++i)
     if (m == kOrder[i]) return i;
-  return 6;
+  return 7;
 }
 
 std::vector<const CsvRow*> of_kind(const std::vector<CsvRow>& rows, std::string_view kind) {
@@ -74,69 +75,127 @@ std::vector<const CsvRow*> cells(const std::vector<CsvRow>& rows, const std::str
 
 std::string res_name(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
-void target_equal_psnr(const std::vector<CsvRow>& rows, std::vector<TargetResult>& out) {
+// Ratios of a series' time to cubemap-pixel's at equal PSNR, one per cubemap-pixel cell.
+struct EqualPsnr {
+  double worst = 0;
+  int reached = 0, missed = 0;
+  std::string list;  // "29.7 dB: 0.83, 44.9 dB: not reached"
+};
+
+// For each cubemap-pixel cell (time, PSNR): the curve's time to the same PSNR, interpolated in log time
+// between the first of its points (in curve order) to reach it and the one before (its first already
+// better: its first time, an upper bound).
+EqualPsnr time_at_equal_psnr(const std::vector<const CsvRow*>& cp, const std::vector<const CsvRow*>& curve, const char* column) {
+  EqualPsnr out;
+  for (const CsvRow* c : cp) {
+    const double p = c->get_double(column), t_cp = c->get_double("frame_ms");
+    std::optional<double> log_t;
+    for (size_t i = 0; i < curve.size(); ++i) {
+      const double pi = curve[i]->get_double(column);
+      if (pi < p) continue;
+      if (i == 0) {
+        log_t = std::log(curve[0]->get_double("frame_ms"));
+      } else {
+        const double p0 = curve[i - 1]->get_double(column);
+        const double l0 = std::log(curve[i - 1]->get_double("frame_ms")), l1 = std::log(curve[i]->get_double("frame_ms"));
+        log_t = l0 + (p - p0) * (l1 - l0) / (pi - p0);
+      }
+      break;
+    }
+    out.list += (out.list.empty() ? "" : ", ") + fmt(p, "%.1f") + " dB: ";
+    if (!log_t) {
+      out.list += "not reached";
+      ++out.missed;
+      continue;
+    }
+    const double ratio = std::exp(*log_t) / t_cp;
+    out.worst = std::max(out.worst, ratio);
+    ++out.reached;
+    out.list += fmt(ratio, "%.2f");
+  }
+  return out;
+}
+
+// The cells no faster cell beats in PSNR, in time order: a series of many knobs (tessellation and
+// bound) as one curve whose PSNR rises with its time.
+std::vector<const CsvRow*> pareto_front(std::vector<const CsvRow*> cells, const char* column) {
+  std::sort(cells.begin(), cells.end(),
+            [](const CsvRow* a, const CsvRow* b) { return a->get_double("frame_ms") < b->get_double("frame_ms"); });
+  std::vector<const CsvRow*> front;
+  for (const CsvRow* r : cells) {
+    const double p = r->get_double(column);
+    if (std::isnan(p) || std::isinf(p)) continue;
+    if (front.empty() || p > front.back()->get_double(column)) front.push_back(r);
+  }
+  return front;
+}
+
+std::vector<std::pair<int, int>> render_sizes(const std::vector<CsvRow>& rows) {
   std::vector<std::pair<int, int>> sizes;
   for (const CsvRow* r : of_kind(rows, "render")) {
     std::pair<int, int> s{static_cast<int>(r->get_double("width")), static_cast<int>(r->get_double("height"))};
     if (std::find(sizes.begin(), sizes.end(), s) == sizes.end()) sizes.push_back(s);
   }
-  struct Variant {
-    int box;
-    const char* column;
-    const char* label;
-  };
-  const Variant variants[] = {{1, "psnr_db", "box on, real-room reference"},
-                              {0, "psnr_distant_db", "box off, distant-environment reference"}};
-  for (auto [w, h] : sizes) {
-    for (const Variant& v : variants) {
+  return sizes;
+}
+
+struct PsnrVariant {
+  int box;
+  const char* column;
+  const char* label;
+};
+constexpr PsnrVariant kPsnrVariants[] = {{1, "psnr_db", "box on, real-room reference"},
+                                         {0, "psnr_distant_db", "box off, distant-environment reference"}};
+
+void verdict_equal_psnr(const EqualPsnr& e, const std::string& series, double best, TargetResult& t) {
+  if (e.reached == 0) {
+    t.measured = "not reached: " + series + " best " + fmt(best, "%.2f") + " dB (" + e.list + ")";
+    t.verdict = "not met";
+  } else {
+    t.measured = fmt(e.worst, "%.2f") + " worst (" + e.list + ")";
+    t.verdict = e.worst <= 1.0 && e.missed == 0 ? "met" : "not met";
+  }
+}
+
+double best_psnr(const std::vector<const CsvRow*>& cells, const char* column) {
+  double best = -1e300;
+  for (const CsvRow* r : cells) best = std::max(best, r->get_double(column));
+  return best;
+}
+
+void target_equal_psnr(const std::vector<CsvRow>& rows, std::vector<TargetResult>& out) {
+  for (auto [w, h] : render_sizes(rows)) {
+    for (const PsnrVariant& v : kPsnrVariants) {
       TargetResult t;
       t.name = "(1) atlas-proj / cubemap-pixel time at equal PSNR, " + res_name(w, h) + ", " + v.label;
       t.goal = "<= 1.00";
       const auto cp = cells(rows, "cubemap-pixel", v.box, w, h);
       const auto ap = cells(rows, "atlas-proj", v.box, w, h);
       if (cp.empty() || ap.empty()) continue;
-      double best_ap = -1e300;
-      for (const CsvRow* r : ap) best_ap = std::max(best_ap, r->get_double(v.column));
-      // For each cubemap-pixel cell (time, PSNR): atlas-proj's time to the same PSNR, interpolated in
-      // log time between its tessellations (its coarsest already better: its coarsest time, an upper bound).
-      double worst = 0;
-      int reached = 0, missed = 0;
-      std::string list;
-      for (const CsvRow* c : cp) {
-        const double p = c->get_double(v.column), t_cp = c->get_double("frame_ms");
-        std::optional<double> log_t;
-        for (size_t i = 0; i < ap.size(); ++i) {
-          const double pi = ap[i]->get_double(v.column);
-          if (pi < p) continue;
-          if (i == 0) {
-            log_t = std::log(ap[0]->get_double("frame_ms"));
-          } else {
-            const double p0 = ap[i - 1]->get_double(v.column);
-            const double l0 = std::log(ap[i - 1]->get_double("frame_ms")), l1 = std::log(ap[i]->get_double("frame_ms"));
-            log_t = l0 + (p - p0) * (l1 - l0) / (pi - p0);
-          }
-          break;
-        }
-        list += (list.empty() ? "" : ", ") + fmt(p, "%.1f") + " dB: ";
-        if (!log_t) {
-          list += "not reached";
-          ++missed;
-          continue;
-        }
-        const double ratio = std::exp(*log_t) / t_cp;
-        worst = std::max(worst, ratio);
-        ++reached;
-        list += fmt(ratio, "%.2f");
-      }
-      if (reached == 0) {
-        t.measured = "not reached: atlas-proj best " + fmt(best_ap, "%.2f") + " dB (" + list + ")";
-        t.verdict = "not met";
-      } else {
-        t.measured = fmt(worst, "%.2f") + " worst (" + list + ")";
-        t.verdict = worst <= 1.0 && missed == 0 ? "met" : "not met";
-      }
+      verdict_equal_psnr(time_at_equal_psnr(cp, ap, v.column), "atlas-proj", best_psnr(ap, v.column), t);
       t.detail = "for each cubemap-pixel tessellation, its PSNR; atlas-proj's frame time to that PSNR interpolated in log time "
                  "along its tessellations, over cubemap-pixel's time ('not reached': beyond atlas-proj's finest mesh)";
+      out.push_back(t);
+    }
+  }
+}
+
+// (1b) The same with the refined series, whose points are tessellations and bounds: along its Pareto
+// front (time against PSNR over all its cells of one size and box setting).
+void target_refined_equal_psnr(const std::vector<CsvRow>& rows, std::vector<TargetResult>& out) {
+  for (auto [w, h] : render_sizes(rows)) {
+    for (const PsnrVariant& v : kPsnrVariants) {
+      const auto cp = cells(rows, "cubemap-pixel", v.box, w, h);
+      const auto refined = cells(rows, "atlas-proj-refined", v.box, w, h);
+      if (cp.empty() || refined.empty()) continue;
+      TargetResult t;
+      t.name = "(1b) refined atlas-proj / cubemap-pixel time at equal PSNR, " + res_name(w, h) + ", " + v.label;
+      t.goal = "<= 1.00";
+      verdict_equal_psnr(time_at_equal_psnr(cp, pareto_front(refined, v.column), v.column), "refined atlas-proj",
+                         best_psnr(refined, v.column), t);
+      t.detail = "as (1), with atlas-proj-refined's cells (each tessellation of the refined series and each "
+                 "max_direction_error) as one curve: their Pareto front in time, interpolated in log time "
+                 "('not reached': beyond the series' best cell)";
       out.push_back(t);
     }
   }
@@ -205,6 +264,7 @@ void target_quarter_triangles(const std::vector<CsvRow>& rows, std::vector<Targe
 std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
   std::vector<TargetResult> out;
   target_equal_psnr(rows, out);
+  target_refined_equal_psnr(rows, out);
   target_quarter_triangles(rows, out);
   for (const CsvRow* r : of_kind(rows, "uvgen")) {
     if (r->get_double("box") != 0) continue;
@@ -271,14 +331,17 @@ void print_summary(const std::vector<CsvRow>& rows, std::ostream& out) {
     const int ma = mode_order(a->get("mode")), mb = mode_order(b->get("mode"));
     if (ma != mb) return ma < mb;
     if (a->get_double("box") != b->get_double("box")) return a->get_double("box") < b->get_double("box");
-    return a->get_double("triangles") < b->get_double("triangles");
+    if (a->get_double("triangles") != b->get_double("triangles")) return a->get_double("triangles") < b->get_double("triangles");
+    return a->get_double("max_direction_error") > b->get_double("max_direction_error");  // coarse bound first
   });
   if (!render.empty()) {
-    out << "| size | mode | box | triangles | frame ms | cpu/uv | draw | readback | png | PSNR dB | PSNR distant dB | max abs | dir. error texels |\n"
-        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    out << "| size | mode | box | triangles | T texels | drawn | frame ms | cpu/uv | draw | readback | png | PSNR dB | PSNR distant dB | max abs | dir. error texels |\n"
+        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const CsvRow* r : render) {
+      const double bound = r->get_double("max_direction_error");
       out << "| " << r->get("width") << "x" << r->get("height") << " | " << r->get("mode") << " | " << (r->get("box") == "1" ? "on" : "off")
-          << " | " << r->get("triangles") << " | " << fmt(r->get_double("frame_ms")) << " | " << fmt(r->get_double("cpu_uv_ms"))
+          << " | " << r->get("triangles") << " | " << (bound > 0 ? fmt(bound) : "–") << " | "
+          << (r->get("uv_triangles_out").empty() ? "–" : r->get("uv_triangles_out")) << " | " << fmt(r->get_double("frame_ms")) << " | " << fmt(r->get_double("cpu_uv_ms"))
           << " | " << fmt(r->get_double("draw_ms")) << " | " << fmt(r->get_double("readback_ms")) << " | "
           << fmt(r->get_double("encode_ms")) << " | " << fmt(r->get_double("psnr_db"), "%.2f") << " | "
           << fmt(r->get_double("psnr_distant_db"), "%.2f") << " | " << r->get("max_abs") << " | "

@@ -8,7 +8,10 @@ Three panels for one resolution (default: the largest in the CSV with every mode
   PSNR against the distant-environment reference (box off: interpolation error alone),
   mean direction error in texels (log; lower is better; the atlas modes and cubemap-vertex).
 Each curve is one mode and box setting, its points the sphere tessellations (labelled with the
-triangle count at the ends); the black step line is the Pareto front over all points of the panel.
+triangle count at the ends); the refined series (atlas-proj-refined: atlas-proj with
+max_direction_error) is one curve per tessellation and box setting, its points the bounds (labelled
+T = texels at the ends), so it can be read beside cubemap-pixel and plain atlas-proj. The black step
+line is the Pareto front over all points of the panel.
 The ray tracer (ground truth) is drawn as a vertical line at its own time.
 """
 import argparse
@@ -24,6 +27,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 MODES = ["atlas", "atlas-proj", "cubemap-vertex", "cubemap-pixel", "spheremap"]
 COLOURS = {"atlas": "tab:orange", "atlas-proj": "tab:blue", "cubemap-vertex": "tab:green",
            "cubemap-pixel": "tab:red", "spheremap": "tab:purple"}
+REFINED = "atlas-proj-refined"
+REFINED_COLOURS = ["tab:cyan", "tab:olive", "tab:pink", "tab:brown"]  # one per tessellation
 
 
 def num(row, key):
@@ -93,6 +98,23 @@ def main():
                 for t, e, n in (pts[0], pts[-1]):
                     ax.annotate(f"{n:,}", (t, e), textcoords="offset points", xytext=(4, 4), fontsize=7,
                                 color=COLOURS[mode])
+        tessellations = sorted({int(r["triangles"]) for r in rows if r["mode"] == REFINED})
+        for k, n in enumerate(tessellations):
+            colour = REFINED_COLOURS[k % len(REFINED_COLOURS)]
+            for box in boxes:
+                cells = sorted((r for r in rows if r["mode"] == REFINED and int(r["box"]) == box
+                                and int(r["triangles"]) == n), key=lambda r: -num(r, "max_direction_error"))
+                pts = [(num(r, "frame_ms"), num(r, col), num(r, "max_direction_error")) for r in cells]
+                pts = [p for p in pts if not math.isnan(p[1]) and not math.isinf(p[1])]
+                if not pts:
+                    continue
+                allpts += [(t, e) for t, e, _ in pts]
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="^" if box == 0 else "v",
+                        linestyle="-" if box == 0 else "--", color=colour,
+                        label=f"{REFINED} {n:,} tris" + (" + box" if box else ""))
+                for t, e, bound in (pts[0], pts[-1]):
+                    ax.annotate(f"T={bound:g}", (t, e), textcoords="offset points", xytext=(4, -10), fontsize=7,
+                                color=colour)
         front = pareto(allpts, higher)
         if front:
             ax.step([p[0] for p in front], [p[1] for p in front], where="post", color="black", linewidth=1,
@@ -107,7 +129,7 @@ def main():
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(f"envmap-bench --{setting}: run time vs error, {w}x{h}, {backend} "
-                 "(points along each curve: sphere tessellations)")
+                 "(points along each curve: sphere tessellations; refined series: error bounds T in texels)")
     fig.tight_layout()
     fig.savefig(args.png, dpi=110)
     return 0

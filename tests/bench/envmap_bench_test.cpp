@@ -1,4 +1,5 @@
-// envmap-bench --smoke: the tool runs, and its CSV has the documented columns and finite values.
+// envmap-bench --smoke: the tool runs, and its CSV has the documented columns and finite values, the
+// refined series included (its bound in max_direction_error, more triangles drawn than plain atlas-proj).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -70,11 +71,13 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
   std::map<std::string, size_t> col = column_index(header);
   for (const char* c : {"kind", "mode", "box", "triangles", "width", "height", "frame_ms", "cpu_uv_ms", "draw_ms", "readback_ms",
                         "encode_ms", "frame_png_ms", "psnr_db", "max_abs", "psnr_distant_db", "max_abs_distant",
-                        "dir_mean_texels", "dir_max_texels", "uv_mtris_per_core_s", "rtt_ms", "handover_ms"})
+                        "dir_mean_texels", "dir_max_texels", "uv_mtris_per_core_s", "rtt_ms", "handover_ms",
+                        "max_direction_error", "uv_triangles_out"})
     ASSERT_TRUE(col.count(c)) << "missing column " << c;
 
   std::set<std::string> modes_seen, skips_seen;
   std::map<std::string, std::array<double, 2>> culled_out;  // skip -> triangles drawn off, on
+  std::map<std::string, double> refined_drawn, plain_drawn;  // "triangles box" -> uv_triangles_out
   int uvgen_rows = 0;
   while (std::getline(f, line)) {
     const std::vector<std::string> row = split(line);
@@ -99,6 +102,18 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
       if (at("mode") == "atlas" || at("mode") == "atlas-proj" || at("mode") == "cubemap-vertex") {
         EXPECT_TRUE(finite_number(at("dir_mean_texels"))) << line;
       }
+      // The refined series carries its bound; every other GL row says refinement was off.
+      const double bound = std::strtod(at("max_direction_error").c_str(), nullptr);
+      EXPECT_TRUE(finite_number(at("max_direction_error"))) << line;
+      if (at("mode") == "atlas-proj-refined") {
+        EXPECT_GT(bound, 0.0) << line;
+        EXPECT_TRUE(finite_number(at("dir_mean_texels"))) << line;
+        EXPECT_GT(std::strtod(at("uv_triangles_out").c_str(), nullptr), 0.0) << line;
+        refined_drawn[at("triangles") + " " + at("box")] = std::strtod(at("uv_triangles_out").c_str(), nullptr);
+      } else {
+        EXPECT_EQ(bound, 0.0) << line;
+        if (at("mode") == "atlas-proj") plain_drawn[at("triangles") + " " + at("box")] = std::strtod(at("uv_triangles_out").c_str(), nullptr);
+      }
     } else if (at("kind") == "uvgen") {
       ++uvgen_rows;
       EXPECT_TRUE(finite_number(at("uv_mtris_per_core_s"))) << line;
@@ -116,8 +131,20 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
       EXPECT_TRUE(skips_seen.count(std::string(skip) + " " + enabled)) << "no skip row for " << skip << " " << enabled;
   for (const auto& [skip, out] : culled_out) EXPECT_LT(out[1], out[0]) << skip << " on must draw fewer triangles";
   for (const char* m : {"atlas", "atlas+box", "atlas-proj", "atlas-proj+box", "cubemap-vertex", "cubemap-vertex+box",
-                        "cubemap-pixel", "cubemap-pixel+box", "spheremap", "raytrace"})
+                        "cubemap-pixel", "cubemap-pixel+box", "spheremap", "raytrace", "atlas-proj-refined",
+                        "atlas-proj-refined+box"})
     EXPECT_TRUE(modes_seen.count(m)) << "no row for " << m;
+  // The refinement split something on the coarse mesh: more triangles drawn than plain atlas-proj.
+  ASSERT_FALSE(refined_drawn.empty());
+  for (const auto& [cell, drawn] : refined_drawn) {
+    ASSERT_TRUE(plain_drawn.count(cell)) << "no plain atlas-proj row for " << cell;
+    EXPECT_GT(drawn, plain_drawn[cell]) << cell;
+  }
+  // Its target line is in the report.
+  std::ifstream md(dir + "/smoke.md");
+  std::string report, md_line;
+  while (std::getline(md, md_line)) report += md_line + "\n";
+  EXPECT_NE(report.find("(1b) refined atlas-proj / cubemap-pixel time at equal PSNR"), std::string::npos);
   EXPECT_EQ(uvgen_rows, 4);  // box off and on, one thread and one per hardware thread
 }
 
