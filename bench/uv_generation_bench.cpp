@@ -1,5 +1,6 @@
 // UV generation throughput (UvGenerator::generate) on UV spheres of 1k to 1M triangles, with and
-// without back-face culling, and the direction error of the buffers it makes (docs/DESIGN.md §2).
+// without back-face culling, and the direction error of the buffers it makes (docs/DESIGN.md §2) over
+// the output triangles that face the eye.
 //
 //   ./build/bench/uv_generation_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 //
@@ -45,7 +46,11 @@ const DirectionError* direction_error(size_t triangles, bool cull, const UvBuffe
   const std::pair key{triangles, cull};
   auto it = cache.find(key);
   if (it == cache.end()) {
-    Result<DirectionError> e = measure_direction_error(buffer, kEye, std::nullopt);
+    // Over the triangles facing the eye, so the culling-off row describes what a viewer sees, as the
+    // culling-on row does, not the back faces it also carries.
+    DirectionErrorOptions visible;
+    visible.visible_only = true;
+    Result<DirectionError> e = measure_direction_error(buffer, kEye, std::nullopt, visible);
     if (!e) return nullptr;
     it = cache.emplace(key, e.value()).first;
   }
