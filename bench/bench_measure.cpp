@@ -352,7 +352,17 @@ class TakenFrame {
   uint64_t size_ = 0;
 };
 
-Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& request) {
+// From version 2 a memfd frame stays in flight (counted against max_memfd_frames, SPEC.md §6.1) until
+// the client sends release_frame; one that never does stalls its own renders after four frames.
+Status release_memfd_frame(DaemonConnection& c, uint64_t sequence) {
+  Result<ReceivedReply> r = c.call(protocol::ReleaseFrame{sequence});
+  if (!r) return r.error();
+  if (r->fd >= 0) ::close(r->fd);
+  if (!std::holds_alternative<protocol::Ack>(r->reply)) return Error{"envmapd did not acknowledge release_frame"};
+  return ok_status();
+}
+
+Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& request, uint32_t version) {
   const Clock::time_point t0 = Clock::now();
   Result<ReceivedReply> r = c.call(request);
   if (!r) return r.error();
@@ -380,6 +390,9 @@ Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& requ
   const Clock::time_point r0 = Clock::now();
   taken.release();
   out.release_ms = ms_between(r0, Clock::now());
+  // Telling the daemon is the protocol's part of the release, outside both timings.
+  if (request.delivery == protocol::Delivery::Memfd && version >= 2)
+    if (Status s = release_memfd_frame(c, frame->sequence); !s) return s.error();
   const protocol::FrameTiming& t = frame->timing;
   out.server_ms = static_cast<double>(t.queue_ns + t.uv_ns + t.render_ns + t.readback_ns + t.encode_ns) * 1e-6;
   out.uv_ms = static_cast<double>(t.uv_ns) * 1e-6;
@@ -389,7 +402,9 @@ Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& requ
   return out;
 }
 
-protocol::Render render_request(const Pose& pose, protocol::Delivery delivery) {
+// `version` is the one hello chose: from version 3 a render carries its quality (SPEC.md §5.6), here
+// the defaults (no refinement, the daemon's filter), the version 2 request's meaning.
+protocol::Render render_request(const Pose& pose, protocol::Delivery delivery, uint32_t version) {
   protocol::Render m;
   m.eye = {pose.eye.x, pose.eye.y, pose.eye.z};
   m.target = {pose.target.x, pose.target.y, pose.target.z};
@@ -401,6 +416,7 @@ protocol::Render render_request(const Pose& pose, protocol::Delivery delivery) {
   m.box_projection = false;
   m.format = protocol::ImageFormat::RawRgba8;
   m.delivery = delivery;
+  if (version >= 3) m.quality = protocol::RenderQuality{};
   return m;
 }
 
@@ -424,6 +440,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   if (!daemon) return daemon.error();
   Result<DaemonConnection> conn = DaemonConnection::connect(daemon->socket_path());
   if (!conn) return conn.error();
+  uint32_t version = 0;
   {
     protocol::Hello hello;
     hello.client_name = "envmap-bench";
@@ -431,6 +448,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
     if (!r) return r.error();
     const auto* h = std::get_if<protocol::HelloReply>(&r->reply);
     if (!h) return Error{"envmapd refused hello"};
+    version = h->version;
     log << "envmap-bench: daemon " << h->server_description << "\n";
   }
 
@@ -470,7 +488,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
       const double t = ms_between(t0, Clock::now());
       if (r >= 0) inproc.push_back(t);
       for (protocol::Delivery d : deliveries) {
-        Result<ServeSample> s = serve_once(conn.value(), render_request(p, d));
+        Result<ServeSample> s = serve_once(conn.value(), render_request(p, d, version), version);
         if (!s) return s.error();
         if (r >= 0) samples[d].push_back(s.value());
       }
