@@ -113,6 +113,12 @@ std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
                    .delivery = Delivery::Memfd, .environment_generation = 7, .sequence = kAtlasSequenceBase + 1,
                    .encode_ns = 90000, .memfd_size = 1234},
         5}},
+      {"render_v3",
+       {Render{.eye = {0, 0, 3}, .target = {0, 0, 0}, .up = {0, 1, 0}, .vertical_fov_deg = 45, .width = 2,
+               .height = 1, .mode = RenderMode::AtlasProj,
+               .quality = RenderQuality{.flags = kQualityDirectionErrorSet, .max_direction_error = 0.25f,
+                                        .texture_filter = TextureFilter::Trilinear}},
+        6}},
       {"frame_v2",
        {RenderedFrame{.width = 2, .height = 1, .mode = RenderMode::AtlasProj, .sequence = 1,
                       .timing = {.queue_ns = 1500, .uv_ns = 20000, .render_ns = 350000, .readback_ns = 12000},
@@ -122,9 +128,13 @@ std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
   };
 }
 
-// The examples whose layout is version 2's (SPEC.md §5.7: the frame with its environment generation).
-// hello_reply_v2 decodes by its own version field whatever is passed; 2 says which it is.
-uint32_t example_version(const std::string& name) { return name == "frame_v2" || name == "hello_reply_v2" ? 2 : 1; }
+// The examples whose layout is version 2's (SPEC.md §5.7: the frame with its environment generation)
+// or version 3's (§5.6: the render with its quality). hello_reply_v2 decodes by its own version
+// field whatever is passed; 2 says which it is.
+uint32_t example_version(const std::string& name) {
+  if (name == "render_v3") return 3;
+  return name == "frame_v2" || name == "hello_reply_v2" ? 2 : 1;
+}
 
 TEST(SpecExamples, EveryExampleIsTheEncodersOutput) {
   const auto examples = read_examples();

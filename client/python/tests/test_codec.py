@@ -19,6 +19,8 @@ def test_render_matches_spec_example(examples):
     r = ec.Render(eye=(0, 0, 3), target=(0, 0, 0), up=(0, 1, 0), vertical_fov_deg=45.0, width=2, height=1,
                   mode=ec.RenderMode.ATLAS_PROJ)
     assert ec.encode_render(2, r) == examples["render"]
+    r.quality = ec.RenderQuality.refined(0.25, texture_filter=ec.TextureFilter.TRILINEAR)
+    assert ec.encode_render(6, r) == examples["render_v3"]
 
 
 def test_hello_reply_example_decodes(examples):
