@@ -6,7 +6,8 @@ the page, and headless Chromium (SwiftShader WebGL) driven over the DevTools pro
 (--remote-debugging-pipe: NUL-separated JSON on fds 3 and 4, so the standard library is enough). For
 each pose the page draws the UV buffer it fetched over the WebSocket, and its canvas is compared with
 the daemon's own atlas-proj frame of that pose and size, over the mirror's pixels (those the page
-drew: it clears to alpha 0): the PSNR must reach 40 dB. Then another client uploads an environment,
+drew: it clears to alpha 0): the PSNR must reach 40 dB; so must a refined UV buffer (protocol version
+3, max_direction_error 0.1) against the daemon's frame refined alike. Then another client uploads an environment,
 and the page must have fetched the atlas again because of the event (its fetch count and generation),
 with no pose asked in between (no polling).
 
@@ -204,6 +205,22 @@ def main() -> int:
                 db, pixels = psnr_over_mirror(affine, frame.data)
                 print(f"affine (the paper's UVs) against the daemon's atlas mode: PSNR {db:.2f} dB (reported only)")
 
+                # Refinement (protocol version 3): the page's refined UV buffer, drawn, against the
+                # daemon's frame refined to the same bound; the page must also have settled on 3.
+                version = devtools.evaluate("window.envmapClient.client.version")
+                devtools.evaluate("window.envmapClient.client.refine = 0.1")
+                pose = POSES[0]
+                refined = base64.b64decode(devtools.evaluate(f"window.envmapClient.render({json.dumps(pose)}, 'proj')"))
+                frame = c.render(ec.Render(eye=tuple(pose["eye"]), target=tuple(pose["target"]), up=tuple(pose["up"]),
+                                           vertical_fov_deg=pose["fov"], width=w, height=h, mode=ec.RenderMode.ATLAS_PROJ,
+                                           quality=ec.RenderQuality.refined(0.1)))
+                db, pixels = psnr_over_mirror(refined, frame.data)
+                ok = version == 3 and pixels > 0.05 * w * h and db >= MIN_PSNR_DB
+                failures += not ok
+                print(f"refined to 0.1 texel (version {version}): {pixels} mirror pixels, PSNR {db:.2f} dB "
+                      f"({'ok' if ok else 'FAILED'}, needs version 3 and >= {MIN_PSNR_DB} dB)")
+                devtools.evaluate("window.envmapClient.client.refine = null")
+
                 # The environment changes under the page: it must refetch the atlas because of the event.
                 fetches = devtools.evaluate("window.envmapClient.atlasFetches()")
                 generation = devtools.evaluate("window.envmapClient.atlasGeneration()")
@@ -219,7 +236,7 @@ def main() -> int:
                     refetched = False
                 print(f"environment_changed: atlas generation {generation} -> {current}, refetched once: {refetched}")
                 failures += not refetched
-            print(f"{len(POSES) + 1 - failures} passed, {failures} failed")
+            print(f"{len(POSES) + 2 - failures} passed, {failures} failed")
             return 1 if failures else 0
         finally:
             if devtools:
