@@ -74,24 +74,27 @@ class Refiner {
   void set_base(size_t used) { used_ = used; }
 
  private:
-  // The midpoint vertex of edge (p, q), made and decided once per pair of ends (memoised), or kNoSplit.
+  // The midpoint vertex of edge (p, q), or kNoSplit. The decision is a function of the edge alone,
+  // computed in the same order with the same bits from either side (surface_midpoint's canonical
+  // order, sums that commute exactly), so both triangles of an edge reach it without sharing
+  // anything; only a split's new vertex is memoised under the pair of ends, for the triangle across
+  // the edge to reuse. A mesh that needs no split (a fine one) then costs no hashing at all.
   Result<uint32_t> midpoint(const SubCorner& p, const SubCorner& q, size_t t) {
-    const uint64_t key = (uint64_t{std::min(p.vertex, q.vertex)} << 32) | std::max(p.vertex, q.vertex);
-    if (auto it = s_.edges.find(key); it != s_.edges.end()) return it->second;
-    uint32_t result = kNoSplit;
     SurfacePoint mid;
     glm::vec3 unit;
-    if (on_refinement_grid((p.bary + q.bary) * 0.5f) && surface_midpoint(p, q, mid) &&
-        lookup_direction(mid.position, mid.normal, eye_, box_, unit) && too_far(p.vertex, q.vertex, unit)) {
-      if (used_ + added_ + 1 > vertex_limit_)
-        return limit_error(limits_.max_vertices < kNoVertex ? "max_vertices" : "32-bit vertex indices", vertex_limit_,
-                           "vertices", used_ + added_ + 1, t);
-      result = static_cast<uint32_t>(s_.mesh.positions.size());
-      s_.mesh.positions.push_back(mid.position);
-      s_.mesh.normals.push_back(mid.normal);
-      s_.units.push_back(unit);
-      ++added_;
-    }
+    if (!(on_refinement_grid((p.bary + q.bary) * 0.5f) && surface_midpoint(p, q, mid) &&
+          lookup_direction(mid.position, mid.normal, eye_, box_, unit) && too_far(p.vertex, q.vertex, unit)))
+      return kNoSplit;
+    const uint64_t key = (uint64_t{std::min(p.vertex, q.vertex)} << 32) | std::max(p.vertex, q.vertex);
+    if (auto it = s_.edges.find(key); it != s_.edges.end()) return it->second;
+    if (used_ + added_ + 1 > vertex_limit_)
+      return limit_error(limits_.max_vertices < kNoVertex ? "max_vertices" : "32-bit vertex indices", vertex_limit_,
+                         "vertices", used_ + added_ + 1, t);
+    const uint32_t result = static_cast<uint32_t>(s_.mesh.positions.size());
+    s_.mesh.positions.push_back(mid.position);
+    s_.mesh.normals.push_back(mid.normal);
+    s_.units.push_back(unit);
+    ++added_;
     s_.edges.emplace(key, result);
     return result;
   }

@@ -7,11 +7,14 @@
 // surface.
 //
 // No T-junctions, by construction: a split is decided per edge, never per triangle. An edge is
-// known by its two end vertices; its midpoint is computed once (for a mesh edge, from that edge's
-// two mesh vertices in index order, at a dyadic weight, so it lies on the edge's own Phong curve) and
-// its split decision is memoised under the pair of end indices, so the triangle across it reuses both:
-// the same vertex or the same refusal. A triangle splits on the edges that split, in the generator's
-// usual 1-, 2- or 4-way patterns, and recurses; the new inner edges are decided the same way.
+// known by its two end vertices; its midpoint (for a mesh edge, from that edge's two mesh vertices in
+// index order, at a dyadic weight, so it lies on the edge's own Phong curve) and its split decision
+// are computed from the edge's own data in one canonical order, so both triangles of the edge reach
+// the same bits and the same decision; a split's new vertex is memoised under the pair of end
+// indices, so the triangle across reuses it. Edges that do not split are never hashed: a mesh fine
+// enough for the bound costs its decisions and nothing else. A triangle splits on the edges that
+// split, in the generator's usual 1-, 2- or 4-way patterns, and recurses; the new inner edges are
+// decided the same way.
 //
 // The decision at an edge (P, Q) with midpoint M on the surface: split when the angle between
 // normalise(d(P) + d(Q)), what interpolation gives there, and d(M), the lookup direction at M with
@@ -50,7 +53,7 @@ inline constexpr int kMaxRefineLevel = 6;
 struct RefineScratch {
   Mesh mesh;                                   // the refined mesh, world space
   std::vector<glm::vec3> units;                // per refined vertex: its lookup direction
-  std::unordered_map<uint64_t, uint32_t> edges;  // end pair -> midpoint vertex, or kNoSplit
+  std::unordered_map<uint64_t, uint32_t> edges;  // end pair -> midpoint vertex, for the edges that split
   uint64_t outside_view = 0, culled = 0;       // mesh triangles dropped before refinement
   size_t bytes() const;
 };
