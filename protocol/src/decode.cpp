@@ -391,8 +391,9 @@ UvBufferReply parse_uv_buffer(WireReader& r, const Limits& limits, uint32_t vers
   return m;
 }
 
-// Version 3: a count, a reserved word, then the counters (a NUL-padded name, a u64), the named fields
-// among them by name; validate() checks the names of the rest.
+// Version 3: a count, a reserved word, then the counters (a NUL-padded name, a u64): the thirteen
+// named fields first, by their names and in their order (one encoding per reply: the encoder writes
+// them so, and the decoder accepts nothing else), then the rest, whose names validate() checks.
 StatsReply parse_stats(WireReader& r, const Limits&, uint32_t version) {
   StatsReply m;
   if (version < 3) {
@@ -401,14 +402,14 @@ StatsReply parse_stats(WireReader& r, const Limits&, uint32_t version) {
   }
   const uint32_t count = r.u32();
   r.reserved_u32("reserved");
-  if (r.ok() && count > kMaxStatsCounters) {
-    r.fail(ErrorCode::InvalidField, "count " + std::to_string(count) + " is more than " + std::to_string(kMaxStatsCounters) + " counters");
+  if (r.ok() && (count > kMaxStatsCounters || count < kStatsFields.size())) {
+    r.fail(ErrorCode::InvalidField, "count " + std::to_string(count) + " is not " + std::to_string(kStatsFields.size()) + " to " +
+                                        std::to_string(kMaxStatsCounters) + " counters");
     return m;
   }
   if (!r.has(uint64_t{count} * (kStatsNameBytes + 8), "counters")) return m;
   m.counter_list = true;
   std::vector<StatsCounter>& more = m.more;
-  std::vector<bool> named(kStatsFields.size(), false);
   for (uint32_t i = 0; i < count && r.ok(); ++i) {
     const std::span<const uint8_t> field = r.bytes(kStatsNameBytes, "counter name");
     std::string name(field.begin(), field.end());
@@ -420,18 +421,15 @@ StatsReply parse_stats(WireReader& r, const Limits&, uint32_t version) {
     }
     name.resize(nul);
     const uint64_t value = r.u64();
-    const auto known = std::find_if(kStatsFields.begin(), kStatsFields.end(), [&](const StatsField& f) { return f.name == name; });
-    if (known == kStatsFields.end()) {
+    if (i < kStatsFields.size()) {
+      if (name != kStatsFields[i].name) {
+        r.fail(ErrorCode::InvalidField, "counters[" + std::to_string(i) + "] is '" + name + "', not " + std::string(kStatsFields[i].name));
+        return m;
+      }
+      m.*kStatsFields[i].member = value;
+    } else {
       more.push_back({std::move(name), value});
-      continue;
     }
-    const size_t k = static_cast<size_t>(known - kStatsFields.begin());
-    if (named[k]) {
-      r.fail(ErrorCode::InvalidField, "counter " + name + " appears twice");
-      return m;
-    }
-    named[k] = true;
-    m.*known->member = value;
   }
   return m;
 }

@@ -37,17 +37,29 @@ TEST(StatsVersion3, IsAListOfNamedCountersAtTheDocumentedOffsets) {
   EXPECT_FALSE(decode_message(f, Limits{}, 2).ok());
 }
 
-TEST(StatsVersion3, NamedCountersMayComeInAnyOrderAndUnknownOnesAreKept) {
-  // A daemon that sends one named counter after an unknown one: the named one lands in its field.
+// One encoding per reply: the thirteen named counters first, in their order (the libFuzzer decoder
+// target found that a list without them decoded, and re-encoded with them: not the same bytes).
+TEST(StatsVersion3, TheNamedCountersComeFirstInTheirOrderAndUnknownOnesAreKept) {
   std::vector<uint8_t> bytes = encode(StatsReply{.counter_list = true, .more = {{"zz_new", 5}}}, 4);
-  const size_t body = kHeaderSize;
-  // Swap entry 0 (uptime_ns) and entry 13 (zz_new).
-  std::swap_ranges(bytes.begin() + body + 8, bytes.begin() + body + 8 + 40, bytes.begin() + body + 8 + 40 * 13);
   DecodeResult<Message> d = decode_message(frame_of(bytes), Limits{}, 3);
   ASSERT_TRUE(d.ok()) << d.error().detail;
-  const StatsReply& s = std::get<StatsReply>(d.value());
-  EXPECT_TRUE(s.counter_list);
-  EXPECT_EQ(s.more, (std::vector<StatsCounter>{{"zz_new", 5}}));
+  EXPECT_EQ(std::get<StatsReply>(d.value()).more, (std::vector<StatsCounter>{{"zz_new", 5}}));
+  // Entry 0 (uptime_ns) and entry 13 (zz_new) swapped: refused.
+  std::vector<uint8_t> swapped = bytes;
+  const size_t body = kHeaderSize;
+  std::swap_ranges(swapped.begin() + body + 8, swapped.begin() + body + 8 + 40, swapped.begin() + body + 8 + 40 * 13);
+  DecodeResult<Message> bad = decode_message(frame_of(swapped), Limits{}, 3);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().detail.find("counters[0] is 'zz_new', not uptime_ns"), std::string::npos) << bad.error().detail;
+  // The fuzzer's case: an empty list (count 0) in an 8-byte body.
+  std::vector<uint8_t> empty = encode(StatsReply{}, 4);
+  empty.resize(kHeaderSize + 8);
+  std::fill(empty.begin() + kHeaderSize, empty.end(), 0);
+  empty[12] = 8;  // body_length 8 (little-endian at header offset 12)
+  empty[13] = empty[14] = empty[15] = 0;
+  DecodeResult<Message> none = decode_message(frame_of(empty), Limits{}, 3);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.error().code, ErrorCode::InvalidField);
 }
 
 TEST(StatsVersion3, BadNamesAndCountsAreRefused) {

@@ -855,7 +855,7 @@ def decode_stats(body: bytes, version: int = 1) -> Dict[str, int]:
         b.end()
         return dict(zip(STATS_FIELDS, values))
     count, reserved = b.unpack("2I", "count")
-    if reserved != 0 or count > MAX_STATS_COUNTERS:
+    if reserved != 0 or not len(STATS_FIELDS) <= count <= MAX_STATS_COUNTERS:
         raise ProtocolError(f"stats: count {count} or its reserved word {reserved} is out of range")
     counters: Dict[str, int] = {}
     for i in range(count):
@@ -865,6 +865,8 @@ def decode_stats(body: bytes, version: int = 1) -> Dict[str, int]:
         if not name or padding.strip(b"\0") or not name[0].islower() or \
                 any(not (ch.islower() or ch.isdigit() or ch == "_") for ch in name) or name in counters:
             raise ProtocolError(f"stats: counters[{i}] has a bad or repeated name {raw!r}")
+        if i < len(STATS_FIELDS) and name != STATS_FIELDS[i]:
+            raise ProtocolError(f"stats: counters[{i}] is {name!r}, not {STATS_FIELDS[i]!r}")
         counters[name] = int(value)
     b.end()
     return counters
