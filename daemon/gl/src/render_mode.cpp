@@ -24,9 +24,12 @@ Result<RenderMode> parse_mode(std::string_view name) {
   return Error{"unknown render mode '" + std::string(name) + "' (known: " + known + ")"};
 }
 
-bool mode_supports_box_projection(RenderMode mode) {
-  return mode == RenderMode::Atlas || mode == RenderMode::AtlasProj || mode == RenderMode::CubemapVertex ||
-         mode == RenderMode::CubemapPixel;
+bool mode_supports_box_projection(RenderMode mode) { return mode_samples_environment_textures(mode); }
+
+bool mode_uses_uv_buffer(RenderMode mode) { return mode == RenderMode::Atlas || mode == RenderMode::AtlasProj; }
+
+bool mode_samples_environment_textures(RenderMode mode) {
+  return mode_uses_uv_buffer(mode) || mode == RenderMode::CubemapVertex || mode == RenderMode::CubemapPixel;
 }
 
 }  // namespace envmap::gl

@@ -42,7 +42,6 @@ void split_render_time(uint64_t render_total_ns, gl::RenderMode mode, const gl::
   out.render_ns = render_total_ns > measured ? render_total_ns - measured : 0;
 }
 
-bool is_atlas_mode(gl::RenderMode mode) { return mode == gl::RenderMode::Atlas || mode == gl::RenderMode::AtlasProj; }
 
 // A failure of the libraries, as the protocol says it: a limit, a cancellation, or the rest.
 JobOutcome outcome_of(const Error& e, std::string_view what) {
@@ -156,12 +155,12 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   frame.mode = to_gl(m.mode);
   frame.box_projection = m.box_projection;
   const ResolvedQuality quality = resolve_quality(m, options_.render);
-  if (is_atlas_mode(frame.mode)) frame.uv.max_direction_error = quality.max_direction_error;
-  frame.mipmapped = quality.mipmapped && options_.render.mipmaps;  // the handler refused trilinear without chains
+  if (gl::mode_uses_uv_buffer(frame.mode)) frame.uv.max_direction_error = quality.max_direction_error;
+  frame.mipmapped = quality.mipmapped;
   const Pose pose = pose_of(m);
   // Back faces of a closed mirror seen from outside cannot reach a pixel (mesh_topology.h): the UV
   // buffer leaves them out, and the close-up samples (and a camera captures) fewer faces.
-  if (is_atlas_mode(frame.mode)) frame.uv.cull_backfaces = backfaces_hidden(scene_.mirror_topology(), scene_.transform(), pose.eye);
+  if (gl::mode_uses_uv_buffer(frame.mode)) frame.uv.cull_backfaces = backfaces_hidden(scene_.mirror_topology(), scene_.transform(), pose.eye);
   const bool raw_memfd = m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd;
 
   // The work's memory, before any of it is spent: the frame image (unless it is read back straight
@@ -171,7 +170,7 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   if (!raw_memfd) work += pixels > frame_.rgba.capacity() ? pixels : 0;
   if (m.format == protocol::ImageFormat::Png) work += png_bound(m.width, m.height) * (m.delivery == protocol::Delivery::Memfd ? 2 : 1);
   else if (!raw_memfd) work += raw_inline_frame_bytes(m.width, m.height, task.version);
-  if (is_atlas_mode(frame.mode)) {
+  if (gl::mode_uses_uv_buffer(frame.mode)) {
     UvOptions estimated = frame.uv;  // the renderer draws with the daemon's atlas layout
     estimated.layout = atlas_layout();
     const UvWork uv = uv_work(scene_.mesh(), estimated, task.limits);

@@ -4,13 +4,6 @@ namespace envmap::server {
 
 namespace {
 
-bool is_atlas_mode(gl::RenderMode mode) { return mode == gl::RenderMode::Atlas || mode == gl::RenderMode::AtlasProj; }
-
-// The modes that sample the environment textures (atlas or cube map), where a filter means something.
-bool samples_environment_textures(gl::RenderMode mode) {
-  return is_atlas_mode(mode) || mode == gl::RenderMode::CubemapVertex || mode == gl::RenderMode::CubemapPixel;
-}
-
 bool sets_direction_error(uint32_t flags) { return (flags & protocol::kQualityDirectionErrorSet) != 0; }
 
 }  // namespace
@@ -22,6 +15,7 @@ ResolvedQuality resolve_quality(const protocol::Render& request, const RenderSer
   if (sets_direction_error(asked.flags)) q.max_direction_error = asked.max_direction_error;
   if (asked.texture_filter != protocol::TextureFilter::Default) q.mipmapped = asked.texture_filter == protocol::TextureFilter::Trilinear;
   q.reference_samples = asked.reference_samples > 1 ? static_cast<int>(asked.reference_samples) : 1;
+  q.mipmapped = q.mipmapped && daemon.mipmaps;  // quality_refusal refuses trilinear without chains first
   return q;
 }
 
@@ -34,10 +28,10 @@ std::optional<std::string> quality_refusal(const protocol::Render& request, gl::
   if (!request.quality) return std::nullopt;
   const protocol::RenderQuality& q = *request.quality;
   const std::string name(gl::mode_name(mode));
-  if (sets_direction_error(q.flags) && q.max_direction_error > 0.0f && !is_atlas_mode(mode))
+  if (sets_direction_error(q.flags) && q.max_direction_error > 0.0f && !gl::mode_uses_uv_buffer(mode))
     return "max_direction_error refines the UV buffer of atlas and atlas-proj, not mode " + name;
   if (q.texture_filter == protocol::TextureFilter::Trilinear) {
-    if (!samples_environment_textures(mode)) return "texture_filter trilinear: mode " + name + " samples no environment texture";
+    if (!gl::mode_samples_environment_textures(mode)) return "texture_filter trilinear: mode " + name + " samples no environment texture";
     if (!daemon.mipmaps) return "texture_filter trilinear needs mip chains: this daemon runs without --mipmaps";
   }
   if (q.reference_samples > 1 && mode != gl::RenderMode::Raytrace)

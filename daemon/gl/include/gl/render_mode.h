@@ -25,5 +25,11 @@ std::string_view mode_name(RenderMode mode);  // "atlas", "atlas-proj", "cubemap
 Result<RenderMode> parse_mode(std::string_view name);
 // Box projection exists for the CPU-UV modes and cubemap-pixel (and is inherent in raytrace).
 bool mode_supports_box_projection(RenderMode mode);
+// The modes drawn from a UV buffer (atlas, atlas-proj): what refinement and back-face culling of the
+// buffer apply to.
+bool mode_uses_uv_buffer(RenderMode mode);
+// The modes that sample the environment textures, the atlas or the cube map (so a texture filter
+// means something to them): the UV-buffer modes and both cube-map modes.
+bool mode_samples_environment_textures(RenderMode mode);
 
 }  // namespace envmap::gl

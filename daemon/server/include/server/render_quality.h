@@ -21,7 +21,7 @@ inline constexpr uint64_t kMaxSupersampledRays = uint64_t{1} << 25;
 
 struct ResolvedQuality {
   float max_direction_error = 0.0f;  // texels; 0 = off
-  bool mipmapped = false;            // sample the mip chains (trilinear)
+  bool mipmapped = false;            // sample the mip chains (trilinear); never without them
   int reference_samples = 1;         // raytrace: N x N rays per pixel
 };
 
