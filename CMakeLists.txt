@@ -28,6 +28,7 @@ find_package(glm REQUIRED)
 find_package(PNG REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(hwy REQUIRED)
 include(cmake/Fuzzers.cmake)
 
 add_subdirectory(daemon)

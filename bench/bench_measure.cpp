@@ -266,6 +266,9 @@ Status run_uvgen(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, g.uvgen_triangles);
   if (!mirror) return mirror.error();
   const size_t triangles = mirror->mesh.triangle_count();
+  // Built once per mesh, as the daemon and the renderer do at scene selection.
+  Result<MeshClusters> clusters = MeshClusters::build(mirror->mesh);
+  if (!clusters) return clusters.error();
   // One thread (the per-core figure of target 3), then one per hardware thread (the renderer's
   // default): the same buffer, so the CPU time per triangle should hardly move.
   for (unsigned threads : {1u, 0u})
@@ -279,12 +282,18 @@ Status run_uvgen(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
     const Pose pose;
     int counter = 0;
     for (int w = 0; w < g.warmup; ++w)
-      if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer); !s) return s;
+      if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer, {},
+                                        &clusters.value());
+          !s)
+        return s;
     std::vector<double> wall, cpu;
     for (int r = 0; r < std::max(9, g.repetitions); ++r) {
       const double c0 = process_cpu_ms();
       const Clock::time_point t0 = Clock::now();
-      if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer); !s) return s;
+      if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer, {},
+                                        &clusters.value());
+          !s)
+        return s;
       wall.push_back(ms_between(t0, Clock::now()));
       cpu.push_back(process_cpu_ms() - c0);
     }

@@ -111,9 +111,13 @@ Status run_skips(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   };
   UvGenerator one_thread(1), all_threads(0);
   UvBuffer buffer;
+  Result<MeshClusters> clusters = MeshClusters::build(mirror->mesh);
+  if (!clusters) return clusters.error();
   auto generate = [&](UvGenerator& generator, const UvOptions& uv, int n) -> Result<Sample> {
     const Clock::time_point t0 = Clock::now();
-    if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(Pose{}, n).eye, uv, buffer); !s) return s.error();
+    if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(Pose{}, n).eye, uv, buffer, {}, &clusters.value());
+        !s)
+      return s.error();
     const double ms = ms_between(t0, Clock::now());
     return Sample{ms, ms, buffer.stats};
   };

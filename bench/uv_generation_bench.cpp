@@ -17,6 +17,7 @@
 
 #include "geometry/cube_face.h"
 #include "geometry/direction_error.h"
+#include "geometry/mesh_clusters.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/reflection.h"
 #include "geometry/uv_generator.h"
@@ -64,6 +65,18 @@ UvOptions options(bool cull) {
   return o;
 }
 
+const MeshClusters* clusters_of(size_t triangles) {
+  static std::map<size_t, MeshClusters> cache;
+  auto it = cache.find(triangles);
+  if (it == cache.end()) {
+    Result<MeshClusters> c = MeshClusters::build(*sphere(triangles));
+    if (!c) return nullptr;
+    it = cache.emplace(triangles, std::move(c).value()).first;
+  }
+  return &it->second;
+}
+
+// cluster:0 is the generator without MeshClusters (every triangle tested), the baseline of cluster:1.
 void BM_UvGeneration(benchmark::State& state) {
   const size_t requested = static_cast<size_t>(state.range(0));
   const bool cull = state.range(1) != 0;
@@ -72,16 +85,17 @@ void BM_UvGeneration(benchmark::State& state) {
     state.SkipWithError("could not build the sphere");
     return;
   }
+  const MeshClusters* clusters = state.range(2) != 0 ? clusters_of(requested) : nullptr;
   const UvOptions opt = options(cull);
   UvGenerator generator;
   UvBuffer buffer;
   // Warm-up outside the timed loop: sizes the generator's scratch and the buffer once.
-  if (!generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer)) {
+  if (!generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer, {}, clusters)) {
     state.SkipWithError("generate failed");
     return;
   }
   for (auto _ : state) {
-    const Status s = generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer);
+    const Status s = generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer, {}, clusters);
     benchmark::DoNotOptimize(s);
     benchmark::DoNotOptimize(buffer.indices.data());
     benchmark::ClobberMemory();
@@ -96,6 +110,8 @@ void BM_UvGeneration(benchmark::State& state) {
   state.counters["in_tris"] = in;
   state.counters["out_tris"] = static_cast<double>(st.triangles_out);
   state.counters["culled_frac"] = static_cast<double>(st.culled) / in;
+  state.counters["clusters_skipped_frac"] =
+      st.clusters > 0 ? static_cast<double>(st.clusters_skipped) / static_cast<double>(st.clusters) : 0.0;
   // Of the triangles that survived culling: how many straddled faces and went through the clipper.
   state.counters["clipped_frac"] = kept > 0.0 ? static_cast<double>(st.clipped) / kept : 0.0;
 
@@ -131,9 +147,38 @@ void BM_ReflectionPass(benchmark::State& state) {
   state.counters["vertices"] = static_cast<double>(n);
 }
 
+// The memory-streaming bound: reading the mesh's indices and positions once, as a generator that
+// had to look at every triangle would at least. UV generation per input triangle against this shows
+// how far it is from the memory limit.
+void BM_StreamIndicesAndPositions(benchmark::State& state) {
+  const Mesh* mesh = sphere(static_cast<size_t>(state.range(0)));
+  if (!mesh) {
+    state.SkipWithError("could not build the sphere");
+    return;
+  }
+  for (auto _ : state) {
+    uint32_t index_sum = 0;
+    for (uint32_t i : mesh->indices) index_sum += i;
+    glm::vec3 position_sum(0.0f);
+    for (const glm::vec3& p : mesh->positions) position_sum += p;
+    benchmark::DoNotOptimize(index_sum);
+    benchmark::DoNotOptimize(position_sum);
+  }
+  const double in = static_cast<double>(mesh->triangle_count());
+  state.counters["in_tris_per_s"] = benchmark::Counter(in * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["bytes"] = static_cast<double>(mesh->indices.size() * 4 + mesh->positions.size() * 12);
+}
+
 BENCHMARK(BM_UvGeneration)
-    ->ArgNames({"tris", "cull"})
-    ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000}, {0, 1}})
+    ->ArgNames({"tris", "cull", "clusters"})
+    ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000, 10'000'000}, {0, 1}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+
+BENCHMARK(BM_StreamIndicesAndPositions)
+    ->ArgNames({"tris"})
+    ->Args({100'000})
+    ->Args({1'000'000})
+    ->Args({10'000'000})
     ->Unit(benchmark::kMicrosecond);
 
 BENCHMARK(BM_ReflectionPass)

@@ -21,6 +21,8 @@ function(envmap_add_test_dir dir)
 endfunction()
 
 envmap_add_test_dir(geometry envmap::geometry)
+# uv_simd_test runs the SIMD pass on each Highway target in turn (hwy::SetSupportedTargetsForTest).
+target_link_libraries(uv_simd_test PRIVATE hwy::hwy)
 envmap_add_test_dir(io envmap::io)
 # hdr_image_test writes an OpenEXR file with channels of its own (a depth-only image).
 # (PkgConfig::OPENEXR is global: daemon/io found it.)

@@ -177,10 +177,12 @@ Result<UvSummary> generate_uv_buffer(const Pose& pose, const UvSummaryOptions& o
   uv.cull_backfaces = options.cull;
   uv.max_direction_error = options.max_direction_error;
   if (options.box) uv.box_projection = BoxProjection{scene.room.min, scene.room.max, scene.room.capture_centre};
+  Result<MeshClusters> clusters = MeshClusters::build(mirror->mesh);  // once per mesh, as the daemon does
+  if (!clusters) return Error{"mesh clusters: " + clusters.error().message};
   UvGenerator generator;
   UvSummary summary;
   const auto start = std::chrono::steady_clock::now();
-  if (Status s = generator.generate(mirror->mesh, mirror->transform, pose.eye, uv, summary.buffer); !s)
+  if (Status s = generator.generate(mirror->mesh, mirror->transform, pose.eye, uv, summary.buffer, {}, &clusters.value()); !s)
     return Error{"UV generation: " + s.error().message};
   summary.generation_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   // The interpolation error of the buffer against its own surface (direction_error.h): what refinement

@@ -10,6 +10,7 @@
 #include "geometry/uv_generator.h"
 #include "geometry/view_pyramid.h"
 #include "uv_checks.h"
+#include "uv_identical.h"
 
 namespace envmap {
 namespace {
@@ -17,19 +18,7 @@ namespace {
 const glm::vec3 kEye(0.6f, 1.2f, 3.2f);
 
 void expect_identical(const UvBuffer& a, const UvBuffer& b, const std::string& what) {
-  ASSERT_EQ(a.vertices.size(), b.vertices.size()) << what;
-  EXPECT_EQ(std::memcmp(a.vertices.data(), b.vertices.data(), a.vertices.size() * sizeof(UvVertex)), 0) << what;
-  EXPECT_EQ(a.indices, b.indices) << what;
-  for (size_t f = 0; f < 6; ++f) {
-    EXPECT_EQ(a.faces[f].first_index, b.faces[f].first_index) << what;
-    EXPECT_EQ(a.faces[f].index_count, b.faces[f].index_count) << what;
-  }
-  EXPECT_EQ(a.stats.culled, b.stats.culled) << what;
-  EXPECT_EQ(a.stats.outside_view, b.stats.outside_view) << what;
-  EXPECT_EQ(a.stats.clipped, b.stats.clipped) << what;
-  EXPECT_EQ(a.stats.subdivided, b.stats.subdivided) << what;
-  EXPECT_EQ(a.stats.single_face, b.stats.single_face) << what;
-  EXPECT_EQ(a.stats.triangles_out, b.stats.triangles_out) << what;
+  EXPECT_EQ(test::difference(a, b), "") << what;
 }
 
 // A pose close to the sphere, looking past its side: much of it is outside the view.

@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <new>
+#include <type_traits>
+#include <utility>
 
 #include <glm/geometric.hpp>
 
@@ -84,13 +87,18 @@ struct Vert {
   glm::ivec3 cube_corner{0};   // non-zero: the point is on this cube-corner line (components +-1)
 };
 
+// Uninitialised storage, filled by push() alone: constructing nine vertices for each of a clip's up
+// to 24 steps (four half-spaces, six faces), and copying the polygon between steps, cost more than
+// the clipping itself.
 template <class T>
 struct Polygon {
+  static_assert(std::is_trivially_copyable_v<Vert<T>> && std::is_trivially_destructible_v<Vert<T>>);
   int count = 0;
-  std::array<Vert<T>, kMaxPiecePoints> v;
+  alignas(Vert<T>) unsigned char storage[sizeof(Vert<T>) * kMaxPiecePoints];
+  const Vert<T>& operator[](int i) const { return std::launder(reinterpret_cast<const Vert<T>*>(storage))[i]; }
   void push(const Vert<T>& x) {
     assert(count < kMaxPiecePoints);
-    if (count < kMaxPiecePoints) v[static_cast<size_t>(count++)] = x;
+    if (count < kMaxPiecePoints) new (storage + sizeof(Vert<T>) * static_cast<size_t>(count++)) Vert<T>(x);
   }
 };
 
@@ -125,12 +133,16 @@ class TriangleClipper {
     out.piece_count = 0;
     for (CubeFace f : kAllCubeFaces) {
       if (rejects(f)) continue;
-      Polygon<T> poly = initial_triangle();
+      Polygon<T> a, b;
+      Polygon<T>* poly = &a;
+      Polygon<T>* next = &b;
+      initial_triangle(*poly);
       for (const HalfSpace& h : kFaceHalfSpaces[static_cast<size_t>(face_index(f))]) {
-        poly = clip(poly, h);
-        if (poly.count == 0) break;
+        clip(*poly, h, *next);
+        std::swap(poly, next);
+        if (poly->count == 0) break;
       }
-      emit(f, poly, out);
+      emit(f, *poly, out);
     }
   }
 
@@ -156,10 +168,9 @@ class TriangleClipper {
     return v;
   }
 
-  Polygon<T> initial_triangle() const {
-    Polygon<T> poly;
+  void initial_triangle(Polygon<T>& poly) const {
+    poly.count = 0;
     for (int k = 0; k < 3; ++k) poly.push(corner_vert(k));
-    return poly;
   }
 
   // A point whose weight on corner k is exactly zero lies on the edge opposite k.
@@ -175,17 +186,16 @@ class TriangleClipper {
     return v.bary[0] * d_[p][0] + v.bary[1] * d_[p][1] + v.bary[2] * d_[p][2];
   }
 
-  Polygon<T> clip(const Polygon<T>& in, const HalfSpace& h) const {
-    Polygon<T> out;
+  void clip(const Polygon<T>& in, const HalfSpace& h, Polygon<T>& out) const {
+    out.count = 0;
     for (int i = 0; i < in.count; ++i) {
-      const Vert<T>& P = in.v[static_cast<size_t>(i)];
-      const Vert<T>& Q = in.v[static_cast<size_t>((i + 1) % in.count)];
+      const Vert<T>& P = in[i];
+      const Vert<T>& Q = in[(i + 1) % in.count];
       const T dP = plane_at(P, h.plane), dQ = plane_at(Q, h.plane);
       const bool inP = inside(h, dP), inQ = inside(h, dQ);
       if (inP) out.push(P);
       if (inP != inQ) out.push(intersect(P, Q, dP, dQ, h.plane));
     }
-    return out;
   }
 
   // The point where the polygon edge P->Q crosses plane p, by the formula its support line dictates.
@@ -439,7 +449,7 @@ class TriangleClipper {
     piece.face = f;
     piece.count = 0;
     for (int i = 0; i < poly.count; ++i) {
-      const ClipPoint<T> p = evaluate(poly.v[static_cast<size_t>(i)]);
+      const ClipPoint<T> p = evaluate(poly[i]);
       if (piece.count > 0 && same_point(piece.points[static_cast<size_t>(piece.count - 1)], p)) continue;
       piece.points[static_cast<size_t>(piece.count++)] = p;
     }

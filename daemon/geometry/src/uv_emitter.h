@@ -54,7 +54,7 @@ static_assert(sizeof(VertexLookup) == 20, "estimate_uv_buffer counts 20 bytes pe
 class AtlasUvMap {
  public:
   explicit AtlasUvMap(const AtlasLayout& layout);
-  UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st, float q) const {
+  [[gnu::always_inline]] UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st, float q) const {
     UvVertex v;
     v.position = position;
     v.normal = normal;
@@ -64,8 +64,25 @@ class AtlasUvMap {
     v.face = static_cast<uint32_t>(face_index(f));
     return v;
   }
-  UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, const glm::vec3& direction) const {
+  [[gnu::always_inline]] UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, const glm::vec3& direction) const {
     return vertex(f, position, normal, face_st(f, direction), face_major(f, direction));
+  }
+  // The same vertex, written in place field by field: the per-vertex pass's form. A UvVertex built
+  // on the stack and then copied is stored in pieces and loaded whole, which stalls store
+  // forwarding on every vertex (measured: a third of that pass).
+  [[gnu::always_inline]] void write(UvVertex& v, CubeFace f, const glm::vec3& position, const glm::vec3& normal,
+                                    const glm::vec3& direction) const {
+    write(v, f, position, normal, face_st(f, direction), face_major(f, direction));
+  }
+  [[gnu::always_inline]] void write(UvVertex& v, CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st,
+                                    float q) const {
+    const FaceUv& map = face_uv_[static_cast<size_t>(face_index(f))];
+    const glm::vec2 uv = map.origin + st * map.extent;
+    v.position = position;
+    v.normal = normal;
+    v.uv = uv;
+    v.uvq = glm::vec3(uv * q, q);
+    v.face = static_cast<uint32_t>(face_index(f));
   }
 
  private:
@@ -86,6 +103,7 @@ struct ChunkOutput {
   // number of shared mesh vertices; the merge moves them behind the previous tasks' extras.
   std::vector<UvVertex> extra;
   UvStats stats;  // the counts this task made (culled, single_face, clipped, ...)
+  uint64_t clusters_skipped = 0;
   std::vector<SubTriangle> stack;  // subdivision work list, capacity reused
   ClipResult<float> clip;
   size_t first_bad_triangle = kNoElement;  // index check failure in this task's range, if any
@@ -103,6 +121,7 @@ struct ChunkOutput {
     for (std::vector<uint32_t>& list : face_indices) list.clear();
     extra.clear();
     stats = {};
+    clusters_skipped = 0;
     first_bad_triangle = kNoElement;
     over = Over::None;
     over_reached = 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <atomic>
 #include <cstring>
+#include <optional>
 #include <string>
 
 #include <glm/geometric.hpp>
@@ -13,6 +14,7 @@
 #include "geometry/worker_pool.h"
 #include "uv_budget.h"
 #include "uv_emitter.h"
+#include "uv_lookup_kernel.h"
 #include "uv_refine.h"
 
 namespace envmap {
@@ -110,9 +112,11 @@ UvGenerator::~UvGenerator() = default;
 UvGenerator::UvGenerator(UvGenerator&&) noexcept = default;
 UvGenerator& UvGenerator::operator=(UvGenerator&&) noexcept = default;
 unsigned UvGenerator::threads() const { return scratch_->pool.threads(); }
+const char* UvGenerator::simd_target() { return uv_detail::lookup_simd_target(); }
 
 Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
-                             const UvOptions& options, UvBuffer& out, const UvLimits& limits) {
+                             const UvOptions& options, UvBuffer& out, const UvLimits& limits,
+                             const MeshClusters* clusters) {
   // The vectors keep their size between calls and every element is overwritten: resizing to about
   // the same size again costs nothing, where clear() then resize() would zero megabytes per frame.
   out.layout = options.layout;
@@ -132,6 +136,9 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   if (mesh.indices.size() % 3 != 0)
     return fail(Error{"mesh: index count " + std::to_string(mesh.indices.size()) + " is not a multiple of 3"});
   if (nv >= kNoVertex) return fail(Error{"mesh: too many vertices (" + std::to_string(nv) + ")"});
+  if (clusters && !clusters->matches(mesh))
+    return fail(Error{"mesh clusters were built for another mesh (" + std::to_string(nv) + " vertices, " +
+                      std::to_string(mesh.triangle_count()) + " triangles here)"});
   // Output vertices are addressed by 32-bit indices: that caps the count whatever the caller allows.
   const size_t vertex_limit = std::min(limits.max_vertices, size_t{kNoVertex} - 1);
   // FaceRange holds 32-bit index offsets: the same for indices.
@@ -169,6 +176,16 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   }
   out.stats.triangles_in = nt;
   const size_t tasks = s.pool.threads() == 1 ? 1 : std::clamp<size_t>(nt / kTrianglesPerTask, 1, 4 * s.pool.threads());
+  // With clusters, triangle tasks are runs of whole clusters (one task's triangles, as before, a
+  // contiguous range in mesh order, so the merge gives the same buffer).
+  const MeshCluster* cluster_list = clusters ? clusters->clusters().data() : nullptr;
+  const size_t cluster_count = clusters ? clusters->clusters().size() : 0;
+  auto triangle_task = [&](size_t k) -> Range {
+    if (!clusters) return task_range(k, tasks, nt);
+    const Range c = task_range(k, tasks, cluster_count);
+    return {c.begin < cluster_count ? cluster_list[c.begin].first_triangle : nt,
+            c.end < cluster_count ? cluster_list[c.end].first_triangle : nt};
+  };
   s.vertex_tasks.assign(tasks, VertexTask{});
   s.chunks.resize(tasks);
   for (ChunkOutput& c : s.chunks) c.reset();
@@ -198,8 +215,11 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     });
   if (stop.raised()) return cancelled();
 
-  // Pass 2, per triangle: index checks, culling, and which vertices the kept triangles use.
+  // Pass 2, per triangle: index checks, culling, and which vertices the kept triangles use. With
+  // clusters, a cluster outside the view or facing away is dropped whole first.
   const uint32_t* idx = mesh.indices.data();
+  const std::optional<ClusterCuller> culler =
+      clusters ? std::optional<ClusterCuller>(std::in_place, transform, eye, view, options.cull_backfaces) : std::nullopt;
   s.pool.run(tasks, [&](size_t k) {
     // Locals, not captures: the byte stores into `used` may alias anything, so captured values
     // would be reloaded from memory on every triangle.
@@ -207,43 +227,103 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     const glm::vec3* const pos = world;
     const uint8_t* const outside = view ? s.outside.data() : nullptr;
     uint8_t* const used = s.used.data();
-    const bool cull = options.cull_backfaces;
+    const bool cull_backfaces = options.cull_backfaces;
     const glm::vec3 e = eye;
     const uint32_t n = static_cast<uint32_t>(nv);
-    const Range r = task_range(k, tasks, nt);
+    const Range r = triangle_task(k);
     ChunkOutput& c = s.chunks[k];
     if (c.kept.size() < r.end - r.begin) c.kept.resize(r.end - r.begin);
     uint32_t* const kept = c.kept.data();
     size_t kept_count = 0;
-    uint64_t outside_view = 0, culled = 0;
-    for (size_t b = r.begin; b < r.end && c.first_bad_triangle == kNoElement; b += kPollBlock) {
-      if (stop.poll()) return;
-      for (size_t t = b, end = std::min(r.end, b + kPollBlock); t < end; ++t) {
-        const uint32_t i0 = ix[3 * t], i1 = ix[3 * t + 1], i2 = ix[3 * t + 2];
-        if (i0 >= n || i1 >= n || i2 >= n) {
+    uint64_t outside_view = 0, culled = 0, clusters_skipped = 0;
+    // The per-triangle tests over [b, end); false at a bad index (recorded). `cull` off skips the
+    // back-face test (a cluster found facing the eye).
+    auto visit = [&](size_t b, size_t end, bool cull) {
+      // Copied into locals here too: captured by reference, they would be reloaded and stored
+      // around every byte store (measured: twice as slow).
+      const uint32_t* const ixl = ix;
+      const glm::vec3* const posl = pos;
+      const uint8_t* const outl = outside;
+      uint8_t* const usedl = used;
+      uint32_t* const keptl = kept;
+      const glm::vec3 el = e;
+      const uint32_t nl = n;
+      size_t kept_n = kept_count;
+      uint64_t outside_n = outside_view, culled_n = culled;
+      bool ok = true;
+      for (size_t t = b; t < end; ++t) {
+        const uint32_t i0 = ixl[3 * t], i1 = ixl[3 * t + 1], i2 = ixl[3 * t + 2];
+        if (i0 >= nl || i1 >= nl || i2 >= nl) {
           c.first_bad_triangle = t;
+          ok = false;
           break;
         }
-        if (outside && (outside[i0] & outside[i1] & outside[i2]) != 0) {
-          ++outside_view;
+        if (outl && (outl[i0] & outl[i1] & outl[i2]) != 0) {
+          ++outside_n;
           continue;
         }
         if (cull) {
-          const glm::vec3 p0 = pos[i0];
-          const glm::vec3 g = glm::cross(pos[i1] - p0, pos[i2] - p0);
-          if (!(glm::dot(g, e - p0) > 0.0f)) {
-            ++culled;
+          const glm::vec3 p0 = posl[i0];
+          const glm::vec3 g = glm::cross(posl[i1] - p0, posl[i2] - p0);
+          if (!(glm::dot(g, el - p0) > 0.0f)) {
+            ++culled_n;
             continue;
           }
         }
-        kept[kept_count++] = static_cast<uint32_t>(t);
+        keptl[kept_n++] = static_cast<uint32_t>(t);
         // Tasks share vertices at their borders; they all store the same value.
-        for (uint32_t i : {i0, i1, i2}) std::atomic_ref<uint8_t>(used[i]).store(1, std::memory_order_relaxed);
+        for (uint32_t i : {i0, i1, i2}) std::atomic_ref<uint8_t>(usedl[i]).store(1, std::memory_order_relaxed);
+      }
+      kept_count = kept_n;
+      outside_view = outside_n;
+      culled = culled_n;
+      return ok;
+    };
+    if (culler) {
+      const Range cr = task_range(k, tasks, cluster_count);
+      size_t since_poll = 0;
+      for (size_t j = cr.begin; j < cr.end; ++j) {
+        if ((since_poll += kMaxClusterTriangles) >= kPollBlock) {
+          since_poll = 0;
+          if (stop.poll()) return;
+        }
+        const MeshCluster& cl = cluster_list[j];
+        const size_t first = cl.first_triangle, end = first + cl.triangle_count;
+        switch (culler->test(cl)) {
+          case ClusterCuller::Verdict::Visit:
+            if (!visit(first, end, cull_backfaces)) return;
+            continue;
+          case ClusterCuller::Verdict::FacesEye:
+            if (!visit(first, end, false)) return;
+            continue;
+          case ClusterCuller::Verdict::OutsideView:
+            outside_view += cl.triangle_count;
+            break;
+          case ClusterCuller::Verdict::FacesAway:
+            // Counted as the per-triangle tests would: those wholly outside one view plane first.
+            if (outside) {
+              for (size_t t = first; t < end; ++t) {
+                const uint32_t i0 = ix[3 * t], i1 = ix[3 * t + 1], i2 = ix[3 * t + 2];
+                const bool out_of_view = i0 < n && i1 < n && i2 < n && (outside[i0] & outside[i1] & outside[i2]) != 0;
+                ++(out_of_view ? outside_view : culled);
+              }
+            } else {
+              culled += cl.triangle_count;
+            }
+            break;
+        }
+        ++clusters_skipped;
+      }
+    } else {
+      for (size_t b = r.begin; b < r.end; b += kPollBlock) {
+        if (stop.poll()) return;
+        if (!visit(b, std::min(r.end, b + kPollBlock), cull_backfaces)) break;
       }
     }
     c.kept_count = kept_count;
     c.stats.outside_view = outside_view;
     c.stats.culled = culled;
+    c.clusters_skipped = clusters_skipped;
   });
   if (stop.raised()) return cancelled();
   for (const ChunkOutput& c : s.chunks)
@@ -287,6 +367,9 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   const AtlasUvMap uv_map(options.layout);
   const glm::mat3& nmat = transform.normal_matrix();
   const BoxProjection* box = options.box_projection ? &*options.box_projection : nullptr;
+  // A mesh that passed MeshClusters::build has finite positions and normals that normalise: an
+  // unmoved one takes its unit normals from there and skips the position checks.
+  const glm::vec3* const unit_normals = clusters && !moved ? clusters->unit_normals().data() : nullptr;
   s.pool.run(tasks, [&](size_t k) {
     const uint8_t* const used = s.used.data();
     const glm::vec3* const pos = world;
@@ -299,7 +382,18 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     uint32_t next = task.first_output;
     for (size_t b = r.begin; b < r.end; b += kPollBlock) {
       if (stop.poll()) return;
-      for (size_t v = b, end = std::min(r.end, b + kPollBlock); v < end; ++v) {
+      const size_t end = std::min(r.end, b + kPollBlock);
+      if (unit_normals && !box) {
+        const uv_detail::LookupPass pass{pos, unit_normals, used, e, &uv_map, lookup, vertices};
+        const size_t bad = simd_ ? uv_detail::lookup_vertices(pass, b, end, next)
+                                 : uv_detail::lookup_vertices_scalar(pass, b, end, next);
+        if (bad != kNoElement) {
+          task.fail(bad, "the eye coincides with the vertex; its reflection is undefined");
+          return;
+        }
+        continue;
+      }
+      for (size_t v = b; v < end; ++v) {
         if (!finite(pos[v])) {
           task.fail(v, "position is not finite (after the object transform)");
           return;
@@ -435,7 +529,9 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
     out.stats.clipped += c.stats.clipped;
     out.stats.subdivided += c.stats.subdivided;
     out.stats.depth_limited += c.stats.depth_limited;
+    out.stats.clusters_skipped += c.clusters_skipped;
   }
+  out.stats.clusters = cluster_count;
   out.stats.triangles_out = total_indices / 3;
   return ok_status();
 }

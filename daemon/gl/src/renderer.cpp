@@ -284,8 +284,10 @@ Status Renderer::upload_environment() {
 }
 
 Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform) {
-  if (Status s = validate_mesh(mesh); !s) return s;
+  Result<MeshClusters> clusters = MeshClusters::build(mesh);  // validates the mesh first
+  if (!clusters) return clusters.error();
   mesh_ = mesh;
+  clusters_ = std::move(clusters).value();
   transform_ = transform;
   has_mirror_ = true;
   ++mirror_version_;
@@ -463,7 +465,7 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
         if (seen) uv.view_culling = view_pyramid(pose, std::max(frame.frustum_margin_deg, 0.0f));
         const FrameClock::time_point uv_start = FrameClock::now();
         // A failure leaves uv_buffer_ empty and uv_inputs_ unset: nothing half-built to reuse.
-        if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_, frame.uv_limits); !s) return s;
+        if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_, frame.uv_limits, &clusters_); !s) return s;
         timings_.cpu_ms = ms_since(uv_start);
         uv_inputs_ = UvInputs{pose.eye, uv, mirror_version_};
         ++uv_generations_;

@@ -248,7 +248,7 @@ JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
     UvLimits limits = estimate.caps;
     limits.cancel = &cancel;
     UvBuffer& slot = uv_cache_.insert(key);
-    if (Status s = uv_generator_.generate(mesh, transform.value(), eye, options, slot, limits); !s) {
+    if (Status s = uv_generator_.generate(mesh, transform.value(), eye, options, slot, limits, scene_.mirror_clusters()); !s) {
       uv_cache_.erase(key);
       scene_memory_.resize_anyway(footprint());
       return outcome_of(s.error(), "get_uvs");

@@ -50,7 +50,7 @@ std::string_view face_name(CubeFace f);  // "+X", "-X", ...
 
 // The face a direction falls on, by the tie rule above. r must be non-zero (asserted).
 template <class T>
-CubeFace select_face(const glm::vec<3, T>& r) {
+[[gnu::always_inline]] inline CubeFace select_face(const glm::vec<3, T>& r) {
   const T ax = std::abs(r.x), ay = std::abs(r.y), az = std::abs(r.z);
   if (ax >= ay && ax >= az) return r.x >= T(0) ? CubeFace::PosX : CubeFace::NegX;
   if (ay >= az) return r.y >= T(0) ? CubeFace::PosY : CubeFace::NegY;
@@ -60,7 +60,7 @@ CubeFace select_face(const glm::vec<3, T>& r) {
 // sc, tc and ma of the table for a given face (the face need not be r's own face: the clipper uses
 // it for boundary points, whose r lies on the face's edge up to rounding).
 template <class T>
-glm::vec<3, T> face_sc_tc_ma(CubeFace f, const glm::vec<3, T>& r) {
+[[gnu::always_inline]] inline glm::vec<3, T> face_sc_tc_ma(CubeFace f, const glm::vec<3, T>& r) {
   switch (f) {
     case CubeFace::PosX: return {-r.z, -r.y, r.x};
     case CubeFace::NegX: return {r.z, -r.y, r.x};
@@ -75,7 +75,7 @@ glm::vec<3, T> face_sc_tc_ma(CubeFace f, const glm::vec<3, T>& r) {
 // (s, t) of direction r on face f, clamped to [0, 1]: points the clipper assigns to f lie in f's
 // cone exactly, so anything outside [0, 1] is rounding. |ma| must be positive.
 template <class T>
-glm::vec<2, T> face_st(CubeFace f, const glm::vec<3, T>& r) {
+[[gnu::always_inline]] inline glm::vec<2, T> face_st(CubeFace f, const glm::vec<3, T>& r) {
   const glm::vec<3, T> c = face_sc_tc_ma(f, r);
   const T inv = T(1) / std::abs(c.z);
   const T s = (c.x * inv + T(1)) * T(0.5);
@@ -87,7 +87,7 @@ glm::vec<2, T> face_st(CubeFace f, const glm::vec<3, T>& r) {
 
 // |ma| of r for face f: the q of projective UVs.
 template <class T>
-T face_major(CubeFace f, const glm::vec<3, T>& r) {
+[[gnu::always_inline]] inline T face_major(CubeFace f, const glm::vec<3, T>& r) {
   return std::abs(r[face_axis(f)]);
 }
 

@@ -49,8 +49,10 @@ glm::vec<3, T> box_project(const BoxProjection& box, const glm::vec<3, T>& x, co
 // box is given, normalised. The UV generator and the cubemap-vertex mode both use this one function,
 // so the CPU-UV and native cube-map paths interpolate the same per-vertex vectors. n must be unit
 // length. False when the direction does not exist (the eye on the point, non-finite input).
+// Always inlined: it is the body of the generator's per-vertex loop, and a call there keeps the
+// loop's iterations from overlapping (measured: 10 % of UV generation spent in the call).
 template <class T>
-bool lookup_direction(const glm::vec<3, T>& x, const glm::vec<3, T>& n, const glm::vec<3, T>& eye,
+[[gnu::always_inline]] inline bool lookup_direction(const glm::vec<3, T>& x, const glm::vec<3, T>& n, const glm::vec<3, T>& eye,
                       const BoxProjection* box, glm::vec<3, T>& out) {
   glm::vec<3, T> l;
   if (!safe_normalize(eye - x, l)) return false;

@@ -40,6 +40,10 @@ struct UvStats {
   uint64_t depth_limited = 0;     // sub-triangles still too wide at the depth limit (snapped to one face)
   uint64_t refined = 0;           // triangles of the refined mesh (UvOptions::max_direction_error), 0 if off
   uint64_t triangles_out = 0;     // triangles in the buffer
+  // With MeshClusters: the mesh's clusters, and those rejected whole (outside the view, or facing
+  // away) without reading their triangles, which still count in outside_view or culled. 0 without.
+  uint64_t clusters = 0;
+  uint64_t clusters_skipped = 0;
   std::array<uint64_t, 6> triangles_per_face{};
 };
 

@@ -25,6 +25,7 @@
 
 #include "geometry/cancel.h"
 #include "geometry/mesh.h"
+#include "geometry/mesh_clusters.h"
 #include "geometry/reflection.h"
 #include "geometry/result.h"
 #include "geometry/transform.h"
@@ -117,8 +118,21 @@ class UvGenerator {
   // Fills `out` (its storage is reused). Fails, naming the element, on a mesh that does not
   // validate, an eye that coincides with a vertex, a non-finite eye, or invalid options; with kind
   // LimitExceeded or Cancelled as `limits` say. `out` is then empty. The output never holds NaN or Inf.
+  //
+  // `clusters`, built from this mesh (MeshClusters::build; refused if its counts differ), lets the
+  // culling skip whole clusters and an unmoved mesh use its unit normals: the same buffer and the
+  // same stats, faster (mesh_clusters.h says where the two could part). Meshes that passed
+  // MeshClusters::build are not checked again for non-finite or zero normals, or, unmoved, for
+  // non-finite positions.
   Status generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
-                  const UvOptions& options, UvBuffer& out, const UvLimits& limits = {});
+                  const UvOptions& options, UvBuffer& out, const UvLimits& limits = {},
+                  const MeshClusters* clusters = nullptr);
+
+  // The per-vertex pass of an unmoved mesh with MeshClusters runs in SIMD (on by default); off runs
+  // the scalar path, which gives the same bits (uv_simd_test), for tests and benchmarks.
+  void use_simd(bool on) { simd_ = on; }
+  // The SIMD target the per-vertex pass dispatches to on this CPU ("AVX2", "NEON", ...).
+  static const char* simd_target();
 
   // Bytes the generator holds between calls (its scratch vectors' capacities): proportional to the
   // largest mesh it saw and to the buffers it made, within the limits of the calls that made them.
@@ -128,6 +142,7 @@ class UvGenerator {
 
  private:
   std::unique_ptr<Scratch> scratch_;
+  bool simd_ = true;
 };
 
 }  // namespace envmap

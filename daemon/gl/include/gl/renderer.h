@@ -12,6 +12,7 @@
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
 #include "geometry/mesh.h"
+#include "geometry/mesh_clusters.h"
 #include "geometry/result.h"
 #include "geometry/scene.h"
 #include "geometry/transform.h"
@@ -164,6 +165,9 @@ class Renderer {
   uint64_t environment_full_uploads_ = 0;
   uint64_t environment_face_uploads_ = 0;
   Mesh mesh_;
+  // The mirror's clusters (geometry/mesh_clusters.h), built with it: UV generation skips whole
+  // clusters that face away or lie outside the view.
+  MeshClusters clusters_;
   ObjectTransform transform_;
   bool has_mirror_ = false;
   UvGenerator uv_generator_;

@@ -11,6 +11,7 @@
 
 #include "geometry/cube_face.h"
 #include "geometry/mesh.h"
+#include "geometry/mesh_clusters.h"
 #include "geometry/scene.h"
 #include "geometry/mesh_topology.h"
 #include "geometry/transform.h"
@@ -77,6 +78,9 @@ class SceneState {
   // Whether the mirror is closed and outward (geometry/mesh_topology.h), found once per mirror: a
   // render of a closed mirror from outside skips its back faces.
   const MeshTopology& mirror_topology() const { return topology_; }
+  // The mirror's clusters for UV generation (geometry/mesh_clusters.h), built once per mirror; null
+  // when the mirror does not validate (the generator then says why).
+  const MeshClusters* mirror_clusters() const { return clusters_ ? &*clusters_ : nullptr; }
   const ObjectTransform& transform() const { return transform_; }
   const Room& room() const { return scene_.room; }
   const gl::CubeFaces& faces() const { return faces_; }
@@ -93,6 +97,7 @@ class SceneState {
   Scene scene_;
   Mesh mesh_;
   MeshTopology topology_;
+  std::optional<MeshClusters> clusters_;
   ObjectTransform transform_;
   gl::CubeFaces faces_;
   bool has_room_ = true;
