@@ -32,6 +32,8 @@ install(FILES ${PROJECT_SOURCE_DIR}/systemd/envmapd.sysusers DESTINATION ${ENVMA
         RENAME envmapd.conf COMPONENT kiosk)
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/envmapd.tmpfiles DESTINATION ${ENVMAP_TMPFILES_DIR}
         RENAME envmapd.conf COMPONENT kiosk)
+install(FILES ${PROJECT_SOURCE_DIR}/systemd/envmapd-hugepages.tmpfiles DESTINATION ${ENVMAP_TMPFILES_DIR}
+        RENAME envmapd-hugepages.conf COMPONENT kiosk)
 # The example, pristine, in the data dir (the Debian package also ships it as the conffile
 # /etc/envmapd/envmapd.toml; /usr/share/doc may be stripped by dpkg path-exclude) and in the doc dir.
 install(FILES ${PROJECT_SOURCE_DIR}/systemd/envmapd.toml.example DESTINATION ${CMAKE_INSTALL_DATADIR}/envmapd COMPONENT kiosk)

@@ -39,7 +39,7 @@ const fs::path& staged() {
 TEST(InstallLayout, KioskFilesLandWhereSystemdAndDebianLookForThem) {
   const fs::path& d = staged();
   for (const char* f : {"usr/lib/systemd/system/envmapd.service", "usr/lib/systemd/system/envmapd.socket",
-                        "usr/lib/sysusers.d/envmapd.conf", "usr/lib/tmpfiles.d/envmapd.conf",
+                        "usr/lib/sysusers.d/envmapd.conf", "usr/lib/tmpfiles.d/envmapd.conf", "usr/lib/tmpfiles.d/envmapd-hugepages.conf",
                         "usr/share/envmapd/envmapd.toml.example", "usr/share/doc/envmapd/envmapd.toml.example",
                         "usr/share/doc/envmapd/README.systemd.md"})
     EXPECT_TRUE(fs::is_regular_file(d / f)) << f;
@@ -108,6 +108,17 @@ TEST(SystemdUnits, SysusersAndTmpfilesCreateUserGroupAndSocketDirectory) {
   ASSERT_TRUE(fs::is_directory(run_dir)) << r.output;
   EXPECT_EQ(fs::status(run_dir).permissions() & fs::perms::all,
             fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec);
+  // The huge-page snippet writes "advise" into an existing shmem_enabled (a stand-in under the root)
+  // and leaves a root without one alone.
+  const fs::path thp = root / "sys/kernel/mm/transparent_hugepage";
+  r = run("systemd-tmpfiles --root='" + root.string() + "' --create envmapd-hugepages.conf");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(fs::exists(thp / "shmem_enabled"));
+  fs::create_directories(thp);
+  std::ofstream(thp / "shmem_enabled") << "never\n";
+  r = run("systemd-tmpfiles --root='" + root.string() + "' --create envmapd-hugepages.conf");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(read_file(thp / "shmem_enabled").substr(0, 6), "advise");
 }
 
 // The Debian packaging (debian/, built by `scripts/dev package`): what the daemon's package must

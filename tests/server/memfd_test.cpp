@@ -8,6 +8,9 @@
 
 #include <chrono>
 #include <cstring>
+#include <fstream>
+#include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -48,6 +51,24 @@ TEST(Memfd, AnEmptyImageIsAnEmptySealedFile) {
 
 
 // The daemon's writer fills the mapping; once sealed, the fd holds those bytes and refuses every change.
+TEST(Memfd, NoticesSharedMemoryWithoutHugePages) {
+  const std::string path = ::testing::TempDir() + "shmem_enabled";
+  auto notice_for = [&](const char* contents) {
+    std::ofstream(path) << contents;
+    return small_pages_notice(path.c_str());
+  };
+  // The kernel's format: every choice, the current one in brackets.
+  const std::optional<std::string> never = notice_for("always within_size advise [never] deny force\n");
+  ASSERT_TRUE(never);
+  EXPECT_NE(never->find("\"never\""), std::string::npos) << *never;
+  EXPECT_NE(never->find("envmapd-hugepages.conf"), std::string::npos) << *never;
+  EXPECT_TRUE(notice_for("always within_size advise never [deny] force\n"));
+  EXPECT_FALSE(notice_for("always within_size [advise] never deny force\n"));
+  EXPECT_FALSE(notice_for("[always] within_size advise never deny force\n"));
+  EXPECT_FALSE(notice_for("garbage\n"));
+  EXPECT_FALSE(small_pages_notice((path + ".missing").c_str()));
+}
+
 TEST(WritableMemfd, SealsWhatWasWrittenIntoItsMapping) {
   constexpr size_t kSize = 3 * 4096 + 123;  // not a whole number of pages
   Result<WritableMemfd> w = WritableMemfd::create("frame", kSize);

@@ -24,6 +24,7 @@
 #include "server/kiosk_config.h"
 #include "server/listener.h"
 #include "server/log.h"
+#include "server/memfd.h"
 #include "server/server.h"
 
 using namespace envmap::server;
@@ -265,5 +266,6 @@ int main(int argc, char** argv) {
     log_error(server.error().message);
     return 1;
   }
+  if (std::optional<std::string> notice = envmap::server::small_pages_notice()) log_info(*notice);
   return server.value()->run();
 }

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <fstream>
 #include <string>
 #include <utility>
 
@@ -51,6 +52,19 @@ Result<UniqueFd> make_sealed_memfd(const char* name, std::span<const uint8_t> by
 }
 
 int memfd_seals(int fd) { return ::fcntl(fd, F_GET_SEALS); }
+
+std::optional<std::string> small_pages_notice(const char* shmem_enabled) {
+  std::ifstream in(shmem_enabled);
+  std::string line;
+  if (!in || !std::getline(in, line)) return std::nullopt;
+  const size_t open = line.find('['), close = line.find(']');
+  if (open == std::string::npos || close == std::string::npos || close < open) return std::nullopt;
+  const std::string chosen = line.substr(open + 1, close - open - 1);
+  if (chosen != "never" && chosen != "deny") return std::nullopt;
+  return "memfd frames use 4 KiB pages (" + std::string(shmem_enabled) + " is \"" + chosen +
+         "\"): a 1080p frame takes about 0.9 ms more to hand over; \"advise\" (the package's "
+         "/usr/lib/tmpfiles.d/envmapd-hugepages.conf) gives it 2 MiB pages";
+}
 
 // ---- WritableMemfd ----------------------------------------------------------------------------------
 

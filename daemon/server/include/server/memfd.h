@@ -17,7 +17,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <span>
+#include <string>
 #include <stop_token>
 #include <thread>
 #include <vector>
@@ -34,6 +36,14 @@ Result<UniqueFd> make_sealed_memfd(const char* name, std::span<const uint8_t> by
 
 // The seals on `fd` (F_GET_SEALS), or -1.
 int memfd_seals(int fd);
+
+// Where shared memory gets no transparent huge pages (`shmem_enabled`, the file named, selects
+// "never" or "deny"), why memfd frames will cost more: a frame is then sealed only after its writable
+// mapping of 4 KiB pages is gone, about 0.9 ms of unmapping for 1080p against 0.1-0.2 ms with 2 MiB
+// pages (README, memfd handover). Nothing where huge pages are on offer, or the file is unreadable (a
+// kernel without THP). The daemon logs it at start; the package's tmpfiles snippet
+// envmapd-hugepages.conf selects "advise", under which only mappings that ask get huge pages.
+std::optional<std::string> small_pages_notice(const char* shmem_enabled = "/sys/kernel/mm/transparent_hugepage/shmem_enabled");
 
 // A memfd that is still being filled: close-on-exec, sealable, `size` bytes long and mapped writable
 // with every page already allocated (MADV_POPULATE_WRITE), so that writing the frame into bytes()
