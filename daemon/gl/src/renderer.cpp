@@ -19,6 +19,7 @@
 #include "gl/offscreen_target.h"
 #include "gl/shader_program.h"
 #include "gl/sphere_map.h"
+#include "render_passes.h"
 #include "shaders.h"
 
 namespace envmap::gl {
@@ -48,7 +49,7 @@ struct Renderer::Gpu {
   CubeMapTexture cube;
   GLuint sphere_texture = 0;
   int sphere_size = 0;
-  GLuint bg_cube = 0, bg_atlas = 0, atlas_affine = 0, atlas_proj = 0, cube_vertex = 0, cube_pixel = 0, sphere = 0;
+  RenderPasses passes;  // the programs, with their uniform locations
   GLuint room_vbo = 0, room_ibo = 0;
   GLuint mirror_vbo = 0, mirror_ibo = 0;  // world position + world normal; the mesh's indices
   GLsizei mirror_index_count = 0;
@@ -86,23 +87,13 @@ GLenum pack_reverse_rows_parameter(const GlApi& gl) {
   return has_extension_token(list, "GL_MESA_pack_invert") ? kPackInvertMesa : 0;
 }
 
-void delete_program(const GlApi& gl, GLuint& p) {
-  if (p != 0) gl.DeleteProgram(p);
-  p = 0;
-}
 void delete_buffer(const GlApi& gl, GLuint& b) {
   if (b != 0) gl.DeleteBuffers(1, &b);
   b = 0;
 }
 
-GLint uniform(const GlApi& gl, GLuint program, const char* name) { return gl.GetUniformLocation(program, name); }
-
-void set_mat4(const GlApi& gl, GLuint program, const char* name, const glm::mat4& m) {
-  gl.UniformMatrix4fv(uniform(gl, program, name), 1, GL_FALSE, glm::value_ptr(m));
-}
-void set_vec3(const GlApi& gl, GLuint program, const char* name, const glm::vec3& v) {
-  gl.Uniform3fv(uniform(gl, program, name), 1, glm::value_ptr(v));
-}
+void set_mat4(const GlApi& gl, GLint location, const glm::mat4& m) { gl.UniformMatrix4fv(location, 1, GL_FALSE, glm::value_ptr(m)); }
+void set_vec3(const GlApi& gl, GLint location, const glm::vec3& v) { gl.Uniform3fv(location, 1, glm::value_ptr(v)); }
 
 // Bytes of `count` elements of `size` each, as a GL size; saturates (a limit of SIZE_MAX is none).
 GLsizeiptr bytes_within(size_t count, size_t size) {
@@ -148,30 +139,9 @@ Status Renderer::build_gpu() {
   const GlApi& gl = context_->gl();
   gpu_ = std::make_unique<Gpu>();
   Gpu& g = *gpu_;
-  struct ProgramSpec {
-    GLuint* out;
-    const char* name;
-    const char* vs;
-    const char* fs;
-  };
-  const ProgramSpec specs[] = {
-      {&g.bg_cube, "background-cube", sh::kBackgroundVertex, sh::kBackgroundCubeFragment},
-      {&g.bg_atlas, "background-atlas", sh::kBackgroundVertex, sh::kBackgroundAtlasFragment},
-      {&g.atlas_affine, "atlas", sh::kAtlasVertex, sh::kAtlasAffineFragment},
-      {&g.atlas_proj, "atlas-proj", sh::kAtlasVertex, sh::kAtlasProjectiveFragment},
-      {&g.cube_vertex, "cubemap-vertex", sh::kCubeVertexVertex, sh::kCubeVertexFragment},
-      {&g.cube_pixel, "cubemap-pixel", sh::kCubePixelVertex, sh::kCubePixelFragment},
-      {&g.sphere, "spheremap", sh::kSphereVertex, sh::kSphereFragment},
-  };
-  for (const ProgramSpec& p : specs) {
-    Result<GLuint> program = build_program(gl, p.name, p.vs, p.fs,
-                                           {{sh::kAttrPosition, "a_position"}, {sh::kAttrNormal, "a_normal"},
-                                            {sh::kAttrUv, "a_uv"}, {sh::kAttrUvq, "a_uvq"}, {sh::kAttrReflection, "a_reflection"}});
-    if (!program) {
-      log(LogLevel::Error, program.error().message);
-      return program.error();
-    }
-    *p.out = program.value();
+  if (Status s = g.passes.link(gl); !s) {
+    log(LogLevel::Error, s.error().message);
+    return s;
   }
   gl.GenBuffers(1, &g.room_vbo);
   gl.GenBuffers(1, &g.room_ibo);
@@ -199,8 +169,7 @@ void Renderer::release_gpu() {
   g.atlas.release(gl);
   g.cube.release(gl);
   if (g.sphere_texture != 0) gl.DeleteTextures(1, &g.sphere_texture);
-  for (GLuint* p : {&g.bg_cube, &g.bg_atlas, &g.atlas_affine, &g.atlas_proj, &g.cube_vertex, &g.cube_pixel, &g.sphere})
-    delete_program(gl, *p);
+  g.passes.release(gl);
   for (GLuint* b : {&g.room_vbo, &g.room_ibo, &g.mirror_vbo, &g.mirror_ibo, &g.reflection_vbo.name, &g.uv_vbo.name, &g.uv_ibo.name})
     delete_buffer(gl, *b);
   gpu_.reset();
@@ -415,24 +384,21 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
   // The background: the room's walls, from the atlas (atlas modes: plain 2D texturing throughout) or
   // the cube map (the others).
   {
-    const GLuint p = atlas_family ? g.bg_atlas : g.bg_cube;
-    gl.UseProgram(p);
-    set_mat4(gl, p, "u_view_proj", view_proj);
-    set_vec3(gl, p, "u_capture_centre", room.capture_centre);
+    const BackgroundPass& bg = atlas_family ? g.passes.background_atlas : g.passes.background_cube;
+    gl.UseProgram(bg.program);
+    set_mat4(gl, bg.view_proj, view_proj);
+    set_vec3(gl, bg.capture_centre, room.capture_centre);
     if (atlas_family) {
       gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
-      gl.Uniform1i(uniform(gl, p, "u_atlas"), 0);
-      static const char* const kFaceUniforms[6] = {"u_face0", "u_face1", "u_face2", "u_face3", "u_face4", "u_face5"};
       for (CubeFace f : kAllCubeFaces) {
         const glm::vec2 o = layout.atlas_uv(f, glm::vec2(0.0f));
-        gl.Uniform2fv(uniform(gl, p, kFaceUniforms[face_index(f)]), 1, glm::value_ptr(o));
+        gl.Uniform2fv(bg.face_origin[static_cast<size_t>(face_index(f))], 1, glm::value_ptr(o));
       }
       const glm::vec2 extent(static_cast<float>(layout.face_size) / static_cast<float>(layout.width()),
                              static_cast<float>(layout.face_size) / static_cast<float>(layout.height()));
-      gl.Uniform2fv(uniform(gl, p, "u_face_extent"), 1, glm::value_ptr(extent));
+      gl.Uniform2fv(bg.face_extent, 1, glm::value_ptr(extent));
     } else {
       gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
-      gl.Uniform1i(uniform(gl, p, "u_cube"), 0);
     }
     gl.BindBuffer(GL_ARRAY_BUFFER, g.room_vbo);
     gl.VertexAttribPointer(sh::kAttrPosition, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
@@ -470,11 +436,10 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
         uv_inputs_ = UvInputs{pose.eye, uv, mirror_version_};
         ++uv_generations_;
       }
-      const GLuint p = frame.mode == RenderMode::Atlas ? g.atlas_affine : g.atlas_proj;
-      gl.UseProgram(p);
-      set_mat4(gl, p, "u_view_proj", view_proj);
+      const AtlasPass& pass = frame.mode == RenderMode::Atlas ? g.passes.atlas_affine : g.passes.atlas_projective;
+      gl.UseProgram(pass.program);
+      set_mat4(gl, pass.view_proj, view_proj);
       gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
-      gl.Uniform1i(uniform(gl, p, "u_atlas"), 0);
       if (!g.uv_uploaded) {  // a reused buffer is on the GPU already
         const UvLimits& limits = frame.uv_limits;
         g.uv_vbo.upload(gl, GL_ARRAY_BUFFER, uv_buffer_.vertices.data(),
@@ -519,10 +484,9 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       }
       timings_.cpu_ms = ms_since(cpu_start);
       g.reflection_vbo.upload(gl, GL_ARRAY_BUFFER, vertex_scratch_.data(), static_cast<GLsizeiptr>(vertex_scratch_.size() * sizeof(float)));
-      gl.UseProgram(g.cube_vertex);
-      set_mat4(gl, g.cube_vertex, "u_view_proj", view_proj);
+      gl.UseProgram(g.passes.cube_vertex.program);
+      set_mat4(gl, g.passes.cube_vertex.view_proj, view_proj);
       gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
-      gl.Uniform1i(uniform(gl, g.cube_vertex, "u_cube"), 0);
       attrib(sh::kAttrPosition, 3, 24, 0);
       attrib(sh::kAttrReflection, 3, 24, 12);
       gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
@@ -530,16 +494,15 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       break;
     }
     case RenderMode::CubemapPixel: {
-      const GLuint p = g.cube_pixel;
-      gl.UseProgram(p);
-      set_mat4(gl, p, "u_view_proj", view_proj);
-      set_vec3(gl, p, "u_eye", pose.eye);
-      gl.Uniform1f(uniform(gl, p, "u_box_enabled"), use_box ? 1.0f : 0.0f);
-      set_vec3(gl, p, "u_box_min", box.min);
-      set_vec3(gl, p, "u_box_max", box.max);
-      set_vec3(gl, p, "u_box_centre", box.centre);
+      const CubePixelPass& pass = g.passes.cube_pixel;
+      gl.UseProgram(pass.program);
+      set_mat4(gl, pass.view_proj, view_proj);
+      set_vec3(gl, pass.eye, pose.eye);
+      gl.Uniform1f(pass.box_enabled, use_box ? 1.0f : 0.0f);
+      set_vec3(gl, pass.box_min, box.min);
+      set_vec3(gl, pass.box_max, box.max);
+      set_vec3(gl, pass.box_centre, box.centre);
       gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
-      gl.Uniform1i(uniform(gl, p, "u_cube"), 0);
       gl.BindBuffer(GL_ARRAY_BUFFER, g.mirror_vbo);
       attrib(sh::kAttrPosition, 3, 24, 0);
       attrib(sh::kAttrNormal, 3, 24, 12);
@@ -563,12 +526,11 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       } else {
         gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, size, size, GL_RGBA, GL_UNSIGNED_BYTE, sphere_scratch_.rgba.data());
       }
-      const GLuint p = g.sphere;
-      gl.UseProgram(p);
-      set_mat4(gl, p, "u_view_proj", view_proj);
-      set_mat4(gl, p, "u_view", view);
-      gl.UniformMatrix3fv(uniform(gl, p, "u_view_rotation"), 1, GL_FALSE, glm::value_ptr(rotation));
-      gl.Uniform1i(uniform(gl, p, "u_sphere"), 0);
+      const SpherePass& pass = g.passes.sphere;
+      gl.UseProgram(pass.program);
+      set_mat4(gl, pass.view_proj, view_proj);
+      set_mat4(gl, pass.view, view);
+      gl.UniformMatrix3fv(pass.view_rotation, 1, GL_FALSE, glm::value_ptr(rotation));
       gl.BindBuffer(GL_ARRAY_BUFFER, g.mirror_vbo);
       attrib(sh::kAttrPosition, 3, 24, 0);
       attrib(sh::kAttrNormal, 3, 24, 12);
