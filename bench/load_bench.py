@@ -13,6 +13,13 @@ Default mode (`scripts/dev loadbench`):
   Medians over --reps repetitions; markdown tables on stdout (for bench/README.md), every repetition
   and the medians in the CSV.
 
+throughput (`scripts/dev throughput`): frames per second served to 1 and 4 clients rendering
+  atlas-proj back to back (raw RGBA8 by memfd, every page touched, a moving eye so that every frame
+  makes its UV buffer), at 512² and 1920x1080, with the default sphere at 10^5 and 10^6 triangles;
+  beside it the GL-only bound of the same frames: 1 / (render_ns + readback_ns), the daemon's own
+  draw (with the UV upload) and readback, which a frame path that overlapped its UV generation with
+  the previous frame's GL work would approach. Medians over --reps.
+
 soak (`scripts/dev soak [MINUTES]`): good clients (the pinger, and a renderer at ~10 frames/s of
 640x480) and hostile ones (the attacks, in turn, each bounded) against one daemon for N minutes.
 Every minute: daemon RSS, Shmem and fd count (and once at the start). At the end: the least-squares slope of RSS and of the fd count per
@@ -74,15 +81,19 @@ class Renderer(threading.Thread):
     """One connection rendering back to back (raw RGBA8 by memfd; every page of the mapping touched),
     until stop; counts frames and keeps each round trip."""
 
-    def __init__(self, sock: str, width: int, height: int, pace_s: float = 0.0, name: str = "renderer"):
+    def __init__(self, sock: str, width: int, height: int, pace_s: float = 0.0, name: str = "renderer",
+                 eye_offset: float = 0.0):
         super().__init__(daemon=True, name=name)
         self.sock, self.width, self.height, self.pace_s = sock, width, height, pace_s
+        self.eye_offset = eye_offset  # clients of their own eyes share no UV buffer
         self.stop_event = threading.Event()
         self.frames = 0
         self.errors = collections.Counter()
         self.rtts_ms: list = []
         self.first_frame_t = None
         self.last_frame_t = None
+        self.gl_ms: list = []  # per frame: the daemon's render_ns + readback_ns (the GL work)
+        self.uv_ms: list = []  # per frame: its uv_ns
 
     def run(self) -> None:
         conn = None
@@ -92,13 +103,16 @@ class Renderer(threading.Thread):
                 if conn is None:
                     conn = h.connect(self.sock, self.name, 30)
                 i += 1
-                eye = (0.6 + 1e-4 * (i % 2), 1.2, 3.2)   # a moving viewer: no UV reuse
+                eye = (0.6 + 1e-4 * (i % 2) + self.eye_offset, 1.2, 3.2)   # a moving viewer: no UV reuse
                 t0 = time.monotonic()
                 m = conn.call(h.render_frame(self.width, self.height, mode=ec.RenderMode.ATLAS_PROJ, fmt=0,
                                              delivery=ec.Delivery.MEMFD, eye=eye), 30)
                 if m.is_error:
                     self.errors[h.code_name(m.code)] += 1
                     continue
+                frame = ec.decode_frame(m.body, m.flags, version=conn.version)
+                self.gl_ms.append((frame.render_ns + frame.readback_ns) / 1e6)
+                self.uv_ms.append(frame.uv_ns / 1e6)
                 if m.fd is not None:
                     size = self.width * self.height * 4
                     with mmap.mmap(m.fd, size, flags=mmap.MAP_SHARED, prot=mmap.PROT_READ) as mm:
@@ -254,6 +268,63 @@ def bench(args) -> int:
 # ---- soak -------------------------------------------------------------------------------------------------------
 
 
+def throughput(args) -> int:
+    rows, table = [], []
+    for triangles in args.triangles:
+        flags = dict(h.DEFAULTS)
+        flags.update({"--sphere-triangles": str(triangles), "--memory-budget": "2G", "--max-memfd-frames": "4"})
+        d = h.Daemon(args.envmapd, flags, "throughput").start()
+        try:
+            d.warm_up()
+            for width, height in ((512, 512), (1920, 1080)):
+                for n in (1, 4):
+                    results = []
+                    for rep in range(args.reps):
+                        print(f"[rep {rep + 1}/{args.reps}] {triangles} tris {width}x{height}, {n} client(s)",
+                              file=sys.stderr, flush=True)
+                        clients = [Renderer(d.sock, width, height, name=f"tp{i}", eye_offset=1e-3 * i) for i in range(n)]
+                        for c in clients:
+                            c.start()
+                        time.sleep(1.0)  # past the first frames (buffers sized, caches warm)
+                        frames0, gl0 = [c.frames for c in clients], [len(c.gl_ms) for c in clients]
+                        a = time.monotonic()
+                        time.sleep(args.seconds)
+                        b = time.monotonic()
+                        frames1 = [c.frames for c in clients]
+                        gl = [ms for c, i in zip(clients, gl0) for ms in c.gl_ms[i:]]
+                        uv = [ms for c, i in zip(clients, gl0) for ms in c.uv_ms[i:]]
+                        for c in clients:
+                            c.stop()
+                        errors = sum((c.errors for c in clients), collections.Counter())
+                        fps = sum(f1 - f0 for f0, f1 in zip(frames0, frames1)) / (b - a)
+                        bound = 1000.0 / median(gl) if gl else math.nan
+                        results.append((fps, bound, median(gl), median(uv)))
+                        rows.append({"triangles": triangles, "size": f"{width}x{height}", "clients": n, "rep": rep,
+                                     "fps": fmt(fps, 2), "gl_bound_fps": fmt(bound, 2), "gl_ms": fmt(median(gl), 2),
+                                     "uv_ms": fmt(median(uv), 2), "errors": dict(errors)})
+                        if errors:
+                            print(f"  errors: {dict(errors)}", file=sys.stderr)
+                    fps = median([r[0] for r in results])
+                    bound = median([r[1] for r in results])
+                    table.append([f"{triangles:,}".replace(",", " "), f"{width}x{height}", str(n), fmt(fps),
+                                  fmt(bound), fmt(fps / bound, 2), fmt(median([r[2] for r in results]), 2),
+                                  fmt(median([r[3] for r in results]), 2)])
+        finally:
+            d.close()
+    print("| triangles | size | clients | frames/s served | GL-only bound | served / bound | GL ms per frame | UV ms per frame |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in table:
+        print("| " + " | ".join(r) + " |")
+    os.makedirs(os.path.dirname(args.csv) or ".", exist_ok=True)
+    path = args.csv.replace("load.csv", "throughput.csv") if args.csv.endswith("load.csv") else args.csv
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["triangles", "size", "clients", "rep", "fps", "gl_bound_fps", "gl_ms", "uv_ms", "errors"])
+        w.writeheader()
+        w.writerows(rows)
+    print(f"CSV: {path}", file=sys.stderr)
+    return 0
+
+
 def least_squares_slope(xs, ys):
     n = len(xs)
     if n < 2:
@@ -351,17 +422,20 @@ def soak(args) -> int:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("mode", nargs="?", default="bench", choices=["bench", "soak"])
+    p.add_argument("mode", nargs="?", default="bench", choices=["bench", "soak", "throughput"])
     p.add_argument("--envmapd", default=None, help="the daemon binary (default: $ENVMAPD_BINARY, else build/)")
     p.add_argument("--reps", type=int, default=3, help="repetitions (medians are reported)")
     p.add_argument("--seconds", type=float, default=5.0, help="length of each rendering measurement")
     p.add_argument("--csv", default=os.path.join(os.environ.get("OUT_DIR", "out"), "bench", "load.csv"))
     p.add_argument("--only", nargs="*", help="only the attacks whose name contains one of these")
     p.add_argument("--minutes", type=float, default=10.0, help="soak: how long")
+    p.add_argument("--triangles", type=int, nargs="*", default=[100000, 1000000], help="throughput: sphere tessellations")
     args = p.parse_args()
     args.envmapd = args.envmapd or h.binary_path()
     if not args.envmapd:
         p.error("no envmapd binary: pass --envmapd or set ENVMAPD_BINARY")
+    if args.mode == "throughput":
+        return throughput(args)
     return soak(args) if args.mode == "soak" else bench(args)
 
 
