@@ -76,7 +76,9 @@ const MeshClusters* clusters_of(size_t triangles) {
   return &it->second;
 }
 
-// cluster:0 is the generator without MeshClusters (every triangle tested), the baseline of cluster:1.
+// clusters:0 is the generator without MeshClusters (every triangle tested, normals normalised and
+// positions checked per frame), simd:0 its scalar per-vertex pass: clusters:0/simd:0 is the
+// generator as it was before either, the baseline of the others (the same buffers, bit for bit).
 void BM_UvGeneration(benchmark::State& state) {
   const size_t requested = static_cast<size_t>(state.range(0));
   const bool cull = state.range(1) != 0;
@@ -88,6 +90,7 @@ void BM_UvGeneration(benchmark::State& state) {
   const MeshClusters* clusters = state.range(2) != 0 ? clusters_of(requested) : nullptr;
   const UvOptions opt = options(cull);
   UvGenerator generator;
+  generator.use_simd(state.range(3) != 0);
   UvBuffer buffer;
   // Warm-up outside the timed loop: sizes the generator's scratch and the buffer once.
   if (!generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer, {}, clusters)) {
@@ -170,8 +173,8 @@ void BM_StreamIndicesAndPositions(benchmark::State& state) {
 }
 
 BENCHMARK(BM_UvGeneration)
-    ->ArgNames({"tris", "cull", "clusters"})
-    ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000, 10'000'000}, {0, 1}, {0, 1}})
+    ->ArgNames({"tris", "cull", "clusters", "simd"})
+    ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000, 10'000'000}, {0, 1}, {0, 1}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
 
 BENCHMARK(BM_StreamIndicesAndPositions)

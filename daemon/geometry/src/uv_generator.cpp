@@ -369,54 +369,30 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   const BoxProjection* box = options.box_projection ? &*options.box_projection : nullptr;
   // A mesh that passed MeshClusters::build has finite positions and normals that normalise: an
   // unmoved one takes its unit normals from there and skips the position checks.
-  const glm::vec3* const unit_normals = clusters && !moved ? clusters->unit_normals().data() : nullptr;
+  const bool unit = clusters && !moved;
+  const uv_detail::LookupPass pass{world,
+                                   unit ? clusters->unit_normals().data() : mesh.normals.data(),
+                                   moved ? &nmat : nullptr,
+                                   unit,
+                                   !unit,
+                                   s.used.data(),
+                                   eye,
+                                   box,
+                                   &uv_map,
+                                   s.lookup.data(),
+                                   out.vertices.data()};
   s.pool.run(tasks, [&](size_t k) {
-    const uint8_t* const used = s.used.data();
-    const glm::vec3* const pos = world;
-    const glm::vec3* const normals = mesh.normals.data();
-    VertexLookup* const lookup = s.lookup.data();
-    UvVertex* const vertices = out.vertices.data();
-    const glm::vec3 e = eye;
     const Range r = task_range(k, tasks, nv);
     VertexTask& task = s.vertex_tasks[k];
     uint32_t next = task.first_output;
     for (size_t b = r.begin; b < r.end; b += kPollBlock) {
       if (stop.poll()) return;
       const size_t end = std::min(r.end, b + kPollBlock);
-      if (unit_normals && !box) {
-        const uv_detail::LookupPass pass{pos, unit_normals, used, e, &uv_map, lookup, vertices};
-        const size_t bad = simd_ ? uv_detail::lookup_vertices(pass, b, end, next)
-                                 : uv_detail::lookup_vertices_scalar(pass, b, end, next);
-        if (bad != kNoElement) {
-          task.fail(bad, "the eye coincides with the vertex; its reflection is undefined");
-          return;
-        }
-        continue;
-      }
-      for (size_t v = b; v < end; ++v) {
-        if (!finite(pos[v])) {
-          task.fail(v, "position is not finite (after the object transform)");
-          return;
-        }
-        if (!used[v]) continue;
-        const glm::vec3 n_obj = normals[v];
-        if (!finite(n_obj)) {
-          task.fail(v, "normal is not finite");
-          return;
-        }
-        glm::vec3 n;
-        if (!safe_normalize(moved ? nmat * n_obj : n_obj, n)) {
-          task.fail(v, "normal is zero");
-          return;
-        }
-        glm::vec3 unit;
-        if (!lookup_direction(pos[v], n, e, box, unit)) {
-          task.fail(v, "the eye coincides with the vertex; its reflection is undefined");
-          return;
-        }
-        const CubeFace f = select_face(unit);
-        lookup[v] = VertexLookup{unit, next, f};
-        vertices[next++] = uv_map.vertex(f, pos[v], n, unit);
+      const uv_detail::LookupFailure f = simd_ ? uv_detail::lookup_vertices(pass, b, end, next)
+                                               : uv_detail::lookup_vertices_scalar(pass, b, end, next);
+      if (f.vertex != kNoElement) {
+        task.fail(f.vertex, f.what);
+        return;
       }
     }
   });

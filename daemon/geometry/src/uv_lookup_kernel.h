@@ -1,40 +1,53 @@
-// Internal to the UV generator: its per-vertex pass for an unmoved mesh with unit normals (the
-// daemon's common case), in SIMD. For every used vertex: the lookup direction (the reflection,
-// normalised), its face by the tie rule, (s, t) and q on that face, and the output vertex.
+// Internal to the UV generator: its per-vertex pass. For every used mesh vertex: the world normal,
+// the lookup direction (the reflection, box-projected when asked, normalised), its face by the tie
+// rule, (s, t) and q on that face, and the output vertex; and the checks of the input that the pass
+// makes on the way (finite positions and normals, non-zero normals, the eye off the vertex).
 //
-// The SIMD path is Google Highway, dispatched at run time to the best target the CPU has (SSE4,
-// AVX2, AVX-512 on x86; NEON, SVE on ARM). It performs the scalar path's IEEE operations in the
-// scalar path's order (no fused multiply-add: the library builds with -ffp-contract=off, and no
-// reciprocal estimates), so the two give the same bits; a vertex whose squared lengths leave the
-// range where that holds (safe_normalize's slow path) or whose direction does not exist is handed to
-// the scalar path. uv_simd_test checks every target this build and CPU offer against the scalar
-// path, bit for bit.
+// Two paths give the same bits. The scalar path is the reference. The SIMD path is Google Highway,
+// dispatched at run time to the best target the CPU has (SSE4, AVX2, AVX-512 on x86; NEON, SVE on
+// ARM); it performs the scalar path's IEEE operations in the scalar path's order (no fused
+// multiply-add: the library builds with -ffp-contract=off; no reciprocal estimates), and hands the
+// scalar path every vertex it cannot do the same way: a squared length outside safe_normalize's fast
+// range, a non-finite input, and whole blocks where a check fails (so the first failure in vertex
+// order is the one reported), and everything under box projection. uv_simd_test checks every target
+// this build and CPU offer against the scalar path, bit for bit.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 
+#include <glm/mat3x3.hpp>
 #include <glm/vec3.hpp>
 
+#include "geometry/reflection.h"
 #include "uv_emitter.h"
 
 namespace envmap::uv_detail {
 
 struct LookupPass {
-  const glm::vec3* positions;     // world = object space (identity transform)
-  const glm::vec3* unit_normals;  // MeshClusters::unit_normals
-  const uint8_t* used;            // per mesh vertex: a kept triangle uses it
+  const glm::vec3* positions;      // world space (after the object transform)
+  const glm::vec3* normals;        // object space, as the mesh has them; or unit (below)
+  const glm::mat3* normal_matrix;  // null for an unmoved mesh
+  bool normals_are_unit;           // normals are MeshClusters::unit_normals: no transform, no checks
+  bool check_positions;            // every vertex's position (used or not) is checked finite
+  const uint8_t* used;             // per mesh vertex: a kept triangle uses it
   glm::vec3 eye;
+  const BoxProjection* box;        // null: no box projection
   const AtlasUvMap* uv_map;
   VertexLookup* lookup;  // per mesh vertex, written for used ones
   UvVertex* vertices;    // output vertices, written from `next` on in vertex order
 };
 
-// Vertices [begin, end): writes lookup[v] and vertices[next++] for each used v. Returns the first
-// used vertex whose direction does not exist (the eye on it), kNoElement when there is none; the
-// vertices before it are written.
-size_t lookup_vertices(const LookupPass& pass, size_t begin, size_t end, uint32_t& next);
-size_t lookup_vertices_scalar(const LookupPass& pass, size_t begin, size_t end, uint32_t& next);
+// The first vertex that failed a check, and why; vertex kNoElement when none did.
+struct LookupFailure {
+  size_t vertex = kNoElement;
+  const char* what = nullptr;
+};
+
+// Vertices [begin, end): writes lookup[v] and vertices[next++] for each used v, in order, stopping at
+// the first failure (the vertices before it are written).
+LookupFailure lookup_vertices(const LookupPass& pass, size_t begin, size_t end, uint32_t& next);
+LookupFailure lookup_vertices_scalar(const LookupPass& pass, size_t begin, size_t end, uint32_t& next);
 
 // The Highway target lookup_vertices runs on ("AVX2", "SSE4", "EMU128", ...), for reports.
 const char* lookup_simd_target();

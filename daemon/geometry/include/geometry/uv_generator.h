@@ -128,8 +128,9 @@ class UvGenerator {
                   const UvOptions& options, UvBuffer& out, const UvLimits& limits = {},
                   const MeshClusters* clusters = nullptr);
 
-  // The per-vertex pass of an unmoved mesh with MeshClusters runs in SIMD (on by default); off runs
-  // the scalar path, which gives the same bits (uv_simd_test), for tests and benchmarks.
+  // The per-vertex pass runs in SIMD (on by default; scalar under box projection); off runs the
+  // scalar path, which gives the same bits and the same errors (uv_simd_test), for tests and
+  // benchmarks.
   void use_simd(bool on) { simd_ = on; }
   // The SIMD target the per-vertex pass dispatches to on this CPU ("AVX2", "NEON", ...).
   static const char* simd_target();
