@@ -2,6 +2,9 @@
 #   ./build/bench/uv_generation_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 add_executable(uv_generation_bench uv_generation_bench.cpp)
 target_link_libraries(uv_generation_bench PRIVATE envmap::geometry benchmark::benchmark envmap_warnings)
+#   ./build/bench/memfd_seal_bench     (sealing a frame's memfd: the unmapping that huge pages shorten)
+add_executable(memfd_seal_bench memfd_seal_bench.cpp)
+target_link_libraries(memfd_seal_bench PRIVATE envmap::server benchmark::benchmark envmap_warnings)
 
 # envmap-bench: run time against error for every mode, in-process and through envmapd (bench/README.md).
 #   ./build/bench/envmap-bench --quick      (about a minute)     --full   (the README's figures)

@@ -9,12 +9,17 @@
 // measures the steady state with warm scratch memory rather than first-call allocation.
 #include <benchmark/benchmark.h>
 
+#include <array>
 #include <cstddef>
 #include <map>
+#include <random>
+#include <vector>
 #include <utility>
 
+#include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "geometry/cube_clip.h"
 #include "geometry/cube_face.h"
 #include "geometry/direction_error.h"
 #include "geometry/mesh_clusters.h"
@@ -172,6 +177,38 @@ void BM_StreamIndicesAndPositions(benchmark::State& state) {
   state.counters["bytes"] = static_cast<double>(mesh->indices.size() * 4 + mesh->positions.size() * 12);
 }
 
+// The clipper alone on what a fine mesh sends it: small triangles (corner directions 0.003 apart)
+// whose corners fall on two or three faces, 20 000 of them, seeded; the cost per clipped triangle
+// that the generator's clipped count multiplies.
+void BM_ClipStraddlingTriangle(benchmark::State& state) {
+  static const std::vector<std::array<ClipCorner<float>, 3>> triangles = [] {
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    std::vector<std::array<ClipCorner<float>, 3>> out;
+    while (out.size() < 20000) {
+      const glm::vec3 c(u(rng), u(rng), u(rng));
+      if (glm::length(c) < 0.2f) continue;
+      std::array<ClipCorner<float>, 3> t;
+      for (ClipCorner<float>& k : t) {
+        const glm::vec3 d = glm::normalize(glm::normalize(c) + 0.003f * glm::vec3(u(rng), u(rng), u(rng)));
+        k = {d, d, d};
+      }
+      const CubeFace f = select_face(t[0].direction);
+      if (select_face(t[1].direction) != f || select_face(t[2].direction) != f) out.push_back(t);
+    }
+    return out;
+  }();
+  ClipResult<float> result;
+  size_t i = 0, pieces = 0;
+  for (auto _ : state) {
+    clip_triangle(triangles[i], result);
+    pieces += static_cast<size_t>(result.piece_count);
+    i = i + 1 == triangles.size() ? 0 : i + 1;
+    benchmark::DoNotOptimize(result.pieces.data());
+  }
+  state.counters["pieces_per_triangle"] = static_cast<double>(pieces) / static_cast<double>(state.iterations());
+}
+
 BENCHMARK(BM_UvGeneration)
     ->ArgNames({"tris", "cull", "clusters", "simd"})
     ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000, 10'000'000}, {0, 1}, {0, 1}, {0, 1}})
@@ -179,18 +216,15 @@ BENCHMARK(BM_UvGeneration)
 
 BENCHMARK(BM_StreamIndicesAndPositions)
     ->ArgNames({"tris"})
-    ->Args({100'000})
-    ->Args({1'000'000})
-    ->Args({10'000'000})
+    ->ArgsProduct({{100'000, 1'000'000, 10'000'000}})
     ->Unit(benchmark::kMicrosecond);
 
 BENCHMARK(BM_ReflectionPass)
     ->ArgNames({"tris"})
-    ->Args({1'000})
-    ->Args({10'000})
-    ->Args({100'000})
-    ->Args({1'000'000})
+    ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000}})
     ->Unit(benchmark::kMicrosecond);
+
+BENCHMARK(BM_ClipStraddlingTriangle)->Unit(benchmark::kNanosecond);
 
 }  // namespace
 }  // namespace envmap

@@ -1,6 +1,7 @@
 #include "geometry/mesh_clusters.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -24,27 +25,41 @@ constexpr double kPlaneMargin = 1e-5;
 
 glm::dvec3 to_d(const glm::vec3& v) { return glm::dvec3(v); }
 
-glm::dvec3 face_normal(const Mesh& mesh, size_t t) {
+// A triangle's cross product of its edges (twice its area along its normal) and the product of the
+// two edges' lengths, in double: what the run and cone tests need of it.
+struct FaceNormal {
+  glm::dvec3 cross;
+  double edge_product;
+};
+FaceNormal face_normal(const Mesh& mesh, size_t t) {
   const glm::dvec3 p0 = to_d(mesh.positions[mesh.indices[3 * t]]);
-  return glm::cross(to_d(mesh.positions[mesh.indices[3 * t + 1]]) - p0, to_d(mesh.positions[mesh.indices[3 * t + 2]]) - p0);
+  const glm::dvec3 e1 = to_d(mesh.positions[mesh.indices[3 * t + 1]]) - p0;
+  const glm::dvec3 e2 = to_d(mesh.positions[mesh.indices[3 * t + 2]]) - p0;
+  return {glm::cross(e1, e2), glm::length(e1) * glm::length(e2)};
 }
+
+// The face normals of one cluster's run, each computed once for both the run and the cone.
+using RunNormals = std::array<FaceNormal, kMaxClusterTriangles>;
 
 // How many triangles from `first` on make one cluster: up to kMaxClusterTriangles, while each face
 // normal stays within kRunSpreadCosine of the first one's, so that the cone stays narrow where the
 // mesh order turns quickly (around a torus's tube, along a coarse sphere's ring); at least
 // kMinRun, so that a mesh in scattered order costs a cluster test per four triangles, not per
 // triangle. A degenerate first triangle starts a run of its own length limit; its cluster gets no
-// cone anyway.
+// cone anyway. Fills `normals` for the run's triangles.
 constexpr double kRunSpreadCosine = 0.85;  // about 32 degrees
 constexpr size_t kMinRun = 4;
-size_t run_length(const Mesh& mesh, size_t first) {
+size_t run_length(const Mesh& mesh, size_t first, RunNormals& normals) {
   const size_t limit = std::min<size_t>(kMaxClusterTriangles, mesh.triangle_count() - first);
-  const glm::dvec3 g0 = face_normal(mesh, first);
+  normals[0] = face_normal(mesh, first);
+  const glm::dvec3 g0 = normals[0].cross;
   const double l0 = glm::length(g0);
-  if (!(l0 > 0.0)) return limit;
-  size_t n = std::min(kMinRun, limit);
+  const size_t fixed = l0 > 0.0 ? std::min(kMinRun, limit) : limit;
+  for (size_t n = 1; n < fixed; ++n) normals[n] = face_normal(mesh, first + n);
+  size_t n = fixed;
   while (n < limit) {
-    const glm::dvec3 g = face_normal(mesh, first + n);
+    normals[n] = face_normal(mesh, first + n);
+    const glm::dvec3& g = normals[n].cross;
     const double l = glm::length(g);
     if (l > 0.0 && glm::dot(g, g0) < kRunSpreadCosine * l * l0) break;
     ++n;
@@ -53,27 +68,23 @@ size_t run_length(const Mesh& mesh, size_t first) {
 }
 
 // The cone of a cluster's face normals: kNoCone where a triangle is too thin or they spread too wide.
-void bound_normals(const Mesh& mesh, MeshCluster& c) {
+void bound_normals(const RunNormals& normals, MeshCluster& c) {
+  std::array<glm::dvec3, kMaxClusterTriangles> unit;
   glm::dvec3 sum(0.0);
-  double cos_min = 1.0;
-  for (int pass = 0; pass < 2; ++pass) {
-    const glm::dvec3 axis = pass == 1 ? glm::normalize(sum) : glm::dvec3(0.0);
-    for (uint32_t t = c.first_triangle; t < c.first_triangle + c.triangle_count; ++t) {
-      const glm::dvec3 p0 = to_d(mesh.positions[mesh.indices[3 * t]]);
-      const glm::dvec3 e1 = to_d(mesh.positions[mesh.indices[3 * t + 1]]) - p0;
-      const glm::dvec3 e2 = to_d(mesh.positions[mesh.indices[3 * t + 2]]) - p0;
-      const glm::dvec3 g = glm::cross(e1, e2);
-      const double area2 = glm::length(g);
-      if (!(area2 > kThinTriangle * glm::length(e1) * glm::length(e2))) return;  // cone_sine stays kNoCone
-      if (pass == 0) sum += g / area2;
-      else cos_min = std::min(cos_min, glm::dot(g / area2, axis));
-    }
-    if (pass == 0 && !(glm::length(sum) > 1e-6 * c.triangle_count)) return;
+  for (uint32_t i = 0; i < c.triangle_count; ++i) {
+    const double area2 = glm::length(normals[i].cross);
+    if (!(area2 > kThinTriangle * normals[i].edge_product)) return;  // cone_sine stays kNoCone
+    unit[i] = normals[i].cross / area2;
+    sum += unit[i];
   }
+  if (!(glm::length(sum) > 1e-6 * c.triangle_count)) return;
+  const glm::dvec3 axis = glm::normalize(sum);
+  double cos_min = 1.0;
+  for (uint32_t i = 0; i < c.triangle_count; ++i) cos_min = std::min(cos_min, glm::dot(unit[i], axis));
   if (!(cos_min > kWidestConeCosine)) return;
   const double sine = std::sqrt(std::max(0.0, 1.0 - cos_min * cos_min)) + MeshClusters::kConeMargin;
   if (!(sine < 1.0)) return;
-  c.cone_axis = glm::vec3(glm::normalize(sum));
+  c.cone_axis = glm::vec3(axis);
   c.cone_sine = static_cast<float>(sine);
 }
 
@@ -105,20 +116,17 @@ Result<MeshClusters> MeshClusters::build(const Mesh& mesh) {
     if (!safe_normalize(mesh.normals[v], out.unit_normals_[v]))
       return Error{"vertex " + std::to_string(v) + ": normal cannot be normalised"};
   const size_t nt = mesh.triangle_count();
+  RunNormals normals;
   for (size_t first = 0; first < nt;) {
     MeshCluster c;
     c.first_triangle = static_cast<uint32_t>(first);
-    c.triangle_count = static_cast<uint32_t>(run_length(mesh, first));
+    c.triangle_count = static_cast<uint32_t>(run_length(mesh, first, normals));
     bound_corners(mesh, c);
-    bound_normals(mesh, c);
+    bound_normals(normals, c);
     out.clusters_.push_back(c);
     first += c.triangle_count;
   }
   return out;
-}
-
-size_t MeshClusters::bytes_for(size_t vertices, size_t triangles) {
-  return vertices * sizeof(glm::vec3) + (triangles + 3) / 4 * sizeof(MeshCluster);
 }
 
 ClusterCuller::ClusterCuller(const ObjectTransform& transform, glm::vec3 eye, const ViewPyramid* view, bool cull_backfaces)

@@ -70,10 +70,6 @@ class AtlasUvMap {
   // The same vertex, written in place field by field: the per-vertex pass's form. A UvVertex built
   // on the stack and then copied is stored in pieces and loaded whole, which stalls store
   // forwarding on every vertex (measured: a third of that pass).
-  [[gnu::always_inline]] void write(UvVertex& v, CubeFace f, const glm::vec3& position, const glm::vec3& normal,
-                                    const glm::vec3& direction) const {
-    write(v, f, position, normal, face_st(f, direction), face_major(f, direction));
-  }
   [[gnu::always_inline]] void write(UvVertex& v, CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st,
                                     float q) const {
     const FaceUv& map = face_uv_[static_cast<size_t>(face_index(f))];

@@ -369,12 +369,11 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   const BoxProjection* box = options.box_projection ? &*options.box_projection : nullptr;
   // A mesh that passed MeshClusters::build has finite positions and normals that normalise: an
   // unmoved one takes its unit normals from there and skips the position checks.
-  const bool unit = clusters && !moved;
+  const bool prevalidated = clusters && !moved;
   const uv_detail::LookupPass pass{world,
-                                   unit ? clusters->unit_normals().data() : mesh.normals.data(),
+                                   prevalidated ? clusters->unit_normals().data() : mesh.normals.data(),
                                    moved ? &nmat : nullptr,
-                                   unit,
-                                   !unit,
+                                   prevalidated,
                                    s.used.data(),
                                    eye,
                                    box,

@@ -5,7 +5,6 @@
 #include <hwy/foreach_target.h>  // must precede highway.h
 #include <hwy/highway.h>
 
-#include <cstring>
 #include <limits>
 
 #include "geometry/reflection.h"
@@ -60,9 +59,10 @@ LookupFailure LookupVertices(const LookupPass& pass, size_t begin, size_t end, u
     bool any = false;
     for (size_t i = 0; i < lanes; ++i) any |= pass.used[v + i] != 0;
     V px, py, pz;
-    if (any || pass.check_positions) hn::LoadInterleaved3(d, &pass.positions[v].x, px, py, pz);
+    const bool check_positions = !pass.prevalidated;
+    if (any || check_positions) hn::LoadInterleaved3(d, &pass.positions[v].x, px, py, pz);
     // A non-finite position anywhere in the block: the scalar path finds the first failure in order.
-    if (pass.check_positions && !hn::AllTrue(d, all_finite(d, px, py, pz))) {
+    if (check_positions && !hn::AllTrue(d, all_finite(d, px, py, pz))) {
       if (const LookupFailure f = lookup_vertices_scalar(pass, v, v + lanes, next); f.vertex != kNoElement) return f;
       continue;
     }
@@ -70,7 +70,7 @@ LookupFailure LookupVertices(const LookupPass& pass, size_t begin, size_t end, u
     V nx, ny, nz;
     hn::LoadInterleaved3(d, &pass.normals[v].x, nx, ny, nz);
     auto ok = hn::Eq(zero, zero);  // lanes this path computes as the scalar one does
-    if (!pass.normals_are_unit) {
+    if (!pass.prevalidated) {
       ok = all_finite(d, nx, ny, nz);
       if (m) {  // glm's mat3 * vec3: row by row, ((m0 x + m1 y) + m2 z)
         const glm::mat3& c = *m;
@@ -125,13 +125,8 @@ LookupFailure LookupVertices(const LookupPass& pass, size_t begin, size_t end, u
         if (const LookupFailure fail = lookup_vertices_scalar(pass, vi, vi + 1, next); fail.vertex != kNoElement) return fail;
         continue;
       }
-      const CubeFace cf = static_cast<CubeFace>(static_cast<uint8_t>(face[i]));
-      VertexLookup& l = pass.lookup[vi];
-      l.unit = glm::vec3(ux[i], uy[i], uz[i]);
-      l.output = next;
-      l.face = cf;
-      pass.uv_map->write(pass.vertices[next++], cf, pass.positions[vi], glm::vec3(wx[i], wy[i], wz[i]), glm::vec2(s[i], t[i]),
-                         q[i]);
+      record_vertex(pass, vi, glm::vec3(ux[i], uy[i], uz[i]), static_cast<CubeFace>(static_cast<uint8_t>(face[i])),
+                    glm::vec3(wx[i], wy[i], wz[i]), glm::vec2(s[i], t[i]), q[i], next);
     }
   }
   return lookup_vertices_scalar(pass, v, end, next);
@@ -157,10 +152,10 @@ const char* lookup_simd_target() { return HWY_DYNAMIC_DISPATCH(Target)(); }
 LookupFailure lookup_vertices_scalar(const LookupPass& pass, size_t begin, size_t end, uint32_t& next) {
   for (size_t v = begin; v < end; ++v) {
     const glm::vec3& x = pass.positions[v];
-    if (pass.check_positions && !finite(x)) return {v, "position is not finite (after the object transform)"};
+    if (!pass.prevalidated && !finite(x)) return {v, "position is not finite (after the object transform)"};
     if (!pass.used[v]) continue;
     glm::vec3 n = pass.normals[v];
-    if (!pass.normals_are_unit) {
+    if (!pass.prevalidated) {
       const glm::vec3 n_obj = n;
       if (!finite(n_obj)) return {v, "normal is not finite"};
       if (!safe_normalize(pass.normal_matrix ? *pass.normal_matrix * n_obj : n_obj, n)) return {v, "normal is zero"};
@@ -168,11 +163,7 @@ LookupFailure lookup_vertices_scalar(const LookupPass& pass, size_t begin, size_
     glm::vec3 unit;
     if (!lookup_direction(x, n, pass.eye, pass.box, unit)) return {v, "the eye coincides with the vertex; its reflection is undefined"};
     const CubeFace f = select_face(unit);
-    VertexLookup& l = pass.lookup[v];
-    l.unit = unit;
-    l.output = next;
-    l.face = f;
-    pass.uv_map->write(pass.vertices[next++], f, x, n, unit);
+    record_vertex(pass, v, unit, f, n, face_st(f, unit), face_major(f, unit), next);
   }
   return {};
 }

@@ -28,8 +28,10 @@ struct LookupPass {
   const glm::vec3* positions;      // world space (after the object transform)
   const glm::vec3* normals;        // object space, as the mesh has them; or unit (below)
   const glm::mat3* normal_matrix;  // null for an unmoved mesh
-  bool normals_are_unit;           // normals are MeshClusters::unit_normals: no transform, no checks
-  bool check_positions;            // every vertex's position (used or not) is checked finite
+  // An unmoved mesh that passed MeshClusters::build: `normals` are its unit_normals (no transform,
+  // no normalising), and neither they nor the positions are checked again. Otherwise every
+  // vertex's position (used or not) is checked finite and each used normal checked and normalised.
+  bool prevalidated;
   const uint8_t* used;             // per mesh vertex: a kept triangle uses it
   glm::vec3 eye;
   const BoxProjection* box;        // null: no box projection
@@ -43,6 +45,17 @@ struct LookupFailure {
   size_t vertex = kNoElement;
   const char* what = nullptr;
 };
+
+// The records of used vertex v on face f: its lookup and its output vertex, numbered next++. Both
+// paths write through here.
+inline void record_vertex(const LookupPass& pass, size_t v, const glm::vec3& unit, CubeFace f, const glm::vec3& normal,
+                          glm::vec2 st, float q, uint32_t& next) {
+  VertexLookup& l = pass.lookup[v];
+  l.unit = unit;
+  l.output = next;
+  l.face = f;
+  pass.uv_map->write(pass.vertices[next++], f, pass.positions[v], normal, st, q);
+}
 
 // Vertices [begin, end): writes lookup[v] and vertices[next++] for each used v, in order, stopping at
 // the first failure (the vertices before it are written).

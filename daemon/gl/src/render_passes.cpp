@@ -1,5 +1,6 @@
 #include "render_passes.h"
 
+#include <vector>
 #include <string>
 
 #include "gl/shader_program.h"
@@ -10,99 +11,72 @@ namespace {
 
 namespace sh = shaders;
 
-// Links one program with the shared attribute layout; then `uniforms` resolve names in it.
-class Linker {
- public:
-  Linker(const GlApi& gl, const char* name) : gl_(gl), name_(name) {}
-
-  Status program(const char* vs, const char* fs, GLuint& out) {
-    Result<GLuint> p = build_program(gl_, name_, vs, fs,
-                                     {{sh::kAttrPosition, "a_position"}, {sh::kAttrNormal, "a_normal"},
-                                      {sh::kAttrUv, "a_uv"}, {sh::kAttrUvq, "a_uvq"}, {sh::kAttrReflection, "a_reflection"}});
-    if (!p) return p.error();
-    out = program_ = p.value();
-    gl_.UseProgram(program_);
-    return ok_status();
-  }
-  // The location of a uniform the shader must have; the first missing one fails the link.
-  GLint uniform(const char* uniform_name) {
-    const GLint location = gl_.GetUniformLocation(program_, uniform_name);
-    if (location < 0 && missing_.empty()) missing_ = uniform_name;
-    return location;
-  }
-  // A sampler: bound to texture unit 0 for good.
-  void sampler(const char* uniform_name) { gl_.Uniform1i(uniform(uniform_name), 0); }
-  Status done() const {
-    if (!missing_.empty()) return Error{"program " + std::string(name_) + ": no uniform " + missing_};
-    return ok_status();
-  }
-
- private:
-  const GlApi& gl_;
-  const char* name_;
-  GLuint program_ = 0;
-  std::string missing_;
+// A uniform the shader must have, and where its location goes.
+struct UniformSlot {
+  const char* name;
+  GLint* location;
 };
 
-Status link_background(const GlApi& gl, const char* name, const char* fs, bool atlas, BackgroundPass& p) {
-  Linker l(gl, name);
-  if (Status s = l.program(sh::kBackgroundVertex, fs, p.program); !s) return s;
-  p.view_proj = l.uniform("u_view_proj");
-  p.capture_centre = l.uniform("u_capture_centre");
-  if (atlas) {
-    l.sampler("u_atlas");
-    static const char* const kFaceUniforms[6] = {"u_face0", "u_face1", "u_face2", "u_face3", "u_face4", "u_face5"};
-    for (size_t f = 0; f < 6; ++f) p.face_origin[f] = l.uniform(kFaceUniforms[f]);
-    p.face_extent = l.uniform("u_face_extent");
-  } else {
-    l.sampler("u_cube");
-  }
-  return l.done();
-}
+// One pass: its program, linked with the shared attribute layout; its uniforms, the first missing
+// one failing the link; its one sampler, bound to texture unit 0 for good.
+struct PassSpec {
+  const char* name;
+  const char* vs;
+  const char* fs;
+  GLuint* program;
+  std::vector<UniformSlot> uniforms;
+  const char* sampler;
+};
 
-Status link_atlas(const GlApi& gl, const char* name, const char* fs, AtlasPass& p) {
-  Linker l(gl, name);
-  if (Status s = l.program(sh::kAtlasVertex, fs, p.program); !s) return s;
-  p.view_proj = l.uniform("u_view_proj");
-  l.sampler("u_atlas");
-  return l.done();
+Status link_pass(const GlApi& gl, const PassSpec& p) {
+  Result<GLuint> program = build_program(gl, p.name, p.vs, p.fs,
+                                         {{sh::kAttrPosition, "a_position"}, {sh::kAttrNormal, "a_normal"},
+                                          {sh::kAttrUv, "a_uv"}, {sh::kAttrUvq, "a_uvq"}, {sh::kAttrReflection, "a_reflection"}});
+  if (!program) return program.error();
+  *p.program = program.value();
+  auto locate = [&](const char* uniform, GLint& out) -> Status {
+    out = gl.GetUniformLocation(*p.program, uniform);
+    if (out < 0) return Error{"program " + std::string(p.name) + ": no uniform " + uniform};
+    return ok_status();
+  };
+  for (const UniformSlot& u : p.uniforms)
+    if (Status s = locate(u.name, *u.location); !s) return s;
+  GLint sampler = -1;
+  if (Status s = locate(p.sampler, sampler); !s) return s;
+  gl.UseProgram(*p.program);
+  gl.Uniform1i(sampler, 0);
+  return ok_status();
 }
 
 Status link_all(const GlApi& gl, RenderPasses& r) {
-  if (Status s = link_background(gl, "background-cube", sh::kBackgroundCubeFragment, false, r.background_cube); !s) return s;
-  if (Status s = link_background(gl, "background-atlas", sh::kBackgroundAtlasFragment, true, r.background_atlas); !s) return s;
-  if (Status s = link_atlas(gl, "atlas", sh::kAtlasAffineFragment, r.atlas_affine); !s) return s;
-  if (Status s = link_atlas(gl, "atlas-proj", sh::kAtlasProjectiveFragment, r.atlas_projective); !s) return s;
-  {
-    Linker l(gl, "cubemap-vertex");
-    if (Status s = l.program(sh::kCubeVertexVertex, sh::kCubeVertexFragment, r.cube_vertex.program); !s) return s;
-    r.cube_vertex.view_proj = l.uniform("u_view_proj");
-    l.sampler("u_cube");
-    if (Status s = l.done(); !s) return s;
-  }
-  {
-    Linker l(gl, "cubemap-pixel");
-    CubePixelPass& p = r.cube_pixel;
-    if (Status s = l.program(sh::kCubePixelVertex, sh::kCubePixelFragment, p.program); !s) return s;
-    p.view_proj = l.uniform("u_view_proj");
-    p.eye = l.uniform("u_eye");
-    p.box_enabled = l.uniform("u_box_enabled");
-    p.box_min = l.uniform("u_box_min");
-    p.box_max = l.uniform("u_box_max");
-    p.box_centre = l.uniform("u_box_centre");
-    l.sampler("u_cube");
-    if (Status s = l.done(); !s) return s;
-  }
-  {
-    Linker l(gl, "spheremap");
-    SpherePass& p = r.sphere;
-    if (Status s = l.program(sh::kSphereVertex, sh::kSphereFragment, p.program); !s) return s;
-    p.view_proj = l.uniform("u_view_proj");
-    p.view = l.uniform("u_view");
-    p.view_rotation = l.uniform("u_view_rotation");
-    l.sampler("u_sphere");
-    if (Status s = l.done(); !s) return s;
-  }
+  BackgroundPass& bc = r.background_cube;
+  BackgroundPass& ba = r.background_atlas;
+  CubePixelPass& cp = r.cube_pixel;
+  SpherePass& sp = r.sphere;
+  const PassSpec specs[] = {
+      {"background-cube", sh::kBackgroundVertex, sh::kBackgroundCubeFragment, &bc.program,
+       {{"u_view_proj", &bc.view_proj}, {"u_capture_centre", &bc.capture_centre}}, "u_cube"},
+      {"background-atlas", sh::kBackgroundVertex, sh::kBackgroundAtlasFragment, &ba.program,
+       {{"u_view_proj", &ba.view_proj}, {"u_capture_centre", &ba.capture_centre},
+        {"u_face0", &ba.face_origin[0]}, {"u_face1", &ba.face_origin[1]}, {"u_face2", &ba.face_origin[2]},
+        {"u_face3", &ba.face_origin[3]}, {"u_face4", &ba.face_origin[4]}, {"u_face5", &ba.face_origin[5]},
+        {"u_face_extent", &ba.face_extent}},
+       "u_atlas"},
+      {"atlas", sh::kAtlasVertex, sh::kAtlasAffineFragment, &r.atlas_affine.program,
+       {{"u_view_proj", &r.atlas_affine.view_proj}}, "u_atlas"},
+      {"atlas-proj", sh::kAtlasVertex, sh::kAtlasProjectiveFragment, &r.atlas_projective.program,
+       {{"u_view_proj", &r.atlas_projective.view_proj}}, "u_atlas"},
+      {"cubemap-vertex", sh::kCubeVertexVertex, sh::kCubeVertexFragment, &r.cube_vertex.program,
+       {{"u_view_proj", &r.cube_vertex.view_proj}}, "u_cube"},
+      {"cubemap-pixel", sh::kCubePixelVertex, sh::kCubePixelFragment, &cp.program,
+       {{"u_view_proj", &cp.view_proj}, {"u_eye", &cp.eye}, {"u_box_enabled", &cp.box_enabled},
+        {"u_box_min", &cp.box_min}, {"u_box_max", &cp.box_max}, {"u_box_centre", &cp.box_centre}},
+       "u_cube"},
+      {"spheremap", sh::kSphereVertex, sh::kSphereFragment, &sp.program,
+       {{"u_view_proj", &sp.view_proj}, {"u_view", &sp.view}, {"u_view_rotation", &sp.view_rotation}}, "u_sphere"},
+  };
+  for (const PassSpec& p : specs)
+    if (Status s = link_pass(gl, p); !s) return s;
   gl.UseProgram(0);
   return ok_status();
 }

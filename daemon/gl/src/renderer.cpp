@@ -252,11 +252,15 @@ Status Renderer::upload_environment() {
   return ok_status();
 }
 
-Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform) {
-  Result<MeshClusters> clusters = MeshClusters::build(mesh);  // validates the mesh first
-  if (!clusters) return clusters.error();
+Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform, const MeshClusters* clusters) {
+  if (clusters && clusters->matches(mesh)) {
+    clusters_ = *clusters;  // built from a mesh that validated
+  } else {
+    Result<MeshClusters> built = MeshClusters::build(mesh);  // validates the mesh first
+    if (!built) return built.error();
+    clusters_ = std::move(built).value();
+  }
   mesh_ = mesh;
-  clusters_ = std::move(clusters).value();
   transform_ = transform;
   has_mirror_ = true;
   ++mirror_version_;

@@ -62,7 +62,7 @@ std::optional<std::string> small_pages_notice(const char* shmem_enabled) {
   const std::string chosen = line.substr(open + 1, close - open - 1);
   if (chosen != "never" && chosen != "deny") return std::nullopt;
   return "memfd frames use 4 KiB pages (" + std::string(shmem_enabled) + " is \"" + chosen +
-         "\"): a 1080p frame takes about 0.9 ms more to hand over; \"advise\" (the package's "
+         "\"): a 1080p frame takes about 0.3-0.5 ms more to seal; \"advise\" (the package's "
          "/usr/lib/tmpfiles.d/envmapd-hugepages.conf) gives it 2 MiB pages";
 }
 

@@ -37,6 +37,8 @@ namespace envmap {
 // skipped, while a cluster still spans only a few degrees of a finely tessellated surface, so few
 // clusters straddle the silhouette (where every triangle must be tested after all).
 inline constexpr uint32_t kMaxClusterTriangles = 64;
+// MeshCluster::cone_sine of a cluster without a cone: above 1, so no eye passes the cone tests.
+inline constexpr float kNoCone = 2.0f;
 
 struct MeshCluster {
   uint32_t first_triangle = 0;
@@ -45,16 +47,15 @@ struct MeshCluster {
   glm::vec3 centre{0.0f};
   float radius = 0.0f;
   // Every face normal of the cluster lies within the half-angle theta of this unit axis;
-  // cone_sine is sin(theta) plus a margin of about 0.1 degree (kConeMargin). Above 1 (kNoCone)
+  // cone_sine is sin(theta) plus a margin of about 0.1 degree (kConeMargin); kNoCone
   // when the normals spread too wide, or a triangle is too thin for its normal to be trusted: such
   // a cluster is never rejected for facing away.
   glm::vec3 cone_axis{0.0f};
-  float cone_sine = 2.0f;
+  float cone_sine = kNoCone;
 };
 
 class MeshClusters {
  public:
-  static constexpr float kNoCone = 2.0f;
   static constexpr double kConeMargin = 2e-3;
 
   MeshClusters() = default;
@@ -73,9 +74,6 @@ class MeshClusters {
   size_t bytes() const {
     return clusters_.capacity() * sizeof(MeshCluster) + unit_normals_.capacity() * sizeof(glm::vec3);
   }
-  // The most build() holds for a mesh of these counts (for memory budgets, before building): a
-  // cluster per four triangles at worst.
-  static size_t bytes_for(size_t vertices, size_t triangles);
 
  private:
   std::vector<MeshCluster> clusters_;

@@ -121,9 +121,9 @@ class UvGenerator {
   //
   // `clusters`, built from this mesh (MeshClusters::build; refused if its counts differ), lets the
   // culling skip whole clusters and an unmoved mesh use its unit normals: the same buffer and the
-  // same stats, faster (mesh_clusters.h says where the two could part). Meshes that passed
-  // MeshClusters::build are not checked again for non-finite or zero normals, or, unmoved, for
-  // non-finite positions.
+  // same stats, faster (mesh_clusters.h says where the two could part). An unmoved mesh with
+  // clusters is not checked again for non-finite positions or bad normals: it passed
+  // MeshClusters::build.
   Status generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
                   const UvOptions& options, UvBuffer& out, const UvLimits& limits = {},
                   const MeshClusters* clusters = nullptr);

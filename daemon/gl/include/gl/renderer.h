@@ -109,7 +109,9 @@ class Renderer {
   // current ones (with atlas_face_size 0) change the atlas's size: that is a full set_environment.
   // Needs an environment; an empty mask does nothing.
   Status update_environment_faces(const CubeFaces& faces, FaceMask changed);
-  Status set_mirror(const Mesh& mesh, const ObjectTransform& transform);
+  // `clusters`, when given, were built from this mesh (a caller that keeps its own, as the daemon's
+  // scene does, saves building them twice); otherwise they are built here.
+  Status set_mirror(const Mesh& mesh, const ObjectTransform& transform, const MeshClusters* clusters = nullptr);
 
   // Renders a GL mode (not Raytrace: that is the CPU's, raytracer.h) into `out`, RGBA8, row 0 top.
   // Needs an environment and a mirror.

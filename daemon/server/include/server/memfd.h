@@ -39,7 +39,7 @@ int memfd_seals(int fd);
 
 // Where shared memory gets no transparent huge pages (`shmem_enabled`, the file named, selects
 // "never" or "deny"), why memfd frames will cost more: a frame is then sealed only after its writable
-// mapping of 4 KiB pages is gone, about 0.9 ms of unmapping for 1080p against 0.1-0.2 ms with 2 MiB
+// mapping of 4 KiB pages is gone, 0.4-0.7 ms for 1080p against about 0.1 ms with 2 MiB
 // pages (README, memfd handover). Nothing where huge pages are on offer, or the file is unreadable (a
 // kernel without THP). The daemon logs it at start; the package's tmpfiles snippet
 // envmapd-hugepages.conf selects "advise", under which only mappings that ask get huge pages.
