@@ -31,6 +31,7 @@ find_package(Threads REQUIRED)
 find_package(hwy REQUIRED)
 include(cmake/Fuzzers.cmake)
 
+add_subdirectory(common)
 add_subdirectory(daemon)
 add_subdirectory(protocol)
 add_subdirectory(client)

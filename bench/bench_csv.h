@@ -9,7 +9,7 @@
 #include <string_view>
 #include <vector>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::bench {
 

@@ -7,7 +7,7 @@
 #include <string_view>
 #include <vector>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/render_mode.h"
 
 namespace envmap::bench {

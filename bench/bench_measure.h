@@ -15,7 +15,7 @@
 
 #include "bench_csv.h"
 #include "bench_grid.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/scene.h"
 
 namespace envmap::bench {

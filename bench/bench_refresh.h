@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::bench {
 

@@ -13,7 +13,7 @@
 
 #include "bench_csv.h"
 #include "bench_measure.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::bench {
 

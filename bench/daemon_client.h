@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "protocol/codec.h"
 #include "bench_stats.h"
 

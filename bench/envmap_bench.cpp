@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "common/log.h"
 #include "bench_csv.h"
 #include "bench_grid.h"
 #include "bench_measure.h"
@@ -47,6 +48,7 @@ std::string shell_quote(const std::string& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  envmap::set_log_program("envmap-bench");
   using namespace envmap::bench;
   CLI::App app{"envmap-bench: run time against error for every render mode, in-process and through envmapd"};
   bool quick = false, full = false, smoke = false;

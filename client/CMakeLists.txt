@@ -24,12 +24,13 @@ set_target_properties(envmapd_client PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${ENVMAPD_CLIENT_SOVERSION}
   EXPORT_NAME client)
-# The public headers use the protocol's message structs, so the protocol headers are installed with
-# them (under include/envmapd/, away from a generic "protocol/" directory) and the protocol's code is
+# The public headers use the protocol's message structs and common's Expected, so the protocol headers
+# and common/expected.h are installed with them (under include/envmapd/, away from a generic "protocol/" directory) and the protocol's code is
 # linked into the shared library: consumers need nothing else.
 target_include_directories(envmapd_client PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/protocol/include>
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/common/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/envmapd>)
 target_compile_features(envmapd_client PUBLIC cxx_std_20)
@@ -43,6 +44,7 @@ install(TARGETS envmapd_client EXPORT envmapd_clientTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/envmapd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/protocol/include/protocol DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd)
+install(FILES ${PROJECT_SOURCE_DIR}/common/include/common/expected.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd/common)
 install(FILES ${PROJECT_SOURCE_DIR}/protocol/SPEC.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME PROTOCOL.md)
 
 # find_package(envmapd_client) -> envmapd::client

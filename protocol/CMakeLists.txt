@@ -6,12 +6,14 @@ add_library(envmap::protocol ALIAS envmap_protocol)
 target_include_directories(envmap_protocol PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(envmap_protocol PRIVATE envmap_warnings)
+# Its errors are common's Expected (header only: nothing of common's code is linked).
+target_link_libraries(envmap_protocol PUBLIC envmap::common PRIVATE envmap_warnings)
 # The client library is shared; it links this one in.
 set_target_properties(envmap_protocol PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The framer and decoder under libFuzzer (cmake/Fuzzers.cmake).
 envmap_add_fuzzer(envmap_protocol_decode_fuzzer SOURCES fuzz/decode_fuzzer.cpp ${ENVMAP_PROTOCOL_SOURCES})
 if(TARGET envmap_protocol_decode_fuzzer)
-  target_include_directories(envmap_protocol_decode_fuzzer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_include_directories(envmap_protocol_decode_fuzzer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include
+    ${PROJECT_SOURCE_DIR}/common/include)
 endif()

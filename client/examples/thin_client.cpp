@@ -18,6 +18,7 @@
 #include <string>
 #include <thread>
 
+#include "common/log.h"
 #include "envmapd/client.h"
 #include "fixed_function_draw.h"
 #include "geometry/image_metrics.h"
@@ -105,6 +106,7 @@ envmap::Mask mirror_mask(const envmap::Image& drawn) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  envmap::set_log_program("envmapd_thin_client");
   Args args;
   if (!parse(argc, argv, args)) {
     std::fprintf(stderr, "usage: envmapd_thin_client (--socket PATH | --spawn ENVMAPD) [--face-size N] [--gutter N]"

@@ -17,7 +17,7 @@ namespace envmapd {
 namespace p = envmap::protocol;
 using detail::Clock;
 using detail::SocketStream;
-using detail::UniqueFd;
+using envmap::UniqueFd;
 
 namespace {
 

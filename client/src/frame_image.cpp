@@ -10,7 +10,7 @@
 #include <string>
 #include <utility>
 
-#include "unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace envmapd {
 
@@ -21,7 +21,7 @@ FrameImage FrameImage::from_bytes(std::vector<uint8_t> bytes) {
 }
 
 Expected<FrameImage> FrameImage::map_sealed_memfd(int raw_fd, uint64_t size) {
-  const detail::UniqueFd fd(raw_fd);  // closed on every path: the mapping outlives it
+  const envmap::UniqueFd fd(raw_fd);  // closed on every path: the mapping outlives it
   auto fail = [](std::string what) { return Error{.kind = ErrorKind::Protocol, .message = "memfd frame: " + std::move(what)}; };
   // Without these seals the daemon could shrink the file under our mapping (SIGBUS) or change it.
   constexpr int kNeeded = F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_WRITE;

@@ -11,9 +11,11 @@
 
 #include "envmapd/client_error.h"
 #include "envmapd/endpoint.h"
-#include "unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace envmapd::detail {
+
+using envmap::UniqueFd;
 
 using Clock = std::chrono::steady_clock;
 

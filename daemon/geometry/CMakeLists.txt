@@ -5,7 +5,7 @@ add_library(envmap_geometry STATIC ${ENVMAP_GEOMETRY_SOURCES})
 add_library(envmap::geometry ALIAS envmap_geometry)
 target_include_directories(envmap_geometry PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(envmap_geometry PUBLIC glm::glm PRIVATE PNG::PNG Threads::Threads hwy::hwy envmap_warnings)
+target_link_libraries(envmap_geometry PUBLIC glm::glm envmap::common PRIVATE PNG::PNG Threads::Threads hwy::hwy envmap_warnings)
 # src/ for Highway's dynamic dispatch, which includes uv_lookup_kernel.cpp once per SIMD target.
 target_include_directories(envmap_geometry PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 # No fused multiply-add contraction: the SIMD per-vertex pass must give the scalar path's bits, and

@@ -56,7 +56,7 @@ add_library(envmap_kiosk STATIC ${ENVMAP_KIOSK_SOURCES})
 add_library(envmap::kiosk ALIAS envmap_kiosk)
 target_include_directories(envmap_kiosk PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(envmap_kiosk
-  PUBLIC envmap::geometry
+  PUBLIC envmap::common envmap::geometry
   PRIVATE tomlplusplus::tomlplusplus PkgConfig::ENVMAP_LIBSYSTEMD Threads::Threads envmap_warnings)
 if(ENVMAP_GPIOD_USE)
   target_link_libraries(envmap_kiosk PRIVATE PkgConfig::ENVMAP_GPIOD)

@@ -34,13 +34,14 @@
 
 #include <glm/vec3.hpp>
 
+#include "common/log.h"
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
 #include "geometry/direction_error.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/raytracer.h"
 #include "geometry/reflection.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/scene.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/uv_generator.h"
@@ -430,6 +431,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  envmap::set_log_program("envmap-render");
   try {
     return run(argc, argv);
   } catch (const std::exception& e) {

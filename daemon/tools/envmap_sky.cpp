@@ -23,6 +23,7 @@
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
 
+#include "common/log.h"
 #include "io/equirect.h"
 #include "io/hdr_image.h"
 
@@ -60,6 +61,7 @@ glm::dvec3 radiance(const Sky& sky, glm::dvec3 d) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  envmap::set_log_program("envmap-sky");
   CLI::App app{"envmap-sky: writes a synthetic HDR sky panorama (equirectangular, linear light)"};
   std::string out;
   int width = 1024;

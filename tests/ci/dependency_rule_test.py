@@ -13,19 +13,21 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 # module -> (source directories, the include prefix its public headers use, modules it may use)
 MODULES = {
-    "geometry": (["daemon/geometry"], "geometry", set()),
-    "io": (["daemon/io"], "io", {"geometry"}),
-    "gl": (["daemon/gl"], "gl", {"io", "geometry"}),
-    "protocol": (["protocol"], "protocol", set()),
-    "kiosk": (["daemon/kiosk"], "kiosk", {"geometry"}),
-    "server": (["daemon/server"], "server", {"protocol", "gl", "io", "geometry", "kiosk"}),
-    "tools": (["daemon/tools"], None, {"gl", "io", "geometry"}),
-    "client": (["client/src", "client/include"], "envmapd", {"protocol"}),
+    # The base layer: Expected/Result, UniqueFd, the log, the event loop, the worker pool, the cancel token.
+    "common": (["common"], "common", set()),
+    "geometry": (["daemon/geometry"], "geometry", {"common"}),
+    "io": (["daemon/io"], "io", {"common", "geometry"}),
+    "gl": (["daemon/gl"], "gl", {"common", "io", "geometry"}),
+    "protocol": (["protocol"], "protocol", {"common"}),
+    "kiosk": (["daemon/kiosk"], "kiosk", {"common", "geometry"}),
+    "server": (["daemon/server"], "server", {"common", "protocol", "gl", "io", "geometry", "kiosk"}),
+    "tools": (["daemon/tools"], None, {"common", "gl", "io", "geometry"}),
+    "client": (["client/src", "client/include"], "envmapd", {"common", "protocol"}),
     # envmapctl reads OBJ files with geometry's loader and image headers (HDR sizes) with io's, to
     # upload them; nothing else of the daemon.
-    "envmapctl": (["client/envmapctl"], None, {"envmapd", "protocol", "io", "geometry"}),
+    "envmapctl": (["client/envmapctl"], None, {"common", "envmapd", "protocol", "io", "geometry"}),
     # The thin-client example draws with the daemon's GL context code: it needs a window-less context.
-    "examples": (["client/examples"], None, {"envmapd", "protocol", "gl", "io", "geometry"}),
+    "examples": (["client/examples"], None, {"common", "envmapd", "protocol", "gl", "io", "geometry"}),
 }
 PREFIXES = {prefix: name for name, (_, prefix, _) in MODULES.items() if prefix}
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/', re.M)

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/raytracer.h"
 

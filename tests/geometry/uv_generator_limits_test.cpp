@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/uv_generator.h"
 #include "uv_checks.h"

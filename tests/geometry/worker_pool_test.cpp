@@ -1,4 +1,4 @@
-#include "geometry/worker_pool.h"
+#include "common/worker_pool.h"
 
 #include <pthread.h>
 #include <signal.h>

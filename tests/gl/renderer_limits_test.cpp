@@ -6,7 +6,7 @@
 #include <span>
 #include <string>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "geometry/scene.h"
 #include "gl/renderer.h"
 #include "gl_test_support.h"

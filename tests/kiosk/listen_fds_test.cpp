@@ -10,20 +10,21 @@
 #include <gtest/gtest.h>
 #include <thread>
 
-#include "kiosk/fd.h"
+#include "common/unique_fd.h"
 #include "kiosk/notifier.h"
 #include "kiosk_test_support.h"
 
 using namespace envmap::kiosk;
+using envmap::UniqueFd;
 
 namespace {
 
-Fd listening_unix_socket(const std::string& path) {
-  Fd s(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+UniqueFd listening_unix_socket(const std::string& path) {
+  UniqueFd s(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", path.c_str());
-  if (bind(s.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || listen(s.get(), 4) != 0) return Fd();
+  if (bind(s.get(), reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || listen(s.get(), 4) != 0) return UniqueFd();
   return s;
 }
 
@@ -39,7 +40,7 @@ TEST(ListenFds, NoneWhenStartedByHand) {
 
 TEST(ListenFds, PassedByHandInAChild) {
   const auto dir = kiosk_test::fresh_dir("listen-child");
-  Fd s = listening_unix_socket((dir / "s.sock").string());
+  UniqueFd s = listening_unix_socket((dir / "s.sock").string());
   ASSERT_TRUE(s.valid());
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
@@ -95,7 +96,7 @@ TEST(ListenFds, ThroughSystemdSocketActivate) {
   // It execs the program on the first connection.
   bool connected = false;
   for (int i = 0; i < 200 && !connected; ++i) {
-    Fd c(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+    UniqueFd c(socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
     sockaddr_un addr{};
     addr.sun_family = AF_UNIX;
     std::snprintf(addr.sun_path, sizeof addr.sun_path, "%s", sock.c_str());

@@ -7,12 +7,13 @@
 #include <cstdlib>
 #include <gtest/gtest.h>
 
-#include "kiosk/fd.h"
+#include "common/unique_fd.h"
 #include "kiosk/notifier.h"
 #include "kiosk/watchdog_pinger.h"
 #include "kiosk_test_support.h"
 
 using namespace envmap::kiosk;
+using envmap::UniqueFd;
 
 namespace {
 
@@ -43,7 +44,7 @@ class NotifyHarness {
 
  private:
   std::string path_;
-  Fd sock_;
+  UniqueFd sock_;
 };
 
 }  // namespace

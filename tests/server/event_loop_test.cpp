@@ -1,4 +1,4 @@
-#include "server/event_loop.h"
+#include "common/event_loop.h"
 
 #include <gtest/gtest.h>
 #include <sys/eventfd.h>

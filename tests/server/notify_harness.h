@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "server/unique_fd.h"
+#include "common/unique_fd.h"
 #include "server_test_support.h"
 
 namespace envmap::server::testing {

@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "server/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server::testing {
 

@@ -16,7 +16,7 @@
 
 #include "protocol/codec.h"
 #include "server/socket_io.h"
-#include "server/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server::testing {
 

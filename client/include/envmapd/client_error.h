@@ -6,12 +6,11 @@
 // from "the daemon could not be reached".
 #pragma once
 
-#include <cassert>
 #include <cstdint>
 #include <string>
-#include <utility>
-#include <variant>
+#include <string_view>
 
+#include "common/expected.h"
 #include "protocol/errors.h"
 
 namespace envmapd {
@@ -39,26 +38,9 @@ struct Error {
 
 std::string_view error_kind_name(ErrorKind kind);  // "connect", "timeout", ...
 
-// A value or the Error that prevented it (std::expected is C++23).
+// A value or the Error that prevented it (common/expected.h, installed with these headers).
 template <class T>
-class [[nodiscard]] Expected {
- public:
-  Expected(T value) : state_(std::in_place_index<0>, std::move(value)) {}  // NOLINT: implicit
-  Expected(Error error) : state_(std::in_place_index<1>, std::move(error)) {}  // NOLINT: implicit
-
-  bool ok() const { return state_.index() == 0; }
-  explicit operator bool() const { return ok(); }
-  T& value() & { assert(ok()); return std::get<0>(state_); }
-  const T& value() const& { assert(ok()); return std::get<0>(state_); }
-  T&& value() && { assert(ok()); return std::get<0>(std::move(state_)); }
-  T* operator->() { return &value(); }
-  const T* operator->() const { return &value(); }
-  T& operator*() & { return value(); }
-  const Error& error() const { assert(!ok()); return std::get<1>(state_); }
-
- private:
-  std::variant<T, Error> state_;
-};
+using Expected = envmap::Expected<T, Error>;
 
 // For calls whose success carries nothing (select_scene, upload_environment: the daemon's ack).
 struct Done {};

@@ -22,7 +22,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 
 namespace envmap::uv_detail {
 

@@ -11,7 +11,7 @@
 #include <glm/vector_relational.hpp>
 
 #include "geometry/vector_util.h"
-#include "geometry/worker_pool.h"
+#include "common/worker_pool.h"
 #include "uv_budget.h"
 #include "uv_emitter.h"
 #include "uv_lookup_kernel.h"

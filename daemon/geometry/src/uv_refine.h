@@ -39,7 +39,7 @@
 #include <glm/vec3.hpp>
 
 #include "geometry/mesh.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/transform.h"
 #include "geometry/uv_generator.h"
 

@@ -7,7 +7,7 @@
 
 #include "backends.h"
 #include "egl_common.h"
-#include "gl/log.h"
+#include "common/log.h"
 
 namespace envmap::gl {
 

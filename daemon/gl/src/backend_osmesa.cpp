@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "backends.h"
-#include "gl/log.h"
+#include "common/log.h"
 
 namespace envmap::gl {
 namespace {

@@ -3,7 +3,7 @@
 
 #include <memory>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/context.h"
 
 namespace envmap::gl {

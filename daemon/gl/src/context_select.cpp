@@ -5,7 +5,7 @@
 
 #include "backends.h"
 #include "gl/context.h"
-#include "gl/log.h"
+#include "common/log.h"
 
 namespace envmap::gl {
 namespace {

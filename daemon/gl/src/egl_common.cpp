@@ -7,7 +7,7 @@
 #include <mutex>
 #include <utility>
 
-#include "gl/log.h"
+#include "common/log.h"
 
 namespace envmap::gl {
 namespace {

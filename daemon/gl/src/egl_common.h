@@ -10,7 +10,7 @@
 #include <string>
 #include <string_view>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/context.h"
 
 namespace envmap::gl {

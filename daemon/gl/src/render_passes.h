@@ -7,7 +7,7 @@
 
 #include <array>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/gl_api.h"
 
 namespace envmap::gl {

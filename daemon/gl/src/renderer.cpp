@@ -15,7 +15,7 @@
 #include "geometry/reflection.h"
 #include "gl/atlas_image.h"
 #include "gl/environment_textures.h"
-#include "gl/log.h"
+#include "common/log.h"
 #include "gl/offscreen_target.h"
 #include "gl/shader_program.h"
 #include "gl/sphere_map.h"

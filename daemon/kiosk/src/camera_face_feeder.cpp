@@ -50,7 +50,7 @@ Status CameraFaceFeeder::start() {
   if (!poll) return poll.error();
   poll_.emplace(std::move(poll.value()));
   const auto period = std::chrono::nanoseconds(static_cast<int64_t>(1e9 / config_.refresh_hz));
-  Result<Fd> timer = make_periodic_timer(period);
+  Result<UniqueFd> timer = make_periodic_timer(period);
   if (!timer) return timer.error();
   timer_ = std::move(timer.value());
   if (Status st = poll_->add(timer_.get(), kTimerTag); !st) return st;

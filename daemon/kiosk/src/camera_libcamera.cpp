@@ -14,7 +14,7 @@
 #include <libcamera/libcamera.h>
 
 #include "kiosk/camera_source.h"
-#include "kiosk/fd.h"
+#include "common/unique_fd.h"
 #include "kiosk/pixel_convert.h"
 #include "kiosk/poll_set.h"
 
@@ -63,7 +63,7 @@ class LibcameraSource : public CameraSource {
   ~LibcameraSource() override { stop(); }
 
   Status start() override {
-    Result<Fd> flag = make_event_flag();
+    Result<UniqueFd> flag = make_event_flag();
     if (!flag) return flag.error();
     ready_flag_ = std::move(flag.value());
     quiet_libcamera_logs();
@@ -221,7 +221,7 @@ class LibcameraSource : public CameraSource {
   unsigned stride_ = 0;
   bool acquired_ = false, started_ = false;
   std::atomic<bool> in_flight_{false};
-  Fd ready_flag_;
+  UniqueFd ready_flag_;
   std::mutex mutex_;
   std::optional<Image> frame_;
   std::string description_;

@@ -5,7 +5,7 @@
 namespace envmap::kiosk {
 
 FakeCameraSource::FakeCameraSource(Image frame) : frame_(std::move(frame)) {
-  Result<Fd> flag = make_event_flag();
+  Result<UniqueFd> flag = make_event_flag();
   if (flag) ready_flag_ = std::move(flag.value());
 }
 

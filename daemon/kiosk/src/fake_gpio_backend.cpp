@@ -8,7 +8,7 @@ namespace envmap::kiosk {
 
 FakeGpioBackend::FakeGpioBackend(std::string chip_name, unsigned num_lines)
     : chip_name_(std::move(chip_name)), num_lines_(num_lines) {
-  Result<Fd> flag = make_event_flag();
+  Result<UniqueFd> flag = make_event_flag();
   if (flag) event_ = std::move(flag.value());
 }
 

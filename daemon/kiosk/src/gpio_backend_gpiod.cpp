@@ -10,7 +10,7 @@
 #include <map>
 #include <optional>
 
-#include "kiosk/fd.h"
+#include "common/unique_fd.h"
 #include "kiosk/gpio_backend.h"
 #include "kiosk/poll_set.h"
 

@@ -28,7 +28,7 @@ Status GpioController::start() {
     if (Status st = backend_->request_output(out.line, out.active_low, false); !st) return st;
     if (out.mode != GpioOutputMode::Heartbeat) continue;
     if (heartbeats_.size() == kMaxHeartbeats) return Error{"gpio: at most 31 heartbeat outputs"};
-    Result<Fd> timer = make_periodic_timer(std::chrono::milliseconds(out.period_ms));
+    Result<UniqueFd> timer = make_periodic_timer(std::chrono::milliseconds(out.period_ms));
     if (!timer) return timer.error();
     if (Status st = poll_->add(timer->get(), static_cast<uint32_t>(heartbeats_.size() + 1)); !st) return st;
     heartbeats_.push_back({i, std::move(timer.value()), false});

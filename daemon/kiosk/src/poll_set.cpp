@@ -38,8 +38,8 @@ Result<uint32_t> PollSet::ready_mask() const {
   return mask;
 }
 
-Result<Fd> make_periodic_timer(std::chrono::nanoseconds period) {
-  Fd fd(timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC));
+Result<UniqueFd> make_periodic_timer(std::chrono::nanoseconds period) {
+  UniqueFd fd(timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC));
   if (!fd.valid()) return errno_error("timerfd_create");
   itimerspec spec{};
   spec.it_interval.tv_sec = static_cast<time_t>(period.count() / 1000000000);
@@ -55,8 +55,8 @@ uint64_t drain_timer(int timer_fd) {
   return expirations;
 }
 
-Result<Fd> make_event_flag() {
-  Fd fd(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
+Result<UniqueFd> make_event_flag() {
+  UniqueFd fd(eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC));
   if (!fd.valid()) return errno_error("eventfd");
   return fd;
 }

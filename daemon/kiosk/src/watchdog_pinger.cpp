@@ -7,7 +7,7 @@ namespace envmap::kiosk {
 Status WatchdogPinger::start() {
   const auto period = notifier_.watchdog_period();
   if (!period || period->count() <= 0) return ok_status();
-  Result<Fd> timer = make_periodic_timer(*period);
+  Result<UniqueFd> timer = make_periodic_timer(*period);
   if (!timer) return timer.error();
   timer_ = std::move(timer.value());
   notifier_.watchdog();  // the first ping at once: start-up may have used part of the interval

@@ -7,7 +7,7 @@
 #include "protocol/codec.h"
 #include "server/atlas_job.h"
 #include "server/frame_reply.h"
-#include "server/log.h"
+#include "common/log.h"
 #include "server/mesh_table.h"
 #include "server/render_quality.h"
 #include "server/wire_convert.h"

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "server/kiosk_config.h"
-#include "server/log.h"
+#include "common/log.h"
 
 namespace envmap::server {
 

@@ -23,11 +23,17 @@
 #include "kiosk/config_file.h"
 #include "server/kiosk_config.h"
 #include "server/listener.h"
-#include "server/log.h"
+#include "common/log.h"
 #include "server/memfd.h"
 #include "server/server.h"
 
 using namespace envmap::server;
+using envmap::LogLevel;
+using envmap::log_error;
+using envmap::log_info;
+using envmap::parse_log_level;
+using envmap::set_log_level;
+using envmap::set_log_program;
 namespace kiosk = envmap::kiosk;
 
 namespace {
@@ -188,7 +194,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   set_log_level(level.value());
-  route_gl_log();
+  set_log_program("envmapd");
 
   if (want_cameras) return list_cameras();
   kiosk::ConfigOverrides overrides;

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "geometry/raytracer.h"
-#include "server/log.h"
+#include "common/log.h"
 
 namespace envmap::server {
 

@@ -12,7 +12,7 @@
 #include "gl/context.h"
 #include "server/atlas_job.h"
 #include "server/kiosk_controller.h"
-#include "server/log.h"
+#include "common/log.h"
 #include "server/render_quality.h"
 #include "server/wire_convert.h"
 #include "server/work_estimates.h"

@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "server/log.h"
+#include "common/log.h"
 #include "server/signals.h"
 
 namespace envmap::server {

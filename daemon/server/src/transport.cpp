@@ -16,7 +16,7 @@
 
 #include "protocol/body_limits.h"
 #include "protocol/codec.h"
-#include "server/log.h"
+#include "common/log.h"
 #include "server/socket_io.h"
 
 namespace envmap::server {

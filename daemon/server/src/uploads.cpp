@@ -7,7 +7,7 @@
 
 #include "geometry/mesh.h"
 #include "protocol/codec.h"
-#include "server/log.h"
+#include "common/log.h"
 #include "server/request_handler.h"
 #include "server/wire_convert.h"
 #include "server/work_estimates.h"

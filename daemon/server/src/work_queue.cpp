@@ -10,7 +10,7 @@
 #include <string>
 
 #include "protocol/codec.h"
-#include "server/log.h"
+#include "common/log.h"
 #include "server/trace_job.h"
 #include "server/work_estimates.h"
 

@@ -6,12 +6,11 @@
 //    receiver answers with an error carrying the request's id, and the connection stays usable.
 #pragma once
 
-#include <cassert>
 #include <cstdint>
 #include <string>
 #include <string_view>
-#include <utility>
-#include <variant>
+
+#include "common/expected.h"
 
 namespace envmap::protocol {
 
@@ -71,26 +70,8 @@ struct MessageError {
   std::string detail;  // one line naming the message and field: "render.width 0 is outside [1, 8192]"
 };
 
-// A decoded value or the MessageError that stopped it (std::expected is C++23).
+// A decoded value or the MessageError that stopped it.
 template <class T>
-class [[nodiscard]] DecodeResult {
- public:
-  DecodeResult(T value) : state_(std::in_place_index<0>, std::move(value)) {}             // NOLINT: implicit
-  DecodeResult(MessageError error) : state_(std::in_place_index<1>, std::move(error)) {}  // NOLINT: implicit
-
-  bool ok() const { return state_.index() == 0; }
-  explicit operator bool() const { return ok(); }
-
-  T& value() & { assert(ok()); return std::get<0>(state_); }
-  const T& value() const& { assert(ok()); return std::get<0>(state_); }
-  T&& value() && { assert(ok()); return std::get<0>(std::move(state_)); }
-  T* operator->() { return &value(); }
-  const T* operator->() const { return &value(); }
-
-  const MessageError& error() const { assert(!ok()); return std::get<1>(state_); }
-
- private:
-  std::variant<T, MessageError> state_;
-};
+using DecodeResult = Expected<T, MessageError>;
 
 }  // namespace envmap::protocol

@@ -24,7 +24,7 @@
 #include <glm/vec2.hpp>
 
 #include "geometry/cube_face.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap {
 

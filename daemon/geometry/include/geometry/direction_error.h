@@ -19,7 +19,7 @@
 #include <glm/vec3.hpp>
 
 #include "geometry/reflection.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/uv_buffer.h"
 
 namespace envmap {

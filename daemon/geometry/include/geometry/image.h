@@ -8,7 +8,7 @@
 
 #include <glm/vec4.hpp>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap {
 

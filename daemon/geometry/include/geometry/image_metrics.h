@@ -10,7 +10,7 @@
 #include <glm/vec2.hpp>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap {
 

@@ -6,7 +6,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap {
 

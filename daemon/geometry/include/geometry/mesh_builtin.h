@@ -15,7 +15,7 @@
 #include <cstdint>
 
 #include "geometry/mesh.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap {
 

@@ -27,7 +27,7 @@
 #include <glm/vec3.hpp>
 
 #include "geometry/mesh.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/transform.h"
 #include "geometry/view_pyramid.h"
 

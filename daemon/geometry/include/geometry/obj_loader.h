@@ -25,7 +25,7 @@
 #include <string_view>
 
 #include "geometry/mesh.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap {
 

@@ -27,9 +27,9 @@
 
 #include <glm/vec3.hpp>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/scene.h"
 
 namespace envmap {

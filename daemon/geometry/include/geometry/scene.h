@@ -28,7 +28,7 @@
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
 #include "geometry/mesh.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/transform.h"
 
 namespace envmap {

@@ -4,7 +4,7 @@
 #include <glm/mat3x3.hpp>
 #include <glm/mat4x4.hpp>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap {
 

@@ -23,11 +23,11 @@
 
 #include <glm/vec3.hpp>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_clusters.h"
 #include "geometry/reflection.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/transform.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/view_pyramid.h"

@@ -15,7 +15,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/scene.h"
 
 namespace envmap {

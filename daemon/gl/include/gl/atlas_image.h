@@ -17,7 +17,7 @@
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/cube_faces.h"
 
 namespace envmap::gl {

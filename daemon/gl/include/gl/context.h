@@ -31,7 +31,7 @@
 #include <string_view>
 #include <vector>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/gl_api.h"
 
 namespace envmap::gl {

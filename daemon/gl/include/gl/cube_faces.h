@@ -9,7 +9,7 @@
 
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::gl {
 

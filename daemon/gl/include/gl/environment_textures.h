@@ -13,7 +13,7 @@
 
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/atlas_levels.h"
 #include "gl/cube_faces.h"
 #include "gl/gl_api.h"

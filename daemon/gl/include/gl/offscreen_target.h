@@ -3,7 +3,7 @@
 #pragma once
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/gl_api.h"
 
 namespace envmap::gl {

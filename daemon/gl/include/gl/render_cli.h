@@ -16,7 +16,7 @@
 #include <ostream>
 #include <string>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/scene.h"
 #include "gl/context.h"
 #include "io/environment_source.h"

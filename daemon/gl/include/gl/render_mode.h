@@ -4,7 +4,7 @@
 #include <array>
 #include <string_view>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::gl {
 

@@ -13,7 +13,7 @@
 #include "geometry/image.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_clusters.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/scene.h"
 #include "geometry/transform.h"
 #include "geometry/uv_buffer.h"

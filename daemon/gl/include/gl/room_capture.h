@@ -22,7 +22,7 @@
 #include <glm/vec3.hpp>
 
 #include "geometry/cube_face.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/scene.h"
 #include "gl/context.h"
 #include "gl/cube_faces.h"

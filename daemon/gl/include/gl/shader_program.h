@@ -5,7 +5,7 @@
 
 #include <string_view>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/gl_api.h"
 
 namespace envmap::gl {

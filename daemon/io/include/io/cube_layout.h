@@ -25,7 +25,7 @@
 #include <string_view>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "io/face_images.h"
 
 namespace envmap::io {

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <string>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "io/cube_layout.h"
 #include "io/face_images.h"
 #include "io/tone_map.h"

@@ -16,7 +16,7 @@
 #include <glm/vec3.hpp>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "io/face_images.h"
 
 namespace envmap::io {

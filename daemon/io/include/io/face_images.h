@@ -7,7 +7,7 @@
 #include <string>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::io {
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::io {
 

@@ -21,7 +21,7 @@
 #include <vector>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "io/tone_map.h"
 
 namespace envmap::io {

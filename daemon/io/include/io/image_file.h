@@ -10,7 +10,7 @@
 #include <string_view>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "io/hdr_image.h"
 #include "io/tone_map.h"
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::io {
 

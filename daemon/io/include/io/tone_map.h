@@ -19,7 +19,7 @@
 #include <cstdint>
 #include <string_view>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::io {
 

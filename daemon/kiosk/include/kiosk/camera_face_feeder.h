@@ -85,7 +85,7 @@ class CameraFaceFeeder {
   FaceMask fed_;
   FaceMask used_;
   std::optional<PollSet> poll_;
-  Fd timer_;
+  UniqueFd timer_;
   std::array<SampleMap, 6> maps_{};
   Stats stats_;
 };

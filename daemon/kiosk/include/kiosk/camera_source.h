@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "kiosk/config.h"
 
 namespace envmap::kiosk {

@@ -11,7 +11,7 @@
 #include <string>
 #include <string_view>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "kiosk/config.h"
 
 namespace envmap::kiosk {

@@ -5,7 +5,7 @@
 #include <deque>
 
 #include "kiosk/camera_source.h"
-#include "kiosk/fd.h"
+#include "common/unique_fd.h"
 
 namespace envmap::kiosk {
 
@@ -26,7 +26,7 @@ class FakeCameraSource : public CameraSource {
 
  private:
   Image frame_;
-  Fd ready_flag_;
+  UniqueFd ready_flag_;
   std::optional<Image> ready_;
   bool started_ = false;
   size_t captures_ = 0;

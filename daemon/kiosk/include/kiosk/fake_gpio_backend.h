@@ -5,7 +5,7 @@
 #include <map>
 #include <vector>
 
-#include "kiosk/fd.h"
+#include "common/unique_fd.h"
 #include "kiosk/gpio_backend.h"
 
 namespace envmap::kiosk {
@@ -33,7 +33,7 @@ class FakeGpioBackend : public GpioBackend {
   unsigned num_lines_;
   bool opened_ = false;
   size_t calls_ = 0;
-  Fd event_;
+  UniqueFd event_;
   std::vector<unsigned> inputs_;
   std::map<unsigned, std::vector<bool>> outputs_;
   std::vector<GpioEdge> pending_;

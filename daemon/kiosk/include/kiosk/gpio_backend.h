@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::kiosk {
 

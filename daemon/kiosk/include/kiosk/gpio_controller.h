@@ -54,7 +54,7 @@ class GpioController {
   std::optional<PollSet> poll_;
   struct Heartbeat {
     size_t output_index = 0;
-    Fd timer;
+    UniqueFd timer;
     bool level = false;
   };
   std::vector<Heartbeat> heartbeats_;  // PollSet tag i + 1 is heartbeats_[i]; tag 0 the line events

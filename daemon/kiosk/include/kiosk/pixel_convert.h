@@ -8,7 +8,7 @@
 #include <string_view>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 
 namespace envmap::kiosk {
 

@@ -6,8 +6,8 @@
 #include <chrono>
 #include <cstdint>
 
-#include "geometry/result.h"
-#include "kiosk/fd.h"
+#include "common/result.h"
+#include "common/unique_fd.h"
 
 namespace envmap::kiosk {
 
@@ -22,16 +22,16 @@ class PollSet {
   int fd() const { return epoll_.get(); }
 
  private:
-  Fd epoll_;
+  UniqueFd epoll_;
 };
 
 // A CLOCK_MONOTONIC timerfd firing every `period` from now.
-Result<Fd> make_periodic_timer(std::chrono::nanoseconds period);
+Result<UniqueFd> make_periodic_timer(std::chrono::nanoseconds period);
 // Reads the expiration count (0 if it had not expired: the fd is non-blocking).
 uint64_t drain_timer(int timer_fd);
 
 // Non-blocking eventfd used as a "something is ready" flag: signal() makes it readable, clear() not.
-Result<Fd> make_event_flag();
+Result<UniqueFd> make_event_flag();
 void signal_event_flag(int fd);
 void clear_event_flag(int fd);
 

@@ -4,7 +4,7 @@
 // the ping), so a worker stuck in a GL call gets the daemon restarted too.
 #pragma once
 
-#include "kiosk/fd.h"
+#include "common/unique_fd.h"
 #include "kiosk/notifier.h"
 
 namespace envmap::kiosk {
@@ -21,7 +21,7 @@ class WatchdogPinger {
 
  private:
   Notifier& notifier_;
-  Fd timer_;
+  UniqueFd timer_;
 };
 
 }  // namespace envmap::kiosk

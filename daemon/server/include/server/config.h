@@ -13,7 +13,7 @@
 #include "kiosk/config.h"
 #include "protocol/messages.h"
 #include "protocol/limits.h"
-#include "server/log.h"
+#include "common/log.h"
 #include "server/render_service.h"
 #include "server/scene_state.h"
 

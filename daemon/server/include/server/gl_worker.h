@@ -15,7 +15,7 @@
 #include <mutex>
 #include <optional>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "geometry/image.h"
 #include "geometry/scene.h"
 #include "geometry/uv_generator.h"

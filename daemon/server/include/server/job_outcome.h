@@ -12,7 +12,7 @@
 #include "protocol/limits.h"
 #include "protocol/messages.h"
 #include "server/memory_budget.h"
-#include "server/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server {
 

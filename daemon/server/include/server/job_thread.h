@@ -24,9 +24,9 @@
 #include <thread>
 #include <vector>
 
-#include "geometry/cancel.h"
-#include "geometry/result.h"
-#include "server/unique_fd.h"
+#include "common/cancel.h"
+#include "common/result.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server {
 

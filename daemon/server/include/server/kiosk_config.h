@@ -8,7 +8,7 @@
 #include <functional>
 #include <string_view>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "kiosk/config.h"
 #include "server/config.h"
 

@@ -26,7 +26,7 @@
 #include "kiosk/notifier.h"
 #include "protocol/messages.h"
 #include "server/config.h"
-#include "server/event_loop.h"
+#include "common/event_loop.h"
 #include "server/kiosk_devices.h"
 #include "server/work_queue.h"
 

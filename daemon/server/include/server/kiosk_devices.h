@@ -10,7 +10,7 @@
 #include <memory>
 #include <vector>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "kiosk/camera_source.h"
 #include "kiosk/config.h"
 #include "kiosk/gpio_backend.h"

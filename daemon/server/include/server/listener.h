@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <string>
 
-#include "geometry/result.h"
-#include "server/unique_fd.h"
+#include "common/result.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server {
 

@@ -24,8 +24,8 @@
 #include <thread>
 #include <vector>
 
-#include "geometry/result.h"
-#include "server/unique_fd.h"
+#include "common/result.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server {
 

@@ -14,7 +14,7 @@
 
 #include "server/memory_budget.h"
 #include "server/socket_io.h"
-#include "server/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server {
 

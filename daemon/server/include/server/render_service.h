@@ -16,7 +16,7 @@
 #include <string>
 
 #include "geometry/image.h"
-#include "geometry/result.h"
+#include "common/result.h"
 #include "gl/renderer.h"
 #include "server/memfd.h"
 #include "server/scene_state.h"

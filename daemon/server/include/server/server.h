@@ -40,7 +40,7 @@
 #include "geometry/image.h"
 #include "protocol/messages.h"
 #include "server/config.h"
-#include "server/event_loop.h"
+#include "common/event_loop.h"
 #include "server/gl_worker.h"
 #include "server/job_thread.h"
 #include "server/kiosk_controller.h"

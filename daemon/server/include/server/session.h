@@ -12,14 +12,14 @@
 #include <string>
 #include <vector>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "protocol/frame_reader.h"
-#include "server/event_loop.h"
+#include "common/event_loop.h"
 #include "server/memory_budget.h"
 #include "server/output_queue.h"
 #include "server/pending_events.h"
 #include "server/peer.h"
-#include "server/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server {
 

@@ -5,8 +5,8 @@
 
 #include <csignal>
 
-#include "geometry/result.h"
-#include "server/unique_fd.h"
+#include "common/result.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server {
 

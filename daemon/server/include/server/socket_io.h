@@ -10,7 +10,7 @@
 #include <span>
 #include <vector>
 
-#include "server/unique_fd.h"
+#include "common/unique_fd.h"
 
 namespace envmap::server {
 

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <functional>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "geometry/scene.h"
 #include "server/job_outcome.h"
 #include "server/memory_budget.h"

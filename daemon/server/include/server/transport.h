@@ -37,7 +37,7 @@
 #include "protocol/frame_reader.h"
 #include "protocol/messages.h"
 #include "server/config.h"
-#include "server/event_loop.h"
+#include "common/event_loop.h"
 #include "server/job_outcome.h"
 #include "server/listener.h"
 #include "server/session.h"

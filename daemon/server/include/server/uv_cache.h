@@ -15,7 +15,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "geometry/result.h"
+#include "common/result.h"
 #include "geometry/transform.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/uv_generator.h"

@@ -36,7 +36,7 @@
 #include <memory>
 #include <optional>
 
-#include "geometry/cancel.h"
+#include "common/cancel.h"
 #include "kiosk/camera_face_feeder.h"
 #include "protocol/messages.h"
 #include "server/config.h"

@@ -18,10 +18,10 @@
 #include <unordered_map>
 #include <vector>
 
-#include "geometry/result.h"
-#include "server/unique_fd.h"
+#include "common/result.h"
+#include "common/unique_fd.h"
 
-namespace envmap::server {
+namespace envmap {
 
 class EventLoop {
  public:
@@ -58,4 +58,4 @@ class EventLoop {
   bool dispatching_ = false;
 };
 
-}  // namespace envmap::server
+}  // namespace envmap

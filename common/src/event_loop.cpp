@@ -1,10 +1,10 @@
-#include "server/event_loop.h"
+#include "common/event_loop.h"
 
 #include <cerrno>
 #include <cstring>
 #include <string>
 
-namespace envmap::server {
+namespace envmap {
 
 Result<EventLoop> EventLoop::create() {
   EventLoop loop;
@@ -68,4 +68,4 @@ Result<int> EventLoop::run_once(int timeout_ms) {
   return n;
 }
 
-}  // namespace envmap::server
+}  // namespace envmap
