@@ -38,6 +38,9 @@ class EventLoop {
   void remove(Token token);
   bool contains(Token token) const;
   size_t size() const { return entries_.size(); }
+  // The epoll fd: readable while any registration is ready, so a loop can be watched from another
+  // (the kiosk's PollSet hands the daemon's loop one fd for several sources this way).
+  int fd() const { return epoll_.get(); }
 
   // Waits up to timeout_ms (-1: forever, 0: poll) and runs the handlers of what is ready. EINTR is
   // not an error. Returns the number of events seen.

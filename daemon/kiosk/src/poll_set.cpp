@@ -6,36 +6,31 @@
 
 #include <cerrno>
 #include <cstring>
+#include <string>
 
 namespace envmap::kiosk {
 
 static Error errno_error(const char* what) { return Error{std::string(what) + ": " + std::strerror(errno)}; }
 
 Result<PollSet> PollSet::create() {
-  PollSet set;
-  set.epoll_.reset(epoll_create1(EPOLL_CLOEXEC));
-  if (!set.epoll_.valid()) return errno_error("epoll_create1");
-  return set;
+  Result<EventLoop> loop = EventLoop::create();
+  if (!loop) return loop.error();
+  return PollSet(std::move(loop.value()));
 }
 
 Status PollSet::add(int fd, uint32_t tag) {
-  epoll_event ev{};
-  ev.events = EPOLLIN;
-  ev.data.u32 = tag;
-  if (epoll_ctl(epoll_.get(), EPOLL_CTL_ADD, fd, &ev) != 0) return errno_error("epoll_ctl");
+  if (tag >= 32) return Error{"PollSet: tag " + std::to_string(tag) + " is not below 32"};
+  uint32_t* ready = ready_.get();
+  Result<EventLoop::Token> token = loop_.add(fd, EPOLLIN, [ready, tag](uint32_t) { *ready |= 1u << tag; });
+  if (!token) return token.error();
   return ok_status();
 }
 
-Result<uint32_t> PollSet::ready_mask() const {
-  epoll_event events[16];
-  int n;
-  do {
-    n = epoll_wait(epoll_.get(), events, 16, 0);
-  } while (n < 0 && errno == EINTR);
-  if (n < 0) return errno_error("epoll_wait");
-  uint32_t mask = 0;
-  for (int i = 0; i < n; ++i) mask |= 1u << events[i].data.u32;
-  return mask;
+Result<uint32_t> PollSet::ready_mask() {
+  *ready_ = 0;
+  Result<int> seen = loop_.run_once(0);
+  if (!seen) return seen.error();
+  return *ready_;
 }
 
 Result<UniqueFd> make_periodic_timer(std::chrono::nanoseconds period) {

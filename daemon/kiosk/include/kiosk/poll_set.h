@@ -1,28 +1,34 @@
-// A readiness set: one pollable fd (an epoll instance) over a few others, plus a periodic timerfd
+// A readiness set: one pollable fd (an EventLoop of its own) over a few others, plus a periodic timerfd
 // and an eventfd, so a kiosk feature with several sources (line events and a heartbeat; camera frames
 // and a refresh tick) hands the daemon's event loop a single fd to watch.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
+#include <memory>
+#include <utility>
 
+#include "common/event_loop.h"
 #include "common/result.h"
 #include "common/unique_fd.h"
 
 namespace envmap::kiosk {
 
-// An epoll fd; add() watches another fd for EPOLLIN under a caller-chosen tag, ready() lists the tags
-// that are readable now without blocking. The epoll fd itself is readable while any member is.
+// Tags over common's EventLoop: add() watches another fd for EPOLLIN under a caller-chosen tag (< 32),
+// ready_mask() lists the tags that are readable now without blocking. fd() is the loop's epoll fd,
+// readable while any member is.
 class PollSet {
  public:
   static Result<PollSet> create();
   Status add(int fd, uint32_t tag);
-  // Tags readable now (at most 16 at once: far more than any user here has).
-  Result<uint32_t> ready_mask() const;  // bit `tag` set for each ready member (tag < 32)
-  int fd() const { return epoll_.get(); }
+  Result<uint32_t> ready_mask();  // bit `tag` set for each ready member
+  int fd() const { return loop_.fd(); }
 
  private:
-  UniqueFd epoll_;
+  explicit PollSet(EventLoop loop) : loop_(std::move(loop)) {}
+  EventLoop loop_;
+  // The handlers set bits here; heap-held so that a moved PollSet's handlers still find it.
+  std::unique_ptr<uint32_t> ready_ = std::make_unique<uint32_t>(0);
 };
 
 // A CLOCK_MONOTONIC timerfd firing every `period` from now.
