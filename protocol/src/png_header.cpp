@@ -1,9 +1,9 @@
-#include "png_header.h"
+#include "protocol/png_header.h"
 
 #include <algorithm>
 #include <array>
 
-namespace envmap::protocol::detail {
+namespace envmap::protocol {
 
 namespace {
 
@@ -32,4 +32,4 @@ std::optional<PngSize> read_png_size(std::span<const uint8_t> file) {
   return PngSize{read_be32(file, kWidthOffset), read_be32(file, kHeightOffset)};
 }
 
-}  // namespace envmap::protocol::detail
+}  // namespace envmap::protocol

@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-#include "png_header.h"
+#include "protocol/png_header.h"
 #include "protocol/codec.h"
 #include "utf8.h"
 #include "wire_reader.h"
@@ -111,7 +111,7 @@ void check_image(Checker& c, ImageFormat format, uint32_t width, uint32_t height
                   std::to_string(height) + " needs " + std::to_string(raw_rgba8_size(width, height)));
     return;
   }
-  const std::optional<detail::PngSize> png = detail::read_png_size(data);
+  const std::optional<PngSize> png = read_png_size(data);
   c.require(png.has_value(), ErrorCode::InvalidField, field + " is not a PNG (signature and IHDR)");
   if (png)
     c.require(png->width == width && png->height == height, ErrorCode::InvalidField,
@@ -522,7 +522,7 @@ void check(Checker& c, const AtlasReply& m, const Limits& limits) {
   }
   c.require(m.image_size() > 0, ErrorCode::InvalidField, "an empty PNG");
   if (m.delivery != Delivery::Inline || !c.ok()) return;
-  const std::optional<detail::PngSize> png = detail::read_png_size(m.inline_data);
+  const std::optional<PngSize> png = read_png_size(m.inline_data);
   c.require(png.has_value(), ErrorCode::InvalidField, "image is not a PNG (signature and IHDR)");
   if (png)
     c.require(png->width == e.width && png->height == e.height, ErrorCode::InvalidField,
