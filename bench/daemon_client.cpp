@@ -3,10 +3,8 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/socket.h>
 #include <sys/un.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -15,8 +13,6 @@
 #include <filesystem>
 #include <thread>
 #include <variant>
-
-extern char** environ;
 
 namespace envmap::bench {
 
@@ -48,58 +44,35 @@ Result<DaemonProcess> DaemonProcess::start(const DaemonOptions& options) {
   DaemonProcess d;
   d.dir_ = templ;
   d.socket_ = templ + "/envmapd.sock";
-  std::vector<std::string> args = {options.binary,
-                                   "--socket", d.socket_,
-                                   "--backend", options.backend,
-                                   "--face-size", std::to_string(options.face_size),
-                                   "--sphere-triangles", std::to_string(options.sphere_triangles),
-                                   "--log-level", "warning"};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  if (int rc = ::posix_spawn(&pid, options.binary.c_str(), nullptr, nullptr, argv.data(), environ); rc != 0)
-    return Error{std::string("posix_spawn envmapd: ") + std::strerror(rc)};
-  d.pid_ = pid;
+  Result<ChildProcess> child = ChildProcess::spawn({.argv = {options.binary,
+                                                             "--socket", d.socket_,
+                                                             "--backend", options.backend,
+                                                             "--face-size", std::to_string(options.face_size),
+                                                             "--sphere-triangles", std::to_string(options.sphere_triangles),
+                                                             "--log-level", "warning"}});
+  if (!child) return child.error();
+  d.process_ = std::move(child.value());
   // Ready once the socket accepts a connection.
-  const auto deadline = Clock::now() + options.start_timeout;
-  for (;;) {
-    if (const int fd = connect_unix(d.socket_); fd >= 0) {
-      ::close(fd);
-      return d;
-    }
-    int status = 0;
-    if (::waitpid(pid, &status, WNOHANG) == pid) {
-      d.pid_ = -1;
-      return Error{"envmapd exited during start-up (status " + std::to_string(status) + ")"};
-    }
-    if (Clock::now() > deadline) return Error{"envmapd did not open " + d.socket_ + " in time"};
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  const Status ready = d.process_.wait_ready(
+      [&] {
+        const int fd = connect_unix(d.socket_);
+        if (fd >= 0) ::close(fd);
+        return fd >= 0;
+      },
+      options.start_timeout);
+  if (!ready) return Error{"envmapd " + ready.error().message};
+  return d;
 }
 
-DaemonProcess::DaemonProcess(DaemonProcess&& o) noexcept : pid_(o.pid_), dir_(std::move(o.dir_)), socket_(std::move(o.socket_)) {
-  o.pid_ = -1;
+DaemonProcess::DaemonProcess(DaemonProcess&& o) noexcept
+    : process_(std::move(o.process_)), dir_(std::move(o.dir_)), socket_(std::move(o.socket_)) {
   o.dir_.clear();
 }
 
 DaemonProcess::~DaemonProcess() { stop(); }
 
 void DaemonProcess::stop() {
-  if (pid_ > 0) {
-    ::kill(pid_, SIGTERM);
-    int status = 0;
-    const auto deadline = Clock::now() + std::chrono::seconds(5);
-    while (::waitpid(pid_, &status, WNOHANG) == 0) {
-      if (Clock::now() > deadline) {
-        ::kill(pid_, SIGKILL);
-        ::waitpid(pid_, &status, 0);
-        break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    pid_ = -1;
-  }
+  process_.stop(SIGTERM, std::chrono::seconds(5));
   if (!dir_.empty()) {
     std::error_code ec;
     std::filesystem::remove_all(dir_, ec);

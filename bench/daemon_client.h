@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "common/child_process.h"
 #include "common/result.h"
 #include "protocol/codec.h"
 #include "bench_stats.h"
@@ -40,7 +41,7 @@ class DaemonProcess {
 
  private:
   DaemonProcess() = default;
-  pid_t pid_ = -1;
+  ChildProcess process_;
   std::string dir_;
   std::string socket_;
 };

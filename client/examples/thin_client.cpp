@@ -9,15 +9,14 @@
 // Exit: 0 the images match (PSNR >= --min-psnr), 1 they do not, 2 bad arguments, 77 no daemon or no
 // GL here (ctest counts that as skipped).
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <thread>
 
+#include "common/child_process.h"
 #include "common/log.h"
 #include "envmapd/client.h"
 #include "fixed_function_draw.h"
@@ -47,33 +46,23 @@ class SpawnedDaemon {
     if (::mkdtemp(dir) == nullptr) return false;
     dir_ = dir;
     socket = dir_ + "/envmapd.sock";
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const std::string face = std::to_string(args.face_size);
-      ::execl(args.spawn.c_str(), args.spawn.c_str(), "--socket", socket.c_str(), "--backend", "egl-surfaceless",
-              "--face-size", face.c_str(), "--sphere-triangles", "2000", "--log-level", "warning", nullptr);
-      ::_exit(127);
-    }
-    for (int i = 0; i < 1500; ++i) {
-      if (envmapd::Client::connect(envmapd::Endpoint::unix_socket(socket))) return true;
-      if (::waitpid(pid_, nullptr, WNOHANG) == pid_) {
-        pid_ = -1;
-        return false;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    return false;
+    envmap::Result<envmap::ChildProcess> child = envmap::ChildProcess::spawn(
+        {.argv = {args.spawn, "--socket", socket, "--backend", "egl-surfaceless", "--face-size",
+                  std::to_string(args.face_size), "--sphere-triangles", "2000", "--log-level", "warning"}});
+    if (!child) return false;
+    process_ = std::move(child.value());
+    return process_
+        .wait_ready([&] { return envmapd::Client::connect(envmapd::Endpoint::unix_socket(socket)).ok(); },
+                    std::chrono::seconds(30))
+        .ok();
   }
   ~SpawnedDaemon() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGTERM);
-      ::waitpid(pid_, nullptr, 0);
-    }
+    process_.stop(SIGTERM, std::chrono::seconds(10));
     if (!dir_.empty()) ::rmdir(dir_.c_str());  // the daemon unlinks its socket
   }
 
  private:
-  pid_t pid_ = -1;
+  envmap::ChildProcess process_;
   std::string dir_;
 };
 

@@ -3,7 +3,6 @@
 #pragma once
 
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -11,32 +10,23 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-#include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "temp_dir.h"
+#include "common/child_process.h"
 #include "envmapd/client.h"
 #include "text_file.h"
 
 namespace envmapd::testing {
 
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (std::filesystem::temp_directory_path() / "envmapd-client-XXXXXX").string();
-    path_ = ::mkdtemp(pattern.data()) ? pattern : std::string();
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-  const std::string& path() const { return path_; }
+using envmap::ChildProcess;
+using envmap::Result;
+using envmap::Status;
 
- private:
-  std::string path_;
-};
+using envmap::test::TempDir;
 
 // The daemon's options in every client test: a small room and sphere keep each frame quick.
 inline constexpr int kFaceSize = 64;
@@ -57,43 +47,22 @@ class Daemon {
     }
     socket_ = dir_.file("envmapd.sock");
     log_ = dir_.file("envmapd.log");
-    std::vector<std::string> args = {binary, "--socket", socket_, "--backend", "egl-surfaceless",
-                                     "--face-size", std::to_string(kFaceSize), "--sphere-triangles",
-                                     std::to_string(kSphereTriangles)};
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      if (std::freopen(log_.c_str(), "w", stderr) == nullptr) ::_exit(126);
-      ::execv(argv[0], argv.data());
-      ::_exit(127);
+    Result<ChildProcess> child = ChildProcess::spawn(
+        {.argv = {binary, "--socket", socket_, "--backend", "egl-surfaceless", "--face-size", std::to_string(kFaceSize),
+                  "--sphere-triangles", std::to_string(kSphereTriangles)},
+         .log_path = log_});
+    if (!child) {
+      why = child.error().message;
+      return false;
     }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (Client::connect(Endpoint::unix_socket(socket_))) return true;
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        why = "envmapd exited during start-up (no GL?): " + log_text();
-        return false;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    why = "envmapd did not listen within 30 s";
-    return false;
+    process_ = std::move(child.value());
+    const Status ready = process_.wait_ready(
+        [&] { return Client::connect(Endpoint::unix_socket(socket_)).ok(); }, std::chrono::seconds(30));
+    if (!ready) why = "envmapd " + ready.error().message + " (no GL?): " + log_text();
+    return ready.ok();
   }
 
-  ~Daemon() {
-    if (pid_ <= 0) return;
-    ::kill(pid_, SIGTERM);
-    for (int i = 0; i < 500; ++i) {
-      if (::waitpid(pid_, nullptr, WNOHANG) == pid_) return;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    ::kill(pid_, SIGKILL);
-    ::waitpid(pid_, nullptr, 0);
-  }
+  ~Daemon() { process_.stop(SIGTERM, std::chrono::milliseconds(5000)); }
 
   const std::string& socket() const { return socket_; }
   Endpoint endpoint() const { return Endpoint::unix_socket(socket_); }
@@ -107,7 +76,7 @@ class Daemon {
   TempDir dir_;
   std::string socket_;
   std::string log_;
-  pid_t pid_ = -1;
+  ChildProcess process_;  // declared after dir_: stopped before the directory goes
 };
 
 // A suite that shares one daemon: started before its first test, stopped after its last; every test

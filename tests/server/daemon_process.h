@@ -2,15 +2,15 @@
 #pragma once
 
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <optional>
 #include <string>
-#include <thread>
+#include <utility>
 #include <vector>
 
+#include "common/child_process.h"
 #include "server_test_support.h"
 #include "test_client.h"
 #include "text_file.h"
@@ -39,58 +39,29 @@ class DaemonProcess {
   bool start(const std::vector<std::string>& extra, std::string& why) {
     socket_ = dir_.file("envmapd.sock");
     log_ = dir_.file("envmapd.log");
-    std::vector<std::string> args = {envmapd_binary(), "--socket", socket_, "--log-level", "info"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      FILE* f = std::freopen(log_.c_str(), "w", stderr);
-      (void)f;
-      ::execv(argv[0], argv.data());
-      ::_exit(127);
+    ChildOptions options{.argv = {envmapd_binary(), "--socket", socket_, "--log-level", "info"}, .log_path = log_};
+    options.argv.insert(options.argv.end(), extra.begin(), extra.end());
+    Result<ChildProcess> child = ChildProcess::spawn(options);
+    if (!child) {
+      why = child.error().message;
+      return false;
     }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (std::chrono::steady_clock::now() < deadline) {
-      if (TestClient::connect(socket_)) return true;
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        why = "envmapd exited during start-up: " + log_text();
-        return false;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    why = "envmapd did not listen within 60 s";
-    return false;
+    process_ = std::move(child.value());
+    const Status ready = process_.wait_ready([&] { return TestClient::connect(socket_).has_value(); },
+                                             std::chrono::seconds(60));
+    if (!ready) why = "envmapd " + ready.error().message + ": " + log_text();
+    return ready.ok();
   }
 
   // Sends `sig` and waits (at most `timeout`) for the exit status; nothing on timeout (then killed).
   std::optional<int> stop(int sig = SIGTERM, std::chrono::milliseconds timeout = std::chrono::milliseconds(20000)) {
-    if (pid_ <= 0) return std::nullopt;
-    ::kill(pid_, sig);
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    ::kill(pid_, SIGKILL);
-    ::waitpid(pid_, nullptr, 0);
-    pid_ = -1;
-    return std::nullopt;
+    return process_.stop(sig, timeout);
   }
 
-  ~DaemonProcess() { stop(SIGKILL, std::chrono::milliseconds(5000)); }
-
-  void signal(int sig) { ::kill(pid_, sig); }
-  int fd_count() const { return open_fd_count("/proc/" + std::to_string(pid_) + "/fd"); }
+  void signal(int sig) { process_.signal(sig); }
+  int fd_count() const { return open_fd_count("/proc/" + std::to_string(process_.pid()) + "/fd"); }
   const std::string& socket() const { return socket_; }
-  pid_t pid() const { return pid_; }
+  pid_t pid() const { return process_.pid(); }
   std::string log_text() const {
     return envmap::test::read_text_file(log_);
   }
@@ -99,7 +70,7 @@ class DaemonProcess {
   TempDir dir_;
   std::string socket_;
   std::string log_;
-  pid_t pid_ = -1;
+  ChildProcess process_;  // declared after dir_: stopped before the directory goes
 };
 
 }  // namespace envmap::server::testing

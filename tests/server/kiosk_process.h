@@ -3,18 +3,14 @@
 #pragma once
 
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <optional>
 #include <string>
-#include <thread>
 #include <utility>
 #include <vector>
 
+#include "common/child_process.h"
 #include "server_test_support.h"
 #include "text_file.h"
 
@@ -26,65 +22,43 @@ inline bool contains(const std::string& haystack, const std::string& needle) { r
 class KioskProcess {
  public:
   KioskProcess(std::vector<std::string> args, std::vector<std::pair<std::string, std::string>> env = {})
-      : args_(std::move(args)), env_(std::move(env)), log_(dir_.file("output.log")) {}
-  ~KioskProcess() { stop(SIGKILL, std::chrono::milliseconds(5000)); }
+      : options_{.argv = std::move(args), .log_path = dir_.file("output.log"), .stdout_to_log = true, .env = std::move(env)} {}
 
+  // A program that cannot be started reads as one that exited 127, as a shell reports it.
   void start() {
-    pid_ = ::fork();
-    if (pid_ != 0) return;
-    for (auto& [k, v] : env_) ::setenv(k.c_str(), v.c_str(), 1);
-    if (std::freopen(log_.c_str(), "w", stderr) == nullptr) ::_exit(126);
-    ::dup2(STDERR_FILENO, STDOUT_FILENO);
-    std::vector<char*> argv;
-    for (std::string& a : args_) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ::execvp(argv[0], argv.data());
-    ::_exit(127);
+    Result<ChildProcess> child = ChildProcess::spawn(options_);
+    if (child) process_ = std::move(child.value());
+    else spawn_failed_ = true;
   }
 
   // Waits for the exit status (at most `timeout`); nothing if still running.
   std::optional<int> wait(std::chrono::milliseconds timeout = std::chrono::milliseconds(60000)) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (pid_ > 0) {
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-      }
-      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (spawn_failed_) {
+      spawn_failed_ = false;
+      return 127;
     }
-    return std::nullopt;
+    return process_.wait(timeout);
   }
   std::optional<int> run(std::chrono::milliseconds timeout = std::chrono::milliseconds(60000)) {
     start();
     return wait(timeout);
   }
   std::optional<int> stop(int sig = SIGTERM, std::chrono::milliseconds timeout = std::chrono::milliseconds(20000)) {
-    if (pid_ <= 0) return std::nullopt;
-    ::kill(pid_, sig);
-    std::optional<int> status = wait(timeout);
-    if (!status && pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-      pid_ = -1;
-    }
-    return status;
+    return process_.stop(sig, timeout);
   }
-  void signal(int sig) { ::kill(pid_, sig); }
-  bool running() const { return pid_ > 0; }
-  pid_t pid() const { return pid_; }
+  void signal(int sig) { process_.signal(sig); }
+  bool running() const { return process_.running(); }
+  pid_t pid() const { return process_.pid(); }
 
   std::string output() const {
-    return envmap::test::read_text_file(log_);
+    return envmap::test::read_text_file(options_.log_path);
   }
 
  private:
   TempDir dir_;
-  std::vector<std::string> args_;
-  std::vector<std::pair<std::string, std::string>> env_;
-  std::string log_;
-  pid_t pid_ = -1;
+  ChildOptions options_;
+  bool spawn_failed_ = false;
+  ChildProcess process_;  // declared after dir_: stopped before the directory goes
 };
 
 }  // namespace envmap::server::testing

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "temp_dir.h"
 #include "common/unique_fd.h"
 
 namespace envmap::server::testing {
@@ -30,25 +31,6 @@ inline int open_fd_count(const std::string& proc_fd_dir = "/proc/self/fd") {
   return proc_fd_dir == "/proc/self/fd" ? n - 1 : n;
 }
 
-// A fresh directory under TMPDIR (or /tmp), removed with its contents at destruction.
-class TempDir {
- public:
-  TempDir() {
-    const char* base = std::getenv("TMPDIR");
-    std::string tmpl = std::string(base && base[0] ? base : "/tmp") + "/envmapd-test-XXXXXX";
-    if (!::mkdtemp(tmpl.data())) std::abort();
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    const std::string cmd = "rm -rf '" + path_ + "'";
-    if (std::system(cmd.c_str()) != 0) {
-    }
-  }
-  const std::string& path() const { return path_; }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
+using envmap::test::TempDir;
 
 }  // namespace envmap::server::testing
