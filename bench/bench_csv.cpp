@@ -17,53 +17,63 @@ namespace {
 
 constexpr std::array<std::string_view, 50> kColumns = {
     // what the row is
-    "kind",        // render | uvgen | serve | refresh | skip
-    "skip",        // skip rows: which skipped work (bench_skips.h)
-    "enabled",     // skip rows: 0 | 1, the skip off or on
-    "setting",     // smoke | quick | full
-    "backend",     // the GL context's backend (render rows of GL modes, serve rows)
-    "mode",        // a render mode name, or atlas-proj-refined (bench_measure.h); serve rows: the daemon's mode
-    "box",         // 0 | 1: box projection (parallax correction)
-    "path",        // serve rows: in-process | daemon-inline | daemon-memfd
-    "format",      // serve rows: raw | png
-    "triangles",   // the mirror mesh's triangles (raytrace: 0, the analytic sphere)
-    "width", "height", "face_size",
+    "kind",       // render | uvgen | serve | refresh | skip
+    "skip",       // skip rows: which skipped work (bench_skips.h)
+    "enabled",    // skip rows: 0 | 1, the skip off or on
+    "setting",    // smoke | quick | full
+    "backend",    // the GL context's backend (render rows of GL modes, serve rows)
+    "mode",       // a render mode name, or atlas-proj-refined (bench_measure.h); serve rows: the daemon's mode
+    "box",        // 0 | 1: box projection (parallax correction)
+    "path",       // serve rows: in-process | daemon-inline | daemon-memfd
+    "format",     // serve rows: raw | png
+    "triangles",  // the mirror mesh's triangles (raytrace: 0, the analytic sphere)
+    "width",
+    "height",
+    "face_size",
     "repetitions",
     "max_direction_error",  // render rows of GL modes: UvOptions::max_direction_error, texels; 0 = off
     // time, medians over the repetitions, milliseconds
-    "frame_ms",        // render(): CPU work + GL draw + readback (raytrace: the trace)
-    "cpu_uv_ms",       // UV generation (atlas modes), per-vertex reflections (cubemap-vertex), sphere map
-    "draw_ms",         // GL submission to glFinish
-    "readback_ms",     // glReadPixels and the row flip
-    "encode_ms",       // encode_png of the frame, timed on its own
-    "frame_png_ms",    // frame + encode, median of the per-frame sums
+    "frame_ms",      // render(): CPU work + GL draw + readback (raytrace: the trace)
+    "cpu_uv_ms",     // UV generation (atlas modes), per-vertex reflections (cubemap-vertex), sphere map
+    "draw_ms",       // GL submission to glFinish
+    "readback_ms",   // glReadPixels and the row flip
+    "encode_ms",     // encode_png of the frame, timed on its own
+    "frame_png_ms",  // frame + encode, median of the per-frame sums
     // UV buffer (atlas modes)
-    "uv_triangles_out", "uv_clipped", "uv_culled",
+    "uv_triangles_out",
+    "uv_clipped",
+    "uv_culled",
     // image error over the mirror object (eroded mask), against the ray-traced reference
-    "psnr_db", "max_abs",                    // reference traces the real room (parallax included)
-    "psnr_distant_db", "max_abs_distant",    // reference with distant_environment: interpolation only
+    "psnr_db",
+    "max_abs",  // reference traces the real room (parallax included)
+    "psnr_distant_db",
+    "max_abs_distant",  // reference with distant_environment: interpolation only
     "pixels",
     // direction error of the sampled direction vs the per-pixel reflection, texels of a face
     // over the output triangles that face the eye (DirectionErrorOptions::visible_only)
-    "dir_kind",   // affine (atlas) | projective (atlas-proj, its refined series, cubemap-vertex)
-    "dir_mean_texels", "dir_p95_texels", "dir_max_texels",
+    "dir_kind",  // affine (atlas) | projective (atlas-proj, its refined series, cubemap-vertex)
+    "dir_mean_texels",
+    "dir_p95_texels",
+    "dir_max_texels",
     // uvgen rows: UV generation alone
-    "uv_threads_cpu_ratio",   // process CPU time / wall time while generating (cores in use)
-    "uv_mtris_per_s",         // input triangles per second of wall time, millions
-    "uv_mtris_per_core_s",    // input triangles per second of CPU time, millions
+    "uv_threads_cpu_ratio",  // process CPU time / wall time while generating (cores in use)
+    "uv_mtris_per_s",        // input triangles per second of wall time, millions
+    "uv_mtris_per_core_s",   // input triangles per second of CPU time, millions
     // serve rows
-    "rtt_ms",          // request sent to the whole reply (and, memfd, its pages) in hand
-    "server_ms",       // the daemon's own timings: queue + uv + render + readback + encode
-    "handover_ms",     // rtt - server: protocol, socket (or memfd) and client-side work
+    "rtt_ms",       // request sent to the whole reply (and, memfd, its pages) in hand
+    "server_ms",    // the daemon's own timings: queue + uv + render + readback + encode
+    "handover_ms",  // rtt - server: protocol, socket (or memfd) and client-side work
     "image_bytes",
-    "client_map_ms",   // memfd rows: the client's mmap and page touching, part of handover_ms
+    "client_map_ms",      // memfd rows: the client's mmap and page touching, part of handover_ms
     "client_release_ms",  // memfd rows: munmap and close once done (frees the pages), not in rtt_ms
-    "uv_ms_server", "render_ms_server", "encode_ms_server",
+    "uv_ms_server",
+    "render_ms_server",
+    "encode_ms_server",
     "rtt_p90_ms",
     // refresh rows: a dynamic environment's upload (bench_refresh.h), medians over the repetitions
-    "refresh_call",    // set_environment (every face, whole) | update_faces (the changed ones)
+    "refresh_call",  // set_environment (every face, whole) | update_faces (the changed ones)
     "faces_changed",
-    "upload_ms",       // the call and a glFinish
+    "upload_ms",  // the call and a glFinish
     "note",
 };
 

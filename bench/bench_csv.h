@@ -23,7 +23,7 @@ class CsvRow {
   CsvRow& set(std::string_view column, std::string value);
   CsvRow& set(std::string_view column, double value);
   CsvRow& set_int(std::string_view column, long long value);
-  std::string get(std::string_view column) const;  // "" when unset
+  std::string get(std::string_view column) const;    // "" when unset
   double get_double(std::string_view column) const;  // NaN when unset or not a number
 
  private:

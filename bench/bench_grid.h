@@ -18,17 +18,17 @@ struct Resolution {
 };
 
 struct GridSettings {
-  std::string name;                    // "smoke", "quick", "full"
-  std::vector<size_t> triangles;       // sphere tessellations requested (make_uv_sphere_with_triangles)
+  std::string name;               // "smoke", "quick", "full"
+  std::vector<size_t> triangles;  // sphere tessellations requested (make_uv_sphere_with_triangles)
   std::vector<Resolution> resolutions;
-  int warmup = 1;                      // frames rendered and discarded before the timed ones
-  int repetitions = 5;                 // timed frames per cell; the median is reported
-  int raytrace_repetitions = 3;        // the CPU reference is slow at large sizes
-  int face_size = 256;                 // cube faces (and wall textures) of the built-in room
-  size_t uvgen_triangles = 1000000;    // the UV-generation throughput measurement (target 3); 0: skip
-  size_t skip_triangles = 200000;      // the skipped-work measurements (bench_skips.h); 0: skip
-  bool daemon = true;                  // the serving measurements (targets 4, 5)
-  size_t daemon_triangles = 10000;     // tessellation of the daemon's (and its in-process twin's) sphere
+  int warmup = 1;                    // frames rendered and discarded before the timed ones
+  int repetitions = 5;               // timed frames per cell; the median is reported
+  int raytrace_repetitions = 3;      // the CPU reference is slow at large sizes
+  int face_size = 256;               // cube faces (and wall textures) of the built-in room
+  size_t uvgen_triangles = 1000000;  // the UV-generation throughput measurement (target 3); 0: skip
+  size_t skip_triangles = 200000;    // the skipped-work measurements (bench_skips.h); 0: skip
+  bool daemon = true;                // the serving measurements (targets 4, 5)
+  size_t daemon_triangles = 10000;   // tessellation of the daemon's (and its in-process twin's) sphere
   int daemon_repetitions = 15;
   // The refined series (atlas-proj with UvOptions::max_direction_error): these tessellations, each
   // bound (texels of a face), box off and on, at every resolution. Its own list, not --triangles': the

@@ -33,7 +33,9 @@ void common_columns(CsvRow& row, const RunOptions& o, std::string_view kind) {
 
 void error_columns(CsvRow& row, const Image& frame, const ReferenceImage& real, const ReferenceImage& distant) {
   if (Result<ImageError> e = compare_to_reference(frame, real.image, real.mask)) {
-    row.set("psnr_db", e->psnr_db).set_int("max_abs", e->max_abs_error).set_int("pixels", static_cast<long long>(e->pixel_count));
+    row.set("psnr_db", e->psnr_db)
+        .set_int("max_abs", e->max_abs_error)
+        .set_int("pixels", static_cast<long long>(e->pixel_count));
   }
   if (Result<ImageError> e = compare_to_reference(frame, distant.image, distant.mask)) {
     row.set("psnr_distant_db", e->psnr_db).set_int("max_abs_distant", e->max_abs_error);
@@ -60,7 +62,8 @@ std::optional<BoxProjection> box_for(const Scene& scene, bool box) {
 
 // Over the output triangles that face the eye: with culling off the back faces are in the buffer but
 // no viewer sees them, so the culling-off and culling-on figures describe the same surface.
-Result<DirectionError> visible_direction_error(const UvBuffer& buffer, const Pose& pose, const std::optional<BoxProjection>& box) {
+Result<DirectionError> visible_direction_error(const UvBuffer& buffer, const Pose& pose,
+                                               const std::optional<BoxProjection>& box) {
   DirectionErrorOptions options;
   options.visible_only = true;
   Result<DirectionError> d = measure_direction_error(buffer, pose.eye, box, options);
@@ -153,12 +156,16 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
     CsvRow row;
     common_columns(row, o, "render");
     row.set("backend", "cpu").set("mode", "raytrace").set_int("box", 0).set_int("triangles", 0);
-    row.set_int("width", res.width).set_int("height", res.height).set_int("repetitions", static_cast<long long>(times.size()));
+    row.set_int("width", res.width)
+        .set_int("height", res.height)
+        .set_int("repetitions", static_cast<long long>(times.size()));
     row.set("frame_ms", median(times));
     // Against itself the reference is exact; against the distant-environment image its difference is
     // the parallax the cube map cannot represent.
     if (Result<ImageError> e = compare_to_reference(real->image, distant->image, distant->mask))
-      row.set("psnr_distant_db", e->psnr_db).set_int("max_abs_distant", e->max_abs_error).set_int("pixels", static_cast<long long>(e->pixel_count));
+      row.set("psnr_distant_db", e->psnr_db)
+          .set_int("max_abs_distant", e->max_abs_error)
+          .set_int("pixels", static_cast<long long>(e->pixel_count));
     row.set("note", "ground truth; psnr_distant = parallax alone");
     const Clock::time_point e0 = Clock::now();
     if (Result<std::vector<uint8_t>> png = encode_png(real->image)) row.set("encode_ms", ms_between(e0, Clock::now()));
@@ -209,8 +216,8 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
             direction_columns(row, "projective", it->second.projective);
         }
         rows.push_back(row);
-        log << "  " << gl::mode_name(v.mode) << (v.box ? " box" : "") << " " << triangles << " tris " << res.width << "x"
-            << res.height << ": " << row.get("frame_ms") << " ms, " << row.get("psnr_db") << " dB\n";
+        log << "  " << gl::mode_name(v.mode) << (v.box ? " box" : "") << " " << triangles << " tris " << res.width
+            << "x" << res.height << ": " << row.get("frame_ms") << " ms, " << row.get("psnr_db") << " dB\n";
       }
     }
   }
@@ -237,7 +244,8 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
           CsvRow row;
           common_columns(row, o, "render");
           row.set("backend", backend).set("mode", std::string(kRefinedSeries)).set_int("box", box ? 1 : 0);
-          row.set_int("triangles", static_cast<long long>(triangles)).set("max_direction_error", static_cast<double>(bound));
+          row.set_int("triangles", static_cast<long long>(triangles))
+              .set("max_direction_error", static_cast<double>(bound));
           if (Status s = measure_cell(renderer, g, pose, frame, refs[ri], row); !s) return s;
           const std::pair key{box, bound};
           if (!measured.count(key)) {
@@ -248,9 +256,9 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
           uv_columns(row, measured[key].second);
           direction_columns(row, "projective", measured[key].first.projective);
           rows.push_back(row);
-          log << "  " << kRefinedSeries << (box ? " box" : "") << " T=" << bound << " " << triangles << " tris " << res.width
-              << "x" << res.height << ": " << row.get("frame_ms") << " ms, " << row.get("psnr_db") << " dB, "
-              << row.get("uv_triangles_out") << " drawn\n";
+          log << "  " << kRefinedSeries << (box ? " box" : "") << " T=" << bound << " " << triangles << " tris "
+              << res.width << "x" << res.height << ": " << row.get("frame_ms") << " ms, " << row.get("psnr_db")
+              << " dB, " << row.get("uv_triangles_out") << " drawn\n";
         }
     }
   }
@@ -272,47 +280,47 @@ Status run_uvgen(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   // One thread (the per-core figure of target 3), then one per hardware thread (the renderer's
   // default): the same buffer, so the CPU time per triangle should hardly move.
   for (unsigned threads : {1u, 0u})
-  for (bool box : {false, true}) {
-    UvOptions uv;
-    uv.layout = AtlasLayout{.face_size = g.face_size, .gutter = 2, .arrangement = AtlasArrangement::Grid3x2};
-    uv.cull_backfaces = o.cull_backfaces;
-    if (box) uv.box_projection = room_box(scene.room);
-    UvGenerator generator(threads);
-    UvBuffer buffer;
-    const Pose pose;
-    int counter = 0;
-    for (int w = 0; w < g.warmup; ++w)
-      if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer, {},
-                                        &clusters.value());
-          !s)
-        return s;
-    std::vector<double> wall, cpu;
-    for (int r = 0; r < std::max(9, g.repetitions); ++r) {
-      const double c0 = process_cpu_ms();
-      const Clock::time_point t0 = Clock::now();
-      if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer, {},
-                                        &clusters.value());
-          !s)
-        return s;
-      wall.push_back(ms_between(t0, Clock::now()));
-      cpu.push_back(process_cpu_ms() - c0);
+    for (bool box : {false, true}) {
+      UvOptions uv;
+      uv.layout = AtlasLayout{.face_size = g.face_size, .gutter = 2, .arrangement = AtlasArrangement::Grid3x2};
+      uv.cull_backfaces = o.cull_backfaces;
+      if (box) uv.box_projection = room_box(scene.room);
+      UvGenerator generator(threads);
+      UvBuffer buffer;
+      const Pose pose;
+      int counter = 0;
+      for (int w = 0; w < g.warmup; ++w)
+        if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer,
+                                          {}, &clusters.value());
+            !s)
+          return s;
+      std::vector<double> wall, cpu;
+      for (int r = 0; r < std::max(9, g.repetitions); ++r) {
+        const double c0 = process_cpu_ms();
+        const Clock::time_point t0 = Clock::now();
+        if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(pose, counter++).eye, uv, buffer,
+                                          {}, &clusters.value());
+            !s)
+          return s;
+        wall.push_back(ms_between(t0, Clock::now()));
+        cpu.push_back(process_cpu_ms() - c0);
+      }
+      const double w = median(wall), c = median(cpu);
+      CsvRow row;
+      common_columns(row, o, "uvgen");
+      row.set("mode", "atlas-proj").set_int("box", box ? 1 : 0).set_int("triangles", static_cast<long long>(triangles));
+      row.set_int("repetitions", static_cast<long long>(wall.size())).set("cpu_uv_ms", w);
+      row.set("uv_threads_cpu_ratio", c / w).set("uv_mtris_per_s", static_cast<double>(triangles) / (w * 1e3));
+      row.set("uv_mtris_per_core_s", static_cast<double>(triangles) / (c * 1e3));
+      row.set_int("uv_triangles_out", static_cast<long long>(buffer.stats.triangles_out))
+          .set_int("uv_clipped", static_cast<long long>(buffer.stats.clipped))
+          .set_int("uv_culled", static_cast<long long>(buffer.stats.culled));
+      row.set("note", std::string(o.cull_backfaces ? "culling on" : "culling off") + ", " +
+                          std::to_string(generator.threads()) + (generator.threads() == 1 ? " thread" : " threads"));
+      rows.push_back(row);
+      log << "  uvgen " << triangles << " tris box=" << box << " threads=" << generator.threads() << ": " << w
+          << " ms wall, " << c << " ms cpu\n";
     }
-    const double w = median(wall), c = median(cpu);
-    CsvRow row;
-    common_columns(row, o, "uvgen");
-    row.set("mode", "atlas-proj").set_int("box", box ? 1 : 0).set_int("triangles", static_cast<long long>(triangles));
-    row.set_int("repetitions", static_cast<long long>(wall.size())).set("cpu_uv_ms", w);
-    row.set("uv_threads_cpu_ratio", c / w).set("uv_mtris_per_s", static_cast<double>(triangles) / (w * 1e3));
-    row.set("uv_mtris_per_core_s", static_cast<double>(triangles) / (c * 1e3));
-    row.set_int("uv_triangles_out", static_cast<long long>(buffer.stats.triangles_out))
-        .set_int("uv_clipped", static_cast<long long>(buffer.stats.clipped))
-        .set_int("uv_culled", static_cast<long long>(buffer.stats.culled));
-    row.set("note", std::string(o.cull_backfaces ? "culling on" : "culling off") + ", " + std::to_string(generator.threads()) +
-                        (generator.threads() == 1 ? " thread" : " threads"));
-    rows.push_back(row);
-    log << "  uvgen " << triangles << " tris box=" << box << " threads=" << generator.threads() << ": " << w << " ms wall, "
-        << c << " ms cpu\n";
-  }
   return ok_status();
 }
 
@@ -335,7 +343,7 @@ class TakenFrame {
   TakenFrame& operator=(const TakenFrame&) = delete;
   Status take(int fd, uint64_t size) {
     fd_ = fd;
-    struct stat st{};
+    struct stat st {};
     if (::fstat(fd, &st) != 0 || static_cast<uint64_t>(st.st_size) < size) return Error{"memfd smaller than announced"};
     void* p = ::mmap(nullptr, size, PROT_READ, MAP_SHARED, fd, 0);
     if (p == MAP_FAILED) return Error{"mmap of the frame's memfd failed"};
@@ -506,9 +514,15 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
     {
       CsvRow row;
       common_columns(row, o, "serve");
-      row.set("backend", backend).set("mode", "atlas-proj").set_int("box", 0).set("path", "in-process").set("format", "raw");
+      row.set("backend", backend)
+          .set("mode", "atlas-proj")
+          .set_int("box", 0)
+          .set("path", "in-process")
+          .set("format", "raw");
       row.set_int("triangles", static_cast<long long>(mirror->mesh.triangle_count()));
-      row.set_int("width", res.width).set_int("height", res.height).set_int("repetitions", static_cast<long long>(inproc.size()));
+      row.set_int("width", res.width)
+          .set_int("height", res.height)
+          .set_int("repetitions", static_cast<long long>(inproc.size()));
       row.set("frame_ms", inproc_ms).set("rtt_ms", inproc_ms).set("rtt_p90_ms", p90(inproc));
       row.set_int("image_bytes", static_cast<long long>(image.rgba.size()));
       rows.push_back(row);
@@ -531,10 +545,18 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
       row.set("backend", o.daemon_backend).set("mode", "atlas-proj").set_int("box", 0);
       row.set("path", d == protocol::Delivery::Inline ? "daemon-inline" : "daemon-memfd").set("format", "raw");
       row.set_int("triangles", static_cast<long long>(mirror->mesh.triangle_count()));
-      row.set_int("width", res.width).set_int("height", res.height).set_int("repetitions", static_cast<long long>(v.size()));
-      row.set("rtt_ms", median(rtt)).set("rtt_p90_ms", p90(rtt)).set("server_ms", median(server)).set("handover_ms", median(handover));
-      if (d == protocol::Delivery::Memfd) row.set("client_map_ms", median(client)).set("client_release_ms", median(release));
-      row.set("uv_ms_server", median(uv)).set("render_ms_server", median(render)).set("encode_ms_server", median(encode));
+      row.set_int("width", res.width)
+          .set_int("height", res.height)
+          .set_int("repetitions", static_cast<long long>(v.size()));
+      row.set("rtt_ms", median(rtt))
+          .set("rtt_p90_ms", p90(rtt))
+          .set("server_ms", median(server))
+          .set("handover_ms", median(handover));
+      if (d == protocol::Delivery::Memfd)
+        row.set("client_map_ms", median(client)).set("client_release_ms", median(release));
+      row.set("uv_ms_server", median(uv))
+          .set("render_ms_server", median(render))
+          .set("encode_ms_server", median(encode));
       row.set_int("image_bytes", v.empty() ? 0 : static_cast<long long>(v.front().bytes));
       row.set("note", d == protocol::Delivery::Memfd ? "client maps the memfd and touches every page" : "");
       rows.push_back(row);

@@ -22,10 +22,10 @@ namespace envmap::bench {
 
 struct RunOptions {
   GridSettings grid;
-  std::string backend = "auto";                 // in-process GL backend (context.h)
+  std::string backend = "auto";  // in-process GL backend (context.h)
   std::string daemon_backend = "egl-surfaceless";
   std::string envmapd_binary;
-  bool cull_backfaces = true;                   // the grid's and uvgen's UV generation
+  bool cull_backfaces = true;  // the grid's and uvgen's UV generation
 };
 
 // Consecutive frames alternate between the pose's eye and one moved by this much, so that every

@@ -51,7 +51,8 @@ Status check(const RefreshOptions& o) {
   if (o.face_sizes.empty()) return Error{"refresh: no face sizes"};
   for (int n : o.face_sizes)
     if (n < 1 || n > AtlasLayout::kMaxFaceSize)
-      return Error{"refresh: face size " + std::to_string(n) + " outside [1, " + std::to_string(AtlasLayout::kMaxFaceSize) + "]"};
+      return Error{"refresh: face size " + std::to_string(n) + " outside [1, " +
+                   std::to_string(AtlasLayout::kMaxFaceSize) + "]"};
   if (o.repetitions < 1 || o.repetitions > 1000) return Error{"refresh: repetitions must be in [1, 1000]"};
   if (o.warmup < 0 || o.warmup > 1000) return Error{"refresh: warm-up must be in [0, 1000]"};
   return ok_status();
@@ -71,7 +72,9 @@ Status run_refresh(const RefreshOptions& options, const std::string& csv_path, s
 
   const FaceMask one = FaceMask().set(face_index(CubeFace::PosY));
   const FaceMask three = FaceMask(one).set(face_index(CubeFace::PosX)).set(face_index(CubeFace::PosZ));
-  const Cell cells[] = {{"set_environment", FaceMask().set()}, {"update_faces", one}, {"update_faces", three},
+  const Cell cells[] = {{"set_environment", FaceMask().set()},
+                        {"update_faces", one},
+                        {"update_faces", three},
                         {"update_faces", FaceMask().set()}};
 
   std::vector<CsvRow> rows;

@@ -23,8 +23,8 @@ std::string fmt(double v, const char* f) {
 namespace {
 
 int mode_order(const std::string& m) {
-  static constexpr std::string_view kOrder[] = {"atlas",         "atlas-proj", "atlas-proj-refined", "cubemap-vertex",
-                                                "cubemap-pixel", "spheremap",  "raytrace"};
+  static constexpr std::string_view kOrder[] = {
+      "atlas", "atlas-proj", "atlas-proj-refined", "cubemap-vertex", "cubemap-pixel", "spheremap", "raytrace"};
   for (int i = 0; i < 7; ++i)
     if (m == kOrder[i]) return i;
   return 7;
@@ -67,9 +67,11 @@ std::optional<double> x_at(std::vector<std::pair<double, double>> pts, double y_
 std::vector<const CsvRow*> cells(const std::vector<CsvRow>& rows, const std::string& mode, int box, int w, int h) {
   std::vector<const CsvRow*> out;
   for (const CsvRow* r : of_kind(rows, "render"))
-    if (r->get("mode") == mode && r->get_double("box") == box && r->get_double("width") == w && r->get_double("height") == h)
+    if (r->get("mode") == mode && r->get_double("box") == box && r->get_double("width") == w &&
+        r->get_double("height") == h)
       out.push_back(r);
-  std::sort(out.begin(), out.end(), [](const CsvRow* a, const CsvRow* b) { return a->get_double("triangles") < b->get_double("triangles"); });
+  std::sort(out.begin(), out.end(),
+            [](const CsvRow* a, const CsvRow* b) { return a->get_double("triangles") < b->get_double("triangles"); });
   return out;
 }
 
@@ -85,7 +87,8 @@ struct EqualPsnr {
 // For each cubemap-pixel cell (time, PSNR): the curve's time to the same PSNR, interpolated in log time
 // between the first of its points (in curve order) to reach it and the one before (its first already
 // better: its first time, an upper bound).
-EqualPsnr time_at_equal_psnr(const std::vector<const CsvRow*>& cp, const std::vector<const CsvRow*>& curve, const char* column) {
+EqualPsnr time_at_equal_psnr(const std::vector<const CsvRow*>& cp, const std::vector<const CsvRow*>& curve,
+                             const char* column) {
   EqualPsnr out;
   for (const CsvRow* c : cp) {
     const double p = c->get_double(column), t_cp = c->get_double("frame_ms");
@@ -97,7 +100,8 @@ EqualPsnr time_at_equal_psnr(const std::vector<const CsvRow*>& cp, const std::ve
         log_t = std::log(curve[0]->get_double("frame_ms"));
       } else {
         const double p0 = curve[i - 1]->get_double(column);
-        const double l0 = std::log(curve[i - 1]->get_double("frame_ms")), l1 = std::log(curve[i]->get_double("frame_ms"));
+        const double l0 = std::log(curve[i - 1]->get_double("frame_ms")),
+                     l1 = std::log(curve[i]->get_double("frame_ms"));
         log_t = l0 + (p - p0) * (l1 - l0) / (pi - p0);
       }
       break;
@@ -173,8 +177,10 @@ void target_equal_psnr(const std::vector<CsvRow>& rows, std::vector<TargetResult
       const auto ap = cells(rows, "atlas-proj", v.box, w, h);
       if (cp.empty() || ap.empty()) continue;
       verdict_equal_psnr(time_at_equal_psnr(cp, ap, v.column), "atlas-proj", best_psnr(ap, v.column), t);
-      t.detail = "for each cubemap-pixel tessellation, its PSNR; atlas-proj's frame time to that PSNR interpolated in log time "
-                 "along its tessellations, over cubemap-pixel's time ('not reached': beyond atlas-proj's finest mesh)";
+      t.detail =
+          "for each cubemap-pixel tessellation, its PSNR; atlas-proj's frame time to that PSNR interpolated in log "
+          "time "
+          "along its tessellations, over cubemap-pixel's time ('not reached': beyond atlas-proj's finest mesh)";
       out.push_back(t);
     }
   }
@@ -193,9 +199,10 @@ void target_refined_equal_psnr(const std::vector<CsvRow>& rows, std::vector<Targ
       t.goal = "<= 1.00";
       verdict_equal_psnr(time_at_equal_psnr(cp, pareto_front(refined, v.column), v.column), "refined atlas-proj",
                          best_psnr(refined, v.column), t);
-      t.detail = "as (1), with atlas-proj-refined's cells (each tessellation of the refined series and each "
-                 "max_direction_error) as one curve: their Pareto front in time, interpolated in log time "
-                 "('not reached': beyond the series' best cell)";
+      t.detail =
+          "as (1), with atlas-proj-refined's cells (each tessellation of the refined series and each "
+          "max_direction_error) as one curve: their Pareto front in time, interpolated in log time "
+          "('not reached': beyond the series' best cell)";
       out.push_back(t);
     }
   }
@@ -217,7 +224,8 @@ void target_quarter_triangles(const std::vector<CsvRow>& rows, std::vector<Targe
   // Direction error (resolution independent): log-log, extrapolated along the end segments.
   {
     std::vector<std::pair<double, double>> curve;
-    for (const CsvRow* r : proj) curve.push_back({std::log(r->get_double("triangles")), std::log(r->get_double("dir_mean_texels"))});
+    for (const CsvRow* r : proj)
+      curve.push_back({std::log(r->get_double("triangles")), std::log(r->get_double("dir_mean_texels"))});
     TargetResult t;
     t.name = "(2) triangles atlas-proj needs for atlas's direction error (mean), box off";
     t.goal = "<= 0.25";
@@ -239,7 +247,8 @@ void target_quarter_triangles(const std::vector<CsvRow>& rows, std::vector<Targe
   // Image error against the distant-environment reference (interpolation alone), same resolution.
   {
     std::vector<std::pair<double, double>> curve;
-    for (const CsvRow* r : proj) curve.push_back({std::log(r->get_double("triangles")), r->get_double("psnr_distant_db")});
+    for (const CsvRow* r : proj)
+      curve.push_back({std::log(r->get_double("triangles")), r->get_double("psnr_distant_db")});
     TargetResult t;
     t.name = "(2b) triangles atlas-proj needs for atlas's PSNR (distant reference, " + res_name(w, h) + "), box off";
     t.goal = "<= 0.25";
@@ -254,7 +263,9 @@ void target_quarter_triangles(const std::vector<CsvRow>& rows, std::vector<Targe
     }
     t.measured = list.empty() ? "not reached" : fmt(worst, "%.2f") + " worst (" + list + ")";
     t.verdict = list.empty() ? "not measured" : (worst <= 0.25 ? "met" : "not met");
-    t.detail = "log-linear in triangles, no extrapolation (an atlas-proj curve already above at its coarsest gives an upper bound)";
+    t.detail =
+        "log-linear in triangles, no extrapolation (an atlas-proj curve already above at its coarsest gives an upper "
+        "bound)";
     out.push_back(t);
   }
 }
@@ -269,7 +280,8 @@ std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
   for (const CsvRow* r : of_kind(rows, "uvgen")) {
     if (r->get_double("box") != 0) continue;
     TargetResult t;
-    t.name = "(3) UV generation at " + fmt(r->get_double("triangles"), "%.0f") + " triangles, per core (" + r->get("note") + ", clipping)";
+    t.name = "(3) UV generation at " + fmt(r->get_double("triangles"), "%.0f") + " triangles, per core (" +
+             r->get("note") + ", clipping)";
     t.goal = ">= 50 Mtris/s";
     const double v = r->get_double("uv_mtris_per_core_s");
     t.measured = fmt(v, "%.1f") + " Mtris/s per core (" + fmt(r->get_double("uv_mtris_per_s"), "%.1f") + " wall, " +
@@ -291,7 +303,8 @@ std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
       t.name = std::string("(4) daemon / in-process frame, 512x512 raw, ") + (path + 7);
       t.goal = "<= 1.15";
       const double ratio = d->get_double("rtt_ms") / in->get_double("frame_ms");
-      t.measured = fmt(ratio, "%.3f") + " (" + fmt(d->get_double("rtt_ms")) + " ms vs " + fmt(in->get_double("frame_ms")) + " ms)";
+      t.measured = fmt(ratio, "%.3f") + " (" + fmt(d->get_double("rtt_ms")) + " ms vs " +
+                   fmt(in->get_double("frame_ms")) + " ms)";
       t.verdict = ratio <= 1.15 ? "met" : "not met";
       t.detail = "client round trip vs Renderer::render in the same process, interleaved frame by frame";
       out.push_back(t);
@@ -305,8 +318,9 @@ std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
     t.measured = fmt(v, "%.3f") + " ms (round trip " + fmt(m->get_double("rtt_ms")) + " ms; client mmap + page touch " +
                  fmt(m->get_double("client_map_ms"), "%.3f") + " ms)";
     t.verdict = v <= 0.5 ? "met" : "not met";
-    t.detail = "round trip less the daemon's own timings (render, readback); includes the memfd write and seal, "
-               "the socket, and mapping and touching every page on the client";
+    t.detail =
+        "round trip less the daemon's own timings (render, readback); includes the memfd write and seal, "
+        "the socket, and mapping and touching every page on the client";
     out.push_back(t);
     if (const CsvRow* i = serve(1920, "daemon-inline")) {
       TargetResult u;
@@ -326,45 +340,55 @@ std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
 void print_summary(const std::vector<CsvRow>& rows, std::ostream& out) {
   std::vector<const CsvRow*> render = of_kind(rows, "render");
   std::stable_sort(render.begin(), render.end(), [](const CsvRow* a, const CsvRow* b) {
-    const double pa = a->get_double("width") * a->get_double("height"), pb = b->get_double("width") * b->get_double("height");
+    const double pa = a->get_double("width") * a->get_double("height"),
+                 pb = b->get_double("width") * b->get_double("height");
     if (pa != pb) return pa < pb;
     const int ma = mode_order(a->get("mode")), mb = mode_order(b->get("mode"));
     if (ma != mb) return ma < mb;
     if (a->get_double("box") != b->get_double("box")) return a->get_double("box") < b->get_double("box");
-    if (a->get_double("triangles") != b->get_double("triangles")) return a->get_double("triangles") < b->get_double("triangles");
+    if (a->get_double("triangles") != b->get_double("triangles"))
+      return a->get_double("triangles") < b->get_double("triangles");
     return a->get_double("max_direction_error") > b->get_double("max_direction_error");  // coarse bound first
   });
   if (!render.empty()) {
-    out << "| size | mode | box | triangles | T texels | drawn | frame ms | cpu/uv | draw | readback | png | PSNR dB | PSNR distant dB | max abs | dir. error texels |\n"
+    out << "| size | mode | box | triangles | T texels | drawn | frame ms | cpu/uv | draw | readback | png | PSNR dB | "
+           "PSNR distant dB | max abs | dir. error texels |\n"
         << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const CsvRow* r : render) {
       const double bound = r->get_double("max_direction_error");
-      out << "| " << r->get("width") << "x" << r->get("height") << " | " << r->get("mode") << " | " << (r->get("box") == "1" ? "on" : "off")
-          << " | " << r->get("triangles") << " | " << (bound > 0 ? fmt(bound) : "–") << " | "
-          << (r->get("uv_triangles_out").empty() ? "–" : r->get("uv_triangles_out")) << " | " << fmt(r->get_double("frame_ms")) << " | " << fmt(r->get_double("cpu_uv_ms"))
-          << " | " << fmt(r->get_double("draw_ms")) << " | " << fmt(r->get_double("readback_ms")) << " | "
+      out << "| " << r->get("width") << "x" << r->get("height") << " | " << r->get("mode") << " | "
+          << (r->get("box") == "1" ? "on" : "off") << " | " << r->get("triangles") << " | "
+          << (bound > 0 ? fmt(bound) : "–") << " | "
+          << (r->get("uv_triangles_out").empty() ? "–" : r->get("uv_triangles_out")) << " | "
+          << fmt(r->get_double("frame_ms")) << " | " << fmt(r->get_double("cpu_uv_ms")) << " | "
+          << fmt(r->get_double("draw_ms")) << " | " << fmt(r->get_double("readback_ms")) << " | "
           << fmt(r->get_double("encode_ms")) << " | " << fmt(r->get_double("psnr_db"), "%.2f") << " | "
           << fmt(r->get_double("psnr_distant_db"), "%.2f") << " | " << r->get("max_abs") << " | "
-          << fmt(r->get_double("dir_mean_texels")) << (r->get("dir_kind").empty() ? "" : " " + r->get("dir_kind")) << " |\n";
+          << fmt(r->get_double("dir_mean_texels")) << (r->get("dir_kind").empty() ? "" : " " + r->get("dir_kind"))
+          << " |\n";
     }
     out << "\n";
   }
   const auto uv = of_kind(rows, "uvgen");
   if (!uv.empty()) {
-    out << "| UV generation | box | wall ms | Mtris/s | Mtris/s per core | cores busy | clipped | culled |\n|---|---|---|---|---|---|---|---|\n";
+    out << "| UV generation | box | wall ms | Mtris/s | Mtris/s per core | cores busy | clipped | culled "
+           "|\n|---|---|---|---|---|---|---|---|\n";
     for (const CsvRow* r : uv)
-      out << "| " << r->get("triangles") << " tris | " << (r->get("box") == "1" ? "on" : "off") << " | " << fmt(r->get_double("cpu_uv_ms"))
-          << " | " << fmt(r->get_double("uv_mtris_per_s")) << " | " << fmt(r->get_double("uv_mtris_per_core_s")) << " | "
-          << fmt(r->get_double("uv_threads_cpu_ratio")) << " | " << r->get("uv_clipped") << " | " << r->get("uv_culled") << " |\n";
+      out << "| " << r->get("triangles") << " tris | " << (r->get("box") == "1" ? "on" : "off") << " | "
+          << fmt(r->get_double("cpu_uv_ms")) << " | " << fmt(r->get_double("uv_mtris_per_s")) << " | "
+          << fmt(r->get_double("uv_mtris_per_core_s")) << " | " << fmt(r->get_double("uv_threads_cpu_ratio")) << " | "
+          << r->get("uv_clipped") << " | " << r->get("uv_culled") << " |\n";
     out << "\n";
   }
   const auto serve = of_kind(rows, "serve");
   if (!serve.empty()) {
-    out << "| serving | path | triangles | round trip ms | p90 | daemon's own ms | handover ms | bytes |\n|---|---|---|---|---|---|---|---|\n";
+    out << "| serving | path | triangles | round trip ms | p90 | daemon's own ms | handover ms | bytes "
+           "|\n|---|---|---|---|---|---|---|---|\n";
     for (const CsvRow* r : serve)
-      out << "| " << r->get("width") << "x" << r->get("height") << " raw | " << r->get("path") << " | " << r->get("triangles") << " | "
-          << fmt(r->get_double("rtt_ms")) << " | " << fmt(r->get_double("rtt_p90_ms")) << " | " << fmt(r->get_double("server_ms"))
-          << " | " << fmt(r->get_double("handover_ms"), "%.3f") << " | " << r->get("image_bytes") << " |\n";
+      out << "| " << r->get("width") << "x" << r->get("height") << " raw | " << r->get("path") << " | "
+          << r->get("triangles") << " | " << fmt(r->get_double("rtt_ms")) << " | " << fmt(r->get_double("rtt_p90_ms"))
+          << " | " << fmt(r->get_double("server_ms")) << " | " << fmt(r->get_double("handover_ms"), "%.3f") << " | "
+          << r->get("image_bytes") << " |\n";
     out << "\n";
   }
 }
@@ -378,8 +402,9 @@ void print_skips(const std::vector<CsvRow>& rows, std::ostream& out) {
     const CsvRow& off = *skip[i];
     const CsvRow& on = *skip[i + 1];
     const double a = off.get_double("frame_ms"), b = on.get_double("frame_ms");
-    out << "| " << off.get("skip") << " | " << off.get("triangles") << " | " << fmt(a) << " | " << fmt(b) << " | " << fmt(b / a)
-        << " | " << off.get("uv_triangles_out") << " / " << on.get("uv_triangles_out") << " | " << off.get("note") << " |\n";
+    out << "| " << off.get("skip") << " | " << off.get("triangles") << " | " << fmt(a) << " | " << fmt(b) << " | "
+        << fmt(b / a) << " | " << off.get("uv_triangles_out") << " / " << on.get("uv_triangles_out") << " | "
+        << off.get("note") << " |\n";
   }
   out << "\n";
 }
@@ -387,7 +412,8 @@ void print_skips(const std::vector<CsvRow>& rows, std::ostream& out) {
 void print_targets(const std::vector<TargetResult>& targets, std::ostream& out) {
   if (targets.empty()) return;
   out << "| target | goal | measured | verdict |\n|---|---|---|---|\n";
-  for (const TargetResult& t : targets) out << "| " << t.name << " | " << t.goal << " | " << t.measured << " | " << t.verdict << " |\n";
+  for (const TargetResult& t : targets)
+    out << "| " << t.name << " | " << t.goal << " | " << t.measured << " | " << t.verdict << " |\n";
   out << "\n";
   for (const TargetResult& t : targets) out << "- " << t.name << ": " << t.detail << "\n";
 }

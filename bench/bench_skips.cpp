@@ -45,7 +45,8 @@ struct Skip {
   std::function<Result<Sample>(bool enabled, int frame)> measure;
 };
 
-Status run_one(const Skip& skip, const RunOptions& o, size_t triangles, int size, std::vector<CsvRow>& rows, std::ostream& log) {
+Status run_one(const Skip& skip, const RunOptions& o, size_t triangles, int size, std::vector<CsvRow>& rows,
+               std::ostream& log) {
   std::vector<double> ms[2], uv[2];
   UvStats stats[2];
   const int reps = std::max(5, o.grid.repetitions);
@@ -115,7 +116,8 @@ Status run_skips(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   if (!clusters) return clusters.error();
   auto generate = [&](UvGenerator& generator, const UvOptions& uv, int n) -> Result<Sample> {
     const Clock::time_point t0 = Clock::now();
-    if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(Pose{}, n).eye, uv, buffer, {}, &clusters.value());
+    if (Status s = generator.generate(mirror->mesh, mirror->transform, jittered(Pose{}, n).eye, uv, buffer, {},
+                                      &clusters.value());
         !s)
       return s.error();
     const double ms = ms_between(t0, Clock::now());

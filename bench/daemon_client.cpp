@@ -38,18 +38,17 @@ int connect_unix(const std::string& path) {
 // ---- DaemonProcess ----------------------------------------------------------------------------------
 
 Result<DaemonProcess> DaemonProcess::start(const DaemonOptions& options) {
-  if (::access(options.binary.c_str(), X_OK) != 0) return Error{"envmapd not found or not executable: " + options.binary};
+  if (::access(options.binary.c_str(), X_OK) != 0)
+    return Error{"envmapd not found or not executable: " + options.binary};
   std::string templ = (std::filesystem::temp_directory_path() / "envmap-bench-XXXXXX").string();
   if (::mkdtemp(templ.data()) == nullptr) return Error{errno_text("mkdtemp")};
   DaemonProcess d;
   d.dir_ = templ;
   d.socket_ = templ + "/envmapd.sock";
-  Result<ChildProcess> child = ChildProcess::spawn({.argv = {options.binary,
-                                                             "--socket", d.socket_,
-                                                             "--backend", options.backend,
-                                                             "--face-size", std::to_string(options.face_size),
-                                                             "--sphere-triangles", std::to_string(options.sphere_triangles),
-                                                             "--log-level", "warning"}});
+  Result<ChildProcess> child =
+      ChildProcess::spawn({.argv = {options.binary, "--socket", d.socket_, "--backend", options.backend, "--face-size",
+                                    std::to_string(options.face_size), "--sphere-triangles",
+                                    std::to_string(options.sphere_triangles), "--log-level", "warning"}});
   if (!child) return child.error();
   d.process_ = std::move(child.value());
   // Ready once the socket accepts a connection.
@@ -89,7 +88,11 @@ Result<DaemonConnection> DaemonConnection::connect(const std::string& socket_pat
 }
 
 DaemonConnection::DaemonConnection(DaemonConnection&& o) noexcept
-    : fd_(o.fd_), next_id_(o.next_id_), reader_(std::move(o.reader_)), fds_(std::move(o.fds_)), buffer_(std::move(o.buffer_)) {
+    : fd_(o.fd_),
+      next_id_(o.next_id_),
+      reader_(std::move(o.reader_)),
+      fds_(std::move(o.fds_)),
+      buffer_(std::move(o.buffer_)) {
   o.fd_ = -1;
   o.fds_.clear();
 }

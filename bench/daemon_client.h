@@ -13,15 +13,15 @@
 #include <string>
 #include <vector>
 
+#include "bench_stats.h"
 #include "common/child_process.h"
 #include "common/result.h"
 #include "protocol/codec.h"
-#include "bench_stats.h"
 
 namespace envmap::bench {
 
 struct DaemonOptions {
-  std::string binary;                      // envmapd
+  std::string binary;  // envmapd
   std::string backend = "egl-surfaceless";
   int face_size = 256;
   size_t sphere_triangles = 4000;

@@ -21,7 +21,6 @@
 #include <string>
 #include <vector>
 
-#include "common/log.h"
 #include "bench_csv.h"
 #include "bench_grid.h"
 #include "bench_measure.h"
@@ -29,6 +28,7 @@
 #include "bench_report.h"
 #include "bench_skips.h"
 #include "bench_stats.h"
+#include "common/log.h"
 
 #ifndef ENVMAPD_BINARY
 #define ENVMAPD_BINARY "envmapd"
@@ -52,9 +52,12 @@ int main(int argc, char** argv) {
   using namespace envmap::bench;
   CLI::App app{"envmap-bench: run time against error for every render mode, in-process and through envmapd"};
   bool quick = false, full = false, smoke = false;
-  auto* quick_flag = app.add_flag("--quick", quick, "the quick grid (default): 200, 2k, 20k triangles at 256x256, 5 repetitions");
-  auto* full_flag = app.add_flag("--full", full, "the full grid: 100 to 1M triangles, 256x256 to 1920x1080, 15 repetitions");
-  auto* smoke_flag = app.add_flag("--smoke", smoke, "a few seconds: 200 and 2k triangles at 128x128, 2 repetitions, no daemon");
+  auto* quick_flag =
+      app.add_flag("--quick", quick, "the quick grid (default): 200, 2k, 20k triangles at 256x256, 5 repetitions");
+  auto* full_flag =
+      app.add_flag("--full", full, "the full grid: 100 to 1M triangles, 256x256 to 1920x1080, 15 repetitions");
+  auto* smoke_flag =
+      app.add_flag("--smoke", smoke, "a few seconds: 200 and 2k triangles at 128x128, 2 repetitions, no daemon");
   quick_flag->excludes(full_flag)->excludes(smoke_flag);
   full_flag->excludes(smoke_flag);
   std::string out_dir = "out/bench";
@@ -70,16 +73,20 @@ int main(int argc, char** argv) {
   app.add_flag("--no-cull", no_cull, "UV generation without back-face culling");
   bool no_skips = false;
   app.add_flag("--no-skips", no_skips, "skip the skipped-work measurements (each skip off and on)");
-  app.add_flag("--no-refresh", no_refresh, "skip the environment refresh timings (refresh_<setting>.csv next to the CSV)");
+  app.add_flag("--no-refresh", no_refresh,
+               "skip the environment refresh timings (refresh_<setting>.csv next to the CSV)");
   RunOptions run;
-  app.add_option("--backend", run.backend, "in-process GL backend (auto, egl-surfaceless, osmesa, ...)")->capture_default_str();
-  app.add_option("--daemon-backend", run.daemon_backend, "envmapd's backend, and its in-process twin's")->capture_default_str();
+  app.add_option("--backend", run.backend, "in-process GL backend (auto, egl-surfaceless, osmesa, ...)")
+      ->capture_default_str();
+  app.add_option("--daemon-backend", run.daemon_backend, "envmapd's backend, and its in-process twin's")
+      ->capture_default_str();
   run.envmapd_binary = ENVMAPD_BINARY;
   app.add_option("--envmapd", run.envmapd_binary, "the envmapd binary")->capture_default_str();
   int reps = 0;
   app.add_option("--reps", reps, "timed repetitions per cell (overrides the setting's)")->check(CLI::Range(1, 1000));
   std::vector<size_t> triangles;
-  app.add_option("--triangles", triangles, "sphere tessellations (overrides the setting's)")->check(CLI::Range(size_t{6}, size_t{4} << 20));
+  app.add_option("--triangles", triangles, "sphere tessellations (overrides the setting's)")
+      ->check(CLI::Range(size_t{6}, size_t{4} << 20));
   std::string plot_script = ENVMAP_BENCH_PLOT_SCRIPT;
   app.add_option("--plot-script", plot_script, "plot_pareto.py")->capture_default_str();
   // Debian's interpreter, where python3-matplotlib lives, ahead of whatever python3 PATH finds first.
@@ -138,13 +145,17 @@ int main(int argc, char** argv) {
   print_targets(compute_targets(rows), std::cout);
   std::cout << "\nCSV: " << csv_path << "\n";
   if (!no_refresh) {
-    const RefreshOptions refresh{.backend = run.backend, .setting = setting, .repetitions = std::max(3, run.grid.repetitions)};
-    const std::string refresh_csv = (std::filesystem::path(csv_path).parent_path() / ("refresh_" + setting + ".csv")).string();
+    const RefreshOptions refresh{
+        .backend = run.backend, .setting = setting, .repetitions = std::max(3, run.grid.repetitions)};
+    const std::string refresh_csv =
+        (std::filesystem::path(csv_path).parent_path() / ("refresh_" + setting + ".csv")).string();
     std::cout << "\n";
-    if (envmap::Status s = run_refresh(refresh, refresh_csv, std::cout, std::cerr); !s) return fail("refresh", s.error());
+    if (envmap::Status s = run_refresh(refresh, refresh_csv, std::cout, std::cerr); !s)
+      return fail("refresh", s.error());
   }
   if (!no_plot) {
-    const std::string cmd = shell_quote(python) + " " + shell_quote(plot_script) + " " + shell_quote(csv_path) + " " + shell_quote(plot_path);
+    const std::string cmd = shell_quote(python) + " " + shell_quote(plot_script) + " " + shell_quote(csv_path) + " " +
+                            shell_quote(plot_path);
     if (std::system(cmd.c_str()) == 0)
       std::cout << "plot: " << plot_path << "\n";
     else

@@ -21,7 +21,8 @@ std::string shmem_setting() {
   std::string line;
   std::getline(in, line);
   const size_t open = line.find('['), close = line.find(']');
-  return open != std::string::npos && close > open ? "shmem_enabled=" + line.substr(open + 1, close - open - 1) : "no THP";
+  return open != std::string::npos && close > open ? "shmem_enabled=" + line.substr(open + 1, close - open - 1)
+                                                   : "no THP";
 }
 
 // A frame of width x height RGBA8, prepared (created, paged in, filled) outside the timing, as the
@@ -50,7 +51,12 @@ void BM_SealFrame(benchmark::State& state) {
   state.counters["pages_4k"] = static_cast<double>(bytes / 4096);
 }
 
-BENCHMARK(BM_SealFrame)->ArgNames({"w", "h"})->Args({512, 512})->Args({1920, 1080})->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_SealFrame)
+    ->ArgNames({"w", "h"})
+    ->Args({512, 512})
+    ->Args({1920, 1080})
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace envmap::server

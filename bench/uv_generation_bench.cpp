@@ -13,8 +13,8 @@
 #include <cstddef>
 #include <map>
 #include <random>
-#include <vector>
 #include <utility>
+#include <vector>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -22,8 +22,8 @@
 #include "geometry/cube_clip.h"
 #include "geometry/cube_face.h"
 #include "geometry/direction_error.h"
-#include "geometry/mesh_clusters.h"
 #include "geometry/mesh_builtin.h"
+#include "geometry/mesh_clusters.h"
 #include "geometry/reflection.h"
 #include "geometry/uv_generator.h"
 
@@ -173,7 +173,8 @@ void BM_StreamIndicesAndPositions(benchmark::State& state) {
     benchmark::DoNotOptimize(position_sum);
   }
   const double in = static_cast<double>(mesh->triangle_count());
-  state.counters["in_tris_per_s"] = benchmark::Counter(in * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["in_tris_per_s"] =
+      benchmark::Counter(in * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["bytes"] = static_cast<double>(mesh->indices.size() * 4 + mesh->positions.size() * 12);
 }
 

@@ -34,9 +34,11 @@ int run_atlas(const GlobalOptions& options, const AtlasArgs& args) {
   const p::AtlasExtent extent = atlas->info.extent();
   // On stderr when the image goes to stdout, so the two never mix.
   std::FILE* out = args.output == "-" ? stderr : stdout;
-  std::fprintf(out, "width %" PRIu64 "\nheight %" PRIu64 "\nlayout %s\nface_size %u\ngutter %u\nlevel %u\nenvironment_generation %" PRIu64 "\n",
-               extent.width, extent.height, std::string(p::atlas_layout_name(atlas->info.atlas_layout)).c_str(), atlas->info.face_size, atlas->info.gutter,
-               atlas->info.level, atlas->info.environment_generation);
+  std::fprintf(out,
+               "width %" PRIu64 "\nheight %" PRIu64
+               "\nlayout %s\nface_size %u\ngutter %u\nlevel %u\nenvironment_generation %" PRIu64 "\n",
+               extent.width, extent.height, std::string(p::atlas_layout_name(atlas->info.atlas_layout)).c_str(),
+               atlas->info.face_size, atlas->info.gutter, atlas->info.level, atlas->info.environment_generation);
   if (atlas->info.delivery == p::Delivery::Memfd) {
     atlas->image = envmapd::FrameImage{};
     if (envmapd::Expected<envmapd::Done> released = client->release_frame(atlas->info.sequence); !released)
@@ -53,9 +55,10 @@ void add_atlas_command(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", args->output, "PNG file to write (- for stdout)")->required();
   cmd->add_flag("--memfd", args->memfd, "receive the image in a sealed memfd (Unix socket only)");
   cmd->add_flag("--raw", args->raw, "write raw RGBA8 rows (top to bottom) instead of PNG");
-  cmd->add_option("--level", args->level,
-                  "mip level: faces and gutter halved LEVEL times, gutters refilled (the daemon refuses a level whose gutter "
-                  "would be under one texel)")
+  cmd->add_option(
+         "--level", args->level,
+         "mip level: faces and gutter halved LEVEL times, gutters refilled (the daemon refuses a level whose gutter "
+         "would be under one texel)")
       ->check(CLI::Range(0u, envmap::protocol::kMaxAtlasLevel));
   cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_atlas(o, *args); }; });
 }

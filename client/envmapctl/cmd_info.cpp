@@ -11,9 +11,7 @@ namespace p = envmap::protocol;
 namespace {
 
 // Version 2's hello_reply says whether the daemon's GL backend is a fallback (SPEC.md §5.12).
-bool fell_back(const p::HelloReply& h) {
-  return h.version >= 2 && !h.capabilities.backend_fallback_reason.empty();
-}
+bool fell_back(const p::HelloReply& h) { return h.version >= 2 && !h.capabilities.backend_fallback_reason.empty(); }
 
 int run_stats(const GlobalOptions& options) {
   int exit_code = kExitOk;
@@ -23,7 +21,8 @@ int run_stats(const GlobalOptions& options) {
   if (!s) return report(s.error());
   // "name value" lines: easy to grep, to awk, or to read into a dict. The named counters, then
   // whatever else a version 3 daemon counts (names this envmapctl need not know).
-  for (const p::StatsField& f : p::kStatsFields) std::printf("%s %" PRIu64 "\n", std::string(f.name).c_str(), (*s).*f.member);
+  for (const p::StatsField& f : p::kStatsFields)
+    std::printf("%s %" PRIu64 "\n", std::string(f.name).c_str(), (*s).*f.member);
   for (const p::StatsCounter& c : s->more) std::printf("%s %" PRIu64 "\n", c.name.c_str(), c.value);
   // Not a counter of get_stats but of the hello reply: 0 or 1, version 2 and later; the reason goes
   // to stderr, so the lines stay "name number".
@@ -46,28 +45,27 @@ int run_resources(const GlobalOptions& options) {
   envmapd::Expected<p::ResourcesReply> r = client->resources();
   if (!r) return report(r.error());
   // The fields of SPEC.md §5.16 in wire order, "name value" like stats.
-  const std::pair<const char*, uint64_t> rows[] = {
-      {"memory_budget", r->memory_budget},
-      {"memory_used", r->memory_used},
-      {"memory_peak", r->memory_peak},
-      {"meshes_bytes", r->meshes_bytes},
-      {"scene_bytes", r->scene_bytes},
-      {"input_bytes", r->input_bytes},
-      {"output_bytes", r->output_bytes},
-      {"memfd_bytes", r->memfd_bytes},
-      {"work_bytes", r->work_bytes},
-      {"over_budget_refusals", r->over_budget_refusals},
-      {"jobs_cancelled", r->jobs_cancelled},
-      {"clients_connected", r->clients_connected},
-      {"max_clients", r->max_clients},
-      {"peer_connections", r->peer_connections},
-      {"max_connections_per_peer", r->max_connections_per_peer},
-      {"connection_meshes", r->connection_meshes},
-      {"max_meshes_per_peer", r->max_meshes_per_peer},
-      {"memfd_frames_in_flight", r->memfd_frames_in_flight},
-      {"max_memfd_frames", r->max_memfd_frames},
-      {"hello_timeout_ms", r->hello_timeout_ms},
-      {"idle_timeout_ms", r->idle_timeout_ms}};
+  const std::pair<const char*, uint64_t> rows[] = {{"memory_budget", r->memory_budget},
+                                                   {"memory_used", r->memory_used},
+                                                   {"memory_peak", r->memory_peak},
+                                                   {"meshes_bytes", r->meshes_bytes},
+                                                   {"scene_bytes", r->scene_bytes},
+                                                   {"input_bytes", r->input_bytes},
+                                                   {"output_bytes", r->output_bytes},
+                                                   {"memfd_bytes", r->memfd_bytes},
+                                                   {"work_bytes", r->work_bytes},
+                                                   {"over_budget_refusals", r->over_budget_refusals},
+                                                   {"jobs_cancelled", r->jobs_cancelled},
+                                                   {"clients_connected", r->clients_connected},
+                                                   {"max_clients", r->max_clients},
+                                                   {"peer_connections", r->peer_connections},
+                                                   {"max_connections_per_peer", r->max_connections_per_peer},
+                                                   {"connection_meshes", r->connection_meshes},
+                                                   {"max_meshes_per_peer", r->max_meshes_per_peer},
+                                                   {"memfd_frames_in_flight", r->memfd_frames_in_flight},
+                                                   {"max_memfd_frames", r->max_memfd_frames},
+                                                   {"hello_timeout_ms", r->hello_timeout_ms},
+                                                   {"idle_timeout_ms", r->idle_timeout_ms}};
   for (const auto& [name, value] : rows) std::printf("%s %" PRIu64 "\n", name, value);
   return kExitOk;
 }
@@ -107,7 +105,8 @@ int run_info(const GlobalOptions& options) {
   }
   std::printf("modes %s\n", join(c.modes, p::render_mode_name).c_str());
   std::printf("formats %s\n", join(c.formats, p::image_format_name).c_str());
-  std::printf("deliveries %s\n", join(c.deliveries, [](p::Delivery d) { return d == p::Delivery::Memfd ? "memfd" : "inline"; }).c_str());
+  std::printf("deliveries %s\n",
+              join(c.deliveries, [](p::Delivery d) { return d == p::Delivery::Memfd ? "memfd" : "inline"; }).c_str());
   std::printf("backends %s\n", join(c.backends, p::backend_name).c_str());
   std::printf("max_frame_bytes %u\nmax_image_dimension %u\n", h.limits.max_frame_bytes, h.limits.max_image_dimension);
   return kExitOk;
@@ -119,12 +118,14 @@ void add_info_commands(CLI::App& app, Action& action) {
   app.add_subcommand("stats", "print the daemon's counters, one \"name value\" per line")->callback([&action] {
     action = run_stats;
   });
-  app.add_subcommand("resources", "print the daemon's memory budget and bounds, one \"name value\" per line (protocol v2)")
+  app.add_subcommand("resources",
+                     "print the daemon's memory budget and bounds, one \"name value\" per line (protocol v2)")
       ->callback([&action] { action = run_resources; });
-  app.add_subcommand("ping", "check the daemon answers; prints the round trip")->callback([&action] { action = run_ping; });
-  app.add_subcommand("info", "print the daemon's version, capabilities and limits (its hello reply)")->callback([&action] {
-    action = run_info;
+  app.add_subcommand("ping", "check the daemon answers; prints the round trip")->callback([&action] {
+    action = run_ping;
   });
+  app.add_subcommand("info", "print the daemon's version, capabilities and limits (its hello reply)")
+      ->callback([&action] { action = run_info; });
 }
 
 }  // namespace envmapctl

@@ -11,10 +11,12 @@ namespace p = envmap::protocol;
 
 namespace {
 
-const std::map<std::string, p::RenderMode> kModes = {
-    {"atlas", p::RenderMode::Atlas},          {"atlas-proj", p::RenderMode::AtlasProj},
-    {"cubemap-vertex", p::RenderMode::CubemapVertex}, {"cubemap-pixel", p::RenderMode::CubemapPixel},
-    {"spheremap", p::RenderMode::Spheremap},  {"raytrace", p::RenderMode::Raytrace}};
+const std::map<std::string, p::RenderMode> kModes = {{"atlas", p::RenderMode::Atlas},
+                                                     {"atlas-proj", p::RenderMode::AtlasProj},
+                                                     {"cubemap-vertex", p::RenderMode::CubemapVertex},
+                                                     {"cubemap-pixel", p::RenderMode::CubemapPixel},
+                                                     {"spheremap", p::RenderMode::Spheremap},
+                                                     {"raytrace", p::RenderMode::Raytrace}};
 
 struct RenderArgs {
   std::string output;
@@ -32,12 +34,14 @@ struct RenderArgs {
   bool exact_pose = false;
 };
 
-const std::map<std::string, p::TextureFilter> kFilters = {
-    {"default", p::TextureFilter::Default}, {"bilinear", p::TextureFilter::Bilinear}, {"trilinear", p::TextureFilter::Trilinear}};
+const std::map<std::string, p::TextureFilter> kFilters = {{"default", p::TextureFilter::Default},
+                                                          {"bilinear", p::TextureFilter::Bilinear},
+                                                          {"trilinear", p::TextureFilter::Trilinear}};
 
 // A quality only when one was asked for, so that a plain render works with any daemon version.
 std::optional<p::RenderQuality> quality_of(const RenderArgs& args) {
-  if (!args.max_direction_error && args.filter == "default" && args.reference_samples == 0 && !args.exact_pose) return std::nullopt;
+  if (!args.max_direction_error && args.filter == "default" && args.reference_samples == 0 && !args.exact_pose)
+    return std::nullopt;
   p::RenderQuality q{.texture_filter = kFilters.at(args.filter), .reference_samples = args.reference_samples};
   if (args.exact_pose) q.flags |= p::kQualityExactPose;
   if (args.max_direction_error) {
@@ -51,9 +55,14 @@ int run_render(const GlobalOptions& options, const RenderArgs& args) {
   int exit_code = kExitOk;
   std::optional<envmapd::Client> client = open_session(options, exit_code);
   if (!client) return exit_code;
-  const p::Render request{.eye = vec3_of(args.eye), .target = vec3_of(args.target), .up = vec3_of(args.up),
-                          .vertical_fov_deg = args.fov, .width = args.width, .height = args.height,
-                          .mode = kModes.at(args.mode), .box_projection = args.box_projection,
+  const p::Render request{.eye = vec3_of(args.eye),
+                          .target = vec3_of(args.target),
+                          .up = vec3_of(args.up),
+                          .vertical_fov_deg = args.fov,
+                          .width = args.width,
+                          .height = args.height,
+                          .mode = kModes.at(args.mode),
+                          .box_projection = args.box_projection,
                           .format = args.raw ? p::ImageFormat::RawRgba8 : p::ImageFormat::Png,
                           .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline,
                           .quality = quality_of(args)};
@@ -89,16 +98,19 @@ void add_render_command(CLI::App& app, Action& action) {
   cmd->add_flag("--memfd", args->memfd, "receive the image in a sealed memfd (Unix socket only)");
   cmd->add_flag("--raw", args->raw, "write raw RGBA8 rows (top to bottom) instead of PNG");
   // Version 3 (a daemon that speaks only 1 or 2 gets none of these: envmapctl says so and sends nothing).
-  cmd->add_option("--max-direction-error", args->max_direction_error,
-                  "refine the atlas modes' UV buffer to this error, texels of a face (0: off; default: the daemon's setting)")
+  cmd->add_option(
+         "--max-direction-error", args->max_direction_error,
+         "refine the atlas modes' UV buffer to this error, texels of a face (0: off; default: the daemon's setting)")
       ->check(CLI::Range(0.0f, p::kMaxDirectionErrorTexels));
   std::vector<std::string> filters;
   for (const auto& [name, filter] : kFilters) filters.push_back(name);
   cmd->add_option("--filter", args->filter, "texture filter: default (the daemon's --mipmaps), bilinear, trilinear")
-      ->check(CLI::IsMember(filters))->capture_default_str();
+      ->check(CLI::IsMember(filters))
+      ->capture_default_str();
   cmd->add_option("--reference-samples", args->reference_samples, "raytrace: N x N rays per pixel (1..8)")
       ->check(CLI::Range(1u, p::kMaxReferenceSamples));
-  cmd->add_flag("--exact-pose", args->exact_pose, "draw this pose even where it is the kiosk's default pose (no preset substitution)");
+  cmd->add_flag("--exact-pose", args->exact_pose,
+                "draw this pose even where it is the kiosk's default pose (no preset substitution)");
   cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_render(o, *args); }; });
 }
 

@@ -18,8 +18,8 @@ std::optional<p::EnvironmentImage> file_image(const std::string& path, std::stri
   std::optional<std::vector<uint8_t>> bytes = read_file(path, why);
   if (!bytes) return std::nullopt;
   if (std::optional<envmapd::PngSize> size = envmapd::png_size(*bytes))
-    return p::EnvironmentImage{.format = p::ImageFormat::Png, .width = size->width, .height = size->height,
-                               .data = std::move(*bytes)};
+    return p::EnvironmentImage{
+        .format = p::ImageFormat::Png, .width = size->width, .height = size->height, .data = std::move(*bytes)};
   const bool radiance = envmap::io::is_radiance_hdr(bytes->data(), bytes->size());
   if (!radiance && !envmap::io::is_openexr(bytes->data(), bytes->size())) {
     why = path + " is not a PNG, Radiance HDR or OpenEXR file";
@@ -32,7 +32,8 @@ std::optional<p::EnvironmentImage> file_image(const std::string& path, std::stri
     return std::nullopt;
   }
   return p::EnvironmentImage{.format = radiance ? p::ImageFormat::RadianceHdr : p::ImageFormat::OpenExr,
-                             .width = static_cast<uint32_t>(size->width), .height = static_cast<uint32_t>(size->height),
+                             .width = static_cast<uint32_t>(size->width),
+                             .height = static_cast<uint32_t>(size->height),
                              .data = std::move(*bytes)};
 }
 
@@ -71,7 +72,9 @@ int upload_mesh(const GlobalOptions& options, const MeshArgs& args) {
   envmapd::Expected<p::MeshId> id = client->upload_mesh(request);
   if (!id) return report(id.error());
   if (args.select) {
-    const p::SelectScene scene{.object = id.value(), .object_transform = {}, .room = p::RoomKind::BuiltinRoom,
+    const p::SelectScene scene{.object = id.value(),
+                               .object_transform = {},
+                               .room = p::RoomKind::BuiltinRoom,
                                .room_half_size = args.room_half_size};
     if (envmapd::Expected<envmapd::Done> done = client->select_scene(scene); !done) return report(done.error());
   }
@@ -87,14 +90,18 @@ void add_upload_commands(CLI::App& app, Action& action) {
   // only when given, and then it needs protocol version 2, as HDR files do.
   auto exposure = std::make_shared<std::optional<float>>();
   auto add_exposure = [exposure](CLI::App* sub) {
-    sub->add_option("--exposure", *exposure,
-                    "HDR files: stops added to the daemon's --env-exposure (linear values times 2^stops before tone mapping)")
+    sub->add_option(
+           "--exposure", *exposure,
+           "HDR files: stops added to the daemon's --env-exposure (linear values times 2^stops before tone mapping)")
         ->check(CLI::Range(p::kMinExposureStops, p::kMaxExposureStops));
   };
   auto faces = std::make_shared<std::vector<std::string>>();
   CLI::App* f = app.add_subcommand("upload-faces", "upload six cube faces (PNG, .hdr or .exr) as the environment");
-  f->add_option("faces", *faces, "six square PNG, Radiance .hdr or OpenEXR .exr files of one size, in the order +X -X +Y -Y +Z -Z")
-      ->expected(6)->required()->check(CLI::ExistingFile);
+  f->add_option("faces", *faces,
+                "six square PNG, Radiance .hdr or OpenEXR .exr files of one size, in the order +X -X +Y -Y +Z -Z")
+      ->expected(6)
+      ->required()
+      ->check(CLI::ExistingFile);
   add_exposure(f);
   f->callback([faces, exposure, &action] {
     action = [faces, exposure](const GlobalOptions& o) {
@@ -104,13 +111,16 @@ void add_upload_commands(CLI::App& app, Action& action) {
 
   auto env = std::make_shared<std::pair<std::string, std::string>>("", "3x2");
   const std::map<std::string, p::EnvironmentLayout> layouts = {{"3x2", p::EnvironmentLayout::Grid3x2},
-                                                                {"6x1", p::EnvironmentLayout::Strip6x1},
-                                                                {"cross", p::EnvironmentLayout::HorizontalCross}};
-  CLI::App* e = app.add_subcommand("upload-env", "upload one image (PNG, .hdr or .exr) holding all six faces as the environment");
+                                                               {"6x1", p::EnvironmentLayout::Strip6x1},
+                                                               {"cross", p::EnvironmentLayout::HorizontalCross}};
+  CLI::App* e =
+      app.add_subcommand("upload-env", "upload one image (PNG, .hdr or .exr) holding all six faces as the environment");
   e->add_option("image", env->first, "PNG, Radiance .hdr or OpenEXR .exr file: faces edge to edge, no gutters")
-      ->required()->check(CLI::ExistingFile);
+      ->required()
+      ->check(CLI::ExistingFile);
   e->add_option("--layout", env->second, "3x2 (+X -X +Y / -Y +Z -Z), 6x1, or cross (4x3)")
-      ->check(CLI::IsMember({"3x2", "6x1", "cross"}))->capture_default_str();
+      ->check(CLI::IsMember({"3x2", "6x1", "cross"}))
+      ->capture_default_str();
   add_exposure(e);
   e->callback([env, layouts, exposure, &action] {
     action = [env, layouts, exposure](const GlobalOptions& o) {
@@ -120,7 +130,9 @@ void add_upload_commands(CLI::App& app, Action& action) {
 
   auto mesh = std::make_shared<MeshArgs>();
   CLI::App* m = app.add_subcommand("upload-mesh", "upload a Wavefront OBJ mesh; prints its id \"INDEX GENERATION\"");
-  m->add_option("file", mesh->file, "OBJ file (v, vn, f; missing normals are smoothed)")->required()->check(CLI::ExistingFile);
+  m->add_option("file", mesh->file, "OBJ file (v, vn, f; missing normals are smoothed)")
+      ->required()
+      ->check(CLI::ExistingFile);
   m->add_flag("--select", mesh->select, "make it the mirror object, in the built-in room");
   m->add_option("--room-half-size", mesh->room_half_size, "with --select: the room's half size")->capture_default_str();
   m->callback([mesh, &action] { action = [mesh](const GlobalOptions& o) { return upload_mesh(o, *mesh); }; });

@@ -39,21 +39,27 @@ int run_uvs(const GlobalOptions& options, const UvsArgs& args) {
   int exit_code = kExitOk;
   std::optional<envmapd::Client> client = open_session(options, exit_code);
   if (!client) return exit_code;
-  const p::GetUvs request{.eye = vec3_of(args.eye), .cull_backfaces = !args.no_cull,
+  const p::GetUvs request{.eye = vec3_of(args.eye),
+                          .cull_backfaces = !args.no_cull,
                           .object_transform = p::Mat4f::translation(vec3_of(args.translate)),
-                          .uv_kind = kKinds.at(args.kind), .atlas_layout = kLayouts.at(args.layout),
-                          .face_size = args.face_size, .gutter = args.gutter,
-                          .quality = args.max_direction_error
-                                         ? std::optional<p::UvQuality>(p::UvQuality{.flags = p::kQualityDirectionErrorSet,
-                                                                                    .max_direction_error = *args.max_direction_error})
-                                         : std::nullopt};
+                          .uv_kind = kKinds.at(args.kind),
+                          .atlas_layout = kLayouts.at(args.layout),
+                          .face_size = args.face_size,
+                          .gutter = args.gutter,
+                          .quality = args.max_direction_error ? std::optional<p::UvQuality>(p::UvQuality{
+                                                                    .flags = p::kQualityDirectionErrorSet,
+                                                                    .max_direction_error = *args.max_direction_error})
+                                                              : std::nullopt};
   envmapd::Expected<p::UvBufferReply> uvs = client->get_uvs(request);
   if (!uvs) return report(uvs.error());
   std::string why;
   bool written = false;
-  if (args.format == "obj") written = write_file(args.output, uv_buffer_obj(uvs.value()), why);
-  else if (args.format == "json") written = write_file(args.output, uv_buffer_json(uvs.value()), why);
-  else written = write_file(args.output, uv_buffer_binary(uvs.value()), why);
+  if (args.format == "obj")
+    written = write_file(args.output, uv_buffer_obj(uvs.value()), why);
+  else if (args.format == "json")
+    written = write_file(args.output, uv_buffer_json(uvs.value()), why);
+  else
+    written = write_file(args.output, uv_buffer_binary(uvs.value()), why);
   return written ? kExitOk : report_failure(why);
 }
 
@@ -65,16 +71,24 @@ void add_uvs_command(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", args->output, "file to write (- for stdout)")->required();
   cmd->add_option("--format", args->format,
                   "binary: the uv_buffer body of SPEC.md 5.9 byte for byte; obj or json: for inspection")
-      ->check(CLI::IsMember({"binary", "obj", "json"}))->capture_default_str();
+      ->check(CLI::IsMember({"binary", "obj", "json"}))
+      ->capture_default_str();
   cmd->add_option("--eye", args->eye, "eye position X Y Z")->expected(3)->capture_default_str();
-  cmd->add_option("--translate", args->translate, "object transform: a translation X Y Z")->expected(3)->capture_default_str();
+  cmd->add_option("--translate", args->translate, "object transform: a translation X Y Z")
+      ->expected(3)
+      ->capture_default_str();
   cmd->add_flag("--no-cull", args->no_cull, "keep triangles facing away from the eye");
-  cmd->add_option("--kind", args->kind, "texture coordinates to fill")->check(CLI::IsMember(keys(kKinds)))->capture_default_str();
-  cmd->add_option("--layout", args->layout, "atlas arrangement")->check(CLI::IsMember(keys(kLayouts)))->capture_default_str();
+  cmd->add_option("--kind", args->kind, "texture coordinates to fill")
+      ->check(CLI::IsMember(keys(kKinds)))
+      ->capture_default_str();
+  cmd->add_option("--layout", args->layout, "atlas arrangement")
+      ->check(CLI::IsMember(keys(kLayouts)))
+      ->capture_default_str();
   cmd->add_option("--face-size", args->face_size, "atlas face size, texels")->capture_default_str();
   cmd->add_option("--gutter", args->gutter, "atlas gutter, texels")->capture_default_str();
   cmd->add_option("--max-direction-error", args->max_direction_error,
-                  "refine the buffer to this error, texels of a face (0: off; default: the daemon's setting; protocol version 3)")
+                  "refine the buffer to this error, texels of a face (0: off; default: the daemon's setting; protocol "
+                  "version 3)")
       ->check(CLI::Range(0.0f, p::kMaxDirectionErrorTexels));
   cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_uvs(o, *args); }; });
 }

@@ -20,7 +20,9 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "envmapctl " ENVMAPD_VERSION);
   app.require_subcommand(1);
   GlobalOptions options;
-  app.add_option("--socket", options.socket, "envmapd's Unix socket (default: the first of " + join(envmapd::default_socket_paths()) + " that answers)");
+  app.add_option(
+      "--socket", options.socket,
+      "envmapd's Unix socket (default: the first of " + join(envmapd::default_socket_paths()) + " that answers)");
   app.add_option("--tcp", options.tcp, "connect over TCP to HOST:PORT instead of the Unix socket");
   app.add_option("--timeout-ms", options.timeout_ms, "longest wait for each answer")->capture_default_str();
   app.fallthrough();  // global options may come after the subcommand too

@@ -42,12 +42,14 @@ std::string uv_buffer_obj(const p::UvBufferReply& uvs) {
   const p::AtlasExtent atlas = p::atlas_extent(uvs.atlas_layout, uvs.face_size, uvs.gutter);
   std::string out = "# envmapd uv_buffer: " + std::to_string(uvs.vertices.size()) + " vertices, " +
                     std::to_string(uvs.indices.size() / 3) + " triangles, uv_kind " + kind_name(uvs.uv_kind) +
-                    ", atlas " + std::string(p::atlas_layout_name(uvs.atlas_layout)) + " " + std::to_string(atlas.width) + "x" +
-                    std::to_string(atlas.height) + " (face " + std::to_string(uvs.face_size) + ", gutter " +
-                    std::to_string(uvs.gutter) + ")\n";
+                    ", atlas " + std::string(p::atlas_layout_name(uvs.atlas_layout)) + " " +
+                    std::to_string(atlas.width) + "x" + std::to_string(atlas.height) + " (face " +
+                    std::to_string(uvs.face_size) + ", gutter " + std::to_string(uvs.gutter) + ")\n";
   const bool affine = uvs.uv_kind != p::UvKind::Projective;
-  for (const p::UvVertex& v : uvs.vertices) out += "v " + num(v.position.x) + " " + num(v.position.y) + " " + num(v.position.z) + "\n";
-  for (const p::UvVertex& v : uvs.vertices) out += "vn " + num(v.normal.x) + " " + num(v.normal.y) + " " + num(v.normal.z) + "\n";
+  for (const p::UvVertex& v : uvs.vertices)
+    out += "v " + num(v.position.x) + " " + num(v.position.y) + " " + num(v.position.z) + "\n";
+  for (const p::UvVertex& v : uvs.vertices)
+    out += "vn " + num(v.normal.x) + " " + num(v.normal.y) + " " + num(v.normal.z) + "\n";
   for (const p::UvVertex& v : uvs.vertices) {
     // A viewer can only interpolate affinely: dividing uvq by q gives each vertex's exact point.
     const double q = static_cast<double>(v.uvq.z);
@@ -79,22 +81,26 @@ std::string uv_buffer_json(const p::UvBufferReply& uvs) {
   out += "  \"uv_kind\": \"" + std::string(kind_name(uvs.uv_kind)) + "\",\n";
   out += "  \"atlas_layout\": \"" + std::string(p::atlas_layout_name(uvs.atlas_layout)) + "\",\n";
   out += "  \"face_size\": " + std::to_string(uvs.face_size) + ",\n  \"gutter\": " + std::to_string(uvs.gutter) + ",\n";
-  out += "  \"atlas_width\": " + std::to_string(atlas.width) + ",\n  \"atlas_height\": " + std::to_string(atlas.height) + ",\n";
-  out += "  \"counters\": {\"triangles_in\": " + std::to_string(c.triangles_in) + ", \"culled\": " + std::to_string(c.culled) +
-         ", \"clipped\": " + std::to_string(c.clipped) + ", \"subdivided\": " + std::to_string(c.subdivided) +
-         ", \"triangles_out\": " + std::to_string(c.triangles_out) + ", \"generate_ns\": " + std::to_string(c.generate_ns) + "},\n";
+  out += "  \"atlas_width\": " + std::to_string(atlas.width) +
+         ",\n  \"atlas_height\": " + std::to_string(atlas.height) + ",\n";
+  out += "  \"counters\": {\"triangles_in\": " + std::to_string(c.triangles_in) +
+         ", \"culled\": " + std::to_string(c.culled) + ", \"clipped\": " + std::to_string(c.clipped) +
+         ", \"subdivided\": " + std::to_string(c.subdivided) +
+         ", \"triangles_out\": " + std::to_string(c.triangles_out) +
+         ", \"generate_ns\": " + std::to_string(c.generate_ns) + "},\n";
   out += "  \"faces\": [";
   for (size_t f = 0; f < 6; ++f) {
-    out += std::string(f ? ", " : "") + "{\"face\": \"" + kFaceNames[f] + "\", \"first_index\": " +
-           std::to_string(uvs.faces[f].first_index) + ", \"index_count\": " + std::to_string(uvs.faces[f].index_count) + "}";
+    out += std::string(f ? ", " : "") + "{\"face\": \"" + kFaceNames[f] +
+           "\", \"first_index\": " + std::to_string(uvs.faces[f].first_index) +
+           ", \"index_count\": " + std::to_string(uvs.faces[f].index_count) + "}";
   }
   out += "],\n  \"vertices\": [";
   for (size_t i = 0; i < uvs.vertices.size(); ++i) {
     const p::UvVertex& v = uvs.vertices[i];
-    out += std::string(i ? ",\n    " : "\n    ") + "{\"position\": [" + num(v.position.x) + ", " + num(v.position.y) + ", " +
-           num(v.position.z) + "], \"normal\": [" + num(v.normal.x) + ", " + num(v.normal.y) + ", " + num(v.normal.z) +
-           "], \"uv\": [" + num(v.uv.x) + ", " + num(v.uv.y) + "], \"uvq\": [" + num(v.uvq.x) + ", " + num(v.uvq.y) +
-           ", " + num(v.uvq.z) + "], \"face\": " + std::to_string(v.face) + "}";
+    out += std::string(i ? ",\n    " : "\n    ") + "{\"position\": [" + num(v.position.x) + ", " + num(v.position.y) +
+           ", " + num(v.position.z) + "], \"normal\": [" + num(v.normal.x) + ", " + num(v.normal.y) + ", " +
+           num(v.normal.z) + "], \"uv\": [" + num(v.uv.x) + ", " + num(v.uv.y) + "], \"uvq\": [" + num(v.uvq.x) + ", " +
+           num(v.uvq.y) + ", " + num(v.uvq.z) + "], \"face\": " + std::to_string(v.face) + "}";
   }
   out += "\n  ],\n  \"indices\": [";
   for (size_t i = 0; i < uvs.indices.size(); ++i) out += (i ? ", " : "") + std::to_string(uvs.indices[i]);

@@ -86,7 +86,8 @@ envmap::Image FixedFunctionCanvas::draw(const envmap::protocol::UvBufferReply& u
   envmap::Image out(s.width, s.height);
   const size_t row = static_cast<size_t>(s.width) * 4;
   for (int y = 0; y < s.height; ++y) {
-    std::copy_n(s.buffer.data() + static_cast<size_t>(s.height - 1 - y) * row, row, out.rgba.data() + static_cast<size_t>(y) * row);
+    std::copy_n(s.buffer.data() + static_cast<size_t>(s.height - 1 - y) * row, row,
+                out.rgba.data() + static_cast<size_t>(y) * row);
   }
   return out;
 }

@@ -30,7 +30,7 @@ constexpr int kSkip = 77;
 
 struct Args {
   std::string socket;
-  std::string spawn;  // an envmapd binary to start
+  std::string spawn;   // an envmapd binary to start
   int face_size = 64;  // the room's face size: with --spawn the daemon is started with it
   int gutter = 2;      // envmapd's default atlas gutter
   int width = 160, height = 120;
@@ -71,15 +71,24 @@ bool parse(int argc, char** argv, Args& a) {
     const std::string k = argv[i];
     if (i + 1 >= argc) return false;
     const char* v = argv[++i];
-    if (k == "--socket") a.socket = v;
-    else if (k == "--spawn") a.spawn = v;
-    else if (k == "--face-size") a.face_size = std::atoi(v);
-    else if (k == "--gutter") a.gutter = std::atoi(v);
-    else if (k == "--width") a.width = std::atoi(v);
-    else if (k == "--height") a.height = std::atoi(v);
-    else if (k == "--min-psnr") a.min_psnr = std::atof(v);
-    else if (k == "--write-images") a.write_images = v;
-    else return false;
+    if (k == "--socket")
+      a.socket = v;
+    else if (k == "--spawn")
+      a.spawn = v;
+    else if (k == "--face-size")
+      a.face_size = std::atoi(v);
+    else if (k == "--gutter")
+      a.gutter = std::atoi(v);
+    else if (k == "--width")
+      a.width = std::atoi(v);
+    else if (k == "--height")
+      a.height = std::atoi(v);
+    else if (k == "--min-psnr")
+      a.min_psnr = std::atof(v);
+    else if (k == "--write-images")
+      a.write_images = v;
+    else
+      return false;
   }
   return a.face_size > 0 && a.gutter >= 0 && a.width > 0 && a.height > 0;
 }
@@ -98,8 +107,9 @@ int main(int argc, char** argv) {
   envmap::set_log_program("envmapd_thin_client");
   Args args;
   if (!parse(argc, argv, args)) {
-    std::fprintf(stderr, "usage: envmapd_thin_client (--socket PATH | --spawn ENVMAPD) [--face-size N] [--gutter N]"
-                         " [--width W] [--height H] [--min-psnr DB] [--write-images DIR]\n");
+    std::fprintf(stderr,
+                 "usage: envmapd_thin_client (--socket PATH | --spawn ENVMAPD) [--face-size N] [--gutter N]"
+                 " [--width W] [--height H] [--min-psnr DB] [--write-images DIR]\n");
     return 2;
   }
   SpawnedDaemon spawned;
@@ -127,9 +137,13 @@ int main(int argc, char** argv) {
   const p::Vec3f eye{pose.eye.x, pose.eye.y, pose.eye.z};
 
   // 1. The UV buffer: projective coordinates into a 3x2 atlas with our face size and gutter.
-  envmapd::Expected<p::UvBufferReply> uvs = client->get_uvs(p::GetUvs{
-      .eye = eye, .cull_backfaces = true, .uv_kind = p::UvKind::Projective, .atlas_layout = p::AtlasLayout::Grid3x2,
-      .face_size = static_cast<uint32_t>(args.face_size), .gutter = static_cast<uint32_t>(args.gutter)});
+  envmapd::Expected<p::UvBufferReply> uvs =
+      client->get_uvs(p::GetUvs{.eye = eye,
+                                .cull_backfaces = true,
+                                .uv_kind = p::UvKind::Projective,
+                                .atlas_layout = p::AtlasLayout::Grid3x2,
+                                .face_size = static_cast<uint32_t>(args.face_size),
+                                .gutter = static_cast<uint32_t>(args.gutter)});
   if (!uvs) {
     std::fprintf(stderr, "thin_client: %s\n", uvs.error().describe().c_str());
     return 1;
@@ -140,24 +154,30 @@ int main(int argc, char** argv) {
   layout.face_size = args.face_size;
   layout.gutter = args.gutter;
   envmap::Image atlas;
-  if (envmap::Status built = envmap::gl::build_atlas_image(envmap::render_cube_faces(scene, args.face_size), layout, atlas);
+  if (envmap::Status built =
+          envmap::gl::build_atlas_image(envmap::render_cube_faces(scene, args.face_size), layout, atlas);
       !built) {
     std::fprintf(stderr, "thin_client: atlas: %s\n", built.error().message.c_str());
     return 1;
   }
   // 3. Our picture, with nothing but a 2D texture and glTexCoord4f.
   std::string why;
-  std::unique_ptr<thin_client::FixedFunctionCanvas> canvas = thin_client::FixedFunctionCanvas::create(args.width, args.height, why);
+  std::unique_ptr<thin_client::FixedFunctionCanvas> canvas =
+      thin_client::FixedFunctionCanvas::create(args.width, args.height, why);
   if (!canvas) {
     std::fprintf(stderr, "thin_client: skipped: no OSMesa: %s\n", why.c_str());
     return kSkip;
   }
   const envmap::Image ours = canvas->draw(uvs.value(), atlas, pose);
   // 4. The daemon's own atlas-proj frame of the same pose.
-  envmapd::Expected<envmapd::Frame> frame = client->render(p::Render{
-      .eye = eye, .target = {pose.target.x, pose.target.y, pose.target.z}, .up = {pose.up.x, pose.up.y, pose.up.z},
-      .vertical_fov_deg = pose.vfov_deg, .width = static_cast<uint32_t>(args.width),
-      .height = static_cast<uint32_t>(args.height), .mode = p::RenderMode::AtlasProj});
+  envmapd::Expected<envmapd::Frame> frame =
+      client->render(p::Render{.eye = eye,
+                               .target = {pose.target.x, pose.target.y, pose.target.z},
+                               .up = {pose.up.x, pose.up.y, pose.up.z},
+                               .vertical_fov_deg = pose.vfov_deg,
+                               .width = static_cast<uint32_t>(args.width),
+                               .height = static_cast<uint32_t>(args.height),
+                               .mode = p::RenderMode::AtlasProj});
   if (!frame) {
     std::fprintf(stderr, "thin_client: %s\n", frame.error().describe().c_str());
     return 1;

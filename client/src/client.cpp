@@ -79,14 +79,16 @@ struct Client::Impl {
     try {
       bytes = p::encode(request, id);
     } catch (const std::length_error&) {
-      return Error{.kind = ErrorKind::Usage, .message = std::string(p::message_type_name(p::message_type_of<Request>())) +
-                                                        " is too large for one frame"};
+      return Error{
+          .kind = ErrorKind::Usage,
+          .message = std::string(p::message_type_name(p::message_type_of<Request>())) + " is too large for one frame"};
     }
     // A frame over the daemon's limit is a framing error there, which would close the connection:
     // refuse it here instead, where the caller can still do something else.
     const uint64_t max_frame = hello ? hello->limits.max_frame_bytes : p::Limits{}.max_frame_bytes;
     if (bytes.size() > max_frame) {
-      return Error{.kind = ErrorKind::Usage, .code = p::ErrorCode::FrameTooLarge,
+      return Error{.kind = ErrorKind::Usage,
+                   .code = p::ErrorCode::FrameTooLarge,
                    .message = std::string(p::message_type_name(p::message_type_of<Request>())) + " of " +
                               std::to_string(bytes.size()) + " bytes exceeds the daemon's max_frame_bytes " +
                               std::to_string(max_frame)};
@@ -109,7 +111,8 @@ struct Client::Impl {
           fds.pop_front();
         }
         // frame and uv_buffer are laid out by the version hello chose (SPEC.md §8).
-        p::DecodeResult<p::Reply> reply = p::decode_reply(*frame, options.limits, hello ? hello->version : p::kMinProtocolVersion);
+        p::DecodeResult<p::Reply> reply =
+            p::decode_reply(*frame, options.limits, hello ? hello->version : p::kMinProtocolVersion);
         if (!reply) {
           return fail(protocol_error("bad " + std::string(p::message_type_name(frame->header.message_type())) +
                                          " from the daemon: " + reply.error().detail,
@@ -159,7 +162,8 @@ struct Client::Impl {
   // (hello_required).
   std::optional<Error> needs_version(uint32_t version, std::string_view what) const {
     if (!hello || hello->version >= version) return std::nullopt;
-    return Error{.kind = ErrorKind::Usage, .code = p::ErrorCode::UnknownMessageType,
+    return Error{.kind = ErrorKind::Usage,
+                 .code = p::ErrorCode::UnknownMessageType,
                  .message = std::string(what) + " needs protocol version " + std::to_string(version) +
                             "; the daemon chose version " + std::to_string(hello->version)};
   }
@@ -229,7 +233,8 @@ Expected<Client> Client::connect_default(const ClientOptions& options) {
     if (c || paths.size() == 1) return c;  // one place to look: its own error says it all
     tried += (tried.empty() ? "" : "; ") + c.error().message;
   }
-  return Error{.kind = ErrorKind::Connect, .message = "no envmapd found (tried the default sockets in order): " + tried};
+  return Error{.kind = ErrorKind::Connect,
+               .message = "no envmapd found (tried the default sockets in order): " + tried};
 }
 
 Client Client::adopt(int fd, bool fds_allowed, const ClientOptions& options) {
@@ -276,7 +281,8 @@ Expected<Done> Client::upload_environment(const p::UploadEnvironment& environmen
     return image.format == p::ImageFormat::RadianceHdr || image.format == p::ImageFormat::OpenExr;
   });
   if (!v2 && (hdr || request.exposure_stops))
-    if (std::optional<Error> refused = impl_->needs_version_2("upload_environment with HDR images or an exposure")) return *refused;
+    if (std::optional<Error> refused = impl_->needs_version_2("upload_environment with HDR images or an exposure"))
+      return *refused;
   if (v2 && !request.exposure_stops) request.exposure_stops = 0.0f;
   if (!v2) request.exposure_stops.reset();
   Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(request));
@@ -286,13 +292,15 @@ Expected<Done> Client::upload_environment(const p::UploadEnvironment& environmen
 
 Expected<Frame> Client::render(const p::Render& render) {
   p::Render request = render;
-  if (std::optional<Error> refused = impl_->fit_quality<p::Render, p::RenderQuality>(request, "render with a quality")) return *refused;
+  if (std::optional<Error> refused = impl_->fit_quality<p::Render, p::RenderQuality>(request, "render with a quality"))
+    return *refused;
   return impl_->with_image<p::RenderedFrame, Frame>(impl_->call(request));
 }
 
 Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& uvs) {
   p::GetUvs request = uvs;
-  if (std::optional<Error> refused = impl_->fit_quality<p::GetUvs, p::UvQuality>(request, "get_uvs with a quality")) return *refused;
+  if (std::optional<Error> refused = impl_->fit_quality<p::GetUvs, p::UvQuality>(request, "get_uvs with a quality"))
+    return *refused;
   return impl_->expect<p::UvBufferReply>(impl_->call(request));
 }
 

@@ -22,7 +22,9 @@ FrameImage FrameImage::from_bytes(std::vector<uint8_t> bytes) {
 
 Expected<FrameImage> FrameImage::map_sealed_memfd(int raw_fd, uint64_t size) {
   const envmap::UniqueFd fd(raw_fd);  // closed on every path: the mapping outlives it
-  auto fail = [](std::string what) { return Error{.kind = ErrorKind::Protocol, .message = "memfd frame: " + std::move(what)}; };
+  auto fail = [](std::string what) {
+    return Error{.kind = ErrorKind::Protocol, .message = "memfd frame: " + std::move(what)};
+  };
   // Without these seals the daemon could shrink the file under our mapping (SIGBUS) or change it.
   constexpr int kNeeded = F_SEAL_SHRINK | F_SEAL_GROW | F_SEAL_WRITE;
   const int seals = ::fcntl(fd.get(), F_GET_SEALS);

@@ -34,8 +34,9 @@ Expected<UniqueFd> connect_unix(const std::string& path, Clock::time_point deadl
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   if (path.empty() || path.size() >= sizeof addr.sun_path) {
-    return Error{.kind = ErrorKind::Usage, .message = "socket path \"" + path + "\" is empty or longer than " +
-                                                      std::to_string(sizeof addr.sun_path - 1) + " bytes"};
+    return Error{.kind = ErrorKind::Usage,
+                 .message = "socket path \"" + path + "\" is empty or longer than " +
+                            std::to_string(sizeof addr.sun_path - 1) + " bytes"};
   }
   std::memcpy(addr.sun_path, path.data(), path.size());
   UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
@@ -44,7 +45,8 @@ Expected<UniqueFd> connect_unix(const std::string& path, Clock::time_point deadl
     if (::connect(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0) return fd;
     // A Unix connect does not go "in progress": EAGAIN means the daemon's backlog is full for now.
     if (errno == EINTR) continue;
-    if (errno != EAGAIN || Clock::now() >= deadline) return os_error(ErrorKind::Connect, "cannot connect to " + path, errno);
+    if (errno != EAGAIN || Clock::now() >= deadline)
+      return os_error(ErrorKind::Connect, "cannot connect to " + path, errno);
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
 }
@@ -72,8 +74,10 @@ Expected<UniqueFd> connect_tcp(const std::string& host, uint16_t port, Clock::ti
         pollfd p{fd.get(), POLLOUT, 0};
         const int ready = ::poll(&p, 1, remaining_ms(deadline));
         socklen_t len = sizeof err;
-        if (ready <= 0) err = ready == 0 ? ETIMEDOUT : errno;
-        else if (::getsockopt(fd.get(), SOL_SOCKET, SO_ERROR, &err, &len) != 0) err = errno;
+        if (ready <= 0)
+          err = ready == 0 ? ETIMEDOUT : errno;
+        else if (::getsockopt(fd.get(), SOL_SOCKET, SO_ERROR, &err, &len) != 0)
+          err = errno;
       }
     }
     if (err == 0) {
@@ -94,7 +98,7 @@ Expected<UniqueFd> connect_tcp(const std::string& host, uint16_t port, Clock::ti
 Expected<SocketStream> SocketStream::connect(const Endpoint& endpoint, std::chrono::milliseconds timeout) {
   const Clock::time_point deadline = Clock::now() + timeout;
   Expected<UniqueFd> fd = endpoint.kind == Endpoint::Kind::Unix ? connect_unix(endpoint.path, deadline)
-                                                                 : connect_tcp(endpoint.host, endpoint.port, deadline);
+                                                                : connect_tcp(endpoint.host, endpoint.port, deadline);
   if (!fd) return fd.error();
   return SocketStream(std::move(fd).value(), endpoint.kind == Endpoint::Kind::Unix);
 }
@@ -165,7 +169,8 @@ Expected<size_t> SocketStream::receive(std::span<uint8_t> buffer, std::deque<Uni
       }
     }
     if ((msg.msg_flags & MSG_CTRUNC) != 0) {
-      return Error{.kind = ErrorKind::Protocol, .message = "the daemon passed more file descriptors than one read can hold"};
+      return Error{.kind = ErrorKind::Protocol,
+                   .message = "the daemon passed more file descriptors than one read can hold"};
     }
     if (n == 0) return Error{.kind = ErrorKind::Closed, .message = "the daemon closed the connection"};
     return static_cast<size_t>(n);

@@ -9,9 +9,9 @@
 #include <deque>
 #include <span>
 
+#include "common/unique_fd.h"
 #include "envmapd/client_error.h"
 #include "envmapd/endpoint.h"
-#include "common/unique_fd.h"
 
 namespace envmapd::detail {
 

@@ -88,8 +88,7 @@ Status ChildProcess::wait_ready(const std::function<bool()>& ready, std::chrono:
     if (std::optional<int> status = wait(std::chrono::milliseconds(0)))
       return Error{"exited with status " + std::to_string(*status) + " before it was ready"};
     if (pid_ <= 0) return Error{"not running"};
-    if (Clock::now() >= deadline)
-      return Error{"not ready within " + std::to_string(timeout.count()) + " ms"};
+    if (Clock::now() >= deadline) return Error{"not ready within " + std::to_string(timeout.count()) + " ms"};
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
 }

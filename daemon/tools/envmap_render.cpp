@@ -35,22 +35,22 @@
 #include <glm/vec3.hpp>
 
 #include "common/log.h"
+#include "common/result.h"
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
 #include "geometry/direction_error.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/raytracer.h"
 #include "geometry/reflection.h"
-#include "common/result.h"
 #include "geometry/scene.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/uv_generator.h"
 #include "gl/atlas_image.h"
 #include "gl/context.h"
 #include "gl/render_cli.h"
-#include "io/environment_source.h"
 #include "gl/render_mode.h"
 #include "gl/renderer.h"
+#include "io/environment_source.h"
 
 namespace {
 
@@ -183,7 +183,9 @@ Result<UvSummary> generate_uv_buffer(const Pose& pose, const UvSummaryOptions& o
   UvGenerator generator;
   UvSummary summary;
   const auto start = std::chrono::steady_clock::now();
-  if (Status s = generator.generate(mirror->mesh, mirror->transform, pose.eye, uv, summary.buffer, {}, &clusters.value()); !s)
+  if (Status s =
+          generator.generate(mirror->mesh, mirror->transform, pose.eye, uv, summary.buffer, {}, &clusters.value());
+      !s)
     return Error{"UV generation: " + s.error().message};
   summary.generation_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   // The interpolation error of the buffer against its own surface (direction_error.h): what refinement
@@ -236,11 +238,11 @@ void print_uv_summary(std::ostream& out, const UvSummary& summary, const UvSumma
   if (summary.direction_error) {
     const DirectionErrorStats& a = summary.direction_error->affine;
     const DirectionErrorStats& p = summary.direction_error->projective;
-    std::snprintf(line, sizeof line,
-                  "uv direction error (texels, %d random points per triangle, area-weighted): affine mean %.3f p99 %.3f "
-                  "max %.3f, projective mean %.3f p99 %.3f max %.3f",
-                  kDirectionErrorSamples, a.mean_texels, a.p99_texels, a.max_texels, p.mean_texels, p.p99_texels,
-                  p.max_texels);
+    std::snprintf(
+        line, sizeof line,
+        "uv direction error (texels, %d random points per triangle, area-weighted): affine mean %.3f p99 %.3f "
+        "max %.3f, projective mean %.3f p99 %.3f max %.3f",
+        kDirectionErrorSamples, a.mean_texels, a.p99_texels, a.max_texels, p.mean_texels, p.p99_texels, p.max_texels);
     out << line << "\n";
   }
 }
@@ -300,14 +302,16 @@ int run(int argc, char** argv) {
   app.add_option("--fov", fov, "Vertical field of view, degrees, in (0, 180)")->check(open_interval(0.0, 180.0));
   app.add_option("--face-size", command.face_size, "Cube face (and wall texture) size in texels")
       ->check(CLI::Range(1, kMaxFaceSize));
-  app.add_option("--gutter", command.gutter, "Atlas gutter in texels, 1 to min(64, face size) (0 is refused: it gives a seam)")
+  app.add_option("--gutter", command.gutter,
+                 "Atlas gutter in texels, 1 to min(64, face size) (0 is refused: it gives a seam)")
       ->check(CLI::Range(0, AtlasLayout::kMaxGutter));
   app.add_flag("--mipmaps", command.mipmaps,
                "GL modes: mip chains (the atlas gutter widened to reach faces of 16 texels), trilinear sampling");
   app.add_option("--layout", layout_name, "Atlas arrangement of the UV summary (the GL atlas is 3x2)")
       ->check(CLI::IsMember(layout_names));
   CLI::Option* cull_opt = app.add_flag("--cull", cull, "Back-face culling in the UV summary (off: as the GL modes)");
-  app.add_flag_callback("--no-cull", [&cull] { cull = false; }, "No back-face culling in the UV summary (the default)")
+  app.add_flag_callback(
+         "--no-cull", [&cull] { cull = false; }, "No back-face culling in the UV summary (the default)")
       ->excludes(cull_opt);
   app.add_option("--max-direction-error", command.max_direction_error,
                  "Error-bounded refinement of the atlas modes' UV buffer: texels of the face, 0 = off")
@@ -326,14 +330,24 @@ int run(int argc, char** argv) {
   // The environment: the built-in room's walls unless one of these names image files.
   std::vector<std::string> env_faces;
   std::string env_image, env_layout = "auto", env_equirect;
-  CLI::Option* faces_opt = app.add_option("--env-faces", env_faces, "Six face images (PNG, JPEG, Radiance .hdr, OpenEXR .exr), +X -X +Y -Y +Z -Z, in GL orientation")
-                               ->expected(6)->delimiter(',')->type_name("F1,...,F6");
-  CLI::Option* image_opt = app.add_option("--env-image", env_image, "One image holding the six faces in a layout (see --env-layout)")
-                               ->type_name("PATH")->excludes(faces_opt);
-  app.add_option("--env-layout", env_layout, "Layout of --env-image: auto (from the aspect ratio), horizontal-cross, vertical-cross, strip-6x1, grid-3x2")
+  CLI::Option* faces_opt =
+      app.add_option("--env-faces", env_faces,
+                     "Six face images (PNG, JPEG, Radiance .hdr, OpenEXR .exr), +X -X +Y -Y +Z -Z, in GL orientation")
+          ->expected(6)
+          ->delimiter(',')
+          ->type_name("F1,...,F6");
+  CLI::Option* image_opt =
+      app.add_option("--env-image", env_image, "One image holding the six faces in a layout (see --env-layout)")
+          ->type_name("PATH")
+          ->excludes(faces_opt);
+  app.add_option(
+         "--env-layout", env_layout,
+         "Layout of --env-image: auto (from the aspect ratio), horizontal-cross, vertical-cross, strip-6x1, grid-3x2")
       ->needs(image_opt);
   app.add_option("--env-equirect", env_equirect, "An equirectangular (2:1) panorama, resampled to --face-size faces")
-      ->type_name("PATH")->excludes(faces_opt)->excludes(image_opt);
+      ->type_name("PATH")
+      ->excludes(faces_opt)
+      ->excludes(image_opt);
   float env_exposure = 0.0f;
   app.add_option("--env-exposure", env_exposure,
                  "Exposure in stops for HDR environment files (.hdr, .exr): each linear value times 2^stops, then the "
@@ -393,12 +407,15 @@ int run(int argc, char** argv) {
     source.face_size = command.face_size;
     command.environment = source;
   }
-  if (command.environment) command.environment->tone.exposure_stops = env_exposure;
-  else if (app.count("--env-exposure") > 0) return usage_error("--env-exposure needs --env-faces, --env-image or --env-equirect");
+  if (command.environment)
+    command.environment->tone.exposure_stops = env_exposure;
+  else if (app.count("--env-exposure") > 0)
+    return usage_error("--env-exposure needs --env-faces, --env-image or --env-equirect");
 
   UvSummaryOptions uv;
   uv.layout.face_size = command.face_size;
-  uv.layout.gutter = command.mipmaps ? gl::mipmapped_gutter(command.face_size, command.gutter) : command.gutter;  // the GL atlas's
+  uv.layout.gutter =
+      command.mipmaps ? gl::mipmapped_gutter(command.face_size, command.gutter) : command.gutter;  // the GL atlas's
   uv.layout.arrangement = parse_arrangement(layout_name).value();
   uv.cull = cull;
   uv.box = command.box_projection;

@@ -33,7 +33,7 @@ struct Sky {
   double sun_elevation_deg = 35.0;
   double sun_azimuth_deg = 40.0;  // from -Z (the panorama's centre) towards +X
   double sun_radiance = 20000.0;
-  double sun_radius_deg = 1.5;    // the real sun is 0.27 degrees: too small for a 1024-wide panorama
+  double sun_radius_deg = 1.5;  // the real sun is 0.27 degrees: too small for a 1024-wide panorama
 };
 
 glm::dvec3 sun_direction(const Sky& sky) {
@@ -66,11 +66,14 @@ int main(int argc, char** argv) {
   std::string out;
   int width = 1024;
   Sky sky;
-  app.add_option("--out", out, "The file to write: .exr for OpenEXR, anything else Radiance HDR")->required()->type_name("PATH");
+  app.add_option("--out", out, "The file to write: .exr for OpenEXR, anything else Radiance HDR")
+      ->required()
+      ->type_name("PATH");
   app.add_option("--width", width, "Panorama width in texels (the height is half)")->check(CLI::Range(2, 16384));
   app.add_option("--sun-elevation", sky.sun_elevation_deg, "Degrees above the horizon")->check(CLI::Range(-90.0, 90.0));
   app.add_option("--sun-azimuth", sky.sun_azimuth_deg, "Degrees from -Z towards +X")->check(CLI::Range(-360.0, 360.0));
-  app.add_option("--sun-radiance", sky.sun_radiance, "Linear radiance of the sun's disc")->check(CLI::Range(0.0, 60000.0));
+  app.add_option("--sun-radiance", sky.sun_radiance, "Linear radiance of the sun's disc")
+      ->check(CLI::Range(0.0, 60000.0));
   CLI11_PARSE(app, argc, argv);
   width -= width % 2;
   const int height = width / 2;
@@ -88,8 +91,8 @@ int main(int argc, char** argv) {
       }
     }
   const bool exr = out.size() >= 4 && out.compare(out.size() - 4, 4, ".exr") == 0;
-  envmap::Result<std::vector<uint8_t>> bytes =
-      exr ? envmap::io::encode_openexr(rgb.data(), width, height) : envmap::io::encode_radiance(rgb.data(), width, height);
+  envmap::Result<std::vector<uint8_t>> bytes = exr ? envmap::io::encode_openexr(rgb.data(), width, height)
+                                                   : envmap::io::encode_radiance(rgb.data(), width, height);
   if (!bytes) {
     std::cerr << "envmap-sky: " << out << ": " << bytes.error().message << "\n";
     return 1;
@@ -101,7 +104,7 @@ int main(int argc, char** argv) {
     std::cerr << "envmap-sky: " << out << ": cannot write the file\n";
     return 1;
   }
-  std::printf("wrote %s: %dx%d %s, brightest value %.0f (the sun)\n", out.c_str(), width, height, exr ? "OpenEXR" : "Radiance HDR",
-              static_cast<double>(brightest));
+  std::printf("wrote %s: %dx%d %s, brightest value %.0f (the sun)\n", out.c_str(), width, height,
+              exr ? "OpenEXR" : "Radiance HDR", static_cast<double>(brightest));
   return 0;
 }

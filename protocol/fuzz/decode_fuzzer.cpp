@@ -37,8 +37,10 @@ void run(std::span<const uint8_t> data, const Limits& limits) {
       if (const Frame* frame = std::get_if<Frame>(&step)) {
         for (uint32_t version = kMinProtocolVersion; version <= kMaxProtocolVersion; ++version) {
           DecodeResult<Message> decoded = decode_message(*frame, limits, version);
-          if (decoded) check_round_trip(*frame, decoded.value());
-          else if (is_framing_error(decoded.error().code)) std::abort();  // the framer owns those
+          if (decoded)
+            check_round_trip(*frame, decoded.value());
+          else if (is_framing_error(decoded.error().code))
+            std::abort();  // the framer owns those
           (void)decode_request(*frame, limits, version);
           (void)decode_reply(*frame, limits, version);
         }

@@ -23,7 +23,7 @@ std::optional<uint64_t> max_request_body_bytes(uint16_t type, const Limits& limi
   switch (static_cast<MessageType>(type)) {
     case MessageType::Hello: return 16 + detail::align8(limits.max_string_bytes);  // fixed part, client_name
     case MessageType::SelectScene: return 96;
-    case MessageType::Render: return 80;  // version 3; 64 before
+    case MessageType::Render: return 80;   // version 3; 64 before
     case MessageType::GetUvs: return 104;  // version 3; 96 before
     case MessageType::GetStats: return 0;
     case MessageType::Ping: return 8;
@@ -45,12 +45,13 @@ std::optional<MessageError> check_request_body(const FrameHeader& header, const 
   if (!is_known_message_type(header.type))
     return MessageError{ErrorCode::UnknownMessageType, "unknown message type " + hex16(header.type)};
   const std::string name(message_type_name(header.message_type()));
-  if (!is_request_type(header.type)) return MessageError{ErrorCode::WrongDirection, name + " is a reply, not a request"};
+  if (!is_request_type(header.type))
+    return MessageError{ErrorCode::WrongDirection, name + " is a reply, not a request"};
   const std::optional<uint64_t> ceiling = max_request_body_bytes(header.type, limits);
   if (ceiling && header.body_length > *ceiling)
     return MessageError{ErrorCode::LimitExceeded, name + ": body of " + std::to_string(header.body_length) +
-                                                      " bytes exceeds the " + std::to_string(*ceiling) +
-                                                      " a " + name + " can have"};
+                                                      " bytes exceeds the " + std::to_string(*ceiling) + " a " + name +
+                                                      " can have"};
   return std::nullopt;
 }
 

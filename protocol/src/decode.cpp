@@ -173,8 +173,8 @@ UploadEnvironment parse_upload_environment(WireReader& r, const Limits&, uint32_
   const uint32_t format_count = version >= 2 ? kEnvironmentImageFormatCount : kImageFormatCount;
   const uint32_t expected = m.layout == EnvironmentLayout::SixFaces ? 6 : 1;
   if (r.ok() && image_count != expected) {
-    r.fail(ErrorCode::InvalidField, "image_count " + std::to_string(image_count) + " is not " +
-                                        std::to_string(expected) + " for this layout");
+    r.fail(ErrorCode::InvalidField,
+           "image_count " + std::to_string(image_count) + " is not " + std::to_string(expected) + " for this layout");
     return m;
   }
   std::vector<uint32_t> byte_lengths;
@@ -403,7 +403,8 @@ StatsReply parse_stats(WireReader& r, const Limits&, uint32_t version) {
   const uint32_t count = r.u32();
   r.reserved_u32("reserved");
   if (r.ok() && (count > kMaxStatsCounters || count < kStatsFields.size())) {
-    r.fail(ErrorCode::InvalidField, "count " + std::to_string(count) + " is not " + std::to_string(kStatsFields.size()) + " to " +
+    r.fail(ErrorCode::InvalidField, "count " + std::to_string(count) + " is not " +
+                                        std::to_string(kStatsFields.size()) + " to " +
                                         std::to_string(kMaxStatsCounters) + " counters");
     return m;
   }
@@ -423,7 +424,8 @@ StatsReply parse_stats(WireReader& r, const Limits&, uint32_t version) {
     const uint64_t value = r.u64();
     if (i < kStatsFields.size()) {
       if (name != kStatsFields[i].name) {
-        r.fail(ErrorCode::InvalidField, "counters[" + std::to_string(i) + "] is '" + name + "', not " + std::string(kStatsFields[i].name));
+        r.fail(ErrorCode::InvalidField,
+               "counters[" + std::to_string(i) + "] is '" + name + "', not " + std::string(kStatsFields[i].name));
         return m;
       }
       m.*kStatsFields[i].member = value;
@@ -438,9 +440,8 @@ Pong parse_pong(WireReader& r, const Limits&) { return Pong{r.u64()}; }
 
 ResourcesReply parse_resources(WireReader& r, const Limits&) {
   ResourcesReply m;
-  for (uint64_t* v : {&m.memory_budget, &m.memory_used, &m.memory_peak, &m.meshes_bytes, &m.scene_bytes,
-                      &m.input_bytes, &m.output_bytes, &m.memfd_bytes, &m.work_bytes, &m.over_budget_refusals,
-                      &m.jobs_cancelled})
+  for (uint64_t* v : {&m.memory_budget, &m.memory_used, &m.memory_peak, &m.meshes_bytes, &m.scene_bytes, &m.input_bytes,
+                      &m.output_bytes, &m.memfd_bytes, &m.work_bytes, &m.over_budget_refusals, &m.jobs_cancelled})
     *v = r.u64();
   for (uint32_t* v : {&m.clients_connected, &m.max_clients, &m.peer_connections, &m.max_connections_per_peer,
                       &m.connection_meshes, &m.max_meshes_per_peer, &m.memfd_frames_in_flight, &m.max_memfd_frames,
@@ -467,7 +468,8 @@ AtlasReply parse_atlas(WireReader& r, const Limits& limits) {
   // No atlas has a level past 6 (gutters of at most 64 texels); which levels this one has, validate()
   // checks with the face size and gutter ranges.
   if (m.level > kMaxAtlasLevel) {
-    r.fail(ErrorCode::InvalidField, "atlas level " + std::to_string(m.level) + " is outside [0, " + std::to_string(kMaxAtlasLevel) + "]");
+    r.fail(ErrorCode::InvalidField,
+           "atlas level " + std::to_string(m.level) + " is outside [0, " + std::to_string(kMaxAtlasLevel) + "]");
     return m;
   }
   // As uv_buffer's: the size is redundant on the wire and must agree with the layout.
@@ -503,7 +505,8 @@ ErrorReply parse_error(WireReader& r, const Limits& limits) {
   const uint32_t failed_type = r.u32();
   const uint32_t message_length = r.u32();
   r.reserved_u32("reserved");
-  if (r.ok() && !is_known_error_code(code)) r.fail(ErrorCode::InvalidField, "code " + std::to_string(code) + " is unknown");
+  if (r.ok() && !is_known_error_code(code))
+    r.fail(ErrorCode::InvalidField, "code " + std::to_string(code) + " is unknown");
   if (r.ok() && failed_type > 0xFFFF)
     r.fail(ErrorCode::InvalidField, "failed_type " + std::to_string(failed_type) + " is not a u16 value");
   m.code = static_cast<ErrorCode>(code);
@@ -531,7 +534,8 @@ DecodeResult<Message> decode_body(const FrameHeader& header, std::span<const uin
   // Only a memfd frame carries an fd, and it always does: the flag tells the receiver's I/O layer to
   // take one from its queue, so flag and delivery must agree.
   bool wants_fd = false;
-  if constexpr (std::is_same_v<T, RenderedFrame> || std::is_same_v<T, AtlasReply>) wants_fd = message.delivery == Delivery::Memfd;
+  if constexpr (std::is_same_v<T, RenderedFrame> || std::is_same_v<T, AtlasReply>)
+    wants_fd = message.delivery == Delivery::Memfd;
   if (header.fd_attached() != wants_fd)
     return MessageError{ErrorCode::InvalidFlags, std::string(message_type_name(message_type_of<T>())) +
                                                      (wants_fd ? ": memfd delivery without the fd flag"
@@ -555,7 +559,8 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
   if (header.request_id == 0 && header.message_type() != MessageType::Error && !pushed)
     return MessageError{ErrorCode::InvalidRequestId, std::string(name) + ": request id 0 is reserved"};
   if (pushed && header.request_id != 0)
-    return MessageError{ErrorCode::InvalidRequestId, std::string(name) + ": an event answers no request; its id must be 0"};
+    return MessageError{ErrorCode::InvalidRequestId,
+                        std::string(name) + ": an event answers no request; its id must be 0"};
   const auto parse_frame_v = [version](WireReader& r, const Limits& l) { return parse_frame(r, l, version); };
   const auto parse_uv_buffer_v = [version](WireReader& r, const Limits& l) { return parse_uv_buffer(r, l, version); };
   const auto parse_stats_v = [version](WireReader& r, const Limits& l) { return parse_stats(r, l, version); };
@@ -605,8 +610,10 @@ DecodeResult<V> narrow(DecodeResult<Message> decoded) {
   return std::visit(
       [](auto&& m) -> DecodeResult<V> {
         using T = std::decay_t<decltype(m)>;
-        if constexpr (std::is_constructible_v<V, T>) return V(std::move(m));
-        else return MessageError{ErrorCode::WrongDirection, "unreachable"};  // excluded by the caller
+        if constexpr (std::is_constructible_v<V, T>)
+          return V(std::move(m));
+        else
+          return MessageError{ErrorCode::WrongDirection, "unreachable"};  // excluded by the caller
       },
       std::move(decoded).value());
 }

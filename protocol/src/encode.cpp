@@ -31,13 +31,36 @@ void write_body(WireWriter& w, const Hello& m) {
 // The four parameter words of select_scene (offset 8): unused words are zero.
 struct ParamWriter {
   WireWriter& w;
-  void operator()(const UvSphereParams& p) const { w.u32(p.rings); w.u32(p.segments); w.f32(p.radius); w.u32(0); }
-  void operator()(const IcosphereParams& p) const { w.u32(p.level); w.f32(p.radius); w.u32(0); w.u32(0); }
-  void operator()(const TorusParams& p) const {
-    w.f32(p.major_radius); w.f32(p.minor_radius); w.u32(p.major_segments); w.u32(p.minor_segments);
+  void operator()(const UvSphereParams& p) const {
+    w.u32(p.rings);
+    w.u32(p.segments);
+    w.f32(p.radius);
+    w.u32(0);
   }
-  void operator()(const SmoothCubeParams& p) const { w.u32(p.subdivisions); w.f32(p.half_size); w.u32(0); w.u32(0); }
-  void operator()(const MeshId& id) const { w.u32(id.index); w.u32(id.generation); w.u32(0); w.u32(0); }
+  void operator()(const IcosphereParams& p) const {
+    w.u32(p.level);
+    w.f32(p.radius);
+    w.u32(0);
+    w.u32(0);
+  }
+  void operator()(const TorusParams& p) const {
+    w.f32(p.major_radius);
+    w.f32(p.minor_radius);
+    w.u32(p.major_segments);
+    w.u32(p.minor_segments);
+  }
+  void operator()(const SmoothCubeParams& p) const {
+    w.u32(p.subdivisions);
+    w.f32(p.half_size);
+    w.u32(0);
+    w.u32(0);
+  }
+  void operator()(const MeshId& id) const {
+    w.u32(id.index);
+    w.u32(id.generation);
+    w.u32(0);
+    w.u32(0);
+  }
 };
 
 void write_body(WireWriter& w, const SelectScene& m) {
@@ -235,7 +258,8 @@ void write_body(WireWriter& w, const UvBufferReply& m) {
 
 void write_stats_counter(WireWriter& w, std::string_view name, uint64_t value) {
   std::array<uint8_t, kStatsNameBytes> field{};  // NUL-padded; validate() checked the length
-  std::copy(name.begin(), name.begin() + static_cast<std::ptrdiff_t>(std::min(name.size(), field.size() - 1)), field.begin());
+  std::copy(name.begin(), name.begin() + static_cast<std::ptrdiff_t>(std::min(name.size(), field.size() - 1)),
+            field.begin());
   w.bytes(field);
   w.u64(value);
 }
@@ -257,9 +281,9 @@ void write_body(WireWriter& w, const ResourcesReply& m) {
   for (uint64_t v : {m.memory_budget, m.memory_used, m.memory_peak, m.meshes_bytes, m.scene_bytes, m.input_bytes,
                      m.output_bytes, m.memfd_bytes, m.work_bytes, m.over_budget_refusals, m.jobs_cancelled})
     w.u64(v);
-  for (uint32_t v : {m.clients_connected, m.max_clients, m.peer_connections, m.max_connections_per_peer,
-                     m.connection_meshes, m.max_meshes_per_peer, m.memfd_frames_in_flight, m.max_memfd_frames,
-                     m.hello_timeout_ms, m.idle_timeout_ms})
+  for (uint32_t v :
+       {m.clients_connected, m.max_clients, m.peer_connections, m.max_connections_per_peer, m.connection_meshes,
+        m.max_meshes_per_peer, m.memfd_frames_in_flight, m.max_memfd_frames, m.hello_timeout_ms, m.idle_timeout_ms})
     w.u32(v);
 }
 
@@ -326,8 +350,8 @@ void encode_append(const T& message, uint64_t request_id, std::vector<uint8_t>& 
   const uint64_t body_size = writer.body_size();
   if (body_size > kMaxEncodableBody) {
     out.resize(frame_start);
-    throw std::length_error("envmap protocol: " + std::string(message_type_name(message_type_of<T>())) +
-                            " body of " + std::to_string(body_size) + " bytes does not fit a frame");
+    throw std::length_error("envmap protocol: " + std::string(message_type_name(message_type_of<T>())) + " body of " +
+                            std::to_string(body_size) + " bytes does not fit a frame");
   }
   // body_length is the u32 at header offset 12.
   for (size_t i = 0; i < 4; ++i) out[frame_start + 12 + i] = static_cast<uint8_t>(body_size >> (8 * i));
@@ -343,8 +367,7 @@ std::vector<uint8_t> encode(const Message& message, uint64_t request_id) {
   return out;
 }
 
-#define ENVMAP_INSTANTIATE_ENCODE(T) \
-  template void encode_append<T>(const T&, uint64_t, std::vector<uint8_t>&);
+#define ENVMAP_INSTANTIATE_ENCODE(T) template void encode_append<T>(const T&, uint64_t, std::vector<uint8_t>&);
 ENVMAP_INSTANTIATE_ENCODE(Hello)
 ENVMAP_INSTANTIATE_ENCODE(SelectScene)
 ENVMAP_INSTANTIATE_ENCODE(UploadMesh)

@@ -68,8 +68,10 @@ std::optional<FramingError> FrameReader::check_header_prefix() const {
 }
 
 void FrameReader::finish_frame() {
-  if (refusal_) ready_.push_back(RefusedFrame{header_, *std::move(refusal_)});
-  else ready_.push_back(Frame{header_, std::move(body_)});
+  if (refusal_)
+    ready_.push_back(RefusedFrame{header_, *std::move(refusal_)});
+  else
+    ready_.push_back(Frame{header_, std::move(body_)});
   ready_bytes_ += held_bytes(ready_.back());
   stream_offset_ += kHeaderSize + header_.body_length;
   header_filled_ = 0;
@@ -92,7 +94,8 @@ void FrameReader::feed(std::span<const uint8_t> bytes) {
       if (policy_) refusal_ = policy_(header_);
       if (!refusal_) body_.reserve(std::min<size_t>(header_.body_length, kInitialBodyReserve));
     } else {
-      const size_t n = static_cast<size_t>(std::min<uint64_t>(header_.body_length - body_received_, bytes.size() - pos));
+      const size_t n =
+          static_cast<size_t>(std::min<uint64_t>(header_.body_length - body_received_, bytes.size() - pos));
       // A refused body is only counted: the receiver's memory stays what it was.
       if (!refusal_)
         body_.insert(body_.end(), bytes.begin() + static_cast<std::ptrdiff_t>(pos),

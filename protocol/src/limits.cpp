@@ -37,8 +37,8 @@ std::optional<std::string> Limits::check() const {
   for (const LimitField& f : kFields) {
     const uint32_t value = this->*f.member;
     if (value < f.floor || value > ceiling.*f.member)
-      return std::string(f.name) + " = " + std::to_string(value) + " is outside [" + std::to_string(f.floor) +
-             ", " + std::to_string(ceiling.*f.member) + "]";
+      return std::string(f.name) + " = " + std::to_string(value) + " is outside [" + std::to_string(f.floor) + ", " +
+             std::to_string(ceiling.*f.member) + "]";
   }
   return std::nullopt;
 }

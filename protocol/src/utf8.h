@@ -20,10 +20,17 @@ inline bool is_valid_utf8(std::string_view text) {
     }
     size_t extra = 0;
     uint32_t code = 0;
-    if ((c & 0xE0) == 0xC0) { extra = 1; code = c & 0x1Fu; }
-    else if ((c & 0xF0) == 0xE0) { extra = 2; code = c & 0x0Fu; }
-    else if ((c & 0xF8) == 0xF0) { extra = 3; code = c & 0x07u; }
-    else return false;
+    if ((c & 0xE0) == 0xC0) {
+      extra = 1;
+      code = c & 0x1Fu;
+    } else if ((c & 0xF0) == 0xE0) {
+      extra = 2;
+      code = c & 0x0Fu;
+    } else if ((c & 0xF8) == 0xF0) {
+      extra = 3;
+      code = c & 0x07u;
+    } else
+      return false;
     if (n - i <= extra) return false;
     for (size_t k = 1; k <= extra; ++k) {
       if ((s[i + k] & 0xC0) != 0x80) return false;

@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <string>
 
-#include "protocol/png_header.h"
 #include "protocol/codec.h"
+#include "protocol/png_header.h"
 #include "utf8.h"
 #include "wire_reader.h"
 
@@ -45,8 +45,8 @@ class Checker {
   }
   void in_range(uint64_t v, uint64_t lo, uint64_t hi, const std::string& field) {
     if (v < lo || v > hi)
-      fail(ErrorCode::InvalidField, field + " " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
-                                        std::to_string(hi) + "]");
+      fail(ErrorCode::InvalidField,
+           field + " " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
   void at_most(uint64_t v, uint64_t limit, const std::string& field, const char* limit_name) {
     if (v > limit)
@@ -68,8 +68,10 @@ class Checker {
   }
   // Triangles of a built-in object: the product is checked for 64-bit overflow before the limit.
   void triangles(std::optional<uint64_t> count, const Limits& limits) {
-    if (!count) fail(ErrorCode::LimitExceeded, "triangle count overflows 64 bits");
-    else at_most(*count, limits.max_scene_triangles, "triangle count", "max_scene_triangles");
+    if (!count)
+      fail(ErrorCode::LimitExceeded, "triangle count overflows 64 bits");
+    else
+      at_most(*count, limits.max_scene_triangles, "triangle count", "max_scene_triangles");
   }
 
  private:
@@ -128,8 +130,9 @@ void check_environment_image(Checker& c, const EnvironmentImage& image, bool v2_
   if (!c.ok()) return;
   if (image.format != ImageFormat::RadianceHdr && image.format != ImageFormat::OpenExr)
     return check_image(c, image.format, image.width, image.height, image.data, limits, field);
-  c.require(v2_layout, ErrorCode::InvalidField, field + ".format " + std::string(image_format_name(image.format)) +
-                                                    " needs the version 2 layout (with exposure_stops)");
+  c.require(v2_layout, ErrorCode::InvalidField,
+            field + ".format " + std::string(image_format_name(image.format)) +
+                " needs the version 2 layout (with exposure_stops)");
   c.in_range(image.width, 1, limits.max_image_dimension, field + ".width");
   c.in_range(image.height, 1, limits.max_image_dimension, field + ".height");
   if (!c.ok()) return;
@@ -144,7 +147,8 @@ void check_environment_image(Checker& c, const EnvironmentImage& image, bool v2_
     c.require(starts(kRadiance) || starts(kRgbe), ErrorCode::InvalidField,
               field + " is not a Radiance HDR file (no #?RADIANCE or #?RGBE signature)");
   else
-    c.require(starts(kExrMagic), ErrorCode::InvalidField, field + " is not an OpenEXR file (no magic number 76 2f 31 01)");
+    c.require(starts(kExrMagic), ErrorCode::InvalidField,
+              field + " is not an OpenEXR file (no magic number 76 2f 31 01)");
 }
 
 template <class E>
@@ -189,7 +193,8 @@ struct SceneObjectChecker {
     c.positive(p.minor_radius, "torus.minor_radius");
     c.finite(p.major_radius, "torus.major_radius");
     if (c.ok())
-      c.require(p.major_radius > p.minor_radius, ErrorCode::InvalidField, "torus.major_radius must exceed minor_radius");
+      c.require(p.major_radius > p.minor_radius, ErrorCode::InvalidField,
+                "torus.major_radius must exceed minor_radius");
     c.require(p.major_segments >= 3, ErrorCode::InvalidField, "torus.major_segments must be >= 3");
     c.require(p.minor_segments >= 3, ErrorCode::InvalidField, "torus.minor_segments must be >= 3");
     if (c.ok()) c.triangles(mul3(2, p.major_segments, p.minor_segments), limits);
@@ -207,8 +212,10 @@ struct SceneObjectChecker {
 void check(Checker& c, const SelectScene& m, const Limits& limits) {
   std::visit(SceneObjectChecker{c, limits}, m.object);
   c.known(m.room, kRoomKindCount, "room");
-  if (m.room == RoomKind::BuiltinRoom) c.positive(m.room_half_size, "room_half_size");
-  else c.require(m.room_half_size == 0.0f, ErrorCode::InvalidField, "room_half_size must be 0 without a room");
+  if (m.room == RoomKind::BuiltinRoom)
+    c.positive(m.room_half_size, "room_half_size");
+  else
+    c.require(m.room_half_size == 0.0f, ErrorCode::InvalidField, "room_half_size must be 0 without a room");
   check_transform(c, m.object_transform, "object_transform");
 }
 
@@ -224,8 +231,9 @@ void check(Checker& c, const UploadMesh& m, const Limits& limits) {
     c.finite(m.positions[i], "positions[" + std::to_string(i) + "]");
     c.finite(m.normals[i], "normals[" + std::to_string(i) + "]");
     const Vec3f& n = m.normals[i];
-    if (c.ok()) c.require(n.x != 0.0f || n.y != 0.0f || n.z != 0.0f, ErrorCode::InvalidField,
-                          "normals[" + std::to_string(i) + "] is zero");
+    if (c.ok())
+      c.require(n.x != 0.0f || n.y != 0.0f || n.z != 0.0f, ErrorCode::InvalidField,
+                "normals[" + std::to_string(i) + "] is zero");
   }
   for (size_t i = 0; i < m.indices.size() && c.ok(); ++i)
     c.require(m.indices[i] < m.positions.size(), ErrorCode::InvalidField,
@@ -253,8 +261,9 @@ void check(Checker& c, const GetAtlas& m, const Limits&) {
 }
 
 void check(Checker& c, const Subscribe& m, const Limits&) {
-  c.require((m.events & ~kAllEvents) == 0, ErrorCode::InvalidField,
-            "events " + std::to_string(m.events) + " has bits for no event kind (known: " + std::to_string(kAllEvents) + ")");
+  c.require(
+      (m.events & ~kAllEvents) == 0, ErrorCode::InvalidField,
+      "events " + std::to_string(m.events) + " has bits for no event kind (known: " + std::to_string(kAllEvents) + ")");
 }
 
 void check(Checker& c, const UploadEnvironment& m, const Limits& limits) {
@@ -265,8 +274,7 @@ void check(Checker& c, const UploadEnvironment& m, const Limits& limits) {
             std::to_string(m.images.size()) + " images, the layout needs " + std::to_string(expected));
   if (m.exposure_stops) {
     c.finite(*m.exposure_stops, "exposure_stops");
-    if (c.ok() && !(*m.exposure_stops >= kMinExposureStops && *m.exposure_stops <= kMaxExposureStops))
-    {
+    if (c.ok() && !(*m.exposure_stops >= kMinExposureStops && *m.exposure_stops <= kMaxExposureStops)) {
       char text[64];
       std::snprintf(text, sizeof text, "exposure_stops %g is outside [%g, %g]", static_cast<double>(*m.exposure_stops),
                     static_cast<double>(kMinExposureStops), static_cast<double>(kMaxExposureStops));
@@ -300,8 +308,9 @@ void check(Checker& c, const UploadEnvironment& m, const Limits& limits) {
 void check_direction_error(Checker& c, uint32_t flags, float bound) {
   c.finite(bound, "max_direction_error");
   if (!c.ok()) return;
-  c.require(bound >= 0.0f && bound <= kMaxDirectionErrorTexels && !std::signbit(bound), ErrorCode::InvalidField,
-            "max_direction_error must be in [0, " + std::to_string(static_cast<int>(kMaxDirectionErrorTexels)) + "] texels");
+  c.require(
+      bound >= 0.0f && bound <= kMaxDirectionErrorTexels && !std::signbit(bound), ErrorCode::InvalidField,
+      "max_direction_error must be in [0, " + std::to_string(static_cast<int>(kMaxDirectionErrorTexels)) + "] texels");
   c.require((flags & kQualityDirectionErrorSet) != 0 || bound == 0.0f, ErrorCode::InvalidField,
             "max_direction_error must be 0 unless flags has direction_error_set");
 }
@@ -324,14 +333,17 @@ void check(Checker& c, const Render& m, const Limits& limits) {
   c.finite(m.vertical_fov_deg, "vertical_fov_deg");
   if (!c.ok()) return;
   // In double, so that the cross product of float inputs is exact enough to be zero only when parallel.
-  const auto d = [](const Vec3f& v) { return std::array<double, 3>{static_cast<double>(v.x), static_cast<double>(v.y), static_cast<double>(v.z)}; };
+  const auto d = [](const Vec3f& v) {
+    return std::array<double, 3>{static_cast<double>(v.x), static_cast<double>(v.y), static_cast<double>(v.z)};
+  };
   const auto [ex, ey, ez] = d(m.eye);
   const auto [tx, ty, tz] = d(m.target);
   const auto [ux, uy, uz] = d(m.up);
   const double fx = tx - ex, fy = ty - ey, fz = tz - ez;
   c.require(fx != 0.0 || fy != 0.0 || fz != 0.0, ErrorCode::InvalidField, "target equals eye");
   const double cx = fy * uz - fz * uy, cy = fz * ux - fx * uz, cz = fx * uy - fy * ux;
-  c.require(cx != 0.0 || cy != 0.0 || cz != 0.0, ErrorCode::InvalidField, "up is zero or parallel to the view direction");
+  c.require(cx != 0.0 || cy != 0.0 || cz != 0.0, ErrorCode::InvalidField,
+            "up is zero or parallel to the view direction");
   c.require(m.vertical_fov_deg > 0.0f && m.vertical_fov_deg < 180.0f, ErrorCode::InvalidField,
             "vertical_fov_deg must be in (0, 180)");
   c.in_range(m.width, 1, limits.max_image_dimension, "width");
@@ -379,10 +391,15 @@ void check(Checker& c, const StatsReply& m, const Limits&) {
   for (const StatsCounter& counter : m.more) {
     const std::string& n = counter.name;
     const bool well_formed = !n.empty() && n.size() < kStatsNameBytes && n[0] >= 'a' && n[0] <= 'z' &&
-                             std::all_of(n.begin(), n.end(), [](char ch) { return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_'; });
-    c.require(well_formed, ErrorCode::InvalidField, "counter name '" + n + "' is not 1 to 31 of [a-z0-9_] starting with a letter");
-    const bool named = std::any_of(kStatsFields.begin(), kStatsFields.end(), [&](const StatsField& f) { return f.name == n; });
-    c.require(!named && std::find(seen.begin(), seen.end(), n) == seen.end(), ErrorCode::InvalidField, "counter " + n + " appears twice");
+                             std::all_of(n.begin(), n.end(), [](char ch) {
+                               return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '_';
+                             });
+    c.require(well_formed, ErrorCode::InvalidField,
+              "counter name '" + n + "' is not 1 to 31 of [a-z0-9_] starting with a letter");
+    const bool named =
+        std::any_of(kStatsFields.begin(), kStatsFields.end(), [&](const StatsField& f) { return f.name == n; });
+    c.require(!named && std::find(seen.begin(), seen.end(), n) == seen.end(), ErrorCode::InvalidField,
+              "counter " + n + " appears twice");
     seen.push_back(n);
   }
 }
@@ -406,8 +423,8 @@ void check(Checker& c, const HelloReply& m, const Limits& limits) {
   if (std::optional<std::string> bad = m.limits.check()) c.fail(ErrorCode::InvalidField, "limits: " + *bad);
   c.text(m.server_description, limits, "server_description");
   if (m.version < 2) {  // the version 1 layout has no place for them
-    c.require(caps.requested_backend == BackendRequest::Auto && caps.backend_fallback_reason.empty(), ErrorCode::InvalidField,
-              "requested_backend and backend_fallback_reason exist only in version 2");
+    c.require(caps.requested_backend == BackendRequest::Auto && caps.backend_fallback_reason.empty(),
+              ErrorCode::InvalidField, "requested_backend and backend_fallback_reason exist only in version 2");
     return;
   }
   c.known(caps.requested_backend, kBackendRequestCount, "requested_backend");
@@ -420,7 +437,8 @@ void check(Checker& c, const HelloReply& m, const Limits& limits) {
               runs ? "backend_fallback_reason must be empty when the requested backend is active"
                    : "active_backend differs from requested_backend without a backend_fallback_reason");
   } else if (caps.requested_backend == BackendRequest::None) {
-    c.require(caps.backend_fallback_reason.empty(), ErrorCode::InvalidField, "backend_fallback_reason with requested_backend none");
+    c.require(caps.backend_fallback_reason.empty(), ErrorCode::InvalidField,
+              "backend_fallback_reason with requested_backend none");
   }
 }
 
@@ -458,7 +476,8 @@ void check(Checker& c, const UvBufferReply& m, const Limits& limits) {
   for (size_t f = 0; f < 6; ++f) {
     const FaceRange& r = m.faces[f];
     const std::string field = "faces[" + std::to_string(f) + "]";
-    c.require(r.first_index == next_first, ErrorCode::InvalidField, field + ".first_index is not where the last face ended");
+    c.require(r.first_index == next_first, ErrorCode::InvalidField,
+              field + ".first_index is not where the last face ended");
     c.require(r.index_count % 3 == 0, ErrorCode::InvalidField, field + ".index_count is not a multiple of 3");
     next_first += r.index_count;
   }
@@ -501,7 +520,8 @@ void check(Checker& c, const AtlasReply& m, const Limits& limits) {
   c.in_range(m.gutter, 1, std::min<uint64_t>(kMaxAtlasGutter, m.face_size), "gutter");
   if (!c.ok()) return;
   c.require(m.level < atlas_level_count(m.face_size, m.gutter), ErrorCode::InvalidField,
-            "level " + std::to_string(m.level) + " is past the atlas's " + std::to_string(atlas_level_count(m.face_size, m.gutter)) +
+            "level " + std::to_string(m.level) + " is past the atlas's " +
+                std::to_string(atlas_level_count(m.face_size, m.gutter)) +
                 " levels (face size and gutter halve exactly, the gutter at least 1 texel)");
   if (!c.ok()) return;
   // The atlas is as wide as its layout makes it (up to 4 x (8192 + 128) texels): the image is checked
@@ -517,7 +537,8 @@ void check(Checker& c, const AtlasReply& m, const Limits& limits) {
   }
   if (!c.ok()) return;
   if (m.format == ImageFormat::RawRgba8) {
-    c.require(m.image_size() == e.width * e.height * 4, ErrorCode::InvalidField, "byte_length disagrees with the atlas's width x height x 4");
+    c.require(m.image_size() == e.width * e.height * 4, ErrorCode::InvalidField,
+              "byte_length disagrees with the atlas's width x height x 4");
     return;
   }
   c.require(m.image_size() > 0, ErrorCode::InvalidField, "an empty PNG");
@@ -535,13 +556,15 @@ void check(Checker& c, const Event& m, const Limits&) {
   if (!c.ok()) return;
   switch (m.kind) {
     case EventKind::EnvironmentChanged:
-      c.require(m.faces != 0 && (m.faces & ~kAllFaces) == 0, ErrorCode::InvalidField, "faces must name 1 to 6 faces (bits 0..5)");
+      c.require(m.faces != 0 && (m.faces & ~kAllFaces) == 0, ErrorCode::InvalidField,
+                "faces must name 1 to 6 faces (bits 0..5)");
       break;
     case EventKind::SceneChanged:
       c.require(m.faces == 0, ErrorCode::InvalidField, "faces must be 0 for scene_changed");
       break;
     case EventKind::ShuttingDown:
-      c.require(m.faces == 0 && m.generation == 0, ErrorCode::InvalidField, "faces and generation must be 0 for shutting_down");
+      c.require(m.faces == 0 && m.generation == 0, ErrorCode::InvalidField,
+                "faces and generation must be 0 for shutting_down");
       break;
   }
 }

@@ -19,8 +19,7 @@ namespace envmap::protocol::detail {
 
 class WireReader {
  public:
-  WireReader(std::span<const uint8_t> body, std::string_view message_name)
-      : body_(body), message_name_(message_name) {}
+  WireReader(std::span<const uint8_t> body, std::string_view message_name) : body_(body), message_name_(message_name) {}
 
   bool ok() const { return !error_.has_value(); }
   const MessageError& error() const { return *error_; }
@@ -98,8 +97,8 @@ class WireReader {
   // The body must end exactly here.
   void finish() {
     if (ok() && pos_ != body_.size())
-      fail(ErrorCode::TrailingBytes, std::to_string(body_.size() - pos_) + " bytes after the message's end at offset " +
-                                         std::to_string(pos_));
+      fail(ErrorCode::TrailingBytes,
+           std::to_string(body_.size() - pos_) + " bytes after the message's end at offset " + std::to_string(pos_));
   }
 
  private:

@@ -26,9 +26,18 @@ class WireWriter {
   void f32(float v) { u32(std::bit_cast<uint32_t>(v)); }
   void boolean(bool v) { u32(v ? 1u : 0u); }
   template <class E>
-  void enumeration(E v) { u32(static_cast<uint32_t>(v)); }
-  void vec3(const Vec3f& v) { f32(v.x); f32(v.y); f32(v.z); }
-  void vec2(const Vec2f& v) { f32(v.x); f32(v.y); }
+  void enumeration(E v) {
+    u32(static_cast<uint32_t>(v));
+  }
+  void vec3(const Vec3f& v) {
+    f32(v.x);
+    f32(v.y);
+    f32(v.z);
+  }
+  void vec2(const Vec2f& v) {
+    f32(v.x);
+    f32(v.y);
+  }
   void mat4(const Mat4f& m) {
     for (float f : m.m) f32(f);
   }

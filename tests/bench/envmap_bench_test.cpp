@@ -25,11 +25,13 @@ std::vector<std::string> split(const std::string& line) {
   std::string field;
   bool quoted = false;
   for (char c : line) {
-    if (c == '"') quoted = !quoted;
+    if (c == '"')
+      quoted = !quoted;
     else if (c == ',' && !quoted) {
       out.push_back(field);
       field.clear();
-    } else field += c;
+    } else
+      field += c;
   }
   out.push_back(field);
   return out;
@@ -59,8 +61,8 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
   const std::string dir = out_dir();
   const std::string csv = dir + "/smoke.csv";
   std::filesystem::remove(csv);
-  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) + " --smoke --no-daemon --no-plot --csv '" + csv + "' > '" + dir +
-                          "/smoke.md' 2> '" + dir + "/smoke.log'";
+  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) + " --smoke --no-daemon --no-plot --csv '" + csv + "' > '" +
+                          dir + "/smoke.md' 2> '" + dir + "/smoke.log'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir << "/smoke.log";
 
   std::ifstream f(csv);
@@ -69,14 +71,33 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
   ASSERT_TRUE(std::getline(f, line));
   const std::vector<std::string> header = split(line);
   std::map<std::string, size_t> col = column_index(header);
-  for (const char* c : {"kind", "mode", "box", "triangles", "width", "height", "frame_ms", "cpu_uv_ms", "draw_ms", "readback_ms",
-                        "encode_ms", "frame_png_ms", "psnr_db", "max_abs", "psnr_distant_db", "max_abs_distant",
-                        "dir_mean_texels", "dir_max_texels", "uv_mtris_per_core_s", "rtt_ms", "handover_ms",
-                        "max_direction_error", "uv_triangles_out"})
+  for (const char* c : {"kind",
+                        "mode",
+                        "box",
+                        "triangles",
+                        "width",
+                        "height",
+                        "frame_ms",
+                        "cpu_uv_ms",
+                        "draw_ms",
+                        "readback_ms",
+                        "encode_ms",
+                        "frame_png_ms",
+                        "psnr_db",
+                        "max_abs",
+                        "psnr_distant_db",
+                        "max_abs_distant",
+                        "dir_mean_texels",
+                        "dir_max_texels",
+                        "uv_mtris_per_core_s",
+                        "rtt_ms",
+                        "handover_ms",
+                        "max_direction_error",
+                        "uv_triangles_out"})
     ASSERT_TRUE(col.count(c)) << "missing column " << c;
 
   std::set<std::string> modes_seen, skips_seen;
-  std::map<std::string, std::array<double, 2>> culled_out;  // skip -> triangles drawn off, on
+  std::map<std::string, std::array<double, 2>> culled_out;   // skip -> triangles drawn off, on
   std::map<std::string, double> refined_drawn, plain_drawn;  // "triangles box" -> uv_triangles_out
   int uvgen_rows = 0;
   while (std::getline(f, line)) {
@@ -97,7 +118,8 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
         EXPECT_TRUE(finite_number(at("psnr_distant_db"))) << line;
         continue;
       }
-      for (const char* c : {"cpu_uv_ms", "draw_ms", "readback_ms", "encode_ms", "psnr_db", "max_abs", "psnr_distant_db"})
+      for (const char* c :
+           {"cpu_uv_ms", "draw_ms", "readback_ms", "encode_ms", "psnr_db", "max_abs", "psnr_distant_db"})
         EXPECT_TRUE(finite_number(at(c))) << c << " in " << line;
       if (at("mode") == "atlas" || at("mode") == "atlas-proj" || at("mode") == "cubemap-vertex") {
         EXPECT_TRUE(finite_number(at("dir_mean_texels"))) << line;
@@ -112,7 +134,8 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
         refined_drawn[at("triangles") + " " + at("box")] = std::strtod(at("uv_triangles_out").c_str(), nullptr);
       } else {
         EXPECT_EQ(bound, 0.0) << line;
-        if (at("mode") == "atlas-proj") plain_drawn[at("triangles") + " " + at("box")] = std::strtod(at("uv_triangles_out").c_str(), nullptr);
+        if (at("mode") == "atlas-proj")
+          plain_drawn[at("triangles") + " " + at("box")] = std::strtod(at("uv_triangles_out").c_str(), nullptr);
       }
     } else if (at("kind") == "uvgen") {
       ++uvgen_rows;
@@ -126,13 +149,14 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
         culled_out[at("skip")][at("enabled") == "1"] = std::strtod(at("uv_triangles_out").c_str(), nullptr);
     }
   }
-  for (const char* skip : {"view-frustum culling", "back-face culling", "one-face fast path", "UV buffer reuse", "threads"})
+  for (const char* skip :
+       {"view-frustum culling", "back-face culling", "one-face fast path", "UV buffer reuse", "threads"})
     for (const char* enabled : {"0", "1"})
       EXPECT_TRUE(skips_seen.count(std::string(skip) + " " + enabled)) << "no skip row for " << skip << " " << enabled;
   for (const auto& [skip, out] : culled_out) EXPECT_LT(out[1], out[0]) << skip << " on must draw fewer triangles";
-  for (const char* m : {"atlas", "atlas+box", "atlas-proj", "atlas-proj+box", "cubemap-vertex", "cubemap-vertex+box",
-                        "cubemap-pixel", "cubemap-pixel+box", "spheremap", "raytrace", "atlas-proj-refined",
-                        "atlas-proj-refined+box"})
+  for (const char* m :
+       {"atlas", "atlas+box", "atlas-proj", "atlas-proj+box", "cubemap-vertex", "cubemap-vertex+box", "cubemap-pixel",
+        "cubemap-pixel+box", "spheremap", "raytrace", "atlas-proj-refined", "atlas-proj-refined+box"})
     EXPECT_TRUE(modes_seen.count(m)) << "no row for " << m;
   // The refinement split something on the coarse mesh: more triangles drawn than plain atlas-proj.
   ASSERT_FALSE(refined_drawn.empty());
@@ -155,7 +179,8 @@ TEST(EnvmapBench, SmokeWritesTheRefreshCsv) {
   std::filesystem::create_directories(dir);
   const std::string csv = dir + "/refresh_smoke.csv";
   std::filesystem::remove(csv);
-  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) + " --smoke --no-daemon --no-uvgen --no-plot --triangles 200 --csv '" + dir +
+  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) +
+                          " --smoke --no-daemon --no-uvgen --no-plot --triangles 200 --csv '" + dir +
                           "/smoke.csv' > '" + dir + "/smoke.md' 2> '" + dir + "/smoke.log'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir << "/smoke.log";
   std::ifstream f(csv);
@@ -164,7 +189,8 @@ TEST(EnvmapBench, SmokeWritesTheRefreshCsv) {
   ASSERT_TRUE(std::getline(f, line));
   const std::vector<std::string> header = split(line);
   std::map<std::string, size_t> col = column_index(header);
-  for (const char* c : {"kind", "face_size", "refresh_call", "faces_changed", "upload_ms"}) ASSERT_TRUE(col.count(c)) << "missing column " << c;
+  for (const char* c : {"kind", "face_size", "refresh_call", "faces_changed", "upload_ms"})
+    ASSERT_TRUE(col.count(c)) << "missing column " << c;
   std::set<std::string> cells;
   while (std::getline(f, line)) {
     const std::vector<std::string> row = split(line);

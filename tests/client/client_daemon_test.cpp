@@ -28,8 +28,8 @@ class ClientDaemon : public testing::SharedDaemonTest {
   }
 };
 
-const p::Render kPose{.eye = {0.6f, 1.2f, 3.2f}, .target = {0, 0, 0}, .vertical_fov_deg = 50.0f, .width = 96,
-                      .height = 72};
+const p::Render kPose{
+    .eye = {0.6f, 1.2f, 3.2f}, .target = {0, 0, 0}, .vertical_fov_deg = 50.0f, .width = 96, .height = 72};
 
 TEST_F(ClientDaemon, HelloNegotiatesTheNewestCommonVersionAndAnnouncesCapabilities) {
   Expected<Client> c = Client::connect(daemon_->endpoint());
@@ -64,7 +64,8 @@ TEST_F(ClientDaemon, RawPngAndMemfdFramesCarryTheSamePixels) {
   ASSERT_TRUE(png) << png.error().describe();
   envmap::Result<envmap::Image> decoded = envmap::decode_png(png->image.bytes().data(), png->image.size());
   ASSERT_TRUE(decoded) << decoded.error().message;
-  EXPECT_TRUE(std::equal(decoded->rgba.begin(), decoded->rgba.end(), raw->image.bytes().begin(), raw->image.bytes().end()));
+  EXPECT_TRUE(
+      std::equal(decoded->rgba.begin(), decoded->rgba.end(), raw->image.bytes().begin(), raw->image.bytes().end()));
 
   p::Render memfd_request = kPose;
   memfd_request.delivery = p::Delivery::Memfd;
@@ -78,14 +79,18 @@ TEST_F(ClientDaemon, RawPngAndMemfdFramesCarryTheSamePixels) {
 
 TEST_F(ClientDaemon, UvBufferMatchesTheGeometryGenerator) {
   Client c = hello_client();
-  const p::GetUvs request{.eye = {0.6f, 1.2f, 3.2f}, .cull_backfaces = true, .uv_kind = p::UvKind::Both,
-                          .face_size = testing::kFaceSize, .gutter = 2};
+  const p::GetUvs request{.eye = {0.6f, 1.2f, 3.2f},
+                          .cull_backfaces = true,
+                          .uv_kind = p::UvKind::Both,
+                          .face_size = testing::kFaceSize,
+                          .gutter = 2};
   Expected<p::UvBufferReply> uvs = c.get_uvs(request);
   ASSERT_TRUE(uvs) << uvs.error().describe();
 
   // The daemon's default object: the scene's sphere, tessellated as the daemon does it.
   const envmap::Scene scene = envmap::make_default_scene(testing::kFaceSize);
-  envmap::Result<envmap::gl::MirrorGeometry> mirror = envmap::gl::mirror_geometry(scene.mirror, testing::kSphereTriangles);
+  envmap::Result<envmap::gl::MirrorGeometry> mirror =
+      envmap::gl::mirror_geometry(scene.mirror, testing::kSphereTriangles);
   ASSERT_TRUE(mirror) << mirror.error().message;
   envmap::UvGenerator generator;
   envmap::UvBuffer direct;
@@ -151,7 +156,8 @@ TEST_F(ClientDaemon, DaemonErrorsComeThroughVerbatimAndTheConnectionStaysUsable)
   // is exactly what validate() says, so anything the client changed would show.
   std::optional<p::MessageError> expected = p::validate(bad);
   ASSERT_TRUE(expected);
-  EXPECT_EQ(refused.error().message, p::make_error_reply(*expected, static_cast<uint16_t>(p::MessageType::Render)).message);
+  EXPECT_EQ(refused.error().message,
+            p::make_error_reply(*expected, static_cast<uint16_t>(p::MessageType::Render)).message);
   EXPECT_TRUE(c->is_open());
   EXPECT_TRUE(c->ping(2));
 

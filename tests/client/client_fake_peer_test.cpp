@@ -160,7 +160,8 @@ TEST(ClientFakePeer, DaemonErrorsArePassedThroughVerbatim) {
   EXPECT_EQ(f.error().message, message);
   EXPECT_EQ(f.error().describe(), "daemon error 42 (busy): " + message);
   EXPECT_TRUE(peer.client().is_open());  // a daemon error leaves the connection usable
-  peer.serve([](int fd, const p::Frame& req) { send_bytes(fd, p::encode(p::Pong{.payload = 4}, req.header.request_id)); });
+  peer.serve(
+      [](int fd, const p::Frame& req) { send_bytes(fd, p::encode(p::Pong{.payload = 4}, req.header.request_id)); });
   Expected<uint64_t> pong = peer.client().ping(4);
   ASSERT_TRUE(pong) << pong.error().describe();
   EXPECT_EQ(pong.value(), 4u);
@@ -232,7 +233,8 @@ TEST(ClientFakePeer, RenderAndGetUvsGoInTheSessionsLayout) {
   v3.serve([&sent](int fd, const p::Frame& req) {
     EXPECT_EQ(req.body.size(), 80u);
     sent = std::get<p::Render>(p::decode_request(req, p::Limits{}, 3).value());
-    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::Busy, .failed_type = 0x0005, .message = "enough"}, req.header.request_id));
+    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::Busy, .failed_type = 0x0005, .message = "enough"},
+                             req.header.request_id));
   });
   EXPECT_FALSE(v3.client().render(p::Render{}));
   v3.wait();
@@ -280,8 +282,8 @@ TEST(ClientFakePeer, VersionTwoCallsOnAVersionTwoSession) {
   peer.wait();
   EXPECT_EQ(released, 77u);
 
-  const p::ResourcesReply figures{.memory_budget = 1ull << 30, .memory_used = 5, .max_memfd_frames = 4,
-                                  .idle_timeout_ms = 60000};
+  const p::ResourcesReply figures{
+      .memory_budget = 1ull << 30, .memory_used = 5, .max_memfd_frames = 4, .idle_timeout_ms = 60000};
   peer.serve([&figures](int fd, const p::Frame& req) {
     EXPECT_TRUE(std::holds_alternative<p::GetResources>(p::decode_request(req).value()));
     send_bytes(fd, p::encode(figures, req.header.request_id));
@@ -292,7 +294,8 @@ TEST(ClientFakePeer, VersionTwoCallsOnAVersionTwoSession) {
 
   peer.serve([](int fd, const p::Frame& req) {
     EXPECT_EQ(std::get<p::KeepMesh>(p::decode_request(req).value()).mesh, (p::MeshId{3, 1}));
-    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::NotOwner, .failed_type = 0x000C,
+    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::NotOwner,
+                                           .failed_type = 0x000C,
                                            .message = "keep_mesh: not this peer"},
                              req.header.request_id));
   });
@@ -320,7 +323,8 @@ TEST(ClientFakePeer, AnUnknownTypeAnswerToAVersionTwoRequestLeavesTheConnectionU
   Peer peer;
   hello_at(peer, 2);
   peer.serve([](int fd, const p::Frame& req) {
-    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::UnknownMessageType, .failed_type = req.header.type,
+    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::UnknownMessageType,
+                                           .failed_type = req.header.type,
                                            .message = "unknown message type 0x000b"},
                              req.header.request_id));
   });
@@ -406,8 +410,8 @@ TEST(ClientEndpoint, NoDaemonIsAConnectError) {
 }
 
 TEST(ClientPng, ReadsTheDeclaredSize) {
-  std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13, 'I', 'H', 'D', 'R',
-                              0,    0,   1,   2,   0,    0,    0,    7};
+  std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n', 0, 0, 0, 13,
+                              'I',  'H', 'D', 'R', 0,    0,    1,    2,    0, 0, 0, 7};
   std::optional<PngSize> s = png_size(png);
   ASSERT_TRUE(s);
   EXPECT_EQ(s->width, 258u);

@@ -15,9 +15,9 @@
 
 #include <gtest/gtest.h>
 
-#include "temp_dir.h"
 #include "common/child_process.h"
 #include "envmapd/client.h"
+#include "temp_dir.h"
 #include "text_file.h"
 
 namespace envmapd::testing {
@@ -56,8 +56,8 @@ class Daemon {
       return false;
     }
     process_ = std::move(child.value());
-    const Status ready = process_.wait_ready(
-        [&] { return Client::connect(Endpoint::unix_socket(socket_)).ok(); }, std::chrono::seconds(30));
+    const Status ready = process_.wait_ready([&] { return Client::connect(Endpoint::unix_socket(socket_)).ok(); },
+                                             std::chrono::seconds(30));
     if (!ready) why = "envmapd " + ready.error().message + " (no GL?): " + log_text();
     return ready.ok();
   }
@@ -68,9 +68,7 @@ class Daemon {
   Endpoint endpoint() const { return Endpoint::unix_socket(socket_); }
   const TempDir& dir() const { return dir_; }
 
-  std::string log_text() const {
-    return envmap::test::read_text_file(log_);
-  }
+  std::string log_text() const { return envmap::test::read_text_file(log_); }
 
  private:
   TempDir dir_;

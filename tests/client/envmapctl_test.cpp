@@ -37,16 +37,17 @@ CtlResult envmapctl(const testing::TempDir& dir, const std::string& args,
   const std::string out = dir.file("stdout"), err = dir.file("stderr");
   std::string assignments;
   for (const auto& [name, value] : env) assignments += name + "='" + value + "' ";
-  const std::string command = "env " + assignments + std::string(ENVMAPCTL_BINARY) + " " + args + " >" + out + " 2>" + err;
+  const std::string command =
+      "env " + assignments + std::string(ENVMAPCTL_BINARY) + " " + args + " >" + out + " 2>" + err;
   const int raw = std::system(command.c_str());
   return CtlResult{WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(out), slurp(err)};
 }
 
 TEST(Envmapctl, HelpAndUsageErrors) {
   testing::TempDir dir;
-  for (const char* cmd : {"--help", "render --help", "uvs --help", "upload-faces --help", "upload-env --help",
-                          "upload-mesh --help", "stats --help", "resources --help", "ping --help", "info --help",
-                          "atlas --help"}) {
+  for (const char* cmd :
+       {"--help", "render --help", "uvs --help", "upload-faces --help", "upload-env --help", "upload-mesh --help",
+        "stats --help", "resources --help", "ping --help", "info --help", "atlas --help"}) {
     const CtlResult r = envmapctl(dir, cmd);
     EXPECT_EQ(r.status, 0) << cmd;
     EXPECT_FALSE(r.out.empty()) << cmd;
@@ -191,9 +192,11 @@ TEST_F(EnvmapctlDaemon, QualityOptionsReachTheDaemon) {
     return n;
   };
   EXPECT_GT(vertices("--max-direction-error 0.1"), vertices(""));
-  const CtlResult fine = run("render -o " + dir_.file("fine.png") + " --width 64 --height 48 --max-direction-error 0.25 --exact-pose");
+  const CtlResult fine =
+      run("render -o " + dir_.file("fine.png") + " --width 64 --height 48 --max-direction-error 0.25 --exact-pose");
   EXPECT_EQ(fine.status, 0) << fine.err;
-  const CtlResult traced = run("render -o " + dir_.file("ref.png") + " --width 32 --height 24 --mode raytrace --reference-samples 2");
+  const CtlResult traced =
+      run("render -o " + dir_.file("ref.png") + " --width 32 --height 24 --mode raytrace --reference-samples 2");
   EXPECT_EQ(traced.status, 0) << traced.err;
   const CtlResult refused = run("render -o " + dir_.file("no.png") + " --width 32 --height 24 --reference-samples 2");
   EXPECT_EQ(refused.status, 1);
@@ -236,7 +239,8 @@ TEST_F(EnvmapctlDaemon, WritesUvBuffersInEachFormat) {
 // reason, a file of no known format or an exposure out of range a usage error.
 TEST_F(EnvmapctlDaemon, UploadsHdrEnvironments) {
   auto write = [](const std::string& path, const std::vector<uint8_t>& bytes, size_t keep) {
-    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(keep));
+    std::ofstream(path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(keep));
   };
   std::vector<float> rgb(32 * 24 * 3);
   for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<float>(i % 13) * 0.3f;
@@ -257,8 +261,10 @@ TEST_F(EnvmapctlDaemon, UploadsHdrEnvironments) {
   write(dir_.file("f5.hdr"), face, face.size() - 20);
   const CtlResult cut = run("upload-faces" + faces);
   EXPECT_EQ(cut.status, 1);
-  EXPECT_NE(cut.err.find("daemon error 40 (image_decode_failed): upload_environment.images[5]: Radiance HDR: truncated"),
-            std::string::npos) << cut.err;
+  EXPECT_NE(
+      cut.err.find("daemon error 40 (image_decode_failed): upload_environment.images[5]: Radiance HDR: truncated"),
+      std::string::npos)
+      << cut.err;
 
   write(dir_.file("text.hdr"), {'h', 'i', '\n'}, 3);
   const CtlResult text = run("upload-env --layout 6x1 " + dir_.file("text.hdr"));

@@ -21,7 +21,8 @@ TEST(AtlasLayout, DefaultIsThreeByTwo) {
 }
 
 TEST(AtlasLayout, EveryArrangementPlacesSixDistinctCells) {
-  for (AtlasArrangement a : {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross}) {
+  for (AtlasArrangement a :
+       {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross}) {
     AtlasLayout layout;
     layout.arrangement = a;
     layout.face_size = 64;

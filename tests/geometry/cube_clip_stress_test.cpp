@@ -147,7 +147,8 @@ std::array<ClipCorner<double>, 3> promote(const std::array<ClipCorner<float>, 3>
 
 double quality(const std::array<glm::dvec3, 3>& p) {  // 1 for equilateral, 0 for a sliver
   const double a = test::area(p[0], p[1], p[2]);
-  const double l = glm::dot(p[1] - p[0], p[1] - p[0]) + glm::dot(p[2] - p[1], p[2] - p[1]) + glm::dot(p[0] - p[2], p[0] - p[2]);
+  const double l =
+      glm::dot(p[1] - p[0], p[1] - p[0]) + glm::dot(p[2] - p[1], p[2] - p[1]) + glm::dot(p[0] - p[2], p[0] - p[2]);
   return l > 0 ? 4.0 * std::sqrt(3.0) * a / l : 0.0;
 }
 
@@ -233,7 +234,8 @@ bool check_triangle(const std::array<ClipCorner<float>, 3>& corners, CaseMaker& 
     if (a + b > 1) a = 1 - a, b = 1 - b;
     const glm::dvec3 w(1 - a - b, a, b);
     int inside = 0;
-    for (int i = 0; i < f.piece_count; ++i) inside += test::strictly_inside(f.pieces[static_cast<size_t>(i)], w, 1e-6) ? 1 : 0;
+    for (int i = 0; i < f.piece_count; ++i)
+      inside += test::strictly_inside(f.pieces[static_cast<size_t>(i)], w, 1e-6) ? 1 : 0;
     if (inside > 1) {
       ADD_FAILURE() << "a point lies inside " << inside << " pieces";
       return false;
@@ -291,11 +293,12 @@ TEST(CubeClipStress, RandomAndAdversarialTriangles) {
       }
     }
   }
-  std::printf("triangles %zu, pieces %zu, multi-face %zu, shared boundary points %zu\n", worst.triangles,
-              worst.pieces, worst.multi_face, shared_points);
-  std::printf("worst: st outside face %.3g, bary area %.3g, position area (rel) %.3g, float vs double st %.3g, "
-              "face area %.3g\n",
-              worst.st_outside, worst.bary_area, worst.position_area, worst.float_vs_double, worst.face_area);
+  std::printf("triangles %zu, pieces %zu, multi-face %zu, shared boundary points %zu\n", worst.triangles, worst.pieces,
+              worst.multi_face, shared_points);
+  std::printf(
+      "worst: st outside face %.3g, bary area %.3g, position area (rel) %.3g, float vs double st %.3g, "
+      "face area %.3g\n",
+      worst.st_outside, worst.bary_area, worst.position_area, worst.float_vs_double, worst.face_area);
   RecordProperty("triangles", std::to_string(worst.triangles));
   EXPECT_GT(worst.multi_face, worst.triangles / 10) << "the cases should exercise clipping, not only the fast path";
 }

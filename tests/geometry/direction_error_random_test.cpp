@@ -25,8 +25,8 @@ UvBuffer sphere_buffer(int rings) {
   options.cull_backfaces = true;
   UvGenerator generator;
   UvBuffer buffer;
-  const Status s = generator.generate(make_uv_sphere({.rings = rings, .segments = 2 * rings}).value(), ObjectTransform(),
-                                      kEye, options, buffer);
+  const Status s = generator.generate(make_uv_sphere({.rings = rings, .segments = 2 * rings}).value(),
+                                      ObjectTransform(), kEye, options, buffer);
   EXPECT_TRUE(s.ok()) << (s ? "" : s.error().message);
   return buffer;
 }
@@ -50,7 +50,7 @@ TEST(DirectionErrorRandom, PointsAreReproducibleInsideAndUniform) {
   const std::vector<glm::dvec3> a = direction_error_random_weights(o, 7), b = direction_error_random_weights(o, 7);
   ASSERT_EQ(a.size(), 4000u);
   EXPECT_EQ(a, b);
-  EXPECT_NE(a, direction_error_random_weights(o, 8));                      // another triangle, other points
+  EXPECT_NE(a, direction_error_random_weights(o, 8));                       // another triangle, other points
   EXPECT_NE(a, direction_error_random_weights(random_points(4000, 1), 7));  // another seed
   glm::dvec3 mean(0.0);
   size_t near_edge = 0;
@@ -106,9 +106,12 @@ TEST(DirectionErrorRandom, AgreesOnTheMeanAndFindsALargerMax) {
   const DirectionError fixed = measure(buffer, {});
   const DirectionError random = measure(buffer, random_points(64));
   const DirectionError many = measure(buffer, random_points(1024));
-  RecordProperty("fixed_max", std::to_string(fixed.affine.max_texels) + " " + std::to_string(fixed.projective.max_texels));
-  RecordProperty("random64_max", std::to_string(random.affine.max_texels) + " " + std::to_string(random.projective.max_texels));
-  RecordProperty("random1024_max", std::to_string(many.affine.max_texels) + " " + std::to_string(many.projective.max_texels));
+  RecordProperty("fixed_max",
+                 std::to_string(fixed.affine.max_texels) + " " + std::to_string(fixed.projective.max_texels));
+  RecordProperty("random64_max",
+                 std::to_string(random.affine.max_texels) + " " + std::to_string(random.projective.max_texels));
+  RecordProperty("random1024_max",
+                 std::to_string(many.affine.max_texels) + " " + std::to_string(many.projective.max_texels));
   EXPECT_GT(many.affine.max_texels, fixed.affine.max_texels);
   EXPECT_GT(many.projective.max_texels, fixed.projective.max_texels);
   const Result<DirectionError> plain = measure_direction_error(buffer, kEye, std::nullopt);  // the fixed default
@@ -127,7 +130,8 @@ TEST(DirectionErrorRandom, SampleCountsOutOfRangeAreRefused) {
   for (int n : {0, -3, kMaxRandomDirectionSamples + 1}) {
     const Result<DirectionError> e = measure_direction_error(buffer, kEye, std::nullopt, random_points(n));
     ASSERT_FALSE(e.ok()) << n;
-    EXPECT_NE(e.error().message.find("random_samples must be in [1, 4096], got " + std::to_string(n)), std::string::npos)
+    EXPECT_NE(e.error().message.find("random_samples must be in [1, 4096], got " + std::to_string(n)),
+              std::string::npos)
         << e.error().message;
   }
   // The fixed pattern ignores the count.

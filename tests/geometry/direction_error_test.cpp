@@ -10,8 +10,8 @@
 #include <optional>
 #include <vector>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "geometry/cube_face.h"
 #include "geometry/mesh_builtin.h"
@@ -149,8 +149,8 @@ TEST(DirectionError, MatchesAnIndependentDerivationOfBothModes) {
     for (size_t k = 0; k < 3; ++k)
       ASSERT_TRUE(lookup_direction(glm::dvec3(v[k]->position), glm::dvec3(v[k]->normal), eye, nullptr, r[k]));
     for (const glm::dvec3& w : direction_error_sample_weights()) {
-      const glm::dvec3 x = w.x * glm::dvec3(v[0]->position) + w.y * glm::dvec3(v[1]->position) +
-                           w.z * glm::dvec3(v[2]->position);
+      const glm::dvec3 x =
+          w.x * glm::dvec3(v[0]->position) + w.y * glm::dvec3(v[1]->position) + w.z * glm::dvec3(v[2]->position);
       const glm::dvec3 n = glm::normalize(w.x * glm::dvec3(v[0]->normal) + w.y * glm::dvec3(v[1]->normal) +
                                           w.z * glm::dvec3(v[2]->normal));
       glm::dvec3 truth;
@@ -210,7 +210,9 @@ TEST(DirectionError, FallsAboutFourfoldPerHalvingOfEdgeLength) {
 TEST(DirectionError, StatisticsMatchAnExactWeightedComputation) {
   const UvBuffer buffer = sphere_buffer(16);
   const DirectionError e = measure(buffer);
-  struct Sample { double texels, weight; };
+  struct Sample {
+    double texels, weight;
+  };
   std::vector<Sample> samples;
   const std::span<const glm::dvec3> weights = direction_error_sample_weights();
   for (size_t t = 0; t < buffer.indices.size() / 3; ++t) {

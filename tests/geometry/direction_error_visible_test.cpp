@@ -20,7 +20,8 @@ UvBuffer sphere_buffer(bool cull) {
   options.cull_backfaces = cull;
   UvGenerator generator;
   UvBuffer buffer;
-  const Status s = generator.generate(make_uv_sphere({.rings = 16, .segments = 32}).value(), ObjectTransform(), kEye, options, buffer);
+  const Status s = generator.generate(make_uv_sphere({.rings = 16, .segments = 32}).value(), ObjectTransform(), kEye,
+                                      options, buffer);
   EXPECT_TRUE(s.ok()) << (s ? "" : s.error().message);
   return buffer;
 }
@@ -42,7 +43,8 @@ TEST(DirectionErrorVisible, UnculledBufferMeasuresLikeTheCulledOne) {
   // The same triangles (clipped alike: the clipper keeps a triangle's winding), so the same figures up
   // to the order of the sums.
   EXPECT_EQ(visible.projective.samples, reference.projective.samples);
-  EXPECT_NEAR(visible.projective.mean_texels, reference.projective.mean_texels, 1e-9 * reference.projective.mean_texels);
+  EXPECT_NEAR(visible.projective.mean_texels, reference.projective.mean_texels,
+              1e-9 * reference.projective.mean_texels);
   EXPECT_NEAR(visible.affine.mean_texels, reference.affine.mean_texels, 1e-9 * reference.affine.mean_texels);
   EXPECT_DOUBLE_EQ(visible.projective.max_texels, reference.projective.max_texels);
   // Counting the back faces moves the mean: they are not what the eye sees.

@@ -211,8 +211,7 @@ TEST(SampleBilinearTest, PutPixelRoundsAndClamps) {
   const Image ramp = make_ramp();
   Image copy(4, 2);
   for (int y = 0; y < 2; ++y)
-    for (int x = 0; x < 4; ++x)
-      put_pixel(copy, x, y, sample_bilinear(ramp, texel_centre(x, 4), texel_centre(y, 2)));
+    for (int x = 0; x < 4; ++x) put_pixel(copy, x, y, sample_bilinear(ramp, texel_centre(x, 4), texel_centre(y, 2)));
   EXPECT_EQ(copy.rgba, ramp.rgba);
 }
 

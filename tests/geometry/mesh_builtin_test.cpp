@@ -49,8 +49,8 @@ CentreOf tube_centre(double major_radius) {
   for (uint64_t e : directed) {
     const uint64_t reverse = (e << 32) | (e >> 32);
     if (!std::binary_search(directed.begin(), directed.end(), reverse))
-      return ::testing::AssertionFailure() << "edge " << (e >> 32) << "->" << (e & 0xffffffffu)
-                                           << " has no opposite: the mesh has a boundary";
+      return ::testing::AssertionFailure()
+             << "edge " << (e >> 32) << "->" << (e & 0xffffffffu) << " has no opposite: the mesh has a boundary";
   }
   return ::testing::AssertionSuccess();
 }
@@ -77,8 +77,8 @@ size_t undirected_edge_count(const Mesh& mesh) { return mesh.indices.size() / 2;
     const glm::dvec3 centre = (centre_of(a) + centre_of(b) + centre_of(c)) / 3.0;
     if (!(glm::dot(face, centroid - centre) > 0.0))
       return ::testing::AssertionFailure() << "triangle " << t << " is clockwise seen from outside";
-    const glm::dvec3 vertex_normals = glm::dvec3(mesh.normals[i[0]]) + glm::dvec3(mesh.normals[i[1]]) +
-                                      glm::dvec3(mesh.normals[i[2]]);
+    const glm::dvec3 vertex_normals =
+        glm::dvec3(mesh.normals[i[0]]) + glm::dvec3(mesh.normals[i[1]]) + glm::dvec3(mesh.normals[i[2]]);
     if (!(glm::dot(face, vertex_normals) > 0.0))
       return ::testing::AssertionFailure() << "triangle " << t << " winds against its vertex normals";
   }
@@ -107,7 +107,9 @@ double enclosed_volume(const Mesh& mesh) {
 }
 
 double sphere_volume(double r) { return 4.0 / 3.0 * std::numbers::pi * r * r * r; }
-double torus_volume(double major, double minor) { return 2.0 * std::numbers::pi * std::numbers::pi * major * minor * minor; }
+double torus_volume(double major, double minor) {
+  return 2.0 * std::numbers::pi * std::numbers::pi * major * minor * minor;
+}
 
 // What every built-in promises, checked on one mesh.
 void ExpectWellFormed(const Mesh& mesh, size_t triangles, size_t vertices, long euler, const CentreOf& centre_of) {
@@ -164,8 +166,10 @@ TEST(UvSphere, RejectsBadParameters) {
   EXPECT_EQ(message({.rings = 1, .segments = 8}), "uv sphere: rings must be at least 2 (got 1)");
   EXPECT_EQ(message({.rings = 8, .segments = 2}), "uv sphere: segments must be at least 3 (got 2)");
   EXPECT_EQ(message({.rings = -5, .segments = 8}), "uv sphere: rings must be at least 2 (got -5)");
-  EXPECT_EQ(message({.rings = 8, .segments = 8, .radius = 0.0f}), "uv sphere: radius must be positive and finite (got 0)");
-  EXPECT_EQ(message({.rings = 8, .segments = 8, .radius = -1.0f}), "uv sphere: radius must be positive and finite (got -1)");
+  EXPECT_EQ(message({.rings = 8, .segments = 8, .radius = 0.0f}),
+            "uv sphere: radius must be positive and finite (got 0)");
+  EXPECT_EQ(message({.rings = 8, .segments = 8, .radius = -1.0f}),
+            "uv sphere: radius must be positive and finite (got -1)");
   EXPECT_EQ(message({.rings = 8, .segments = 8, .radius = std::nanf("")}).substr(0, 43),
             "uv sphere: radius must be positive and fini");
   EXPECT_EQ(message({.rings = 100000, .segments = 100000}),
@@ -250,8 +254,8 @@ TEST(Icosphere, RejectsBadParameters) {
 TEST(Torus, CountsTopologyAndNormals) {
   for (auto [around, tube] : std::vector<std::pair<int, int>>{{3, 3}, {4, 7}, {64, 32}, {17, 40}}) {
     SCOPED_TRACE(testing::Message() << "major_segments " << around << " minor_segments " << tube);
-    const Mesh mesh = must(make_torus({.major_radius = 2.0f, .minor_radius = 0.5f, .major_segments = around,
-                                       .minor_segments = tube}));
+    const Mesh mesh = must(
+        make_torus({.major_radius = 2.0f, .minor_radius = 0.5f, .major_segments = around, .minor_segments = tube}));
     const auto n = static_cast<size_t>(around), m = static_cast<size_t>(tube);
     ExpectWellFormed(mesh, 2 * n * m, n * m, 0, tube_centre(2.0));
     for (const glm::vec3& p : mesh.positions) {
@@ -281,7 +285,8 @@ TEST(Torus, RejectsBadParameters) {
   EXPECT_EQ(message({.major_radius = -1.0f}), "torus: major_radius must be positive and finite (got -1)");
   EXPECT_EQ(message({.major_segments = 2}), "torus: major_segments must be at least 3 (got 2)");
   EXPECT_EQ(message({.minor_segments = 0}), "torus: minor_segments must be at least 3 (got 0)");
-  EXPECT_EQ(message({.major_radius = 3e38f, .minor_radius = 1e38f}), "torus: major_radius + minor_radius overflows float");
+  EXPECT_EQ(message({.major_radius = 3e38f, .minor_radius = 1e38f}),
+            "torus: major_radius + minor_radius overflows float");
   EXPECT_EQ(message({}), "ok");
 }
 

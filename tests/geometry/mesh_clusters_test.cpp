@@ -47,11 +47,14 @@ TEST(MeshClusters, BoundsHoldEveryCornerAndFaceNormal) {
       // The half-angle the cone claims, without its margin.
       const double cos_theta = std::sqrt(1.0 - std::pow(double{c.cone_sine} - MeshClusters::kConeMargin, 2.0));
       for (uint32_t t = c.first_triangle; t < c.first_triangle + c.triangle_count; ++t) {
-        const glm::dvec3 p[3] = {glm::dvec3(mesh.positions[mesh.indices[3 * t]]), glm::dvec3(mesh.positions[mesh.indices[3 * t + 1]]),
+        const glm::dvec3 p[3] = {glm::dvec3(mesh.positions[mesh.indices[3 * t]]),
+                                 glm::dvec3(mesh.positions[mesh.indices[3 * t + 1]]),
                                  glm::dvec3(mesh.positions[mesh.indices[3 * t + 2]])};
-        for (const glm::dvec3& q : p) EXPECT_LE(glm::length(q - glm::dvec3(c.centre)), double{c.radius}) << "triangle " << t;
+        for (const glm::dvec3& q : p)
+          EXPECT_LE(glm::length(q - glm::dvec3(c.centre)), double{c.radius}) << "triangle " << t;
         if (cone) {
-          EXPECT_GE(glm::dot(glm::normalize(glm::cross(p[1] - p[0], p[2] - p[0])), glm::dvec3(c.cone_axis)), cos_theta - 1e-6)
+          EXPECT_GE(glm::dot(glm::normalize(glm::cross(p[1] - p[0], p[2] - p[0])), glm::dvec3(c.cone_axis)),
+                    cos_theta - 1e-6)
               << "triangle " << t;
         }
       }
@@ -76,7 +79,8 @@ TEST(MeshClusters, RefusesMeshesThatDoNotValidateOrMatch) {
   const MeshClusters clusters = MeshClusters::build(small).value();
   UvGenerator generator;
   UvBuffer out;
-  const Status s = generator.generate(large, ObjectTransform(), glm::vec3(0.5f, 1.0f, 3.0f), UvOptions{}, out, {}, &clusters);
+  const Status s =
+      generator.generate(large, ObjectTransform(), glm::vec3(0.5f, 1.0f, 3.0f), UvOptions{}, out, {}, &clusters);
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().message.find("clusters were built for another mesh"), std::string::npos) << s.error().message;
 }
@@ -148,9 +152,11 @@ TEST(MeshClusters, GiveTheSameBufferAsTestingEveryTriangle) {
             pose.vfov_deg = variant == 2 ? 30.0f : 60.0f;
             o.view_culling = view_pyramid(pose, 2.0f);
           }
-          if (variant == 3) o.box_projection = BoxProjection{glm::vec3(-8.0f), glm::vec3(8.0f), glm::vec3(0.1f, 0.2f, 0.0f)};
-          const std::string what = c.name + ", " + tname + ", eye (" + std::to_string(eye.x) + ", " + std::to_string(eye.y) +
-                                   ", " + std::to_string(eye.z) + "), variant " + std::to_string(variant);
+          if (variant == 3)
+            o.box_projection = BoxProjection{glm::vec3(-8.0f), glm::vec3(8.0f), glm::vec3(0.1f, 0.2f, 0.0f)};
+          const std::string what = c.name + ", " + tname + ", eye (" + std::to_string(eye.x) + ", " +
+                                   std::to_string(eye.y) + ", " + std::to_string(eye.z) + "), variant " +
+                                   std::to_string(variant);
           const Status sa = plain.generate(c.mesh, transform, eye, o, a);
           const Status sb = clustered.generate(c.mesh, transform, eye, o, b, {}, &clusters);
           ASSERT_EQ(bool(sa), bool(sb)) << what;

@@ -118,7 +118,7 @@ TEST(ValidateMesh, RejectsIndicesOutOfRange) {
   EXPECT_EQ(message(m), "triangle 5: index 1234 out of range (mesh has 1000 vertices)");
   m.indices[3 * 5 + 1] = 1000;  // one past the end
   EXPECT_EQ(message(m), "triangle 5: index 1000 out of range (mesh has 1000 vertices)");
-  m.indices[3 * 5 + 1] = 999;   // the last vertex is fine
+  m.indices[3 * 5 + 1] = 999;  // the last vertex is fine
   EXPECT_EQ(message(m), "ok");
   m.indices[3 * 900 + 2] = 0xffffffffu;
   m.indices[3 * 700] = 5000;

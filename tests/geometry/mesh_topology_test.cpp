@@ -31,7 +31,8 @@ TEST(MeshTopology, OpenFlippedInvertedAndNonManifoldMeshesAreNot) {
   EXPECT_FALSE(analyse_topology(flipped).closed);
 
   Mesh inverted = sphere;
-  for (size_t t = 0; t < inverted.triangle_count(); ++t) std::swap(inverted.indices[3 * t + 1], inverted.indices[3 * t + 2]);
+  for (size_t t = 0; t < inverted.triangle_count(); ++t)
+    std::swap(inverted.indices[3 * t + 1], inverted.indices[3 * t + 2]);
   const MeshTopology in = analyse_topology(inverted);
   EXPECT_TRUE(in.closed);
   EXPECT_FALSE(in.outward) << "closed but facing inward: culling would drop what is seen";
@@ -52,10 +53,12 @@ TEST(MeshTopology, BackFacesAreHiddenOnlyFromOutsideAndWithoutAMirroringTransfor
   EXPECT_TRUE(backfaces_hidden(t, identity, glm::vec3(0.6f, 1.2f, 3.2f)));
   EXPECT_FALSE(backfaces_hidden(t, identity, glm::vec3(0.0f, 0.0f, 0.5f))) << "inside the bounds";
   EXPECT_FALSE(backfaces_hidden(t, identity, glm::vec3(0.9f, 0.9f, 0.0f))) << "in the box, though outside the sphere";
-  const ObjectTransform moved = ObjectTransform::from_model(glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, 3))).value();
+  const ObjectTransform moved =
+      ObjectTransform::from_model(glm::translate(glm::mat4(1.0f), glm::vec3(0, 0, 3))).value();
   EXPECT_FALSE(backfaces_hidden(t, moved, glm::vec3(0.0f, 0.0f, 3.5f))) << "the box moves with the mesh";
   EXPECT_TRUE(backfaces_hidden(t, moved, glm::vec3(0.0f, 0.0f, 0.5f)));
-  const ObjectTransform mirrored = ObjectTransform::from_model(glm::scale(glm::mat4(1.0f), glm::vec3(-1, 1, 1))).value();
+  const ObjectTransform mirrored =
+      ObjectTransform::from_model(glm::scale(glm::mat4(1.0f), glm::vec3(-1, 1, 1))).value();
   EXPECT_FALSE(backfaces_hidden(t, mirrored, glm::vec3(0.6f, 1.2f, 3.2f))) << "a mirroring transform turns the winding";
   MeshTopology open = t;
   open.closed = open.outward = false;

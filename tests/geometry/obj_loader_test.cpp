@@ -102,7 +102,8 @@ TEST(ObjLoader, DeduplicatesByPositionAndNormal) {
   EXPECT_TRUE(validate_mesh(mesh).ok());
 
   // Corners that agree on both indices become one vertex; unreferenced positions are dropped.
-  const Mesh shared = load("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 9 9 9\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\n");
+  const Mesh shared =
+      load("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 9 9 9\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\n");
   EXPECT_EQ(shared.vertex_count(), 4u);
   EXPECT_EQ(std::count(shared.positions.begin(), shared.positions.end(), glm::vec3(9, 9, 9)), 0);
 
@@ -161,8 +162,8 @@ TEST(ObjLoader, SkipsCommentsBlankLinesAndOtherStatements) {
       "   \t \r\n"
       "v 0 0 0   # trailing comment\r\n"
       "v\t1 0 0\r\n"
-      "v 0 1 0 1.0\r\n"           // with w
-      "v 0 0 1 0.5 0.25 1\r\n"    // with vertex colours
+      "v 0 1 0 1.0\r\n"         // with w
+      "v 0 0 1 0.5 0.25 1\r\n"  // with vertex colours
       "vt 0.5 0.5\r\n"
       "vp 0.1 0.2\r\n"
       "vn 0 0 1\r\n"
@@ -207,7 +208,8 @@ TEST(ObjLoader, ErrorsNameFileAndLine) {
   EXPECT_EQ(error_of(eight_vertices + "f 1 2\n"), "model.obj:9: face has 2 corners, needs at least 3");
   EXPECT_EQ(error_of(eight_vertices + "f 1\n"), "model.obj:9: face has 1 corner, needs at least 3");
   EXPECT_EQ(error_of("f\n"), "model.obj:1: face has 0 corners, needs at least 3");
-  EXPECT_EQ(error_of(eight_vertices + "f 1/1/1/1 2 3\n"), "model.obj:9: face corner '1/1/1/1' has more than three parts");
+  EXPECT_EQ(error_of(eight_vertices + "f 1/1/1/1 2 3\n"),
+            "model.obj:9: face corner '1/1/1/1' has more than three parts");
   EXPECT_EQ(error_of(eight_vertices + "f 1/ 2 3\n"), "model.obj:9: face corner '1/' has an empty texture index");
   EXPECT_EQ(error_of(eight_vertices + "f 1// 2 3\n"), "model.obj:9: face corner '1//' has an empty normal index");
   EXPECT_EQ(error_of(eight_vertices + "f /1 2 3\n"), "model.obj:9: face corner '/1' has no vertex index");
@@ -218,7 +220,8 @@ TEST(ObjLoader, ErrorsNameFileAndLine) {
   EXPECT_EQ(error_of(eight_vertices + "f 1 2 -9223372036854775808\n"),
             "model.obj:9: face index -9223372036854775808 out of range (8 vertices so far)");
   // Faces may only use vertices defined above them.
-  EXPECT_EQ(error_of("v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n"), "model.obj:3: face index 3 out of range (2 vertices so far)");
+  EXPECT_EQ(error_of("v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n"),
+            "model.obj:3: face index 3 out of range (2 vertices so far)");
 }
 
 TEST(ObjLoader, ErrorsForTheWholeFile) {
@@ -296,12 +299,58 @@ void ExpectMeshOrOneLineError(const std::string& text) {
 
 // Lines built from OBJ-like fragments and raw bytes.
 TEST(ObjLoader, SurvivesRandomGarbage) {
-  const std::vector<std::string> fragments = {
-      "v", "vn", "f", "vt", "#", "/", "//", "1", "2", "3", "-1", "-2", "0", "-0", "1/1", "1//1", "2//-1",
-      "-1/-1/-1", "3/2/1", "999999999999", "-999999999999", "18446744073709551616", "4294967297", "2147483648",
-      "nan", "inf", "-inf", "1e39", "1e-39", "0.5", "-2.5", "+", "+-1", "1/", "//1", "1///1", "\t", "\r", " ",
-      std::string(1, '\0'), "\xff\xfe", "o", "g", "usemtl", "s 1", "\\", "f 1 2 3", "v 0 0 0", "vn 0 0 1", "1e",
-      ".", "-"};
+  const std::vector<std::string> fragments = {"v",
+                                              "vn",
+                                              "f",
+                                              "vt",
+                                              "#",
+                                              "/",
+                                              "//",
+                                              "1",
+                                              "2",
+                                              "3",
+                                              "-1",
+                                              "-2",
+                                              "0",
+                                              "-0",
+                                              "1/1",
+                                              "1//1",
+                                              "2//-1",
+                                              "-1/-1/-1",
+                                              "3/2/1",
+                                              "999999999999",
+                                              "-999999999999",
+                                              "18446744073709551616",
+                                              "4294967297",
+                                              "2147483648",
+                                              "nan",
+                                              "inf",
+                                              "-inf",
+                                              "1e39",
+                                              "1e-39",
+                                              "0.5",
+                                              "-2.5",
+                                              "+",
+                                              "+-1",
+                                              "1/",
+                                              "//1",
+                                              "1///1",
+                                              "\t",
+                                              "\r",
+                                              " ",
+                                              std::string(1, '\0'),
+                                              "\xff\xfe",
+                                              "o",
+                                              "g",
+                                              "usemtl",
+                                              "s 1",
+                                              "\\",
+                                              "f 1 2 3",
+                                              "v 0 0 0",
+                                              "vn 0 0 1",
+                                              "1e",
+                                              ".",
+                                              "-"};
   std::mt19937 rng(20240607);
   std::uniform_int_distribution<size_t> pick(0, fragments.size() - 1);
   for (int document = 0; document < 3000; ++document) {
@@ -310,8 +359,10 @@ TEST(ObjLoader, SurvivesRandomGarbage) {
     for (unsigned l = 0; l < lines; ++l) {
       const unsigned tokens = rng() % 9;
       for (unsigned t = 0; t < tokens; ++t) {
-        if (rng() % 10 == 0) text += static_cast<char>(rng() % 256);
-        else text += fragments[pick(rng)];
+        if (rng() % 10 == 0)
+          text += static_cast<char>(rng() % 256);
+        else
+          text += fragments[pick(rng)];
         if (rng() % 4 != 0) text += ' ';
       }
       text += '\n';

@@ -8,9 +8,9 @@
 #include <optional>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 #include <glm/gtc/matrix_transform.hpp>
-#include <gtest/gtest.h>
 
 #include "geometry/image_metrics.h"
 #include "geometry/mesh_builtin.h"
@@ -239,8 +239,7 @@ TEST(RayTracerTest, DistantEnvironmentLooksUpTheCubeFaces) {
       const glm::vec2 st = face_st(f, s->reflection);
       Image expected(1, 1);
       put_pixel(expected, 0, 0, sample_bilinear(faces[static_cast<size_t>(face_index(f))], st.x, st.y));
-      for (size_t c = 0; c < 3; ++c)
-        ASSERT_NEAR(infinite->image.pixel(x, y)[c], expected.rgba[c], 1) << x << "," << y;
+      for (size_t c = 0; c < 3; ++c) ASSERT_NEAR(infinite->image.pixel(x, y)[c], expected.rgba[c], 1) << x << "," << y;
       if (!same_rgb(parallax->image, infinite->image, x, y)) ++differ;
     }
   // A unit sphere in a room of half-size 5: parallax moves most of the reflection.

@@ -54,8 +54,8 @@ TEST(Reflection, FloatAgreesWithDoubleAtEveryScale) {
     glm::vec3 eye;
     switch (i % 3) {
       case 0: eye = x + scale * 3.0f * glm::vec3(u(rng), u(rng), u(rng)); break;
-      case 1: eye = x + scale * (t + 1e-5f * u(rng) * n); break;                  // grazing
-      default: eye = x + scale * (1e-4f * n + 1e-5f * u(rng) * t); break;         // almost touching
+      case 1: eye = x + scale * (t + 1e-5f * u(rng) * n); break;           // grazing
+      default: eye = x + scale * (1e-4f * n + 1e-5f * u(rng) * t); break;  // almost touching
     }
     if (eye == x) continue;
     const glm::vec3 rf = reflect_eye(x, n, eye);

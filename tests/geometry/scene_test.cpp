@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <string>
 
+#include <gtest/gtest.h>
 #include <glm/geometric.hpp>
 #include <glm/mat4x4.hpp>
 #include <glm/trigonometric.hpp>
-#include <gtest/gtest.h>
 
 namespace envmap {
 namespace {
@@ -102,8 +102,8 @@ TEST(RoomTest, ValidatesItsShape) {
 TEST(RoomTest, FromTheCentreTheWallIsTheCubeFace) {
   const Room room;
   // One direction inside each face, then ties on edges and corners (the tie rule decides).
-  const glm::vec3 dirs[] = {{1, 0.2f, -0.3f}, {-2, 1, 1}, {0.1f, 3, 0.2f}, {0.4f, -1, 0.9f}, {0.3f, 0.2f, 1},
-                            {-0.5f, 0.5f, -0.6f}, {1, 1, 1}, {1, 1, 0}, {0, 1, 1}, {0, 0, -1}};
+  const glm::vec3 dirs[] = {{1, 0.2f, -0.3f},     {-2, 1, 1}, {0.1f, 3, 0.2f}, {0.4f, -1, 0.9f}, {0.3f, 0.2f, 1},
+                            {-0.5f, 0.5f, -0.6f}, {1, 1, 1},  {1, 1, 0},       {0, 1, 1},        {0, 0, -1}};
   for (const glm::vec3& d : dirs) {
     const WallHit hit = intersect_room(room, room.capture_centre, d);
     EXPECT_EQ(hit.wall, select_face(d)) << d.x << " " << d.y << " " << d.z;

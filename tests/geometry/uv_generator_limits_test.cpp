@@ -125,8 +125,8 @@ TEST_P(UvLimitsThreads, ACrossedLimitKeepsTheOutputAndScratchSmall) {
     // 4096 elements plus the lists' smallest capacities: nothing near the would-be buffer.
     const size_t mesh_scratch = m.vertex_count() * 40 + m.triangle_count() * 4;
     const size_t per_thread = 4 * 4096 * sizeof(UvVertex) + 64 * 1024;
-    EXPECT_LT(g.scratch_bytes(), mesh_scratch + GetParam() * per_thread) << "limit vertices " << limits.max_vertices
-                                                                          << ", indices " << limits.max_indices;
+    EXPECT_LT(g.scratch_bytes(), mesh_scratch + GetParam() * per_thread)
+        << "limit vertices " << limits.max_vertices << ", indices " << limits.max_indices;
     EXPECT_LT(g.scratch_bytes(), size_t{16} << 20);
   }
 }
@@ -249,7 +249,8 @@ TEST(UvEstimate, CoversRefinedCallsWithinTheDaemonsCaps) {
   for (int face : {128, 256, 512}) {
     for (float bound : {1.0f, 0.5f, 0.25f, 0.1f}) {
       for (const glm::vec3 eye : {kEye, glm::vec3(0.0f, 0.0f, 1.25f)}) {
-        SCOPED_TRACE("face " + std::to_string(face) + ", bound " + std::to_string(bound) + ", eye z " + std::to_string(eye.z));
+        SCOPED_TRACE("face " + std::to_string(face) + ", bound " + std::to_string(bound) + ", eye z " +
+                     std::to_string(eye.z));
         UvOptions o;
         o.layout.face_size = face;
         o.max_direction_error = bound;

@@ -34,8 +34,10 @@ TEST(UvGeneratorThreads, EveryThreadCountGivesTheSameBuffer) {
   // Large enough to be split into many tasks; a torus and a transform for irregular task borders.
   const Mesh sphere = make_uv_sphere_with_triangles(200000).value();
   const Mesh torus = make_torus({.major_segments = 300, .minor_segments = 200}).value();
-  const ObjectTransform moved = ObjectTransform::from_model(glm::rotate(
-      glm::translate(glm::mat4(1.0f), glm::vec3(0.1f, -0.2f, 0.05f)), 0.4f, glm::normalize(glm::vec3(1, 2, 3)))).value();
+  const ObjectTransform moved =
+      ObjectTransform::from_model(glm::rotate(glm::translate(glm::mat4(1.0f), glm::vec3(0.1f, -0.2f, 0.05f)), 0.4f,
+                                              glm::normalize(glm::vec3(1, 2, 3))))
+          .value();
   struct Case {
     const char* name;
     const Mesh* mesh;

@@ -31,7 +31,8 @@ size_t stress_count() {
 std::vector<Mesh> meshes() {
   std::vector<Mesh> out;
   for (int level = 0; level <= 3; ++level) out.push_back(make_icosphere({.level = level}).value());
-  out.push_back(make_torus({.major_radius = 1.0f, .minor_radius = 0.3f, .major_segments = 24, .minor_segments = 12}).value());
+  out.push_back(
+      make_torus({.major_radius = 1.0f, .minor_radius = 0.3f, .major_segments = 24, .minor_segments = 12}).value());
   out.push_back(make_smooth_cube({.subdivisions = 3}).value());
   out.push_back(make_uv_sphere({.rings = 8, .segments = 12}).value());
   return out;
@@ -63,7 +64,10 @@ TEST(UvGeneratorStress, RandomTransformsAndAdversarialEyes) {
     const glm::vec3 tangent = glm::normalize(glm::cross(n, axis));
     glm::vec3 eye;
     switch (runs % 3) {
-      case 0: eye = glm::vec3(model[3]) + scale * (2.0f + 8.0f * std::fabs(u(rng))) * glm::normalize(glm::vec3(g(rng), g(rng), g(rng))); break;
+      case 0:
+        eye = glm::vec3(model[3]) +
+              scale * (2.0f + 8.0f * std::fabs(u(rng))) * glm::normalize(glm::vec3(g(rng), g(rng), g(rng)));
+        break;
       case 1: eye = x + scale * (0.5f + std::fabs(u(rng))) * tangent + scale * 1e-4f * u(rng) * n; break;
       default: eye = x + scale * (1e-3f + 1e-2f * std::fabs(u(rng))) * n + scale * 1e-3f * u(rng) * tangent; break;
     }
@@ -72,7 +76,8 @@ TEST(UvGeneratorStress, RandomTransformsAndAdversarialEyes) {
     o.max_edge_angle_deg = runs % 5 == 0 ? 30.0f : 90.0f;
     if (runs % 4 >= 2) {
       const glm::vec3 c(model[3]);
-      o.box_projection = BoxProjection{c - glm::vec3(6.0f * scale), c + glm::vec3(6.0f * scale), c + glm::vec3(0.3f * scale)};
+      o.box_projection =
+          BoxProjection{c - glm::vec3(6.0f * scale), c + glm::vec3(6.0f * scale), c + glm::vec3(0.3f * scale)};
     }
     const Status s = gen.generate(m, xf, eye, o, out);
     ASSERT_TRUE(s) << "run " << runs << ": " << s.error().message;
@@ -80,7 +85,9 @@ TEST(UvGeneratorStress, RandomTransformsAndAdversarialEyes) {
     if (!o.cull_backfaces) {
       double in_area = 0;
       for (size_t t = 0; t < m.triangle_count(); ++t) {
-        auto p = [&](int k) { return glm::dvec3(glm::vec3(model * glm::vec4(m.positions[m.indices[3 * t + static_cast<size_t>(k)]], 1.0f))); };
+        auto p = [&](int k) {
+          return glm::dvec3(glm::vec3(model * glm::vec4(m.positions[m.indices[3 * t + static_cast<size_t>(k)]], 1.0f)));
+        };
         in_area += test::triangle_area(p(0), p(1), p(2));
       }
       ASSERT_NEAR(test::buffer_area(out), in_area, 1e-5 * in_area) << "run " << runs;
@@ -118,8 +125,9 @@ TEST(UvGeneratorStress, AdversarialInputsAreWatertight) {
     depth_limited += out.stats.depth_limited;
     ++runs;
   }
-  std::printf("runs %zu, mesh triangles %zu, output triangles %llu, depth-limited %llu: all watertight\n", runs, triangles,
-              static_cast<unsigned long long>(triangles_out), static_cast<unsigned long long>(depth_limited));
+  std::printf("runs %zu, mesh triangles %zu, output triangles %llu, depth-limited %llu: all watertight\n", runs,
+              triangles, static_cast<unsigned long long>(triangles_out),
+              static_cast<unsigned long long>(depth_limited));
   EXPECT_GT(depth_limited, 0u) << "the cases should reach the depth limit";
 }
 

@@ -79,7 +79,8 @@ TEST(UvGenerator, BackFaceCullingDropsTrianglesFacingAway) {
   EXPECT_LT(b.stats.culled, m.triangle_count() * 2 / 3);
   for (size_t t = 0; t < b.indices.size(); t += 3) {
     const glm::vec3 p0 = b.vertices[b.indices[t]].position;
-    const glm::vec3 g = glm::cross(b.vertices[b.indices[t + 1]].position - p0, b.vertices[b.indices[t + 2]].position - p0);
+    const glm::vec3 g =
+        glm::cross(b.vertices[b.indices[t + 1]].position - p0, b.vertices[b.indices[t + 2]].position - p0);
     EXPECT_GE(glm::dot(g, kEye - p0), -1e-6f);
   }
   UvBuffer all;
@@ -89,7 +90,8 @@ TEST(UvGenerator, BackFaceCullingDropsTrianglesFacingAway) {
 
 TEST(UvGenerator, ObjectTransformMovesPositionsAndNormals) {
   const Mesh m = sphere(2);
-  const glm::mat4 model = glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(0.5f, -0.2f, 0.1f)), glm::vec3(2.0f, 1.0f, 0.5f));
+  const glm::mat4 model =
+      glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(0.5f, -0.2f, 0.1f)), glm::vec3(2.0f, 1.0f, 0.5f));
   const ObjectTransform xf = ObjectTransform::from_model(model).value();
   UvBuffer b;
   ASSERT_TRUE(generate(m, glm::vec3(1, 2, 6), {}, b, xf));
@@ -170,7 +172,8 @@ TEST(UvGenerator, BoxProjectionUsesTheCorrectedDirection) {
 }
 
 TEST(UvGenerator, EveryLayoutKeepsUvsInsideTheFaces) {
-  for (AtlasArrangement a : {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross}) {
+  for (AtlasArrangement a :
+       {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross}) {
     UvOptions o;
     o.layout.arrangement = a;
     o.layout.face_size = 256;

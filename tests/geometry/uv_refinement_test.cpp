@@ -36,8 +36,8 @@ TEST(UvRefinement, TighterBoundsGiveSmallerErrorsAndMoreTriangles) {
     ASSERT_EQ(test::buffer_problem(out), "") << t;
     const Result<DirectionError> e = measure_direction_error(out, kEye, std::nullopt);
     ASSERT_TRUE(e) << e.error().message;
-    std::printf("bound %.3f texels: triangles %zu, projective p99 %.3f max %.3f texels\n", static_cast<double>(t), out.indices.size() / 3,
-                e->projective.p99_texels, e->projective.max_texels);
+    std::printf("bound %.3f texels: triangles %zu, projective p99 %.3f max %.3f texels\n", static_cast<double>(t),
+                out.indices.size() / 3, e->projective.p99_texels, e->projective.max_texels);
     EXPECT_EQ(out.stats.triangles_in, sphere.triangle_count());
     EXPECT_EQ(out.stats.refined == 0, t == 0.0f);
     EXPECT_LT(e->projective.p99_texels, last_p99) << t;
@@ -71,7 +71,8 @@ TEST(UvRefinement, NewVerticesLieOnTheCurvedSurface) {
 TEST(UvRefinement, RefinedBuffersAreWatertight) {
   UvGenerator gen;
   UvBuffer out;
-  for (const Mesh& m : {make_icosphere({.level = 2}).value(), make_torus({}).value(), make_smooth_cube({.subdivisions = 3}).value()}) {
+  for (const Mesh& m :
+       {make_icosphere({.level = 2}).value(), make_torus({}).value(), make_smooth_cube({.subdivisions = 3}).value()}) {
     for (float t : {1.0f, 0.25f}) {
       UvOptions o = refined(t);
       o.box_projection = BoxProjection{glm::vec3(-4), glm::vec3(4), glm::vec3(0.2f, 0.1f, 0.0f)};
@@ -89,7 +90,8 @@ TEST(UvRefinement, RefinedBuffersAreWatertight) {
       in.options.max_direction_error = 1.0f;
       ASSERT_TRUE(gen.generate(in.mesh, {}, in.eye, in.options, out)) << c << " " << i;
       const WatertightReport r = check_watertight(out);
-      EXPECT_TRUE(r.watertight()) << test::case_name(static_cast<test::WatertightCase>(c)) << " " << i << ": " << r.summary();
+      EXPECT_TRUE(r.watertight()) << test::case_name(static_cast<test::WatertightCase>(c)) << " " << i << ": "
+                                  << r.summary();
     }
   }
 }

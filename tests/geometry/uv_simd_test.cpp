@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include <gtest/gtest.h>
-#include <glm/gtc/matrix_transform.hpp>
 #include <hwy/targets.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include "geometry/mesh_builtin.h"
 #include "geometry/mesh_clusters.h"
@@ -42,8 +42,10 @@ TEST(UvSimd, EveryTargetGivesTheScalarPathsBuffer) {
   const Case cases[] = {
       {"unmoved, clusters", ObjectTransform(), true, false},
       {"unmoved, no clusters", ObjectTransform(), false, false},
-      {"rotated and stretched", ObjectTransform::from_model(glm::scale(moved, glm::vec3(1.3f, 0.7f, 1.0f))).value(), true, false},
-      {"mirrored, no clusters", ObjectTransform::from_model(glm::scale(moved, glm::vec3(-1.0f, 1.0f, 1.0f))).value(), false, false},
+      {"rotated and stretched", ObjectTransform::from_model(glm::scale(moved, glm::vec3(1.3f, 0.7f, 1.0f))).value(),
+       true, false},
+      {"mirrored, no clusters", ObjectTransform::from_model(glm::scale(moved, glm::vec3(-1.0f, 1.0f, 1.0f))).value(),
+       false, false},
       {"box projection", ObjectTransform(), true, true},
   };
   UvOptions o;
@@ -67,8 +69,8 @@ TEST(UvSimd, EveryTargetGivesTheScalarPathsBuffer) {
       UvGenerator simd;
       UvBuffer got;
       ASSERT_TRUE(simd.generate(sphere, c.transform, eye, co, got, {}, clusters)) << c.name;
-      EXPECT_EQ(test::difference(expected, got), "") << c.name << ", " << hwy::TargetName(target) << " ("
-                                                     << UvGenerator::simd_target() << ")";
+      EXPECT_EQ(test::difference(expected, got), "")
+          << c.name << ", " << hwy::TargetName(target) << " (" << UvGenerator::simd_target() << ")";
       ++compared;
     }
   }
@@ -79,7 +81,8 @@ TEST(UvSimd, EveryTargetGivesTheScalarPathsBuffer) {
 TEST(UvSimd, EveryPathNamesTheSameFirstBadVertex) {
   const Mesh good = make_uv_sphere_with_triangles(3000).value();
   ASSERT_GT(good.vertex_count(), 1200u);
-  const glm::mat4 moved = glm::rotate(glm::translate(glm::mat4(1.0f), glm::vec3(0.1f, 0.2f, 0.0f)), 0.3f, glm::vec3(0, 1, 0));
+  const glm::mat4 moved =
+      glm::rotate(glm::translate(glm::mat4(1.0f), glm::vec3(0.1f, 0.2f, 0.0f)), 0.3f, glm::vec3(0, 1, 0));
   struct Case {
     const char* name;
     Mesh mesh;
@@ -109,8 +112,8 @@ TEST(UvSimd, EveryPathNamesTheSameFirstBadVertex) {
       UvBuffer out;
       const Status s = g.generate(c.mesh, transform, glm::vec3(0.6f, 1.2f, 3.2f), UvOptions{}, out);
       ASSERT_FALSE(s) << c.name;
-      EXPECT_NE(s.error().message.find(c.expected), std::string::npos) << c.name << (simd ? ", SIMD: " : ", scalar: ")
-                                                                       << s.error().message;
+      EXPECT_NE(s.error().message.find(c.expected), std::string::npos)
+          << c.name << (simd ? ", SIMD: " : ", scalar: ") << s.error().message;
     }
   }
 }

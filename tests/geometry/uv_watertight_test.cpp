@@ -171,8 +171,8 @@ TEST(UvWatertight, RandomNormalsWithClipPointsOnOnePosition) {
   for (size_t t = 0; t < out.indices.size(); t += 3) {
     const UvVertex &a = out.vertices[out.indices[t]], &b = out.vertices[out.indices[t + 1]],
                    &c = out.vertices[out.indices[t + 2]];
-    joining += (a.position == b.position && a.normal != b.normal) || (b.position == c.position && b.normal != c.normal) ||
-               (c.position == a.position && c.normal != a.normal);
+    joining += (a.position == b.position && a.normal != b.normal) ||
+               (b.position == c.position && b.normal != c.normal) || (c.position == a.position && c.normal != a.normal);
   }
   // The input was found on x86-64. GCC contracts a*b+c into fused multiply-adds on aarch64, so the
   // generator's arithmetic (and so where clip points land) differs there and the case it was kept
@@ -216,8 +216,9 @@ TEST(UvWatertight, IssueCasesAreWatertight) {
       ++inputs;
       EXPECT_TRUE(r.watertight()) << test::case_name(kind) << " input " << i << ": " << r.summary();
     }
-    std::printf("%-32s inputs %zu, output triangles %zu, depth-limited %zu: once-used segments %zu, other defects %zu\n",
-                test::case_name(kind), inputs, triangles_out, depth_limited, open, other);
+    std::printf(
+        "%-32s inputs %zu, output triangles %zu, depth-limited %zu: once-used segments %zu, other defects %zu\n",
+        test::case_name(kind), inputs, triangles_out, depth_limited, open, other);
   }
 }
 

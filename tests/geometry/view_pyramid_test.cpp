@@ -28,7 +28,8 @@ TEST(ViewPyramid, SeesWhatThePerspectiveSees) {
   ASSERT_TRUE(v);
   ASSERT_TRUE(validate_view_pyramid(*v));
   for (float x : {-0.99f, 0.0f, 0.99f})
-    for (float y : {-0.99f, 0.0f, 0.99f}) EXPECT_EQ(outside_planes(*v, point_at_ndc(p, x, y, 2.0f)), 0) << x << "," << y;
+    for (float y : {-0.99f, 0.0f, 0.99f})
+      EXPECT_EQ(outside_planes(*v, point_at_ndc(p, x, y, 2.0f)), 0) << x << "," << y;
   EXPECT_EQ(outside_planes(*v, point_at_ndc(p, -1.05f, 0.0f, 2.0f)), 1);  // left
   EXPECT_EQ(outside_planes(*v, point_at_ndc(p, 1.05f, 0.0f, 2.0f)), 2);   // right
   EXPECT_EQ(outside_planes(*v, point_at_ndc(p, 0.0f, -1.05f, 2.0f)), 4);  // bottom

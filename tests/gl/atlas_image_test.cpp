@@ -76,7 +76,8 @@ TEST(EdgeNeighbour, IsSymmetricAndCoversTwelveEdges) {
 
 // The literal rule: every gutter texel is the face sample at its centre's direction past the edge.
 TEST(AtlasImage, EveryGutterTexelIsTheSampleAtItsDirection) {
-  for (AtlasArrangement arrangement : {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross}) {
+  for (AtlasArrangement arrangement :
+       {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross}) {
     const AtlasLayout layout{.face_size = 16, .gutter = 3, .arrangement = arrangement};
     const CubeFaces faces = noise_faces(16, 7);
     Image atlas;
@@ -247,12 +248,12 @@ TEST(AtlasMips, MipmappedGutterReachesFacesOfSixteen) {
     int face_size, gutter, want_gutter, want_last_face;
   };
   for (const Case c : {Case{256, 2, 16, 16}, Case{512, 2, 32, 16}, Case{128, 2, 8, 16}, Case{1024, 2, 64, 16},
-                       Case{2048, 2, 64, 32},   // past the largest gutter
-                       Case{256, 64, 64, 4},    // an asked gutter of N/4 reaches faces of 4
-                       Case{256, 20, 32, 8},    // rounded up to a power of two
-                       Case{48, 2, 4, 12},      // the first level at or under 16 texels
-                       Case{24, 2, 2, 12},      // 24 -> 12: the default suffices
-                       Case{100, 2, 4, 25},     // 25 does not halve: the chain ends there
+                       Case{2048, 2, 64, 32},  // past the largest gutter
+                       Case{256, 64, 64, 4},   // an asked gutter of N/4 reaches faces of 4
+                       Case{256, 20, 32, 8},   // rounded up to a power of two
+                       Case{48, 2, 4, 12},     // the first level at or under 16 texels
+                       Case{24, 2, 2, 12},     // 24 -> 12: the default suffices
+                       Case{100, 2, 4, 25},    // 25 does not halve: the chain ends there
                        Case{8, 2, 2, 4}, Case{2, 2, 2, 1}, Case{1, 2, 1, 1}}) {
     SCOPED_TRACE(std::to_string(c.face_size) + "/" + std::to_string(c.gutter));
     const int g = mipmapped_gutter(c.face_size, std::min(c.gutter, c.face_size));

@@ -31,7 +31,8 @@ bool inside(const std::vector<AtlasRect>& rects, int x, int y) {
 }
 
 // Every texel where `before` and `after` differ lies in one of the rectangles.
-void expect_rects_cover_changes(const Image& before, const Image& after, const std::vector<AtlasRect>& rects, const char* what) {
+void expect_rects_cover_changes(const Image& before, const Image& after, const std::vector<AtlasRect>& rects,
+                                const char* what) {
   ASSERT_EQ(before.width, after.width);
   ASSERT_EQ(before.height, after.height);
   int uncovered = 0;
@@ -44,7 +45,8 @@ void expect_rects_cover_changes(const Image& before, const Image& after, const s
 TEST(AtlasUpdate, EverySubsetOfChangedFacesEqualsAFreshBuild) {
   const int n = 12;
   const CubeFaces old_faces = noise_faces(n, 1), new_faces = noise_faces(n, 2);
-  for (AtlasArrangement arrangement : {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross})
+  for (AtlasArrangement arrangement :
+       {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross})
     for (int gutter : {1, 3}) {  // 0 is refused (atlas_layout.h)
       const AtlasLayout layout{.face_size = n, .gutter = gutter, .arrangement = arrangement};
       Image old_atlas;
@@ -55,7 +57,8 @@ TEST(AtlasUpdate, EverySubsetOfChangedFacesEqualsAFreshBuild) {
         Image fresh, updated = old_atlas;
         ASSERT_TRUE(build_atlas_image(faces, layout, fresh).ok());
         ASSERT_TRUE(update_atlas_image(faces, layout, changed, updated).ok());
-        ASSERT_EQ(updated.rgba, fresh.rgba) << arrangement_name(arrangement) << " gutter " << gutter << " mask " << changed;
+        ASSERT_EQ(updated.rgba, fresh.rgba)
+            << arrangement_name(arrangement) << " gutter " << gutter << " mask " << changed;
         expect_rects_cover_changes(old_atlas, fresh, changed_atlas_rects(layout, changed), "rects");
       }
     }
@@ -65,7 +68,8 @@ TEST(AtlasUpdate, OneFaceTouchesItsRectangleAndTheGuttersItFeeds) {
   const int n = 64, g = 2;
   const AtlasLayout layout{.face_size = n, .gutter = g};
   for (CubeFace f : kAllCubeFaces) {
-    const std::vector<AtlasRect> rects = changed_atlas_rects(layout, FaceMask().set(static_cast<size_t>(face_index(f))));
+    const std::vector<AtlasRect> rects =
+        changed_atlas_rects(layout, FaceMask().set(static_cast<size_t>(face_index(f))));
     long long area = 0;
     for (const AtlasRect& r : rects) area += static_cast<long long>(r.width) * r.height;
     // The face, plus at most one band along each of its four neighbours' edges.
@@ -112,7 +116,8 @@ TEST(AtlasLevelsUpdate, EqualsAFreshBuildAtEveryLevel) {
       Result<std::vector<Image>> chain = build_atlas_mip_chain(old_faces, layout, mips == AtlasMips::CompleteTo1x1);
       ASSERT_TRUE(chain.ok());
       ASSERT_EQ(chain->size(), old_levels.images.size());
-      for (size_t k = 0; k < chain->size(); ++k) EXPECT_EQ(chain.value()[k].rgba, old_levels.images[k].rgba) << "level " << k;
+      for (size_t k = 0; k < chain->size(); ++k)
+        EXPECT_EQ(chain.value()[k].rgba, old_levels.images[k].rgba) << "level " << k;
     } else {
       ASSERT_EQ(old_levels.images.size(), 1u);
     }
@@ -140,7 +145,8 @@ TEST(AtlasLevelsUpdate, RefusesLevelsNeverBuiltOrFacesOfAnotherSize) {
   AtlasLevels never;
   EXPECT_FALSE(update_atlas_levels(noise_faces(8, 6), FaceMask().set(), never).ok());
   AtlasLevels levels;
-  ASSERT_TRUE(build_atlas_levels(noise_faces(8, 6), AtlasLayout{.face_size = 8, .gutter = 2}, AtlasMips::Exact, levels).ok());
+  ASSERT_TRUE(
+      build_atlas_levels(noise_faces(8, 6), AtlasLayout{.face_size = 8, .gutter = 2}, AtlasMips::Exact, levels).ok());
   Result<AtlasLevelRects> r = update_atlas_levels(noise_faces(16, 6), FaceMask().set(1), levels);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.error().message.find("full build"), std::string::npos) << r.error().message;

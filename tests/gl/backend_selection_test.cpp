@@ -18,7 +18,8 @@ TEST(BackendSelection, AutoPassingOverAbsentBackendsIsNoFallback) {
 }
 
 TEST(BackendSelection, AutoAfterABackendThatIsThereAndBrokeIsAFallback) {
-  BackendSelection s{.requested = "auto", .failed = {absent("egl-device"), absent("egl-gbm"), broken("egl-surfaceless")}};
+  BackendSelection s{.requested = "auto",
+                     .failed = {absent("egl-device"), absent("egl-gbm"), broken("egl-surfaceless")}};
   EXPECT_TRUE(s.fell_back());
   // Every backend tried, in order, the absent ones marked as such.
   EXPECT_EQ(s.fallback_reason(),

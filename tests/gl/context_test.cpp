@@ -66,8 +66,9 @@ TEST_P(ContextTest, ClearDrawAndReadBackTopRowFirst) {
   gl.ClearColor(0.0f, 0.0f, 1.0f, 1.0f);
   gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 
-  Result<GLuint> program = build_program(gl, "half", "attribute vec2 a_pos; void main() { gl_Position = vec4(a_pos, 0.0, 1.0); }",
-                                         "void main() { gl_FragColor = vec4(1.0, 0.0, 0.0, 1.0); }", {{0, "a_pos"}});
+  Result<GLuint> program =
+      build_program(gl, "half", "attribute vec2 a_pos; void main() { gl_Position = vec4(a_pos, 0.0, 1.0); }",
+                    "void main() { gl_FragColor = vec4(1.0, 0.0, 0.0, 1.0); }", {{0, "a_pos"}});
   ASSERT_TRUE(program.ok()) << program.error().message;
   // The upper half of clip space: y from 0 to 1 (GL's +y is up).
   const float quad[] = {-1, 0, 1, 0, -1, 1, 1, 1};
@@ -86,9 +87,9 @@ TEST_P(ContextTest, ClearDrawAndReadBackTopRowFirst) {
   ASSERT_TRUE(target.read(gl, bottom_first, OffscreenTarget::RowOrder::BottomFirst).ok());
   ASSERT_EQ(top_first.width, 64);
   ASSERT_EQ(top_first.height, 32);
-  EXPECT_EQ(top_first.pixel(5, 0)[0], 255);   // top: red
+  EXPECT_EQ(top_first.pixel(5, 0)[0], 255);  // top: red
   EXPECT_EQ(top_first.pixel(5, 0)[2], 0);
-  EXPECT_EQ(top_first.pixel(5, 31)[0], 0);    // bottom: the blue clear
+  EXPECT_EQ(top_first.pixel(5, 31)[0], 0);  // bottom: the blue clear
   EXPECT_EQ(top_first.pixel(5, 31)[2], 255);
   EXPECT_EQ(bottom_first.pixel(5, 0)[2], 255);
   EXPECT_EQ(top_first.pixel(63, 15)[0], 255);  // the row just above the middle is drawn
@@ -104,7 +105,8 @@ TEST_P(ContextTest, ShaderErrorsCarryTheLog) {
   Result<GLuint> program = build_program(ctx->gl(), "broken", "void main() { gl_Position = vec4(0.0); }",
                                          "void main() { gl_FragColor = undeclared_thing; }", {});
   ASSERT_FALSE(program);
-  EXPECT_NE(program.error().message.find("program broken: fragment shader"), std::string::npos) << program.error().message;
+  EXPECT_NE(program.error().message.find("program broken: fragment shader"), std::string::npos)
+      << program.error().message;
   EXPECT_NE(program.error().message.find("undeclared_thing"), std::string::npos) << program.error().message;
 }
 
@@ -119,7 +121,8 @@ TEST_P(ContextTest, TwoContextsOfOneBackendCoexist) {
   target.release(a->gl());
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, ContextTest, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+INSTANTIATE_TEST_SUITE_P(Backends, ContextTest, ::testing::ValuesIn(testing::kTestBackends),
+                         testing::backend_test_name);
 
 }  // namespace
 }  // namespace envmap::gl

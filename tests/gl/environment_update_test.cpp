@@ -68,8 +68,8 @@ class EnvironmentUpdate : public ::testing::TestWithParam<const char*> {
   static std::vector<uint8_t> frames(Renderer& r, bool mipmapped) {
     std::vector<uint8_t> all;
     for (const Pose& p : poses())
-      for (RenderMode mode : {RenderMode::Atlas, RenderMode::AtlasProj, RenderMode::CubemapVertex, RenderMode::CubemapPixel,
-                              RenderMode::Spheremap}) {
+      for (RenderMode mode : {RenderMode::Atlas, RenderMode::AtlasProj, RenderMode::CubemapVertex,
+                              RenderMode::CubemapPixel, RenderMode::Spheremap}) {
         FrameOptions frame;
         frame.mode = mode;
         frame.mipmapped = mipmapped;
@@ -108,11 +108,13 @@ class EnvironmentUpdate : public ::testing::TestWithParam<const char*> {
       ASSERT_TRUE(whole->set_environment({faces, scene.room}).ok()) << what;
       face_uploads += changed.count();
       EXPECT_EQ(partial->environment_face_uploads(), face_uploads) << what;
-      EXPECT_EQ(frames(*partial, c.mipmaps), frames(*whole, c.mipmaps)) << what << ": frames after a face refresh differ from a whole upload's";
+      EXPECT_EQ(frames(*partial, c.mipmaps), frames(*whole, c.mipmaps))
+          << what << ": frames after a face refresh differ from a whole upload's";
     };
     step(FaceMask().set(face_index(CubeFace::PosY)), "+Y");
     step(FaceMask().set(face_index(CubeFace::PosX)).set(face_index(CubeFace::NegZ)), "+X -Z (neighbours)");
-    step(FaceMask().set(face_index(CubeFace::NegX)).set(face_index(CubeFace::NegY)).set(face_index(CubeFace::PosZ)), "-X -Y +Z");
+    step(FaceMask().set(face_index(CubeFace::NegX)).set(face_index(CubeFace::NegY)).set(face_index(CubeFace::PosZ)),
+         "-X -Y +Z");
     step(FaceMask().set(), "all six");
     EXPECT_EQ(partial->environment_full_uploads(), 1u) << "the refreshes were all partial";
 
@@ -127,15 +129,20 @@ class EnvironmentUpdate : public ::testing::TestWithParam<const char*> {
 
 TEST_P(EnvironmentUpdate, EqualsAWholeUpload) { run({.name = "plain"}); }
 TEST_P(EnvironmentUpdate, EqualsAWholeUploadWithMipmaps) { run({.name = "mipmaps", .mipmaps = true}); }
-TEST_P(EnvironmentUpdate, EqualsAWholeUploadWithGles2Mipmaps) { run({.name = "gles2 mipmaps", .mipmaps = true, .gles2 = true}); }
-TEST_P(EnvironmentUpdate, EqualsAWholeUploadWithResampledFaces) { run({.name = "resampled", .atlas_face_size = 24, .gutter = 2}); }
+TEST_P(EnvironmentUpdate, EqualsAWholeUploadWithGles2Mipmaps) {
+  run({.name = "gles2 mipmaps", .mipmaps = true, .gles2 = true});
+}
+TEST_P(EnvironmentUpdate, EqualsAWholeUploadWithResampledFaces) {
+  run({.name = "resampled", .atlas_face_size = 24, .gutter = 2});
+}
 
 TEST_P(EnvironmentUpdate, ANewFaceSizeIsAWholeUpload) {
   std::string why;
   std::unique_ptr<Renderer> r = make({.name = "size"}, why);
   if (!r) GTEST_SKIP() << "no GL renderer on " << GetParam() << ": " << why;
   const Scene scene = make_default_scene(32);
-  EXPECT_FALSE(r->update_environment_faces(render_cube_faces(scene, 32), FaceMask().set()).ok()) << "needs an environment first";
+  EXPECT_FALSE(r->update_environment_faces(render_cube_faces(scene, 32), FaceMask().set()).ok())
+      << "needs an environment first";
   ASSERT_TRUE(r->set_environment({render_cube_faces(scene, 32), scene.room}).ok());
   ASSERT_TRUE(r->update_environment_faces(noise_faces(16, 3), FaceMask().set(0)).ok());
   EXPECT_EQ(r->environment_full_uploads(), 2u);
@@ -148,7 +155,8 @@ TEST_P(EnvironmentUpdate, ANewFaceSizeIsAWholeUpload) {
   EXPECT_EQ(r->environment_face_uploads(), 12u) << "refused updates upload nothing";
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, EnvironmentUpdate, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+INSTANTIATE_TEST_SUITE_P(Backends, EnvironmentUpdate, ::testing::ValuesIn(testing::kTestBackends),
+                         testing::backend_test_name);
 
 }  // namespace
 }  // namespace envmap::gl

@@ -98,7 +98,8 @@ TEST_P(FrustumCulling, BackFacesOfAClosedMirrorAreNotSeen) {
   EXPECT_LT(renderer_->uv_buffer().stats.triangles_out, drawn_all * 2 / 3);
   ASSERT_EQ(all.rgba.size(), front.rgba.size());
   size_t differing = 0;
-  for (size_t i = 0; i < all.rgba.size(); i += 4) differing += std::equal(&all.rgba[i], &all.rgba[i] + 4, &front.rgba[i]) ? 0 : 1;
+  for (size_t i = 0; i < all.rgba.size(); i += 4)
+    differing += std::equal(&all.rgba[i], &all.rgba[i] + 4, &front.rgba[i]) ? 0 : 1;
   EXPECT_LE(differing, 20u) << "of " << all.rgba.size() / 4 << " pixels";
 }
 
@@ -119,7 +120,8 @@ TEST_P(FrustumCulling, BufferServesTurnsWithinTheMargin) {
   EXPECT_EQ(renderer_->uv_generations(), after);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, FrustumCulling, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+INSTANTIATE_TEST_SUITE_P(Backends, FrustumCulling, ::testing::ValuesIn(testing::kTestBackends),
+                         testing::backend_test_name);
 
 }  // namespace
 }  // namespace envmap::gl

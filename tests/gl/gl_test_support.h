@@ -36,7 +36,7 @@ inline std::string backend_test_name(const ::testing::TestParamInfo<const char*>
 }  // namespace envmap::gl::testing
 
 // Declares `std::unique_ptr<Context> var` or skips the test naming the backend and its error.
-#define ENVMAP_CONTEXT_OR_SKIP(var, backend)                                       \
-  std::string var##_why;                                                           \
+#define ENVMAP_CONTEXT_OR_SKIP(var, backend)                                                           \
+  std::string var##_why;                                                                               \
   std::unique_ptr<::envmap::gl::Context> var = ::envmap::gl::testing::try_context(backend, var##_why); \
   if (!var) GTEST_SKIP() << "no GL context from " << (backend) << ": " << var##_why

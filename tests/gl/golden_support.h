@@ -23,25 +23,28 @@ inline std::string golden_output_stem(const std::string& label) {
 }
 
 // Writes the three PNGs of a failed comparison and returns where they went.
-inline std::string write_golden_failure(const std::string& label, const Image& rendered, const Image& reference, const Mask& mask) {
+inline std::string write_golden_failure(const std::string& label, const Image& rendered, const Image& reference,
+                                        const Mask& mask) {
   const std::string stem = golden_output_stem(label);
   (void)write_png(stem + ".rendered.png", rendered);
   (void)write_png(stem + ".reference.png", reference);
-  if (Result<Image> diff = diff_image(rendered, reference, erode_mask(mask)); diff) (void)write_png(stem + ".diff.png", diff.value());
+  if (Result<Image> diff = diff_image(rendered, reference, erode_mask(mask)); diff)
+    (void)write_png(stem + ".diff.png", diff.value());
   return stem;
 }
 
 // PSNR of `rendered` against the reference over the eroded mirror mask; a value under `min_psnr_db`
 // fails the test and leaves the images behind.
-inline double expect_psnr_at_least(const std::string& label, const Image& rendered, const Image& reference, const Mask& mask,
-                                   double min_psnr_db) {
+inline double expect_psnr_at_least(const std::string& label, const Image& rendered, const Image& reference,
+                                   const Mask& mask, double min_psnr_db) {
   Result<ImageError> err = compare_to_reference(rendered, reference, mask);
   EXPECT_TRUE(err.ok()) << label << ": " << (err ? "" : err.error().message);
   if (!err) return 0.0;
   if (err->psnr_db < min_psnr_db) {
     const std::string stem = write_golden_failure(label, rendered, reference, mask);
-    ADD_FAILURE() << label << ": PSNR " << err->psnr_db << " dB < " << min_psnr_db << " dB (max abs " << err->max_abs_error
-                  << " at " << err->worst_pixel.x << "," << err->worst_pixel.y << "); images at " << stem << ".*.png";
+    ADD_FAILURE() << label << ": PSNR " << err->psnr_db << " dB < " << min_psnr_db << " dB (max abs "
+                  << err->max_abs_error << " at " << err->worst_pixel.x << "," << err->worst_pixel.y << "); images at "
+                  << stem << ".*.png";
   }
   return err->psnr_db;
 }

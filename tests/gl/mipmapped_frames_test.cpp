@@ -115,8 +115,8 @@ TEST_P(MipmappedFrames, AtlasProjAgreesWithCubemapVertexAtTheDefaultGutter) {
     const Image vert = render(*r, RenderMode::CubemapVertex, box, true);
     Result<ImageError> err = compare_to_reference(proj, vert, mirror_mask());
     ASSERT_TRUE(err.ok()) << err.error().message;
-    std::fprintf(stderr, "[mip-agree] %s gles3=%d box=%d: PSNR %.2f dB, max abs %d\n", GetParam().name, GetParam().gles3, box,
-                 err->psnr_db, err->max_abs_error);
+    std::fprintf(stderr, "[mip-agree] %s gles3=%d box=%d: PSNR %.2f dB, max abs %d\n", GetParam().name,
+                 GetParam().gles3, box, err->psnr_db, err->max_abs_error);
     if (err->psnr_db < 45.0) {
       testing::write_golden_failure(box ? "mip-agree-box" : "mip-agree", proj, vert, mirror_mask());
       ADD_FAILURE() << "mipmapped atlas-proj vs mipmapped cubemap-vertex: " << err->psnr_db << " dB";

@@ -25,9 +25,12 @@ TEST(RenderCli, RendersAModeToPngAndReportsItsError) {
   Status s = run_render_command(command, report);
   if (!s && s.error().message.find("egl-surfaceless") != std::string::npos) GTEST_SKIP() << s.error().message;
   ASSERT_TRUE(s.ok()) << s.error().message;
-  EXPECT_NE(report.str().find("mode=cubemap-pixel box=1 size=96x96 backend=egl-surfaceless psnr_db="), std::string::npos) << report.str();
+  EXPECT_NE(report.str().find("mode=cubemap-pixel box=1 size=96x96 backend=egl-surfaceless psnr_db="),
+            std::string::npos)
+      << report.str();
   // Both references, then the reference's samples and the frame time.
-  for (const char* key : {" max_abs=", " pixels=", " psnr_distant_db=", " max_abs_distant=", " ref_samples=1 frame_ms="})
+  for (const char* key :
+       {" max_abs=", " pixels=", " psnr_distant_db=", " max_abs_distant=", " ref_samples=1 frame_ms="})
     EXPECT_NE(report.str().find(key), std::string::npos) << key << " in " << report.str();
   Result<Image> png = read_png(command.out_png);
   ASSERT_TRUE(png.ok());

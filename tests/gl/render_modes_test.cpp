@@ -71,7 +71,8 @@ class RenderModes : public ::testing::TestWithParam<const char*> {
   double psnr(const Pose& p, RenderMode mode, bool box, double threshold) {
     const ReferenceImage& ref = reference(p);
     const Image img = render(p, mode, box);
-    const std::string label = std::string(mode_name(mode)) + (box ? "-box" : "") + "-fov" + std::to_string(int(p.vfov_deg));
+    const std::string label =
+        std::string(mode_name(mode)) + (box ? "-box" : "") + "-fov" + std::to_string(int(p.vfov_deg));
     const double db = expect_psnr_at_least(label, img, ref.image, ref.mask, threshold);
     std::fprintf(stderr, "[psnr] %-16s %-22s %6.2f dB (threshold %.1f)\n", GetParam(), label.c_str(), db, threshold);
     return db;
@@ -124,7 +125,8 @@ TEST_P(RenderModes, AtlasFaceSizeResamplesTheFaces) {
   EXPECT_EQ(resampling.value()->environment().faces[0].width, 64);
   Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, kSphereTriangles);
   ASSERT_TRUE(mirror.ok());
-  for (auto* r : {resampling.value().get(), plain.value().get()}) ASSERT_TRUE(r->set_mirror(mirror->mesh, mirror->transform).ok());
+  for (auto* r : {resampling.value().get(), plain.value().get()})
+    ASSERT_TRUE(r->set_mirror(mirror->mesh, mirror->transform).ok());
   FrameOptions frame;
   Image a, b;
   ASSERT_TRUE(resampling.value()->render(pose(), frame, a).ok());
@@ -199,7 +201,8 @@ TEST_P(RenderModes, AtlasProjAgreesWithCubemapVertex) {
     const Image vert = render(p, RenderMode::CubemapVertex, box);
     Result<ImageError> err = compare_to_reference(proj, vert, reference(p).mask);
     ASSERT_TRUE(err.ok());
-    std::fprintf(stderr, "[agree] %s box=%d: PSNR %.2f dB, max abs %d\n", GetParam(), box, err->psnr_db, err->max_abs_error);
+    std::fprintf(stderr, "[agree] %s box=%d: PSNR %.2f dB, max abs %d\n", GetParam(), box, err->psnr_db,
+                 err->max_abs_error);
     if (err->psnr_db < 38.0) {
       testing::write_golden_failure(box ? "agree-box" : "agree", proj, vert, reference(p).mask);
       ADD_FAILURE() << "atlas-proj vs cubemap-vertex: " << err->psnr_db << " dB";
@@ -225,9 +228,11 @@ TEST_P(RenderModes, EveryWallLandsWhereTheRayTracerPutsIt) {
       const Image img = render(p, m, true);
       Result<ImageError> err = compare_images(img, ref->image, erode_mask(background));
       ASSERT_TRUE(err.ok()) << err.error().message;
-      std::fprintf(stderr, "[wall] %s %s %s: background %.2f dB\n", GetParam(), std::string(face_name(wall)).c_str(), std::string(mode_name(m)).c_str(), err->psnr_db);
+      std::fprintf(stderr, "[wall] %s %s %s: background %.2f dB\n", GetParam(), std::string(face_name(wall)).c_str(),
+                   std::string(mode_name(m)).c_str(), err->psnr_db);
       if (err->psnr_db < 50.0) {
-        testing::write_golden_failure(std::string("wall") + std::string(face_name(wall)) + std::string(mode_name(m)), img, ref->image, background);
+        testing::write_golden_failure(std::string("wall") + std::string(face_name(wall)) + std::string(mode_name(m)),
+                                      img, ref->image, background);
         ADD_FAILURE() << "wall " << face_name(wall) << " in " << mode_name(m) << ": background PSNR " << err->psnr_db;
       }
     }
@@ -265,8 +270,8 @@ TEST_P(RenderModes, FaceBoundariesShowNoSeam) {
     Result<ImageError> all = compare_images(img, ref.image, inner);
     Result<ImageError> at_seams = compare_images(img, ref.image, seam);
     EXPECT_TRUE(all.ok() && at_seams.ok());
-    std::fprintf(stderr, "[seam] %s %s: seams %.2f dB over %zu px, all %.2f dB\n", GetParam(), std::string(mode_name(m)).c_str(),
-                 at_seams->psnr_db, at_seams->pixel_count, all->psnr_db);
+    std::fprintf(stderr, "[seam] %s %s: seams %.2f dB over %zu px, all %.2f dB\n", GetParam(),
+                 std::string(mode_name(m)).c_str(), at_seams->psnr_db, at_seams->pixel_count, all->psnr_db);
     return all->psnr_db - at_seams->psnr_db;
   };
   const double native_drop = drop(RenderMode::CubemapPixel);
@@ -274,7 +279,8 @@ TEST_P(RenderModes, FaceBoundariesShowNoSeam) {
   EXPECT_LT(drop(RenderMode::AtlasProj), native_drop + 1.0);
   // The sharp form: at exactly those pixels atlas-proj (gutters) and cubemap-vertex (the hardware's
   // cube map) sample the same directions; a seam in the atlas would be a disagreement here.
-  Result<ImageError> agree = compare_images(render(p, RenderMode::AtlasProj, true), render(p, RenderMode::CubemapVertex, true), seam);
+  Result<ImageError> agree =
+      compare_images(render(p, RenderMode::AtlasProj, true), render(p, RenderMode::CubemapVertex, true), seam);
   ASSERT_TRUE(agree.ok());
   EXPECT_GT(agree->psnr_db, 40.0) << "max abs " << agree->max_abs_error;
 }
@@ -299,7 +305,8 @@ TEST_P(RenderModes, RaytraceModeIsRefusedWithAReason) {
   EXPECT_NE(s.error().message.find("CPU"), std::string::npos);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, RenderModes, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+INSTANTIATE_TEST_SUITE_P(Backends, RenderModes, ::testing::ValuesIn(testing::kTestBackends),
+                         testing::backend_test_name);
 
 }  // namespace
 }  // namespace envmap::gl

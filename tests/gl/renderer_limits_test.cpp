@@ -32,7 +32,8 @@ class RendererLimits : public ::testing::TestWithParam<const char*> {
     options.uv_threads = 2;
     Result<std::unique_ptr<Renderer>> r = Renderer::create(options);
     if (!r) return r;
-    if (Status s = r.value()->set_environment({render_cube_faces(scene_, kFaceSize), scene_.room}); !s) return s.error();
+    if (Status s = r.value()->set_environment({render_cube_faces(scene_, kFaceSize), scene_.room}); !s)
+      return s.error();
     Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, 2000);
     if (!mirror) return mirror.error();
     mirror_vertices_ = mirror->mesh.vertex_count();
@@ -94,7 +95,8 @@ TEST_P(RendererLimits, AtlasModesFailWithLimitExceededAtTheBoundary) {
 
 TEST_P(RendererLimits, CubemapVertexCountsTheMirrorsVertices) {
   Image out;
-  Status s = renderer_->render(pose(), frame(RenderMode::CubemapVertex, UvLimits{.max_vertices = mirror_vertices_}), out);
+  Status s =
+      renderer_->render(pose(), frame(RenderMode::CubemapVertex, UvLimits{.max_vertices = mirror_vertices_}), out);
   ASSERT_TRUE(s) << s.error().message;
   s = renderer_->render(pose(), frame(RenderMode::CubemapVertex, UvLimits{.max_vertices = mirror_vertices_ - 1}), out);
   ASSERT_FALSE(s);
@@ -162,7 +164,8 @@ TEST_P(RendererLimits, AFailedGenerationIsNeverReused) {
   EXPECT_EQ(after_failure.rgba, expected.rgba);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, RendererLimits, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+INSTANTIATE_TEST_SUITE_P(Backends, RendererLimits, ::testing::ValuesIn(testing::kTestBackends),
+                         testing::backend_test_name);
 
 }  // namespace
 }  // namespace envmap::gl

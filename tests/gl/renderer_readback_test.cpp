@@ -68,7 +68,8 @@ TEST_P(RendererReadback, RefusesADestinationOfTheWrongSize) {
   EXPECT_NE(s.error().message.find("destination"), std::string::npos) << s.error().message;
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, RendererReadback, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+INSTANTIATE_TEST_SUITE_P(Backends, RendererReadback, ::testing::ValuesIn(testing::kTestBackends),
+                         testing::backend_test_name);
 
 }  // namespace
 }  // namespace envmap::gl

@@ -58,7 +58,8 @@ class RoomCapture : public ::testing::TestWithParam<const char*> {
       EXPECT_GT(d.psnr_db, min_psnr_db) << "face " << face_name(f) << " max_abs " << d.max_abs;
       EXPECT_LE(d.max_abs, max_abs) << "face " << face_name(f);
       if (d.psnr_db <= min_psnr_db || d.max_abs > max_abs) {
-        const std::string base = std::string(ENVMAP_TEST_OUTPUT_DIR) + "/room_capture_" + GetParam() + "_" + std::to_string(face_index(f));
+        const std::string base =
+            std::string(ENVMAP_TEST_OUTPUT_DIR) + "/room_capture_" + GetParam() + "_" + std::to_string(face_index(f));
         std::filesystem::create_directories(ENVMAP_TEST_OUTPUT_DIR);
         (void)write_png(base + "_gl.png", g);
         (void)write_png(base + "_cpu.png", c);
@@ -95,7 +96,8 @@ TEST_P(RoomCapture, RecapturesOnlyTheRequestedFaces) {
   Result<CubeFaces> before = capture_room_faces(*ctx, scene, 32);
   ASSERT_TRUE(before.ok()) << before.error().message;
   // Repaint the +Y wall: in the centred cube room only the +Y face sees it.
-  for (size_t i = 0; i < scene.walls[2].rgba.size(); i += 4) scene.walls[2].rgba[i] = static_cast<uint8_t>(255 - scene.walls[2].rgba[i]);
+  for (size_t i = 0; i < scene.walls[2].rgba.size(); i += 4)
+    scene.walls[2].rgba[i] = static_cast<uint8_t>(255 - scene.walls[2].rgba[i]);
   Result<CubeFaces> after = capture_room_faces(*ctx, scene, 32);
   ASSERT_TRUE(after.ok());
   ASSERT_NE(after.value()[2].rgba, before.value()[2].rgba);
@@ -122,7 +124,8 @@ TEST_P(RoomCapture, RefusesBadFaceSizes) {
   EXPECT_FALSE(capture_room_faces(*ctx, scene, 100000).ok());
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, RoomCapture, ::testing::ValuesIn(testing::kTestBackends), testing::backend_test_name);
+INSTANTIATE_TEST_SUITE_P(Backends, RoomCapture, ::testing::ValuesIn(testing::kTestBackends),
+                         testing::backend_test_name);
 
 // The projection itself, no GL: a direction's clip coordinates divide to the table's (sc, tc)/|ma|.
 TEST(CubeFaceViewProjection, MapsDirectionsToTheTable) {

@@ -36,16 +36,24 @@ Image compose_by_hand(const FaceImages& faces, int columns, int rows, std::initi
 
 // Face indices: 0 +X, 1 -X, 2 +Y, 3 -Y, 4 +Z, 5 -Z.
 Image hand_horizontal_cross(const FaceImages& f) {
-  return compose_by_hand(f, 4, 3, {{2, 1, 0, false}, {1, 0, 1, false}, {4, 1, 1, false}, {0, 2, 1, false}, {5, 3, 1, false}, {3, 1, 2, false}});
+  return compose_by_hand(
+      f, 4, 3,
+      {{2, 1, 0, false}, {1, 0, 1, false}, {4, 1, 1, false}, {0, 2, 1, false}, {5, 3, 1, false}, {3, 1, 2, false}});
 }
 Image hand_vertical_cross(const FaceImages& f) {
-  return compose_by_hand(f, 3, 4, {{2, 1, 0, false}, {1, 0, 1, false}, {4, 1, 1, false}, {0, 2, 1, false}, {3, 1, 2, false}, {5, 1, 3, true}});
+  return compose_by_hand(
+      f, 3, 4,
+      {{2, 1, 0, false}, {1, 0, 1, false}, {4, 1, 1, false}, {0, 2, 1, false}, {3, 1, 2, false}, {5, 1, 3, true}});
 }
 Image hand_strip(const FaceImages& f) {
-  return compose_by_hand(f, 6, 1, {{0, 0, 0, false}, {1, 1, 0, false}, {2, 2, 0, false}, {3, 3, 0, false}, {4, 4, 0, false}, {5, 5, 0, false}});
+  return compose_by_hand(
+      f, 6, 1,
+      {{0, 0, 0, false}, {1, 1, 0, false}, {2, 2, 0, false}, {3, 3, 0, false}, {4, 4, 0, false}, {5, 5, 0, false}});
 }
 Image hand_grid(const FaceImages& f) {
-  return compose_by_hand(f, 3, 2, {{0, 0, 0, false}, {1, 1, 0, false}, {2, 2, 0, false}, {3, 0, 1, false}, {4, 1, 1, false}, {5, 2, 1, false}});
+  return compose_by_hand(
+      f, 3, 2,
+      {{0, 0, 0, false}, {1, 1, 0, false}, {2, 2, 0, false}, {3, 0, 1, false}, {4, 1, 1, false}, {5, 2, 1, false}});
 }
 
 void expect_faces(const Result<FaceImages>& got, const FaceImages& want) {
@@ -61,7 +69,8 @@ TEST(CubeLayout, ExtractsEveryLayoutWithItsDocumentedOrientation) {
     CubeLayout layout;
     Image image;
   };
-  for (const Case& c : {Case{CubeLayout::HorizontalCross, hand_horizontal_cross(faces)}, Case{CubeLayout::VerticalCross, hand_vertical_cross(faces)},
+  for (const Case& c : {Case{CubeLayout::HorizontalCross, hand_horizontal_cross(faces)},
+                        Case{CubeLayout::VerticalCross, hand_vertical_cross(faces)},
                         Case{CubeLayout::Strip6x1, hand_strip(faces)}, Case{CubeLayout::Grid3x2, hand_grid(faces)}}) {
     SCOPED_TRACE(std::string(layout_name(c.layout)));
     expect_faces(faces_from_layout(c.image, c.layout), faces);
@@ -82,18 +91,22 @@ TEST(CubeLayout, CrossesFoldIntoTheCubeWithoutSeams) {
     Result<Image> img = layout_from_faces(direction_faces(n), layout);
     ASSERT_TRUE(img.ok());
     const LayoutGrid grid = layout_grid(layout);
-    auto used = [&](int x, int y) { return img->pixel(x, y)[3] == 255 && (img->pixel(x, y)[0] | img->pixel(x, y)[1] | img->pixel(x, y)[2]) != 0; };
+    auto used = [&](int x, int y) {
+      return img->pixel(x, y)[3] == 255 && (img->pixel(x, y)[0] | img->pixel(x, y)[1] | img->pixel(x, y)[2]) != 0;
+    };
     int seams = 0;
     for (int y = 0; y < grid.rows * n; ++y)
       for (int x = 0; x < grid.columns * n; ++x) {
         if (!used(x, y)) continue;
         // Neighbours to the right and below that lie in another cell: a cube edge if the fold is right.
         if (x + 1 < grid.columns * n && (x + 1) % n == 0 && used(x + 1, y)) {
-          EXPECT_LT(angle_deg(get_direction(img.value(), x, y), get_direction(img.value(), x + 1, y)), 1.5 * texel_deg) << "at " << x << "," << y;
+          EXPECT_LT(angle_deg(get_direction(img.value(), x, y), get_direction(img.value(), x + 1, y)), 1.5 * texel_deg)
+              << "at " << x << "," << y;
           ++seams;
         }
         if (y + 1 < grid.rows * n && (y + 1) % n == 0 && used(x, y + 1)) {
-          EXPECT_LT(angle_deg(get_direction(img.value(), x, y), get_direction(img.value(), x, y + 1)), 1.5 * texel_deg) << "at " << x << "," << y;
+          EXPECT_LT(angle_deg(get_direction(img.value(), x, y), get_direction(img.value(), x, y + 1)), 1.5 * texel_deg)
+              << "at " << x << "," << y;
           ++seams;
         }
       }
@@ -137,7 +150,8 @@ TEST(CubeLayout, RefusesImagesThatDoNotFitTheNamedLayout) {
 }
 
 TEST(CubeLayout, NamesRoundTrip) {
-  for (CubeLayout l : {CubeLayout::Auto, CubeLayout::HorizontalCross, CubeLayout::VerticalCross, CubeLayout::Strip6x1, CubeLayout::Grid3x2})
+  for (CubeLayout l : {CubeLayout::Auto, CubeLayout::HorizontalCross, CubeLayout::VerticalCross, CubeLayout::Strip6x1,
+                       CubeLayout::Grid3x2})
     EXPECT_EQ(parse_cube_layout(layout_name(l)).value(), l);
   Result<CubeLayout> bad = parse_cube_layout("cross");
   ASSERT_FALSE(bad.ok());

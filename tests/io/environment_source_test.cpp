@@ -40,7 +40,8 @@ TEST(EnvironmentSource, FaceFilesMayMixPngAndJpeg) {
   source.face_paths = write_face_pngs(dir, faces);
   source.face_paths[4] = dir + "/pz.jpg";
   const std::vector<uint8_t> jpg = encode_jpeg(faces[4], 98).value();
-  std::ofstream(source.face_paths[4], std::ios::binary).write(reinterpret_cast<const char*>(jpg.data()), static_cast<std::streamsize>(jpg.size()));
+  std::ofstream(source.face_paths[4], std::ios::binary)
+      .write(reinterpret_cast<const char*>(jpg.data()), static_cast<std::streamsize>(jpg.size()));
   Result<FaceImages> got = load_environment(source);
   ASSERT_TRUE(got.ok()) << got.error().message;
   EXPECT_EQ(got.value()[4].width, 16);
@@ -110,7 +111,9 @@ TEST(EnvironmentSource, LoadsAnEquirectangularFile) {
   Result<FaceImages> got = load_environment(source);
   ASSERT_TRUE(got.ok()) << got.error().message;
   EXPECT_EQ(got.value()[0].width, 16);  // H / 2
-  EXPECT_LT(angle_deg(get_direction(got.value()[0], 8, 8), face_direction(CubeFace::PosX, glm::dvec2(8.5 / 16, 8.5 / 16))), 2.0);
+  EXPECT_LT(
+      angle_deg(get_direction(got.value()[0], 8, 8), face_direction(CubeFace::PosX, glm::dvec2(8.5 / 16, 8.5 / 16))),
+      2.0);
   source.face_size = 5;
   EXPECT_EQ(load_environment(source).value()[0].width, 5);
 

@@ -15,11 +15,11 @@ void expect_near(glm::dvec3 a, glm::dvec3 b) {
 }
 
 TEST(Equirect, DocumentedLandmarks) {
-  expect_near(equirect_direction({0.5, 0.5}), {0, 0, -1});   // the centre looks along -Z
-  expect_near(equirect_direction({0.75, 0.5}), {1, 0, 0});   // a quarter to the right: +X
+  expect_near(equirect_direction({0.5, 0.5}), {0, 0, -1});  // the centre looks along -Z
+  expect_near(equirect_direction({0.75, 0.5}), {1, 0, 0});  // a quarter to the right: +X
   expect_near(equirect_direction({0.25, 0.5}), {-1, 0, 0});
-  expect_near(equirect_direction({0.0, 0.5}), {0, 0, 1});    // the edges meet at +Z
-  expect_near(equirect_direction({0.3, 0.0}), {0, 1, 0});    // the top row is +Y
+  expect_near(equirect_direction({0.0, 0.5}), {0, 0, 1});  // the edges meet at +Z
+  expect_near(equirect_direction({0.3, 0.0}), {0, 1, 0});  // the top row is +Y
   expect_near(equirect_direction({0.3, 1.0}), {0, -1, 0});
 }
 
@@ -67,7 +67,8 @@ TEST(Equirect, FacesSeeTheDirectionsThePanoramaEncodes) {
     ASSERT_EQ(face.width, N);
     for (int j = 0; j < N; ++j)
       for (int i = 0; i < N; ++i) {
-        const double a = angle_deg(get_direction(face, i, j), face_direction(f, glm::dvec2((i + 0.5) / N, (j + 0.5) / N)));
+        const double a =
+            angle_deg(get_direction(face, i, j), face_direction(f, glm::dvec2((i + 0.5) / N, (j + 0.5) / N)));
         worst = std::max(worst, a);
         ASSERT_LT(a, 0.5 * texel_deg) << face_name(f) << " texel " << i << "," << j;
       }

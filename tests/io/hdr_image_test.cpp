@@ -31,7 +31,9 @@ std::vector<float> powers_of_two(int w, int h) {
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const float v = std::exp2(static_cast<float>((x + y) % 17 - 6));
-      for (int c = 0; c < 3; ++c) rgb[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 3 + static_cast<size_t>(c)] = v;
+      for (int c = 0; c < 3; ++c)
+        rgb[(static_cast<size_t>(y) * static_cast<size_t>(w) + static_cast<size_t>(x)) * 3 + static_cast<size_t>(c)] =
+            v;
     }
   return rgb;
 }
@@ -43,7 +45,8 @@ void expect_tone_mapped(const Image& img, const std::vector<float>& rgb, float e
     for (int x = 0; x < img.width; ++x) {
       const size_t i = (static_cast<size_t>(y) * static_cast<size_t>(img.width) + static_cast<size_t>(x)) * 3;
       const uint8_t* p = img.pixel(x, y);
-      for (int c = 0; c < 3; ++c) ASSERT_EQ(p[c], tone_map_channel(rgb[i + static_cast<size_t>(c)], multiplier)) << x << "," << y;
+      for (int c = 0; c < 3; ++c)
+        ASSERT_EQ(p[c], tone_map_channel(rgb[i + static_cast<size_t>(c)], multiplier)) << x << "," << y;
       ASSERT_EQ(p[3], 255);
     }
 }
@@ -80,7 +83,8 @@ DecodeOptions requiring(ImageFormat format) {
 std::vector<uint8_t> bytes_of(const std::string& text) { return {text.begin(), text.end()}; }
 
 void write_file(const std::string& path, const std::vector<uint8_t>& bytes) {
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
 }
 
 // The error of decoding `bytes` as "sky.x"; it must exist and name the file.
@@ -116,7 +120,8 @@ TEST(RadianceHdr, EveryTruncationIsAnErrorNamingTheFile) {
   }
   // Cut exactly after a whole scanline: stb alone would return the last rows black.
   const size_t header = std::string_view(reinterpret_cast<const char*>(file.data()), file.size()).find("+X 16\n") + 6;
-  const std::vector<uint8_t> cut(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(header + (file.size() - header) / 2));
+  const std::vector<uint8_t> cut(file.begin(),
+                                 file.begin() + static_cast<std::ptrdiff_t>(header + (file.size() - header) / 2));
   EXPECT_NE(decode_error(cut).find("sky.x: Radiance HDR: truncated"), std::string::npos) << decode_error(cut);
 }
 
@@ -125,7 +130,8 @@ TEST(RadianceHdr, ZeroLengthRunsAndWrongScanlineLengthsAreRefusedNotDecoded) {
   const std::string header = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 1 +X 8\n";
   std::string zero = header + std::string("\x02\x02\x00\x08", 4) + std::string(1, '\0') + std::string(64, '\x10');
   EXPECT_NE(decode_error(bytes_of(zero)).find("corrupt run-length data (row 0: a run of 0 where 8 texels are left)"),
-            std::string::npos) << decode_error(bytes_of(zero));
+            std::string::npos)
+      << decode_error(bytes_of(zero));
   std::string overlong = header + std::string("\x02\x02\x00\x08", 4) + "\x89" + std::string(64, '\x10');  // a run of 9
   EXPECT_NE(decode_error(bytes_of(overlong)).find("a run of 9 where 8 texels are left"), std::string::npos);
   std::string wrong = header + std::string("\x02\x02\x00\x09", 4) + std::string(64, '\x10');
@@ -137,9 +143,11 @@ TEST(RadianceHdr, ZeroLengthRunsAndWrongScanlineLengthsAreRefusedNotDecoded) {
 
 TEST(RadianceHdr, BadHeadersSayWhy) {
   const std::string rows(16 * 4, '\x80');  // flat RGBE bytes for a 4x4 image
-  EXPECT_NE(decode_error(bytes_of("#?RADIANCE\nFORMAT=32-bit_rle_xyze\n\n-Y 4 +X 4\n" + rows)).find("unsupported format"),
-            std::string::npos);
-  EXPECT_NE(decode_error(bytes_of("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n+Y 4 +X 4\n" + rows)).find("unsupported orientation"),
+  EXPECT_NE(
+      decode_error(bytes_of("#?RADIANCE\nFORMAT=32-bit_rle_xyze\n\n-Y 4 +X 4\n" + rows)).find("unsupported format"),
+      std::string::npos);
+  EXPECT_NE(decode_error(bytes_of("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n+Y 4 +X 4\n" + rows))
+                .find("unsupported orientation"),
             std::string::npos);
   EXPECT_NE(decode_error(bytes_of("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 0 +X 4\n" + rows)).find("outside 1..16384"),
             std::string::npos);
@@ -150,14 +158,17 @@ TEST(RadianceHdr, BadHeadersSayWhy) {
   Result<Image> refused = decode_image(big.data(), big.size(), "big.hdr");
   ASSERT_FALSE(refused.ok());
   EXPECT_EQ(refused.error().kind, ErrorKind::LimitExceeded);
-  EXPECT_NE(refused.error().message.find("big.hdr: Radiance HDR: 40000x20000 is outside"), std::string::npos) << refused.error().message;
+  EXPECT_NE(refused.error().message.find("big.hdr: Radiance HDR: 40000x20000 is outside"), std::string::npos)
+      << refused.error().message;
 }
 
 TEST(RadianceHdr, ExpectedSizeAndRequiredFormatAreChecked) {
   const std::vector<uint8_t> file = radiance(powers_of_two(16, 8), 16, 8);
-  EXPECT_NE(decode_error(file, sized(ImageSize{16, 9})).find("the file is 16x8, the request says 16x9"), std::string::npos);
-  EXPECT_NE(decode_error(file, requiring(ImageFormat::OpenExr)).find("declared OpenEXR, but its signature is Radiance HDR"),
+  EXPECT_NE(decode_error(file, sized(ImageSize{16, 9})).find("the file is 16x8, the request says 16x9"),
             std::string::npos);
+  EXPECT_NE(
+      decode_error(file, requiring(ImageFormat::OpenExr)).find("declared OpenEXR, but its signature is Radiance HDR"),
+      std::string::npos);
   EXPECT_EQ(decode_error(file, sized(ImageSize{16, 8}, ImageFormat::RadianceHdr)), "decoded");
 }
 
@@ -173,7 +184,8 @@ TEST(OpenExr, DecodesExactly) {
     EXPECT_EQ(img->height, h);
     expect_tone_mapped(img.value(), rgb, exposure);
   }
-  EXPECT_NE(decode_error(file, sized(ImageSize{w, h + 1})).find("the file is 23x7, the request says 23x8"), std::string::npos);
+  EXPECT_NE(decode_error(file, sized(ImageSize{w, h + 1})).find("the file is 23x7, the request says 23x8"),
+            std::string::npos);
 }
 
 TEST(OpenExr, EveryTruncationIsAnErrorNamingTheFile) {
@@ -212,7 +224,8 @@ TEST(OpenExr, CorruptAndUnsupportedFilesSayWhy) {
   }
   Result<Image> depth = read_image_file(path);
   ASSERT_FALSE(depth.ok());
-  EXPECT_EQ(depth.error().message, path + ": OpenEXR: no R, G, B or Y channel (only channels this reader does not map to colour)");
+  EXPECT_EQ(depth.error().message,
+            path + ": OpenEXR: no R, G, B or Y channel (only channels this reader does not map to colour)");
 }
 
 TEST(HdrEnvironment, PanoramaAndFaceSetsLoadThroughLoadEnvironment) {
@@ -243,13 +256,16 @@ TEST(HdrEnvironment, PanoramaAndFaceSetsLoadThroughLoadEnvironment) {
   }
   Result<FaceImages> six = load_environment(set);
   ASSERT_TRUE(six.ok()) << six.error().message;
-  for (int f = 0; f < 6; ++f) EXPECT_EQ(six.value()[static_cast<size_t>(f)].pixel(3, 3)[1], tone_map_channel(std::exp2(static_cast<float>(f - 2)), 1.0f));
+  for (int f = 0; f < 6; ++f)
+    EXPECT_EQ(six.value()[static_cast<size_t>(f)].pixel(3, 3)[1],
+              tone_map_channel(std::exp2(static_cast<float>(f - 2)), 1.0f));
 
   // A broken face names its file; an exposure out of range is refused before anything is read.
   write_file(set.face_paths[3], bytes_of("#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 8 +X 8\n"));
   Result<FaceImages> broken = load_environment(set);
   ASSERT_FALSE(broken.ok());
-  EXPECT_EQ(broken.error().message.rfind(set.face_paths[3] + ": Radiance HDR: truncated", 0), 0u) << broken.error().message;
+  EXPECT_EQ(broken.error().message.rfind(set.face_paths[3] + ": Radiance HDR: truncated", 0), 0u)
+      << broken.error().message;
   pano.tone.exposure_stops = 17.0f;
   Result<FaceImages> bright = load_environment(pano);
   ASSERT_FALSE(bright.ok());

@@ -20,8 +20,8 @@
 namespace envmap::io::testing {
 
 // One colour per face, none alike.
-inline constexpr std::array<std::array<uint8_t, 3>, 6> kFaceColours = {{
-    {200, 40, 40}, {40, 200, 200}, {40, 200, 40}, {200, 40, 200}, {40, 40, 200}, {200, 200, 40}}};
+inline constexpr std::array<std::array<uint8_t, 3>, 6> kFaceColours = {
+    {{200, 40, 40}, {40, 200, 200}, {40, 200, 40}, {200, 40, 200}, {40, 40, 200}, {200, 200, 40}}};
 
 // Texel (1, 3) of a face is white, (N-2, 1) is black: no turn or mirror of the square maps both onto
 // themselves (for N >= 6), so a face extracted turned or flipped fails the comparison.
@@ -62,7 +62,8 @@ inline glm::dvec3 get_direction(const Image& img, int x, int y) {
   return glm::normalize(glm::dvec3(p[0], p[1], p[2]) / 127.5 - 1.0);
 }
 inline double angle_deg(glm::dvec3 a, glm::dvec3 b) {
-  return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0)) * 180.0 / 3.14159265358979323846;
+  return std::acos(std::clamp(glm::dot(glm::normalize(a), glm::normalize(b)), -1.0, 1.0)) * 180.0 /
+         3.14159265358979323846;
 }
 
 // Faces whose every texel holds the direction of its centre.
@@ -77,7 +78,9 @@ inline FaceImages direction_faces(int n) {
   return faces;
 }
 
-inline bool same_image(const Image& a, const Image& b) { return a.width == b.width && a.height == b.height && a.rgba == b.rgba; }
+inline bool same_image(const Image& a, const Image& b) {
+  return a.width == b.width && a.height == b.height && a.rgba == b.rgba;
+}
 
 // A fresh directory under the test output directory.
 inline std::string scratch_dir(const std::string& name) {

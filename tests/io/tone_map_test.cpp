@@ -68,9 +68,18 @@ TEST(ToneMap, ExposureIsInStops) {
 }
 
 TEST(ToneMap, RowsToneMapColourAndClampAlpha) {
-  const float in[] = {1.0f, 0.0f, 1000.0f, 1.0f,   // alpha 1
-                      0.25f, 0.5f, 0.125f, 0.5f,   // alpha 0.5
-                      -1.0f, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity(), 7.0f};
+  const float in[] = {1.0f,
+                      0.0f,
+                      1000.0f,
+                      1.0f,  // alpha 1
+                      0.25f,
+                      0.5f,
+                      0.125f,
+                      0.5f,  // alpha 0.5
+                      -1.0f,
+                      std::numeric_limits<float>::quiet_NaN(),
+                      std::numeric_limits<float>::infinity(),
+                      7.0f};
   uint8_t out[12] = {};
   tone_map_row(in, 3, ToneMapping{.exposure_stops = 1.0f}, out);
   EXPECT_EQ(out[0], tone_map_channel(2.0f, 1.0f));

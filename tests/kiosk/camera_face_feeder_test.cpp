@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include <glm/geometric.hpp>
 #include <gtest/gtest.h>
+#include <glm/geometric.hpp>
 
 #include "kiosk/camera_face_feeder.h"
 #include "kiosk/fake_camera_source.h"

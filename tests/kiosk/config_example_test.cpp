@@ -51,7 +51,8 @@ TEST(ConfigCheck, ReportsErrorsForABrokenFile) {
   const ConfigCheck check = check_config(path);
   EXPECT_FALSE(check.ok);
   EXPECT_NE(check.report.find(path + ":2:"), std::string::npos) << check.report;
-  EXPECT_NE(check.report.find("atlas.layout: expected one of \"3x2\", \"6x1\" or \"cross\", got \"4x4\""), std::string::npos)
+  EXPECT_NE(check.report.find("atlas.layout: expected one of \"3x2\", \"6x1\" or \"cross\", got \"4x4\""),
+            std::string::npos)
       << check.report;
 }
 

@@ -178,13 +178,16 @@ TEST(ConfigErrors, GpioWithoutChipOrLines) {
 
 TEST(ConfigErrors, DuplicateGpioLine) {
   const std::string e = parse_error(
-      "[gpio]\nchip = \"c\"\n[[gpio.inputs]]\nline = 3\naction = \"next-scene\"\n[[gpio.outputs]]\nline = 3\nmode = \"heartbeat\"\n");
+      "[gpio]\nchip = \"c\"\n[[gpio.inputs]]\nline = 3\naction = \"next-scene\"\n[[gpio.outputs]]\nline = 3\nmode = "
+      "\"heartbeat\"\n");
   EXPECT_NE(e.find("test.toml:7:1: gpio.outputs[0].line: line 3 is used twice"), std::string::npos) << e;
 }
 
 TEST(ConfigErrors, ParamsOfTheWrongMesh) {
   const std::string e = parse_error("[scene]\nmesh = \"icosphere\"\n[scene.params]\nrings = 3\n");
-  EXPECT_NE(e.find("test.toml:4:1: scene.params.rings: unknown key (scene.params takes level, radius)"), std::string::npos) << e;
+  EXPECT_NE(e.find("test.toml:4:1: scene.params.rings: unknown key (scene.params takes level, radius)"),
+            std::string::npos)
+      << e;
 }
 
 TEST(ConfigErrors, CameraFacesAgainstMode) {

@@ -23,7 +23,8 @@ struct Input {
 
 std::vector<Input> inputs(const std::string& kind) {
   std::vector<Input> found;
-  for (const fs::directory_entry& e : fs::directory_iterator(fs::path(ENVMAP_SOURCE_DIR) / "tests" / "fuzz-regressions" / kind)) {
+  for (const fs::directory_entry& e :
+       fs::directory_iterator(fs::path(ENVMAP_SOURCE_DIR) / "tests" / "fuzz-regressions" / kind)) {
     std::ifstream in(e.path(), std::ios::binary);
     std::stringstream text;
     text << in.rdbuf();

@@ -30,8 +30,8 @@ struct Rig {
   explicit Rig(GpioConfig config, std::string chip = "gpiochip0", unsigned lines = 32) {
     auto backend = std::make_unique<FakeGpioBackend>(std::move(chip), lines);
     fake = backend.get();
-    controller = std::make_unique<GpioController>(std::move(config), std::move(backend),
-                                                  [this](GpioAction a, unsigned line) { actions.emplace_back(a, line); });
+    controller = std::make_unique<GpioController>(
+        std::move(config), std::move(backend), [this](GpioAction a, unsigned line) { actions.emplace_back(a, line); });
   }
 };
 
@@ -58,8 +58,14 @@ TEST(GpioController, BounceOnPressAndReleaseIsSwallowed) {
   Rig rig(two_buttons_and_leds());
   ASSERT_TRUE(rig.controller->start().ok());
   // Press at 1 s with 3 ms of bounce, hold, release at 1.3 s with bounce.
-  rig.controller->handle_edges({{17, true, 1000ms}, {17, false, 1001ms}, {17, true, 1002ms}, {17, false, 1003ms},
-                                {17, true, 1004ms}, {17, false, 1300ms}, {17, true, 1301ms}, {17, false, 1302ms}});
+  rig.controller->handle_edges({{17, true, 1000ms},
+                                {17, false, 1001ms},
+                                {17, true, 1002ms},
+                                {17, false, 1003ms},
+                                {17, true, 1004ms},
+                                {17, false, 1300ms},
+                                {17, true, 1301ms},
+                                {17, false, 1302ms}});
   EXPECT_EQ(rig.actions.size(), 1u);
   EXPECT_EQ(rig.controller->edges_ignored(), 7u);
   // A second press after the line was quiet for the debounce time fires again.
@@ -115,5 +121,6 @@ TEST(GpioController, MissingLineIsAStartUpErrorNamingIt) {
   Rig rig(two_buttons_and_leds(), "gpiochip0", 18);  // lines 0..17: 18 and 27 do not exist
   Status st = rig.controller->start();
   ASSERT_FALSE(st.ok());
-  EXPECT_NE(st.error().message.find("gpio line 18 does not exist on gpiochip0"), std::string::npos) << st.error().message;
+  EXPECT_NE(st.error().message.find("gpio line 18 does not exist on gpiochip0"), std::string::npos)
+      << st.error().message;
 }

@@ -24,7 +24,7 @@ inline std::filesystem::path fresh_dir(const std::string& name) {
 }
 
 struct CommandResult {
-  int status = -1;   // exit status, or -1 when it did not exit normally
+  int status = -1;     // exit status, or -1 when it did not exit normally
   std::string output;  // stdout and stderr together
 };
 

@@ -5,9 +5,9 @@
 #include <sys/un.h>
 #include <sys/wait.h>
 
+#include <gtest/gtest.h>
 #include <cstdlib>
 #include <fstream>
-#include <gtest/gtest.h>
 #include <thread>
 
 #include "common/unique_fd.h"
@@ -74,7 +74,8 @@ TEST(ListenFdsChild, Report) {
     out << "error " << fds.error().message << "\n";
     return;
   }
-  for (const PassedSocket& p : fds.value()) out << p.fd << " " << p.family << " " << p.listening << " " << p.name << "\n";
+  for (const PassedSocket& p : fds.value())
+    out << p.fd << " " << p.family << " " << p.listening << " " << p.name << "\n";
 }
 
 TEST(ListenFds, ThroughSystemdSocketActivate) {
@@ -88,8 +89,8 @@ TEST(ListenFds, ThroughSystemdSocketActivate) {
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    execlp("systemd-socket-activate", "systemd-socket-activate", "-l", sock.c_str(), "--fdname=envmapd.socket",
-           "-E", ("ENVMAP_LISTEN_REPORT=" + report).c_str(), self, "--gtest_filter=ListenFdsChild.Report",
+    execlp("systemd-socket-activate", "systemd-socket-activate", "-l", sock.c_str(), "--fdname=envmapd.socket", "-E",
+           ("ENVMAP_LISTEN_REPORT=" + report).c_str(), self, "--gtest_filter=ListenFdsChild.Report",
            static_cast<char*>(nullptr));
     _exit(127);
   }

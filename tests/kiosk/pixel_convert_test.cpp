@@ -8,9 +8,15 @@ using namespace envmap::kiosk;
 TEST(PixelConvert, PackedRgbOrders) {
   // One pixel, red = 10, green = 20, blue = 30, in each layout's byte order (stride with padding).
   const uint8_t xrgb[] = {30, 20, 10, 0, 9, 9}, xbgr[] = {10, 20, 30, 0}, rgb[] = {30, 20, 10}, bgr[] = {10, 20, 30};
-  struct Case { PixelLayout l; const uint8_t* d; size_t n; size_t stride; } cases[] = {
-      {PixelLayout::XRGB8888, xrgb, sizeof xrgb, 6}, {PixelLayout::XBGR8888, xbgr, sizeof xbgr, 4},
-      {PixelLayout::RGB888, rgb, sizeof rgb, 3},      {PixelLayout::BGR888, bgr, sizeof bgr, 3}};
+  struct Case {
+    PixelLayout l;
+    const uint8_t* d;
+    size_t n;
+    size_t stride;
+  } cases[] = {{PixelLayout::XRGB8888, xrgb, sizeof xrgb, 6},
+               {PixelLayout::XBGR8888, xbgr, sizeof xbgr, 4},
+               {PixelLayout::RGB888, rgb, sizeof rgb, 3},
+               {PixelLayout::BGR888, bgr, sizeof bgr, 3}};
   for (const Case& c : cases) {
     Plane p{c.d, c.n, c.stride};
     Result<Image> img = convert_to_rgba(c.l, 1, 1, &p, 1);

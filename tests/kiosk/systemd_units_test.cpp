@@ -39,9 +39,9 @@ const fs::path& staged() {
 TEST(InstallLayout, KioskFilesLandWhereSystemdAndDebianLookForThem) {
   const fs::path& d = staged();
   for (const char* f : {"usr/lib/systemd/system/envmapd.service", "usr/lib/systemd/system/envmapd.socket",
-                        "usr/lib/sysusers.d/envmapd.conf", "usr/lib/tmpfiles.d/envmapd.conf", "usr/lib/tmpfiles.d/envmapd-hugepages.conf",
-                        "usr/share/envmapd/envmapd.toml.example", "usr/share/doc/envmapd/envmapd.toml.example",
-                        "usr/share/doc/envmapd/README.systemd.md"})
+                        "usr/lib/sysusers.d/envmapd.conf", "usr/lib/tmpfiles.d/envmapd.conf",
+                        "usr/lib/tmpfiles.d/envmapd-hugepages.conf", "usr/share/envmapd/envmapd.toml.example",
+                        "usr/share/doc/envmapd/envmapd.toml.example", "usr/share/doc/envmapd/README.systemd.md"})
     EXPECT_TRUE(fs::is_regular_file(d / f)) << f;
   const std::string unit = read_file(d / "usr/lib/systemd/system/envmapd.service");
   EXPECT_NE(unit.find("ExecStart=/usr/bin/envmapd --config /etc/envmapd/envmapd.toml"), std::string::npos);
@@ -126,8 +126,8 @@ TEST(SystemdUnits, SysusersAndTmpfilesCreateUserGroupAndSocketDirectory) {
 TEST(Packaging, DebianPackagesDeclareWhatAMinimalSystemLacks) {
   const fs::path debian = kiosk_test::source_dir() / "debian";
   const std::string control = read_file(debian / "control");
-  for (const char* package : {"envmapd", "libenvmapd-client0.3", "libenvmapd-client-dev", "envmapd-tools",
-                              "python3-envmapd-client"})
+  for (const char* package :
+       {"envmapd", "libenvmapd-client0.3", "libenvmapd-client-dev", "envmapd-tools", "python3-envmapd-client"})
     EXPECT_NE(control.find(std::string("\nPackage: ") + package + "\n"), std::string::npos) << package;
   // Without Mesa's DRI drivers EGL finds no swrast and the daemon falls back to OSMesa.
   EXPECT_NE(control.find("libgl1-mesa-dri"), std::string::npos);

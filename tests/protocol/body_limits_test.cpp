@@ -29,7 +29,8 @@ TEST(BodyLimits, FixedSizeRequestsHaveExactlyTheirSize) {
   const Limits limits;
   const std::pair<MessageType, uint64_t> fixed[] = {
       {MessageType::SelectScene, encode(SelectScene{}, 1).size() - kHeaderSize},
-      {MessageType::Render, encode(Render{.quality = RenderQuality{}}, 1).size() - kHeaderSize},  // version 3: the longest
+      {MessageType::Render,
+       encode(Render{.quality = RenderQuality{}}, 1).size() - kHeaderSize},  // version 3: the longest
       {MessageType::GetUvs, encode(GetUvs{.quality = UvQuality{}}, 1).size() - kHeaderSize},
       {MessageType::GetStats, 0},
       {MessageType::Ping, 8},
@@ -68,8 +69,8 @@ TEST(BodyLimits, OnlyUploadsMayBeAsLargeAsAFrame) {
   std::set<uint16_t> large;
   for (uint32_t t = 0; t <= 0xFFFF; ++t) {
     const std::optional<uint64_t> ceiling = max_request_body_bytes(static_cast<uint16_t>(t), limits);
-    EXPECT_EQ(ceiling.has_value(), is_known_message_type(static_cast<uint16_t>(t)) &&
-                                       is_request_type(static_cast<uint16_t>(t)))
+    EXPECT_EQ(ceiling.has_value(),
+              is_known_message_type(static_cast<uint16_t>(t)) && is_request_type(static_cast<uint16_t>(t)))
         << t;
     // hello, with the longest name, is the largest of the others.
     if (ceiling && *ceiling > 16 + 4096) large.insert(static_cast<uint16_t>(t));

@@ -259,13 +259,14 @@ std::vector<uint8_t> mixed_stream() {
   std::vector<uint8_t> stream = encode(Ping{.payload = 1}, 1);
   const std::vector<uint8_t> big = oversized_ping(2, 64);
   stream.insert(stream.end(), big.begin(), big.end());
-  encode_append(UploadMesh{.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, .normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}},
+  encode_append(UploadMesh{.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}},
+                           .normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}},
                            .indices = {0, 1, 2}},
                 3, stream);
   std::vector<uint8_t> unknown = encode(GetStats{}, 4);  // an unknown type with an empty body
   unknown[6] = 0x42;
   stream.insert(stream.end(), unknown.begin(), unknown.end());
-  encode_append(Pong{.payload = 5}, 5, stream);          // a reply sent to the daemon
+  encode_append(Pong{.payload = 5}, 5, stream);  // a reply sent to the daemon
   encode_append(GetResources{}, 6, stream);
   std::vector<uint8_t> fat_stats = encode(GetStats{}, 7);  // get_stats has an empty body: 8 is too long
   put_u32(fat_stats, 12, 8);
@@ -328,8 +329,7 @@ TEST(FrameReaderBodyPolicy, ThePolicySeesEachCompleteHeaderOnce) {
   for (uint8_t b : stream) reader.feed(std::span(&b, 1));
   EXPECT_EQ(seen, (std::vector<uint64_t>{1, 2, 3, 4, 5, 6, 7, 8}));
   EXPECT_EQ(reader.frames_ready(), 8u);
-  while (std::holds_alternative<Frame>(reader.next())) {
-  }
+  while (std::holds_alternative<Frame>(reader.next())) {}
   EXPECT_EQ(reader.frames_ready(), 0u);
 }
 

@@ -49,7 +49,8 @@ TEST(HelloReplyV2, FieldsSitAfterTheLimitsAndTheReasonLast) {
   EXPECT_EQ(u32_at(68), reply.capabilities.backend_fallback_reason.size());
   const std::string& reason = reply.capabilities.backend_fallback_reason;
   ASSERT_GE(bytes.size(), reason.size());
-  EXPECT_EQ(std::string(bytes.end() - static_cast<ptrdiff_t>(reason.size()), bytes.end()), reason) << "64 bytes: no padding";
+  EXPECT_EQ(std::string(bytes.end() - static_cast<ptrdiff_t>(reason.size()), bytes.end()), reason)
+      << "64 bytes: no padding";
   // Without a fallback the version 2 body is the version 1 body plus 8 bytes.
   HelloReply plain = reply;
   plain.capabilities.requested_backend = BackendRequest::Auto;

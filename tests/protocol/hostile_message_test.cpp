@@ -188,7 +188,8 @@ TEST(HostileMessage, FlagsMustMatchTheMessage) {
   EXPECT_EQ(code_of(ping), ErrorCode::InvalidFlags);
   put_u32(ping, 8, kFlagFdAttached);  // an fd where none belongs
   EXPECT_EQ(code_of(ping), ErrorCode::InvalidFlags);
-  std::vector<uint8_t> memfd = encode(RenderedFrame{.width = 2, .height = 2, .delivery = Delivery::Memfd, .memfd_size = 16}, 1);
+  std::vector<uint8_t> memfd =
+      encode(RenderedFrame{.width = 2, .height = 2, .delivery = Delivery::Memfd, .memfd_size = 16}, 1);
   put_u32(memfd, 8, 0);  // memfd delivery, no fd
   EXPECT_EQ(code_of(memfd), ErrorCode::InvalidFlags);
 }
@@ -320,14 +321,18 @@ TEST(HostileMessage, AtlasRepliesThatLie) {
 }
 
 TEST(HostileMessage, AtlasLevelsMustBeOnesTheAtlasHas) {
-  EXPECT_EQ(atlas_level_count(64, 2), 2u);    // 64/2, gutter 1
-  EXPECT_EQ(atlas_level_count(128, 4), 3u);   // the chain of gl/atlas_image.h's example
-  EXPECT_EQ(atlas_level_count(64, 3), 1u);    // an odd gutter does not halve
-  EXPECT_EQ(atlas_level_count(6, 2), 2u);     // 3-texel faces, gutter 1; 3 does not halve
-  EXPECT_EQ(atlas_level_count(64, 64), 7u);   // gutter 64: levels 0..6, the most any atlas has
+  EXPECT_EQ(atlas_level_count(64, 2), 2u);   // 64/2, gutter 1
+  EXPECT_EQ(atlas_level_count(128, 4), 3u);  // the chain of gl/atlas_image.h's example
+  EXPECT_EQ(atlas_level_count(64, 3), 1u);   // an odd gutter does not halve
+  EXPECT_EQ(atlas_level_count(6, 2), 2u);    // 3-texel faces, gutter 1; 3 does not halve
+  EXPECT_EQ(atlas_level_count(64, 64), 7u);  // gutter 64: levels 0..6, the most any atlas has
   EXPECT_EQ(atlas_level_count(1, 1), 1u);
   // Level 1 of a 3x2 atlas of 8-texel faces and gutter 2: faces of 4, gutters of 1, 3·6 x 2·6.
-  AtlasReply level1{.face_size = 8, .gutter = 2, .level = 1, .format = ImageFormat::RawRgba8, .inline_data = testing::raw_image(18, 12, 1)};
+  AtlasReply level1{.face_size = 8,
+                    .gutter = 2,
+                    .level = 1,
+                    .format = ImageFormat::RawRgba8,
+                    .inline_data = testing::raw_image(18, 12, 1)};
   EXPECT_EQ(level1.extent().width, 18u);
   EXPECT_EQ(level1.extent().height, 12u);
   EXPECT_TRUE(decode_encoded(level1).ok());
@@ -336,7 +341,8 @@ TEST(HostileMessage, AtlasLevelsMustBeOnesTheAtlasHas) {
   EXPECT_EQ(code_of(bytes), ErrorCode::InvalidField);
   AtlasReply past = level1;
   past.level = 2;  // gutter 2 / 4 is no texel
-  past.inline_data = testing::raw_image(static_cast<uint32_t>(past.extent().width), static_cast<uint32_t>(past.extent().height), 1);
+  past.inline_data =
+      testing::raw_image(static_cast<uint32_t>(past.extent().width), static_cast<uint32_t>(past.extent().height), 1);
   EXPECT_EQ(code_of_message(past), ErrorCode::InvalidField);
   bytes = encode(level1, 1);
   put_u32(bytes, body_at(28), kMaxAtlasLevel + 1);
@@ -345,8 +351,10 @@ TEST(HostileMessage, AtlasLevelsMustBeOnesTheAtlasHas) {
 
 TEST(HostileMessage, EventsThatMakeNoSense) {
   const auto code_of_event = [](const Event& e) { return code_of(encode(e, 0)); };
-  EXPECT_EQ(code_of_event(Event{.kind = EventKind::EnvironmentChanged, .faces = 0, .generation = 1}), ErrorCode::InvalidField);
-  EXPECT_EQ(code_of_event(Event{.kind = EventKind::EnvironmentChanged, .faces = 0x40, .generation = 1}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_event(Event{.kind = EventKind::EnvironmentChanged, .faces = 0, .generation = 1}),
+            ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_event(Event{.kind = EventKind::EnvironmentChanged, .faces = 0x40, .generation = 1}),
+            ErrorCode::InvalidField);
   EXPECT_EQ(code_of_event(Event{.kind = EventKind::SceneChanged, .faces = 1}), ErrorCode::InvalidField);
   EXPECT_EQ(code_of_event(Event{.kind = EventKind::ShuttingDown, .generation = 1}), ErrorCode::InvalidField);
   std::vector<uint8_t> bytes = encode(Event{.kind = EventKind::SceneChanged}, 0);
@@ -386,7 +394,8 @@ TEST(HostileMessage, ImagesThatDisagreeWithTheirSizes) {
   const UploadEnvironment strip{.layout = EnvironmentLayout::Strip6x1,
                                 .images = {{.width = 12, .height = 3, .data = testing::raw_image(12, 3, 0)}}};
   EXPECT_EQ(code_of_message(strip), ErrorCode::InvalidField);  // 12x3 is not 6 faces of 3
-  EXPECT_EQ(code_of_message(RenderedFrame{.width = 2, .height = 2, .inline_data = {1, 2, 3, 4}}), ErrorCode::InvalidField);
+  EXPECT_EQ(code_of_message(RenderedFrame{.width = 2, .height = 2, .inline_data = {1, 2, 3, 4}}),
+            ErrorCode::InvalidField);
 }
 
 TEST(HostileMessage, UvBuffersWhoseRangesLie) {

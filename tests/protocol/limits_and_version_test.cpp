@@ -66,10 +66,10 @@ TEST(Version, HelloFromANewerClientStillDecodes) {
 TEST(Version, VersionThreeIsServedBesideOneAndTwo) {
   EXPECT_EQ(kMinProtocolVersion, 1u);
   EXPECT_EQ(kMaxProtocolVersion, 3u);
-  EXPECT_EQ(negotiate_version(VersionRange{}), 3u);          // a client of this library, a daemon of it
-  EXPECT_EQ(negotiate_version({1, 1}), 1u);                  // a version 1 client is still served
-  EXPECT_EQ(negotiate_version({1, 2}), 2u);                  // and a version 2 client
-  EXPECT_EQ(negotiate_version({1, 3}, {1, 1}), 1u);          // a version 1 daemon is still usable
+  EXPECT_EQ(negotiate_version(VersionRange{}), 3u);  // a client of this library, a daemon of it
+  EXPECT_EQ(negotiate_version({1, 1}), 1u);          // a version 1 client is still served
+  EXPECT_EQ(negotiate_version({1, 2}), 2u);          // and a version 2 client
+  EXPECT_EQ(negotiate_version({1, 3}, {1, 1}), 1u);  // a version 1 daemon is still usable
   EXPECT_EQ(negotiate_version({4, 4}), std::nullopt);
   EXPECT_EQ(Hello{}.max_version, 3u);
 }

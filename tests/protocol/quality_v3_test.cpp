@@ -31,8 +31,10 @@ uint32_t u32_at(const Frame& f, size_t offset) {
 }
 
 TEST(QualityVersion3, RenderCarriesItsQualityAfterDelivery) {
-  const RenderQuality q{.flags = kQualityExactPose | kQualityDirectionErrorSet, .max_direction_error = 0.25f,
-                        .texture_filter = TextureFilter::Trilinear, .reference_samples = 4};
+  const RenderQuality q{.flags = kQualityExactPose | kQualityDirectionErrorSet,
+                        .max_direction_error = 0.25f,
+                        .texture_filter = TextureFilter::Trilinear,
+                        .reference_samples = 4};
   const std::vector<uint8_t> bytes = encode(v3_render(q), 7);
   const Frame f = frame_of(bytes);
   ASSERT_EQ(f.body.size(), 80u);
@@ -85,9 +87,14 @@ TEST(QualityVersion3, EveryFieldRefusesWhatTheSpecDoesNotAllow) {
       {{.flags = 1u << 2}, "reserved bits"},
       {{.flags = kQualityDirectionErrorSet, .max_direction_error = -0.5f}, "max_direction_error must be in [0, 1000]"},
       {{.flags = kQualityDirectionErrorSet, .max_direction_error = -0.0f}, "max_direction_error must be in [0, 1000]"},
-      {{.flags = kQualityDirectionErrorSet, .max_direction_error = 1000.5f}, "max_direction_error must be in [0, 1000]"},
-      {{.flags = kQualityDirectionErrorSet, .max_direction_error = nan}, "max_direction_error", ErrorCode::NonFiniteFloat},
-      {{.flags = kQualityDirectionErrorSet, .max_direction_error = inf}, "max_direction_error", ErrorCode::NonFiniteFloat},
+      {{.flags = kQualityDirectionErrorSet, .max_direction_error = 1000.5f},
+       "max_direction_error must be in [0, 1000]"},
+      {{.flags = kQualityDirectionErrorSet, .max_direction_error = nan},
+       "max_direction_error",
+       ErrorCode::NonFiniteFloat},
+      {{.flags = kQualityDirectionErrorSet, .max_direction_error = inf},
+       "max_direction_error",
+       ErrorCode::NonFiniteFloat},
       {{.max_direction_error = 0.5f}, "must be 0 unless flags has direction_error_set"},
       {{.texture_filter = static_cast<TextureFilter>(3)}, "texture_filter is not a known value"},
       {{.reference_samples = 9}, "reference_samples"},

@@ -106,8 +106,9 @@ TEST(RoundTrip, MemfdFrameSetsTheFdFlagAndCarriesNoBytes) {
 
 TEST(RoundTrip, HeaderLayoutIsLittleEndianAtDocumentedOffsets) {
   const std::vector<uint8_t> bytes = encode(Ping{.payload = 0x1122334455667788ull}, 0x0102030405060708ull);
-  const std::vector<uint8_t> expected = {'E', 'M', 'A', 'P', 1, 0, 8, 0, 0, 0, 0, 0, 8, 0, 0, 0,
-                                         8, 7, 6, 5, 4, 3, 2, 1, 0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11};
+  const std::vector<uint8_t> expected = {'E', 'M', 'A',  'P',  1,    0,    8,    0,    0,    0,   0,
+                                         0,   8,   0,    0,    0,    8,    7,    6,    5,    4,   3,
+                                         2,   1,   0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11};
   EXPECT_EQ(bytes, expected);
 }
 

@@ -28,8 +28,10 @@ std::vector<std::string> section_lines(const std::string& spec, const std::strin
   std::istringstream in(spec);
   bool inside = false;
   for (std::string line; std::getline(in, line);) {
-    if (line.rfind("## ", 0) == 0) inside = line.rfind(heading, 0) == 0;
-    else if (inside) lines.push_back(line);
+    if (line.rfind("## ", 0) == 0)
+      inside = line.rfind(heading, 0) == 0;
+    else if (inside)
+      lines.push_back(line);
   }
   return lines;
 }
@@ -105,9 +107,11 @@ template <typename Enum, typename NameOf>
 void expect_enum_matches(const std::string& spec, const std::string& enum_name, NameOf name_of) {
   const std::map<uint32_t, std::string> listed = enum_row(spec, enum_name);
   ASSERT_FALSE(listed.empty()) << enum_name << " is not in §5's enum table";
-  for (const auto& [value, name] : listed) EXPECT_EQ(name_of(static_cast<Enum>(value)), name) << enum_name << " " << value;
+  for (const auto& [value, name] : listed)
+    EXPECT_EQ(name_of(static_cast<Enum>(value)), name) << enum_name << " " << value;
   // Values are dense from 0: the one after the last listed has no name.
-  EXPECT_EQ(name_of(static_cast<Enum>(listed.rbegin()->first + 1)), std::string_view("unknown")) << enum_name << " has an unlisted value";
+  EXPECT_EQ(name_of(static_cast<Enum>(listed.rbegin()->first + 1)), std::string_view("unknown"))
+      << enum_name << " has an unlisted value";
   EXPECT_EQ(listed.rbegin()->first + 1, listed.size()) << enum_name << " skips a value";
 }
 

@@ -63,7 +63,8 @@ TEST(StatsVersion3, TheNamedCountersComeFirstInTheirOrderAndUnknownOnesAreKept) 
 }
 
 TEST(StatsVersion3, BadNamesAndCountsAreRefused) {
-  for (const char* bad : {"", "Upper", "9lead", "has space", "dash-ed", "uptime_ns", "thirty_two_characters_long_name_"}) {
+  for (const char* bad :
+       {"", "Upper", "9lead", "has space", "dash-ed", "uptime_ns", "thirty_two_characters_long_name_"}) {
     SCOPED_TRACE(bad);
     StatsReply s{.counter_list = true, .more = {{bad, 1}}};
     const std::optional<MessageError> e = validate(Message(s));

@@ -35,10 +35,10 @@ TEST(UploadEnvironmentVersions, VersionTwoCarriesTheExposureAfterImageCount) {
   const std::vector<uint8_t> bytes = encode(strip(ImageFormat::RawRgba8, 1.0f), 5);
   const Frame f = frame_of(bytes);
   ASSERT_EQ(f.body.size(), 56u);
-  EXPECT_EQ(f.body[8], 0x00);   // 1.0f = 0x3F800000, little-endian
+  EXPECT_EQ(f.body[8], 0x00);  // 1.0f = 0x3F800000, little-endian
   EXPECT_EQ(f.body[11], 0x3F);
-  EXPECT_EQ(f.body[12], 0);     // reserved
-  EXPECT_EQ(f.body[16], 0);     // images[0].format
+  EXPECT_EQ(f.body[12], 0);  // reserved
+  EXPECT_EQ(f.body[16], 0);  // images[0].format
   DecodeResult<Message> d = decode_message(f, Limits{}, 2);
   ASSERT_TRUE(d.ok()) << d.error().detail;
   EXPECT_EQ(std::get<UploadEnvironment>(d.value()).exposure_stops, std::optional<float>(1.0f));
@@ -86,7 +86,8 @@ TEST(UploadEnvironmentVersions, FieldRulesOfTheVersionTwoLayout) {
   UploadEnvironment hdr = strip(ImageFormat::RadianceHdr, std::nullopt);
   std::optional<MessageError> v = validate(hdr);
   ASSERT_TRUE(v);
-  EXPECT_EQ(v->detail, "upload_environment: images[0].format radiance-hdr needs the version 2 layout (with exposure_stops)");
+  EXPECT_EQ(v->detail,
+            "upload_environment: images[0].format radiance-hdr needs the version 2 layout (with exposure_stops)");
   hdr.exposure_stops = 0.0f;
   v = validate(hdr);
   ASSERT_TRUE(v);
@@ -96,7 +97,8 @@ TEST(UploadEnvironmentVersions, FieldRulesOfTheVersionTwoLayout) {
   ASSERT_TRUE(v);
   EXPECT_EQ(v->detail, "upload_environment: images[0] is not an OpenEXR file (no magic number 76 2f 31 01)");
   const std::string sig = "#?RGBE\n";
-  hdr.images[0] = EnvironmentImage{.format = ImageFormat::RadianceHdr, .width = 6, .height = 1, .data = {sig.begin(), sig.end()}};
+  hdr.images[0] =
+      EnvironmentImage{.format = ImageFormat::RadianceHdr, .width = 6, .height = 1, .data = {sig.begin(), sig.end()}};
   EXPECT_FALSE(validate(hdr).has_value());
 }
 

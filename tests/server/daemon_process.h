@@ -28,7 +28,7 @@ inline std::string envmapd_binary() {
   const ssize_t n = ::readlink("/proc/self/exe", self, sizeof self - 1);
   if (n <= 0) return "envmapd";
   std::string path(self, static_cast<size_t>(n));
-  path = path.substr(0, path.rfind('/'));                // .../build/tests
+  path = path.substr(0, path.rfind('/'));  // .../build/tests
   return path.substr(0, path.rfind('/')) + "/daemon/server/envmapd";
 #endif
 }
@@ -47,8 +47,8 @@ class DaemonProcess {
       return false;
     }
     process_ = std::move(child.value());
-    const Status ready = process_.wait_ready([&] { return TestClient::connect(socket_).has_value(); },
-                                             std::chrono::seconds(60));
+    const Status ready =
+        process_.wait_ready([&] { return TestClient::connect(socket_).has_value(); }, std::chrono::seconds(60));
     if (!ready) why = "envmapd " + ready.error().message + ": " + log_text();
     return ready.ok();
   }
@@ -62,9 +62,7 @@ class DaemonProcess {
   int fd_count() const { return open_fd_count("/proc/" + std::to_string(process_.pid()) + "/fd"); }
   const std::string& socket() const { return socket_; }
   pid_t pid() const { return process_.pid(); }
-  std::string log_text() const {
-    return envmap::test::read_text_file(log_);
-  }
+  std::string log_text() const { return envmap::test::read_text_file(log_); }
 
  private:
   TempDir dir_;

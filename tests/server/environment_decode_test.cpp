@@ -24,7 +24,8 @@ std::vector<float> grid_pixels() {
     for (int x = 0; x < 24; ++x) {
       const int face = (y / 8) * 3 + x / 8;
       for (int c = 0; c < 3; ++c)
-        rgb[static_cast<size_t>((y * 24 + x) * 3 + c)] = std::exp2(static_cast<float>(face - 3)) * (1.0f + 0.1f * static_cast<float>(x % 8 + c));
+        rgb[static_cast<size_t>((y * 24 + x) * 3 + c)] =
+            std::exp2(static_cast<float>(face - 3)) * (1.0f + 0.1f * static_cast<float>(x % 8 + c));
     }
   return rgb;
 }
@@ -38,8 +39,9 @@ p::UploadEnvironment grid_upload(p::ImageFormat format, std::vector<uint8_t> fil
 TEST(EnvironmentDecode, HdrGridsAreIosToneMappedDecodeWithBothExposures) {
   const std::vector<float> rgb = grid_pixels();
   for (p::ImageFormat format : {p::ImageFormat::RadianceHdr, p::ImageFormat::OpenExr}) {
-    const std::vector<uint8_t> file = format == p::ImageFormat::RadianceHdr ? io::encode_radiance(rgb.data(), 24, 16).value()
-                                                                            : io::encode_openexr(rgb.data(), 24, 16).value();
+    const std::vector<uint8_t> file = format == p::ImageFormat::RadianceHdr
+                                          ? io::encode_radiance(rgb.data(), 24, 16).value()
+                                          : io::encode_openexr(rgb.data(), 24, 16).value();
     gl::CubeFaces faces;
     ASSERT_FALSE(decode_environment(grid_upload(format, file, 1.5f), faces, -0.5f).has_value());
     io::DecodeOptions options;
@@ -88,7 +90,8 @@ TEST(EnvironmentDecode, TheEstimateCountsAnHdrDecodesFloatPixels) {
   EXPECT_EQ(decoded_environment_bytes(hdr), 2u * 300 * 200 * 4 + 300u * 200 * 16);
   // Six HDR faces decode one at a time: one float buffer at a time.
   p::UploadEnvironment six{.layout = p::EnvironmentLayout::SixFaces, .images = {}, .exposure_stops = 0.0f};
-  for (int i = 0; i < 6; ++i) six.images.push_back({.format = p::ImageFormat::RadianceHdr, .width = 64, .height = 64, .data = {}});
+  for (int i = 0; i < 6; ++i)
+    six.images.push_back({.format = p::ImageFormat::RadianceHdr, .width = 64, .height = 64, .data = {}});
   EXPECT_EQ(decoded_environment_bytes(six), 2u * 6 * 64 * 64 * 4 + 64u * 64 * 16);
 }
 

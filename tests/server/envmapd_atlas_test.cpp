@@ -20,8 +20,8 @@ using testing::TestClient;
 namespace p = protocol;
 
 // Faces of 64 texels and the default gutter of 2: a 3x2 atlas of 68-texel cells.
-const std::vector<std::string> kArgs = {"--backend", "egl-surfaceless", "--face-size", "64", "--sphere-triangles", "800",
-                                        "--max-memfd-frames", "2"};
+const std::vector<std::string> kArgs = {
+    "--backend", "egl-surfaceless", "--face-size", "64", "--sphere-triangles", "800", "--max-memfd-frames", "2"};
 constexpr uint32_t kAtlasWidth = 3 * 68, kAtlasHeight = 2 * 68;
 
 p::UploadEnvironment solid_faces(uint8_t red) {
@@ -99,7 +99,8 @@ TEST_F(Atlas, MipLevelsAreTheTexturesMipChainAndStopWhereTheGutterDoes) {
   gl::CubeFaces faces;
   for (uint8_t f = 0; f < 6; ++f) {
     Image face(64, 64);
-    for (size_t i = 0; i < face.rgba.size(); ++i) face.rgba[i] = i % 4 == 3 ? 255 : static_cast<uint8_t>((i * 2654435761u + f * 97u) >> 7);
+    for (size_t i = 0; i < face.rgba.size(); ++i)
+      face.rgba[i] = i % 4 == 3 ? 255 : static_cast<uint8_t>((i * 2654435761u + f * 97u) >> 7);
     env.images.push_back({.format = p::ImageFormat::RawRgba8, .width = 64, .height = 64, .data = face.rgba});
     faces[f] = std::move(face);
   }

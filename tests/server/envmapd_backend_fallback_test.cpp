@@ -25,7 +25,6 @@ using testing::TestClient;
 namespace p = protocol;
 using namespace std::chrono_literals;
 
-
 // The daemon with `backend_args`, its notify socket read by the test, the journal's priority prefixes
 // on (JOURNAL_STREAM), so a warning's priority is on its line.
 class Daemon {
@@ -48,7 +47,8 @@ class Daemon {
   // hello offering `max_version`; the reply and its body length.
   std::optional<p::HelloReply> hello(uint32_t max_version, uint32_t* body_length = nullptr) const {
     std::optional<TestClient> c = TestClient::connect(socket_);
-    if (!c || !c->send(p::Hello{.min_version = 1, .max_version = max_version, .client_name = "fallback test"}, 1)) return std::nullopt;
+    if (!c || !c->send(p::Hello{.min_version = 1, .max_version = max_version, .client_name = "fallback test"}, 1))
+      return std::nullopt;
     testing::Received raw;
     std::optional<p::HelloReply> reply = c->expect<p::HelloReply>(1, &raw);
     if (body_length) *body_length = raw.header.body_length;
@@ -69,7 +69,8 @@ class Daemon {
   }
 
  private:
-  std::vector<std::pair<std::string, std::string>> with_notify(std::vector<std::pair<std::string, std::string>> env) const {
+  std::vector<std::pair<std::string, std::string>> with_notify(
+      std::vector<std::pair<std::string, std::string>> env) const {
     env.emplace_back("NOTIFY_SOCKET", notify_.path());
     env.emplace_back("JOURNAL_STREAM", "0:0");
     return env;
@@ -90,7 +91,8 @@ TEST(EnvmapdBackendFallback, FallbackIsLoggedInTheStatusAndInHelloReply) {
   if (!d.ready()) GTEST_SKIP() << "the daemon did not come up (no GL?): " << d.log();
   std::optional<p::HelloReply> v2 = d.hello(2);
   ASSERT_TRUE(v2) << d.log();
-  if (v2->capabilities.active_backend == p::Backend::EglGbm) GTEST_SKIP() << "egl-gbm works here (a GPU): no fallback to see";
+  if (v2->capabilities.active_backend == p::Backend::EglGbm)
+    GTEST_SKIP() << "egl-gbm works here (a GPU): no fallback to see";
 
   // The log: one warning, journal priority 4, naming what was asked for, what runs, and egl-gbm's error.
   const std::string log = d.log();
@@ -107,8 +109,10 @@ TEST(EnvmapdBackendFallback, FallbackIsLoggedInTheStatusAndInHelloReply) {
   // Version 2: egl-gbm requested, another one active, the reason naming egl-gbm.
   EXPECT_EQ(v2->capabilities.requested_backend, p::BackendRequest::EglGbm);
   EXPECT_NE(v2->capabilities.active_backend, p::Backend::EglGbm);
-  EXPECT_EQ(v2->capabilities.backend_fallback_reason.rfind("egl-gbm: ", 0), 0u) << v2->capabilities.backend_fallback_reason;
-  EXPECT_TRUE(contains(status, v2->capabilities.backend_fallback_reason)) << "the same reason in the status and on the wire";
+  EXPECT_EQ(v2->capabilities.backend_fallback_reason.rfind("egl-gbm: ", 0), 0u)
+      << v2->capabilities.backend_fallback_reason;
+  EXPECT_TRUE(contains(status, v2->capabilities.backend_fallback_reason))
+      << "the same reason in the status and on the wire";
 
   // Version 1: the old layout, byte for byte (64 + tails; nothing of the fallback).
   uint32_t v1_length = 0;
@@ -132,7 +136,9 @@ TEST(EnvmapdBackendFallback, FallbackIsLoggedInTheStatusAndInHelloReply) {
   EXPECT_TRUE(contains(info, "backend_fallback " + v2->capabilities.backend_fallback_reason + "\n")) << info;
   const std::string stats = d.envmapctl("stats");
   EXPECT_TRUE(contains(stats, "\nbackend_fallback 1\n")) << stats;
-  EXPECT_TRUE(contains(stats, "--stderr--\nenvmapctl: warning: the daemon's GL backend is a fallback: asked for egl-gbm, running " + active))
+  EXPECT_TRUE(contains(
+      stats,
+      "--stderr--\nenvmapctl: warning: the daemon's GL backend is a fallback: asked for egl-gbm, running " + active))
       << stats;
 }
 
@@ -159,7 +165,8 @@ TEST(EnvmapdBackendFallback, AutoEndingOnOsmesaAfterEglSurfacelessFailedIsAFallb
   if (!d.ready()) GTEST_SKIP() << "no backend without the DRI drivers (OSMesa not built?): " << d.log();
   std::optional<p::HelloReply> v2 = d.hello(2);
   ASSERT_TRUE(v2) << d.log();
-  if (v2->capabilities.active_backend != p::Backend::OsMesa) GTEST_SKIP() << "an EGL backend works without the DRI drivers here";
+  if (v2->capabilities.active_backend != p::Backend::OsMesa)
+    GTEST_SKIP() << "an EGL backend works without the DRI drivers here";
   EXPECT_EQ(v2->capabilities.requested_backend, p::BackendRequest::Auto);
   const std::string& reason = v2->capabilities.backend_fallback_reason;
   EXPECT_TRUE(contains(reason, "egl-surfaceless: ")) << reason;

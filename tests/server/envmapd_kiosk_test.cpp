@@ -2,8 +2,8 @@
 // manager's notify protocol and socket activation, through the binary; GPIO actions and camera faces
 // through the fakes, in-process on the real Server and event loop (Server::step drives it from the
 // test's thread, so the fakes need no locking).
-#include <gtest/gtest.h>
 #include <dirent.h>
+#include <gtest/gtest.h>
 #include <sys/ptrace.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
@@ -38,15 +38,15 @@ std::string write_file(const TempDir& dir, const std::string& name, const std::s
 
 std::string source_dir() { return ENVMAP_SOURCE_DIR; }
 
-
 // ---- The binary -------------------------------------------------------------------------------
 
 TEST(EnvmapdConfig, FileSetsSocketPathAndFaceSize) {
   TempDir dir;
   const std::string sock = dir.file("from-config.sock");
   const std::string path = write_file(dir, "envmapd.toml",
-                                      "[sockets]\nunix_path = \"" + sock + "\"\nmode = 0o600\ngroup = \"\"\n"
-                                      "[gl]\nbackend = \"none\"\n[scene]\nenvironment_face_size = 24\n");
+                                      "[sockets]\nunix_path = \"" + sock +
+                                          "\"\nmode = 0o600\ngroup = \"\"\n"
+                                          "[gl]\nbackend = \"none\"\n[scene]\nenvironment_face_size = 24\n");
   KioskProcess d({testing::envmapd_binary(), "--config", path, "--set", "atlas.gutter=3"});
   d.start();
   std::optional<TestClient> c;
@@ -69,8 +69,9 @@ TEST(EnvmapdConfig, FileSetsSocketPathAndFaceSize) {
 TEST(EnvmapdConfig, FlagsOverrideTheFile) {
   TempDir dir;
   const std::string flag_sock = dir.file("flag.sock");
-  const std::string path = write_file(dir, "envmapd.toml", "[sockets]\nunix_path = \"" + dir.file("file.sock") +
-                                                               "\"\ngroup = \"\"\n[gl]\nbackend = \"none\"\n");
+  const std::string path =
+      write_file(dir, "envmapd.toml",
+                 "[sockets]\nunix_path = \"" + dir.file("file.sock") + "\"\ngroup = \"\"\n[gl]\nbackend = \"none\"\n");
   KioskProcess d({testing::envmapd_binary(), "--config", path, "--socket", flag_sock, "--face-size", "20"});
   d.start();
   bool up = false;
@@ -107,7 +108,8 @@ TEST(EnvmapdConfig, MissingExplicitConfigIsAnError) {
 TEST(EnvmapdConfig, ALimitFlagOutsideItsRangeIsAnError) {
   TempDir dir;
   for (const char* value : {"1073741824", "100"}) {  // 1 GiB over the 512 MiB ceiling; under the 4096 floor
-    KioskProcess d({testing::envmapd_binary(), "--socket", dir.file("s.sock"), "--backend", "none", "--max-frame-bytes", value});
+    KioskProcess d(
+        {testing::envmapd_binary(), "--socket", dir.file("s.sock"), "--backend", "none", "--max-frame-bytes", value});
     EXPECT_EQ(d.run(), std::optional<int>(2)) << value << ": " << d.output();
     EXPECT_TRUE(contains(d.output(), "max_frame_bytes")) << d.output();
   }
@@ -126,7 +128,8 @@ TEST(EnvmapdConfig, CheckConfigOnTheExample) {
   EXPECT_TRUE(contains(fails.output(), "scene.mesh")) << fails.output();
 
   // --set goes through the same checks.
-  KioskProcess set({testing::envmapd_binary(), "--check-config", source_dir() + "/systemd/envmapd.toml.example", "--set", "atlas.nope=1"});
+  KioskProcess set({testing::envmapd_binary(), "--check-config", source_dir() + "/systemd/envmapd.toml.example",
+                    "--set", "atlas.nope=1"});
   EXPECT_EQ(set.run(), std::optional<int>(1));
   EXPECT_TRUE(contains(set.output(), "atlas.nope")) << set.output();
 }
@@ -134,8 +137,8 @@ TEST(EnvmapdConfig, CheckConfigOnTheExample) {
 TEST(EnvmapdConfig, MissingGpioChipIsAStartupError) {
   if (::access("/dev/gpiochip0", F_OK) == 0) GTEST_SKIP() << "this machine has /dev/gpiochip0";
   TempDir dir;
-  const std::string path = write_file(dir, "gpio.toml",
-                                      "[gpio]\nchip = \"/dev/gpiochip0\"\n[[gpio.inputs]]\nline = 17\naction = \"next-pose\"\n");
+  const std::string path = write_file(
+      dir, "gpio.toml", "[gpio]\nchip = \"/dev/gpiochip0\"\n[[gpio.inputs]]\nline = 17\naction = \"next-pose\"\n");
   KioskProcess d({testing::envmapd_binary(), "--config", path, "--backend", "none", "--socket", dir.file("s.sock")});
   EXPECT_EQ(d.run(), std::optional<int>(1));
   const std::string out = d.output();
@@ -156,8 +159,9 @@ TEST(EnvmapdConfig, ListCamerasWithoutCamerasExitsOne) {
 TEST(EnvmapdNotify, StatusReadyWatchdogReloadStop) {
   NotifyHarness notify;
   TempDir dir;
-  KioskProcess d({testing::envmapd_binary(), "--backend", "egl-surfaceless", "--face-size", "32", "--socket", dir.file("s.sock")},
-                 {{"NOTIFY_SOCKET", notify.path()}, {"WATCHDOG_USEC", "200000"}});
+  KioskProcess d(
+      {testing::envmapd_binary(), "--backend", "egl-surfaceless", "--face-size", "32", "--socket", dir.file("s.sock")},
+      {{"NOTIFY_SOCKET", notify.path()}, {"WATCHDOG_USEC", "200000"}});
   d.start();
   ASSERT_TRUE(notify.wait_for("STATUS=")) << d.output();
   if (!notify.wait_for("READY=1")) {
@@ -228,7 +232,8 @@ TEST(EnvmapdNotify, WatchdogStopsWhileAWorkerIsHung) {
   const std::vector<pid_t> trace = threads_named(d.pid(), "envmapd-trace");
   ASSERT_FALSE(trace.empty()) << "no envmapd-trace thread";
   for (pid_t t : trace) {
-    if (::ptrace(PTRACE_SEIZE, t, nullptr, nullptr) != 0) GTEST_SKIP() << "ptrace is not allowed here: " << std::strerror(errno);
+    if (::ptrace(PTRACE_SEIZE, t, nullptr, nullptr) != 0)
+      GTEST_SKIP() << "ptrace is not allowed here: " << std::strerror(errno);
     ASSERT_EQ(::ptrace(PTRACE_INTERRUPT, t, nullptr, nullptr), 0) << std::strerror(errno);
     int status = 0;
     ASSERT_EQ(::waitpid(t, &status, __WALL), t);
@@ -325,7 +330,8 @@ class KioskServer : public ::testing::Test {
     cam.faces = std::move(faces);
     cam.refresh_hz = 30.0;
     c.kiosk.camera = cam;
-    for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4) camera_frame_.rgba[i + channel] = 255, camera_frame_.rgba[i + 3] = 255;
+    for (size_t i = 0; i < camera_frame_.rgba.size(); i += 4)
+      camera_frame_.rgba[i + channel] = 255, camera_frame_.rgba[i + 3] = 255;
     return c;
   }
   ServerConfig red_camera_on_plus_y() { return camera_feeding({CubeFace::PosY}, 0); }
@@ -364,7 +370,8 @@ class KioskServer : public ::testing::Test {
   bool wait_for_camera() {
     const uint64_t generation = server_->environment_generation();
     const auto deadline = std::chrono::steady_clock::now() + 10s;
-    while (server_->environment_generation() == generation && std::chrono::steady_clock::now() < deadline) server_->step(5);
+    while (server_->environment_generation() == generation && std::chrono::steady_clock::now() < deadline)
+      server_->step(5);
     return server_->environment_generation() != generation;
   }
 
@@ -385,7 +392,9 @@ class KioskServer : public ::testing::Test {
   uint64_t id_ = 100;
 };
 
-p::Render default_view() { return p::Render{.width = kW, .height = kH}; }  // the protocol's default pose = [scene.pose]'s
+p::Render default_view() {
+  return p::Render{.width = kW, .height = kH};
+}  // the protocol's default pose = [scene.pose]'s
 
 TEST_F(KioskServer, GpioNextPoseUsesThePresetForTheNextRender) {
   ServerConfig c = base_config();
@@ -490,7 +499,8 @@ TEST_F(KioskServer, CameraFrameFeedingOneFaceUploadsOneFace) {
 TEST_F(KioskServer, CameraRefreshIsAnEnvironmentChangedEventNamingItsFace) {
   start(red_camera_on_plus_y());
   if (!server_) return;
-  ASSERT_TRUE(request<p::Ack>(*server_, *client_, p::Subscribe{.events = p::event_bit(p::EventKind::EnvironmentChanged)}, ++id_));
+  ASSERT_TRUE(request<p::Ack>(*server_, *client_,
+                              p::Subscribe{.events = p::event_bit(p::EventKind::EnvironmentChanged)}, ++id_));
   render(default_view());  // the sphere samples +Y, so the camera feeds it
   ASSERT_TRUE(wait_for_camera());
   std::optional<testing::Received> r = await_reply(*server_, *client_);
@@ -507,7 +517,8 @@ TEST_F(KioskServer, CameraRefreshIsAnEnvironmentChangedEventNamingItsFace) {
 // Frustum culling narrows what a close-up samples, and with it what the camera captures and the
 // daemon uploads: a camera feeding all six faces refreshes only the faces the close-up uses.
 TEST_F(KioskServer, CloseUpViewRefreshesOnlyTheFacesItSamples) {
-  start(camera_feeding({CubeFace::PosX, CubeFace::NegX, CubeFace::PosY, CubeFace::NegY, CubeFace::PosZ, CubeFace::NegZ}, 2));  // blue
+  start(camera_feeding({CubeFace::PosX, CubeFace::NegX, CubeFace::PosY, CubeFace::NegY, CubeFace::PosZ, CubeFace::NegZ},
+                       2));  // blue
   if (!server_) return;
 
   // Close to the sphere, looking at its upper edge through a narrow view: the culled buffer samples

@@ -17,8 +17,8 @@ using testing::TestClient;
 namespace p = protocol;
 
 // The built-in sphere at 800 triangles, refined by default to half a texel of a 64-texel face.
-const std::vector<std::string> kArgs = {"--backend", "egl-surfaceless", "--face-size", "64", "--sphere-triangles", "800",
-                                        "--max-direction-error", "0.5"};
+const std::vector<std::string> kArgs = {"--backend", "egl-surfaceless",       "--face-size", "64", "--sphere-triangles",
+                                        "800",       "--max-direction-error", "0.5"};
 
 template <class T>
 std::optional<T> reply_as(const std::optional<Received>& r) {
@@ -72,12 +72,15 @@ TEST_F(Quality, RefinementIsTheRequestsOrTheDaemons) {
   const auto stray = [](const p::UvBufferReply& b) {
     float worst = 0.0f;
     for (const p::UvVertex& v : b.vertices)
-      worst = std::max(worst, std::abs(1.0f - std::sqrt(v.position.x * v.position.x + v.position.y * v.position.y + v.position.z * v.position.z)));
+      worst = std::max(worst, std::abs(1.0f - std::sqrt(v.position.x * v.position.x + v.position.y * v.position.y +
+                                                        v.position.z * v.position.z)));
     return worst;
   };
   EXPECT_LT(stray(*fine), 0.5f * stray(*off));
   // And a frame asks the same way.
-  ASSERT_TRUE(v3.send(small_render(p::RenderMode::AtlasProj, p::RenderQuality{.flags = p::kQualityDirectionErrorSet, .max_direction_error = 0.25f}), 5));
+  ASSERT_TRUE(v3.send(small_render(p::RenderMode::AtlasProj, p::RenderQuality{.flags = p::kQualityDirectionErrorSet,
+                                                                              .max_direction_error = 0.25f}),
+                      5));
   EXPECT_TRUE(v3.expect<p::RenderedFrame>(5));
 }
 
@@ -87,7 +90,8 @@ TEST_F(Quality, EachModeRefusesWhatItCannotDraw) {
     p::Render request;
     const char* says;
   } cases[] = {
-      {small_render(p::RenderMode::CubemapPixel, p::RenderQuality{.flags = p::kQualityDirectionErrorSet, .max_direction_error = 0.5f}),
+      {small_render(p::RenderMode::CubemapPixel,
+                    p::RenderQuality{.flags = p::kQualityDirectionErrorSet, .max_direction_error = 0.5f}),
        "max_direction_error refines the UV buffer of atlas and atlas-proj"},
       {small_render(p::RenderMode::AtlasProj, p::RenderQuality{.texture_filter = p::TextureFilter::Trilinear}),
        "this daemon runs without --mipmaps"},
@@ -104,7 +108,8 @@ TEST_F(Quality, EachModeRefusesWhatItCannotDraw) {
     EXPECT_NE(e->message.find(k.says), std::string::npos) << e->message;
   }
   // Off is always allowed, whatever the mode: a client may send one quality with every request.
-  ASSERT_TRUE(c.send(small_render(p::RenderMode::CubemapPixel, p::RenderQuality{.flags = p::kQualityDirectionErrorSet}), 30));
+  ASSERT_TRUE(
+      c.send(small_render(p::RenderMode::CubemapPixel, p::RenderQuality{.flags = p::kQualityDirectionErrorSet}), 30));
   EXPECT_TRUE(c.expect<p::RenderedFrame>(30));
 }
 
@@ -144,7 +149,8 @@ TEST_F(Quality, ASupersampledTraceBlendsTheSilhouette) {
 class QualityMipmapped : public testing::DaemonTest {
  protected:
   QualityMipmapped()
-      : DaemonTest({"--backend", "egl-surfaceless", "--face-size", "64", "--sphere-triangles", "800", "--mipmaps"}, "mip-test") {}
+      : DaemonTest({"--backend", "egl-surfaceless", "--face-size", "64", "--sphere-triangles", "800", "--mipmaps"},
+                   "mip-test") {}
 };
 
 TEST_F(QualityMipmapped, SamplesTheChainUnlessARenderAsksForBilinear) {

@@ -22,9 +22,22 @@ using testing::Received;
 using testing::TestClient;
 namespace p = protocol;
 
-const std::vector<std::string> kArgs = {"--backend", "egl-surfaceless", "--face-size", "64", "--sphere-triangles", "800",
-                                        "--memory-budget", "96M", "--hello-timeout-ms", "400", "--max-connections-per-peer", "3",
-                                        "--max-memfd-frames", "2", "--stall-timeout-ms", "3000"};
+const std::vector<std::string> kArgs = {"--backend",
+                                        "egl-surfaceless",
+                                        "--face-size",
+                                        "64",
+                                        "--sphere-triangles",
+                                        "800",
+                                        "--memory-budget",
+                                        "96M",
+                                        "--hello-timeout-ms",
+                                        "400",
+                                        "--max-connections-per-peer",
+                                        "3",
+                                        "--max-memfd-frames",
+                                        "2",
+                                        "--stall-timeout-ms",
+                                        "3000"};
 
 std::vector<uint8_t> header_bytes(uint16_t type, uint32_t body, uint64_t id) {
   std::vector<uint8_t> b = {'E', 'M', 'A', 'P'};
@@ -115,7 +128,9 @@ TEST_F(Resources, AnUploadThePeersShareCannotTakeIsRefusedAtOnce) {
 }
 
 p::UploadMesh triangle() {
-  return p::UploadMesh{.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, .normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}}, .indices = {0, 1, 2}};
+  return p::UploadMesh{.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}},
+                       .normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}},
+                       .indices = {0, 1, 2}};
 }
 
 TEST_F(Resources, MeshesBelongToTheConnectionThatUploadedThem) {
@@ -141,7 +156,8 @@ TEST_F(Resources, MeshesBelongToTheConnectionThatUploadedThem) {
   }
   // The owner is gone: so is its mesh (the scene keeps its own copy and still renders).
   for (int attempt = 0; attempt < 100; ++attempt) {
-    ASSERT_TRUE(other.send(p::SelectScene{.object = *id, .room = p::RoomKind::None, .room_half_size = 0.0f}, 100 + attempt));
+    ASSERT_TRUE(
+        other.send(p::SelectScene{.object = *id, .room = p::RoomKind::None, .room_half_size = 0.0f}, 100 + attempt));
     std::optional<Received> r = other.receive();
     ASSERT_TRUE(r && r->reply);
     if (auto* e = std::get_if<p::ErrorReply>(&*r->reply)) {
@@ -215,7 +231,8 @@ TEST_F(Resources, PingsAreAnsweredDuringALongTraceAndItStopsOnANewerPose) {
 
 TEST_F(Resources, SigtermDuringALongTraceExitsPromptly) {
   TestClient tracer = client();
-  ASSERT_TRUE(tracer.send(p::Render{.width = 4096, .height = 4096, .mode = p::RenderMode::Raytrace, .format = p::ImageFormat::Png}, 2));
+  ASSERT_TRUE(tracer.send(
+      p::Render{.width = 4096, .height = 4096, .mode = p::RenderMode::Raytrace, .format = p::ImageFormat::Png}, 2));
   std::this_thread::sleep_for(300ms);
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_EQ(daemon_.stop(SIGTERM, 5000ms), std::optional<int>(0)) << daemon_.log_text();

@@ -13,10 +13,10 @@
 #include "daemon_process.h"
 #include "geometry/scene.h"
 #include "geometry/uv_generator.h"
+#include "gl/renderer.h"
 #include "io/cube_layout.h"
 #include "io/hdr_image.h"
 #include "io/image_file.h"
-#include "gl/renderer.h"
 #include "server/memfd.h"
 #include "server/wire_convert.h"
 
@@ -30,8 +30,10 @@ namespace p = protocol;
 
 constexpr int kFaceSize = 64;
 constexpr size_t kSphereTriangles = 800;
-const std::vector<std::string> kArgs = {"--backend", "egl-surfaceless", "--face-size", std::to_string(kFaceSize),
-                                        "--sphere-triangles", std::to_string(kSphereTriangles), "--stall-timeout-ms", "1500"};
+const std::vector<std::string> kArgs = {"--backend",          "egl-surfaceless",
+                                        "--face-size",        std::to_string(kFaceSize),
+                                        "--sphere-triangles", std::to_string(kSphereTriangles),
+                                        "--stall-timeout-ms", "1500"};
 
 // The daemon's default scene rendered in this process: what every frame must equal.
 class Reference {
@@ -66,7 +68,10 @@ class Reference {
 };
 
 p::Render pose(float x, int w = 80, int h = 60) {
-  return p::Render{.eye = {x, 1.2f, 3.2f}, .target = {0, 0, 0}, .width = static_cast<uint32_t>(w), .height = static_cast<uint32_t>(h)};
+  return p::Render{.eye = {x, 1.2f, 3.2f},
+                   .target = {0, 0, 0},
+                   .width = static_cast<uint32_t>(w),
+                   .height = static_cast<uint32_t>(h)};
 }
 
 std::vector<uint8_t> header_bytes(const char magic[4], uint16_t version, uint16_t type, uint32_t body, uint64_t id) {
@@ -168,7 +173,8 @@ TEST_F(Envmapd, HelloRenderRawAndPngUvsAndStats) {
 TEST_F(Envmapd, AnEyeOnAMeshVertexIsTheRequestsFault) {
   TestClient c = client();
   const glm::vec3 pole = reference_.mirror().mesh.positions[0];
-  ASSERT_TRUE(c.send(p::GetUvs{.eye = {pole.x, pole.y, pole.z}, .cull_backfaces = false, .face_size = 64, .gutter = 2}, 3));
+  ASSERT_TRUE(
+      c.send(p::GetUvs{.eye = {pole.x, pole.y, pole.z}, .cull_backfaces = false, .face_size = 64, .gutter = 2}, 3));
   std::optional<Received> r = c.receive();
   ASSERT_TRUE(r && r->reply);
   const auto* e = std::get_if<p::ErrorReply>(&*r->reply);
@@ -229,9 +235,12 @@ TEST_F(Envmapd, ConcurrentClientsWithDifferentPosesGetTheirOwnFrames) {
   constexpr int kClients = 4;
   std::vector<TestClient> clients;
   for (int i = 0; i < kClients; ++i) clients.push_back(client());
-  for (int i = 0; i < kClients; ++i) ASSERT_TRUE(clients[static_cast<size_t>(i)].send(pose(-1.5f + static_cast<float>(i)), 10 + static_cast<uint64_t>(i)));
+  for (int i = 0; i < kClients; ++i)
+    ASSERT_TRUE(
+        clients[static_cast<size_t>(i)].send(pose(-1.5f + static_cast<float>(i)), 10 + static_cast<uint64_t>(i)));
   for (int i = 0; i < kClients; ++i) {
-    std::optional<p::RenderedFrame> f = clients[static_cast<size_t>(i)].expect<p::RenderedFrame>(10 + static_cast<uint64_t>(i));
+    std::optional<p::RenderedFrame> f =
+        clients[static_cast<size_t>(i)].expect<p::RenderedFrame>(10 + static_cast<uint64_t>(i));
     ASSERT_TRUE(f) << "client " << i;
     EXPECT_EQ(f->inline_data, reference_.render(pose(-1.5f + static_cast<float>(i))).rgba) << "client " << i;
   }
@@ -315,7 +324,8 @@ TEST_F(Envmapd, HostileInputIsContainedAndLeavesNoDescriptorsBehind) {
     if (k.code) {
       std::optional<Received> r;
       // Skip the hello_reply of the cases that said hello first.
-      do r = bad->receive(); while (r && r->reply && std::holds_alternative<p::HelloReply>(*r->reply));
+      do r = bad->receive();
+      while (r && r->reply && std::holds_alternative<p::HelloReply>(*r->reply));
       ASSERT_TRUE(r && r->reply);
       auto* e = std::get_if<p::ErrorReply>(&*r->reply);
       ASSERT_TRUE(e);
@@ -372,7 +382,7 @@ TEST_F(Envmapd, HostileClientsLeaveNoMemoryBehind) {
   auto round = [&] {
     std::vector<TestClient> bad;
     std::vector<uint8_t> bytes = header_bytes("EMAP", 1, 5, 64u << 20, 9);  // a 64 MiB render body...
-    bytes.resize(bytes.size() + kSent, 0xAB);                                  // ...of which 4 MiB arrive
+    bytes.resize(bytes.size() + kSent, 0xAB);                               // ...of which 4 MiB arrive
     for (size_t i = 0; i < kClients; ++i) {
       std::optional<TestClient> c = TestClient::connect(daemon_.socket());
       ASSERT_TRUE(c);
@@ -401,8 +411,10 @@ TEST_F(Envmapd, HostileClientsLeaveNoMemoryBehind) {
 }
 
 p::EnvironmentImage raw_image(const Image& image) {
-  return p::EnvironmentImage{.format = p::ImageFormat::RawRgba8, .width = static_cast<uint32_t>(image.width),
-                             .height = static_cast<uint32_t>(image.height), .data = image.rgba};
+  return p::EnvironmentImage{.format = p::ImageFormat::RawRgba8,
+                             .width = static_cast<uint32_t>(image.width),
+                             .height = static_cast<uint32_t>(image.height),
+                             .data = image.rgba};
 }
 
 // An environment uploaded as six faces and the same faces as one 3x2 PNG or one cross give the same
@@ -433,7 +445,8 @@ TEST_F(Envmapd, UploadedEnvironmentsInEveryLayoutReplaceTheRoom) {
   Result<std::vector<uint8_t>> png = encode_png(grid.value());
   ASSERT_TRUE(png);
   p::UploadEnvironment one{.layout = p::EnvironmentLayout::Grid3x2};
-  one.images.push_back(p::EnvironmentImage{.format = p::ImageFormat::Png, .width = 96, .height = 64, .data = png.value()});
+  one.images.push_back(
+      p::EnvironmentImage{.format = p::ImageFormat::Png, .width = 96, .height = 64, .data = png.value()});
   ASSERT_TRUE(c.send(one, 4));
   ASSERT_TRUE(c.expect<p::Ack>(4));
   ASSERT_TRUE(c.send(view, 5));
@@ -518,8 +531,10 @@ TEST_F(Envmapd, SigtermAnswersThePendingRenderThenExitsZero) {
   std::optional<Received> r = c.receive();
   ASSERT_TRUE(r && r->reply);
   // Either the render was read before the signal (a frame) or after it (ShuttingDown); never lost.
-  if (auto* e = std::get_if<p::ErrorReply>(&*r->reply)) EXPECT_EQ(e->code, p::ErrorCode::ShuttingDown);
-  else EXPECT_TRUE(std::holds_alternative<p::RenderedFrame>(*r->reply));
+  if (auto* e = std::get_if<p::ErrorReply>(&*r->reply))
+    EXPECT_EQ(e->code, p::ErrorCode::ShuttingDown);
+  else
+    EXPECT_TRUE(std::holds_alternative<p::RenderedFrame>(*r->reply));
   std::optional<int> status = daemon_.stop(0);  // signal 0: just wait
   EXPECT_EQ(status, std::optional<int>(0)) << daemon_.log_text();
 }
@@ -536,13 +551,15 @@ namespace {
 // version 1 connection refuses the format as any unknown format.
 TEST_F(Envmapd, HdrEnvironmentsAreToneMappedOnVersionTwoAndUnknownOnVersionOne) {
   std::vector<float> rgb(96 * 16 * 3);
-  for (size_t i = 0; i < rgb.size(); ++i) rgb[i] = static_cast<float>((i * 37) % 101) * 0.05f + (i % 3 == 0 ? 30.0f : 0.0f);
+  for (size_t i = 0; i < rgb.size(); ++i)
+    rgb[i] = static_cast<float>((i * 37) % 101) * 0.05f + (i % 3 == 0 ? 30.0f : 0.0f);
   const std::vector<uint8_t> hdr = io::encode_radiance(rgb.data(), 96, 16).value();
   const p::Render view = pose(0.6f);
 
   TestClient c = client();
   p::UploadEnvironment upload{.layout = p::EnvironmentLayout::Strip6x1, .images = {}, .exposure_stops = -1.0f};
-  upload.images.push_back(p::EnvironmentImage{.format = p::ImageFormat::RadianceHdr, .width = 96, .height = 16, .data = hdr});
+  upload.images.push_back(
+      p::EnvironmentImage{.format = p::ImageFormat::RadianceHdr, .width = 96, .height = 16, .data = hdr});
   ASSERT_TRUE(c.send(upload, 2));
   ASSERT_TRUE(c.expect<p::Ack>(2));
   ASSERT_TRUE(c.send(view, 3));

@@ -54,10 +54,12 @@ TEST(JobThread, AJobThatPollsIsNotStalled) {
   EXPECT_EQ(worker.stalled_for(JobThread::Clock::now()), JobThread::Clock::duration::zero()) << "idle is not stalled";
   auto token = std::make_shared<CancelToken>();
   std::atomic<bool> started{false};
-  worker.post([&, token] {
-    started = true;
-    while (!token->stop_requested()) std::this_thread::sleep_for(1ms);
-  }, token);
+  worker.post(
+      [&, token] {
+        started = true;
+        while (!token->stop_requested()) std::this_thread::sleep_for(1ms);
+      },
+      token);
   while (!started) std::this_thread::sleep_for(1ms);
   // Polling: each look finds new polls, so the stall never accumulates. (Waiting for the polls, not
   // for a time: on a loaded machine the job may not run at all for a while.)

@@ -17,18 +17,25 @@
 namespace envmap::server::testing {
 
 // What the daemon suites ask of a process's output.
-inline bool contains(const std::string& haystack, const std::string& needle) { return haystack.find(needle) != std::string::npos; }
+inline bool contains(const std::string& haystack, const std::string& needle) {
+  return haystack.find(needle) != std::string::npos;
+}
 
 class KioskProcess {
  public:
   KioskProcess(std::vector<std::string> args, std::vector<std::pair<std::string, std::string>> env = {})
-      : options_{.argv = std::move(args), .log_path = dir_.file("output.log"), .stdout_to_log = true, .env = std::move(env)} {}
+      : options_{.argv = std::move(args),
+                 .log_path = dir_.file("output.log"),
+                 .stdout_to_log = true,
+                 .env = std::move(env)} {}
 
   // A program that cannot be started reads as one that exited 127, as a shell reports it.
   void start() {
     Result<ChildProcess> child = ChildProcess::spawn(options_);
-    if (child) process_ = std::move(child.value());
-    else spawn_failed_ = true;
+    if (child)
+      process_ = std::move(child.value());
+    else
+      spawn_failed_ = true;
   }
 
   // Waits for the exit status (at most `timeout`); nothing if still running.
@@ -50,9 +57,7 @@ class KioskProcess {
   bool running() const { return process_.running(); }
   pid_t pid() const { return process_.pid(); }
 
-  std::string output() const {
-    return envmap::test::read_text_file(options_.log_path);
-  }
+  std::string output() const { return envmap::test::read_text_file(options_.log_path); }
 
  private:
   TempDir dir_;

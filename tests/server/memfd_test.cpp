@@ -49,7 +49,6 @@ TEST(Memfd, AnEmptyImageIsAnEmptySealedFile) {
   EXPECT_EQ(memfd_seals(fd->get()), static_cast<int>(kFrameSeals));
 }
 
-
 // The daemon's writer fills the mapping; once sealed, the fd holds those bytes and refuses every change.
 TEST(Memfd, NoticesSharedMemoryWithoutHugePages) {
   const std::string path = ::testing::TempDir() + "shmem_enabled";
@@ -150,7 +149,8 @@ TEST(MemfdPool, PreparesTheNextMemfdOfTheSizeLastTaken) {
 }
 
 TEST(MemfdPool, KeepsOnlyTheMostRecentSizesAndItsByteBudget) {
-  MemfdPool pool(MemfdPool::Options{.name = "test", .sizes = 2, .max_ready_bytes = 1 << 20, .idle_release = kNeverIdle});
+  MemfdPool pool(
+      MemfdPool::Options{.name = "test", .sizes = 2, .max_ready_bytes = 1 << 20, .idle_release = kNeverIdle});
   constexpr size_t kA = 64 << 10, kB = 128 << 10, kC = 256 << 10, kHuge = 2 << 20;
   ASSERT_TRUE(pool.take(kA));
   ASSERT_TRUE(wait_ready(pool, kA));

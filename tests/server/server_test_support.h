@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "temp_dir.h"
 #include "common/unique_fd.h"
+#include "temp_dir.h"
 
 namespace envmap::server::testing {
 

@@ -9,7 +9,7 @@ namespace {
 TEST(Signals, ArriveThroughTheSignalFdNotAHandler) {
   Result<UniqueFd> fd = open_signal_fd();
   ASSERT_TRUE(fd) << fd.error().message;
-  EXPECT_EQ(read_signal(fd->get()), 0);  // nothing pending
+  EXPECT_EQ(read_signal(fd->get()), 0);      // nothing pending
   ASSERT_EQ(::kill(::getpid(), SIGHUP), 0);  // blocked: queued, not delivered
   EXPECT_EQ(read_signal(fd->get()), SIGHUP);
   ASSERT_EQ(::kill(::getpid(), SIGTERM), 0);

@@ -2,10 +2,10 @@
 // library's encoder, framer and decoder, receiving descriptors with the frames that carry them.
 #pragma once
 
-#include <type_traits>
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
+#include <type_traits>
 
 #include <chrono>
 #include <cstring>
@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "common/unique_fd.h"
 #include "protocol/codec.h"
 #include "server/socket_io.h"
-#include "common/unique_fd.h"
 
 namespace envmap::server::testing {
 
@@ -93,15 +93,18 @@ class TestClient {
         return r;
       }
       if (std::holds_alternative<protocol::FramingError>(step) || closed_) return std::nullopt;
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
       if (left.count() <= 0) return std::nullopt;
       pollfd p{fd_.get(), POLLIN, 0};
       if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) continue;
       std::vector<UniqueFd> fds;
       ReadResult rr = read_with_fds(fd_.get(), buffer_, fds);
       for (UniqueFd& f : fds) fds_.push_back(std::move(f));
-      if (rr.status == IoStatus::Ok) reader_.feed(std::span<const uint8_t>(buffer_.data(), rr.bytes));
-      else if (rr.status != IoStatus::WouldBlock) closed_ = true;
+      if (rr.status == IoStatus::Ok)
+        reader_.feed(std::span<const uint8_t>(buffer_.data(), rr.bytes));
+      else if (rr.status != IoStatus::WouldBlock)
+        closed_ = true;
     }
   }
 

@@ -111,7 +111,8 @@ std::optional<protocol::ErrorReply> next_error(TestClient& c, uint64_t* request_
 }
 
 // A frame's header alone: the body, if any, is sent later (or never).
-std::vector<uint8_t> header_bytes(MessageType type, uint32_t body_length, uint64_t request_id, uint16_t version = protocol::kFrameVersion) {
+std::vector<uint8_t> header_bytes(MessageType type, uint32_t body_length, uint64_t request_id,
+                                  uint16_t version = protocol::kFrameVersion) {
   protocol::FrameHeader header;
   header.version = version;
   header.type = static_cast<uint16_t>(type);

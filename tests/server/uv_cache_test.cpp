@@ -11,7 +11,8 @@ namespace {
 
 TEST(UvCacheKey, DependsOnEyeTransformSceneAndOptionsOnly) {
   const ObjectTransform identity;
-  const ObjectTransform moved = ObjectTransform::from_model(glm::mat4(1.0f) + glm::mat4(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0)).value();
+  const ObjectTransform moved =
+      ObjectTransform::from_model(glm::mat4(1.0f) + glm::mat4(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0)).value();
   UvOptions options;
   const UvCacheKey base = UvCacheKey::make(1, identity, {0, 0, 3}, options);
   EXPECT_EQ(base, UvCacheKey::make(1, identity, {0, 0, 3}, options));
@@ -89,7 +90,8 @@ TEST(UvCache, EvictsTheLeastRecentlyUsedAndForgetsFailures) {
   ASSERT_TRUE(cache.get_or_generate(key(3), fill));  // evicts 2
   EXPECT_NE(cache.find(key(1)), nullptr);
   EXPECT_EQ(cache.find(key(2)), nullptr);
-  Result<const UvBuffer*> failed = cache.get_or_generate(key(4), [](UvBuffer&) { return Status(Error{"eye on a vertex"}); });
+  Result<const UvBuffer*> failed =
+      cache.get_or_generate(key(4), [](UvBuffer&) { return Status(Error{"eye on a vertex"}); });
   EXPECT_FALSE(failed);
   EXPECT_EQ(cache.find(key(4)), nullptr);
   cache.clear();

@@ -20,7 +20,8 @@ inline std::string buffer_problem(const UvBuffer& b) {
   for (size_t i = 0; i < b.vertices.size(); ++i) {
     const UvVertex& v = b.vertices[i];
     const std::string at = "vertex " + std::to_string(i) + ": ";
-    if (!finite3(v.position) || !finite3(v.normal) || !finite3(v.uvq) || !std::isfinite(v.uv.x) || !std::isfinite(v.uv.y))
+    if (!finite3(v.position) || !finite3(v.normal) || !finite3(v.uvq) || !std::isfinite(v.uv.x) ||
+        !std::isfinite(v.uv.y))
       return at + "non-finite value";
     if (v.face > 5) return at + "bad face";
     const AtlasLayout::UvRect r = b.layout.inner_rect_uv(static_cast<CubeFace>(v.face));
@@ -53,8 +54,9 @@ inline double triangle_area(const glm::dvec3& a, const glm::dvec3& b, const glm:
 inline double buffer_area(const UvBuffer& b) {
   double sum = 0.0;
   for (size_t t = 0; t + 2 < b.indices.size(); t += 3)
-    sum += triangle_area(glm::dvec3(b.vertices[b.indices[t]].position), glm::dvec3(b.vertices[b.indices[t + 1]].position),
-                         glm::dvec3(b.vertices[b.indices[t + 2]].position));
+    sum +=
+        triangle_area(glm::dvec3(b.vertices[b.indices[t]].position), glm::dvec3(b.vertices[b.indices[t + 1]].position),
+                      glm::dvec3(b.vertices[b.indices[t + 2]].position));
   return sum;
 }
 

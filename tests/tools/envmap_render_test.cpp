@@ -91,9 +91,9 @@ std::map<std::string, long long> summary_rows(const std::string& out) {
 }
 
 void expect_consistent_summary(const std::map<std::string, long long>& rows, const std::string& out) {
-  for (const char* label : {"triangles in", "culled", "single-face", "clipped", "subdivided", "depth-limited",
-                            "triangles out", "vertices out", "face +X", "face -X", "face +Y", "face -Y", "face +Z",
-                            "face -Z"})
+  for (const char* label :
+       {"triangles in", "culled", "single-face", "clipped", "subdivided", "depth-limited", "triangles out",
+        "vertices out", "face +X", "face -X", "face +Y", "face -Y", "face +Z", "face -Z"})
     ASSERT_EQ(rows.count(label), 1u) << "no row '" << label << "' in:\n" << out;
   long long per_face = 0;
   for (const char* f : {"face +X", "face -X", "face +Y", "face -Y", "face +Z", "face -Z"}) per_face += rows.at(f);
@@ -129,8 +129,9 @@ TEST_F(EnvmapRender, MaxDirectionErrorRefinesTheUvBuffer) {
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
   ASSERT_EQ(refined.exit_code, 0) << refined.err;
   EXPECT_NE(refined.out.find(" max_direction_error=0.1\n"), std::string::npos) << refined.out;
-  EXPECT_NE(refined.out.find("\nuv direction error (texels, 64 random points per triangle, area-weighted): affine mean "),
-            std::string::npos)
+  EXPECT_NE(
+      refined.out.find("\nuv direction error (texels, 64 random points per triangle, area-weighted): affine mean "),
+      std::string::npos)
       << refined.out;
   const auto rows = summary_rows(refined.out);
   expect_consistent_summary(rows, refined.out);
@@ -204,9 +205,26 @@ TEST_F(EnvmapRender, AtlasProjRendersWithGl) {
 TEST_F(EnvmapRender, HelpListsEveryOptionWithDefaults) {
   const ToolRun r = run("--help");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* opt : {"--mode", "--backend", "--box", "--size", "--width", "--height", "--eye", "--target", "--up",
-                          "--fov", "--face-size", "--gutter", "--mipmaps", "--layout", "--cull", "--no-cull", "--sphere-triangles",
-                          "--out", "--reference-out", "--reference-samples"})
+  for (const char* opt : {"--mode",
+                          "--backend",
+                          "--box",
+                          "--size",
+                          "--width",
+                          "--height",
+                          "--eye",
+                          "--target",
+                          "--up",
+                          "--fov",
+                          "--face-size",
+                          "--gutter",
+                          "--mipmaps",
+                          "--layout",
+                          "--cull",
+                          "--no-cull",
+                          "--sphere-triangles",
+                          "--out",
+                          "--reference-out",
+                          "--reference-samples"})
     EXPECT_NE(r.out.find(opt), std::string::npos) << opt << " missing from:\n" << r.out;
   for (const char* def : {"=raytrace", "=auto", "=512", "=0.6,1.2,3.2", "=50", "=256", "=2", "=3x2", "=4000"})
     EXPECT_NE(r.out.find(def), std::string::npos) << "default " << def << " missing from:\n" << r.out;
@@ -308,7 +326,8 @@ TEST_F(EnvmapRender, HdrPanoramasRenderWithAnExposure) {
   // A cut file, a file of no known format, an exposure out of range, an exposure with no file.
   {
     const std::vector<uint8_t> bytes = io::read_file_bytes(sky).value();
-    std::ofstream(path("cut.hdr"), std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size() / 2));
+    std::ofstream(path("cut.hdr"), std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size() / 2));
     std::ofstream(path("text.exr"), std::ios::binary) << "not an image";
   }
   const ToolRun cut = run(common.substr(0, common.find(sky)) + path("cut.hdr"));
@@ -316,7 +335,8 @@ TEST_F(EnvmapRender, HdrPanoramasRenderWithAnExposure) {
   EXPECT_NE(cut.err.find(path("cut.hdr") + ": Radiance HDR: truncated"), std::string::npos) << cut.err;
   const ToolRun text = run(common.substr(0, common.find(sky)) + path("text.exr"));
   EXPECT_EQ(text.exit_code, 1);
-  EXPECT_NE(text.err.find(path("text.exr") + ": not a PNG, JPEG, Radiance HDR or OpenEXR file"), std::string::npos) << text.err;
+  EXPECT_NE(text.err.find(path("text.exr") + ": not a PNG, JPEG, Radiance HDR or OpenEXR file"), std::string::npos)
+      << text.err;
   const ToolRun high = run(common + " --env-exposure 17");
   EXPECT_EQ(high.exit_code, 2);
   EXPECT_NE(high.err.find("--env-exposure"), std::string::npos) << high.err;

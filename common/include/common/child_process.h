@@ -21,9 +21,9 @@
 namespace envmap {
 
 struct ChildOptions {
-  std::vector<std::string> argv{};  // argv[0]: a path, or a name looked up on PATH
-  std::string log_path{};         // the child's stderr; empty: ours
-  bool stdout_to_log = false;     // stdout into the same file (otherwise it is ours)
+  std::vector<std::string> argv{};                         // argv[0]: a path, or a name looked up on PATH
+  std::string log_path{};                                  // the child's stderr; empty: ours
+  bool stdout_to_log = false;                              // stdout into the same file (otherwise it is ours)
   std::vector<std::pair<std::string, std::string>> env{};  // set on top of our environment
 };
 

@@ -56,7 +56,7 @@ class EventLoop {
   UniqueFd epoll_;
   Token next_token_ = 1;
   std::unordered_map<Token, Entry> entries_;
-  std::vector<std::unique_ptr<Handler>> graveyard_;            // removed during a batch, destroyed after it
+  std::vector<std::unique_ptr<Handler>> graveyard_;  // removed during a batch, destroyed after it
   std::vector<epoll_event> batch_ = std::vector<epoll_event>(64);
   bool dispatching_ = false;
 };

@@ -20,7 +20,7 @@ enum class ErrorKind {
   // reflection is undefined), a normal that vanishes under the transform. The daemon answers it as
   // the request's fault (invalid_field), not its own (internal).
   InvalidInput,
-  Unavailable,    // what the work needs is not on this machine (no such device, no such extension)
+  Unavailable,  // what the work needs is not on this machine (no such device, no such extension)
 };
 
 // Error{"message"} stays a plain Failed error; the kind is set where a limit or a cancel is the cause.

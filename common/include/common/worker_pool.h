@@ -38,8 +38,8 @@ class WorkerPool {
 
   std::vector<std::thread> workers_;
   std::mutex mutex_;
-  std::condition_variable wake_;   // workers: a new run, or stop
-  std::condition_variable done_;   // caller: the last task of the run finished
+  std::condition_variable wake_;  // workers: a new run, or stop
+  std::condition_variable done_;  // caller: the last task of the run finished
   const std::function<void(size_t)>* fn_ = nullptr;
   size_t tasks_ = 0;
   size_t next_ = 0;        // the next task to hand out (under mutex_)

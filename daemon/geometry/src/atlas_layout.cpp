@@ -22,12 +22,13 @@ Result<AtlasArrangement> parse_arrangement(std::string_view name) {
 
 Status AtlasLayout::validate() const {
   if (face_size < 1 || face_size > kMaxFaceSize)
-    return Error{"atlas face size " + std::to_string(face_size) + " out of range [1, " +
-                 std::to_string(kMaxFaceSize) + "]"};
+    return Error{"atlas face size " + std::to_string(face_size) + " out of range [1, " + std::to_string(kMaxFaceSize) +
+                 "]"};
   const int max_gutter = std::min(kMaxGutter, face_size);
   if (gutter == 0)
-    return Error{"atlas gutter 0 is refused: bilinear filtering at a face's edge would read the next cell's texels, "
-                 "a visible seam; use at least 1 (default 2)"};
+    return Error{
+        "atlas gutter 0 is refused: bilinear filtering at a face's edge would read the next cell's texels, "
+        "a visible seam; use at least 1 (default 2)"};
   if (gutter < kMinGutter || gutter > max_gutter)
     return Error{"atlas gutter " + std::to_string(gutter) + " out of range [" + std::to_string(kMinGutter) + ", " +
                  std::to_string(max_gutter) + "]"};
@@ -50,8 +51,8 @@ glm::ivec2 AtlasLayout::cell_of(CubeFace f) const {
     case AtlasArrangement::Strip6x1: return {i, 0};
     case AtlasArrangement::HorizontalCross: {
       // .  +Y  .  .  /  -X +Z +X -Z  /  .  -Y  .  .
-      static constexpr std::array<glm::ivec2, 6> kCross = {
-          glm::ivec2{2, 1}, glm::ivec2{0, 1}, glm::ivec2{1, 0}, glm::ivec2{1, 2}, glm::ivec2{1, 1}, glm::ivec2{3, 1}};
+      static constexpr std::array<glm::ivec2, 6> kCross = {glm::ivec2{2, 1}, glm::ivec2{0, 1}, glm::ivec2{1, 0},
+                                                           glm::ivec2{1, 2}, glm::ivec2{1, 1}, glm::ivec2{3, 1}};
       return kCross[static_cast<size_t>(i)];
     }
   }

@@ -1,7 +1,7 @@
 #include "geometry/cube_clip.h"
 
-#include <cassert>
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <limits>
 #include <new>
@@ -55,8 +55,8 @@ constexpr std::array<HalfSpace, 4> face_half_spaces(CubeFace f) {
       const int c_lo = a < b ? ca : cb, c_hi = a < b ? cb : ca;
       const bool plus = c_lo == c_hi;
       const int orientation = c_lo;  // d = r[lo] +/- r[hi]; c_lo*d reproduces both coefficients
-      out[static_cast<size_t>(n++)] = HalfSpace{static_cast<int8_t>(plane_index(a, b, plus)),
-                                                static_cast<int8_t>(orientation), inclusive};
+      out[static_cast<size_t>(n++)] =
+          HalfSpace{static_cast<int8_t>(plane_index(a, b, plus)), static_cast<int8_t>(orientation), inclusive};
     }
   }
   return out;
@@ -78,13 +78,13 @@ enum class Kind : uint8_t { Corner, Edge, Interior };
 template <class T>
 struct Vert {
   Kind kind = Kind::Corner;
-  int8_t corner = -1;          // Corner: which one
+  int8_t corner = -1;            // Corner: which one
   int8_t first = 0, second = 0;  // Edge: canonical ends (corner indices)
-  T s = T(1), t = T(0);        // Edge: weights of `first` and `second` (s + t = 1 up to rounding)
+  T s = T(1), t = T(0);          // Edge: weights of `first` and `second` (s + t = 1 up to rounding)
   glm::vec<3, T> bary{T(0)};
-  uint8_t edge_mask = 0;       // triangle edges it lies on (edge e joins corners e and e+1)
-  uint16_t plane_mask = 0;     // planes it lies on exactly, by construction
-  glm::ivec3 cube_corner{0};   // non-zero: the point is on this cube-corner line (components +-1)
+  uint8_t edge_mask = 0;      // triangle edges it lies on (edge e joins corners e and e+1)
+  uint16_t plane_mask = 0;    // planes it lies on exactly, by construction
+  glm::ivec3 cube_corner{0};  // non-zero: the point is on this cube-corner line (components +-1)
 };
 
 // Uninitialised storage, filled by push() alone: constructing nine vertices for each of a clip's up

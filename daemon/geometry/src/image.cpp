@@ -48,8 +48,8 @@ glm::vec4 sample_bilinear(const Image& image, float s, float t) {
   const float w01 = (1.0f - fx) * fy, w11 = fx * fy;
   glm::vec4 out;
   for (int c = 0; c < 4; ++c) {
-    out[c] = w00 * static_cast<float>(p00[c]) + w10 * static_cast<float>(p10[c]) +
-             w01 * static_cast<float>(p01[c]) + w11 * static_cast<float>(p11[c]);
+    out[c] = w00 * static_cast<float>(p00[c]) + w10 * static_cast<float>(p10[c]) + w01 * static_cast<float>(p01[c]) +
+             w11 * static_cast<float>(p11[c]);
   }
   return out;
 }

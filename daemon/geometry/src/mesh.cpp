@@ -28,9 +28,7 @@ const char* normal_fault(const glm::vec3& n) {
   return nullptr;
 }
 
-Error vertex_error(size_t vertex, const char* what) {
-  return Error{"vertex " + std::to_string(vertex) + ": " + what};
-}
+Error vertex_error(size_t vertex, const char* what) { return Error{"vertex " + std::to_string(vertex) + ": " + what}; }
 
 }  // namespace
 

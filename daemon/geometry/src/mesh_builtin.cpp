@@ -76,9 +76,7 @@ void share_by_key(std::vector<KeyedSlot>& slots, std::vector<uint32_t>& id_of_sl
   }
 }
 
-uint64_t edge_key(uint32_t a, uint32_t b) {
-  return a < b ? (uint64_t{a} << 32) | b : (uint64_t{b} << 32) | a;
-}
+uint64_t edge_key(uint32_t a, uint32_t b) { return a < b ? (uint64_t{a} << 32) | b : (uint64_t{b} << 32) | a; }
 
 // ---- icosahedron ---------------------------------------------------------------------------------
 
@@ -86,16 +84,24 @@ uint64_t edge_key(uint32_t a, uint32_t b) {
 // seen from outside.
 std::array<glm::dvec3, 12> icosahedron_vertices() {
   const double p = std::numbers::phi;
-  return {{{-1, p, 0}, {1, p, 0}, {-1, -p, 0}, {1, -p, 0},
-           {0, -1, p}, {0, 1, p}, {0, -1, -p}, {0, 1, -p},
-           {p, 0, -1}, {p, 0, 1}, {-p, 0, -1}, {-p, 0, 1}}};
+  return {{{-1, p, 0},
+           {1, p, 0},
+           {-1, -p, 0},
+           {1, -p, 0},
+           {0, -1, p},
+           {0, 1, p},
+           {0, -1, -p},
+           {0, 1, -p},
+           {p, 0, -1},
+           {p, 0, 1},
+           {-p, 0, -1},
+           {-p, 0, 1}}};
 }
 
-constexpr std::array<uint32_t, 60> kIcosahedronFaces = {
-    0, 11, 5,  0, 5,  1, 0, 1, 7, 0, 7,  10, 0, 10, 11,  //
-    1, 5,  9,  5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1,  8,   //
-    3, 9,  4,  3, 4,  2, 3, 2, 6, 3, 6,  8,  3, 8,  9,   //
-    4, 9,  5,  2, 4,  11, 6, 2, 10, 8, 6, 7, 9, 8,  1};
+constexpr std::array<uint32_t, 60> kIcosahedronFaces = {0, 11, 5, 0, 5,  1,  0,  1,  7,  0,  7, 10, 0, 10, 11,  //
+                                                        1, 5,  9, 5, 11, 4,  11, 10, 2,  10, 7, 6,  7, 1,  8,   //
+                                                        3, 9,  4, 3, 4,  2,  3,  2,  6,  3,  6, 8,  3, 8,  9,   //
+                                                        4, 9,  5, 2, 4,  11, 6,  2,  10, 8,  6, 7,  9, 8,  1};
 
 // One level of subdivision: every triangle into four, a new vertex at each edge's midpoint pushed
 // onto the unit sphere. The two triangles of an edge find its midpoint through share_by_key.
@@ -210,8 +216,8 @@ Result<Mesh> make_icosphere(const IcosphereParams& params) {
   constexpr const char* kShape = "icosphere";
   constexpr int kMaxLevel = 10;
   if (params.level < 0 || params.level > kMaxLevel)
-    return param_error(kShape, "level must be in [0, " + std::to_string(kMaxLevel) + "] (got " +
-                                   std::to_string(params.level) + ")");
+    return param_error(
+        kShape, "level must be in [0, " + std::to_string(kMaxLevel) + "] (got " + std::to_string(params.level) + ")");
   if (Status s = check_length(kShape, "radius", params.radius); !s) return s.error();
 
   std::vector<glm::dvec3> directions;

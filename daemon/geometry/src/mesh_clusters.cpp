@@ -100,7 +100,8 @@ void bound_corners(const Mesh& mesh, MeshCluster& c) {
   }
   c.centre = glm::vec3(0.5 * (lo + hi));
   double r = 0.0;
-  for (const uint32_t* i = first; i != last; ++i) r = std::max(r, glm::length(to_d(mesh.positions[*i]) - to_d(c.centre)));
+  for (const uint32_t* i = first; i != last; ++i)
+    r = std::max(r, glm::length(to_d(mesh.positions[*i]) - to_d(c.centre)));
   c.radius = std::nextafter(static_cast<float>(r * (1.0 + 1e-7)), INFINITY);
 }
 
@@ -129,7 +130,8 @@ Result<MeshClusters> MeshClusters::build(const Mesh& mesh) {
   return out;
 }
 
-ClusterCuller::ClusterCuller(const ObjectTransform& transform, glm::vec3 eye, const ViewPyramid* view, bool cull_backfaces)
+ClusterCuller::ClusterCuller(const ObjectTransform& transform, glm::vec3 eye, const ViewPyramid* view,
+                             bool cull_backfaces)
     : cull_(cull_backfaces) {
   const glm::dmat4 model(transform.model());
   const glm::dmat3 linear(model);
@@ -154,7 +156,8 @@ ClusterCuller::Verdict ClusterCuller::test(const MeshCluster& c) const {
   for (int i = 0; i < planes_; ++i) {
     const Plane& p = plane_[i];
     const double signed_distance = p.nx * cx + p.ny * cy + p.nz * cz + p.offset;
-    const double margin = kPlaneMargin * (p.length * (std::fabs(cx) + std::fabs(cy) + std::fabs(cz) + r) + std::fabs(p.offset));
+    const double margin =
+        kPlaneMargin * (p.length * (std::fabs(cx) + std::fabs(cy) + std::fabs(cz) + r) + std::fabs(p.offset));
     if (signed_distance + r * p.length < -margin) return Verdict::OutsideView;
   }
   if (cull_ && c.cone_sine < 1.0f) {

@@ -93,7 +93,8 @@ bool backfaces_hidden(const MeshTopology& topology, const ObjectTransform& trans
   const glm::vec3 margin = 1e-6f * (hi - lo) + glm::vec3(1e-6f);
   lo -= margin;
   hi += margin;
-  const bool inside = eye.x >= lo.x && eye.x <= hi.x && eye.y >= lo.y && eye.y <= hi.y && eye.z >= lo.z && eye.z <= hi.z;
+  const bool inside =
+      eye.x >= lo.x && eye.x <= hi.x && eye.y >= lo.y && eye.y <= hi.y && eye.z >= lo.z && eye.z <= hi.z;
   // A mirrored transform (negative determinant) turns the winding, and so outward, around.
   const bool mirrored = glm::determinant(glm::mat3(transform.model())) < 0.0f;
   return !inside && !mirrored;

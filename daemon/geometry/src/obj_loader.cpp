@@ -84,7 +84,9 @@ NumberFault parse_float(std::string_view token, float& out) {
 
 // Corner keys: the position index in the high half, normal index + 1 in the low half (0: none).
 constexpr uint64_t kNoNormal = 0;
-uint64_t corner_key(uint32_t position, uint64_t normal_plus_one) { return (uint64_t{position} << 32) | normal_plus_one; }
+uint64_t corner_key(uint32_t position, uint64_t normal_plus_one) {
+  return (uint64_t{position} << 32) | normal_plus_one;
+}
 uint32_t key_position(uint64_t key) { return static_cast<uint32_t>(key >> 32); }
 uint64_t key_normal_plus_one(uint64_t key) { return key & 0xffffffffu; }
 
@@ -166,8 +168,10 @@ class ObjParser {
       float value = 0.0f;
       switch (parse_float(token, value)) {
         case NumberFault::None: break;
-        case NumberFault::NotANumber: return fail(quoted(token) + " after '" + std::string(keyword) + "' is not a number");
-        case NumberFault::NotFinite: return fail("non-finite number " + quoted(token) + " after '" + std::string(keyword) + "'");
+        case NumberFault::NotANumber:
+          return fail(quoted(token) + " after '" + std::string(keyword) + "' is not a number");
+        case NumberFault::NotFinite:
+          return fail("non-finite number " + quoted(token) + " after '" + std::string(keyword) + "'");
         case NumberFault::OutOfRange: return fail("number " + quoted(token) + " is out of float range");
       }
       if (count < max) values[count] = value;
@@ -224,8 +228,7 @@ class ObjParser {
     }
     if (corners < 3) {
       corner_keys_.resize(first_corner);
-      return fail("face has " + std::to_string(corners) + " corner" + (corners == 1 ? "" : "s") +
-                  ", needs at least 3");
+      return fail("face has " + std::to_string(corners) + " corner" + (corners == 1 ? "" : "s") + ", needs at least 3");
     }
     return true;
   }
@@ -242,8 +245,7 @@ class ObjParser {
       begin = slash + 1;
     }
     if (part[0].empty()) return fail("face corner " + quoted(token) + " has no vertex index");
-    if (parts == 2 && part[1].empty())
-      return fail("face corner " + quoted(token) + " has an empty texture index");
+    if (parts == 2 && part[1].empty()) return fail("face corner " + quoted(token) + " has an empty texture index");
     if (parts == 3 && part[2].empty()) return fail("face corner " + quoted(token) + " has an empty normal index");
 
     uint32_t position = 0;

@@ -334,8 +334,10 @@ RayTracer::RayTracer(const Scene& scene, std::unique_ptr<MeshBvh> bvh) : scene_(
   // Secondary rays start this far past the surface they leave, so they do not hit it again through
   // rounding: a millionth-scale fraction of the object's size.
   float size;
-  if (bvh_) size = glm::length(bvh_->bounds_hi - bvh_->bounds_lo);
-  else size = 2.0f * std::get<MirrorSphere>(scene.mirror).radius;
+  if (bvh_)
+    size = glm::length(bvh_->bounds_hi - bvh_->bounds_lo);
+  else
+    size = 2.0f * std::get<MirrorSphere>(scene.mirror).radius;
   offset_ = 1e-5f * size;
 }
 

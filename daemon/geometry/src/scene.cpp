@@ -56,9 +56,12 @@ WallHit intersect_room(const Room& room, glm::vec3 origin, glm::vec3 dir) {
   int axis = 0;
   for (int i = 0; i < 3; ++i) {
     float t;
-    if (dir[i] > 0.0f) t = (room.max[i] - origin[i]) / dir[i];
-    else if (dir[i] < 0.0f) t = (room.min[i] - origin[i]) / dir[i];
-    else continue;  // parallel to both walls of this axis: reaches neither
+    if (dir[i] > 0.0f)
+      t = (room.max[i] - origin[i]) / dir[i];
+    else if (dir[i] < 0.0f)
+      t = (room.min[i] - origin[i]) / dir[i];
+    else
+      continue;  // parallel to both walls of this axis: reaches neither
     // Strictly smaller: on a tie the earlier axis wins, as in the cube-face tie rule.
     if (t < best) {
       best = t;
@@ -233,7 +236,8 @@ Status validate_pose(const Pose& pose) {
   const float distance_squared = glm::dot(forward, forward);
   if (!(distance_squared >= std::numeric_limits<float>::min()))
     return Error{"pose: eye and target coincide at " + to_string(pose.eye) + " (closer than about 1e-19)"};
-  if (!std::isfinite(distance_squared)) return Error{"pose: eye and target are too far apart for single precision (over about 1e19)"};
+  if (!std::isfinite(distance_squared))
+    return Error{"pose: eye and target are too far apart for single precision (over about 1e19)"};
   const glm::vec3 side = glm::cross(glm::normalize(forward), pose.up);
   // Relative to |up|: an up within ~0.06 degrees of the view direction leaves no usable basis.
   if (!(glm::length(side) > 1e-3f * glm::length(pose.up)))

@@ -22,9 +22,17 @@ AtlasUvMap::AtlasUvMap(const AtlasLayout& layout) {
 
 TriangleEmitter::TriangleEmitter(const UvOptions& options, glm::vec3 eye, const AtlasUvMap& uv_map, uint32_t base,
                                  ChunkOutput& out, PassLimits& limits)
-    : opt_(options), box_(options.box_projection ? &*options.box_projection : nullptr), eye_(eye), uv_map_(uv_map),
-      base_(base), out_(out), cos_max_(std::cos(glm::radians(options.max_edge_angle_deg))), limits_(limits),
-      vertices_(limits.vertices), indices_(limits.indices), extra_cap_(limits.vertices.limit - base),
+    : opt_(options),
+      box_(options.box_projection ? &*options.box_projection : nullptr),
+      eye_(eye),
+      uv_map_(uv_map),
+      base_(base),
+      out_(out),
+      cos_max_(std::cos(glm::radians(options.max_edge_angle_deg))),
+      limits_(limits),
+      vertices_(limits.vertices),
+      indices_(limits.indices),
+      extra_cap_(limits.vertices.limit - base),
       index_cap_(limits.indices.limit) {}
 
 void TriangleEmitter::over(ChunkOutput::Over what, size_t reached) {
@@ -87,13 +95,16 @@ void TriangleEmitter::subdivide_or_leaf(const SubTriangle& t) {
       splits += split[static_cast<size_t>(e)] ? 1 : 0;
     }
   if (splits == 0) {
-    if (edges_within_limit(c[0], c[1], c[2])) leaf(c[0], c[1], c[2]);
-    else wide_leaf(c[0], c[1], c[2]);
+    if (edges_within_limit(c[0], c[1], c[2]))
+      leaf(c[0], c[1], c[2]);
+    else
+      wide_leaf(c[0], c[1], c[2]);
     return;
   }
   const int d = t.depth + 1;
-  split_triangle(c, m, split,
-                 [&](const Corner& x, const Corner& y, const Corner& z) { out_.stack.push_back(SubTriangle{{x, y, z}, d}); });
+  split_triangle(c, m, split, [&](const Corner& x, const Corner& y, const Corner& z) {
+    out_.stack.push_back(SubTriangle{{x, y, z}, d});
+  });
 }
 
 uint32_t TriangleEmitter::add_vertex(const UvVertex& v) {
@@ -127,8 +138,8 @@ void TriangleEmitter::leaf(const Corner& a, const Corner& b, const Corner& c) {
     std::array<uint32_t, kMaxPiecePoints> idx;
     for (int i = 0; i < piece.count; ++i) {
       const ClipPoint<float>& pt = piece.points[static_cast<size_t>(i)];
-      idx[static_cast<size_t>(i)] = pt.corner >= 0 ? vertex_on(*k[static_cast<size_t>(pt.corner)], piece.face)
-                                                   : clip_vertex(piece.face, pt, k);
+      idx[static_cast<size_t>(i)] =
+          pt.corner >= 0 ? vertex_on(*k[static_cast<size_t>(pt.corner)], piece.face) : clip_vertex(piece.face, pt, k);
     }
     for (int i = 1; i + 1 < piece.count; ++i)
       add_triangle(piece.face, idx[0], idx[static_cast<size_t>(i)], idx[static_cast<size_t>(i + 1)]);

@@ -54,7 +54,8 @@ static_assert(sizeof(VertexLookup) == 20, "estimate_uv_buffer counts 20 bytes pe
 class AtlasUvMap {
  public:
   explicit AtlasUvMap(const AtlasLayout& layout);
-  [[gnu::always_inline]] UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st, float q) const {
+  [[gnu::always_inline]] UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st,
+                                         float q) const {
     UvVertex v;
     v.position = position;
     v.normal = normal;
@@ -64,14 +65,15 @@ class AtlasUvMap {
     v.face = static_cast<uint32_t>(face_index(f));
     return v;
   }
-  [[gnu::always_inline]] UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal, const glm::vec3& direction) const {
+  [[gnu::always_inline]] UvVertex vertex(CubeFace f, const glm::vec3& position, const glm::vec3& normal,
+                                         const glm::vec3& direction) const {
     return vertex(f, position, normal, face_st(f, direction), face_major(f, direction));
   }
   // The same vertex, written in place field by field: the per-vertex pass's form. A UvVertex built
   // on the stack and then copied is stored in pieces and loaded whole, which stalls store
   // forwarding on every vertex (measured: a third of that pass).
-  [[gnu::always_inline]] void write(UvVertex& v, CubeFace f, const glm::vec3& position, const glm::vec3& normal, glm::vec2 st,
-                                    float q) const {
+  [[gnu::always_inline]] void write(UvVertex& v, CubeFace f, const glm::vec3& position, const glm::vec3& normal,
+                                    glm::vec2 st, float q) const {
     const FaceUv& map = face_uv_[static_cast<size_t>(face_index(f))];
     const glm::vec2 uv = map.origin + st * map.extent;
     v.position = position;

@@ -57,7 +57,8 @@ UvEstimate estimate_uv_buffer(const Mesh& mesh, const UvOptions& options) {
   const double refine = refinement_factor(static_cast<double>(mesh.triangle_count()), options);
   const double nv = static_cast<double>(mesh.vertex_count()) * refine;
   const double nt = static_cast<double>(mesh.triangle_count()) * refine;
-  const double refine_scratch = refine > 1.0 ? nv * (2 * sizeof(glm::vec3) + sizeof(glm::vec3) + 48.0) + nt * 3 * sizeof(uint32_t) : 0.0;
+  const double refine_scratch =
+      refine > 1.0 ? nv * (2 * sizeof(glm::vec3) + sizeof(glm::vec3) + 48.0) + nt * 3 * sizeof(uint32_t) : 0.0;
   const int levels = subdivision_levels(nt, options);
   // Leaves of the subdivision; each has its own vertices wherever a corner is a split point.
   const double leaves = nt * std::pow(4.0, levels);
@@ -70,11 +71,12 @@ UvEstimate estimate_uv_buffer(const Mesh& mesh, const UvOptions& options) {
   // Per mesh vertex: the world position (a moved mesh), the view-plane code (view culling), the used
   // flag and the lookup record; per triangle, its kept index; then the tasks' extra vertices and
   // index lists, which the merge copies into the output.
-  const double per_vertex = static_cast<double>(sizeof(glm::vec3) + (options.view_culling ? 1 : 0) + 1 +
-                                                sizeof(uv_detail::VertexLookup));
+  const double per_vertex =
+      static_cast<double>(sizeof(glm::vec3) + (options.view_culling ? 1 : 0) + 1 + sizeof(uv_detail::VertexLookup));
   e.scratch_bytes = saturate(nv * per_vertex + nt * sizeof(uint32_t) + extra * sizeof(UvVertex) +
                              static_cast<double>(e.indices) * sizeof(uint32_t) + refine_scratch);
-  e.output_bytes = saturate(static_cast<double>(e.vertices) * sizeof(UvVertex) + static_cast<double>(e.indices) * sizeof(uint32_t));
+  e.output_bytes =
+      saturate(static_cast<double>(e.vertices) * sizeof(UvVertex) + static_cast<double>(e.indices) * sizeof(uint32_t));
   return e;
 }
 

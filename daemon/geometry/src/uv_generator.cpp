@@ -1,8 +1,8 @@
 #include "geometry/uv_generator.h"
 
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <cmath>
 #include <cstring>
 #include <optional>
 #include <string>
@@ -10,8 +10,8 @@
 #include <glm/geometric.hpp>
 #include <glm/vector_relational.hpp>
 
-#include "geometry/vector_util.h"
 #include "common/worker_pool.h"
+#include "geometry/vector_util.h"
 #include "uv_budget.h"
 #include "uv_emitter.h"
 #include "uv_lookup_kernel.h"
@@ -23,8 +23,8 @@ namespace {
 using uv_detail::AtlasUvMap;
 using uv_detail::ChunkOutput;
 using uv_detail::Corner;
-using uv_detail::kNoElement;
 using uv_detail::kClipWork;
+using uv_detail::kNoElement;
 using uv_detail::kNoVertex;
 using uv_detail::kPollBlock;
 using uv_detail::PassLimits;
@@ -44,8 +44,8 @@ std::string vertex_error(size_t v, const char* what) { return "vertex " + std::t
 
 // "UV buffer: more than max_vertices = 1000 vertices (reached 1001 at triangle 12)"
 Error limit_error(const char* limit_name, size_t limit, const char* what, size_t reached, const std::string& where) {
-  return Error{"UV buffer: more than " + std::string(limit_name) + " = " + std::to_string(limit) + " " + what + " (reached " +
-                   std::to_string(reached) + " at " + where + ")",
+  return Error{"UV buffer: more than " + std::string(limit_name) + " = " + std::to_string(limit) + " " + what +
+                   " (reached " + std::to_string(reached) + " at " + where + ")",
                ErrorKind::LimitExceeded};
 }
 
@@ -58,8 +58,8 @@ Range task_range(size_t k, size_t tasks, size_t n) { return {n * k / tasks, n * 
 // The first failure a vertex task found; tasks cover ascending ranges, so the lowest task's is the
 // mesh's first.
 struct VertexTask {
-  size_t used = 0;                 // vertices of kept triangles in the range
-  uint32_t first_output = 0;       // output index of the range's first used vertex
+  size_t used = 0;            // vertices of kept triangles in the range
+  uint32_t first_output = 0;  // output index of the range's first used vertex
   size_t bad_vertex = kNoElement;
   const char* what = nullptr;
   void fail(size_t v, const char* why) {
@@ -75,7 +75,8 @@ Status validate_options(const UvOptions& o, glm::vec3 eye) {
   if (!(o.max_edge_angle_deg > 0.0f && o.max_edge_angle_deg <= 90.0f))
     return Error{"max_edge_angle_deg must be in (0, 90], got " + std::to_string(o.max_edge_angle_deg)};
   if (!(o.max_direction_error >= 0.0f && std::isfinite(o.max_direction_error)))
-    return Error{"max_direction_error must be finite and at least 0 (0 = off), got " + std::to_string(o.max_direction_error)};
+    return Error{"max_direction_error must be finite and at least 0 (0 = off), got " +
+                 std::to_string(o.max_direction_error)};
   if (o.max_subdivision_depth < 0 || o.max_subdivision_depth > kMaxDepthCap)
     return Error{"max_subdivision_depth must be in [0, " + std::to_string(kMaxDepthCap) + "], got " +
                  std::to_string(o.max_subdivision_depth)};
@@ -103,8 +104,8 @@ struct UvGenerator::Scratch {
   std::vector<uint8_t> used;              // per mesh vertex: a kept triangle uses it
   std::vector<VertexLookup> lookup;       // per used mesh vertex
   std::vector<VertexTask> vertex_tasks;
-  std::vector<ChunkOutput> chunks;        // per triangle task
-  uv_detail::RefineScratch refine;        // the refined mesh (max_direction_error)
+  std::vector<ChunkOutput> chunks;  // per triangle task
+  uv_detail::RefineScratch refine;  // the refined mesh (max_direction_error)
 };
 
 UvGenerator::UvGenerator(unsigned threads) : scratch_(std::make_unique<Scratch>(threads)) {}
@@ -132,7 +133,8 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   if (Status s = validate_options(options, eye); !s) return fail(s.error());
   const size_t nv = mesh.positions.size();
   if (mesh.normals.size() != nv)
-    return fail(Error{"mesh: " + std::to_string(nv) + " positions but " + std::to_string(mesh.normals.size()) + " normals"});
+    return fail(
+        Error{"mesh: " + std::to_string(nv) + " positions but " + std::to_string(mesh.normals.size()) + " normals"});
   if (mesh.indices.size() % 3 != 0)
     return fail(Error{"mesh: index count " + std::to_string(mesh.indices.size()) + " is not a multiple of 3"});
   if (nv >= kNoVertex) return fail(Error{"mesh: too many vertices (" + std::to_string(nv) + ")"});
@@ -219,7 +221,8 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   // clusters, a cluster outside the view or facing away is dropped whole first.
   const uint32_t* idx = mesh.indices.data();
   const std::optional<ClusterCuller> culler =
-      clusters ? std::optional<ClusterCuller>(std::in_place, transform, eye, view, options.cull_backfaces) : std::nullopt;
+      clusters ? std::optional<ClusterCuller>(std::in_place, transform, eye, view, options.cull_backfaces)
+               : std::nullopt;
   s.pool.run(tasks, [&](size_t k) {
     // Locals, not captures: the byte stores into `used` may alias anything, so captured values
     // would be reloaded from memory on every triangle.
@@ -296,9 +299,7 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
           case ClusterCuller::Verdict::FacesEye:
             if (!visit(first, end, false)) return;
             continue;
-          case ClusterCuller::Verdict::OutsideView:
-            outside_view += cl.triangle_count;
-            break;
+          case ClusterCuller::Verdict::OutsideView: outside_view += cl.triangle_count; break;
           case ClusterCuller::Verdict::FacesAway:
             // Counted as the per-triangle tests would: those wholly outside one view plane first.
             if (outside) {
@@ -331,8 +332,8 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
       const size_t t = c.first_bad_triangle;
       const uint32_t i0 = idx[3 * t], i1 = idx[3 * t + 1], i2 = idx[3 * t + 2];
       const uint32_t bad = i0 >= nv ? i0 : (i1 >= nv ? i1 : i2);
-      return fail(Error{"triangle " + std::to_string(t) + ": index " + std::to_string(bad) + " out of range (mesh has " +
-                        std::to_string(nv) + " vertices)"});
+      return fail(Error{"triangle " + std::to_string(t) + ": index " + std::to_string(bad) +
+                        " out of range (mesh has " + std::to_string(nv) + " vertices)"});
     }
 
   // Pass 3, per used vertex: one reflection however many triangles share it (and, for every
@@ -397,7 +398,8 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   });
   if (stop.raised()) return cancelled();
   for (const VertexTask& task : s.vertex_tasks)
-    if (task.bad_vertex != kNoElement) return fail(Error{vertex_error(task.bad_vertex, task.what), ErrorKind::InvalidInput});
+    if (task.bad_vertex != kNoElement)
+      return fail(Error{vertex_error(task.bad_vertex, task.what), ErrorKind::InvalidInput});
 
   // Pass 4, per kept triangle: the fast path for one-face triangles, subdivision and clipping for
   // the rest. Vertices they make are numbered from base_count within their task, moved into place
@@ -514,8 +516,8 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
 size_t UvGenerator::scratch_bytes() const {
   const Scratch& s = *scratch_;
   auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };
-  size_t n = s.refine.bytes() + bytes(s.world_position) + bytes(s.outside) + bytes(s.used) + bytes(s.lookup) + bytes(s.vertex_tasks) +
-             bytes(s.chunks);
+  size_t n = s.refine.bytes() + bytes(s.world_position) + bytes(s.outside) + bytes(s.used) + bytes(s.lookup) +
+             bytes(s.vertex_tasks) + bytes(s.chunks);
   for (const ChunkOutput& c : s.chunks) {
     n += bytes(c.kept) + bytes(c.extra) + bytes(c.stack);
     for (const std::vector<uint32_t>& list : c.face_indices) n += bytes(list);

@@ -74,9 +74,12 @@ LookupFailure LookupVertices(const LookupPass& pass, size_t begin, size_t end, u
       ok = all_finite(d, nx, ny, nz);
       if (m) {  // glm's mat3 * vec3: row by row, ((m0 x + m1 y) + m2 z)
         const glm::mat3& c = *m;
-        const V tx = hn::Add(hn::Add(hn::Mul(hn::Set(d, c[0][0]), nx), hn::Mul(hn::Set(d, c[1][0]), ny)), hn::Mul(hn::Set(d, c[2][0]), nz));
-        const V ty = hn::Add(hn::Add(hn::Mul(hn::Set(d, c[0][1]), nx), hn::Mul(hn::Set(d, c[1][1]), ny)), hn::Mul(hn::Set(d, c[2][1]), nz));
-        const V tz = hn::Add(hn::Add(hn::Mul(hn::Set(d, c[0][2]), nx), hn::Mul(hn::Set(d, c[1][2]), ny)), hn::Mul(hn::Set(d, c[2][2]), nz));
+        const V tx = hn::Add(hn::Add(hn::Mul(hn::Set(d, c[0][0]), nx), hn::Mul(hn::Set(d, c[1][0]), ny)),
+                             hn::Mul(hn::Set(d, c[2][0]), nz));
+        const V ty = hn::Add(hn::Add(hn::Mul(hn::Set(d, c[0][1]), nx), hn::Mul(hn::Set(d, c[1][1]), ny)),
+                             hn::Mul(hn::Set(d, c[2][1]), nz));
+        const V tz = hn::Add(hn::Add(hn::Mul(hn::Set(d, c[0][2]), nx), hn::Mul(hn::Set(d, c[1][2]), ny)),
+                             hn::Mul(hn::Set(d, c[2][2]), nz));
         nx = tx;
         ny = ty;
         nz = tz;
@@ -93,9 +96,10 @@ LookupFailure LookupVertices(const LookupPass& pass, size_t begin, size_t end, u
     const V ax = hn::Abs(rx), ay = hn::Abs(ry), az = hn::Abs(rz);
     const auto is_x = hn::And(hn::Ge(ax, ay), hn::Ge(ax, az));
     const auto is_y = hn::AndNot(is_x, hn::Ge(ay, az));
-    const V f = hn::IfThenElse(is_x, hn::IfThenElse(hn::Ge(rx, zero), hn::Set(d, 0.0f), hn::Set(d, 1.0f)),
-                               hn::IfThenElse(is_y, hn::IfThenElse(hn::Ge(ry, zero), hn::Set(d, 2.0f), hn::Set(d, 3.0f)),
-                                              hn::IfThenElse(hn::Ge(rz, zero), hn::Set(d, 4.0f), hn::Set(d, 5.0f))));
+    const V f =
+        hn::IfThenElse(is_x, hn::IfThenElse(hn::Ge(rx, zero), hn::Set(d, 0.0f), hn::Set(d, 1.0f)),
+                       hn::IfThenElse(is_y, hn::IfThenElse(hn::Ge(ry, zero), hn::Set(d, 2.0f), hn::Set(d, 3.0f)),
+                                      hn::IfThenElse(hn::Ge(rz, zero), hn::Set(d, 4.0f), hn::Set(d, 5.0f))));
     // face_sc_tc_ma's table: sc, tc and |ma| of the lane's face.
     const auto neg_x = hn::Lt(rx, zero), neg_z = hn::Lt(rz, zero);
     const V sc = hn::IfThenElse(is_x, hn::IfThenElse(neg_x, rz, hn::Neg(rz)),
@@ -122,7 +126,8 @@ LookupFailure LookupVertices(const LookupPass& pass, size_t begin, size_t end, u
       if (fast[i] == 0.0f) {
         // Outside the fast path's range, or an input the checks refuse: the scalar path, which
         // knows safe_normalize's slow path and names the failure.
-        if (const LookupFailure fail = lookup_vertices_scalar(pass, vi, vi + 1, next); fail.vertex != kNoElement) return fail;
+        if (const LookupFailure fail = lookup_vertices_scalar(pass, vi, vi + 1, next); fail.vertex != kNoElement)
+          return fail;
         continue;
       }
       record_vertex(pass, vi, glm::vec3(ux[i], uy[i], uz[i]), static_cast<CubeFace>(static_cast<uint8_t>(face[i])),
@@ -161,7 +166,8 @@ LookupFailure lookup_vertices_scalar(const LookupPass& pass, size_t begin, size_
       if (!safe_normalize(pass.normal_matrix ? *pass.normal_matrix * n_obj : n_obj, n)) return {v, "normal is zero"};
     }
     glm::vec3 unit;
-    if (!lookup_direction(x, n, pass.eye, pass.box, unit)) return {v, "the eye coincides with the vertex; its reflection is undefined"};
+    if (!lookup_direction(x, n, pass.eye, pass.box, unit))
+      return {v, "the eye coincides with the vertex; its reflection is undefined"};
     const CubeFace f = select_face(unit);
     record_vertex(pass, v, unit, f, n, face_st(f, unit), face_major(f, unit), next);
   }

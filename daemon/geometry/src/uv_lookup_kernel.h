@@ -32,9 +32,9 @@ struct LookupPass {
   // no normalising), and neither they nor the positions are checked again. Otherwise every
   // vertex's position (used or not) is checked finite and each used normal checked and normalised.
   bool prevalidated;
-  const uint8_t* used;             // per mesh vertex: a kept triangle uses it
+  const uint8_t* used;  // per mesh vertex: a kept triangle uses it
   glm::vec3 eye;
-  const BoxProjection* box;        // null: no box projection
+  const BoxProjection* box;  // null: no box projection
   const AtlasUvMap* uv_map;
   VertexLookup* lookup;  // per mesh vertex, written for used ones
   UvVertex* vertices;    // output vertices, written from `next` on in vertex order

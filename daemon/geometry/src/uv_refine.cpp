@@ -38,8 +38,12 @@ Error limit_error(const char* name, size_t limit, const char* what, size_t reach
 class Refiner {
  public:
   Refiner(const UvOptions& options, glm::vec3 eye, const UvLimits& limits, RefineScratch& s)
-      : eye_(eye), box_(options.box_projection ? &*options.box_projection : nullptr), limits_(limits), s_(s),
-        bound_(static_cast<float>(static_cast<double>(options.max_direction_error) * texel_angle(options.layout.face_size))),
+      : eye_(eye),
+        box_(options.box_projection ? &*options.box_projection : nullptr),
+        limits_(limits),
+        s_(s),
+        bound_(static_cast<float>(static_cast<double>(options.max_direction_error) *
+                                  texel_angle(options.layout.face_size))),
         vertex_limit_(std::min(limits.max_vertices, size_t{kNoVertex} - 1)),
         index_limit_(std::min<size_t>(limits.max_indices, UINT32_MAX)) {}
 
@@ -137,8 +141,8 @@ class Refiner {
 
   Status emit(const SubTriangle3& c, size_t t) {
     if (s_.mesh.indices.size() + 3 > index_limit_)
-      return limit_error(limits_.max_indices <= UINT32_MAX ? "max_indices" : "32-bit index ranges", index_limit_, "indices",
-                         s_.mesh.indices.size() + 3, t);
+      return limit_error(limits_.max_indices <= UINT32_MAX ? "max_indices" : "32-bit index ranges", index_limit_,
+                         "indices", s_.mesh.indices.size() + 3, t);
     for (const SubCorner& k : c) s_.mesh.indices.push_back(k.vertex);
     return ok_status();
   }
@@ -151,8 +155,9 @@ class Refiner {
       mid[e] = SubCorner{m[e], (c[e].bary + c[(e + 1) % 3].bary) * 0.5f};
       split[e] = m[e] != kNoSplit;
     }
-    split_triangle(c, mid, split,
-                   [&](const SubCorner& x, const SubCorner& y, const SubCorner& z) { stack_.push_back({x, y, z}); });
+    split_triangle(c, mid, split, [&](const SubCorner& x, const SubCorner& y, const SubCorner& z) {
+      stack_.push_back({x, y, z});
+    });
   }
 
   glm::vec3 eye_;

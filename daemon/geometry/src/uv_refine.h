@@ -38,8 +38,8 @@
 
 #include <glm/vec3.hpp>
 
-#include "geometry/mesh.h"
 #include "common/result.h"
+#include "geometry/mesh.h"
 #include "geometry/transform.h"
 #include "geometry/uv_generator.h"
 
@@ -51,10 +51,10 @@ inline constexpr int kMaxRefineLevel = 6;
 
 // Scratch the refinement reuses between calls.
 struct RefineScratch {
-  Mesh mesh;                                   // the refined mesh, world space
-  std::vector<glm::vec3> units;                // per refined vertex: its lookup direction
+  Mesh mesh;                                     // the refined mesh, world space
+  std::vector<glm::vec3> units;                  // per refined vertex: its lookup direction
   std::unordered_map<uint64_t, uint32_t> edges;  // end pair -> midpoint vertex, for the edges that split
-  uint64_t outside_view = 0, culled = 0;       // mesh triangles dropped before refinement
+  uint64_t outside_view = 0, culled = 0;         // mesh triangles dropped before refinement
   size_t bytes() const;
 };
 

@@ -21,8 +21,10 @@ void split_triangle(const std::array<V, 3>& c, const std::array<V, 3>& m, const 
     return;
   }
   size_t r = 0;
-  if (splits == 1) while (!split[r]) ++r;
-  else while (split[(r + 2) % 3]) ++r;
+  if (splits == 1)
+    while (!split[r]) ++r;
+  else
+    while (split[(r + 2) % 3]) ++r;
   auto C = [&](size_t k) -> const V& { return c[(k + r) % 3]; };
   auto M = [&](size_t k) -> const V& { return m[(k + r) % 3]; };
   if (splits == 1) {

@@ -37,7 +37,7 @@ struct SegmentKeyHash {
 // The first use of a segment: how it ran and what its ends carried.
 struct SegmentUse {
   uint32_t uses = 0;
-  bool forward = false;       // first use ran lo -> hi
+  bool forward = false;  // first use ran lo -> hi
   uint32_t lo_vertex = 0, hi_vertex = 0;
 };
 

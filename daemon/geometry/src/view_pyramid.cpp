@@ -62,7 +62,8 @@ bool contains(const ViewPyramid& outer, const ViewPyramid& inner) {
 Status validate_view_pyramid(const ViewPyramid& v) {
   if (!finite(v.apex)) return Error{"view pyramid: apex is not finite"};
   for (const glm::vec3& n : v.inward)
-    if (!finite(n) || std::fabs(glm::dot(n, n) - 1.0f) > 1e-3f) return Error{"view pyramid: plane normals must be unit length"};
+    if (!finite(n) || std::fabs(glm::dot(n, n) - 1.0f) > 1e-3f)
+      return Error{"view pyramid: plane normals must be unit length"};
   for (const glm::vec3& ray : edge_rays(v))
     for (const glm::vec3& n : v.inward)
       if (glm::dot(n, ray) < -1e-4f * glm::length(ray) || !(glm::dot(ray, ray) > 0.0f))

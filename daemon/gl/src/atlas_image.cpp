@@ -25,10 +25,26 @@ glm::dvec2 edge_point(FaceEdge e, double along) {
 // Which edge of a face a point with these (s, t) lies on, and the coordinate along it.
 bool edge_of(glm::dvec2 st, FaceEdge& e, double& along) {
   constexpr double kEps = 1e-9;
-  if (std::abs(st.x) < kEps) { e = FaceEdge::SMin; along = st.y; return true; }
-  if (std::abs(st.x - 1.0) < kEps) { e = FaceEdge::SMax; along = st.y; return true; }
-  if (std::abs(st.y) < kEps) { e = FaceEdge::TMin; along = st.x; return true; }
-  if (std::abs(st.y - 1.0) < kEps) { e = FaceEdge::TMax; along = st.x; return true; }
+  if (std::abs(st.x) < kEps) {
+    e = FaceEdge::SMin;
+    along = st.y;
+    return true;
+  }
+  if (std::abs(st.x - 1.0) < kEps) {
+    e = FaceEdge::SMax;
+    along = st.y;
+    return true;
+  }
+  if (std::abs(st.y) < kEps) {
+    e = FaceEdge::TMin;
+    along = st.x;
+    return true;
+  }
+  if (std::abs(st.y - 1.0) < kEps) {
+    e = FaceEdge::TMax;
+    along = st.x;
+    return true;
+  }
   return false;
 }
 
@@ -106,7 +122,8 @@ void fill_cell(const CubeFaces& faces, const AtlasLayout& layout, CubeFace f, Fa
   const glm::ivec2 origin = layout.inner_origin(f);
   if (in_mask(changed, f)) {
     const Image& face = faces[static_cast<size_t>(face_index(f))];
-    for (int j = 0; j < n; ++j) std::memcpy(out.pixel(origin.x, origin.y + j), face.pixel(0, j), static_cast<size_t>(n) * 4);
+    for (int j = 0; j < n; ++j)
+      std::memcpy(out.pixel(origin.x, origin.y + j), face.pixel(0, j), static_cast<size_t>(n) * 4);
   }
   const double inv_n = 1.0 / static_cast<double>(n);
   // sample_cube(faces, d), with the face it selects known first.
@@ -182,8 +199,9 @@ Status build_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, Imag
 Status update_atlas_image(const CubeFaces& faces, const AtlasLayout& layout, FaceMask changed, Image& atlas) {
   if (Status s = check_faces_fit(faces, layout); !s) return s;
   if (!atlas.is(layout.width(), layout.height()))
-    return Error{"atlas update: the atlas image is " + std::to_string(atlas.width) + "x" + std::to_string(atlas.height) +
-                 ", the layout's is " + std::to_string(layout.width()) + "x" + std::to_string(layout.height())};
+    return Error{"atlas update: the atlas image is " + std::to_string(atlas.width) + "x" +
+                 std::to_string(atlas.height) + ", the layout's is " + std::to_string(layout.width()) + "x" +
+                 std::to_string(layout.height())};
   if (changed.none()) return ok_status();
   for (CubeFace f : kAllCubeFaces) fill_cell(faces, layout, f, changed, atlas);
   return ok_status();
@@ -204,7 +222,8 @@ std::vector<AtlasRect> changed_atlas_rects(const AtlasLayout& layout, FaceMask c
     for (const GutterRegion& r : gutter_regions(n, g)) {
       if (r.i1 <= r.i0 || r.j1 <= r.j0) continue;  // no gutter
       if (r.edge) {
-        if (in_mask(changed, edge_neighbour(f, *r.edge).face)) rects.push_back({o.x + r.i0, o.y + r.j0, r.i1 - r.i0, r.j1 - r.j0});
+        if (in_mask(changed, edge_neighbour(f, *r.edge).face))
+          rects.push_back({o.x + r.i0, o.y + r.j0, r.i1 - r.i0, r.j1 - r.j0});
         continue;
       }
       // A corner: the bounding box of its texels that sample a changed face.
@@ -249,7 +268,8 @@ AtlasLayout atlas_level_layout(const AtlasLayout& layout, int level) {
   return l;
 }
 
-Result<std::vector<Image>> build_atlas_mip_chain(const CubeFaces& faces, const AtlasLayout& layout, bool complete_to_1x1) {
+Result<std::vector<Image>> build_atlas_mip_chain(const CubeFaces& faces, const AtlasLayout& layout,
+                                                 bool complete_to_1x1) {
   std::vector<Image> levels;
   const int exact = exact_atlas_levels(layout);
   CubeFaces level_faces = faces;

@@ -5,7 +5,9 @@
 namespace envmap::gl {
 namespace {
 
-int exact_levels_of(const AtlasLayout& layout, AtlasMips mips) { return mips == AtlasMips::None ? 1 : exact_atlas_levels(layout); }
+int exact_levels_of(const AtlasLayout& layout, AtlasMips mips) {
+  return mips == AtlasMips::None ? 1 : exact_atlas_levels(layout);
+}
 
 // Box filters of `images[first - 1]` down to 1x1 from level `first` on, reusing the storage there.
 void build_tail(std::vector<Image>& images, size_t first) {
@@ -47,7 +49,8 @@ Status build_atlas_levels(const CubeFaces& faces, const AtlasLayout& layout, Atl
 Result<AtlasLevelRects> update_atlas_levels(const CubeFaces& faces, FaceMask changed, AtlasLevels& levels) {
   const AtlasLayout& layout = levels.layout;
   const int exact = levels.images.empty() ? 0 : exact_levels_of(layout, levels.mips);
-  if (exact == 0 || levels.images.size() < static_cast<size_t>(exact) || levels.level_faces.size() != static_cast<size_t>(exact - 1))
+  if (exact == 0 || levels.images.size() < static_cast<size_t>(exact) ||
+      levels.level_faces.size() != static_cast<size_t>(exact - 1))
     return Error{"atlas update: the atlas levels were never built"};
   if (Status s = validate_cube_faces(faces); !s) return s.error();
   if (faces[0].width != layout.face_size)

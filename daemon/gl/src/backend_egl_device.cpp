@@ -6,8 +6,8 @@
 #include <string>
 
 #include "backends.h"
-#include "egl_common.h"
 #include "common/log.h"
+#include "egl_common.h"
 
 namespace envmap::gl {
 
@@ -16,11 +16,13 @@ Result<std::unique_ptr<Context>> create_egl_device_context(const ContextOptions&
   for (const char* token : {"EGL_EXT_device_enumeration", "EGL_EXT_platform_device"})
     if (!egl_has_client_extension(token)) {
       // EGL_EXT_device_base implies enumeration (it is enumeration + query).
-      if (std::string(token) == "EGL_EXT_device_enumeration" && egl_has_client_extension("EGL_EXT_device_base")) continue;
+      if (std::string(token) == "EGL_EXT_device_enumeration" && egl_has_client_extension("EGL_EXT_device_base"))
+        continue;
       return Error{prefix + "EGL client extension " + token + " is missing", ErrorKind::Unavailable};
     }
   auto query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-  auto query_device_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
+  auto query_device_string =
+      reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
   if (query_devices == nullptr) return Error{prefix + "eglQueryDevicesEXT is missing", ErrorKind::Unavailable};
 
   constexpr EGLint kMaxDevices = 16;

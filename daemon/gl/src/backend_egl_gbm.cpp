@@ -35,7 +35,8 @@ Result<std::unique_ptr<Context>> create_egl_gbm_context(const ContextOptions& op
   const std::string prefix = "egl-gbm: ";
   if (!egl_has_client_extension("EGL_KHR_platform_gbm") && !egl_has_client_extension("EGL_MESA_platform_gbm"))
     return Error{prefix + "EGL client extension EGL_KHR_platform_gbm is missing", ErrorKind::Unavailable};
-  const std::vector<std::string> nodes = options.device.empty() ? render_nodes() : std::vector<std::string>{options.device};
+  const std::vector<std::string> nodes =
+      options.device.empty() ? render_nodes() : std::vector<std::string>{options.device};
   if (nodes.empty()) return Error{prefix + "no DRM render node under /dev/dri", ErrorKind::Unavailable};
 
   std::string tried;

@@ -18,9 +18,11 @@ Result<std::unique_ptr<Context>> create_egl_surfaceless_context(const ContextOpt
   } else {
     const char* platform = std::getenv("EGL_PLATFORM");
     if (platform == nullptr || std::strcmp(platform, "surfaceless") != 0)
-      return Error{"egl-surfaceless: EGL client extension EGL_MESA_platform_surfaceless is missing", ErrorKind::Unavailable};
+      return Error{"egl-surfaceless: EGL client extension EGL_MESA_platform_surfaceless is missing",
+                   ErrorKind::Unavailable};
     display = eglGetDisplay(EGL_DEFAULT_DISPLAY);
-    if (display == EGL_NO_DISPLAY) return Error{"egl-surfaceless: " + egl_failure("eglGetDisplay(EGL_PLATFORM=surfaceless)")};
+    if (display == EGL_NO_DISPLAY)
+      return Error{"egl-surfaceless: " + egl_failure("eglGetDisplay(EGL_PLATFORM=surfaceless)")};
   }
   return EglContext::create("egl-surfaceless", display, options);
 }

@@ -7,7 +7,8 @@ namespace envmap::gl {
 bool osmesa_built() { return false; }
 
 Result<std::unique_ptr<Context>> create_osmesa_context(const ContextOptions& /*options*/) {
-  return Error{"osmesa: built without OSMesa (configure with ENVMAP_WITH_OSMESA=on and libosmesa6-dev)", ErrorKind::Unavailable};
+  return Error{"osmesa: built without OSMesa (configure with ENVMAP_WITH_OSMESA=on and libosmesa6-dev)",
+               ErrorKind::Unavailable};
 }
 
 }  // namespace envmap::gl

@@ -4,8 +4,8 @@
 #include <string>
 
 #include "backends.h"
-#include "gl/context.h"
 #include "common/log.h"
+#include "gl/context.h"
 
 namespace envmap::gl {
 namespace {
@@ -25,7 +25,7 @@ constexpr std::array<Backend, 4> kBackends = {{
 }};
 
 constexpr std::array<std::string_view, 4> kNames = {kBackends[0].name, kBackends[1].name, kBackends[2].name,
-                                                     kBackends[3].name};
+                                                    kBackends[3].name};
 
 }  // namespace
 

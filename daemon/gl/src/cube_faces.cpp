@@ -12,9 +12,12 @@ Status validate_cube_faces(const CubeFaces& faces) {
     const Image& img = faces[static_cast<size_t>(face_index(f))];
     const std::string name = "cube face " + std::string(face_name(f));
     if (img.empty()) return Error{name + " is empty"};
-    if (img.width != img.height) return Error{name + " is not square (" + std::to_string(img.width) + "x" + std::to_string(img.height) + ")"};
-    if (img.width != n) return Error{name + " is " + std::to_string(img.width) + " texels wide, face +X is " + std::to_string(n)};
-    if (img.rgba.size() != static_cast<size_t>(img.width) * static_cast<size_t>(img.height) * 4) return Error{name + " has the wrong byte count"};
+    if (img.width != img.height)
+      return Error{name + " is not square (" + std::to_string(img.width) + "x" + std::to_string(img.height) + ")"};
+    if (img.width != n)
+      return Error{name + " is " + std::to_string(img.width) + " texels wide, face +X is " + std::to_string(n)};
+    if (img.rgba.size() != static_cast<size_t>(img.width) * static_cast<size_t>(img.height) * 4)
+      return Error{name + " has the wrong byte count"};
   }
   return ok_status();
 }

@@ -95,7 +95,9 @@ std::string egl_error_name(EGLint error) {
   return buf;
 }
 
-std::string egl_failure(std::string_view call) { return std::string(call) + " failed: " + egl_error_name(eglGetError()); }
+std::string egl_failure(std::string_view call) {
+  return std::string(call) + " failed: " + egl_error_name(eglGetError());
+}
 
 std::string egl_client_extensions() {
   const char* s = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
@@ -130,7 +132,8 @@ EglContext::~EglContext() {
 
 Status EglContext::make_current() {
   if (eglGetCurrentContext() == context_) return ok_status();
-  if (!eglMakeCurrent(display_, surface_, surface_, context_)) return Error{backend_ + ": " + egl_failure("eglMakeCurrent")};
+  if (!eglMakeCurrent(display_, surface_, surface_, context_))
+    return Error{backend_ + ": " + egl_failure("eglMakeCurrent")};
   return ok_status();
 }
 
@@ -168,10 +171,10 @@ Result<std::unique_ptr<Context>> EglContext::create(std::string_view backend, EG
     const Attempt& a = attempts[i];
     const EGLint renderable = a.gles_major >= 3 ? EGL_OPENGL_ES3_BIT_KHR : EGL_OPENGL_ES2_BIT;
     // Surface type 0 matches every config: we never draw to a surface unless we need the pbuffer.
-    const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, renderable,
-                                     EGL_SURFACE_TYPE, surfaceless ? 0 : EGL_PBUFFER_BIT,
-                                     EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
-                                     EGL_NONE};
+    const EGLint config_attribs[] = {
+        EGL_RENDERABLE_TYPE, renderable, EGL_SURFACE_TYPE, surfaceless ? 0 : EGL_PBUFFER_BIT,
+        EGL_RED_SIZE,        8,          EGL_GREEN_SIZE,   8,
+        EGL_BLUE_SIZE,       8,          EGL_NONE};
     EGLint count = 0;
     const std::string what = std::string("GLES ") + std::to_string(a.gles_major) + (a.robust ? " robust" : "");
     if (!eglChooseConfig(display, config_attribs, &config, 1, &count) || count < 1) {
@@ -205,7 +208,8 @@ Result<std::unique_ptr<Context>> EglContext::create(std::string_view backend, EG
     if (ctx->surface_ == EGL_NO_SURFACE)
       return Error{prefix + "no EGL_KHR_surfaceless_context and " + egl_failure("eglCreatePbufferSurface")};
   }
-  if (!eglMakeCurrent(display, ctx->surface_, ctx->surface_, ctx->context_)) return Error{prefix + egl_failure("eglMakeCurrent")};
+  if (!eglMakeCurrent(display, ctx->surface_, ctx->surface_, ctx->context_))
+    return Error{prefix + egl_failure("eglMakeCurrent")};
 
   static ProcLoader loader = [] {
     ProcLoader l;
@@ -213,9 +217,13 @@ Result<std::unique_ptr<Context>> EglContext::create(std::string_view backend, EG
     if (!l.all_through_egl) l.gles_library = dlopen("libGLESv2.so.2", RTLD_NOW | RTLD_LOCAL);
     return l;
   }();
-  if (!loader.all_through_egl && !has_extension_token(ext, "EGL_KHR_get_all_proc_addresses") && loader.gles_library == nullptr)
-    return Error{prefix + "eglGetProcAddress cannot load core GL functions (no EGL_KHR_get_all_proc_addresses) and libGLESv2.so.2 does not open"};
-  if (Status s = load_gl_api(load_proc, &loader, GlFlavour::Gles, ctx->api_, !options.allow_gles3); !s) return Error{prefix + s.error().message};
+  if (!loader.all_through_egl && !has_extension_token(ext, "EGL_KHR_get_all_proc_addresses") &&
+      loader.gles_library == nullptr)
+    return Error{prefix +
+                 "eglGetProcAddress cannot load core GL functions (no EGL_KHR_get_all_proc_addresses) and "
+                 "libGLESv2.so.2 does not open"};
+  if (Status s = load_gl_api(load_proc, &loader, GlFlavour::Gles, ctx->api_, !options.allow_gles3); !s)
+    return Error{prefix + s.error().message};
   return std::unique_ptr<Context>(std::move(ctx));
 }
 

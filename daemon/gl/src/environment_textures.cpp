@@ -22,7 +22,8 @@ void put_level(const GlApi& gl, GLenum target, int level, const Image& img, bool
 // Uploads rectangle r of `img` into level `level` in place: straight from the image when its rows are
 // whole (then they are contiguous) or GL_UNPACK_ROW_LENGTH can skip the rest of each row, else
 // packed into `scratch` first (GLES 2).
-void put_rect(const GlApi& gl, GLenum target, int level, const Image& img, const AtlasRect& r, std::vector<uint8_t>& scratch) {
+void put_rect(const GlApi& gl, GLenum target, int level, const Image& img, const AtlasRect& r,
+              std::vector<uint8_t>& scratch) {
   const uint8_t* data = img.pixel(r.x, r.y);
   if (r.width != img.width && gl.caps.unpack_row_length) {
     gl.PixelStorei(kUnpackRowLength, img.width);
@@ -33,7 +34,8 @@ void put_rect(const GlApi& gl, GLenum target, int level, const Image& img, const
   if (r.width != img.width) {
     const size_t row = static_cast<size_t>(r.width) * 4;
     scratch.resize(row * static_cast<size_t>(r.height));
-    for (int y = 0; y < r.height; ++y) std::memcpy(scratch.data() + row * static_cast<size_t>(y), img.pixel(r.x, r.y + y), row);
+    for (int y = 0; y < r.height; ++y)
+      std::memcpy(scratch.data() + row * static_cast<size_t>(y), img.pixel(r.x, r.y + y), row);
     data = scratch.data();
   }
   gl.TexSubImage2D(target, level, r.x, r.y, r.width, r.height, GL_RGBA, GL_UNSIGNED_BYTE, data);
@@ -52,7 +54,8 @@ void put_cube_face(const GlApi& gl, CubeFace f, const Image& face, int levels, b
 }
 
 // Binds `texture` and sets its min filter, only when `trilinear` differs from `current` (its state).
-Status switch_min_filter(const GlApi& gl, GLenum target, GLuint texture, bool has_chain, bool& current, bool trilinear) {
+Status switch_min_filter(const GlApi& gl, GLenum target, GLuint texture, bool has_chain, bool& current,
+                         bool trilinear) {
   if (trilinear && !has_chain) return Error{"trilinear sampling needs the texture's mip chain (uploaded with mipmaps)"};
   if (trilinear == current) return ok_status();
   gl.BindTexture(target, texture);
@@ -76,11 +79,13 @@ Status AtlasTexture::upload(const GlApi& gl, const CubeFaces& faces, const Atlas
   GLint max_size = 0;
   gl.GetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
   if (layout.width() > max_size || layout.height() > max_size)
-    return Error{"atlas " + std::to_string(layout.width()) + "x" + std::to_string(layout.height()) + " exceeds GL_MAX_TEXTURE_SIZE " +
-                 std::to_string(max_size)};
+    return Error{"atlas " + std::to_string(layout.width()) + "x" + std::to_string(layout.height()) +
+                 " exceeds GL_MAX_TEXTURE_SIZE " + std::to_string(max_size)};
 
   // Without GL_TEXTURE_MAX_LEVEL a mipmapped texture is complete only down to 1x1.
-  const AtlasMips mips = !mipmaps ? AtlasMips::None : gl.caps.texture_max_level ? AtlasMips::Exact : AtlasMips::CompleteTo1x1;
+  const AtlasMips mips = !mipmaps                    ? AtlasMips::None
+                         : gl.caps.texture_max_level ? AtlasMips::Exact
+                                                     : AtlasMips::CompleteTo1x1;
   if (Status s = build_atlas_levels(faces, layout, mips, cpu_); !s) return s;
   const int levels = static_cast<int>(cpu_.images.size());
   const bool redefine = texture_ == 0 || width_ != layout.width() || height_ != layout.height() || levels_ != levels;
@@ -105,7 +110,8 @@ Status AtlasTexture::update_faces(const GlApi& gl, const CubeFaces& faces, FaceM
   gl.BindTexture(GL_TEXTURE_2D, texture_);
   gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
   for (size_t k = 0; k < rects->size(); ++k)
-    for (const AtlasRect& r : rects.value()[k]) put_rect(gl, GL_TEXTURE_2D, static_cast<int>(k), cpu_.images[k], r, scratch_);
+    for (const AtlasRect& r : rects.value()[k])
+      put_rect(gl, GL_TEXTURE_2D, static_cast<int>(k), cpu_.images[k], r, scratch_);
   return check_gl(gl, "updating atlas faces");
 }
 
@@ -123,8 +129,11 @@ Status CubeMapTexture::upload(const GlApi& gl, const CubeFaces& faces, bool mipm
   const int n = faces[0].width;
   GLint max_size = 0;
   gl.GetIntegerv(GL_MAX_CUBE_MAP_TEXTURE_SIZE, &max_size);
-  if (n > max_size) return Error{"cube faces of " + std::to_string(n) + " exceed GL_MAX_CUBE_MAP_TEXTURE_SIZE " + std::to_string(max_size)};
-  if (mipmaps && !gl.caps.npot_mipmaps && (n & (n - 1)) != 0) return Error{"cube-map mipmaps of NPOT faces need GL_OES_texture_npot"};
+  if (n > max_size)
+    return Error{"cube faces of " + std::to_string(n) + " exceed GL_MAX_CUBE_MAP_TEXTURE_SIZE " +
+                 std::to_string(max_size)};
+  if (mipmaps && !gl.caps.npot_mipmaps && (n & (n - 1)) != 0)
+    return Error{"cube-map mipmaps of NPOT faces need GL_OES_texture_npot"};
   int levels = 1;
   if (mipmaps)
     for (int s = n; s > 1; s /= 2) ++levels;
@@ -152,7 +161,8 @@ Status CubeMapTexture::update_faces(const GlApi& gl, const CubeFaces& faces, Fac
   gl.BindTexture(GL_TEXTURE_CUBE_MAP, texture_);
   gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
   for (CubeFace f : kAllCubeFaces)
-    if (changed.test(static_cast<size_t>(face_index(f)))) put_cube_face(gl, f, faces[static_cast<size_t>(face_index(f))], levels_, false);
+    if (changed.test(static_cast<size_t>(face_index(f))))
+      put_cube_face(gl, f, faces[static_cast<size_t>(face_index(f))], levels_, false);
   return check_gl(gl, "updating cube-map faces");
 }
 

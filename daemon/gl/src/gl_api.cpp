@@ -32,7 +32,8 @@ bool has_extension_token(std::string_view extensions, std::string_view token) {
   size_t pos = 0;
   while (pos < extensions.size()) {
     const size_t end = extensions.find(' ', pos);
-    const std::string_view word = extensions.substr(pos, end == std::string_view::npos ? std::string_view::npos : end - pos);
+    const std::string_view word =
+        extensions.substr(pos, end == std::string_view::npos ? std::string_view::npos : end - pos);
     if (word == token) return true;
     if (end == std::string_view::npos) break;
     pos = end + 1;
@@ -76,8 +77,8 @@ Status check_gl(const GlApi& api, std::string_view what) {
 
 Status load_gl_api(GetProcFn get_proc, void* user, GlFlavour flavour, GlApi& api, bool gles2_only) {
   api = GlApi{};
-#define ENVMAP_GL_LOAD(ret, name, params)                                                   \
-  api.name = reinterpret_cast<ret(GL_APIENTRY*) params>(get_proc("gl" #name, user));        \
+#define ENVMAP_GL_LOAD(ret, name, params)                                            \
+  api.name = reinterpret_cast<ret(GL_APIENTRY*) params>(get_proc("gl" #name, user)); \
   if (api.name == nullptr) return Error{"GL entry point gl" #name " is missing"};
   ENVMAP_GL_REQUIRED_FUNCTIONS(ENVMAP_GL_LOAD)
 #undef ENVMAP_GL_LOAD
@@ -106,16 +107,17 @@ Status load_gl_api(GetProcFn get_proc, void* user, GlFlavour flavour, GlApi& api
   caps.texture_max_level = desktop || gles3;
   // GLES 2 (even with GL_EXT_unpack_subimage) packs a sub-rectangle itself: the floor keeps one path.
   caps.unpack_row_length = desktop || gles3;
-  caps.seamless_cube_enable =
-      desktop && (caps.major > 3 || (caps.major == 3 && caps.minor >= 2) || has_extension_token(ext, "GL_ARB_seamless_cube_map"));
+  caps.seamless_cube_enable = desktop && (caps.major > 3 || (caps.major == 3 && caps.minor >= 2) ||
+                                          has_extension_token(ext, "GL_ARB_seamless_cube_map"));
 
   // Reset status: the core name where the version has it, else the extension's suffixed one.
   using ResetFn = GLenum(GL_APIENTRY*)(void);
-  const bool core_reset = desktop ? (caps.major > 4 || (caps.major == 4 && caps.minor >= 5)) : (caps.major > 3 || (caps.major == 3 && caps.minor >= 2));
+  const bool core_reset = desktop ? (caps.major > 4 || (caps.major == 4 && caps.minor >= 5))
+                                  : (caps.major > 3 || (caps.major == 3 && caps.minor >= 2));
   if (core_reset) api.GetGraphicsResetStatus = reinterpret_cast<ResetFn>(get_proc("glGetGraphicsResetStatus", user));
   if (!api.GetGraphicsResetStatus && has_extension_token(ext, desktop ? "GL_ARB_robustness" : "GL_EXT_robustness"))
-    api.GetGraphicsResetStatus =
-        reinterpret_cast<ResetFn>(get_proc(desktop ? "glGetGraphicsResetStatusARB" : "glGetGraphicsResetStatusEXT", user));
+    api.GetGraphicsResetStatus = reinterpret_cast<ResetFn>(
+        get_proc(desktop ? "glGetGraphicsResetStatusARB" : "glGetGraphicsResetStatusEXT", user));
   caps.reset_status = api.GetGraphicsResetStatus != nullptr;
   return check_gl(api, "querying the GL context");
 }

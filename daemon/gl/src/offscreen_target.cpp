@@ -26,8 +26,8 @@ Status OffscreenTarget::create(const GlApi& gl, int width, int height) {
   GLint max_size = 0;
   gl.GetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_size);
   if (width > max_size || height > max_size)
-    return Error{"offscreen target " + std::to_string(width) + "x" + std::to_string(height) + " exceeds GL_MAX_RENDERBUFFER_SIZE " +
-                 std::to_string(max_size)};
+    return Error{"offscreen target " + std::to_string(width) + "x" + std::to_string(height) +
+                 " exceeds GL_MAX_RENDERBUFFER_SIZE " + std::to_string(max_size)};
   if (framebuffer_ == 0) {
     gl.GenFramebuffers(1, &framebuffer_);
     gl.GenTextures(1, &colour_);
@@ -47,7 +47,8 @@ Status OffscreenTarget::create(const GlApi& gl, int width, int height) {
   gl.FramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, colour_, 0);
   gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
   const GLenum status = gl.CheckFramebufferStatus(GL_FRAMEBUFFER);
-  if (status != GL_FRAMEBUFFER_COMPLETE) return Error{"offscreen framebuffer incomplete: " + framebuffer_status_name(status)};
+  if (status != GL_FRAMEBUFFER_COMPLETE)
+    return Error{"offscreen framebuffer incomplete: " + framebuffer_status_name(status)};
   return check_gl(gl, "creating the offscreen target");
 }
 

@@ -93,8 +93,8 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
   if (!command.reference_png.empty())
     if (Status s = write_png(command.reference_png, reference->image); !s) return s;
 
-  report << "mode=" << command.mode << " box=" << (command.box_projection ? 1 : 0) << " size=" << command.pose.width << "x"
-         << command.pose.height << " backend=" << backend;
+  report << "mode=" << command.mode << " box=" << (command.box_projection ? 1 : 0) << " size=" << command.pose.width
+         << "x" << command.pose.height << " backend=" << backend;
   if (command.compare && reference && distant) {
     Result<ImageError> err = compare_to_reference(frame, reference->image, reference->mask);
     if (!err) return err.error();

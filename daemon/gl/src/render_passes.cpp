@@ -1,7 +1,7 @@
 #include "render_passes.h"
 
-#include <vector>
 #include <string>
+#include <vector>
 
 #include "gl/shader_program.h"
 #include "shaders.h"
@@ -30,8 +30,11 @@ struct PassSpec {
 
 Status link_pass(const GlApi& gl, const PassSpec& p) {
   Result<GLuint> program = build_program(gl, p.name, p.vs, p.fs,
-                                         {{sh::kAttrPosition, "a_position"}, {sh::kAttrNormal, "a_normal"},
-                                          {sh::kAttrUv, "a_uv"}, {sh::kAttrUvq, "a_uvq"}, {sh::kAttrReflection, "a_reflection"}});
+                                         {{sh::kAttrPosition, "a_position"},
+                                          {sh::kAttrNormal, "a_normal"},
+                                          {sh::kAttrUv, "a_uv"},
+                                          {sh::kAttrUvq, "a_uvq"},
+                                          {sh::kAttrReflection, "a_reflection"}});
   if (!program) return program.error();
   *p.program = program.value();
   auto locate = [&](const char* uniform, GLint& out) -> Status {
@@ -54,26 +57,61 @@ Status link_all(const GlApi& gl, RenderPasses& r) {
   CubePixelPass& cp = r.cube_pixel;
   SpherePass& sp = r.sphere;
   const PassSpec specs[] = {
-      {"background-cube", sh::kBackgroundVertex, sh::kBackgroundCubeFragment, &bc.program,
-       {{"u_view_proj", &bc.view_proj}, {"u_capture_centre", &bc.capture_centre}}, "u_cube"},
-      {"background-atlas", sh::kBackgroundVertex, sh::kBackgroundAtlasFragment, &ba.program,
-       {{"u_view_proj", &ba.view_proj}, {"u_capture_centre", &ba.capture_centre},
-        {"u_face0", &ba.face_origin[0]}, {"u_face1", &ba.face_origin[1]}, {"u_face2", &ba.face_origin[2]},
-        {"u_face3", &ba.face_origin[3]}, {"u_face4", &ba.face_origin[4]}, {"u_face5", &ba.face_origin[5]},
+      {"background-cube",
+       sh::kBackgroundVertex,
+       sh::kBackgroundCubeFragment,
+       &bc.program,
+       {{"u_view_proj", &bc.view_proj}, {"u_capture_centre", &bc.capture_centre}},
+       "u_cube"},
+      {"background-atlas",
+       sh::kBackgroundVertex,
+       sh::kBackgroundAtlasFragment,
+       &ba.program,
+       {{"u_view_proj", &ba.view_proj},
+        {"u_capture_centre", &ba.capture_centre},
+        {"u_face0", &ba.face_origin[0]},
+        {"u_face1", &ba.face_origin[1]},
+        {"u_face2", &ba.face_origin[2]},
+        {"u_face3", &ba.face_origin[3]},
+        {"u_face4", &ba.face_origin[4]},
+        {"u_face5", &ba.face_origin[5]},
         {"u_face_extent", &ba.face_extent}},
        "u_atlas"},
-      {"atlas", sh::kAtlasVertex, sh::kAtlasAffineFragment, &r.atlas_affine.program,
-       {{"u_view_proj", &r.atlas_affine.view_proj}}, "u_atlas"},
-      {"atlas-proj", sh::kAtlasVertex, sh::kAtlasProjectiveFragment, &r.atlas_projective.program,
-       {{"u_view_proj", &r.atlas_projective.view_proj}}, "u_atlas"},
-      {"cubemap-vertex", sh::kCubeVertexVertex, sh::kCubeVertexFragment, &r.cube_vertex.program,
-       {{"u_view_proj", &r.cube_vertex.view_proj}}, "u_cube"},
-      {"cubemap-pixel", sh::kCubePixelVertex, sh::kCubePixelFragment, &cp.program,
-       {{"u_view_proj", &cp.view_proj}, {"u_eye", &cp.eye}, {"u_box_enabled", &cp.box_enabled},
-        {"u_box_min", &cp.box_min}, {"u_box_max", &cp.box_max}, {"u_box_centre", &cp.box_centre}},
+      {"atlas",
+       sh::kAtlasVertex,
+       sh::kAtlasAffineFragment,
+       &r.atlas_affine.program,
+       {{"u_view_proj", &r.atlas_affine.view_proj}},
+       "u_atlas"},
+      {"atlas-proj",
+       sh::kAtlasVertex,
+       sh::kAtlasProjectiveFragment,
+       &r.atlas_projective.program,
+       {{"u_view_proj", &r.atlas_projective.view_proj}},
+       "u_atlas"},
+      {"cubemap-vertex",
+       sh::kCubeVertexVertex,
+       sh::kCubeVertexFragment,
+       &r.cube_vertex.program,
+       {{"u_view_proj", &r.cube_vertex.view_proj}},
        "u_cube"},
-      {"spheremap", sh::kSphereVertex, sh::kSphereFragment, &sp.program,
-       {{"u_view_proj", &sp.view_proj}, {"u_view", &sp.view}, {"u_view_rotation", &sp.view_rotation}}, "u_sphere"},
+      {"cubemap-pixel",
+       sh::kCubePixelVertex,
+       sh::kCubePixelFragment,
+       &cp.program,
+       {{"u_view_proj", &cp.view_proj},
+        {"u_eye", &cp.eye},
+        {"u_box_enabled", &cp.box_enabled},
+        {"u_box_min", &cp.box_min},
+        {"u_box_max", &cp.box_max},
+        {"u_box_centre", &cp.box_centre}},
+       "u_cube"},
+      {"spheremap",
+       sh::kSphereVertex,
+       sh::kSphereFragment,
+       &sp.program,
+       {{"u_view_proj", &sp.view_proj}, {"u_view", &sp.view}, {"u_view_rotation", &sp.view_rotation}},
+       "u_sphere"},
   };
   for (const PassSpec& p : specs)
     if (Status s = link_pass(gl, p); !s) return s;
@@ -90,8 +128,8 @@ Status RenderPasses::link(const GlApi& gl) {
 }
 
 void RenderPasses::release(const GlApi& gl) {
-  for (GLuint* p : {&background_cube.program, &background_atlas.program, &atlas_affine.program, &atlas_projective.program,
-                    &cube_vertex.program, &cube_pixel.program, &sphere.program}) {
+  for (GLuint* p : {&background_cube.program, &background_atlas.program, &atlas_affine.program,
+                    &atlas_projective.program, &cube_vertex.program, &cube_pixel.program, &sphere.program}) {
     if (*p != 0) gl.DeleteProgram(*p);
     *p = 0;
   }

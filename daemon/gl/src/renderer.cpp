@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstddef>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -11,11 +11,11 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "common/log.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/reflection.h"
 #include "gl/atlas_image.h"
 #include "gl/environment_textures.h"
-#include "common/log.h"
 #include "gl/offscreen_target.h"
 #include "gl/shader_program.h"
 #include "gl/sphere_map.h"
@@ -72,7 +72,7 @@ bool Renderer::uv_buffer_serves(const UvInputs& in, glm::vec3 eye, const UvOptio
 
 namespace {
 
-constexpr GLenum kTextureCubeMapSeamless = 0x884F;  // desktop GL 3.2 / ARB_seamless_cube_map
+constexpr GLenum kTextureCubeMapSeamless = 0x884F;    // desktop GL 3.2 / ARB_seamless_cube_map
 constexpr GLenum kPackReverseRowOrderAngle = 0x93A4;  // GL_ANGLE_pack_reverse_row_order (GLES)
 constexpr GLenum kPackInvertMesa = 0x8758;            // GL_MESA_pack_invert (desktop GL)
 
@@ -83,7 +83,8 @@ GLenum pack_reverse_rows_parameter(const GlApi& gl) {
   const GLubyte* ext = gl.GetString(GL_EXTENSIONS);
   if (ext == nullptr) return 0;
   const std::string_view list(reinterpret_cast<const char*>(ext));
-  if (gl.caps.flavour == GlFlavour::Gles) return has_extension_token(list, "GL_ANGLE_pack_reverse_row_order") ? kPackReverseRowOrderAngle : 0;
+  if (gl.caps.flavour == GlFlavour::Gles)
+    return has_extension_token(list, "GL_ANGLE_pack_reverse_row_order") ? kPackReverseRowOrderAngle : 0;
   return has_extension_token(list, "GL_MESA_pack_invert") ? kPackInvertMesa : 0;
 }
 
@@ -92,7 +93,9 @@ void delete_buffer(const GlApi& gl, GLuint& b) {
   b = 0;
 }
 
-void set_mat4(const GlApi& gl, GLint location, const glm::mat4& m) { gl.UniformMatrix4fv(location, 1, GL_FALSE, glm::value_ptr(m)); }
+void set_mat4(const GlApi& gl, GLint location, const glm::mat4& m) {
+  gl.UniformMatrix4fv(location, 1, GL_FALSE, glm::value_ptr(m));
+}
 void set_vec3(const GlApi& gl, GLint location, const glm::vec3& v) { gl.Uniform3fv(location, 1, glm::value_ptr(v)); }
 
 // Bytes of `count` elements of `size` each, as a GL size; saturates (a limit of SIZE_MAX is none).
@@ -170,7 +173,8 @@ void Renderer::release_gpu() {
   g.cube.release(gl);
   if (g.sphere_texture != 0) gl.DeleteTextures(1, &g.sphere_texture);
   g.passes.release(gl);
-  for (GLuint* b : {&g.room_vbo, &g.room_ibo, &g.mirror_vbo, &g.mirror_ibo, &g.reflection_vbo.name, &g.uv_vbo.name, &g.uv_ibo.name})
+  for (GLuint* b :
+       {&g.room_vbo, &g.room_ibo, &g.mirror_vbo, &g.mirror_ibo, &g.reflection_vbo.name, &g.uv_vbo.name, &g.uv_ibo.name})
     delete_buffer(gl, *b);
   gpu_.reset();
 }
@@ -210,7 +214,8 @@ Status Renderer::upload_environment_faces(FaceMask changed) {
   if (updated) updated = g.cube.update_faces(gl, environment_.faces, changed);
   if (!updated) {
     // The textures may hold part of the update; a whole upload from the CPU copies puts them right.
-    log(LogLevel::Warning, "environment face update failed (" + updated.error().message + "); uploading the whole environment");
+    log(LogLevel::Warning,
+        "environment face update failed (" + updated.error().message + "); uploading the whole environment");
     return upload_environment();
   }
   environment_face_uploads_ += changed.count();
@@ -284,8 +289,8 @@ Status Renderer::upload_mirror() {
   gl.BindBuffer(GL_ARRAY_BUFFER, g.mirror_vbo);
   gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), GL_STATIC_DRAW);
   gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
-  gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh_.indices.size() * sizeof(uint32_t)), mesh_.indices.data(),
-                GL_STATIC_DRAW);
+  gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh_.indices.size() * sizeof(uint32_t)),
+                mesh_.indices.data(), GL_STATIC_DRAW);
   g.mirror_index_count = static_cast<GLsizei>(mesh_.indices.size());
   vertex_scratch_.reserve(mesh_.vertex_count() * 6);
   return check_gl(gl, "uploading the mirror");
@@ -324,13 +329,14 @@ Status Renderer::render_into(const Pose& pose, const FrameOptions& frame, std::s
   if (!has_environment_ || !has_mirror_) return Error{"render needs an environment and a mirror first"};
   if (Status s = validate_pose(pose); !s) return s;
   if (rgba.size() != static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4)
-    return Error{"render_into: the destination holds " + std::to_string(rgba.size()) + " bytes, a " + std::to_string(pose.width) +
-                 "x" + std::to_string(pose.height) + " RGBA frame needs " +
+    return Error{"render_into: the destination holds " + std::to_string(rgba.size()) + " bytes, a " +
+                 std::to_string(pose.width) + "x" + std::to_string(pose.height) + " RGBA frame needs " +
                  std::to_string(static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4)};
   if (frame.box_projection && !mode_supports_box_projection(frame.mode))
     return Error{"box projection does not apply to mode " + std::string(mode_name(frame.mode))};
   if (frame.mipmapped && !options_.mipmaps)
-    return Error{"a mipmapped frame needs a renderer created with mipmaps (its mip chains are not built)", ErrorKind::InvalidInput};
+    return Error{"a mipmapped frame needs a renderer created with mipmaps (its mip chains are not built)",
+                 ErrorKind::InvalidInput};
   if (Status s = context_->make_current(); !s) return s;
   // A reset between frames, then one during this frame: each rebuilds once and draws again.
   for (int attempt = 0; attempt < 2; ++attempt) {
@@ -435,7 +441,9 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
         if (seen) uv.view_culling = view_pyramid(pose, std::max(frame.frustum_margin_deg, 0.0f));
         const FrameClock::time_point uv_start = FrameClock::now();
         // A failure leaves uv_buffer_ empty and uv_inputs_ unset: nothing half-built to reuse.
-        if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_, frame.uv_limits, &clusters_); !s) return s;
+        if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_, frame.uv_limits, &clusters_);
+            !s)
+          return s;
         timings_.cpu_ms = ms_since(uv_start);
         uv_inputs_ = UvInputs{pose.eye, uv, mirror_version_};
         ++uv_generations_;
@@ -487,7 +495,8 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
         }
       }
       timings_.cpu_ms = ms_since(cpu_start);
-      g.reflection_vbo.upload(gl, GL_ARRAY_BUFFER, vertex_scratch_.data(), static_cast<GLsizeiptr>(vertex_scratch_.size() * sizeof(float)));
+      g.reflection_vbo.upload(gl, GL_ARRAY_BUFFER, vertex_scratch_.data(),
+                              static_cast<GLsizeiptr>(vertex_scratch_.size() * sizeof(float)));
       gl.UseProgram(g.passes.cube_vertex.program);
       set_mat4(gl, g.passes.cube_vertex.view_proj, view_proj);
       gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());

@@ -110,7 +110,7 @@ glm::mat4 cube_face_view_projection(CubeFace f, glm::vec3 centre, float near_pla
   for (int k = 0; k < 3; ++k) {
     glm::vec3 e(0.0f);
     e[k] = 1.0f;
-    const glm::vec3 sct = face_sc_tc_ma(f, e);  // the table is linear: its value on each axis is a column
+    const glm::vec3 sct = face_sc_tc_ma(f, e);        // the table is linear: its value on each axis is a column
     const float w = k == face_axis(f) ? sign : 0.0f;  // |ma| inside the face's cone
     m[k] = glm::vec4(sct.x, sct.y, a * w, w);
   }
@@ -128,7 +128,8 @@ Result<CubeFaces> capture_room_faces(Context& context, const Scene& scene, int f
 Status capture_room_faces(Context& context, const Scene& scene, int face_size, FaceMask which, CubeFaces& faces) {
   if (Status s = validate_scene(scene); !s) return s;
   if (face_size < 1 || face_size > AtlasLayout::kMaxFaceSize)
-    return Error{"room capture: face size " + str(face_size) + " is outside [1, " + str(AtlasLayout::kMaxFaceSize) + "]"};
+    return Error{"room capture: face size " + str(face_size) + " is outside [1, " + str(AtlasLayout::kMaxFaceSize) +
+                 "]"};
   if (which.none()) return ok_status();  // nothing to render: no GL objects either
   if (Status s = context.make_current(); !s) return s;
   const GlApi& gl = context.gl();
@@ -139,8 +140,8 @@ Status capture_room_faces(Context& context, const Scene& scene, int face_size, F
   for (CubeFace f : kAllCubeFaces) {
     const Image& wall = scene.walls[static_cast<size_t>(face_index(f))];
     if (wall.width > max_texture || wall.height > max_texture)
-      return Error{"room capture: wall " + std::string(face_name(f)) + " texture " + str(wall.width) + "x" + str(wall.height) +
-                   " exceeds GL_MAX_TEXTURE_SIZE " + str(max_texture)};
+      return Error{"room capture: wall " + std::string(face_name(f)) + " texture " + str(wall.width) + "x" +
+                   str(wall.height) + " exceeds GL_MAX_TEXTURE_SIZE " + str(max_texture)};
   }
 
   Result<GLuint> program = build_program(gl, "room-capture", kWallVertex, kWallFragment,
@@ -169,12 +170,14 @@ Status capture_room_faces(Context& context, const Scene& scene, int face_size, F
   gl.BufferData(GL_ELEMENT_ARRAY_BUFFER, sizeof indices, indices.data(), GL_STATIC_DRAW);
   if (Status s = check_gl(gl, "room capture: creating textures and buffers"); !s) return s;
 
-  if (Status s = objects.target.create(gl, face_size, face_size); !s) return Error{"room capture: " + s.error().message};
+  if (Status s = objects.target.create(gl, face_size, face_size); !s)
+    return Error{"room capture: " + s.error().message};
 
   for (GLuint a = 0; a <= shaders::kAttrReflection; ++a) gl.DisableVertexAttribArray(a);
   constexpr GLsizei stride = kFloatsPerVertex * sizeof(float);
   gl.VertexAttribPointer(shaders::kAttrPosition, 3, GL_FLOAT, GL_FALSE, stride, nullptr);
-  gl.VertexAttribPointer(shaders::kAttrUv, 2, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(3 * sizeof(float)));
+  gl.VertexAttribPointer(shaders::kAttrUv, 2, GL_FLOAT, GL_FALSE, stride,
+                         reinterpret_cast<const void*>(3 * sizeof(float)));
   gl.EnableVertexAttribArray(shaders::kAttrPosition);
   gl.EnableVertexAttribArray(shaders::kAttrUv);
   gl.UseProgram(objects.program);
@@ -199,11 +202,14 @@ Status capture_room_faces(Context& context, const Scene& scene, int face_size, F
     gl.UniformMatrix4fv(view_proj, 1, GL_FALSE, &m[0][0]);
     for (GLuint w = 0; w < 6; ++w) {
       gl.BindTexture(GL_TEXTURE_2D, objects.walls[w]);
-      gl.DrawElements(GL_TRIANGLES, 6, GL_UNSIGNED_SHORT, reinterpret_cast<const void*>(static_cast<size_t>(w) * 6 * sizeof(GLushort)));
+      gl.DrawElements(GL_TRIANGLES, 6, GL_UNSIGNED_SHORT,
+                      reinterpret_cast<const void*>(static_cast<size_t>(w) * 6 * sizeof(GLushort)));
     }
     if (Status s = check_gl(gl, std::string("room capture: drawing face ") + std::string(face_name(f))); !s) return s;
     // GL's row 0 is the bottom, which is t = 0 of a face: no flip.
-    if (Status s = objects.target.read(gl, rendered[static_cast<size_t>(face_index(f))], OffscreenTarget::RowOrder::BottomFirst); !s)
+    if (Status s = objects.target.read(gl, rendered[static_cast<size_t>(face_index(f))],
+                                       OffscreenTarget::RowOrder::BottomFirst);
+        !s)
       return s;
   }
   for (size_t i = 0; i < faces.size(); ++i)

@@ -10,7 +10,8 @@ namespace {
 // (highp where the implementation has it in fragments; desktop GLSL ignores the qualifiers).
 constexpr std::string_view kVertexPrologue = "#version 100\nprecision highp float;\n";
 constexpr std::string_view kFragmentPrologue =
-    "#version 100\n#ifdef GL_FRAGMENT_PRECISION_HIGH\nprecision highp float;\n#else\nprecision mediump float;\n#endif\n";
+    "#version 100\n#ifdef GL_FRAGMENT_PRECISION_HIGH\nprecision highp float;\n#else\nprecision mediump "
+    "float;\n#endif\n";
 
 std::string shader_log(const GlApi& gl, GLuint shader) {
   GLint length = 0;

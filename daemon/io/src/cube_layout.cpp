@@ -20,10 +20,14 @@ struct Cell {
 using CellTable = std::array<Cell, 6>;  // indexed by face_index
 
 // The tables of the header's diagrams.
-constexpr CellTable kHorizontalCross = {{{2, 1, false}, {0, 1, false}, {1, 0, false}, {1, 2, false}, {1, 1, false}, {3, 1, false}}};
-constexpr CellTable kVerticalCross = {{{2, 1, false}, {0, 1, false}, {1, 0, false}, {1, 2, false}, {1, 1, false}, {1, 3, true}}};
-constexpr CellTable kStrip6x1 = {{{0, 0, false}, {1, 0, false}, {2, 0, false}, {3, 0, false}, {4, 0, false}, {5, 0, false}}};
-constexpr CellTable kGrid3x2 = {{{0, 0, false}, {1, 0, false}, {2, 0, false}, {0, 1, false}, {1, 1, false}, {2, 1, false}}};
+constexpr CellTable kHorizontalCross = {
+    {{2, 1, false}, {0, 1, false}, {1, 0, false}, {1, 2, false}, {1, 1, false}, {3, 1, false}}};
+constexpr CellTable kVerticalCross = {
+    {{2, 1, false}, {0, 1, false}, {1, 0, false}, {1, 2, false}, {1, 1, false}, {1, 3, true}}};
+constexpr CellTable kStrip6x1 = {
+    {{0, 0, false}, {1, 0, false}, {2, 0, false}, {3, 0, false}, {4, 0, false}, {5, 0, false}}};
+constexpr CellTable kGrid3x2 = {
+    {{0, 0, false}, {1, 0, false}, {2, 0, false}, {0, 1, false}, {1, 1, false}, {2, 1, false}}};
 
 const CellTable& cells(CubeLayout layout) {
   switch (layout) {
@@ -47,7 +51,8 @@ void copy_cell(const Image& src, int src_x0, int src_y0, Image& dst, int dst_x0,
       std::memcpy(dst.pixel(dst_x0, dst_y0 + j), src.pixel(src_x0, src_y0 + j), static_cast<size_t>(n) * 4);
       continue;
     }
-    for (int i = 0; i < n; ++i) std::memcpy(dst.pixel(dst_x0 + n - 1 - i, dst_y0 + n - 1 - j), src.pixel(src_x0 + i, src_y0 + j), 4);
+    for (int i = 0; i < n; ++i)
+      std::memcpy(dst.pixel(dst_x0 + n - 1 - i, dst_y0 + n - 1 - j), src.pixel(src_x0 + i, src_y0 + j), 4);
   }
 }
 
@@ -65,9 +70,11 @@ std::string_view layout_name(CubeLayout layout) {
 }
 
 Result<CubeLayout> parse_cube_layout(std::string_view name) {
-  for (CubeLayout l : {CubeLayout::Auto, CubeLayout::HorizontalCross, CubeLayout::VerticalCross, CubeLayout::Strip6x1, CubeLayout::Grid3x2})
+  for (CubeLayout l : {CubeLayout::Auto, CubeLayout::HorizontalCross, CubeLayout::VerticalCross, CubeLayout::Strip6x1,
+                       CubeLayout::Grid3x2})
     if (name == layout_name(l)) return l;
-  return Error{"unknown cube layout \"" + std::string(name) + "\" (auto, horizontal-cross, vertical-cross, strip-6x1, grid-3x2)"};
+  return Error{"unknown cube layout \"" + std::string(name) +
+               "\" (auto, horizontal-cross, vertical-cross, strip-6x1, grid-3x2)"};
 }
 
 LayoutGrid layout_grid(CubeLayout layout) {
@@ -90,8 +97,9 @@ Result<CubeLayout> detect_cube_layout(int width, int height) {
   if (4 * w == 3 * h) return CubeLayout::VerticalCross;
   if (w == 6 * h) return CubeLayout::Strip6x1;
   if (2 * w == 3 * h) return CubeLayout::Grid3x2;
-  std::string msg = "image " + dims(width, height) +
-                    ": its aspect ratio matches no cube layout (4:3 horizontal cross, 3:4 vertical cross, 6:1 strip, 3:2 grid)";
+  std::string msg =
+      "image " + dims(width, height) +
+      ": its aspect ratio matches no cube layout (4:3 horizontal cross, 3:4 vertical cross, 6:1 strip, 3:2 grid)";
   if (w == 2 * h) msg += "; 2:1 is an equirectangular panorama: load it as one";
   return Error{msg};
 }
@@ -108,11 +116,11 @@ Result<FaceImages> faces_from_layout(const Image& image, CubeLayout layout) {
   const LayoutGrid grid = layout_grid(layout);
   const int n = image.width / grid.columns;
   if (n < 1 || image.width != n * grid.columns || image.height != n * grid.rows)
-    return Error{"image " + dims(image.width, image.height) + " is not a " + std::string(layout_name(layout)) + " layout (" +
-                 std::to_string(grid.columns) + "N x " + std::to_string(grid.rows) + "N pixels)"};
+    return Error{"image " + dims(image.width, image.height) + " is not a " + std::string(layout_name(layout)) +
+                 " layout (" + std::to_string(grid.columns) + "N x " + std::to_string(grid.rows) + "N pixels)"};
   if (n > kMaxFaceSize)
-    return Error{"image " + dims(image.width, image.height) + ": faces of " + std::to_string(n) + " exceed the largest face, " +
-                 std::to_string(kMaxFaceSize)};
+    return Error{"image " + dims(image.width, image.height) + ": faces of " + std::to_string(n) +
+                 " exceed the largest face, " + std::to_string(kMaxFaceSize)};
   FaceImages faces;
   const CellTable& table = cells(layout);
   for (size_t f = 0; f < faces.size(); ++f) {

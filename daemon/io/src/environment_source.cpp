@@ -35,7 +35,8 @@ Result<FaceImages> load_layout_file(const std::string& path, CubeLayout layout, 
 Result<FaceImages> load_equirect_file(const std::string& path, int face_size, const DecodeOptions& options) {
   Result<Image> img = read_image_file(path, options);
   if (!img) return img.error();
-  Result<FaceImages> faces = faces_from_equirect(img.value(), face_size > 0 ? face_size : equirect_face_size(img.value()));
+  Result<FaceImages> faces =
+      faces_from_equirect(img.value(), face_size > 0 ? face_size : equirect_face_size(img.value()));
   if (!faces) return Error{path + ": " + faces.error().message};
   return faces;
 }
@@ -52,7 +53,8 @@ Result<FaceImages> load_environment(const EnvironmentSource& source) {
       return load_layout_file(source.path, source.layout, options);
     case EnvironmentKind::EquirectFile:
       if (source.path.empty()) return Error{"equirectangular environment: no file given"};
-      if (source.face_size < 0) return Error{source.path + ": face size " + std::to_string(source.face_size) + " is negative"};
+      if (source.face_size < 0)
+        return Error{source.path + ": face size " + std::to_string(source.face_size) + " is negative"};
       return load_equirect_file(source.path, source.face_size, options);
   }
   return Error{"unknown environment kind"};

@@ -29,7 +29,8 @@ Result<std::vector<uint8_t>> read_file_bytes(const std::string& path, size_t max
   // A FIFO or device would have no size to check against the cap.
   if (!S_ISREG(st.st_mode)) return Error{path + ": not a regular file"};
   if (st.st_size < 0 || static_cast<uint64_t>(st.st_size) > max_bytes)
-    return Error{path + ": " + std::to_string(st.st_size) + " bytes is larger than the limit of " + std::to_string(max_bytes)};
+    return Error{path + ": " + std::to_string(st.st_size) + " bytes is larger than the limit of " +
+                 std::to_string(max_bytes)};
   std::vector<uint8_t> bytes(static_cast<size_t>(st.st_size));
   size_t done = 0;
   while (done < bytes.size()) {

@@ -63,9 +63,10 @@ bool decompress(ErrorManager& err, DecodeState& state) {
   jpeg_mem_src(&cinfo, state.data, static_cast<unsigned long>(state.size));
   jpeg_read_header(&cinfo, TRUE);
   const JDIMENSION w = cinfo.image_width, h = cinfo.image_height;
-  if (w < 1 || h < 1 || w > static_cast<JDIMENSION>(kMaxImageDimension) || h > static_cast<JDIMENSION>(kMaxImageDimension)) {
-    state.refusal = "declares " + std::to_string(w) + "x" + std::to_string(h) + " pixels; width and height must be in [1, " +
-                    std::to_string(kMaxImageDimension) + "]";
+  if (w < 1 || h < 1 || w > static_cast<JDIMENSION>(kMaxImageDimension) ||
+      h > static_cast<JDIMENSION>(kMaxImageDimension)) {
+    state.refusal = "declares " + std::to_string(w) + "x" + std::to_string(h) +
+                    " pixels; width and height must be in [1, " + std::to_string(kMaxImageDimension) + "]";
     jpeg_destroy_decompress(&cinfo);
     return false;
   }
@@ -145,7 +146,8 @@ Result<std::vector<uint8_t>> encode_jpeg(const Image& image, int quality) {
   assert(quality >= 1 && quality <= 100);
   if (image.empty() || image.rgba.size() != static_cast<size_t>(image.width) * static_cast<size_t>(image.height) * 4)
     return Error{"encode_jpeg: the image is empty or inconsistent"};
-  if (image.width > kMaxImageDimension || image.height > kMaxImageDimension) return Error{"encode_jpeg: the image is too large"};
+  if (image.width > kMaxImageDimension || image.height > kMaxImageDimension)
+    return Error{"encode_jpeg: the image is too large"};
   ErrorManager err;
   install(err);
   EncodeState state{&image, quality};

@@ -1,11 +1,11 @@
 // OpenEXR files through the OpenEXR 3.1 library (io/hdr_image.h), read from memory through an
 // Imf::IStream over the bytes, on the calling thread only (no OpenEXR worker threads: the daemon
 // decodes on its decode thread, and its memory estimate counts one decode at a time).
+#include <Iex.h>
 #include <ImfChannelList.h>
 #include <ImfHeader.h>
 #include <ImfIO.h>
 #include <ImfRgbaFile.h>
-#include <Iex.h>
 
 #include <algorithm>
 #include <cstring>
@@ -92,7 +92,8 @@ Result<Image> decode_openexr(const uint8_t* data, size_t size, std::string_view 
                        std::to_string(kMaxImageDimension) + " texels a side",
                    ErrorKind::LimitExceeded};
     const ImageSize got{static_cast<int>(w64), static_cast<int>(h64)};
-    if (expected && got != *expected) return Error{who + "the file is " + size_text(got) + ", the request says " + size_text(*expected)};
+    if (expected && got != *expected)
+      return Error{who + "the file is " + size_text(got) + ", the request says " + size_text(*expected)};
     if ((file.channels() & (Imf::WRITE_RGB | Imf::WRITE_Y)) == 0)
       return Error{who + "no R, G, B or Y channel (only channels this reader does not map to colour)"};
     if (!file.isComplete()) return Error{who + "truncated (some pixel blocks are missing)"};

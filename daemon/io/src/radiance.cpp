@@ -20,7 +20,8 @@ namespace {
 std::string explain(const char* reason) {
   const std::string r = reason ? reason : "unknown error";
   if (r == "unsupported format") return "unsupported format (only FORMAT=32-bit_rle_rgbe is read, not XYZE)";
-  if (r == "unsupported data layout") return "unsupported orientation (only \"-Y height +X width\", rows top to bottom, is read)";
+  if (r == "unsupported data layout")
+    return "unsupported orientation (only \"-Y height +X width\", rows top to bottom, is read)";
   if (r == "not HDR") return "not a Radiance file (no #?RADIANCE or #?RGBE line)";
   return r;
 }
@@ -95,8 +96,8 @@ std::string check_scanlines(const uint8_t* data, size_t size, size_t pos, int wi
         const int run = count > 128 ? count - 128 : count;
         const uint64_t payload = count > 128 ? 1 : static_cast<uint64_t>(count);
         if (run == 0 || run > width - done)
-          return "corrupt run-length data (row " + std::to_string(row) + ": a run of " + std::to_string(run) + " where " +
-                 std::to_string(width - done) + " texels are left)";
+          return "corrupt run-length data (row " + std::to_string(row) + ": a run of " + std::to_string(run) +
+                 " where " + std::to_string(width - done) + " texels are left)";
         if (size - pos < payload) return truncated();
         pos += payload;
         done += run;
@@ -110,7 +111,9 @@ std::string check_scanlines(const uint8_t* data, size_t size, size_t pos, int wi
 bool is_radiance_hdr(const uint8_t* data, size_t size) {
   static constexpr char kRadiance[] = "#?RADIANCE";
   static constexpr char kRgbe[] = "#?RGBE";
-  auto starts = [&](const char* sig, size_t n) { return data != nullptr && size >= n && std::memcmp(data, sig, n) == 0; };
+  auto starts = [&](const char* sig, size_t n) {
+    return data != nullptr && size >= n && std::memcmp(data, sig, n) == 0;
+  };
   return starts(kRadiance, sizeof kRadiance - 1) || starts(kRgbe, sizeof kRgbe - 1);
 }
 
@@ -120,7 +123,8 @@ Result<ImageSize> radiance_size(const uint8_t* data, size_t size, std::string_vi
   if (size > static_cast<size_t>(INT_MAX)) return Error{who + std::to_string(size) + " bytes is too large"};
   ImageSize got;
   int comp = 0;
-  if (!stbi_info_from_memory(data, static_cast<int>(size), &got.width, &got.height, &comp)) return Error{who + header_problem(data, size)};
+  if (!stbi_info_from_memory(data, static_cast<int>(size), &got.width, &got.height, &comp))
+    return Error{who + header_problem(data, size)};
   return got;
 }
 
@@ -132,7 +136,8 @@ Result<Image> decode_radiance(const uint8_t* data, size_t size, std::string_view
   const int length = static_cast<int>(size);
   ImageSize got;
   int comp = 0;
-  if (!stbi_info_from_memory(data, length, &got.width, &got.height, &comp)) return Error{who + header_problem(data, size)};
+  if (!stbi_info_from_memory(data, length, &got.width, &got.height, &comp))
+    return Error{who + header_problem(data, size)};
   if (got.width < 1 || got.height < 1 || got.width > kMaxImageDimension || got.height > kMaxImageDimension)
     return Error{who + size_text(got) + " is outside 1.." + std::to_string(kMaxImageDimension) + " texels a side",
                  ErrorKind::LimitExceeded};
@@ -140,10 +145,12 @@ Result<Image> decode_radiance(const uint8_t* data, size_t size, std::string_view
     return Error{who + "the file is " + size_text(got) + ", the request says " + size_text(*expected)};
   const size_t offset = pixel_data_offset(data, size);
   if (offset == 0) return Error{who + "truncated header"};
-  if (const std::string bad = check_scanlines(data, size, offset, got.width, got.height); !bad.empty()) return Error{who + bad};
+  if (const std::string bad = check_scanlines(data, size, offset, got.width, got.height); !bad.empty())
+    return Error{who + bad};
 
   int w = 0, h = 0;
-  std::unique_ptr<float, void (*)(void*)> pixels(stbi_loadf_from_memory(data, length, &w, &h, &comp, 4), stbi_image_free);
+  std::unique_ptr<float, void (*)(void*)> pixels(stbi_loadf_from_memory(data, length, &w, &h, &comp, 4),
+                                                 stbi_image_free);
   if (!pixels) return Error{who + explain(stbi_failure_reason())};
   if (w != got.width || h != got.height) return Error{who + "the header changed between two reads"};
   Image out(w, h);
@@ -160,7 +167,8 @@ Result<std::vector<uint8_t>> encode_radiance(const float* rgb, int width, int he
     const auto* b = static_cast<const uint8_t*>(bytes);
     v->insert(v->end(), b, b + n);
   };
-  if (!stbi_write_hdr_to_func(append, &out, width, height, 3, rgb)) return Error{"Radiance HDR: stb_image_write failed"};
+  if (!stbi_write_hdr_to_func(append, &out, width, height, 3, rgb))
+    return Error{"Radiance HDR: stb_image_write failed"};
   return out;
 }
 

@@ -19,7 +19,8 @@ double srgb_eotf(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.0
 struct CodeBoundaries {
   std::array<float, 255> at{};
   CodeBoundaries() {
-    for (size_t k = 0; k < at.size(); ++k) at[k] = static_cast<float>(srgb_eotf((static_cast<double>(k) + 0.5) / 255.0));
+    for (size_t k = 0; k < at.size(); ++k)
+      at[k] = static_cast<float>(srgb_eotf((static_cast<double>(k) + 0.5) / 255.0));
   }
 };
 

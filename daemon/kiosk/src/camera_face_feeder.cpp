@@ -97,8 +97,8 @@ const CameraFaceFeeder::SampleMap& CameraFaceFeeder::sample_map(CubeFace f, int 
     const double s0 = (cw - side) / 2.0 / cw, t0 = (ch - side) / 2.0 / ch;
     for (int j = rows.begin; j < rows.end; ++j)
       for (int i = 0; i < n; ++i)
-        m.st[static_cast<size_t>(j) * static_cast<size_t>(n) + static_cast<size_t>(i)] =
-            glm::vec2(static_cast<float>(s0 + (i + 0.5) / n * side / cw), static_cast<float>(t0 + (j + 0.5) / n * side / ch));
+        m.st[static_cast<size_t>(j) * static_cast<size_t>(n) + static_cast<size_t>(i)] = glm::vec2(
+            static_cast<float>(s0 + (i + 0.5) / n * side / cw), static_cast<float>(t0 + (j + 0.5) / n * side / ch));
     return m;
   }
   // Fisheye looking up: camera axes x = +X (image right), y = -Z (image down), z = +Y (optical axis).

@@ -13,8 +13,8 @@
 
 #include <libcamera/libcamera.h>
 
-#include "kiosk/camera_source.h"
 #include "common/unique_fd.h"
+#include "kiosk/camera_source.h"
 #include "kiosk/pixel_convert.h"
 #include "kiosk/poll_set.h"
 
@@ -166,7 +166,8 @@ class LibcameraSource : public CameraSource {
       }
     }
     if (!found)
-      return Error{"camera " + id() + ": offers none of the formats envmapd converts (RGB/BGR 24/32-bit, YUYV, NV12); it offers " +
+      return Error{"camera " + id() +
+                   ": offers none of the formats envmapd converts (RGB/BGR 24/32-bit, YUYV, NV12); it offers " +
                    sc.pixelFormat.toString()};
     if (const int err = camera_->configure(configuration_.get()); err != 0)
       return Error{"camera " + id() + ": cannot configure: " + std::strerror(-err)};
@@ -182,14 +183,16 @@ class LibcameraSource : public CameraSource {
       // Map from offset 0 (mmap offsets must be page-aligned; plane offsets need not be).
       const size_t length = plane.offset + plane.length;
       void* address = mmap(nullptr, length, PROT_READ, MAP_SHARED, plane.fd.get(), 0);
-      if (address == MAP_FAILED) return Error{"camera " + id() + ": cannot map a frame buffer: " + std::strerror(errno)};
+      if (address == MAP_FAILED)
+        return Error{"camera " + id() + ": cannot map a frame buffer: " + std::strerror(errno)};
       mappings_.push_back({address, length});
       planes_.push_back({static_cast<const uint8_t*>(address) + plane.offset, plane.length, 0});
     }
     // Plane 0 has the stream's stride; NV12's chroma plane has the same stride in bytes.
     for (Plane& p : planes_) p.stride = stride_;
     request_ = camera_->createRequest();
-    if (!request_ || request_->addBuffer(stream_, buffer) != 0) return Error{"camera " + id() + ": cannot create a request"};
+    if (!request_ || request_->addBuffer(stream_, buffer) != 0)
+      return Error{"camera " + id() + ": cannot create a request"};
     description_ = "camera " + id() + ": " + std::to_string(width_) + "x" + std::to_string(height_) + " " +
                    std::string(layout_name(layout_));
     return ok_status();

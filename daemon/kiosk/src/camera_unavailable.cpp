@@ -20,7 +20,9 @@ class UnavailableCameraSource : public CameraSource {
 }  // namespace
 
 Result<std::vector<CameraInfo>> list_cameras() { return Error{std::string("cannot list cameras: ") + kWhy}; }
-std::unique_ptr<CameraSource> make_libcamera_source(const CameraConfig&) { return std::make_unique<UnavailableCameraSource>(); }
+std::unique_ptr<CameraSource> make_libcamera_source(const CameraConfig&) {
+  return std::make_unique<UnavailableCameraSource>();
+}
 bool built_with_libcamera() { return false; }
 
 }  // namespace envmap::kiosk

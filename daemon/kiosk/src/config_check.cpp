@@ -9,18 +9,22 @@ namespace envmap::kiosk {
 std::string describe_config(const Config& c) {
   std::ostringstream s;
   s << "sockets: unix " << c.sockets.unix_path << " mode 0" << std::oct << c.sockets.mode << std::dec
-    << (c.sockets.group.empty() ? "" : " group " + c.sockets.group) << " (a socket passed by systemd takes precedence)\n";
+    << (c.sockets.group.empty() ? "" : " group " + c.sockets.group)
+    << " (a socket passed by systemd takes precedence)\n";
   if (c.tcp.enabled)
-    s << "tcp: " << c.tcp.host << ":" << c.tcp.port << (c.tcp.allow_remote ? " (remote allowed)" : " (loopback)") << "\n";
+    s << "tcp: " << c.tcp.host << ":" << c.tcp.port << (c.tcp.allow_remote ? " (remote allowed)" : " (loopback)")
+      << "\n";
   else
     s << "tcp: off\n";
-  s << "gl: backend " << c.gl.backend << (c.gl.fallback && c.gl.backend != "auto" ? ", falling back to the rest of the auto order" : "")
-    << "\n";
+  s << "gl: backend " << c.gl.backend
+    << (c.gl.fallback && c.gl.backend != "auto" ? ", falling back to the rest of the auto order" : "") << "\n";
   s << "atlas: " << arrangement_name(c.atlas.arrangement) << ", face " << c.atlas.face_size << ", gutter "
     << c.atlas.gutter << " (" << c.atlas.width() << "x" << c.atlas.height() << "), mipmaps "
     << (c.quality.mipmaps ? "on" : "off") << ", refinement ";
-  if (c.quality.max_direction_error > 0.0f) s << "to " << c.quality.max_direction_error << " texel\n";
-  else s << "off\n";
+  if (c.quality.max_direction_error > 0.0f)
+    s << "to " << c.quality.max_direction_error << " texel\n";
+  else
+    s << "off\n";
   s << "limits: " << c.limits.max_clients << " clients, " << c.limits.max_meshes << " meshes\n";
   s << "scene: " << scene_mesh_name(c.scene.mesh) << (c.scene.room ? " in the built-in room" : " without a room")
     << ", environment faces " << c.scene.environment_face_size << ", HDR exposure " << c.scene.environment_exposure

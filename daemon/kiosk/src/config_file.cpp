@@ -82,7 +82,8 @@ Status apply_overrides(Config& config, const ConfigOverrides& overrides) {
       if (!table) ok = false;  // "a=1" and "a.b=2" together
     }
     if (!ok || rest.empty()) {
-      errors.push_back("command line: " + key + ": not a key of the configuration file (expected e.g. atlas.face_size)");
+      errors.push_back("command line: " + key +
+                       ": not a key of the configuration file (expected e.g. atlas.face_size)");
       continue;
     }
     // A TOML value if it parses as one, else the text as a string (gl.backend=osmesa).

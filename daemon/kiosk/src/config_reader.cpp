@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <tuple>
 #include <sstream>
+#include <tuple>
 
 namespace envmap::kiosk::detail {
 
@@ -35,8 +35,9 @@ void Diagnostics::error(const std::string& key, std::string_view what) {
 
 std::string Diagnostics::joined() const {
   std::vector<Entry> sorted = errors_;
-  std::stable_sort(sorted.begin(), sorted.end(),
-                   [](const Entry& a, const Entry& b) { return std::tie(a.line, a.column) < std::tie(b.line, b.column); });
+  std::stable_sort(sorted.begin(), sorted.end(), [](const Entry& a, const Entry& b) {
+    return std::tie(a.line, a.column) < std::tie(b.line, b.column);
+  });
   std::string out;
   for (const Entry& e : sorted) {
     if (!out.empty()) out += '\n';
@@ -168,8 +169,8 @@ static std::string one_of(const std::vector<std::string_view>& names) {
   return s;
 }
 
-bool read_enum(const toml::node& n, const std::string& key, const std::vector<std::string_view>& names,
-               Diagnostics& d, size_t& out) {
+bool read_enum(const toml::node& n, const std::string& key, const std::vector<std::string_view>& names, Diagnostics& d,
+               size_t& out) {
   if (const auto* s = n.as_string()) {
     for (size_t i = 0; i < names.size(); ++i) {
       if (s->get() == names[i]) {

@@ -9,8 +9,8 @@
 #include <string_view>
 #include <vector>
 
-#include <glm/vec3.hpp>
 #include <toml++/toml.h>
+#include <glm/vec3.hpp>
 
 #include "geometry/cube_face.h"
 
@@ -53,8 +53,8 @@ bool read_double(const toml::node& n, const std::string& key, double lo, double 
 bool read_string(const toml::node& n, const std::string& key, Diagnostics& d, std::string& out);
 bool read_vec3(const toml::node& n, const std::string& key, Diagnostics& d, glm::vec3& out);
 // One of `names`; out is the index into names.
-bool read_enum(const toml::node& n, const std::string& key, const std::vector<std::string_view>& names,
-               Diagnostics& d, size_t& out);
+bool read_enum(const toml::node& n, const std::string& key, const std::vector<std::string_view>& names, Diagnostics& d,
+               size_t& out);
 bool read_faces(const toml::node& n, const std::string& key, Diagnostics& d, std::vector<CubeFace>& out);
 
 template <class T>

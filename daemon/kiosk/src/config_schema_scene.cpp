@@ -11,7 +11,8 @@ std::vector<Field> pose_fields(Pose& p, Diagnostics& d) {
       {"eye", [&p, &d](const toml::node& v, const std::string& k) { read_vec3(v, k, d, p.eye); }},
       {"target", [&p, &d](const toml::node& v, const std::string& k) { read_vec3(v, k, d, p.target); }},
       {"up", [&p, &d](const toml::node& v, const std::string& k) { read_vec3(v, k, d, p.up); }},
-      {"fov_deg", [&p, &d](const toml::node& v, const std::string& k) {
+      {"fov_deg",
+       [&p, &d](const toml::node& v, const std::string& k) {
          double f = 0;
          // The protocol's render request takes (0, 180); the ends are degenerate views.
          if (read_double(v, k, 1.0, 179.0, d, f)) p.fov_deg = static_cast<float>(f);
@@ -32,12 +33,15 @@ std::vector<Field> params_fields(SceneMesh& mesh, Diagnostics& d) {
     return [&d, &out, lo, hi](const toml::node& v, const std::string& k) { read_uint(v, k, lo, hi, d, out); };
   };
   if (auto* s = std::get_if<UvSphereParams>(&mesh))
-    return {{"rings", count(s->rings, 2, 4096)}, {"segments", count(s->segments, 3, 8192)}, {"radius", radius(s->radius)}};
+    return {
+        {"rings", count(s->rings, 2, 4096)}, {"segments", count(s->segments, 3, 8192)}, {"radius", radius(s->radius)}};
   if (auto* s = std::get_if<IcosphereParams>(&mesh))
     return {{"level", count(s->level, 0, 10)}, {"radius", radius(s->radius)}};
   if (auto* s = std::get_if<TorusParams>(&mesh))
-    return {{"major_radius", radius(s->major_radius)}, {"minor_radius", radius(s->minor_radius)},
-            {"major_segments", count(s->major_segments, 3, 8192)}, {"minor_segments", count(s->minor_segments, 3, 8192)}};
+    return {{"major_radius", radius(s->major_radius)},
+            {"minor_radius", radius(s->minor_radius)},
+            {"major_segments", count(s->major_segments, 3, 8192)},
+            {"minor_segments", count(s->minor_segments, 3, 8192)}};
   auto& c = std::get<SmoothCubeParams>(mesh);
   return {{"subdivisions", count(c.subdivisions, 1, 1024)}, {"half_size", radius(c.half_size)}};
 }
@@ -63,24 +67,31 @@ Field scene_field(Config& c, Diagnostics& d) {
             };
             // The kind decides which parameter keys exist, so it is read before the walk.
             if (const auto* t = n.as_table(); t && t->contains("mesh")) mesh(*t->get("mesh"), key + ".mesh");
-            walk_table(n, key, {
-                {"mesh", mesh},
-                {"params", [&](const toml::node& v, const std::string& k) { walk_table(v, k, params_fields(s.mesh, d), d); }},
-                {"room", [&](const toml::node& v, const std::string& k) { read_bool(v, k, d, s.room); }},
-                {"room_half_size", [&](const toml::node& v, const std::string& k) {
-                   double h = 0;
-                   if (read_double(v, k, 0.5, 1e4, d, h)) s.room_half_size = static_cast<float>(h);
-                 }},
-                {"environment_face_size", [&](const toml::node& v, const std::string& k) {
-                   read_uint(v, k, 1, 4096, d, s.environment_face_size);
-                 }},
-                {"environment_exposure", [&](const toml::node& v, const std::string& k) {
-                   // io::kMinExposureStops..kMaxExposureStops, as envmapd --env-exposure (kiosk does not link io).
-                   double e = 0;
-                   if (read_double(v, k, -16.0, 16.0, d, e)) s.environment_exposure = static_cast<float>(e);
-                 }},
-                {"pose", [&](const toml::node& v, const std::string& k) { walk_table(v, k, pose_fields(s.pose, d), d); }},
-            }, d);
+            walk_table(n, key,
+                       {
+                           {"mesh", mesh},
+                           {"params", [&](const toml::node& v,
+                                          const std::string& k) { walk_table(v, k, params_fields(s.mesh, d), d); }},
+                           {"room", [&](const toml::node& v, const std::string& k) { read_bool(v, k, d, s.room); }},
+                           {"room_half_size",
+                            [&](const toml::node& v, const std::string& k) {
+                              double h = 0;
+                              if (read_double(v, k, 0.5, 1e4, d, h)) s.room_half_size = static_cast<float>(h);
+                            }},
+                           {"environment_face_size",
+                            [&](const toml::node& v, const std::string& k) {
+                              read_uint(v, k, 1, 4096, d, s.environment_face_size);
+                            }},
+                           {"environment_exposure",
+                            [&](const toml::node& v, const std::string& k) {
+                              // io::kMinExposureStops..kMaxExposureStops, as envmapd --env-exposure (kiosk does not link io).
+                              double e = 0;
+                              if (read_double(v, k, -16.0, 16.0, d, e)) s.environment_exposure = static_cast<float>(e);
+                            }},
+                           {"pose", [&](const toml::node& v,
+                                        const std::string& k) { walk_table(v, k, pose_fields(s.pose, d), d); }},
+                       },
+                       d);
           }};
 }
 
@@ -91,7 +102,8 @@ Field presets_field(Config& c, Diagnostics& d) {
               Pose p;
               std::vector<Field> fields = pose_fields(p, d);
               fields.push_back({"name", [&](const toml::node& v, const std::string& k) {
-                                  if (read_string(v, k, d, p.name) && p.name.empty()) d.error(k, "expected a non-empty name");
+                                  if (read_string(v, k, d, p.name) && p.name.empty())
+                                    d.error(k, "expected a non-empty name");
                                 }});
               walk(t, entry, fields, d);
               require(t, entry, {"name", "eye"}, d);

@@ -7,9 +7,7 @@
 namespace envmap::kiosk::detail {
 namespace {
 
-bool is_loopback(const std::string& host) {
-  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
-}
+bool is_loopback(const std::string& host) { return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0; }
 
 void check_pose(const Pose& p, const std::string& key, Diagnostics& d) {
   const glm::vec3 view = p.target - p.eye;
@@ -25,8 +23,9 @@ void check_pose(const Pose& p, const std::string& key, Diagnostics& d) {
 void validate(const Config& c, Diagnostics& d) {
   if (c.atlas.gutter > c.atlas.face_size) d.error("atlas.gutter", "expected at most atlas.face_size texels");
   if (c.tcp.enabled && !c.tcp.allow_remote && !is_loopback(c.tcp.host))
-    d.error("tcp.host", "expected a loopback address (127.0.0.1, ::1, localhost) unless tcp.allow_remote = true, got \"" +
-                            c.tcp.host + "\"");
+    d.error("tcp.host",
+            "expected a loopback address (127.0.0.1, ::1, localhost) unless tcp.allow_remote = true, got \"" +
+                c.tcp.host + "\"");
 
   check_pose(c.scene.pose, "scene.pose", d);
   std::set<std::string> names;
@@ -39,16 +38,19 @@ void validate(const Config& c, Diagnostics& d) {
 
   if (c.gpio) {
     const GpioConfig& g = *c.gpio;
-    if (g.chip.empty()) d.error("gpio.chip", "missing (expected a chip name, path, label or number such as \"gpiochip0\")");
+    if (g.chip.empty())
+      d.error("gpio.chip", "missing (expected a chip name, path, label or number such as \"gpiochip0\")");
     if (g.inputs.empty() && g.outputs.empty())
       d.error("gpio", "expected at least one [[gpio.inputs]] or [[gpio.outputs]] line (or no [gpio] section)");
     std::set<unsigned> lines;
     for (size_t i = 0; i < g.inputs.size(); ++i)
       if (!lines.insert(g.inputs[i].line).second)
-        d.error("gpio.inputs[" + std::to_string(i) + "].line", "line " + std::to_string(g.inputs[i].line) + " is used twice");
+        d.error("gpio.inputs[" + std::to_string(i) + "].line",
+                "line " + std::to_string(g.inputs[i].line) + " is used twice");
     for (size_t i = 0; i < g.outputs.size(); ++i)
       if (!lines.insert(g.outputs[i].line).second)
-        d.error("gpio.outputs[" + std::to_string(i) + "].line", "line " + std::to_string(g.outputs[i].line) + " is used twice");
+        d.error("gpio.outputs[" + std::to_string(i) + "].line",
+                "line " + std::to_string(g.outputs[i].line) + " is used twice");
   }
 
   if (c.camera) {

@@ -14,7 +14,8 @@ FakeGpioBackend::FakeGpioBackend(std::string chip_name, unsigned num_lines)
 
 Status FakeGpioBackend::open_chip(const std::string& chip, const std::string&) {
   ++calls_;
-  if (chip != chip_name_) return Error{"gpio chip \"" + chip + "\": no such GPIO chip (fake has \"" + chip_name_ + "\")"};
+  if (chip != chip_name_)
+    return Error{"gpio chip \"" + chip + "\": no such GPIO chip (fake has \"" + chip_name_ + "\")"};
   opened_ = true;
   return ok_status();
 }

@@ -8,7 +8,8 @@ namespace {
 class UnavailableGpioBackend : public GpioBackend {
  public:
   Status open_chip(const std::string& chip, const std::string&) override {
-    return Error{"gpio chip \"" + chip + "\": envmapd was built without libgpiod (ENVMAP_WITH_GPIOD); remove [gpio] or rebuild"};
+    return Error{"gpio chip \"" + chip +
+                 "\": envmapd was built without libgpiod (ENVMAP_WITH_GPIOD); remove [gpio] or rebuild"};
   }
   Status request_input(unsigned, bool) override { return unavailable(); }
   Status request_output(unsigned, bool, bool) override { return unavailable(); }

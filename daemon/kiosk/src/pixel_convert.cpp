@@ -53,7 +53,8 @@ Result<Image> convert_to_rgba(PixelLayout layout, int width, int height, const P
   const size_t w = static_cast<size_t>(width), h = static_cast<size_t>(height);
   const size_t needed_planes = layout == PixelLayout::NV12 ? 2 : 1;
   if (plane_count < needed_planes)
-    return Error{"camera frame: " + std::string(layout_name(layout)) + " needs " + std::to_string(needed_planes) + " planes"};
+    return Error{"camera frame: " + std::string(layout_name(layout)) + " needs " + std::to_string(needed_planes) +
+                 " planes"};
   if (!plane_fits(planes[0], w * bytes_per_pixel(layout), h))
     return Error{"camera frame: plane 0 too small for " + std::to_string(width) + "x" + std::to_string(height) + " " +
                  std::string(layout_name(layout))};

@@ -28,8 +28,9 @@ AtlasLayout daemon_atlas_layout(const RenderServiceOptions& options, int face_wi
 std::optional<std::string> atlas_level_refusal(const AtlasLayout& layout, uint32_t level) {
   const int levels = gl::exact_atlas_levels(layout);
   if (level < static_cast<uint32_t>(levels)) return std::nullopt;
-  return "get_atlas: level " + std::to_string(level) + " is past the atlas's mip levels 0.." + std::to_string(levels - 1) +
-         " (face size " + std::to_string(layout.face_size) + ", gutter " + std::to_string(layout.gutter) +
+  return "get_atlas: level " + std::to_string(level) + " is past the atlas's mip levels 0.." +
+         std::to_string(levels - 1) + " (face size " + std::to_string(layout.face_size) + ", gutter " +
+         std::to_string(layout.gutter) +
          "): a level needs the face size and gutter to halve exactly and the gutter to keep at least one texel";
 }
 
@@ -37,12 +38,15 @@ JobOutcome atlas_reply(const AtlasJob& job, const gl::CubeFaces& faces, const At
                        MemoryBudget& budget) {
   const protocol::GetAtlas& m = job.request;
   const Clock::time_point start = Clock::now();
-  if (Status v = layout.validate(); !v) return JobOutcome::failed(ErrorCode::NotReady, "get_atlas: " + v.error().message);
-  if (std::optional<std::string> refused = atlas_level_refusal(layout, m.level)) return JobOutcome::failed(ErrorCode::LimitExceeded, *refused);
+  if (Status v = layout.validate(); !v)
+    return JobOutcome::failed(ErrorCode::NotReady, "get_atlas: " + v.error().message);
+  if (std::optional<std::string> refused = atlas_level_refusal(layout, m.level))
+    return JobOutcome::failed(ErrorCode::LimitExceeded, *refused);
   const int level = static_cast<int>(m.level);
   const AtlasLayout level_layout = gl::atlas_level_layout(layout, level);
   const bool resample = faces[0].width != layout.face_size;
-  const uint64_t width = static_cast<uint64_t>(level_layout.width()), height = static_cast<uint64_t>(level_layout.height());
+  const uint64_t width = static_cast<uint64_t>(level_layout.width()),
+                 height = static_cast<uint64_t>(level_layout.height());
   const uint64_t work = atlas_work_bytes(width, height, m.format) +
                         atlas_faces_work_bytes(static_cast<uint64_t>(layout.face_size), m.level, resample);
   Reservation work_memory = budget.try_reserve(MemoryUse::Work, work);
@@ -52,7 +56,8 @@ JobOutcome atlas_reply(const AtlasJob& job, const gl::CubeFaces& faces, const At
   const gl::CubeFaces* source = &faces;
   gl::CubeFaces resampled;
   if (resample) {
-    for (size_t f = 0; f < faces.size(); ++f) resampled[f] = resample_bilinear(faces[f], layout.face_size, layout.face_size);
+    for (size_t f = 0; f < faces.size(); ++f)
+      resampled[f] = resample_bilinear(faces[f], layout.face_size, layout.face_size);
     source = &resampled;
   }
   // Down the mip chain as build_atlas_mip_chain goes: each level's faces box-filtered from the level
@@ -86,12 +91,15 @@ JobOutcome atlas_reply(const AtlasJob& job, const gl::CubeFaces& faces, const At
     bytes = std::move(atlas.rgba);
   }
   atlas = Image{};
-  reply.encode_ns = static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count());
-  const uint64_t frame_bytes = 24 + protocol::kAtlasFixedBodySize + (m.delivery == protocol::Delivery::Inline ? pad8(bytes.size()) : 0);
+  reply.encode_ns =
+      static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count());
+  const uint64_t frame_bytes =
+      24 + protocol::kAtlasFixedBodySize + (m.delivery == protocol::Delivery::Inline ? pad8(bytes.size()) : 0);
   if (frame_bytes > job.limits.max_frame_bytes || bytes.size() > job.limits.max_frame_bytes)
-    return JobOutcome::failed(ErrorCode::LimitExceeded, "the atlas (" + std::to_string(bytes.size()) +
-                                                            " bytes) exceeds max_frame_bytes = " + std::to_string(job.limits.max_frame_bytes) +
-                                                            (m.delivery == protocol::Delivery::Inline ? "; ask for png or memfd" : ""));
+    return JobOutcome::failed(ErrorCode::LimitExceeded,
+                              "the atlas (" + std::to_string(bytes.size()) +
+                                  " bytes) exceeds max_frame_bytes = " + std::to_string(job.limits.max_frame_bytes) +
+                                  (m.delivery == protocol::Delivery::Inline ? "; ask for png or memfd" : ""));
   JobOutcome o;
   if (m.delivery == protocol::Delivery::Memfd) {
     Result<UniqueFd> fd = make_sealed_memfd("envmapd-atlas", bytes);

@@ -27,7 +27,8 @@ protocol::RenderedFrame frame_fields(const FrameReplyInput& in) {
   return reply;
 }
 
-JobOutcome encoded(const protocol::RenderedFrame& reply, uint64_t request_id, UniqueFd fd, Reservation memfd_memory, MemoryBudget& budget) {
+JobOutcome encoded(const protocol::RenderedFrame& reply, uint64_t request_id, UniqueFd fd, Reservation memfd_memory,
+                   MemoryBudget& budget) {
   JobOutcome o;
   protocol::encode_append(reply, request_id, o.reply);
   o.reply_memory = budget.reserve_anyway(MemoryUse::Output, o.reply.size());
@@ -39,7 +40,8 @@ JobOutcome encoded(const protocol::RenderedFrame& reply, uint64_t request_id, Un
 
 }  // namespace
 
-JobOutcome frame_reply_from_memfd(const FrameReplyInput& in, WritableMemfd memfd, Reservation memfd_memory, MemoryBudget& budget) {
+JobOutcome frame_reply_from_memfd(const FrameReplyInput& in, WritableMemfd memfd, Reservation memfd_memory,
+                                  MemoryBudget& budget) {
   protocol::RenderedFrame reply = frame_fields(in);
   // The size was checked against max_frame_bytes when the request arrived (request admission).
   reply.memfd_size = memfd.size();
@@ -48,7 +50,8 @@ JobOutcome frame_reply_from_memfd(const FrameReplyInput& in, WritableMemfd memfd
   return encoded(reply, in.task.request_id, std::move(sealed.value()), std::move(memfd_memory), budget);
 }
 
-JobOutcome frame_reply_from_image(const FrameReplyInput& in, Image& image, Reservation memfd_memory, MemoryBudget& budget) {
+JobOutcome frame_reply_from_image(const FrameReplyInput& in, Image& image, Reservation memfd_memory,
+                                  MemoryBudget& budget) {
   const protocol::Render& m = in.task.request;
   protocol::RenderedFrame reply = frame_fields(in);
   std::vector<uint8_t> png;
@@ -57,14 +60,17 @@ JobOutcome frame_reply_from_image(const FrameReplyInput& in, Image& image, Reser
     Result<std::vector<uint8_t>> encoded_png = encode_png(image);
     if (!encoded_png) return JobOutcome::failed(ErrorCode::Internal, "png: " + encoded_png.error().message);
     png = std::move(encoded_png.value());
-    reply.timing.encode_ns = static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count());
+    reply.timing.encode_ns =
+        static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count());
   }
   // Raw frames skip encoding: the pixels travel as read back.
   std::vector<uint8_t>& bytes = m.format == protocol::ImageFormat::Png ? png : image.rgba;
-  const uint64_t frame_bytes = frame_reply_overhead(in.task.version) + (m.delivery == protocol::Delivery::Inline ? pad8(bytes.size()) : 0);
+  const uint64_t frame_bytes =
+      frame_reply_overhead(in.task.version) + (m.delivery == protocol::Delivery::Inline ? pad8(bytes.size()) : 0);
   if (frame_bytes > in.task.limits.max_frame_bytes || bytes.size() > in.task.limits.max_frame_bytes)
     return JobOutcome::failed(ErrorCode::LimitExceeded, "the encoded frame (" + std::to_string(bytes.size()) +
-                                                            " bytes) exceeds max_frame_bytes = " + std::to_string(in.task.limits.max_frame_bytes));
+                                                            " bytes) exceeds max_frame_bytes = " +
+                                                            std::to_string(in.task.limits.max_frame_bytes));
   if (m.delivery == protocol::Delivery::Memfd) {  // a PNG (a raw memfd frame was read back into its memfd)
     Result<UniqueFd> fd = make_sealed_memfd("envmapd-frame", bytes);
     if (!fd) return JobOutcome::failed(ErrorCode::Internal, fd.error().message);

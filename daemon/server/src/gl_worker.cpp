@@ -4,10 +4,10 @@
 #include <cmath>
 #include <string>
 
+#include "common/log.h"
 #include "protocol/codec.h"
 #include "server/atlas_job.h"
 #include "server/frame_reply.h"
-#include "common/log.h"
 #include "server/mesh_table.h"
 #include "server/render_quality.h"
 #include "server/wire_convert.h"
@@ -34,14 +34,15 @@ uint64_t ms_to_ns(double ms) { return ms > 0.0 ? static_cast<uint64_t>(std::llro
 // the per-vertex reflections that cubemap-vertex looks the cube map up with. The sphere map's CPU
 // rebuild is a texture, not coordinates: it stays in render_ns with the draw. render_ns is the rest
 // of the render (scene upload, draw, glFinish), so the three add up to the render's whole time.
-void split_render_time(uint64_t render_total_ns, gl::RenderMode mode, const gl::FrameTimings& t, protocol::FrameTiming& out) {
-  const bool cpu_is_coordinates = mode == gl::RenderMode::Atlas || mode == gl::RenderMode::AtlasProj || mode == gl::RenderMode::CubemapVertex;
+void split_render_time(uint64_t render_total_ns, gl::RenderMode mode, const gl::FrameTimings& t,
+                       protocol::FrameTiming& out) {
+  const bool cpu_is_coordinates =
+      mode == gl::RenderMode::Atlas || mode == gl::RenderMode::AtlasProj || mode == gl::RenderMode::CubemapVertex;
   out.uv_ns = cpu_is_coordinates ? ms_to_ns(t.cpu_ms) : 0;
   out.readback_ns = ms_to_ns(t.readback_ms);
   const uint64_t measured = out.uv_ns + out.readback_ns;
   out.render_ns = render_total_ns > measured ? render_total_ns - measured : 0;
 }
-
 
 // A failure of the libraries, as the protocol says it: a limit, a cancellation, or the rest.
 JobOutcome outcome_of(const Error& e, std::string_view what) {
@@ -50,9 +51,11 @@ JobOutcome outcome_of(const Error& e, std::string_view what) {
     o.cancelled = true;
     return o;
   }
-  if (e.kind == ErrorKind::LimitExceeded) return JobOutcome::failed(ErrorCode::LimitExceeded, std::string(what) + ": " + e.message);
+  if (e.kind == ErrorKind::LimitExceeded)
+    return JobOutcome::failed(ErrorCode::LimitExceeded, std::string(what) + ": " + e.message);
   // The request's pose and the scene's mesh together (an eye on a vertex): the client's to change.
-  if (e.kind == ErrorKind::InvalidInput) return JobOutcome::failed(ErrorCode::InvalidField, std::string(what) + ": " + e.message);
+  if (e.kind == ErrorKind::InvalidInput)
+    return JobOutcome::failed(ErrorCode::InvalidField, std::string(what) + ": " + e.message);
   return JobOutcome::failed(ErrorCode::Internal, std::string(what) + ": " + e.message);
 }
 
@@ -69,8 +72,14 @@ Result<std::unique_ptr<GlWorker>> GlWorker::create(const GlWorkerOptions& option
 }
 
 GlWorker::GlWorker(std::unique_ptr<RenderService> service, const GlWorkerOptions& options, MemoryBudget& budget)
-    : service_(std::move(service)), options_(options), budget_(budget), scene_(options.scene), uv_cache_(options.uv_cache_entries),
-      has_gl_(service_->has_gl()), backend_name_(service_->backend_name()), describe_(service_->describe()),
+    : service_(std::move(service)),
+      options_(options),
+      budget_(budget),
+      scene_(options.scene),
+      uv_cache_(options.uv_cache_entries),
+      has_gl_(service_->has_gl()),
+      backend_name_(service_->backend_name()),
+      describe_(service_->describe()),
       backend_selection_(service_->backend_selection()) {
   scene_memory_ = budget_.reserve_anyway(MemoryUse::Scene, 0);
 }
@@ -163,7 +172,8 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   const Pose pose = pose_of(m);
   // Back faces of a closed mirror seen from outside cannot reach a pixel (mesh_topology.h): the UV
   // buffer leaves them out, and the close-up samples (and a camera captures) fewer faces.
-  if (gl::mode_uses_uv_buffer(frame.mode)) frame.uv.cull_backfaces = backfaces_hidden(scene_.mirror_topology(), scene_.transform(), pose.eye);
+  if (gl::mode_uses_uv_buffer(frame.mode))
+    frame.uv.cull_backfaces = backfaces_hidden(scene_.mirror_topology(), scene_.transform(), pose.eye);
   const bool raw_memfd = m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd;
 
   // The work's memory, before any of it is spent: the frame image (unless it is read back straight
@@ -171,8 +181,10 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   const uint64_t pixels = uint64_t{m.width} * m.height * 4;
   uint64_t work = 0;
   if (!raw_memfd) work += pixels > frame_.rgba.capacity() ? pixels : 0;
-  if (m.format == protocol::ImageFormat::Png) work += png_bound(m.width, m.height) * (m.delivery == protocol::Delivery::Memfd ? 2 : 1);
-  else if (!raw_memfd) work += raw_inline_frame_bytes(m.width, m.height, task.version);
+  if (m.format == protocol::ImageFormat::Png)
+    work += png_bound(m.width, m.height) * (m.delivery == protocol::Delivery::Memfd ? 2 : 1);
+  else if (!raw_memfd)
+    work += raw_inline_frame_bytes(m.width, m.height, task.version);
   if (gl::mode_uses_uv_buffer(frame.mode)) {
     UvOptions estimated = frame.uv;  // the renderer draws with the daemon's atlas layout
     estimated.layout = atlas_layout();
@@ -182,7 +194,8 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   }
   frame.uv_limits.cancel = &cancel;
   Reservation work_memory = budget_.try_reserve(MemoryUse::Work, work);
-  if (work_memory.empty() && work > 0) return JobOutcome::failed(ErrorCode::OverBudget, budget_.refusal("this render", work));
+  if (work_memory.empty() && work > 0)
+    return JobOutcome::failed(ErrorCode::OverBudget, budget_.refusal("this render", work));
 
   std::optional<WritableMemfd> target;
   if (raw_memfd) {
@@ -191,7 +204,8 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
     target.emplace(std::move(taken.value()));
   }
   const Clock::time_point start = Clock::now();
-  const Status rendered = target ? service_->render_into(scene_, pose, frame, target->bytes()) : service_->render(scene_, pose, frame, frame_);
+  const Status rendered = target ? service_->render_into(scene_, pose, frame, target->bytes())
+                                 : service_->render(scene_, pose, frame, frame_);
   publish_counters();
   if (!rendered) {
     if (rendered.error().kind == ErrorKind::Failed) log_warning("render failed: " + rendered.error().message);
@@ -201,7 +215,8 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   }
   const Clock::time_point rendered_at = Clock::now();
 
-  FrameReplyInput in{.task = task, .sequence = next_frame_sequence(), .environment_generation = scene_.environment_generation()};
+  FrameReplyInput in{
+      .task = task, .sequence = next_frame_sequence(), .environment_generation = scene_.environment_generation()};
   in.timing.queue_ns = ns_between(task.received, dequeued);
   split_render_time(ns_between(start, rendered_at), frame.mode, service_->last_timings(), in.timing);
   JobOutcome outcome = target ? frame_reply_from_memfd(in, std::move(*target), std::move(memfd), budget_)
@@ -216,23 +231,30 @@ AtlasLayout GlWorker::atlas_layout() const {
 }
 
 JobOutcome GlWorker::get_atlas(const protocol::GetAtlas& request, uint64_t request_id, Reservation memfd) {
-  AtlasJob job{.request = request, .request_id = request_id, .limits = options_.limits,
+  AtlasJob job{.request = request,
+               .request_id = request_id,
+               .limits = options_.limits,
                .environment_generation = scene_.environment_generation()};
-  if (request.delivery == protocol::Delivery::Memfd) job.memfd_sequence = protocol::kAtlasSequenceBase + ++atlas_memfds_;
-  return atlas_reply(job, scene_.faces(), daemon_atlas_layout(options_.render, scene_.faces()[0].width), std::move(memfd), budget_);
+  if (request.delivery == protocol::Delivery::Memfd)
+    job.memfd_sequence = protocol::kAtlasSequenceBase + ++atlas_memfds_;
+  return atlas_reply(job, scene_.faces(), daemon_atlas_layout(options_.render, scene_.faces()[0].width),
+                     std::move(memfd), budget_);
 }
 
-JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uint32_t version, const CancelToken& cancel) {
+JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uint32_t version,
+                             const CancelToken& cancel) {
   const auto start = Clock::now();
   Result<ObjectTransform> transform = ObjectTransform::from_model(to_glm(m.object_transform));
-  if (!transform) return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs.object_transform: " + transform.error().message);
+  if (!transform)
+    return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs.object_transform: " + transform.error().message);
   UvOptions options;
   options.layout.face_size = static_cast<int>(std::min<uint32_t>(m.face_size, AtlasLayout::kMaxFaceSize + 1u));
   options.layout.gutter = static_cast<int>(std::min<uint32_t>(m.gutter, AtlasLayout::kMaxGutter + 1u));
   options.layout.arrangement = to_geometry(m.atlas_layout);
   options.cull_backfaces = m.cull_backfaces;
   options.max_direction_error = resolve_direction_error(m, options_.render);
-  if (Status v = options.layout.validate(); !v) return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs: " + v.error().message);
+  if (Status v = options.layout.validate(); !v)
+    return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs: " + v.error().message);
   const glm::vec3 eye = to_glm(m.eye);
   const Mesh& mesh = scene_.mesh();
   const UvCacheKey key = UvCacheKey::make(scene_.geometry_generation(), transform.value(), eye, options);
@@ -251,7 +273,9 @@ JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
     UvLimits limits = estimate.caps;
     limits.cancel = &cancel;
     UvBuffer& slot = uv_cache_.insert(key);
-    if (Status s = uv_generator_.generate(mesh, transform.value(), eye, options, slot, limits, scene_.mirror_clusters()); !s) {
+    if (Status s =
+            uv_generator_.generate(mesh, transform.value(), eye, options, slot, limits, scene_.mirror_clusters());
+        !s) {
       uv_cache_.erase(key);
       scene_memory_.resize_anyway(footprint());
       return outcome_of(s.error(), "get_uvs");
@@ -272,7 +296,8 @@ JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
   uv_reply_.vertices.clear();  // the reply's copy lives in the encoded bytes now
   uv_reply_.indices.clear();
   if (outcome.reply.size() > options_.limits.max_frame_bytes)
-    return JobOutcome::failed(ErrorCode::LimitExceeded, "the UV buffer (" + format_bytes(outcome.reply.size()) + ") exceeds max_frame_bytes");
+    return JobOutcome::failed(ErrorCode::LimitExceeded,
+                              "the UV buffer (" + format_bytes(outcome.reply.size()) + ") exceeds max_frame_bytes");
   outcome.reply_memory = budget_.reserve_anyway(MemoryUse::Output, outcome.reply.size());
   work_memory.release();
   // The cache keeps the new buffer only while the budget has room for it.
@@ -283,12 +308,14 @@ JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
   return outcome;
 }
 
-std::optional<protocol::MessageError> GlWorker::select(const protocol::SelectScene& request, std::shared_ptr<const Mesh> uploaded) {
+std::optional<protocol::MessageError> GlWorker::select(const protocol::SelectScene& request,
+                                                       std::shared_ptr<const Mesh> uploaded) {
   // The new scene's mirror and faces exist beside the old ones until the switch.
   const uint64_t mesh = uploaded ? mesh_bytes(*uploaded) : builtin_mesh_bytes(builtin_triangles(request.object));
   const uint64_t wanted = scene_bytes(mesh, static_cast<uint64_t>(options_.scene.face_size));
   Reservation transition = budget_.try_reserve(MemoryUse::Work, wanted);
-  if (transition.empty()) return protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("the new scene", wanted)};
+  if (transition.empty())
+    return protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("the new scene", wanted)};
   auto err = scene_.select(request, uploaded.get(), options_.limits);
   if (!err) uv_cache_.clear_and_free();
   scene_changed();
@@ -328,8 +355,10 @@ void GlWorker::note_used_faces(kiosk::CameraFaceFeeder& camera, bool all) {
   // An atlas-mode frame drew from its UV buffer's faces; any other mode may sample every face.
   kiosk::FaceMask used;
   const UvBuffer* uv = service_->last_uv_buffer();
-  if (!all && uv) used = kiosk::used_faces(*uv);
-  else used.set();
+  if (!all && uv)
+    used = kiosk::used_faces(*uv);
+  else
+    used.set();
   camera.set_used_faces(used);
 }
 

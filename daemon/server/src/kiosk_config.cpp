@@ -9,18 +9,21 @@ namespace {
 protocol::SceneObject object_of(const kiosk::SceneMesh& mesh) {
   struct Convert {
     protocol::SceneObject operator()(const UvSphereParams& p) const {
-      return protocol::UvSphereParams{.rings = static_cast<uint32_t>(p.rings), .segments = static_cast<uint32_t>(p.segments), .radius = p.radius};
+      return protocol::UvSphereParams{
+          .rings = static_cast<uint32_t>(p.rings), .segments = static_cast<uint32_t>(p.segments), .radius = p.radius};
     }
     protocol::SceneObject operator()(const IcosphereParams& p) const {
       return protocol::IcosphereParams{.level = static_cast<uint32_t>(p.level), .radius = p.radius};
     }
     protocol::SceneObject operator()(const TorusParams& p) const {
-      return protocol::TorusParams{.major_radius = p.major_radius, .minor_radius = p.minor_radius,
+      return protocol::TorusParams{.major_radius = p.major_radius,
+                                   .minor_radius = p.minor_radius,
                                    .major_segments = static_cast<uint32_t>(p.major_segments),
                                    .minor_segments = static_cast<uint32_t>(p.minor_segments)};
     }
     protocol::SceneObject operator()(const SmoothCubeParams& p) const {
-      return protocol::SmoothCubeParams{.subdivisions = static_cast<uint32_t>(p.subdivisions), .half_size = p.half_size};
+      return protocol::SmoothCubeParams{.subdivisions = static_cast<uint32_t>(p.subdivisions),
+                                        .half_size = p.half_size};
     }
   };
   return std::visit(Convert{}, mesh);
@@ -44,8 +47,8 @@ protocol::SelectScene select_scene_of(const kiosk::SceneConfig& scene) {
 
 std::vector<protocol::SceneObject> scene_cycle(const protocol::SceneObject& configured) {
   std::vector<protocol::SceneObject> out{configured};
-  const protocol::SceneObject defaults[] = {protocol::UvSphereParams{}, protocol::IcosphereParams{}, protocol::TorusParams{},
-                                            protocol::SmoothCubeParams{}};
+  const protocol::SceneObject defaults[] = {protocol::UvSphereParams{}, protocol::IcosphereParams{},
+                                            protocol::TorusParams{}, protocol::SmoothCubeParams{}};
   for (const protocol::SceneObject& o : defaults)
     if (o.index() != configured.index()) out.push_back(o);
   return out;
@@ -62,7 +65,8 @@ KioskSettings kiosk_settings_of(const kiosk::Config& file) {
   return k;
 }
 
-Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, protocol::Limits lowered, ServerConfig& out) {
+Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, protocol::Limits lowered,
+                         ServerConfig& out) {
   if (!given("--socket")) out.socket_path = file.sockets.unix_path;
   if (!given("--socket-mode")) out.socket_mode = file.sockets.mode;
   out.socket_group = file.sockets.group;

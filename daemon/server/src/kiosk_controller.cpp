@@ -4,8 +4,8 @@
 
 #include <string>
 
-#include "server/kiosk_config.h"
 #include "common/log.h"
+#include "server/kiosk_config.h"
 
 namespace envmap::server {
 
@@ -25,8 +25,8 @@ Status KioskController::start_devices() {
     notifier_.status("opening GPIO chip " + g->chip);
     std::unique_ptr<kiosk::GpioBackend> backend = devices_.gpio ? devices_.gpio() : nullptr;
     if (!backend) return Error{"[gpio]: this daemon was started without a GPIO backend"};
-    gpio_ = std::make_unique<kiosk::GpioController>(*g, std::move(backend),
-                                                     [this](kiosk::GpioAction a, unsigned line) { on_gpio_action(a, line); });
+    gpio_ = std::make_unique<kiosk::GpioController>(
+        *g, std::move(backend), [this](kiosk::GpioAction a, unsigned line) { on_gpio_action(a, line); });
     if (Status s = gpio_->start(); !s) return Error{"[gpio] chip \"" + g->chip + "\": " + s.error().message};
     if (gpio_->fd() >= 0) {
       auto t = loop_.add(gpio_->fd(), EPOLLIN, [this](uint32_t) {
@@ -34,8 +34,8 @@ Status KioskController::start_devices() {
       });
       if (!t) return t.error();
     }
-    log_info("GPIO: chip " + g->chip + ", " + std::to_string(g->inputs.size()) + " input(s), " + std::to_string(g->outputs.size()) +
-             " output(s)");
+    log_info("GPIO: chip " + g->chip + ", " + std::to_string(g->inputs.size()) + " input(s), " +
+             std::to_string(g->outputs.size()) + " output(s)");
   }
   if (const std::optional<kiosk::CameraConfig>& c = settings_.camera) {
     notifier_.status("starting the camera");
@@ -46,7 +46,8 @@ Status KioskController::start_devices() {
     Result<EventLoop::Token> t = loop_.add(camera_->fd(), EPOLLIN, [this](uint32_t) { on_camera_ready(); });
     if (!t) return t.error();
     camera_token_ = t.value();
-    log_info("camera: " + camera_source_->description() + ", feeding " + std::to_string(kiosk::fed_faces(*c).count()) + " face(s)");
+    log_info("camera: " + camera_source_->description() + ", feeding " + std::to_string(kiosk::fed_faces(*c).count()) +
+             " face(s)");
   }
   return ok_status();
 }
@@ -60,7 +61,8 @@ Status KioskController::load_configured_scene() {
 }
 
 void KioskController::reset_scene_cycle() {
-  scene_cycle_ = scene_cycle(settings_.scene ? settings_.scene->object : protocol::SceneObject{protocol::UvSphereParams{}});
+  scene_cycle_ =
+      scene_cycle(settings_.scene ? settings_.scene->object : protocol::SceneObject{protocol::UvSphereParams{}});
   scene_index_ = 0;
 }
 
@@ -78,8 +80,11 @@ void KioskController::reload_scene(std::function<void()> done) {
   const std::optional<protocol::SelectScene> configured = settings_.scene;
   work_.run_on_gl([configured](GlWorker& gl) { return gl.load_scene(configured); },
                   [this, done](const Status& s) {
-                    if (!s) log_error("SIGHUP: reloading the configured scene failed, the built-in default is shown: " + s.error().message);
-                    else log_info("SIGHUP: scene and environment reloaded");
+                    if (!s)
+                      log_error("SIGHUP: reloading the configured scene failed, the built-in default is shown: " +
+                                s.error().message);
+                    else
+                      log_info("SIGHUP: scene and environment reloaded");
                     reset_scene_cycle();
                     done();
                   });

@@ -18,19 +18,19 @@
 #include <iostream>
 #include <string>
 
+#include "common/log.h"
 #include "io/tone_map.h"
 #include "kiosk/camera_source.h"
 #include "kiosk/config_file.h"
 #include "server/kiosk_config.h"
 #include "server/listener.h"
-#include "common/log.h"
 #include "server/memfd.h"
 #include "server/server.h"
 
 using namespace envmap::server;
-using envmap::LogLevel;
 using envmap::log_error;
 using envmap::log_info;
+using envmap::LogLevel;
 using envmap::parse_log_level;
 using envmap::set_log_level;
 using envmap::set_log_program;
@@ -57,10 +57,11 @@ struct LoadedConfig {
   bool used = false;
 };
 
-envmap::Result<LoadedConfig> load_file_config(const std::string& explicit_path, const kiosk::ConfigOverrides& overrides) {
+envmap::Result<LoadedConfig> load_file_config(const std::string& explicit_path,
+                                              const kiosk::ConfigOverrides& overrides) {
   LoadedConfig out;
   envmap::Result<kiosk::Config> c = explicit_path.empty() ? kiosk::load_config_if_present(kiosk::kDefaultConfigPath)
-                                                           : kiosk::load_config(explicit_path);
+                                                          : kiosk::load_config(explicit_path);
   if (!c) return c.error();
   out.config = std::move(c.value());
   std::error_code ec;
@@ -80,10 +81,14 @@ bool parse_bytes(const std::string& text, uint64_t& out) {
   }
   const std::string suffix = text.substr(used);
   unsigned shift = 0;
-  if (suffix == "K" || suffix == "k") shift = 10;
-  else if (suffix == "M" || suffix == "m") shift = 20;
-  else if (suffix == "G" || suffix == "g") shift = 30;
-  else if (!suffix.empty()) return false;
+  if (suffix == "K" || suffix == "k")
+    shift = 10;
+  else if (suffix == "M" || suffix == "m")
+    shift = 20;
+  else if (suffix == "G" || suffix == "g")
+    shift = 30;
+  else if (!suffix.empty())
+    return false;
   if (n > (~0ull >> shift)) return false;
   out = static_cast<uint64_t>(n) << shift;
   return true;
@@ -121,66 +126,105 @@ int main(int argc, char** argv) {
 
   CLI::App app{"envmapd: renders mirror objects with omnidirectional environment mapping for clients on a socket"};
   app.set_version_flag("--version", "envmapd " ENVMAPD_VERSION);
-  app.add_option("--config", config_path, std::string("configuration file (default ") + kiosk::kDefaultConfigPath + ", if it exists)");
-  app.add_option("--set", assignments, "override a configuration key, KEY=VALUE (repeatable), e.g. --set atlas.gutter=4");
-  app.add_option("--check-config", check_path, "validate the configuration file (default: --config or the default path), print the report, exit 0 or 1")
+  app.add_option("--config", config_path,
+                 std::string("configuration file (default ") + kiosk::kDefaultConfigPath + ", if it exists)");
+  app.add_option("--set", assignments,
+                 "override a configuration key, KEY=VALUE (repeatable), e.g. --set atlas.gutter=4");
+  app.add_option(
+         "--check-config", check_path,
+         "validate the configuration file (default: --config or the default path), print the report, exit 0 or 1")
       ->expected(0, 1);
   bool want_cameras = false;
   app.add_flag("--list-cameras", want_cameras, "list the cameras [camera] id can name, exit 0 (1 when there is none)");
   app.add_option("--socket", config.socket_path, "Unix socket path (default " + default_socket_path() + ")");
   app.add_option("--socket-mode", socket_mode, "permissions of the socket file, octal")->capture_default_str();
-  auto* tcp = app.add_option("--tcp", config.tcp, "also listen on TCP HOST:PORT (loopback only unless --tcp-allow-remote)");
+  auto* tcp =
+      app.add_option("--tcp", config.tcp, "also listen on TCP HOST:PORT (loopback only unless --tcp-allow-remote)");
   app.add_flag("--tcp-allow-remote", config.tcp_allow_remote, "allow --tcp on a non-loopback address")->needs(tcp);
-  app.add_option("--backend", config.render.backend, "GL backend: auto, egl-device, egl-gbm, egl-surfaceless, osmesa, none")
+  app.add_option("--backend", config.render.backend,
+                 "GL backend: auto, egl-device, egl-gbm, egl-surfaceless, osmesa, none")
       ->capture_default_str();
   app.add_flag("--backend-fallback", config.render.backend_fallback,
                "if the named --backend fails, try the ones after it in the auto order (logged as a warning)");
   app.add_option("--face-size", config.scene.face_size, "cube face size of the built-in room, texels")
-      ->check(CLI::Range(1, 4096))->capture_default_str();
+      ->check(CLI::Range(1, 4096))
+      ->capture_default_str();
   app.add_option("--env-exposure", config.scene.environment_exposure_stops,
                  "exposure in stops of uploaded HDR environments (.hdr, .exr; each upload adds its own): "
                  "linear values times 2^stops, then the fitted ACES curve and sRGB")
-      ->check(CLI::Range(envmap::io::kMinExposureStops, envmap::io::kMaxExposureStops))->capture_default_str();
+      ->check(CLI::Range(envmap::io::kMinExposureStops, envmap::io::kMaxExposureStops))
+      ->capture_default_str();
   app.add_option("--sphere-triangles", config.scene.sphere_triangles, "tessellation of the default mirror sphere")
-      ->check(CLI::Range(size_t{6}, size_t{4} << 20))->capture_default_str();
-  app.add_option("--gutter", config.render.atlas_gutter, "atlas gutter, texels (0 is refused: a seam at every face edge)")->check(CLI::Range(1, 64))->capture_default_str();
+      ->check(CLI::Range(size_t{6}, size_t{4} << 20))
+      ->capture_default_str();
+  app.add_option("--gutter", config.render.atlas_gutter,
+                 "atlas gutter, texels (0 is refused: a seam at every face edge)")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
   app.add_flag("--mipmaps", config.render.mipmaps,
-               "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render may ask for bilinear)");
+               "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render "
+               "may ask for bilinear)");
   app.add_option("--max-direction-error", config.render.max_direction_error,
-                 "error-bounded refinement of the atlas modes' UV buffers, texels of the atlas face (0: off; a version 3 request may set its own)")
-      ->check(CLI::Range(0.0f, 1000.0f))->capture_default_str();
-  app.add_option("--max-clients", config.max_clients, "connections served at once")->check(CLI::Range(size_t{1}, size_t{4096}))->capture_default_str();
-  app.add_option("--max-meshes", config.max_meshes, "uploaded meshes alive at once")->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
-  app.add_option("--max-frame-bytes", lowered.max_frame_bytes, "largest frame either way (lowers the protocol limit)")->capture_default_str();
+                 "error-bounded refinement of the atlas modes' UV buffers, texels of the atlas face (0: off; a version "
+                 "3 request may set its own)")
+      ->check(CLI::Range(0.0f, 1000.0f))
+      ->capture_default_str();
+  app.add_option("--max-clients", config.max_clients, "connections served at once")
+      ->check(CLI::Range(size_t{1}, size_t{4096}))
+      ->capture_default_str();
+  app.add_option("--max-meshes", config.max_meshes, "uploaded meshes alive at once")
+      ->check(CLI::Range(size_t{1}, size_t{1024}))
+      ->capture_default_str();
+  app.add_option("--max-frame-bytes", lowered.max_frame_bytes, "largest frame either way (lowers the protocol limit)")
+      ->capture_default_str();
   app.add_option("--max-string-bytes", lowered.max_string_bytes, "longest string")->capture_default_str();
-  app.add_option("--max-image-dimension", lowered.max_image_dimension, "largest width or height")->capture_default_str();
+  app.add_option("--max-image-dimension", lowered.max_image_dimension, "largest width or height")
+      ->capture_default_str();
   app.add_option("--max-mesh-vertices", lowered.max_mesh_vertices, "largest upload_mesh")->capture_default_str();
-  app.add_option("--max-mesh-indices", lowered.max_mesh_indices, "largest upload_mesh index count")->capture_default_str();
-  app.add_option("--max-scene-triangles", lowered.max_scene_triangles, "largest built-in object")->capture_default_str();
-  app.add_option("--max-output-bytes", config.max_output_bytes, "unsent reply bytes per client; a reply that does not fit is answered limit_exceeded (0: max frame bytes)")
+  app.add_option("--max-mesh-indices", lowered.max_mesh_indices, "largest upload_mesh index count")
       ->capture_default_str();
-  app.add_option("--stall-timeout-ms", stall_ms, "disconnect a client whose unsent replies make no progress this long")->capture_default_str();
-  app.add_option("--shutdown-timeout-ms", shutdown_ms, "on SIGTERM, the longest wait for in-flight replies")->capture_default_str();
-  app.add_option("--memory-budget", memory_budget,
-                 "memory all clients together may make the daemon hold (meshes, scene, bodies, replies, memfd frames, work), "
-                 "bytes with an optional K/M/G suffix")
+  app.add_option("--max-scene-triangles", lowered.max_scene_triangles, "largest built-in object")
       ->capture_default_str();
-  app.add_option("--max-connections-per-peer", config.max_connections_per_peer, "connections per uid of a Unix peer (all TCP peers count as one)")
-      ->check(CLI::Range(size_t{1}, size_t{4096}))->capture_default_str();
+  app.add_option(
+         "--max-output-bytes", config.max_output_bytes,
+         "unsent reply bytes per client; a reply that does not fit is answered limit_exceeded (0: max frame bytes)")
+      ->capture_default_str();
+  app.add_option("--stall-timeout-ms", stall_ms, "disconnect a client whose unsent replies make no progress this long")
+      ->capture_default_str();
+  app.add_option("--shutdown-timeout-ms", shutdown_ms, "on SIGTERM, the longest wait for in-flight replies")
+      ->capture_default_str();
+  app.add_option(
+         "--memory-budget", memory_budget,
+         "memory all clients together may make the daemon hold (meshes, scene, bodies, replies, memfd frames, work), "
+         "bytes with an optional K/M/G suffix")
+      ->capture_default_str();
+  app.add_option("--max-connections-per-peer", config.max_connections_per_peer,
+                 "connections per uid of a Unix peer (all TCP peers count as one)")
+      ->check(CLI::Range(size_t{1}, size_t{4096}))
+      ->capture_default_str();
   app.add_option("--max-meshes-per-peer", config.max_meshes_per_peer, "uploaded meshes per peer")
-      ->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
-  app.add_option("--max-mesh-bytes-per-peer", config.max_mesh_bytes_per_peer, "bytes of uploaded meshes per peer (0: a quarter of the budget)")
+      ->check(CLI::Range(size_t{1}, size_t{1024}))
       ->capture_default_str();
-  app.add_option("--max-memfd-frames", config.max_memfd_frames, "memfd frames (and version 2 memfd atlases) in flight per connection (SPEC.md section 6)")
-      ->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
-  app.add_option("--max-memfd-bytes", config.max_memfd_bytes, "bytes of memfd frames in flight per connection (0: an eighth of the budget)")
+  app.add_option("--max-mesh-bytes-per-peer", config.max_mesh_bytes_per_peer,
+                 "bytes of uploaded meshes per peer (0: a quarter of the budget)")
+      ->capture_default_str();
+  app.add_option("--max-memfd-frames", config.max_memfd_frames,
+                 "memfd frames (and version 2 memfd atlases) in flight per connection (SPEC.md section 6)")
+      ->check(CLI::Range(size_t{1}, size_t{1024}))
+      ->capture_default_str();
+  app.add_option("--max-memfd-bytes", config.max_memfd_bytes,
+                 "bytes of memfd frames in flight per connection (0: an eighth of the budget)")
       ->capture_default_str();
   app.add_option("--hello-timeout-ms", hello_ms, "close a connection that sends no hello this long")
-      ->check(CLI::Range(100u, 3600000u))->capture_default_str();
+      ->check(CLI::Range(100u, 3600000u))
+      ->capture_default_str();
   app.add_option("--idle-timeout-ms", idle_ms, "close a connection idle this long (0: never)")->capture_default_str();
   app.add_option("--hang-timeout-ms", hang_ms, "a worker job without progress this long stops the watchdog pings")
-      ->check(CLI::Range(1000u, 3600000u))->capture_default_str();
-  app.add_option("--uv-cache-entries", config.uv_cache_entries, "UV buffers kept")->check(CLI::Range(size_t{1}, size_t{1024}))->capture_default_str();
+      ->check(CLI::Range(1000u, 3600000u))
+      ->capture_default_str();
+  app.add_option("--uv-cache-entries", config.uv_cache_entries, "UV buffers kept")
+      ->check(CLI::Range(size_t{1}, size_t{1024}))
+      ->capture_default_str();
   app.add_option("--log-level", log_level, "debug, info, warning or error")->capture_default_str();
   try {
     app.parse(argc, argv);
@@ -205,7 +249,9 @@ int main(int argc, char** argv) {
     }
   }
   if (app.count("--check-config")) {
-    const std::string path = !check_path.empty() ? check_path : !config_path.empty() ? config_path : kiosk::kDefaultConfigPath;
+    const std::string path = !check_path.empty()    ? check_path
+                             : !config_path.empty() ? config_path
+                                                    : kiosk::kDefaultConfigPath;
     const kiosk::ConfigCheck check = kiosk::check_config(path, overrides);
     std::fputs(check.report.c_str(), check.ok ? stdout : stderr);
     return check.ok ? 0 : 1;
@@ -253,13 +299,13 @@ int main(int argc, char** argv) {
   }
 
   if (!file->used || given("--socket-mode")) try {
-    size_t used = 0;
-    config.socket_mode = static_cast<unsigned>(std::stoul(socket_mode, &used, 8));
-    if (used != socket_mode.size() || config.socket_mode > 0777) throw std::invalid_argument("mode");
-  } catch (const std::exception&) {
-    log_error("--socket-mode must be an octal mode such as 0660");
-    return 2;
-  }
+      size_t used = 0;
+      config.socket_mode = static_cast<unsigned>(std::stoul(socket_mode, &used, 8));
+      if (used != socket_mode.size() || config.socket_mode > 0777) throw std::invalid_argument("mode");
+    } catch (const std::exception&) {
+      log_error("--socket-mode must be an octal mode such as 0660");
+      return 2;
+    }
   if (auto bad = config.limits.check()) {
     log_error("limits: " + *bad);
     return 2;

@@ -141,9 +141,12 @@ Result<WritableMemfd> MemfdPool::take(size_t size) {
     std::erase(wanted_, size);
     wanted_.push_back(size);
     while (wanted_.size() > std::max<size_t>(options_.sizes, 1)) wanted_.erase(wanted_.begin());
-    std::erase_if(ready_, [&](const WritableMemfd& m) { return std::find(wanted_.begin(), wanted_.end(), m.size()) == wanted_.end(); });
+    std::erase_if(ready_, [&](const WritableMemfd& m) {
+      return std::find(wanted_.begin(), wanted_.end(), m.size()) == wanted_.end();
+    });
     worker_failed_ = false;
-    const auto it = std::find_if(ready_.begin(), ready_.end(), [&](const WritableMemfd& m) { return m.size() == size; });
+    const auto it =
+        std::find_if(ready_.begin(), ready_.end(), [&](const WritableMemfd& m) { return m.size() == size; });
     if (it != ready_.end()) {
       WritableMemfd taken = std::move(*it);
       ready_.erase(it);
@@ -191,7 +194,8 @@ size_t MemfdPool::next_to_prepare() const {
   for (auto it = wanted_.rbegin(); it != wanted_.rend(); ++it) {  // the most recent size first
     const size_t size = *it;
     if (size == 0 || size > options_.max_ready_bytes - std::min(options_.max_ready_bytes, ready_bytes())) continue;
-    const bool have = std::any_of(ready_.begin(), ready_.end(), [&](const WritableMemfd& m) { return m.size() == size; });
+    const bool have =
+        std::any_of(ready_.begin(), ready_.end(), [&](const WritableMemfd& m) { return m.size() == size; });
     if (!have) return size;
   }
   return 0;

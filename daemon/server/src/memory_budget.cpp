@@ -19,10 +19,14 @@ std::string_view memory_use_name(MemoryUse use) {
 
 std::string format_bytes(uint64_t bytes) {
   char text[32];
-  if (bytes < (uint64_t{1} << 10)) std::snprintf(text, sizeof text, "%llu B", static_cast<unsigned long long>(bytes));
-  else if (bytes < (uint64_t{1} << 20)) std::snprintf(text, sizeof text, "%.1f KiB", static_cast<double>(bytes) / 1024.0);
-  else if (bytes < (uint64_t{1} << 30)) std::snprintf(text, sizeof text, "%.1f MiB", static_cast<double>(bytes) / 1048576.0);
-  else std::snprintf(text, sizeof text, "%.2f GiB", static_cast<double>(bytes) / 1073741824.0);
+  if (bytes < (uint64_t{1} << 10))
+    std::snprintf(text, sizeof text, "%llu B", static_cast<unsigned long long>(bytes));
+  else if (bytes < (uint64_t{1} << 20))
+    std::snprintf(text, sizeof text, "%.1f KiB", static_cast<double>(bytes) / 1024.0);
+  else if (bytes < (uint64_t{1} << 30))
+    std::snprintf(text, sizeof text, "%.1f MiB", static_cast<double>(bytes) / 1048576.0);
+  else
+    std::snprintf(text, sizeof text, "%.2f GiB", static_cast<double>(bytes) / 1073741824.0);
   return text;
 }
 
@@ -97,8 +101,8 @@ uint64_t MemoryBudget::available() const {
 }
 
 std::string MemoryBudget::refusal(std::string_view what, uint64_t wanted) const {
-  return "over the memory budget: " + format_bytes(wanted) + " wanted for " + std::string(what) + ", " + format_bytes(available()) +
-         " of " + format_bytes(total_) + " free (--memory-budget)";
+  return "over the memory budget: " + format_bytes(wanted) + " wanted for " + std::string(what) + ", " +
+         format_bytes(available()) + " of " + format_bytes(total_) + " free (--memory-budget)";
 }
 
 }  // namespace envmap::server

@@ -17,7 +17,8 @@ MeshTable::Refusal MeshTable::admits(PeerKey peer, uint64_t bytes) const {
   return Refusal::None;
 }
 
-std::optional<protocol::MeshId> MeshTable::add(std::shared_ptr<const Mesh> mesh, ClientId owner, PeerKey peer, Reservation memory) {
+std::optional<protocol::MeshId> MeshTable::add(std::shared_ptr<const Mesh> mesh, ClientId owner, PeerKey peer,
+                                               Reservation memory) {
   const uint64_t bytes = mesh_bytes(*mesh);
   if (admits(peer, bytes) != Refusal::None) return std::nullopt;
   size_t index = slots_.size();
@@ -47,9 +48,13 @@ std::optional<protocol::ErrorCode> MeshTable::check(protocol::MeshId id) const {
   return std::nullopt;
 }
 
-std::shared_ptr<const Mesh> MeshTable::get(protocol::MeshId id) const { return check(id) ? nullptr : slots_[id.index].mesh; }
+std::shared_ptr<const Mesh> MeshTable::get(protocol::MeshId id) const {
+  return check(id) ? nullptr : slots_[id.index].mesh;
+}
 
-bool MeshTable::owned_by(protocol::MeshId id, ClientId client) const { return !check(id) && slots_[id.index].owner == client; }
+bool MeshTable::owned_by(protocol::MeshId id, ClientId client) const {
+  return !check(id) && slots_[id.index].owner == client;
+}
 
 void MeshTable::free_slot(Slot& s) {
   s.live = false;
@@ -86,11 +91,13 @@ size_t MeshTable::live() const {
 }
 
 size_t MeshTable::owned_by(ClientId client) const {
-  return static_cast<size_t>(std::count_if(slots_.begin(), slots_.end(), [&](const Slot& s) { return s.live && s.owner == client; }));
+  return static_cast<size_t>(
+      std::count_if(slots_.begin(), slots_.end(), [&](const Slot& s) { return s.live && s.owner == client; }));
 }
 
 size_t MeshTable::live_of(PeerKey peer) const {
-  return static_cast<size_t>(std::count_if(slots_.begin(), slots_.end(), [&](const Slot& s) { return s.live && s.peer == peer; }));
+  return static_cast<size_t>(
+      std::count_if(slots_.begin(), slots_.end(), [&](const Slot& s) { return s.live && s.peer == peer; }));
 }
 
 uint64_t MeshTable::bytes_of(PeerKey peer) const {

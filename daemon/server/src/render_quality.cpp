@@ -13,7 +13,8 @@ ResolvedQuality resolve_quality(const protocol::Render& request, const RenderSer
   if (!request.quality) return q;
   const protocol::RenderQuality& asked = *request.quality;
   if (sets_direction_error(asked.flags)) q.max_direction_error = asked.max_direction_error;
-  if (asked.texture_filter != protocol::TextureFilter::Default) q.mipmapped = asked.texture_filter == protocol::TextureFilter::Trilinear;
+  if (asked.texture_filter != protocol::TextureFilter::Default)
+    q.mipmapped = asked.texture_filter == protocol::TextureFilter::Trilinear;
   q.reference_samples = asked.reference_samples > 1 ? static_cast<int>(asked.reference_samples) : 1;
   q.mipmapped = q.mipmapped && daemon.mipmaps;  // quality_refusal refuses trilinear without chains first
   return q;
@@ -24,14 +25,16 @@ float resolve_direction_error(const protocol::GetUvs& request, const RenderServi
   return daemon.max_direction_error;
 }
 
-std::optional<std::string> quality_refusal(const protocol::Render& request, gl::RenderMode mode, const RenderServiceOptions& daemon) {
+std::optional<std::string> quality_refusal(const protocol::Render& request, gl::RenderMode mode,
+                                           const RenderServiceOptions& daemon) {
   if (!request.quality) return std::nullopt;
   const protocol::RenderQuality& q = *request.quality;
   const std::string name(gl::mode_name(mode));
   if (sets_direction_error(q.flags) && q.max_direction_error > 0.0f && !gl::mode_uses_uv_buffer(mode))
     return "max_direction_error refines the UV buffer of atlas and atlas-proj, not mode " + name;
   if (q.texture_filter == protocol::TextureFilter::Trilinear) {
-    if (!gl::mode_samples_environment_textures(mode)) return "texture_filter trilinear: mode " + name + " samples no environment texture";
+    if (!gl::mode_samples_environment_textures(mode))
+      return "texture_filter trilinear: mode " + name + " samples no environment texture";
     if (!daemon.mipmaps) return "texture_filter trilinear needs mip chains: this daemon runs without --mipmaps";
   }
   if (q.reference_samples > 1 && mode != gl::RenderMode::Raytrace)
@@ -44,9 +47,9 @@ std::optional<std::string> trace_rays_refusal(const protocol::Render& request) {
   const uint64_t n = request.quality->reference_samples;
   const uint64_t rays = uint64_t{request.width} * request.height * n * n;
   if (rays <= kMaxSupersampledRays) return std::nullopt;
-  return "a " + std::to_string(request.width) + "x" + std::to_string(request.height) + " trace at " + std::to_string(n) + "x" +
-         std::to_string(n) + " rays per pixel is " + std::to_string(rays) + " rays, more than the " +
-         std::to_string(kMaxSupersampledRays) + " a supersampled trace may cast";
+  return "a " + std::to_string(request.width) + "x" + std::to_string(request.height) + " trace at " +
+         std::to_string(n) + "x" + std::to_string(n) + " rays per pixel is " + std::to_string(rays) +
+         " rays, more than the " + std::to_string(kMaxSupersampledRays) + " a supersampled trace may cast";
 }
 
 }  // namespace envmap::server

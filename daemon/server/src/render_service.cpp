@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <string>
 
-#include "geometry/raytracer.h"
 #include "common/log.h"
+#include "geometry/raytracer.h"
 
 namespace envmap::server {
 
@@ -30,7 +30,9 @@ gl::BackendSelection RenderService::backend_selection() const {
   return renderer_ ? renderer_->context().selection() : gl::BackendSelection{.requested = "none", .failed = {}};
 }
 
-std::string RenderService::describe() const { return renderer_ ? renderer_->context().describe() : "no GL (backend none)"; }
+std::string RenderService::describe() const {
+  return renderer_ ? renderer_->context().describe() : "no GL (backend none)";
+}
 
 Status RenderService::sync(const SceneState& scene) {
   if (uploaded_environment_ != scene.environment_generation()) {

@@ -8,11 +8,11 @@
 #include <algorithm>
 #include <string>
 
+#include "common/log.h"
 #include "gl/atlas_image.h"
 #include "gl/context.h"
 #include "server/atlas_job.h"
 #include "server/kiosk_controller.h"
-#include "common/log.h"
 #include "server/render_quality.h"
 #include "server/wire_convert.h"
 #include "server/work_estimates.h"
@@ -25,7 +25,8 @@ using protocol::MessageType;
 namespace {
 
 uint64_t elapsed_ns(std::chrono::steady_clock::time_point since) {
-  return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - since).count());
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - since).count());
 }
 
 std::optional<protocol::Backend> wire_backend(std::string_view name) {
@@ -50,8 +51,9 @@ constexpr uint16_t type_of(MessageType t) { return static_cast<uint16_t>(t); }
 
 // The types version 2 added: a version 1 connection does not have them (SPEC.md §8).
 bool version2_only(uint16_t type) {
-  return type == type_of(MessageType::ReleaseFrame) || type == type_of(MessageType::GetResources) || type == type_of(MessageType::KeepMesh) ||
-         type == type_of(MessageType::GetAtlas) || type == type_of(MessageType::Subscribe);
+  return type == type_of(MessageType::ReleaseFrame) || type == type_of(MessageType::GetResources) ||
+         type == type_of(MessageType::KeepMesh) || type == type_of(MessageType::GetAtlas) ||
+         type == type_of(MessageType::Subscribe);
 }
 
 uint32_t clamp32(uint64_t v) { return static_cast<uint32_t>(std::min<uint64_t>(v, UINT32_MAX)); }
@@ -63,16 +65,23 @@ uint64_t upload_input_bytes(protocol::MessageType type, uint64_t body) {
 }
 
 MeshTable::Limits mesh_limits(const ServerConfig& c) {
-  return MeshTable::Limits{.max_meshes = c.max_meshes,
-                           .max_meshes_per_peer = c.max_meshes_per_peer,
-                           .max_bytes_per_peer = c.max_mesh_bytes_per_peer ? c.max_mesh_bytes_per_peer : c.memory_budget / 4};
+  return MeshTable::Limits{
+      .max_meshes = c.max_meshes,
+      .max_meshes_per_peer = c.max_meshes_per_peer,
+      .max_bytes_per_peer = c.max_mesh_bytes_per_peer ? c.max_mesh_bytes_per_peer : c.memory_budget / 4};
 }
 
 }  // namespace
 
 RequestHandler::RequestHandler(const ServerConfig& config, MemoryBudget& budget, Transport& transport, WorkQueue& work,
                                const KioskController& kiosk, protocol::StatsReply& stats)
-    : config_(config), budget_(budget), transport_(transport), work_(work), kiosk_(kiosk), stats_(stats), meshes_(mesh_limits(config)) {}
+    : config_(config),
+      budget_(budget),
+      transport_(transport),
+      work_(work),
+      kiosk_(kiosk),
+      stats_(stats),
+      meshes_(mesh_limits(config)) {}
 
 std::optional<protocol::MessageError> RequestHandler::admit_upload(Session& s, const protocol::FrameHeader& h) {
   const auto type = h.message_type();
@@ -85,24 +94,28 @@ std::optional<protocol::MessageError> RequestHandler::admit_upload(Session& s, c
       case MeshTable::Refusal::NoSlot:
         return protocol::MessageError{ErrorCode::Busy, "every mesh slot is taken (max_meshes); release one"};
       case MeshTable::Refusal::PeerCount:
-        return protocol::MessageError{ErrorCode::OverBudget, describe(s.peer) + " holds " + std::to_string(meshes_.live_of(s.peer)) +
+        return protocol::MessageError{ErrorCode::OverBudget, describe(s.peer) + " holds " +
+                                                                 std::to_string(meshes_.live_of(s.peer)) +
                                                                  " meshes already (max_meshes_per_peer); release one"};
       case MeshTable::Refusal::PeerBytes:
-        return protocol::MessageError{ErrorCode::OverBudget, describe(s.peer) + " holds " + format_bytes(meshes_.bytes_of(s.peer)) +
-                                                                 " of meshes; this one would pass max_mesh_bytes_per_peer = " +
-                                                                 format_bytes(meshes_.limits().max_bytes_per_peer)};
+        return protocol::MessageError{ErrorCode::OverBudget,
+                                      describe(s.peer) + " holds " + format_bytes(meshes_.bytes_of(s.peer)) +
+                                          " of meshes; this one would pass max_mesh_bytes_per_peer = " +
+                                          format_bytes(meshes_.limits().max_bytes_per_peer)};
     }
   }
   const uint64_t wanted = upload_input_bytes(type, h.body_length);
   Reservation r = budget_.try_reserve(MemoryUse::Input, wanted);
-  if (r.empty()) return protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("this upload", wanted) + "; body discarded"};
+  if (r.empty())
+    return protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("this upload", wanted) + "; body discarded"};
   s.inputs.push_back(std::move(r));
   return std::nullopt;
 }
 
 void RequestHandler::on_session_closed(Session& s) {
   work_.forget(s);
-  if (size_t n = meshes_.release_owned_by(s.id)) log_debug(s.name + ": released its " + std::to_string(n) + " mesh(es)");
+  if (size_t n = meshes_.release_owned_by(s.id))
+    log_debug(s.name + ": released its " + std::to_string(n) + " mesh(es)");
 }
 
 void RequestHandler::on_frame(Session& s, protocol::Frame& frame) {
@@ -116,10 +129,13 @@ void RequestHandler::on_frame(Session& s, protocol::Frame& frame) {
     s.inputs.pop_front();
   }
   if (version2_only(type) && s.hello_done && s.version < 2)
-    return transport_.send_error(s, id, ErrorCode::UnknownMessageType, type, "message type " + std::to_string(type) + " needs protocol version 2");
+    return transport_.send_error(s, id, ErrorCode::UnknownMessageType, type,
+                                 "message type " + std::to_string(type) + " needs protocol version 2");
   const bool is_hello = type == type_of(MessageType::Hello);
-  if (stopping_ && !is_hello) return transport_.send_error(s, id, ErrorCode::ShuttingDown, type, "the daemon is shutting down");
-  if (!s.hello_done && !is_hello) return transport_.send_error(s, id, ErrorCode::HelloRequired, type, "the first request must be hello");
+  if (stopping_ && !is_hello)
+    return transport_.send_error(s, id, ErrorCode::ShuttingDown, type, "the daemon is shutting down");
+  if (!s.hello_done && !is_hello)
+    return transport_.send_error(s, id, ErrorCode::HelloRequired, type, "the first request must be hello");
   if (upload) {
     // Parsing a large body is work: the decode thread does it, with the body's reservation.
     return post_upload(s, std::move(frame), std::move(input));
@@ -145,9 +161,12 @@ protocol::HelloReply RequestHandler::hello_reply(const Session& s, uint32_t vers
   r.capabilities.active_backend = wire_backend(work_.gl().backend_name()).value_or(protocol::Backend::EglSurfaceless);
   if (version >= 2) {  // what was asked for, and a fallback's reason (gl/context.h; SPEC.md §5.12)
     const gl::BackendSelection& selection = work_.gl().backend_selection();
-    if (selection.requested == "auto") r.capabilities.requested_backend = protocol::BackendRequest::Auto;
-    else if (selection.requested == "none") r.capabilities.requested_backend = protocol::BackendRequest::None;
-    else if (auto b = wire_backend(selection.requested)) r.capabilities.requested_backend = static_cast<protocol::BackendRequest>(*b);
+    if (selection.requested == "auto")
+      r.capabilities.requested_backend = protocol::BackendRequest::Auto;
+    else if (selection.requested == "none")
+      r.capabilities.requested_backend = protocol::BackendRequest::None;
+    else if (auto b = wire_backend(selection.requested))
+      r.capabilities.requested_backend = static_cast<protocol::BackendRequest>(*b);
     r.capabilities.backend_fallback_reason = fit_string(selection.fallback_reason(), config_.limits.max_string_bytes);
   }
   r.limits = config_.limits;
@@ -157,12 +176,15 @@ protocol::HelloReply RequestHandler::hello_reply(const Session& s, uint32_t vers
 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::Hello& m) {
   const uint16_t type = type_of(MessageType::Hello);
-  if (s.hello_done) return transport_.send_error(s, id, ErrorCode::HelloRepeated, type, "hello was already done on this connection");
+  if (s.hello_done)
+    return transport_.send_error(s, id, ErrorCode::HelloRepeated, type, "hello was already done on this connection");
   const std::optional<uint32_t> version = protocol::negotiate_version({m.min_version, m.max_version});
   if (!version) {
     transport_.send_error(s, id, ErrorCode::UnsupportedVersion, type,
-                          "no common protocol version: client speaks " + std::to_string(m.min_version) + ".." + std::to_string(m.max_version) +
-                   ", daemon " + std::to_string(protocol::kMinProtocolVersion) + ".." + std::to_string(protocol::kMaxProtocolVersion));
+                          "no common protocol version: client speaks " + std::to_string(m.min_version) + ".." +
+                              std::to_string(m.max_version) + ", daemon " +
+                              std::to_string(protocol::kMinProtocolVersion) + ".." +
+                              std::to_string(protocol::kMaxProtocolVersion));
     s.closing = true;
     return;
   }
@@ -177,34 +199,42 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::SelectScene
   const uint16_t type = type_of(MessageType::SelectScene);
   std::shared_ptr<const Mesh> uploaded;
   if (const auto* mesh_id = std::get_if<protocol::MeshId>(&m.object)) {
-    if (auto code = meshes_.check(*mesh_id)) return transport_.send_error(s, id, *code, type, "select_scene.object: mesh id names no live mesh");
+    if (auto code = meshes_.check(*mesh_id))
+      return transport_.send_error(s, id, *code, type, "select_scene.object: mesh id names no live mesh");
     uploaded = meshes_.get(*mesh_id);
   } else if (builtin_triangles(m.object) > config_.limits.max_scene_triangles) {
-    return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
-                                 "select_scene.object: more than max_scene_triangles = " + std::to_string(config_.limits.max_scene_triangles));
+    return transport_.send_error(
+        s, id, ErrorCode::LimitExceeded, type,
+        "select_scene.object: more than max_scene_triangles = " + std::to_string(config_.limits.max_scene_triangles));
   }
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
-  work_.gl_thread().post([this, client, id, m, uploaded, token] {
-    std::optional<protocol::MessageError> err = work_.gl().select(m, uploaded);
-    work_.mailbox().post([this, client, id, err, token] {
-      if (Session* live = transport_.find(client)) {
-        if (err) transport_.send_error(*live, id, type_of(MessageType::SelectScene), *err);
-        else transport_.send(*live, protocol::Ack{}, id);
-      }
-      work_.finish_job(client, token);
-    });
-  }, token);
+  work_.gl_thread().post(
+      [this, client, id, m, uploaded, token] {
+        std::optional<protocol::MessageError> err = work_.gl().select(m, uploaded);
+        work_.mailbox().post([this, client, id, err, token] {
+          if (Session* live = transport_.find(client)) {
+            if (err)
+              transport_.send_error(*live, id, type_of(MessageType::SelectScene), *err);
+            else
+              transport_.send(*live, protocol::Ack{}, id);
+          }
+          work_.finish_job(client, token);
+        });
+      },
+      token);
 }
 
-void RequestHandler::handle(Session&, uint64_t, protocol::UploadMesh&) {}               // decoded on the decode thread (uploads.cpp)
+void RequestHandler::handle(Session&, uint64_t, protocol::UploadMesh&) {}  // decoded on the decode thread (uploads.cpp)
 void RequestHandler::handle(Session&, uint64_t, const protocol::UploadEnvironment&) {}  // likewise
 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::ReleaseMesh& m) {
   const uint16_t type = type_of(MessageType::ReleaseMesh);
-  if (auto code = meshes_.check(m.mesh)) return transport_.send_error(s, id, *code, type, "release_mesh: no live mesh with that id");
+  if (auto code = meshes_.check(m.mesh))
+    return transport_.send_error(s, id, *code, type, "release_mesh: no live mesh with that id");
   if (!meshes_.owned_by(m.mesh, s.id))
-    return transport_.send_error(s, id, ErrorCode::NotOwner, type, "release_mesh: the mesh belongs to another connection");
+    return transport_.send_error(s, id, ErrorCode::NotOwner, type,
+                                 "release_mesh: the mesh belongs to another connection");
   meshes_.release(m.mesh);
   stats_.meshes_live = meshes_.live();
   transport_.send(s, protocol::Ack{}, id);
@@ -212,21 +242,26 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::ReleaseMesh
 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::KeepMesh& m) {
   const uint16_t type = type_of(MessageType::KeepMesh);
-  if (auto code = meshes_.check(m.mesh)) return transport_.send_error(s, id, *code, type, "keep_mesh: no live mesh with that id");
-  if (!meshes_.owned_by(m.mesh, s.id)) return transport_.send_error(s, id, ErrorCode::NotOwner, type, "keep_mesh: the mesh belongs to another connection");
+  if (auto code = meshes_.check(m.mesh))
+    return transport_.send_error(s, id, *code, type, "keep_mesh: no live mesh with that id");
+  if (!meshes_.owned_by(m.mesh, s.id))
+    return transport_.send_error(s, id, ErrorCode::NotOwner, type, "keep_mesh: the mesh belongs to another connection");
   const auto& uids = config_.persistent_mesh_uids;
   if (s.peer.tcp || std::find(uids.begin(), uids.end(), s.peer.uid) == uids.end())
-    return transport_.send_error(s, id, ErrorCode::NotOwner, type, "keep_mesh: " + describe(s.peer) + " may not keep meshes (persistent_mesh_uids)");
+    return transport_.send_error(s, id, ErrorCode::NotOwner, type,
+                                 "keep_mesh: " + describe(s.peer) + " may not keep meshes (persistent_mesh_uids)");
   meshes_.make_persistent(m.mesh);
   transport_.send(s, protocol::Ack{}, id);
 }
 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::ReleaseFrame& m) {
   auto& frames = s.memfd_frames;
-  auto it = std::find_if(frames.begin(), frames.end(), [&](const Session::MemfdFrame& f) { return f.sequence == m.sequence; });
+  auto it = std::find_if(frames.begin(), frames.end(),
+                         [&](const Session::MemfdFrame& f) { return f.sequence == m.sequence; });
   if (it == frames.end())
-    return transport_.send_error(s, id, ErrorCode::InvalidField, type_of(MessageType::ReleaseFrame),
-                                 "release_frame: no memfd frame " + std::to_string(m.sequence) + " in flight on this connection");
+    return transport_.send_error(
+        s, id, ErrorCode::InvalidField, type_of(MessageType::ReleaseFrame),
+        "release_frame: no memfd frame " + std::to_string(m.sequence) + " in flight on this connection");
   frames.erase(it);  // its reservation goes with it
   transport_.send(s, protocol::Ack{}, id);
 }
@@ -235,11 +270,14 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
   const uint16_t type = type_of(MessageType::Render);
   const gl::RenderMode mode = to_gl(m.mode);
   if (!work_.gl().has_gl() && mode != gl::RenderMode::Raytrace)
-    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, "this daemon runs without GL: only raytrace renders");
+    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type,
+                                 "this daemon runs without GL: only raytrace renders");
   if (m.box_projection && mode != gl::RenderMode::Raytrace && !gl::mode_supports_box_projection(mode))
-    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, "box projection does not apply to mode " + std::string(gl::mode_name(mode)));
+    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type,
+                                 "box projection does not apply to mode " + std::string(gl::mode_name(mode)));
   if (m.box_projection && !work_.gl().scene_has_room())
-    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, "box projection needs a room (select_scene.room)");
+    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type,
+                                 "box projection needs a room (select_scene.room)");
   if (std::optional<std::string> refused = quality_refusal(m, mode, config_.render))
     return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, *refused);
   if (m.delivery == protocol::Delivery::Memfd && !s.can_pass_fds)
@@ -248,18 +286,24 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
   // 8) must fit max_frame_bytes, and a raw memfd image too. 64-bit: the decoder bounded width and
   // height. A PNG's size is known only once encoded: the job checks it then.
   const uint64_t raw = uint64_t{m.width} * m.height * 4;
-  const uint64_t frame_bytes = m.delivery == protocol::Delivery::Inline ? raw_inline_frame_bytes(m.width, m.height, s.version) : raw;
+  const uint64_t frame_bytes =
+      m.delivery == protocol::Delivery::Inline ? raw_inline_frame_bytes(m.width, m.height, s.version) : raw;
   if (m.format == protocol::ImageFormat::RawRgba8 && frame_bytes > config_.limits.max_frame_bytes)
     return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
-                                 "a " + std::to_string(m.width) + "x" + std::to_string(m.height) + " raw frame is " + std::to_string(frame_bytes) +
-                          " bytes, more than max_frame_bytes = " + std::to_string(config_.limits.max_frame_bytes) + "; ask for png or memfd");
+                                 "a " + std::to_string(m.width) + "x" + std::to_string(m.height) + " raw frame is " +
+                                     std::to_string(frame_bytes) + " bytes, more than max_frame_bytes = " +
+                                     std::to_string(config_.limits.max_frame_bytes) + "; ask for png or memfd");
   // A frame whose image alone is larger than a connection may have in flight can never be sent.
-  if (m.delivery == protocol::Delivery::Memfd && m.format == protocol::ImageFormat::RawRgba8 && raw > config_.max_memfd_bytes)
+  if (m.delivery == protocol::Delivery::Memfd && m.format == protocol::ImageFormat::RawRgba8 &&
+      raw > config_.max_memfd_bytes)
     return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
-                                 "a " + format_bytes(raw) + " memfd frame is more than a connection may have in flight (max_memfd_bytes = " +
-                          format_bytes(config_.max_memfd_bytes) + ")");
-  if (std::optional<std::string> refused = trace_rays_refusal(m)) return transport_.send_error(s, id, ErrorCode::LimitExceeded, type, *refused);
-  if (Status v = validate_pose(pose_of(m)); !v) return transport_.send_error(s, id, ErrorCode::InvalidField, type, "render: " + v.error().message);
+                                 "a " + format_bytes(raw) +
+                                     " memfd frame is more than a connection may have in flight (max_memfd_bytes = " +
+                                     format_bytes(config_.max_memfd_bytes) + ")");
+  if (std::optional<std::string> refused = trace_rays_refusal(m))
+    return transport_.send_error(s, id, ErrorCode::LimitExceeded, type, *refused);
+  if (Status v = validate_pose(pose_of(m)); !v)
+    return transport_.send_error(s, id, ErrorCode::InvalidField, type, "render: " + v.error().message);
   work_.submit_render(s, id, kiosk_.with_kiosk_pose(m));
 }
 
@@ -267,16 +311,19 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetUvs& m) 
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
   const uint32_t version = s.version;
-  work_.gl_thread().post([this, client, id, m, version, token] {
-    auto outcome = std::make_shared<JobOutcome>(work_.gl().get_uvs(m, id, version, *token));
-    work_.mailbox().post([this, client, id, outcome, token] {
-      // Cancelled here means SIGTERM (a disconnect leaves nobody to answer): say so, not superseded.
-      if (outcome->cancelled && stopping_)
-        outcome->error = protocol::MessageError{ErrorCode::ShuttingDown, "get_uvs: the daemon is shutting down"};
-      if (Session* live = transport_.find(client)) transport_.queue_reply(*live, id, type_of(MessageType::GetUvs), std::move(*outcome));
-      work_.finish_job(client, token);
-    });
-  }, token);
+  work_.gl_thread().post(
+      [this, client, id, m, version, token] {
+        auto outcome = std::make_shared<JobOutcome>(work_.gl().get_uvs(m, id, version, *token));
+        work_.mailbox().post([this, client, id, outcome, token] {
+          // Cancelled here means SIGTERM (a disconnect leaves nobody to answer): say so, not superseded.
+          if (outcome->cancelled && stopping_)
+            outcome->error = protocol::MessageError{ErrorCode::ShuttingDown, "get_uvs: the daemon is shutting down"};
+          if (Session* live = transport_.find(client))
+            transport_.queue_reply(*live, id, type_of(MessageType::GetUvs), std::move(*outcome));
+          work_.finish_job(client, token);
+        });
+      },
+      token);
 }
 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetAtlas& m) {
@@ -292,34 +339,42 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetAtlas& m
   const uint64_t w = static_cast<uint64_t>(level_layout.width()), h = static_cast<uint64_t>(level_layout.height());
   const uint64_t raw = w * h * 4;
   const bool png = m.format == protocol::ImageFormat::Png;
-  if (!png && m.delivery == protocol::Delivery::Inline && 24 + protocol::kAtlasFixedBodySize + pad8(raw) > config_.limits.max_frame_bytes)
+  if (!png && m.delivery == protocol::Delivery::Inline &&
+      24 + protocol::kAtlasFixedBodySize + pad8(raw) > config_.limits.max_frame_bytes)
     return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
-                                 "a raw " + std::to_string(w) + "x" + std::to_string(h) + " atlas does not fit max_frame_bytes = " +
+                                 "a raw " + std::to_string(w) + "x" + std::to_string(h) +
+                                     " atlas does not fit max_frame_bytes = " +
                                      std::to_string(config_.limits.max_frame_bytes) + "; ask for png or memfd");
   Reservation memfd;
   if (m.delivery == protocol::Delivery::Memfd) {
     const uint64_t size = png ? png_bound(static_cast<uint32_t>(w), static_cast<uint32_t>(h)) : raw;
     if (size > config_.max_memfd_bytes)
       return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
-                                   "a " + format_bytes(size) + " memfd atlas is more than a connection may have in flight (max_memfd_bytes = " +
+                                   "a " + format_bytes(size) +
+                                       " memfd atlas is more than a connection may have in flight (max_memfd_bytes = " +
                                        format_bytes(config_.max_memfd_bytes) + ")");
     if (s.memfd_frames.size() >= config_.max_memfd_frames || s.memfd_bytes() + size > config_.max_memfd_bytes)
       return transport_.send_error(s, id, ErrorCode::Busy, type,
-                                   std::to_string(s.memfd_frames.size()) + " memfd frames in flight (max_memfd_frames = " +
+                                   std::to_string(s.memfd_frames.size()) +
+                                       " memfd frames in flight (max_memfd_frames = " +
                                        std::to_string(config_.max_memfd_frames) + "); release_frame one and ask again");
     memfd = budget_.try_reserve(MemoryUse::Memfd, size);
-    if (memfd.empty()) return transport_.send_error(s, id, ErrorCode::OverBudget, type, budget_.refusal("this memfd atlas", size));
+    if (memfd.empty())
+      return transport_.send_error(s, id, ErrorCode::OverBudget, type, budget_.refusal("this memfd atlas", size));
   }
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
   auto memory = std::make_shared<Reservation>(std::move(memfd));
-  work_.gl_thread().post([this, client, id, m, memory, token] {
-    auto outcome = std::make_shared<JobOutcome>(work_.gl().get_atlas(m, id, std::move(*memory)));
-    work_.mailbox().post([this, client, id, outcome, token] {
-      if (Session* live = transport_.find(client)) transport_.queue_reply(*live, id, type_of(MessageType::GetAtlas), std::move(*outcome));
-      work_.finish_job(client, token);
-    });
-  }, token);
+  work_.gl_thread().post(
+      [this, client, id, m, memory, token] {
+        auto outcome = std::make_shared<JobOutcome>(work_.gl().get_atlas(m, id, std::move(*memory)));
+        work_.mailbox().post([this, client, id, outcome, token] {
+          if (Session* live = transport_.find(client))
+            transport_.queue_reply(*live, id, type_of(MessageType::GetAtlas), std::move(*outcome));
+          work_.finish_job(client, token);
+        });
+      },
+      token);
 }
 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::Subscribe& m) {
@@ -342,7 +397,8 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetStats&) 
   // Version 3's list has room for counters the fixed layout never had (SPEC.md §5.10).
   if (s.version >= 3) {
     r.counter_list = true;
-    r.more = {{"environment_full_uploads", c.environment_full_uploads}, {"environment_face_uploads", c.environment_face_uploads}};
+    r.more = {{"environment_full_uploads", c.environment_full_uploads},
+              {"environment_face_uploads", c.environment_face_uploads}};
   }
   transport_.send(s, r, id);
 }
@@ -374,6 +430,8 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetResource
   transport_.send(s, r, id);
 }
 
-void RequestHandler::handle(Session& s, uint64_t id, const protocol::Ping& m) { transport_.send(s, protocol::Pong{m.payload}, id); }
+void RequestHandler::handle(Session& s, uint64_t id, const protocol::Ping& m) {
+  transport_.send(s, protocol::Pong{m.payload}, id);
+}
 
 }  // namespace envmap::server

@@ -25,8 +25,12 @@ constexpr float kRoomlessHalfSize = 1000.0f;
 
 uint64_t builtin_triangles(const protocol::SceneObject& object) {
   struct Count {
-    uint64_t operator()(const protocol::UvSphereParams& p) const { return 2ull * p.segments * (p.rings > 0 ? p.rings - 1 : 0); }
-    uint64_t operator()(const protocol::IcosphereParams& p) const { return p.level > 12 ? UINT64_MAX : 20ull << (2 * p.level); }
+    uint64_t operator()(const protocol::UvSphereParams& p) const {
+      return 2ull * p.segments * (p.rings > 0 ? p.rings - 1 : 0);
+    }
+    uint64_t operator()(const protocol::IcosphereParams& p) const {
+      return p.level > 12 ? UINT64_MAX : 20ull << (2 * p.level);
+    }
     uint64_t operator()(const protocol::TorusParams& p) const { return 2ull * p.major_segments * p.minor_segments; }
     uint64_t operator()(const protocol::SmoothCubeParams& p) const {
       return p.subdivisions > (1u << 20) ? UINT64_MAX : 12ull * p.subdivisions * p.subdivisions;
@@ -42,14 +46,17 @@ Result<Mesh> build_object(const protocol::SceneObject& object, const Mesh* uploa
   struct Build {
     const Mesh* uploaded;
     Result<Mesh> operator()(const protocol::UvSphereParams& p) const {
-      return make_uv_sphere({.rings = static_cast<int>(p.rings), .segments = static_cast<int>(p.segments), .radius = p.radius});
+      return make_uv_sphere(
+          {.rings = static_cast<int>(p.rings), .segments = static_cast<int>(p.segments), .radius = p.radius});
     }
     Result<Mesh> operator()(const protocol::IcosphereParams& p) const {
       return make_icosphere({.level = static_cast<int>(p.level), .radius = p.radius});
     }
     Result<Mesh> operator()(const protocol::TorusParams& p) const {
-      return make_torus({.major_radius = p.major_radius, .minor_radius = p.minor_radius,
-                         .major_segments = static_cast<int>(p.major_segments), .minor_segments = static_cast<int>(p.minor_segments)});
+      return make_torus({.major_radius = p.major_radius,
+                         .minor_radius = p.minor_radius,
+                         .major_segments = static_cast<int>(p.major_segments),
+                         .minor_segments = static_cast<int>(p.minor_segments)});
     }
     Result<Mesh> operator()(const protocol::SmoothCubeParams& p) const {
       return make_smooth_cube({.subdivisions = static_cast<int>(p.subdivisions), .half_size = p.half_size});
@@ -101,17 +108,20 @@ std::optional<MessageError> SceneState::select(const protocol::SelectScene& requ
     return MessageError{ErrorCode::LimitExceeded, "select_scene.object: more than max_scene_triangles = " +
                                                       std::to_string(limits.max_scene_triangles)};
   Result<ObjectTransform> transform = ObjectTransform::from_model(to_glm(request.object_transform));
-  if (!transform) return MessageError{ErrorCode::InvalidField, "select_scene.object_transform: " + transform.error().message};
+  if (!transform)
+    return MessageError{ErrorCode::InvalidField, "select_scene.object_transform: " + transform.error().message};
   Result<Mesh> mesh = build_object(request.object, uploaded);
   if (!mesh) return MessageError{ErrorCode::InvalidField, "select_scene.object: " + mesh.error().message};
 
   Room room;
   const bool builtin = request.room == protocol::RoomKind::BuiltinRoom;
   const float h = builtin ? request.room_half_size : kRoomlessHalfSize;
-  if (!(h > 0.0f) || h > 1.0e6f) return MessageError{ErrorCode::InvalidField, "select_scene.room_half_size must be in (0, 1e6]"};
+  if (!(h > 0.0f) || h > 1.0e6f)
+    return MessageError{ErrorCode::InvalidField, "select_scene.room_half_size must be in (0, 1e6]"};
   room.min = glm::vec3(-h);
   room.max = glm::vec3(h);
-  if (Status s = validate_room(room); !s) return MessageError{ErrorCode::InvalidField, "select_scene.room: " + s.error().message};
+  if (Status s = validate_room(room); !s)
+    return MessageError{ErrorCode::InvalidField, "select_scene.room: " + s.error().message};
 
   Scene candidate;
   candidate.room = room;
@@ -121,7 +131,8 @@ std::optional<MessageError> SceneState::select(const protocol::SelectScene& requ
   } else {
     candidate.walls = faces_;  // the uploaded (or current) environment, seen from the centre
   }
-  if (Status s = validate_scene(candidate); !s) return MessageError{ErrorCode::InvalidField, "select_scene: " + s.error().message};
+  if (Status s = validate_scene(candidate); !s)
+    return MessageError{ErrorCode::InvalidField, "select_scene: " + s.error().message};
 
   if (builtin) faces_ = render_cube_faces(candidate, config_.face_size);
   environment_replaced();  // the renderer's environment carries the room, which changed
@@ -134,17 +145,19 @@ std::optional<MessageError> SceneState::select(const protocol::SelectScene& requ
 namespace {
 
 // One range for the exposure everywhere: the wire (SPEC.md §5.5), --env-exposure and the config key.
-static_assert(io::kMinExposureStops == protocol::kMinExposureStops && io::kMaxExposureStops == protocol::kMaxExposureStops);
+static_assert(io::kMinExposureStops == protocol::kMinExposureStops &&
+              io::kMaxExposureStops == protocol::kMaxExposureStops);
 
 // One uploaded image, decoded (PNG), decoded and tone-mapped (HDR), or taken as it is (raw RGBA8,
 // its size already checked).
-std::optional<MessageError> image_of(const protocol::EnvironmentImage& in, const std::string& what, float exposure_stops,
-                                     Image& out) {
+std::optional<MessageError> image_of(const protocol::EnvironmentImage& in, const std::string& what,
+                                     float exposure_stops, Image& out) {
   if (in.format == protocol::ImageFormat::RadianceHdr || in.format == protocol::ImageFormat::OpenExr) {
     io::DecodeOptions options;
     options.tone.exposure_stops = exposure_stops;
     options.expected = io::ImageSize{static_cast<int>(in.width), static_cast<int>(in.height)};
-    options.require = in.format == protocol::ImageFormat::RadianceHdr ? io::ImageFormat::RadianceHdr : io::ImageFormat::OpenExr;
+    options.require =
+        in.format == protocol::ImageFormat::RadianceHdr ? io::ImageFormat::RadianceHdr : io::ImageFormat::OpenExr;
     Result<Image> decoded = io::decode_image(in.data.data(), in.data.size(), what, options);
     if (!decoded) return MessageError{ErrorCode::ImageDecodeFailed, decoded.error().message};
     out = std::move(decoded.value());
@@ -194,24 +207,29 @@ std::optional<MessageError> decode_environment(const protocol::UploadEnvironment
                                                float base_exposure_stops) {
   const float exposure = base_exposure_stops + request.exposure_stops.value_or(0.0f);
   if (request.layout == protocol::EnvironmentLayout::SixFaces) {
-    if (request.images.size() != 6) return MessageError{ErrorCode::InvalidField, "upload_environment: six faces expected"};
+    if (request.images.size() != 6)
+      return MessageError{ErrorCode::InvalidField, "upload_environment: six faces expected"};
     for (size_t i = 0; i < 6; ++i)
-      if (auto err = image_of(request.images[i], "upload_environment.images[" + std::to_string(i) + "]", exposure, faces[i]))
+      if (auto err =
+              image_of(request.images[i], "upload_environment.images[" + std::to_string(i) + "]", exposure, faces[i]))
         return err;
   } else {
-    if (request.images.size() != 1) return MessageError{ErrorCode::InvalidField, "upload_environment: one image expected"};
+    if (request.images.size() != 1)
+      return MessageError{ErrorCode::InvalidField, "upload_environment: one image expected"};
     Image whole;
     if (auto err = image_of(request.images[0], "upload_environment.images[0]", exposure, whole)) return err;
     Result<io::FaceImages> split = io::faces_from_layout(whole, cube_layout_of(request.layout));
     if (!split) return MessageError{ErrorCode::InvalidField, "upload_environment: " + split.error().message};
     faces = std::move(split.value());
   }
-  if (Status s = gl::validate_cube_faces(faces); !s) return MessageError{ErrorCode::InvalidField, "upload_environment: " + s.error().message};
+  if (Status s = gl::validate_cube_faces(faces); !s)
+    return MessageError{ErrorCode::InvalidField, "upload_environment: " + s.error().message};
   return std::nullopt;
 }
 
 std::optional<MessageError> SceneState::set_environment(gl::CubeFaces faces) {
-  if (Status s = gl::validate_cube_faces(faces); !s) return MessageError{ErrorCode::InvalidField, "upload_environment: " + s.error().message};
+  if (Status s = gl::validate_cube_faces(faces); !s)
+    return MessageError{ErrorCode::InvalidField, "upload_environment: " + s.error().message};
   // The walls of the reference become the faces: exact for a cube room centred on the capture centre.
   faces_ = std::move(faces);
   scene_.walls = faces_;
@@ -226,8 +244,9 @@ Status SceneState::update_faces(const gl::CubeFaces& faces, FaceMask changed) {
     const Image& face = faces[i];
     const int n = faces_[i].width;
     if (!face.is(n, n))
-      return Error{"face " + std::string(face_name(f)) + " is " + std::to_string(face.width) + "x" + std::to_string(face.height) +
-                   ", the environment's faces are " + std::to_string(n) + "x" + std::to_string(n)};
+      return Error{"face " + std::string(face_name(f)) + " is " + std::to_string(face.width) + "x" +
+                   std::to_string(face.height) + ", the environment's faces are " + std::to_string(n) + "x" +
+                   std::to_string(n)};
   }
   if (changed.none()) return ok_status();
   ++environment_generation_;

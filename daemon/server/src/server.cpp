@@ -10,8 +10,8 @@
 namespace envmap::server {
 
 namespace {
-constexpr int kTickMs = 500;        // timeouts and the shutdown deadline need no finer grain
-constexpr int kMemfdPollMs = 5;     // while a v1 client's render waits for it to read its memfd frames
+constexpr int kTickMs = 500;     // timeouts and the shutdown deadline need no finer grain
+constexpr int kMemfdPollMs = 5;  // while a v1 client's render waits for it to read its memfd frames
 
 // Without a service manager hook (tests, KioskDevices{}): every notification goes nowhere.
 class NullNotifier : public kiosk::Notifier {
@@ -70,19 +70,22 @@ Status Server::start() {
   // GL and the scene before the socket: a client that connects finds a daemon ready to render. The
   // context is made on the GL thread, the one that will use it.
   notifier_->status("creating the GL context");
-  const GlWorkerOptions options{.render = config_.render, .scene = config_.scene, .uv_cache_entries = config_.uv_cache_entries,
+  const GlWorkerOptions options{.render = config_.render,
+                                .scene = config_.scene,
+                                .uv_cache_entries = config_.uv_cache_entries,
                                 .limits = config_.limits};
   if (Status s = work_->start_gl(options); !s) return Error{"GL: " + s.error().message};
   log_info("renderer: " + work_->gl().describe());
   // The GL layer logged the fallback as a warning; the service's status says it for as long as it runs.
   if (const gl::BackendSelection& selection = work_->gl().backend_selection(); selection.fell_back())
-    ready_status_ = "ready; GL backend fallback: asked for " + selection.requested + ", running " + work_->gl().backend_name() +
-                    " (" + selection.fallback_reason() + ")";
-  log_info("memory budget: " + format_bytes(config_.memory_budget) + " (" + format_bytes(budget_.snapshot().used) + " in use)");
+    ready_status_ = "ready; GL backend fallback: asked for " + selection.requested + ", running " +
+                    work_->gl().backend_name() + " (" + selection.fallback_reason() + ")";
+  log_info("memory budget: " + format_bytes(config_.memory_budget) + " (" + format_bytes(budget_.snapshot().used) +
+           " in use)");
   notifier_->status("loading the scene");
   if (Status s = kiosk_->load_configured_scene(); !s) return Error{"scene: " + s.error().message};
-  log_info("scene: environment faces " + std::to_string(config_.scene.face_size) + "x" + std::to_string(config_.scene.face_size) +
-           ", atlas gutter " + std::to_string(config_.render.atlas_gutter));
+  log_info("scene: environment faces " + std::to_string(config_.scene.face_size) + "x" +
+           std::to_string(config_.scene.face_size) + ", atlas gutter " + std::to_string(config_.render.atlas_gutter));
 
   // Devices before the sockets: a missing GPIO chip or camera fails the start-up, before any client
   // could connect to a daemon that is about to exit.

@@ -92,7 +92,8 @@ Result<UniqueFd> listen_tcp(const TcpListenOptions& options) {
 Result<uint16_t> bound_port(int fd) {
   sockaddr_storage ss{};
   socklen_t len = sizeof ss;
-  if (::getsockname(fd, reinterpret_cast<sockaddr*>(&ss), &len) != 0) return Error{std::string("getsockname: ") + std::strerror(errno)};
+  if (::getsockname(fd, reinterpret_cast<sockaddr*>(&ss), &len) != 0)
+    return Error{std::string("getsockname: ") + std::strerror(errno)};
   if (ss.ss_family == AF_INET) return ntohs(reinterpret_cast<const sockaddr_in*>(&ss)->sin_port);
   if (ss.ss_family == AF_INET6) return ntohs(reinterpret_cast<const sockaddr_in6*>(&ss)->sin6_port);
   return Error{"not a TCP socket"};
@@ -103,7 +104,8 @@ Result<UniqueFd> accept_connection(int listen_fd) {
   if (fd) {
     sockaddr_storage ss{};
     socklen_t len = sizeof ss;
-    if (::getsockname(fd.get(), reinterpret_cast<sockaddr*>(&ss), &len) == 0 && (ss.ss_family == AF_INET || ss.ss_family == AF_INET6)) {
+    if (::getsockname(fd.get(), reinterpret_cast<sockaddr*>(&ss), &len) == 0 &&
+        (ss.ss_family == AF_INET || ss.ss_family == AF_INET6)) {
       const int one = 1;  // replies are whole frames: no Nagle delay on the last segment
       ::setsockopt(fd.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
     }

@@ -29,20 +29,24 @@ JobOutcome trace_render(const Scene& scene, const RenderTask& task, const Cancel
   const Clock::time_point dequeued = Clock::now();
   // The traced image and its mask, and the encoded reply (a PNG's bound, or the raw frame).
   uint64_t work = trace_bytes(m.width, m.height, mirror_triangles(scene));
-  if (m.format == protocol::ImageFormat::Png) work += png_bound(m.width, m.height);
-  else if (m.delivery == protocol::Delivery::Inline) work += raw_inline_frame_bytes(m.width, m.height, task.version);
+  if (m.format == protocol::ImageFormat::Png)
+    work += png_bound(m.width, m.height);
+  else if (m.delivery == protocol::Delivery::Inline)
+    work += raw_inline_frame_bytes(m.width, m.height, task.version);
   Reservation work_memory = budget.try_reserve(MemoryUse::Work, work);
   if (work_memory.empty()) return JobOutcome::failed(ErrorCode::OverBudget, budget.refusal("this ray trace", work));
 
   TraceOptions options;
   options.cancel = &cancel;
   // A version 3 render may supersample (SPEC.md §5.6); the handler bounded its rays already.
-  if (m.quality && m.quality->reference_samples > 1) options.samples_per_axis = static_cast<int>(m.quality->reference_samples);
+  if (m.quality && m.quality->reference_samples > 1)
+    options.samples_per_axis = static_cast<int>(m.quality->reference_samples);
   const Clock::time_point start = Clock::now();
   Result<ReferenceImage> traced = trace_reference(scene, pose_of(m), options);
   if (!traced) {
-    JobOutcome o = JobOutcome::failed(traced.error().kind == ErrorKind::Cancelled ? ErrorCode::Superseded : ErrorCode::Internal,
-                                      "raytrace: " + traced.error().message);
+    JobOutcome o =
+        JobOutcome::failed(traced.error().kind == ErrorKind::Cancelled ? ErrorCode::Superseded : ErrorCode::Internal,
+                           "raytrace: " + traced.error().message);
     o.cancelled = traced.error().kind == ErrorKind::Cancelled;
     return o;
   }

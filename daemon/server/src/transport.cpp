@@ -14,9 +14,9 @@
 #include <cstring>
 #include <string>
 
+#include "common/log.h"
 #include "protocol/body_limits.h"
 #include "protocol/codec.h"
-#include "common/log.h"
 #include "server/socket_io.h"
 
 namespace envmap::server {
@@ -70,12 +70,15 @@ Status Transport::take_passed_sockets(std::vector<kiosk::PassedSocket> passed) {
   for (const kiosk::PassedSocket& p : passed) owned.emplace_back(p.fd);
   // The fd's name as the service manager gave it (FileDescriptorName=, the unit's name by default);
   // sd_listen_fds_with_names says "unknown" when none was given (systemd-socket-activate, say).
-  const auto named = [](const kiosk::PassedSocket& p) { return p.name.empty() || p.name == "unknown" ? std::string() : " (" + p.name + ")"; };
+  const auto named = [](const kiosk::PassedSocket& p) {
+    return p.name.empty() || p.name == "unknown" ? std::string() : " (" + p.name + ")";
+  };
   for (size_t i = 0; i < passed.size(); ++i) {
     const kiosk::PassedSocket& p = passed[i];
     const bool usable = p.listening && (p.family == AF_UNIX || p.family == AF_INET || p.family == AF_INET6);
     if (!usable) {
-      log_warning("ignoring passed socket " + std::to_string(p.fd) + named(p) + ": not a listening Unix or TCP stream socket");
+      log_warning("ignoring passed socket " + std::to_string(p.fd) + named(p) +
+                  ": not a listening Unix or TCP stream socket");
       continue;
     }
     // accept_connection loops until EAGAIN: the listening socket itself must not block.
@@ -86,7 +89,8 @@ Status Transport::take_passed_sockets(std::vector<kiosk::PassedSocket> passed) {
     if (p.family == AF_UNIX) {
       sockaddr_un addr{};
       socklen_t len = sizeof addr;
-      if (::getsockname(p.fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0 && socket_path_.empty()) socket_path_ = addr.sun_path;
+      if (::getsockname(p.fd, reinterpret_cast<sockaddr*>(&addr), &len) == 0 && socket_path_.empty())
+        socket_path_ = addr.sun_path;
       log_info("listening on passed socket " + std::string(addr.sun_path) + named(p));
     } else {
       Result<uint16_t> port = bound_port(p.fd);
@@ -95,7 +99,8 @@ Status Transport::take_passed_sockets(std::vector<kiosk::PassedSocket> passed) {
     }
     passed_.push_back(std::move(owned[i]));
   }
-  if (passed_.empty()) return Error{"socket activation: none of the " + std::to_string(passed.size()) + " passed sockets is usable"};
+  if (passed_.empty())
+    return Error{"socket activation: none of the " + std::to_string(passed.size()) + " passed sockets is usable"};
   return ok_status();
 }
 
@@ -130,7 +135,6 @@ Status Transport::bind_own_sockets() {
   }
   return ok_status();
 }
-
 
 bool Transport::all_sent() const {
   for (const auto& [id, s] : sessions_)
@@ -171,20 +175,24 @@ void Transport::on_accept(int listen_fd) {
     const bool unix_socket = is_unix_socket(fd->get());
     const PeerKey peer = peer_of(fd->get(), unix_socket);
     if (sessions_.size() >= config_.max_clients) {
-      refuse_connection(std::move(fd.value()), std::to_string(sessions_.size()) + " clients connected already (max_clients); retry later");
+      refuse_connection(std::move(fd.value()),
+                        std::to_string(sessions_.size()) + " clients connected already (max_clients); retry later");
       continue;
     }
     if (connections_of(peer) >= config_.max_connections_per_peer) {
-      refuse_connection(std::move(fd.value()), describe(peer) + " has " + std::to_string(config_.max_connections_per_peer) +
+      refuse_connection(std::move(fd.value()), describe(peer) + " has " +
+                                                   std::to_string(config_.max_connections_per_peer) +
                                                    " connections already (max_connections_per_peer)");
       continue;
     }
     const ClientId id = next_client_++;
-    auto session = std::make_unique<Session>(id, std::move(fd.value()), unix_socket, peer, config_.limits, config_.max_output_bytes);
+    auto session = std::make_unique<Session>(id, std::move(fd.value()), unix_socket, peer, config_.limits,
+                                             config_.max_output_bytes);
     session->name = "client " + std::to_string(id);
     Session* raw = session.get();
     raw->reader.set_body_policy([this, raw](const protocol::FrameHeader& h) { return admit_body(*raw, h); });
-    Result<EventLoop::Token> t = loop_.add(raw->socket.get(), EPOLLIN, [this, raw](uint32_t ev) { on_session_event(*raw, ev); });
+    Result<EventLoop::Token> t =
+        loop_.add(raw->socket.get(), EPOLLIN, [this, raw](uint32_t ev) { on_session_event(*raw, ev); });
     if (!t) {
       log_warning(t.error().message);
       continue;
@@ -214,15 +222,18 @@ std::optional<protocol::MessageError> Transport::body_refusal(Session& s, const 
     if (h.body_length <= 4096) return std::nullopt;
     const bool known = protocol::is_known_message_type(h.type);
     return protocol::MessageError{known ? ErrorCode::WrongDirection : ErrorCode::UnknownMessageType,
-                                  "message type " + std::to_string(h.type) + " with a " + std::to_string(h.body_length) +
+                                  "message type " + std::to_string(h.type) + " with a " +
+                                      std::to_string(h.body_length) +
                                       "-byte body: not a request the daemon takes; body discarded"};
   }
   if (h.body_length > *ceiling)
-    return protocol::MessageError{ErrorCode::LimitExceeded, std::string(protocol::message_type_name(h.message_type())) + " body of " +
-                                                                std::to_string(h.body_length) + " bytes: this type has at most " +
+    return protocol::MessageError{ErrorCode::LimitExceeded, std::string(protocol::message_type_name(h.message_type())) +
+                                                                " body of " + std::to_string(h.body_length) +
+                                                                " bytes: this type has at most " +
                                                                 std::to_string(*ceiling) + "; body discarded"};
   const auto type = h.message_type();
-  if (type != protocol::MessageType::UploadMesh && type != protocol::MessageType::UploadEnvironment) return std::nullopt;
+  if (type != protocol::MessageType::UploadMesh && type != protocol::MessageType::UploadEnvironment)
+    return std::nullopt;
   // An upload's body is large by nature: whether it may come now (memory, mesh slots) is the sink's.
   return sink_->admit_upload(s, h);
 }
@@ -253,8 +264,10 @@ void Transport::read_requests(Session& s) {
     if (!fds.empty()) log_debug(s.name + ": closed " + std::to_string(fds.size()) + " unexpected file descriptor(s)");
     if (r.status == IoStatus::WouldBlock) return;
     if (r.status != IoStatus::Ok) {
-      if (s.reader.mid_frame()) log_info(s.name + " disconnected in the middle of a message");
-      else log_debug(s.name + " disconnected");
+      if (s.reader.mid_frame())
+        log_info(s.name + " disconnected in the middle of a message");
+      else
+        log_debug(s.name + " disconnected");
       s.dead = true;
       return;
     }
@@ -346,7 +359,8 @@ void Transport::check_timers() {
   for (auto& [id, s] : sessions_) {
     if (s->dead || s->closing) continue;
     if (!s->output.empty() && now - s->last_progress > config_.stall_timeout) {
-      log_warning(s->name + ": " + std::to_string(s->output.bytes_queued()) + " bytes unread for longer than the stall timeout; disconnecting");
+      log_warning(s->name + ": " + std::to_string(s->output.bytes_queued()) +
+                  " bytes unread for longer than the stall timeout; disconnecting");
       s->dead = true;
       continue;
     }
@@ -357,11 +371,12 @@ void Transport::check_timers() {
       s->closing = true;
       continue;
     }
-    const bool idle = s->hello_done && s->output.empty() && s->jobs.empty() && !s->render_in_flight && !s->awaiting_job &&
-                      !sink_->has_pending_work(*s) && !s->reader.mid_frame();
+    const bool idle = s->hello_done && s->output.empty() && s->jobs.empty() && !s->render_in_flight &&
+                      !s->awaiting_job && !sink_->has_pending_work(*s) && !s->reader.mid_frame();
     if (config_.idle_timeout.count() > 0 && idle && now - s->last_activity > config_.idle_timeout) {
       log_info(s->name + ": idle for longer than the idle timeout; closing");
-      send_error(*s, 0, ErrorCode::TimedOut, 0, "idle for " + std::to_string(config_.idle_timeout.count()) + " ms (idle_timeout); closing");
+      send_error(*s, 0, ErrorCode::TimedOut, 0,
+                 "idle for " + std::to_string(config_.idle_timeout.count()) + " ms (idle_timeout); closing");
       s->closing = true;
     }
   }
@@ -413,13 +428,17 @@ void Transport::queue_reply(Session& s, uint64_t request_id, uint16_t type, JobO
     // an error saying why (the client learns it must read, or ask for less), and the connection
     // stays; one that makes no progress at all is closed by the stall timeout.
     log_warning(s.name + ": reply of " + std::to_string(size) + " bytes does not fit its output queue (" +
-                std::to_string(s.output.bytes_queued()) + " of " + std::to_string(s.output.max_bytes()) + " bytes unsent)");
-    return send_error(s, request_id, ErrorCode::LimitExceeded, type,
-                      "the reply (" + std::to_string(size) + " bytes) does not fit this connection's output bound (" +
-                          std::to_string(s.output.max_bytes() - std::min(s.output.max_bytes(), s.output.bytes_queued())) +
-                          " bytes free; max_output_bytes): read the replies already sent");
+                std::to_string(s.output.bytes_queued()) + " of " + std::to_string(s.output.max_bytes()) +
+                " bytes unsent)");
+    return send_error(
+        s, request_id, ErrorCode::LimitExceeded, type,
+        "the reply (" + std::to_string(size) + " bytes) does not fit this connection's output bound (" +
+            std::to_string(s.output.max_bytes() - std::min(s.output.max_bytes(), s.output.bytes_queued())) +
+            " bytes free; max_output_bytes): read the replies already sent");
   }
-  if (memfd) s.memfd_frames.push_back(Session::MemfdFrame{outcome.frame_sequence, s.output.bytes_pushed(), std::move(memfd_memory)});
+  if (memfd)
+    s.memfd_frames.push_back(
+        Session::MemfdFrame{outcome.frame_sequence, s.output.bytes_pushed(), std::move(memfd_memory)});
   flush(s);
 }
 

@@ -55,7 +55,8 @@ Result<UnixListener> UnixListener::listen(const UnixListenOptions& options) {
   if (::lstat(options.path.c_str(), &st) == 0) {
     if (!S_ISSOCK(st.st_mode)) return Error{options.path + " exists and is not a socket; not touching it"};
     if (someone_listens(addr.value())) return Error{options.path + " is in use by a running server"};
-    if (::unlink(options.path.c_str()) != 0 && errno != ENOENT) return Error{errno_text("unlink stale socket", options.path)};
+    if (::unlink(options.path.c_str()) != 0 && errno != ENOENT)
+      return Error{errno_text("unlink stale socket", options.path)};
   } else if (errno != ENOENT) {
     return Error{errno_text("lstat", options.path)};
   }

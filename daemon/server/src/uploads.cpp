@@ -5,9 +5,9 @@
 // memory released).
 #include <string>
 
+#include "common/log.h"
 #include "geometry/mesh.h"
 #include "protocol/codec.h"
-#include "common/log.h"
 #include "server/request_handler.h"
 #include "server/wire_convert.h"
 #include "server/work_estimates.h"
@@ -30,7 +30,8 @@ std::optional<protocol::MessageError> mesh_of(protocol::UploadMesh& m, Mesh& mes
   for (const protocol::Vec3f& n : m.normals) mesh.normals.push_back(to_glm(n));
   m.normals = {};
   mesh.indices = std::move(m.indices);
-  if (Status v = validate_mesh(mesh); !v) return protocol::MessageError{ErrorCode::InvalidField, "upload_mesh: " + v.error().message};
+  if (Status v = validate_mesh(mesh); !v)
+    return protocol::MessageError{ErrorCode::InvalidField, "upload_mesh: " + v.error().message};
   return std::nullopt;
 }
 }  // namespace
@@ -46,69 +47,83 @@ void RequestHandler::post_upload(Session& s, protocol::Frame frame, Reservation 
   auto upload = std::make_shared<Upload>(Upload{std::move(frame), std::move(input)});
   const protocol::Limits limits = config_.limits;
   const uint32_t version = s.version;  // upload_environment's layout depends on it
-  work_.decode_thread().post([this, upload, token, client, id, limits, version] {
-    protocol::DecodeResult<protocol::Request> request = protocol::decode_request(upload->frame, limits, version);
-    upload->frame.body = {};  // the decoded message holds what is needed
-    const uint16_t type = upload->frame.header.type;
-    if (!request) {
-      work_.mailbox().post([this, client, id, type, token, error = request.error()] {
-        if (Session* live = transport_.find(client)) transport_.send_error(*live, id, type, protocol::MessageError{error.code, error.detail});
-        work_.finish_job(client, token);
-      });
-      return;
-    }
-    if (auto* m = std::get_if<protocol::UploadMesh>(&request.value())) {
-      auto mesh = std::make_shared<Mesh>();
-      std::optional<protocol::MessageError> err = mesh_of(*m, *mesh);
-      auto held = std::make_shared<Reservation>(std::move(upload->input));
-      work_.mailbox().post([this, client, id, token, mesh, err, held] {
-        on_mesh_decoded(client, id, mesh, err, std::move(*held));
-        work_.finish_job(client, token);
-      });
-      return;
-    }
-    auto& env = std::get<protocol::UploadEnvironment>(request.value());
-    // The decoded images and the faces the scene will keep, from the descriptors (whose PNG sizes
-    // the decoder checked against each IHDR) before a pixel is inflated.
-    const uint64_t face = env.images.empty() ? 0 : env.images[0].width;
-    const uint64_t wanted = decoded_environment_bytes(env) + scene_bytes(0, face);
-    Reservation work = budget_.try_reserve(MemoryUse::Work, wanted);
-    gl::CubeFaces faces;
-    std::optional<protocol::MessageError> err;
-    if (work.empty()) err = protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("this environment", wanted)};
-    else if (token->stop_requested()) err = protocol::MessageError{ErrorCode::ShuttingDown, "upload_environment: cancelled"};
-    else err = decode_environment(env, faces, config_.scene.environment_exposure_stops);
-    upload->input.release();
-    if (err) {
-      work_.mailbox().post([this, client, id, token, err] {
-        if (Session* live = transport_.find(client)) transport_.send_error(*live, id, type_of(MessageType::UploadEnvironment), *err);
-        work_.finish_job(client, token);
-      });
-      return;
-    }
-    auto state = std::make_shared<std::pair<gl::CubeFaces, Reservation>>(std::move(faces), std::move(work));
-    work_.mailbox().post([this, client, id, token, state] { post_environment(client, id, token, std::move(state->first), std::move(state->second)); });
-  }, token);
+  work_.decode_thread().post(
+      [this, upload, token, client, id, limits, version] {
+        protocol::DecodeResult<protocol::Request> request = protocol::decode_request(upload->frame, limits, version);
+        upload->frame.body = {};  // the decoded message holds what is needed
+        const uint16_t type = upload->frame.header.type;
+        if (!request) {
+          work_.mailbox().post([this, client, id, type, token, error = request.error()] {
+            if (Session* live = transport_.find(client))
+              transport_.send_error(*live, id, type, protocol::MessageError{error.code, error.detail});
+            work_.finish_job(client, token);
+          });
+          return;
+        }
+        if (auto* m = std::get_if<protocol::UploadMesh>(&request.value())) {
+          auto mesh = std::make_shared<Mesh>();
+          std::optional<protocol::MessageError> err = mesh_of(*m, *mesh);
+          auto held = std::make_shared<Reservation>(std::move(upload->input));
+          work_.mailbox().post([this, client, id, token, mesh, err, held] {
+            on_mesh_decoded(client, id, mesh, err, std::move(*held));
+            work_.finish_job(client, token);
+          });
+          return;
+        }
+        auto& env = std::get<protocol::UploadEnvironment>(request.value());
+        // The decoded images and the faces the scene will keep, from the descriptors (whose PNG sizes
+        // the decoder checked against each IHDR) before a pixel is inflated.
+        const uint64_t face = env.images.empty() ? 0 : env.images[0].width;
+        const uint64_t wanted = decoded_environment_bytes(env) + scene_bytes(0, face);
+        Reservation work = budget_.try_reserve(MemoryUse::Work, wanted);
+        gl::CubeFaces faces;
+        std::optional<protocol::MessageError> err;
+        if (work.empty())
+          err = protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("this environment", wanted)};
+        else if (token->stop_requested())
+          err = protocol::MessageError{ErrorCode::ShuttingDown, "upload_environment: cancelled"};
+        else
+          err = decode_environment(env, faces, config_.scene.environment_exposure_stops);
+        upload->input.release();
+        if (err) {
+          work_.mailbox().post([this, client, id, token, err] {
+            if (Session* live = transport_.find(client))
+              transport_.send_error(*live, id, type_of(MessageType::UploadEnvironment), *err);
+            work_.finish_job(client, token);
+          });
+          return;
+        }
+        auto state = std::make_shared<std::pair<gl::CubeFaces, Reservation>>(std::move(faces), std::move(work));
+        work_.mailbox().post([this, client, id, token, state] {
+          post_environment(client, id, token, std::move(state->first), std::move(state->second));
+        });
+      },
+      token);
 }
 
-void RequestHandler::post_environment(ClientId client, uint64_t id, std::shared_ptr<CancelToken> token, gl::CubeFaces faces, Reservation work) {
+void RequestHandler::post_environment(ClientId client, uint64_t id, std::shared_ptr<CancelToken> token,
+                                      gl::CubeFaces faces, Reservation work) {
   // Decoded: the GL thread applies it, in order with the renders of everyone.
   auto state = std::make_shared<std::pair<gl::CubeFaces, Reservation>>(std::move(faces), std::move(work));
-  work_.gl_thread().post([this, client, id, token, state] {
-    std::optional<protocol::MessageError> err = work_.gl().set_environment(std::move(state->first));
-    state->second.release();
-    work_.mailbox().post([this, client, id, token, err] {
-      if (Session* live = transport_.find(client)) {
-        if (err) transport_.send_error(*live, id, type_of(MessageType::UploadEnvironment), *err);
-        else transport_.send(*live, protocol::Ack{}, id);
-      }
-      work_.finish_job(client, token);
-    });
-  }, token);
+  work_.gl_thread().post(
+      [this, client, id, token, state] {
+        std::optional<protocol::MessageError> err = work_.gl().set_environment(std::move(state->first));
+        state->second.release();
+        work_.mailbox().post([this, client, id, token, err] {
+          if (Session* live = transport_.find(client)) {
+            if (err)
+              transport_.send_error(*live, id, type_of(MessageType::UploadEnvironment), *err);
+            else
+              transport_.send(*live, protocol::Ack{}, id);
+          }
+          work_.finish_job(client, token);
+        });
+      },
+      token);
 }
 
-void RequestHandler::on_mesh_decoded(ClientId client, uint64_t id, std::shared_ptr<Mesh> mesh, std::optional<protocol::MessageError> error,
-                             Reservation input) {
+void RequestHandler::on_mesh_decoded(ClientId client, uint64_t id, std::shared_ptr<Mesh> mesh,
+                                     std::optional<protocol::MessageError> error, Reservation input) {
   Session* s = transport_.find(client);
   if (!s) return;
   const uint16_t type = type_of(MessageType::UploadMesh);
@@ -118,7 +133,9 @@ void RequestHandler::on_mesh_decoded(ClientId client, uint64_t id, std::shared_p
   Reservation held = budget_.reserve_anyway(MemoryUse::Meshes, bytes);
   input.release();
   std::optional<protocol::MeshId> mid = meshes_.add(std::move(mesh), s->id, s->peer, std::move(held));
-  if (!mid) return transport_.send_error(*s, id, ErrorCode::OverBudget, type, "the mesh slots or this peer's share filled up meanwhile; release a mesh");
+  if (!mid)
+    return transport_.send_error(*s, id, ErrorCode::OverBudget, type,
+                                 "the mesh slots or this peer's share filled up meanwhile; release a mesh");
   stats_.meshes_live = meshes_.live();
   transport_.send(*s, protocol::MeshUploaded{*mid}, id);
 }

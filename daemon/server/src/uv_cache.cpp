@@ -42,7 +42,8 @@ UvCacheKey UvCacheKey::make(uint64_t scene_generation, const ObjectTransform& tr
   w.f(options.max_edge_angle_deg);
   w.u(static_cast<uint32_t>(options.max_subdivision_depth));
   w.u(options.box_projection ? 1u : 0u);
-  const BoxProjection box = options.box_projection.value_or(BoxProjection{glm::vec3(0.0f), glm::vec3(0.0f), glm::vec3(0.0f)});
+  const BoxProjection box =
+      options.box_projection.value_or(BoxProjection{glm::vec3(0.0f), glm::vec3(0.0f), glm::vec3(0.0f)});
   w.v3(box.min);
   w.v3(box.max);
   w.v3(box.centre);
@@ -85,7 +86,8 @@ void UvCache::erase(const UvCacheKey& key) {
     if (e.last_used != 0 && e.key == key) e.last_used = 0;
 }
 
-Result<const UvBuffer*> UvCache::get_or_generate(const UvCacheKey& key, const std::function<Status(UvBuffer&)>& generate) {
+Result<const UvBuffer*> UvCache::get_or_generate(const UvCacheKey& key,
+                                                 const std::function<Status(UvBuffer&)>& generate) {
   if (const UvBuffer* hit = find(key)) return hit;
   UvBuffer& slot = insert(key);
   if (Status s = generate(slot); !s) {
@@ -109,12 +111,14 @@ void UvCache::clear_and_free() {
 uint64_t UvCache::memory_bytes() const {
   uint64_t n = 0;
   for (const Entry& e : entries_)
-    n += uint64_t{e.buffer.vertices.capacity()} * sizeof(UvVertex) + uint64_t{e.buffer.indices.capacity()} * sizeof(uint32_t);
+    n += uint64_t{e.buffer.vertices.capacity()} * sizeof(UvVertex) +
+         uint64_t{e.buffer.indices.capacity()} * sizeof(uint32_t);
   return n;
 }
 
 size_t UvCache::size() const {
-  return static_cast<size_t>(std::count_if(entries_.begin(), entries_.end(), [](const Entry& e) { return e.last_used != 0; }));
+  return static_cast<size_t>(
+      std::count_if(entries_.begin(), entries_.end(), [](const Entry& e) { return e.last_used != 0; }));
 }
 
 }  // namespace envmap::server

@@ -10,8 +10,10 @@ UvWork uv_work(const Mesh& mesh, const UvOptions& options, const protocol::Limit
   w.reserve_bytes = 2 * uint64_t{e.output_bytes} + e.scratch_bytes;
   w.reply_bytes = e.output_bytes + 4096;
   constexpr uint64_t kFloor = 4096;
-  w.caps.max_vertices = std::min<uint64_t>(limits.max_uv_vertices, std::max<uint64_t>(4 * uint64_t{e.vertices}, kFloor));
-  w.caps.max_indices = std::min<uint64_t>(limits.max_uv_indices, std::max<uint64_t>(4 * uint64_t{e.indices}, 3 * kFloor));
+  w.caps.max_vertices =
+      std::min<uint64_t>(limits.max_uv_vertices, std::max<uint64_t>(4 * uint64_t{e.vertices}, kFloor));
+  w.caps.max_indices =
+      std::min<uint64_t>(limits.max_uv_indices, std::max<uint64_t>(4 * uint64_t{e.indices}, 3 * kFloor));
   return w;
 }
 

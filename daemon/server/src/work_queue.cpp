@@ -4,13 +4,13 @@
 // have gone meanwhile: then the result is dropped and its memory released).
 #include "server/work_queue.h"
 
-#include <sys/ioctl.h>
 #include <linux/sockios.h>
+#include <sys/ioctl.h>
 
 #include <string>
 
-#include "protocol/codec.h"
 #include "common/log.h"
+#include "protocol/codec.h"
 #include "server/trace_job.h"
 #include "server/work_estimates.h"
 
@@ -85,11 +85,13 @@ void WorkQueue::submit_render(Session& s, uint64_t request_id, protocol::Render 
   RenderScheduler<RenderJob>& mine = trace ? trace_renders_ : gl_renders_;
   RenderScheduler<RenderJob>& other = trace ? gl_renders_ : trace_renders_;
   std::optional<RenderJob> old = other.cancel(s.id);
-  if (std::optional<RenderJob> replaced = mine.submit(s.id, RenderJob{request_id, std::move(request), std::chrono::steady_clock::now()}))
+  if (std::optional<RenderJob> replaced =
+          mine.submit(s.id, RenderJob{request_id, std::move(request), std::chrono::steady_clock::now()}))
     old = replaced;
   if (old) {
     ++stats_.frames_superseded;
-    transport_.send_error(s, old->request_id, ErrorCode::Superseded, type, "a newer render on this connection replaced it");
+    transport_.send_error(s, old->request_id, ErrorCode::Superseded, type,
+                          "a newer render on this connection replaced it");
   }
   // A trace in flight is stopped by a newer pose: its answer (superseded) comes from the job.
   if (s.render_in_flight && s.render_is_trace && s.render_token) s.render_token->request_stop();
@@ -108,7 +110,8 @@ bool WorkQueue::waits_for_memfd_reads() {
 void WorkQueue::forget(Session& s) {
   for (auto& token : s.jobs) token->request_stop();
   if (s.render_token && s.render_is_trace) s.render_token->request_stop();
-  if (gl_renders_.cancel(s.id) || trace_renders_.cancel(s.id)) log_debug(s.name + ": pending render dropped with the connection");
+  if (gl_renders_.cancel(s.id) || trace_renders_.cancel(s.id))
+    log_debug(s.name + ": pending render dropped with the connection");
 }
 
 void WorkQueue::cancel_all() {
@@ -127,12 +130,14 @@ void WorkQueue::begin_shutdown() {
   });
   trace_renders_.drain([this](ClientId client, RenderJob job) {
     if (Session* s = transport_.find(client))
-      transport_.send_error(*s, job.request_id, ErrorCode::ShuttingDown, type_of(MessageType::Render), "the daemon is shutting down");
+      transport_.send_error(*s, job.request_id, ErrorCode::ShuttingDown, type_of(MessageType::Render),
+                            "the daemon is shutting down");
   });
 }
 
 bool WorkQueue::idle() const {
-  return gl_renders_.empty() && trace_renders_.empty() && !gl_render_in_flight_ && !trace_in_flight_ && jobs_in_flight_ == 0;
+  return gl_renders_.empty() && trace_renders_.empty() && !gl_render_in_flight_ && !trace_in_flight_ &&
+         jobs_in_flight_ == 0;
 }
 
 bool WorkQueue::workers_progressing(bool report) {
@@ -161,7 +166,8 @@ void WorkQueue::release_read_memfd_frames(Session& s) {
 bool WorkQueue::memfd_room(Session& s, const protocol::Render& m) {
   if (m.delivery != protocol::Delivery::Memfd) return true;
   release_read_memfd_frames(s);
-  const uint64_t size = m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
+  const uint64_t size =
+      m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
   return s.memfd_frames.size() < config_.max_memfd_frames && s.memfd_bytes() + size <= config_.max_memfd_bytes;
 }
 
@@ -178,9 +184,11 @@ bool WorkQueue::render_ready(ClientId client, bool trace) {
 
 void WorkQueue::pump_renders() {
   if (!gl_render_in_flight_)
-    if (auto next = gl_renders_.pop_next([this](ClientId c) { return render_ready(c, false); })) dispatch_render(next->first, std::move(next->second), false);
+    if (auto next = gl_renders_.pop_next([this](ClientId c) { return render_ready(c, false); }))
+      dispatch_render(next->first, std::move(next->second), false);
   if (!trace_in_flight_)
-    if (auto next = trace_renders_.pop_next([this](ClientId c) { return render_ready(c, true); })) dispatch_render(next->first, std::move(next->second), true);
+    if (auto next = trace_renders_.pop_next([this](ClientId c) { return render_ready(c, true); }))
+      dispatch_render(next->first, std::move(next->second), true);
 }
 
 void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
@@ -191,35 +199,45 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
   // A memfd frame's memory is the connection's until the client releases it (SPEC.md §6).
   Reservation memfd;
   if (m.delivery == protocol::Delivery::Memfd) {
-    const uint64_t size = m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
+    const uint64_t size =
+        m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
     memfd = budget_.try_reserve(MemoryUse::Memfd, size);
-    if (memfd.empty()) return transport_.send_error(*s, job.request_id, ErrorCode::OverBudget, type, budget_.refusal("this memfd frame", size));
+    if (memfd.empty())
+      return transport_.send_error(*s, job.request_id, ErrorCode::OverBudget, type,
+                                   budget_.refusal("this memfd frame", size));
   }
   auto token = std::make_shared<CancelToken>();
   s->render_in_flight = true;
   s->render_token = token;
   s->render_is_trace = trace;
   ++jobs_in_flight_;
-  auto task = std::make_shared<RenderTask>(RenderTask{job.request_id, m, job.received, config_.limits, s->version, gl_->environment_generation()});
+  auto task = std::make_shared<RenderTask>(
+      RenderTask{job.request_id, m, job.received, config_.limits, s->version, gl_->environment_generation()});
   auto memory = std::make_shared<Reservation>(std::move(memfd));
   const bool atlas = m.mode == protocol::RenderMode::Atlas || m.mode == protocol::RenderMode::AtlasProj;
   if (!trace) {
     gl_render_in_flight_ = true;
     if (rendering_) rendering_(true);
-    gl_thread_->post([this, client, task, token, memory, atlas] {
-      auto outcome = std::make_shared<JobOutcome>(gl_->render(*task, *token, std::move(*memory)));
-      if (camera_) gl_->note_used_faces(*camera_, !atlas);
-      mailbox_.post([this, client, task, outcome] { on_render_done(client, task->request_id, false, std::move(*outcome)); });
-    }, token);
+    gl_thread_->post(
+        [this, client, task, token, memory, atlas] {
+          auto outcome = std::make_shared<JobOutcome>(gl_->render(*task, *token, std::move(*memory)));
+          if (camera_) gl_->note_used_faces(*camera_, !atlas);
+          mailbox_.post(
+              [this, client, task, outcome] { on_render_done(client, task->request_id, false, std::move(*outcome)); });
+        },
+        token);
     return;
   }
   trace_in_flight_ = true;
   std::shared_ptr<const Scene> scene = gl_->scene_snapshot();
-  trace_thread_->post([this, client, task, token, memory, scene] {
-    auto outcome = std::make_shared<JobOutcome>(
-        trace_render(*scene, *task, *token, std::move(*memory), budget_, [this] { return gl_->next_frame_sequence(); }));
-    mailbox_.post([this, client, task, outcome] { on_render_done(client, task->request_id, true, std::move(*outcome)); });
-  }, token);
+  trace_thread_->post(
+      [this, client, task, token, memory, scene] {
+        auto outcome = std::make_shared<JobOutcome>(trace_render(*scene, *task, *token, std::move(*memory), budget_,
+                                                                 [this] { return gl_->next_frame_sequence(); }));
+        mailbox_.post(
+            [this, client, task, outcome] { on_render_done(client, task->request_id, true, std::move(*outcome)); });
+      },
+      token);
 }
 
 void WorkQueue::on_render_done(ClientId client, uint64_t id, bool trace, JobOutcome outcome) {
@@ -237,8 +255,10 @@ void WorkQueue::on_render_done(ClientId client, uint64_t id, bool trace, JobOutc
   if (!s) return;
   s->render_in_flight = false;
   s->render_token.reset();
-  if (outcome.cancelled && stopping_) outcome.error = protocol::MessageError{ErrorCode::ShuttingDown, "the daemon is shutting down"};
-  else if (outcome.cancelled) outcome.error = protocol::MessageError{ErrorCode::Superseded, "a newer render on this connection replaced it"};
+  if (outcome.cancelled && stopping_)
+    outcome.error = protocol::MessageError{ErrorCode::ShuttingDown, "the daemon is shutting down"};
+  else if (outcome.cancelled)
+    outcome.error = protocol::MessageError{ErrorCode::Superseded, "a newer render on this connection replaced it"};
   if (outcome.cancelled) ++stats_.frames_superseded;
   transport_.queue_reply(*s, id, type_of(MessageType::Render), std::move(outcome));
   pump_renders();

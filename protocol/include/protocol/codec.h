@@ -27,7 +27,9 @@
 namespace envmap::protocol {
 
 template <class T>
-concept MessageStruct = requires { message_type_of<T>(); };
+concept MessageStruct = requires {
+  message_type_of<T>();
+};
 
 // Appends one whole frame (header and body) to `out`. The header's fd flag is set for a frame message
 // with memfd delivery; the caller then passes the fd with the frame's first byte (SPEC.md §6).

@@ -88,7 +88,7 @@ class FrameReader {
   size_t header_filled_ = 0;
   FrameHeader header_;
   std::vector<uint8_t> body_;
-  uint64_t body_received_ = 0;             // of the current frame, stored or not
+  uint64_t body_received_ = 0;           // of the current frame, stored or not
   std::optional<MessageError> refusal_;  // the policy's verdict on the current frame
   std::deque<std::variant<Frame, RefusedFrame>> ready_;
   size_t ready_bytes_ = 0;

@@ -25,8 +25,8 @@ struct Limits {
   uint32_t max_mesh_indices = 3u << 24;   // upload_mesh: 50 331 648 indices (16M triangles)
   // Triangles of a built-in object (select_scene), computed from its parameters before it is built.
   uint32_t max_scene_triangles = 1u << 25;
-  uint32_t max_uv_vertices = 1u << 23;    // uv_buffer replies (48 bytes each)
-  uint32_t max_uv_indices = 3u << 24;     // uv_buffer replies
+  uint32_t max_uv_vertices = 1u << 23;  // uv_buffer replies (48 bytes each)
+  uint32_t max_uv_indices = 3u << 24;   // uv_buffer replies
 
   friend bool operator==(const Limits&, const Limits&) = default;
 

@@ -15,8 +15,8 @@
 #include <variant>
 #include <vector>
 
-#include "protocol/frame.h"
 #include "protocol/errors.h"
+#include "protocol/frame.h"
 #include "protocol/limits.h"
 #include "protocol/types.h"
 #include "protocol/version.h"
@@ -54,8 +54,8 @@ struct IcosphereParams {
   friend bool operator==(const IcosphereParams&, const IcosphereParams&) = default;
 };
 struct TorusParams {
-  float major_radius = 1.0f;   // > minor_radius
-  float minor_radius = 0.25f;  // > 0
+  float major_radius = 1.0f;     // > minor_radius
+  float minor_radius = 0.25f;    // > 0
   uint32_t major_segments = 64;  // >= 3
   uint32_t minor_segments = 32;  // >= 3
   friend bool operator==(const TorusParams&, const TorusParams&) = default;
@@ -76,8 +76,8 @@ struct SelectScene {
 };
 
 struct UploadMesh {
-  std::vector<Vec3f> positions{};  // object space
-  std::vector<Vec3f> normals{};    // one per position, not zero (the daemon normalises)
+  std::vector<Vec3f> positions{};   // object space
+  std::vector<Vec3f> normals{};     // one per position, not zero (the daemon normalises)
   std::vector<uint32_t> indices{};  // counter-clockwise triangles, each < positions.size()
   friend bool operator==(const UploadMesh&, const UploadMesh&) = default;
 };
@@ -89,7 +89,7 @@ struct ReleaseMesh {
 
 struct EnvironmentImage {
   ImageFormat format = ImageFormat::RawRgba8;
-  uint32_t width = 0;   // texels; for PNG, equal to the PNG's own IHDR width
+  uint32_t width = 0;  // texels; for PNG, equal to the PNG's own IHDR width
   uint32_t height = 0;
   std::vector<uint8_t> data{};  // RawRgba8: width * height * 4 bytes; otherwise the file
   friend bool operator==(const EnvironmentImage&, const EnvironmentImage&) = default;
@@ -113,7 +113,7 @@ struct UploadEnvironment {
 // Version 3: the quality a render or get_uvs asks for itself (SPEC.md §5.6, §5.8). Version 1 and 2
 // requests cannot say; they get the daemon's settings (--max-direction-error, --mipmaps) and the
 // kiosk's pose substitution, which is what these fields default to.
-inline constexpr uint32_t kQualityExactPose = 1u << 0;           // render only: never the kiosk's preset
+inline constexpr uint32_t kQualityExactPose = 1u << 0;          // render only: never the kiosk's preset
 inline constexpr uint32_t kQualityDirectionErrorSet = 1u << 1;  // max_direction_error replaces the daemon's
 inline constexpr uint32_t kRenderQualityFlags = kQualityExactPose | kQualityDirectionErrorSet;
 inline constexpr uint32_t kUvQualityFlags = kQualityDirectionErrorSet;
@@ -124,7 +124,7 @@ struct RenderQuality {
   uint32_t flags = 0;                // kQuality* bits of kRenderQualityFlags
   float max_direction_error = 0.0f;  // texels of the atlas face, 0 = off; must be 0 without kQualityDirectionErrorSet
   TextureFilter texture_filter = TextureFilter::Default;
-  uint32_t reference_samples = 0;    // raytrace: N x N rays per pixel, 0 and 1 = one ray
+  uint32_t reference_samples = 0;  // raytrace: N x N rays per pixel, 0 and 1 = one ray
   friend bool operator==(const RenderQuality&, const RenderQuality&) = default;
 };
 
@@ -137,9 +137,9 @@ struct UvQuality {
 struct Render {
   Vec3f eye{0.0f, 0.0f, 3.0f};  // world space
   Vec3f target{0.0f, 0.0f, 0.0f};
-  Vec3f up{0.0f, 1.0f, 0.0f};   // not parallel to target - eye
+  Vec3f up{0.0f, 1.0f, 0.0f};      // not parallel to target - eye
   float vertical_fov_deg = 45.0f;  // (0, 180)
-  uint32_t width = 640;   // pixels, 1..max_image_dimension
+  uint32_t width = 640;            // pixels, 1..max_image_dimension
   uint32_t height = 480;
   RenderMode mode = RenderMode::AtlasProj;
   bool box_projection = false;
@@ -160,8 +160,8 @@ struct GetUvs {
   Mat4f object_transform{};  // affine, invertible; replaces the scene's for this buffer only
   UvKind uv_kind = UvKind::Both;
   AtlasLayout atlas_layout = AtlasLayout::Grid3x2;
-  uint32_t face_size = 512;  // texels, 1..max_image_dimension
-  uint32_t gutter = 2;       // texels, 1..min(64, face_size)
+  uint32_t face_size = 512;            // texels, 1..max_image_dimension
+  uint32_t gutter = 2;                 // texels, 1..min(64, face_size)
   std::optional<UvQuality> quality{};  // set: the version 3 layout, as Render's
   friend bool operator==(const GetUvs&, const GetUvs&) = default;
 };
@@ -253,7 +253,7 @@ struct Capabilities {
 struct HelloReply {
   uint32_t version = kMaxProtocolVersion;  // chosen: every later message uses its layouts
   Capabilities capabilities{};
-  Limits limits{};  // the daemon's effective limits
+  Limits limits{};                   // the daemon's effective limits
   std::string server_description{};  // "envmapd 0.1.0, egl-surfaceless: OpenGL ES 3.2 Mesa ..."
   friend bool operator==(const HelloReply&, const HelloReply&) = default;
 };
@@ -300,10 +300,10 @@ struct RenderedFrame {
 
 // One vertex of a UV buffer, 48 bytes, the layout of geometry's UvVertex and of one GL vertex buffer.
 struct UvVertex {
-  Vec3f position{};  // world space
-  Vec3f normal{};    // world space, unit length
-  Vec2f uv{};        // affine atlas coordinates
-  Vec3f uvq{};       // projective (u q, v q, q)
+  Vec3f position{};   // world space
+  Vec3f normal{};     // world space, unit length
+  Vec2f uv{};         // affine atlas coordinates
+  Vec3f uvq{};        // projective (u q, v q, q)
   uint32_t face = 0;  // cube face 0..5: +X -X +Y -Y +Z -Z
   friend bool operator==(const UvVertex&, const UvVertex&) = default;
 };
@@ -333,8 +333,8 @@ struct UvBufferReply {
   uint32_t face_size = 512;
   uint32_t gutter = 2;
   std::vector<UvVertex> vertices{};
-  std::vector<uint32_t> indices{};      // triangles grouped by face, in face order
-  std::array<FaceRange, 6> faces{};    // each face's slice of indices, contiguous and in order
+  std::vector<uint32_t> indices{};   // triangles grouped by face, in face order
+  std::array<FaceRange, 6> faces{};  // each face's slice of indices, contiguous and in order
   UvCounters counters{};
   // Version 2 only, as RenderedFrame's: the environment generation when the buffer was made, so a
   // client refetches the atlas (get_atlas) only when it changed. Fixed body 128 bytes, 136 on v2.
@@ -358,8 +358,8 @@ struct StatsReply {
   uint64_t clients_connected = 0;  // now
   uint64_t clients_total = 0;      // ever accepted
   uint64_t requests_total = 0;
-  uint64_t message_errors = 0;     // error replies that left the connection open
-  uint64_t framing_errors = 0;     // connections closed for broken framing
+  uint64_t message_errors = 0;  // error replies that left the connection open
+  uint64_t framing_errors = 0;  // connections closed for broken framing
   uint64_t frames_rendered = 0;
   uint64_t frames_superseded = 0;  // renders dropped for a newer one
   uint64_t uv_buffers_generated = 0;
@@ -407,27 +407,27 @@ struct Pong {
 // in this order, then the u32 fields.
 inline constexpr uint32_t kResourcesBodySize = 128;
 struct ResourcesReply {
-  uint64_t memory_budget = 0;          // bytes
-  uint64_t memory_used = 0;            // bytes counted against the budget now
-  uint64_t memory_peak = 0;            // the most memory_used has been
-  uint64_t meshes_bytes = 0;           // parts of memory_used, by what holds them (SPEC.md §10)
+  uint64_t memory_budget = 0;  // bytes
+  uint64_t memory_used = 0;    // bytes counted against the budget now
+  uint64_t memory_peak = 0;    // the most memory_used has been
+  uint64_t meshes_bytes = 0;   // parts of memory_used, by what holds them (SPEC.md §10)
   uint64_t scene_bytes = 0;
   uint64_t input_bytes = 0;
   uint64_t output_bytes = 0;
   uint64_t memfd_bytes = 0;
   uint64_t work_bytes = 0;
-  uint64_t over_budget_refusals = 0;   // requests refused with over_budget (or busy on v1)
+  uint64_t over_budget_refusals = 0;  // requests refused with over_budget (or busy on v1)
   uint64_t jobs_cancelled = 0;
   uint32_t clients_connected = 0;
   uint32_t max_clients = 0;
-  uint32_t peer_connections = 0;       // the asking peer's connections
+  uint32_t peer_connections = 0;  // the asking peer's connections
   uint32_t max_connections_per_peer = 0;
-  uint32_t connection_meshes = 0;      // meshes the asking connection owns
+  uint32_t connection_meshes = 0;  // meshes the asking connection owns
   uint32_t max_meshes_per_peer = 0;
   uint32_t memfd_frames_in_flight = 0;  // the asking connection's (SPEC.md §6)
   uint32_t max_memfd_frames = 0;
   uint32_t hello_timeout_ms = 0;
-  uint32_t idle_timeout_ms = 0;        // 0: connections never time out for idleness
+  uint32_t idle_timeout_ms = 0;  // 0: connections never time out for idleness
   friend bool operator==(const ResourcesReply&, const ResourcesReply&) = default;
 };
 
@@ -445,7 +445,7 @@ struct AtlasReply {
   uint64_t environment_generation = 0;
   // Memfd: what release_frame names it by (2^63 + a count of atlas memfds, never a frame's). Inline: 0.
   uint64_t sequence = 0;
-  uint64_t encode_ns = 0;  // building the atlas and encoding it
+  uint64_t encode_ns = 0;              // building the atlas and encoding it
   std::vector<uint8_t> inline_data{};  // Inline: the image; Memfd: empty
   uint64_t memfd_size = 0;             // Memfd: the image's length in the fd; Inline: 0
 
@@ -477,7 +477,7 @@ inline constexpr uint32_t kAllFaces = 0x3F;
 struct ErrorReply {
   ErrorCode code = ErrorCode::Internal;
   uint16_t failed_type = 0;  // the type of the failed request as it was sent, 0 if unknown
-  std::string message{};       // one line for humans; clients branch on code, never on this
+  std::string message{};     // one line for humans; clients branch on code, never on this
   friend bool operator==(const ErrorReply&, const ErrorReply&) = default;
 };
 
@@ -488,10 +488,10 @@ using Request = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, 
                              ReleaseMesh, ReleaseFrame, GetResources, KeepMesh, GetAtlas, Subscribe>;
 using Reply = std::variant<Ack, HelloReply, MeshUploaded, RenderedFrame, UvBufferReply, StatsReply, Pong,
                            ResourcesReply, AtlasReply, Event, ErrorReply>;
-using Message = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping,
-                             ReleaseMesh, ReleaseFrame, GetResources, KeepMesh, GetAtlas, Subscribe, Ack, HelloReply,
-                             MeshUploaded, RenderedFrame, UvBufferReply, StatsReply, Pong, ResourcesReply, AtlasReply,
-                             Event, ErrorReply>;
+using Message =
+    std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping, ReleaseMesh,
+                 ReleaseFrame, GetResources, KeepMesh, GetAtlas, Subscribe, Ack, HelloReply, MeshUploaded,
+                 RenderedFrame, UvBufferReply, StatsReply, Pong, ResourcesReply, AtlasReply, Event, ErrorReply>;
 
 // The wire type of each message struct: message_type_of<Render>() == MessageType::Render.
 
@@ -502,41 +502,66 @@ inline constexpr bool kAlwaysFalse = false;
 
 template <class T>
 constexpr MessageType message_type_of() {
-  if constexpr (std::is_same_v<T, Hello>) return MessageType::Hello;
-  else if constexpr (std::is_same_v<T, SelectScene>) return MessageType::SelectScene;
-  else if constexpr (std::is_same_v<T, UploadMesh>) return MessageType::UploadMesh;
-  else if constexpr (std::is_same_v<T, UploadEnvironment>) return MessageType::UploadEnvironment;
-  else if constexpr (std::is_same_v<T, Render>) return MessageType::Render;
-  else if constexpr (std::is_same_v<T, GetUvs>) return MessageType::GetUvs;
-  else if constexpr (std::is_same_v<T, GetStats>) return MessageType::GetStats;
-  else if constexpr (std::is_same_v<T, Ping>) return MessageType::Ping;
-  else if constexpr (std::is_same_v<T, ReleaseMesh>) return MessageType::ReleaseMesh;
-  else if constexpr (std::is_same_v<T, ReleaseFrame>) return MessageType::ReleaseFrame;
-  else if constexpr (std::is_same_v<T, GetResources>) return MessageType::GetResources;
-  else if constexpr (std::is_same_v<T, KeepMesh>) return MessageType::KeepMesh;
-  else if constexpr (std::is_same_v<T, GetAtlas>) return MessageType::GetAtlas;
-  else if constexpr (std::is_same_v<T, Subscribe>) return MessageType::Subscribe;
-  else if constexpr (std::is_same_v<T, Ack>) return MessageType::Ack;
-  else if constexpr (std::is_same_v<T, HelloReply>) return MessageType::HelloReply;
-  else if constexpr (std::is_same_v<T, MeshUploaded>) return MessageType::MeshUploaded;
-  else if constexpr (std::is_same_v<T, RenderedFrame>) return MessageType::Frame;
-  else if constexpr (std::is_same_v<T, UvBufferReply>) return MessageType::UvBuffer;
-  else if constexpr (std::is_same_v<T, StatsReply>) return MessageType::Stats;
-  else if constexpr (std::is_same_v<T, Pong>) return MessageType::Pong;
-  else if constexpr (std::is_same_v<T, ResourcesReply>) return MessageType::Resources;
-  else if constexpr (std::is_same_v<T, AtlasReply>) return MessageType::Atlas;
-  else if constexpr (std::is_same_v<T, Event>) return MessageType::Event;
-  else if constexpr (std::is_same_v<T, ErrorReply>) return MessageType::Error;
-  else static_assert(detail::kAlwaysFalse<T>, "not a message struct");
+  if constexpr (std::is_same_v<T, Hello>)
+    return MessageType::Hello;
+  else if constexpr (std::is_same_v<T, SelectScene>)
+    return MessageType::SelectScene;
+  else if constexpr (std::is_same_v<T, UploadMesh>)
+    return MessageType::UploadMesh;
+  else if constexpr (std::is_same_v<T, UploadEnvironment>)
+    return MessageType::UploadEnvironment;
+  else if constexpr (std::is_same_v<T, Render>)
+    return MessageType::Render;
+  else if constexpr (std::is_same_v<T, GetUvs>)
+    return MessageType::GetUvs;
+  else if constexpr (std::is_same_v<T, GetStats>)
+    return MessageType::GetStats;
+  else if constexpr (std::is_same_v<T, Ping>)
+    return MessageType::Ping;
+  else if constexpr (std::is_same_v<T, ReleaseMesh>)
+    return MessageType::ReleaseMesh;
+  else if constexpr (std::is_same_v<T, ReleaseFrame>)
+    return MessageType::ReleaseFrame;
+  else if constexpr (std::is_same_v<T, GetResources>)
+    return MessageType::GetResources;
+  else if constexpr (std::is_same_v<T, KeepMesh>)
+    return MessageType::KeepMesh;
+  else if constexpr (std::is_same_v<T, GetAtlas>)
+    return MessageType::GetAtlas;
+  else if constexpr (std::is_same_v<T, Subscribe>)
+    return MessageType::Subscribe;
+  else if constexpr (std::is_same_v<T, Ack>)
+    return MessageType::Ack;
+  else if constexpr (std::is_same_v<T, HelloReply>)
+    return MessageType::HelloReply;
+  else if constexpr (std::is_same_v<T, MeshUploaded>)
+    return MessageType::MeshUploaded;
+  else if constexpr (std::is_same_v<T, RenderedFrame>)
+    return MessageType::Frame;
+  else if constexpr (std::is_same_v<T, UvBufferReply>)
+    return MessageType::UvBuffer;
+  else if constexpr (std::is_same_v<T, StatsReply>)
+    return MessageType::Stats;
+  else if constexpr (std::is_same_v<T, Pong>)
+    return MessageType::Pong;
+  else if constexpr (std::is_same_v<T, ResourcesReply>)
+    return MessageType::Resources;
+  else if constexpr (std::is_same_v<T, AtlasReply>)
+    return MessageType::Atlas;
+  else if constexpr (std::is_same_v<T, Event>)
+    return MessageType::Event;
+  else if constexpr (std::is_same_v<T, ErrorReply>)
+    return MessageType::Error;
+  else
+    static_assert(detail::kAlwaysFalse<T>, "not a message struct");
 }
 
-
 // Names used in SPEC.md and error details.
-std::string_view render_mode_name(RenderMode mode);   // "atlas", "atlas-proj", "cubemap-vertex", ...
-std::string_view image_format_name(ImageFormat format);  // "raw-rgba8", "png"
-std::string_view backend_name(Backend backend);          // "egl-device", "egl-gbm", "egl-surfaceless", "osmesa"
+std::string_view render_mode_name(RenderMode mode);             // "atlas", "atlas-proj", "cubemap-vertex", ...
+std::string_view image_format_name(ImageFormat format);         // "raw-rgba8", "png"
+std::string_view backend_name(Backend backend);                 // "egl-device", "egl-gbm", "egl-surfaceless", "osmesa"
 std::string_view backend_request_name(BackendRequest request);  // backend_name's, "auto", "none"
-std::string_view atlas_layout_name(AtlasLayout layout);  // "3x2", "6x1", "cross"
-std::string_view texture_filter_name(TextureFilter filter);  // "default", "bilinear", "trilinear"
+std::string_view atlas_layout_name(AtlasLayout layout);         // "3x2", "6x1", "cross"
+std::string_view texture_filter_name(TextureFilter filter);     // "default", "bilinear", "trilinear"
 
 }  // namespace envmap::protocol

@@ -58,8 +58,8 @@ enum class RenderMode : uint32_t {
 inline constexpr uint32_t kRenderModeCount = 6;
 
 enum class ImageFormat : uint32_t {
-  RawRgba8 = 0,  // 4 bytes per texel R, G, B, A; rows top to bottom, no row padding
-  Png = 1,       // a complete PNG file
+  RawRgba8 = 0,     // 4 bytes per texel R, G, B, A; rows top to bottom, no row padding
+  Png = 1,          // a complete PNG file
   RadianceHdr = 2,  // v2, upload_environment only: a complete Radiance RGBE (.hdr) file
   OpenExr = 3,      // v2, upload_environment only: a complete OpenEXR (.exr) file
 };

@@ -23,19 +23,19 @@
 
 #include <glm/vec2.hpp>
 
-#include "geometry/cube_face.h"
 #include "common/result.h"
+#include "geometry/cube_face.h"
 
 namespace envmap {
 
 enum class AtlasArrangement { Grid3x2, Strip6x1, HorizontalCross };
 
-std::string_view arrangement_name(AtlasArrangement a);                    // "3x2", "6x1", "cross"
+std::string_view arrangement_name(AtlasArrangement a);  // "3x2", "6x1", "cross"
 Result<AtlasArrangement> parse_arrangement(std::string_view name);
 
 struct AtlasLayout {
-  int face_size = 512;   // texels along a face edge
-  int gutter = 2;        // texels of border on each side of a face
+  int face_size = 512;  // texels along a face edge
+  int gutter = 2;       // texels of border on each side of a face
   AtlasArrangement arrangement = AtlasArrangement::Grid3x2;
 
   static constexpr int kMaxFaceSize = 8192;
@@ -45,11 +45,11 @@ struct AtlasLayout {
   Status validate() const;  // face_size in [1, kMaxFaceSize], gutter in [1, min(kMaxGutter, face_size)]
 
   int cell_size() const { return face_size + 2 * gutter; }
-  glm::ivec2 grid_cells() const;            // cells across and down
+  glm::ivec2 grid_cells() const;  // cells across and down
   int width() const { return grid_cells().x * cell_size(); }
   int height() const { return grid_cells().y * cell_size(); }
 
-  glm::ivec2 cell_of(CubeFace f) const;     // (column, row) of the face's cell
+  glm::ivec2 cell_of(CubeFace f) const;  // (column, row) of the face's cell
   // Texel coordinates of the first texel of the face's inner rectangle (column, row).
   glm::ivec2 inner_origin(CubeFace f) const;
 
@@ -57,7 +57,9 @@ struct AtlasLayout {
   glm::vec2 atlas_uv(CubeFace f, glm::vec2 st) const;
   glm::dvec2 atlas_uv(CubeFace f, glm::dvec2 st) const;
   // The face's inner rectangle in normalised atlas coordinates: {min, max}.
-  struct UvRect { glm::vec2 min, max; };
+  struct UvRect {
+    glm::vec2 min, max;
+  };
   UvRect inner_rect_uv(CubeFace f) const;
 
   friend bool operator==(const AtlasLayout&, const AtlasLayout&) = default;

@@ -46,10 +46,10 @@ struct ClipCorner {
 template <class T>
 struct ClipPoint {
   glm::vec<3, T> position;
-  glm::vec<3, T> normal;     // interpolated, not normalised
-  glm::vec<3, T> direction;  // interpolated, not normalised
-  glm::vec<3, T> bary;       // weights of the three corners
-  int8_t corner = -1;        // 0..2 when the point is a corner of the triangle, else -1
+  glm::vec<3, T> normal;        // interpolated, not normalised
+  glm::vec<3, T> direction;     // interpolated, not normalised
+  glm::vec<3, T> bary;          // weights of the three corners
+  int8_t corner = -1;           // 0..2 when the point is a corner of the triangle, else -1
   bool on_cube_corner = false;  // inside the triangle where three faces meet: direction snapped to the
                                 // cube-corner line, so (s, t) is exactly the face's corner
 };

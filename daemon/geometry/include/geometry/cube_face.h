@@ -43,7 +43,7 @@ inline constexpr int face_index(CubeFace f) { return static_cast<int>(f); }
 
 // A set of faces, bit face_index(f): which faces a camera changed, a view samples, an upload touches.
 using FaceMask = std::bitset<kCubeFaceCount>;
-inline constexpr int face_axis(CubeFace f) { return face_index(f) / 2; }              // 0 x, 1 y, 2 z
+inline constexpr int face_axis(CubeFace f) { return face_index(f) / 2; }  // 0 x, 1 y, 2 z
 inline constexpr bool face_is_positive(CubeFace f) { return face_index(f) % 2 == 0; }
 
 std::string_view face_name(CubeFace f);  // "+X", "-X", ...

@@ -18,8 +18,8 @@
 
 #include <glm/vec3.hpp>
 
-#include "geometry/reflection.h"
 #include "common/result.h"
+#include "geometry/reflection.h"
 #include "geometry/uv_buffer.h"
 
 namespace envmap {

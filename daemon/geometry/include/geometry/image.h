@@ -27,9 +27,12 @@ struct Image {
   bool empty() const { return width == 0 || height == 0; }
   // width x height, and rgba holds exactly that many pixels (the invariant outside input can break).
   bool is(int w, int h) const {
-    return width == w && height == h && w >= 0 && h >= 0 && rgba.size() == static_cast<size_t>(w) * static_cast<size_t>(h) * 4;
+    return width == w && height == h && w >= 0 && h >= 0 &&
+           rgba.size() == static_cast<size_t>(w) * static_cast<size_t>(h) * 4;
   }
-  uint8_t* pixel(int x, int y) { return &rgba[(static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)) * 4]; }
+  uint8_t* pixel(int x, int y) {
+    return &rgba[(static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)) * 4];
+  }
   const uint8_t* pixel(int x, int y) const {
     return &rgba[(static_cast<size_t>(y) * static_cast<size_t>(width) + static_cast<size_t>(x)) * 4];
   }

@@ -9,8 +9,8 @@
 
 #include <glm/vec2.hpp>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 
 namespace envmap {
 
@@ -24,12 +24,12 @@ Mask erode_mask(const Mask& mask);
 double psnr_from_mse(double mse);  // 10 log10(255^2 / mse), peak 255
 
 struct ImageError {
-  double psnr_db = 0.0;                    // over the region's R, G, B samples; +inf when identical
-  double mse = 0.0;                        // mean of squared differences over R, G, B samples
-  int max_abs_error = 0;                   // largest |a - b| of any R, G or B sample, 0..255
+  double psnr_db = 0.0;                      // over the region's R, G, B samples; +inf when identical
+  double mse = 0.0;                          // mean of squared differences over R, G, B samples
+  int max_abs_error = 0;                     // largest |a - b| of any R, G or B sample, 0..255
   std::array<int, 3> max_abs_per_channel{};  // the same per channel: R, G, B
-  glm::ivec2 worst_pixel{-1, -1};          // first pixel (row-major) where max_abs_error occurs
-  size_t pixel_count = 0;                  // pixels of the region that were compared
+  glm::ivec2 worst_pixel{-1, -1};            // first pixel (row-major) where max_abs_error occurs
+  size_t pixel_count = 0;                    // pixels of the region that were compared
 };
 
 // Error of `image` against `reference` over the pixels set in `region`, used as it is. Fails when the

@@ -12,8 +12,8 @@ namespace envmap {
 
 struct Mesh {
   std::vector<glm::vec3> positions;
-  std::vector<glm::vec3> normals;    // one per position; need not be unit length, must be non-zero
-  std::vector<uint32_t> indices;     // three per triangle, counter-clockwise seen from outside
+  std::vector<glm::vec3> normals;  // one per position; need not be unit length, must be non-zero
+  std::vector<uint32_t> indices;   // three per triangle, counter-clockwise seen from outside
 
   size_t vertex_count() const { return positions.size(); }
   size_t triangle_count() const { return indices.size() / 3; }

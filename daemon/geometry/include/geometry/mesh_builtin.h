@@ -14,8 +14,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "geometry/mesh.h"
 #include "common/result.h"
+#include "geometry/mesh.h"
 
 namespace envmap {
 

@@ -26,8 +26,8 @@
 
 #include <glm/vec3.hpp>
 
-#include "geometry/mesh.h"
 #include "common/result.h"
+#include "geometry/mesh.h"
 #include "geometry/transform.h"
 #include "geometry/view_pyramid.h"
 

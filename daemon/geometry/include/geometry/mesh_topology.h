@@ -20,8 +20,8 @@
 namespace envmap {
 
 struct MeshTopology {
-  bool closed = false;    // every edge has exactly one neighbour across it, oriented the other way
-  bool outward = false;   // closed, and the signed volume is positive
+  bool closed = false;   // every edge has exactly one neighbour across it, oriented the other way
+  bool outward = false;  // closed, and the signed volume is positive
   glm::vec3 bounds_min{0.0f}, bounds_max{0.0f};  // object space; zero for an empty mesh
 };
 

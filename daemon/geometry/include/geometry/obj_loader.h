@@ -24,8 +24,8 @@
 #include <string>
 #include <string_view>
 
-#include "geometry/mesh.h"
 #include "common/result.h"
+#include "geometry/mesh.h"
 
 namespace envmap {
 

@@ -28,8 +28,8 @@
 #include <glm/vec3.hpp>
 
 #include "common/cancel.h"
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 #include "geometry/scene.h"
 
 namespace envmap {

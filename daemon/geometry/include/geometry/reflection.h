@@ -37,8 +37,10 @@ glm::vec<3, T> box_project(const BoxProjection& box, const glm::vec<3, T>& x, co
     if (!(x[i] >= lo[i] && x[i] <= hi[i])) return r;
   T t_exit = std::numeric_limits<T>::infinity();
   for (int i = 0; i < 3; ++i) {
-    if (r[i] > T(0)) t_exit = std::fmin(t_exit, (hi[i] - x[i]) / r[i]);
-    else if (r[i] < T(0)) t_exit = std::fmin(t_exit, (lo[i] - x[i]) / r[i]);
+    if (r[i] > T(0))
+      t_exit = std::fmin(t_exit, (hi[i] - x[i]) / r[i]);
+    else if (r[i] < T(0))
+      t_exit = std::fmin(t_exit, (lo[i] - x[i]) / r[i]);
   }
   if (!std::isfinite(t_exit)) return r;
   const glm::vec<3, T> d = x + t_exit * r - c;
@@ -52,8 +54,9 @@ glm::vec<3, T> box_project(const BoxProjection& box, const glm::vec<3, T>& x, co
 // Always inlined: it is the body of the generator's per-vertex loop, and a call there keeps the
 // loop's iterations from overlapping (measured: 10 % of UV generation spent in the call).
 template <class T>
-[[gnu::always_inline]] inline bool lookup_direction(const glm::vec<3, T>& x, const glm::vec<3, T>& n, const glm::vec<3, T>& eye,
-                      const BoxProjection* box, glm::vec<3, T>& out) {
+[[gnu::always_inline]] inline bool lookup_direction(const glm::vec<3, T>& x, const glm::vec<3, T>& n,
+                                                    const glm::vec<3, T>& eye, const BoxProjection* box,
+                                                    glm::vec<3, T>& out) {
   glm::vec<3, T> l;
   if (!safe_normalize(eye - x, l)) return false;
   glm::vec<3, T> r = T(2) * glm::dot(n, l) * n - l;

@@ -25,10 +25,10 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "common/result.h"
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
 #include "geometry/mesh.h"
-#include "common/result.h"
 #include "geometry/transform.h"
 
 namespace envmap {
@@ -47,9 +47,9 @@ bool strictly_inside(const Room& room, glm::vec3 p);
 // Where a ray from inside the room leaves it.
 struct WallHit {
   CubeFace wall = CubeFace::PosX;
-  glm::vec2 st{0.0f};      // wall texture coordinates of the hit, in [0, 1]^2
-  glm::vec3 point{0.0f};   // on the wall's plane exactly
-  float distance = 0.0f;   // the ray parameter t of the hit, in units of |dir|
+  glm::vec2 st{0.0f};     // wall texture coordinates of the hit, in [0, 1]^2
+  glm::vec3 point{0.0f};  // on the wall's plane exactly
+  float distance = 0.0f;  // the ray parameter t of the hit, in units of |dir|
 };
 
 // The first wall the ray origin + t*dir (t >= 0) reaches. Ties at room edges and corners go by the

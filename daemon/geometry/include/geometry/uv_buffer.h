@@ -31,15 +31,15 @@ struct FaceRange {
 
 // What the generator did, for summaries and for the benchmark.
 struct UvStats {
-  uint64_t triangles_in = 0;      // triangles of the mesh
-  uint64_t outside_view = 0;      // dropped by view-frustum culling before any other work
-  uint64_t culled = 0;            // dropped by back-face culling (of those inside the view)
-  uint64_t single_face = 0;       // took the fast path: all of it inside one face
-  uint64_t clipped = 0;           // (sub)triangles that straddled faces and were clipped
-  uint64_t subdivided = 0;        // triangles split because their reflections spread too wide
-  uint64_t depth_limited = 0;     // sub-triangles still too wide at the depth limit (snapped to one face)
-  uint64_t refined = 0;           // triangles of the refined mesh (UvOptions::max_direction_error), 0 if off
-  uint64_t triangles_out = 0;     // triangles in the buffer
+  uint64_t triangles_in = 0;   // triangles of the mesh
+  uint64_t outside_view = 0;   // dropped by view-frustum culling before any other work
+  uint64_t culled = 0;         // dropped by back-face culling (of those inside the view)
+  uint64_t single_face = 0;    // took the fast path: all of it inside one face
+  uint64_t clipped = 0;        // (sub)triangles that straddled faces and were clipped
+  uint64_t subdivided = 0;     // triangles split because their reflections spread too wide
+  uint64_t depth_limited = 0;  // sub-triangles still too wide at the depth limit (snapped to one face)
+  uint64_t refined = 0;        // triangles of the refined mesh (UvOptions::max_direction_error), 0 if off
+  uint64_t triangles_out = 0;  // triangles in the buffer
   // With MeshClusters: the mesh's clusters, and those rejected whole (outside the view, or facing
   // away) without reading their triangles, which still count in outside_view or culled. 0 without.
   uint64_t clusters = 0;
@@ -50,8 +50,8 @@ struct UvStats {
 struct UvBuffer {
   AtlasLayout layout;
   std::vector<UvVertex> vertices;
-  std::vector<uint32_t> indices;            // triangles, grouped by face in face order
-  std::array<FaceRange, 6> faces{};          // each face's slice of indices
+  std::vector<uint32_t> indices;     // triangles, grouped by face in face order
+  std::array<FaceRange, 6> faces{};  // each face's slice of indices
   UvStats stats;
 
   void clear() {

@@ -24,10 +24,10 @@
 #include <glm/vec3.hpp>
 
 #include "common/cancel.h"
+#include "common/result.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_clusters.h"
 #include "geometry/reflection.h"
-#include "common/result.h"
 #include "geometry/transform.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/view_pyramid.h"
@@ -41,7 +41,7 @@ struct UvOptions {
   // reflection there, before clipping. Capped at 90 degrees: below that the flat triangle of
   // reflections keeps at least 1/sqrt(3) from the cube centre, so interpolated directions stay sound.
   float max_edge_angle_deg = 90.0f;
-  int max_subdivision_depth = 4;  // split levels per mesh triangle, 0 = never split
+  int max_subdivision_depth = 4;                // split levels per mesh triangle, 0 = never split
   std::optional<BoxProjection> box_projection;  // parallax correction for a box room
   // View-frustum culling: triangles wholly outside one side of this pyramid are dropped first. Its
   // apex is normally the eye; the buffer then only serves views inside the pyramid.
@@ -82,8 +82,8 @@ struct UvLimits {
 
 // What a call will probably make and hold, before any work (estimate_uv_buffer).
 struct UvEstimate {
-  size_t vertices = 0;       // UvBuffer::vertices
-  size_t indices = 0;        // UvBuffer::indices
+  size_t vertices = 0;  // UvBuffer::vertices
+  size_t indices = 0;   // UvBuffer::indices
   // The generator's scratch at these sizes, for a moved mesh (an identity transform needs 12 bytes
   // per vertex less); its vectors grow by doubling, so their capacities may reach twice the sizes.
   size_t scratch_bytes = 0;
@@ -124,9 +124,8 @@ class UvGenerator {
   // same stats, faster (mesh_clusters.h says where the two could part). An unmoved mesh with
   // clusters is not checked again for non-finite positions or bad normals: it passed
   // MeshClusters::build.
-  Status generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
-                  const UvOptions& options, UvBuffer& out, const UvLimits& limits = {},
-                  const MeshClusters* clusters = nullptr);
+  Status generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye, const UvOptions& options,
+                  UvBuffer& out, const UvLimits& limits = {}, const MeshClusters* clusters = nullptr);
 
   // The per-vertex pass runs in SIMD (on by default; scalar under box projection); off runs the
   // scalar path, which gives the same bits and the same errors (uv_simd_test), for tests and

@@ -36,12 +36,12 @@
 namespace envmap {
 
 struct WatertightReport {
-  size_t segments = 0;               // distinct non-degenerate segments
-  size_t open_segments = 0;          // used once: a crack or T-junction
-  size_t overused_segments = 0;      // used three times or more
-  size_t same_direction = 0;         // used twice, both times in the same direction
-  size_t attribute_mismatches = 0;   // used twice on one face, an end's UVs or q differing
-  size_t degenerate_triangles = 0;   // skipped: two corners on the same point
+  size_t segments = 0;              // distinct non-degenerate segments
+  size_t open_segments = 0;         // used once: a crack or T-junction
+  size_t overused_segments = 0;     // used three times or more
+  size_t same_direction = 0;        // used twice, both times in the same direction
+  size_t attribute_mismatches = 0;  // used twice on one face, an end's UVs or q differing
+  size_t degenerate_triangles = 0;  // skipped: two corners on the same point
 
   bool watertight() const {
     return open_segments == 0 && overused_segments == 0 && same_direction == 0 && attribute_mismatches == 0;

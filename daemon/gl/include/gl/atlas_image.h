@@ -14,10 +14,10 @@
 
 #include <vector>
 
+#include "common/result.h"
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
-#include "common/result.h"
 #include "gl/cube_faces.h"
 
 namespace envmap::gl {
@@ -94,6 +94,7 @@ AtlasLayout atlas_level_layout(const AtlasLayout& layout, int level);
 // complete_to_1x1 (GLES 2 has no GL_TEXTURE_MAX_LEVEL, so a mipmapped texture needs every level) the
 // chain continues down to 1x1 by box-filtering the last exact atlas level: those levels are only
 // approximately seamless, and only minified far enough to reach them.
-Result<std::vector<Image>> build_atlas_mip_chain(const CubeFaces& faces, const AtlasLayout& layout, bool complete_to_1x1);
+Result<std::vector<Image>> build_atlas_mip_chain(const CubeFaces& faces, const AtlasLayout& layout,
+                                                 bool complete_to_1x1);
 
 }  // namespace envmap::gl

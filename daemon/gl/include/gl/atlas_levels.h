@@ -7,10 +7,10 @@
 
 #include <vector>
 
+#include "common/result.h"
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
-#include "common/result.h"
 #include "gl/atlas_image.h"
 #include "gl/cube_faces.h"
 

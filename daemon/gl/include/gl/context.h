@@ -42,21 +42,21 @@ struct ContextOptions {
   bool fallback = false;
   // egl-device: a device index ("0"); egl-gbm: a render-node path. Empty: the first that works.
   std::string device;
-  bool allow_gles3 = true;       // false pins GLES 2.0 (tests of the floor)
-  bool robustness = true;        // ask for reset notification where the extension exists
+  bool allow_gles3 = true;  // false pins GLES 2.0 (tests of the floor)
+  bool robustness = true;   // ask for reset notification where the extension exists
 };
 
 // One backend that create_context tried before the one that runs.
 struct BackendAttempt {
-  std::string backend;  // "egl-gbm"
-  std::string error;    // its error, which names the backend: "egl-gbm: /dev/dri/renderD128: ..."
+  std::string backend;       // "egl-gbm"
+  std::string error;         // its error, which names the backend: "egl-gbm: /dev/dri/renderD128: ..."
   bool unavailable = false;  // ErrorKind::Unavailable: not on this machine, rather than broken
 };
 
 // How the backend of a context was chosen (the rules at the top of this file).
 struct BackendSelection {
-  std::string requested = "auto";        // "auto" or the backend name asked for
-  std::vector<BackendAttempt> failed;    // in the order tried, before the one that runs
+  std::string requested = "auto";      // "auto" or the backend name asked for
+  std::vector<BackendAttempt> failed;  // in the order tried, before the one that runs
   // A named backend failed, or under "auto" one that is on this machine failed.
   bool fell_back() const;
   // Empty without a fallback; else every backend tried and why, "; "-separated.

@@ -7,9 +7,9 @@
 #include <glm/vec3.hpp>
 #include <glm/vec4.hpp>
 
+#include "common/result.h"
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
-#include "common/result.h"
 
 namespace envmap::gl {
 

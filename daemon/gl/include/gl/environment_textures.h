@@ -11,9 +11,9 @@
 
 #include <vector>
 
+#include "common/result.h"
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
-#include "common/result.h"
 #include "gl/atlas_levels.h"
 #include "gl/cube_faces.h"
 #include "gl/gl_api.h"
@@ -49,8 +49,8 @@ class AtlasTexture {
   int width_ = 0, height_ = 0, levels_ = 0;
   bool mipmaps_ = false;  // uploaded with its mip chain
   bool trilinear_ = false;
-  AtlasLevels cpu_;                 // what the texture holds, kept for update_faces
-  std::vector<uint8_t> scratch_;    // a rectangle packed for upload (GLES 2 has no UNPACK_ROW_LENGTH)
+  AtlasLevels cpu_;               // what the texture holds, kept for update_faces
+  std::vector<uint8_t> scratch_;  // a rectangle packed for upload (GLES 2 has no UNPACK_ROW_LENGTH)
 };
 
 class CubeMapTexture {

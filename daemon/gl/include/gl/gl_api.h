@@ -86,16 +86,16 @@ enum class GlFlavour { Gles, Desktop };
 // What the context turned out to be, filled by load_gl_api from glGetString and the extension list.
 struct GlCaps {
   GlFlavour flavour = GlFlavour::Gles;
-  int major = 2;                    // context version
+  int major = 2;  // context version
   int minor = 0;
   std::string version, renderer, vendor;
-  bool uint_indices = false;        // OES_element_index_uint, GLES 3, or desktop
-  bool npot_mipmaps = false;        // OES_texture_npot, GLES 3, or desktop
-  bool depth24 = false;             // OES_depth24, GLES 3, or desktop
-  bool texture_max_level = false;   // GL_TEXTURE_MAX_LEVEL exists (GLES 3, desktop)
-  bool unpack_row_length = false;   // GL_UNPACK_ROW_LENGTH exists (GLES 3, desktop): sub-rectangle uploads
+  bool uint_indices = false;          // OES_element_index_uint, GLES 3, or desktop
+  bool npot_mipmaps = false;          // OES_texture_npot, GLES 3, or desktop
+  bool depth24 = false;               // OES_depth24, GLES 3, or desktop
+  bool texture_max_level = false;     // GL_TEXTURE_MAX_LEVEL exists (GLES 3, desktop)
+  bool unpack_row_length = false;     // GL_UNPACK_ROW_LENGTH exists (GLES 3, desktop): sub-rectangle uploads
   bool seamless_cube_enable = false;  // desktop: glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS) is needed
-  bool reset_status = false;        // a glGetGraphicsResetStatus* entry point was found
+  bool reset_status = false;          // a glGetGraphicsResetStatus* entry point was found
 };
 
 using GetProcFn = void* (*)(const char* name, void* user);

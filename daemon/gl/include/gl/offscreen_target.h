@@ -2,8 +2,8 @@
 // renderbuffer) and a depth renderbuffer (24 bits where available, else 16), plus the readback.
 #pragma once
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 #include "gl/gl_api.h"
 
 namespace envmap::gl {

@@ -28,13 +28,13 @@ struct RenderCommand {
   std::string backend = "auto";     // context backend (context.h)
   Pose pose;                        // the scene's default view unless set
   bool box_projection = false;
-  int face_size = 256;              // cube faces (and wall textures) of the built-in room
+  int face_size = 256;  // cube faces (and wall textures) of the built-in room
   int gutter = 2;
-  size_t sphere_triangles = 4000;   // tessellation of the mirror sphere for the GL modes
-  float max_direction_error = 0.0f; // UvOptions::max_direction_error of the atlas modes (0 = off)
-  std::string out_png;              // empty: no file
-  std::string reference_png;        // empty: no file; else the ray-traced reference is written here
-  bool compare = true;              // trace the reference and report PSNR / max abs error
+  size_t sphere_triangles = 4000;    // tessellation of the mirror sphere for the GL modes
+  float max_direction_error = 0.0f;  // UvOptions::max_direction_error of the atlas modes (0 = off)
+  std::string out_png;               // empty: no file
+  std::string reference_png;         // empty: no file; else the ray-traced reference is written here
+  bool compare = true;               // trace the reference and report PSNR / max abs error
   // Empty: the built-in room's procedural walls. Set: the user's six faces (io::load_environment)
   // become the room's wall textures, face F on wall F, which from the centre of the default cube room
   // is cube face F texel for texel (scene.h): the GL modes map the user's environment and the

@@ -17,7 +17,7 @@ enum class RenderMode {
   Raytrace,       // the CPU reference (raytracer.h)
 };
 
-inline constexpr std::array<RenderMode, 6> kAllRenderModes = {RenderMode::Atlas,        RenderMode::AtlasProj,
+inline constexpr std::array<RenderMode, 6> kAllRenderModes = {RenderMode::Atlas,         RenderMode::AtlasProj,
                                                               RenderMode::CubemapVertex, RenderMode::CubemapPixel,
                                                               RenderMode::Spheremap,     RenderMode::Raytrace};
 

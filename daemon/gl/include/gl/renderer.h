@@ -8,12 +8,12 @@
 #include <optional>
 #include <span>
 
+#include "common/result.h"
 #include "geometry/atlas_layout.h"
 #include "geometry/cube_face.h"
 #include "geometry/image.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_clusters.h"
-#include "common/result.h"
 #include "geometry/scene.h"
 #include "geometry/transform.h"
 #include "geometry/uv_buffer.h"
@@ -149,7 +149,7 @@ class Renderer {
  private:
   struct Gpu;
   explicit Renderer(const RendererOptions& options);
-  Status build_gpu();         // every GL object, from the CPU copies
+  Status build_gpu();  // every GL object, from the CPU copies
   void release_gpu();
   bool context_lost();
   Status rebuild_after_loss();

@@ -21,8 +21,8 @@
 #include <glm/mat4x4.hpp>
 #include <glm/vec3.hpp>
 
-#include "geometry/cube_face.h"
 #include "common/result.h"
+#include "geometry/cube_face.h"
 #include "geometry/scene.h"
 #include "gl/context.h"
 #include "gl/cube_faces.h"

@@ -24,8 +24,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 #include "io/face_images.h"
 
 namespace envmap::io {

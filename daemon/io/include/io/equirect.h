@@ -15,8 +15,8 @@
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 #include "io/face_images.h"
 
 namespace envmap::io {

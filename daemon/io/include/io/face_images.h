@@ -6,8 +6,8 @@
 #include <array>
 #include <string>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 
 namespace envmap::io {
 

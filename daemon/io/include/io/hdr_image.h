@@ -20,8 +20,8 @@
 #include <string_view>
 #include <vector>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 #include "io/tone_map.h"
 
 namespace envmap::io {

@@ -9,8 +9,8 @@
 #include <string>
 #include <string_view>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 #include "io/hdr_image.h"
 #include "io/tone_map.h"
 
@@ -23,8 +23,8 @@ ImageFormat sniff_image_format(const uint8_t* data, size_t size);
 std::string_view image_format_label(ImageFormat format);
 
 struct DecodeOptions {
-  ToneMapping tone{};                    // HDR files only; 8-bit files are taken as they are
-  std::optional<ImageSize> expected{};   // HDR files: refused before decoding unless this size
+  ToneMapping tone{};                          // HDR files only; 8-bit files are taken as they are
+  std::optional<ImageSize> expected{};         // HDR files: refused before decoding unless this size
   ImageFormat require = ImageFormat::Unknown;  // not Unknown: any other format is refused
 };
 

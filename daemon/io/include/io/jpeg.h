@@ -6,8 +6,8 @@
 #include <string_view>
 #include <vector>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 
 namespace envmap::io {
 

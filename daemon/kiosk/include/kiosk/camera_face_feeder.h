@@ -32,7 +32,7 @@
 
 namespace envmap::kiosk {
 
-using FaceMask = envmap::FaceMask;  // bit face_index(f) (geometry/cube_face.h)
+using FaceMask = envmap::FaceMask;        // bit face_index(f) (geometry/cube_face.h)
 using FaceImages = std::array<Image, 6>;  // indexed by face_index; the same type as gl::CubeFaces
 
 // The faces a [camera] feeds: its faces list, or when empty every face its mode can feed.

@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 #include "kiosk/config.h"
 
 namespace envmap::kiosk {

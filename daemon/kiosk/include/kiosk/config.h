@@ -24,8 +24,8 @@ inline constexpr const char* kDefaultConfigPath = "/etc/envmapd/envmapd.toml";
 
 struct SocketsConfig {
   std::string unix_path = "/run/envmapd/envmapd.sock";  // used when systemd passes no socket
-  uint32_t mode = 0660;                                  // of the socket file the daemon binds itself
-  std::string group;                                     // its group; empty: the daemon's own group
+  uint32_t mode = 0660;                                 // of the socket file the daemon binds itself
+  std::string group;                                    // its group; empty: the daemon's own group
 };
 
 // TCP is opt-in: off unless [tcp] says enabled = true, and loopback-only unless allow_remote.
@@ -55,18 +55,18 @@ struct LimitsConfig {
   // Daemon-side limits and queue depths (the defaults of server::ServerConfig).
   uint32_t max_clients = 64;
   uint32_t max_meshes = 16;
-  uint64_t max_output_bytes = 0;             // 0: max_frame_bytes
+  uint64_t max_output_bytes = 0;  // 0: max_frame_bytes
   uint64_t read_pause_bytes = 1u << 20;
   uint64_t render_ready_bytes = 256u << 10;
   // The resource model (server::ServerConfig has what each means).
   uint64_t memory_budget = uint64_t{512} << 20;
   uint32_t max_connections_per_peer = 16;
   uint32_t max_meshes_per_peer = 8;
-  uint64_t max_mesh_bytes_per_peer = 0;      // 0: a quarter of memory_budget
+  uint64_t max_mesh_bytes_per_peer = 0;  // 0: a quarter of memory_budget
   uint32_t max_memfd_frames = 4;
-  uint64_t max_memfd_bytes = 0;              // 0: an eighth of memory_budget
+  uint64_t max_memfd_bytes = 0;  // 0: an eighth of memory_budget
   uint32_t hello_timeout_ms = 5000;
-  uint32_t idle_timeout_ms = 0;              // 0: none
+  uint32_t idle_timeout_ms = 0;  // 0: none
   std::vector<uint32_t> persistent_mesh_uids{0};
 };
 
@@ -85,9 +85,9 @@ using SceneMesh = std::variant<UvSphereParams, IcosphereParams, TorusParams, Smo
 
 struct SceneConfig {
   SceneMesh mesh = UvSphereParams{};
-  bool room = true;                 // the built-in six-wall room around the object
+  bool room = true;  // the built-in six-wall room around the object
   float room_half_size = 4.0f;
-  int environment_face_size = 256;  // texels of the built-in room's captured faces
+  int environment_face_size = 256;    // texels of the built-in room's captured faces
   float environment_exposure = 0.0f;  // stops for uploaded HDR environments, [-16, 16] (io/tone_map.h)
   Pose pose{.name = "default"};
 };
@@ -96,8 +96,8 @@ enum class GpioAction { NextScene, NextPose, ReloadEnvironment };
 enum class GpioOutputMode { Heartbeat, Rendering };
 
 struct GpioInputConfig {
-  unsigned line = 0;         // offset on the chip
-  bool active_low = false;   // a button to ground with a pull-up is active-low
+  unsigned line = 0;        // offset on the chip
+  bool active_low = false;  // a button to ground with a pull-up is active-low
   unsigned debounce_ms = 30;
   GpioAction action = GpioAction::NextScene;
 };
@@ -110,7 +110,7 @@ struct GpioOutputConfig {
 };
 
 struct GpioConfig {
-  std::string chip;            // name ("gpiochip0"), path, label or number: gpiod_chip_open_lookup
+  std::string chip;  // name ("gpiochip0"), path, label or number: gpiod_chip_open_lookup
   std::string consumer = "envmapd";
   std::vector<GpioInputConfig> inputs;
   std::vector<GpioOutputConfig> outputs;
@@ -119,13 +119,13 @@ struct GpioConfig {
 enum class CameraMode { FisheyeUpperHemisphere, SingleFace };
 
 struct CameraConfig {
-  std::string id;                 // libcamera camera id (envmapd --list-cameras); empty: the first one
+  std::string id;  // libcamera camera id (envmapd --list-cameras); empty: the first one
   CameraMode mode = CameraMode::FisheyeUpperHemisphere;
-  std::vector<CubeFace> faces;    // the atlas faces it feeds; empty: every face the mode can feed
+  std::vector<CubeFace> faces;  // the atlas faces it feeds; empty: every face the mode can feed
   double refresh_hz = 1.0;
-  unsigned width = 1280;          // requested capture size (the camera may adjust it)
+  unsigned width = 1280;  // requested capture size (the camera may adjust it)
   unsigned height = 960;
-  double fov_deg = 180.0;         // fisheye: the field of view across the image circle
+  double fov_deg = 180.0;  // fisheye: the field of view across the image circle
 };
 
 // How the daemon draws by default ([atlas] mipmaps, max_direction_error; envmapd --mipmaps,
@@ -142,17 +142,17 @@ struct Config {
   // face_size, gutter, arrangement ("layout"). The face size defaults to the built-in room's capture
   // size, so a default daemon resamples nothing.
   AtlasLayout atlas{.face_size = 256};
-  RenderQualityConfig quality;    // read from [atlas] too: mipmaps, max_direction_error
+  RenderQualityConfig quality;  // read from [atlas] too: mipmaps, max_direction_error
   LimitsConfig limits;
   SceneConfig scene;
-  std::vector<Pose> presets;      // next-pose cycles scene.pose, then these in order
+  std::vector<Pose> presets;  // next-pose cycles scene.pose, then these in order
   std::optional<GpioConfig> gpio;
   std::optional<CameraConfig> camera;
 };
 
-std::string_view action_name(GpioAction a);          // "next-scene", ...
-std::string_view output_mode_name(GpioOutputMode m); // "heartbeat", "rendering"
-std::string_view camera_mode_name(CameraMode m);     // "fisheye-upper-hemisphere", "single-face"
+std::string_view action_name(GpioAction a);            // "next-scene", ...
+std::string_view output_mode_name(GpioOutputMode m);   // "heartbeat", "rendering"
+std::string_view camera_mode_name(CameraMode m);       // "fisheye-upper-hemisphere", "single-face"
 std::string_view scene_mesh_name(const SceneMesh& m);  // "uv-sphere", "icosphere", "torus", "smooth-cube"
 
 }  // namespace envmap::kiosk

@@ -4,8 +4,8 @@
 
 #include <deque>
 
-#include "kiosk/camera_source.h"
 #include "common/unique_fd.h"
+#include "kiosk/camera_source.h"
 
 namespace envmap::kiosk {
 

@@ -13,7 +13,7 @@ namespace envmap::kiosk {
 
 struct GpioEdge {
   unsigned line = 0;
-  bool active = false;                 // the line became active (logical level after the edge)
+  bool active = false;                   // the line became active (logical level after the edge)
   std::chrono::nanoseconds timestamp{};  // the kernel's event time; only differences are used
 };
 

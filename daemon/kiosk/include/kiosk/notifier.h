@@ -69,10 +69,10 @@ class FakeNotifier : public Notifier {
 
 // A socket systemd passed (socket activation), with what the daemon needs to decide how to use it.
 struct PassedSocket {
-  int fd = -1;            // close-on-exec set; owned by the caller from here on
-  int family = 0;         // AF_UNIX, AF_INET, AF_INET6 (getsockname)
-  bool listening = false; // SO_ACCEPTCONN: a listening stream socket
-  std::string name;       // FileDescriptorName= ("envmapd.socket" by default)
+  int fd = -1;             // close-on-exec set; owned by the caller from here on
+  int family = 0;          // AF_UNIX, AF_INET, AF_INET6 (getsockname)
+  bool listening = false;  // SO_ACCEPTCONN: a listening stream socket
+  std::string name;        // FileDescriptorName= ("envmapd.socket" by default)
 };
 
 // sd_listen_fds_with_names: the sockets passed to this process (none when started by hand). The

@@ -7,8 +7,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 
 namespace envmap::kiosk {
 
@@ -28,8 +28,8 @@ std::string_view layout_name(PixelLayout layout);
 
 struct Plane {
   const uint8_t* data = nullptr;
-  size_t size = 0;     // bytes available from data
-  size_t stride = 0;   // bytes per row
+  size_t size = 0;    // bytes available from data
+  size_t stride = 0;  // bytes per row
 };
 
 // Converts a width x height frame (one plane, or two for NV12) to RGBA8 (alpha 255). YUV uses

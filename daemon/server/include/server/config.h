@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "common/log.h"
 #include "geometry/atlas_layout.h"
 #include "kiosk/config.h"
-#include "protocol/messages.h"
 #include "protocol/limits.h"
-#include "common/log.h"
+#include "protocol/messages.h"
 #include "server/render_service.h"
 #include "server/scene_state.h"
 
@@ -37,40 +37,40 @@ struct KioskSettings {
 };
 
 struct ServerConfig {
-  std::string socket_path;           // empty: default_socket_path()
+  std::string socket_path;  // empty: default_socket_path()
   unsigned socket_mode = 0660;
-  std::string socket_group;          // chgrp of the socket file the daemon binds; empty: unchanged
-  std::optional<std::string> tcp;    // HOST:PORT; absent: no TCP listener
+  std::string socket_group;        // chgrp of the socket file the daemon binds; empty: unchanged
+  std::optional<std::string> tcp;  // HOST:PORT; absent: no TCP listener
   bool tcp_allow_remote = false;
 
-  protocol::Limits limits;           // effective limits, announced in hello_reply
-  size_t max_clients = 64;           // further connections get one busy error and are closed
-  size_t max_meshes = 16;            // uploaded meshes alive at once, daemon-wide
+  protocol::Limits limits;  // effective limits, announced in hello_reply
+  size_t max_clients = 64;  // further connections get one busy error and are closed
+  size_t max_meshes = 16;   // uploaded meshes alive at once, daemon-wide
 
   // The resource model (transport.h, request_handler.h, work_queue.h; SPEC.md §10).
   uint64_t memory_budget = uint64_t{512} << 20;  // everything clients can make the daemon hold
   size_t max_connections_per_peer = 16;          // per uid of a Unix peer (all TCP peers are one)
   size_t max_meshes_per_peer = 8;
-  uint64_t max_mesh_bytes_per_peer = 0;          // 0: a quarter of the memory budget
-  size_t max_memfd_frames = 4;                   // in flight per connection
-  uint64_t max_memfd_bytes = 0;                  // in flight per connection; 0: an eighth of the budget
-  std::vector<uint32_t> persistent_mesh_uids{0}; // peers whose keep_mesh is honoured (root by default)
-  std::chrono::milliseconds hello_timeout{5000}; // a connection must say hello within this
-  std::chrono::milliseconds idle_timeout{0};     // 0: none; else close connections idle this long
-  std::chrono::milliseconds hang_timeout{30000}; // a worker job without progress this long is hung:
-                                                 // the watchdog is no longer fed
+  uint64_t max_mesh_bytes_per_peer = 0;           // 0: a quarter of the memory budget
+  size_t max_memfd_frames = 4;                    // in flight per connection
+  uint64_t max_memfd_bytes = 0;                   // in flight per connection; 0: an eighth of the budget
+  std::vector<uint32_t> persistent_mesh_uids{0};  // peers whose keep_mesh is honoured (root by default)
+  std::chrono::milliseconds hello_timeout{5000};  // a connection must say hello within this
+  std::chrono::milliseconds idle_timeout{0};      // 0: none; else close connections idle this long
+  std::chrono::milliseconds hang_timeout{30000};  // a worker job without progress this long is hung:
+                                                  // the watchdog is no longer fed
   // Per-client output bound. A reply that does not fit disconnects the client (logged): with the
   // backpressure below this only happens to a client that stopped reading.
-  size_t max_output_bytes = 0;       // 0: limits.max_frame_bytes
-  size_t read_pause_bytes = 1 << 20; // stop reading a client's requests while this much is unsent
-  size_t render_ready_bytes = 256 << 10;  // render for a client only when at most this much is unsent
+  size_t max_output_bytes = 0;                       // 0: limits.max_frame_bytes
+  size_t read_pause_bytes = 1 << 20;                 // stop reading a client's requests while this much is unsent
+  size_t render_ready_bytes = 256 << 10;             // render for a client only when at most this much is unsent
   std::chrono::milliseconds stall_timeout{10000};    // unsent output with no progress: disconnect
   std::chrono::milliseconds shutdown_timeout{5000};  // SIGTERM: the longest wait for in-flight replies
 
   RenderServiceOptions render;
   SceneConfig scene;
   size_t uv_cache_entries = 8;
-  bool handle_signals = true;        // SIGTERM/SIGINT/SIGHUP through a signalfd
+  bool handle_signals = true;  // SIGTERM/SIGINT/SIGHUP through a signalfd
 
   KioskSettings kiosk;
   // SIGHUP re-reads the configuration through this (main.cpp: the file and --set again) and applies

@@ -24,8 +24,10 @@ struct FrameReplyInput {
 
 // From pixels in `image` (row 0 top, width x height of the request). `memfd_memory` pays for a memfd
 // delivery (empty for inline); the image keeps its storage for the next frame.
-JobOutcome frame_reply_from_image(const FrameReplyInput& in, Image& image, Reservation memfd_memory, MemoryBudget& budget);
+JobOutcome frame_reply_from_image(const FrameReplyInput& in, Image& image, Reservation memfd_memory,
+                                  MemoryBudget& budget);
 // From a raw frame already written into `memfd`.
-JobOutcome frame_reply_from_memfd(const FrameReplyInput& in, WritableMemfd memfd, Reservation memfd_memory, MemoryBudget& budget);
+JobOutcome frame_reply_from_memfd(const FrameReplyInput& in, WritableMemfd memfd, Reservation memfd_memory,
+                                  MemoryBudget& budget);
 
 }  // namespace envmap::server

@@ -49,7 +49,8 @@ class GlWorker {
   JobOutcome render(const RenderTask& task, const CancelToken& cancel, Reservation memfd);
   // `version`: the connection's (a version 2 buffer carries the environment generation).
   JobOutcome get_uvs(const protocol::GetUvs& request, uint64_t request_id, uint32_t version, const CancelToken& cancel);
-  std::optional<protocol::MessageError> select(const protocol::SelectScene& request, std::shared_ptr<const Mesh> uploaded);
+  std::optional<protocol::MessageError> select(const protocol::SelectScene& request,
+                                               std::shared_ptr<const Mesh> uploaded);
   std::optional<protocol::MessageError> set_environment(gl::CubeFaces faces);
   // The kiosk camera: a frame is ready (dispatch into the faces, update the scene's changed faces).
   void camera_frame(kiosk::CameraFaceFeeder& camera);
@@ -59,7 +60,9 @@ class GlWorker {
 
   // Hears, on the GL thread, each change of the environment (its new generation and the faces it
   // changed) and of the scene (the mirror, its transform, the room) as events (SPEC.md §5.19).
-  void set_change_listener(std::function<void(std::vector<protocol::Event>)> listener) { change_listener_ = std::move(listener); }
+  void set_change_listener(std::function<void(std::vector<protocol::Event>)> listener) {
+    change_listener_ = std::move(listener);
+  }
 
   // The atlas texture as get_atlas delivers it (SPEC.md §5.17): built from the renderer's faces with
   // its layout (the very texels its atlas texture holds), reserved from the budget first, encoded
@@ -113,7 +116,7 @@ class GlWorker {
   std::function<void(std::vector<protocol::Event>)> change_listener_;
   uint64_t notified_environment_ = 0;  // the generations the listener last heard of
   uint64_t notified_geometry_ = 0;
-  uint64_t atlas_memfds_ = 0;          // atlas memfds made: their sequences are kAtlasSequenceBase + this
+  uint64_t atlas_memfds_ = 0;  // atlas memfds made: their sequences are kAtlasSequenceBase + this
   Reservation scene_memory_;
   uint64_t uv_generated_ = 0;
   uint64_t uv_hits_ = 0;

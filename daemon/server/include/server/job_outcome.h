@@ -8,11 +8,11 @@
 #include <optional>
 #include <vector>
 
+#include "common/unique_fd.h"
 #include "protocol/errors.h"
 #include "protocol/limits.h"
 #include "protocol/messages.h"
 #include "server/memory_budget.h"
-#include "common/unique_fd.h"
 
 namespace envmap::server {
 
@@ -40,7 +40,7 @@ struct RenderTask {
   std::chrono::steady_clock::time_point received;
   protocol::Limits limits;
   uint32_t version = protocol::kMinProtocolVersion;  // the connection's: the reply's layout
-  uint64_t environment_generation = 0;  // as of dispatch (what a trace's scene snapshot shows)
+  uint64_t environment_generation = 0;               // as of dispatch (what a trace's scene snapshot shows)
 };
 
 }  // namespace envmap::server

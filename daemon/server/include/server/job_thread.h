@@ -68,7 +68,7 @@ class JobThread {
   std::deque<Entry> jobs_;
   bool running_job_ = false;
   bool stop_ = false;
-  uint64_t started_jobs_ = 0;                       // serial of the running job
+  uint64_t started_jobs_ = 0;  // serial of the running job
   std::shared_ptr<const CancelToken> current_progress_;
   // The loop's view (stalled_for): what it saw last and since when nothing changed.
   uint64_t seen_serial_ = 0;

@@ -18,7 +18,8 @@ using FlagGiven = std::function<bool(std::string_view flag)>;
 
 // `lowered` holds the --max-* flags' values (the ceiling where not given); out.limits is set from it
 // and the file. Errors (limits below the floors) name what to fix.
-Status apply_file_config(const kiosk::Config& file, const FlagGiven& flag_given, protocol::Limits lowered, ServerConfig& out);
+Status apply_file_config(const kiosk::Config& file, const FlagGiven& flag_given, protocol::Limits lowered,
+                         ServerConfig& out);
 
 // The scene, poses and devices alone (also what SIGHUP re-reads).
 KioskSettings kiosk_settings_of(const kiosk::Config& file);

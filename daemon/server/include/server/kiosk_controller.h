@@ -21,12 +21,12 @@
 #include <memory>
 #include <vector>
 
+#include "common/event_loop.h"
 #include "kiosk/camera_face_feeder.h"
 #include "kiosk/gpio_controller.h"
 #include "kiosk/notifier.h"
 #include "protocol/messages.h"
 #include "server/config.h"
-#include "common/event_loop.h"
 #include "server/kiosk_devices.h"
 #include "server/work_queue.h"
 
@@ -35,7 +35,8 @@ namespace envmap::server {
 class KioskController {
  public:
   // `devices`, `loop`, `work` and `notifier` outlive the controller.
-  KioskController(KioskSettings settings, const KioskDevices& devices, EventLoop& loop, WorkQueue& work, kiosk::Notifier& notifier);
+  KioskController(KioskSettings settings, const KioskDevices& devices, EventLoop& loop, WorkQueue& work,
+                  kiosk::Notifier& notifier);
   KioskController(const KioskController&) = delete;
   KioskController& operator=(const KioskController&) = delete;
 

@@ -19,8 +19,8 @@
 #include <mutex>
 #include <optional>
 #include <span>
-#include <string>
 #include <stop_token>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -43,7 +43,8 @@ int memfd_seals(int fd);
 // pages (README, memfd handover). Nothing where huge pages are on offer, or the file is unreadable (a
 // kernel without THP). The daemon logs it at start; the package's tmpfiles snippet
 // envmapd-hugepages.conf selects "advise", under which only mappings that ask get huge pages.
-std::optional<std::string> small_pages_notice(const char* shmem_enabled = "/sys/kernel/mm/transparent_hugepage/shmem_enabled");
+std::optional<std::string> small_pages_notice(
+    const char* shmem_enabled = "/sys/kernel/mm/transparent_hugepage/shmem_enabled");
 
 // A memfd that is still being filled: close-on-exec, sealable, `size` bytes long and mapped writable
 // with every page already allocated (MADV_POPULATE_WRITE), so that writing the frame into bytes()
@@ -120,10 +121,10 @@ class MemfdPool {
   Options options_;
   mutable std::mutex mutex_;
   std::condition_variable_any wake_;
-  std::vector<size_t> wanted_;         // the sizes to keep ready, most recently taken last
-  std::vector<WritableMemfd> ready_;   // at most one per wanted size
+  std::vector<size_t> wanted_;        // the sizes to keep ready, most recently taken last
+  std::vector<WritableMemfd> ready_;  // at most one per wanted size
   std::chrono::steady_clock::time_point last_take_{};
-  bool worker_failed_ = false;         // the last preparation failed: retry after the next take()
+  bool worker_failed_ = false;  // the last preparation failed: retry after the next take()
   Stats stats_;
   std::jthread worker_;  // last member: joined before the state above is destroyed
 };

@@ -29,7 +29,7 @@ uint64_t mesh_bytes(const Mesh& mesh);
 class MeshTable {
  public:
   struct Limits {
-    size_t max_meshes = 16;           // daemon-wide
+    size_t max_meshes = 16;  // daemon-wide
     size_t max_meshes_per_peer = 8;
     uint64_t max_bytes_per_peer = uint64_t{128} << 20;
   };
@@ -39,7 +39,8 @@ class MeshTable {
   enum class Refusal { None, NoSlot, PeerCount, PeerBytes };
   Refusal admits(PeerKey peer, uint64_t bytes) const;
   // Stores the mesh for `owner` (of `peer`), paid for by `memory`; nothing when admits() refuses.
-  std::optional<protocol::MeshId> add(std::shared_ptr<const Mesh> mesh, ClientId owner, PeerKey peer, Reservation memory);
+  std::optional<protocol::MeshId> add(std::shared_ptr<const Mesh> mesh, ClientId owner, PeerKey peer,
+                                      Reservation memory);
   // UnknownMeshId or StaleMeshId when the id names no live mesh.
   std::optional<protocol::ErrorCode> check(protocol::MeshId id) const;
   std::shared_ptr<const Mesh> get(protocol::MeshId id) const;  // null where check() fails

@@ -31,7 +31,8 @@ float resolve_direction_error(const protocol::GetUvs& request, const RenderServi
 // Why the request's own quality cannot be drawn in its mode by this daemon (unsupported_mode), or
 // nothing: refinement outside the atlas modes, trilinear sampling of a texture the daemon has no
 // mip chain for (or in a mode that samples none), supersampling outside raytrace.
-std::optional<std::string> quality_refusal(const protocol::Render& request, gl::RenderMode mode, const RenderServiceOptions& daemon);
+std::optional<std::string> quality_refusal(const protocol::Render& request, gl::RenderMode mode,
+                                           const RenderServiceOptions& daemon);
 
 // Why a supersampled trace is too much work (limit_exceeded), or nothing.
 std::optional<std::string> trace_rays_refusal(const protocol::Render& request);

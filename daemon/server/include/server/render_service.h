@@ -15,8 +15,8 @@
 #include <span>
 #include <string>
 
-#include "geometry/image.h"
 #include "common/result.h"
+#include "geometry/image.h"
 #include "gl/renderer.h"
 #include "server/memfd.h"
 #include "server/scene_state.h"
@@ -24,7 +24,7 @@
 namespace envmap::server {
 
 struct RenderServiceOptions {
-  std::string backend = "auto";  // gl/context.h names, "auto", or "none"
+  std::string backend = "auto";   // gl/context.h names, "auto", or "none"
   bool backend_fallback = false;  // a named backend that fails gives way to the rest of the auto order
   int atlas_gutter = 2;
   AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;

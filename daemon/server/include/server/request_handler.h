@@ -40,8 +40,8 @@ class KioskController;
 
 class RequestHandler final : public RequestSink {
  public:
-  RequestHandler(const ServerConfig& config, MemoryBudget& budget, Transport& transport, WorkQueue& work, const KioskController& kiosk,
-                 protocol::StatsReply& stats);
+  RequestHandler(const ServerConfig& config, MemoryBudget& budget, Transport& transport, WorkQueue& work,
+                 const KioskController& kiosk, protocol::StatsReply& stats);
   RequestHandler(const RequestHandler&) = delete;
   RequestHandler& operator=(const RequestHandler&) = delete;
 
@@ -73,9 +73,10 @@ class RequestHandler final : public RequestSink {
 
   // Uploads (uploads.cpp): decoded on the decode thread, an environment then applied on the GL thread.
   void post_upload(Session& s, protocol::Frame frame, Reservation input);
-  void post_environment(ClientId client, uint64_t id, std::shared_ptr<CancelToken> token, gl::CubeFaces faces, Reservation work);
-  void on_mesh_decoded(ClientId client, uint64_t id, std::shared_ptr<Mesh> mesh, std::optional<protocol::MessageError> error,
-                       Reservation memory);
+  void post_environment(ClientId client, uint64_t id, std::shared_ptr<CancelToken> token, gl::CubeFaces faces,
+                        Reservation work);
+  void on_mesh_decoded(ClientId client, uint64_t id, std::shared_ptr<Mesh> mesh,
+                       std::optional<protocol::MessageError> error, Reservation memory);
 
   const ServerConfig& config_;
   MemoryBudget& budget_;

@@ -12,8 +12,8 @@
 #include "geometry/cube_face.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_clusters.h"
-#include "geometry/scene.h"
 #include "geometry/mesh_topology.h"
+#include "geometry/scene.h"
 #include "geometry/transform.h"
 #include "gl/cube_faces.h"
 #include "protocol/errors.h"
@@ -22,8 +22,8 @@
 namespace envmap::server {
 
 struct SceneConfig {
-  int face_size = 256;              // environment faces (and wall textures) of the built-in room
-  size_t sphere_triangles = 4000;   // tessellation of the default scene's mirror sphere
+  int face_size = 256;             // environment faces (and wall textures) of the built-in room
+  size_t sphere_triangles = 4000;  // tessellation of the default scene's mirror sphere
   // --env-exposure / scene.environment_exposure: stops for uploaded HDR images, to which each
   // upload adds its own exposure_stops (io/tone_map.h).
   float environment_exposure_stops = 0.0f;
@@ -103,7 +103,7 @@ class SceneState {
   bool has_room_ = true;
   uint64_t geometry_generation_ = 0;
   uint64_t environment_generation_ = 0;
-  uint64_t whole_environment_generation_ = 0;  // the last generation that replaced everything
+  uint64_t whole_environment_generation_ = 0;   // the last generation that replaced everything
   std::array<uint64_t, 6> face_generations_{};  // the last generation that changed each face
 };
 

@@ -37,10 +37,13 @@
 #include <unordered_map>
 #include <vector>
 
+#include "common/event_loop.h"
 #include "geometry/image.h"
+#include "kiosk/camera_face_feeder.h"
+#include "kiosk/gpio_controller.h"
+#include "kiosk/watchdog_pinger.h"
 #include "protocol/messages.h"
 #include "server/config.h"
-#include "common/event_loop.h"
 #include "server/gl_worker.h"
 #include "server/job_thread.h"
 #include "server/kiosk_controller.h"
@@ -53,9 +56,6 @@
 #include "server/session.h"
 #include "server/transport.h"
 #include "server/work_queue.h"
-#include "kiosk/camera_face_feeder.h"
-#include "kiosk/gpio_controller.h"
-#include "kiosk/watchdog_pinger.h"
 
 namespace envmap::server {
 

@@ -13,34 +13,40 @@
 #include <vector>
 
 #include "common/cancel.h"
-#include "protocol/frame_reader.h"
 #include "common/event_loop.h"
+#include "common/unique_fd.h"
+#include "protocol/frame_reader.h"
 #include "server/memory_budget.h"
 #include "server/output_queue.h"
-#include "server/pending_events.h"
 #include "server/peer.h"
-#include "common/unique_fd.h"
+#include "server/pending_events.h"
 
 namespace envmap::server {
 
 struct Session {
   using Clock = std::chrono::steady_clock;
-  Session(ClientId client_id, UniqueFd sock, bool unix_socket, PeerKey peer_key, const protocol::Limits& limits, size_t max_output)
-      : id(client_id), socket(std::move(sock)), can_pass_fds(unix_socket), peer(peer_key), reader(limits), output(max_output) {}
+  Session(ClientId client_id, UniqueFd sock, bool unix_socket, PeerKey peer_key, const protocol::Limits& limits,
+          size_t max_output)
+      : id(client_id),
+        socket(std::move(sock)),
+        can_pass_fds(unix_socket),
+        peer(peer_key),
+        reader(limits),
+        output(max_output) {}
 
   ClientId id;
   UniqueFd socket;
-  bool can_pass_fds;                 // Unix socket: memfd delivery is offered
-  PeerKey peer;                      // for the per-peer limits
+  bool can_pass_fds;  // Unix socket: memfd delivery is offered
+  PeerKey peer;       // for the per-peer limits
   EventLoop::Token token = 0;
   protocol::FrameReader reader;
   OutputQueue output;
   bool hello_done = false;
   uint32_t version = 0;
-  std::string name = "client";       // "client 3 (envmapctl)" once hello names it
-  bool closing = false;              // no more requests; close once the output is sent
-  bool dead = false;                 // close at the end of this loop iteration
-  uint32_t interest = 0;             // the epoll events asked for now
+  std::string name = "client";  // "client 3 (envmapctl)" once hello names it
+  bool closing = false;         // no more requests; close once the output is sent
+  bool dead = false;            // close at the end of this loop iteration
+  uint32_t interest = 0;        // the epoll events asked for now
   Clock::time_point connected_at = Clock::now();
   Clock::time_point last_activity = connected_at;  // a request read or a reply written (idle timeout)
   Clock::time_point last_progress = connected_at;  // output written (stall timeout)
@@ -49,16 +55,16 @@ struct Session {
   // state (upload, select_scene, get_uvs) is in flight on a worker, this connection's later requests
   // wait in its reader (renders are queued as usual, one pending, supersedable).
   bool awaiting_job = false;
-  std::deque<Reservation> inputs;    // upload bodies received or arriving, reserved from their headers, in order
+  std::deque<Reservation> inputs;  // upload bodies received or arriving, reserved from their headers, in order
   std::vector<std::shared_ptr<CancelToken>> jobs;  // long jobs in flight: cancelled on close and SIGTERM
   bool render_in_flight = false;
-  std::shared_ptr<CancelToken> render_token;       // the in-flight render's (a newer render cancels a trace)
+  std::shared_ptr<CancelToken> render_token;  // the in-flight render's (a newer render cancels a trace)
   bool render_is_trace = false;
 
   // memfd frames delivered and not yet released (SPEC.md §6).
   struct MemfdFrame {
     uint64_t sequence = 0;
-    uint64_t stream_end = 0;         // the output stream offset just past the frame message
+    uint64_t stream_end = 0;  // the output stream offset just past the frame message
     Reservation memory;
   };
   std::deque<MemfdFrame> memfd_frames;

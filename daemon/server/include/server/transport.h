@@ -32,12 +32,12 @@
 #include <unordered_map>
 #include <vector>
 
+#include "common/event_loop.h"
 #include "kiosk/notifier.h"
 #include "protocol/codec.h"
 #include "protocol/frame_reader.h"
 #include "protocol/messages.h"
 #include "server/config.h"
-#include "common/event_loop.h"
 #include "server/job_outcome.h"
 #include "server/listener.h"
 #include "server/session.h"

@@ -39,7 +39,9 @@ inline uint64_t png_bound(uint32_t width, uint32_t height) {
 // not copied, into a memfd or the reply) and the encoded reply frame.
 inline uint64_t atlas_reply_bytes(uint64_t width, uint64_t height, protocol::ImageFormat format) {
   const uint64_t pixels = width * height * 4;
-  const uint64_t encoded = format == protocol::ImageFormat::Png ? png_bound(static_cast<uint32_t>(width), static_cast<uint32_t>(height)) : pixels;
+  const uint64_t encoded = format == protocol::ImageFormat::Png
+                               ? png_bound(static_cast<uint32_t>(width), static_cast<uint32_t>(height))
+                               : pixels;
   return 24 + protocol::kAtlasFixedBodySize + pad8(encoded);
 }
 inline uint64_t atlas_work_bytes(uint64_t width, uint64_t height, protocol::ImageFormat format) {

@@ -51,7 +51,8 @@ namespace envmap::server {
 class WorkQueue {
  public:
   // Starts the three threads. `transport` carries the replies and the connections' waiting frames.
-  WorkQueue(const ServerConfig& config, MemoryBudget& budget, LoopMailbox& mailbox, Transport& transport, protocol::StatsReply& stats);
+  WorkQueue(const ServerConfig& config, MemoryBudget& budget, LoopMailbox& mailbox, Transport& transport,
+            protocol::StatsReply& stats);
   // Jobs should have been cancelled first (cancel_all): the GlWorker goes on its own thread, where
   // its context is current; then the threads are joined.
   ~WorkQueue();
@@ -99,7 +100,9 @@ class WorkQueue {
   void submit_render(Session& s, uint64_t request_id, protocol::Render request);
   // Starts the next ready render on each thread that has none in flight.
   void pump_renders();
-  bool has_pending_render(ClientId client) const { return gl_renders_.has_pending(client) || trace_renders_.has_pending(client); }
+  bool has_pending_render(ClientId client) const {
+    return gl_renders_.has_pending(client) || trace_renders_.has_pending(client);
+  }
   // A version 1 client's render waits for it to read its memfd frames: the loop must poll.
   bool waits_for_memfd_reads();
 
