@@ -67,7 +67,8 @@ Status run_one(const Skip& skip, const RunOptions& o, size_t triangles, int size
     row.set_int("repetitions", reps).set("frame_ms", median(ms[enabled])).set("cpu_uv_ms", median(uv[enabled]));
     row.set_int("uv_triangles_out", static_cast<long long>(stats[enabled].triangles_out))
         .set_int("uv_clipped", static_cast<long long>(stats[enabled].clipped))
-        .set_int("uv_culled", static_cast<long long>(stats[enabled].culled + stats[enabled].outside_view));
+        .set_int("uv_culled",
+                 static_cast<long long>(stats[enabled].culled) + static_cast<long long>(stats[enabled].outside_view));
     row.set("note", skip.where);
     rows.push_back(row);
   }

@@ -611,7 +611,7 @@ DecodeResult<V> narrow(DecodeResult<Message> decoded) {
       [](auto&& m) -> DecodeResult<V> {
         using T = std::decay_t<decltype(m)>;
         if constexpr (std::is_constructible_v<V, T>)
-          return V(std::move(m));
+          return V(std::forward<decltype(m)>(m));
         else
           return MessageError{ErrorCode::WrongDirection, "unreachable"};  // excluded by the caller
       },

@@ -112,7 +112,7 @@ ReadStep FrameReader::next() {
     std::variant<Frame, RefusedFrame> entry = std::move(ready_.front());
     ready_.pop_front();
     ready_bytes_ -= held_bytes(entry);
-    return std::visit([](auto&& step) -> ReadStep { return std::move(step); }, std::move(entry));
+    return std::visit([](auto&& step) -> ReadStep { return std::forward<decltype(step)>(step); }, std::move(entry));
   }
   if (error_) return *error_;
   return NeedMoreBytes{};

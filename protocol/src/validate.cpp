@@ -91,7 +91,9 @@ void check_transform(Checker& c, const Mat4f& t, const std::string& field) {
   if (!c.ok()) return;
   c.require(t.m[3] == 0.0f && t.m[7] == 0.0f && t.m[11] == 0.0f && t.m[15] == 1.0f, ErrorCode::InvalidField,
             field + " is not affine (its bottom row must be 0 0 0 1)");
-  const auto e = [&](int row, int col) { return static_cast<double>(t.m[static_cast<size_t>(col * 4 + row)]); };
+  const auto e = [&](int row, int col) {
+    return static_cast<double>(t.m[static_cast<size_t>(col) * 4 + static_cast<size_t>(row)]);
+  };
   const double det = e(0, 0) * (e(1, 1) * e(2, 2) - e(2, 1) * e(1, 2)) -
                      e(0, 1) * (e(1, 0) * e(2, 2) - e(2, 0) * e(1, 2)) +
                      e(0, 2) * (e(1, 0) * e(2, 1) - e(2, 0) * e(1, 1));

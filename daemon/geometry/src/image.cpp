@@ -18,7 +18,7 @@ void put_pixel(Image& image, int x, int y, glm::vec4 rgba) {
   for (int c = 0; c < 4; ++c) {
     // fmax first so that a NaN (a bug upstream) still lands on a defined byte.
     const float v = std::fmin(std::fmax(rgba[c], 0.0f), 255.0f);
-    p[c] = static_cast<uint8_t>(v + 0.5f);
+    p[c] = static_cast<uint8_t>(std::lround(v));  // not (v + 0.5) truncated: 0.49999997f + 0.5f is 1
   }
 }
 

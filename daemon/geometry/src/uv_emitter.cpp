@@ -142,7 +142,7 @@ void TriangleEmitter::leaf(const Corner& a, const Corner& b, const Corner& c) {
           pt.corner >= 0 ? vertex_on(*k[static_cast<size_t>(pt.corner)], piece.face) : clip_vertex(piece.face, pt, k);
     }
     for (int i = 1; i + 1 < piece.count; ++i)
-      add_triangle(piece.face, idx[0], idx[static_cast<size_t>(i)], idx[static_cast<size_t>(i + 1)]);
+      add_triangle(piece.face, idx[0], idx[static_cast<size_t>(i)], idx[static_cast<size_t>(i) + 1]);
   }
 }
 

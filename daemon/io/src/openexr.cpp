@@ -67,7 +67,7 @@ Result<ImageSize> openexr_size(const uint8_t* data, size_t size, std::string_vie
   try {
     MemoryIStream stream(data, size);
     Imf::RgbaInputFile file(stream, 0);
-    const Imath::Box2i window = file.dataWindow();
+    const Imath::Box2i& window = file.dataWindow();
     const int64_t w = int64_t{window.max.x} - window.min.x + 1, h = int64_t{window.max.y} - window.min.y + 1;
     if (w < 1 || h < 1 || w > kMaxImageDimension || h > kMaxImageDimension)
       return Error{who + "data window " + std::to_string(w) + "x" + std::to_string(h) + " is outside 1.." +

@@ -94,7 +94,7 @@ Status apply_overrides(Config& config, const ConfigOverrides& overrides) {
       holder = toml::table{};
     }
     if (holder.contains("v") && holder.size() == 1) {
-      holder.get("v")->visit([&](auto&& node) { table->insert_or_assign(rest, std::move(node)); });
+      holder.get("v")->visit([&](auto& node) { table->insert_or_assign(rest, std::move(node)); });
     } else {
       table->insert_or_assign(rest, value);
     }
