@@ -523,11 +523,18 @@ std::string hex16(uint16_t value) {
 }
 
 // Parses the body of one message type, then applies validate(): the whole per-type pipeline.
+// `parse` is the type's parse_<wire name>; those whose layout differs between versions take the
+// connection's version too.
 template <class T, class Parse>
 DecodeResult<Message> decode_body(const FrameHeader& header, std::span<const uint8_t> body, const Limits& limits,
-                                  Parse parse) {
+                                  uint32_t version, Parse parse) {
   WireReader reader(body, message_type_name(message_type_of<T>()));
-  T message = parse(reader, limits);
+  T message = [&] {
+    if constexpr (std::is_invocable_v<Parse, WireReader&, const Limits&, uint32_t>)
+      return parse(reader, limits, version);
+    else
+      return parse(reader, limits);
+  }();
   reader.finish();
   if (!reader.ok()) return reader.error();
   if (std::optional<MessageError> invalid = validate(message, limits)) return *std::move(invalid);
@@ -561,42 +568,11 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
   if (pushed && header.request_id != 0)
     return MessageError{ErrorCode::InvalidRequestId,
                         std::string(name) + ": an event answers no request; its id must be 0"};
-  const auto parse_frame_v = [version](WireReader& r, const Limits& l) { return parse_frame(r, l, version); };
-  const auto parse_uv_buffer_v = [version](WireReader& r, const Limits& l) { return parse_uv_buffer(r, l, version); };
-  const auto parse_stats_v = [version](WireReader& r, const Limits& l) { return parse_stats(r, l, version); };
-  const auto parse_render_v = [version](WireReader& r, const Limits& l) { return parse_render(r, l, version); };
-  const auto parse_get_uvs_v = [version](WireReader& r, const Limits& l) { return parse_get_uvs(r, l, version); };
-  const auto parse_upload_environment_v = [version](WireReader& r, const Limits& l) {
-    return parse_upload_environment(r, l, version);
-  };
-
   switch (header.message_type()) {
-    case MessageType::Hello: return decode_body<Hello>(header, body, limits, parse_hello);
-    case MessageType::SelectScene: return decode_body<SelectScene>(header, body, limits, parse_select_scene);
-    case MessageType::UploadMesh: return decode_body<UploadMesh>(header, body, limits, parse_upload_mesh);
-    case MessageType::UploadEnvironment:
-      return decode_body<UploadEnvironment>(header, body, limits, parse_upload_environment_v);
-    case MessageType::Render: return decode_body<Render>(header, body, limits, parse_render_v);
-    case MessageType::GetUvs: return decode_body<GetUvs>(header, body, limits, parse_get_uvs_v);
-    case MessageType::GetStats: return decode_body<GetStats>(header, body, limits, parse_get_stats);
-    case MessageType::Ping: return decode_body<Ping>(header, body, limits, parse_ping);
-    case MessageType::ReleaseMesh: return decode_body<ReleaseMesh>(header, body, limits, parse_release_mesh);
-    case MessageType::ReleaseFrame: return decode_body<ReleaseFrame>(header, body, limits, parse_release_frame);
-    case MessageType::GetResources: return decode_body<GetResources>(header, body, limits, parse_get_resources);
-    case MessageType::KeepMesh: return decode_body<KeepMesh>(header, body, limits, parse_keep_mesh);
-    case MessageType::GetAtlas: return decode_body<GetAtlas>(header, body, limits, parse_get_atlas);
-    case MessageType::Subscribe: return decode_body<Subscribe>(header, body, limits, parse_subscribe);
-    case MessageType::Ack: return decode_body<Ack>(header, body, limits, parse_ack);
-    case MessageType::HelloReply: return decode_body<HelloReply>(header, body, limits, parse_hello_reply);
-    case MessageType::MeshUploaded: return decode_body<MeshUploaded>(header, body, limits, parse_mesh_uploaded);
-    case MessageType::Frame: return decode_body<RenderedFrame>(header, body, limits, parse_frame_v);
-    case MessageType::UvBuffer: return decode_body<UvBufferReply>(header, body, limits, parse_uv_buffer_v);
-    case MessageType::Stats: return decode_body<StatsReply>(header, body, limits, parse_stats_v);
-    case MessageType::Pong: return decode_body<Pong>(header, body, limits, parse_pong);
-    case MessageType::Resources: return decode_body<ResourcesReply>(header, body, limits, parse_resources);
-    case MessageType::Atlas: return decode_body<AtlasReply>(header, body, limits, parse_atlas);
-    case MessageType::Event: return decode_body<Event>(header, body, limits, parse_event);
-    case MessageType::Error: return decode_body<ErrorReply>(header, body, limits, parse_error);
+#define ENVMAP_DECODE_CASE(Enumerator, value, wire, Struct, since) \
+  case MessageType::Enumerator: return decode_body<Struct>(header, body, limits, version, parse_##wire);
+    ENVMAP_PROTOCOL_MESSAGES(ENVMAP_DECODE_CASE)
+#undef ENVMAP_DECODE_CASE
   }
   return MessageError{ErrorCode::UnknownMessageType, "unknown message " + type_text};
 }

@@ -7,33 +7,22 @@ namespace envmap::protocol {
 
 std::string_view message_type_name(MessageType type) {
   switch (type) {
-    case MessageType::Hello: return "hello";
-    case MessageType::SelectScene: return "select_scene";
-    case MessageType::UploadMesh: return "upload_mesh";
-    case MessageType::UploadEnvironment: return "upload_environment";
-    case MessageType::Render: return "render";
-    case MessageType::GetUvs: return "get_uvs";
-    case MessageType::GetStats: return "get_stats";
-    case MessageType::Ping: return "ping";
-    case MessageType::ReleaseMesh: return "release_mesh";
-    case MessageType::ReleaseFrame: return "release_frame";
-    case MessageType::GetResources: return "get_resources";
-    case MessageType::KeepMesh: return "keep_mesh";
-    case MessageType::GetAtlas: return "get_atlas";
-    case MessageType::Subscribe: return "subscribe";
-    case MessageType::Ack: return "ack";
-    case MessageType::HelloReply: return "hello_reply";
-    case MessageType::MeshUploaded: return "mesh_uploaded";
-    case MessageType::Frame: return "frame";
-    case MessageType::UvBuffer: return "uv_buffer";
-    case MessageType::Stats: return "stats";
-    case MessageType::Pong: return "pong";
-    case MessageType::Resources: return "resources";
-    case MessageType::Atlas: return "atlas";
-    case MessageType::Event: return "event";
-    case MessageType::Error: return "error";
+#define ENVMAP_MESSAGE_NAME(Enumerator, value, wire, Struct, since) \
+  case MessageType::Enumerator: return #wire;
+    ENVMAP_PROTOCOL_MESSAGES(ENVMAP_MESSAGE_NAME)
+#undef ENVMAP_MESSAGE_NAME
   }
   return "unknown";
+}
+
+uint32_t message_first_version(MessageType type) {
+  switch (type) {
+#define ENVMAP_MESSAGE_SINCE(Enumerator, value, wire, Struct, since) \
+  case MessageType::Enumerator: return since;
+    ENVMAP_PROTOCOL_MESSAGES(ENVMAP_MESSAGE_SINCE)
+#undef ENVMAP_MESSAGE_SINCE
+  }
+  return 0;
 }
 
 std::string_view texture_filter_name(TextureFilter filter) {

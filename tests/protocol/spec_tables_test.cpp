@@ -47,18 +47,27 @@ class SpecTables : public ::testing::Test {
 
 TEST_F(SpecTables, MessageTypesMatchSection5) {
   // | 0x0005 | render | → daemon | 64 | frame |   (a "(v2)" after the name marks version 2 types)
-  const std::regex row(R"(^\| 0x([0-9A-F]{4}) \| ([a-z_]+)( \(v2\))? \|)");
-  std::map<uint16_t, std::string> listed;
+  // The direction column and the version marker are checked against message_table.h's rows too.
+  const std::regex row(R"(^\| 0x([0-9A-F]{4}) \| ([a-z_]+)( \(v2\))? \| → (daemon|client))");
+  struct Listed {
+    std::string name;
+    uint32_t since = 1;
+    bool request = false;
+  };
+  std::map<uint16_t, Listed> listed;
   for (const std::string& line : section_lines(spec_, "## 5.")) {
     std::smatch m;
     if (!std::regex_search(line, m, row)) continue;
     const auto type = static_cast<uint16_t>(std::stoul(m[1].str(), nullptr, 16));
-    EXPECT_TRUE(listed.emplace(type, m[2].str()).second) << "listed twice: " << line;
+    const Listed entry{m[2].str(), m[3].matched ? 2u : 1u, m[4].str() == "daemon"};
+    EXPECT_TRUE(listed.emplace(type, entry).second) << "listed twice: " << line;
   }
   ASSERT_GE(listed.size(), 20u) << "the §5 message table was not found";
-  for (const auto& [type, name] : listed) {
-    EXPECT_TRUE(is_known_message_type(type)) << name;
-    EXPECT_EQ(message_type_name(static_cast<MessageType>(type)), name) << std::hex << type;
+  for (const auto& [type, entry] : listed) {
+    EXPECT_TRUE(is_known_message_type(type)) << entry.name;
+    EXPECT_EQ(message_type_name(static_cast<MessageType>(type)), entry.name) << std::hex << type;
+    EXPECT_EQ(message_first_version(static_cast<MessageType>(type)), entry.since) << entry.name;
+    EXPECT_EQ(is_request_type(type), entry.request) << entry.name;
   }
   size_t known = 0;
   for (uint32_t type = 0; type <= 0xFFFF; ++type) known += is_known_message_type(static_cast<uint16_t>(type)) ? 1 : 0;

@@ -50,11 +50,7 @@ std::string fit_string(std::string text, size_t max) {
 constexpr uint16_t type_of(MessageType t) { return static_cast<uint16_t>(t); }
 
 // The types version 2 added: a version 1 connection does not have them (SPEC.md §8).
-bool version2_only(uint16_t type) {
-  return type == type_of(MessageType::ReleaseFrame) || type == type_of(MessageType::GetResources) ||
-         type == type_of(MessageType::KeepMesh) || type == type_of(MessageType::GetAtlas) ||
-         type == type_of(MessageType::Subscribe);
-}
+bool version2_only(uint16_t type) { return protocol::message_first_version(static_cast<MessageType>(type)) >= 2; }
 
 uint32_t clamp32(uint64_t v) { return static_cast<uint32_t>(std::min<uint64_t>(v, UINT32_MAX)); }
 

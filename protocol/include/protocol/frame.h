@@ -19,6 +19,8 @@
 #include <string_view>
 #include <vector>
 
+#include "protocol/message_table.h"
+
 namespace envmap::protocol {
 
 inline constexpr std::array<uint8_t, 4> kMagic = {'E', 'M', 'A', 'P'};
@@ -32,38 +34,12 @@ inline constexpr uint32_t kBodyAlignment = 8;
 inline constexpr uint32_t kFlagFdAttached = 1u << 0;
 inline constexpr uint32_t kKnownFlags = kFlagFdAttached;
 
-// Requests (client to daemon) have bit 15 clear; replies (daemon to client) have it set. A reply to
-// request X is 0x8000 | X, except that select_scene, upload_environment, release_mesh, release_frame and
-// keep_mesh and subscribe answer with ack, and any request may be answered with error. event answers
-// no request: the daemon pushes it (request id 0) to a subscriber. Types marked v2 exist only on
-// connections that negotiated version 2 or later (SPEC.md §8).
+// Requests (client to daemon) have bit 15 clear; replies (daemon to client) have it set
+// (message_table.h lists them all, with the version that added each: SPEC.md §8).
 enum class MessageType : uint16_t {
-  Hello = 0x0001,
-  SelectScene = 0x0002,
-  UploadMesh = 0x0003,
-  UploadEnvironment = 0x0004,
-  Render = 0x0005,
-  GetUvs = 0x0006,
-  GetStats = 0x0007,
-  Ping = 0x0008,
-  ReleaseMesh = 0x0009,
-  ReleaseFrame = 0x000A,  // v2
-  GetResources = 0x000B,  // v2
-  KeepMesh = 0x000C,      // v2
-  GetAtlas = 0x000D,      // v2
-  Subscribe = 0x000E,     // v2
-
-  Ack = 0x8000,
-  HelloReply = 0x8001,
-  MeshUploaded = 0x8003,
-  Frame = 0x8005,
-  UvBuffer = 0x8006,
-  Stats = 0x8007,
-  Pong = 0x8008,
-  Resources = 0x800B,  // v2
-  Atlas = 0x800D,      // v2
-  Event = 0x8010,      // v2: pushed by the daemon, request id 0, answers no request
-  Error = 0x80FF,
+#define ENVMAP_MESSAGE_ENUMERATOR(Enumerator, value, wire, Struct, since) Enumerator = value,
+  ENVMAP_PROTOCOL_MESSAGES(ENVMAP_MESSAGE_ENUMERATOR)
+#undef ENVMAP_MESSAGE_ENUMERATOR
 };
 
 inline constexpr uint16_t kReplyBit = 0x8000;
@@ -72,6 +48,9 @@ bool is_known_message_type(uint16_t value);
 inline bool is_request_type(uint16_t value) { return (value & kReplyBit) == 0; }
 // "hello", "select_scene", ..., "error"; "unknown" for a value this library does not know.
 std::string_view message_type_name(MessageType type);
+// The protocol version that added the type (1 or 2); 0 for a value this library does not know. A
+// connection that negotiated an older version does not have the type.
+uint32_t message_first_version(MessageType type);
 
 struct FrameHeader {
   uint16_t version = kFrameVersion;

@@ -481,79 +481,40 @@ struct ErrorReply {
   friend bool operator==(const ErrorReply&, const ErrorReply&) = default;
 };
 
-// In wire type order. The codec decodes the version 2 types on any connection (the daemon refuses
-// them on a version 1 one); only frame and uv_buffer differ between the versions (the environment
-// generation), so only their decoding takes the connection's version.
-using Request = std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping,
-                             ReleaseMesh, ReleaseFrame, GetResources, KeepMesh, GetAtlas, Subscribe>;
-using Reply = std::variant<Ack, HelloReply, MeshUploaded, RenderedFrame, UvBufferReply, StatsReply, Pong,
-                           ResourcesReply, AtlasReply, Event, ErrorReply>;
-using Message =
-    std::variant<Hello, SelectScene, UploadMesh, UploadEnvironment, Render, GetUvs, GetStats, Ping, ReleaseMesh,
-                 ReleaseFrame, GetResources, KeepMesh, GetAtlas, Subscribe, Ack, HelloReply, MeshUploaded,
-                 RenderedFrame, UvBufferReply, StatsReply, Pong, ResourcesReply, AtlasReply, Event, ErrorReply>;
+// In wire type order (message_table.h). The codec decodes the version 2 types on any connection (the
+// daemon refuses them on a version 1 one); only frame and uv_buffer differ between the versions (the
+// environment generation), so only their decoding takes the connection's version.
+namespace detail {
+// std::variant of the types after the first: the table's expansion starts each entry with a comma,
+// so the list opens with a placeholder.
+template <class First, class... Rest>
+struct VariantOfRest {
+  using type = std::variant<Rest...>;
+};
+}  // namespace detail
+#define ENVMAP_MESSAGE_STRUCT(Enumerator, value, wire, Struct, since) , Struct
+using Request = detail::VariantOfRest<void ENVMAP_PROTOCOL_REQUESTS(ENVMAP_MESSAGE_STRUCT)>::type;
+using Reply = detail::VariantOfRest<void ENVMAP_PROTOCOL_REPLIES(ENVMAP_MESSAGE_STRUCT)>::type;
+using Message = detail::VariantOfRest<void ENVMAP_PROTOCOL_MESSAGES(ENVMAP_MESSAGE_STRUCT)>::type;
+#undef ENVMAP_MESSAGE_STRUCT
 
-// The wire type of each message struct: message_type_of<Render>() == MessageType::Render.
-
+// The wire type of each message struct: message_type_of<Render>() == MessageType::Render. Not a
+// message struct: a compile error.
 namespace detail {
 template <class T>
-inline constexpr bool kAlwaysFalse = false;
+struct MessageTypeOf;
+#define ENVMAP_MESSAGE_TYPE_OF(Enumerator, value, wire, Struct, since) \
+  template <>                                                          \
+  struct MessageTypeOf<Struct> {                                       \
+    static constexpr MessageType type = MessageType::Enumerator;       \
+  };
+ENVMAP_PROTOCOL_MESSAGES(ENVMAP_MESSAGE_TYPE_OF)
+#undef ENVMAP_MESSAGE_TYPE_OF
 }  // namespace detail
 
 template <class T>
 constexpr MessageType message_type_of() {
-  if constexpr (std::is_same_v<T, Hello>)
-    return MessageType::Hello;
-  else if constexpr (std::is_same_v<T, SelectScene>)
-    return MessageType::SelectScene;
-  else if constexpr (std::is_same_v<T, UploadMesh>)
-    return MessageType::UploadMesh;
-  else if constexpr (std::is_same_v<T, UploadEnvironment>)
-    return MessageType::UploadEnvironment;
-  else if constexpr (std::is_same_v<T, Render>)
-    return MessageType::Render;
-  else if constexpr (std::is_same_v<T, GetUvs>)
-    return MessageType::GetUvs;
-  else if constexpr (std::is_same_v<T, GetStats>)
-    return MessageType::GetStats;
-  else if constexpr (std::is_same_v<T, Ping>)
-    return MessageType::Ping;
-  else if constexpr (std::is_same_v<T, ReleaseMesh>)
-    return MessageType::ReleaseMesh;
-  else if constexpr (std::is_same_v<T, ReleaseFrame>)
-    return MessageType::ReleaseFrame;
-  else if constexpr (std::is_same_v<T, GetResources>)
-    return MessageType::GetResources;
-  else if constexpr (std::is_same_v<T, KeepMesh>)
-    return MessageType::KeepMesh;
-  else if constexpr (std::is_same_v<T, GetAtlas>)
-    return MessageType::GetAtlas;
-  else if constexpr (std::is_same_v<T, Subscribe>)
-    return MessageType::Subscribe;
-  else if constexpr (std::is_same_v<T, Ack>)
-    return MessageType::Ack;
-  else if constexpr (std::is_same_v<T, HelloReply>)
-    return MessageType::HelloReply;
-  else if constexpr (std::is_same_v<T, MeshUploaded>)
-    return MessageType::MeshUploaded;
-  else if constexpr (std::is_same_v<T, RenderedFrame>)
-    return MessageType::Frame;
-  else if constexpr (std::is_same_v<T, UvBufferReply>)
-    return MessageType::UvBuffer;
-  else if constexpr (std::is_same_v<T, StatsReply>)
-    return MessageType::Stats;
-  else if constexpr (std::is_same_v<T, Pong>)
-    return MessageType::Pong;
-  else if constexpr (std::is_same_v<T, ResourcesReply>)
-    return MessageType::Resources;
-  else if constexpr (std::is_same_v<T, AtlasReply>)
-    return MessageType::Atlas;
-  else if constexpr (std::is_same_v<T, Event>)
-    return MessageType::Event;
-  else if constexpr (std::is_same_v<T, ErrorReply>)
-    return MessageType::Error;
-  else
-    static_assert(detail::kAlwaysFalse<T>, "not a message struct");
+  return detail::MessageTypeOf<T>::type;
 }
 
 // Names used in SPEC.md and error details.
