@@ -1,6 +1,9 @@
 // Prints "name hex" lines: requests encoded by the C++ protocol library, which the Python client's
-// tests (client/python/tests/test_codec.py) compare with its own encoder, message by message.
+// tests (client/python/tests/test_codec.py) compare with its own encoder, message by message. With
+// --message-table: "name value first_version" for every row of protocol/message_table.h, which the
+// same tests compare with the Python client's MessageType.
 #include <cstdio>
+#include <string_view>
 #include <vector>
 
 #include "protocol/codec.h"
@@ -17,7 +20,13 @@ void dump(const char* name, const std::vector<uint8_t>& bytes) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  if (argc == 2 && std::string_view(argv[1]) == "--message-table") {
+#define ENVMAP_DUMP_ROW(Enumerator, value, wire, Struct, since) std::printf("%s %u %u\n", #wire, value, since);
+    ENVMAP_PROTOCOL_MESSAGES(ENVMAP_DUMP_ROW)
+#undef ENVMAP_DUMP_ROW
+    return 0;
+  }
   dump("hello", p::encode(p::Hello{.client_name = "python"}, 7));
   dump("render", p::encode(p::Render{.eye = {0.5f, 1.25f, 3.0f},
                                      .width = 64,

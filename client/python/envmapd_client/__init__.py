@@ -78,6 +78,15 @@ class MessageType(enum.IntEnum):
     ERROR = 0x80FF
 
 
+# The protocol version that added each message type; a session of an older version does not have it
+# (SPEC.md §8). Tests compare this and MessageType with the C++ library's protocol/message_table.h.
+_VERSION_2_TYPES = (
+    MessageType.RELEASE_FRAME, MessageType.GET_RESOURCES, MessageType.KEEP_MESH, MessageType.GET_ATLAS,
+    MessageType.SUBSCRIBE, MessageType.RESOURCES, MessageType.ATLAS, MessageType.EVENT,
+)
+FIRST_VERSION: Dict[MessageType, int] = {t: 2 if t in _VERSION_2_TYPES else 1 for t in MessageType}
+
+
 class ErrorCode(enum.IntEnum):
     BAD_MAGIC = 1
     UNSUPPORTED_FRAME_VERSION = 2
@@ -1082,22 +1091,22 @@ class Client:
 
     def release_frame(self, sequence: int) -> None:
         """Done with the memfd frame of `sequence`: call it after frame.data.close() (SPEC.md §6.1)."""
-        self._need_version_2("release_frame")
+        self._need_type(MessageType.RELEASE_FRAME)
         self._call(lambda rid: encode_release_frame(rid, sequence), MessageType.ACK)
 
     def resources(self) -> Resources:
-        self._need_version_2("get_resources")
+        self._need_type(MessageType.GET_RESOURCES)
         body, _ = self._call(encode_get_resources, MessageType.RESOURCES)
         return decode_resources(body)
 
     def keep_mesh(self, index: int, generation: int) -> None:
-        self._need_version_2("keep_mesh")
+        self._need_type(MessageType.KEEP_MESH)
         self._call(lambda rid: encode_keep_mesh(rid, index, generation), MessageType.ACK)
 
     def get_atlas(self, image_format: int = ImageFormat.PNG, delivery: int = Delivery.INLINE, level: int = 0) -> Atlas:
         """The daemon's atlas, or one of its mip levels (SPEC.md §5.17); a memfd one is released like a
         frame (release_frame). A level the atlas does not have is the daemon's limit_exceeded."""
-        self._need_version_2("get_atlas")
+        self._need_type(MessageType.GET_ATLAS)
         body, header, fd = self._call_with_fd(lambda rid: encode_get_atlas(rid, image_format, delivery, level),
                                               MessageType.ATLAS)
         try:
@@ -1116,7 +1125,7 @@ class Client:
 
     def subscribe(self, events: int = ALL_EVENTS) -> None:
         """Push these EventKind bits from now on (0: none)."""
-        self._need_version_2("subscribe")
+        self._need_type(MessageType.SUBSCRIBE)
         self._call(lambda rid: encode_subscribe(rid, events), MessageType.ACK)
 
     def take_events(self) -> List[Event]:
@@ -1154,6 +1163,9 @@ class Client:
 
     def _need_version_2(self, what: str) -> None:
         self._need_version(2, what)
+
+    def _need_type(self, message: MessageType) -> None:
+        self._need_version(FIRST_VERSION[message], message.name.lower())
 
     def _need_version(self, version: int, what: str) -> None:
         # An older session would only get unknown_message_type (or a body of the wrong length); before

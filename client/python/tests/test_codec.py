@@ -194,6 +194,21 @@ def cxx_messages():
     return {name: bytes.fromhex(hexed) for name, hexed in (line.split() for line in out.splitlines())}
 
 
+def test_message_types_match_the_cxx_table():
+    # protocol/message_table.h is the one list of message types; the Python client's MessageType and
+    # its version-2 set must hold every row of it, and nothing else.
+    tool = os.environ.get("ENVMAP_PROTOCOL_DUMP")
+    if not tool:
+        pytest.skip("ENVMAP_PROTOCOL_DUMP is not set (ctest sets it)")
+    out = subprocess.run([tool, "--message-table"], check=True, capture_output=True, text=True).stdout
+    rows = [line.split() for line in out.splitlines()]
+    assert len(rows) >= 25
+    table = {name.upper(): int(value) for name, value, _ in rows}
+    assert table == {m.name: m.value for m in ec.MessageType}
+    since = {name.upper(): int(version) for name, _, version in rows}
+    assert since == {m.name: v for m, v in ec.FIRST_VERSION.items()}
+
+
 def test_requests_match_the_cxx_encoder():
     cxx = cxx_messages()
     py = python_messages()
