@@ -12,13 +12,12 @@
 #include <cstring>
 #include <string>
 #include <thread>
+#include <vector>
+
+#include "common/socket_io.h"
 
 namespace envmapd::detail {
 namespace {
-
-// Enough room for more fds than one frame may carry: a peer that sends more is detected by the
-// frame accounting above us, not by a truncated control message here.
-constexpr size_t kMaxFdsPerRead = 16;
 
 Error os_error(ErrorKind kind, const std::string& what, int err) {
   return Error{.kind = kind, .message = what + ": " + std::strerror(err)};
@@ -143,37 +142,23 @@ Expected<size_t> SocketStream::receive(std::span<uint8_t> buffer, std::deque<Uni
                                        Clock::time_point deadline) {
   if (!fd_.valid()) return Error{.kind = ErrorKind::Closed, .message = "the connection is closed"};
   for (;;) {
-    iovec iov{buffer.data(), buffer.size()};
-    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int) * kMaxFdsPerRead)];
-    msghdr msg{};
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = control;
-    msg.msg_controllen = sizeof control;
-    // MSG_CMSG_CLOEXEC: a received fd must not leak into a child this process may exec meanwhile.
-    const ssize_t n = ::recvmsg(fd_.get(), &msg, MSG_CMSG_CLOEXEC | MSG_DONTWAIT);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {
+    // Received fds arrive close-on-exec and owned (common/socket_io.h), so none leaks whatever happens next.
+    std::vector<UniqueFd> received;
+    const envmap::ReadResult r = envmap::read_with_fds(fd_.get(), buffer, received);
+    for (UniqueFd& fd : received) fds.push_back(std::move(fd));
+    if (r.status == envmap::IoStatus::WouldBlock) {
       if (Expected<Done> w = wait(POLLIN, deadline, "waiting for the daemon's answer"); !w) return w.error();
       continue;
     }
-    if (n < 0) return os_error(ErrorKind::Closed, "recvmsg", errno);
-    // Take ownership of every fd first, so that none leaks whatever happens next.
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_RIGHTS || c->cmsg_len < CMSG_LEN(0)) continue;
-      const size_t count = (c->cmsg_len - CMSG_LEN(0)) / sizeof(int);
-      for (size_t i = 0; i < count; ++i) {
-        int fd = -1;
-        std::memcpy(&fd, CMSG_DATA(c) + i * sizeof(int), sizeof fd);
-        fds.emplace_back(fd);
-      }
-    }
-    if ((msg.msg_flags & MSG_CTRUNC) != 0) {
+    if (r.fds_truncated) {
       return Error{.kind = ErrorKind::Protocol,
                    .message = "the daemon passed more file descriptors than one read can hold"};
     }
-    if (n == 0) return Error{.kind = ErrorKind::Closed, .message = "the daemon closed the connection"};
-    return static_cast<size_t>(n);
+    if (r.status == envmap::IoStatus::Error || (r.status == envmap::IoStatus::Closed && r.error != 0))
+      return os_error(ErrorKind::Closed, "recvmsg", r.error);
+    if (r.status == envmap::IoStatus::Closed)
+      return Error{.kind = ErrorKind::Closed, .message = "the daemon closed the connection"};
+    return r.bytes;
   }
 }
 

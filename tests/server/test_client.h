@@ -14,9 +14,9 @@
 #include <string>
 #include <vector>
 
+#include "common/socket_io.h"
 #include "common/unique_fd.h"
 #include "protocol/codec.h"
-#include "server/socket_io.h"
 
 namespace envmap::server::testing {
 

@@ -15,9 +15,9 @@
 #include <string>
 
 #include "common/log.h"
+#include "common/socket_io.h"
 #include "protocol/body_limits.h"
 #include "protocol/codec.h"
-#include "server/socket_io.h"
 
 namespace envmap::server {
 

@@ -12,9 +12,9 @@
 #include <deque>
 #include <vector>
 
+#include "common/socket_io.h"
 #include "common/unique_fd.h"
 #include "server/memory_budget.h"
-#include "server/socket_io.h"
 
 namespace envmap::server {
 

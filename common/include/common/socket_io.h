@@ -1,4 +1,5 @@
-// Non-blocking socket reads and writes that carry file descriptors (SCM_RIGHTS) on Unix sockets.
+// Non-blocking socket reads and writes that carry file descriptors (SCM_RIGHTS) on Unix sockets: the
+// daemon's connections and the client library's both go through these.
 //
 // Received descriptors arrive close-on-exec (MSG_CMSG_CLOEXEC) and owned; at most kMaxFdsPerRead are
 // accepted per read, and a read whose control data was truncated (more fds than fit) reports it, so
@@ -12,7 +13,7 @@
 
 #include "common/unique_fd.h"
 
-namespace envmap::server {
+namespace envmap {
 
 inline constexpr size_t kMaxFdsPerRead = 4;
 
@@ -47,4 +48,4 @@ WriteResult write_with_fd(int socket_fd, std::span<const uint8_t> data, int fd =
 // Whether the socket can pass descriptors (AF_UNIX).
 bool is_unix_socket(int socket_fd);
 
-}  // namespace envmap::server
+}  // namespace envmap

@@ -1,11 +1,11 @@
-#include "server/socket_io.h"
+#include "common/socket_io.h"
 
 #include <sys/socket.h>
 
 #include <cerrno>
 #include <cstring>
 
-namespace envmap::server {
+namespace envmap {
 
 ReadResult read_with_fds(int socket_fd, std::span<uint8_t> buffer, std::vector<UniqueFd>& fds) {
   ReadResult result;
@@ -27,7 +27,7 @@ ReadResult read_with_fds(int socket_fd, std::span<uint8_t> buffer, std::vector<U
   }
   // Own every descriptor that arrived before looking at anything else, so none can leak.
   for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
-    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_RIGHTS) continue;
+    if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_RIGHTS || c->cmsg_len < CMSG_LEN(0)) continue;
     const size_t count = (c->cmsg_len - CMSG_LEN(0)) / sizeof(int);
     for (size_t i = 0; i < count; ++i) {
       int fd;
@@ -78,4 +78,4 @@ bool is_unix_socket(int socket_fd) {
   return ::getsockname(socket_fd, reinterpret_cast<sockaddr*>(&ss), &len) == 0 && ss.ss_family == AF_UNIX;
 }
 
-}  // namespace envmap::server
+}  // namespace envmap
