@@ -257,13 +257,14 @@ Status Renderer::upload_environment() {
   return ok_status();
 }
 
-Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform, const MeshClusters* clusters) {
+Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform,
+                            std::shared_ptr<const MeshClusters> clusters) {
   if (clusters && clusters->matches(mesh)) {
-    clusters_ = *clusters;  // built from a mesh that validated
+    clusters_ = std::move(clusters);  // built from a mesh that validated
   } else {
     Result<MeshClusters> built = MeshClusters::build(mesh);  // validates the mesh first
     if (!built) return built.error();
-    clusters_ = std::move(built).value();
+    clusters_ = std::make_shared<const MeshClusters>(std::move(built).value());
   }
   mesh_ = mesh;
   transform_ = transform;
@@ -441,7 +442,8 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
         if (seen) uv.view_culling = view_pyramid(pose, std::max(frame.frustum_margin_deg, 0.0f));
         const FrameClock::time_point uv_start = FrameClock::now();
         // A failure leaves uv_buffer_ empty and uv_inputs_ unset: nothing half-built to reuse.
-        if (Status s = uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_, frame.uv_limits, &clusters_);
+        if (Status s =
+                uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_, frame.uv_limits, clusters_.get());
             !s)
           return s;
         timings_.cpu_ms = ms_since(uv_start);

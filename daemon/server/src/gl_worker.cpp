@@ -97,8 +97,8 @@ uint64_t GlWorker::footprint() const {
   const uint64_t face = scene_.faces()[0].width > 0 ? static_cast<uint64_t>(scene_.faces()[0].width) : 0;
   uint64_t bytes = scene_bytes(mesh_bytes(scene_.mesh()), face);
   // The mirror's clusters, as built (scattered meshes make more of them than scene_bytes assumes):
-  // the scene's, and the renderer's copy of the same.
-  if (const MeshClusters* c = scene_.mirror_clusters()) bytes += 2 * uint64_t{c->bytes()};
+  // one set, which the scene and the renderer share.
+  if (const MeshClusters* c = scene_.mirror_clusters()) bytes += uint64_t{c->bytes()};
   if (const UvBuffer* b = service_->last_uv_buffer()) bytes += uv_buffer_capacity_bytes(*b);
   bytes += uv_cache_.memory_bytes() + uv_generator_.scratch_bytes();
   bytes += frame_.rgba.capacity();

@@ -76,7 +76,7 @@ void SceneState::set_mirror(Mesh mesh, const ObjectTransform& transform) {
   topology_ = analyse_topology(mesh_);
   Result<MeshClusters> clusters = MeshClusters::build(mesh_);
   clusters_.reset();
-  if (clusters) clusters_ = std::move(clusters).value();
+  if (clusters) clusters_ = std::make_shared<const MeshClusters>(std::move(clusters).value());
   transform_ = transform;
   scene_.mirror = MirrorMesh{mesh_, transform_};
   ++geometry_generation_;

@@ -19,9 +19,9 @@ UvWork uv_work(const Mesh& mesh, const UvOptions& options, const protocol::Limit
 
 uint64_t scene_bytes(uint64_t mesh_bytes, uint64_t face_size) {
   const uint64_t faces = 6 * face_size * face_size * 4;
-  // Mesh: the scene's copy, the ray tracer's scene and snapshot, the GL vertex and index buffers,
-  // and the mesh clusters of the scene and of the renderer (unit normals, half a mesh's bytes each,
-  // and a cluster per 4 to 64 triangles): about five copies.
+  // Mesh: the scene's copy, the renderer's, the ray tracer's scene and snapshot, the GL vertex and
+  // index buffers, and the mesh clusters the scene and the renderer share (unit normals, half a
+  // mesh's bytes, and a cluster per 4 to 64 triangles): about five copies.
   // Faces: the scene's faces and walls, the snapshot's walls, the atlas (gutters, mips: 4/3) and the
   // cube map: about six copies.
   return 5 * mesh_bytes + 6 * faces;

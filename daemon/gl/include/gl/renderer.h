@@ -109,9 +109,10 @@ class Renderer {
   // current ones (with atlas_face_size 0) change the atlas's size: that is a full set_environment.
   // Needs an environment; an empty mask does nothing.
   Status update_environment_faces(const CubeFaces& faces, FaceMask changed);
-  // `clusters`, when given, were built from this mesh (a caller that keeps its own, as the daemon's
-  // scene does, saves building them twice); otherwise they are built here.
-  Status set_mirror(const Mesh& mesh, const ObjectTransform& transform, const MeshClusters* clusters = nullptr);
+  // `clusters`, when given, were built from this mesh and are shared, not copied (the daemon's scene
+  // keeps the one set both use); otherwise they are built here.
+  Status set_mirror(const Mesh& mesh, const ObjectTransform& transform,
+                    std::shared_ptr<const MeshClusters> clusters = nullptr);
 
   // Renders a GL mode (not Raytrace: that is the CPU's, raytracer.h) into `out`, RGBA8, row 0 top.
   // Needs an environment and a mirror.
@@ -167,9 +168,9 @@ class Renderer {
   uint64_t environment_full_uploads_ = 0;
   uint64_t environment_face_uploads_ = 0;
   Mesh mesh_;
-  // The mirror's clusters (geometry/mesh_clusters.h), built with it: UV generation skips whole
-  // clusters that face away or lie outside the view.
-  MeshClusters clusters_;
+  // The mirror's clusters (geometry/mesh_clusters.h), the caller's when it has them (the daemon's
+  // scene), else built here: UV generation skips whole clusters that face away or lie outside the view.
+  std::shared_ptr<const MeshClusters> clusters_;
   ObjectTransform transform_;
   bool has_mirror_ = false;
   UvGenerator uv_generator_;

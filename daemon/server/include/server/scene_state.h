@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 
 #include "geometry/cube_face.h"
@@ -80,7 +81,9 @@ class SceneState {
   const MeshTopology& mirror_topology() const { return topology_; }
   // The mirror's clusters for UV generation (geometry/mesh_clusters.h), built once per mirror; null
   // when the mirror does not validate (the generator then says why).
-  const MeshClusters* mirror_clusters() const { return clusters_ ? &*clusters_ : nullptr; }
+  // Shared, not copied, by the renderer (gl::Renderer::set_mirror): one set per mirror.
+  const MeshClusters* mirror_clusters() const { return clusters_.get(); }
+  std::shared_ptr<const MeshClusters> shared_mirror_clusters() const { return clusters_; }
   const ObjectTransform& transform() const { return transform_; }
   const Room& room() const { return scene_.room; }
   const gl::CubeFaces& faces() const { return faces_; }
@@ -97,7 +100,7 @@ class SceneState {
   Scene scene_;
   Mesh mesh_;
   MeshTopology topology_;
-  std::optional<MeshClusters> clusters_;
+  std::shared_ptr<const MeshClusters> clusters_;
   ObjectTransform transform_;
   gl::CubeFaces faces_;
   bool has_room_ = true;
