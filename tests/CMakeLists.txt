@@ -29,7 +29,8 @@ envmap_add_test_dir(io envmap::io)
 target_link_libraries(hdr_image_test PRIVATE PkgConfig::OPENEXR)
 envmap_add_test_dir(server envmap::server)
 # The envmapd suites start the daemon themselves.
-foreach(suite envmapd_test envmapd_kiosk_test envmapd_resources_test envmapd_atlas_test envmapd_quality_test)
+foreach(suite envmapd_test envmapd_kiosk_test envmapd_resources_test envmapd_atlas_test envmapd_quality_test
+              kiosk_config_flags_test)
   target_compile_definitions(${suite} PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
   add_dependencies(${suite} envmapd)
 endforeach()
