@@ -20,6 +20,7 @@ function(envmap_add_test_dir dir)
   endforeach()
 endfunction()
 
+envmap_add_test_dir(common envmap::common)
 envmap_add_test_dir(geometry envmap::geometry)
 # uv_simd_test runs the SIMD pass on each Highway target in turn (hwy::SetSupportedTargetsForTest).
 target_link_libraries(uv_simd_test PRIVATE hwy::hwy)

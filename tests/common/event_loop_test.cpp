@@ -2,15 +2,24 @@
 
 #include <gtest/gtest.h>
 #include <sys/eventfd.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <memory>
 
-#include "server_test_support.h"
+#include "common/unique_fd.h"
 
-namespace envmap::server {
+namespace envmap {
 namespace {
+
+void socket_pair(UniqueFd& a, UniqueFd& b) {
+  int fds[2] = {-1, -1};
+  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, fds) != 0) std::abort();
+  a.reset(fds[0]);
+  b.reset(fds[1]);
+}
 
 void signal_eventfd(int fd) {
   const uint64_t one = 1;
@@ -77,7 +86,7 @@ TEST(EventLoop, ModifySwitchesInterest) {
   Result<EventLoop> loop = EventLoop::create();
   ASSERT_TRUE(loop);
   UniqueFd x, y;
-  testing::socket_pair(x, y);
+  socket_pair(x, y);
   uint32_t seen = 0;
   EventLoop::Token t = loop->add(x.get(), EPOLLIN, [&](uint32_t ev) { seen |= ev; }).value();
   ASSERT_TRUE(loop->run_once(0));
@@ -89,4 +98,4 @@ TEST(EventLoop, ModifySwitchesInterest) {
 }
 
 }  // namespace
-}  // namespace envmap::server
+}  // namespace envmap
