@@ -77,7 +77,9 @@ TEST(ChildProcess, StopSignalsAndReaps) {
 }
 
 TEST(ChildProcess, AChildThatIgnoresTheSignalIsKilledAfterTheTimeout) {
-  Result<ChildProcess> stubborn = ChildProcess::spawn({.argv = {"sh", "-c", "trap '' TERM; sleep 30"}});
+  // exec: sleep itself ignores SIGTERM (an ignored signal stays ignored across exec), and no grandchild
+  // outlives the test holding its output pipe.
+  Result<ChildProcess> stubborn = ChildProcess::spawn({.argv = {"sh", "-c", "trap '' TERM; exec sleep 30"}});
   ASSERT_TRUE(stubborn);
   // Let the shell install its trap before the signal comes.
   ASSERT_TRUE(stubborn->wait_ready([] { return true; }, milliseconds(1000)).ok());

@@ -93,6 +93,12 @@ Status GlWorker::load_scene(const std::optional<protocol::SelectScene>& configur
   return s;
 }
 
+UvGenerator& GlWorker::uv_generator() {
+  if (UvGenerator* shared = service_->uv_generator()) return *shared;
+  if (!own_uv_generator_) own_uv_generator_.emplace(0);
+  return *own_uv_generator_;
+}
+
 uint64_t GlWorker::footprint() const {
   const uint64_t face = scene_.faces()[0].width > 0 ? static_cast<uint64_t>(scene_.faces()[0].width) : 0;
   uint64_t bytes = scene_bytes(mesh_bytes(scene_.mesh()), face);
@@ -100,7 +106,10 @@ uint64_t GlWorker::footprint() const {
   // one set, which the scene and the renderer share.
   if (const MeshClusters* c = scene_.mirror_clusters()) bytes += uint64_t{c->bytes()};
   if (const UvBuffer* b = service_->last_uv_buffer()) bytes += uv_buffer_capacity_bytes(*b);
-  bytes += uv_cache_.memory_bytes() + uv_generator_.scratch_bytes();
+  bytes += uv_cache_.memory_bytes();
+  const UvGenerator* generator = service_->uv_generator();
+  if (generator == nullptr && own_uv_generator_) generator = &*own_uv_generator_;
+  if (generator) bytes += generator->scratch_bytes();  // renders' and get_uvs' scratch: one generator
   bytes += frame_.rgba.capacity();
   return bytes;
 }
@@ -274,7 +283,7 @@ JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
     limits.cancel = &cancel;
     UvBuffer& slot = uv_cache_.insert(key);
     if (Status s =
-            uv_generator_.generate(mesh, transform.value(), eye, options, slot, limits, scene_.mirror_clusters());
+            uv_generator().generate(mesh, transform.value(), eye, options, slot, limits, scene_.mirror_clusters());
         !s) {
       uv_cache_.erase(key);
       scene_memory_.resize_anyway(footprint());

@@ -129,6 +129,10 @@ class Renderer {
   const Environment& environment() const { return environment_; }
   // The UV buffer of the last atlas-mode frame (statistics, the thin-client payload).
   const UvBuffer& uv_buffer() const { return uv_buffer_; }
+  // The generator the atlas modes use, with its worker pool. A caller on the renderer's thread may
+  // generate other buffers with it between frames (the daemon's get_uvs does), so that one pool of
+  // threads serves both; it must not outlive the renderer.
+  UvGenerator& uv_generator() { return uv_generator_; }
   // Atlas-mode frames whose UV buffer was reused: reflections depend on the eye position, the mirror
   // and the UV options, not on where the camera looks, so a pose that only turns the view (within the
   // frustum-culling margin) or a re-render of the same pose skips UV generation and its upload. Only

@@ -108,8 +108,11 @@ class GlWorker {
   MemoryBudget& budget_;
   SceneState scene_;
   UvCache uv_cache_;
-  UvGenerator uv_generator_{0};  // get_uvs buffers, on every core (the same buffer for any count)
-  Image frame_;                  // reused by renders; given back when large (footprint())
+  // get_uvs buffers come from the renderer's generator (one worker pool for renders and get_uvs);
+  // without GL, from this one, made on first use (on every core: the same buffer for any count).
+  std::optional<UvGenerator> own_uv_generator_;
+  UvGenerator& uv_generator();
+  Image frame_;  // reused by renders; given back when large (footprint())
   protocol::UvBufferReply uv_reply_;
   kiosk::FaceImages camera_faces_;  // the faces the camera writes into, synced with scene_
   uint64_t camera_faces_generation_ = ~uint64_t{0};
