@@ -2,24 +2,16 @@
 
 #include <gtest/gtest.h>
 #include <sys/eventfd.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdint>
-#include <cstdlib>
 #include <memory>
 
 #include "common/unique_fd.h"
+#include "socket_pair.h"
 
 namespace envmap {
 namespace {
-
-void socket_pair(UniqueFd& a, UniqueFd& b) {
-  int fds[2] = {-1, -1};
-  if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, fds) != 0) std::abort();
-  a.reset(fds[0]);
-  b.reset(fds[1]);
-}
 
 void signal_eventfd(int fd) {
   const uint64_t one = 1;
@@ -86,7 +78,7 @@ TEST(EventLoop, ModifySwitchesInterest) {
   Result<EventLoop> loop = EventLoop::create();
   ASSERT_TRUE(loop);
   UniqueFd x, y;
-  socket_pair(x, y);
+  test::socket_pair(x, y);
   uint32_t seen = 0;
   EventLoop::Token t = loop->add(x.get(), EPOLLIN, [&](uint32_t ev) { seen |= ev; }).value();
   ASSERT_TRUE(loop->run_once(0));

@@ -9,16 +9,12 @@
 #include <string>
 
 #include "common/unique_fd.h"
+#include "socket_pair.h"
 #include "temp_dir.h"
 
 namespace envmap::server::testing {
 
-inline void socket_pair(UniqueFd& a, UniqueFd& b, int type = SOCK_STREAM) {
-  int fds[2] = {-1, -1};
-  if (::socketpair(AF_UNIX, type | SOCK_CLOEXEC, 0, fds) != 0) std::abort();
-  a.reset(fds[0]);
-  b.reset(fds[1]);
-}
+using envmap::test::socket_pair;
 
 // Entries of /proc/self/fd (or another process's), without the directory's own fd.
 inline int open_fd_count(const std::string& proc_fd_dir = "/proc/self/fd") {

@@ -107,9 +107,12 @@ uint64_t GlWorker::footprint() const {
   if (const MeshClusters* c = scene_.mirror_clusters()) bytes += uint64_t{c->bytes()};
   if (const UvBuffer* b = service_->last_uv_buffer()) bytes += uv_buffer_capacity_bytes(*b);
   bytes += uv_cache_.memory_bytes();
-  const UvGenerator* generator = service_->uv_generator();
-  if (generator == nullptr && own_uv_generator_) generator = &*own_uv_generator_;
-  if (generator) bytes += generator->scratch_bytes();  // renders' and get_uvs' scratch: one generator
+  // Renders' and get_uvs' scratch: one generator (the renderer's, or without GL this worker's).
+  const RenderService& service = *service_;
+  if (const UvGenerator* shared = service.uv_generator())
+    bytes += shared->scratch_bytes();
+  else if (own_uv_generator_)
+    bytes += own_uv_generator_->scratch_bytes();
   bytes += frame_.rgba.capacity();
   return bytes;
 }

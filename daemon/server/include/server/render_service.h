@@ -63,6 +63,7 @@ class RenderService {
   uint64_t uv_reuses() const { return renderer_ ? renderer_->uv_reuses() : 0; }
   // The renderer's UV generator, which get_uvs shares (one worker pool for both); null without GL.
   UvGenerator* uv_generator() { return renderer_ ? &renderer_->uv_generator() : nullptr; }
+  const UvGenerator* uv_generator() const { return renderer_ ? &renderer_->uv_generator() : nullptr; }
   uint64_t uv_generations() const { return renderer_ ? renderer_->uv_generations() : 0; }
   // Environment uploads (gl/renderer.h): whole ones, and faces re-uploaded in all.
   uint64_t environment_full_uploads() const { return renderer_ ? renderer_->environment_full_uploads() : 0; }
