@@ -3,6 +3,7 @@
 #include <string>
 
 #include "protocol/messages.h"
+#include "protocol/wire_schema.h"
 #include "wire_reader.h"
 
 namespace envmap::protocol {
@@ -20,19 +21,23 @@ std::string hex16(uint16_t value) {  // as the decoder names an unknown type: "0
 
 std::optional<uint64_t> max_request_body_bytes(uint16_t type, const Limits& limits) {
   if (!is_known_message_type(type) || !is_request_type(type)) return std::nullopt;
-  switch (static_cast<MessageType>(type)) {
-    case MessageType::Hello: return 16 + detail::align8(limits.max_string_bytes);  // fixed part, client_name
-    case MessageType::SelectScene: return 96;
-    case MessageType::Render: return 80;   // version 3; 64 before
-    case MessageType::GetUvs: return 104;  // version 3; 96 before
-    case MessageType::GetStats: return 0;
-    case MessageType::Ping: return 8;
-    case MessageType::ReleaseMesh: return 8;
-    case MessageType::ReleaseFrame: return 8;
-    case MessageType::GetResources: return 0;
-    case MessageType::KeepMesh: return 8;
-    case MessageType::GetAtlas: return 16;
-    case MessageType::Subscribe: return 8;
+  const auto message = static_cast<MessageType>(type);
+  switch (message) {
+    case MessageType::Hello:  // the fixed part, then client_name
+      return fixed_body_size(message, kMaxProtocolVersion) + detail::align8(limits.max_string_bytes);
+    case MessageType::SelectScene:
+      return 96;  // no field schema (wire_schema.h)
+    // The fixed part alone, in the newest layout (render and get_uvs grew in version 3).
+    case MessageType::Render:
+    case MessageType::GetUvs:
+    case MessageType::GetStats:
+    case MessageType::Ping:
+    case MessageType::ReleaseMesh:
+    case MessageType::ReleaseFrame:
+    case MessageType::GetResources:
+    case MessageType::KeepMesh:
+    case MessageType::GetAtlas:
+    case MessageType::Subscribe: return fixed_body_size(message, kMaxProtocolVersion);
     // Arrays and images: no bound below the frame's own. A FrameReader has refused larger frames already.
     case MessageType::UploadMesh:
     case MessageType::UploadEnvironment:

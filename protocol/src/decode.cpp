@@ -3,6 +3,7 @@
 // arithmetic, before it allocates for the count.
 #include <string>
 
+#include "field_codec.h"
 #include "protocol/codec.h"
 #include "wire_reader.h"
 
@@ -70,17 +71,34 @@ std::vector<E> read_enum_list(WireReader& r, uint32_t count, uint32_t value_coun
   return out;
 }
 
-Hello parse_hello(WireReader& r, const Limits& limits) {
-  Hello m;
-  m.min_version = r.u32();
-  m.max_version = r.u32();
-  const uint32_t name_length = r.u32();
-  r.reserved_u32("reserved");
-  m.client_name = read_string(r, name_length, limits, "client_name");
+// A schema'd message's fixed fields (field_codec.h) and what the wire derives, for its tail parser.
+template <class M>
+struct Head {
+  M message{};
+  typename detail::Schema<M>::Derived derived{};
+};
+template <class M>
+Head<M> read_head(WireReader& r, uint32_t version) {
+  Head<M> head;
+  detail::read_fields(r, head.message, head.derived, version);
+  return head;
+}
+// The parser of each message type is the parse overload for its Tag: this one for a message that is
+// its fixed fields alone, the ones below for the messages with a tail or without a field schema.
+template <class M>
+struct Tag {};
+template <detail::HasSchema M>
+M parse(Tag<M>, WireReader& r, const Limits&, uint32_t version) {
+  return read_head<M>(r, version).message;
+}
+
+Hello parse(Tag<Hello>, WireReader& r, const Limits& limits, uint32_t version) {
+  auto [m, d] = read_head<Hello>(r, version);
+  m.client_name = read_string(r, d.client_name_length, limits, "client_name");
   return m;
 }
 
-SelectScene parse_select_scene(WireReader& r, const Limits&) {
+SelectScene parse(Tag<SelectScene>, WireReader& r, const Limits&, uint32_t) {
   SelectScene m;
   const auto kind = r.enumeration<ObjectKind>("object_kind", kObjectKindCount);
   r.reserved_u32("reserved");
@@ -138,10 +156,10 @@ SelectScene parse_select_scene(WireReader& r, const Limits&) {
   return m;
 }
 
-UploadMesh parse_upload_mesh(WireReader& r, const Limits& limits) {
-  UploadMesh m;
-  const uint32_t vertex_count = r.u32();
-  const uint32_t index_count = r.u32();
+UploadMesh parse(Tag<UploadMesh>, WireReader& r, const Limits& limits, uint32_t version) {
+  auto [m, d] = read_head<UploadMesh>(r, version);
+  const uint32_t vertex_count = d.vertex_count;
+  const uint32_t index_count = d.index_count;
   if (!check_count(r, vertex_count, limits.max_mesh_vertices, "vertex_count", "max_mesh_vertices")) return m;
   if (!check_count(r, index_count, limits.max_mesh_indices, "index_count", "max_mesh_indices")) return m;
   // All three arrays must be there before any is allocated.
@@ -153,16 +171,9 @@ UploadMesh parse_upload_mesh(WireReader& r, const Limits& limits) {
   return m;
 }
 
-ReleaseMesh parse_release_mesh(WireReader& r, const Limits&) {
-  ReleaseMesh m;
-  m.mesh.index = r.u32();
-  m.mesh.generation = r.u32();
-  return m;
-}
-
 // Image sizes are checked by validate(), against the data then in hand. Version 2 adds the exposure
 // (and a reserved word) after image_count, and the HDR formats.
-UploadEnvironment parse_upload_environment(WireReader& r, const Limits&, uint32_t version) {
+UploadEnvironment parse(Tag<UploadEnvironment>, WireReader& r, const Limits&, uint32_t version) {
   UploadEnvironment m;
   m.layout = r.enumeration<EnvironmentLayout>("layout", kEnvironmentLayoutCount);
   const uint32_t image_count = r.u32();
@@ -201,78 +212,8 @@ UploadEnvironment parse_upload_environment(WireReader& r, const Limits&, uint32_
 }
 
 // Version 3 adds the request's quality after delivery (SPEC.md §5.6).
-Render parse_render(WireReader& r, const Limits&, uint32_t version) {
-  Render m;
-  m.eye = r.vec3();
-  m.target = r.vec3();
-  m.up = r.vec3();
-  m.vertical_fov_deg = r.f32();
-  m.width = r.u32();
-  m.height = r.u32();
-  m.mode = r.enumeration<RenderMode>("mode", kRenderModeCount);
-  m.box_projection = r.boolean("box_projection");
-  m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
-  m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
-  if (version >= 3) {
-    RenderQuality& q = m.quality.emplace();
-    q.flags = r.u32();
-    q.max_direction_error = r.f32();
-    q.texture_filter = r.enumeration<TextureFilter>("texture_filter", kTextureFilterCount);
-    q.reference_samples = r.u32();
-  }
-  return m;
-}
 
 // Version 3 adds the request's refinement after gutter (SPEC.md §5.8).
-GetUvs parse_get_uvs(WireReader& r, const Limits&, uint32_t version) {
-  GetUvs m;
-  m.eye = r.vec3();
-  m.cull_backfaces = r.boolean("cull_backfaces");
-  m.object_transform = r.mat4();
-  m.uv_kind = r.enumeration<UvKind>("uv_kind", kUvKindCount);
-  m.atlas_layout = r.enumeration<AtlasLayout>("atlas_layout", kAtlasLayoutCount);
-  m.face_size = r.u32();
-  m.gutter = r.u32();
-  if (version >= 3) {
-    UvQuality& q = m.quality.emplace();
-    q.flags = r.u32();
-    q.max_direction_error = r.f32();
-  }
-  return m;
-}
-
-GetStats parse_get_stats(WireReader&, const Limits&) { return {}; }
-
-Ping parse_ping(WireReader& r, const Limits&) { return Ping{r.u64()}; }
-
-ReleaseFrame parse_release_frame(WireReader& r, const Limits&) { return ReleaseFrame{r.u64()}; }
-
-GetResources parse_get_resources(WireReader&, const Limits&) { return {}; }
-
-KeepMesh parse_keep_mesh(WireReader& r, const Limits&) {
-  KeepMesh m;
-  m.mesh.index = r.u32();
-  m.mesh.generation = r.u32();
-  return m;
-}
-
-GetAtlas parse_get_atlas(WireReader& r, const Limits&) {
-  GetAtlas m;
-  m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
-  m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
-  m.level = r.u32();
-  r.reserved_u32("reserved");
-  return m;
-}
-
-Subscribe parse_subscribe(WireReader& r, const Limits&) {
-  Subscribe m;
-  m.events = r.u32();
-  r.reserved_u32("reserved");
-  return m;
-}
-
-Ack parse_ack(WireReader&, const Limits&) { return {}; }
 
 Limits read_limits(WireReader& r) {
   Limits l;
@@ -287,7 +228,7 @@ Limits read_limits(WireReader& r) {
   return l;
 }
 
-HelloReply parse_hello_reply(WireReader& r, const Limits& limits) {
+HelloReply parse(Tag<HelloReply>, WireReader& r, const Limits& limits, uint32_t) {
   HelloReply m;
   m.version = r.u32();
   m.capabilities.active_backend = r.enumeration<Backend>("active_backend", kBackendCount);
@@ -315,71 +256,41 @@ HelloReply parse_hello_reply(WireReader& r, const Limits& limits) {
   return m;
 }
 
-MeshUploaded parse_mesh_uploaded(WireReader& r, const Limits&) {
-  MeshUploaded m;
-  m.mesh.index = r.u32();
-  m.mesh.generation = r.u32();
-  return m;
-}
-
-RenderedFrame parse_frame(WireReader& r, const Limits& limits, uint32_t version) {
-  RenderedFrame m;
-  m.width = r.u32();
-  m.height = r.u32();
-  m.mode = r.enumeration<RenderMode>("mode", kRenderModeCount);
-  m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
-  m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
-  r.reserved_u32("reserved");
-  const uint64_t byte_length = r.u64();
-  m.sequence = r.u64();
-  m.timing.queue_ns = r.u64();
-  m.timing.uv_ns = r.u64();
-  m.timing.render_ns = r.u64();
-  m.timing.readback_ns = r.u64();
-  m.timing.encode_ns = r.u64();
-  if (version >= 2) m.environment_generation = r.u64();
-  if (!check_count(r, byte_length, limits.max_frame_bytes, "byte_length", "max_frame_bytes")) return m;
+// frame and atlas: byte_length bytes of image inline, or none with memfd delivery (the image is in
+// the fd that comes with the frame, SPEC.md §6).
+template <class M>
+void read_image_tail(WireReader& r, uint64_t byte_length, const Limits& limits, M& m) {
+  if (!check_count(r, byte_length, limits.max_frame_bytes, "byte_length", "max_frame_bytes")) return;
   if (m.delivery == Delivery::Memfd) {
-    m.memfd_size = byte_length;  // the image is in the fd; nothing follows in the body
-    return m;
+    m.memfd_size = byte_length;
+    return;
   }
   const std::span<const uint8_t> data = r.bytes(byte_length, "inline image");
   m.inline_data.assign(data.begin(), data.end());
   r.pad8("inline image");
+}
+
+RenderedFrame parse(Tag<RenderedFrame>, WireReader& r, const Limits& limits, uint32_t version) {
+  auto [m, d] = read_head<RenderedFrame>(r, version);
+  read_image_tail(r, d.byte_length, limits, m);
   return m;
 }
 
-UvBufferReply parse_uv_buffer(WireReader& r, const Limits& limits, uint32_t version) {
-  UvBufferReply m;
-  const uint32_t vertex_count = r.u32();
-  const uint32_t index_count = r.u32();
-  m.uv_kind = r.enumeration<UvKind>("uv_kind", kUvKindCount);
-  m.atlas_layout = r.enumeration<AtlasLayout>("atlas_layout", kAtlasLayoutCount);
-  m.face_size = r.u32();
-  m.gutter = r.u32();
-  const uint32_t atlas_width = r.u32();
-  const uint32_t atlas_height = r.u32();
-  for (FaceRange& f : m.faces) {
-    f.first_index = r.u32();
-    f.index_count = r.u32();
-  }
-  UvCounters& c = m.counters;
-  for (uint64_t* v : {&c.triangles_in, &c.culled, &c.clipped, &c.subdivided, &c.triangles_out, &c.generate_ns})
-    *v = r.u64();
-  if (version >= 2) m.environment_generation = r.u64();
+UvBufferReply parse(Tag<UvBufferReply>, WireReader& r, const Limits& limits, uint32_t version) {
+  auto [m, d] = read_head<UvBufferReply>(r, version);
   if (!r.ok()) return m;
   // The atlas size is redundant on the wire (a client need not know the layout rules); it must agree.
   const AtlasExtent extent = atlas_extent(m.atlas_layout, m.face_size, m.gutter);
-  if (extent.width != atlas_width || extent.height != atlas_height) {
-    r.fail(ErrorCode::InvalidField, "atlas size " + std::to_string(atlas_width) + "x" + std::to_string(atlas_height) +
-                                        " disagrees with its layout (" + std::to_string(extent.width) + "x" +
-                                        std::to_string(extent.height) + ")");
+  if (extent.width != d.atlas_width || extent.height != d.atlas_height) {
+    r.fail(ErrorCode::InvalidField, "atlas size " + std::to_string(d.atlas_width) + "x" +
+                                        std::to_string(d.atlas_height) + " disagrees with its layout (" +
+                                        std::to_string(extent.width) + "x" + std::to_string(extent.height) + ")");
     return m;
   }
-  if (!check_count(r, vertex_count, limits.max_uv_vertices, "vertex_count", "max_uv_vertices")) return m;
-  if (!check_count(r, index_count, limits.max_uv_indices, "index_count", "max_uv_indices")) return m;
-  if (!r.has(uint64_t{vertex_count} * 48 + align8(uint64_t{index_count} * 4), "vertices and indices")) return m;
-  m.vertices.resize(vertex_count);
+  if (!check_count(r, d.vertex_count, limits.max_uv_vertices, "vertex_count", "max_uv_vertices")) return m;
+  if (!check_count(r, d.index_count, limits.max_uv_indices, "index_count", "max_uv_indices")) return m;
+  if (!r.has(uint64_t{d.vertex_count} * 48 + align8(uint64_t{d.index_count} * 4), "vertices and indices")) return m;
+  m.vertices.resize(d.vertex_count);
   for (UvVertex& v : m.vertices) {
     v.position = r.vec3();
     v.normal = r.vec3();
@@ -387,14 +298,14 @@ UvBufferReply parse_uv_buffer(WireReader& r, const Limits& limits, uint32_t vers
     v.uvq = r.vec3();
     v.face = r.u32();
   }
-  m.indices = read_u32_array(r, index_count, "indices");
+  m.indices = read_u32_array(r, d.index_count, "indices");
   return m;
 }
 
 // Version 3: a count, a reserved word, then the counters (a NUL-padded name, a u64): the thirteen
 // named fields first, by their names and in their order (one encoding per reply: the encoder writes
 // them so, and the decoder accepts nothing else), then the rest, whose names validate() checks.
-StatsReply parse_stats(WireReader& r, const Limits&, uint32_t version) {
+StatsReply parse(Tag<StatsReply>, WireReader& r, const Limits&, uint32_t version) {
   StatsReply m;
   if (version < 3) {
     for (const StatsField& f : kStatsFields) m.*f.member = r.u64();
@@ -436,34 +347,8 @@ StatsReply parse_stats(WireReader& r, const Limits&, uint32_t version) {
   return m;
 }
 
-Pong parse_pong(WireReader& r, const Limits&) { return Pong{r.u64()}; }
-
-ResourcesReply parse_resources(WireReader& r, const Limits&) {
-  ResourcesReply m;
-  for (uint64_t* v : {&m.memory_budget, &m.memory_used, &m.memory_peak, &m.meshes_bytes, &m.scene_bytes, &m.input_bytes,
-                      &m.output_bytes, &m.memfd_bytes, &m.work_bytes, &m.over_budget_refusals, &m.jobs_cancelled})
-    *v = r.u64();
-  for (uint32_t* v : {&m.clients_connected, &m.max_clients, &m.peer_connections, &m.max_connections_per_peer,
-                      &m.connection_meshes, &m.max_meshes_per_peer, &m.memfd_frames_in_flight, &m.max_memfd_frames,
-                      &m.hello_timeout_ms, &m.idle_timeout_ms})
-    *v = r.u32();
-  return m;
-}
-
-AtlasReply parse_atlas(WireReader& r, const Limits& limits) {
-  AtlasReply m;
-  const uint32_t width = r.u32();
-  const uint32_t height = r.u32();
-  m.atlas_layout = r.enumeration<AtlasLayout>("atlas_layout", kAtlasLayoutCount);
-  m.face_size = r.u32();
-  m.gutter = r.u32();
-  m.format = r.enumeration<ImageFormat>("format", kImageFormatCount);
-  m.delivery = r.enumeration<Delivery>("delivery", kDeliveryCount);
-  m.level = r.u32();
-  const uint64_t byte_length = r.u64();
-  m.environment_generation = r.u64();
-  m.sequence = r.u64();
-  m.encode_ns = r.u64();
+AtlasReply parse(Tag<AtlasReply>, WireReader& r, const Limits& limits, uint32_t version) {
+  auto [m, d] = read_head<AtlasReply>(r, version);
   if (!r.ok()) return m;
   // No atlas has a level past 6 (gutters of at most 64 texels); which levels this one has, validate()
   // checks with the face size and gutter ranges.
@@ -474,44 +359,25 @@ AtlasReply parse_atlas(WireReader& r, const Limits& limits) {
   }
   // As uv_buffer's: the size is redundant on the wire and must agree with the layout.
   const AtlasExtent extent = m.extent();
-  if (extent.width != width || extent.height != height) {
-    r.fail(ErrorCode::InvalidField, "atlas size " + std::to_string(width) + "x" + std::to_string(height) +
+  if (extent.width != d.width || extent.height != d.height) {
+    r.fail(ErrorCode::InvalidField, "atlas size " + std::to_string(d.width) + "x" + std::to_string(d.height) +
                                         " disagrees with its layout (" + std::to_string(extent.width) + "x" +
                                         std::to_string(extent.height) + ")");
     return m;
   }
-  if (!check_count(r, byte_length, limits.max_frame_bytes, "byte_length", "max_frame_bytes")) return m;
-  if (m.delivery == Delivery::Memfd) {
-    m.memfd_size = byte_length;
-    return m;
-  }
-  const std::span<const uint8_t> data = r.bytes(byte_length, "inline image");
-  m.inline_data.assign(data.begin(), data.end());
-  r.pad8("inline image");
+  read_image_tail(r, d.byte_length, limits, m);
   return m;
 }
 
-Event parse_event(WireReader& r, const Limits&) {
-  Event m;
-  m.kind = r.enumeration<EventKind>("kind", kEventKindCount);
-  m.faces = r.u32();
-  m.generation = r.u64();
-  return m;
-}
-
-ErrorReply parse_error(WireReader& r, const Limits& limits) {
-  ErrorReply m;
-  const uint32_t code = r.u32();
-  const uint32_t failed_type = r.u32();
-  const uint32_t message_length = r.u32();
-  r.reserved_u32("reserved");
-  if (r.ok() && !is_known_error_code(code))
-    r.fail(ErrorCode::InvalidField, "code " + std::to_string(code) + " is unknown");
-  if (r.ok() && failed_type > 0xFFFF)
-    r.fail(ErrorCode::InvalidField, "failed_type " + std::to_string(failed_type) + " is not a u16 value");
-  m.code = static_cast<ErrorCode>(code);
-  m.failed_type = static_cast<uint16_t>(failed_type);
-  m.message = read_string(r, message_length, limits, "message");
+ErrorReply parse(Tag<ErrorReply>, WireReader& r, const Limits& limits, uint32_t version) {
+  auto [m, d] = read_head<ErrorReply>(r, version);
+  if (r.ok() && !is_known_error_code(d.code))
+    r.fail(ErrorCode::InvalidField, "code " + std::to_string(d.code) + " is unknown");
+  if (r.ok() && d.failed_type > 0xFFFF)
+    r.fail(ErrorCode::InvalidField, "failed_type " + std::to_string(d.failed_type) + " is not a u16 value");
+  m.code = static_cast<ErrorCode>(d.code);
+  m.failed_type = static_cast<uint16_t>(d.failed_type);
+  m.message = read_string(r, d.message_length, limits, "message");
   return m;
 }
 
@@ -522,19 +388,13 @@ std::string hex16(uint16_t value) {
   return s;
 }
 
-// Parses the body of one message type, then applies validate(): the whole per-type pipeline.
-// `parse` is the type's parse_<wire name>; those whose layout differs between versions take the
-// connection's version too.
-template <class T, class Parse>
+// Parses the body of one message type (its parse overload), then applies validate(): the whole
+// per-type pipeline.
+template <class T>
 DecodeResult<Message> decode_body(const FrameHeader& header, std::span<const uint8_t> body, const Limits& limits,
-                                  uint32_t version, Parse parse) {
+                                  uint32_t version) {
   WireReader reader(body, message_type_name(message_type_of<T>()));
-  T message = [&] {
-    if constexpr (std::is_invocable_v<Parse, WireReader&, const Limits&, uint32_t>)
-      return parse(reader, limits, version);
-    else
-      return parse(reader, limits);
-  }();
+  T message = parse(Tag<T>{}, reader, limits, version);
   reader.finish();
   if (!reader.ok()) return reader.error();
   if (std::optional<MessageError> invalid = validate(message, limits)) return *std::move(invalid);
@@ -570,7 +430,7 @@ DecodeResult<Message> decode_message(const FrameHeader& header, std::span<const 
                         std::string(name) + ": an event answers no request; its id must be 0"};
   switch (header.message_type()) {
 #define ENVMAP_DECODE_CASE(Enumerator, value, wire, Struct, since) \
-  case MessageType::Enumerator: return decode_body<Struct>(header, body, limits, version, parse_##wire);
+  case MessageType::Enumerator: return decode_body<Struct>(header, body, limits, version);
     ENVMAP_PROTOCOL_MESSAGES(ENVMAP_DECODE_CASE)
 #undef ENVMAP_DECODE_CASE
   }

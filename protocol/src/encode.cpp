@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "field_codec.h"
 #include "protocol/codec.h"
 #include "wire_writer.h"
 
@@ -19,14 +20,61 @@ void write_list(WireWriter& w, const std::vector<E>& values) {
   w.pad8();
 }
 
-void write_body(WireWriter& w, const Hello& m) {
-  w.u32(m.min_version);
-  w.u32(m.max_version);
-  w.u32(static_cast<uint32_t>(m.client_name.size()));
-  w.u32(0);  // reserved
+// ---- Messages with a field schema: the fields, then the tail sections (SPEC.md §5) ----------------
+
+void write_tail(WireWriter& w, const Hello& m) {
   w.text(m.client_name);
   w.pad8();
 }
+
+void write_tail(WireWriter& w, const UploadMesh& m) {
+  for (const Vec3f& p : m.positions) w.vec3(p);
+  w.pad8();
+  for (const Vec3f& n : m.normals) w.vec3(n);
+  w.pad8();
+  for (uint32_t i : m.indices) w.u32(i);
+  w.pad8();
+}
+
+// frame and atlas: the image follows inline, or is in the fd that comes with the frame.
+void write_image_tail(WireWriter& w, Delivery delivery, const std::vector<uint8_t>& inline_data) {
+  if (delivery == Delivery::Inline) {
+    w.bytes(inline_data);
+    w.pad8();
+  }
+}
+void write_tail(WireWriter& w, const RenderedFrame& m) { write_image_tail(w, m.delivery, m.inline_data); }
+
+void write_tail(WireWriter& w, const UvBufferReply& m) {
+  for (const UvVertex& v : m.vertices) {
+    w.vec3(v.position);
+    w.vec3(v.normal);
+    w.vec2(v.uv);
+    w.vec3(v.uvq);
+    w.u32(v.face);
+  }
+  for (uint32_t i : m.indices) w.u32(i);
+  w.pad8();
+}
+
+void write_tail(WireWriter& w, const AtlasReply& m) { write_image_tail(w, m.delivery, m.inline_data); }
+
+void write_tail(WireWriter& w, const ErrorReply& m) {
+  w.text(m.message);
+  w.pad8();
+}
+
+// The rest have no tail.
+template <class M>
+void write_tail(WireWriter&, const M&) {}
+
+template <detail::HasSchema M>
+void write_body(WireWriter& w, const M& m) {
+  detail::write_fields(w, m, detail::Schema<M>::derive(m));
+  write_tail(w, m);
+}
+
+// ---- Messages without one (wire_schema.h says why) ------------------------------------------------
 
 // The four parameter words of select_scene (offset 8): unused words are zero.
 struct ParamWriter {
@@ -73,22 +121,6 @@ void write_body(WireWriter& w, const SelectScene& m) {
   w.mat4(m.object_transform);
 }
 
-void write_body(WireWriter& w, const UploadMesh& m) {
-  w.u32(static_cast<uint32_t>(m.positions.size()));
-  w.u32(static_cast<uint32_t>(m.indices.size()));
-  for (const Vec3f& p : m.positions) w.vec3(p);
-  w.pad8();
-  for (const Vec3f& n : m.normals) w.vec3(n);
-  w.pad8();
-  for (uint32_t i : m.indices) w.u32(i);
-  w.pad8();
-}
-
-void write_body(WireWriter& w, const ReleaseMesh& m) {
-  w.u32(m.mesh.index);
-  w.u32(m.mesh.generation);
-}
-
 void write_body(WireWriter& w, const UploadEnvironment& m) {
   w.enumeration(m.layout);
   w.u32(static_cast<uint32_t>(m.images.size()));
@@ -107,50 +139,6 @@ void write_body(WireWriter& w, const UploadEnvironment& m) {
     w.pad8();
   }
 }
-
-void write_body(WireWriter& w, const Render& m) {
-  w.vec3(m.eye);
-  w.vec3(m.target);
-  w.vec3(m.up);
-  w.f32(m.vertical_fov_deg);
-  w.u32(m.width);
-  w.u32(m.height);
-  w.enumeration(m.mode);
-  w.boolean(m.box_projection);
-  w.enumeration(m.format);
-  w.enumeration(m.delivery);
-  if (m.quality) {  // the version 3 layout
-    w.u32(m.quality->flags);
-    w.f32(m.quality->max_direction_error);
-    w.enumeration(m.quality->texture_filter);
-    w.u32(m.quality->reference_samples);
-  }
-}
-
-void write_body(WireWriter& w, const GetUvs& m) {
-  w.vec3(m.eye);
-  w.boolean(m.cull_backfaces);
-  w.mat4(m.object_transform);
-  w.enumeration(m.uv_kind);
-  w.enumeration(m.atlas_layout);
-  w.u32(m.face_size);
-  w.u32(m.gutter);
-  if (m.quality) {  // the version 3 layout
-    w.u32(m.quality->flags);
-    w.f32(m.quality->max_direction_error);
-  }
-}
-
-void write_body(WireWriter&, const GetStats&) {}
-void write_body(WireWriter& w, const Ping& m) { w.u64(m.payload); }
-void write_body(WireWriter& w, const ReleaseFrame& m) { w.u64(m.sequence); }
-void write_body(WireWriter&, const GetResources&) {}
-
-void write_body(WireWriter& w, const KeepMesh& m) {
-  w.u32(m.mesh.index);
-  w.u32(m.mesh.generation);
-}
-void write_body(WireWriter&, const Ack&) {}
 
 void write_limits(WireWriter& w, const Limits& l) {
   w.u32(l.max_frame_bytes);
@@ -190,72 +178,6 @@ void write_body(WireWriter& w, const HelloReply& m) {
   }
 }
 
-void write_body(WireWriter& w, const MeshUploaded& m) {
-  w.u32(m.mesh.index);
-  w.u32(m.mesh.generation);
-}
-
-void write_body(WireWriter& w, const GetAtlas& m) {
-  w.enumeration(m.format);
-  w.enumeration(m.delivery);
-  w.u32(m.level);
-  w.u32(0);  // reserved
-}
-
-void write_body(WireWriter& w, const Subscribe& m) {
-  w.u32(m.events);
-  w.u32(0);  // reserved
-}
-
-void write_body(WireWriter& w, const RenderedFrame& m) {
-  w.u32(m.width);
-  w.u32(m.height);
-  w.enumeration(m.mode);
-  w.enumeration(m.format);
-  w.enumeration(m.delivery);
-  w.u32(0);  // reserved
-  w.u64(m.image_size());
-  w.u64(m.sequence);
-  w.u64(m.timing.queue_ns);
-  w.u64(m.timing.uv_ns);
-  w.u64(m.timing.render_ns);
-  w.u64(m.timing.readback_ns);
-  w.u64(m.timing.encode_ns);
-  if (m.environment_generation) w.u64(*m.environment_generation);  // the version 2 layout
-  if (m.delivery == Delivery::Inline) {
-    w.bytes(m.inline_data);
-    w.pad8();
-  }
-}
-
-void write_body(WireWriter& w, const UvBufferReply& m) {
-  const AtlasExtent extent = atlas_extent(m.atlas_layout, m.face_size, m.gutter);
-  w.u32(static_cast<uint32_t>(m.vertices.size()));
-  w.u32(static_cast<uint32_t>(m.indices.size()));
-  w.enumeration(m.uv_kind);
-  w.enumeration(m.atlas_layout);
-  w.u32(m.face_size);
-  w.u32(m.gutter);
-  w.u32(static_cast<uint32_t>(extent.width));
-  w.u32(static_cast<uint32_t>(extent.height));
-  for (const FaceRange& f : m.faces) {
-    w.u32(f.first_index);
-    w.u32(f.index_count);
-  }
-  const UvCounters& c = m.counters;
-  for (uint64_t v : {c.triangles_in, c.culled, c.clipped, c.subdivided, c.triangles_out, c.generate_ns}) w.u64(v);
-  if (m.environment_generation) w.u64(*m.environment_generation);  // the version 2 layout
-  for (const UvVertex& v : m.vertices) {
-    w.vec3(v.position);
-    w.vec3(v.normal);
-    w.vec2(v.uv);
-    w.vec3(v.uvq);
-    w.u32(v.face);
-  }
-  for (uint32_t i : m.indices) w.u32(i);
-  w.pad8();
-}
-
 void write_stats_counter(WireWriter& w, std::string_view name, uint64_t value) {
   std::array<uint8_t, kStatsNameBytes> field{};  // NUL-padded; validate() checked the length
   std::copy(name.begin(), name.begin() + static_cast<std::ptrdiff_t>(std::min(name.size(), field.size() - 1)),
@@ -273,53 +195,6 @@ void write_body(WireWriter& w, const StatsReply& m) {
   w.u32(0);
   for (const StatsField& f : kStatsFields) write_stats_counter(w, f.name, m.*f.member);
   for (const StatsCounter& c : m.more) write_stats_counter(w, c.name, c.value);
-}
-
-void write_body(WireWriter& w, const Pong& m) { w.u64(m.payload); }
-
-void write_body(WireWriter& w, const ResourcesReply& m) {
-  for (uint64_t v : {m.memory_budget, m.memory_used, m.memory_peak, m.meshes_bytes, m.scene_bytes, m.input_bytes,
-                     m.output_bytes, m.memfd_bytes, m.work_bytes, m.over_budget_refusals, m.jobs_cancelled})
-    w.u64(v);
-  for (uint32_t v :
-       {m.clients_connected, m.max_clients, m.peer_connections, m.max_connections_per_peer, m.connection_meshes,
-        m.max_meshes_per_peer, m.memfd_frames_in_flight, m.max_memfd_frames, m.hello_timeout_ms, m.idle_timeout_ms})
-    w.u32(v);
-}
-
-void write_body(WireWriter& w, const AtlasReply& m) {
-  const AtlasExtent extent = m.extent();
-  w.u32(static_cast<uint32_t>(extent.width));
-  w.u32(static_cast<uint32_t>(extent.height));
-  w.enumeration(m.atlas_layout);
-  w.u32(m.face_size);
-  w.u32(m.gutter);
-  w.enumeration(m.format);
-  w.enumeration(m.delivery);
-  w.u32(m.level);
-  w.u64(m.image_size());
-  w.u64(m.environment_generation);
-  w.u64(m.sequence);
-  w.u64(m.encode_ns);
-  if (m.delivery == Delivery::Inline) {
-    w.bytes(m.inline_data);
-    w.pad8();
-  }
-}
-
-void write_body(WireWriter& w, const Event& m) {
-  w.enumeration(m.kind);
-  w.u32(m.faces);
-  w.u64(m.generation);
-}
-
-void write_body(WireWriter& w, const ErrorReply& m) {
-  w.enumeration(m.code);
-  w.u32(m.failed_type);
-  w.u32(static_cast<uint32_t>(m.message.size()));
-  w.u32(0);  // reserved
-  w.text(m.message);
-  w.pad8();
 }
 
 template <class T>

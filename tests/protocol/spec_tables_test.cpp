@@ -1,12 +1,15 @@
 // SPEC.md and the protocol library agree on every name and number a client writer reads off the
-// spec's tables: the message types of §5, the enumerations under it, and the error codes of §7. The
-// spec is parsed here (not copied), so a type, value or code added to one side only fails this test.
+// spec's tables: the message types of §5, each message's fields (the codec's field schema,
+// wire_schema.h), the enumerations under §5, and the error codes of §7. The spec is parsed here (not
+// copied), so a type, field, value or code added to one side only fails this test.
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <regex>
 #include <sstream>
 #include <string>
 
+#include "protocol/wire_schema.h"
 #include "protocol_test_util.h"
 
 namespace envmap::protocol {
@@ -131,6 +134,114 @@ TEST_F(SpecTables, EnumerationsMatchSection5) {
   expect_enum_matches<BackendRequest>(spec_, "backend_request", backend_request_name);
   expect_enum_matches<AtlasLayout>(spec_, "atlas_layout", atlas_layout_name);
   expect_enum_matches<TextureFilter>(spec_, "texture_filter", texture_filter_name);
+}
+
+// One row of a §5 field table, as the codec's schema describes a field.
+struct SpecField {
+  std::string name;
+  std::string type;
+  uint32_t offset = 0;
+  uint32_t since = 0;
+  friend bool operator==(const SpecField&, const SpecField&) = default;
+};
+std::ostream& operator<<(std::ostream& out, const SpecField& f) {
+  return out << f.offset << " " << f.type << " " << f.name << " since " << f.since;
+}
+
+// The field tables of §5 by message name. A table ("| offset | type | field | ...") belongs to the
+// messages a label line just before it names in backticks ("`atlas`:", "`ping` and `pong`:"),
+// else to the message of its section's heading ("### 5.6 render (0x0005) → frame"). A row whose
+// offset is "32 + 8·f" and field "faces[f]...." stands for f = 0..5. A rule that says "version N
+// only" or starts "vN:" marks a field version N appended.
+std::map<std::string, std::vector<std::vector<SpecField>>> field_tables(const std::string& spec) {
+  std::map<std::string, std::vector<std::vector<SpecField>>> tables;
+  const std::regex heading(R"(^### 5\.\d+ ([a-z_]+) )");
+  const std::regex label(R"(^`([a-z_]+)`(?: and `([a-z_]+)`)?[^`]*:$)");
+  const std::regex row(R"(^\| (\d+)(?: \+ (\d+)·f)? \| ([a-z0-9]+) \| ([a-z_\[\].]+) \| ?(.*)\|$)");
+  const std::regex since(R"(version (\d) only|^v(\d):)");
+  std::vector<std::string> owners;   // the current heading's message, or a label's
+  std::vector<std::string> current;  // the messages the table being read belongs to
+  std::string previous;              // the last non-blank line
+  for (const std::string& line : section_lines(spec, "## 5.")) {
+    std::smatch m;
+    if (std::regex_search(line, m, heading)) owners = {m[1].str()};
+    if (line.rfind("| offset | type | field |", 0) == 0) {
+      current = owners;
+      if (std::regex_search(previous, m, label)) {
+        current = {m[1].str()};
+        if (m[2].matched) current.push_back(m[2].str());
+      }
+      for (const std::string& owner : current) tables[owner].emplace_back();
+    } else if (line.rfind("|", 0) != 0) {
+      current.clear();
+    } else if (!current.empty() && std::regex_search(line, m, row)) {
+      SpecField f{m[4].str(), m[3].str(), static_cast<uint32_t>(std::stoul(m[1].str())), 0};
+      std::smatch v;
+      const std::string rule = m[5].str();
+      if (std::regex_search(rule, v, since)) f.since = static_cast<uint32_t>(std::stoul(v[v[1].matched ? 1 : 2].str()));
+      const uint32_t stride = m[2].matched ? static_cast<uint32_t>(std::stoul(m[2].str())) : 0;
+      for (uint32_t i = 0; i < (stride ? 6u : 1u); ++i) {
+        SpecField expanded = f;
+        expanded.offset += stride * i;
+        if (stride) expanded.name.replace(expanded.name.find("[f]"), 3, "[" + std::to_string(i) + "]");
+        for (const std::string& owner : current) tables[owner].back().push_back(expanded);
+      }
+    }
+    if (!line.empty()) previous = line;
+  }
+  // Rows in offset order (the faces[f] rows expand in two strides).
+  for (auto& [owner, owned] : tables)
+    for (std::vector<SpecField>& table : owned)
+      std::stable_sort(table.begin(), table.end(),
+                       [](const SpecField& a, const SpecField& b) { return a.offset < b.offset; });
+  return tables;
+}
+
+TEST_F(SpecTables, FieldsMatchEachMessagesTable) {
+  const std::map<std::string, std::vector<std::vector<SpecField>>> tables = field_tables(spec_);
+  ASSERT_GE(tables.size(), 15u) << "§5's field tables were not found";
+  size_t checked = 0;
+  for (uint32_t value = 0; value <= 0xFFFF; ++value) {
+    if (!is_known_message_type(static_cast<uint16_t>(value))) continue;
+    const auto type = static_cast<MessageType>(value);
+    const std::string name(message_type_name(type));
+    if (!has_wire_schema(type)) continue;
+    std::vector<SpecField> schema;
+    for (const WireField& f : wire_fields(type))
+      schema.push_back({std::string(f.name), std::string(wire_type_name(f.type)), f.offset, f.since});
+    const auto table = tables.find(name);
+    if (schema.empty()) {
+      EXPECT_EQ(table, tables.end()) << name << " has an empty body but a field table";
+      continue;
+    }
+    ASSERT_NE(table, tables.end()) << name << " has fields but no table in §5";
+    ASSERT_EQ(table->second.size(), 1u) << name << " has more than one field table in §5";
+    EXPECT_EQ(table->second.front(), schema) << name << ": SPEC.md's table and message_schema.h differ";
+    ++checked;
+  }
+  EXPECT_GE(checked, 17u);
+}
+
+TEST_F(SpecTables, FixedBodySizesMatchSection5) {
+  // | 0x0005 | render | → daemon | 64 (v3: 80) | frame |   (a "+ tail" after either size is ignored)
+  const std::regex row(
+      R"(^\| 0x([0-9A-F]{4}) \| [a-z_]+(?: \(v2\))? \| [^|]+\| (\d+)(?: \+ tail)?(?: \(v(\d): (\d+)[^)]*\))? \|)");
+  size_t checked = 0;
+  for (const std::string& line : section_lines(spec_, "## 5.")) {
+    std::smatch m;
+    if (!std::regex_search(line, m, row)) continue;
+    const auto type = static_cast<MessageType>(std::stoul(m[1].str(), nullptr, 16));
+    if (!has_wire_schema(type)) continue;
+    const uint32_t first = message_first_version(type);
+    EXPECT_EQ(fixed_body_size(type, first), std::stoul(m[2].str())) << message_type_name(type);
+    if (m[3].matched)
+      EXPECT_EQ(fixed_body_size(type, static_cast<uint32_t>(std::stoul(m[3].str()))), std::stoul(m[4].str()))
+          << message_type_name(type) << " at version " << m[3].str();
+    else
+      EXPECT_EQ(fixed_body_size(type, kMaxProtocolVersion), fixed_body_size(type, first)) << message_type_name(type);
+    ++checked;
+  }
+  EXPECT_GE(checked, 20u);
 }
 
 }  // namespace

@@ -1,15 +1,23 @@
 // apply_file_config asks, flag by flag, whether the command line set a setting (so that the flag
 // wins over the configuration file). It names the flags by string: a typo there would make the file
 // override a flag the user gave. Every name it asks about must be one of envmapd's own flags, as
-// `envmapd --help` lists them.
+// `envmapd --help` lists them. The settings both sides have are the rows of kiosk/settings_table.h:
+// their defaults agree, the merge takes each from the file unless its flag was given, and envmapd
+// refuses a flag value outside the row's bounds as the file's reader refuses the key.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <regex>
 #include <set>
 #include <string>
+#include <type_traits>
 
 #include "kiosk/config.h"
+#include "kiosk/config_file.h"
+#include "kiosk/settings_table.h"
 #include "server/config.h"
 #include "server/kiosk_config.h"
 
@@ -45,6 +53,69 @@ TEST(KioskConfigFlags, EveryFlagTheMergeAsksAboutIsADaemonFlag) {
   ASSERT_TRUE(merged.ok()) << merged.error().message;
   EXPECT_GE(asked.size(), 25u) << "the merge asked about fewer flags than it has settings";
   for (const std::string& name : asked) EXPECT_GT(flags.count(name), 0u) << name << " is not an envmapd flag";
+}
+
+TEST(KioskConfigFlags, TheFileAndTheServerDefaultEverySharedSettingAlike) {
+  const kiosk::Config file;
+  const ServerConfig server;
+  size_t rows = 0;
+#define ENVMAP_CHECK_DEFAULT(flag, section, key, file_member, server_member, lo, hi, help)        \
+  EXPECT_EQ(setting_number(server.server_member), static_cast<double>(file.file_member)) << flag; \
+  EXPECT_GE(static_cast<double>(file.file_member), static_cast<double>(lo)) << flag;              \
+  EXPECT_LE(static_cast<double>(file.file_member), static_cast<double>(hi)) << flag;              \
+  ++rows;
+  ENVMAP_SHARED_SETTINGS(ENVMAP_CHECK_DEFAULT)
+#undef ENVMAP_CHECK_DEFAULT
+  EXPECT_GE(rows, 14u);
+}
+
+// Each row's key set to its upper bound in the file reaches the server, unless the row's flag was
+// given, which keeps the command line's value.
+TEST(KioskConfigFlags, EachSharedSettingComesFromTheFileUnlessItsFlagWasGiven){
+#define ENVMAP_CHECK_MERGE(flag, section, key, file_member, server_member, lo, hi, help)                               \
+  {                                                                                                                    \
+    kiosk::ConfigOverrides overrides;                                                                                  \
+    const std::string text =                                                                                           \
+        std::string(#section "." #key "=") +                                                                           \
+        (std::is_floating_point_v<decltype(kiosk::Config{}.file_member)> ? std::to_string(static_cast<double>(hi))     \
+                                                                         : std::to_string(static_cast<uint64_t>(hi))); \
+    ASSERT_TRUE(kiosk::add_override(overrides, text).ok()) << text;                                                    \
+    kiosk::Config file;                                                                                                \
+    const Status applied = kiosk::apply_overrides(file, overrides);                                                    \
+    ASSERT_TRUE(applied.ok()) << text << ": " << applied.error().message;                                              \
+    ServerConfig from_file;                                                                                            \
+    ASSERT_TRUE(apply_file_config(                                                                                     \
+                    file, [](std::string_view) { return false; }, protocol::Limits::protocol_maximum(), from_file)     \
+                    .ok());                                                                                            \
+    EXPECT_EQ(setting_number(from_file.server_member), static_cast<double>(hi)) << flag << " from the file";           \
+    ServerConfig from_flag;                                                                                            \
+    const double before = setting_number(from_flag.server_member);                                                     \
+    ASSERT_TRUE(                                                                                                       \
+        apply_file_config(                                                                                             \
+            file, [](std::string_view f) { return f == flag; }, protocol::Limits::protocol_maximum(), from_flag)       \
+            .ok());                                                                                                    \
+    EXPECT_EQ(setting_number(from_flag.server_member), before) << flag << " given";                                    \
+  }
+    ENVMAP_SHARED_SETTINGS(ENVMAP_CHECK_MERGE)
+#undef ENVMAP_CHECK_MERGE
+}
+
+// envmapd exits 2 (a bad command line) for a flag value past the row's upper bound, where a value it
+// takes would reach --check-config of a missing file and exit 1 (the file's reader refuses the key
+// the same way; config_test covers that side).
+TEST(KioskConfigFlags, EnvmapdRefusesASharedSettingOutsideItsBounds) {
+#define ENVMAP_CHECK_BOUND(flag, section, key, file_member, server_member, lo, hi, help)     \
+  {                                                                                          \
+    const std::string past = std::is_floating_point_v<decltype(kiosk::Config{}.file_member)> \
+                                 ? std::to_string(static_cast<double>(hi) * 2 + 1)           \
+                                 : std::to_string(static_cast<uint64_t>(hi) + 1);            \
+    const std::string command = std::string(ENVMAPD_BINARY) + " " + flag + " " + past +      \
+                                " --check-config /nonexistent/envmapd.toml >/dev/null 2>&1"; \
+    const int status = std::system(command.c_str());                                         \
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 2) << command;                   \
+  }
+  ENVMAP_SHARED_SETTINGS(ENVMAP_CHECK_BOUND)
+#undef ENVMAP_CHECK_BOUND
 }
 
 }  // namespace

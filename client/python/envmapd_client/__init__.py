@@ -1,5 +1,6 @@
-"""A client of envmapd, the environment-mapping render daemon, in one module (standard library only;
-typed throughout and shipped with py.typed, so mypy --strict checks the programs that use it).
+"""A client of envmapd, the environment-mapping render daemon, in one module and its generated table of
+the wire's fields (_wire_schema.py; standard library only; typed throughout and shipped with py.typed,
+so mypy --strict checks the programs that use it).
 
 It implements protocol/SPEC.md (versions 1 and 2) by itself: framing, every request the daemon takes and
 every reply it sends, with the lengths and counts of each reply checked against limits before use.
@@ -35,7 +36,9 @@ import socket
 import struct
 import sys
 import time
-from typing import Any, Callable, Deque, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Deque, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+from ._wire_schema import FIELDS as _WIRE_FIELDS
 
 MIN_PROTOCOL_VERSION = 1
 # version 2: v1 plus release_frame, get_resources, keep_mesh, get_atlas, events; version 3: render and
@@ -296,19 +299,45 @@ def encode_frame(msg_type: int, request_id: int, body: bytes, flags: int = 0) ->
     return HEADER.pack(MAGIC, FRAME_VERSION, msg_type, flags, len(body), request_id) + body
 
 
-def _vec3(v: Sequence[float]) -> bytes:
-    if len(v) != 3:
-        raise ValueError("a vec3 has three components")
-    return struct.pack("<3f", *v)
-
-
-def _mat4(m: Optional[Sequence[float]]) -> bytes:
+def _mat4_values(m: Optional[Sequence[float]]) -> Sequence[float]:
     """Sixteen floats in column-major order; None is the identity."""
     if m is None:
         m = (1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1)
     if len(m) != 16:
         raise ValueError("a mat4 has sixteen components")
-    return struct.pack("<16f", *m)
+    return m
+
+
+def _mat4(m: Optional[Sequence[float]]) -> bytes:
+    return struct.pack("<16f", *_mat4_values(m))
+
+
+# The struct codes of the wire types (SPEC.md §2); a vector is a tuple of floats.
+_WIRE_FORMATS = {"u32": "I", "reserved": "I", "u64": "Q", "f32": "f", "bool": "I", "enum": "I", "vec2": "2f",
+                 "vec3": "3f", "mat4": "16f"}
+
+
+def _wire_layout(message: str, version: int) -> List[Tuple[str, str]]:
+    """The fixed fields (name, type) of `message` in the layout of protocol `version`, from the C++ codec's
+    schema (_wire_schema.py): the one description of them both encoders and decoders read."""
+    return [(name, kind) for name, kind, _, since in _WIRE_FIELDS[message] if since <= version]
+
+
+def _pack_fields(message: str, values: Mapping[str, Any], version: int = MIN_PROTOCOL_VERSION) -> bytes:
+    """The fixed fields of `message`, each from values[name] (a sequence for a vector); reserved words 0."""
+    out = []
+    for name, kind in _wire_layout(message, version):
+        fmt = "<" + _WIRE_FORMATS[kind]
+        if kind == "reserved":
+            out.append(struct.pack(fmt, 0))
+        elif kind in ("vec2", "vec3", "mat4"):
+            v = values[name]
+            if len(v) != struct.calcsize(fmt) // 4:
+                raise ValueError(f"{message}.{name}: a {kind} has {struct.calcsize(fmt) // 4} components")
+            out.append(struct.pack(fmt, *v))
+        else:
+            out.append(struct.pack(fmt, int(bool(values[name])) if kind == "bool" else values[name]))
+    return b"".join(out)
 
 
 def translation(x: float, y: float, z: float) -> Tuple[float, ...]:
@@ -318,7 +347,8 @@ def translation(x: float, y: float, z: float) -> Tuple[float, ...]:
 def encode_hello(request_id: int, client_name: str = "envmapd_client.py",
                  min_version: int = MIN_PROTOCOL_VERSION, max_version: int = MAX_PROTOCOL_VERSION) -> bytes:
     name = client_name.encode("utf-8")
-    body = struct.pack("<4I", min_version, max_version, len(name), 0) + _pad8(name)
+    body = _pack_fields("hello", {"min_version": min_version, "max_version": max_version,
+                                  "client_name_length": len(name)}) + _pad8(name)
     return encode_frame(MessageType.HELLO, request_id, body)
 
 
@@ -341,12 +371,14 @@ class Render:
 
 def encode_render(request_id: int, r: Render) -> bytes:
     """The version 1 and 2 layout without r.quality; with it, the version 3 layout (SPEC.md §5.6)."""
-    body = (_vec3(r.eye) + _vec3(r.target) + _vec3(r.up) +
-            struct.pack("<f6I", r.vertical_fov_deg, r.width, r.height, r.mode, int(bool(r.box_projection)),
-                        r.image_format, r.delivery))
+    fields: Dict[str, Any] = dict(eye=r.eye, target=r.target, up=r.up, vertical_fov_deg=r.vertical_fov_deg,
+                                  width=r.width, height=r.height, mode=r.mode, box_projection=r.box_projection,
+                                  format=r.image_format, delivery=r.delivery)
     if r.quality is not None:
         q = r.quality
-        body += struct.pack("<IfII", q.flags, q.max_direction_error, q.texture_filter, q.reference_samples)
+        fields.update(quality_flags=q.flags, max_direction_error=q.max_direction_error,
+                      texture_filter=q.texture_filter, reference_samples=q.reference_samples)
+    body = _pack_fields("render", fields, 3 if r.quality is not None else 1)
     return encode_frame(MessageType.RENDER, request_id, body)
 
 
@@ -366,10 +398,12 @@ class GetUvs:
 
 def encode_get_uvs(request_id: int, g: GetUvs) -> bytes:
     """The version 1 and 2 layout without g.quality; with it, the version 3 layout (SPEC.md §5.8)."""
-    body = (_vec3(g.eye) + struct.pack("<I", int(bool(g.cull_backfaces))) + _mat4(g.object_transform) +
-            struct.pack("<4I", g.uv_kind, g.atlas_layout, g.face_size, g.gutter))
+    fields: Dict[str, Any] = dict(eye=g.eye, cull_backfaces=g.cull_backfaces,
+                                  object_transform=_mat4_values(g.object_transform), uv_kind=g.uv_kind,
+                                  atlas_layout=g.atlas_layout, face_size=g.face_size, gutter=g.gutter)
     if g.quality is not None:
-        body += struct.pack("<If", g.quality.flags, g.quality.max_direction_error)
+        fields.update(quality_flags=g.quality.flags, max_direction_error=g.quality.max_direction_error)
+    body = _pack_fields("get_uvs", fields, 3 if g.quality is not None else 1)
     return encode_frame(MessageType.GET_UVS, request_id, body)
 
 
@@ -440,16 +474,17 @@ def encode_get_stats(request_id: int) -> bytes:
 
 
 def encode_ping(request_id: int, payload: int) -> bytes:
-    return encode_frame(MessageType.PING, request_id, struct.pack("<Q", payload))
+    return encode_frame(MessageType.PING, request_id, _pack_fields("ping", {"payload": payload}))
 
 
 def encode_release_mesh(request_id: int, index: int, generation: int) -> bytes:
-    return encode_frame(MessageType.RELEASE_MESH, request_id, struct.pack("<2I", index, generation))
+    return encode_frame(MessageType.RELEASE_MESH, request_id,
+                        _pack_fields("release_mesh", {"index": index, "generation": generation}))
 
 
 def encode_release_frame(request_id: int, sequence: int) -> bytes:
     """v2: the memfd frame of `sequence` is unmapped and closed here (SPEC.md §5.14)."""
-    return encode_frame(MessageType.RELEASE_FRAME, request_id, struct.pack("<Q", sequence))
+    return encode_frame(MessageType.RELEASE_FRAME, request_id, _pack_fields("release_frame", {"sequence": sequence}))
 
 
 def encode_get_resources(request_id: int) -> bytes:
@@ -463,7 +498,8 @@ def encode_get_atlas(request_id: int, image_format: int = 1, delivery: int = 0, 
     """v2: the daemon's atlas, or its mip `level` (faces and gutter halved `level` times, SPEC.md §5.17)."""
     if not 0 <= level <= MAX_ATLAS_LEVEL:
         raise ValueError(f"atlas level {level} is outside [0, {MAX_ATLAS_LEVEL}]")
-    return encode_frame(MessageType.GET_ATLAS, request_id, struct.pack("<4I", image_format, delivery, level, 0))
+    return encode_frame(MessageType.GET_ATLAS, request_id,
+                        _pack_fields("get_atlas", {"format": image_format, "delivery": delivery, "level": level}))
 
 
 def atlas_level_count(face_size: int, gutter: int) -> int:
@@ -481,12 +517,13 @@ def atlas_level_count(face_size: int, gutter: int) -> int:
 
 
 def encode_subscribe(request_id: int, events: int) -> bytes:
-    return encode_frame(MessageType.SUBSCRIBE, request_id, struct.pack("<2I", events, 0))
+    return encode_frame(MessageType.SUBSCRIBE, request_id, _pack_fields("subscribe", {"events": events}))
 
 
 def encode_keep_mesh(request_id: int, index: int, generation: int) -> bytes:
     """v2: let a mesh this connection uploaded outlive it (SPEC.md §5.15)."""
-    return encode_frame(MessageType.KEEP_MESH, request_id, struct.pack("<2I", index, generation))
+    return encode_frame(MessageType.KEEP_MESH, request_id,
+                        _pack_fields("keep_mesh", {"index": index, "generation": generation}))
 
 
 # ---- Decoding -------------------------------------------------------------------------------------
@@ -536,6 +573,19 @@ class _Body:
     def unpack(self, fmt: str, what: str) -> Tuple[Any, ...]:
         s = struct.Struct("<" + fmt)
         return s.unpack(self.take(s.size, what))
+
+    def fields(self, message: str, version: int = MIN_PROTOCOL_VERSION) -> Dict[str, Any]:
+        """The fixed fields of `message` in the layout of `version`, by name (_wire_layout); a reserved
+        word that is not 0 is a ProtocolError."""
+        values: Dict[str, Any] = {}
+        for name, kind in _wire_layout(message, version):
+            raw = self.unpack(_WIRE_FORMATS[kind], name)
+            if kind == "reserved":
+                if raw[0] != 0:
+                    raise ProtocolError(f"{self.name}: {name} is reserved and must be 0")
+            else:
+                values[name] = raw if kind in ("vec2", "vec3", "mat4") else raw[0]
+        return values
 
     def tail(self, n: int, what: str) -> memoryview:
         out = self.take(n, what)
@@ -704,7 +754,6 @@ class Resources:
 
 
 RESOURCES_FIELDS = tuple(f.name for f in dataclasses.fields(Resources))
-_RESOURCES_FORMAT = "11Q10I"  # 128 bytes
 
 STATS_FIELDS = ("uptime_ns", "clients_connected", "clients_total", "requests_total", "message_errors",
                 "framing_errors", "frames_rendered", "frames_superseded", "uv_buffers_generated", "uv_cache_hits",
@@ -743,11 +792,8 @@ def decode_hello_reply(body: bytes, limits: Limits = Limits()) -> HelloReply:
 def decode_frame(body: bytes, flags: int, limits: Limits = Limits(), version: int = 1) -> Frame:
     """`version`: the connection's; a version 2 frame carries the environment generation."""
     b = _Body(body, "frame")
-    (width, height, mode, fmt, delivery, reserved, byte_length, sequence, queue_ns, uv_ns, render_ns, readback_ns,
-     encode_ns) = b.unpack("6I7Q", "fixed part")
-    generation = b.unpack("Q", "environment_generation")[0] if version >= 2 else None
-    if reserved:
-        raise ProtocolError("frame: reserved field not 0")
+    f = b.fields("frame", version)
+    width, height, fmt, delivery, byte_length = f["width"], f["height"], f["format"], f["delivery"], f["byte_length"]
     if not (1 <= width <= limits.max_image_dimension and 1 <= height <= limits.max_image_dimension):
         raise ProtocolError(f"frame: size {width}x{height} outside [1, {limits.max_image_dimension}]")
     _check_count(byte_length, limits.max_frame_bytes, "frame.byte_length")
@@ -755,8 +801,9 @@ def decode_frame(body: bytes, flags: int, limits: Limits = Limits(), version: in
         raise ProtocolError(f"frame: raw byte_length {byte_length} is not {width}x{height}x4")
     if (delivery == Delivery.MEMFD) != bool(flags & FLAG_FD_ATTACHED):
         raise ProtocolError("frame: FD_ATTACHED must be set exactly for memfd delivery")
-    frame = Frame(width, height, mode, fmt, delivery, byte_length, sequence, queue_ns, uv_ns, render_ns, readback_ns,
-                  encode_ns, environment_generation=generation)
+    frame = Frame(width, height, f["mode"], fmt, delivery, byte_length, f["sequence"], f["queue_ns"], f["uv_ns"],
+                  f["render_ns"], f["readback_ns"], f["encode_ns"],
+                  environment_generation=f.get("environment_generation"))
     if delivery == Delivery.INLINE:
         frame.data = bytes(b.tail(byte_length, "image"))
     elif delivery != Delivery.MEMFD:
@@ -767,13 +814,11 @@ def decode_frame(body: bytes, flags: int, limits: Limits = Limits(), version: in
 
 def decode_uv_buffer(body: bytes, limits: Limits = Limits(), version: int = 1) -> UvBuffer:
     b = _Body(body, "uv_buffer")
-    nv, ni, kind, layout, face_size, gutter, aw, ah = b.unpack("8I", "fixed part")
-    faces: List[Tuple[int, int]] = []
-    for _ in range(6):
-        start, count = b.unpack("2I", "faces")
-        faces.append((start, count))
-    triangles_in, culled, clipped, subdivided, triangles_out, generate_ns = b.unpack("6Q", "counters")
-    generation = b.unpack("Q", "environment_generation")[0] if version >= 2 else None
+    head = b.fields("uv_buffer", version)
+    nv, ni, layout = head["vertex_count"], head["index_count"], head["atlas_layout"]
+    face_size, gutter = head["face_size"], head["gutter"]
+    aw, ah = head["atlas_width"], head["atlas_height"]
+    faces = [(head[f"faces[{i}].first_index"], head[f"faces[{i}].index_count"]) for i in range(6)]
     _check_count(nv, limits.max_uv_vertices, "uv_buffer.vertex_count")
     _check_count(ni, limits.max_uv_indices, "uv_buffer.index_count")
     if ni % 3:
@@ -801,14 +846,16 @@ def decode_uv_buffer(body: bytes, limits: Limits = Limits(), version: int = 1) -
         if v[11] > 5:
             raise ProtocolError("uv_buffer: a vertex's face is not 0..5")
         vertices.append(UvVertex((v[0], v[1], v[2]), (v[3], v[4], v[5]), (v[6], v[7]), (v[8], v[9], v[10]), v[11]))
-    return UvBuffer(kind, layout, face_size, gutter, aw, ah, faces, triangles_in, culled, clipped, subdivided,
-                    triangles_out, generate_ns, vertices, indices, generation)
+    return UvBuffer(head["uv_kind"], layout, face_size, gutter, aw, ah, faces, head["triangles_in"], head["culled"],
+                    head["clipped"], head["subdivided"], head["triangles_out"], head["generate_ns"], vertices, indices,
+                    head.get("environment_generation"))
 
 
 def decode_atlas(body: bytes, flags: int, limits: Limits = Limits()) -> Atlas:
     b = _Body(body, "atlas")
-    (width, height, layout, face_size, gutter, fmt, delivery, level, byte_length, generation, sequence,
-     encode_ns) = b.unpack("8I4Q", "fixed part")
+    f = b.fields("atlas")
+    width, height, layout, face_size, gutter = f["width"], f["height"], f["atlas_layout"], f["face_size"], f["gutter"]
+    fmt, delivery, level = f["format"], f["delivery"], f["level"]
     if not 1 <= gutter <= min(64, face_size):
         raise ProtocolError(f"atlas: gutter {gutter} is outside [1, min(64, face_size {face_size})]")
     if level >= atlas_level_count(face_size, gutter):
@@ -818,8 +865,8 @@ def decode_atlas(body: bytes, flags: int, limits: Limits = Limits()) -> Atlas:
     cell = (face_size >> level) + 2 * (gutter >> level)
     if cells is None or (width, height) != (cells[0] * cell, cells[1] * cell):
         raise ProtocolError("atlas: size does not match layout, face_size, gutter and level")
-    atlas = Atlas(width, height, layout, face_size, gutter, fmt, delivery, level, byte_length, generation, sequence,
-                  encode_ns)
+    atlas = Atlas(width, height, layout, face_size, gutter, fmt, delivery, level, f["byte_length"],
+                  f["environment_generation"], f["sequence"], f["encode_ns"])
     _check_count(atlas.byte_length, limits.max_frame_bytes, "atlas.byte_length")
     if fmt == ImageFormat.RAW_RGBA8 and atlas.byte_length != width * height * 4:
         raise ProtocolError(f"atlas: raw byte_length {atlas.byte_length} is not {width}x{height}x4")
@@ -835,20 +882,20 @@ def decode_atlas(body: bytes, flags: int, limits: Limits = Limits()) -> Atlas:
 
 def decode_event(body: bytes) -> Event:
     b = _Body(body, "event")
-    kind, faces, generation = b.unpack("2IQ", "fixed part")
+    f = b.fields("event")
     b.end()
-    if kind > EventKind.SHUTTING_DOWN:
-        raise ProtocolError(f"event: kind {kind}")
-    return Event(kind, faces, generation)
+    if f["kind"] > EventKind.SHUTTING_DOWN:
+        raise ProtocolError(f"event: kind {f['kind']}")
+    return Event(f["kind"], f["faces"], f["generation"])
 
 
 def decode_error(body: bytes, limits: Limits = Limits()) -> Tuple[int, int, str]:
     b = _Body(body, "error")
-    code, failed_type, length, reserved = b.unpack("4I", "fixed part")
-    _check_count(length, limits.max_string_bytes, "error.message_length")
-    message = _utf8(b.tail(length, "message"), "error.message")
+    f = b.fields("error")
+    _check_count(f["message_length"], limits.max_string_bytes, "error.message_length")
+    message = _utf8(b.tail(f["message_length"], "message"), "error.message")
     b.end()
-    return code, failed_type, message
+    return f["code"], f["failed_type"], message
 
 
 STATS_NAME_BYTES = 32  # version 3: a counter's name, NUL-padded
@@ -883,21 +930,22 @@ def decode_stats(body: bytes, version: int = 1) -> Dict[str, int]:
 
 def decode_resources(body: bytes) -> Resources:
     b = _Body(body, "resources")
-    values = b.unpack(_RESOURCES_FORMAT, "fields")
+    values = b.fields("resources")
     b.end()
-    return Resources(*values)
+    return Resources(**values)
 
 
-def _decode_u64(body: bytes, name: str) -> int:
-    b = _Body(body, name)
-    (value,) = b.unpack("Q", "payload")
+def _decode_pong(body: bytes) -> int:
+    b = _Body(body, "pong")
+    payload = int(b.fields("pong")["payload"])
     b.end()
-    return int(value)
+    return payload
 
 
 def _decode_mesh_id(body: bytes) -> Tuple[int, int]:
     b = _Body(body, "mesh_uploaded")
-    index, generation = b.unpack("2I", "mesh id")
+    f = b.fields("mesh_uploaded")
+    index, generation = f["index"], f["generation"]
     b.end()
     if generation == 0:
         raise ProtocolError("mesh_uploaded: generation 0")
@@ -1085,7 +1133,7 @@ class Client:
 
     def ping(self, payload: int = 0) -> int:
         body, _ = self._call(lambda rid: encode_ping(rid, payload), MessageType.PONG)
-        return _decode_u64(body, "pong")
+        return _decode_pong(body)
 
     # -- version 2 --
 

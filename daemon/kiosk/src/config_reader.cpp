@@ -222,8 +222,12 @@ void walk(const toml::table& table, const std::string& path, const std::vector<F
       if (f.name == k.str()) field = &f;
     }
     if (!field) {
+      // Alphabetical, so that a reader finds the key they meant whatever order the table gives.
+      std::vector<std::string_view> names;
+      for (const Field& f : fields) names.push_back(f.name);
+      std::sort(names.begin(), names.end());
       std::string known;
-      for (const Field& f : fields) known += (known.empty() ? "" : ", ") + std::string(f.name);
+      for (std::string_view name : names) known += (known.empty() ? "" : ", ") + std::string(name);
       d.error(key, "unknown key (" + (path.empty() ? std::string("top level") : path) + " takes " + known + ")");
       continue;
     }

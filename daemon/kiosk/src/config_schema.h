@@ -3,6 +3,7 @@
 // which is what lets the command-line overrides reuse it on a partial table.
 #pragma once
 
+#include <string_view>
 #include <vector>
 
 #include "config_reader.h"
@@ -22,6 +23,10 @@ Field scene_field(Config& config, Diagnostics& d);
 Field presets_field(Config& config, Diagnostics& d);
 Field gpio_field(Config& config, Diagnostics& d);
 Field camera_field(Config& config, Diagnostics& d);
+
+// `fields` and the settings-table keys of `section` (config_schema_shared.cpp, kiosk/settings_table.h).
+std::vector<Field> with_shared_settings(std::string_view section, std::vector<Field> fields, Config& config,
+                                        Diagnostics& d);
 
 // Checks that span keys (a pose's up against its view direction, duplicate GPIO lines, camera faces
 // against the camera mode, TCP host against allow_remote). Run after every walk.

@@ -68,29 +68,22 @@ Field scene_field(Config& c, Diagnostics& d) {
             // The kind decides which parameter keys exist, so it is read before the walk.
             if (const auto* t = n.as_table(); t && t->contains("mesh")) mesh(*t->get("mesh"), key + ".mesh");
             walk_table(n, key,
-                       {
-                           {"mesh", mesh},
-                           {"params", [&](const toml::node& v,
-                                          const std::string& k) { walk_table(v, k, params_fields(s.mesh, d), d); }},
-                           {"room", [&](const toml::node& v, const std::string& k) { read_bool(v, k, d, s.room); }},
-                           {"room_half_size",
-                            [&](const toml::node& v, const std::string& k) {
-                              double h = 0;
-                              if (read_double(v, k, 0.5, 1e4, d, h)) s.room_half_size = static_cast<float>(h);
-                            }},
-                           {"environment_face_size",
-                            [&](const toml::node& v, const std::string& k) {
-                              read_uint(v, k, 1, 4096, d, s.environment_face_size);
-                            }},
-                           {"environment_exposure",
-                            [&](const toml::node& v, const std::string& k) {
-                              // io::kMinExposureStops..kMaxExposureStops, as envmapd --env-exposure (kiosk does not link io).
-                              double e = 0;
-                              if (read_double(v, k, -16.0, 16.0, d, e)) s.environment_exposure = static_cast<float>(e);
-                            }},
-                           {"pose", [&](const toml::node& v,
-                                        const std::string& k) { walk_table(v, k, pose_fields(s.pose, d), d); }},
-                       },
+                       with_shared_settings(
+                           "scene",
+                           {
+                               {"mesh", mesh},
+                               {"params", [&](const toml::node& v,
+                                              const std::string& k) { walk_table(v, k, params_fields(s.mesh, d), d); }},
+                               {"room", [&](const toml::node& v, const std::string& k) { read_bool(v, k, d, s.room); }},
+                               {"room_half_size",
+                                [&](const toml::node& v, const std::string& k) {
+                                  double h = 0;
+                                  if (read_double(v, k, 0.5, 1e4, d, h)) s.room_half_size = static_cast<float>(h);
+                                }},
+                               {"pose", [&](const toml::node& v,
+                                            const std::string& k) { walk_table(v, k, pose_fields(s.pose, d), d); }},
+                           },
+                           c, d),
                        d);
           }};
 }

@@ -2,6 +2,8 @@
 
 #include <variant>
 
+#include "kiosk/settings_table.h"
+
 namespace envmap::server {
 
 namespace {
@@ -76,39 +78,24 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
   }
   if (!given("--backend")) out.render.backend = file.gl.backend;
   if (!given("--backend-fallback")) out.render.backend_fallback = file.gl.fallback;
-  if (!given("--gutter")) out.render.atlas_gutter = file.atlas.gutter;
   out.render.atlas_arrangement = file.atlas.arrangement;
   out.render.atlas_face_size = file.atlas.face_size;
   if (!given("--mipmaps")) out.render.mipmaps = file.quality.mipmaps;
-  if (!given("--max-direction-error")) out.render.max_direction_error = file.quality.max_direction_error;
-  if (!given("--face-size")) out.scene.face_size = file.scene.environment_face_size;
-  if (!given("--env-exposure")) out.scene.environment_exposure_stops = file.scene.environment_exposure;
+#define ENVMAP_MERGE_SETTING(flag, section, key, file_member, server_member, lo, hi, help) \
+  if (!given(flag)) assign_setting(out.server_member, file.file_member);
+  ENVMAP_SHARED_SETTINGS(ENVMAP_MERGE_SETTING)
+#undef ENVMAP_MERGE_SETTING
 
   const kiosk::LimitsConfig& l = file.limits;
-  auto lower = [&](std::string_view flag, const std::optional<uint32_t>& key, uint32_t& value) {
-    if (!given(flag) && key) value = *key;
-  };
-  lower("--max-frame-bytes", l.max_frame_bytes, lowered.max_frame_bytes);
-  lower("--max-string-bytes", l.max_string_bytes, lowered.max_string_bytes);
-  lower("--max-image-dimension", l.max_image_dimension, lowered.max_image_dimension);
-  lower("--max-mesh-vertices", l.max_mesh_vertices, lowered.max_mesh_vertices);
-  lower("--max-mesh-indices", l.max_mesh_indices, lowered.max_mesh_indices);
-  lower("--max-scene-triangles", l.max_scene_triangles, lowered.max_scene_triangles);
+#define ENVMAP_MERGE_LOWERED(flag, key, help) \
+  if (!given(flag) && l.key) lowered.key = *l.key;
+  ENVMAP_LOWERED_LIMITS(ENVMAP_MERGE_LOWERED)
+#undef ENVMAP_MERGE_LOWERED
   out.limits = protocol::Limits::protocol_maximum().lowered_to(lowered);
   if (auto bad = out.limits.check()) return Error{"limits: " + *bad};
-  if (!given("--max-clients")) out.max_clients = l.max_clients;
-  if (!given("--max-meshes")) out.max_meshes = l.max_meshes;
-  if (!given("--max-output-bytes")) out.max_output_bytes = l.max_output_bytes;
   out.read_pause_bytes = l.read_pause_bytes;
   out.render_ready_bytes = l.render_ready_bytes;
   if (!given("--memory-budget")) out.memory_budget = l.memory_budget;
-  if (!given("--max-connections-per-peer")) out.max_connections_per_peer = l.max_connections_per_peer;
-  if (!given("--max-meshes-per-peer")) out.max_meshes_per_peer = l.max_meshes_per_peer;
-  if (!given("--max-mesh-bytes-per-peer")) out.max_mesh_bytes_per_peer = l.max_mesh_bytes_per_peer;
-  if (!given("--max-memfd-frames")) out.max_memfd_frames = l.max_memfd_frames;
-  if (!given("--max-memfd-bytes")) out.max_memfd_bytes = l.max_memfd_bytes;
-  if (!given("--hello-timeout-ms")) out.hello_timeout = std::chrono::milliseconds(l.hello_timeout_ms);
-  if (!given("--idle-timeout-ms")) out.idle_timeout = std::chrono::milliseconds(l.idle_timeout_ms);
   out.persistent_mesh_uids = l.persistent_mesh_uids;
 
   out.kiosk = kiosk_settings_of(file);

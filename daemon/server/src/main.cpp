@@ -22,6 +22,7 @@
 #include "io/tone_map.h"
 #include "kiosk/camera_source.h"
 #include "kiosk/config_file.h"
+#include "kiosk/settings_table.h"
 #include "server/kiosk_config.h"
 #include "server/listener.h"
 #include "server/memfd.h"
@@ -94,6 +95,24 @@ bool parse_bytes(const std::string& text, uint64_t& out) {
   return true;
 }
 
+// One row of the settings table as a CLI11 option: the value bound in place with the row's bounds, or
+// for milliseconds a whole number converted when parsed.
+template <class T>
+void add_setting_option(CLI::App& app, const char* flag, T& value, double lo, double hi, const char* help) {
+  app.add_option(flag, value, help)->check(CLI::Range(static_cast<T>(lo), static_cast<T>(hi)))->capture_default_str();
+}
+void add_setting_option(CLI::App& app, const char* flag, std::chrono::milliseconds& value, double lo, double hi,
+                        const char* help) {
+  app.add_option_function<uint64_t>(
+         flag, [&value](const uint64_t& ms) { value = std::chrono::milliseconds(ms); }, help)
+      ->check(CLI::Range(static_cast<uint64_t>(lo), static_cast<uint64_t>(hi)))
+      ->default_str(std::to_string(value.count()));
+}
+
+static_assert(kiosk::kMinExposureStops == static_cast<double>(envmap::io::kMinExposureStops) &&
+                  kiosk::kMaxExposureStops == static_cast<double>(envmap::io::kMaxExposureStops),
+              "the settings table's exposure bounds are io's");
+
 // Makes freed memory go back to the system, so that the RSS falls again after a client released a
 // large mesh or environment (the memory budget counts what the daemon holds, and systemd's MemoryMax
 // counts what the kernel sees). glibc serves large blocks with mmap and unmaps them on free, but by
@@ -119,8 +138,6 @@ int main(int argc, char** argv) {
   std::string socket_mode = "0660";
   unsigned stall_ms = static_cast<unsigned>(config.stall_timeout.count());
   unsigned shutdown_ms = static_cast<unsigned>(config.shutdown_timeout.count());
-  unsigned hello_ms = static_cast<unsigned>(config.hello_timeout.count());
-  unsigned idle_ms = static_cast<unsigned>(config.idle_timeout.count());
   unsigned hang_ms = static_cast<unsigned>(config.hang_timeout.count());
   std::string memory_budget = "512M";
 
@@ -146,49 +163,20 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--backend-fallback", config.render.backend_fallback,
                "if the named --backend fails, try the ones after it in the auto order (logged as a warning)");
-  app.add_option("--face-size", config.scene.face_size, "cube face size of the built-in room, texels")
-      ->check(CLI::Range(1, 4096))
-      ->capture_default_str();
-  app.add_option("--env-exposure", config.scene.environment_exposure_stops,
-                 "exposure in stops of uploaded HDR environments (.hdr, .exr; each upload adds its own): "
-                 "linear values times 2^stops, then the fitted ACES curve and sRGB")
-      ->check(CLI::Range(envmap::io::kMinExposureStops, envmap::io::kMaxExposureStops))
-      ->capture_default_str();
   app.add_option("--sphere-triangles", config.scene.sphere_triangles, "tessellation of the default mirror sphere")
       ->check(CLI::Range(size_t{6}, size_t{4} << 20))
-      ->capture_default_str();
-  app.add_option("--gutter", config.render.atlas_gutter,
-                 "atlas gutter, texels (0 is refused: a seam at every face edge)")
-      ->check(CLI::Range(1, 64))
       ->capture_default_str();
   app.add_flag("--mipmaps", config.render.mipmaps,
                "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render "
                "may ask for bilinear)");
-  app.add_option("--max-direction-error", config.render.max_direction_error,
-                 "error-bounded refinement of the atlas modes' UV buffers, texels of the atlas face (0: off; a version "
-                 "3 request may set its own)")
-      ->check(CLI::Range(0.0f, 1000.0f))
-      ->capture_default_str();
-  app.add_option("--max-clients", config.max_clients, "connections served at once")
-      ->check(CLI::Range(size_t{1}, size_t{4096}))
-      ->capture_default_str();
-  app.add_option("--max-meshes", config.max_meshes, "uploaded meshes alive at once")
-      ->check(CLI::Range(size_t{1}, size_t{1024}))
-      ->capture_default_str();
-  app.add_option("--max-frame-bytes", lowered.max_frame_bytes, "largest frame either way (lowers the protocol limit)")
-      ->capture_default_str();
-  app.add_option("--max-string-bytes", lowered.max_string_bytes, "longest string")->capture_default_str();
-  app.add_option("--max-image-dimension", lowered.max_image_dimension, "largest width or height")
-      ->capture_default_str();
-  app.add_option("--max-mesh-vertices", lowered.max_mesh_vertices, "largest upload_mesh")->capture_default_str();
-  app.add_option("--max-mesh-indices", lowered.max_mesh_indices, "largest upload_mesh index count")
-      ->capture_default_str();
-  app.add_option("--max-scene-triangles", lowered.max_scene_triangles, "largest built-in object")
-      ->capture_default_str();
-  app.add_option(
-         "--max-output-bytes", config.max_output_bytes,
-         "unsent reply bytes per client; a reply that does not fit is answered limit_exceeded (0: max frame bytes)")
-      ->capture_default_str();
+  // The settings the configuration file has too, with its bounds (kiosk/settings_table.h).
+#define ENVMAP_SETTING_OPTION(flag, section, key, file_member, server_member, lo, hi, help) \
+  add_setting_option(app, flag, config.server_member, lo, hi, help);
+  ENVMAP_SHARED_SETTINGS(ENVMAP_SETTING_OPTION)
+#undef ENVMAP_SETTING_OPTION
+#define ENVMAP_LOWERED_OPTION(flag, key, help) app.add_option(flag, lowered.key, help)->capture_default_str();
+  ENVMAP_LOWERED_LIMITS(ENVMAP_LOWERED_OPTION)
+#undef ENVMAP_LOWERED_OPTION
   app.add_option("--stall-timeout-ms", stall_ms, "disconnect a client whose unsent replies make no progress this long")
       ->capture_default_str();
   app.add_option("--shutdown-timeout-ms", shutdown_ms, "on SIGTERM, the longest wait for in-flight replies")
@@ -198,27 +186,6 @@ int main(int argc, char** argv) {
          "memory all clients together may make the daemon hold (meshes, scene, bodies, replies, memfd frames, work), "
          "bytes with an optional K/M/G suffix")
       ->capture_default_str();
-  app.add_option("--max-connections-per-peer", config.max_connections_per_peer,
-                 "connections per uid of a Unix peer (all TCP peers count as one)")
-      ->check(CLI::Range(size_t{1}, size_t{4096}))
-      ->capture_default_str();
-  app.add_option("--max-meshes-per-peer", config.max_meshes_per_peer, "uploaded meshes per peer")
-      ->check(CLI::Range(size_t{1}, size_t{1024}))
-      ->capture_default_str();
-  app.add_option("--max-mesh-bytes-per-peer", config.max_mesh_bytes_per_peer,
-                 "bytes of uploaded meshes per peer (0: a quarter of the budget)")
-      ->capture_default_str();
-  app.add_option("--max-memfd-frames", config.max_memfd_frames,
-                 "memfd frames (and version 2 memfd atlases) in flight per connection (SPEC.md section 6)")
-      ->check(CLI::Range(size_t{1}, size_t{1024}))
-      ->capture_default_str();
-  app.add_option("--max-memfd-bytes", config.max_memfd_bytes,
-                 "bytes of memfd frames in flight per connection (0: an eighth of the budget)")
-      ->capture_default_str();
-  app.add_option("--hello-timeout-ms", hello_ms, "close a connection that sends no hello this long")
-      ->check(CLI::Range(100u, 3600000u))
-      ->capture_default_str();
-  app.add_option("--idle-timeout-ms", idle_ms, "close a connection idle this long (0: never)")->capture_default_str();
   app.add_option("--hang-timeout-ms", hang_ms, "a worker job without progress this long stops the watchdog pings")
       ->check(CLI::Range(1000u, 3600000u))
       ->capture_default_str();
@@ -261,12 +228,11 @@ int main(int argc, char** argv) {
     log_error("configuration:\n" + file.error().message);
     return 1;
   }
-  if (!parse_bytes(memory_budget, config.memory_budget) || config.memory_budget < (uint64_t{16} << 20)) {
-    log_error("--memory-budget must be a byte count of at least 16M, such as 512M or 1G");
+  if (!parse_bytes(memory_budget, config.memory_budget) || config.memory_budget < kiosk::kMinMemoryBudget ||
+      config.memory_budget > kiosk::kMaxMemoryBudget) {
+    log_error("--memory-budget must be a byte count from 16M to 16T, such as 512M or 1G");
     return 2;
   }
-  config.hello_timeout = std::chrono::milliseconds(hello_ms);
-  config.idle_timeout = std::chrono::milliseconds(idle_ms);
   config.hang_timeout = std::chrono::milliseconds(hang_ms);
   const auto given = [&app](std::string_view flag) { return app.count(std::string(flag)) > 0; };
   // The --max-* flags lower the protocol's limits, never raise them: a value above a ceiling is as

@@ -2,9 +2,11 @@
 // name, message struct and the protocol version that added it. Everything that enumerates messages
 // is expanded from here: the MessageType enum (frame.h), message_type_name and the version a type
 // needs (names.cpp), message_type_of<T>() and the Request, Reply and Message variants (messages.h),
-// the decoder's dispatch (decode.cpp: each type's parse_<wire name>), and the explicit instantiations
-// of encode and validate. A new message is one row here, its struct, its parse_ and write_body
-// functions and its validate rule; spec_tables_test checks the rows against SPEC.md's tables.
+// the decoder's dispatch (decode.cpp: each type's parse overload), and the explicit instantiations
+// of encode and validate. A new message is one row here, its struct, its field schema
+// (src/message_schema.h; a tail or a layout the schema cannot say adds a parse overload and a
+// write_tail or write_body) and its validate rule; spec_tables_test checks the rows and the fields
+// against SPEC.md's tables.
 //
 // X(Enumerator, wire value, wire name (an identifier), struct, first version). Requests have bit 15
 // of the value clear, replies set; each list is in wire value order.
