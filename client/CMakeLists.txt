@@ -44,7 +44,8 @@ install(TARGETS envmapd_client EXPORT envmapd_clientTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/envmapd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/protocol/include/protocol DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd)
-install(FILES ${PROJECT_SOURCE_DIR}/common/include/common/expected.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd/common)
+install(FILES ${PROJECT_SOURCE_DIR}/common/include/common/expected.h
+  ${PROJECT_SOURCE_DIR}/common/include/common/mapped_region.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd/common)
 install(FILES ${PROJECT_SOURCE_DIR}/protocol/SPEC.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME PROTOCOL.md)
 
 # find_package(envmapd_client) -> envmapd::client

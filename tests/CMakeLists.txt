@@ -49,7 +49,7 @@ target_compile_definitions(envmap_render_test PRIVATE ENVMAP_SKY_BINARY="$<TARGE
 add_dependencies(envmap_render_test envmap-sky)
 envmap_add_test_dir(protocol envmap::protocol)
 envmap_add_test_dir(kiosk envmap::kiosk)
-envmap_add_test_dir(client envmapd::client envmap::gl envmap::io)
+envmap_add_test_dir(client envmapd::client envmap::gl envmap::io envmap::common)
 include(client/client_tests.cmake)
 # The hostile-client suite (tests/hostile, pytest; Python3 found by client_tests.cmake): run alone, it
 # measures a good client's latency and the daemon's memory while the attacks run.

@@ -40,37 +40,12 @@ Expected<FrameImage> FrameImage::map_sealed_memfd(int raw_fd, uint64_t size) {
   void* map = ::mmap(nullptr, static_cast<size_t>(size), PROT_READ, MAP_SHARED, fd.get(), 0);
   if (map == MAP_FAILED) return fail(std::string("mmap: ") + std::strerror(errno));
   FrameImage image;
-  image.map_ = map;
-  image.map_size_ = static_cast<size_t>(size);
+  image.map_ = envmap::MappedRegion(map, static_cast<size_t>(size));
   return image;
 }
 
-FrameImage::FrameImage(FrameImage&& other) noexcept
-    : owned_(std::move(other.owned_)),
-      map_(std::exchange(other.map_, nullptr)),
-      map_size_(std::exchange(other.map_size_, 0)) {}
-
-FrameImage& FrameImage::operator=(FrameImage&& other) noexcept {
-  if (this != &other) {
-    reset();
-    owned_ = std::move(other.owned_);
-    map_ = std::exchange(other.map_, nullptr);
-    map_size_ = std::exchange(other.map_size_, 0);
-  }
-  return *this;
-}
-
-FrameImage::~FrameImage() { reset(); }
-
-void FrameImage::reset() {
-  if (map_ != nullptr) ::munmap(map_, map_size_);
-  map_ = nullptr;
-  map_size_ = 0;
-  owned_.clear();
-}
-
 std::span<const uint8_t> FrameImage::bytes() const {
-  if (map_ != nullptr) return {static_cast<const uint8_t*>(map_), map_size_};
+  if (map_.mapped()) return map_.bytes();
   return owned_;
 }
 

@@ -40,11 +40,11 @@ constexpr Field<kType, Get> field(std::string_view name, uint32_t since, Get get
 
 // A field of every layout, appended by version `since`, derived on the wire, reserved.
 #define ENVMAP_FIELD(type, name, expr) ENVMAP_FIELD_SINCE(0, type, name, expr)
-#define ENVMAP_FIELD_SINCE(since, type, name, expr)                                          \
-  ::envmap::protocol::detail::field<::envmap::protocol::WireType::type>(                    \
+#define ENVMAP_FIELD_SINCE(since, type, name, expr)                      \
+  ::envmap::protocol::detail::field<::envmap::protocol::WireType::type>( \
       name, since, [](auto& m, [[maybe_unused]] auto& d) -> auto& { return m.expr; })
-#define ENVMAP_DERIVED(type, name, member)                                                   \
-  ::envmap::protocol::detail::field<::envmap::protocol::WireType::type>(                    \
+#define ENVMAP_DERIVED(type, name, member)                               \
+  ::envmap::protocol::detail::field<::envmap::protocol::WireType::type>( \
       name, 0, []([[maybe_unused]] auto& m, auto& d) -> auto& { return d.member; })
 #define ENVMAP_RESERVED(name) \
   ::envmap::protocol::detail::field<::envmap::protocol::WireType::Reserved>(name, 0, [](auto&, auto&) {})
@@ -176,9 +176,9 @@ struct Schema<KeepMesh> : MeshIdBody {};
 
 template <>
 struct Schema<GetAtlas> : Plain {
-  static constexpr auto fields = std::make_tuple(ENVMAP_FIELD(Enum, "format", format),
-                                                 ENVMAP_FIELD(Enum, "delivery", delivery),
-                                                 ENVMAP_FIELD(U32, "level", level), ENVMAP_RESERVED("reserved"));
+  static constexpr auto fields =
+      std::make_tuple(ENVMAP_FIELD(Enum, "format", format), ENVMAP_FIELD(Enum, "delivery", delivery),
+                      ENVMAP_FIELD(U32, "level", level), ENVMAP_RESERVED("reserved"));
 };
 
 template <>
@@ -226,7 +226,7 @@ struct Schema<UvBufferReply> : OptionalStep<&UvBufferReply::environment_generati
     return {static_cast<uint32_t>(m.vertices.size()), static_cast<uint32_t>(m.indices.size()),
             static_cast<uint32_t>(extent.width), static_cast<uint32_t>(extent.height)};
   }
-#define ENVMAP_FACE_RANGE(f)                                              \
+#define ENVMAP_FACE_RANGE(f)                                            \
   ENVMAP_FIELD(U32, "faces[" #f "].first_index", faces[f].first_index), \
       ENVMAP_FIELD(U32, "faces[" #f "].index_count", faces[f].index_count)
   static constexpr auto fields = std::make_tuple(  //
@@ -261,8 +261,8 @@ struct Schema<ResourcesReply> : Plain {
       ENVMAP_FIELD(U32, "connection_meshes", connection_meshes),
       ENVMAP_FIELD(U32, "max_meshes_per_peer", max_meshes_per_peer),
       ENVMAP_FIELD(U32, "memfd_frames_in_flight", memfd_frames_in_flight),
-      ENVMAP_FIELD(U32, "max_memfd_frames", max_memfd_frames),
-      ENVMAP_FIELD(U32, "hello_timeout_ms", hello_timeout_ms), ENVMAP_FIELD(U32, "idle_timeout_ms", idle_timeout_ms));
+      ENVMAP_FIELD(U32, "max_memfd_frames", max_memfd_frames), ENVMAP_FIELD(U32, "hello_timeout_ms", hello_timeout_ms),
+      ENVMAP_FIELD(U32, "idle_timeout_ms", idle_timeout_ms));
 };
 
 // As uv_buffer's, the image size is redundant on the wire and checked by the decoder.
@@ -315,6 +315,8 @@ struct Schema<ErrorReply> : OneLayout {
 #undef ENVMAP_RESERVED
 
 template <class M>
-concept HasSchema = requires { Schema<M>::fields; };
+concept HasSchema = requires {
+  Schema<M>::fields;
+};
 
 }  // namespace envmap::protocol::detail

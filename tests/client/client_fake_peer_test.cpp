@@ -10,6 +10,7 @@
 #include <functional>
 #include <thread>
 
+#include "common/socket_io.h"
 #include "envmapd/client.h"
 #include "envmapd/png_info.h"
 #include "protocol/codec.h"
@@ -65,22 +66,11 @@ class Peer {
   std::thread thread_;
 };
 
+// The whole message in one write, the fd (when given) with its first byte: what the daemon does.
 void send_bytes(int fd, const std::vector<uint8_t>& bytes, int pass_fd = -1) {
-  iovec iov{const_cast<uint8_t*>(bytes.data()), bytes.size()};
-  msghdr msg{};
-  msg.msg_iov = &iov;
-  msg.msg_iovlen = 1;
-  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(int))] = {};
-  if (pass_fd >= 0) {
-    msg.msg_control = control;
-    msg.msg_controllen = sizeof control;
-    cmsghdr* c = CMSG_FIRSTHDR(&msg);
-    c->cmsg_level = SOL_SOCKET;
-    c->cmsg_type = SCM_RIGHTS;
-    c->cmsg_len = CMSG_LEN(sizeof(int));
-    std::memcpy(CMSG_DATA(c), &pass_fd, sizeof pass_fd);
-  }
-  ASSERT_EQ(::sendmsg(fd, &msg, MSG_NOSIGNAL), static_cast<ssize_t>(bytes.size()));
+  const envmap::WriteResult sent = envmap::write_with_fd(fd, bytes, pass_fd);
+  ASSERT_EQ(sent.status, envmap::IoStatus::Ok);
+  ASSERT_EQ(sent.bytes, bytes.size());
 }
 
 int sealed_memfd(const std::vector<uint8_t>& bytes, bool seal) {

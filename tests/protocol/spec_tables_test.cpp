@@ -234,6 +234,9 @@ TEST_F(SpecTables, FixedBodySizesMatchSection5) {
     if (!has_wire_schema(type)) continue;
     const uint32_t first = message_first_version(type);
     EXPECT_EQ(fixed_body_size(type, first), std::stoul(m[2].str())) << message_type_name(type);
+    // Every layout's fixed part ends aligned (§2), so that a tail section starts on a multiple of 8.
+    for (uint32_t version = first; version <= kMaxProtocolVersion; ++version)
+      EXPECT_EQ(fixed_body_size(type, version) % 8, 0u) << message_type_name(type) << " at version " << version;
     if (m[3].matched)
       EXPECT_EQ(fixed_body_size(type, static_cast<uint32_t>(std::stoul(m[3].str()))), std::stoul(m[4].str()))
           << message_type_name(type) << " at version " << m[3].str();

@@ -8,6 +8,7 @@
 #include <span>
 #include <vector>
 
+#include "common/mapped_region.h"
 #include "envmapd/client_error.h"
 
 namespace envmapd {
@@ -20,21 +21,13 @@ class FrameImage {
   // least `size` bytes long, maps `size` bytes read-only and closes the fd in every case.
   static Expected<FrameImage> map_sealed_memfd(int fd, uint64_t size);
 
-  FrameImage(FrameImage&& other) noexcept;
-  FrameImage& operator=(FrameImage&& other) noexcept;
-  FrameImage(const FrameImage&) = delete;
-  FrameImage& operator=(const FrameImage&) = delete;
-  ~FrameImage();
-
   std::span<const uint8_t> bytes() const;
   size_t size() const { return bytes().size(); }
-  bool mapped() const { return map_ != nullptr; }  // true for a memfd frame
+  bool mapped() const { return map_.mapped(); }  // true for a memfd frame
 
  private:
-  void reset();
   std::vector<uint8_t> owned_;
-  void* map_ = nullptr;
-  size_t map_size_ = 0;
+  envmap::MappedRegion map_;
 };
 
 }  // namespace envmapd

@@ -328,6 +328,8 @@ def _pack_fields(message: str, values: Mapping[str, Any], version: int = MIN_PRO
     out = []
     for name, kind in _wire_layout(message, version):
         fmt = "<" + _WIRE_FORMATS[kind]
+        if kind != "reserved" and name not in values:
+            raise ValueError(f"{message}: no value for its field {name} (a field this module does not fill)")
         if kind == "reserved":
             out.append(struct.pack(fmt, 0))
         elif kind in ("vec2", "vec3", "mat4"):

@@ -26,9 +26,9 @@ void read_setting(const toml::node& v, const std::string& k, double lo, double h
 
 std::vector<Field> with_shared_settings(std::string_view section, std::vector<Field> fields, Config& c,
                                         Diagnostics& d) {
-#define ENVMAP_SETTING_FIELD(flag, sec, key, file_member, server_member, lo, hi, help)                    \
-  if (section == #sec)                                                                                   \
-    fields.push_back({#key, [&c, &d](const toml::node& v, const std::string& k) {                        \
+#define ENVMAP_SETTING_FIELD(flag, sec, key, file_member, server_member, lo, hi, help)                          \
+  if (section == #sec)                                                                                          \
+    fields.push_back({#key, [&c, &d](const toml::node& v, const std::string& k) {                               \
                         read_setting(v, k, static_cast<double>(lo), static_cast<double>(hi), d, c.file_member); \
                       }});
   ENVMAP_SHARED_SETTINGS(ENVMAP_SETTING_FIELD)
@@ -36,9 +36,9 @@ std::vector<Field> with_shared_settings(std::string_view section, std::vector<Fi
   if (section == "limits") {
     // The protocol lowers, never raises: its floors and ceilings are checked by the daemon's
     // Limits::check; here only what any sane value satisfies.
-#define ENVMAP_LOWERED_FIELD(flag, key, help)                                                    \
-  fields.push_back({#key, [&c, &d](const toml::node& v, const std::string& k) {                  \
-                      uint32_t x = 0;                                                            \
+#define ENVMAP_LOWERED_FIELD(flag, key, help)                                                               \
+  fields.push_back({#key, [&c, &d](const toml::node& v, const std::string& k) {                             \
+                      uint32_t x = 0;                                                                       \
                       if (read_uint(v, k, 1, std::numeric_limits<uint32_t>::max(), d, x)) c.limits.key = x; \
                     }});
     ENVMAP_LOWERED_LIMITS(ENVMAP_LOWERED_FIELD)

@@ -71,10 +71,10 @@ std::optional<std::string> small_pages_notice(const char* shmem_enabled) {
 Result<WritableMemfd> WritableMemfd::create(const char* name, size_t size) {
   Result<UniqueFd> fd = sized_memfd(name, size);
   if (!fd) return fd.error();
-  if (size == 0) return WritableMemfd(std::move(fd.value()), nullptr, 0);
+  if (size == 0) return WritableMemfd(std::move(fd.value()), MappedRegion());
   void* map = ::mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_SHARED, fd->get(), 0);
   if (map == MAP_FAILED) return Error{errno_text("memfd mmap")};
-  WritableMemfd memfd(std::move(fd.value()), static_cast<uint8_t*>(map), size);
+  WritableMemfd memfd(std::move(fd.value()), MappedRegion(map, size));
   // Advice before the pages exist, both best effort (an error changes nothing but speed):
   //  * MADV_HUGEPAGE: where shmem THP is "advise" (/sys/kernel/mm/transparent_hugepage/shmem_enabled)
   //    the frame gets 2 MiB folios, which makes allocating, unmapping, the client's faults and the
@@ -90,34 +90,13 @@ Result<WritableMemfd> WritableMemfd::create(const char* name, size_t size) {
   if (::madvise(map, size, MADV_POPULATE_WRITE) != 0) {
     if (errno != EINVAL) return Error{errno_text("memfd MADV_POPULATE_WRITE")};  // ENOMEM and friends
     const size_t page = static_cast<size_t>(::sysconf(_SC_PAGESIZE));
-    for (size_t offset = 0; offset < size; offset += page) memfd.map_[offset] = 0;
+    for (size_t offset = 0; offset < size; offset += page) memfd.map_.data()[offset] = 0;
   }
   return memfd;
 }
 
-WritableMemfd::WritableMemfd(WritableMemfd&& other) noexcept
-    : fd_(std::move(other.fd_)), map_(std::exchange(other.map_, nullptr)), size_(std::exchange(other.size_, 0)) {}
-
-WritableMemfd& WritableMemfd::operator=(WritableMemfd&& other) noexcept {
-  if (this != &other) {
-    unmap();
-    fd_ = std::move(other.fd_);
-    map_ = std::exchange(other.map_, nullptr);
-    size_ = std::exchange(other.size_, 0);
-  }
-  return *this;
-}
-
-WritableMemfd::~WritableMemfd() { unmap(); }
-
-void WritableMemfd::unmap() {
-  if (map_ != nullptr) ::munmap(map_, size_);
-  map_ = nullptr;
-}
-
 Result<UniqueFd> WritableMemfd::seal() {
-  unmap();
-  size_ = 0;
+  map_.reset();
   UniqueFd fd = std::move(fd_);
   if (!fd) return Error{"sealing a memfd that was already handed over"};
   if (Status s = add_frame_seals(fd.get()); !s) return s.error();

@@ -23,11 +23,11 @@ enum class WireType : uint8_t {
   U32,
   U64,
   F32,
-  Bool,  // a u32 that is 0 or 1
-  Enum,  // a u32 below the enumeration's count
-  Vec2,  // 2 x f32
-  Vec3,  // 3 x f32
-  Mat4,  // 16 x f32, column-major
+  Bool,      // a u32 that is 0 or 1
+  Enum,      // a u32 below the enumeration's count
+  Vec2,      // 2 x f32
+  Vec3,      // 3 x f32
+  Mat4,      // 16 x f32, column-major
   Reserved,  // a u32 that must be 0
 };
 

@@ -24,6 +24,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/mapped_region.h"
 #include "common/result.h"
 #include "common/unique_fd.h"
 
@@ -52,14 +53,10 @@ std::optional<std::string> small_pages_notice(
 class WritableMemfd {
  public:
   static Result<WritableMemfd> create(const char* name, size_t size);
-  WritableMemfd(WritableMemfd&& other) noexcept;
-  WritableMemfd& operator=(WritableMemfd&& other) noexcept;
-  WritableMemfd(const WritableMemfd&) = delete;
-  WritableMemfd& operator=(const WritableMemfd&) = delete;
-  ~WritableMemfd();  // unmaps and closes an unsealed memfd
+  // Move-only; the destructor unmaps and closes an unsealed memfd.
 
-  size_t size() const { return size_; }
-  std::span<uint8_t> bytes() { return {map_, size_}; }
+  size_t size() const { return map_.size(); }
+  std::span<uint8_t> bytes() { return map_.bytes(); }
 
   // Unmaps the daemon's writable mapping (the kernel refuses F_SEAL_WRITE while one exists: EBUSY),
   // then seals with kFrameSeals and hands over the fd. Once this returns nothing, the daemon
@@ -68,11 +65,9 @@ class WritableMemfd {
   Result<UniqueFd> seal();
 
  private:
-  WritableMemfd(UniqueFd fd, uint8_t* map, size_t size) : fd_(std::move(fd)), map_(map), size_(size) {}
-  void unmap();
+  WritableMemfd(UniqueFd fd, MappedRegion map) : fd_(std::move(fd)), map_(std::move(map)) {}
   UniqueFd fd_;
-  uint8_t* map_ = nullptr;  // null for size 0: there is nothing to map
-  size_t size_ = 0;
+  MappedRegion map_;  // empty for size 0: there is nothing to map
 };
 
 // Ready WritableMemfds for the frame sizes asked for lately, prepared by a worker thread so that
