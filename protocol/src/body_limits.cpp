@@ -25,9 +25,8 @@ std::optional<uint64_t> max_request_body_bytes(uint16_t type, const Limits& limi
   switch (message) {
     case MessageType::Hello:  // the fixed part, then client_name
       return fixed_body_size(message, kMaxProtocolVersion) + detail::align8(limits.max_string_bytes);
-    case MessageType::SelectScene:
-      return 96;  // no field schema (wire_schema.h)
     // The fixed part alone, in the newest layout (render and get_uvs grew in version 3).
+    case MessageType::SelectScene:
     case MessageType::Render:
     case MessageType::GetUvs:
     case MessageType::GetStats:

@@ -1,7 +1,9 @@
 // The decoder: one body parser per message, in the field order of SPEC.md §5, then the field rules
 // of validate(). A parser checks each count against its limit and against the bytes left, in 64-bit
 // arithmetic, before it allocates for the count.
+#include <array>
 #include <string>
+#include <variant>
 
 #include "field_codec.h"
 #include "protocol/codec.h"
@@ -98,61 +100,27 @@ Hello parse(Tag<Hello>, WireReader& r, const Limits& limits, uint32_t version) {
   return m;
 }
 
-SelectScene parse(Tag<SelectScene>, WireReader& r, const Limits&, uint32_t) {
-  SelectScene m;
-  const auto kind = r.enumeration<ObjectKind>("object_kind", kObjectKindCount);
-  r.reserved_u32("reserved");
-  // The four parameter words; each kind leaves its unused words reserved.
-  switch (kind) {
-    case ObjectKind::UvSphere: {
-      UvSphereParams p;
-      p.rings = r.u32();
-      p.segments = r.u32();
-      p.radius = r.f32();
-      r.reserved_u32("params[3]");
-      m.object = p;
-      break;
-    }
-    case ObjectKind::Icosphere: {
-      IcosphereParams p;
-      p.level = r.u32();
-      p.radius = r.f32();
-      r.reserved_u32("params[2]");
-      r.reserved_u32("params[3]");
-      m.object = p;
-      break;
-    }
-    case ObjectKind::Torus: {
-      TorusParams p;
-      p.major_radius = r.f32();
-      p.minor_radius = r.f32();
-      p.major_segments = r.u32();
-      p.minor_segments = r.u32();
-      m.object = p;
-      break;
-    }
-    case ObjectKind::SmoothCube: {
-      SmoothCubeParams p;
-      p.subdivisions = r.u32();
-      p.half_size = r.f32();
-      r.reserved_u32("params[2]");
-      r.reserved_u32("params[3]");
-      m.object = p;
-      break;
-    }
-    case ObjectKind::UploadedMesh: {
-      MeshId id;
-      id.index = r.u32();
-      id.generation = r.u32();
-      r.reserved_u32("params[2]");
-      r.reserved_u32("params[3]");
-      m.object = id;
-      break;
-    }
+// The object whose kind is the variant's alternative `I` or later, read from its parameter words.
+template <size_t I = 0>
+SceneObject read_object(WireReader& r, size_t kind, uint32_t version) {
+  if constexpr (I < std::variant_size_v<SceneObject>) {
+    if (kind == I) return read_head<std::variant_alternative_t<I, SceneObject>>(r, version).message;
+    return read_object<I + 1>(r, kind, version);
+  } else {
+    return SceneObject{};  // unreachable: the kind was checked against kObjectKindCount
   }
-  m.room = r.enumeration<RoomKind>("room", kRoomKindCount);
-  m.room_half_size = r.f32();
-  m.object_transform = r.mat4();
+}
+
+// The four parameter words mean what the kind's schema says; its unused words are reserved.
+SelectScene parse(Tag<SelectScene>, WireReader& r, const Limits&, uint32_t version) {
+  auto [m, d] = read_head<SelectScene>(r, version);
+  if (!r.ok()) return m;
+  std::array<uint8_t, 16> bytes{};
+  for (size_t i = 0; i < d.params.size(); ++i)
+    for (size_t b = 0; b < 4; ++b) bytes[4 * i + b] = static_cast<uint8_t>(d.params[i] >> (8 * b));
+  WireReader words(bytes, r.message_name());
+  m.object = read_object(words, static_cast<size_t>(d.object_kind), version);
+  if (!words.ok()) r.adopt(words.error());
   return m;
 }
 

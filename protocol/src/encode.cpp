@@ -10,6 +10,23 @@
 
 namespace envmap::protocol {
 
+namespace detail {
+
+// The object's parameter words: the kind's fields by its schema, as four little-endian u32s.
+Schema<SelectScene>::Derived Schema<SelectScene>::derive(const SelectScene& m) {
+  Derived d;
+  // The variant's alternatives are in ObjectKind order, so the index is the wire value.
+  d.object_kind = static_cast<ObjectKind>(m.object.index());
+  std::vector<uint8_t> bytes;
+  WireWriter w(bytes);
+  std::visit([&](const auto& params) { write_fields(w, params, NoDerived{}); }, m.object);
+  for (size_t i = 0; i < d.params.size(); ++i)
+    for (size_t b = 0; b < 4; ++b) d.params[i] |= uint32_t{bytes[4 * i + b]} << (8 * b);
+  return d;
+}
+
+}  // namespace detail
+
 namespace {
 
 using detail::WireWriter;
@@ -75,51 +92,6 @@ void write_body(WireWriter& w, const M& m) {
 }
 
 // ---- Messages without one (wire_schema.h says why) ------------------------------------------------
-
-// The four parameter words of select_scene (offset 8): unused words are zero.
-struct ParamWriter {
-  WireWriter& w;
-  void operator()(const UvSphereParams& p) const {
-    w.u32(p.rings);
-    w.u32(p.segments);
-    w.f32(p.radius);
-    w.u32(0);
-  }
-  void operator()(const IcosphereParams& p) const {
-    w.u32(p.level);
-    w.f32(p.radius);
-    w.u32(0);
-    w.u32(0);
-  }
-  void operator()(const TorusParams& p) const {
-    w.f32(p.major_radius);
-    w.f32(p.minor_radius);
-    w.u32(p.major_segments);
-    w.u32(p.minor_segments);
-  }
-  void operator()(const SmoothCubeParams& p) const {
-    w.u32(p.subdivisions);
-    w.f32(p.half_size);
-    w.u32(0);
-    w.u32(0);
-  }
-  void operator()(const MeshId& id) const {
-    w.u32(id.index);
-    w.u32(id.generation);
-    w.u32(0);
-    w.u32(0);
-  }
-};
-
-void write_body(WireWriter& w, const SelectScene& m) {
-  // The variant's alternatives are in ObjectKind order, so the index is the wire value.
-  w.u32(static_cast<uint32_t>(m.object.index()));
-  w.u32(0);  // reserved
-  std::visit(ParamWriter{w}, m.object);
-  w.enumeration(m.room);
-  w.f32(m.room_half_size);
-  w.mat4(m.object_transform);
-}
 
 void write_body(WireWriter& w, const UploadEnvironment& m) {
   w.enumeration(m.layout);

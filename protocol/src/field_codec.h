@@ -24,6 +24,8 @@ constexpr uint32_t enum_value_count(UvKind) { return kUvKindCount; }
 constexpr uint32_t enum_value_count(AtlasLayout) { return kAtlasLayoutCount; }
 constexpr uint32_t enum_value_count(TextureFilter) { return kTextureFilterCount; }
 constexpr uint32_t enum_value_count(EventKind) { return kEventKindCount; }
+constexpr uint32_t enum_value_count(ObjectKind) { return kObjectKindCount; }
+constexpr uint32_t enum_value_count(RoomKind) { return kRoomKindCount; }
 
 template <class M, class F>
 void write_field(WireWriter& w, const M& m, const typename Schema<M>::Derived& d, const F& f) {

@@ -16,6 +16,7 @@
 // N or later (open makes room for it first). Each message has at most one such version step.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string_view>
 #include <tuple>
@@ -112,6 +113,55 @@ struct Schema<Hello> : OneLayout {
   static constexpr auto fields = std::make_tuple(  //
       ENVMAP_FIELD(U32, "min_version", min_version), ENVMAP_FIELD(U32, "max_version", max_version),
       ENVMAP_DERIVED(U32, "client_name_length", client_name_length), ENVMAP_RESERVED("reserved"));
+};
+
+// select_scene's four parameter words, by object kind (SPEC.md §5.2's second table): each kind's own
+// fields, its unused words reserved. The message's schema carries them as four derived words.
+template <>
+struct Schema<UvSphereParams> : Plain {
+  static constexpr auto fields =
+      std::make_tuple(ENVMAP_FIELD(U32, "rings", rings), ENVMAP_FIELD(U32, "segments", segments),
+                      ENVMAP_FIELD(F32, "radius", radius), ENVMAP_RESERVED("params[3]"));
+};
+template <>
+struct Schema<IcosphereParams> : Plain {
+  static constexpr auto fields = std::make_tuple(ENVMAP_FIELD(U32, "level", level), ENVMAP_FIELD(F32, "radius", radius),
+                                                 ENVMAP_RESERVED("params[2]"), ENVMAP_RESERVED("params[3]"));
+};
+template <>
+struct Schema<TorusParams> : Plain {
+  static constexpr auto fields = std::make_tuple(
+      ENVMAP_FIELD(F32, "major_radius", major_radius), ENVMAP_FIELD(F32, "minor_radius", minor_radius),
+      ENVMAP_FIELD(U32, "major_segments", major_segments), ENVMAP_FIELD(U32, "minor_segments", minor_segments));
+};
+template <>
+struct Schema<SmoothCubeParams> : Plain {
+  static constexpr auto fields =
+      std::make_tuple(ENVMAP_FIELD(U32, "subdivisions", subdivisions), ENVMAP_FIELD(F32, "half_size", half_size),
+                      ENVMAP_RESERVED("params[2]"), ENVMAP_RESERVED("params[3]"));
+};
+template <>
+struct Schema<MeshId> : Plain {
+  static constexpr auto fields =
+      std::make_tuple(ENVMAP_FIELD(U32, "index", index), ENVMAP_FIELD(U32, "generation", generation),
+                      ENVMAP_RESERVED("params[2]"), ENVMAP_RESERVED("params[3]"));
+};
+
+// The object's parameters travel as four words whose meaning the kind picks: the codec writes and
+// reads them with the kind's schema above (encode.cpp, decode.cpp).
+template <>
+struct Schema<SelectScene> : OneLayout {
+  struct Derived {
+    ObjectKind object_kind = ObjectKind::UvSphere;
+    std::array<uint32_t, 4> params{};
+  };
+  static Derived derive(const SelectScene& m);     // encode.cpp
+  static constexpr auto fields = std::make_tuple(  //
+      ENVMAP_DERIVED(Enum, "object_kind", object_kind), ENVMAP_RESERVED("reserved"),
+      ENVMAP_DERIVED(U32, "params[0]", params[0]), ENVMAP_DERIVED(U32, "params[1]", params[1]),
+      ENVMAP_DERIVED(U32, "params[2]", params[2]), ENVMAP_DERIVED(U32, "params[3]", params[3]),
+      ENVMAP_FIELD(Enum, "room", room), ENVMAP_FIELD(F32, "room_half_size", room_half_size),
+      ENVMAP_FIELD(Mat4, "object_transform", object_transform));
 };
 
 template <>

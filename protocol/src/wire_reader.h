@@ -31,6 +31,11 @@ class WireReader {
   void fail(ErrorCode code, std::string detail) {
     if (!error_) error_ = MessageError{code, std::string(message_name_) + ": " + std::move(detail)};
   }
+  // Takes the failure of a reader over part of this body (select_scene's parameter words), unless
+  // this one failed first.
+  void adopt(const MessageError& error) {
+    if (!error_) error_ = error;
+  }
 
   uint32_t u32() {
     const uint8_t* p = take(4, "u32");

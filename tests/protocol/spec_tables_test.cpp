@@ -157,7 +157,7 @@ std::map<std::string, std::vector<std::vector<SpecField>>> field_tables(const st
   std::map<std::string, std::vector<std::vector<SpecField>>> tables;
   const std::regex heading(R"(^### 5\.\d+ ([a-z_]+) )");
   const std::regex label(R"(^`([a-z_]+)`(?: and `([a-z_]+)`)?[^`]*:$)");
-  const std::regex row(R"(^\| (\d+)(?: \+ (\d+)·f)? \| ([a-z0-9]+) \| ([a-z_\[\].]+) \| ?(.*)\|$)");
+  const std::regex row(R"(^\| (\d+)(?: \+ (\d+)·f)? \| ([a-z0-9]+) \| ([a-z0-9_\[\].]+) \| ?(.*)\|$)");
   const std::regex since(R"(version (\d) only|^v(\d):)");
   std::vector<std::string> owners;   // the current heading's message, or a label's
   std::vector<std::string> current;  // the messages the table being read belongs to

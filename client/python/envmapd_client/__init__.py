@@ -308,9 +308,6 @@ def _mat4_values(m: Optional[Sequence[float]]) -> Sequence[float]:
     return m
 
 
-def _mat4(m: Optional[Sequence[float]]) -> bytes:
-    return struct.pack("<16f", *_mat4_values(m))
-
 
 # The struct codes of the wire types (SPEC.md §2); a vector is a tuple of floats.
 _WIRE_FORMATS = {"u32": "I", "reserved": "I", "u64": "Q", "f32": "f", "bool": "I", "enum": "I", "vec2": "2f",
@@ -416,12 +413,14 @@ def encode_select_scene(request_id: int, object_kind: int, params: Sequence[Unio
     if len(params) > 4:
         raise ValueError("at most four parameters")
     words = list(params) + [0] * (4 - len(params))
-    packed = b"".join(struct.pack("<f", w) if isinstance(w, float) else struct.pack("<I", w) for w in words)
+    # Each word as the u32 the wire carries: a float's binary32 bits.
+    fields: Dict[str, Any] = {f"params[{i}]": struct.unpack("<I", struct.pack("<f", w))[0] if isinstance(w, float)
+                              else w for i, w in enumerate(words)}
     if room == RoomKind.NONE:
         room_half_size = 0.0
-    body = (struct.pack("<2I", object_kind, 0) + packed + struct.pack("<If", room, room_half_size) +
-            _mat4(object_transform))
-    return encode_frame(MessageType.SELECT_SCENE, request_id, body)
+    fields.update(object_kind=object_kind, room=room, room_half_size=room_half_size,
+                  object_transform=_mat4_values(object_transform))
+    return encode_frame(MessageType.SELECT_SCENE, request_id, _pack_fields("select_scene", fields))
 
 
 def encode_upload_mesh(request_id: int, positions: Sequence[Sequence[float]], normals: Sequence[Sequence[float]],

@@ -14,6 +14,17 @@ FIELDS: Dict[str, Tuple[Tuple[str, str, int, int], ...]] = {
         ("client_name_length", "u32", 8, 0),
         ("reserved", "reserved", 12, 0),
     ),
+    "select_scene": (
+        ("object_kind", "enum", 0, 0),
+        ("reserved", "reserved", 4, 0),
+        ("params[0]", "u32", 8, 0),
+        ("params[1]", "u32", 12, 0),
+        ("params[2]", "u32", 16, 0),
+        ("params[3]", "u32", 20, 0),
+        ("room", "enum", 24, 0),
+        ("room_half_size", "f32", 28, 0),
+        ("object_transform", "mat4", 32, 0),
+    ),
     "upload_mesh": (
         ("vertex_count", "u32", 0, 0),
         ("index_count", "u32", 4, 0),

@@ -5,10 +5,11 @@
 // prints it for the Python client's layer (client/python/envmapd_client/_wire_schema.py, generated
 // from it and checked by a test).
 //
-// Four messages have no field schema, because their fixed part is not a flat list of fields:
-// select_scene (a union of parameter words chosen by object_kind), upload_environment (a record per
-// image), hello_reply (a version-dependent head before four lists) and stats (a name/value list on
-// version 3). Their codecs are written out in encode.cpp and decode.cpp.
+// Three messages have no field schema, because their fixed part is not a flat list of fields:
+// upload_environment (a record per image), hello_reply (a version-dependent head before four lists)
+// and stats (a name/value list on version 3). Their codecs are written out in encode.cpp and
+// decode.cpp. select_scene's schema lists its four parameter words as u32s; what they hold depends on
+// object_kind (SPEC.md §5.2's second table, a schema per kind in src/message_schema.h).
 #pragma once
 
 #include <cstdint>
