@@ -5,8 +5,9 @@
 // The encoder (encode.cpp), the decoder (decode.cpp) and the runtime view (wire_schema.cpp) are all
 // expanded from these tables by field_codec.h, so adding a field to a message is: the struct member
 // in messages.h, one row here, its rule in validate.cpp, its row in SPEC.md (spec_tables_test fails
-// until it is there) and the regenerated Python table (a test fails until it is). Nothing else
-// writes or reads the field.
+// until it is there), the regenerated Python table (a test fails until it is) and the Python
+// client's code that fills the field (its encoder refuses a field it is not given). No other C++
+// code writes or reads the field; the request body ceilings follow from the schema too.
 //
 // A field's value is where `get(message, derived)` says: a member of the message, or a member of the
 // schema's Derived struct for what the wire carries but the struct derives (counts, byte lengths,
