@@ -2,49 +2,43 @@
 
 namespace envmap::bench {
 
+namespace {
+
+// The named settings as one table, a row each, rather than one branch of assignments per name: the
+// rows differ only in their values, and side by side they show how the settings scale. Every field
+// is given in every row (designated initializers, in declaration order), so a row reads whole without
+// GridSettings' defaults. Laid out by hand (clang-format would give each field a line of its own and
+// the rows would no longer read as rows). A function-local static: the vectors are not constexpr.
+const std::vector<GridSettings>& named_settings() {
+  // clang-format off
+  static const std::vector<GridSettings> kSettings = {
+      {.name = "smoke", .triangles = {200, 2000}, .resolutions = {{128, 128}},
+       .warmup = 1, .repetitions = 2, .raytrace_repetitions = 1, .face_size = 128,
+       .uvgen_triangles = 20000, .skip_triangles = 20000,
+       .daemon = false, .daemon_triangles = 2000, .daemon_repetitions = 3,
+       .refine_triangles = {200}, .refine_bounds = {0.5f}},
+      {.name = "quick", .triangles = {200, 2000, 20000, 200000}, .resolutions = {{256, 256}},
+       .warmup = 1, .repetitions = 7, .raytrace_repetitions = 3, .face_size = 256,
+       .uvgen_triangles = 1000000, .skip_triangles = 200000,
+       .daemon = true, .daemon_triangles = 10000, .daemon_repetitions = 11,
+       .refine_triangles = {2000}, .refine_bounds = {1.0f, 0.25f}},
+      {.name = "full", .triangles = {100, 1000, 10000, 100000, 1000000},
+       .resolutions = {{256, 256}, {512, 512}, {1920, 1080}},
+       .warmup = 2, .repetitions = 15, .raytrace_repetitions = 3, .face_size = 256,
+       .uvgen_triangles = 1000000, .skip_triangles = 1000000,
+       .daemon = true, .daemon_triangles = 10000, .daemon_repetitions = 31,
+       .refine_triangles = {1000, 10000}, .refine_bounds = {2.0f, 1.0f, 0.5f, 0.25f, 0.1f, 0.05f}},
+  };
+  // clang-format on
+  return kSettings;
+}
+
+}  // namespace
+
 Result<GridSettings> grid_settings(std::string_view name) {
-  GridSettings g;
-  g.name = std::string(name);
-  if (name == "smoke") {
-    g.triangles = {200, 2000};
-    g.resolutions = {{128, 128}};
-    g.warmup = 1;
-    g.repetitions = 2;
-    g.raytrace_repetitions = 1;
-    g.face_size = 128;
-    g.uvgen_triangles = 20000;
-    g.skip_triangles = 20000;
-    g.daemon = false;
-    g.daemon_triangles = 2000;
-    g.daemon_repetitions = 3;
-    g.refine_triangles = {200};
-    g.refine_bounds = {0.5f};
-  } else if (name == "quick") {
-    g.triangles = {200, 2000, 20000, 200000};
-    g.resolutions = {{256, 256}};
-    g.warmup = 1;
-    g.repetitions = 7;
-    g.raytrace_repetitions = 3;
-    g.uvgen_triangles = 1000000;
-    g.skip_triangles = 200000;
-    g.daemon_repetitions = 11;
-    g.refine_triangles = {2000};
-    g.refine_bounds = {1.0f, 0.25f};
-  } else if (name == "full") {
-    g.triangles = {100, 1000, 10000, 100000, 1000000};
-    g.resolutions = {{256, 256}, {512, 512}, {1920, 1080}};
-    g.warmup = 2;
-    g.repetitions = 15;
-    g.raytrace_repetitions = 3;
-    g.uvgen_triangles = 1000000;
-    g.skip_triangles = 1000000;
-    g.daemon_repetitions = 31;
-    g.refine_triangles = {1000, 10000};
-    g.refine_bounds = {2.0f, 1.0f, 0.5f, 0.25f, 0.1f, 0.05f};
-  } else {
-    return Error{"unknown setting '" + std::string(name) + "' (smoke, quick, full)"};
-  }
-  return g;
+  for (const GridSettings& g : named_settings())
+    if (g.name == name) return g;
+  return Error{"unknown setting '" + std::string(name) + "' (smoke, quick, full)"};
 }
 
 std::vector<ModeVariant> mode_variants() {

@@ -56,6 +56,14 @@ Pose pose_at(const Resolution& res) {
   return pose;
 }
 
+// The render grid and the serving measurement's in-process twin each draw on a renderer of their own
+// backend (RunOptions::backend, RunOptions::daemon_backend); one place makes it.
+Result<std::unique_ptr<gl::Renderer>> create_renderer(const std::string& backend) {
+  gl::RendererOptions ropts;
+  ropts.context.backend = backend;
+  return gl::Renderer::create(ropts);
+}
+
 std::optional<BoxProjection> box_for(const Scene& scene, bool box) {
   return box ? std::optional<BoxProjection>(room_box(scene.room)) : std::nullopt;
 }
@@ -122,9 +130,7 @@ Status measure_cell(gl::Renderer& renderer, const GridSettings& g, const Pose& p
 Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& log) {
   const GridSettings& g = o.grid;
   const Scene scene = make_default_scene(g.face_size);
-  gl::RendererOptions ropts;
-  ropts.context.backend = o.backend;
-  Result<std::unique_ptr<gl::Renderer>> created = gl::Renderer::create(ropts);
+  Result<std::unique_ptr<gl::Renderer>> created = create_renderer(o.backend);
   if (!created) return created.error();
   gl::Renderer& renderer = *created.value();
   const std::string backend(renderer.context().backend_name());
@@ -139,9 +145,7 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
   // The references, and the ray tracer's own time, per resolution.
   std::vector<References> refs;
   for (const Resolution& res : g.resolutions) {
-    Pose pose;
-    pose.width = res.width;
-    pose.height = res.height;
+    const Pose pose = pose_at(res);
     std::vector<double> times;
     std::optional<ReferenceImage> real;
     for (int r = 0; r < std::max(1, g.raytrace_repetitions); ++r) {
@@ -471,9 +475,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
 
   // The in-process twin: the daemon's scene (the default room, the same sphere) and its frame options.
   const Scene scene = make_default_scene(g.face_size);
-  gl::RendererOptions ropts;
-  ropts.context.backend = o.daemon_backend;
-  Result<std::unique_ptr<gl::Renderer>> created = gl::Renderer::create(ropts);
+  Result<std::unique_ptr<gl::Renderer>> created = create_renderer(o.daemon_backend);
   if (!created) return created.error();
   gl::Renderer& renderer = *created.value();
   if (Status s = renderer.set_environment({render_cube_faces(scene, g.face_size), scene.room}); !s) return s;
@@ -484,9 +486,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
 
   const Resolution sizes[] = {{512, 512}, {1920, 1080}};
   for (const Resolution& res : sizes) {
-    Pose pose;
-    pose.width = res.width;
-    pose.height = res.height;
+    const Pose pose = pose_at(res);
     gl::FrameOptions frame;
     frame.mode = gl::RenderMode::AtlasProj;
     Image image;

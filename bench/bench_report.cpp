@@ -167,43 +167,43 @@ double best_psnr(const std::vector<const CsvRow*>& cells, const char* column) {
   return best;
 }
 
-void target_equal_psnr(const std::vector<CsvRow>& rows, std::vector<TargetResult>& out) {
-  for (auto [w, h] : render_sizes(rows)) {
-    for (const PsnrVariant& v : kPsnrVariants) {
-      TargetResult t;
-      t.name = "(1) atlas-proj / cubemap-pixel time at equal PSNR, " + res_name(w, h) + ", " + v.label;
-      t.goal = "<= 1.00";
-      const auto cp = cells(rows, "cubemap-pixel", v.box, w, h);
-      const auto ap = cells(rows, "atlas-proj", v.box, w, h);
-      if (cp.empty() || ap.empty()) continue;
-      verdict_equal_psnr(time_at_equal_psnr(cp, ap, v.column), "atlas-proj", best_psnr(ap, v.column), t);
-      t.detail =
-          "for each cubemap-pixel tessellation, its PSNR; atlas-proj's frame time to that PSNR interpolated in log "
-          "time "
-          "along its tessellations, over cubemap-pixel's time ('not reached': beyond atlas-proj's finest mesh)";
-      out.push_back(t);
-    }
-  }
-}
+// Targets (1) and (1b) ask the same question of two series (atlas-proj's tessellations; the refined
+// series' tessellations and bounds, along its Pareto front): one row each, one function for both, so
+// the two verdicts cannot drift apart.
+struct EqualPsnrTarget {
+  const char* name;    // the target's name, before ", <size>, <variant>"
+  const char* mode;    // the series' cells
+  const char* series;  // its name in a "not reached" verdict
+  bool pareto;         // compare along the series' Pareto front (a series of many knobs)
+  const char* detail;
+};
+constexpr EqualPsnrTarget kEqualPsnrTargets[] = {
+    {"(1) atlas-proj / cubemap-pixel time at equal PSNR", "atlas-proj", "atlas-proj", false,
+     "for each cubemap-pixel tessellation, its PSNR; atlas-proj's frame time to that PSNR interpolated in log time "
+     "along its tessellations, over cubemap-pixel's time ('not reached': beyond atlas-proj's finest mesh)"},
+    // (1b) The same with the refined series, whose points are tessellations and bounds: along its Pareto
+    // front (time against PSNR over all its cells of one size and box setting).
+    {"(1b) refined atlas-proj / cubemap-pixel time at equal PSNR", "atlas-proj-refined", "refined atlas-proj", true,
+     "as (1), with atlas-proj-refined's cells (each tessellation of the refined series and each "
+     "max_direction_error) as one curve: their Pareto front in time, interpolated in log time "
+     "('not reached': beyond the series' best cell)"},
+};
 
-// (1b) The same with the refined series, whose points are tessellations and bounds: along its Pareto
-// front (time against PSNR over all its cells of one size and box setting).
-void target_refined_equal_psnr(const std::vector<CsvRow>& rows, std::vector<TargetResult>& out) {
-  for (auto [w, h] : render_sizes(rows)) {
-    for (const PsnrVariant& v : kPsnrVariants) {
-      const auto cp = cells(rows, "cubemap-pixel", v.box, w, h);
-      const auto refined = cells(rows, "atlas-proj-refined", v.box, w, h);
-      if (cp.empty() || refined.empty()) continue;
-      TargetResult t;
-      t.name = "(1b) refined atlas-proj / cubemap-pixel time at equal PSNR, " + res_name(w, h) + ", " + v.label;
-      t.goal = "<= 1.00";
-      verdict_equal_psnr(time_at_equal_psnr(cp, pareto_front(refined, v.column), v.column), "refined atlas-proj",
-                         best_psnr(refined, v.column), t);
-      t.detail =
-          "as (1), with atlas-proj-refined's cells (each tessellation of the refined series and each "
-          "max_direction_error) as one curve: their Pareto front in time, interpolated in log time "
-          "('not reached': beyond the series' best cell)";
-      out.push_back(t);
+void target_equal_psnr(const std::vector<CsvRow>& rows, std::vector<TargetResult>& out) {
+  for (const EqualPsnrTarget& target : kEqualPsnrTargets) {
+    for (auto [w, h] : render_sizes(rows)) {
+      for (const PsnrVariant& v : kPsnrVariants) {
+        const auto cp = cells(rows, "cubemap-pixel", v.box, w, h);
+        const auto series = cells(rows, target.mode, v.box, w, h);
+        if (cp.empty() || series.empty()) continue;
+        TargetResult t;
+        t.name = std::string(target.name) + ", " + res_name(w, h) + ", " + v.label;
+        t.goal = "<= 1.00";
+        verdict_equal_psnr(time_at_equal_psnr(cp, target.pareto ? pareto_front(series, v.column) : series, v.column),
+                           target.series, best_psnr(series, v.column), t);
+        t.detail = target.detail;
+        out.push_back(t);
+      }
     }
   }
 }
@@ -275,7 +275,6 @@ void target_quarter_triangles(const std::vector<CsvRow>& rows, std::vector<Targe
 std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
   std::vector<TargetResult> out;
   target_equal_psnr(rows, out);
-  target_refined_equal_psnr(rows, out);
   target_quarter_triangles(rows, out);
   for (const CsvRow* r : of_kind(rows, "uvgen")) {
     if (r->get_double("box") != 0) continue;
@@ -337,6 +336,16 @@ std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
   return out;
 }
 
+// The frame print_summary's tables share: nothing where the CSV has no such rows, else the header (its
+// |---| line included), a line a row, and a blank line. Each table is then only its columns.
+template <class Line>
+void print_table(const std::vector<const CsvRow*>& cells, const char* header, std::ostream& out, Line line) {
+  if (cells.empty()) return;
+  out << header;
+  for (const CsvRow* r : cells) line(r);
+  out << "\n";
+}
+
 void print_summary(const std::vector<CsvRow>& rows, std::ostream& out) {
   std::vector<const CsvRow*> render = of_kind(rows, "render");
   std::stable_sort(render.begin(), render.end(), [](const CsvRow* a, const CsvRow* b) {
@@ -350,47 +359,42 @@ void print_summary(const std::vector<CsvRow>& rows, std::ostream& out) {
       return a->get_double("triangles") < b->get_double("triangles");
     return a->get_double("max_direction_error") > b->get_double("max_direction_error");  // coarse bound first
   });
-  if (!render.empty()) {
-    out << "| size | mode | box | triangles | T texels | drawn | frame ms | cpu/uv | draw | readback | png | PSNR dB | "
-           "PSNR distant dB | max abs | dir. error texels |\n"
-        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (const CsvRow* r : render) {
-      const double bound = r->get_double("max_direction_error");
-      out << "| " << r->get("width") << "x" << r->get("height") << " | " << r->get("mode") << " | "
-          << (r->get("box") == "1" ? "on" : "off") << " | " << r->get("triangles") << " | "
-          << (bound > 0 ? fmt(bound) : "–") << " | "
-          << (r->get("uv_triangles_out").empty() ? "–" : r->get("uv_triangles_out")) << " | "
-          << fmt(r->get_double("frame_ms")) << " | " << fmt(r->get_double("cpu_uv_ms")) << " | "
-          << fmt(r->get_double("draw_ms")) << " | " << fmt(r->get_double("readback_ms")) << " | "
-          << fmt(r->get_double("encode_ms")) << " | " << fmt(r->get_double("psnr_db"), "%.2f") << " | "
-          << fmt(r->get_double("psnr_distant_db"), "%.2f") << " | " << r->get("max_abs") << " | "
-          << fmt(r->get_double("dir_mean_texels")) << (r->get("dir_kind").empty() ? "" : " " + r->get("dir_kind"))
-          << " |\n";
-    }
-    out << "\n";
-  }
-  const auto uv = of_kind(rows, "uvgen");
-  if (!uv.empty()) {
-    out << "| UV generation | box | wall ms | Mtris/s | Mtris/s per core | cores busy | clipped | culled "
-           "|\n|---|---|---|---|---|---|---|---|\n";
-    for (const CsvRow* r : uv)
-      out << "| " << r->get("triangles") << " tris | " << (r->get("box") == "1" ? "on" : "off") << " | "
-          << fmt(r->get_double("cpu_uv_ms")) << " | " << fmt(r->get_double("uv_mtris_per_s")) << " | "
-          << fmt(r->get_double("uv_mtris_per_core_s")) << " | " << fmt(r->get_double("uv_threads_cpu_ratio")) << " | "
-          << r->get("uv_clipped") << " | " << r->get("uv_culled") << " |\n";
-    out << "\n";
-  }
-  const auto serve = of_kind(rows, "serve");
-  if (!serve.empty()) {
-    out << "| serving | path | triangles | round trip ms | p90 | daemon's own ms | handover ms | bytes "
-           "|\n|---|---|---|---|---|---|---|---|\n";
-    for (const CsvRow* r : serve)
-      out << "| " << r->get("width") << "x" << r->get("height") << " raw | " << r->get("path") << " | "
-          << r->get("triangles") << " | " << fmt(r->get_double("rtt_ms")) << " | " << fmt(r->get_double("rtt_p90_ms"))
-          << " | " << fmt(r->get_double("server_ms")) << " | " << fmt(r->get_double("handover_ms"), "%.3f") << " | "
-          << r->get("image_bytes") << " |\n";
-    out << "\n";
-  }
+  print_table(
+      render,
+      "| size | mode | box | triangles | T texels | drawn | frame ms | cpu/uv | draw | readback | png | PSNR dB | "
+      "PSNR distant dB | max abs | dir. error texels |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+      out, [&](const CsvRow* r) {
+        const double bound = r->get_double("max_direction_error");
+        out << "| " << r->get("width") << "x" << r->get("height") << " | " << r->get("mode") << " | "
+            << (r->get("box") == "1" ? "on" : "off") << " | " << r->get("triangles") << " | "
+            << (bound > 0 ? fmt(bound) : "–") << " | "
+            << (r->get("uv_triangles_out").empty() ? "–" : r->get("uv_triangles_out")) << " | "
+            << fmt(r->get_double("frame_ms")) << " | " << fmt(r->get_double("cpu_uv_ms")) << " | "
+            << fmt(r->get_double("draw_ms")) << " | " << fmt(r->get_double("readback_ms")) << " | "
+            << fmt(r->get_double("encode_ms")) << " | " << fmt(r->get_double("psnr_db"), "%.2f") << " | "
+            << fmt(r->get_double("psnr_distant_db"), "%.2f") << " | " << r->get("max_abs") << " | "
+            << fmt(r->get_double("dir_mean_texels")) << (r->get("dir_kind").empty() ? "" : " " + r->get("dir_kind"))
+            << " |\n";
+      });
+  print_table(of_kind(rows, "uvgen"),
+              "| UV generation | box | wall ms | Mtris/s | Mtris/s per core | cores busy | clipped | culled "
+              "|\n|---|---|---|---|---|---|---|---|\n",
+              out, [&](const CsvRow* r) {
+                out << "| " << r->get("triangles") << " tris | " << (r->get("box") == "1" ? "on" : "off") << " | "
+                    << fmt(r->get_double("cpu_uv_ms")) << " | " << fmt(r->get_double("uv_mtris_per_s")) << " | "
+                    << fmt(r->get_double("uv_mtris_per_core_s")) << " | " << fmt(r->get_double("uv_threads_cpu_ratio"))
+                    << " | " << r->get("uv_clipped") << " | " << r->get("uv_culled") << " |\n";
+              });
+  print_table(of_kind(rows, "serve"),
+              "| serving | path | triangles | round trip ms | p90 | daemon's own ms | handover ms | bytes "
+              "|\n|---|---|---|---|---|---|---|---|\n",
+              out, [&](const CsvRow* r) {
+                out << "| " << r->get("width") << "x" << r->get("height") << " raw | " << r->get("path") << " | "
+                    << r->get("triangles") << " | " << fmt(r->get_double("rtt_ms")) << " | "
+                    << fmt(r->get_double("rtt_p90_ms")) << " | " << fmt(r->get_double("server_ms")) << " | "
+                    << fmt(r->get_double("handover_ms"), "%.3f") << " | " << r->get("image_bytes") << " |\n";
+              });
 }
 
 void print_skips(const std::vector<CsvRow>& rows, std::ostream& out) {

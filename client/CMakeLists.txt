@@ -45,7 +45,7 @@ install(TARGETS envmapd_client EXPORT envmapd_clientTargets
 install(DIRECTORY include/envmapd DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/protocol/include/protocol DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd)
 install(FILES ${PROJECT_SOURCE_DIR}/common/include/common/expected.h
-  ${PROJECT_SOURCE_DIR}/common/include/common/mapped_region.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd/common)
+  ${PROJECT_SOURCE_DIR}/common/include/common/mapped_region.h ${PROJECT_SOURCE_DIR}/common/include/common/render_modes.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/envmapd/common)
 install(FILES ${PROJECT_SOURCE_DIR}/protocol/SPEC.md DESTINATION ${CMAKE_INSTALL_DOCDIR} RENAME PROTOCOL.md)
 
 # find_package(envmapd_client) -> envmapd::client
@@ -78,5 +78,5 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/envmapd-client.pc DESTINATION ${CMAKE_
 
 add_subdirectory(envmapctl)
 add_subdirectory(examples)
-install(FILES python/envmapd_client/__init__.py python/envmapd_client/py.typed
+install(FILES python/envmapd_client/__init__.py python/envmapd_client/_wire_schema.json python/envmapd_client/py.typed
         DESTINATION ${CMAKE_INSTALL_DATADIR}/envmapd/python/envmapd_client)

@@ -20,6 +20,18 @@ function(envmap_add_test_dir dir)
   endforeach()
 endfunction()
 
+# GCC 12 with -fsanitize=address at -O1 and above reports -Wmaybe-uninitialized inside libstdc++'s own
+# headers when std::regex is used (the std::function in its NFA state): the instrumentation, not the
+# code, makes the flow look uninitialised. The suites that use std::regex keep it a warning in a
+# sanitizer build (the ci preset), in the log, rather than an error.
+function(envmap_regex_user_in_sanitizer_build)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
+    foreach(suite IN LISTS ARGN)
+      target_compile_options(${suite} PRIVATE -Wno-error=maybe-uninitialized)
+    endforeach()
+  endif()
+endfunction()
+
 envmap_add_test_dir(common envmap::common)
 envmap_add_test_dir(geometry envmap::geometry)
 # uv_simd_test runs the SIMD pass on each Highway target in turn (hwy::SetSupportedTargetsForTest).
@@ -55,7 +67,13 @@ include(client/client_tests.cmake)
 # measures a good client's latency and the daemon's memory while the attacks run.
 if(Python3_FOUND)
   add_test(NAME hostile_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/hostile)
-  set_tests_properties(hostile_pytest PROPERTIES LABELS hostile TIMEOUT 600 RUN_SERIAL TRUE ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>")
+  # It bounds the daemon's RSS during and after each attack, so under AddressSanitizer (the ci preset)
+  # the daemon runs without ASan's quarantine of freed blocks and returns freed memory at once: with
+  # the defaults, the 256 MiB quarantine alone would hold more than the bounds allow. Use-after-free
+  # detection stays on in every other suite. (ASAN_OPTIONS means nothing to an unsanitised build.)
+  set(hostile_asan_options "detect_leaks=1 quarantine_size_mb=0 thread_local_quarantine_size_kb=0 allocator_release_to_os_interval_ms=0")
+  set_tests_properties(hostile_pytest PROPERTIES LABELS hostile TIMEOUT 600 RUN_SERIAL TRUE
+                       ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>;ASAN_OPTIONS=${hostile_asan_options}")
 endif()
 # The dependency rule of README.md and docs/DESIGN.md §3, on the sources' includes.
 if(Python3_FOUND)
@@ -83,6 +101,10 @@ if(ENVMAP_BUILD_BENCH)  # envmap-bench --smoke and its CSV (bench/README.md)
 endif()
 # The installed client library through pkg-config and find_package, from a DESTDIR install of this
 # build tree (tests/packaging/install_consumer_test.sh).
+# A consumer is compiled with this build's CMAKE_CXX_FLAGS (in CI, the sanitizers': a library built
+# with them links only into a program built with them).
 add_test(NAME install_consumer COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_consumer_test.sh
          ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300)
+set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300 ENVIRONMENT "CXXFLAGS=${CMAKE_CXX_FLAGS}")
+
+envmap_regex_user_in_sanitizer_build(kiosk_config_flags_test systemd_units_test config_example_test spec_tables_test)

@@ -7,6 +7,8 @@
 
 #include "cli.h"
 #include "file_io.h"
+#include "memfd_release.h"
+#include "subcommand.h"
 
 namespace envmapctl {
 namespace p = envmap::protocol;
@@ -20,14 +22,11 @@ struct AtlasArgs {
   uint32_t level = 0;
 };
 
-int run_atlas(const GlobalOptions& options, const AtlasArgs& args) {
-  int exit_code = kExitOk;
-  std::optional<envmapd::Client> client = open_session(options, exit_code);
-  if (!client) return exit_code;
+int run_atlas(envmapd::Client& client, const AtlasArgs& args) {
   envmapd::Expected<envmapd::Atlas> atlas =
-      client->get_atlas({.format = args.raw ? p::ImageFormat::RawRgba8 : p::ImageFormat::Png,
-                         .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline,
-                         .level = args.level});
+      client.get_atlas({.format = args.raw ? p::ImageFormat::RawRgba8 : p::ImageFormat::Png,
+                        .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline,
+                        .level = args.level});
   if (!atlas) return report(atlas.error());
   std::string why;
   if (!write_file(args.output, atlas->image.bytes(), why)) return report_failure(why);
@@ -39,19 +38,15 @@ int run_atlas(const GlobalOptions& options, const AtlasArgs& args) {
                "\nlayout %s\nface_size %u\ngutter %u\nlevel %u\nenvironment_generation %" PRIu64 "\n",
                extent.width, extent.height, std::string(p::atlas_layout_name(atlas->info.atlas_layout)).c_str(),
                atlas->info.face_size, atlas->info.gutter, atlas->info.level, atlas->info.environment_generation);
-  if (atlas->info.delivery == p::Delivery::Memfd) {
-    atlas->image = envmapd::FrameImage{};
-    if (envmapd::Expected<envmapd::Done> released = client->release_frame(atlas->info.sequence); !released)
-      std::fprintf(stderr, "envmapctl: warning: release_frame: %s\n", released.error().describe().c_str());
-  }
+  release_written_image(client, atlas->info.delivery, atlas->info.sequence, atlas->image);
   return kExitOk;
 }
 
 }  // namespace
 
 void add_atlas_command(CLI::App& app, Action& action) {
-  auto args = std::make_shared<AtlasArgs>();
-  CLI::App* cmd = app.add_subcommand("atlas", "fetch the daemon's atlas texture (protocol version 2) to a PNG file");
+  auto [cmd, args] = add_session_command<AtlasArgs>(
+      app, action, "atlas", "fetch the daemon's atlas texture (protocol version 2) to a PNG file", run_atlas);
   cmd->add_option("-o,--output", args->output, "PNG file to write (- for stdout)")->required();
   cmd->add_flag("--memfd", args->memfd, "receive the image in a sealed memfd (Unix socket only)");
   cmd->add_flag("--raw", args->raw, "write raw RGBA8 rows (top to bottom) instead of PNG");
@@ -60,7 +55,6 @@ void add_atlas_command(CLI::App& app, Action& action) {
          "mip level: faces and gutter halved LEVEL times, gutters refilled (the daemon refuses a level whose gutter "
          "would be under one texel)")
       ->check(CLI::Range(0u, envmap::protocol::kMaxAtlasLevel));
-  cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_atlas(o, *args); }; });
 }
 
 }  // namespace envmapctl

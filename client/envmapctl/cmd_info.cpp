@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli.h"
+#include "subcommand.h"
 
 namespace envmapctl {
 namespace p = envmap::protocol;
@@ -13,11 +14,8 @@ namespace {
 // Version 2's hello_reply says whether the daemon's GL backend is a fallback (SPEC.md §5.12).
 bool fell_back(const p::HelloReply& h) { return h.version >= 2 && !h.capabilities.backend_fallback_reason.empty(); }
 
-int run_stats(const GlobalOptions& options) {
-  int exit_code = kExitOk;
-  std::optional<envmapd::Client> client = open_session(options, exit_code);
-  if (!client) return exit_code;
-  envmapd::Expected<p::StatsReply> s = client->stats();
+int run_stats(envmapd::Client& client) {
+  envmapd::Expected<p::StatsReply> s = client.stats();
   if (!s) return report(s.error());
   // "name value" lines: easy to grep, to awk, or to read into a dict. The named counters, then
   // whatever else a version 3 daemon counts (names this envmapctl need not know).
@@ -26,7 +24,7 @@ int run_stats(const GlobalOptions& options) {
   for (const p::StatsCounter& c : s->more) std::printf("%s %" PRIu64 "\n", c.name.c_str(), c.value);
   // Not a counter of get_stats but of the hello reply: 0 or 1, version 2 and later; the reason goes
   // to stderr, so the lines stay "name number".
-  if (const p::HelloReply& h = *client->hello_reply(); h.version >= 2) {
+  if (const p::HelloReply& h = *client.hello_reply(); h.version >= 2) {
     std::printf("backend_fallback %d\n", fell_back(h) ? 1 : 0);
     if (fell_back(h))
       std::fprintf(stderr, "envmapctl: warning: the daemon's GL backend is a fallback: asked for %s, running %s: %s\n",
@@ -38,11 +36,8 @@ int run_stats(const GlobalOptions& options) {
 }
 
 // Version 2 only: against a daemon that settled on version 1 the client refuses it (exit 2).
-int run_resources(const GlobalOptions& options) {
-  int exit_code = kExitOk;
-  std::optional<envmapd::Client> client = open_session(options, exit_code);
-  if (!client) return exit_code;
-  envmapd::Expected<p::ResourcesReply> r = client->resources();
+int run_resources(envmapd::Client& client) {
+  envmapd::Expected<p::ResourcesReply> r = client.resources();
   if (!r) return report(r.error());
   // The fields of SPEC.md §5.16 in wire order, "name value" like stats.
   const std::pair<const char*, uint64_t> rows[] = {{"memory_budget", r->memory_budget},
@@ -70,13 +65,10 @@ int run_resources(const GlobalOptions& options) {
   return kExitOk;
 }
 
-int run_ping(const GlobalOptions& options) {
-  int exit_code = kExitOk;
-  std::optional<envmapd::Client> client = open_session(options, exit_code);
-  if (!client) return exit_code;
+int run_ping(envmapd::Client& client) {
   const auto start = std::chrono::steady_clock::now();
   const uint64_t payload = static_cast<uint64_t>(start.time_since_epoch().count());
-  envmapd::Expected<uint64_t> echoed = client->ping(payload);
+  envmapd::Expected<uint64_t> echoed = client.ping(payload);
   if (!echoed) return report(echoed.error());
   if (echoed.value() != payload) return report_failure("pong carried a different payload than the ping");
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -91,11 +83,8 @@ std::string join(const std::vector<T>& values, NameOf name_of) {
   return out;
 }
 
-int run_info(const GlobalOptions& options) {
-  int exit_code = kExitOk;
-  std::optional<envmapd::Client> client = open_session(options, exit_code);
-  if (!client) return exit_code;
-  const p::HelloReply& h = *client->hello_reply();
+int run_info(envmapd::Client& client) {
+  const p::HelloReply& h = *client.hello_reply();
   const p::Capabilities& c = h.capabilities;
   std::printf("server %s\nprotocol_version %u\nactive_backend %s\n", h.server_description.c_str(), h.version,
               std::string(p::backend_name(c.active_backend)).c_str());
@@ -112,20 +101,28 @@ int run_info(const GlobalOptions& options) {
   return kExitOk;
 }
 
+// The four commands take no arguments: a table of name, help and body, registered in this order (the
+// order of envmapctl --help).
+struct InfoCommand {
+  const char* name;
+  const char* description;
+  int (*run)(envmapd::Client&);
+};
+constexpr InfoCommand kInfoCommands[] = {
+    {"stats", "print the daemon's counters, one \"name value\" per line", run_stats},
+    {"resources", "print the daemon's memory budget and bounds, one \"name value\" per line (protocol v2)",
+     run_resources},
+    {"ping", "check the daemon answers; prints the round trip", run_ping},
+    {"info", "print the daemon's version, capabilities and limits (its hello reply)", run_info},
+};
+
 }  // namespace
 
 void add_info_commands(CLI::App& app, Action& action) {
-  app.add_subcommand("stats", "print the daemon's counters, one \"name value\" per line")->callback([&action] {
-    action = run_stats;
-  });
-  app.add_subcommand("resources",
-                     "print the daemon's memory budget and bounds, one \"name value\" per line (protocol v2)")
-      ->callback([&action] { action = run_resources; });
-  app.add_subcommand("ping", "check the daemon answers; prints the round trip")->callback([&action] {
-    action = run_ping;
-  });
-  app.add_subcommand("info", "print the daemon's version, capabilities and limits (its hello reply)")
-      ->callback([&action] { action = run_info; });
+  for (const InfoCommand& c : kInfoCommands)
+    app.add_subcommand(c.name, c.description)->callback([run = c.run, &action] {
+      action = [run](const GlobalOptions& o) { return with_session(o, run); };
+    });
 }
 
 }  // namespace envmapctl

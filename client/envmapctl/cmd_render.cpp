@@ -1,10 +1,11 @@
 // envmapctl render: one frame of the current scene, as PNG, to a file. A memfd frame is released once
 // written out (version 2: SPEC.md §6.1), as every client should: map, use, unmap, close, release.
-#include <cstdio>
 #include <map>
 
 #include "cli.h"
 #include "file_io.h"
+#include "memfd_release.h"
+#include "subcommand.h"
 
 namespace envmapctl {
 namespace p = envmap::protocol;
@@ -51,10 +52,7 @@ std::optional<p::RenderQuality> quality_of(const RenderArgs& args) {
   return q;
 }
 
-int run_render(const GlobalOptions& options, const RenderArgs& args) {
-  int exit_code = kExitOk;
-  std::optional<envmapd::Client> client = open_session(options, exit_code);
-  if (!client) return exit_code;
+int run_render(envmapd::Client& client, const RenderArgs& args) {
   const p::Render request{.eye = vec3_of(args.eye),
                           .target = vec3_of(args.target),
                           .up = vec3_of(args.up),
@@ -66,24 +64,19 @@ int run_render(const GlobalOptions& options, const RenderArgs& args) {
                           .format = args.raw ? p::ImageFormat::RawRgba8 : p::ImageFormat::Png,
                           .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline,
                           .quality = quality_of(args)};
-  envmapd::Expected<envmapd::Frame> frame = client->render(request);
+  envmapd::Expected<envmapd::Frame> frame = client.render(request);
   if (!frame) return report(frame.error());
   std::string why;
   if (!write_file(args.output, frame->image.bytes(), why)) return report_failure(why);
-  if (frame->info.delivery == p::Delivery::Memfd && client->protocol_version() >= 2) {
-    frame->image = envmapd::FrameImage{};  // unmapped (the fd was closed when it was mapped)
-    // The image is written, so a daemon that will not take the release costs nothing but a warning.
-    if (envmapd::Expected<envmapd::Done> released = client->release_frame(frame->info.sequence); !released)
-      std::fprintf(stderr, "envmapctl: warning: release_frame: %s\n", released.error().describe().c_str());
-  }
+  release_written_image(client, frame->info.delivery, frame->info.sequence, frame->image);
   return kExitOk;
 }
 
 }  // namespace
 
 void add_render_command(CLI::App& app, Action& action) {
-  auto args = std::make_shared<RenderArgs>();
-  CLI::App* cmd = app.add_subcommand("render", "render one frame of the current scene to a PNG file");
+  auto [cmd, args] = add_session_command<RenderArgs>(app, action, "render",
+                                                     "render one frame of the current scene to a PNG file", run_render);
   cmd->add_option("-o,--output", args->output, "PNG file to write (- for stdout)")->required();
   cmd->add_option("--eye", args->eye, "eye position X Y Z")->expected(3)->capture_default_str();
   cmd->add_option("--target", args->target, "point looked at X Y Z")->expected(3)->capture_default_str();
@@ -111,7 +104,6 @@ void add_render_command(CLI::App& app, Action& action) {
       ->check(CLI::Range(1u, p::kMaxReferenceSamples));
   cmd->add_flag("--exact-pose", args->exact_pose,
                 "draw this pose even where it is the kiosk's default pose (no preset substitution)");
-  cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_render(o, *args); }; });
 }
 
 }  // namespace envmapctl

@@ -3,6 +3,7 @@
 
 #include "cli.h"
 #include "file_io.h"
+#include "subcommand.h"
 #include "uv_export.h"
 
 namespace envmapctl {
@@ -35,10 +36,7 @@ std::vector<std::string> keys(const std::map<std::string, T>& m) {
   return out;
 }
 
-int run_uvs(const GlobalOptions& options, const UvsArgs& args) {
-  int exit_code = kExitOk;
-  std::optional<envmapd::Client> client = open_session(options, exit_code);
-  if (!client) return exit_code;
+int run_uvs(envmapd::Client& client, const UvsArgs& args) {
   const p::GetUvs request{.eye = vec3_of(args.eye),
                           .cull_backfaces = !args.no_cull,
                           .object_transform = p::Mat4f::translation(vec3_of(args.translate)),
@@ -50,7 +48,7 @@ int run_uvs(const GlobalOptions& options, const UvsArgs& args) {
                                                                     .flags = p::kQualityDirectionErrorSet,
                                                                     .max_direction_error = *args.max_direction_error})
                                                               : std::nullopt};
-  envmapd::Expected<p::UvBufferReply> uvs = client->get_uvs(request);
+  envmapd::Expected<p::UvBufferReply> uvs = client.get_uvs(request);
   if (!uvs) return report(uvs.error());
   std::string why;
   bool written = false;
@@ -66,8 +64,8 @@ int run_uvs(const GlobalOptions& options, const UvsArgs& args) {
 }  // namespace
 
 void add_uvs_command(CLI::App& app, Action& action) {
-  auto args = std::make_shared<UvsArgs>();
-  CLI::App* cmd = app.add_subcommand("uvs", "fetch the UV buffer of the current object for one eye position");
+  auto [cmd, args] = add_session_command<UvsArgs>(
+      app, action, "uvs", "fetch the UV buffer of the current object for one eye position", run_uvs);
   cmd->add_option("-o,--output", args->output, "file to write (- for stdout)")->required();
   cmd->add_option("--format", args->format,
                   "binary: the uv_buffer body of SPEC.md 5.9 byte for byte; obj or json: for inspection")
@@ -90,7 +88,6 @@ void add_uvs_command(CLI::App& app, Action& action) {
                   "refine the buffer to this error, texels of a face (0: off; default: the daemon's setting; protocol "
                   "version 3)")
       ->check(CLI::Range(0.0f, p::kMaxDirectionErrorTexels));
-  cmd->callback([args, &action] { action = [args](const GlobalOptions& o) { return run_uvs(o, *args); }; });
 }
 
 }  // namespace envmapctl

@@ -43,20 +43,15 @@ std::string read_string(WireReader& r, uint32_t length, const Limits& limits, st
   return std::string(bytes.begin(), bytes.end());
 }
 
-std::vector<Vec3f> read_vec3_array(WireReader& r, uint32_t count, std::string_view field) {
-  std::vector<Vec3f> out;
-  if (!has_array(r, count, 12, field)) return out;
+// An array of `count` elements of `elem_size` bytes each, read by `read_one` (a WireReader member)
+// and padded to 8 bytes; empty when the body is too short for it.
+template <class T>
+std::vector<T> read_array(WireReader& r, uint32_t count, uint64_t elem_size, T (WireReader::*read_one)(),
+                          std::string_view field) {
+  std::vector<T> out;
+  if (!has_array(r, count, elem_size, field)) return out;
   out.resize(count);
-  for (Vec3f& v : out) v = r.vec3();
-  r.pad8(field);
-  return out;
-}
-
-std::vector<uint32_t> read_u32_array(WireReader& r, uint32_t count, std::string_view field) {
-  std::vector<uint32_t> out;
-  if (!has_array(r, count, 4, field)) return out;
-  out.resize(count);
-  for (uint32_t& v : out) v = r.u32();
+  for (T& v : out) v = (r.*read_one)();
   r.pad8(field);
   return out;
 }
@@ -133,9 +128,9 @@ UploadMesh parse(Tag<UploadMesh>, WireReader& r, const Limits& limits, uint32_t 
   // All three arrays must be there before any is allocated.
   const uint64_t needed = 2 * align8(uint64_t{vertex_count} * 12) + align8(uint64_t{index_count} * 4);
   if (!r.has(needed, "positions, normals and indices")) return m;
-  m.positions = read_vec3_array(r, vertex_count, "positions");
-  m.normals = read_vec3_array(r, vertex_count, "normals");
-  m.indices = read_u32_array(r, index_count, "indices");
+  m.positions = read_array(r, vertex_count, 12, &WireReader::vec3, "positions");
+  m.normals = read_array(r, vertex_count, 12, &WireReader::vec3, "normals");
+  m.indices = read_array(r, index_count, 4, &WireReader::u32, "indices");
   return m;
 }
 
@@ -266,7 +261,7 @@ UvBufferReply parse(Tag<UvBufferReply>, WireReader& r, const Limits& limits, uin
     v.uvq = r.vec3();
     v.face = r.u32();
   }
-  m.indices = read_u32_array(r, d.index_count, "indices");
+  m.indices = read_array(r, d.index_count, 4, &WireReader::u32, "indices");
   return m;
 }
 

@@ -57,53 +57,74 @@ std::string out_dir() {
   return dir.string();
 }
 
+// Both smoke tests run envmap-bench the same way and differ only in its options: `args`, its report
+// into dir/smoke.md and its log into dir/smoke.log (named when it fails).
+void run_bench(const std::string& dir, const std::string& args) {
+  const std::string cmd =
+      std::string(ENVMAP_BENCH_BINARY) + " " + args + " > '" + dir + "/smoke.md' 2> '" + dir + "/smoke.log'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir << "/smoke.log";
+}
+
+// A CSV the bench wrote, read up to its first row: the header and each column's position in it.
+struct CsvFile {
+  std::ifstream in;
+  std::vector<std::string> header;
+  std::map<std::string, size_t> col;
+};
+
+// Opens `path` into `csv` and reads its header, which must have every column of `required`: the one
+// way both smoke tests check that a CSV exists and has its documented columns.
+void open_csv(const std::string& path, const std::vector<std::string>& required, CsvFile& csv) {
+  csv.in.open(path);
+  ASSERT_TRUE(csv.in) << path;
+  std::string line;
+  ASSERT_TRUE(std::getline(csv.in, line));
+  csv.header = split(line);
+  csv.col = column_index(csv.header);
+  for (const std::string& c : required) ASSERT_TRUE(csv.col.count(c)) << "missing column " << c;
+}
+
 TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
   const std::string dir = out_dir();
   const std::string csv = dir + "/smoke.csv";
   std::filesystem::remove(csv);
-  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) + " --smoke --no-daemon --no-plot --csv '" + csv + "' > '" +
-                          dir + "/smoke.md' 2> '" + dir + "/smoke.log'";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir << "/smoke.log";
+  ASSERT_NO_FATAL_FAILURE(run_bench(dir, "--smoke --no-daemon --no-plot --csv '" + csv + "'"));
 
-  std::ifstream f(csv);
-  ASSERT_TRUE(f) << csv;
+  const std::vector<std::string> columns = {"kind",
+                                            "mode",
+                                            "box",
+                                            "triangles",
+                                            "width",
+                                            "height",
+                                            "frame_ms",
+                                            "cpu_uv_ms",
+                                            "draw_ms",
+                                            "readback_ms",
+                                            "encode_ms",
+                                            "frame_png_ms",
+                                            "psnr_db",
+                                            "max_abs",
+                                            "psnr_distant_db",
+                                            "max_abs_distant",
+                                            "dir_mean_texels",
+                                            "dir_max_texels",
+                                            "uv_mtris_per_core_s",
+                                            "rtt_ms",
+                                            "handover_ms",
+                                            "max_direction_error",
+                                            "uv_triangles_out"};
+  CsvFile f;
+  ASSERT_NO_FATAL_FAILURE(open_csv(csv, columns, f));
   std::string line;
-  ASSERT_TRUE(std::getline(f, line));
-  const std::vector<std::string> header = split(line);
-  std::map<std::string, size_t> col = column_index(header);
-  for (const char* c : {"kind",
-                        "mode",
-                        "box",
-                        "triangles",
-                        "width",
-                        "height",
-                        "frame_ms",
-                        "cpu_uv_ms",
-                        "draw_ms",
-                        "readback_ms",
-                        "encode_ms",
-                        "frame_png_ms",
-                        "psnr_db",
-                        "max_abs",
-                        "psnr_distant_db",
-                        "max_abs_distant",
-                        "dir_mean_texels",
-                        "dir_max_texels",
-                        "uv_mtris_per_core_s",
-                        "rtt_ms",
-                        "handover_ms",
-                        "max_direction_error",
-                        "uv_triangles_out"})
-    ASSERT_TRUE(col.count(c)) << "missing column " << c;
 
   std::set<std::string> modes_seen, skips_seen;
   std::map<std::string, std::array<double, 2>> culled_out;   // skip -> triangles drawn off, on
   std::map<std::string, double> refined_drawn, plain_drawn;  // "triangles box" -> uv_triangles_out
   int uvgen_rows = 0;
-  while (std::getline(f, line)) {
+  while (std::getline(f.in, line)) {
     const std::vector<std::string> row = split(line);
-    ASSERT_EQ(row.size(), header.size()) << line;
-    auto at = [&](const char* c) { return row[col[c]]; };
+    ASSERT_EQ(row.size(), f.header.size()) << line;
+    auto at = [&](const char* c) { return row[f.col[c]]; };
     // Every non-empty numeric cell is finite (a PSNR of identical images would be "inf": none here).
     for (const char* c : {"frame_ms", "cpu_uv_ms", "draw_ms", "readback_ms", "encode_ms", "psnr_db", "psnr_distant_db",
                           "dir_mean_texels", "uv_mtris_per_core_s"})
@@ -179,26 +200,19 @@ TEST(EnvmapBench, SmokeWritesTheRefreshCsv) {
   std::filesystem::create_directories(dir);
   const std::string csv = dir + "/refresh_smoke.csv";
   std::filesystem::remove(csv);
-  const std::string cmd = std::string(ENVMAP_BENCH_BINARY) +
-                          " --smoke --no-daemon --no-uvgen --no-plot --triangles 200 --csv '" + dir +
-                          "/smoke.csv' > '" + dir + "/smoke.md' 2> '" + dir + "/smoke.log'";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir << "/smoke.log";
-  std::ifstream f(csv);
-  ASSERT_TRUE(f) << csv;
-  std::string line;
-  ASSERT_TRUE(std::getline(f, line));
-  const std::vector<std::string> header = split(line);
-  std::map<std::string, size_t> col = column_index(header);
-  for (const char* c : {"kind", "face_size", "refresh_call", "faces_changed", "upload_ms"})
-    ASSERT_TRUE(col.count(c)) << "missing column " << c;
+  ASSERT_NO_FATAL_FAILURE(
+      run_bench(dir, "--smoke --no-daemon --no-uvgen --no-plot --triangles 200 --csv '" + dir + "/smoke.csv'"));
+  CsvFile f;
+  ASSERT_NO_FATAL_FAILURE(open_csv(csv, {"kind", "face_size", "refresh_call", "faces_changed", "upload_ms"}, f));
   std::set<std::string> cells;
-  while (std::getline(f, line)) {
+  std::string line;
+  while (std::getline(f.in, line)) {
     const std::vector<std::string> row = split(line);
-    ASSERT_EQ(row.size(), header.size()) << line;
-    EXPECT_EQ(row[col["kind"]], "refresh");
-    EXPECT_TRUE(finite_number(row[col["upload_ms"]])) << line;
-    EXPECT_GT(std::strtod(row[col["upload_ms"]].c_str(), nullptr), 0.0) << line;
-    cells.insert(row[col["face_size"]] + " " + row[col["refresh_call"]] + " " + row[col["faces_changed"]]);
+    ASSERT_EQ(row.size(), f.header.size()) << line;
+    EXPECT_EQ(row[f.col["kind"]], "refresh");
+    EXPECT_TRUE(finite_number(row[f.col["upload_ms"]])) << line;
+    EXPECT_GT(std::strtod(row[f.col["upload_ms"]].c_str(), nullptr), 0.0) << line;
+    cells.insert(row[f.col["face_size"]] + " " + row[f.col["refresh_call"]] + " " + row[f.col["faces_changed"]]);
   }
   for (const char* size : {"256", "512"})
     for (const char* cell : {"set_environment 6", "update_faces 1", "update_faces 3", "update_faces 6"})

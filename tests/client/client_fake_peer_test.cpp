@@ -86,14 +86,25 @@ p::RenderedFrame memfd_frame(uint64_t size) {
 
 const std::vector<uint8_t> kPixels = {255, 0, 0, 255, 0, 128, 255, 255};
 
-TEST(ClientFakePeer, MapsASealedMemfdFrameAndClosesTheFd) {
-  Peer peer;
-  peer.serve([](int fd, const p::Frame& req) {
-    const int memfd = sealed_memfd(kPixels, true);
-    send_bytes(fd, p::encode(memfd_frame(kPixels.size()), req.header.request_id), memfd);
+// What the memfd tests ask for: kPixels' 2x1 frame, delivered as a memfd.
+const p::Render kMemfdRender{.width = 2, .height = 1, .delivery = p::Delivery::Memfd};
+
+// Has the peer answer the next request with `reply` and kPixels in a memfd passed with it, sealed as
+// the daemon seals it or not: the fd-passing tests differ only in the reply, the seals and what the
+// client must make of them.
+template <class Reply>
+void serve_with_memfd(Peer& peer, Reply reply, bool sealed) {
+  peer.serve([reply, sealed](int fd, const p::Frame& req) {
+    const int memfd = sealed_memfd(kPixels, sealed);
+    send_bytes(fd, p::encode(reply, req.header.request_id), memfd);
     ::close(memfd);
   });
-  Expected<Frame> f = peer.client().render(p::Render{.width = 2, .height = 1, .delivery = p::Delivery::Memfd});
+}
+
+TEST(ClientFakePeer, MapsASealedMemfdFrameAndClosesTheFd) {
+  Peer peer;
+  serve_with_memfd(peer, memfd_frame(kPixels.size()), true);
+  Expected<Frame> f = peer.client().render(kMemfdRender);
   ASSERT_TRUE(f) << f.error().describe();
   EXPECT_TRUE(f->image.mapped());
   EXPECT_TRUE(std::equal(kPixels.begin(), kPixels.end(), f->image.bytes().begin(), f->image.bytes().end()));
@@ -101,12 +112,8 @@ TEST(ClientFakePeer, MapsASealedMemfdFrameAndClosesTheFd) {
 
 TEST(ClientFakePeer, RefusesAnUnsealedMemfd) {
   Peer peer;
-  peer.serve([](int fd, const p::Frame& req) {
-    const int memfd = sealed_memfd(kPixels, false);
-    send_bytes(fd, p::encode(memfd_frame(kPixels.size()), req.header.request_id), memfd);
-    ::close(memfd);
-  });
-  Expected<Frame> f = peer.client().render(p::Render{.width = 2, .height = 1, .delivery = p::Delivery::Memfd});
+  serve_with_memfd(peer, memfd_frame(kPixels.size()), false);
+  Expected<Frame> f = peer.client().render(kMemfdRender);
   ASSERT_FALSE(f);
   EXPECT_EQ(f.error().kind, ErrorKind::Protocol);
   EXPECT_NE(f.error().message.find("sealed"), std::string::npos);
@@ -116,7 +123,7 @@ TEST(ClientFakePeer, RefusesAnUnsealedMemfd) {
 TEST(ClientFakePeer, AFlaggedFrameWithoutAnFdBreaksTheConnection) {
   Peer peer;
   peer.serve([](int fd, const p::Frame& req) { send_bytes(fd, p::encode(memfd_frame(8), req.header.request_id)); });
-  Expected<Frame> f = peer.client().render(p::Render{.width = 2, .height = 1, .delivery = p::Delivery::Memfd});
+  Expected<Frame> f = peer.client().render(kMemfdRender);
   ASSERT_FALSE(f);
   EXPECT_EQ(f.error().kind, ErrorKind::Protocol);
   EXPECT_FALSE(peer.client().is_open());
@@ -125,11 +132,7 @@ TEST(ClientFakePeer, AFlaggedFrameWithoutAnFdBreaksTheConnection) {
 
 TEST(ClientFakePeer, AnFdWithAFrameThatCarriesNoneIsRefused) {
   Peer peer;
-  peer.serve([](int fd, const p::Frame& req) {
-    const int memfd = sealed_memfd(kPixels, true);
-    send_bytes(fd, p::encode(p::Pong{.payload = 3}, req.header.request_id), memfd);
-    ::close(memfd);
-  });
+  serve_with_memfd(peer, p::Pong{.payload = 3}, true);
   Expected<uint64_t> pong = peer.client().ping(3);
   ASSERT_FALSE(pong);
   EXPECT_EQ(pong.error().kind, ErrorKind::Protocol);
@@ -329,15 +332,11 @@ TEST(ClientFakePeer, AnUnknownTypeAnswerToAVersionTwoRequestLeavesTheConnectionU
 TEST(ClientFakePeer, AMemfdFrameIsReleasedBySequenceAfterUnmapping) {
   Peer peer;
   hello_at(peer, 2);
-  peer.serve([](int fd, const p::Frame& req) {
-    const int memfd = sealed_memfd(kPixels, true);
-    p::RenderedFrame frame = memfd_frame(kPixels.size());
-    frame.sequence = 12;
-    frame.environment_generation = 3;  // a version 2 session: the version 2 layout
-    send_bytes(fd, p::encode(frame, req.header.request_id), memfd);
-    ::close(memfd);
-  });
-  Expected<Frame> f = peer.client().render(p::Render{.width = 2, .height = 1, .delivery = p::Delivery::Memfd});
+  p::RenderedFrame frame = memfd_frame(kPixels.size());
+  frame.sequence = 12;
+  frame.environment_generation = 3;  // a version 2 session: the version 2 layout
+  serve_with_memfd(peer, frame, true);
+  Expected<Frame> f = peer.client().render(kMemfdRender);
   ASSERT_TRUE(f) << f.error().describe();
   const uint64_t sequence = f->info.sequence;
   f->image = FrameImage{};  // unmapped

@@ -15,10 +15,9 @@
 
 #include <gtest/gtest.h>
 
-#include "common/child_process.h"
+#include "daemon_in_temp_dir.h"
 #include "envmapd/client.h"
 #include "temp_dir.h"
-#include "text_file.h"
 
 namespace envmapd::testing {
 
@@ -32,7 +31,7 @@ using envmap::test::TempDir;
 inline constexpr int kFaceSize = 64;
 inline constexpr size_t kSphereTriangles = 800;
 
-class Daemon {
+class Daemon : public envmap::test::DaemonInTempDir {
  public:
   // False, with `why`, when there is no binary or it exits before listening (no GL).
   bool start(std::string& why) {
@@ -45,36 +44,15 @@ class Daemon {
       why = "no envmapd binary at \"" + binary + "\"";
       return false;
     }
-    socket_ = dir_.file("envmapd.sock");
-    log_ = dir_.file("envmapd.log");
-    Result<ChildProcess> child = ChildProcess::spawn(
-        {.argv = {binary, "--socket", socket_, "--backend", "egl-surfaceless", "--face-size", std::to_string(kFaceSize),
-                  "--sphere-triangles", std::to_string(kSphereTriangles)},
-         .log_path = log_});
-    if (!child) {
-      why = child.error().message;
-      return false;
-    }
-    process_ = std::move(child.value());
-    const Status ready = process_.wait_ready([&] { return Client::connect(Endpoint::unix_socket(socket_)).ok(); },
-                                             std::chrono::seconds(30));
-    if (!ready) why = "envmapd " + ready.error().message + " (no GL?): " + log_text();
-    return ready.ok();
+    return spawn(
+        {binary, "--socket", socket(), "--backend", "egl-surfaceless", "--face-size", std::to_string(kFaceSize),
+         "--sphere-triangles", std::to_string(kSphereTriangles)},
+        [&] { return Client::connect(endpoint()).ok(); }, std::chrono::seconds(30), why, " (no GL?)");
   }
 
-  ~Daemon() { process_.stop(SIGTERM, std::chrono::milliseconds(5000)); }
+  ~Daemon() { process().stop(SIGTERM, std::chrono::milliseconds(5000)); }
 
-  const std::string& socket() const { return socket_; }
-  Endpoint endpoint() const { return Endpoint::unix_socket(socket_); }
-  const TempDir& dir() const { return dir_; }
-
-  std::string log_text() const { return envmap::test::read_text_file(log_); }
-
- private:
-  TempDir dir_;
-  std::string socket_;
-  std::string log_;
-  ChildProcess process_;  // declared after dir_: stopped before the directory goes
+  Endpoint endpoint() const { return Endpoint::unix_socket(socket()); }
 };
 
 // A suite that shares one daemon: started before its first test, stopped after its last; every test

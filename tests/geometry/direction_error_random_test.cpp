@@ -11,25 +11,16 @@
 
 #include <gtest/gtest.h>
 
-#include "geometry/mesh_builtin.h"
 #include "geometry/uv_generator.h"
 #include "uv_checks.h"
+#include "uv_sphere_buffer.h"
 
 namespace envmap {
 namespace {
 
 const glm::vec3 kEye(0.6f, 1.2f, 3.2f);
 
-UvBuffer sphere_buffer(int rings) {
-  UvOptions options;
-  options.cull_backfaces = true;
-  UvGenerator generator;
-  UvBuffer buffer;
-  const Status s = generator.generate(make_uv_sphere({.rings = rings, .segments = 2 * rings}).value(),
-                                      ObjectTransform(), kEye, options, buffer);
-  EXPECT_TRUE(s.ok()) << (s ? "" : s.error().message);
-  return buffer;
-}
+UvBuffer sphere_buffer(int rings) { return test::uv_sphere_buffer(rings, kEye, /*cull_backfaces=*/true); }
 
 DirectionErrorOptions random_points(int n, uint64_t seed = DirectionErrorOptions{}.seed) {
   DirectionErrorOptions o;

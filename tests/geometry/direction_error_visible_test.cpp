@@ -7,24 +7,15 @@
 
 #include <gtest/gtest.h>
 
-#include "geometry/mesh_builtin.h"
 #include "geometry/uv_generator.h"
+#include "uv_sphere_buffer.h"
 
 namespace envmap {
 namespace {
 
 const glm::vec3 kEye(0.6f, 1.2f, 3.2f);
 
-UvBuffer sphere_buffer(bool cull) {
-  UvOptions options;
-  options.cull_backfaces = cull;
-  UvGenerator generator;
-  UvBuffer buffer;
-  const Status s = generator.generate(make_uv_sphere({.rings = 16, .segments = 32}).value(), ObjectTransform(), kEye,
-                                      options, buffer);
-  EXPECT_TRUE(s.ok()) << (s ? "" : s.error().message);
-  return buffer;
-}
+UvBuffer sphere_buffer(bool cull) { return test::uv_sphere_buffer(16, kEye, cull); }
 
 DirectionError measure(const UvBuffer& buffer, bool visible_only) {
   DirectionErrorOptions o;

@@ -9,20 +9,17 @@
 
 #include <gtest/gtest.h>
 
+#include "image_from_texels.h"
+
 namespace envmap {
 namespace {
 
 Image make_test_pattern(int w, int h) {
-  Image image(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      uint8_t* p = image.pixel(x, y);
-      p[0] = static_cast<uint8_t>(x * 7 + y * 3);
-      p[1] = static_cast<uint8_t>(x * x + y);
-      p[2] = static_cast<uint8_t>(255 - x * 5);
-      p[3] = static_cast<uint8_t>((x + y) % 2 == 0 ? 255 : 13 * y);  // alpha must survive too
-    }
-  return image;
+  return test::image_from_texels(w, h, [](int x, int y) {
+    return std::array<uint8_t, 4>{static_cast<uint8_t>(x * 7 + y * 3), static_cast<uint8_t>(x * x + y),
+                                  static_cast<uint8_t>(255 - x * 5),
+                                  static_cast<uint8_t>((x + y) % 2 == 0 ? 255 : 13 * y)};  // alpha must survive too
+  });
 }
 
 std::string output_path(const std::string& name) {

@@ -186,42 +186,46 @@ TEST(ObjLoader, ReadsNumbersInEveryUsualSpelling) {
 
 TEST(ObjLoader, ErrorsNameFileAndLine) {
   const std::string eight_vertices = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 0\nv 1 0 1\nv 0 1 1\nv 1 1 1\n";
-  EXPECT_EQ(error_of(eight_vertices + "# comment\n\nvn 0 0 1\nf 1 2 9\n"),
-            "model.obj:12: face index 9 out of range (8 vertices so far)");
-  EXPECT_EQ(error_of(eight_vertices + "f 1 -9 3\n"), "model.obj:9: face index -9 out of range (8 vertices so far)");
-  EXPECT_EQ(error_of(eight_vertices + "f 1 0 3\n"), "model.obj:9: face index 0 is invalid (OBJ indices start at 1)");
-  EXPECT_EQ(error_of(eight_vertices + "vn 0 0 1\nf 1//1 2//2 3//1\n"),
-            "model.obj:10: normal index 2 out of range (1 normals so far)");
-  EXPECT_EQ(error_of("v 0 0 0\nv 1 0 0\nv 1 2\n"), "model.obj:3: expected 3 numbers after 'v' (got 2)");
-  EXPECT_EQ(error_of("v 0 0 0 1 1\n"), "model.obj:1: expected 3 numbers after 'v' (got 5)");
-  EXPECT_EQ(error_of("v\n"), "model.obj:1: expected 3 numbers after 'v' (got 0)");
-  EXPECT_EQ(error_of("vn 0 1\n"), "model.obj:1: expected 3 numbers after 'vn' (got 2)");
-  EXPECT_EQ(error_of("vn 0 1 0 0\n"), "model.obj:1: expected 3 numbers after 'vn' (got 4)");
-  EXPECT_EQ(error_of("v 1 nan 2\n"), "model.obj:1: non-finite number 'nan' after 'v'");
-  EXPECT_EQ(error_of("\nvn inf 0 0\n"), "model.obj:2: non-finite number 'inf' after 'vn'");
-  EXPECT_EQ(error_of("v 1 abc 2\n"), "model.obj:1: 'abc' after 'v' is not a number");
-  EXPECT_EQ(error_of("v 1 0x0 2\n"), "model.obj:1: '0x0' after 'v' is not a number");
-  EXPECT_EQ(error_of("v 1 2 3e\n"), "model.obj:1: '3e' after 'v' is not a number");
-  EXPECT_EQ(error_of("v 1 1e50 2\n"), "model.obj:1: number '1e50' is out of float range");
-  EXPECT_EQ(error_of("vn 0 0 0\n"), "model.obj:1: 'vn' is the zero vector");
-  EXPECT_EQ(error_of("vn 1e-30 0 0\n"), "model.obj:1: 'vn' cannot be normalised in float");
-  EXPECT_EQ(error_of(eight_vertices + "f 1 2\n"), "model.obj:9: face has 2 corners, needs at least 3");
-  EXPECT_EQ(error_of(eight_vertices + "f 1\n"), "model.obj:9: face has 1 corner, needs at least 3");
-  EXPECT_EQ(error_of("f\n"), "model.obj:1: face has 0 corners, needs at least 3");
-  EXPECT_EQ(error_of(eight_vertices + "f 1/1/1/1 2 3\n"),
-            "model.obj:9: face corner '1/1/1/1' has more than three parts");
-  EXPECT_EQ(error_of(eight_vertices + "f 1/ 2 3\n"), "model.obj:9: face corner '1/' has an empty texture index");
-  EXPECT_EQ(error_of(eight_vertices + "f 1// 2 3\n"), "model.obj:9: face corner '1//' has an empty normal index");
-  EXPECT_EQ(error_of(eight_vertices + "f /1 2 3\n"), "model.obj:9: face corner '/1' has no vertex index");
-  EXPECT_EQ(error_of(eight_vertices + "f 1.5 2 3\n"), "model.obj:9: face index '1.5' is not an integer");
-  EXPECT_EQ(error_of(eight_vertices + "f 1/x 2 3\n"), "model.obj:9: texture index 'x' is not an integer");
-  EXPECT_EQ(error_of(eight_vertices + "f 1 2 99999999999999999999999\n"),
-            "model.obj:9: face index '99999999999999999999999' is out of range");
-  EXPECT_EQ(error_of(eight_vertices + "f 1 2 -9223372036854775808\n"),
-            "model.obj:9: face index -9223372036854775808 out of range (8 vertices so far)");
-  // Faces may only use vertices defined above them.
-  EXPECT_EQ(error_of("v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n"),
-            "model.obj:3: face index 3 out of range (2 vertices so far)");
+  struct Case {
+    std::string obj;
+    const char* error;
+  };
+  const Case cases[] = {
+      {eight_vertices + "# comment\n\nvn 0 0 1\nf 1 2 9\n",
+       "model.obj:12: face index 9 out of range (8 vertices so far)"},
+      {eight_vertices + "f 1 -9 3\n", "model.obj:9: face index -9 out of range (8 vertices so far)"},
+      {eight_vertices + "f 1 0 3\n", "model.obj:9: face index 0 is invalid (OBJ indices start at 1)"},
+      {eight_vertices + "vn 0 0 1\nf 1//1 2//2 3//1\n", "model.obj:10: normal index 2 out of range (1 normals so far)"},
+      {"v 0 0 0\nv 1 0 0\nv 1 2\n", "model.obj:3: expected 3 numbers after 'v' (got 2)"},
+      {"v 0 0 0 1 1\n", "model.obj:1: expected 3 numbers after 'v' (got 5)"},
+      {"v\n", "model.obj:1: expected 3 numbers after 'v' (got 0)"},
+      {"vn 0 1\n", "model.obj:1: expected 3 numbers after 'vn' (got 2)"},
+      {"vn 0 1 0 0\n", "model.obj:1: expected 3 numbers after 'vn' (got 4)"},
+      {"v 1 nan 2\n", "model.obj:1: non-finite number 'nan' after 'v'"},
+      {"\nvn inf 0 0\n", "model.obj:2: non-finite number 'inf' after 'vn'"},
+      {"v 1 abc 2\n", "model.obj:1: 'abc' after 'v' is not a number"},
+      {"v 1 0x0 2\n", "model.obj:1: '0x0' after 'v' is not a number"},
+      {"v 1 2 3e\n", "model.obj:1: '3e' after 'v' is not a number"},
+      {"v 1 1e50 2\n", "model.obj:1: number '1e50' is out of float range"},
+      {"vn 0 0 0\n", "model.obj:1: 'vn' is the zero vector"},
+      {"vn 1e-30 0 0\n", "model.obj:1: 'vn' cannot be normalised in float"},
+      {eight_vertices + "f 1 2\n", "model.obj:9: face has 2 corners, needs at least 3"},
+      {eight_vertices + "f 1\n", "model.obj:9: face has 1 corner, needs at least 3"},
+      {"f\n", "model.obj:1: face has 0 corners, needs at least 3"},
+      {eight_vertices + "f 1/1/1/1 2 3\n", "model.obj:9: face corner '1/1/1/1' has more than three parts"},
+      {eight_vertices + "f 1/ 2 3\n", "model.obj:9: face corner '1/' has an empty texture index"},
+      {eight_vertices + "f 1// 2 3\n", "model.obj:9: face corner '1//' has an empty normal index"},
+      {eight_vertices + "f /1 2 3\n", "model.obj:9: face corner '/1' has no vertex index"},
+      {eight_vertices + "f 1.5 2 3\n", "model.obj:9: face index '1.5' is not an integer"},
+      {eight_vertices + "f 1/x 2 3\n", "model.obj:9: texture index 'x' is not an integer"},
+      {eight_vertices + "f 1 2 99999999999999999999999\n",
+       "model.obj:9: face index '99999999999999999999999' is out of range"},
+      {eight_vertices + "f 1 2 -9223372036854775808\n",
+       "model.obj:9: face index -9223372036854775808 out of range (8 vertices so far)"},
+      // Faces may only use vertices defined above them.
+      {"v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\n", "model.obj:3: face index 3 out of range (2 vertices so far)"},
+  };
+  for (const Case& c : cases) EXPECT_EQ(error_of(c.obj), c.error) << c.obj;
 }
 
 TEST(ObjLoader, ErrorsForTheWholeFile) {

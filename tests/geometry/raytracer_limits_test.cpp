@@ -1,13 +1,11 @@
 // The ray tracer's bounds: a cancel stops every render thread (TraceOptions::cancel), and
 // estimate_trace_work counts what a render costs before it starts.
-#include <chrono>
-#include <thread>
-
 #include <gtest/gtest.h>
 
 #include "common/cancel.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/raytracer.h"
+#include "stop_from_another_thread.h"
 
 namespace envmap {
 namespace {
@@ -61,14 +59,7 @@ TEST_P(RayTracerCancelThreads, ATokenSetFromAnotherThreadStopsABigTrace) {
       o.threads = GetParam();
       o.self_reflection = true;
       o.cancel = &token;
-      std::thread canceller([&] {
-        if (wait_for_polls) {
-          while (token.polls() < 200) std::this_thread::yield();
-        } else {
-          std::this_thread::sleep_for(std::chrono::milliseconds(20));
-        }
-        token.request_stop();
-      });
+      test::StopFromAnotherThread canceller(token, wait_for_polls, 200);
       const Result<ReferenceImage> r = tracer->render(pose, o);
       canceller.join();
       ASSERT_FALSE(r);

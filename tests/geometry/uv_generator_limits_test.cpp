@@ -1,16 +1,15 @@
 // The UV generator's limits and cancellation (UvLimits): a limit holds exactly at the buffer's size on
 // any thread count, a crossed limit fails before the memory the mesh would have needed is taken, a
 // cancel stops every pass, and none of it changes a buffer that fits.
-#include <chrono>
 #include <cstring>
 #include <string>
-#include <thread>
 
 #include <gtest/gtest.h>
 
 #include "common/cancel.h"
 #include "geometry/mesh_builtin.h"
 #include "geometry/uv_generator.h"
+#include "stop_from_another_thread.h"
 #include "uv_checks.h"
 
 namespace envmap {
@@ -24,6 +23,18 @@ bool identical(const UvBuffer& a, const UvBuffer& b) {
 }
 
 bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// Whether `s` is the failure of a crossed limit: kind LimitExceeded and a message that says `what`
+// (the limit and the count it reached). The vertex and index limits below all fail this one way.
+::testing::AssertionResult limit_exceeded(const Status& s, const std::string& what) {
+  if (s) return ::testing::AssertionFailure() << "the call succeeded";
+  if (s.error().kind != ErrorKind::LimitExceeded)
+    return ::testing::AssertionFailure() << "error kind " << static_cast<int>(s.error().kind)
+                                         << ", not LimitExceeded: " << s.error().message;
+  if (!contains(s.error().message, what))
+    return ::testing::AssertionFailure() << "no \"" << what << "\" in: " << s.error().message;
+  return ::testing::AssertionSuccess();
+}
 
 // Options under which every triangle of a mesh of up to about 10^5 triangles splits into 4^3 or
 // more: a buffer of gigabytes from a mesh of a megabyte or two.
@@ -55,10 +66,7 @@ TEST_P(UvLimitsThreads, VertexLimitHoldsExactlyAtTheBufferSize) {
   EXPECT_LE(b.vertices.capacity(), n);
 
   s = g.generate(big_sphere(), {}, kEye, {}, b, UvLimits{.max_vertices = n - 1});
-  ASSERT_FALSE(s);
-  EXPECT_EQ(s.error().kind, ErrorKind::LimitExceeded);
-  EXPECT_TRUE(contains(s.error().message, "more than max_vertices = " + std::to_string(n - 1) + " vertices (reached "))
-      << s.error().message;
+  ASSERT_TRUE(limit_exceeded(s, "more than max_vertices = " + std::to_string(n - 1) + " vertices (reached "));
   EXPECT_TRUE(contains(s.error().message, " at triangle ") || contains(s.error().message, " at the merge"))
       << s.error().message;
   EXPECT_TRUE(b.vertices.empty() && b.indices.empty());
@@ -81,10 +89,7 @@ TEST_P(UvLimitsThreads, IndexLimitHoldsExactlyAtTheBufferSize) {
   EXPECT_LE(b.indices.capacity(), n);
 
   s = g.generate(big_sphere(), {}, kEye, {}, b, UvLimits{.max_indices = n - 1});
-  ASSERT_FALSE(s);
-  EXPECT_EQ(s.error().kind, ErrorKind::LimitExceeded);
-  EXPECT_TRUE(contains(s.error().message, "more than max_indices = " + std::to_string(n - 1) + " indices (reached "))
-      << s.error().message;
+  ASSERT_TRUE(limit_exceeded(s, "more than max_indices = " + std::to_string(n - 1) + " indices (reached "));
   EXPECT_TRUE(b.vertices.empty() && b.indices.empty());
 }
 
@@ -97,10 +102,7 @@ TEST_P(UvLimitsThreads, TooManySharedVerticesFailBeforeTheBufferIsSized) {
   ASSERT_TRUE(g.generate(big_sphere(), {}, kEye, culled, full));
   ASSERT_GT(full.stats.triangles_out, 1000u);
   const Status s = g.generate(big_sphere(), {}, kEye, culled, b, UvLimits{.max_vertices = 1000});
-  ASSERT_FALSE(s);
-  EXPECT_EQ(s.error().kind, ErrorKind::LimitExceeded);
-  EXPECT_TRUE(contains(s.error().message, "more than max_vertices = 1000 vertices (reached 1001 at mesh vertex "))
-      << s.error().message;
+  ASSERT_TRUE(limit_exceeded(s, "more than max_vertices = 1000 vertices (reached 1001 at mesh vertex "));
   EXPECT_TRUE(b.vertices.empty());
 }
 
@@ -155,15 +157,8 @@ TEST_P(UvLimitsThreads, ATokenSetFromAnotherThreadCancelsTheWorkUnderWay) {
     CancelToken token;
     UvLimits limits = guard;
     limits.cancel = &token;
-    std::thread canceller([&] {
-      // Either a short delay, or until the job has demonstrably started (it polls).
-      if (wait_for_polls) {
-        while (token.polls() < 100) std::this_thread::yield();
-      } else {
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-      token.request_stop();
-    });
+    // Either a short delay, or until the job has demonstrably started (it polls).
+    test::StopFromAnotherThread canceller(token, wait_for_polls, 100);
     UvGenerator g(GetParam());
     UvBuffer b;
     const Status s = g.generate(m, {}, kEye, o, b, limits);

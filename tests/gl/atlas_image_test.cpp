@@ -2,6 +2,7 @@
 // filtering across face edges, and mip levels that keep their gutters.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -34,6 +35,24 @@ CubeFaces field_faces(int n) {
     faces[static_cast<size_t>(face_index(f))] = std::move(img);
   }
   return faces;
+}
+
+// The largest difference, over the colour channels of every texel of every face's cell (its gutters
+// included), between an atlas image and the field at the texel centre's direction: how far an atlas
+// built from field_faces, or one of its mip levels, strays from the environment it stands for.
+double worst_field_error(const Image& atlas, const AtlasLayout& layout) {
+  const int n = layout.face_size, g = layout.gutter;
+  double worst = 0.0;
+  for (CubeFace f : kAllCubeFaces) {
+    const glm::ivec2 o = layout.inner_origin(f);
+    for (int j = -g; j < n + g; ++j)
+      for (int i = -g; i < n + g; ++i) {
+        const glm::vec3 want = field(face_direction(f, glm::dvec2((i + 0.5) / n, (j + 0.5) / n)));
+        const uint8_t* p = atlas.pixel(o.x + i, o.y + j);
+        for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(double(p[k]) - double(want[k])));
+      }
+  }
+  return worst;
 }
 
 using testing::noise_faces;
@@ -108,21 +127,10 @@ TEST(AtlasImage, EveryGutterTexelIsTheSampleAtItsDirection) {
 // within interpolation error of the field at its direction. A gutter copied from the wrong face or
 // turned the wrong way is off by tens of levels.
 TEST(AtlasImage, GuttersContinueTheEnvironmentAcrossEveryEdge) {
-  const int n = 32, g = 4;
-  const AtlasLayout layout{.face_size = n, .gutter = g};
+  const AtlasLayout layout{.face_size = 32, .gutter = 4};
   Image atlas;
-  ASSERT_TRUE(build_atlas_image(field_faces(n), layout, atlas).ok());
-  double worst = 0.0;
-  for (CubeFace f : kAllCubeFaces) {
-    const glm::ivec2 o = layout.inner_origin(f);
-    for (int j = -g; j < n + g; ++j)
-      for (int i = -g; i < n + g; ++i) {
-        const glm::vec3 want = field(face_direction(f, glm::dvec2((i + 0.5) / n, (j + 0.5) / n)));
-        const uint8_t* p = atlas.pixel(o.x + i, o.y + j);
-        for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(double(p[k]) - double(want[k])));
-      }
-  }
-  EXPECT_LT(worst, 2.0);
+  ASSERT_TRUE(build_atlas_image(field_faces(32), layout, atlas).ok());
+  EXPECT_LT(worst_field_error(atlas, layout), 2.0);
 }
 
 // A marker texel on the neighbour's edge appears in our gutter where the neighbour table puts it.
@@ -212,19 +220,8 @@ TEST(AtlasMips, LevelsKeepTheirGutters) {
     const Image& level = chain.value()[static_cast<size_t>(k)];
     EXPECT_EQ(level.width, layout.width() >> k);
     EXPECT_EQ(level.height, layout.height() >> k);
-    const int n = lk.face_size, g = lk.gutter;
-    double worst = 0.0;
-    for (CubeFace f : kAllCubeFaces) {
-      const glm::ivec2 o = lk.inner_origin(f);
-      for (int j = -g; j < n + g; ++j)
-        for (int i = -g; i < n + g; ++i) {
-          const glm::vec3 want = field(face_direction(f, glm::dvec2((i + 0.5) / n, (j + 0.5) / n)));
-          const uint8_t* p = level.pixel(o.x + i, o.y + j);
-          for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(p[c]) - double(want[c])));
-        }
-    }
     // Box filtering a smooth field stays close to it at coarser levels (the field bends more per texel).
-    EXPECT_LT(worst, 2.0 + 3.0 * k) << "level " << k;
+    EXPECT_LT(worst_field_error(level, lk), 2.0 + 3.0 * k) << "level " << k;
   }
 }
 

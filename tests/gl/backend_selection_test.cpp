@@ -11,6 +11,15 @@ namespace {
 BackendAttempt broken(const std::string& name) { return {name, name + ": eglInitialize failed", false}; }
 BackendAttempt absent(const std::string& name) { return {name, name + ": no such device", true}; }
 
+// create_context for a named backend, with or without the fallback to the ones after it: the two
+// choices the ContextSelect rules below are about.
+Result<std::unique_ptr<Context>> create_named(const std::string& backend, bool fallback) {
+  ContextOptions options;
+  options.backend = backend;
+  options.fallback = fallback;
+  return create_context(options);
+}
+
 TEST(BackendSelection, AutoPassingOverAbsentBackendsIsNoFallback) {
   BackendSelection s{.requested = "auto", .failed = {absent("egl-device"), absent("egl-gbm")}};
   EXPECT_FALSE(s.fell_back());
@@ -33,18 +42,13 @@ TEST(BackendSelection, ANamedBackendThatFailedIsAFallbackEvenWhenAbsent) {
 }
 
 TEST(ContextSelect, NamedBackendWithoutFallbackFailsWithItsOwnError) {
-  ContextOptions options;
-  options.backend = "egl-gbm";
-  Result<std::unique_ptr<Context>> ctx = create_context(options);
+  Result<std::unique_ptr<Context>> ctx = create_named("egl-gbm", /*fallback=*/false);
   if (ctx) GTEST_SKIP() << "egl-gbm works here: " << ctx.value()->describe();
   EXPECT_EQ(ctx.error().message.rfind("egl-gbm: ", 0), 0u) << ctx.error().message;
 }
 
 TEST(ContextSelect, NamedBackendWithFallbackRecordsWhatFailed) {
-  ContextOptions options;
-  options.backend = "egl-gbm";
-  options.fallback = true;
-  Result<std::unique_ptr<Context>> ctx = create_context(options);
+  Result<std::unique_ptr<Context>> ctx = create_named("egl-gbm", /*fallback=*/true);
   if (!ctx) GTEST_SKIP() << "no GL backend here: " << ctx.error().message;
   if (ctx.value()->backend_name() == "egl-gbm") GTEST_SKIP() << "egl-gbm works here: no fallback to see";
   const BackendSelection& s = ctx.value()->selection();
@@ -59,10 +63,7 @@ TEST(ContextSelect, NamedBackendWithFallbackRecordsWhatFailed) {
 }
 
 TEST(ContextSelect, TheBackendAskedForRunningIsNoFallback) {
-  ContextOptions options;
-  options.backend = "egl-surfaceless";
-  options.fallback = true;
-  Result<std::unique_ptr<Context>> ctx = create_context(options);
+  Result<std::unique_ptr<Context>> ctx = create_named("egl-surfaceless", /*fallback=*/true);
   if (!ctx) GTEST_SKIP() << ctx.error().message;
   if (ctx.value()->backend_name() != "egl-surfaceless") GTEST_SKIP() << "egl-surfaceless fails here";
   EXPECT_EQ(ctx.value()->selection().requested, "egl-surfaceless");

@@ -11,25 +11,19 @@
 #include "geometry/scene.h"
 #include "gl/renderer.h"
 #include "gl_test_support.h"
+#include "renderer_fixture.h"
 
 namespace envmap::gl {
 namespace {
 
 constexpr int kFaceSize = 64;
 
-class FrustumCulling : public ::testing::TestWithParam<const char*> {
+class FrustumCulling : public testing::RendererFixture {
  protected:
   void SetUp() override {
     RendererOptions options;
-    options.context.backend = GetParam();
     options.uv_threads = 2;
-    Result<std::unique_ptr<Renderer>> r = Renderer::create(options);
-    if (!r) GTEST_SKIP() << "no GL renderer on " << GetParam() << ": " << r.error().message;
-    renderer_ = std::move(r.value());
-    ASSERT_TRUE(renderer_->set_environment({render_cube_faces(scene_, kFaceSize), scene_.room}).ok());
-    Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, 40000);
-    ASSERT_TRUE(mirror.ok());
-    ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
+    set_up_renderer(scene_, kFaceSize, 40000, options);
   }
 
   // Close to the sphere and looking past its side: most of it is outside the view.
@@ -61,7 +55,6 @@ class FrustumCulling : public ::testing::TestWithParam<const char*> {
   }
 
   Scene scene_ = make_default_scene(kFaceSize);
-  std::unique_ptr<Renderer> renderer_;
 };
 
 TEST_P(FrustumCulling, SkipsTrianglesButNotPixels) {

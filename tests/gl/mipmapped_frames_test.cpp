@@ -9,7 +9,6 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
-#include <filesystem>
 #include <sstream>
 #include <string>
 
@@ -21,6 +20,7 @@
 #include "gl/renderer.h"
 #include "gl_test_support.h"
 #include "golden_support.h"
+#include "small_render_command.h"
 
 namespace envmap::gl {
 namespace {
@@ -179,23 +179,20 @@ TEST_P(MipmappedFrames, TheFilterSurvivesAContextRebuild) {
 
 // envmap-render --mipmaps: run_render_command builds the chains and samples the frame trilinear.
 TEST(MipmappedRenderCommand, SamplesTrilinear) {
-  RenderCommand command;
+  RenderCommand command = testing::small_render_command("atlas-proj", 64, 64);
   command.backend = "egl-surfaceless";
-  command.face_size = 64;
-  command.pose.width = command.pose.height = 64;
   command.sphere_triangles = 500;
-  std::filesystem::create_directories(ENVMAP_TEST_OUTPUT_DIR);
-  const std::string dir = std::string(ENVMAP_TEST_OUTPUT_DIR) + "/";
-  command.out_png = dir + "render_cli_bilinear.png";
+  const std::string bilinear_png = testing::test_output_file("render_cli_bilinear.png");
+  command.out_png = bilinear_png;
   std::ostringstream bilinear_report, mipmapped_report;
   Status s = run_render_command(command, bilinear_report);
   if (!s && s.error().message.find("egl-surfaceless") != std::string::npos) GTEST_SKIP() << s.error().message;
   ASSERT_TRUE(s.ok()) << s.error().message;
   command.mipmaps = true;
-  command.out_png = dir + "render_cli_mipmapped.png";
+  command.out_png = testing::test_output_file("render_cli_mipmapped.png");
   ASSERT_TRUE(run_render_command(command, mipmapped_report).ok());
   EXPECT_NE(mipmapped_report.str().find(" psnr_db="), std::string::npos) << mipmapped_report.str();
-  Result<Image> bilinear = read_png(dir + "render_cli_bilinear.png"), mipmapped = read_png(command.out_png);
+  Result<Image> bilinear = read_png(bilinear_png), mipmapped = read_png(command.out_png);
   ASSERT_TRUE(bilinear.ok() && mipmapped.ok());
   EXPECT_NE(bilinear->rgba, mipmapped->rgba);
 }

@@ -1,6 +1,5 @@
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <sstream>
 
 #include "gl/render_cli.h"
@@ -8,19 +7,19 @@
 #include "geometry/image.h"
 #include "geometry/raytracer.h"
 #include "geometry/scene.h"
+#include "small_render_command.h"
 
 namespace envmap::gl {
 namespace {
 
+using testing::small_render_command;
+using testing::test_output_file;
+
 TEST(RenderCli, RendersAModeToPngAndReportsItsError) {
-  RenderCommand command;
+  RenderCommand command = small_render_command("cubemap-pixel", 64, 96);
   command.backend = "egl-surfaceless";
-  command.mode = "cubemap-pixel";
   command.box_projection = true;
-  command.face_size = 64;
-  command.pose.width = command.pose.height = 96;
-  std::filesystem::create_directories(ENVMAP_TEST_OUTPUT_DIR);
-  command.out_png = std::string(ENVMAP_TEST_OUTPUT_DIR) + "/render_cli.png";
+  command.out_png = test_output_file("render_cli.png");
   std::ostringstream report;
   Status s = run_render_command(command, report);
   if (!s && s.error().message.find("egl-surfaceless") != std::string::npos) GTEST_SKIP() << s.error().message;
@@ -38,11 +37,8 @@ TEST(RenderCli, RendersAModeToPngAndReportsItsError) {
 }
 
 TEST(RenderCli, RaytraceNeedsNoGl) {
-  RenderCommand command;
-  command.mode = "raytrace";
+  RenderCommand command = small_render_command("raytrace", 32, 32);
   command.backend = "no-such-backend";
-  command.face_size = 32;
-  command.pose.width = command.pose.height = 32;
   std::ostringstream report;
   ASSERT_TRUE(run_render_command(command, report).ok());
   EXPECT_NE(report.str().find("psnr_db=inf"), std::string::npos) << report.str();
@@ -51,13 +47,9 @@ TEST(RenderCli, RaytraceNeedsNoGl) {
 // The written raytrace frame is the supersampled trace of the real room; against itself it is exact,
 // against the distant environment it shows the parallax.
 TEST(RenderCli, RaytraceWithReferenceSamplesWritesTheSupersampledTrace) {
-  RenderCommand command;
-  command.mode = "raytrace";
-  command.face_size = 32;
-  command.pose.width = command.pose.height = 40;
+  RenderCommand command = small_render_command("raytrace", 32, 40);
   command.reference_samples = 3;
-  std::filesystem::create_directories(ENVMAP_TEST_OUTPUT_DIR);
-  command.out_png = std::string(ENVMAP_TEST_OUTPUT_DIR) + "/render_cli_ss3.png";
+  command.out_png = test_output_file("render_cli_ss3.png");
   std::ostringstream report;
   const Status s = run_render_command(command, report);
   ASSERT_TRUE(s.ok()) << s.error().message;
@@ -78,10 +70,7 @@ TEST(RenderCli, RaytraceWithReferenceSamplesWritesTheSupersampledTrace) {
 }
 
 TEST(RenderCli, ReferenceSamplesOutsideOneToEightAreRefused) {
-  RenderCommand command;
-  command.mode = "raytrace";
-  command.face_size = 8;
-  command.pose.width = command.pose.height = 8;
+  RenderCommand command = small_render_command("raytrace", 8, 8);
   std::ostringstream report;
   for (int n : {0, 9}) {
     command.reference_samples = n;

@@ -11,6 +11,7 @@
 #include "gl/renderer.h"
 #include "gl_test_support.h"
 #include "golden_support.h"
+#include "renderer_fixture.h"
 
 namespace envmap::gl {
 namespace {
@@ -21,24 +22,9 @@ constexpr int kFaceSize = 128;
 constexpr int kFrame = 160;
 constexpr size_t kSphereTriangles = 2000;
 
-struct Fixture {
-  Scene scene = make_default_scene(kFaceSize);
-  std::unique_ptr<Renderer> renderer;
-};
-
-class RenderModes : public ::testing::TestWithParam<const char*> {
+class RenderModes : public testing::RendererFixture {
  protected:
-  void SetUp() override {
-    RendererOptions options;
-    options.context.backend = GetParam();
-    Result<std::unique_ptr<Renderer>> r = Renderer::create(options);
-    if (!r) GTEST_SKIP() << "no GL renderer on " << GetParam() << ": " << r.error().message;
-    renderer_ = std::move(r.value());
-    ASSERT_TRUE(renderer_->set_environment({render_cube_faces(scene_, kFaceSize), scene_.room}).ok());
-    Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, kSphereTriangles);
-    ASSERT_TRUE(mirror.ok());
-    ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
-  }
+  void SetUp() override { set_up_renderer(scene_, kFaceSize, kSphereTriangles); }
 
   Pose pose(float vfov = 50.0f) const {
     Pose p;
@@ -79,7 +65,6 @@ class RenderModes : public ::testing::TestWithParam<const char*> {
   }
 
   Scene scene_ = make_default_scene(kFaceSize);
-  std::unique_ptr<Renderer> renderer_;
   std::map<std::pair<float, float>, ReferenceImage> references_;
 };
 
@@ -100,8 +85,7 @@ TEST_P(RenderModes, TurningTheViewReusesTheUvBuffer) {
   moved.eye += glm::vec3(0.1f, 0.0f, 0.0f);
   render(moved, RenderMode::AtlasProj);
   EXPECT_EQ(renderer_->uv_reuses(), before + 1) << "a new eye must generate again";
-  Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, kSphereTriangles);
-  ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
+  ASSERT_TRUE(testing::set_scene_mirror(*renderer_, scene_, kSphereTriangles));
   const Image fresh = render(turned, RenderMode::AtlasProj);
   EXPECT_EQ(renderer_->uv_reuses(), before + 1) << "a new mirror must generate again";
   EXPECT_EQ(reused.rgba, fresh.rgba);
@@ -123,10 +107,8 @@ TEST_P(RenderModes, AtlasFaceSizeResamplesTheFaces) {
   ASSERT_TRUE(resampling.value()->set_environment({faces, scene_.room}).ok());
   ASSERT_TRUE(plain.value()->set_environment({small, scene_.room}).ok());
   EXPECT_EQ(resampling.value()->environment().faces[0].width, 64);
-  Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, kSphereTriangles);
-  ASSERT_TRUE(mirror.ok());
   for (auto* r : {resampling.value().get(), plain.value().get()})
-    ASSERT_TRUE(r->set_mirror(mirror->mesh, mirror->transform).ok());
+    ASSERT_TRUE(testing::set_scene_mirror(*r, scene_, kSphereTriangles));
   FrameOptions frame;
   Image a, b;
   ASSERT_TRUE(resampling.value()->render(pose(), frame, a).ok());
@@ -169,9 +151,7 @@ void use_distant_room(Scene& scene, Renderer& renderer) {
 TEST_P(RenderModes, ProjectiveBeatsAffineAtTheSameTessellation) {
   use_distant_room(scene_, *renderer_);
   for (size_t triangles : {size_t{2000}, size_t{8000}}) {
-    Result<MirrorGeometry> mirror = mirror_geometry(scene_.mirror, triangles);
-    ASSERT_TRUE(mirror.ok());
-    ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
+    ASSERT_TRUE(testing::set_scene_mirror(*renderer_, scene_, triangles));
     const Pose p = pose();
     const double affine = psnr(p, RenderMode::Atlas, false, 0.0);
     const double projective = psnr(p, RenderMode::AtlasProj, false, 0.0);

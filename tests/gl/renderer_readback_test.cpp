@@ -9,6 +9,7 @@
 #include "geometry/scene.h"
 #include "gl/renderer.h"
 #include "gl_test_support.h"
+#include "renderer_fixture.h"
 
 namespace envmap::gl {
 namespace {
@@ -16,20 +17,9 @@ namespace {
 constexpr int kFaceSize = 64;
 constexpr size_t kSphereTriangles = 800;
 
-class RendererReadback : public ::testing::TestWithParam<const char*> {
+class RendererReadback : public testing::RendererFixture {
  protected:
-  void SetUp() override {
-    RendererOptions options;
-    options.context.backend = GetParam();
-    Result<std::unique_ptr<Renderer>> r = Renderer::create(options);
-    if (!r) GTEST_SKIP() << "no GL renderer on " << GetParam() << ": " << r.error().message;
-    renderer_ = std::move(r.value());
-    const Scene scene = make_default_scene(kFaceSize);
-    ASSERT_TRUE(renderer_->set_environment({render_cube_faces(scene, kFaceSize), scene.room}).ok());
-    Result<MirrorGeometry> mirror = mirror_geometry(scene.mirror, kSphereTriangles);
-    ASSERT_TRUE(mirror.ok());
-    ASSERT_TRUE(renderer_->set_mirror(mirror->mesh, mirror->transform).ok());
-  }
+  void SetUp() override { set_up_renderer(make_default_scene(kFaceSize), kFaceSize, kSphereTriangles); }
 
   // Odd sizes (a middle row that stays put when rows are reversed) and a pose that is not symmetric
   // top to bottom, so that a flipped or shifted readback shows.
@@ -40,8 +30,6 @@ class RendererReadback : public ::testing::TestWithParam<const char*> {
     p.eye = {0.7f, 1.4f, 3.1f};
     return p;
   }
-
-  std::unique_ptr<Renderer> renderer_;
 };
 
 TEST_P(RendererReadback, RenderIntoEqualsRender) {

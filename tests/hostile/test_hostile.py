@@ -33,6 +33,36 @@ def attack(env, record, name, fn, **kw):
     check(record, h.measure(env.daemon, env.good, name, fn, **kw))
 
 
+def fill_to_limit(d, conns, count, name, fails, already=0):
+    """A limit on connections (max-connections-per-peer, max-clients) as the tests of those limits
+    check it: `count` connections, appended to `conns` (the caller closes them), each completes its
+    hello; the next one gets one busy error for no request (request id 0) and is closed. `already`:
+    the connections the limit counts that are open before (the good client). What goes wrong goes into
+    `fails`; returns the extra connection's first frame (None if it got none)."""
+    for i in range(count):
+        try:
+            conns.append(h.connect(d.sock, f"{name}{i}", 10))
+        except (h.DaemonError, h.Closed, OSError) as e:
+            fails.append(f"connection {already + i + 1} of {already + count} refused: {e}")
+            break
+    extra = h.Conn(d.sock, 10)
+    frames, how, _ = extra.read_until_close(3.0)
+    extra.close()
+    if how == "timeout" or not frames or frames[0].code != h.code("busy") or frames[0].request_id != 0:
+        fails.append(f"connection {already + count + 1}: {[f.describe() for f in frames]} then {how} "
+                     f"(expected one busy error, request id 0, then close)")
+    return frames[0] if frames else None
+
+
+@pytest.fixture(scope="class")
+def env(request, binary):
+    """One daemon (and its good client) for all the tests of a class, started with the class's
+    DAEMON_FLAGS and named DAEMON_NAME: each class below is one set of limits, and this is the one
+    place that starts a daemon for it (TestShutdown overrides it with a daemon per test)."""
+    with daemon_env(binary, request.cls.DAEMON_FLAGS, request.cls.DAEMON_NAME) as e:
+        yield e
+
+
 def test_contract_flags_listed_in_help(binary):
     """Every flag of the contract is in envmapd --help (the other tests drop flags that are not)."""
     known = h.supported_flags(binary)
@@ -43,16 +73,8 @@ def test_contract_flags_listed_in_help(binary):
 # ---- one daemon with the contract's defaults (budget 256M, hello timeout 1 s) ------------------------------
 
 
-@pytest.fixture(scope="class")
-def env_default(binary):
-    with daemon_env(binary, {}, "default-limits") as e:
-        yield e
-
-
 class TestDefaultLimits:
-    @pytest.fixture
-    def env(self, env_default):
-        return env_default
+    DAEMON_FLAGS, DAEMON_NAME = {}, "default-limits"
 
     def test_good_client_runs_under_another_uid(self, env):
         """The good client is its own peer (per-uid limits protect it from the root attacker)."""
@@ -198,18 +220,7 @@ class TestDefaultLimits:
             fails = []
             conns = []
             try:
-                for i in range(limit):
-                    try:
-                        conns.append(h.connect(d.sock, f"peer-{i}", 10))
-                    except (h.DaemonError, h.Closed, OSError) as e:
-                        fails.append(f"connection {i + 1} of {limit} refused: {e}")
-                        break
-                extra = h.Conn(d.sock, 10)
-                frames, how, _ = extra.read_until_close(3.0)
-                extra.close()
-                if how == "timeout" or not frames or frames[0].code != h.code("busy") or frames[0].request_id != 0:
-                    fails.append(f"connection {limit + 1}: {[f.describe() for f in frames]} then {how} "
-                                 f"(expected one busy error, request id 0, then close)")
+                refused = fill_to_limit(d, conns, limit, "peer-", fails)
                 if conns:
                     conns.pop().close()
                     time.sleep(0.2)
@@ -220,7 +231,7 @@ class TestDefaultLimits:
             finally:
                 for c in conns:
                     c.close()
-            return {"limit": limit, "extra": h._outcome(frames[0] if frames else None), "_fail": fails}
+            return {"limit": limit, "extra": h._outcome(refused), "_fail": fails}
 
         attack(env, record, "per-peer connections", run)
 
@@ -339,16 +350,8 @@ class TestDefaultLimits:
 MESH_FLAGS = {"--max-mesh-vertices": str(4 * h.TILE_VERTICES), "--max-mesh-indices": str(4 * h.TILE_INDICES + 3)}
 
 
-@pytest.fixture(scope="class")
-def env_meshes(binary):
-    with daemon_env(binary, MESH_FLAGS, "meshes") as e:
-        yield e
-
-
 class TestMeshOwnership:
-    @pytest.fixture
-    def env(self, env_meshes):
-        return env_meshes
+    DAEMON_FLAGS, DAEMON_NAME = MESH_FLAGS, "meshes"
 
     def test_many_maximum_size_meshes(self, env, record):
         """20 uploads of the largest mesh the limits allow (12 MiB) from one connection: at most
@@ -415,16 +418,8 @@ class TestMeshOwnership:
 SMALL_FLAGS = {"--max-frame-bytes": "4100", "--idle-timeout-ms": "1500", "--max-clients": "8"}
 
 
-@pytest.fixture(scope="class")
-def env_small(binary):
-    with daemon_env(binary, SMALL_FLAGS, "small-limits") as e:
-        yield e
-
-
 class TestSmallLimits:
-    @pytest.fixture
-    def env(self, env_small):
-        return env_small
+    DAEMON_FLAGS, DAEMON_NAME = SMALL_FLAGS, "small-limits"
 
     def test_raw_inline_reply_over_max_frame_bytes(self, env, record):
         """--max-frame-bytes 4100: a 998×1 raw inline render fits (24 + 80 + 3992 = 4096) and is served;
@@ -485,21 +480,11 @@ class TestSmallLimits:
             fails = []
             conns = []
             try:
-                for i in range(7):
-                    try:
-                        conns.append(h.connect(d.sock, f"c{i}", 10))
-                    except (h.DaemonError, h.Closed, OSError) as e:
-                        fails.append(f"connection {i + 2} of 8 refused: {e}")
-                        break
-                extra = h.Conn(d.sock, 10)
-                frames, how, _ = extra.read_until_close(2.0)
-                extra.close()
-                if how == "timeout" or not frames or frames[0].code != h.code("busy"):
-                    fails.append(f"the 9th connection: {[f.describe() for f in frames]} then {how}")
+                ninth = fill_to_limit(d, conns, 7, "c", fails, already=1)
             finally:
                 for c in conns:
                     c.close()
-            return {"admitted": len(conns) + 1, "ninth": h._outcome(frames[0] if frames else None), "_fail": fails}
+            return {"admitted": len(conns) + 1, "ninth": h._outcome(ninth), "_fail": fails}
 
         attack(env, record, "max-clients 8", run)
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <vector>
 
 #include "io/cube_layout.h"
 #include "io_test_support.h"
@@ -23,7 +24,7 @@ struct HandCell {
 };
 
 // Paints the face into its cell, turned by a half when asked: cell texel (N-1-i, N-1-j) = face (i, j).
-Image compose_by_hand(const FaceImages& faces, int columns, int rows, std::initializer_list<HandCell> cells) {
+Image compose_by_hand(const FaceImages& faces, int columns, int rows, const std::vector<HandCell>& cells) {
   Image out(columns * N, rows * N);
   for (const HandCell& c : cells)
     for (int j = 0; j < N; ++j)
@@ -45,16 +46,15 @@ Image hand_vertical_cross(const FaceImages& f) {
       f, 3, 4,
       {{2, 1, 0, false}, {1, 0, 1, false}, {4, 1, 1, false}, {0, 2, 1, false}, {3, 1, 2, false}, {5, 1, 3, true}});
 }
-Image hand_strip(const FaceImages& f) {
-  return compose_by_hand(
-      f, 6, 1,
-      {{0, 0, 0, false}, {1, 1, 0, false}, {2, 2, 0, false}, {3, 3, 0, false}, {4, 4, 0, false}, {5, 5, 0, false}});
+// The strip and the grid follow one documented rule: the faces in face_index order, row by row, none
+// turned. The rule written out once, for both (6 x 1 and 3 x 2), still without the library's table.
+Image hand_in_face_order(const FaceImages& f, int columns, int rows) {
+  std::vector<HandCell> cells;
+  for (int face = 0; face < 6; ++face) cells.push_back({face, face % columns, face / columns, false});
+  return compose_by_hand(f, columns, rows, cells);
 }
-Image hand_grid(const FaceImages& f) {
-  return compose_by_hand(
-      f, 3, 2,
-      {{0, 0, 0, false}, {1, 1, 0, false}, {2, 2, 0, false}, {3, 0, 1, false}, {4, 1, 1, false}, {5, 2, 1, false}});
-}
+Image hand_strip(const FaceImages& f) { return hand_in_face_order(f, 6, 1); }
+Image hand_grid(const FaceImages& f) { return hand_in_face_order(f, 3, 2); }
 
 void expect_faces(const Result<FaceImages>& got, const FaceImages& want) {
   ASSERT_TRUE(got.ok()) << got.error().message;

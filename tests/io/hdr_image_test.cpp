@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -95,29 +96,43 @@ std::string decode_error(const std::vector<uint8_t>& bytes, const DecodeOptions&
   return img.error().message;
 }
 
+// Both formats hold powers_of_two exactly, so their suites check a decoded file the same way: `file`
+// (named `name`) decodes at each exposure to a w x h image whose every texel is rgb tone mapped.
+void expect_decodes_exactly(const std::vector<uint8_t>& file, const std::string& name, const std::vector<float>& rgb,
+                            int w, int h, std::initializer_list<float> exposures) {
+  for (float exposure : exposures) {
+    SCOPED_TRACE(name + " at exposure " + std::to_string(exposure));
+    Result<Image> img = decode_image(file.data(), file.size(), name, exposed(exposure));
+    ASSERT_TRUE(img.ok()) << img.error().message;
+    EXPECT_EQ(img->width, w);
+    EXPECT_EQ(img->height, h);
+    expect_tone_mapped(img.value(), rgb, exposure);
+  }
+}
+
+// Every proper prefix of `file` is an error naming the file (decode_error checks the name), whatever
+// the format: a cut file must never decode.
+void expect_every_truncation_fails(const std::vector<uint8_t>& file) {
+  for (size_t n = 0; n < file.size(); ++n) {
+    const std::vector<uint8_t> cut(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(n));
+    const std::string error = decode_error(cut);
+    ASSERT_NE(error, "decoded") << n << " of " << file.size() << " bytes";
+  }
+}
+
 TEST(RadianceHdr, DecodesRunLengthAndFlatFilesExactly) {
   for (int w : {4, 33}) {  // under 8 texels wide stb writes flat scanlines, else run-length encoded
     const int h = 5;
     const std::vector<float> rgb = powers_of_two(w, h);
     const std::vector<uint8_t> file = radiance(rgb, w, h);
     EXPECT_EQ(sniff_image_format(file.data(), file.size()), ImageFormat::RadianceHdr);
-    for (float exposure : {0.0f, -3.0f, 2.5f}) {
-      Result<Image> img = decode_image(file.data(), file.size(), "sky.hdr", exposed(exposure));
-      ASSERT_TRUE(img.ok()) << img.error().message;
-      EXPECT_EQ(img->width, w);
-      EXPECT_EQ(img->height, h);
-      expect_tone_mapped(img.value(), rgb, exposure);
-    }
+    ASSERT_NO_FATAL_FAILURE(expect_decodes_exactly(file, "sky.hdr", rgb, w, h, {0.0f, -3.0f, 2.5f}));
   }
 }
 
 TEST(RadianceHdr, EveryTruncationIsAnErrorNamingTheFile) {
   const std::vector<uint8_t> file = radiance(powers_of_two(16, 4), 16, 4);
-  for (size_t n = 0; n < file.size(); ++n) {
-    const std::vector<uint8_t> cut(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(n));
-    const std::string error = decode_error(cut);
-    ASSERT_NE(error, "decoded") << n << " of " << file.size() << " bytes";
-  }
+  ASSERT_NO_FATAL_FAILURE(expect_every_truncation_fails(file));
   // Cut exactly after a whole scanline: stb alone would return the last rows black.
   const size_t header = std::string_view(reinterpret_cast<const char*>(file.data()), file.size()).find("+X 16\n") + 6;
   const std::vector<uint8_t> cut(file.begin(),
@@ -177,24 +192,14 @@ TEST(OpenExr, DecodesExactly) {
   const std::vector<float> rgb = powers_of_two(w, h);
   const std::vector<uint8_t> file = openexr(rgb, w, h);
   EXPECT_EQ(sniff_image_format(file.data(), file.size()), ImageFormat::OpenExr);
-  for (float exposure : {0.0f, -4.0f, 1.0f}) {
-    Result<Image> img = decode_image(file.data(), file.size(), "sky.exr", exposed(exposure));
-    ASSERT_TRUE(img.ok()) << img.error().message;
-    EXPECT_EQ(img->width, w);
-    EXPECT_EQ(img->height, h);
-    expect_tone_mapped(img.value(), rgb, exposure);
-  }
+  ASSERT_NO_FATAL_FAILURE(expect_decodes_exactly(file, "sky.exr", rgb, w, h, {0.0f, -4.0f, 1.0f}));
   EXPECT_NE(decode_error(file, sized(ImageSize{w, h + 1})).find("the file is 23x7, the request says 23x8"),
             std::string::npos);
 }
 
 TEST(OpenExr, EveryTruncationIsAnErrorNamingTheFile) {
   const std::vector<uint8_t> file = openexr(powers_of_two(16, 40), 16, 40);  // ZIP blocks of 16 rows: 3 chunks
-  for (size_t n = 0; n < file.size(); ++n) {
-    const std::vector<uint8_t> cut(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(n));
-    const std::string error = decode_error(cut);
-    ASSERT_NE(error, "decoded") << n << " of " << file.size() << " bytes";
-  }
+  expect_every_truncation_fails(file);
 }
 
 TEST(OpenExr, CorruptAndUnsupportedFilesSayWhy) {

@@ -2,25 +2,21 @@
 // declare absurd sizes, random corruption. None may crash; the first three must be errors.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cstdlib>
 #include <random>
 
+#include "image_from_texels.h"
 #include "io/jpeg.h"
 
 namespace envmap::io {
 namespace {
 
 Image gradient(int w, int h) {
-  Image img(w, h);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      uint8_t* p = img.pixel(x, y);
-      p[0] = static_cast<uint8_t>(x * 255 / (w - 1));
-      p[1] = static_cast<uint8_t>(y * 255 / (h - 1));
-      p[2] = 128;
-      p[3] = 255;
-    }
-  return img;
+  return test::image_from_texels(w, h, [w, h](int x, int y) {
+    return std::array<uint8_t, 4>{static_cast<uint8_t>(x * 255 / (w - 1)), static_cast<uint8_t>(y * 255 / (h - 1)), 128,
+                                  255};
+  });
 }
 
 std::vector<uint8_t> encoded(const Image& img, int quality = 95) {

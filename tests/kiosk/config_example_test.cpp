@@ -13,6 +13,18 @@ using namespace envmap::kiosk;
 
 namespace {
 std::string example_path() { return (kiosk_test::source_dir() / "systemd" / "envmapd.toml.example").string(); }
+
+// A configuration file of `text`, written in a fresh directory `dir_name`, and what check_config
+// reports of it: the tests of broken files need both, since the report names the file's path.
+struct CheckedFile {
+  std::string path;
+  ConfigCheck check;
+};
+CheckedFile check_file(const std::string& dir_name, const std::string& text) {
+  const std::string path = (kiosk_test::fresh_dir(dir_name) / "bad.toml").string();
+  std::ofstream(path) << text;
+  return {path, check_config(path)};
+}
 }  // namespace
 
 TEST(ConfigExample, PassesTheCheck) {
@@ -45,10 +57,7 @@ TEST(ConfigExample, CommentedHardwareSectionsAreValidToo) {
 }
 
 TEST(ConfigCheck, ReportsErrorsForABrokenFile) {
-  const auto dir = kiosk_test::fresh_dir("check");
-  const auto path = (dir / "bad.toml").string();
-  std::ofstream(path) << "[atlas]\nlayout = \"4x4\"\n";
-  const ConfigCheck check = check_config(path);
+  const auto [path, check] = check_file("check", "[atlas]\nlayout = \"4x4\"\n");
   EXPECT_FALSE(check.ok);
   EXPECT_NE(check.report.find(path + ":2:"), std::string::npos) << check.report;
   EXPECT_NE(check.report.find("atlas.layout: expected one of \"3x2\", \"6x1\" or \"cross\", got \"4x4\""),
@@ -59,10 +68,7 @@ TEST(ConfigCheck, ReportsErrorsForABrokenFile) {
 // The schema reads keys in its own order (face_size before gutter, scene before atlas...); the report
 // lists them as the file has them, so a person fixes them top to bottom.
 TEST(ConfigCheck, ErrorsAreListedInTheFilesOrder) {
-  const auto dir = kiosk_test::fresh_dir("check-order");
-  const auto path = (dir / "bad.toml").string();
-  std::ofstream(path) << "[atlas]\ngutter = 0\nface_size = -3\n[scene]\nnonsense = 1\n";
-  const ConfigCheck check = check_config(path);
+  const auto [path, check] = check_file("check-order", "[atlas]\ngutter = 0\nface_size = -3\n[scene]\nnonsense = 1\n");
   EXPECT_FALSE(check.ok);
   const size_t gutter = check.report.find(path + ":2:"), face = check.report.find(path + ":3:"),
                nonsense = check.report.find(path + ":5:");

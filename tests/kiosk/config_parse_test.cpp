@@ -20,6 +20,14 @@ std::string parse_error(std::string_view text) {
   return c.ok() ? "" : c.error().message;
 }
 
+// The error tests differ only in the text and in what its message must say: `text` is refused, with a
+// message that contains every one of `parts` (the file and line, the key, what was expected, what came).
+void expect_error_says(std::string_view text, std::initializer_list<std::string_view> parts) {
+  const std::string e = parse_error(text);
+  for (std::string_view part : parts)
+    EXPECT_NE(e.find(part), std::string::npos) << "no \"" << part << "\" in the error for\n" << text << "\n:\n" << e;
+}
+
 }  // namespace
 
 TEST(ConfigParse, EmptyFileGivesDefaultsAndNoHardware) {
@@ -123,39 +131,28 @@ refresh_hz = 2
 }
 
 TEST(ConfigErrors, UnknownKeyNamesKeyLineAndTheKnownKeys) {
-  const std::string e = parse_error("[atlas]\nface_size = 256\nfacesize = 128\n");
-  EXPECT_NE(e.find("test.toml:3:1: atlas.facesize: unknown key"), std::string::npos) << e;
-  EXPECT_NE(e.find("face_size, gutter, layout"), std::string::npos) << e;
+  expect_error_says("[atlas]\nface_size = 256\nfacesize = 128\n",
+                    {"test.toml:3:1: atlas.facesize: unknown key", "face_size, gutter, layout"});
 }
 
-TEST(ConfigErrors, UnknownSection) {
-  const std::string e = parse_error("\n[gpu]\nx = 1\n");
-  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
-  EXPECT_NE(e.find("gpu: unknown key"), std::string::npos) << e;
-}
+TEST(ConfigErrors, UnknownSection) { expect_error_says("\n[gpu]\nx = 1\n", {"test.toml:2:", "gpu: unknown key"}); }
 
 TEST(ConfigErrors, WrongTypeSaysWhatWasExpectedAndWhatCame) {
-  const std::string e = parse_error("[atlas]\nface_size = \"big\"\n");
-  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
-  EXPECT_NE(e.find("atlas.face_size: expected an integer in [1, 8192], got \"big\""), std::string::npos) << e;
+  expect_error_says("[atlas]\nface_size = \"big\"\n",
+                    {"test.toml:2:", "atlas.face_size: expected an integer in [1, 8192], got \"big\""});
 }
 
 TEST(ConfigErrors, OutOfRange) {
-  const std::string e = parse_error("[atlas]\nface_size = 100000\n");
-  EXPECT_NE(e.find("atlas.face_size: expected an integer in [1, 8192], got 100000"), std::string::npos) << e;
+  expect_error_says("[atlas]\nface_size = 100000\n", {"atlas.face_size: expected an integer in [1, 8192], got 100000"});
 }
 
 TEST(ConfigErrors, BadEnumListsTheChoices) {
-  const std::string e = parse_error("[gl]\nbackend = \"vulkan\"\n");
-  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
-  EXPECT_NE(e.find("gl.backend: expected one of \"auto\""), std::string::npos) << e;
-  EXPECT_NE(e.find("got \"vulkan\""), std::string::npos) << e;
+  expect_error_says("[gl]\nbackend = \"vulkan\"\n",
+                    {"test.toml:2:", "gl.backend: expected one of \"auto\"", "got \"vulkan\""});
 }
 
 TEST(ConfigErrors, SyntaxErrorHasLineAndColumn) {
-  const std::string e = parse_error("[atlas]\nface_size = = 3\n");
-  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
-  EXPECT_NE(e.find("TOML syntax error"), std::string::npos) << e;
+  expect_error_says("[atlas]\nface_size = = 3\n", {"test.toml:2:", "TOML syntax error"});
 }
 
 TEST(ConfigErrors, AllErrorsAtOnceOnePerLine) {
@@ -164,58 +161,46 @@ TEST(ConfigErrors, AllErrorsAtOnceOnePerLine) {
 }
 
 TEST(ConfigErrors, MissingRequiredKeyPointsAtItsTable) {
-  const std::string e = parse_error("[gpio]\nchip = \"gpiochip0\"\n\n[[gpio.inputs]]\nline = 4\n");
-  EXPECT_NE(e.find("test.toml:4:"), std::string::npos) << e;
-  EXPECT_NE(e.find("gpio.inputs[0].action: missing"), std::string::npos) << e;
+  expect_error_says("[gpio]\nchip = \"gpiochip0\"\n\n[[gpio.inputs]]\nline = 4\n",
+                    {"test.toml:4:", "gpio.inputs[0].action: missing"});
 }
 
 TEST(ConfigErrors, GpioWithoutChipOrLines) {
-  const std::string e = parse_error("[gpio]\nconsumer = \"x\"\n");
-  EXPECT_NE(e.find("test.toml:1:"), std::string::npos) << e;
-  EXPECT_NE(e.find("gpio.chip: missing"), std::string::npos) << e;
-  EXPECT_NE(e.find("at least one"), std::string::npos) << e;
+  expect_error_says("[gpio]\nconsumer = \"x\"\n", {"test.toml:1:", "gpio.chip: missing", "at least one"});
 }
 
 TEST(ConfigErrors, DuplicateGpioLine) {
-  const std::string e = parse_error(
+  expect_error_says(
       "[gpio]\nchip = \"c\"\n[[gpio.inputs]]\nline = 3\naction = \"next-scene\"\n[[gpio.outputs]]\nline = 3\nmode = "
-      "\"heartbeat\"\n");
-  EXPECT_NE(e.find("test.toml:7:1: gpio.outputs[0].line: line 3 is used twice"), std::string::npos) << e;
+      "\"heartbeat\"\n",
+      {"test.toml:7:1: gpio.outputs[0].line: line 3 is used twice"});
 }
 
 TEST(ConfigErrors, ParamsOfTheWrongMesh) {
-  const std::string e = parse_error("[scene]\nmesh = \"icosphere\"\n[scene.params]\nrings = 3\n");
-  EXPECT_NE(e.find("test.toml:4:1: scene.params.rings: unknown key (scene.params takes level, radius)"),
-            std::string::npos)
-      << e;
+  expect_error_says("[scene]\nmesh = \"icosphere\"\n[scene.params]\nrings = 3\n",
+                    {"test.toml:4:1: scene.params.rings: unknown key (scene.params takes level, radius)"});
 }
 
 TEST(ConfigErrors, CameraFacesAgainstMode) {
-  std::string e = parse_error("[camera]\nfaces = [\"-Y\"]\n");
-  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
-  EXPECT_NE(e.find("camera.faces: -Y lies below the horizon"), std::string::npos) << e;
-  e = parse_error("[camera]\nmode = \"single-face\"\nfaces = [\"+X\", \"+Z\"]\n");
-  EXPECT_NE(e.find("camera.faces: expected exactly one face"), std::string::npos) << e;
-  e = parse_error("[camera]\nfaces = [\"+X\", \"up\"]\n");
-  EXPECT_NE(e.find("camera.faces[1]: expected one of \"+X\""), std::string::npos) << e;
+  expect_error_says("[camera]\nfaces = [\"-Y\"]\n", {"test.toml:2:", "camera.faces: -Y lies below the horizon"});
+  expect_error_says("[camera]\nmode = \"single-face\"\nfaces = [\"+X\", \"+Z\"]\n",
+                    {"camera.faces: expected exactly one face"});
+  expect_error_says("[camera]\nfaces = [\"+X\", \"up\"]\n", {"camera.faces[1]: expected one of \"+X\""});
 }
 
 TEST(ConfigErrors, RemoteTcpNeedsAllowRemote) {
-  const std::string e = parse_error("[tcp]\nenabled = true\nhost = \"0.0.0.0\"\n");
-  EXPECT_NE(e.find("test.toml:3:"), std::string::npos) << e;
-  EXPECT_NE(e.find("tcp.host: expected a loopback address"), std::string::npos) << e;
+  expect_error_says("[tcp]\nenabled = true\nhost = \"0.0.0.0\"\n",
+                    {"test.toml:3:", "tcp.host: expected a loopback address"});
   parse_ok("[tcp]\nenabled = true\nhost = \"0.0.0.0\"\nallow_remote = true\n");
 }
 
 TEST(ConfigErrors, DegeneratePose) {
-  const std::string e = parse_error("[scene.pose]\neye = [0, 3, 0]\n");
-  EXPECT_NE(e.find("scene.pose.up: expected an up vector not parallel"), std::string::npos) << e;
+  expect_error_says("[scene.pose]\neye = [0, 3, 0]\n", {"scene.pose.up: expected an up vector not parallel"});
 }
 
 TEST(ConfigErrors, SocketModeAsStringOrOctal) {
   EXPECT_EQ(parse_ok("[sockets]\nmode = \"0640\"\n").sockets.mode, 0640u);
-  const std::string e = parse_error("[sockets]\nmode = \"rw\"\n");
-  EXPECT_NE(e.find("sockets.mode: expected an octal mode"), std::string::npos) << e;
+  expect_error_says("[sockets]\nmode = \"rw\"\n", {"sockets.mode: expected an octal mode"});
 }
 
 TEST(ConfigLoad, MissingFileNamesThePath) {
@@ -230,7 +215,6 @@ TEST(ConfigParse, EnvironmentExposureInStops) {
   EXPECT_EQ(parse_ok("").scene.environment_exposure, 0.0f);
   EXPECT_EQ(parse_ok("[scene]\nenvironment_exposure = -2.5\n").scene.environment_exposure, -2.5f);
   EXPECT_EQ(parse_ok("[scene]\nenvironment_exposure = 16\n").scene.environment_exposure, 16.0f);
-  const std::string e = parse_error("[scene]\nenvironment_exposure = 17.0\n");
-  EXPECT_NE(e.find("test.toml:2:"), std::string::npos) << e;
-  EXPECT_NE(e.find("scene.environment_exposure: expected a number in [-16, 16], got 17"), std::string::npos) << e;
+  expect_error_says("[scene]\nenvironment_exposure = 17.0\n",
+                    {"test.toml:2:", "scene.environment_exposure: expected a number in [-16, 16], got 17"});
 }

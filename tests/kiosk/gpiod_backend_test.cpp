@@ -4,29 +4,21 @@
 
 #include <filesystem>
 
+#include "device_nodes.h"
 #include "kiosk/gpio_backend.h"
 #include "kiosk/gpio_controller.h"
 
 using namespace envmap::kiosk;
 
-namespace {
-bool has_gpio_chips() {
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator("/dev", ec))
-    if (e.path().filename().string().rfind("gpiochip", 0) == 0) return true;
-  return false;
-}
-}  // namespace
-
 TEST(GpiodBackend, AbsentChipIsAClearErrorNamingIt) {
   auto backend = make_gpiod_backend();
-  const std::string chip = has_gpio_chips() ? "envmapd-no-such-chip" : "gpiochip0";
+  const std::string chip = kiosk_test::has_device_node("gpiochip") ? "envmapd-no-such-chip" : "gpiochip0";
   envmap::Status st = backend->open_chip(chip, "envmapd-test");
   ASSERT_FALSE(st.ok());
   const std::string& m = st.error().message;
   EXPECT_NE(m.find("\"" + chip + "\""), std::string::npos) << m;
   if (built_with_gpiod()) {
-    if (!has_gpio_chips()) {
+    if (!kiosk_test::has_device_node("gpiochip")) {
       EXPECT_NE(m.find("no GPIO chip exists"), std::string::npos) << m;
     }
   } else {
@@ -40,7 +32,8 @@ TEST(GpiodBackend, ControllerStartFailsWithTheChipError) {
   g.inputs = {{.line = 3, .action = GpioAction::NextScene}};
   GpioController controller(g, make_gpiod_backend(), [](GpioAction, unsigned) {});
   envmap::Status st = controller.start();
-  if (has_gpio_chips() && std::filesystem::exists("/dev/gpiochip9")) GTEST_SKIP() << "this machine has a gpiochip9";
+  if (kiosk_test::has_device_node("gpiochip") && std::filesystem::exists("/dev/gpiochip9"))
+    GTEST_SKIP() << "this machine has a gpiochip9";
   ASSERT_FALSE(st.ok());
   EXPECT_NE(st.error().message.find("gpiochip9"), std::string::npos) << st.error().message;
 }

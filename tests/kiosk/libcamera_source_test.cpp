@@ -3,21 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
-#include <filesystem>
 
+#include "device_nodes.h"
 #include "kiosk/camera_face_feeder.h"
 #include "kiosk/camera_source.h"
 
 using namespace envmap::kiosk;
-
-namespace {
-bool has_video_devices() {
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator("/dev", ec))
-    if (e.path().filename().string().rfind("video", 0) == 0) return true;
-  return false;
-}
-}  // namespace
 
 TEST(LibcameraSource, ListCameras) {
   auto cameras = list_cameras();
@@ -27,14 +18,14 @@ TEST(LibcameraSource, ListCameras) {
     return;
   }
   ASSERT_TRUE(cameras.ok()) << cameras.error().message;
-  if (!has_video_devices()) {
+  if (!kiosk_test::has_device_node("video")) {
     EXPECT_TRUE(cameras->empty());
     EXPECT_EQ(format_camera_list(cameras.value()), "no cameras found\n");
   }
 }
 
 TEST(LibcameraSource, NoCameraIsAPromptClearError) {
-  if (has_video_devices()) GTEST_SKIP() << "this machine has video devices";
+  if (kiosk_test::has_device_node("video")) GTEST_SKIP() << "this machine has video devices";
   CameraConfig config;
   auto source = make_libcamera_source(config);
   const auto t0 = std::chrono::steady_clock::now();
@@ -51,7 +42,7 @@ TEST(LibcameraSource, NoCameraIsAPromptClearError) {
 }
 
 TEST(LibcameraSource, NamedCameraThatDoesNotExist) {
-  if (has_video_devices()) GTEST_SKIP() << "this machine has video devices";
+  if (kiosk_test::has_device_node("video")) GTEST_SKIP() << "this machine has video devices";
   CameraConfig config;
   config.id = "/base/soc/i2c0mux/i2c@1/imx477@1a";
   auto source = make_libcamera_source(config);

@@ -5,6 +5,8 @@
 # The staged prefix is /usr, as in the Debian package: a pkg-config file that named the prefix of
 # the build (the old bug: /usr/local) would point outside the staging tree and fail here.
 #   install_consumer_test.sh BUILD_DIR SOURCE_DIR
+# CXXFLAGS, when set, are the flags the library was built with (a sanitizer build's -fsanitize=...):
+# both consumers are compiled with them.
 set -eu
 build=$1
 source=$2
@@ -27,7 +29,7 @@ case "$cflags $libs" in
   *) echo "pkg-config paths are not in the staging tree: $cflags $libs"; exit 1 ;;
 esac
 # shellcheck disable=SC2086 # word splitting of the flags is intended
-c++ -o "$work/pc-consumer" "$source/tests/packaging/consumer/consumer.cpp" $cflags $libs
+c++ ${CXXFLAGS:-} -o "$work/pc-consumer" "$source/tests/packaging/consumer/consumer.cpp" $cflags $libs
 LD_LIBRARY_PATH=$libdir "$work/pc-consumer" >"$work/pc.out"
 grep -q '^tcp 127.0.0.1:7000 ' "$work/pc.out" || { cat "$work/pc.out"; exit 1; }
 

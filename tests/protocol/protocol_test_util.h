@@ -80,6 +80,17 @@ inline std::vector<uint8_t> raw_image(uint32_t width, uint32_t height, uint8_t s
   return data;
 }
 
+// `reply` (a frame or an atlas) as the daemon sends it through a memfd: delivery memfd, the image's
+// `memfd_size` bytes in the attached file, none inline. The samples and the spec examples have memfd
+// variants of both replies; this is the one way they are made.
+template <class T>
+T delivered_by_memfd(T reply, uint64_t memfd_size) {
+  reply.delivery = Delivery::Memfd;
+  reply.memfd_size = memfd_size;
+  reply.inline_data.clear();
+  return reply;
+}
+
 // One valid instance of every message, with values away from the defaults where it matters.
 inline std::vector<Message> sample_messages() {
   std::vector<Message> all;
@@ -146,12 +157,8 @@ inline std::vector<Message> sample_messages() {
                               .sequence = 42,
                               .timing = {.queue_ns = 1, .uv_ns = 2, .render_ns = 3, .readback_ns = 4, .encode_ns = 5},
                               .inline_data = raw_image(2, 3, 9)});
-  all.push_back(RenderedFrame{.width = 640,
-                              .height = 480,
-                              .format = ImageFormat::Png,
-                              .delivery = Delivery::Memfd,
-                              .sequence = 43,
-                              .memfd_size = 12345});
+  all.push_back(delivered_by_memfd(
+      RenderedFrame{.width = 640, .height = 480, .format = ImageFormat::Png, .sequence = 43}, 12345));
   {
     UvBufferReply uv{.uv_kind = UvKind::Both, .atlas_layout = AtlasLayout::Strip6x1, .face_size = 64, .gutter = 1};
     for (uint32_t face : {0u, 0u, 0u, 4u, 4u, 4u}) {
@@ -209,21 +216,19 @@ inline std::vector<Message> sample_messages() {
                            .environment_generation = 7,
                            .encode_ns = 11,
                            .inline_data = raw_image(24, 4, 3)});
-  all.push_back(AtlasReply{.face_size = 512,
-                           .gutter = 2,
-                           .format = ImageFormat::Png,
-                           .delivery = Delivery::Memfd,
-                           .environment_generation = 1,
-                           .sequence = kAtlasSequenceBase + 1,
-                           .memfd_size = 9999});
-  all.push_back(AtlasReply{.face_size = 512,
-                           .gutter = 4,
-                           .level = 2,
-                           .format = ImageFormat::RawRgba8,
-                           .delivery = Delivery::Memfd,
-                           .environment_generation = 3,
-                           .sequence = kAtlasSequenceBase + 2,
-                           .memfd_size = 390u * 260u * 4u});
+  all.push_back(delivered_by_memfd(AtlasReply{.face_size = 512,
+                                              .gutter = 2,
+                                              .format = ImageFormat::Png,
+                                              .environment_generation = 1,
+                                              .sequence = kAtlasSequenceBase + 1},
+                                   9999));
+  all.push_back(delivered_by_memfd(AtlasReply{.face_size = 512,
+                                              .gutter = 4,
+                                              .level = 2,
+                                              .format = ImageFormat::RawRgba8,
+                                              .environment_generation = 3,
+                                              .sequence = kAtlasSequenceBase + 2},
+                                   390u * 260u * 4u));
   all.push_back(Event{.kind = EventKind::EnvironmentChanged, .faces = 0x05, .generation = 12});
   all.push_back(Event{.kind = EventKind::ShuttingDown});
   all.push_back(ErrorReply{.code = ErrorCode::StaleMeshId, .failed_type = 0x0002, .message = "mesh 7/3 was released"});

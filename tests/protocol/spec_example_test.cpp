@@ -80,27 +80,31 @@ std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
   reply_v2.capabilities.requested_backend = BackendRequest::EglGbm;
   reply_v2.capabilities.backend_fallback_reason = "egl-gbm: no DRM render node under /dev/dri (not on this machine)";
   reply_v2.server_description = "envmapd 0.2.0";
+  // §9.2's render and frame, which §9.6 and §9.4 send again on later versions' connections.
+  const Render render{.eye = {0, 0, 3},
+                      .target = {0, 0, 0},
+                      .up = {0, 1, 0},
+                      .vertical_fov_deg = 45,
+                      .width = 2,
+                      .height = 1,
+                      .mode = RenderMode::AtlasProj};
+  Render render_v3 = render;  // §9.6: "the render of §9.2" on a version 3 connection, with its quality
+  render_v3.quality = RenderQuality{
+      .flags = kQualityDirectionErrorSet, .max_direction_error = 0.25f, .texture_filter = TextureFilter::Trilinear};
+  const RenderedFrame frame{.width = 2,
+                            .height = 1,
+                            .mode = RenderMode::AtlasProj,
+                            .sequence = 1,
+                            .timing = {.queue_ns = 1500, .uv_ns = 20000, .render_ns = 350000, .readback_ns = 12000},
+                            .inline_data = {0xff, 0x00, 0x00, 0xff, 0x00, 0x80, 0xff, 0xff}};
+  RenderedFrame frame_v2 = frame;  // §9.4: "the same frame as §9.2" on a version 2 connection
+  frame_v2.environment_generation = 7;
   return {
       {"hello", {Hello{.min_version = 1, .max_version = 1, .client_name = "envmapctl"}, 1}},
       {"hello_reply", {reply, 1}},
       {"hello_reply_v2", {reply_v2, 1}},
-      {"render",
-       {Render{.eye = {0, 0, 3},
-               .target = {0, 0, 0},
-               .up = {0, 1, 0},
-               .vertical_fov_deg = 45,
-               .width = 2,
-               .height = 1,
-               .mode = RenderMode::AtlasProj},
-        2}},
-      {"frame",
-       {RenderedFrame{.width = 2,
-                      .height = 1,
-                      .mode = RenderMode::AtlasProj,
-                      .sequence = 1,
-                      .timing = {.queue_ns = 1500, .uv_ns = 20000, .render_ns = 350000, .readback_ns = 12000},
-                      .inline_data = {0xff, 0x00, 0x00, 0xff, 0x00, 0x80, 0xff, 0xff}},
-        2}},
+      {"render", {render, 2}},
+      {"frame", {frame, 2}},
       {"get_resources", {GetResources{}, 3}},
       {"resources",
        {ResourcesReply{.memory_budget = 1ull << 30,
@@ -130,37 +134,17 @@ std::map<std::string, std::pair<Message, uint64_t>> spec_messages() {
       {"event", {Event{.kind = EventKind::EnvironmentChanged, .faces = 0x01, .generation = 7}, 0}},
       {"get_atlas", {GetAtlas{.format = ImageFormat::RawRgba8, .delivery = Delivery::Inline}, 5}},
       {"atlas",
-       {AtlasReply{.atlas_layout = AtlasLayout::Strip6x1,
-                   .face_size = 1,
-                   .gutter = 1,
-                   .format = ImageFormat::Png,
-                   .delivery = Delivery::Memfd,
-                   .environment_generation = 7,
-                   .sequence = kAtlasSequenceBase + 1,
-                   .encode_ns = 90000,
-                   .memfd_size = 1234},
+       {testing::delivered_by_memfd(AtlasReply{.atlas_layout = AtlasLayout::Strip6x1,
+                                               .face_size = 1,
+                                               .gutter = 1,
+                                               .format = ImageFormat::Png,
+                                               .environment_generation = 7,
+                                               .sequence = kAtlasSequenceBase + 1,
+                                               .encode_ns = 90000},
+                                    1234),
         5}},
-      {"render_v3",
-       {Render{.eye = {0, 0, 3},
-               .target = {0, 0, 0},
-               .up = {0, 1, 0},
-               .vertical_fov_deg = 45,
-               .width = 2,
-               .height = 1,
-               .mode = RenderMode::AtlasProj,
-               .quality = RenderQuality{.flags = kQualityDirectionErrorSet,
-                                        .max_direction_error = 0.25f,
-                                        .texture_filter = TextureFilter::Trilinear}},
-        6}},
-      {"frame_v2",
-       {RenderedFrame{.width = 2,
-                      .height = 1,
-                      .mode = RenderMode::AtlasProj,
-                      .sequence = 1,
-                      .timing = {.queue_ns = 1500, .uv_ns = 20000, .render_ns = 350000, .readback_ns = 12000},
-                      .inline_data = {0xff, 0x00, 0x00, 0xff, 0x00, 0x80, 0xff, 0xff},
-                      .environment_generation = 7},
-        2}},
+      {"render_v3", {render_v3, 6}},
+      {"frame_v2", {frame_v2, 2}},
   };
 }
 
@@ -196,10 +180,8 @@ TEST(SpecExamples, EveryExampleDecodesToItsMessage) {
 
 TEST(SpecExamples, MemfdVariantIsAsDescribed) {
   // SPEC.md §9.2's last paragraph: flags 1, delivery 1, body_length 80, no pixels.
-  RenderedFrame frame = std::get<RenderedFrame>(spec_messages().at("frame").first);
-  frame.delivery = Delivery::Memfd;
-  frame.memfd_size = frame.inline_data.size();
-  frame.inline_data.clear();
+  const RenderedFrame inline_frame = std::get<RenderedFrame>(spec_messages().at("frame").first);
+  const RenderedFrame frame = testing::delivered_by_memfd(inline_frame, inline_frame.inline_data.size());
   const Frame framed = testing::frame_of(encode(frame, 2));
   EXPECT_EQ(framed.header.flags, kFlagFdAttached);
   EXPECT_EQ(framed.header.body_length, 80u);

@@ -10,10 +10,9 @@
 #include <utility>
 #include <vector>
 
-#include "common/child_process.h"
+#include "daemon_in_temp_dir.h"
 #include "server_test_support.h"
 #include "test_client.h"
-#include "text_file.h"
 
 namespace envmap::server::testing {
 
@@ -33,42 +32,24 @@ inline std::string envmapd_binary() {
 #endif
 }
 
-class DaemonProcess {
+class DaemonProcess : public envmap::test::DaemonInTempDir {
  public:
   // Starts envmapd with `extra` arguments; false (with `why`) when it exits before listening (no GL).
   bool start(const std::vector<std::string>& extra, std::string& why) {
-    socket_ = dir_.file("envmapd.sock");
-    log_ = dir_.file("envmapd.log");
-    ChildOptions options{.argv = {envmapd_binary(), "--socket", socket_, "--log-level", "info"}, .log_path = log_};
-    options.argv.insert(options.argv.end(), extra.begin(), extra.end());
-    Result<ChildProcess> child = ChildProcess::spawn(options);
-    if (!child) {
-      why = child.error().message;
-      return false;
-    }
-    process_ = std::move(child.value());
-    const Status ready =
-        process_.wait_ready([&] { return TestClient::connect(socket_).has_value(); }, std::chrono::seconds(60));
-    if (!ready) why = "envmapd " + ready.error().message + ": " + log_text();
-    return ready.ok();
+    std::vector<std::string> argv = {envmapd_binary(), "--socket", socket(), "--log-level", "info"};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return spawn(
+        std::move(argv), [&] { return TestClient::connect(socket()).has_value(); }, std::chrono::seconds(60), why);
   }
 
   // Sends `sig` and waits (at most `timeout`) for the exit status; nothing on timeout (then killed).
   std::optional<int> stop(int sig = SIGTERM, std::chrono::milliseconds timeout = std::chrono::milliseconds(20000)) {
-    return process_.stop(sig, timeout);
+    return process().stop(sig, timeout);
   }
 
-  void signal(int sig) { process_.signal(sig); }
-  int fd_count() const { return open_fd_count("/proc/" + std::to_string(process_.pid()) + "/fd"); }
-  const std::string& socket() const { return socket_; }
-  pid_t pid() const { return process_.pid(); }
-  std::string log_text() const { return envmap::test::read_text_file(log_); }
-
- private:
-  TempDir dir_;
-  std::string socket_;
-  std::string log_;
-  ChildProcess process_;  // declared after dir_: stopped before the directory goes
+  void signal(int sig) { process().signal(sig); }
+  int fd_count() const { return open_fd_count("/proc/" + std::to_string(process().pid()) + "/fd"); }
+  pid_t pid() const { return process().pid(); }
 };
 
 }  // namespace envmap::server::testing

@@ -18,9 +18,6 @@ namespace envmap::server {
 namespace {
 
 using testing::contains;
-using testing::KioskProcess;
-using testing::NotifyHarness;
-using testing::TempDir;
 using testing::TestClient;
 namespace p = protocol;
 using namespace std::chrono_literals;
@@ -80,10 +77,10 @@ class Daemon {
     a.insert(a.end(), backend_args.begin(), backend_args.end());
     return a;
   }
-  TempDir dir_;
-  NotifyHarness notify_;
+  testing::TempDir dir_;
+  testing::NotifyHarness notify_;
   std::string socket_;
-  KioskProcess process_;
+  testing::KioskProcess process_;
 };
 
 TEST(EnvmapdBackendFallback, FallbackIsLoggedInTheStatusAndInHelloReply) {

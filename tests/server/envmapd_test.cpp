@@ -108,6 +108,47 @@ class Envmapd : public ::testing::Test {
     c.send(p::GetStats{}, 999);
     return c.expect<p::StatsReply>(999);
   }
+  // Asks for the stats on `c` until it is the daemon's only client, at most `tries` times `every` apart
+  // (the daemon closes what other clients left on its loop, a little after they hang up); the last
+  // stats into `last`, when given, for the caller to check.
+  void wait_until_only_client(TestClient& c, int tries, std::chrono::milliseconds every,
+                              std::optional<p::StatsReply>* last = nullptr) {
+    for (int i = 0; i < tries; ++i) {
+      std::optional<p::StatsReply> s = stats(c);
+      ASSERT_TRUE(s);
+      if (last) *last = s;
+      if (s->clients_connected == 1) return;
+      std::this_thread::sleep_for(every);
+    }
+  }
+  // Renders `view` as request `id` on `c`: the frame, which must come, into `frame`.
+  static void render(TestClient& c, const p::Render& view, uint64_t id, std::optional<p::RenderedFrame>& frame) {
+    ASSERT_TRUE(c.send(view, id));
+    frame = c.expect<p::RenderedFrame>(id);
+    ASSERT_TRUE(frame);
+  }
+  // Uploads `environment` as request `id`, which must be acknowledged, then renders `view` as `id + 1`
+  // into `frame`: how the environment tests get the frame of each environment they compare.
+  static void upload_then_render(TestClient& c, const p::UploadEnvironment& environment, const p::Render& view,
+                                 uint64_t id, std::optional<p::RenderedFrame>& frame) {
+    ASSERT_TRUE(c.send(environment, id));
+    ASSERT_TRUE(c.expect<p::Ack>(id));
+    ASSERT_NO_FATAL_FAILURE(render(c, view, id + 1, frame));
+  }
+  // The next reply on `c`, which must be an error reply: into `error`, and the id of the request it
+  // answers into `request_id` when given, for the tests of refused requests to check.
+  static void next_error_reply(TestClient& c, p::ErrorReply& error, uint64_t* request_id = nullptr) {
+    std::optional<Received> r = c.receive();
+    ASSERT_TRUE(r && r->reply);
+    const auto* e = std::get_if<p::ErrorReply>(&*r->reply);
+    ASSERT_TRUE(e);
+    error = *e;
+    if (request_id) *request_id = r->header.request_id;
+  }
+  // Whether `c` still answers a ping (request `id`): the connection survived what came before.
+  static bool pings(TestClient& c, uint64_t id) {
+    return c.send(p::Ping{.payload = id}, id) && c.expect<p::Pong>(id).has_value();
+  }
   Reference reference_;
   DaemonProcess daemon_;
 };
@@ -175,15 +216,13 @@ TEST_F(Envmapd, AnEyeOnAMeshVertexIsTheRequestsFault) {
   const glm::vec3 pole = reference_.mirror().mesh.positions[0];
   ASSERT_TRUE(
       c.send(p::GetUvs{.eye = {pole.x, pole.y, pole.z}, .cull_backfaces = false, .face_size = 64, .gutter = 2}, 3));
-  std::optional<Received> r = c.receive();
-  ASSERT_TRUE(r && r->reply);
-  const auto* e = std::get_if<p::ErrorReply>(&*r->reply);
-  ASSERT_TRUE(e);
-  EXPECT_EQ(r->header.request_id, 3u);
-  EXPECT_EQ(e->code, p::ErrorCode::InvalidField);
-  EXPECT_NE(e->message.find("vertex 0"), std::string::npos) << e->message;
-  ASSERT_TRUE(c.send(p::Ping{.payload = 4}, 4));
-  EXPECT_TRUE(c.expect<p::Pong>(4));
+  p::ErrorReply e;
+  uint64_t id = 0;
+  ASSERT_NO_FATAL_FAILURE(next_error_reply(c, e, &id));
+  EXPECT_EQ(id, 3u);
+  EXPECT_EQ(e.code, p::ErrorCode::InvalidField);
+  EXPECT_NE(e.message.find("vertex 0"), std::string::npos) << e.message;
+  EXPECT_TRUE(pings(c, 4));
 }
 
 TEST_F(Envmapd, DeliversLargeFramesAsASealedMemfd) {
@@ -274,12 +313,7 @@ TEST_F(Envmapd, HostileInputIsContainedAndLeavesNoDescriptorsBehind) {
   ASSERT_TRUE(good.send(p::Ping{.payload = 1}, 100));
   ASSERT_TRUE(good.expect<p::Pong>(100));
   // The start-up probe's connection may still be closing: measure once only this client is left.
-  for (int i = 0; i < 200; ++i) {
-    std::optional<p::StatsReply> s = stats(good);
-    ASSERT_TRUE(s);
-    if (s->clients_connected == 1) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  ASSERT_NO_FATAL_FAILURE(wait_until_only_client(good, 200, std::chrono::milliseconds(10)));
   const int baseline = daemon_.fd_count();
   ASSERT_GT(baseline, 0);
 
@@ -393,12 +427,7 @@ TEST_F(Envmapd, HostileClientsLeaveNoMemoryBehind) {
     ASSERT_TRUE(good.send(p::Ping{.payload = 5}, 300));
     ASSERT_TRUE(good.expect<p::Pong>(300));
     bad.clear();
-    for (int i = 0; i < 200; ++i) {
-      std::optional<p::StatsReply> st = stats(good);
-      ASSERT_TRUE(st);
-      if (st->clients_connected == 1) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    ASSERT_NO_FATAL_FAILURE(wait_until_only_client(good, 200, std::chrono::milliseconds(10)));
   };
   round();
   round();
@@ -423,9 +452,8 @@ p::EnvironmentImage raw_image(const Image& image) {
 TEST_F(Envmapd, UploadedEnvironmentsInEveryLayoutReplaceTheRoom) {
   TestClient c = client();
   const p::Render view = pose(0.6f);
-  ASSERT_TRUE(c.send(view, 1));
-  std::optional<p::RenderedFrame> room = c.expect<p::RenderedFrame>(1);
-  ASSERT_TRUE(room);
+  std::optional<p::RenderedFrame> room;
+  ASSERT_NO_FATAL_FAILURE(render(c, view, 1, room));
 
   // The room's walls with their colours swapped around: a different environment of the same size.
   std::array<Image, 6> faces = make_wall_textures(32);
@@ -433,11 +461,8 @@ TEST_F(Envmapd, UploadedEnvironmentsInEveryLayoutReplaceTheRoom) {
   std::swap(faces[2], faces[3]);
   p::UploadEnvironment six{.layout = p::EnvironmentLayout::SixFaces};
   for (const Image& f : faces) six.images.push_back(raw_image(f));
-  ASSERT_TRUE(c.send(six, 2));
-  ASSERT_TRUE(c.expect<p::Ack>(2));
-  ASSERT_TRUE(c.send(view, 3));
-  std::optional<p::RenderedFrame> from_six = c.expect<p::RenderedFrame>(3);
-  ASSERT_TRUE(from_six);
+  std::optional<p::RenderedFrame> from_six;
+  ASSERT_NO_FATAL_FAILURE(upload_then_render(c, six, view, 2, from_six));
   EXPECT_NE(from_six->inline_data, room->inline_data);
 
   Result<Image> grid = io::layout_from_faces(faces, io::CubeLayout::Grid3x2);
@@ -447,22 +472,16 @@ TEST_F(Envmapd, UploadedEnvironmentsInEveryLayoutReplaceTheRoom) {
   p::UploadEnvironment one{.layout = p::EnvironmentLayout::Grid3x2};
   one.images.push_back(
       p::EnvironmentImage{.format = p::ImageFormat::Png, .width = 96, .height = 64, .data = png.value()});
-  ASSERT_TRUE(c.send(one, 4));
-  ASSERT_TRUE(c.expect<p::Ack>(4));
-  ASSERT_TRUE(c.send(view, 5));
-  std::optional<p::RenderedFrame> from_grid = c.expect<p::RenderedFrame>(5);
-  ASSERT_TRUE(from_grid);
+  std::optional<p::RenderedFrame> from_grid;
+  ASSERT_NO_FATAL_FAILURE(upload_then_render(c, one, view, 4, from_grid));
   EXPECT_EQ(from_grid->inline_data, from_six->inline_data);
 
   Result<Image> cross = io::layout_from_faces(faces, io::CubeLayout::HorizontalCross);
   ASSERT_TRUE(cross);
   p::UploadEnvironment crossed{.layout = p::EnvironmentLayout::HorizontalCross};
   crossed.images.push_back(raw_image(cross.value()));
-  ASSERT_TRUE(c.send(crossed, 6));
-  ASSERT_TRUE(c.expect<p::Ack>(6));
-  ASSERT_TRUE(c.send(view, 7));
-  std::optional<p::RenderedFrame> from_cross = c.expect<p::RenderedFrame>(7);
-  ASSERT_TRUE(from_cross);
+  std::optional<p::RenderedFrame> from_cross;
+  ASSERT_NO_FATAL_FAILURE(upload_then_render(c, crossed, view, 6, from_cross));
   EXPECT_EQ(from_cross->inline_data, from_six->inline_data);
 
   // A 3x2 image whose cells are not square is an error reply; the connection keeps working.
@@ -470,13 +489,11 @@ TEST_F(Envmapd, UploadedEnvironmentsInEveryLayoutReplaceTheRoom) {
   p::UploadEnvironment bad{.layout = p::EnvironmentLayout::Grid3x2};
   bad.images.push_back(raw_image(wrong));
   ASSERT_TRUE(c.send(bad, 8));
-  std::optional<Received> r = c.receive();
-  ASSERT_TRUE(r && r->reply);
-  const auto* e = std::get_if<p::ErrorReply>(&*r->reply);
-  ASSERT_TRUE(e);
-  EXPECT_EQ(r->header.request_id, 8u);
-  ASSERT_TRUE(c.send(p::Ping{.payload = 9}, 9));
-  EXPECT_TRUE(c.expect<p::Pong>(9));
+  p::ErrorReply e;
+  uint64_t id = 0;
+  ASSERT_NO_FATAL_FAILURE(next_error_reply(c, e, &id));
+  EXPECT_EQ(id, 8u);
+  EXPECT_TRUE(pings(c, 9));
 }
 
 TEST_F(Envmapd, AStalledClientDoesNotHoldUpOthersAndIsDisconnected) {
@@ -495,12 +512,7 @@ TEST_F(Envmapd, AStalledClientDoesNotHoldUpOthersAndIsDisconnected) {
   }
   // The stall timeout (1.5 s here) disconnects the client whose replies make no progress.
   std::optional<p::StatsReply> s;
-  for (int i = 0; i < 100; ++i) {
-    s = stats(good);
-    ASSERT_TRUE(s);
-    if (s->clients_connected == 1) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  ASSERT_NO_FATAL_FAILURE(wait_until_only_client(good, 100, std::chrono::milliseconds(50), &s));
   EXPECT_EQ(s->clients_connected, 1u);
   EXPECT_LT(s->frames_rendered, 30u + 4u) << "the stalled client's backlog was not all rendered";
 }
@@ -510,17 +522,15 @@ TEST_F(Envmapd, SighupReloadsTheConfiguredScene) {
   const p::Render m = pose(0.6f);
   ASSERT_TRUE(c.send(p::SelectScene{.object = p::TorusParams{}, .room_half_size = 5.0f}, 2));
   ASSERT_TRUE(c.expect<p::Ack>(2));
-  ASSERT_TRUE(c.send(m, 3));
-  std::optional<p::RenderedFrame> torus = c.expect<p::RenderedFrame>(3);
-  ASSERT_TRUE(torus);
+  std::optional<p::RenderedFrame> torus;
+  ASSERT_NO_FATAL_FAILURE(render(c, m, 3, torus));
   const Image sphere = reference_.render(m);
   EXPECT_NE(torus->inline_data, sphere.rgba);
   daemon_.signal(SIGHUP);
   // The reload happens on the daemon's loop; a later ping is answered after it.
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  ASSERT_TRUE(c.send(m, 4));
-  std::optional<p::RenderedFrame> after = c.expect<p::RenderedFrame>(4);
-  ASSERT_TRUE(after);
+  std::optional<p::RenderedFrame> after;
+  ASSERT_NO_FATAL_FAILURE(render(c, m, 4, after));
   EXPECT_EQ(after->inline_data, sphere.rgba);
 }
 
@@ -560,44 +570,32 @@ TEST_F(Envmapd, HdrEnvironmentsAreToneMappedOnVersionTwoAndUnknownOnVersionOne) 
   p::UploadEnvironment upload{.layout = p::EnvironmentLayout::Strip6x1, .images = {}, .exposure_stops = -1.0f};
   upload.images.push_back(
       p::EnvironmentImage{.format = p::ImageFormat::RadianceHdr, .width = 96, .height = 16, .data = hdr});
-  ASSERT_TRUE(c.send(upload, 2));
-  ASSERT_TRUE(c.expect<p::Ack>(2));
-  ASSERT_TRUE(c.send(view, 3));
-  std::optional<p::RenderedFrame> from_hdr = c.expect<p::RenderedFrame>(3);
-  ASSERT_TRUE(from_hdr);
+  std::optional<p::RenderedFrame> from_hdr;
+  ASSERT_NO_FATAL_FAILURE(upload_then_render(c, upload, view, 2, from_hdr));
 
   io::DecodeOptions options;
   options.tone.exposure_stops = -1.0f;
   const Image mapped = io::decode_image(hdr.data(), hdr.size(), "strip", options).value();
   p::UploadEnvironment raw{.layout = p::EnvironmentLayout::Strip6x1};
   raw.images.push_back(raw_image(mapped));
-  ASSERT_TRUE(c.send(raw, 4));
-  ASSERT_TRUE(c.expect<p::Ack>(4));
-  ASSERT_TRUE(c.send(view, 5));
-  std::optional<p::RenderedFrame> from_raw = c.expect<p::RenderedFrame>(5);
-  ASSERT_TRUE(from_raw);
+  std::optional<p::RenderedFrame> from_raw;
+  ASSERT_NO_FATAL_FAILURE(upload_then_render(c, raw, view, 4, from_raw));
   EXPECT_EQ(from_hdr->inline_data, from_raw->inline_data);
 
   upload.exposure_stops = 2.0f;
-  ASSERT_TRUE(c.send(upload, 6));
-  ASSERT_TRUE(c.expect<p::Ack>(6));
-  ASSERT_TRUE(c.send(view, 7));
-  std::optional<p::RenderedFrame> brighter = c.expect<p::RenderedFrame>(7);
-  ASSERT_TRUE(brighter);
+  std::optional<p::RenderedFrame> brighter;
+  ASSERT_NO_FATAL_FAILURE(upload_then_render(c, upload, view, 6, brighter));
   EXPECT_NE(brighter->inline_data, from_hdr->inline_data);
 
   // Cut short: refused, and the environment is the last good one.
   upload.images[0].data.resize(hdr.size() - 40);
   ASSERT_TRUE(c.send(upload, 8));
-  std::optional<Received> r = c.receive();
-  ASSERT_TRUE(r && r->reply);
-  const auto* e = std::get_if<p::ErrorReply>(&*r->reply);
-  ASSERT_TRUE(e);
-  EXPECT_EQ(e->code, p::ErrorCode::ImageDecodeFailed);
-  EXPECT_EQ(e->message.rfind("upload_environment.images[0]: Radiance HDR: truncated", 0), 0u) << e->message;
-  ASSERT_TRUE(c.send(view, 9));
-  std::optional<p::RenderedFrame> after = c.expect<p::RenderedFrame>(9);
-  ASSERT_TRUE(after);
+  p::ErrorReply e;
+  ASSERT_NO_FATAL_FAILURE(next_error_reply(c, e));
+  EXPECT_EQ(e.code, p::ErrorCode::ImageDecodeFailed);
+  EXPECT_EQ(e.message.rfind("upload_environment.images[0]: Radiance HDR: truncated", 0), 0u) << e.message;
+  std::optional<p::RenderedFrame> after;
+  ASSERT_NO_FATAL_FAILURE(render(c, view, 9, after));
   EXPECT_EQ(after->inline_data, brighter->inline_data);
 
   // Version 1: format 2 is unknown there, exactly like format 9.
@@ -609,14 +607,10 @@ TEST_F(Envmapd, HdrEnvironmentsAreToneMappedOnVersionTwoAndUnknownOnVersionOne) 
   std::vector<uint8_t> bytes = p::encode(raw, 10);
   bytes[p::kHeaderSize + 8] = 2;
   ASSERT_TRUE(old.send_raw(bytes));
-  r = old.receive();
-  ASSERT_TRUE(r && r->reply);
-  e = std::get_if<p::ErrorReply>(&*r->reply);
-  ASSERT_TRUE(e);
-  EXPECT_EQ(e->code, p::ErrorCode::InvalidField);
-  EXPECT_EQ(e->message, "upload_environment: images[0].format = 2 is not a known value");
-  ASSERT_TRUE(old.send(p::Ping{.payload = 11}, 11));
-  EXPECT_TRUE(old.expect<p::Pong>(11));
+  ASSERT_NO_FATAL_FAILURE(next_error_reply(old, e));
+  EXPECT_EQ(e.code, p::ErrorCode::InvalidField);
+  EXPECT_EQ(e.message, "upload_environment: images[0].format = 2 is not a known value");
+  EXPECT_TRUE(pings(old, 11));
 }
 
 }  // namespace

@@ -110,6 +110,19 @@ std::optional<protocol::ErrorReply> next_error(TestClient& c, uint64_t* request_
   return *e;
 }
 
+// What a connection the transport turns away gets: one error frame of `code` for no request (id 0),
+// its message naming the `limit` that refused it, then the close. The tests of the admission limits
+// and the hello timeout check it this way.
+void expect_turned_away(TestClient& c, ErrorCode code, const std::string& limit) {
+  uint64_t id = 99;
+  std::optional<protocol::ErrorReply> e = next_error(c, &id);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->code, code);
+  EXPECT_EQ(id, 0u);
+  EXPECT_NE(e->message.find(limit), std::string::npos) << e->message;
+  EXPECT_TRUE(c.wait_closed());
+}
+
 // A frame's header alone: the body, if any, is sent later (or never).
 std::vector<uint8_t> header_bytes(MessageType type, uint32_t body_length, uint64_t request_id,
                                   uint16_t version = protocol::kFrameVersion) {
@@ -144,13 +157,7 @@ TEST(Transport, PastMaxClientsANewConnectionGetsOneBusyFrameAndIsClosed) {
   ASSERT_TRUE(pings(b, 2));
 
   TestClient c = h.connect();
-  uint64_t id = 99;
-  std::optional<protocol::ErrorReply> e = next_error(c, &id);
-  ASSERT_TRUE(e);
-  EXPECT_EQ(e->code, ErrorCode::Busy);
-  EXPECT_EQ(id, 0u);
-  EXPECT_NE(e->message.find("max_clients"), std::string::npos) << e->message;
-  EXPECT_TRUE(c.wait_closed());
+  ASSERT_NO_FATAL_FAILURE(expect_turned_away(c, ErrorCode::Busy, "max_clients"));
   EXPECT_EQ(h.sink().closed.load(), 0);  // a refused connection never was a session
 
   // The ones served are not disturbed, and a slot that frees up is taken again.
@@ -169,11 +176,7 @@ TEST(Transport, PastMaxConnectionsPerPeerANewConnectionIsRefusedNamingTheLimit) 
   TestClient a = h.connect();
   ASSERT_TRUE(pings(a, 1));
   TestClient b = h.connect();
-  std::optional<protocol::ErrorReply> e = next_error(b);
-  ASSERT_TRUE(e);
-  EXPECT_EQ(e->code, ErrorCode::Busy);
-  EXPECT_NE(e->message.find("max_connections_per_peer"), std::string::npos) << e->message;
-  EXPECT_TRUE(b.wait_closed());
+  ASSERT_NO_FATAL_FAILURE(expect_turned_away(b, ErrorCode::Busy, "max_connections_per_peer"));
   EXPECT_TRUE(pings(a, 2));
 }
 
@@ -187,13 +190,7 @@ TEST(Transport, NoHelloWithinTheHelloTimeoutIsAnErrorThenTheConnectionCloses) {
   ASSERT_TRUE(greeted.expect<protocol::Ack>(1));
 
   TestClient silent = h.connect();
-  uint64_t id = 99;
-  std::optional<protocol::ErrorReply> e = next_error(silent, &id);
-  ASSERT_TRUE(e);
-  EXPECT_EQ(e->code, ErrorCode::HelloRequired);
-  EXPECT_EQ(id, 0u);
-  EXPECT_NE(e->message.find("hello_timeout"), std::string::npos) << e->message;
-  EXPECT_TRUE(silent.wait_closed());
+  ASSERT_NO_FATAL_FAILURE(expect_turned_away(silent, ErrorCode::HelloRequired, "hello_timeout"));
   EXPECT_TRUE(eventually([&] { return h.sink().closed.load() == 1; }));
 
   // The connection that said hello in time stays.

@@ -1,6 +1,6 @@
 """A client of envmapd, the environment-mapping render daemon, in one module and its generated table of
-the wire's fields (_wire_schema.py; standard library only; typed throughout and shipped with py.typed,
-so mypy --strict checks the programs that use it).
+the wire's fields (_wire_schema.json, package data; standard library only; typed throughout and shipped
+with py.typed, so mypy --strict checks the programs that use it).
 
 It implements protocol/SPEC.md (versions 1 and 2) by itself: framing, every request the daemon takes and
 every reply it sends, with the lengths and counts of each reply checked against limits before use.
@@ -30,6 +30,8 @@ import collections
 import dataclasses
 import enum
 import fcntl
+import importlib.resources
+import json
 import mmap
 import os
 import socket
@@ -37,8 +39,6 @@ import struct
 import sys
 import time
 from typing import Any, Callable, Deque, Dict, List, Mapping, Optional, Sequence, Tuple, Union
-
-from ._wire_schema import FIELDS as _WIRE_FIELDS
 
 MIN_PROTOCOL_VERSION = 1
 # version 2: v1 plus release_frame, get_resources, keep_mesh, get_atlas, events; version 3: render and
@@ -314,9 +314,22 @@ _WIRE_FORMATS = {"u32": "I", "reserved": "I", "u64": "Q", "f32": "f", "bool": "I
                  "vec3": "3f", "mat4": "16f"}
 
 
+def _load_wire_schema() -> Dict[str, Tuple[Tuple[str, str, int, int], ...]]:
+    """Each message's fixed fields in wire order, (name, type, offset, since), from _wire_schema.json:
+    envmap_protocol_dump --wire-schema writes it from the C++ codec's schema. A table two languages share
+    is data, so it is JSON rather than generated Python; importlib.resources finds it wherever the package
+    is installed (it ships as package data)."""
+    text = importlib.resources.files(__name__).joinpath("_wire_schema.json").read_text(encoding="utf-8")
+    return {message: tuple((f["name"], f["type"], f["offset"], f["since"]) for f in fields)
+            for message, fields in json.loads(text)["messages"].items()}
+
+
+_WIRE_FIELDS = _load_wire_schema()
+
+
 def _wire_layout(message: str, version: int) -> List[Tuple[str, str]]:
     """The fixed fields (name, type) of `message` in the layout of protocol `version`, from the C++ codec's
-    schema (_wire_schema.py): the one description of them both encoders and decoders read."""
+    schema (_wire_schema.json): the one description of them both encoders and decoders read."""
     return [(name, kind) for name, kind, _, since in _WIRE_FIELDS[message] if since <= version]
 
 
@@ -598,6 +611,16 @@ class _Body:
     def end(self) -> None:
         if self.pos != len(self.data):
             raise ProtocolError(f"{self.name}: {len(self.data) - self.pos} trailing bytes")
+
+
+def _fixed_body(data: bytes, message: str) -> Dict[str, Any]:
+    """The fields of a body that is only `message`'s fixed fields (event, resources, pong, mesh_uploaded):
+    read by name, with nothing after them. Those decoders differ only in what they check and build from
+    the fields, so the reading is written once."""
+    b = _Body(data, message)
+    values = b.fields(message)
+    b.end()
+    return values
 
 
 def _utf8(raw: memoryview, what: str) -> str:
@@ -882,9 +905,7 @@ def decode_atlas(body: bytes, flags: int, limits: Limits = Limits()) -> Atlas:
 
 
 def decode_event(body: bytes) -> Event:
-    b = _Body(body, "event")
-    f = b.fields("event")
-    b.end()
+    f = _fixed_body(body, "event")
     if f["kind"] > EventKind.SHUTTING_DOWN:
         raise ProtocolError(f"event: kind {f['kind']}")
     return Event(f["kind"], f["faces"], f["generation"])
@@ -930,24 +951,16 @@ def decode_stats(body: bytes, version: int = 1) -> Dict[str, int]:
 
 
 def decode_resources(body: bytes) -> Resources:
-    b = _Body(body, "resources")
-    values = b.fields("resources")
-    b.end()
-    return Resources(**values)
+    return Resources(**_fixed_body(body, "resources"))
 
 
 def _decode_pong(body: bytes) -> int:
-    b = _Body(body, "pong")
-    payload = int(b.fields("pong")["payload"])
-    b.end()
-    return payload
+    return int(_fixed_body(body, "pong")["payload"])
 
 
 def _decode_mesh_id(body: bytes) -> Tuple[int, int]:
-    b = _Body(body, "mesh_uploaded")
-    f = b.fields("mesh_uploaded")
+    f = _fixed_body(body, "mesh_uploaded")
     index, generation = f["index"], f["generation"]
-    b.end()
     if generation == 0:
         raise ProtocolError("mesh_uploaded: generation 0")
     return index, generation

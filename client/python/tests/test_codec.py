@@ -9,7 +9,6 @@ import subprocess
 import pytest
 
 import envmapd_client as ec
-from envmapd_client import _wire_schema
 
 
 def test_hello_matches_spec_example(examples):
@@ -213,21 +212,21 @@ def test_message_types_match_the_cxx_table():
 
 
 def test_wire_schema_is_the_cxx_codecs():
-    # The fixed fields every encoder and decoder of this package reads come from _wire_schema.py, which
+    # The fixed fields every encoder and decoder of this package reads come from _wire_schema.json, which
     # envmap_protocol_dump --wire-schema prints from the C++ codec's schema: the committed file must be
-    # exactly that output (regenerate it with the command in its header).
+    # exactly that output (regenerate it with the command in its "$comment").
     tool = os.environ.get("ENVMAP_PROTOCOL_DUMP")
     if not tool:
         pytest.skip("ENVMAP_PROTOCOL_DUMP is not set (ctest sets it)")
-    out = subprocess.run([tool, "--wire-schema"], check=True, capture_output=True, text=True).stdout
-    committed = pathlib.Path(ec.__file__).with_name("_wire_schema.py").read_text()
-    assert committed == out, "client/python/envmapd_client/_wire_schema.py is stale: regenerate it"
+    out = subprocess.run([tool, "--wire-schema"], check=True, capture_output=True, encoding="utf-8").stdout
+    committed = pathlib.Path(ec.__file__).with_name("_wire_schema.json").read_text(encoding="utf-8")
+    assert committed == out, "client/python/envmapd_client/_wire_schema.json is stale: regenerate it"
 
 
 def test_wire_schema_lays_fields_end_to_end():
     # Each field starts where the previous one ended, and each version's layout is a prefix of the next.
     sizes = {"u32": 4, "reserved": 4, "u64": 8, "f32": 4, "bool": 4, "enum": 4, "vec2": 8, "vec3": 12, "mat4": 64}
-    for message, fields in _wire_schema.FIELDS.items():
+    for message, fields in ec._WIRE_FIELDS.items():
         offset, since = 0, 0
         for name, kind, at, field_since in fields:
             assert at == offset, (message, name)

@@ -63,6 +63,7 @@ def test_the_installed_package_is_typed_and_is_the_one_imported(installed: pathl
     module = pathlib.Path(r.stdout.strip())
     assert module.is_relative_to(installed.parent.parent), f"imported {module}, not the virtual environment's copy"
     assert (module.parent / "py.typed").is_file(), "py.typed was not installed"
+    assert (module.parent / "_wire_schema.json").is_file(), "_wire_schema.json (package data) was not installed"
 
 
 def test_the_readme_example_saves_a_frame_and_an_atlas(installed: pathlib.Path, daemon: str,

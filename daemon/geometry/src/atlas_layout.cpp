@@ -3,21 +3,22 @@
 #include <algorithm>
 #include <string>
 
+#include "common/enum_names.h"
+
 namespace envmap {
 
-std::string_view arrangement_name(AtlasArrangement a) {
-  switch (a) {
-    case AtlasArrangement::Grid3x2: return "3x2";
-    case AtlasArrangement::Strip6x1: return "6x1";
-    case AtlasArrangement::HorizontalCross: return "cross";
-  }
-  return "?";
-}
+namespace {
+
+constexpr EnumName<AtlasArrangement> kArrangementNames[] = {{AtlasArrangement::Grid3x2, "3x2"},
+                                                            {AtlasArrangement::Strip6x1, "6x1"},
+                                                            {AtlasArrangement::HorizontalCross, "cross"}};
+
+}  // namespace
+
+std::string_view arrangement_name(AtlasArrangement a) { return name_of(kArrangementNames, a, "?"); }
 
 Result<AtlasArrangement> parse_arrangement(std::string_view name) {
-  for (AtlasArrangement a : {AtlasArrangement::Grid3x2, AtlasArrangement::Strip6x1, AtlasArrangement::HorizontalCross})
-    if (name == arrangement_name(a)) return a;
-  return Error{"unknown atlas layout '" + std::string(name) + "' (expected 3x2, 6x1 or cross)"};
+  return parse_name(kArrangementNames, name, "atlas layout");
 }
 
 Status AtlasLayout::validate() const {

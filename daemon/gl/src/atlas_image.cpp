@@ -25,25 +25,20 @@ glm::dvec2 edge_point(FaceEdge e, double along) {
 // Which edge of a face a point with these (s, t) lies on, and the coordinate along it.
 bool edge_of(glm::dvec2 st, FaceEdge& e, double& along) {
   constexpr double kEps = 1e-9;
-  if (std::abs(st.x) < kEps) {
-    e = FaceEdge::SMin;
-    along = st.y;
-    return true;
-  }
-  if (std::abs(st.x - 1.0) < kEps) {
-    e = FaceEdge::SMax;
-    along = st.y;
-    return true;
-  }
-  if (std::abs(st.y) < kEps) {
-    e = FaceEdge::TMin;
-    along = st.x;
-    return true;
-  }
-  if (std::abs(st.y - 1.0) < kEps) {
-    e = FaceEdge::TMax;
-    along = st.x;
-    return true;
+  // Each edge: the coordinate that is constant along it (0: s, 1: t) and its value there.
+  struct Side {
+    int fixed;
+    double value;
+    FaceEdge edge;
+  };
+  constexpr Side kSides[] = {
+      {0, 0.0, FaceEdge::SMin}, {0, 1.0, FaceEdge::SMax}, {1, 0.0, FaceEdge::TMin}, {1, 1.0, FaceEdge::TMax}};
+  for (const Side& side : kSides) {
+    if (std::abs(st[side.fixed] - side.value) < kEps) {
+      e = side.edge;
+      along = st[1 - side.fixed];
+      return true;
+    }
   }
   return false;
 }

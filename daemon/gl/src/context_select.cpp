@@ -5,6 +5,7 @@
 
 #include "backends.h"
 #include "common/log.h"
+#include "driver_pinning.h"
 #include "gl/context.h"
 
 namespace envmap::gl {
@@ -69,6 +70,7 @@ Result<std::unique_ptr<Context>> create_context(const ContextOptions& options) {
   BackendSelection selection{.requested = options.backend, .failed = {}};
   for (size_t i = first; i < last; ++i) {
     Result<std::unique_ptr<Context>> ctx = kBackends[i].create(options);
+    pin_gl_driver_for_leak_check();  // a failed attempt may have loaded a driver too
     if (ctx) {
       ctx.value()->selection_ = selection;
       if (selection.fell_back())

@@ -115,12 +115,17 @@ Status AtlasTexture::update_faces(const GlApi& gl, const CubeFaces& faces, FaceM
   return check_gl(gl, "updating atlas faces");
 }
 
-Status AtlasTexture::set_trilinear(const GlApi& gl, bool trilinear) {
-  return switch_min_filter(gl, GL_TEXTURE_2D, texture_, has_mipmaps(), trilinear_, trilinear);
+Status EnvironmentTexture::set_trilinear(const GlApi& gl, bool trilinear) {
+  return switch_min_filter(gl, target_, texture_, has_mipmaps(), trilinear_, trilinear);
+}
+
+void EnvironmentTexture::delete_texture(const GlApi& gl) {
+  if (texture_ != 0) gl.DeleteTextures(1, &texture_);
+  texture_ = 0;
 }
 
 void AtlasTexture::release(const GlApi& gl) {
-  if (texture_ != 0) gl.DeleteTextures(1, &texture_);
+  delete_texture(gl);
   abandon();
 }
 
@@ -166,12 +171,8 @@ Status CubeMapTexture::update_faces(const GlApi& gl, const CubeFaces& faces, Fac
   return check_gl(gl, "updating cube-map faces");
 }
 
-Status CubeMapTexture::set_trilinear(const GlApi& gl, bool trilinear) {
-  return switch_min_filter(gl, GL_TEXTURE_CUBE_MAP, texture_, has_mipmaps(), trilinear_, trilinear);
-}
-
 void CubeMapTexture::release(const GlApi& gl) {
-  if (texture_ != 0) gl.DeleteTextures(1, &texture_);
+  delete_texture(gl);
   abandon();
 }
 

@@ -1,28 +1,20 @@
 #include "gl/render_mode.h"
 
-#include <string>
+#include "common/enum_names.h"
 
 namespace envmap::gl {
 
-std::string_view mode_name(RenderMode mode) {
-  switch (mode) {
-    case RenderMode::Atlas: return "atlas";
-    case RenderMode::AtlasProj: return "atlas-proj";
-    case RenderMode::CubemapVertex: return "cubemap-vertex";
-    case RenderMode::CubemapPixel: return "cubemap-pixel";
-    case RenderMode::Spheremap: return "spheremap";
-    case RenderMode::Raytrace: return "raytrace";
-  }
-  return "?";
-}
+namespace {
 
-Result<RenderMode> parse_mode(std::string_view name) {
-  for (RenderMode m : kAllRenderModes)
-    if (mode_name(m) == name) return m;
-  std::string known;
-  for (RenderMode m : kAllRenderModes) known += (known.empty() ? "" : ", ") + std::string(mode_name(m));
-  return Error{"unknown render mode '" + std::string(name) + "' (known: " + known + ")"};
-}
+// The names of envmap-render's --mode: the wire's (common/render_modes.h).
+constexpr EnumName<RenderMode> kModeNames[] = {ENVMAP_RENDER_MODES(ENVMAP_RENDER_MODE_NAME)};
+static_assert(std::size(kModeNames) == kAllRenderModes.size());
+
+}  // namespace
+
+std::string_view mode_name(RenderMode mode) { return name_of(kModeNames, mode, "?"); }
+
+Result<RenderMode> parse_mode(std::string_view name) { return parse_name(kModeNames, name, "render mode"); }
 
 bool mode_supports_box_projection(RenderMode mode) { return mode_samples_environment_textures(mode); }
 

@@ -422,6 +422,15 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
     gl.VertexAttribPointer(location, size, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
     gl.EnableVertexAttribArray(location);
   };
+  // The mirror's triangles, from a buffer that interleaves each vertex's position with one more
+  // vec3 (its normal or its reflection: 24 bytes a vertex).
+  auto draw_mirror = [&](GLuint vbo, GLuint second_attribute) {
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    attrib(sh::kAttrPosition, 3, 24, 0);
+    attrib(second_attribute, 3, 24, 12);
+    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
+    gl.DrawElements(GL_TRIANGLES, g.mirror_index_count, GL_UNSIGNED_INT, nullptr);
+  };
 
   switch (frame.mode) {
     case RenderMode::Atlas:
@@ -502,10 +511,7 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       gl.UseProgram(g.passes.cube_vertex.program);
       set_mat4(gl, g.passes.cube_vertex.view_proj, view_proj);
       gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
-      attrib(sh::kAttrPosition, 3, 24, 0);
-      attrib(sh::kAttrReflection, 3, 24, 12);
-      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
-      gl.DrawElements(GL_TRIANGLES, g.mirror_index_count, GL_UNSIGNED_INT, nullptr);
+      draw_mirror(g.reflection_vbo.name, sh::kAttrReflection);
       break;
     }
     case RenderMode::CubemapPixel: {
@@ -518,11 +524,7 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       set_vec3(gl, pass.box_max, box.max);
       set_vec3(gl, pass.box_centre, box.centre);
       gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
-      gl.BindBuffer(GL_ARRAY_BUFFER, g.mirror_vbo);
-      attrib(sh::kAttrPosition, 3, 24, 0);
-      attrib(sh::kAttrNormal, 3, 24, 12);
-      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
-      gl.DrawElements(GL_TRIANGLES, g.mirror_index_count, GL_UNSIGNED_INT, nullptr);
+      draw_mirror(g.mirror_vbo, sh::kAttrNormal);
       break;
     }
     case RenderMode::Spheremap: {
@@ -546,11 +548,7 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       set_mat4(gl, pass.view_proj, view_proj);
       set_mat4(gl, pass.view, view);
       gl.UniformMatrix3fv(pass.view_rotation, 1, GL_FALSE, glm::value_ptr(rotation));
-      gl.BindBuffer(GL_ARRAY_BUFFER, g.mirror_vbo);
-      attrib(sh::kAttrPosition, 3, 24, 0);
-      attrib(sh::kAttrNormal, 3, 24, 12);
-      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
-      gl.DrawElements(GL_TRIANGLES, g.mirror_index_count, GL_UNSIGNED_INT, nullptr);
+      draw_mirror(g.mirror_vbo, sh::kAttrNormal);
       break;
     }
     case RenderMode::Raytrace: break;  // refused in render()

@@ -13,22 +13,22 @@ constexpr std::string_view kFragmentPrologue =
     "#version 100\n#ifdef GL_FRAGMENT_PRECISION_HIGH\nprecision highp float;\n#else\nprecision mediump "
     "float;\n#endif\n";
 
-std::string shader_log(const GlApi& gl, GLuint shader) {
+// A shader's or a program's info log (the two have the same pair of queries), without the
+// trailing NUL and newlines some drivers add.
+template <class GetIv, class GetLog>
+std::string info_log(GLuint object, GetIv get_iv, GetLog get_log) {
   GLint length = 0;
-  gl.GetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+  get_iv(object, GL_INFO_LOG_LENGTH, &length);
   std::string text(static_cast<size_t>(length > 0 ? length : 0), '\0');
-  if (length > 0) gl.GetShaderInfoLog(shader, length, nullptr, text.data());
+  if (length > 0) get_log(object, length, nullptr, text.data());
   while (!text.empty() && (text.back() == '\0' || text.back() == '\n')) text.pop_back();
   return text;
 }
 
+std::string shader_log(const GlApi& gl, GLuint shader) { return info_log(shader, gl.GetShaderiv, gl.GetShaderInfoLog); }
+
 std::string program_log(const GlApi& gl, GLuint program) {
-  GLint length = 0;
-  gl.GetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
-  std::string text(static_cast<size_t>(length > 0 ? length : 0), '\0');
-  if (length > 0) gl.GetProgramInfoLog(program, length, nullptr, text.data());
-  while (!text.empty() && (text.back() == '\0' || text.back() == '\n')) text.pop_back();
-  return text;
+  return info_log(program, gl.GetProgramiv, gl.GetProgramInfoLog);
 }
 
 Result<GLuint> compile(const GlApi& gl, GLenum stage, std::string_view prologue, std::string_view source) {

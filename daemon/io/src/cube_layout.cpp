@@ -6,6 +6,7 @@
 #include <cstring>
 #include <string>
 
+#include "common/enum_names.h"
 #include "geometry/cube_face.h"
 
 namespace envmap::io {
@@ -58,23 +59,16 @@ void copy_cell(const Image& src, int src_x0, int src_y0, Image& dst, int dst_x0,
 
 }  // namespace
 
-std::string_view layout_name(CubeLayout layout) {
-  switch (layout) {
-    case CubeLayout::Auto: return "auto";
-    case CubeLayout::HorizontalCross: return "horizontal-cross";
-    case CubeLayout::VerticalCross: return "vertical-cross";
-    case CubeLayout::Strip6x1: return "strip-6x1";
-    case CubeLayout::Grid3x2: return "grid-3x2";
-  }
-  return "?";
-}
+constexpr EnumName<CubeLayout> kCubeLayoutNames[] = {{CubeLayout::Auto, "auto"},
+                                                     {CubeLayout::HorizontalCross, "horizontal-cross"},
+                                                     {CubeLayout::VerticalCross, "vertical-cross"},
+                                                     {CubeLayout::Strip6x1, "strip-6x1"},
+                                                     {CubeLayout::Grid3x2, "grid-3x2"}};
+
+std::string_view layout_name(CubeLayout layout) { return name_of(kCubeLayoutNames, layout, "?"); }
 
 Result<CubeLayout> parse_cube_layout(std::string_view name) {
-  for (CubeLayout l : {CubeLayout::Auto, CubeLayout::HorizontalCross, CubeLayout::VerticalCross, CubeLayout::Strip6x1,
-                       CubeLayout::Grid3x2})
-    if (name == layout_name(l)) return l;
-  return Error{"unknown cube layout \"" + std::string(name) +
-               "\" (auto, horizontal-cross, vertical-cross, strip-6x1, grid-3x2)"};
+  return parse_name(kCubeLayoutNames, name, "cube layout");
 }
 
 LayoutGrid layout_grid(CubeLayout layout) {

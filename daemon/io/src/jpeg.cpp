@@ -41,17 +41,44 @@ void install(ErrorManager& err) {
   err.message[0] = '\0';
 }
 
+// A failure found by us, not libjpeg.
+enum class Refusal { None, Dimensions, Cmyk, OutOfMemory };
+
 // What a decode produced; lives in the caller's frame, so the jump skips no destructor of it.
 struct DecodeState {
   const uint8_t* data;
   size_t size;
   Image* out;
-  std::string refusal;  // set for failures found by us, not libjpeg (dimensions, colour space)
+  Refusal refusal = Refusal::None;
+  JDIMENSION width = 0, height = 0;  // as the header declares them, for the refusal's message
 };
 
+// Out of line, so that decompress, which calls setjmp, builds no object a longjmp could clobber.
+[[gnu::noinline]] bool allocate_image(Image& out, JDIMENSION width, JDIMENSION height) {
+  try {
+    out = Image(static_cast<int>(width), static_cast<int>(height));
+    return true;
+  } catch (const std::bad_alloc&) {
+    return false;
+  }
+}
+
+std::string refusal_message(const DecodeState& state) {
+  const std::string size = std::to_string(state.width) + "x" + std::to_string(state.height);
+  switch (state.refusal) {
+    case Refusal::Dimensions:
+      return "declares " + size + " pixels; width and height must be in [1, " + std::to_string(kMaxImageDimension) +
+             "]";
+    case Refusal::Cmyk: return "CMYK JPEGs are not supported (convert to RGB)";
+    case Refusal::OutOfMemory: return "out of memory for " + size + " pixels";
+    case Refusal::None: break;
+  }
+  return {};
+}
+
 // Only trivially destructible objects are created between setjmp and a possible longjmp in this
-// function (cinfo, row pointers), so the jump skips no destructor. Returns false on failure, with
-// the message in err.message or state.refusal.
+// function (cinfo, row pointers), so the jump skips no destructor; the strings of a refusal are made
+// by the caller. Returns false on failure, with the message in err.message or state.refusal.
 bool decompress(ErrorManager& err, DecodeState& state) {
   jpeg_decompress_struct cinfo;
   cinfo.err = &err.base;
@@ -63,24 +90,21 @@ bool decompress(ErrorManager& err, DecodeState& state) {
   jpeg_mem_src(&cinfo, state.data, static_cast<unsigned long>(state.size));
   jpeg_read_header(&cinfo, TRUE);
   const JDIMENSION w = cinfo.image_width, h = cinfo.image_height;
+  state.width = w;
+  state.height = h;
   if (w < 1 || h < 1 || w > static_cast<JDIMENSION>(kMaxImageDimension) ||
-      h > static_cast<JDIMENSION>(kMaxImageDimension)) {
-    state.refusal = "declares " + std::to_string(w) + "x" + std::to_string(h) +
-                    " pixels; width and height must be in [1, " + std::to_string(kMaxImageDimension) + "]";
-    jpeg_destroy_decompress(&cinfo);
-    return false;
-  }
-  if (cinfo.jpeg_color_space == JCS_CMYK || cinfo.jpeg_color_space == JCS_YCCK) {
-    state.refusal = "CMYK JPEGs are not supported (convert to RGB)";
+      h > static_cast<JDIMENSION>(kMaxImageDimension))
+    state.refusal = Refusal::Dimensions;
+  else if (cinfo.jpeg_color_space == JCS_CMYK || cinfo.jpeg_color_space == JCS_YCCK)
+    state.refusal = Refusal::Cmyk;
+  if (state.refusal != Refusal::None) {
     jpeg_destroy_decompress(&cinfo);
     return false;
   }
   cinfo.out_color_space = JCS_EXT_RGBA;  // libjpeg-turbo writes RGBA with alpha 255 itself
   jpeg_start_decompress(&cinfo);
-  try {
-    *state.out = Image(static_cast<int>(w), static_cast<int>(h));
-  } catch (const std::bad_alloc&) {
-    state.refusal = "out of memory for " + std::to_string(w) + "x" + std::to_string(h) + " pixels";
+  if (!allocate_image(*state.out, w, h)) {
+    state.refusal = Refusal::OutOfMemory;
     jpeg_destroy_decompress(&cinfo);
     return false;
   }
@@ -136,9 +160,10 @@ Result<Image> decode_jpeg(const uint8_t* data, size_t size, std::string_view wha
   ErrorManager err;
   install(err);
   Image image;
-  DecodeState state{data, size, &image, {}};
+  DecodeState state{data, size, &image};
   if (!decompress(err, state))
-    return Error{who + ": JPEG: " + (state.refusal.empty() ? std::string(err.message) : state.refusal)};
+    return Error{who +
+                 ": JPEG: " + (state.refusal == Refusal::None ? std::string(err.message) : refusal_message(state))};
   return image;
 }
 

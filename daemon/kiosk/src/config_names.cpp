@@ -1,16 +1,15 @@
 #include <variant>
 
+#include "common/enum_names.h"
 #include "kiosk/config.h"
 
 namespace envmap::kiosk {
 
 std::string_view action_name(GpioAction a) {
-  switch (a) {
-    case GpioAction::NextScene: return "next-scene";
-    case GpioAction::NextPose: return "next-pose";
-    case GpioAction::ReloadEnvironment: return "reload-environment";
-  }
-  return "?";
+  static constexpr EnumName<GpioAction> names[] = {{GpioAction::NextScene, "next-scene"},
+                                                   {GpioAction::NextPose, "next-pose"},
+                                                   {GpioAction::ReloadEnvironment, "reload-environment"}};
+  return name_of(names, a, "?");
 }
 
 std::string_view output_mode_name(GpioOutputMode m) {

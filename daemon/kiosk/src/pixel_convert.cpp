@@ -41,6 +41,22 @@ size_t bytes_per_pixel(PixelLayout l) {
   }
 }
 
+// Where a packed RGB layout keeps its channels in memory. The names are DRM fourcc's, which name a
+// little-endian word from its high byte: XRGB8888 is B, G, R, X in memory; RGB888 is B, G, R.
+struct PackedChannels {
+  size_t bytes = 4;  // per pixel
+  size_t red = 0, blue = 2;
+  bool alpha = false;
+};
+
+PackedChannels packed_channels(PixelLayout l) {
+  const bool blue_first = l == PixelLayout::XRGB8888 || l == PixelLayout::ARGB8888 || l == PixelLayout::RGB888;
+  return {.bytes = bytes_per_pixel(l),
+          .red = blue_first ? size_t{2} : size_t{0},
+          .blue = blue_first ? size_t{0} : size_t{2},
+          .alpha = l == PixelLayout::ARGB8888 || l == PixelLayout::ABGR8888};
+}
+
 bool plane_fits(const Plane& p, size_t row_bytes, size_t rows) {
   return p.data && p.stride >= row_bytes && rows > 0 && p.size >= p.stride * (rows - 1) + row_bytes;
 }
@@ -61,6 +77,7 @@ Result<Image> convert_to_rgba(PixelLayout layout, int width, int height, const P
   if (layout == PixelLayout::NV12 && !plane_fits(planes[1], (w + 1) / 2 * 2, (h + 1) / 2))
     return Error{"camera frame: NV12 chroma plane too small"};
 
+  const PackedChannels packed = packed_channels(layout);
   Image out(width, height);
   for (size_t y = 0; y < h; ++y) {
     const uint8_t* row = planes[0].data + y * planes[0].stride;
@@ -68,27 +85,14 @@ Result<Image> convert_to_rgba(PixelLayout layout, int width, int height, const P
     for (size_t x = 0; x < w; ++x, dst += 4) {
       switch (layout) {
         case PixelLayout::XRGB8888:
-        case PixelLayout::ARGB8888: {
-          const uint8_t* p = row + 4 * x;
-          dst[0] = p[2], dst[1] = p[1], dst[2] = p[0];
-          dst[3] = layout == PixelLayout::ARGB8888 ? p[3] : 255;
-          break;
-        }
+        case PixelLayout::ARGB8888:
         case PixelLayout::XBGR8888:
-        case PixelLayout::ABGR8888: {
-          const uint8_t* p = row + 4 * x;
-          dst[0] = p[0], dst[1] = p[1], dst[2] = p[2];
-          dst[3] = layout == PixelLayout::ABGR8888 ? p[3] : 255;
-          break;
-        }
-        case PixelLayout::RGB888: {
-          const uint8_t* p = row + 3 * x;
-          dst[0] = p[2], dst[1] = p[1], dst[2] = p[0], dst[3] = 255;
-          break;
-        }
+        case PixelLayout::ABGR8888:
+        case PixelLayout::RGB888:
         case PixelLayout::BGR888: {
-          const uint8_t* p = row + 3 * x;
-          dst[0] = p[0], dst[1] = p[1], dst[2] = p[2], dst[3] = 255;
+          const uint8_t* p = row + packed.bytes * x;
+          dst[0] = p[packed.red], dst[1] = p[1], dst[2] = p[packed.blue];
+          dst[3] = packed.alpha ? p[3] : 255;
           break;
         }
         case PixelLayout::YUYV: {

@@ -3,18 +3,15 @@
 #include <cstdio>
 #include <utility>
 
+#include "common/enum_names.h"
+
 namespace envmap::server {
 
 std::string_view memory_use_name(MemoryUse use) {
-  switch (use) {
-    case MemoryUse::Meshes: return "meshes";
-    case MemoryUse::Scene: return "scene";
-    case MemoryUse::Input: return "input";
-    case MemoryUse::Output: return "output";
-    case MemoryUse::Memfd: return "memfd";
-    case MemoryUse::Work: return "work";
-  }
-  return "?";
+  static constexpr EnumName<MemoryUse> names[] = {{MemoryUse::Meshes, "meshes"}, {MemoryUse::Scene, "scene"},
+                                                  {MemoryUse::Input, "input"},   {MemoryUse::Output, "output"},
+                                                  {MemoryUse::Memfd, "memfd"},   {MemoryUse::Work, "work"}};
+  return name_of(names, use, "?");
 }
 
 std::string format_bytes(uint64_t bytes) {

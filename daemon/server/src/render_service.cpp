@@ -62,33 +62,37 @@ Status RenderService::prepare_gl(const SceneState& scene) {
 
 Status RenderService::render(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame, Image& out) {
   if (frame.mode == gl::RenderMode::Raytrace) {
-    Result<ReferenceImage> ref = trace_reference(scene.scene(), pose);
+    Result<ReferenceImage> ref = trace(scene, pose);
     if (!ref) return ref.error();
     out = std::move(ref->image);
-    last_timings_ = {};
     return ok_status();
   }
   if (Status s = prepare_gl(scene); !s) return s;
-  if (Status s = renderer_->render(pose, frame, out); !s) return s;
-  last_timings_ = renderer_->last_timings();
-  return ok_status();
+  return keep_timings(renderer_->render(pose, frame, out));
 }
 
 Status RenderService::render_into(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame,
                                   std::span<uint8_t> rgba) {
   if (frame.mode == gl::RenderMode::Raytrace) {
-    Result<ReferenceImage> ref = trace_reference(scene.scene(), pose);
+    Result<ReferenceImage> ref = trace(scene, pose);
     if (!ref) return ref.error();
     if (ref->image.rgba.size() != rgba.size())
       return Error{"render_into: the destination does not have the traced frame's size"};
     std::copy(ref->image.rgba.begin(), ref->image.rgba.end(), rgba.begin());
-    last_timings_ = {};
     return ok_status();
   }
   if (Status s = prepare_gl(scene); !s) return s;
-  if (Status s = renderer_->render_into(pose, frame, rgba); !s) return s;
-  last_timings_ = renderer_->last_timings();
-  return ok_status();
+  return keep_timings(renderer_->render_into(pose, frame, rgba));
+}
+
+Result<ReferenceImage> RenderService::trace(const SceneState& scene, const Pose& pose) {
+  last_timings_ = {};  // the tracer has no GL timings
+  return trace_reference(scene.scene(), pose);
+}
+
+Status RenderService::keep_timings(Status drawn) {
+  if (drawn) last_timings_ = renderer_->last_timings();
+  return drawn;
 }
 
 }  // namespace envmap::server

@@ -205,20 +205,23 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::SelectScene
   }
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
-  work_.gl_thread().post(
-      [this, client, id, m, uploaded, token] {
-        std::optional<protocol::MessageError> err = work_.gl().select(m, uploaded);
-        work_.mailbox().post([this, client, id, err, token] {
-          if (Session* live = transport_.find(client)) {
-            if (err)
-              transport_.send_error(*live, id, type_of(MessageType::SelectScene), *err);
-            else
-              transport_.send(*live, protocol::Ack{}, id);
-          }
-          work_.finish_job(client, token);
-        });
-      },
-      token);
+  work_.gl_thread().post([this, client, id, type, m, uploaded,
+                          token] { answer_from_mailbox(client, id, type, token, work_.gl().select(m, uploaded)); },
+                         token);
+}
+
+void RequestHandler::answer_from_mailbox(ClientId client, uint64_t id, uint16_t type,
+                                         std::shared_ptr<CancelToken> token,
+                                         std::optional<protocol::MessageError> error) {
+  work_.mailbox().post([this, client, id, type, token = std::move(token), error = std::move(error)] {
+    if (Session* live = transport_.find(client)) {
+      if (error)
+        transport_.send_error(*live, id, type, *error);
+      else
+        transport_.send(*live, protocol::Ack{}, id);
+    }
+    work_.finish_job(client, token);
+  });
 }
 
 void RequestHandler::handle(Session&, uint64_t, protocol::UploadMesh&) {}  // decoded on the decode thread (uploads.cpp)

@@ -53,11 +53,7 @@ void RequestHandler::post_upload(Session& s, protocol::Frame frame, Reservation 
         upload->frame.body = {};  // the decoded message holds what is needed
         const uint16_t type = upload->frame.header.type;
         if (!request) {
-          work_.mailbox().post([this, client, id, type, token, error = request.error()] {
-            if (Session* live = transport_.find(client))
-              transport_.send_error(*live, id, type, protocol::MessageError{error.code, error.detail});
-            work_.finish_job(client, token);
-          });
+          answer_from_mailbox(client, id, type, token, request.error());
           return;
         }
         if (auto* m = std::get_if<protocol::UploadMesh>(&request.value())) {
@@ -86,11 +82,7 @@ void RequestHandler::post_upload(Session& s, protocol::Frame frame, Reservation 
           err = decode_environment(env, faces, config_.scene.environment_exposure_stops);
         upload->input.release();
         if (err) {
-          work_.mailbox().post([this, client, id, token, err] {
-            if (Session* live = transport_.find(client))
-              transport_.send_error(*live, id, type_of(MessageType::UploadEnvironment), *err);
-            work_.finish_job(client, token);
-          });
+          answer_from_mailbox(client, id, type_of(MessageType::UploadEnvironment), token, err);
           return;
         }
         auto state = std::make_shared<std::pair<gl::CubeFaces, Reservation>>(std::move(faces), std::move(work));
@@ -109,15 +101,7 @@ void RequestHandler::post_environment(ClientId client, uint64_t id, std::shared_
       [this, client, id, token, state] {
         std::optional<protocol::MessageError> err = work_.gl().set_environment(std::move(state->first));
         state->second.release();
-        work_.mailbox().post([this, client, id, token, err] {
-          if (Session* live = transport_.find(client)) {
-            if (err)
-              transport_.send_error(*live, id, type_of(MessageType::UploadEnvironment), *err);
-            else
-              transport_.send(*live, protocol::Ack{}, id);
-          }
-          work_.finish_job(client, token);
-        });
+        answer_from_mailbox(client, id, type_of(MessageType::UploadEnvironment), token, std::move(err));
       },
       token);
 }

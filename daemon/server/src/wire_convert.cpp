@@ -11,29 +11,16 @@ glm::mat4 to_glm(const protocol::Mat4f& m) {
   return out;
 }
 
-gl::RenderMode to_gl(protocol::RenderMode mode) {
-  switch (mode) {
-    case protocol::RenderMode::Atlas: return gl::RenderMode::Atlas;
-    case protocol::RenderMode::AtlasProj: return gl::RenderMode::AtlasProj;
-    case protocol::RenderMode::CubemapVertex: return gl::RenderMode::CubemapVertex;
-    case protocol::RenderMode::CubemapPixel: return gl::RenderMode::CubemapPixel;
-    case protocol::RenderMode::Spheremap: return gl::RenderMode::Spheremap;
-    case protocol::RenderMode::Raytrace: return gl::RenderMode::Raytrace;
-  }
-  return gl::RenderMode::AtlasProj;  // unreachable: the decoder accepts only the values above
-}
+// Both enums are declared from common/render_modes.h, so a mode has the same number in each; the
+// asserts hold every row to it.
+#define ENVMAP_SAME_RENDER_MODE(Enumerator, name) \
+  static_assert(static_cast<int>(gl::RenderMode::Enumerator) == static_cast<int>(protocol::RenderMode::Enumerator));
+ENVMAP_RENDER_MODES(ENVMAP_SAME_RENDER_MODE)
+#undef ENVMAP_SAME_RENDER_MODE
 
-protocol::RenderMode to_wire(gl::RenderMode mode) {
-  switch (mode) {
-    case gl::RenderMode::Atlas: return protocol::RenderMode::Atlas;
-    case gl::RenderMode::AtlasProj: return protocol::RenderMode::AtlasProj;
-    case gl::RenderMode::CubemapVertex: return protocol::RenderMode::CubemapVertex;
-    case gl::RenderMode::CubemapPixel: return protocol::RenderMode::CubemapPixel;
-    case gl::RenderMode::Spheremap: return protocol::RenderMode::Spheremap;
-    case gl::RenderMode::Raytrace: return protocol::RenderMode::Raytrace;
-  }
-  return protocol::RenderMode::AtlasProj;
-}
+gl::RenderMode to_gl(protocol::RenderMode mode) { return static_cast<gl::RenderMode>(mode); }
+
+protocol::RenderMode to_wire(gl::RenderMode mode) { return static_cast<protocol::RenderMode>(mode); }
 
 AtlasArrangement to_geometry(protocol::AtlasLayout layout) {
   switch (layout) {

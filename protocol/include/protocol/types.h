@@ -8,6 +8,8 @@
 #include <array>
 #include <cstdint>
 
+#include "common/render_modes.h"
+
 namespace envmap::protocol {
 
 struct Vec2f {
@@ -47,15 +49,15 @@ struct MeshId {
   bool is_null() const { return generation == 0; }
 };
 
+// The render modes, 0 to 5 in the order of common/render_modes.h (each mode's meaning is there).
 enum class RenderMode : uint32_t {
-  Atlas = 0,          // the paper: CPU clipping, affine atlas UVs, plain 2D texture
-  AtlasProj = 1,      // CPU clipping, projective (u q, v q, q) UVs
-  CubemapVertex = 2,  // per-vertex reflection vectors into a native cube map
-  CubemapPixel = 3,   // per-pixel reflection, native cube map
-  Spheremap = 4,      // classic sphere-map texgen
-  Raytrace = 5,       // the CPU reference
+#define ENVMAP_WIRE_RENDER_MODE(Enumerator, name) Enumerator,
+  ENVMAP_RENDER_MODES(ENVMAP_WIRE_RENDER_MODE)
+#undef ENVMAP_WIRE_RENDER_MODE
 };
 inline constexpr uint32_t kRenderModeCount = 6;
+static_assert(static_cast<uint32_t>(RenderMode::Atlas) == 0 && static_cast<uint32_t>(RenderMode::Raytrace) == 5,
+              "SPEC.md §4 numbers the modes atlas = 0 to raytrace = 5");
 
 enum class ImageFormat : uint32_t {
   RawRgba8 = 0,     // 4 bytes per texel R, G, B, A; rows top to bottom, no row padding

@@ -2,7 +2,7 @@
 // and the version that appended the field. This is the runtime view of the one field schema the codec
 // is driven by (src/message_schema.h): the encoder writes these fields and the decoder reads them from
 // it, spec_tables_test checks it row by row against SPEC.md, and `envmap_protocol_dump --wire-schema`
-// prints it for the Python client's layer (client/python/envmapd_client/_wire_schema.py, generated
+// prints it for the Python client's layer (client/python/envmapd_client/_wire_schema.json, generated
 // from it and checked by a test).
 //
 // Three messages have no field schema, because their fixed part is not a flat list of fields:

@@ -32,8 +32,7 @@ namespace envmap {
 struct DirectionErrorStats {
   double mean_texels = 0.0;
   double rms_texels = 0.0;
-  double p95_texels = 0.0;
-  double p99_texels = 0.0;
+  double p95_texels = 0.0, p99_texels = 0.0;  // the histogram's quantiles (above)
   double max_texels = 0.0;
   size_t samples = 0;  // samples that entered the statistics
 };

@@ -20,8 +20,30 @@
 
 namespace envmap::gl {
 
-class AtlasTexture {
+// What the atlas and the cube map share: the texture's GL name, whether its mip chain was uploaded,
+// and the minification filter the draws that follow sample it with.
+class EnvironmentTexture {
  public:
+  // Trilinear over the mip chain or bilinear from level 0 for the draws that follow; sets
+  // GL_TEXTURE_MIN_FILTER (binding the texture) only when that changes. Trilinear needs the chain
+  // (upload with mipmaps). An upload starts bilinear.
+  Status set_trilinear(const GlApi& gl, bool trilinear);
+  bool has_mipmaps() const { return mipmaps_; }
+  GLuint texture() const { return texture_; }
+
+ protected:
+  explicit EnvironmentTexture(GLenum target) : target_(target) {}
+  void delete_texture(const GlApi& gl);
+
+  GLenum target_;  // GL_TEXTURE_2D or GL_TEXTURE_CUBE_MAP
+  GLuint texture_ = 0;
+  bool mipmaps_ = false;  // uploaded with its mip chain
+  bool trilinear_ = false;
+};
+
+class AtlasTexture : public EnvironmentTexture {
+ public:
+  AtlasTexture() : EnvironmentTexture(GL_TEXTURE_2D) {}
   // Builds the atlas image(s) on the CPU (atlas_image.h) and uploads them. With mipmaps the chain goes
   // as deep as the layout's gutter keeps it exact (exact_atlas_levels; the renderer widens the gutter
   // for it, mipmapped_gutter), then on GLES 2 on to 1x1 (atlas_levels.h). Mipmaps need NPOT mipmap
@@ -32,44 +54,29 @@ class AtlasTexture {
   // the CPU and re-uploads, at every level, only the texels they feed (atlas_levels.h). The texture
   // then holds what upload(faces) would give, bit for bit.
   Status update_faces(const GlApi& gl, const CubeFaces& faces, FaceMask changed);
-  // Trilinear over the mip chain or bilinear from level 0 for the draws that follow; sets
-  // GL_TEXTURE_MIN_FILTER (binding the texture) only when that changes. Trilinear needs the chain
-  // (upload with mipmaps). An upload starts bilinear.
-  Status set_trilinear(const GlApi& gl, bool trilinear);
-  bool has_mipmaps() const { return mipmaps_; }
   void release(const GlApi& gl);
   void abandon() { *this = AtlasTexture{}; }
 
-  GLuint texture() const { return texture_; }
   const AtlasLayout& layout() const { return layout_; }
 
  private:
-  GLuint texture_ = 0;
   AtlasLayout layout_{};
   int width_ = 0, height_ = 0, levels_ = 0;
-  bool mipmaps_ = false;  // uploaded with its mip chain
-  bool trilinear_ = false;
   AtlasLevels cpu_;               // what the texture holds, kept for update_faces
   std::vector<uint8_t> scratch_;  // a rectangle packed for upload (GLES 2 has no UNPACK_ROW_LENGTH)
 };
 
-class CubeMapTexture {
+class CubeMapTexture : public EnvironmentTexture {
  public:
+  CubeMapTexture() : EnvironmentTexture(GL_TEXTURE_CUBE_MAP) {}
   Status upload(const GlApi& gl, const CubeFaces& faces, bool mipmaps);
   // Re-uploads the faces in `changed` (and their mip levels); they must have the uploaded size.
   Status update_faces(const GlApi& gl, const CubeFaces& faces, FaceMask changed);
-  // As AtlasTexture::set_trilinear.
-  Status set_trilinear(const GlApi& gl, bool trilinear);
-  bool has_mipmaps() const { return mipmaps_; }
   void release(const GlApi& gl);
   void abandon() { *this = CubeMapTexture{}; }
-  GLuint texture() const { return texture_; }
 
  private:
-  GLuint texture_ = 0;
   int size_ = 0, levels_ = 0;
-  bool mipmaps_ = false;  // uploaded with its mip chain
-  bool trilinear_ = false;
 };
 
 // Sampler state shared by every environment texture: bilinear (the reference's lookup) or trilinear,

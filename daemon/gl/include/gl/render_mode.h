@@ -4,17 +4,16 @@
 #include <array>
 #include <string_view>
 
+#include "common/render_modes.h"
 #include "common/result.h"
 
 namespace envmap::gl {
 
+// The modes of common/render_modes.h (each one's meaning is there), in its order.
 enum class RenderMode {
-  Atlas,          // the paper: CPU clipping, affine atlas UVs, plain 2D texture
-  AtlasProj,      // CPU clipping, projective (u q, v q, q) UVs through texture2DProj
-  CubemapVertex,  // per-vertex reflection vectors (CPU) into a native cube map
-  CubemapPixel,   // per-pixel reflect() in the fragment shader, native cube map
-  Spheremap,      // classic eye-space sphere-map texgen, its map made from the cube faces
-  Raytrace,       // the CPU reference (raytracer.h)
+#define ENVMAP_GL_RENDER_MODE(Enumerator, name) Enumerator,
+  ENVMAP_RENDER_MODES(ENVMAP_GL_RENDER_MODE)
+#undef ENVMAP_GL_RENDER_MODE
 };
 
 inline constexpr std::array<RenderMode, 6> kAllRenderModes = {RenderMode::Atlas,         RenderMode::AtlasProj,

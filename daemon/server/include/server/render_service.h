@@ -17,6 +17,7 @@
 
 #include "common/result.h"
 #include "geometry/image.h"
+#include "geometry/raytracer.h"
 #include "gl/renderer.h"
 #include "server/memfd.h"
 #include "server/scene_state.h"
@@ -74,6 +75,10 @@ class RenderService {
   Status sync(const SceneState& scene);
   // The checks and scene upload before a GL frame, shared by render and render_into.
   Status prepare_gl(const SceneState& scene);
+  // The CPU reference of the pose (raytrace mode), which leaves last_timings() empty.
+  Result<ReferenceImage> trace(const SceneState& scene, const Pose& pose);
+  // `drawn`, the outcome of a GL draw, after keeping its timings when it succeeded.
+  Status keep_timings(Status drawn);
   std::unique_ptr<gl::Renderer> renderer_;
   gl::FrameTimings last_timings_;
   MemfdPool frame_memfds_;

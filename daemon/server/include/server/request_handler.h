@@ -70,6 +70,10 @@ class RequestHandler final : public RequestSink {
   void handle(Session& s, uint64_t id, const protocol::GetAtlas& m);
   void handle(Session& s, uint64_t id, const protocol::Subscribe& m);
   protocol::HelloReply hello_reply(const Session& s, uint32_t version) const;
+  // From a worker thread, for a job whose reply is ack or an error: the event loop sends `error`
+  // (from request `type`), or ack without one, if the client is still connected, and ends the job.
+  void answer_from_mailbox(ClientId client, uint64_t id, uint16_t type, std::shared_ptr<CancelToken> token,
+                           std::optional<protocol::MessageError> error);
 
   // Uploads (uploads.cpp): decoded on the decode thread, an environment then applied on the GL thread.
   void post_upload(Session& s, protocol::Frame frame, Reservation input);
