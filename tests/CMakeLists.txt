@@ -1,6 +1,11 @@
 # One GoogleTest executable per test source file, so ctest runs them in parallel and a crash in one
 # suite does not hide the others. Files named *stress_test.cpp carry the ctest label "stress": the
 # default suite runs them on a small sample, `scripts/dev stress` on the full one (README).
+set(envmap_sanitized_gcc OFF)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
+  set(envmap_sanitized_gcc ON)
+endif()
+
 function(envmap_add_test_dir dir)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
   foreach(src IN LISTS sources)
@@ -12,24 +17,22 @@ function(envmap_add_test_dir dir)
     # configuration, debian/): __FILE__ is not reliable for that (ccache's base_dir makes it relative).
     target_compile_definitions(${name} PRIVATE ENVMAP_TEST_OUTPUT_DIR="${CMAKE_BINARY_DIR}/test-output"
                                ENVMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    # GCC 12 with -fsanitize=address at -O1 and above reports -Wmaybe-uninitialized inside libstdc++'s
+    # own headers when std::regex is used (the std::function in its NFA state): the instrumentation,
+    # not the code, makes the flow look uninitialised. A suite that includes <regex> keeps it a warning
+    # in a sanitizer build (the ci preset), in the log, rather than an error.
+    if(envmap_sanitized_gcc)
+      file(STRINGS ${src} regex_include REGEX "^#include <regex>")
+      if(regex_include)
+        target_compile_options(${name} PRIVATE -Wno-error=maybe-uninitialized)
+      endif()
+    endif()
     set(labels unit)
     if(name MATCHES "stress")
       set(labels stress)
     endif()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800 LABELS ${labels})
   endforeach()
-endfunction()
-
-# GCC 12 with -fsanitize=address at -O1 and above reports -Wmaybe-uninitialized inside libstdc++'s own
-# headers when std::regex is used (the std::function in its NFA state): the instrumentation, not the
-# code, makes the flow look uninitialised. The suites that use std::regex keep it a warning in a
-# sanitizer build (the ci preset), in the log, rather than an error.
-function(envmap_regex_user_in_sanitizer_build)
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
-    foreach(suite IN LISTS ARGN)
-      target_compile_options(${suite} PRIVATE -Wno-error=maybe-uninitialized)
-    endforeach()
-  endif()
 endfunction()
 
 envmap_add_test_dir(common envmap::common)
@@ -106,5 +109,3 @@ endif()
 add_test(NAME install_consumer COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/packaging/install_consumer_test.sh
          ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install_consumer PROPERTIES LABELS unit TIMEOUT 300 ENVIRONMENT "CXXFLAGS=${CMAKE_CXX_FLAGS}")
-
-envmap_regex_user_in_sanitizer_build(kiosk_config_flags_test systemd_units_test config_example_test spec_tables_test)

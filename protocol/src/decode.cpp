@@ -1,13 +1,13 @@
 // The decoder: one body parser per message, in the field order of SPEC.md §5, then the field rules
 // of validate(). A parser checks each count against its limit and against the bytes left, in 64-bit
 // arithmetic, before it allocates for the count.
-#include <array>
 #include <string>
 #include <variant>
 
 #include "field_codec.h"
 #include "protocol/codec.h"
 #include "wire_reader.h"
+#include "wire_writer.h"
 
 namespace envmap::protocol {
 
@@ -16,6 +16,7 @@ namespace {
 using detail::align8;
 using detail::checked_mul;
 using detail::WireReader;
+using detail::WireWriter;
 
 // Checks `count` against `limit`; the error names the field and the limit.
 bool check_count(WireReader& r, uint64_t count, uint64_t limit, std::string_view field, std::string_view limit_name) {
@@ -110,9 +111,10 @@ SceneObject read_object(WireReader& r, size_t kind, uint32_t version) {
 SelectScene parse(Tag<SelectScene>, WireReader& r, const Limits&, uint32_t version) {
   auto [m, d] = read_head<SelectScene>(r, version);
   if (!r.ok()) return m;
-  std::array<uint8_t, 16> bytes{};
-  for (size_t i = 0; i < d.params.size(); ++i)
-    for (size_t b = 0; b < 4; ++b) bytes[4 * i + b] = static_cast<uint8_t>(d.params[i] >> (8 * b));
+  // The words as the wire had them, to be read again by the kind's schema.
+  std::vector<uint8_t> bytes;
+  WireWriter w(bytes);
+  for (uint32_t word : d.params) w.u32(word);
   WireReader words(bytes, r.message_name());
   m.object = read_object(words, static_cast<size_t>(d.object_kind), version);
   if (!words.ok()) r.adopt(words.error());

@@ -6,13 +6,14 @@
 
 #include "field_codec.h"
 #include "protocol/codec.h"
+#include "wire_reader.h"
 #include "wire_writer.h"
 
 namespace envmap::protocol {
 
 namespace detail {
 
-// The object's parameter words: the kind's fields by its schema, as four little-endian u32s.
+// The object's parameter words: the kind's fields written by its schema, read back as four u32s.
 Schema<SelectScene>::Derived Schema<SelectScene>::derive(const SelectScene& m) {
   Derived d;
   // The variant's alternatives are in ObjectKind order, so the index is the wire value.
@@ -20,8 +21,8 @@ Schema<SelectScene>::Derived Schema<SelectScene>::derive(const SelectScene& m) {
   std::vector<uint8_t> bytes;
   WireWriter w(bytes);
   std::visit([&](const auto& params) { write_fields(w, params, NoDerived{}); }, m.object);
-  for (size_t i = 0; i < d.params.size(); ++i)
-    for (size_t b = 0; b < 4; ++b) d.params[i] |= uint32_t{bytes[4 * i + b]} << (8 * b);
+  WireReader words(bytes, "select_scene");
+  for (uint32_t& word : d.params) word = words.u32();
   return d;
 }
 

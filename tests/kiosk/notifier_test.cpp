@@ -6,10 +6,6 @@
 
 #include <gtest/gtest.h>
 #include <cstdlib>
-#include <functional>
-#include <string>
-#include <utility>
-#include <vector>
 
 #include "common/unique_fd.h"
 #include "kiosk/notifier.h"
@@ -56,19 +52,18 @@ class NotifyHarness {
 TEST(Notifier, ReadyStatusWatchdogReachTheNotifySocket) {
   NotifyHarness harness;
   auto n = make_systemd_notifier();
-  // Each call, in turn, and the one datagram it must send.
-  const std::vector<std::pair<std::function<void(Notifier&)>, std::string>> calls = {
-      {[](Notifier& x) { x.status("creating GL context"); }, "STATUS=creating GL context"},
-      {[](Notifier& x) { x.ready(); }, "READY=1"},
-      {[](Notifier& x) { x.watchdog(); }, "WATCHDOG=1"},
-      {[](Notifier& x) { x.status("two\nlines"); }, "STATUS=two lines"},
-      {[](Notifier& x) { x.reloading(); }, "RELOADING=1"},
-      {[](Notifier& x) { x.stopping(); }, "STOPPING=1"},
-  };
-  for (const auto& [call, datagram] : calls) {
-    call(*n);
-    EXPECT_EQ(harness.next(), datagram);
-  }
+  n->status("creating GL context");
+  EXPECT_EQ(harness.next(), "STATUS=creating GL context");
+  n->ready();
+  EXPECT_EQ(harness.next(), "READY=1");
+  n->watchdog();
+  EXPECT_EQ(harness.next(), "WATCHDOG=1");
+  n->status("two\nlines");
+  EXPECT_EQ(harness.next(), "STATUS=two lines");
+  n->reloading();
+  EXPECT_EQ(harness.next(), "RELOADING=1");
+  n->stopping();
+  EXPECT_EQ(harness.next(), "STOPPING=1");
 }
 
 TEST(Notifier, WatchdogIntervalOnlyForThisPid) {

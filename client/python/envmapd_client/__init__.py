@@ -308,7 +308,6 @@ def _mat4_values(m: Optional[Sequence[float]]) -> Sequence[float]:
     return m
 
 
-
 # The struct codes of the wire types (SPEC.md §2); a vector is a tuple of floats.
 _WIRE_FORMATS = {"u32": "I", "reserved": "I", "u64": "Q", "f32": "f", "bool": "I", "enum": "I", "vec2": "2f",
                  "vec3": "3f", "mat4": "16f"}

@@ -55,8 +55,11 @@ enum class RenderMode : uint32_t {
   ENVMAP_RENDER_MODES(ENVMAP_WIRE_RENDER_MODE)
 #undef ENVMAP_WIRE_RENDER_MODE
 };
-inline constexpr uint32_t kRenderModeCount = 6;
-static_assert(static_cast<uint32_t>(RenderMode::Atlas) == 0 && static_cast<uint32_t>(RenderMode::Raytrace) == 5,
+#define ENVMAP_WIRE_RENDER_MODE_ONE(Enumerator, name) +1
+inline constexpr uint32_t kRenderModeCount = 0 ENVMAP_RENDER_MODES(ENVMAP_WIRE_RENDER_MODE_ONE);
+#undef ENVMAP_WIRE_RENDER_MODE_ONE
+static_assert(static_cast<uint32_t>(RenderMode::Atlas) == 0 && static_cast<uint32_t>(RenderMode::Raytrace) == 5 &&
+                  kRenderModeCount == 6,
               "SPEC.md §4 numbers the modes atlas = 0 to raytrace = 5");
 
 enum class ImageFormat : uint32_t {

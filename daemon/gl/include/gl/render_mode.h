@@ -16,9 +16,9 @@ enum class RenderMode {
 #undef ENVMAP_GL_RENDER_MODE
 };
 
-inline constexpr std::array<RenderMode, 6> kAllRenderModes = {RenderMode::Atlas,         RenderMode::AtlasProj,
-                                                              RenderMode::CubemapVertex, RenderMode::CubemapPixel,
-                                                              RenderMode::Spheremap,     RenderMode::Raytrace};
+#define ENVMAP_GL_RENDER_MODE_VALUE(Enumerator, name) RenderMode::Enumerator,
+inline constexpr std::array kAllRenderModes = {ENVMAP_RENDER_MODES(ENVMAP_GL_RENDER_MODE_VALUE)};
+#undef ENVMAP_GL_RENDER_MODE_VALUE
 
 std::string_view mode_name(RenderMode mode);  // "atlas", "atlas-proj", "cubemap-vertex", ...
 Result<RenderMode> parse_mode(std::string_view name);
