@@ -17,8 +17,9 @@ throughput (`scripts/dev throughput`): frames per second served to 1 and 4 clien
   atlas-proj back to back (raw RGBA8 by memfd, every page touched, a moving eye so that every frame
   makes its UV buffer), at 512² and 1920x1080, with the default sphere at 10^5 and 10^6 triangles;
   beside it the GL-only bound of the same frames: 1 / (render_ns + readback_ns), the daemon's own
-  draw (with the UV upload) and readback, which a frame path that overlapped its UV generation with
-  the previous frame's GL work would approach. Medians over --reps.
+  draw (with the UV upload) and readback, which the pipelined frame path (the next render's UV
+  buffer made while the current frame draws) approaches; and the same run's serial daemon
+  (--render-pipeline-depth 1) as the baseline. Medians over --reps.
 
 soak (`scripts/dev soak [MINUTES]`): good clients (the pinger, and a renderer at ~10 frames/s of
 640x480) and hostile ones (the attacks, in turn, each bounded) against one daemon for N minutes.
@@ -103,7 +104,9 @@ class Renderer(threading.Thread):
                 if conn is None:
                     conn = h.connect(self.sock, self.name, 30)
                 i += 1
-                eye = (0.6 + 1e-4 * (i % 2) + self.eye_offset, 1.2, 3.2)   # a moving viewer: no UV reuse
+                # A moving viewer: a new eye every frame for longer than any run, so no UV buffer is
+                # served from the daemon's cache (it keeps the last 8).
+                eye = (0.6 + 1e-6 * (i % 100000) + self.eye_offset, 1.2, 3.2)
                 t0 = time.monotonic()
                 m = conn.call(h.render_frame(self.width, self.height, mode=ec.RenderMode.ATLAS_PROJ, fmt=0,
                                              delivery=ec.Delivery.MEMFD, eye=eye), 30)
@@ -268,57 +271,76 @@ def bench(args) -> int:
 # ---- soak -------------------------------------------------------------------------------------------------------
 
 
+def measure_served(d, width, height, n, seconds):
+    """Frames/s served to n clients of daemon d, and the medians of their frames' GL and UV ms."""
+    clients = [Renderer(d.sock, width, height, name=f"tp{i}", eye_offset=1e-3 * i) for i in range(n)]
+    for c in clients:
+        c.start()
+    time.sleep(1.0)  # past the first frames (buffers sized, caches warm)
+    frames0, gl0 = [c.frames for c in clients], [len(c.gl_ms) for c in clients]
+    a = time.monotonic()
+    time.sleep(seconds)
+    b = time.monotonic()
+    frames1 = [c.frames for c in clients]
+    gl = [ms for c, i in zip(clients, gl0) for ms in c.gl_ms[i:]]
+    uv = [ms for c, i in zip(clients, gl0) for ms in c.uv_ms[i:]]
+    for c in clients:
+        c.stop()
+    errors = sum((c.errors for c in clients), collections.Counter())
+    fps = sum(f1 - f0 for f0, f1 in zip(frames0, frames1)) / (b - a)
+    return fps, (median(gl) if gl else math.nan), (median(uv) if uv else math.nan), errors
+
+
 def throughput(args) -> int:
+    """Each configuration against two daemons started side by side, loaded in turn within each
+    repetition: the pipelined frame path (--render-pipeline-depth 2, the default) and the serial one
+    (1) as the same run's baseline, beside the GL-only bound of the pipelined daemon's frames."""
     rows, table = [], []
     for triangles in args.triangles:
         flags = dict(h.DEFAULTS)
         flags.update({"--sphere-triangles": str(triangles), "--memory-budget": "2G", "--max-memfd-frames": "4"})
-        d = h.Daemon(args.envmapd, flags, "throughput").start()
+        daemons = {}
         try:
-            d.warm_up()
+            for depth in (2, 1):
+                f = dict(flags)
+                f["--render-pipeline-depth"] = str(depth)
+                daemons[depth] = h.Daemon(args.envmapd, f, f"throughput{depth}").start()
+                daemons[depth].warm_up()
             for width, height in ((512, 512), (1920, 1080)):
                 for n in (1, 4):
-                    results = []
+                    results = {1: [], 2: []}
                     for rep in range(args.reps):
-                        print(f"[rep {rep + 1}/{args.reps}] {triangles} tris {width}x{height}, {n} client(s)",
-                              file=sys.stderr, flush=True)
-                        clients = [Renderer(d.sock, width, height, name=f"tp{i}", eye_offset=1e-3 * i) for i in range(n)]
-                        for c in clients:
-                            c.start()
-                        time.sleep(1.0)  # past the first frames (buffers sized, caches warm)
-                        frames0, gl0 = [c.frames for c in clients], [len(c.gl_ms) for c in clients]
-                        a = time.monotonic()
-                        time.sleep(args.seconds)
-                        b = time.monotonic()
-                        frames1 = [c.frames for c in clients]
-                        gl = [ms for c, i in zip(clients, gl0) for ms in c.gl_ms[i:]]
-                        uv = [ms for c, i in zip(clients, gl0) for ms in c.uv_ms[i:]]
-                        for c in clients:
-                            c.stop()
-                        errors = sum((c.errors for c in clients), collections.Counter())
-                        fps = sum(f1 - f0 for f0, f1 in zip(frames0, frames1)) / (b - a)
-                        bound = 1000.0 / median(gl) if gl else math.nan
-                        results.append((fps, bound, median(gl), median(uv)))
-                        rows.append({"triangles": triangles, "size": f"{width}x{height}", "clients": n, "rep": rep,
-                                     "fps": fmt(fps, 2), "gl_bound_fps": fmt(bound, 2), "gl_ms": fmt(median(gl), 2),
-                                     "uv_ms": fmt(median(uv), 2), "errors": dict(errors)})
-                        if errors:
-                            print(f"  errors: {dict(errors)}", file=sys.stderr)
-                    fps = median([r[0] for r in results])
-                    bound = median([r[1] for r in results])
+                        for depth in (2, 1):
+                            print(f"[rep {rep + 1}/{args.reps}] {triangles} tris {width}x{height}, {n} client(s), "
+                                  f"pipeline depth {depth}", file=sys.stderr, flush=True)
+                            fps, gl, uv, errors = measure_served(daemons[depth], width, height, n, args.seconds)
+                            bound = 1000.0 / gl if gl == gl else math.nan
+                            results[depth].append((fps, bound, gl, uv))
+                            rows.append({"triangles": triangles, "size": f"{width}x{height}", "clients": n,
+                                         "pipeline_depth": depth, "rep": rep, "fps": fmt(fps, 2),
+                                         "gl_bound_fps": fmt(bound, 2), "gl_ms": fmt(gl, 2), "uv_ms": fmt(uv, 2),
+                                         "errors": dict(errors)})
+                            if errors:
+                                print(f"  errors: {dict(errors)}", file=sys.stderr)
+                    fps = median([r[0] for r in results[2]])
+                    serial = median([r[0] for r in results[1]])
+                    bound = median([r[1] for r in results[2]])
                     table.append([f"{triangles:,}".replace(",", " "), f"{width}x{height}", str(n), fmt(fps),
-                                  fmt(bound), fmt(fps / bound, 2), fmt(median([r[2] for r in results]), 2),
-                                  fmt(median([r[3] for r in results]), 2)])
+                                  fmt(serial), fmt(fps / serial, 2), fmt(bound), fmt(fps / bound, 2),
+                                  fmt(median([r[2] for r in results[2]]), 2), fmt(median([r[3] for r in results[2]]), 2)])
         finally:
-            d.close()
-    print("| triangles | size | clients | frames/s served | GL-only bound | served / bound | GL ms per frame | UV ms per frame |")
-    print("|---|---|---|---|---|---|---|---|")
+            for d in daemons.values():
+                d.close()
+    print("| triangles | size | clients | frames/s served | serial (depth 1) | pipelined / serial | GL-only bound "
+          "| served / bound | GL ms per frame | UV ms per frame |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in table:
         print("| " + " | ".join(r) + " |")
     os.makedirs(os.path.dirname(args.csv) or ".", exist_ok=True)
     path = args.csv.replace("load.csv", "throughput.csv") if args.csv.endswith("load.csv") else args.csv
     with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["triangles", "size", "clients", "rep", "fps", "gl_bound_fps", "gl_ms", "uv_ms", "errors"])
+        w = csv.DictWriter(f, fieldnames=["triangles", "size", "clients", "pipeline_depth", "rep", "fps",
+                                          "gl_bound_fps", "gl_ms", "uv_ms", "errors"])
         w.writeheader()
         w.writerows(rows)
     print(f"CSV: {path}", file=sys.stderr)

@@ -270,19 +270,31 @@ TEST_F(Envmapd, ReportsWhereAFrameSpentItsTime) {
   }
 }
 
+// Several rounds of four clients at once: the GL thread draws one client's frame while the UV thread
+// makes the next one's buffer (the two-stage pipeline), and no frame is drawn with another's buffer.
 TEST_F(Envmapd, ConcurrentClientsWithDifferentPosesGetTheirOwnFrames) {
   constexpr int kClients = 4;
+  constexpr int kRounds = 3;
   std::vector<TestClient> clients;
   for (int i = 0; i < kClients; ++i) clients.push_back(client());
-  for (int i = 0; i < kClients; ++i)
-    ASSERT_TRUE(
-        clients[static_cast<size_t>(i)].send(pose(-1.5f + static_cast<float>(i)), 10 + static_cast<uint64_t>(i)));
-  for (int i = 0; i < kClients; ++i) {
-    std::optional<p::RenderedFrame> f =
-        clients[static_cast<size_t>(i)].expect<p::RenderedFrame>(10 + static_cast<uint64_t>(i));
-    ASSERT_TRUE(f) << "client " << i;
-    EXPECT_EQ(f->inline_data, reference_.render(pose(-1.5f + static_cast<float>(i))).rgba) << "client " << i;
+  auto eye_of = [](int client, int round) {
+    return -1.5f + static_cast<float>(client) + 0.05f * static_cast<float>(round);
+  };
+  for (int round = 0; round < kRounds; ++round) {
+    const uint64_t id = 10 + static_cast<uint64_t>(round);
+    for (int i = 0; i < kClients; ++i) ASSERT_TRUE(clients[static_cast<size_t>(i)].send(pose(eye_of(i, round)), id));
+    for (int i = 0; i < kClients; ++i) {
+      std::optional<p::RenderedFrame> f = clients[static_cast<size_t>(i)].expect<p::RenderedFrame>(id);
+      ASSERT_TRUE(f) << "client " << i << ", round " << round;
+      EXPECT_EQ(f->inline_data, reference_.render(pose(eye_of(i, round))).rgba)
+          << "client " << i << ", round " << round;
+    }
   }
+  std::optional<p::StatsReply> s = stats(clients[0]);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->frames_rendered, uint64_t{kClients * kRounds});
+  EXPECT_EQ(s->uv_buffers_generated, uint64_t{kClients * kRounds}) << "every eye is new: one buffer each";
+  EXPECT_EQ(s->uv_cache_hits, 0u);
 }
 
 TEST_F(Envmapd, ANewerRenderSupersedesAPendingOne) {

@@ -54,21 +54,10 @@ struct Renderer::Gpu {
   GLuint mirror_vbo = 0, mirror_ibo = 0;  // world position + world normal; the mesh's indices
   GLsizei mirror_index_count = 0;
   DynamicBuffer reflection_vbo, uv_vbo, uv_ibo;
-  bool uv_uploaded = false;  // uv_vbo and uv_ibo hold the renderer's current UV buffer
+  uint64_t uv_uploaded = 0;  // the serial (UvLease) of the buffer uv_vbo and uv_ibo hold; 0: none
   // The glPixelStorei parameter that makes glReadPixels write the top row first, or 0 (none).
   GLenum pack_reverse_rows = 0;
 };
-
-// Everything UvGenerator::generate reads besides the mirror, which mirror_version stands for; `o`
-// without view culling. A buffer culled to a view pyramid serves every view inside that pyramid.
-bool Renderer::uv_buffer_serves(const UvInputs& in, glm::vec3 eye, const UvOptions& o, uint64_t mirror_version,
-                                const std::optional<ViewPyramid>& view) {
-  if (in.eye != eye || in.mirror_version != mirror_version) return false;
-  UvOptions stored = in.options;
-  stored.view_culling.reset();
-  if (!(stored == o)) return false;
-  return !in.options.view_culling || (view && contains(*in.options.view_culling, *view));
-}
 
 namespace {
 
@@ -116,7 +105,7 @@ void clip_planes(const Room& room, glm::vec3 eye, float& near_plane, float& far_
 
 }  // namespace
 
-Renderer::Renderer(const RendererOptions& options) : options_(options), uv_generator_(options.uv_threads) {}
+Renderer::Renderer(const RendererOptions& options) : options_(options) {}
 
 Renderer::~Renderer() {
   if (context_ && gpu_ && context_->make_current()) release_gpu();
@@ -435,50 +424,30 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
   switch (frame.mode) {
     case RenderMode::Atlas:
     case RenderMode::AtlasProj: {
-      UvOptions uv = frame.uv;
-      uv.layout = layout;
-      uv.box_projection = use_box ? std::optional<BoxProjection>(box) : std::nullopt;
-      uv.view_culling.reset();
-      const std::optional<ViewPyramid> seen =
-          frame.frustum_culling ? view_pyramid(pose, 0.0f) : std::optional<ViewPyramid>();
-      if (uv_inputs_ && uv_buffer_serves(*uv_inputs_, pose.eye, uv, mirror_version_, seen)) {
-        ++uv_reuses_;
-        timings_.uv_reused = true;
-      } else {
-        uv_inputs_.reset();
-        g.uv_uploaded = false;
-        // Culled to a pyramid wider than this view, so that the buffer outlives small turns.
-        if (seen) uv.view_culling = view_pyramid(pose, std::max(frame.frustum_margin_deg, 0.0f));
-        const FrameClock::time_point uv_start = FrameClock::now();
-        // A failure leaves uv_buffer_ empty and uv_inputs_ unset: nothing half-built to reuse.
-        if (Status s =
-                uv_generator_.generate(mesh_, transform_, pose.eye, uv, uv_buffer_, frame.uv_limits, clusters_.get());
-            !s)
-          return s;
-        timings_.cpu_ms = ms_since(uv_start);
-        uv_inputs_ = UvInputs{pose.eye, uv, mirror_version_};
-        ++uv_generations_;
-      }
+      Result<UvLease> uvs = frame_uv_buffer(pose, frame);
+      if (!uvs) return uvs.error();
+      drawn_uv_ = std::move(uvs.value());
+      const UvBuffer& uv_buffer = drawn_uv_.buffer();
       const AtlasPass& pass = frame.mode == RenderMode::Atlas ? g.passes.atlas_affine : g.passes.atlas_projective;
       gl.UseProgram(pass.program);
       set_mat4(gl, pass.view_proj, view_proj);
       gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
-      if (!g.uv_uploaded) {  // a reused buffer is on the GPU already
+      if (g.uv_uploaded != drawn_uv_.serial()) {  // a reused buffer is on the GPU already
         const UvLimits& limits = frame.uv_limits;
-        g.uv_vbo.upload(gl, GL_ARRAY_BUFFER, uv_buffer_.vertices.data(),
-                        static_cast<GLsizeiptr>(uv_buffer_.vertices.size() * sizeof(UvVertex)),
+        g.uv_vbo.upload(gl, GL_ARRAY_BUFFER, uv_buffer.vertices.data(),
+                        static_cast<GLsizeiptr>(uv_buffer.vertices.size() * sizeof(UvVertex)),
                         bytes_within(limits.max_vertices, sizeof(UvVertex)));
-        g.uv_ibo.upload(gl, GL_ELEMENT_ARRAY_BUFFER, uv_buffer_.indices.data(),
-                        static_cast<GLsizeiptr>(uv_buffer_.indices.size() * sizeof(uint32_t)),
+        g.uv_ibo.upload(gl, GL_ELEMENT_ARRAY_BUFFER, uv_buffer.indices.data(),
+                        static_cast<GLsizeiptr>(uv_buffer.indices.size() * sizeof(uint32_t)),
                         bytes_within(limits.max_indices, sizeof(uint32_t)));
-        g.uv_uploaded = true;
+        g.uv_uploaded = drawn_uv_.serial();
       }
       gl.BindBuffer(GL_ARRAY_BUFFER, g.uv_vbo.name);
       attrib(sh::kAttrPosition, 3, sizeof(UvVertex), offsetof(UvVertex, position));
       attrib(sh::kAttrUv, 2, sizeof(UvVertex), offsetof(UvVertex, uv));
       attrib(sh::kAttrUvq, 3, sizeof(UvVertex), offsetof(UvVertex, uvq));
       gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.uv_ibo.name);
-      gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(uv_buffer_.indices.size()), GL_UNSIGNED_INT, nullptr);
+      gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(uv_buffer.indices.size()), GL_UNSIGNED_INT, nullptr);
       break;
     }
     case RenderMode::CubemapVertex: {
@@ -561,6 +530,54 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
   Status read = read_top_first(rgba);
   timings_.readback_ms = ms_since(read_start);
   return read;
+}
+
+FrameUvOptions frame_uv_options(const Pose& pose, const FrameOptions& frame, const AtlasLayout& layout,
+                                const Room& room) {
+  FrameUvOptions out;
+  out.options = frame.uv;
+  out.options.layout = layout;
+  out.options.box_projection =
+      frame.box_projection ? std::optional<BoxProjection>(BoxProjection{room.min, room.max, room.capture_centre})
+                           : std::nullopt;
+  out.options.view_culling.reset();
+  if (frame.frustum_culling) {
+    out.view = view_pyramid(pose, 0.0f);
+    // Culled to a pyramid wider than this view, so that the buffer outlives small turns.
+    out.options.view_culling = view_pyramid(pose, std::max(frame.frustum_margin_deg, 0.0f));
+  }
+  return out;
+}
+
+AtlasLayout Renderer::atlas_layout() const { return gpu_ ? gpu_->atlas.layout() : AtlasLayout{}; }
+
+const UvBuffer& Renderer::uv_buffer() const {
+  static const UvBuffer kNone;
+  return drawn_uv_ ? drawn_uv_.buffer() : kNone;
+}
+
+Result<UvLease> Renderer::frame_uv_buffer(const Pose& pose, const FrameOptions& frame) {
+  const FrameUvOptions wanted = frame_uv_options(pose, frame, gpu_->atlas.layout(), environment_.room);
+  if (const UvLease* brought = frame.uv_buffer; brought && *brought) {
+    const UvOptions& made = brought->options();
+    if (made.layout == wanted.options.layout && made.box_projection == wanted.options.box_projection) return *brought;
+  }
+  // Drop the hold on the last buffer first: its storage then serves this one.
+  drawn_uv_.reset();
+  if (!own_uvs_) own_uvs_.emplace(options_.uv_threads, 1);
+  UvRequest request{.mesh = mesh_,
+                    .clusters = clusters_.get(),
+                    .mirror_id = mirror_version_,
+                    .transform = transform_,
+                    .eye = pose.eye,
+                    .options = wanted.options,
+                    .view = wanted.view,
+                    .limits = frame.uv_limits};
+  Result<UvProvider::Provided> provided = own_uvs_->provide(request);
+  if (!provided) return provided.error();
+  timings_.uv_reused = provided->reused;
+  timings_.cpu_ms = provided->generate_ms;
+  return std::move(provided->lease);
 }
 
 Status Renderer::read_top_first(std::span<uint8_t> rgba) {

@@ -44,21 +44,6 @@ void split_render_time(uint64_t render_total_ns, gl::RenderMode mode, const gl::
   out.render_ns = render_total_ns > measured ? render_total_ns - measured : 0;
 }
 
-// A failure of the libraries, as the protocol says it: a limit, a cancellation, or the rest.
-JobOutcome outcome_of(const Error& e, std::string_view what) {
-  if (e.kind == ErrorKind::Cancelled) {
-    JobOutcome o = JobOutcome::failed(ErrorCode::Superseded, std::string(what) + ": cancelled");
-    o.cancelled = true;
-    return o;
-  }
-  if (e.kind == ErrorKind::LimitExceeded)
-    return JobOutcome::failed(ErrorCode::LimitExceeded, std::string(what) + ": " + e.message);
-  // The request's pose and the scene's mesh together (an eye on a vertex): the client's to change.
-  if (e.kind == ErrorKind::InvalidInput)
-    return JobOutcome::failed(ErrorCode::InvalidField, std::string(what) + ": " + e.message);
-  return JobOutcome::failed(ErrorCode::Internal, std::string(what) + ": " + e.message);
-}
-
 uint64_t uv_buffer_capacity_bytes(const UvBuffer& b) {
   return uint64_t{b.vertices.capacity()} * sizeof(UvVertex) + uint64_t{b.indices.capacity()} * sizeof(uint32_t);
 }
@@ -76,7 +61,6 @@ GlWorker::GlWorker(std::unique_ptr<RenderService> service, const GlWorkerOptions
       options_(options),
       budget_(budget),
       scene_(options.scene),
-      uv_cache_(options.uv_cache_entries),
       has_gl_(service_->has_gl()),
       backend_name_(service_->backend_name()),
       describe_(service_->describe()),
@@ -88,15 +72,8 @@ Status GlWorker::load_scene(const std::optional<protocol::SelectScene>& configur
   Status s = scene_.load_default();
   if (s && configured)
     if (auto err = scene_.select(*configured, nullptr, options_.limits)) s = Error{"[scene]: " + err->detail};
-  uv_cache_.clear();
   scene_changed();
   return s;
-}
-
-UvGenerator& GlWorker::uv_generator() {
-  if (UvGenerator* shared = service_->uv_generator()) return *shared;
-  if (!own_uv_generator_) own_uv_generator_.emplace(0);
-  return *own_uv_generator_;
 }
 
 uint64_t GlWorker::footprint() const {
@@ -105,14 +82,10 @@ uint64_t GlWorker::footprint() const {
   // The mirror's clusters, as built (scattered meshes make more of them than scene_bytes assumes):
   // one set, which the scene and the renderer share.
   if (const MeshClusters* c = scene_.mirror_clusters()) bytes += uint64_t{c->bytes()};
+  // The last frame's UV buffer, which the renderer holds (the UV thread's cache may have let it go),
+  // and the renderer's own generator's scratch (a frame whose buffer came too late to draw).
   if (const UvBuffer* b = service_->last_uv_buffer()) bytes += uv_buffer_capacity_bytes(*b);
-  bytes += uv_cache_.memory_bytes();
-  // Renders' and get_uvs' scratch: one generator (the renderer's, or without GL this worker's).
-  const RenderService& service = *service_;
-  if (const UvGenerator* shared = service.uv_generator())
-    bytes += shared->scratch_bytes();
-  else if (own_uv_generator_)
-    bytes += own_uv_generator_->scratch_bytes();
+  bytes += service_->own_uv_bytes();
   bytes += frame_.rgba.capacity();
   return bytes;
 }
@@ -120,8 +93,10 @@ uint64_t GlWorker::footprint() const {
 void GlWorker::scene_changed() {
   {
     auto snapshot = std::make_shared<const Scene>(scene_.scene());
+    auto mirror = std::make_shared<const MirrorSnapshot>(scene_.mirror_snapshot());
     std::lock_guard lock(snapshot_mutex_);
     snapshot_ = std::move(snapshot);
+    mirror_snapshot_ = std::move(mirror);
   }
   has_room_.store(scene_.has_room(), std::memory_order_release);
   environment_generation_.store(scene_.environment_generation(), std::memory_order_release);
@@ -148,8 +123,7 @@ void GlWorker::notify_changes() {
 }
 
 void GlWorker::publish_counters() {
-  pub_uv_generated_.store(uv_generated_ + service_->uv_generations(), std::memory_order_relaxed);
-  pub_uv_hits_.store(uv_hits_ + service_->uv_reuses(), std::memory_order_relaxed);
+  pub_uv_generated_.store(service_->uv_generations(), std::memory_order_relaxed);
   pub_env_full_.store(service_->environment_full_uploads(), std::memory_order_relaxed);
   pub_env_faces_.store(service_->environment_face_uploads(), std::memory_order_relaxed);
 }
@@ -157,7 +131,6 @@ void GlWorker::publish_counters() {
 GlWorker::Counters GlWorker::counters() const {
   return Counters{.frames_rendered = frames_rendered_.load(std::memory_order_relaxed),
                   .uv_buffers_generated = pub_uv_generated_.load(std::memory_order_relaxed),
-                  .uv_cache_hits = pub_uv_hits_.load(std::memory_order_relaxed),
                   .environment_full_uploads = pub_env_full_.load(std::memory_order_relaxed),
                   .environment_face_uploads = pub_env_faces_.load(std::memory_order_relaxed)};
 }
@@ -167,7 +140,13 @@ std::shared_ptr<const Scene> GlWorker::scene_snapshot() const {
   return snapshot_;
 }
 
-JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, Reservation memfd) {
+std::shared_ptr<const MirrorSnapshot> GlWorker::mirror_snapshot() const {
+  std::lock_guard lock(snapshot_mutex_);
+  return mirror_snapshot_;
+}
+
+JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, Reservation memfd,
+                            std::optional<RenderUvs> uvs) {
   const protocol::Render& m = task.request;
   if (cancel.stop_requested()) {
     JobOutcome o = JobOutcome::failed(ErrorCode::Superseded, "render: cancelled before it started");
@@ -175,21 +154,15 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
     return o;
   }
   const Clock::time_point dequeued = Clock::now();
-  gl::FrameOptions frame;
-  frame.mode = to_gl(m.mode);
-  frame.box_projection = m.box_projection;
-  const ResolvedQuality quality = resolve_quality(m, options_.render);
-  if (gl::mode_uses_uv_buffer(frame.mode)) frame.uv.max_direction_error = quality.max_direction_error;
-  frame.mipmapped = quality.mipmapped;
+  gl::FrameOptions frame = frame_options_for(m, options_.render, scene_.mirror_topology(), scene_.transform());
   const Pose pose = pose_of(m);
-  // Back faces of a closed mirror seen from outside cannot reach a pixel (mesh_topology.h): the UV
-  // buffer leaves them out, and the close-up samples (and a camera captures) fewer faces.
-  if (gl::mode_uses_uv_buffer(frame.mode))
-    frame.uv.cull_backfaces = backfaces_hidden(scene_.mirror_topology(), scene_.transform(), pose.eye);
   const bool raw_memfd = m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd;
+  // The UV thread's buffer, when it was made for this mirror (a select_scene may have come between).
+  const bool brought = uvs && uvs->lease && uvs->geometry_generation == scene_.geometry_generation();
+  if (brought) frame.uv_buffer = &uvs->lease;
 
   // The work's memory, before any of it is spent: the frame image (unless it is read back straight
-  // into its memfd), the encoded reply, and the UV buffer of an atlas mode.
+  // into its memfd), the encoded reply, and the UV buffer of an atlas mode that did not bring one.
   const uint64_t pixels = uint64_t{m.width} * m.height * 4;
   uint64_t work = 0;
   if (!raw_memfd) work += pixels > frame_.rgba.capacity() ? pixels : 0;
@@ -201,8 +174,8 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
     UvOptions estimated = frame.uv;  // the renderer draws with the daemon's atlas layout
     estimated.layout = atlas_layout();
     const UvWork uv = uv_work(scene_.mesh(), estimated, task.limits);
-    work += uv.reserve_bytes;
-    frame.uv_limits = uv.caps;
+    if (!brought) work += uv.reserve_bytes;
+    frame.uv_limits = uv.caps;  // should the renderer have to make the buffer after all
   }
   frame.uv_limits.cancel = &cancel;
   Reservation work_memory = budget_.try_reserve(MemoryUse::Work, work);
@@ -229,8 +202,13 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
 
   FrameReplyInput in{
       .task = task, .sequence = next_frame_sequence(), .environment_generation = scene_.environment_generation()};
-  in.timing.queue_ns = ns_between(task.received, dequeued);
-  split_render_time(ns_between(start, rendered_at), frame.mode, service_->last_timings(), in.timing);
+  gl::FrameTimings timings = service_->last_timings();
+  if (brought) timings.cpu_ms = uvs->generate_ms;  // made on the UV thread, before this frame's turn here
+  // The queue is the wait for the GL thread, the UV thread's work aside.
+  const uint64_t waited = ns_between(task.received, dequeued);
+  const uint64_t uv_stage = brought ? ms_to_ns(uvs->generate_ms) : 0;
+  in.timing.queue_ns = waited > uv_stage ? waited - uv_stage : 0;
+  split_render_time(ns_between(start, rendered_at) + uv_stage, frame.mode, timings, in.timing);
   JobOutcome outcome = target ? frame_reply_from_memfd(in, std::move(*target), std::move(memfd), budget_)
                               : frame_reply_from_image(in, frame_, std::move(memfd), budget_);
   if (frame_.rgba.capacity() > kKeptFrameBytes) frame_ = Image{};
@@ -253,73 +231,6 @@ JobOutcome GlWorker::get_atlas(const protocol::GetAtlas& request, uint64_t reque
                      std::move(memfd), budget_);
 }
 
-JobOutcome GlWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uint32_t version,
-                             const CancelToken& cancel) {
-  const auto start = Clock::now();
-  Result<ObjectTransform> transform = ObjectTransform::from_model(to_glm(m.object_transform));
-  if (!transform)
-    return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs.object_transform: " + transform.error().message);
-  UvOptions options;
-  options.layout.face_size = static_cast<int>(std::min<uint32_t>(m.face_size, AtlasLayout::kMaxFaceSize + 1u));
-  options.layout.gutter = static_cast<int>(std::min<uint32_t>(m.gutter, AtlasLayout::kMaxGutter + 1u));
-  options.layout.arrangement = to_geometry(m.atlas_layout);
-  options.cull_backfaces = m.cull_backfaces;
-  options.max_direction_error = resolve_direction_error(m, options_.render);
-  if (Status v = options.layout.validate(); !v)
-    return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs: " + v.error().message);
-  const glm::vec3 eye = to_glm(m.eye);
-  const Mesh& mesh = scene_.mesh();
-  const UvCacheKey key = UvCacheKey::make(scene_.geometry_generation(), transform.value(), eye, options);
-
-  // The buffer (unless cached), its scratch and the encoded reply, reserved before generating.
-  const UvWork estimate = uv_work(mesh, options, options_.limits);
-  const UvBuffer* cached = uv_cache_.find(key);
-  const uint64_t work = cached ? estimate.reply_bytes : estimate.reserve_bytes + estimate.reply_bytes;
-  Reservation work_memory = budget_.try_reserve(MemoryUse::Work, work);
-  if (work_memory.empty()) return JobOutcome::failed(ErrorCode::OverBudget, budget_.refusal("this UV buffer", work));
-
-  const UvBuffer* buffer = cached;
-  if (cached) {
-    ++uv_hits_;
-  } else {
-    UvLimits limits = estimate.caps;
-    limits.cancel = &cancel;
-    UvBuffer& slot = uv_cache_.insert(key);
-    if (Status s =
-            uv_generator().generate(mesh, transform.value(), eye, options, slot, limits, scene_.mirror_clusters());
-        !s) {
-      uv_cache_.erase(key);
-      scene_memory_.resize_anyway(footprint());
-      return outcome_of(s.error(), "get_uvs");
-    }
-    ++uv_generated_;
-    buffer = &slot;
-  }
-  publish_counters();
-  const UvBuffer& b = *buffer;
-  if (b.vertices.size() > options_.limits.max_uv_vertices || b.indices.size() > options_.limits.max_uv_indices)
-    return JobOutcome::failed(ErrorCode::LimitExceeded, "the UV buffer exceeds max_uv_vertices or max_uv_indices");
-  fill_uv_reply(b, m.uv_kind, uv_reply_);
-  uv_reply_.counters.generate_ns = cached ? 0 : ns_between(start, Clock::now());
-  uv_reply_.environment_generation.reset();
-  if (version >= 2) uv_reply_.environment_generation = scene_.environment_generation();  // v2's layout
-  JobOutcome outcome;
-  protocol::encode_append(uv_reply_, request_id, outcome.reply);
-  uv_reply_.vertices.clear();  // the reply's copy lives in the encoded bytes now
-  uv_reply_.indices.clear();
-  if (outcome.reply.size() > options_.limits.max_frame_bytes)
-    return JobOutcome::failed(ErrorCode::LimitExceeded,
-                              "the UV buffer (" + format_bytes(outcome.reply.size()) + ") exceeds max_frame_bytes");
-  outcome.reply_memory = budget_.reserve_anyway(MemoryUse::Output, outcome.reply.size());
-  work_memory.release();
-  // The cache keeps the new buffer only while the budget has room for it.
-  if (!scene_memory_.resize(footprint())) {
-    uv_cache_.clear_and_free();
-    scene_memory_.resize_anyway(footprint());
-  }
-  return outcome;
-}
-
 std::optional<protocol::MessageError> GlWorker::select(const protocol::SelectScene& request,
                                                        std::shared_ptr<const Mesh> uploaded) {
   // The new scene's mirror and faces exist beside the old ones until the switch.
@@ -329,7 +240,6 @@ std::optional<protocol::MessageError> GlWorker::select(const protocol::SelectSce
   if (transition.empty())
     return protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("the new scene", wanted)};
   auto err = scene_.select(request, uploaded.get(), options_.limits);
-  if (!err) uv_cache_.clear_and_free();
   scene_changed();
   return err;
 }

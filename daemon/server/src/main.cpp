@@ -192,6 +192,11 @@ int main(int argc, char** argv) {
   app.add_option("--uv-cache-entries", config.uv_cache_entries, "UV buffers kept")
       ->check(CLI::Range(size_t{1}, size_t{1024}))
       ->capture_default_str();
+  app.add_option("--render-pipeline-depth", config.render_pipeline_depth,
+                 "GL renders in flight: 2 makes the next client's UV buffer while the current frame draws, 1 one "
+                 "after the other")
+      ->check(CLI::Range(size_t{1}, size_t{2}))
+      ->capture_default_str();
   app.add_option("--log-level", log_level, "debug, info, warning or error")->capture_default_str();
   try {
     app.parse(argc, argv);

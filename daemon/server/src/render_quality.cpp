@@ -1,5 +1,7 @@
 #include "server/render_quality.h"
 
+#include "server/wire_convert.h"
+
 namespace envmap::server {
 
 namespace {
@@ -23,6 +25,20 @@ ResolvedQuality resolve_quality(const protocol::Render& request, const RenderSer
 float resolve_direction_error(const protocol::GetUvs& request, const RenderServiceOptions& daemon) {
   if (request.quality && sets_direction_error(request.quality->flags)) return request.quality->max_direction_error;
   return daemon.max_direction_error;
+}
+
+gl::FrameOptions frame_options_for(const protocol::Render& m, const RenderServiceOptions& daemon,
+                                   const MeshTopology& mirror_topology, const ObjectTransform& mirror_transform) {
+  gl::FrameOptions frame;
+  frame.mode = to_gl(m.mode);
+  frame.box_projection = m.box_projection;
+  const ResolvedQuality quality = resolve_quality(m, daemon);
+  frame.mipmapped = quality.mipmapped;
+  if (gl::mode_uses_uv_buffer(frame.mode)) {
+    frame.uv.max_direction_error = quality.max_direction_error;
+    frame.uv.cull_backfaces = backfaces_hidden(mirror_topology, mirror_transform, pose_of(m).eye);
+  }
+  return frame;
 }
 
 std::optional<std::string> quality_refusal(const protocol::Render& request, gl::RenderMode mode,

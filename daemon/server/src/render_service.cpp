@@ -17,6 +17,9 @@ Result<std::unique_ptr<RenderService>> RenderService::create(const RenderService
   ro.atlas_arrangement = options.atlas_arrangement;
   ro.atlas_face_size = options.atlas_face_size;
   ro.mipmaps = options.mipmaps;
+  // The UV thread makes the frames' buffers with its pool; a frame that must make its own (its
+  // buffer was for a mirror replaced meanwhile) does it here alone, without a second pool.
+  ro.uv_threads = 1;
   Result<std::unique_ptr<gl::Renderer>> r = gl::Renderer::create(ro);
   if (!r) return r.error();
   return std::unique_ptr<RenderService>(new RenderService(std::move(r.value())));

@@ -310,9 +310,10 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetUvs& m) 
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
   const uint32_t version = s.version;
-  work_.gl_thread().post(
+  work_.uv_thread().post(
       [this, client, id, m, version, token] {
-        auto outcome = std::make_shared<JobOutcome>(work_.gl().get_uvs(m, id, version, *token));
+        auto outcome = std::make_shared<JobOutcome>(
+            work_.uv().get_uvs(m, id, version, work_.gl().environment_generation(), *token));
         work_.mailbox().post([this, client, id, outcome, token] {
           // Cancelled here means SIGTERM (a disconnect leaves nobody to answer): say so, not superseded.
           if (outcome->cancelled && stopping_)
@@ -387,12 +388,12 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetStats&) 
   r.uptime_ns = elapsed_ns(started_);
   r.clients_connected = transport_.size();
   r.meshes_live = meshes_.live();
-  // get_uvs and atlas-mode renders alike: a render whose eye, mirror and options are unchanged (a
-  // turned view, a re-render) reuses the renderer's UV buffer.
+  // get_uvs and atlas-mode renders alike, from the one UV provider: a request whose eye, mirror and
+  // options are unchanged (a turned view, a re-render) is served from its cache.
   const GlWorker::Counters c = work_.gl().counters();
   r.frames_rendered = c.frames_rendered;
-  r.uv_buffers_generated = c.uv_buffers_generated;
-  r.uv_cache_hits = c.uv_cache_hits;
+  r.uv_buffers_generated = work_.uv().generations() + c.uv_buffers_generated;
+  r.uv_cache_hits = work_.uv().hits();
   // Version 3's list has room for counters the fixed layout never had (SPEC.md §5.10).
   if (s.version >= 3) {
     r.counter_list = true;

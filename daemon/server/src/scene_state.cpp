@@ -72,13 +72,13 @@ Result<Mesh> build_object(const protocol::SceneObject& object, const Mesh* uploa
 }  // namespace
 
 void SceneState::set_mirror(Mesh mesh, const ObjectTransform& transform) {
-  mesh_ = std::move(mesh);
-  topology_ = analyse_topology(mesh_);
-  Result<MeshClusters> clusters = MeshClusters::build(mesh_);
+  mesh_ = std::make_shared<const Mesh>(std::move(mesh));
+  topology_ = analyse_topology(*mesh_);
+  Result<MeshClusters> clusters = MeshClusters::build(*mesh_);
   clusters_.reset();
   if (clusters) clusters_ = std::make_shared<const MeshClusters>(std::move(clusters).value());
   transform_ = transform;
-  scene_.mirror = MirrorMesh{mesh_, transform_};
+  scene_.mirror = MirrorMesh{*mesh_, transform_};
   ++geometry_generation_;
 }
 

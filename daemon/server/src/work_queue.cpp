@@ -12,6 +12,7 @@
 #include "common/log.h"
 #include "protocol/codec.h"
 #include "server/trace_job.h"
+#include "server/wire_convert.h"
 #include "server/work_estimates.h"
 
 namespace envmap::server {
@@ -29,9 +30,12 @@ WorkQueue::WorkQueue(const ServerConfig& config, MemoryBudget& budget, LoopMailb
   gl_thread_ = std::make_unique<JobThread>("envmapd-gl");
   trace_thread_ = std::make_unique<JobThread>("envmapd-trace");
   decode_thread_ = std::make_unique<JobThread>("envmapd-decode");
+  uv_thread_ = std::make_unique<JobThread>("envmapd-uv");
 }
 
 WorkQueue::~WorkQueue() {
+  // The UV thread first: its jobs read the GL worker's snapshots and post draws to the GL thread.
+  uv_thread_.reset();
   // The GL state goes on the thread its context is current on.
   gl_thread_->run_and_wait([this] { gl_.reset(); });
 }
@@ -41,6 +45,12 @@ Status WorkQueue::start_gl(const GlWorkerOptions& options) {
   gl_thread_->run_and_wait([&] { worker = GlWorker::create(options, budget_); });
   if (!worker) return worker.error();
   gl_ = std::move(worker.value());
+  GlWorker* gl = gl_.get();
+  const UvWorkerOptions uv_options{
+      .cache_entries = options.uv_cache_entries, .limits = options.limits, .render = options.render};
+  uv_ = std::make_unique<UvWorker>(uv_options, budget_,
+                                   UvSceneSource{.mirror = [gl] { return gl->mirror_snapshot(); },
+                                                 .atlas_layout = [gl] { return gl->atlas_layout(); }});
   return ok_status();
 }
 
@@ -136,13 +146,13 @@ void WorkQueue::begin_shutdown() {
 }
 
 bool WorkQueue::idle() const {
-  return gl_renders_.empty() && trace_renders_.empty() && !gl_render_in_flight_ && !trace_in_flight_ &&
+  return gl_renders_.empty() && trace_renders_.empty() && gl_renders_in_flight_ == 0 && !trace_in_flight_ &&
          jobs_in_flight_ == 0;
 }
 
 bool WorkQueue::workers_progressing(bool report) {
   const auto now = std::chrono::steady_clock::now();
-  for (JobThread* t : {gl_thread_.get(), trace_thread_.get(), decode_thread_.get()}) {
+  for (JobThread* t : {gl_thread_.get(), uv_thread_.get(), trace_thread_.get(), decode_thread_.get()}) {
     const auto stalled = t->stalled_for(now);
     if (stalled > config_.hang_timeout) {
       if (report)
@@ -183,7 +193,9 @@ bool WorkQueue::render_ready(ClientId client, bool trace) {
 }
 
 void WorkQueue::pump_renders() {
-  if (!gl_render_in_flight_)
+  // The next GL render starts in the UV stage while the one before it draws: the pipeline holds one
+  // render per stage.
+  if (gl_renders_in_flight_ < config_.render_pipeline_depth && !uv_stage_busy_)
     if (auto next = gl_renders_.pop_next([this](ClientId c) { return render_ready(c, false); }))
       dispatch_render(next->first, std::move(next->second), false);
   if (!trace_in_flight_)
@@ -216,14 +228,26 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
   auto memory = std::make_shared<Reservation>(std::move(memfd));
   const bool atlas = m.mode == protocol::RenderMode::Atlas || m.mode == protocol::RenderMode::AtlasProj;
   if (!trace) {
-    gl_render_in_flight_ = true;
-    if (rendering_) rendering_(true);
-    gl_thread_->post(
-        [this, client, task, token, memory, atlas] {
-          auto outcome = std::make_shared<JobOutcome>(gl_->render(*task, *token, std::move(*memory)));
-          if (camera_) gl_->note_used_faces(*camera_, !atlas);
-          mailbox_.post(
-              [this, client, task, outcome] { on_render_done(client, task->request_id, false, std::move(*outcome)); });
+    if (gl_renders_in_flight_++ == 0 && rendering_) rendering_(true);
+    if (!atlas || !gl_->has_gl()) return post_gl_stage(client, task, token, memory, nullptr);
+    // The UV stage: the buffer is made on the UV thread, then the draw is queued on the GL thread
+    // from there; the loop hears that the UV stage is free for the next render.
+    uv_stage_busy_ = true;
+    uv_thread_->post(
+        [this, client, task, token, memory] {
+          UvWorker::RenderUvsOrFailure made = uv_->render_uvs(*task, *token);
+          mailbox_.post([this] {
+            uv_stage_busy_ = false;
+            pump_renders();
+          });
+          if (!made.uvs) {
+            auto outcome = std::make_shared<JobOutcome>(std::move(made.failure));
+            mailbox_.post([this, client, task, outcome] {
+              on_render_done(client, task->request_id, false, std::move(*outcome));
+            });
+            return;
+          }
+          post_gl_stage(client, task, token, memory, std::make_shared<std::optional<RenderUvs>>(std::move(made.uvs)));
         },
         token);
     return;
@@ -240,6 +264,20 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
       token);
 }
 
+void WorkQueue::post_gl_stage(ClientId client, std::shared_ptr<RenderTask> task, std::shared_ptr<CancelToken> token,
+                              std::shared_ptr<Reservation> memfd, std::shared_ptr<std::optional<RenderUvs>> uvs) {
+  const bool atlas = gl::mode_uses_uv_buffer(to_gl(task->request.mode));
+  gl_thread_->post(
+      [this, client, task, token, memfd, uvs, atlas] {
+        std::optional<RenderUvs> made = uvs ? std::move(*uvs) : std::nullopt;
+        auto outcome = std::make_shared<JobOutcome>(gl_->render(*task, *token, std::move(*memfd), std::move(made)));
+        if (camera_) gl_->note_used_faces(*camera_, !atlas);
+        mailbox_.post(
+            [this, client, task, outcome] { on_render_done(client, task->request_id, false, std::move(*outcome)); });
+      },
+      token);
+}
+
 void WorkQueue::on_render_done(ClientId client, uint64_t id, bool trace, JobOutcome outcome) {
   --jobs_in_flight_;
   if (trace) {
@@ -247,8 +285,7 @@ void WorkQueue::on_render_done(ClientId client, uint64_t id, bool trace, JobOutc
     // A traced view may sample any face: the camera keeps them all fresh.
     if (camera_) gl_thread_->post([this] { gl_->note_used_faces(*camera_, true); });
   } else {
-    gl_render_in_flight_ = false;
-    if (rendering_) rendering_(false);
+    if (--gl_renders_in_flight_ == 0 && rendering_) rendering_(false);
   }
   if (outcome.cancelled) ++jobs_cancelled_;
   Session* s = transport_.find(client);

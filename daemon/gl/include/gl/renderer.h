@@ -18,6 +18,7 @@
 #include "geometry/transform.h"
 #include "geometry/uv_buffer.h"
 #include "geometry/uv_generator.h"
+#include "geometry/uv_provider.h"
 #include "geometry/view_pyramid.h"
 #include "gl/context.h"
 #include "gl/cube_faces.h"
@@ -46,8 +47,9 @@ struct RendererOptions {
   // reference takes one bilinear sample per pixel, and the chains and the wider gutter cost memory
   // (N = 256: atlas 780x520 -> 864x576 texels, and 4/3 of each texture for its chain).
   bool mipmaps = false;
-  // Threads of UV generation (UvGenerator): 0 = one per hardware thread. The buffer is the same for
-  // any count; meshes too small to split run on the calling thread.
+  // Threads of the renderer's own UV generation (UvGenerator), for frames whose caller brings no
+  // buffer: 0 = one per hardware thread. The buffer is the same for any count; meshes too small to
+  // split run on the calling thread. No thread is started until such a frame needs one.
   unsigned uv_threads = 0;
 };
 
@@ -79,7 +81,25 @@ struct FrameOptions {
   // Cancelled). Not part of what a UV buffer is reused for: a buffer reused from an earlier frame
   // costs no work, whatever limits that frame had.
   UvLimits uv_limits{};
+  // The atlas modes' UV buffer, made by the caller's UvProvider with frame_uv_request()'s options
+  // for this pose and this renderer's mirror (the daemon makes it on its UV thread while the previous
+  // frame draws). Null: the renderer makes it with its own provider. A buffer for another atlas
+  // layout or box than the renderer's own (the environment changed size meanwhile) is not drawn: the
+  // renderer makes the right one itself.
+  const UvLease* uv_buffer = nullptr;
 };
+
+// The UV options and the view an atlas-mode frame of `pose` needs its buffer made with: frame.uv with
+// the atlas `layout`, the room's box projection when the frame asks for it, and (with frustum
+// culling) the view widened by the frame's margin to cull to, so that the buffer outlives small
+// turns. What the renderer asks its own provider for, and what a caller bringing the buffer asks
+// its provider for (UvRequest::options and ::view).
+struct FrameUvOptions {
+  UvOptions options;
+  std::optional<ViewPyramid> view;
+};
+FrameUvOptions frame_uv_options(const Pose& pose, const FrameOptions& frame, const AtlasLayout& layout,
+                                const Room& room);
 
 // Where the last render() spent its time (steady clock, milliseconds), for the benchmark (bench/).
 // cpu_ms: the per-frame CPU work of the mode: UV generation (atlas modes; 0 when the buffer was
@@ -127,18 +147,20 @@ class Renderer {
   // sets all of the state it needs, so such work may leave bindings changed.
   Context& context() { return *context_; }
   const Environment& environment() const { return environment_; }
-  // The UV buffer of the last atlas-mode frame (statistics, the thin-client payload).
-  const UvBuffer& uv_buffer() const { return uv_buffer_; }
-  // The generator the atlas modes use, with its worker pool. A caller on the renderer's thread may
-  // generate other buffers with it between frames (the daemon's get_uvs does), so that one pool of
-  // threads serves both; it must not outlive the renderer.
-  UvGenerator& uv_generator() { return uv_generator_; }
-  // Atlas-mode frames whose UV buffer was reused: reflections depend on the eye position, the mirror
-  // and the UV options, not on where the camera looks, so a pose that only turns the view (within the
+  // The UV buffer the last atlas-mode frame drew (statistics, the camera's used faces); empty after
+  // a frame whose generation failed.
+  const UvBuffer& uv_buffer() const;
+  // The atlas layout its atlas texture has now (what a caller's buffers must be made for).
+  AtlasLayout atlas_layout() const;
+  // Of the renderer's own provider (frames without a caller's buffer): frames whose UV buffer was
+  // reused and buffers generated. Reflections depend on the eye position, the mirror and the UV
+  // options, not on where the camera looks, so a pose that only turns the view (within the
   // frustum-culling margin) or a re-render of the same pose skips UV generation and its upload. Only
   // a generation that succeeded is reused: a failed one (a limit, a cancel) leaves nothing to reuse.
-  uint64_t uv_reuses() const { return uv_reuses_; }
-  uint64_t uv_generations() const { return uv_generations_; }
+  uint64_t uv_reuses() const { return own_uvs_ ? own_uvs_->hits() : 0; }
+  uint64_t uv_generations() const { return own_uvs_ ? own_uvs_->generations() : 0; }
+  // The memory its own provider keeps (cache and scratch), for a caller's memory budget.
+  uint64_t own_uv_bytes() const { return own_uvs_ ? own_uvs_->memory_bytes() + own_uvs_->scratch_bytes() : 0; }
   int context_rebuilds() const { return rebuilds_; }
   // Environment uploads: whole ones (set_environment, a context rebuild) and faces re-uploaded in all
   // (six per whole upload, the changed ones per update_environment_faces), so that a test or the
@@ -177,20 +199,12 @@ class Renderer {
   std::shared_ptr<const MeshClusters> clusters_;
   ObjectTransform transform_;
   bool has_mirror_ = false;
-  UvGenerator uv_generator_;
-  UvBuffer uv_buffer_;
-  // What uv_buffer_ was generated from; mirror_version_ counts set_mirror calls.
-  struct UvInputs {
-    glm::vec3 eye{0.0f};
-    UvOptions options;
-    uint64_t mirror_version = 0;
-  };
-  std::optional<UvInputs> uv_inputs_;
-  static bool uv_buffer_serves(const UvInputs& in, glm::vec3 eye, const UvOptions& options, uint64_t mirror_version,
-                               const std::optional<ViewPyramid>& view);
-  uint64_t mirror_version_ = 0;
-  uint64_t uv_reuses_ = 0;
-  uint64_t uv_generations_ = 0;
+  // The frame's UV buffer: the caller's when it brings a fitting one, else from own_uvs_ (made on
+  // first need, one entry: the last buffer, reused while the eye stays).
+  Result<UvLease> frame_uv_buffer(const Pose& pose, const FrameOptions& frame);
+  std::optional<UvProvider> own_uvs_;
+  UvLease drawn_uv_;                   // the last atlas-mode frame's buffer
+  uint64_t mirror_version_ = 0;        // counts set_mirror calls: own_uvs_'s mirror id
   std::vector<float> vertex_scratch_;  // per-frame reflections, reused
   Image sphere_scratch_;
   int rebuilds_ = 0;

@@ -70,6 +70,10 @@ struct ServerConfig {
   RenderServiceOptions render;
   SceneConfig scene;
   size_t uv_cache_entries = 8;
+  // GL renders in flight daemon-wide: 2 makes the next render's UV buffer on the UV thread while the
+  // GL thread draws the current one; 1 runs them one after the other (the baseline the throughput
+  // benchmark measures the overlap against).
+  size_t render_pipeline_depth = 2;
   bool handle_signals = true;  // SIGTERM/SIGINT/SIGHUP through a signalfd
 
   KioskSettings kiosk;

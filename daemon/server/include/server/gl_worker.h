@@ -1,12 +1,13 @@
 // The state the GL thread owns, and the jobs it runs on it: the one GL context (RenderService), the
-// scene, the UV cache and the UV generator, and the kiosk camera's copy of the faces. Created on the
+// scene, and the kiosk camera's copy of the faces. UV buffers are the UV thread's (uv_worker.h):
+// an atlas-mode render arrives here with its buffer made, and the GL thread only draws. Created on the
 // GL thread and used only there (the work queue and the request handler post closures that call it
 // through the GL JobThread, work_queue.h), so none of it needs a lock; what the event loop may read
 // (counters, the scene snapshot for the ray tracer) is published through atomics and a mutex below.
 //
 // Memory: every job reserves from the budget before it allocates (work_estimates.h), and after every
 // scene change the scene's footprint is measured again into one Scene reservation, so the budget
-// reports what the scene really holds. A UV cache entry that would not fit the budget is not kept.
+// reports what the scene really holds.
 #pragma once
 
 #include <atomic>
@@ -25,14 +26,14 @@
 #include "server/memory_budget.h"
 #include "server/render_service.h"
 #include "server/scene_state.h"
-#include "server/uv_cache.h"
+#include "server/uv_worker.h"
 
 namespace envmap::server {
 
 struct GlWorkerOptions {
   RenderServiceOptions render;
   SceneConfig scene;
-  size_t uv_cache_entries = 8;
+  size_t uv_cache_entries = 8;  // the UV thread's (UvWorkerOptions)
   protocol::Limits limits;
 };
 
@@ -45,10 +46,11 @@ class GlWorker {
   // The built-in default scene, then `configured` (the configuration's [scene]) when given.
   Status load_scene(const std::optional<protocol::SelectScene>& configured);
   // A GL render (not raytrace: trace_job.h). `memfd` is the connection's memfd charge already
-  // reserved for a raw memfd frame (empty otherwise).
-  JobOutcome render(const RenderTask& task, const CancelToken& cancel, Reservation memfd);
-  // `version`: the connection's (a version 2 buffer carries the environment generation).
-  JobOutcome get_uvs(const protocol::GetUvs& request, uint64_t request_id, uint32_t version, const CancelToken& cancel);
+  // reserved for a raw memfd frame (empty otherwise). `uvs`: an atlas mode's buffer, made on the UV
+  // thread; one made for an older mirror than the scene's now (a select_scene came between) is not
+  // drawn, and the renderer makes the frame's own, as it does without one.
+  JobOutcome render(const RenderTask& task, const CancelToken& cancel, Reservation memfd,
+                    std::optional<RenderUvs> uvs = std::nullopt);
   std::optional<protocol::MessageError> select(const protocol::SelectScene& request,
                                                std::shared_ptr<const Mesh> uploaded);
   std::optional<protocol::MessageError> set_environment(gl::CubeFaces faces);
@@ -75,12 +77,15 @@ class GlWorker {
   AtlasLayout atlas_layout() const;
   // The scene as the ray tracer needs it, as of the last scene change (shared, immutable).
   std::shared_ptr<const Scene> scene_snapshot() const;
+  // The mirror as the UV thread needs it, as of the last scene change (shared, immutable).
+  std::shared_ptr<const MirrorSnapshot> mirror_snapshot() const;
   bool scene_has_room() const { return has_room_.load(std::memory_order_acquire); }
   uint64_t environment_generation() const { return environment_generation_.load(std::memory_order_acquire); }
   struct Counters {
     uint64_t frames_rendered = 0;
-    uint64_t uv_buffers_generated = 0;  // get_uvs misses and atlas-mode renders that generated
-    uint64_t uv_cache_hits = 0;         // get_uvs hits and renders that reused the renderer's buffer
+    // Atlas-mode frames whose buffer the renderer made itself: the UV thread's was for a mirror
+    // replaced meanwhile (the UV thread counts the rest: UvWorker).
+    uint64_t uv_buffers_generated = 0;
     uint64_t environment_full_uploads = 0;
     uint64_t environment_face_uploads = 0;
   };
@@ -99,7 +104,7 @@ class GlWorker {
   void scene_changed();
   // The events of what changed since the listener last heard (scene_changed calls it).
   void notify_changes();
-  // The bytes the scene, the caches and the renderer's buffers hold now (work_estimates.h).
+  // The bytes the scene and the renderer's buffers hold now (work_estimates.h).
   uint64_t footprint() const;
   void publish_counters();
 
@@ -107,13 +112,7 @@ class GlWorker {
   GlWorkerOptions options_;
   MemoryBudget& budget_;
   SceneState scene_;
-  UvCache uv_cache_;
-  // get_uvs buffers come from the renderer's generator (one worker pool for renders and get_uvs);
-  // without GL, from this one, made on first use (on every core: the same buffer for any count).
-  std::optional<UvGenerator> own_uv_generator_;
-  UvGenerator& uv_generator();
-  Image frame_;  // reused by renders; given back when large (footprint())
-  protocol::UvBufferReply uv_reply_;
+  Image frame_;                     // reused by renders; given back when large (footprint())
   kiosk::FaceImages camera_faces_;  // the faces the camera writes into, synced with scene_
   uint64_t camera_faces_generation_ = ~uint64_t{0};
   std::function<void(std::vector<protocol::Event>)> change_listener_;
@@ -121,8 +120,6 @@ class GlWorker {
   uint64_t notified_geometry_ = 0;
   uint64_t atlas_memfds_ = 0;  // atlas memfds made: their sequences are kAtlasSequenceBase + this
   Reservation scene_memory_;
-  uint64_t uv_generated_ = 0;
-  uint64_t uv_hits_ = 0;
 
   const bool has_gl_;
   const std::string backend_name_;
@@ -130,11 +127,12 @@ class GlWorker {
   const gl::BackendSelection backend_selection_;
   mutable std::mutex snapshot_mutex_;
   std::shared_ptr<const Scene> snapshot_;
+  std::shared_ptr<const MirrorSnapshot> mirror_snapshot_;
   std::atomic<bool> has_room_{true};
   std::atomic<uint64_t> environment_generation_{0};
   std::atomic<int> face_width_{0};
   std::atomic<uint64_t> frames_rendered_{0};
-  std::atomic<uint64_t> pub_uv_generated_{0}, pub_uv_hits_{0}, pub_env_full_{0}, pub_env_faces_{0};
+  std::atomic<uint64_t> pub_uv_generated_{0}, pub_env_full_{0}, pub_env_faces_{0};
 };
 
 }  // namespace envmap::server

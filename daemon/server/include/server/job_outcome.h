@@ -6,7 +6,10 @@
 #include <chrono>
 #include <cstdint>
 #include <optional>
+#include <string_view>
 #include <vector>
+
+#include "common/result.h"
 
 #include "common/unique_fd.h"
 #include "protocol/errors.h"
@@ -31,6 +34,10 @@ struct JobOutcome {
     return o;
   }
 };
+
+// A failure of the libraries during `what`, as the protocol says it: a limit, a cancellation (marked
+// cancelled), the request's own input (an eye on a vertex: invalid_field), or the rest (internal).
+JobOutcome outcome_of(const Error& e, std::string_view what);
 
 // A render as the GL or trace thread gets it: the request (the kiosk pose already applied), when it
 // arrived, and the connection's limits.

@@ -8,7 +8,10 @@
 #include <optional>
 #include <string>
 
+#include "geometry/mesh_topology.h"
+#include "geometry/transform.h"
 #include "gl/render_mode.h"
+#include "gl/renderer.h"
 #include "protocol/messages.h"
 #include "server/render_service.h"
 
@@ -27,6 +30,13 @@ struct ResolvedQuality {
 
 ResolvedQuality resolve_quality(const protocol::Render& request, const RenderServiceOptions& daemon);
 float resolve_direction_error(const protocol::GetUvs& request, const RenderServiceOptions& daemon);
+
+// The frame a GL render draws: its mode, box projection and resolved quality, and (atlas modes) back
+// faces left out where they cannot reach a pixel, a closed mirror seen from outside (mesh_topology.h:
+// the close-up then samples, and a camera captures, fewer faces). The UV thread and the GL thread
+// both derive it, so the buffer the one makes is the one the other would.
+gl::FrameOptions frame_options_for(const protocol::Render& request, const RenderServiceOptions& daemon,
+                                   const MeshTopology& mirror_topology, const ObjectTransform& mirror_transform);
 
 // Why the request's own quality cannot be drawn in its mode by this daemon (unsupported_mode), or
 // nothing: refinement outside the atlas modes, trilinear sampling of a texture the daemon has no

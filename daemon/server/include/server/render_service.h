@@ -58,14 +58,12 @@ class RenderService {
   // A writable memfd of `size` bytes to render a memfd frame into, usually prepared ahead of time.
   Result<WritableMemfd> take_frame_memfd(size_t size) { return frame_memfds_.take(size); }
   MemfdPool::Stats frame_memfd_stats() const { return frame_memfds_.stats(); }
-  // The UV buffer of the last atlas-mode frame (the UV cache takes a copy).
+  // The UV buffer of the last atlas-mode frame (which faces the view sampled, for the camera).
   const UvBuffer* last_uv_buffer() const { return renderer_ ? &renderer_->uv_buffer() : nullptr; }
-  // Atlas-mode renders that reused the previous frame's UV buffer (same eye, mirror and options).
-  uint64_t uv_reuses() const { return renderer_ ? renderer_->uv_reuses() : 0; }
-  // The renderer's UV generator, which get_uvs shares (one worker pool for both); null without GL.
-  UvGenerator* uv_generator() { return renderer_ ? &renderer_->uv_generator() : nullptr; }
-  const UvGenerator* uv_generator() const { return renderer_ ? &renderer_->uv_generator() : nullptr; }
+  // Buffers the renderer made itself, on this thread: frames that brought none that fitted (the UV
+  // thread makes the rest), and the memory that keeps.
   uint64_t uv_generations() const { return renderer_ ? renderer_->uv_generations() : 0; }
+  uint64_t own_uv_bytes() const { return renderer_ ? renderer_->own_uv_bytes() : 0; }
   // Environment uploads (gl/renderer.h): whole ones, and faces re-uploaded in all.
   uint64_t environment_full_uploads() const { return renderer_ ? renderer_->environment_full_uploads() : 0; }
   uint64_t environment_face_uploads() const { return renderer_ ? renderer_->environment_face_uploads() : 0; }

@@ -46,6 +46,17 @@ uint64_t decoded_environment_bytes(const protocol::UploadEnvironment& request);
 // id).
 uint64_t builtin_triangles(const protocol::SceneObject& object);
 
+// What making the mirror's UV buffers needs of the scene, immutable and shared: the UV thread works
+// from the one published at the last scene change while the GL thread may change the scene.
+struct MirrorSnapshot {
+  std::shared_ptr<const Mesh> mesh = std::make_shared<const Mesh>();
+  std::shared_ptr<const MeshClusters> clusters;  // null when the mesh does not validate
+  MeshTopology topology;
+  ObjectTransform transform;
+  Room room;
+  uint64_t geometry_generation = 0;  // the UV buffers' mirror id
+};
+
 class SceneState {
  public:
   explicit SceneState(const SceneConfig& config) : config_(config) {}
@@ -75,7 +86,9 @@ class SceneState {
   };
   EnvironmentChanges environment_changes_since(uint64_t generation) const;
 
-  const Mesh& mesh() const { return mesh_; }
+  const Mesh& mesh() const { return *mesh_; }
+  // Shared with the UV thread's snapshot of the mirror (MirrorSnapshot), never changed in place.
+  std::shared_ptr<const Mesh> shared_mesh() const { return mesh_; }
   // Whether the mirror is closed and outward (geometry/mesh_topology.h), found once per mirror: a
   // render of a closed mirror from outside skips its back faces.
   const MeshTopology& mirror_topology() const { return topology_; }
@@ -86,6 +99,9 @@ class SceneState {
   std::shared_ptr<const MeshClusters> shared_mirror_clusters() const { return clusters_; }
   const ObjectTransform& transform() const { return transform_; }
   const Room& room() const { return scene_.room; }
+  MirrorSnapshot mirror_snapshot() const {
+    return MirrorSnapshot{mesh_, clusters_, topology_, transform_, scene_.room, geometry_generation_};
+  }
   const gl::CubeFaces& faces() const { return faces_; }
   // For the ray-traced reference: the room, walls equal to the faces, the mirror as a mesh.
   const Scene& scene() const { return scene_; }
@@ -98,7 +114,7 @@ class SceneState {
   void environment_replaced();  // a new generation in which everything changed
   SceneConfig config_;
   Scene scene_;
-  Mesh mesh_;
+  std::shared_ptr<const Mesh> mesh_ = std::make_shared<const Mesh>();
   MeshTopology topology_;
   std::shared_ptr<const MeshClusters> clusters_;
   ObjectTransform transform_;

@@ -1,4 +1,4 @@
-// The daemon's work: the three worker threads, the GL thread's state (GlWorker), the order in which
+// The daemon's work: the four worker threads, the GL thread's state (GlWorker), the order in which
 // a connection's jobs take effect, render scheduling, and the count of jobs in flight that shutdown
 // and the watchdog look at. RequestHandler decides what a request's job is; this part decides when
 // and where it runs. The event loop posts and takes results back through the LoopMailbox; nothing
@@ -8,8 +8,10 @@
 // Threads (job_thread.h). The event loop thread does I/O, framing, the cheap requests (hello, ping,
 // get_stats, get_resources, release_mesh, keep_mesh, release_frame), admission (limits and budget
 // estimates) and scheduling. Everything else is a job:
-//   GL thread      owns the GL context and the scene (GlWorker): GL renders, get_uvs, select_scene,
-//                  applying an environment, camera frames, reloads;
+//   GL thread      owns the GL context and the scene (GlWorker): GL renders' draws and readbacks,
+//                  select_scene, applying an environment, camera frames, reloads;
+//   UV thread      owns the UV provider (UvWorker): get_uvs and the atlas-mode renders' UV
+//                  buffers, from the mirror snapshot the GL thread publishes;
 //   trace thread   raytrace renders, on a snapshot of the scene (trace_job.h);
 //   decode thread  uploads: parsing and validating a mesh, decoding PNG faces.
 // A job's result comes back through the LoopMailbox already encoded; the loop only queues it. Long
@@ -22,7 +24,9 @@
 //    to renders may come after replies to later cheap requests (match them by request id).
 //  * Renders: one pending and one in flight per connection; a newer one supersedes the pending one
 //    (error superseded to the old id) and cancels an in-flight trace. Clients are served round-robin,
-//    one GL render and one trace at a time.
+//    one trace at a time, and GL renders as a two-stage pipeline: while the GL thread draws and reads
+//    back one client's frame, the UV thread makes the next client's UV buffer (at most two GL
+//    renders in flight, one of them in the UV stage; --render-pipeline-depth 1: one).
 //  * Backpressure on renders: a client's render waits until at most render_ready_bytes of its
 //    replies are unsent, and while it has max_memfd_frames memfd frames (or max_memfd_bytes) in
 //    flight; version 1 has no release_frame, so its frames count as released once read (SIOCOUTQ).
@@ -45,12 +49,13 @@
 #include "server/memory_budget.h"
 #include "server/render_scheduler.h"
 #include "server/transport.h"
+#include "server/uv_worker.h"
 
 namespace envmap::server {
 
 class WorkQueue {
  public:
-  // Starts the three threads. `transport` carries the replies and the connections' waiting frames.
+  // Starts the four threads. `transport` carries the replies and the connections' waiting frames.
   WorkQueue(const ServerConfig& config, MemoryBudget& budget, LoopMailbox& mailbox, Transport& transport,
             protocol::StatsReply& stats);
   // Jobs should have been cancelled first (cancel_all): the GlWorker goes on its own thread, where
@@ -67,6 +72,10 @@ class WorkQueue {
   GlWorker& gl() { return *gl_; }
   const GlWorker& gl() const { return *gl_; }
   JobThread& gl_thread() { return *gl_thread_; }
+  // The UV thread's state (UvWorker), used only in jobs posted to uv_thread(); counters anywhere.
+  UvWorker& uv() { return *uv_; }
+  const UvWorker& uv() const { return *uv_; }
+  JobThread& uv_thread() { return *uv_thread_; }
   JobThread& decode_thread() { return *decode_thread_; }
   LoopMailbox& mailbox() { return mailbox_; }
 
@@ -132,6 +141,9 @@ class WorkQueue {
   bool render_ready(ClientId client, bool trace);
   bool memfd_room(Session& s, const protocol::Render& m);
   void dispatch_render(ClientId client, RenderJob job, bool trace);
+  // A GL render's draw, on the GL thread, with the buffer its UV stage made (or none).
+  void post_gl_stage(ClientId client, std::shared_ptr<RenderTask> task, std::shared_ptr<CancelToken> token,
+                     std::shared_ptr<Reservation> memfd, std::shared_ptr<std::optional<RenderUvs>> uvs);
   void on_render_done(ClientId client, uint64_t id, bool trace, JobOutcome outcome);
   void release_read_memfd_frames(Session& s);
 
@@ -146,7 +158,10 @@ class WorkQueue {
 
   RenderScheduler<RenderJob> gl_renders_;
   RenderScheduler<RenderJob> trace_renders_;
-  bool gl_render_in_flight_ = false;
+  // GL renders dispatched and not yet answered (at most config_.render_pipeline_depth), and whether
+  // one of them is in the UV stage.
+  size_t gl_renders_in_flight_ = 0;
+  bool uv_stage_busy_ = false;
   bool trace_in_flight_ = false;
   bool stopping_ = false;
   size_t jobs_in_flight_ = 0;
@@ -155,9 +170,11 @@ class WorkQueue {
   // Last: on destruction the workers are stopped and joined (GlWorker is destroyed on its own
   // thread) before anything above goes away.
   std::unique_ptr<GlWorker> gl_;  // used only on gl_thread_
+  std::unique_ptr<UvWorker> uv_;  // used only on uv_thread_
   std::unique_ptr<JobThread> decode_thread_;
   std::unique_ptr<JobThread> trace_thread_;
   std::unique_ptr<JobThread> gl_thread_;
+  std::unique_ptr<JobThread> uv_thread_;  // last: stopped first, so it posts nothing to a GL thread gone
 };
 
 }  // namespace envmap::server

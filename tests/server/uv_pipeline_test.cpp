@@ -1,0 +1,150 @@
+// The two-stage frame path (work_queue.h) on its real parts, without sockets: UvWorker on a UV thread
+// making each render's buffer while GlWorker on a GL thread draws the one before, as WorkQueue runs
+// them. Every pipelined frame must equal the same pose rendered serially (the renderer making its
+// own buffer), and a buffer made for a mirror that select_scene replaced between the stages must not
+// be drawn. Run under ThreadSanitizer too (scripts/dev, tsan-threads). Skips without GL.
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "protocol/codec.h"
+#include "protocol/frame_reader.h"
+#include "server/gl_worker.h"
+#include "server/job_thread.h"
+#include "server/uv_worker.h"
+
+namespace envmap::server {
+namespace {
+
+namespace p = protocol;
+
+RenderTask task_at(float x, uint64_t id) {
+  RenderTask t;
+  t.request_id = id;
+  t.request = p::Render{.eye = {x, 1.2f, 3.2f}, .target = {0, 0, 0}, .width = 96, .height = 72};
+  t.request.mode = p::RenderMode::AtlasProj;
+  t.received = std::chrono::steady_clock::now();
+  return t;
+}
+
+// The pixels of an encoded inline raw frame (RenderTask::version is 1: the version 1 layout).
+std::vector<uint8_t> pixels_of(const JobOutcome& o) {
+  EXPECT_FALSE(o.error) << (o.error ? o.error->detail : "");
+  p::FrameReader reader;
+  reader.feed(o.reply);
+  p::ReadStep step = reader.next();
+  auto* frame = std::get_if<p::Frame>(&step);
+  EXPECT_NE(frame, nullptr) << o.reply.size() << " bytes";
+  if (!frame) return {};
+  p::DecodeResult<p::Reply> reply = p::decode_reply(*frame, p::Limits{}, p::kMinProtocolVersion);
+  EXPECT_TRUE(reply) << (reply ? "" : reply.error().detail);
+  if (!reply) return {};
+  auto* f = std::get_if<p::RenderedFrame>(&reply.value());
+  EXPECT_NE(f, nullptr) << "reply index " << reply.value().index();
+  return f ? f->inline_data : std::vector<uint8_t>{};
+}
+
+class UvPipeline : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    GlWorkerOptions o;
+    o.render.backend = "egl-surfaceless";
+    o.scene.face_size = 64;
+    o.scene.sphere_triangles = 3000;
+    std::string why;
+    gl_thread_.run_and_wait([&] {
+      Result<std::unique_ptr<GlWorker>> made = GlWorker::create(o, budget_);
+      if (!made) {
+        why = made.error().message;
+        return;
+      }
+      gl_ = std::move(made.value());
+      if (Status s = gl_->load_scene(std::nullopt); !s) why = s.error().message;
+    });
+    if (!gl_) GTEST_SKIP() << "no GL: " << why;
+    ASSERT_TRUE(why.empty()) << why;
+    GlWorker* gl = gl_.get();
+    uv_ = std::make_unique<UvWorker>(UvWorkerOptions{.cache_entries = 4, .limits = {}, .render = o.render}, budget_,
+                                     UvSceneSource{.mirror = [gl] { return gl->mirror_snapshot(); },
+                                                   .atlas_layout = [gl] { return gl->atlas_layout(); }});
+  }
+  void TearDown() override {
+    uv_thread_.run_and_wait([] {});
+    gl_thread_.run_and_wait([this] { gl_.reset(); });
+  }
+
+  // The frame of `task` drawn on the GL thread with the renderer making its own buffer.
+  std::vector<uint8_t> serial_frame(const RenderTask& task) {
+    std::vector<uint8_t> out;
+    gl_thread_.run_and_wait([&] { out = pixels_of(gl_->render(task, token_, Reservation{})); });
+    return out;
+  }
+
+  MemoryBudget budget_{uint64_t{1} << 30};
+  CancelToken token_;
+  JobThread gl_thread_{"test-gl"};
+  JobThread uv_thread_{"test-uv"};
+  std::unique_ptr<GlWorker> gl_;
+  std::unique_ptr<UvWorker> uv_;
+};
+
+TEST_F(UvPipeline, PipelinedFramesEqualSerialOnes) {
+  constexpr int kFrames = 8;
+  std::vector<std::vector<uint8_t>> pipelined(kFrames);
+  // Each UV stage posts its draw to the GL thread, as WorkQueue::dispatch_render does, so render i's
+  // draw overlaps render i+1's UV buffer.
+  for (int i = 0; i < kFrames; ++i) {
+    uv_thread_.post([this, i, &pipelined] {
+      const RenderTask task = task_at(0.4f + 0.05f * static_cast<float>(i), static_cast<uint64_t>(i + 1));
+      UvWorker::RenderUvsOrFailure made = uv_->render_uvs(task, token_);
+      ASSERT_TRUE(made.uvs) << made.failure.error->detail;
+      auto uvs = std::make_shared<std::optional<RenderUvs>>(std::move(made.uvs));
+      gl_thread_.post([this, i, task, uvs, &pipelined] {
+        pipelined[static_cast<size_t>(i)] = pixels_of(gl_->render(task, token_, Reservation{}, std::move(*uvs)));
+      });
+    });
+  }
+  uv_thread_.run_and_wait([] {});
+  gl_thread_.run_and_wait([] {});
+  EXPECT_EQ(uv_->generations(), static_cast<uint64_t>(kFrames));
+  EXPECT_EQ(gl_->counters().uv_buffers_generated, 0u) << "the GL thread drew every buffer it was brought";
+
+  for (int i = 0; i < kFrames; ++i) {
+    const std::vector<uint8_t> serial =
+        serial_frame(task_at(0.4f + 0.05f * static_cast<float>(i), static_cast<uint64_t>(100 + i)));
+    ASSERT_FALSE(serial.empty());
+    EXPECT_EQ(pipelined[static_cast<size_t>(i)], serial) << "frame " << i;
+  }
+  // The last eye again: served from the one cache, nothing generated.
+  UvWorker::RenderUvsOrFailure again;
+  uv_thread_.run_and_wait([&] { again = uv_->render_uvs(task_at(0.4f + 0.05f * (kFrames - 1), 50), token_); });
+  ASSERT_TRUE(again.uvs);
+  EXPECT_EQ(again.uvs->generate_ms, 0.0);
+  EXPECT_EQ(uv_->hits(), 1u);
+}
+
+TEST_F(UvPipeline, ABufferForAReplacedMirrorIsNotDrawn) {
+  const RenderTask task = task_at(0.7f, 1);
+  UvWorker::RenderUvsOrFailure made;
+  uv_thread_.run_and_wait([&] { made = uv_->render_uvs(task, token_); });
+  ASSERT_TRUE(made.uvs);
+  // select_scene lands between the two stages: a coarser sphere.
+  std::optional<p::MessageError> selected;
+  gl_thread_.run_and_wait([&] {
+    selected =
+        gl_->select(p::SelectScene{.object = p::UvSphereParams{.rings = 8, .segments = 12, .radius = 1.0f}}, nullptr);
+  });
+  ASSERT_FALSE(selected) << selected->detail;
+  std::vector<uint8_t> drawn;
+  gl_thread_.run_and_wait([&] { drawn = pixels_of(gl_->render(task, token_, Reservation{}, std::move(made.uvs))); });
+  EXPECT_EQ(gl_->counters().uv_buffers_generated, 1u) << "the renderer made the new mirror's buffer itself";
+  const std::vector<uint8_t> serial = serial_frame(task);
+  ASSERT_FALSE(serial.empty());
+  EXPECT_EQ(drawn, serial) << "the frame shows the mirror of its draw, not of its UV stage";
+}
+
+}  // namespace
+}  // namespace envmap::server
