@@ -80,13 +80,16 @@ SOAK_ATTACKS = [
 
 class Renderer(threading.Thread):
     """One connection rendering back to back (raw RGBA8 by memfd; every page of the mapping touched),
-    until stop; counts frames and keeps each round trip."""
+    until stop; counts frames and keeps each round trip. With outstanding=2 it keeps one render
+    pending behind the one in flight (sent when the reply before it arrives), as a client that
+    pipelines its poses does."""
 
     def __init__(self, sock: str, width: int, height: int, pace_s: float = 0.0, name: str = "renderer",
-                 eye_offset: float = 0.0):
+                 eye_offset: float = 0.0, outstanding: int = 1):
         super().__init__(daemon=True, name=name)
         self.sock, self.width, self.height, self.pace_s = sock, width, height, pace_s
         self.eye_offset = eye_offset  # clients of their own eyes share no UV buffer
+        self.outstanding = outstanding
         self.stop_event = threading.Event()
         self.frames = 0
         self.errors = collections.Counter()
@@ -96,39 +99,50 @@ class Renderer(threading.Thread):
         self.gl_ms: list = []  # per frame: the daemon's render_ns + readback_ns (the GL work)
         self.uv_ms: list = []  # per frame: its uv_ns
 
+    def _send(self, conn, i):
+        # A moving viewer: a new eye every frame for longer than any run, so no UV buffer is served
+        # from the daemon's cache (it keeps the last 8).
+        eye = (0.6 + 1e-6 * (i % 100000) + self.eye_offset, 1.2, 3.2)
+        rid = conn.rid()
+        conn.send(h.render_frame(self.width, self.height, mode=ec.RenderMode.ATLAS_PROJ, fmt=0,
+                                 delivery=ec.Delivery.MEMFD, eye=eye)(rid))
+        return rid, time.monotonic()
+
+    def _take(self, conn, m, t0) -> None:
+        if m.is_error:
+            self.errors[h.code_name(m.code)] += 1
+            return
+        frame = ec.decode_frame(m.body, m.flags, version=conn.version)
+        self.gl_ms.append((frame.render_ns + frame.readback_ns) / 1e6)
+        self.uv_ms.append(frame.uv_ns / 1e6)
+        if m.fd is not None:
+            size = self.width * self.height * 4
+            with mmap.mmap(m.fd, size, flags=mmap.MAP_SHARED, prot=mmap.PROT_READ) as mm:
+                _ = mm[::4096]
+            m.close_fd()
+        t1 = time.monotonic()
+        self.frames += 1
+        self.rtts_ms.append((t1 - t0) * 1000)
+        if self.first_frame_t is None:
+            self.first_frame_t = t1
+        self.last_frame_t = t1
+
     def run(self) -> None:
         conn = None
         i = 0
+        in_flight = collections.deque()
         while not self.stop_event.is_set():
             try:
                 if conn is None:
                     conn = h.connect(self.sock, self.name, 30)
-                i += 1
-                # A moving viewer: a new eye every frame for longer than any run, so no UV buffer is
-                # served from the daemon's cache (it keeps the last 8).
-                eye = (0.6 + 1e-6 * (i % 100000) + self.eye_offset, 1.2, 3.2)
-                t0 = time.monotonic()
-                m = conn.call(h.render_frame(self.width, self.height, mode=ec.RenderMode.ATLAS_PROJ, fmt=0,
-                                             delivery=ec.Delivery.MEMFD, eye=eye), 30)
-                if m.is_error:
-                    self.errors[h.code_name(m.code)] += 1
-                    continue
-                frame = ec.decode_frame(m.body, m.flags, version=conn.version)
-                self.gl_ms.append((frame.render_ns + frame.readback_ns) / 1e6)
-                self.uv_ms.append(frame.uv_ns / 1e6)
-                if m.fd is not None:
-                    size = self.width * self.height * 4
-                    with mmap.mmap(m.fd, size, flags=mmap.MAP_SHARED, prot=mmap.PROT_READ) as mm:
-                        _ = mm[::4096]
-                    m.close_fd()
-                t1 = time.monotonic()
-                self.frames += 1
-                self.rtts_ms.append((t1 - t0) * 1000)
-                if self.first_frame_t is None:
-                    self.first_frame_t = t1
-                self.last_frame_t = t1
+                    in_flight.clear()
+                while len(in_flight) < self.outstanding:
+                    i += 1
+                    in_flight.append(self._send(conn, i))
+                rid, t0 = in_flight.popleft()
+                self._take(conn, conn.wait(rid, 30), t0)
                 if self.pace_s:
-                    self.stop_event.wait(max(0.0, self.pace_s - (t1 - t0)))
+                    self.stop_event.wait(max(0.0, self.pace_s - (time.monotonic() - t0)))
             except (h.Closed, TimeoutError, OSError, ec.EnvmapdError) as e:
                 self.errors[type(e).__name__] += 1
                 if conn is not None:
@@ -271,9 +285,10 @@ def bench(args) -> int:
 # ---- soak -------------------------------------------------------------------------------------------------------
 
 
-def measure_served(d, width, height, n, seconds):
+def measure_served(d, width, height, n, seconds, outstanding=1):
     """Frames/s served to n clients of daemon d, and the medians of their frames' GL and UV ms."""
-    clients = [Renderer(d.sock, width, height, name=f"tp{i}", eye_offset=1e-3 * i) for i in range(n)]
+    clients = [Renderer(d.sock, width, height, name=f"tp{i}", eye_offset=1e-3 * i, outstanding=outstanding)
+               for i in range(n)]
     for c in clients:
         c.start()
     time.sleep(1.0)  # past the first frames (buffers sized, caches warm)
@@ -307,17 +322,20 @@ def throughput(args) -> int:
                 daemons[depth] = h.Daemon(args.envmapd, f, f"throughput{depth}").start()
                 daemons[depth].warm_up()
             for width, height in ((512, 512), (1920, 1080)):
-                for n in (1, 4):
+                # 1 and 4 clients waiting for each frame before asking for the next, and 1 client
+                # that keeps one render pending ("1 (2 sent)").
+                for n, outstanding in ((1, 1), (1, 2), (4, 1)):
                     results = {1: [], 2: []}
                     for rep in range(args.reps):
                         for depth in (2, 1):
-                            print(f"[rep {rep + 1}/{args.reps}] {triangles} tris {width}x{height}, {n} client(s), "
-                                  f"pipeline depth {depth}", file=sys.stderr, flush=True)
-                            fps, gl, uv, errors = measure_served(daemons[depth], width, height, n, args.seconds)
+                            print(f"[rep {rep + 1}/{args.reps}] {triangles} tris {width}x{height}, {n} client(s) "
+                                  f"with {outstanding} sent, pipeline depth {depth}", file=sys.stderr, flush=True)
+                            fps, gl, uv, errors = measure_served(daemons[depth], width, height, n, args.seconds,
+                                                                 outstanding)
                             bound = 1000.0 / gl if gl == gl else math.nan
                             results[depth].append((fps, bound, gl, uv))
                             rows.append({"triangles": triangles, "size": f"{width}x{height}", "clients": n,
-                                         "pipeline_depth": depth, "rep": rep, "fps": fmt(fps, 2),
+                                         "outstanding": outstanding, "pipeline_depth": depth, "rep": rep, "fps": fmt(fps, 2),
                                          "gl_bound_fps": fmt(bound, 2), "gl_ms": fmt(gl, 2), "uv_ms": fmt(uv, 2),
                                          "errors": dict(errors)})
                             if errors:
@@ -325,7 +343,8 @@ def throughput(args) -> int:
                     fps = median([r[0] for r in results[2]])
                     serial = median([r[0] for r in results[1]])
                     bound = median([r[1] for r in results[2]])
-                    table.append([f"{triangles:,}".replace(",", " "), f"{width}x{height}", str(n), fmt(fps),
+                    clients = str(n) if outstanding == 1 else f"{n} ({outstanding} sent)"
+                    table.append([f"{triangles:,}".replace(",", " "), f"{width}x{height}", clients, fmt(fps),
                                   fmt(serial), fmt(fps / serial, 2), fmt(bound), fmt(fps / bound, 2),
                                   fmt(median([r[2] for r in results[2]]), 2), fmt(median([r[3] for r in results[2]]), 2)])
         finally:
@@ -339,7 +358,7 @@ def throughput(args) -> int:
     os.makedirs(os.path.dirname(args.csv) or ".", exist_ok=True)
     path = args.csv.replace("load.csv", "throughput.csv") if args.csv.endswith("load.csv") else args.csv
     with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["triangles", "size", "clients", "pipeline_depth", "rep", "fps",
+        w = csv.DictWriter(f, fieldnames=["triangles", "size", "clients", "outstanding", "pipeline_depth", "rep", "fps",
                                           "gl_bound_fps", "gl_ms", "uv_ms", "errors"])
         w.writeheader()
         w.writerows(rows)

@@ -297,6 +297,43 @@ TEST_F(Envmapd, ConcurrentClientsWithDifferentPosesGetTheirOwnFrames) {
   EXPECT_EQ(s->uv_cache_hits, 0u);
 }
 
+// A client that sends its next pose before the last frame arrived: the second render's UV buffer is
+// made while the first frame is drawn, and the two frames come back in the order they were asked.
+TEST_F(Envmapd, TwoRendersInFlightOnOneConnectionAreAnsweredInOrder) {
+  TestClient c = client();
+  int both_drawn = 0;
+  for (int round = 0; round < 12 && both_drawn < 3; ++round) {
+    const uint64_t first = 20 + 2 * static_cast<uint64_t>(round);
+    const float x = 0.3f + 0.1f * static_cast<float>(round);
+    ASSERT_TRUE(c.send(pose(x), first));
+    // The render starts at the end of the loop turn that read it; the pong is written during that
+    // turn, so a little slack after it lets the turn end. A render still pending when the next one
+    // arrives is superseded (SPEC.md §5.6), and the round is tried again.
+    ASSERT_TRUE(c.send(p::Ping{.payload = first}, 200 + first));
+    ASSERT_TRUE(c.expect<p::Pong>(200 + first));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    ASSERT_TRUE(c.send(pose(x + 0.05f), first + 1));
+    std::optional<Received> a = c.receive();
+    std::optional<Received> b = c.receive();
+    ASSERT_TRUE(a && b && a->reply && b->reply);
+    EXPECT_EQ(a->header.request_id, first) << "the older render is answered first";
+    EXPECT_EQ(b->header.request_id, first + 1);
+    auto* older = std::get_if<p::RenderedFrame>(&*a->reply);
+    auto* newer = std::get_if<p::RenderedFrame>(&*b->reply);
+    ASSERT_NE(newer, nullptr);
+    EXPECT_EQ(newer->inline_data, reference_.render(pose(x + 0.05f)).rgba);
+    if (!older) {
+      auto* e = std::get_if<p::ErrorReply>(&*a->reply);
+      ASSERT_NE(e, nullptr);
+      EXPECT_EQ(e->code, p::ErrorCode::Superseded);
+      continue;
+    }
+    EXPECT_EQ(older->inline_data, reference_.render(pose(x)).rgba);
+    ++both_drawn;
+  }
+  EXPECT_EQ(both_drawn, 3);
+}
+
 TEST_F(Envmapd, ANewerRenderSupersedesAPendingOne) {
   TestClient c = client();
   std::vector<uint8_t> burst;

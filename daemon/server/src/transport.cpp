@@ -371,7 +371,7 @@ void Transport::check_timers() {
       s->closing = true;
       continue;
     }
-    const bool idle = s->hello_done && s->output.empty() && s->jobs.empty() && !s->render_in_flight &&
+    const bool idle = s->hello_done && s->output.empty() && s->jobs.empty() && s->renders_in_flight == 0 &&
                       !s->awaiting_job && !sink_->has_pending_work(*s) && !s->reader.mid_frame();
     if (config_.idle_timeout.count() > 0 && idle && now - s->last_activity > config_.idle_timeout) {
       log_info(s->name + ": idle for longer than the idle timeout; closing");

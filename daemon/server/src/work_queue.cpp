@@ -22,6 +22,11 @@ using protocol::MessageType;
 
 namespace {
 constexpr uint16_t type_of(MessageType t) { return static_cast<uint16_t>(t); }
+
+// The memfd a render's frame is delivered in: the raw pixels, or the PNG's bound.
+uint64_t memfd_frame_bytes(const protocol::Render& m) {
+  return m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
+}
 }  // namespace
 
 WorkQueue::WorkQueue(const ServerConfig& config, MemoryBudget& budget, LoopMailbox& mailbox, Transport& transport,
@@ -104,7 +109,7 @@ void WorkQueue::submit_render(Session& s, uint64_t request_id, protocol::Render 
                           "a newer render on this connection replaced it");
   }
   // A trace in flight is stopped by a newer pose: its answer (superseded) comes from the job.
-  if (s.render_in_flight && s.render_is_trace && s.render_token) s.render_token->request_stop();
+  if (s.renders_in_flight > 0 && s.render_is_trace && s.render_token) s.render_token->request_stop();
 }
 
 bool WorkQueue::waits_for_memfd_reads() {
@@ -176,15 +181,21 @@ void WorkQueue::release_read_memfd_frames(Session& s) {
 bool WorkQueue::memfd_room(Session& s, const protocol::Render& m) {
   if (m.delivery != protocol::Delivery::Memfd) return true;
   release_read_memfd_frames(s);
-  const uint64_t size =
-      m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
-  return s.memfd_frames.size() < config_.max_memfd_frames && s.memfd_bytes() + size <= config_.max_memfd_bytes;
+  // The frames of renders in flight count as delivered: they will be.
+  return s.memfd_frames.size() + s.memfd_renders_in_flight < config_.max_memfd_frames &&
+         s.memfd_bytes() + s.memfd_bytes_in_flight + memfd_frame_bytes(m) <= config_.max_memfd_bytes;
 }
 
 bool WorkQueue::render_ready(ClientId client, bool trace) {
   Session* s = transport_.find(client);
   if (!s) return true;  // popped and dropped
-  if (s->render_in_flight) return false;
+  // A second GL render of the connection starts its UV stage once the one before it is drawing (it
+  // is answered after that one: the GL thread takes them in order); a trace waits for none in flight.
+  if (s->renders_in_flight > 0) {
+    const bool overlap = !trace && !s->render_is_trace && s->renders_in_flight == 1 && !s->render_in_uv_stage &&
+                         config_.render_pipeline_depth >= 2;
+    if (!overlap) return false;
+  }
   // A client still holding unsent frames, or its share of memfd frames, waits (its render stays
   // pending and supersedable).
   if (s->output.bytes_queued() > config_.render_ready_bytes) return false;
@@ -211,17 +222,19 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
   // A memfd frame's memory is the connection's until the client releases it (SPEC.md §6).
   Reservation memfd;
   if (m.delivery == protocol::Delivery::Memfd) {
-    const uint64_t size =
-        m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
+    const uint64_t size = memfd_frame_bytes(m);
     memfd = budget_.try_reserve(MemoryUse::Memfd, size);
     if (memfd.empty())
       return transport_.send_error(*s, job.request_id, ErrorCode::OverBudget, type,
                                    budget_.refusal("this memfd frame", size));
+    ++s->memfd_renders_in_flight;
+    s->memfd_bytes_in_flight += size;
   }
   auto token = std::make_shared<CancelToken>();
-  s->render_in_flight = true;
+  ++s->renders_in_flight;
   s->render_token = token;
   s->render_is_trace = trace;
+  s->render_in_uv_stage = false;
   ++jobs_in_flight_;
   auto task = std::make_shared<RenderTask>(
       RenderTask{job.request_id, m, job.received, config_.limits, s->version, gl_->environment_generation()});
@@ -233,17 +246,22 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
     // The UV stage: the buffer is made on the UV thread, then the draw is queued on the GL thread
     // from there; the loop hears that the UV stage is free for the next render.
     uv_stage_busy_ = true;
+    s->render_in_uv_stage = true;
     uv_thread_->post(
         [this, client, task, token, memory] {
           UvWorker::RenderUvsOrFailure made = uv_->render_uvs(*task, *token);
-          mailbox_.post([this] {
+          mailbox_.post([this, client] {
             uv_stage_busy_ = false;
+            if (Session* live = transport_.find(client)) live->render_in_uv_stage = false;
             pump_renders();
           });
           if (!made.uvs) {
+            // Answered through the GL thread, after the draws queued before it: a connection's
+            // renders are answered in the order they started.
             auto outcome = std::make_shared<JobOutcome>(std::move(made.failure));
-            mailbox_.post([this, client, task, outcome] {
-              on_render_done(client, task->request_id, false, std::move(*outcome));
+            gl_thread_->post([this, client, task, outcome] {
+              mailbox_.post(
+                  [this, client, task, outcome] { on_render_done(client, *task, false, std::move(*outcome)); });
             });
             return;
           }
@@ -258,8 +276,7 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
       [this, client, task, token, memory, scene] {
         auto outcome = std::make_shared<JobOutcome>(trace_render(*scene, *task, *token, std::move(*memory), budget_,
                                                                  [this] { return gl_->next_frame_sequence(); }));
-        mailbox_.post(
-            [this, client, task, outcome] { on_render_done(client, task->request_id, true, std::move(*outcome)); });
+        mailbox_.post([this, client, task, outcome] { on_render_done(client, *task, true, std::move(*outcome)); });
       },
       token);
 }
@@ -272,13 +289,13 @@ void WorkQueue::post_gl_stage(ClientId client, std::shared_ptr<RenderTask> task,
         std::optional<RenderUvs> made = uvs ? std::move(*uvs) : std::nullopt;
         auto outcome = std::make_shared<JobOutcome>(gl_->render(*task, *token, std::move(*memfd), std::move(made)));
         if (camera_) gl_->note_used_faces(*camera_, !atlas);
-        mailbox_.post(
-            [this, client, task, outcome] { on_render_done(client, task->request_id, false, std::move(*outcome)); });
+        mailbox_.post([this, client, task, outcome] { on_render_done(client, *task, false, std::move(*outcome)); });
       },
       token);
 }
 
-void WorkQueue::on_render_done(ClientId client, uint64_t id, bool trace, JobOutcome outcome) {
+void WorkQueue::on_render_done(ClientId client, const RenderTask& task, bool trace, JobOutcome outcome) {
+  const uint64_t id = task.request_id;
   --jobs_in_flight_;
   if (trace) {
     trace_in_flight_ = false;
@@ -290,8 +307,14 @@ void WorkQueue::on_render_done(ClientId client, uint64_t id, bool trace, JobOutc
   if (outcome.cancelled) ++jobs_cancelled_;
   Session* s = transport_.find(client);
   if (!s) return;
-  s->render_in_flight = false;
-  s->render_token.reset();
+  if (task.request.delivery == protocol::Delivery::Memfd) {
+    --s->memfd_renders_in_flight;
+    s->memfd_bytes_in_flight -= memfd_frame_bytes(task.request);
+  }
+  if (--s->renders_in_flight == 0) {
+    s->render_token.reset();
+    s->render_is_trace = false;
+  }
   if (outcome.cancelled && stopping_)
     outcome.error = protocol::MessageError{ErrorCode::ShuttingDown, "the daemon is shutting down"};
   else if (outcome.cancelled)

@@ -57,9 +57,16 @@ struct Session {
   bool awaiting_job = false;
   std::deque<Reservation> inputs;  // upload bodies received or arriving, reserved from their headers, in order
   std::vector<std::shared_ptr<CancelToken>> jobs;  // long jobs in flight: cancelled on close and SIGTERM
-  bool render_in_flight = false;
-  std::shared_ptr<CancelToken> render_token;  // the in-flight render's (a newer render cancels a trace)
+  // Renders in flight: one, or two GL renders when the older has left the UV stage for its draw
+  // (work_queue.h: the next one's UV buffer is made meanwhile).
+  int renders_in_flight = 0;
+  bool render_in_uv_stage = false;            // the newest one is still in the UV stage
+  std::shared_ptr<CancelToken> render_token;  // the newest one's (a newer render cancels a trace)
   bool render_is_trace = false;
+  // memfd frames of the renders in flight, which will join memfd_frames: counted against the
+  // connection's max_memfd_frames and max_memfd_bytes before the next render starts.
+  uint32_t memfd_renders_in_flight = 0;
+  uint64_t memfd_bytes_in_flight = 0;
 
   // memfd frames delivered and not yet released (SPEC.md §6).
   struct MemfdFrame {

@@ -25,8 +25,9 @@
 //  * Renders: one pending and one in flight per connection; a newer one supersedes the pending one
 //    (error superseded to the old id) and cancels an in-flight trace. Clients are served round-robin,
 //    one trace at a time, and GL renders as a two-stage pipeline: while the GL thread draws and reads
-//    back one client's frame, the UV thread makes the next client's UV buffer (at most two GL
-//    renders in flight, one of them in the UV stage; --render-pipeline-depth 1: one).
+//    back one frame, the UV thread makes the next render's UV buffer, another client's or, once its
+//    frame is drawing, the same client's pending one (at most two GL renders in flight, one of them
+//    in the UV stage; --render-pipeline-depth 1: one, and one per connection).
 //  * Backpressure on renders: a client's render waits until at most render_ready_bytes of its
 //    replies are unsent, and while it has max_memfd_frames memfd frames (or max_memfd_bytes) in
 //    flight; version 1 has no release_frame, so its frames count as released once read (SIOCOUTQ).
@@ -144,7 +145,7 @@ class WorkQueue {
   // A GL render's draw, on the GL thread, with the buffer its UV stage made (or none).
   void post_gl_stage(ClientId client, std::shared_ptr<RenderTask> task, std::shared_ptr<CancelToken> token,
                      std::shared_ptr<Reservation> memfd, std::shared_ptr<std::optional<RenderUvs>> uvs);
-  void on_render_done(ClientId client, uint64_t id, bool trace, JobOutcome outcome);
+  void on_render_done(ClientId client, const RenderTask& task, bool trace, JobOutcome outcome);
   void release_read_memfd_frames(Session& s);
 
   const ServerConfig& config_;
