@@ -305,25 +305,33 @@ TEST_F(Envmapd, TwoRendersInFlightOnOneConnectionAreAnsweredInOrder) {
   for (int round = 0; round < 12 && both_drawn < 3; ++round) {
     const uint64_t first = 20 + 2 * static_cast<uint64_t>(round);
     const float x = 0.3f + 0.1f * static_cast<float>(round);
+    // The render starts at the end of the loop turn that read it, and the ping is answered in that
+    // turn or a later one; a little slack after the pong lets the turn end. A render still pending
+    // when the next one arrives is superseded (SPEC.md §5.6), and the round is tried again.
     ASSERT_TRUE(c.send(pose(x), first));
-    // The render starts at the end of the loop turn that read it; the pong is written during that
-    // turn, so a little slack after it lets the turn end. A render still pending when the next one
-    // arrives is superseded (SPEC.md §5.6), and the round is tried again.
     ASSERT_TRUE(c.send(p::Ping{.payload = first}, 200 + first));
-    ASSERT_TRUE(c.expect<p::Pong>(200 + first));
+    std::vector<Received> renders;  // the render replies, in the order they came
+    for (bool ponged = false; !ponged;) {
+      std::optional<Received> r = c.receive();
+      ASSERT_TRUE(r && r->reply);
+      ponged = r->header.request_id == 200 + first;
+      if (!ponged) renders.push_back(std::move(*r));
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     ASSERT_TRUE(c.send(pose(x + 0.05f), first + 1));
-    std::optional<Received> a = c.receive();
-    std::optional<Received> b = c.receive();
-    ASSERT_TRUE(a && b && a->reply && b->reply);
-    EXPECT_EQ(a->header.request_id, first) << "the older render is answered first";
-    EXPECT_EQ(b->header.request_id, first + 1);
-    auto* older = std::get_if<p::RenderedFrame>(&*a->reply);
-    auto* newer = std::get_if<p::RenderedFrame>(&*b->reply);
+    while (renders.size() < 2) {
+      std::optional<Received> r = c.receive();
+      ASSERT_TRUE(r && r->reply);
+      renders.push_back(std::move(*r));
+    }
+    EXPECT_EQ(renders[0].header.request_id, first) << "the older render is answered first";
+    EXPECT_EQ(renders[1].header.request_id, first + 1);
+    auto* older = std::get_if<p::RenderedFrame>(&*renders[0].reply);
+    auto* newer = std::get_if<p::RenderedFrame>(&*renders[1].reply);
     ASSERT_NE(newer, nullptr);
     EXPECT_EQ(newer->inline_data, reference_.render(pose(x + 0.05f)).rgba);
     if (!older) {
-      auto* e = std::get_if<p::ErrorReply>(&*a->reply);
+      auto* e = std::get_if<p::ErrorReply>(&*renders[0].reply);
       ASSERT_NE(e, nullptr);
       EXPECT_EQ(e->code, p::ErrorCode::Superseded);
       continue;

@@ -18,46 +18,13 @@
 #include "gl/environment_textures.h"
 #include "gl/offscreen_target.h"
 #include "gl/shader_program.h"
-#include "gl/sphere_map.h"
 #include "render_passes.h"
+#include "renderer_gpu.h"
 #include "shaders.h"
 
 namespace envmap::gl {
 
 namespace sh = shaders;
-
-// A dynamic buffer that grows geometrically and is otherwise updated in place. Growth stops at
-// `max_bytes` (what the frame's limits allow, at least `bytes`): with a software driver the buffer is
-// process memory like any other.
-struct DynamicBuffer {
-  GLuint name = 0;
-  GLsizeiptr capacity = 0;
-  void upload(const GlApi& gl, GLenum target, const void* data, GLsizeiptr bytes,
-              GLsizeiptr max_bytes = std::numeric_limits<GLsizeiptr>::max()) {
-    gl.BindBuffer(target, name);
-    if (bytes > capacity) {
-      capacity = std::max<GLsizeiptr>(bytes, std::min(max_bytes, capacity + capacity / 2));
-      gl.BufferData(target, capacity, nullptr, GL_DYNAMIC_DRAW);
-    }
-    if (bytes > 0) gl.BufferSubData(target, 0, bytes, data);
-  }
-};
-
-struct Renderer::Gpu {
-  OffscreenTarget target;
-  AtlasTexture atlas;
-  CubeMapTexture cube;
-  GLuint sphere_texture = 0;
-  int sphere_size = 0;
-  RenderPasses passes;  // the programs, with their uniform locations
-  GLuint room_vbo = 0, room_ibo = 0;
-  GLuint mirror_vbo = 0, mirror_ibo = 0;  // world position + world normal; the mesh's indices
-  GLsizei mirror_index_count = 0;
-  DynamicBuffer reflection_vbo, uv_vbo, uv_ibo;
-  uint64_t uv_uploaded = 0;  // the serial (UvLease) of the buffer uv_vbo and uv_ibo hold; 0: none
-  // The glPixelStorei parameter that makes glReadPixels write the top row first, or 0 (none).
-  GLenum pack_reverse_rows = 0;
-};
 
 namespace {
 
@@ -81,20 +48,6 @@ void delete_buffer(const GlApi& gl, GLuint& b) {
   if (b != 0) gl.DeleteBuffers(1, &b);
   b = 0;
 }
-
-void set_mat4(const GlApi& gl, GLint location, const glm::mat4& m) {
-  gl.UniformMatrix4fv(location, 1, GL_FALSE, glm::value_ptr(m));
-}
-void set_vec3(const GlApi& gl, GLint location, const glm::vec3& v) { gl.Uniform3fv(location, 1, glm::value_ptr(v)); }
-
-// Bytes of `count` elements of `size` each, as a GL size; saturates (a limit of SIZE_MAX is none).
-GLsizeiptr bytes_within(size_t count, size_t size) {
-  const size_t most = static_cast<size_t>(std::numeric_limits<GLsizeiptr>::max());
-  return static_cast<GLsizeiptr>(count > most / size ? most : count * size);
-}
-
-// Mesh vertices between cancel polls in cubemap-vertex's reflections (well under a millisecond).
-constexpr size_t kVerticesPerPoll = 4096;
 
 // Near and far planes that hold the whole room from this eye.
 void clip_planes(const Room& room, glm::vec3 eye, float& near_plane, float& far_plane) {
@@ -363,7 +316,6 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
   const glm::mat4 view_proj = camera->projection_matrix(near_plane, far_plane) * view;
   const Room& room = environment_.room;
   const BoxProjection box{room.min, room.max, room.capture_centre};
-  const bool use_box = frame.box_projection;
 
   g.target.bind(gl);
   gl.Disable(GL_CULL_FACE);
@@ -378,150 +330,10 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
   if (Status s = g.atlas.set_trilinear(gl, frame.mipmapped); !s) return s;
   if (Status s = g.cube.set_trilinear(gl, frame.mipmapped); !s) return s;
 
-  const bool atlas_family = frame.mode == RenderMode::Atlas || frame.mode == RenderMode::AtlasProj;
-  const AtlasLayout& layout = g.atlas.layout();
-
-  // The background: the room's walls, from the atlas (atlas modes: plain 2D texturing throughout) or
-  // the cube map (the others).
-  {
-    const BackgroundPass& bg = atlas_family ? g.passes.background_atlas : g.passes.background_cube;
-    gl.UseProgram(bg.program);
-    set_mat4(gl, bg.view_proj, view_proj);
-    set_vec3(gl, bg.capture_centre, room.capture_centre);
-    if (atlas_family) {
-      gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
-      for (CubeFace f : kAllCubeFaces) {
-        const glm::vec2 o = layout.atlas_uv(f, glm::vec2(0.0f));
-        gl.Uniform2fv(bg.face_origin[static_cast<size_t>(face_index(f))], 1, glm::value_ptr(o));
-      }
-      const glm::vec2 extent(static_cast<float>(layout.face_size) / static_cast<float>(layout.width()),
-                             static_cast<float>(layout.face_size) / static_cast<float>(layout.height()));
-      gl.Uniform2fv(bg.face_extent, 1, glm::value_ptr(extent));
-    } else {
-      gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
-    }
-    gl.BindBuffer(GL_ARRAY_BUFFER, g.room_vbo);
-    gl.VertexAttribPointer(sh::kAttrPosition, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
-    gl.EnableVertexAttribArray(sh::kAttrPosition);
-    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.room_ibo);
-    gl.DrawElements(GL_TRIANGLES, 36, GL_UNSIGNED_SHORT, nullptr);
-  }
-
-  auto attrib = [&](GLuint location, GLint size, GLsizei stride, size_t offset) {
-    gl.VertexAttribPointer(location, size, GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void*>(offset));
-    gl.EnableVertexAttribArray(location);
-  };
-  // The mirror's triangles, from a buffer that interleaves each vertex's position with one more
-  // vec3 (its normal or its reflection: 24 bytes a vertex).
-  auto draw_mirror = [&](GLuint vbo, GLuint second_attribute) {
-    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
-    attrib(sh::kAttrPosition, 3, 24, 0);
-    attrib(second_attribute, 3, 24, 12);
-    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.mirror_ibo);
-    gl.DrawElements(GL_TRIANGLES, g.mirror_index_count, GL_UNSIGNED_INT, nullptr);
-  };
-
-  switch (frame.mode) {
-    case RenderMode::Atlas:
-    case RenderMode::AtlasProj: {
-      Result<UvLease> uvs = frame_uv_buffer(pose, frame);
-      if (!uvs) return uvs.error();
-      drawn_uv_ = std::move(uvs.value());
-      const UvBuffer& uv_buffer = drawn_uv_.buffer();
-      const AtlasPass& pass = frame.mode == RenderMode::Atlas ? g.passes.atlas_affine : g.passes.atlas_projective;
-      gl.UseProgram(pass.program);
-      set_mat4(gl, pass.view_proj, view_proj);
-      gl.BindTexture(GL_TEXTURE_2D, g.atlas.texture());
-      if (g.uv_uploaded != drawn_uv_.serial()) {  // a reused buffer is on the GPU already
-        const UvLimits& limits = frame.uv_limits;
-        g.uv_vbo.upload(gl, GL_ARRAY_BUFFER, uv_buffer.vertices.data(),
-                        static_cast<GLsizeiptr>(uv_buffer.vertices.size() * sizeof(UvVertex)),
-                        bytes_within(limits.max_vertices, sizeof(UvVertex)));
-        g.uv_ibo.upload(gl, GL_ELEMENT_ARRAY_BUFFER, uv_buffer.indices.data(),
-                        static_cast<GLsizeiptr>(uv_buffer.indices.size() * sizeof(uint32_t)),
-                        bytes_within(limits.max_indices, sizeof(uint32_t)));
-        g.uv_uploaded = drawn_uv_.serial();
-      }
-      gl.BindBuffer(GL_ARRAY_BUFFER, g.uv_vbo.name);
-      attrib(sh::kAttrPosition, 3, sizeof(UvVertex), offsetof(UvVertex, position));
-      attrib(sh::kAttrUv, 2, sizeof(UvVertex), offsetof(UvVertex, uv));
-      attrib(sh::kAttrUvq, 3, sizeof(UvVertex), offsetof(UvVertex, uvq));
-      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.uv_ibo.name);
-      gl.DrawElements(GL_TRIANGLES, static_cast<GLsizei>(uv_buffer.indices.size()), GL_UNSIGNED_INT, nullptr);
-      break;
-    }
-    case RenderMode::CubemapVertex: {
-      // World positions and per-vertex reflections (reflection.h), recomputed for this eye.
-      const glm::mat4& model = transform_.model();
-      const glm::mat3& nm = transform_.normal_matrix();
-      const FrameClock::time_point cpu_start = FrameClock::now();
-      const size_t nv = mesh_.vertex_count();
-      const UvLimits& limits = frame.uv_limits;
-      if (nv > limits.max_vertices)
-        return Error{"cubemap-vertex: more than max_vertices = " + std::to_string(limits.max_vertices) +
-                         " vertices (the mirror has " + std::to_string(nv) + ")",
-                     ErrorKind::LimitExceeded};
-      vertex_scratch_.resize(nv * 6);
-      for (size_t b = 0; b < nv; b += kVerticesPerPoll) {
-        if (stop_requested(limits.cancel)) return Error{"cubemap-vertex reflections cancelled", ErrorKind::Cancelled};
-        for (size_t i = b, end = std::min(nv, b + kVerticesPerPoll); i < end; ++i) {
-          const glm::vec3 x = glm::vec3(model * glm::vec4(mesh_.positions[i], 1.0f));
-          const glm::vec3 n = glm::normalize(nm * mesh_.normals[i]);
-          // The same per-vertex directions as the UV generator's, so atlas-proj and this mode agree.
-          glm::vec3 r(0.0f, 0.0f, 1.0f);
-          if (!lookup_direction(x, n, pose.eye, use_box ? &box : nullptr, r)) r = n;
-          std::copy_n(glm::value_ptr(x), 3, &vertex_scratch_[i * 6]);
-          std::copy_n(glm::value_ptr(r), 3, &vertex_scratch_[i * 6 + 3]);
-        }
-      }
-      timings_.cpu_ms = ms_since(cpu_start);
-      g.reflection_vbo.upload(gl, GL_ARRAY_BUFFER, vertex_scratch_.data(),
-                              static_cast<GLsizeiptr>(vertex_scratch_.size() * sizeof(float)));
-      gl.UseProgram(g.passes.cube_vertex.program);
-      set_mat4(gl, g.passes.cube_vertex.view_proj, view_proj);
-      gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
-      draw_mirror(g.reflection_vbo.name, sh::kAttrReflection);
-      break;
-    }
-    case RenderMode::CubemapPixel: {
-      const CubePixelPass& pass = g.passes.cube_pixel;
-      gl.UseProgram(pass.program);
-      set_mat4(gl, pass.view_proj, view_proj);
-      set_vec3(gl, pass.eye, pose.eye);
-      gl.Uniform1f(pass.box_enabled, use_box ? 1.0f : 0.0f);
-      set_vec3(gl, pass.box_min, box.min);
-      set_vec3(gl, pass.box_max, box.max);
-      set_vec3(gl, pass.box_centre, box.centre);
-      gl.BindTexture(GL_TEXTURE_CUBE_MAP, g.cube.texture());
-      draw_mirror(g.mirror_vbo, sh::kAttrNormal);
-      break;
-    }
-    case RenderMode::Spheremap: {
-      // The map belongs to this view's rotation: rebuilt on the CPU, uploaded in place.
-      const glm::mat3 rotation(view);
-      const int size = std::max(1, frame.sphere_map_size);
-      const FrameClock::time_point cpu_start = FrameClock::now();
-      build_sphere_map(environment_.faces, rotation, size, sphere_scratch_);
-      timings_.cpu_ms = ms_since(cpu_start);
-      gl.BindTexture(GL_TEXTURE_2D, g.sphere_texture);
-      gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
-      if (g.sphere_size != size) {
-        gl.TexImage2D(GL_TEXTURE_2D, 0, GL_RGBA, size, size, 0, GL_RGBA, GL_UNSIGNED_BYTE, sphere_scratch_.rgba.data());
-        set_environment_sampling(gl, GL_TEXTURE_2D, false, 1);
-        g.sphere_size = size;
-      } else {
-        gl.TexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, size, size, GL_RGBA, GL_UNSIGNED_BYTE, sphere_scratch_.rgba.data());
-      }
-      const SpherePass& pass = g.passes.sphere;
-      gl.UseProgram(pass.program);
-      set_mat4(gl, pass.view_proj, view_proj);
-      set_mat4(gl, pass.view, view);
-      gl.UniformMatrix3fv(pass.view_rotation, 1, GL_FALSE, glm::value_ptr(rotation));
-      draw_mirror(g.mirror_vbo, sh::kAttrNormal);
-      break;
-    }
-    case RenderMode::Raytrace: break;  // refused in render()
-  }
+  const FrameSetup setup{
+      .pose = pose, .frame = frame, .view = view, .view_proj = view_proj, .box = box, .use_box = frame.box_projection};
+  draw_background(setup);
+  if (Status s = draw_mirror(setup); !s) return s;
   if (Status s = check_gl(gl, std::string("drawing ") + std::string(mode_name(frame.mode))); !s) return s;
   // glReadPixels waits for the draw anyway; finishing first separates the two in timings_.
   gl.Finish();

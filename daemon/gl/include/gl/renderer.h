@@ -181,6 +181,16 @@ class Renderer {
   bool context_lost();
   Status rebuild_after_loss();
   Status draw_frame(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba);
+  // The frame's passes (mirror_passes.cpp): the room's walls, then the mirror in the frame's mode,
+  // one function per mode.
+  struct FrameSetup;
+  void draw_background(const FrameSetup& f);
+  Status draw_mirror(const FrameSetup& f);
+  Status draw_atlas_mirror(const FrameSetup& f);
+  Status draw_cube_vertex_mirror(const FrameSetup& f);
+  void draw_cube_pixel_mirror(const FrameSetup& f);
+  void draw_sphere_mirror(const FrameSetup& f);
+  void draw_mesh_with(GLuint vbo, GLuint second_attribute);
   Status read_top_first(std::span<uint8_t> rgba);
   Status upload_mirror();
   Status upload_environment();
