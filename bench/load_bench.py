@@ -309,7 +309,8 @@ def measure_served(d, width, height, n, seconds, outstanding=1):
 def throughput(args) -> int:
     """Each configuration against two daemons started side by side, loaded in turn within each
     repetition: the pipelined frame path (--render-pipeline-depth 2, the default) and the serial one
-    (1) as the same run's baseline, beside the GL-only bound of the pipelined daemon's frames."""
+    (1) as the same run's baseline, beside the GL-only bound of the pipelined daemon's frames. The
+    row of one client keeping a render pending takes its serial baseline from the one-client row."""
     rows, table = [], []
     for triangles in args.triangles:
         flags = dict(h.DEFAULTS)
@@ -324,10 +325,16 @@ def throughput(args) -> int:
             for width, height in ((512, 512), (1920, 1080)):
                 # 1 and 4 clients waiting for each frame before asking for the next, and 1 client
                 # that keeps one render pending ("1 (2 sent)").
+                serial_one = None  # the serial daemon's frames/s for one client waiting for each frame
                 for n, outstanding in ((1, 1), (1, 2), (4, 1)):
                     results = {1: [], 2: []}
+                    # A client keeping one render pending is compared with the serial daemon serving
+                    # one client as well as it can: against depth 1 it would have each pending render
+                    # superseded by the next it sends (the daemon's stale-drop), a storm of
+                    # `superseded` replies rather than a baseline.
+                    depths = (2, 1) if outstanding == 1 else (2,)
                     for rep in range(args.reps):
-                        for depth in (2, 1):
+                        for depth in depths:
                             print(f"[rep {rep + 1}/{args.reps}] {triangles} tris {width}x{height}, {n} client(s) "
                                   f"with {outstanding} sent, pipeline depth {depth}", file=sys.stderr, flush=True)
                             fps, gl, uv, errors = measure_served(daemons[depth], width, height, n, args.seconds,
@@ -341,7 +348,9 @@ def throughput(args) -> int:
                             if errors:
                                 print(f"  errors: {dict(errors)}", file=sys.stderr)
                     fps = median([r[0] for r in results[2]])
-                    serial = median([r[0] for r in results[1]])
+                    serial = median([r[0] for r in results[1]]) if results[1] else serial_one
+                    if n == 1 and outstanding == 1:
+                        serial_one = serial
                     bound = median([r[1] for r in results[2]])
                     clients = str(n) if outstanding == 1 else f"{n} ({outstanding} sent)"
                     table.append([f"{triangles:,}".replace(",", " "), f"{width}x{height}", clients, fmt(fps),
