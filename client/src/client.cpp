@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <deque>
+#include <map>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <type_traits>
 #include <variant>
@@ -58,6 +60,10 @@ struct Client::Impl {
   uint64_t next_request_id = 1;  // 0 is reserved for errors that answer no request
   std::optional<p::HelloReply> hello;
   std::deque<p::Event> events;  // pushed, not yet taken (the newest kEventBacklog)
+  // Renders sent by send_render and not yet taken, and the answers that came for them while the
+  // client read for another request.
+  std::set<uint64_t> outstanding;
+  std::map<uint64_t, Answer> arrived;
 
   void keep_event(const p::Event& e) {
     events.push_back(e);
@@ -68,11 +74,21 @@ struct Client::Impl {
   Error fail(Error e) {
     stream.close();
     fds.clear();
+    outstanding.clear();
+    arrived.clear();
     return e;
   }
 
   template <class Request>
   Expected<Answer> call(const Request& request) {
+    Expected<uint64_t> id = send(request);
+    if (!id) return id.error();
+    return read_answer(id.value(), Clock::now() + options.request_timeout);
+  }
+
+  // Sends `request` and returns its request id without waiting for the answer.
+  template <class Request>
+  Expected<uint64_t> send(const Request& request) {
     if (!stream.valid()) return Error{.kind = ErrorKind::Closed, .message = "the connection is closed"};
     const uint64_t id = next_request_id++;
     std::vector<uint8_t> bytes;
@@ -95,7 +111,7 @@ struct Client::Impl {
     }
     const Clock::time_point deadline = Clock::now() + options.request_timeout;
     if (Expected<Done> sent = stream.send_all(bytes, deadline); !sent) return fail(sent.error());
-    return read_answer(id, deadline);
+    return id;
   }
 
   // Reads until the answer to `id` arrives (id 0: until an event arrives, or the deadline passes,
@@ -133,9 +149,14 @@ struct Client::Impl {
           if (auto* e = std::get_if<p::ErrorReply>(&reply.value())) return fail(daemon_error(*e));
           return fail(protocol_error("a reply with request id 0"));
         }
-        // An answer to another request cannot come from a sound daemon while one call is waiting;
-        // skip it (and its fd) rather than hand it to the wrong caller.
-        if (frame->header.request_id != id) continue;
+        // An answer to a render sent ahead (send_render) waits for take_frame. Any other answer
+        // cannot come from a sound daemon while one call is waiting: skip it (and its fd) rather
+        // than hand it to the wrong caller.
+        if (frame->header.request_id != id) {
+          if (outstanding.count(frame->header.request_id) != 0)
+            arrived[frame->header.request_id] = Answer{std::move(reply).value(), std::move(fd)};
+          continue;
+        }
         return Answer{std::move(reply).value(), std::move(fd)};
       }
       if (auto* broken = std::get_if<p::FramingError>(&step)) {
@@ -295,6 +316,34 @@ Expected<Frame> Client::render(const p::Render& render) {
   if (std::optional<Error> refused = impl_->fit_quality<p::Render, p::RenderQuality>(request, "render with a quality"))
     return *refused;
   return impl_->with_image<p::RenderedFrame, Frame>(impl_->call(request));
+}
+
+Expected<uint64_t> Client::send_render(const p::Render& render) {
+  p::Render request = render;
+  if (std::optional<Error> refused = impl_->fit_quality<p::Render, p::RenderQuality>(request, "render with a quality"))
+    return *refused;
+  if (impl_->outstanding.size() >= kMaxRendersAhead)
+    return Error{.kind = ErrorKind::Usage,
+                 .message = "send_render: " + std::to_string(kMaxRendersAhead) +
+                            " renders are outstanding already; take_frame one first"};
+  Expected<uint64_t> id = impl_->send(request);
+  if (id) impl_->outstanding.insert(id.value());
+  return id;
+}
+
+Expected<Frame> Client::take_frame(uint64_t request_id) {
+  if (impl_->outstanding.count(request_id) == 0)
+    return Error{.kind = ErrorKind::Usage,
+                 .message = "take_frame: request " + std::to_string(request_id) + " is no outstanding send_render"};
+  Expected<Answer> answer = Error{};
+  if (auto it = impl_->arrived.find(request_id); it != impl_->arrived.end()) {
+    answer = std::move(it->second);
+    impl_->arrived.erase(it);
+  } else {
+    answer = impl_->read_answer(request_id, Clock::now() + impl_->options.request_timeout);
+  }
+  impl_->outstanding.erase(request_id);
+  return impl_->with_image<p::RenderedFrame, Frame>(std::move(answer));
 }
 
 Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& uvs) {

@@ -77,6 +77,74 @@ TEST_F(ClientDaemon, RawPngAndMemfdFramesCarryTheSamePixels) {
   EXPECT_TRUE(std::equal(memfd->image.bytes().begin(), memfd->image.bytes().end(), raw->image.bytes().begin()));
 }
 
+// Renders sent ahead: each take_frame gets its own pose's frame (memfd, released after use), the
+// frames whatever the order they are taken in, with other calls between; and the bound on renders
+// outstanding is the client's, refused before anything is sent.
+TEST_F(ClientDaemon, RendersSentAheadAreTakenByTheirIds) {
+  Client c = hello_client();
+  auto pose_at = [](float x) {
+    p::Render r = kPose;
+    r.eye.x = x;
+    r.delivery = p::Delivery::Memfd;
+    return r;
+  };
+  auto pixels = [](const Frame& f) { return std::vector<uint8_t>(f.image.bytes().begin(), f.image.bytes().end()); };
+  std::vector<std::vector<uint8_t>> blocking;
+  for (float x : {0.5f, 0.6f, 0.7f}) {
+    Expected<Frame> f = c.render(pose_at(x));
+    ASSERT_TRUE(f) << f.error().describe();
+    blocking.push_back(pixels(*f));
+    if (c.protocol_version() >= 2) {
+      ASSERT_TRUE(c.release_frame(f->info.sequence));
+    }
+  }
+  // Keeping one ahead, as a client drawing frames does: send the next, then take the last.
+  Expected<uint64_t> first = c.send_render(pose_at(0.5f));
+  ASSERT_TRUE(first) << first.error().describe();
+  uint64_t ahead = first.value();
+  int taken = 0;
+  for (float x : {0.6f, 0.7f}) {
+    Expected<uint64_t> next = c.send_render(pose_at(x));
+    ASSERT_TRUE(next) << next.error().describe();
+    Expected<Frame> f = c.take_frame(ahead);
+    // The daemon drops a render still pending when the next arrives (superseded): a frame or that.
+    if (f) {
+      EXPECT_EQ(pixels(*f), blocking[static_cast<size_t>(taken)]) << "frame " << taken;
+      if (c.protocol_version() >= 2) {
+        ASSERT_TRUE(c.release_frame(f->info.sequence));
+      }
+    } else {
+      EXPECT_EQ(f.error().code, p::ErrorCode::Superseded) << f.error().describe();
+    }
+    ++taken;
+    ahead = next.value();
+  }
+  // A ping between sending and taking: the frame that arrives meanwhile is kept for take_frame.
+  Expected<uint64_t> pinged = c.ping(7);
+  ASSERT_TRUE(pinged) << pinged.error().describe();
+  Expected<Frame> last = c.take_frame(ahead);
+  ASSERT_TRUE(last) << last.error().describe();
+  EXPECT_EQ(pixels(*last), blocking[2]);
+  EXPECT_FALSE(c.take_frame(ahead)) << "a frame is taken once";
+
+  std::vector<uint64_t> ids;
+  for (size_t i = 0; i < Client::kMaxRendersAhead; ++i) {
+    Expected<uint64_t> id = c.send_render(kPose);
+    ASSERT_TRUE(id) << id.error().describe();
+    ids.push_back(id.value());
+  }
+  Expected<uint64_t> too_many = c.send_render(kPose);
+  ASSERT_FALSE(too_many);
+  EXPECT_EQ(too_many.error().kind, ErrorKind::Usage);
+  for (auto it = ids.rbegin(); it != ids.rend(); ++it) {  // taken newest first: kept in any order
+    Expected<Frame> f = c.take_frame(*it);
+    if (!f) {
+      EXPECT_EQ(f.error().code, p::ErrorCode::Superseded) << f.error().describe();
+    }
+  }
+  EXPECT_TRUE(c.is_open());
+}
+
 TEST_F(ClientDaemon, UvBufferMatchesTheGeometryGenerator) {
   Client c = hello_client();
   const p::GetUvs request{.eye = {0.6f, 1.2f, 3.2f},

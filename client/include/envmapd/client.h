@@ -7,7 +7,9 @@
 //   write(f->image.bytes());
 //
 // One request is outstanding at a time: each call sends its request, then reads until the answer
-// with its request id arrives or the request timeout passes. Any failure but a daemon error (the
+// with its request id arrives or the request timeout passes. Renders are the exception:
+// send_render() sends one without waiting and take_frame() collects its frame, so that a client may
+// keep its next pose in flight while it uses the last frame (see send_render). Any failure but a daemon error (the
 // daemon said no; the connection stays usable) leaves the client closed: after a timeout or a broken
 // reply the stream can no longer be trusted to be at a frame boundary. A Client is not thread-safe;
 // use one per thread.
@@ -92,6 +94,18 @@ class Client {
   // the layout of the session's version: on version 3 with the request's quality (the daemon's
   // settings when unset); on versions 1 and 2 a quality is refused here (ErrorKind::Usage).
   Expected<Frame> render(const envmap::protocol::Render& request);
+  // A render sent ahead: returns its request id at once; take_frame(id) waits for its frame (or the
+  // daemon's error for it), and the frames of renders sent ahead arrive in the order they were
+  // sent. The daemon makes a render's UV buffer while it draws the connection's previous frame
+  // (SPEC.md §10), so a client that sends its next pose before it takes the current frame gets
+  // frames at the rate of the GL work rather than of the UV pass plus the GL work plus the round trip.
+  // The daemon keeps one render pending per connection and one or two in flight: a render sent while
+  // one is still pending supersedes it (its take_frame fails with a daemon error, superseded). At
+  // most kMaxRendersAhead may be outstanding; other calls meanwhile keep the renders' answers for
+  // take_frame.
+  Expected<uint64_t> send_render(const envmap::protocol::Render& request);
+  Expected<Frame> take_frame(uint64_t request_id);
+  static constexpr size_t kMaxRendersAhead = 4;
   Expected<envmap::protocol::UvBufferReply> get_uvs(const envmap::protocol::GetUvs& request);
   Expected<envmap::protocol::StatsReply> stats();
   // Returns the payload the daemon echoed (equal to `payload` from a sound daemon).
