@@ -200,6 +200,10 @@ struct Client::Impl {
     return std::nullopt;
   }
 
+  std::optional<Error> fit_render(p::Render& request) const {
+    return fit_quality<p::Render, p::RenderQuality>(request, "render with a quality");
+  }
+
   // A reply that carries an image (frame, atlas): its fields, and the image inline or mapped from its
   // memfd. The decoder has checked FD_ATTACHED matches memfd delivery, and read_answer that the fd came.
   template <class Reply, class Result>
@@ -313,15 +317,13 @@ Expected<Done> Client::upload_environment(const p::UploadEnvironment& environmen
 
 Expected<Frame> Client::render(const p::Render& render) {
   p::Render request = render;
-  if (std::optional<Error> refused = impl_->fit_quality<p::Render, p::RenderQuality>(request, "render with a quality"))
-    return *refused;
+  if (std::optional<Error> refused = impl_->fit_render(request)) return *refused;
   return impl_->with_image<p::RenderedFrame, Frame>(impl_->call(request));
 }
 
 Expected<uint64_t> Client::send_render(const p::Render& render) {
   p::Render request = render;
-  if (std::optional<Error> refused = impl_->fit_quality<p::Render, p::RenderQuality>(request, "render with a quality"))
-    return *refused;
+  if (std::optional<Error> refused = impl_->fit_render(request)) return *refused;
   if (impl_->outstanding.size() >= kMaxRendersAhead)
     return Error{.kind = ErrorKind::Usage,
                  .message = "send_render: " + std::to_string(kMaxRendersAhead) +

@@ -116,6 +116,10 @@ std::shared_ptr<UvLease::Slot> UvProvider::take_spare() {
 
 Result<UvProvider::Provided> UvProvider::provide(const UvRequest& request) {
   if (UvLease hit = find(request)) return Provided{.lease = std::move(hit), .reused = true};
+  return generate(request);
+}
+
+Result<UvProvider::Provided> UvProvider::generate(const UvRequest& request) {
   // Generated into the spare storage, so that a failure evicts nothing.
   std::shared_ptr<UvLease::Slot> slot = take_spare();
   const auto start = std::chrono::steady_clock::now();

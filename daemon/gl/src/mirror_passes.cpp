@@ -16,11 +16,6 @@ namespace sh = shaders;
 
 namespace {
 
-using FrameClock = std::chrono::steady_clock;
-double ms_since(FrameClock::time_point t) {
-  return std::chrono::duration<double, std::milli>(FrameClock::now() - t).count();
-}
-
 // Mesh vertices between cancel polls in cubemap-vertex's reflections (well under a millisecond).
 constexpr size_t kVerticesPerPoll = 4096;
 

@@ -293,12 +293,7 @@ Status Renderer::render_into(const Pose& pose, const FrameOptions& frame, std::s
   return draw_frame(pose, frame, rgba);
 }
 
-namespace {
-using FrameClock = std::chrono::steady_clock;
-double ms_since(FrameClock::time_point t) {
-  return std::chrono::duration<double, std::milli>(FrameClock::now() - t).count();
-}
-}  // namespace
+namespace {}  // namespace
 
 Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba) {
   const FrameClock::time_point frame_start = FrameClock::now();
@@ -360,8 +355,6 @@ FrameUvOptions frame_uv_options(const Pose& pose, const FrameOptions& frame, con
   }
   return out;
 }
-
-AtlasLayout Renderer::atlas_layout() const { return gpu_ ? gpu_->atlas.layout() : AtlasLayout{}; }
 
 const UvBuffer& Renderer::uv_buffer() const {
   static const UvBuffer kNone;

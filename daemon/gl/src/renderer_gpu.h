@@ -3,6 +3,7 @@
 // Private to the gl module.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <limits>
 
@@ -62,6 +63,12 @@ struct Renderer::FrameSetup {
   BoxProjection box;
   bool use_box = false;
 };
+
+// The frame's timings (FrameTimings), in milliseconds of the steady clock.
+using FrameClock = std::chrono::steady_clock;
+inline double ms_since(FrameClock::time_point t) {
+  return std::chrono::duration<double, std::milli>(FrameClock::now() - t).count();
+}
 
 inline void set_mat4(const GlApi& gl, GLint location, const glm::mat4& m) {
   gl.UniformMatrix4fv(location, 1, GL_FALSE, glm::value_ptr(m));

@@ -148,11 +148,7 @@ std::shared_ptr<const MirrorSnapshot> GlWorker::mirror_snapshot() const {
 JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, Reservation memfd,
                             std::optional<RenderUvs> uvs) {
   const protocol::Render& m = task.request;
-  if (cancel.stop_requested()) {
-    JobOutcome o = JobOutcome::failed(ErrorCode::Superseded, "render: cancelled before it started");
-    o.cancelled = true;
-    return o;
-  }
+  if (cancel.stop_requested()) return JobOutcome::stopped("render: cancelled before it started");
   const Clock::time_point dequeued = Clock::now();
   gl::FrameOptions frame = frame_options_for(m, options_.render, scene_.mirror_topology(), scene_.transform());
   const Pose pose = pose_of(m);

@@ -7,11 +7,7 @@ namespace envmap::server {
 using protocol::ErrorCode;
 
 JobOutcome outcome_of(const Error& e, std::string_view what) {
-  if (e.kind == ErrorKind::Cancelled) {
-    JobOutcome o = JobOutcome::failed(ErrorCode::Superseded, std::string(what) + ": cancelled");
-    o.cancelled = true;
-    return o;
-  }
+  if (e.kind == ErrorKind::Cancelled) return JobOutcome::stopped(std::string(what) + ": cancelled");
   if (e.kind == ErrorKind::LimitExceeded)
     return JobOutcome::failed(ErrorCode::LimitExceeded, std::string(what) + ": " + e.message);
   // The request's pose and the scene's mesh together (an eye on a vertex): the client's to change.

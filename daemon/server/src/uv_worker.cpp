@@ -79,7 +79,7 @@ JobOutcome UvWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
   if (!lease) {
     request.limits = estimate.caps;
     request.limits.cancel = &cancel;
-    Result<UvProvider::Provided> made = provider_.provide(request);
+    Result<UvProvider::Provided> made = provider_.generate(request);
     if (!made) {
       measure_memory();
       return outcome_of(made.error(), "get_uvs");
@@ -110,11 +110,7 @@ JobOutcome UvWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
 
 UvWorker::RenderUvsOrFailure UvWorker::render_uvs(const RenderTask& task, const CancelToken& cancel) {
   const protocol::Render& m = task.request;
-  if (cancel.stop_requested()) {
-    JobOutcome o = JobOutcome::failed(ErrorCode::Superseded, "render: cancelled before it started");
-    o.cancelled = true;
-    return {std::nullopt, std::move(o)};
-  }
+  if (cancel.stop_requested()) return {std::nullopt, JobOutcome::stopped("render: cancelled before it started")};
   const std::shared_ptr<const MirrorSnapshot> mirror = current_mirror();
   const gl::FrameOptions frame = frame_options_for(m, options_.render, mirror->topology, mirror->transform);
   const Pose pose = pose_of(m);
@@ -142,7 +138,7 @@ UvWorker::RenderUvsOrFailure UvWorker::render_uvs(const RenderTask& task, const 
             JobOutcome::failed(ErrorCode::OverBudget, budget_.refusal("this render", estimate.reserve_bytes))};
   request.limits = estimate.caps;
   request.limits.cancel = &cancel;
-  Result<UvProvider::Provided> made = provider_.provide(request);
+  Result<UvProvider::Provided> made = provider_.generate(request);
   measure_memory();
   if (!made) return {std::nullopt, outcome_of(made.error(), "render")};
   out.lease = std::move(made->lease);

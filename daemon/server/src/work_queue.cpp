@@ -239,7 +239,7 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
   auto task = std::make_shared<RenderTask>(
       RenderTask{job.request_id, m, job.received, config_.limits, s->version, gl_->environment_generation()});
   auto memory = std::make_shared<Reservation>(std::move(memfd));
-  const bool atlas = m.mode == protocol::RenderMode::Atlas || m.mode == protocol::RenderMode::AtlasProj;
+  const bool atlas = gl::mode_uses_uv_buffer(to_gl(m.mode));
   if (!trace) {
     if (gl_renders_in_flight_++ == 0 && rendering_) rendering_(true);
     if (!atlas || !gl_->has_gl()) return post_gl_stage(client, task, token, memory, nullptr);

@@ -113,6 +113,9 @@ class UvProvider {
   Result<Provided> provide(const UvRequest& request);
   // The cached buffer that serves `request`, or an empty lease; a hit counts.
   UvLease find(const UvRequest& request);
+  // A new buffer for `request`, cached, without looking for one first: for a caller that looked
+  // (find) and reserves memory only on a miss. Fails as provide() does.
+  Result<Provided> generate(const UvRequest& request);
 
   // Everything depends on the mirror: a new one (or a new atlas layout) empties the cache; the
   // entries keep their storage for the next buffers.
@@ -127,8 +130,6 @@ class UvProvider {
   uint64_t hits() const { return hits_; }
   uint64_t generations() const { return generations_; }
   size_t size() const;
-  size_t capacity() const { return entries_.size(); }
-  unsigned threads() const { return generator_.threads(); }
 
  private:
   struct Entry {

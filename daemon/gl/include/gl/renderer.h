@@ -150,8 +150,6 @@ class Renderer {
   // The UV buffer the last atlas-mode frame drew (statistics, the camera's used faces); empty after
   // a frame whose generation failed.
   const UvBuffer& uv_buffer() const;
-  // The atlas layout its atlas texture has now (what a caller's buffers must be made for).
-  AtlasLayout atlas_layout() const;
   // Of the renderer's own provider (frames without a caller's buffer): frames whose UV buffer was
   // reused and buffers generated. Reflections depend on the eye position, the mirror and the UV
   // options, not on where the camera looks, so a pose that only turns the view (within the

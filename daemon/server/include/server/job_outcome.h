@@ -33,6 +33,12 @@ struct JobOutcome {
     o.error = protocol::MessageError{code, std::move(detail)};
     return o;
   }
+  // The job stopped on its token (the loop then says why: superseded, or shutting down).
+  static JobOutcome stopped(std::string detail) {
+    JobOutcome o = failed(protocol::ErrorCode::Superseded, std::move(detail));
+    o.cancelled = true;
+    return o;
+  }
 };
 
 // A failure of the libraries during `what`, as the protocol says it: a limit, a cancellation (marked
