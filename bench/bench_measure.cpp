@@ -1,17 +1,17 @@
 #include "bench_measure.h"
 
-#include <sys/mman.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <variant>
 
 #include "bench_stats.h"
 #include "daemon_client.h"
+#include "envmapd/frame_image.h"
 #include "geometry/direction_error.h"
 #include "geometry/image.h"
 #include "geometry/image_metrics.h"
@@ -337,40 +337,27 @@ struct ServeSample {
   uint64_t bytes = 0;
 };
 
-// A delivered memfd frame in the client's hands: mapped, every page touched. Releasing it (unmap,
-// close: the last reference frees the pages) is the client's business once it is done with the
-// frame, as freeing an inline reply's buffer is, so it is timed apart from the handover.
+// A delivered memfd frame in the client's hands, taken as libenvmapd-client takes it (the seals and
+// size checked, the file mapped whole when the daemon padded it, the fd closed), then every page
+// touched. Releasing it (the unmap: the last reference frees the pages) is the client's business once
+// it is done with the frame, as freeing an inline reply's buffer is, so it is timed apart from the
+// handover.
 class TakenFrame {
  public:
-  TakenFrame() = default;
-  TakenFrame(const TakenFrame&) = delete;
-  TakenFrame& operator=(const TakenFrame&) = delete;
   Status take(int fd, uint64_t size) {
-    fd_ = fd;
-    struct stat st {};
-    if (::fstat(fd, &st) != 0 || static_cast<uint64_t>(st.st_size) < size) return Error{"memfd smaller than announced"};
-    void* p = ::mmap(nullptr, size, PROT_READ, MAP_SHARED, fd, 0);
-    if (p == MAP_FAILED) return Error{"mmap of the frame's memfd failed"};
-    map_ = p;
-    size_ = size;
+    envmapd::Expected<envmapd::FrameImage> image = envmapd::FrameImage::map_sealed_memfd(fd, size);
+    if (!image) return Error{image.error().message};
+    image_ = std::move(image.value());
     volatile uint8_t sink = 0;
-    const auto* bytes = static_cast<const uint8_t*>(p);
-    for (uint64_t i = 0; i < size; i += 4096) sink = static_cast<uint8_t>(sink + bytes[i]);
+    const std::span<const uint8_t> bytes = image_.bytes();
+    for (size_t i = 0; i < bytes.size(); i += 4096) sink = static_cast<uint8_t>(sink + bytes[i]);
     (void)sink;
     return ok_status();
   }
-  void release() {
-    if (map_) ::munmap(map_, size_);
-    if (fd_ >= 0) ::close(fd_);
-    map_ = nullptr;
-    fd_ = -1;
-  }
-  ~TakenFrame() { release(); }
+  void release() { image_ = envmapd::FrameImage{}; }
 
  private:
-  int fd_ = -1;
-  void* map_ = nullptr;
-  uint64_t size_ = 0;
+  envmapd::FrameImage image_;
 };
 
 // From version 2 a memfd frame stays in flight (counted against max_memfd_frames, SPEC.md §6.1) until

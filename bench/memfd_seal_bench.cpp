@@ -2,7 +2,9 @@
 // which must unmap the daemon's writable mapping before the kernel accepts F_SEAL_WRITE (memfd.h).
 // The unmapping is the part that shared-memory huge pages change: run it once with
 // /sys/kernel/mm/transparent_hugepage/shmem_enabled at "never" and once at "advise" (the package's
-// envmapd-hugepages.conf); the label says which this run had.
+// envmapd-hugepages.conf); the label says which this run had. padded:1 is the daemon's frame, padded
+// to whole huge pages where that is on offer (frame_memfd_size); padded:0 is the file of the image's
+// own length, as before 0.4.0: the part of a huge page past its end falls back to small pages.
 //
 //   ./build/bench/memfd_seal_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -29,9 +31,10 @@ std::string shmem_setting() {
 // MemfdPool and the readback do; then sealed.
 void BM_SealFrame(benchmark::State& state) {
   const size_t bytes = static_cast<size_t>(state.range(0)) * static_cast<size_t>(state.range(1)) * 4;
+  const size_t file_size = state.range(2) != 0 ? frame_memfd_size(bytes) : bytes;
   for (auto _ : state) {
     state.PauseTiming();
-    Result<WritableMemfd> frame = WritableMemfd::create("envmapd-bench", bytes);
+    Result<WritableMemfd> frame = WritableMemfd::create("envmapd-bench", bytes, file_size);
     if (!frame) {
       state.SkipWithError(frame.error().message.c_str());
       return;
@@ -47,14 +50,15 @@ void BM_SealFrame(benchmark::State& state) {
     sealed->reset();
     state.ResumeTiming();
   }
-  state.SetLabel(shmem_setting());
-  state.counters["pages_4k"] = static_cast<double>(bytes / 4096);
+  state.SetLabel(shmem_setting() + ", file " + std::to_string(file_size) + " bytes");
+  state.counters["pages_4k"] = static_cast<double>(file_size / 4096);
 }
 
 BENCHMARK(BM_SealFrame)
-    ->ArgNames({"w", "h"})
-    ->Args({512, 512})
-    ->Args({1920, 1080})
+    ->ArgNames({"w", "h", "padded"})
+    ->Args({512, 512, 1})
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
     ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 

@@ -5,8 +5,9 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 # The ABI promise: while the project is at 0.x every minor release may change the protocol structs
-# the API passes (0.3.0 added render's quality), so the SONAME carries major.minor
-# (libenvmapd-client.so.0.3, Debian package libenvmapd-client0.3) and the CMake package accepts the
+# the API passes (0.3.0 added render's quality; 0.4.0 gave FrameImage the length of a padded memfd's
+# image), so the SONAME carries major.minor (libenvmapd-client.so.0.4, Debian package
+# libenvmapd-client0.4) and the CMake package accepts the
 # same minor version only. From 1.0 on the major version alone.
 if(PROJECT_VERSION_MAJOR EQUAL 0)
   set(ENVMAPD_CLIENT_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

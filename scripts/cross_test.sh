@@ -119,7 +119,7 @@ for deb in "$work/deb"/*.deb; do
 done
 # The programs are AArch64 (dpkg-deb -x, then the root's cross readelf).
 rm -rf "$work/build/unpacked" && mkdir -p "$work/build/unpacked"
-for p in envmapd envmapd-tools libenvmapd-client0.3; do
+for p in envmapd envmapd-tools libenvmapd-client0.4; do
   dpkg-deb -x "$(ls "$work/deb/${p}"_*_"$arch".deb)" "$work/build/unpacked"
 done
 for f in usr/bin/envmapd usr/bin/envmap-render usr/bin/envmapctl usr/lib/$triplet/libenvmapd-client.so.0; do

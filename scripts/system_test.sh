@@ -46,7 +46,7 @@ echo "$name" >"$root/etc/hostname"
 
 step "apt-get install the packages (dependencies from the mirror)"
 packages=()
-for p in envmapd envmapd-tools libenvmapd-client0.3 python3-envmapd-client; do
+for p in envmapd envmapd-tools libenvmapd-client0.4 python3-envmapd-client; do
   f=$(ls "$debs"/"${p}"_*.deb 2>/dev/null | head -n 1) || true
   [ -n "$f" ] || fail "no ${p}_*.deb in $debs"
   packages+=("/debs/$(basename "$f")")

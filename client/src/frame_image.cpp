@@ -36,16 +36,21 @@ Expected<FrameImage> FrameImage::map_sealed_memfd(int raw_fd, uint64_t size) {
     return fail("the fd holds " + std::to_string(st.st_size) + " bytes, the frame announces " + std::to_string(size));
   }
   if (size == 0) return FrameImage{};  // mmap of 0 bytes is an error; an empty image needs no map
-  if (size > SIZE_MAX) return fail("image larger than the address space");
-  void* map = ::mmap(nullptr, static_cast<size_t>(size), PROT_READ, MAP_SHARED, fd.get(), 0);
+  // The padding the daemon adds is at most an eighth (SPEC.md §6); a file much longer than the image
+  // is mapped only as far as the image, which needs no more address space than it must.
+  const uint64_t file = static_cast<uint64_t>(st.st_size);
+  const uint64_t length = file - size <= size / 4 ? file : size;
+  if (length > SIZE_MAX) return fail("image larger than the address space");
+  void* map = ::mmap(nullptr, static_cast<size_t>(length), PROT_READ, MAP_SHARED, fd.get(), 0);
   if (map == MAP_FAILED) return fail(std::string("mmap: ") + std::strerror(errno));
   FrameImage image;
-  image.map_ = envmap::MappedRegion(map, static_cast<size_t>(size));
+  image.map_ = envmap::MappedRegion(map, static_cast<size_t>(length));
+  image.mapped_size_ = static_cast<size_t>(size);
   return image;
 }
 
 std::span<const uint8_t> FrameImage::bytes() const {
-  if (map_.mapped()) return map_.bytes();
+  if (map_.mapped()) return map_.bytes().first(mapped_size_);
   return owned_;
 }
 

@@ -127,7 +127,7 @@ TEST(Packaging, DebianPackagesDeclareWhatAMinimalSystemLacks) {
   const fs::path debian = kiosk_test::source_dir() / "debian";
   const std::string control = read_file(debian / "control");
   for (const char* package :
-       {"envmapd", "libenvmapd-client0.3", "libenvmapd-client-dev", "envmapd-tools", "python3-envmapd-client"})
+       {"envmapd", "libenvmapd-client0.4", "libenvmapd-client-dev", "envmapd-tools", "python3-envmapd-client"})
     EXPECT_NE(control.find(std::string("\nPackage: ") + package + "\n"), std::string::npos) << package;
   // Without Mesa's DRI drivers EGL finds no swrast and the daemon falls back to OSMesa.
   EXPECT_NE(control.find("libgl1-mesa-dri"), std::string::npos);

@@ -247,6 +247,36 @@ TEST_F(Envmapd, DeliversLargeFramesAsASealedMemfd) {
   ::munmap(map, frame->memfd_size);
 }
 
+// A 1080p frame's memfd is padded to whole huge pages where shared memory gets them (this machine's
+// shmem_enabled decides, for the daemon and this test alike; with "never" the file is exact): the
+// image is at its start, equal to the same pose delivered inline, and the padding reads as zeros
+// (SPEC.md §6).
+TEST_F(Envmapd, PadsALargeMemfdFrameToWholeHugePagesWhereTheyAreOnOffer) {
+  TestClient c = client();
+  p::Render m = pose(0.3f, 1920, 1080);
+  ASSERT_TRUE(c.send(m, 3));
+  std::optional<p::RenderedFrame> inline_frame = c.expect<p::RenderedFrame>(3);
+  ASSERT_TRUE(inline_frame);
+  const std::vector<uint8_t>& image = inline_frame->inline_data;
+  m.delivery = p::Delivery::Memfd;
+  ASSERT_TRUE(c.send(m, 4));
+  Received raw;
+  std::optional<p::RenderedFrame> frame = c.expect<p::RenderedFrame>(4, &raw);
+  ASSERT_TRUE(frame);
+  ASSERT_TRUE(raw.fd.valid());
+  ASSERT_EQ(frame->memfd_size, image.size()) << "byte_length is the image, never the padding";
+  struct stat st {};
+  ASSERT_EQ(::fstat(raw.fd.get(), &st), 0);
+  const size_t file = static_cast<size_t>(st.st_size);
+  EXPECT_EQ(file, frame_memfd_size(image.size())) << "huge pages of " << shmem_huge_page_size() << " bytes";
+  void* map = ::mmap(nullptr, file, PROT_READ, MAP_SHARED, raw.fd.get(), 0);
+  ASSERT_NE(map, MAP_FAILED);
+  const auto* bytes = static_cast<const uint8_t*>(map);
+  EXPECT_EQ(std::memcmp(bytes, image.data(), image.size()), 0);
+  EXPECT_TRUE(std::all_of(bytes + image.size(), bytes + file, [](uint8_t b) { return b == 0; }));
+  ::munmap(map, file);
+}
+
 // The frame's timing fields carry the renderer's own split: UV generation, then the rest of the GL
 // work, then the readback. A second render of the same pose reuses the UV buffer (uv_ns 0).
 TEST_F(Envmapd, ReportsWhereAFrameSpentItsTime) {

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <optional>
@@ -97,6 +98,61 @@ TEST(WritableMemfd, SealsWhatWasWrittenIntoItsMapping) {
 
   Result<UniqueFd> again = w->seal();
   EXPECT_FALSE(again) << "a handed-over memfd cannot be sealed twice";
+}
+
+TEST(Memfd, PadsToWholeHugePagesWhenThatAddsAtMostAnEighth) {
+  constexpr size_t kHuge = size_t{2} << 20;
+  EXPECT_EQ(padded_memfd_size(1920 * 1080 * 4, kHuge), 4 * kHuge) << "1080p: 94 KB more for four whole pages";
+  EXPECT_EQ(padded_memfd_size(3840 * 2160 * 4, kHuge), 16 * kHuge) << "4K: 0.4 MB more";
+  EXPECT_EQ(padded_memfd_size(512 * 512 * 4, kHuge), size_t{512 * 512 * 4}) << "1 MiB would double";
+  EXPECT_EQ(padded_memfd_size(1280 * 720 * 4, kHuge), size_t{1280 * 720 * 4}) << "720p would grow by 14 %";
+  EXPECT_EQ(padded_memfd_size(3 * kHuge, kHuge), 3 * kHuge) << "already whole";
+  EXPECT_EQ(padded_memfd_size(4 * kHuge + 1, kHuge), 4 * kHuge + 1) << "a fifth page would add a quarter";
+  EXPECT_EQ(padded_memfd_size(8 * kHuge + 1, kHuge), 9 * kHuge) << "a ninth page adds just under an eighth";
+  EXPECT_EQ(padded_memfd_size(1920 * 1080 * 4, 0), size_t{1920 * 1080 * 4}) << "no huge pages: no padding";
+  EXPECT_EQ(padded_memfd_size(0, kHuge), 0u);
+  EXPECT_EQ(padded_memfd_size(SIZE_MAX - 5, kHuge), SIZE_MAX - 5) << "no overflow";
+  // This process's own choice is one of the two, whatever the machine's shmem_enabled says.
+  const size_t frame = 1920 * 1080 * 4;
+  const size_t mine = frame_memfd_size(frame);
+  EXPECT_TRUE(mine == frame || mine == padded_memfd_size(frame, shmem_huge_page_size())) << mine;
+  if (shmem_huge_page_size() == 0) {
+    EXPECT_EQ(mine, frame);
+  }
+}
+
+// The padding is the writer's and the file's, never the image's: bytes() is the image, the file is
+// longer, its tail reads as zeros, and the seals are the same.
+TEST(WritableMemfd, APaddedFileHoldsTheImageAtItsStart) {
+  constexpr size_t kSize = 5 * 4096 + 17, kFile = 8 * 4096;
+  Result<WritableMemfd> w = WritableMemfd::create("frame", kSize, kFile);
+  ASSERT_TRUE(w) << w.error().message;
+  EXPECT_EQ(w->size(), kSize);
+  EXPECT_EQ(w->file_size(), kFile);
+  ASSERT_EQ(w->bytes().size(), kSize);
+  for (size_t i = 0; i < kSize; ++i) w->bytes()[i] = static_cast<uint8_t>(i * 13 + 5);
+  Result<UniqueFd> fd = w->seal();
+  ASSERT_TRUE(fd) << fd.error().message;
+  EXPECT_EQ(memfd_seals(fd->get()), static_cast<int>(kFrameSeals));
+  struct stat st {};
+  ASSERT_EQ(::fstat(fd->get(), &st), 0);
+  EXPECT_EQ(static_cast<size_t>(st.st_size), kFile);
+  void* map = ::mmap(nullptr, kFile, PROT_READ, MAP_SHARED, fd->get(), 0);
+  ASSERT_NE(map, MAP_FAILED);
+  const auto* seen = static_cast<const uint8_t*>(map);
+  for (size_t i = 0; i < kSize; ++i) ASSERT_EQ(seen[i], static_cast<uint8_t>(i * 13 + 5)) << "byte " << i;
+  for (size_t i = kSize; i < kFile; ++i) ASSERT_EQ(seen[i], 0) << "padding byte " << i;
+  ::munmap(map, kFile);
+
+  // A file size below the image is no file size: the image always fits.
+  Result<WritableMemfd> small = WritableMemfd::create("frame", kSize, 1);
+  ASSERT_TRUE(small) << small.error().message;
+  EXPECT_EQ(small->file_size(), kSize);
+  // A moved-from writer is empty, not a view of memory it no longer has.
+  WritableMemfd moved = std::move(small.value());
+  EXPECT_EQ(small->size(), 0u);
+  EXPECT_TRUE(small->bytes().empty());
+  EXPECT_EQ(moved.size(), kSize);
 }
 
 TEST(WritableMemfd, AnEmptyFrameSealsToAnEmptyFile) {

@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -53,28 +55,70 @@ Result<UniqueFd> make_sealed_memfd(const char* name, std::span<const uint8_t> by
 
 int memfd_seals(int fd) { return ::fcntl(fd, F_GET_SEALS); }
 
-std::optional<std::string> small_pages_notice(const char* shmem_enabled) {
-  std::ifstream in(shmem_enabled);
+namespace {
+
+// The first line of a sysfs file, or "" when it cannot be read.
+std::string first_line(const char* path) {
+  std::ifstream in(path);
   std::string line;
-  if (!in || !std::getline(in, line)) return std::nullopt;
+  if (!in || !std::getline(in, line)) return {};
+  return line;
+}
+
+// The setting a sysfs choice file selects: "never" from "always advise [never]", "" when none is.
+std::string selected_choice(const std::string& line) {
   const size_t open = line.find('['), close = line.find(']');
-  if (open == std::string::npos || close == std::string::npos || close < open) return std::nullopt;
-  const std::string chosen = line.substr(open + 1, close - open - 1);
-  if (chosen != "never" && chosen != "deny") return std::nullopt;
+  if (open == std::string::npos || close == std::string::npos || close < open) return {};
+  return line.substr(open + 1, close - open - 1);
+}
+
+bool refuses_huge_pages(const std::string& choice) { return choice == "never" || choice == "deny"; }
+
+}  // namespace
+
+std::optional<std::string> small_pages_notice(const char* shmem_enabled) {
+  const std::string chosen = selected_choice(first_line(shmem_enabled));
+  if (!refuses_huge_pages(chosen)) return std::nullopt;  // also "": unreadable, a kernel without THP
   return "memfd frames use 4 KiB pages (" + std::string(shmem_enabled) + " is \"" + chosen +
          "\"): a 1080p frame takes about 0.3-0.5 ms more to seal; \"advise\" (the package's "
          "/usr/lib/tmpfiles.d/envmapd-hugepages.conf) gives it 2 MiB pages";
 }
 
+size_t shmem_huge_page_size() {
+  static const size_t size = [] {
+    const std::string chosen = selected_choice(first_line("/sys/kernel/mm/transparent_hugepage/shmem_enabled"));
+    if (chosen.empty() || refuses_huge_pages(chosen)) return size_t{0};
+    const std::string pmd = first_line("/sys/kernel/mm/transparent_hugepage/hpage_pmd_size");
+    char* end = nullptr;
+    const unsigned long long bytes = std::strtoull(pmd.c_str(), &end, 10);
+    const bool power_of_two = bytes != 0 && (bytes & (bytes - 1)) == 0;
+    return end != pmd.c_str() && power_of_two ? static_cast<size_t>(bytes) : size_t{0};
+  }();
+  return size;
+}
+
+size_t padded_memfd_size(size_t image_bytes, size_t huge_page) {
+  if (huge_page == 0 || image_bytes == 0) return image_bytes;
+  const size_t rest = image_bytes % huge_page;
+  if (rest == 0) return image_bytes;
+  const size_t padding = huge_page - rest;
+  if (padding > image_bytes / 8 || image_bytes > SIZE_MAX - padding) return image_bytes;
+  return image_bytes + padding;
+}
+
+size_t frame_memfd_size(size_t image_bytes) { return padded_memfd_size(image_bytes, shmem_huge_page_size()); }
+
 // ---- WritableMemfd ----------------------------------------------------------------------------------
 
-Result<WritableMemfd> WritableMemfd::create(const char* name, size_t size) {
-  Result<UniqueFd> fd = sized_memfd(name, size);
+Result<WritableMemfd> WritableMemfd::create(const char* name, size_t size, size_t file_size) {
+  file_size = std::max(file_size, size);
+  Result<UniqueFd> fd = sized_memfd(name, file_size);
   if (!fd) return fd.error();
-  if (size == 0) return WritableMemfd(std::move(fd.value()), MappedRegion());
-  void* map = ::mmap(nullptr, size, PROT_READ | PROT_WRITE, MAP_SHARED, fd->get(), 0);
+  if (size == 0) return WritableMemfd(std::move(fd.value()), MappedRegion(), 0);
+  // The whole file is mapped, padding included: a huge page can only be mapped whole.
+  void* map = ::mmap(nullptr, file_size, PROT_READ | PROT_WRITE, MAP_SHARED, fd->get(), 0);
   if (map == MAP_FAILED) return Error{errno_text("memfd mmap")};
-  WritableMemfd memfd(std::move(fd.value()), MappedRegion(map, size));
+  WritableMemfd memfd(std::move(fd.value()), MappedRegion(map, file_size), size);
   // Advice before the pages exist, both best effort (an error changes nothing but speed):
   //  * MADV_HUGEPAGE: where shmem THP is "advise" (/sys/kernel/mm/transparent_hugepage/shmem_enabled)
   //    the frame gets 2 MiB folios, which makes allocating, unmapping, the client's faults and the
@@ -82,21 +126,22 @@ Result<WritableMemfd> WritableMemfd::create(const char* name, size_t size) {
   //  * MADV_RANDOM: no access-recency bookkeeping for this mapping. Unmapping it is on the frame path
   //    (seal() needs it gone) and costs about half as much without marking 2025 folios accessed for
   //    LRU aging, which a frame about to be handed over and freed has no use for.
-  ::madvise(map, size, MADV_HUGEPAGE);
-  ::madvise(map, size, MADV_RANDOM);
+  ::madvise(map, file_size, MADV_HUGEPAGE);
+  ::madvise(map, file_size, MADV_RANDOM);
   // Allocate (and zero) every page and fill the page table now, so that the frame's writer runs
   // without faults: the work that MemfdPool moves onto its worker. MADV_POPULATE_WRITE is Linux 5.14;
   // before it, a write per page does the same.
-  if (::madvise(map, size, MADV_POPULATE_WRITE) != 0) {
+  if (::madvise(map, file_size, MADV_POPULATE_WRITE) != 0) {
     if (errno != EINVAL) return Error{errno_text("memfd MADV_POPULATE_WRITE")};  // ENOMEM and friends
     const size_t page = static_cast<size_t>(::sysconf(_SC_PAGESIZE));
-    for (size_t offset = 0; offset < size; offset += page) memfd.map_.data()[offset] = 0;
+    for (size_t offset = 0; offset < file_size; offset += page) memfd.map_.data()[offset] = 0;
   }
   return memfd;
 }
 
 Result<UniqueFd> WritableMemfd::seal() {
   map_.reset();
+  size_ = 0;
   UniqueFd fd = std::move(fd_);
   if (!fd) return Error{"sealing a memfd that was already handed over"};
   if (Status s = add_frame_seals(fd.get()); !s) return s.error();
@@ -164,7 +209,7 @@ void MemfdPool::start_worker() {
 
 size_t MemfdPool::ready_bytes() const {
   size_t total = 0;
-  for (const WritableMemfd& m : ready_) total += m.size();
+  for (const WritableMemfd& m : ready_) total += m.file_size();
   return total;
 }
 
@@ -172,7 +217,9 @@ size_t MemfdPool::next_to_prepare() const {
   if (worker_failed_) return 0;
   for (auto it = wanted_.rbegin(); it != wanted_.rend(); ++it) {  // the most recent size first
     const size_t size = *it;
-    if (size == 0 || size > options_.max_ready_bytes - std::min(options_.max_ready_bytes, ready_bytes())) continue;
+    if (size == 0 ||
+        frame_memfd_size(size) > options_.max_ready_bytes - std::min(options_.max_ready_bytes, ready_bytes()))
+      continue;
     const bool have =
         std::any_of(ready_.begin(), ready_.end(), [&](const WritableMemfd& m) { return m.size() == size; });
     if (!have) return size;

@@ -292,11 +292,10 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
                                  "a " + std::to_string(m.width) + "x" + std::to_string(m.height) + " raw frame is " +
                                      std::to_string(frame_bytes) + " bytes, more than max_frame_bytes = " +
                                      std::to_string(config_.limits.max_frame_bytes) + "; ask for png or memfd");
-  // A frame whose image alone is larger than a connection may have in flight can never be sent.
-  if (m.delivery == protocol::Delivery::Memfd && m.format == protocol::ImageFormat::RawRgba8 &&
-      raw > config_.max_memfd_bytes)
+  // A frame whose memfd alone is larger than a connection may have in flight can never be sent.
+  if (m.delivery == protocol::Delivery::Memfd && memfd_frame_bytes(m) > config_.max_memfd_bytes)
     return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
-                                 "a " + format_bytes(raw) +
+                                 "a " + format_bytes(memfd_frame_bytes(m)) +
                                      " memfd frame is more than a connection may have in flight (max_memfd_bytes = " +
                                      format_bytes(config_.max_memfd_bytes) + ")");
   if (std::optional<std::string> refused = trace_rays_refusal(m))

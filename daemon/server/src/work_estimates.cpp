@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "server/memfd.h"
+
 namespace envmap::server {
 
 UvWork uv_work(const Mesh& mesh, const UvOptions& options, const protocol::Limits& limits) {
@@ -15,6 +17,11 @@ UvWork uv_work(const Mesh& mesh, const UvOptions& options, const protocol::Limit
   w.caps.max_indices =
       std::min<uint64_t>(limits.max_uv_indices, std::max<uint64_t>(4 * uint64_t{e.indices}, 3 * kFloor));
   return w;
+}
+
+uint64_t memfd_frame_bytes(const protocol::Render& m) {
+  return m.format == protocol::ImageFormat::RawRgba8 ? frame_memfd_size(size_t{m.width} * m.height * 4)
+                                                     : png_bound(m.width, m.height);
 }
 
 uint64_t scene_bytes(uint64_t mesh_bytes, uint64_t face_size) {

@@ -22,11 +22,6 @@ using protocol::MessageType;
 
 namespace {
 constexpr uint16_t type_of(MessageType t) { return static_cast<uint16_t>(t); }
-
-// The memfd a render's frame is delivered in: the raw pixels, or the PNG's bound.
-uint64_t memfd_frame_bytes(const protocol::Render& m) {
-  return m.format == protocol::ImageFormat::RawRgba8 ? uint64_t{m.width} * m.height * 4 : png_bound(m.width, m.height);
-}
 }  // namespace
 
 WorkQueue::WorkQueue(const ServerConfig& config, MemoryBudget& budget, LoopMailbox& mailbox, Transport& transport,

@@ -9,7 +9,9 @@
 // memory, but it would also let the daemon change pixels after delivery, and clients check for
 // F_SEAL_WRITE: SPEC.md §6.) What can be taken off the frame path is the cost of the new memory:
 // MemfdPool prepares memfds ahead of time, sized and with their pages allocated and mapped, so that a
-// frame is read back straight into one and then only has to be sealed and sent.
+// frame is read back straight into one and then only has to be sealed and sent. What cannot be taken
+// off it, the unmapping that sealing waits for, is made cheap by huge pages: a frame's file is padded
+// to whole ones (padded_memfd_size), so that it is unmapped as four page-table entries, not 2025.
 #pragma once
 
 #include <chrono>
@@ -22,6 +24,7 @@
 #include <stop_token>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "common/mapped_region.h"
@@ -47,16 +50,46 @@ int memfd_seals(int fd);
 std::optional<std::string> small_pages_notice(
     const char* shmem_enabled = "/sys/kernel/mm/transparent_hugepage/shmem_enabled");
 
-// A memfd that is still being filled: close-on-exec, sealable, `size` bytes long and mapped writable
-// with every page already allocated (MADV_POPULATE_WRITE), so that writing the frame into bytes()
-// (with glReadPixels, say) takes no page faults. seal() ends the writing for good.
+// The size of shared memory's transparent huge pages (hpage_pmd_size, 2 MiB on x86-64 and on arm64
+// with 4 KiB pages) where memfd mappings that ask for them can get them, or 0 where `shmem_enabled`
+// says "never" or "deny" or the files are unreadable. Read once per process.
+size_t shmem_huge_page_size();
+
+// How long the memfd of an image of `image_bytes` should be: rounded up to whole huge pages when
+// `huge_page` is not 0 and the rounding adds at most an eighth, else the image's own length. Why: a
+// huge page that the file ends inside cannot be mapped whole (the kernel maps only what is inside
+// the file), so its 2 MiB are allocated, mapped and unmapped as up to 512 small pages. A 1080p frame
+// (8 294 400 bytes, 3.96 huge pages) padded by 94 KB to 4 whole ones is allocated in a sixth of the
+// time, and its unmapping (which sealing waits for) and the client's faults fall to a tenth
+// (README, memfd handover). SPEC.md §6 lets the file be longer than byte_length.
+size_t padded_memfd_size(size_t image_bytes, size_t huge_page);
+// padded_memfd_size with this process's shmem_huge_page_size(): the memory a raw memfd frame takes.
+size_t frame_memfd_size(size_t image_bytes);
+
+// A memfd that is still being filled: close-on-exec, sealable, `file_size` bytes long
+// (frame_memfd_size(size) unless told; at least `size`) and mapped writable whole with every page
+// already allocated (MADV_POPULATE_WRITE), so that writing the frame into bytes() (with
+// glReadPixels, say) takes no page faults. The padding past `size` stays zero. seal() ends the
+// writing for good.
 class WritableMemfd {
  public:
-  static Result<WritableMemfd> create(const char* name, size_t size);
-  // Move-only; the destructor unmaps and closes an unsealed memfd.
+  static Result<WritableMemfd> create(const char* name, size_t size) {
+    return create(name, size, frame_memfd_size(size));
+  }
+  static Result<WritableMemfd> create(const char* name, size_t size, size_t file_size);
+  // Move-only (a moved-from one is empty); the destructor unmaps and closes an unsealed memfd.
+  WritableMemfd(WritableMemfd&& other) noexcept
+      : fd_(std::move(other.fd_)), map_(std::move(other.map_)), size_(std::exchange(other.size_, 0)) {}
+  WritableMemfd& operator=(WritableMemfd&& other) noexcept {
+    fd_ = std::move(other.fd_);
+    map_ = std::move(other.map_);
+    size_ = std::exchange(other.size_, 0);
+    return *this;
+  }
 
-  size_t size() const { return map_.size(); }
-  std::span<uint8_t> bytes() { return map_.bytes(); }
+  size_t size() const { return size_; }             // the image's bytes: bytes().size()
+  size_t file_size() const { return map_.size(); }  // the memory it holds, padding included
+  std::span<uint8_t> bytes() { return map_.bytes().first(size_); }
 
   // Unmaps the daemon's writable mapping (the kernel refuses F_SEAL_WRITE while one exists: EBUSY),
   // then seals with kFrameSeals and hands over the fd. Once this returns nothing, the daemon
@@ -65,9 +98,10 @@ class WritableMemfd {
   Result<UniqueFd> seal();
 
  private:
-  WritableMemfd(UniqueFd fd, MappedRegion map) : fd_(std::move(fd)), map_(std::move(map)) {}
+  WritableMemfd(UniqueFd fd, MappedRegion map, size_t size) : fd_(std::move(fd)), map_(std::move(map)), size_(size) {}
   UniqueFd fd_;
-  MappedRegion map_;  // empty for size 0: there is nothing to map
+  MappedRegion map_;  // the whole file, padding included; empty for size 0: there is nothing to map
+  size_t size_ = 0;
 };
 
 // Ready WritableMemfds for the frame sizes asked for lately, prepared by a worker thread so that

@@ -34,6 +34,10 @@ inline uint64_t png_bound(uint32_t width, uint32_t height) {
   return raw + raw / 1000 + 64 * 1024;
 }
 
+// The memfd a render's frame is delivered in (SPEC.md §6): the raw pixels with their huge-page
+// padding (memfd.h), or the PNG's bound. What counts against max_memfd_bytes and the budget.
+uint64_t memfd_frame_bytes(const protocol::Render& m);
+
 // get_atlas (SPEC.md §5.17): the atlas reply for an image of `width` x `height` texels (the raw
 // pixels, or a PNG within png_bound), and the work of making it: the image, the encoded PNG (moved,
 // not copied, into a memfd or the reply) and the encoded reply frame.
