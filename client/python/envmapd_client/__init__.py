@@ -261,6 +261,10 @@ class ConnectionClosed(EnvmapdError):
     """The daemon closed the connection."""
 
 
+class UsageError(EnvmapdError):
+    """A call this client refuses by itself, sending nothing: the connection stays usable."""
+
+
 class VersionError(EnvmapdError):
     """A version 2 call on a session that settled on version 1: nothing was sent, the client stays open."""
 
@@ -1004,8 +1008,12 @@ def _map_sealed_memfd(fd: int, size: int) -> mmap.mmap:
         os.close(fd)
 
 
+MAX_RENDERS_AHEAD = 4  # renders sent with send_render and not yet taken (libenvmapd-client's too)
+
+
 class Client:
-    """A blocking client: one request at a time, each answered before the next is sent."""
+    """A blocking client: one request at a time, each answered before the next is sent; renders only
+    may also be sent ahead (send_render) and their frames taken later (take_frame)."""
 
     def __init__(self, sock: socket.socket, timeout: float = 30.0, limits: Limits = Limits(),
                  min_version: int = MIN_PROTOCOL_VERSION, max_version: int = MAX_PROTOCOL_VERSION):
@@ -1026,6 +1034,8 @@ class Client:
         self.bytes_received = 0
         self.hello_reply: Optional[HelloReply] = None
         self._events: Deque[Event] = collections.deque(maxlen=64)  # pushed, not yet taken
+        # Renders sent ahead, by request id: None until their answer is read (header, body, fd).
+        self._ahead: Dict[int, Optional[Tuple[FrameHeader, bytes, Optional[int]]]] = {}
 
     @classmethod
     def connect_unix(cls, path: Optional[str] = None, timeout: float = 30.0, **options: Any) -> "Client":
@@ -1061,6 +1071,10 @@ class Client:
     def close(self) -> None:
         while self._fds:
             os.close(self._fds.popleft())
+        for answer in self._ahead.values():
+            if answer is not None and answer[2] is not None:
+                os.close(answer[2])
+        self._ahead.clear()
         if self._sock is not None:
             self._sock.close()
             self._sock = None
@@ -1109,11 +1123,51 @@ class Client:
     def render(self, request: Render) -> Frame:
         """In the session's layout: version 3 with request.quality (the daemon's settings when None);
         versions 1 and 2 cannot carry a quality (VersionError)."""
+        request = self._session_render(request)
+        body, header, fd = self._call_with_fd(lambda rid: encode_render(rid, request), MessageType.FRAME)
+        return self._frame_of(body, header, fd)
+
+    def send_render(self, request: Render) -> int:
+        """Sends a render without waiting for its frame and returns its request id for take_frame.
+        The daemon makes a render's UV buffer while it draws the connection's previous frame (SPEC.md
+        §10), so a client that sends its next pose before it takes the current frame gets frames at
+        the rate of the GL work, not of the UV pass plus the GL work plus the round trip. The frames
+        come in the order the renders were sent. The daemon keeps one render pending per connection
+        and one or two in flight: one sent while another is still pending supersedes it (its
+        take_frame raises DaemonError, code SUPERSEDED). At most MAX_RENDERS_AHEAD may be
+        outstanding (UsageError, nothing sent); other calls meanwhile keep their answers."""
+        request = self._session_render(request)
+        if len(self._ahead) >= MAX_RENDERS_AHEAD:
+            raise UsageError(f"{len(self._ahead)} renders are already sent ahead (MAX_RENDERS_AHEAD = "
+                             f"{MAX_RENDERS_AHEAD}): take_frame one first")
+        request_id = self._send(lambda rid: encode_render(rid, request))
+        self._ahead[request_id] = None
+        return request_id
+
+    def take_frame(self, request_id: int) -> Frame:
+        """The frame of a render sent with send_render, waiting for it if it has not come yet; the
+        daemon's error for it raises DaemonError. Each frame is taken once (UsageError after)."""
+        if request_id not in self._ahead:
+            raise UsageError(f"no render sent ahead has request id {request_id} (or its frame was taken)")
+        answer = self._ahead[request_id]
+        if answer is None:
+            try:
+                answer = self._read_answer(request_id)
+            except (OSError, EnvmapdError):
+                self.close()
+                raise
+        self._ahead.pop(request_id, None)
+        body, header, fd = self._checked(answer[0], answer[1], answer[2], MessageType.FRAME)
+        return self._frame_of(body, header, fd)
+
+    def _session_render(self, request: Render) -> Render:
         if request.quality is not None:
             self._need_version(3, "render with a quality")
         elif self.version >= 3:
             request = dataclasses.replace(request, quality=RenderQuality())
-        body, header, fd = self._call_with_fd(lambda rid: encode_render(rid, request), MessageType.FRAME)
+        return request
+
+    def _frame_of(self, body: bytes, header: FrameHeader, fd: Optional[int]) -> Frame:
         try:
             frame = decode_frame(body, header.flags, self._limits, self.version)
         except ProtocolError:
@@ -1245,6 +1299,16 @@ class Client:
         return body, header
 
     def _call_with_fd(self, encode: Callable[[int], bytes], expected: int) -> Tuple[bytes, FrameHeader, Optional[int]]:
+        request_id = self._send(encode)
+        try:
+            header, body, fd = self._read_answer(request_id)
+        except (OSError, EnvmapdError):
+            self.close()
+            raise
+        return self._checked(header, body, fd, expected)
+
+    def _send(self, encode: Callable[[int], bytes]) -> int:
+        """Sends one request under the next id and returns the id."""
         if self._sock is None:
             raise ConnectionClosed("the connection is closed")
         request_id = self._next_id
@@ -1253,18 +1317,33 @@ class Client:
             request = encode(request_id)
             self._sock.sendall(request)
             self.bytes_sent += len(request)
-            while True:
-                header, body, fd = self._read_frame()
-                if header.msg_type == MessageType.EVENT:
-                    continue  # kept by _read_frame
-                if header.request_id == request_id or header.request_id == 0:
-                    break
-                if fd is not None:  # an answer to nobody waiting: drop it
-                    os.close(fd)
         except (OSError, EnvmapdError):
             self.close()
             raise
+        return request_id
+
+    def _read_answer(self, request_id: int) -> Tuple[FrameHeader, bytes, Optional[int]]:
+        """Reads until the answer to request_id, or an error for the connection (id 0), arrives. The
+        answers to renders sent ahead are kept for take_frame, events by _read_frame; anything else
+        answers nobody waiting and is dropped."""
+        while True:
+            header, body, fd = self._read_frame()
+            if header.msg_type == MessageType.EVENT:
+                continue
+            if header.request_id == request_id or header.request_id == 0:
+                return header, body, fd
+            if header.request_id in self._ahead and self._ahead[header.request_id] is None:
+                self._ahead[header.request_id] = (header, body, fd)
+                continue
+            if fd is not None:
+                os.close(fd)
+
+    def _checked(self, header: FrameHeader, body: bytes, fd: Optional[int],
+                 expected: int) -> Tuple[bytes, FrameHeader, Optional[int]]:
+        """The reply as `expected`, or the daemon's error raised (DaemonError), or a broken peer."""
         if header.msg_type == MessageType.ERROR:
+            if fd is not None:
+                os.close(fd)
             code, failed_type, message = decode_error(body, self._limits)
             if header.request_id == 0 or code == ErrorCode.UNSUPPORTED_VERSION:
                 self.close()  # the daemon closes after these (SPEC.md §3, §8)

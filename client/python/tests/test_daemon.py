@@ -41,6 +41,55 @@ def test_raw_and_memfd_frames_agree(client):
     assert png.data[:8] == b"\x89PNG\r\n\x1a\n" and ec.png_size(png.data) == (64, 48)
 
 
+def _frame_or_superseded(client, request_id):
+    """The frame of a render sent ahead, or None where the daemon dropped it for the newer one sent
+    while it was still pending (superseded, SPEC.md §5.6): the newest render is never dropped."""
+    try:
+        return client.take_frame(request_id)
+    except ec.DaemonError as e:
+        assert e.code == ec.ErrorCode.SUPERSEDED, e
+        return None
+
+
+def test_renders_sent_ahead_are_taken_by_their_ids(client):
+    client.hello()
+    poses = [ec.Render(eye=(0.2 * i - 0.3, 1.2, 3.2), width=64, height=48, delivery=ec.Delivery.MEMFD)
+             for i in range(3)]
+
+    def pixels(frame):
+        data = bytes(frame.data)
+        frame.data.close()
+        if client.version >= 2:
+            client.release_frame(frame.sequence)
+        return data
+
+    blocking = [pixels(client.render(r)) for r in poses]
+    # Keeping one ahead, as a client drawing frames does: send the next, then take the last.
+    ahead = client.send_render(poses[0])
+    for i in (1, 2):
+        sent = client.send_render(poses[i])
+        frame = _frame_or_superseded(client, ahead)
+        if frame is not None:
+            assert pixels(frame) == blocking[i - 1]
+        ahead = sent
+    # A ping between sending and taking: the frame that arrives meanwhile is kept for take_frame.
+    assert client.ping(7) == 7
+    assert pixels(client.take_frame(ahead)) == blocking[2]
+    with pytest.raises(ec.UsageError):
+        client.take_frame(ahead)  # each frame is taken once
+    # At most MAX_RENDERS_AHEAD outstanding: the next is refused here, nothing sent; they may be
+    # taken newest first (the older answers are kept meanwhile).
+    ids = [client.send_render(poses[0]) for _ in range(ec.MAX_RENDERS_AHEAD)]
+    with pytest.raises(ec.UsageError):
+        client.send_render(poses[0])
+    frames = [_frame_or_superseded(client, i) for i in reversed(ids)]
+    assert frames[0] is not None, "the newest render is never superseded"
+    for frame in frames:
+        if frame is not None:
+            assert pixels(frame) == blocking[0]
+    assert client.ping(8) == 8
+
+
 def test_invalid_render_error_passes_through(client):
     client.hello()
     with pytest.raises(ec.DaemonError) as err:
