@@ -17,14 +17,14 @@ namespace {
 
 constexpr std::array<std::string_view, 50> kColumns = {
     // what the row is
-    "kind",       // render | uvgen | serve | refresh | skip
+    "kind",       // render | uvgen | serve | refresh | skip | readback
     "skip",       // skip rows: which skipped work (bench_skips.h)
     "enabled",    // skip rows: 0 | 1, the skip off or on
     "setting",    // smoke | quick | full
     "backend",    // the GL context's backend (render rows of GL modes, serve rows)
     "mode",       // a render mode name, or atlas-proj-refined (bench_measure.h); serve rows: the daemon's mode
     "box",        // 0 | 1: box projection (parallax correction)
-    "path",       // serve rows: in-process | daemon-inline | daemon-memfd
+    "path",       // serve rows: in-process | daemon-inline | daemon-memfd; readback rows: bench_readback.h
     "format",     // serve rows: raw | png
     "triangles",  // the mirror mesh's triangles (raytrace: 0, the analytic sphere)
     "width",

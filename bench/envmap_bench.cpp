@@ -18,12 +18,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "bench_csv.h"
 #include "bench_grid.h"
 #include "bench_measure.h"
+#include "bench_readback.h"
 #include "bench_refresh.h"
 #include "bench_report.h"
 #include "bench_skips.h"
@@ -73,6 +75,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-cull", no_cull, "UV generation without back-face culling");
   bool no_skips = false;
   app.add_flag("--no-skips", no_skips, "skip the skipped-work measurements (each skip off and on)");
+  bool no_readback = false;
+  app.add_flag("--no-readback", no_readback,
+               "skip the readback comparison (direct, pixel-buffer, pixel-buffer overlapped with the next draw)");
   app.add_flag("--no-refresh", no_refresh,
                "skip the environment refresh timings (refresh_<setting>.csv next to the CSV)");
   RunOptions run;
@@ -135,6 +140,18 @@ int main(int argc, char** argv) {
   if (envmap::Status s = run_uvgen(run, rows, std::cerr); !s) return fail("uv generation", s.error());
   if (envmap::Status s = run_serve(run, rows, std::cerr); !s) return fail("serving", s.error());
   if (envmap::Status s = run_skips(run, rows, std::cerr); !s) return fail("skipped work", s.error());
+  std::ostringstream readback_table;
+  if (!no_readback) {
+    ReadbackOptions readback{
+        .backend = run.backend, .setting = setting, .repetitions = std::max(9, 3 * run.grid.repetitions)};
+    if (smoke) {  // seconds, not minutes: the grid's own size
+      readback.triangles = 2000;
+      readback.resolutions = {{128, 128}};
+      readback.warmup = 1;
+    }
+    if (envmap::Status s = run_readback(readback, rows, readback_table, std::cerr); !s)
+      return fail("readback", s.error());
+  }
   if (envmap::Status s = write_csv(csv_path, rows); !s) return fail("csv", s.error());
 
   std::cout << "# envmap-bench --" << setting << "\n\n";
@@ -143,6 +160,7 @@ int main(int argc, char** argv) {
   print_skips(rows, std::cout);
   std::cout << "## Targets (measured side by side in this run)\n\n";
   print_targets(compute_targets(rows), std::cout);
+  if (!no_readback) std::cout << "\n" << readback_table.str();
   std::cout << "\nCSV: " << csv_path << "\n";
   if (!no_refresh) {
     const RefreshOptions refresh{

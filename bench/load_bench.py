@@ -315,6 +315,8 @@ def throughput(args) -> int:
     for triangles in args.triangles:
         flags = dict(h.DEFAULTS)
         flags.update({"--sphere-triangles": str(triangles), "--memory-budget": "2G", "--max-memfd-frames": "4"})
+        if args.readback:
+            flags["--readback"] = args.readback
         daemons = {}
         try:
             for depth in (2, 1):
@@ -480,6 +482,8 @@ def main() -> int:
     p.add_argument("--only", nargs="*", help="only the attacks whose name contains one of these")
     p.add_argument("--minutes", type=float, default=10.0, help="soak: how long")
     p.add_argument("--triangles", type=int, nargs="*", default=[100000, 1000000], help="throughput: sphere tessellations")
+    p.add_argument("--readback", choices=["auto", "direct", "pixel-buffer"], default=None,
+                   help="throughput: both daemons' --readback (default: theirs, auto)")
     args = p.parse_args()
     args.envmapd = args.envmapd or h.binary_path()
     if not args.envmapd:

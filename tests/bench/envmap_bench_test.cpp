@@ -121,6 +121,7 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
   std::map<std::string, std::array<double, 2>> culled_out;   // skip -> triangles drawn off, on
   std::map<std::string, double> refined_drawn, plain_drawn;  // "triangles box" -> uv_triangles_out
   int uvgen_rows = 0;
+  std::set<std::string> readback_ways;
   while (std::getline(f.in, line)) {
     const std::vector<std::string> row = split(line);
     ASSERT_EQ(row.size(), f.header.size()) << line;
@@ -161,6 +162,9 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
     } else if (at("kind") == "uvgen") {
       ++uvgen_rows;
       EXPECT_TRUE(finite_number(at("uv_mtris_per_core_s"))) << line;
+    } else if (at("kind") == "readback") {
+      readback_ways.insert(at("path"));
+      EXPECT_GT(std::strtod(at("frame_ms").c_str(), nullptr), 0.0) << line;
     } else if (at("kind") == "skip") {
       skips_seen.insert(at("skip") + " " + at("enabled"));
       EXPECT_TRUE(finite_number(at("frame_ms"))) << line;
@@ -191,6 +195,7 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
   while (std::getline(md, md_line)) report += md_line + "\n";
   EXPECT_NE(report.find("(1b) refined atlas-proj / cubemap-pixel time at equal PSNR"), std::string::npos);
   EXPECT_EQ(uvgen_rows, 4);  // box off and on, one thread and one per hardware thread
+  EXPECT_EQ(readback_ways, (std::set<std::string>{"direct", "pixel-buffer", "pixel-buffer-overlapped"}));
 }
 
 // The environment refresh rows, next to the main CSV: a whole upload and 1, 3, 6 changed faces at

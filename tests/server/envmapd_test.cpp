@@ -85,10 +85,11 @@ std::vector<uint8_t> header_bytes(const char magic[4], uint16_t version, uint16_
 
 class Envmapd : public ::testing::Test {
  protected:
+  virtual std::vector<std::string> daemon_args() const { return kArgs; }
   void SetUp() override {
     std::string why;
     if (!reference_.init(why)) GTEST_SKIP() << "no GL (egl-surfaceless): " << why;
-    if (!daemon_.start(kArgs, why)) GTEST_SKIP() << why;
+    if (!daemon_.start(daemon_args(), why)) GTEST_SKIP() << why;
   }
   void TearDown() override {
     if (daemon_.pid() > 0) {
@@ -148,6 +149,50 @@ class Envmapd : public ::testing::Test {
   // Whether `c` still answers a ping (request `id`): the connection survived what came before.
   static bool pings(TestClient& c, uint64_t id) {
     return c.send(p::Ping{.payload = id}, id) && c.expect<p::Pong>(id).has_value();
+  }
+  // A client that sends its next pose before the last frame arrived: both frames come, older first
+  // (the test of that, shared by the fixtures of both readbacks).
+  void expect_two_renders_in_flight_answered_in_order() {
+    TestClient c = client();
+    int both_drawn = 0;
+    for (int round = 0; round < 12 && both_drawn < 3; ++round) {
+      const uint64_t first = 20 + 2 * static_cast<uint64_t>(round);
+      const float x = 0.3f + 0.1f * static_cast<float>(round);
+      // The render starts at the end of the loop turn that read it, and the ping is answered in that
+      // turn or a later one; a little slack after the pong lets the turn end. A render still pending
+      // when the next one arrives is superseded (SPEC.md §5.6), and the round is tried again.
+      ASSERT_TRUE(c.send(pose(x), first));
+      ASSERT_TRUE(c.send(p::Ping{.payload = first}, 200 + first));
+      std::vector<Received> renders;  // the render replies, in the order they came
+      for (bool ponged = false; !ponged;) {
+        std::optional<Received> r = c.receive();
+        ASSERT_TRUE(r && r->reply);
+        ponged = r->header.request_id == 200 + first;
+        if (!ponged) renders.push_back(std::move(*r));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      ASSERT_TRUE(c.send(pose(x + 0.05f), first + 1));
+      while (renders.size() < 2) {
+        std::optional<Received> r = c.receive();
+        ASSERT_TRUE(r && r->reply);
+        renders.push_back(std::move(*r));
+      }
+      EXPECT_EQ(renders[0].header.request_id, first) << "the older render is answered first";
+      EXPECT_EQ(renders[1].header.request_id, first + 1);
+      auto* older = std::get_if<p::RenderedFrame>(&*renders[0].reply);
+      auto* newer = std::get_if<p::RenderedFrame>(&*renders[1].reply);
+      ASSERT_NE(newer, nullptr);
+      EXPECT_EQ(newer->inline_data, reference_.render(pose(x + 0.05f)).rgba);
+      if (!older) {
+        auto* e = std::get_if<p::ErrorReply>(&*renders[0].reply);
+        ASSERT_NE(e, nullptr);
+        EXPECT_EQ(e->code, p::ErrorCode::Superseded);
+        continue;
+      }
+      EXPECT_EQ(older->inline_data, reference_.render(pose(x)).rgba);
+      ++both_drawn;
+    }
+    EXPECT_EQ(both_drawn, 3);
   }
   Reference reference_;
   DaemonProcess daemon_;
@@ -330,46 +375,64 @@ TEST_F(Envmapd, ConcurrentClientsWithDifferentPosesGetTheirOwnFrames) {
 // A client that sends its next pose before the last frame arrived: the second render's UV buffer is
 // made while the first frame is drawn, and the two frames come back in the order they were asked.
 TEST_F(Envmapd, TwoRendersInFlightOnOneConnectionAreAnsweredInOrder) {
-  TestClient c = client();
-  int both_drawn = 0;
-  for (int round = 0; round < 12 && both_drawn < 3; ++round) {
-    const uint64_t first = 20 + 2 * static_cast<uint64_t>(round);
-    const float x = 0.3f + 0.1f * static_cast<float>(round);
-    // The render starts at the end of the loop turn that read it, and the ping is answered in that
-    // turn or a later one; a little slack after the pong lets the turn end. A render still pending
-    // when the next one arrives is superseded (SPEC.md §5.6), and the round is tried again.
-    ASSERT_TRUE(c.send(pose(x), first));
-    ASSERT_TRUE(c.send(p::Ping{.payload = first}, 200 + first));
-    std::vector<Received> renders;  // the render replies, in the order they came
-    for (bool ponged = false; !ponged;) {
-      std::optional<Received> r = c.receive();
-      ASSERT_TRUE(r && r->reply);
-      ponged = r->header.request_id == 200 + first;
-      if (!ponged) renders.push_back(std::move(*r));
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    ASSERT_TRUE(c.send(pose(x + 0.05f), first + 1));
-    while (renders.size() < 2) {
-      std::optional<Received> r = c.receive();
-      ASSERT_TRUE(r && r->reply);
-      renders.push_back(std::move(*r));
-    }
-    EXPECT_EQ(renders[0].header.request_id, first) << "the older render is answered first";
-    EXPECT_EQ(renders[1].header.request_id, first + 1);
-    auto* older = std::get_if<p::RenderedFrame>(&*renders[0].reply);
-    auto* newer = std::get_if<p::RenderedFrame>(&*renders[1].reply);
-    ASSERT_NE(newer, nullptr);
-    EXPECT_EQ(newer->inline_data, reference_.render(pose(x + 0.05f)).rgba);
-    if (!older) {
-      auto* e = std::get_if<p::ErrorReply>(&*renders[0].reply);
-      ASSERT_NE(e, nullptr);
-      EXPECT_EQ(e->code, p::ErrorCode::Superseded);
-      continue;
-    }
-    EXPECT_EQ(older->inline_data, reference_.render(pose(x)).rgba);
-    ++both_drawn;
+  ASSERT_NO_FATAL_FAILURE(expect_two_renders_in_flight_answered_in_order());
+}
+
+// The daemon with pixel-buffer readback (--readback pixel-buffer; auto takes direct on llvmpipe): a
+// frame waits in readback while the next one draws, and every frame, inline or memfd, must equal the
+// in-process render, answered to its own client in order.
+class EnvmapdPixelBufferReadback : public Envmapd {
+ protected:
+  std::vector<std::string> daemon_args() const override {
+    std::vector<std::string> args = kArgs;
+    args.insert(args.end(), {"--readback", "pixel-buffer"});
+    return args;
   }
-  EXPECT_EQ(both_drawn, 3);
+};
+
+TEST_F(EnvmapdPixelBufferReadback, ConcurrentClientsGetTheirOwnFramesInOrder) {
+  constexpr int kClients = 4;
+  constexpr int kRounds = 3;
+  std::vector<TestClient> clients;
+  for (int i = 0; i < kClients; ++i) clients.push_back(client());
+  auto view = [](int client, int round) {
+    p::Render m = pose(-1.5f + static_cast<float>(client) + 0.05f * static_cast<float>(round), 96 + 8 * client, 64);
+    m.mode = client == 3 ? p::RenderMode::CubemapPixel : p::RenderMode::AtlasProj;
+    m.delivery = client % 2 == 1 ? p::Delivery::Memfd : p::Delivery::Inline;
+    return m;
+  };
+  for (int round = 0; round < kRounds; ++round) {
+    const uint64_t id = 10 + static_cast<uint64_t>(round);
+    for (int i = 0; i < kClients; ++i) ASSERT_TRUE(clients[static_cast<size_t>(i)].send(view(i, round), id));
+    for (int i = 0; i < kClients; ++i) {
+      TestClient& c = clients[static_cast<size_t>(i)];
+      Received raw;
+      std::optional<p::RenderedFrame> f = c.expect<p::RenderedFrame>(id, &raw);
+      ASSERT_TRUE(f) << "client " << i << ", round " << round;
+      const std::vector<uint8_t> expected = reference_.render(view(i, round)).rgba;
+      if (view(i, round).delivery == p::Delivery::Memfd) {
+        ASSERT_TRUE(raw.fd.valid());
+        ASSERT_EQ(f->memfd_size, expected.size());
+        void* map = ::mmap(nullptr, f->memfd_size, PROT_READ, MAP_SHARED, raw.fd.get(), 0);
+        ASSERT_NE(map, MAP_FAILED);
+        EXPECT_EQ(std::memcmp(map, expected.data(), expected.size()), 0) << "client " << i << ", round " << round;
+        ::munmap(map, f->memfd_size);
+        ASSERT_TRUE(c.send(p::ReleaseFrame{.sequence = f->sequence}, 500 + id));
+        ASSERT_TRUE(c.expect<p::Ack>(500 + id));
+      } else {
+        EXPECT_EQ(f->inline_data, expected) << "client " << i << ", round " << round;
+      }
+    }
+  }
+  std::optional<p::StatsReply> s = stats(clients[0]);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->frames_rendered, uint64_t{kClients * kRounds});
+}
+
+// As Envmapd.TwoRendersInFlightOnOneConnectionAreAnsweredInOrder, with the older frame in readback
+// while the newer one draws.
+TEST_F(EnvmapdPixelBufferReadback, TwoRendersInFlightOnOneConnectionAreAnsweredInOrder) {
+  ASSERT_NO_FATAL_FAILURE(expect_two_renders_in_flight_answered_in_order());
 }
 
 TEST_F(Envmapd, ANewerRenderSupersedesAPendingOne) {

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -88,6 +89,43 @@ TEST(JobThread, ASilentJobIsReportedStalled) {
   worker.stalled_for(t0);
   EXPECT_GE(worker.stalled_for(t0 + 5s), 5s) << "no token, no polls: the same job, unchanged, for 5 s";
   release = true;
+}
+
+// The idle work (the GL thread's reading of frames left in readback) runs once the thread runs out
+// of jobs after at least one ran: not between jobs already queued, not again while nothing new came,
+// and while it runs the thread is busy.
+TEST(JobThread, IdleWorkRunsWhenTheQueueRunsDryAfterAJob) {
+  JobThread worker("test-worker");
+  std::vector<std::string> trace;  // written on the worker; read here only while it spins below
+  std::atomic<int> idle_runs{0};
+  std::atomic<bool> idle_running{false};
+  std::atomic<bool> release{false};
+  worker.set_idle_work([&] {
+    trace.push_back("idle");
+    ++idle_runs;
+    idle_running = true;
+    while (!release.load()) std::this_thread::sleep_for(1ms);
+    idle_running = false;
+  });
+  std::this_thread::sleep_for(10ms);
+  EXPECT_EQ(idle_runs.load(), 0) << "no idle work before any job";
+  std::atomic<bool> go{false};
+  worker.post([&] {
+    while (!go.load()) std::this_thread::sleep_for(1ms);
+    trace.push_back("a");
+  });
+  worker.post([&] { trace.push_back("b"); });
+  go = true;
+  while (!idle_running.load()) std::this_thread::sleep_for(1ms);
+  EXPECT_TRUE(worker.busy()) << "the idle work counts as a job";
+  EXPECT_EQ(trace, (std::vector<std::string>{"a", "b", "idle"})) << "not between jobs already queued";
+  release = true;
+  std::this_thread::sleep_for(20ms);
+  EXPECT_EQ(idle_runs.load(), 1) << "not again while no job came";
+  worker.set_idle_work([&] { ++idle_runs; });
+  worker.post([] {});
+  for (int i = 0; i < 5000 && idle_runs.load() < 2; ++i) std::this_thread::sleep_for(1ms);
+  EXPECT_EQ(idle_runs.load(), 2) << "again after the next job";
 }
 
 TEST(LoopMailbox, CallbacksPostedFromWorkersRunWhenTheLoopDrains) {

@@ -100,6 +100,33 @@ TEST(KioskConfigFlags, EachSharedSettingComesFromTheFileUnlessItsFlagWasGiven){
 #undef ENVMAP_CHECK_MERGE
 }
 
+// [gl] readback reaches the renderer's options unless --readback was given; a value the file's
+// reader does not know is refused there.
+TEST(KioskConfigFlags, TheFilesReadbackModeReachesTheRendererUnlessTheFlagWasGiven) {
+  kiosk::ConfigOverrides overrides;
+  ASSERT_TRUE(kiosk::add_override(overrides, "gl.readback=pixel-buffer").ok());
+  kiosk::Config file;
+  ASSERT_TRUE(kiosk::apply_overrides(file, overrides).ok());
+  EXPECT_EQ(file.gl.readback, "pixel-buffer");
+  ServerConfig from_file;
+  ASSERT_TRUE(apply_file_config(
+                  file, [](std::string_view) { return false; }, protocol::Limits::protocol_maximum(), from_file)
+                  .ok());
+  EXPECT_EQ(from_file.render.readback, gl::ReadbackMode::PixelBuffer);
+  ServerConfig from_flag;
+  from_flag.render.readback = gl::ReadbackMode::Direct;
+  ASSERT_TRUE(
+      apply_file_config(
+          file, [](std::string_view f) { return f == "--readback"; }, protocol::Limits::protocol_maximum(), from_flag)
+          .ok());
+  EXPECT_EQ(from_flag.render.readback, gl::ReadbackMode::Direct);
+
+  kiosk::ConfigOverrides bad;
+  ASSERT_TRUE(kiosk::add_override(bad, "gl.readback=pbo").ok());
+  kiosk::Config refused;
+  EXPECT_FALSE(kiosk::apply_overrides(refused, bad).ok());
+}
+
 // envmapd exits 2 (a bad command line) for a flag value past the row's upper bound, where a value it
 // takes would reach --check-config of a missing file and exit 1 (the file's reader refuses the key
 // the same way; config_test covers that side).

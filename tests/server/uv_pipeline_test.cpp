@@ -2,7 +2,10 @@
 // making each render's buffer while GlWorker on a GL thread draws the one before, as WorkQueue runs
 // them. Every pipelined frame must equal the same pose rendered serially (the renderer making its
 // own buffer), and a buffer made for a mirror that select_scene replaced between the stages must not
-// be drawn. Run under ThreadSanitizer too (scripts/dev, tsan-threads). Skips without GL.
+// be drawn. Each test runs with direct and with pixel-buffer readback; with the latter a frame's
+// answer waits in readback until the next render's draw or the GL thread's idle work, and the
+// answers must still come in order. Run under ThreadSanitizer too (scripts/dev, tsan-threads).
+// Skips without GL.
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -47,11 +50,12 @@ std::vector<uint8_t> pixels_of(const JobOutcome& o) {
   return f ? f->inline_data : std::vector<uint8_t>{};
 }
 
-class UvPipeline : public ::testing::Test {
+class UvPipeline : public ::testing::TestWithParam<gl::ReadbackMode> {
  protected:
   void SetUp() override {
     GlWorkerOptions o;
     o.render.backend = "egl-surfaceless";
+    o.render.readback = GetParam();
     o.scene.face_size = 64;
     o.scene.sphere_triangles = 3000;
     std::string why;
@@ -66,6 +70,11 @@ class UvPipeline : public ::testing::Test {
     });
     if (!gl_) GTEST_SKIP() << "no GL: " << why;
     ASSERT_TRUE(why.empty()) << why;
+    ASSERT_EQ(gl_->deferred_readback(), GetParam() == gl::ReadbackMode::PixelBuffer);
+    // As WorkQueue::start_gl: what is left in readback is read once the GL thread runs out of jobs.
+    gl_thread_.set_idle_work([this] {
+      if (gl_) gl_->finish_readbacks();
+    });
     GlWorker* gl = gl_.get();
     uv_ = std::make_unique<UvWorker>(UvWorkerOptions{.cache_entries = 4, .limits = {}, .render = o.render}, budget_,
                                      UvSceneSource{.mirror = [gl] { return gl->mirror_snapshot(); },
@@ -76,10 +85,19 @@ class UvPipeline : public ::testing::Test {
     gl_thread_.run_and_wait([this] { gl_.reset(); });
   }
 
-  // The frame of `task` drawn on the GL thread with the renderer making its own buffer.
+  // Renders on the GL thread (call it there); the answer lands in `out`, now or once read back, and
+  // its request id is appended to answered_.
+  void render_into(const RenderTask& task, std::optional<RenderUvs> uvs, std::vector<uint8_t>& out) {
+    gl_->render(task, token_, Reservation{}, std::move(uvs), [this, id = task.request_id, &out](JobOutcome o) {
+      out = pixels_of(o);
+      answered_.push_back(id);
+    });
+  }
+  // The frame of `task` drawn on the GL thread with the renderer making its own buffer, read back.
   std::vector<uint8_t> serial_frame(const RenderTask& task) {
     std::vector<uint8_t> out;
-    gl_thread_.run_and_wait([&] { out = pixels_of(gl_->render(task, token_, Reservation{})); });
+    gl_thread_.run_and_wait([&] { render_into(task, std::nullopt, out); });
+    gl_thread_.run_and_wait([] {});  // after the idle work that reads a deferred frame back
     return out;
   }
 
@@ -89,28 +107,39 @@ class UvPipeline : public ::testing::Test {
   JobThread uv_thread_{"test-uv"};
   std::unique_ptr<GlWorker> gl_;
   std::unique_ptr<UvWorker> uv_;
+  std::vector<uint64_t> answered_;  // request ids in the order answered (GL thread)
 };
 
-TEST_F(UvPipeline, PipelinedFramesEqualSerialOnes) {
+TEST_P(UvPipeline, PipelinedFramesEqualSerialOnes) {
   constexpr int kFrames = 8;
   std::vector<std::vector<uint8_t>> pipelined(kFrames);
+  int left_in_readback = 0;  // GL thread
   // Each UV stage posts its draw to the GL thread, as WorkQueue::dispatch_render does, so render i's
   // draw overlaps render i+1's UV buffer.
   for (int i = 0; i < kFrames; ++i) {
-    uv_thread_.post([this, i, &pipelined] {
+    uv_thread_.post([this, i, &pipelined, &left_in_readback] {
       const RenderTask task = task_at(0.4f + 0.05f * static_cast<float>(i), static_cast<uint64_t>(i + 1));
       UvWorker::RenderUvsOrFailure made = uv_->render_uvs(task, token_);
       ASSERT_TRUE(made.uvs) << made.failure.error->detail;
       auto uvs = std::make_shared<std::optional<RenderUvs>>(std::move(made.uvs));
-      gl_thread_.post([this, i, task, uvs, &pipelined] {
-        pipelined[static_cast<size_t>(i)] = pixels_of(gl_->render(task, token_, Reservation{}, std::move(*uvs)));
+      gl_thread_.post([this, i, task, uvs, &pipelined, &left_in_readback] {
+        render_into(task, std::move(*uvs), pipelined[static_cast<size_t>(i)]);
+        if (gl_->frames_in_readback() > 0) ++left_in_readback;
       });
     });
   }
   uv_thread_.run_and_wait([] {});
   gl_thread_.run_and_wait([] {});
+  gl_thread_.run_and_wait([] {});  // after the idle work
   EXPECT_EQ(uv_->generations(), static_cast<uint64_t>(kFrames));
   EXPECT_EQ(gl_->counters().uv_buffers_generated, 0u) << "the GL thread drew every buffer it was brought";
+  std::vector<uint64_t> in_order(kFrames);
+  for (int i = 0; i < kFrames; ++i) in_order[static_cast<size_t>(i)] = static_cast<uint64_t>(i + 1);
+  EXPECT_EQ(answered_, in_order) << "answers in the order the renders came";
+  EXPECT_EQ(gl_->frames_in_readback(), 0u);
+  if (GetParam() == gl::ReadbackMode::PixelBuffer) {
+    EXPECT_EQ(left_in_readback, kFrames) << "each render job leaves its own frame in readback";
+  }
 
   for (int i = 0; i < kFrames; ++i) {
     const std::vector<uint8_t> serial =
@@ -126,7 +155,7 @@ TEST_F(UvPipeline, PipelinedFramesEqualSerialOnes) {
   EXPECT_EQ(uv_->hits(), 1u);
 }
 
-TEST_F(UvPipeline, ABufferForAReplacedMirrorIsNotDrawn) {
+TEST_P(UvPipeline, ABufferForAReplacedMirrorIsNotDrawn) {
   const RenderTask task = task_at(0.7f, 1);
   UvWorker::RenderUvsOrFailure made;
   uv_thread_.run_and_wait([&] { made = uv_->render_uvs(task, token_); });
@@ -139,12 +168,20 @@ TEST_F(UvPipeline, ABufferForAReplacedMirrorIsNotDrawn) {
   });
   ASSERT_FALSE(selected) << selected->detail;
   std::vector<uint8_t> drawn;
-  gl_thread_.run_and_wait([&] { drawn = pixels_of(gl_->render(task, token_, Reservation{}, std::move(made.uvs))); });
+  gl_thread_.run_and_wait([&] { render_into(task, std::move(made.uvs), drawn); });
+  gl_thread_.run_and_wait([] {});
   EXPECT_EQ(gl_->counters().uv_buffers_generated, 1u) << "the renderer made the new mirror's buffer itself";
   const std::vector<uint8_t> serial = serial_frame(task);
   ASSERT_FALSE(serial.empty());
   EXPECT_EQ(drawn, serial) << "the frame shows the mirror of its draw, not of its UV stage";
 }
+
+INSTANTIATE_TEST_SUITE_P(Readback, UvPipeline,
+                         ::testing::Values(gl::ReadbackMode::Direct, gl::ReadbackMode::PixelBuffer),
+                         [](const ::testing::TestParamInfo<gl::ReadbackMode>& mode) {
+                           return mode.param == gl::ReadbackMode::Direct ? std::string("Direct")
+                                                                         : std::string("PixelBuffer");
+                         });
 
 }  // namespace
 }  // namespace envmap::server

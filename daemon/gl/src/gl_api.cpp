@@ -119,6 +119,18 @@ Status load_gl_api(GetProcFn get_proc, void* user, GlFlavour flavour, GlApi& api
     api.GetGraphicsResetStatus = reinterpret_cast<ResetFn>(
         get_proc(desktop ? "glGetGraphicsResetStatusARB" : "glGetGraphicsResetStatusEXT", user));
   caps.reset_status = api.GetGraphicsResetStatus != nullptr;
+
+  // Pixel-buffer readback: core in GLES 3.0 and desktop GL 3.2 (ARB_sync is 3.2's fence).
+  const bool pbo_core = desktop ? (caps.major > 3 || (caps.major == 3 && caps.minor >= 2)) : gles3;
+  if (pbo_core) {
+    api.MapBufferRange = reinterpret_cast<decltype(api.MapBufferRange)>(get_proc("glMapBufferRange", user));
+    api.UnmapBuffer = reinterpret_cast<decltype(api.UnmapBuffer)>(get_proc("glUnmapBuffer", user));
+    api.FenceSync = reinterpret_cast<decltype(api.FenceSync)>(get_proc("glFenceSync", user));
+    api.ClientWaitSync = reinterpret_cast<decltype(api.ClientWaitSync)>(get_proc("glClientWaitSync", user));
+    api.DeleteSync = reinterpret_cast<decltype(api.DeleteSync)>(get_proc("glDeleteSync", user));
+  }
+  caps.pixel_buffer_readback =
+      api.MapBufferRange && api.UnmapBuffer && api.FenceSync && api.ClientWaitSync && api.DeleteSync;
   return check_gl(api, "querying the GL context");
 }
 

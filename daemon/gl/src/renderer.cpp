@@ -49,6 +49,29 @@ void delete_buffer(const GlApi& gl, GLuint& b) {
   b = 0;
 }
 
+// Software rasterisers draw on the CPU, into memory the readback copies from: there is no transfer
+// to overlap, and a pixel buffer adds a copy (envmap-bench --readback).
+bool software_rasteriser(const GlCaps& caps) {
+  for (std::string_view name : {"llvmpipe", "softpipe", "swrast", "SwiftShader"})
+    if (caps.renderer.find(name) != std::string::npos) return true;
+  return false;
+}
+
+Result<bool> resolve_deferred_readback(ReadbackMode mode, const GlCaps& caps) {
+  switch (mode) {
+    case ReadbackMode::Direct: return false;
+    case ReadbackMode::Auto: return caps.pixel_buffer_readback && !software_rasteriser(caps);
+    case ReadbackMode::PixelBuffer:
+      if (!caps.pixel_buffer_readback)
+        return Error{
+            "pixel-buffer readback needs GLES 3.0 or desktop GL 3.2 (glMapBufferRange, glFenceSync); this "
+            "context is " +
+            caps.version};
+      return true;
+  }
+  return false;
+}
+
 // Near and far planes that hold the whole room from this eye.
 void clip_planes(const Room& room, glm::vec3 eye, float& near_plane, float& far_plane) {
   const glm::vec3 reach = glm::max(glm::abs(eye - room.min), glm::abs(eye - room.max));
@@ -57,6 +80,21 @@ void clip_planes(const Room& room, glm::vec3 eye, float& near_plane, float& far_
 }
 
 }  // namespace
+
+std::string_view readback_mode_name(ReadbackMode mode) {
+  switch (mode) {
+    case ReadbackMode::Auto: return "auto";
+    case ReadbackMode::Direct: return "direct";
+    case ReadbackMode::PixelBuffer: return "pixel-buffer";
+  }
+  return "?";
+}
+
+std::optional<ReadbackMode> parse_readback_mode(std::string_view name) {
+  for (ReadbackMode m : {ReadbackMode::Auto, ReadbackMode::Direct, ReadbackMode::PixelBuffer})
+    if (name == readback_mode_name(m)) return m;
+  return std::nullopt;
+}
 
 Renderer::Renderer(const RendererOptions& options) : options_(options) {}
 
@@ -98,6 +136,9 @@ Status Renderer::build_gpu() {
   gl.GenTextures(1, &g.sphere_texture);
   if (gl.caps.seamless_cube_enable) gl.Enable(kTextureCubeMapSeamless);
   g.pack_reverse_rows = pack_reverse_rows_parameter(gl);
+  Result<bool> deferred = resolve_deferred_readback(options_.readback, gl.caps);
+  if (!deferred) return deferred.error();
+  deferred_readback_ = deferred.value();
   if (Status s = check_gl(gl, "creating renderer objects"); !s) return s;
   if (has_environment_)
     if (Status s = upload_environment(); !s) return s;
@@ -115,6 +156,7 @@ void Renderer::release_gpu() {
   g.cube.release(gl);
   if (g.sphere_texture != 0) gl.DeleteTextures(1, &g.sphere_texture);
   g.passes.release(gl);
+  g.readback.destroy(gl);
   for (GLuint* b :
        {&g.room_vbo, &g.room_ibo, &g.mirror_vbo, &g.mirror_ibo, &g.reflection_vbo.name, &g.uv_vbo.name, &g.uv_ibo.name})
     delete_buffer(gl, *b);
@@ -267,36 +309,123 @@ Status Renderer::render(const Pose& pose, const FrameOptions& frame, Image& out)
   return render_into(pose, frame, out.rgba);
 }
 
-Status Renderer::render_into(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba) {
+Status Renderer::check_frame(const Pose& pose, const FrameOptions& frame, size_t destination_bytes) const {
   if (frame.mode == RenderMode::Raytrace) return Error{"raytrace is the CPU reference: render it with raytracer.h"};
   if (!has_environment_ || !has_mirror_) return Error{"render needs an environment and a mirror first"};
   if (Status s = validate_pose(pose); !s) return s;
-  if (rgba.size() != static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4)
-    return Error{"render_into: the destination holds " + std::to_string(rgba.size()) + " bytes, a " +
+  const size_t wanted = static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4;
+  if (destination_bytes != wanted)
+    return Error{"render_into: the destination holds " + std::to_string(destination_bytes) + " bytes, a " +
                  std::to_string(pose.width) + "x" + std::to_string(pose.height) + " RGBA frame needs " +
-                 std::to_string(static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4)};
+                 std::to_string(wanted)};
   if (frame.box_projection && !mode_supports_box_projection(frame.mode))
     return Error{"box projection does not apply to mode " + std::string(mode_name(frame.mode))};
   if (frame.mipmapped && !options_.mipmaps)
     return Error{"a mipmapped frame needs a renderer created with mipmaps (its mip chains are not built)",
                  ErrorKind::InvalidInput};
+  return ok_status();
+}
+
+template <class Attempt>
+Status Renderer::with_rebuilds(Attempt attempt) {
   if (Status s = context_->make_current(); !s) return s;
-  // A reset between frames, then one during this frame: each rebuilds once and draws again.
-  for (int attempt = 0; attempt < 2; ++attempt) {
+  for (int tries = 0; tries < 2; ++tries) {
     if (context_lost()) {
       if (Status s = rebuild_after_loss(); !s) return s;
     }
-    Status drawn = draw_frame(pose, frame, rgba);
-    if (!context_lost()) return drawn;
+    Status done = attempt();
+    if (!context_lost()) return done;
     if (Status s = rebuild_after_loss(); !s) return s;
   }
-  return draw_frame(pose, frame, rgba);
+  return attempt();
 }
 
-namespace {}  // namespace
+Status Renderer::render_into(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba) {
+  if (Status s = check_frame(pose, frame, rgba.size()); !s) return s;
+  if (deferred_readback_) {
+    Result<FrameTicket> started = start_frame(pose, frame);
+    if (!started) return started.error();
+    return finish_frame(started.value(), rgba);
+  }
+  return with_rebuilds([&] { return draw_and_read(pose, frame, rgba); });
+}
 
-Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba) {
-  const FrameClock::time_point frame_start = FrameClock::now();
+Status Renderer::draw_and_read(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba) {
+  if (Status s = draw_frame(pose, frame); !s) return s;
+  // glReadPixels waits for the draw anyway; finishing first separates the two in timings_.
+  context_->gl().Finish();
+  timings_.draw_ms = std::max(0.0, ms_since(timings_start_) - timings_.cpu_ms);
+  const FrameClock::time_point read_start = FrameClock::now();
+  Status read = read_top_first(rgba);
+  timings_.readback_ms = ms_since(read_start);
+  return read;
+}
+
+Result<Renderer::FrameTicket> Renderer::start_frame(const Pose& pose, const FrameOptions& frame) {
+  if (!deferred_readback_) return Error{"start_frame needs pixel-buffer readback (RendererOptions::readback)"};
+  if (Status s = check_frame(pose, frame, static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4); !s)
+    return s.error();
+  size_t slot = 0;
+  Status started = with_rebuilds([&] {
+    if (Status s = draw_frame(pose, frame); !s) return s;
+    timings_.draw_ms = std::max(0.0, ms_since(timings_start_) - timings_.cpu_ms);
+    const FrameClock::time_point read_start = FrameClock::now();
+    const GlApi& gl = context_->gl();
+    gl.BindFramebuffer(GL_FRAMEBUFFER, gpu_->target.framebuffer());
+    Result<size_t> taken = gpu_->readback.start(gl, pose.width, pose.height);
+    timings_.readback_ms = ms_since(read_start);
+    if (!taken) return Status(taken.error());
+    slot = taken.value();
+    return ok_status();
+  });
+  if (!started) return started.error();
+  StartedFrame f{
+      .id = ++last_ticket_, .slot = slot, .rebuild = rebuilds_, .pose = pose, .frame = frame, .timings = timings_};
+  // What a redraw after a loss may not point at: the caller's buffer and cancel token are gone by then.
+  f.frame.uv_buffer = nullptr;
+  f.frame.uv_limits.cancel = nullptr;
+  started_.push_back(f);
+  return FrameTicket{f.id};
+}
+
+Status Renderer::finish_frame(FrameTicket ticket, std::span<uint8_t> rgba) {
+  auto it = std::find_if(started_.begin(), started_.end(), [&](const StartedFrame& f) { return f.id == ticket.id; });
+  if (it == started_.end()) return Error{"finish_frame: no frame in readback has ticket " + std::to_string(ticket.id)};
+  StartedFrame f = *it;
+  started_.erase(it);
+  const size_t wanted = static_cast<size_t>(f.pose.width) * static_cast<size_t>(f.pose.height) * 4;
+  if (Status s = context_->make_current(); !s) return s;
+  if (rgba.size() != wanted) {
+    if (f.rebuild == rebuilds_) gpu_->readback.release(context_->gl(), f.slot);
+    return check_frame(f.pose, f.frame, rgba.size());
+  }
+  if (f.rebuild == rebuilds_) {
+    const FrameClock::time_point read_start = FrameClock::now();
+    Status read = gpu_->readback.finish(context_->gl(), f.slot, rgba);
+    f.timings.readback_ms += ms_since(read_start);
+    const bool lost = context_lost();
+    if (!lost) {
+      timings_ = f.timings;
+      return read;
+    }
+    if (Status s = rebuild_after_loss(); !s) return s;
+  }
+  // The context was lost with the frame in its pixel buffer: draw it again and read it back now.
+  log(LogLevel::Warning, "a frame in readback was lost with the context; drawing it again");
+  return with_rebuilds([&] { return draw_and_read(f.pose, f.frame, rgba); });
+}
+
+void Renderer::drop_frame(FrameTicket ticket) {
+  auto it = std::find_if(started_.begin(), started_.end(), [&](const StartedFrame& f) { return f.id == ticket.id; });
+  if (it == started_.end()) return;
+  if (it->rebuild == rebuilds_ && gpu_ && context_->make_current()) gpu_->readback.release(context_->gl(), it->slot);
+  started_.erase(it);
+}
+
+uint64_t Renderer::readback_bytes() const { return gpu_ ? gpu_->readback.bytes() : 0; }
+
+Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame) {
+  timings_start_ = FrameClock::now();
   timings_ = {};
   const GlApi& gl = context_->gl();
   Gpu& g = *gpu_;
@@ -329,14 +458,7 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame, std::sp
       .pose = pose, .frame = frame, .view = view, .view_proj = view_proj, .box = box, .use_box = frame.box_projection};
   draw_background(setup);
   if (Status s = draw_mirror(setup); !s) return s;
-  if (Status s = check_gl(gl, std::string("drawing ") + std::string(mode_name(frame.mode))); !s) return s;
-  // glReadPixels waits for the draw anyway; finishing first separates the two in timings_.
-  gl.Finish();
-  timings_.draw_ms = std::max(0.0, ms_since(frame_start) - timings_.cpu_ms);
-  const FrameClock::time_point read_start = FrameClock::now();
-  Status read = read_top_first(rgba);
-  timings_.readback_ms = ms_since(read_start);
-  return read;
+  return check_gl(gl, std::string("drawing ") + std::string(mode_name(frame.mode)));
 }
 
 FrameUvOptions frame_uv_options(const Pose& pose, const FrameOptions& frame, const AtlasLayout& layout,

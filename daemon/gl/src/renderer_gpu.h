@@ -16,6 +16,7 @@
 #include "gl/gl_api.h"
 #include "gl/offscreen_target.h"
 #include "gl/renderer.h"
+#include "pixel_readback.h"
 #include "render_passes.h"
 
 namespace envmap::gl {
@@ -51,6 +52,7 @@ struct Renderer::Gpu {
   uint64_t uv_uploaded = 0;  // the serial (UvLease) of the buffer uv_vbo and uv_ibo hold; 0: none
   // The glPixelStorei parameter that makes glReadPixels write the top row first, or 0 (none).
   GLenum pack_reverse_rows = 0;
+  PixelReadback readback;  // the pixel buffers of deferred frames (Renderer::start_frame)
 };
 
 // What every pass of one frame draws with: the pose and options, the camera's matrices, the room's

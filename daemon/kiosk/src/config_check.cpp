@@ -17,7 +17,8 @@ std::string describe_config(const Config& c) {
   else
     s << "tcp: off\n";
   s << "gl: backend " << c.gl.backend
-    << (c.gl.fallback && c.gl.backend != "auto" ? ", falling back to the rest of the auto order" : "") << "\n";
+    << (c.gl.fallback && c.gl.backend != "auto" ? ", falling back to the rest of the auto order" : "") << ", readback "
+    << c.gl.readback << "\n";
   s << "atlas: " << arrangement_name(c.atlas.arrangement) << ", face " << c.atlas.face_size << ", gutter "
     << c.atlas.gutter << " (" << c.atlas.width() << "x" << c.atlas.height() << "), mipmaps "
     << (c.quality.mipmaps ? "on" : "off") << ", refinement ";

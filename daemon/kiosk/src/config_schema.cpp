@@ -80,6 +80,12 @@ Field gl_field(Config& c, Diagnostics& d) {
                        if (read_enum(v, k, names, d, i)) c.gl.backend = std::string(names[i]);
                      }},
                     {"fallback", [&](const toml::node& v, const std::string& k) { read_bool(v, k, d, c.gl.fallback); }},
+                    {"readback",
+                     [&](const toml::node& v, const std::string& k) {
+                       static const std::vector<std::string_view> names = {"auto", "direct", "pixel-buffer"};
+                       size_t i = 0;
+                       if (read_enum(v, k, names, d, i)) c.gl.readback = std::string(names[i]);
+                     }},
                 },
                 d);
           }};

@@ -15,8 +15,9 @@
 
 namespace envmap::server {
 
+using Clock = GlWorker::Clock;
+
 using protocol::ErrorCode;
-using Clock = std::chrono::steady_clock;
 
 namespace {
 
@@ -24,7 +25,7 @@ namespace {
 // so one 8192x8192 request does not keep 256 MiB for good.
 constexpr size_t kKeptFrameBytes = size_t{16} << 20;
 
-uint64_t ns_between(Clock::time_point a, Clock::time_point b) {
+uint64_t ns_between(GlWorker::Clock::time_point a, GlWorker::Clock::time_point b) {
   return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count());
 }
 uint64_t ms_to_ns(double ms) { return ms > 0.0 ? static_cast<uint64_t>(std::llround(ms * 1e6)) : 0; }
@@ -62,6 +63,7 @@ GlWorker::GlWorker(std::unique_ptr<RenderService> service, const GlWorkerOptions
       budget_(budget),
       scene_(options.scene),
       has_gl_(service_->has_gl()),
+      deferred_readback_(service_->deferred_readback()),
       backend_name_(service_->backend_name()),
       describe_(service_->describe()),
       backend_selection_(service_->backend_selection()) {
@@ -87,6 +89,7 @@ uint64_t GlWorker::footprint() const {
   if (const UvBuffer* b = service_->last_uv_buffer()) bytes += uv_buffer_capacity_bytes(*b);
   bytes += service_->own_uv_bytes();
   bytes += frame_.rgba.capacity();
+  bytes += service_->readback_bytes();  // pixel buffers of deferred readbacks, busy or kept
   return bytes;
 }
 
@@ -145,8 +148,25 @@ std::shared_ptr<const MirrorSnapshot> GlWorker::mirror_snapshot() const {
   return mirror_snapshot_;
 }
 
-JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, Reservation memfd,
-                            std::optional<RenderUvs> uvs) {
+void GlWorker::render(const RenderTask& task, const CancelToken& cancel, Reservation memfd,
+                      std::optional<RenderUvs> uvs, RenderAnswer answer) {
+  std::optional<JobOutcome> now = start_render(task, cancel, std::move(memfd), std::move(uvs), answer);
+  if (!now) {
+    // In readback: the frames started before it are read now, while its copy runs.
+    while (in_readback_.size() > 1) finish_oldest_readback();
+    return;
+  }
+  // Answered at once, but after the frames in readback started before it.
+  finish_readbacks();
+  answer(std::move(*now));
+}
+
+void GlWorker::finish_readbacks() {
+  while (!in_readback_.empty()) finish_oldest_readback();
+}
+
+std::optional<JobOutcome> GlWorker::start_render(const RenderTask& task, const CancelToken& cancel, Reservation memfd,
+                                                 std::optional<RenderUvs> uvs, const RenderAnswer& answer) {
   const protocol::Render& m = task.request;
   if (cancel.stop_requested()) return JobOutcome::stopped("render: cancelled before it started");
   const Clock::time_point dequeued = Clock::now();
@@ -156,11 +176,13 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
   // The UV thread's buffer, when it was made for this mirror (a select_scene may have come between).
   const bool brought = uvs && uvs->lease && uvs->geometry_generation == scene_.geometry_generation();
   if (brought) frame.uv_buffer = &uvs->lease;
+  const bool deferred = deferred_readback_;
 
   // The work's memory, before any of it is spent: the frame image (unless it is read back straight
-  // into its memfd), the encoded reply, and the UV buffer of an atlas mode that did not bring one.
+  // into its memfd), the pixel buffer of a deferred readback, the encoded reply, and the UV buffer
+  // of an atlas mode that did not bring one.
   const uint64_t pixels = uint64_t{m.width} * m.height * 4;
-  uint64_t work = 0;
+  uint64_t work = deferred ? pixels : 0;
   if (!raw_memfd) work += pixels > frame_.rgba.capacity() ? pixels : 0;
   if (m.format == protocol::ImageFormat::Png)
     work += png_bound(m.width, m.height) * (m.delivery == protocol::Delivery::Memfd ? 2 : 1);
@@ -184,29 +206,68 @@ JobOutcome GlWorker::render(const RenderTask& task, const CancelToken& cancel, R
     if (!taken) return JobOutcome::failed(ErrorCode::Internal, "memfd: " + taken.error().message);
     target.emplace(std::move(taken.value()));
   }
-  const Clock::time_point start = Clock::now();
-  const Status rendered = target ? service_->render_into(scene_, pose, frame, target->bytes())
-                                 : service_->render(scene_, pose, frame, frame_);
-  publish_counters();
-  if (!rendered) {
-    if (rendered.error().kind == ErrorKind::Failed) log_warning("render failed: " + rendered.error().message);
-    JobOutcome o = outcome_of(rendered.error(), "render");
+  InReadback r{.task = task,
+               .mode = frame.mode,
+               .memfd = std::move(memfd),
+               .work = std::move(work_memory),
+               .target = std::move(target),
+               .ticket = {},
+               .dequeued = dequeued,
+               .start = Clock::now(),
+               .uv_stage_ms = brought ? std::optional<double>(uvs->generate_ms) : std::nullopt,
+               .answer = answer};
+  if (deferred) {
+    Result<gl::Renderer::FrameTicket> started = service_->start_frame(scene_, pose, frame);
+    publish_counters();
+    if (!started) return render_failed(started.error());
+    r.ticket = started.value();
+    r.start_ns = ns_between(r.start, Clock::now());
+    in_readback_.push_back(std::move(r));
     scene_memory_.resize_anyway(footprint());
-    return o;
+    return std::nullopt;
   }
-  const Clock::time_point rendered_at = Clock::now();
+  const Status rendered = r.target ? service_->render_into(scene_, pose, frame, r.target->bytes())
+                                   : service_->render(scene_, pose, frame, frame_);
+  publish_counters();
+  if (!rendered) return render_failed(rendered.error());
+  r.start_ns = ns_between(r.start, Clock::now());
+  return frame_reply(r);
+}
 
+void GlWorker::finish_oldest_readback() {
+  InReadback r = std::move(in_readback_.front());
+  in_readback_.pop_front();
+  const Clock::time_point finish_start = Clock::now();
+  const protocol::Render& m = r.task.request;
+  if (!r.target && (frame_.width != static_cast<int>(m.width) || frame_.height != static_cast<int>(m.height)))
+    frame_ = Image(static_cast<int>(m.width), static_cast<int>(m.height));
+  const Status read = service_->finish_frame(r.ticket, r.target ? r.target->bytes() : std::span<uint8_t>(frame_.rgba));
+  r.finish_ns = ns_between(finish_start, Clock::now());
+  JobOutcome outcome = read ? frame_reply(r) : render_failed(read.error());
+  r.answer(std::move(outcome));
+}
+
+JobOutcome GlWorker::render_failed(const Error& error) {
+  if (error.kind == ErrorKind::Failed) log_warning("render failed: " + error.message);
+  JobOutcome o = outcome_of(error, "render");
+  scene_memory_.resize_anyway(footprint());
+  return o;
+}
+
+JobOutcome GlWorker::frame_reply(InReadback& r) {
   FrameReplyInput in{
-      .task = task, .sequence = next_frame_sequence(), .environment_generation = scene_.environment_generation()};
+      .task = r.task, .sequence = next_frame_sequence(), .environment_generation = scene_.environment_generation()};
   gl::FrameTimings timings = service_->last_timings();
-  if (brought) timings.cpu_ms = uvs->generate_ms;  // made on the UV thread, before this frame's turn here
+  if (r.uv_stage_ms) timings.cpu_ms = *r.uv_stage_ms;  // made on the UV thread, before this frame's turn here
   // The queue is the wait for the GL thread, the UV thread's work aside.
-  const uint64_t waited = ns_between(task.received, dequeued);
-  const uint64_t uv_stage = brought ? ms_to_ns(uvs->generate_ms) : 0;
+  const uint64_t waited = ns_between(r.task.received, r.dequeued);
+  const uint64_t uv_stage = r.uv_stage_ms ? ms_to_ns(*r.uv_stage_ms) : 0;
   in.timing.queue_ns = waited > uv_stage ? waited - uv_stage : 0;
-  split_render_time(ns_between(start, rendered_at) + uv_stage, frame.mode, timings, in.timing);
-  JobOutcome outcome = target ? frame_reply_from_memfd(in, std::move(*target), std::move(memfd), budget_)
-                              : frame_reply_from_image(in, frame_, std::move(memfd), budget_);
+  // A deferred frame's time is its two turns on the GL thread, not the next frame's draw between them.
+  split_render_time(r.start_ns + r.finish_ns + uv_stage, r.mode, timings, in.timing);
+  JobOutcome outcome = r.target ? frame_reply_from_memfd(in, std::move(*r.target), std::move(r.memfd), budget_)
+                                : frame_reply_from_image(in, frame_, std::move(r.memfd), budget_);
+  r.work = Reservation{};
   if (frame_.rgba.capacity() > kKeptFrameBytes) frame_ = Image{};
   scene_memory_.resize_anyway(footprint());
   return outcome;

@@ -73,15 +73,26 @@ JobThread::Clock::duration JobThread::stalled_for(Clock::time_point now) {
   return now - seen_since_;
 }
 
+void JobThread::set_idle_work(Job work) {
+  std::lock_guard lock(mutex_);
+  idle_work_ = std::move(work);
+}
+
 void JobThread::run() {
   for (;;) {
     Entry entry;
     {
       std::unique_lock lock(mutex_);
-      wake_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
-      if (stop_) return;
-      entry = std::move(jobs_.front());
-      jobs_.pop_front();
+      if (!stop_ && jobs_.empty() && idle_work_due_ && idle_work_) {
+        entry.job = idle_work_;  // a copy: set_idle_work may replace it meanwhile
+        idle_work_due_ = false;
+      } else {
+        wake_.wait(lock, [this] { return stop_ || !jobs_.empty(); });
+        if (stop_) return;
+        entry = std::move(jobs_.front());
+        jobs_.pop_front();
+        idle_work_due_ = true;
+      }
       running_job_ = true;
       ++started_jobs_;
       current_progress_ = entry.progress;

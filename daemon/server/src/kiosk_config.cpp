@@ -78,6 +78,8 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
   }
   if (!given("--backend")) out.render.backend = file.gl.backend;
   if (!given("--backend-fallback")) out.render.backend_fallback = file.gl.fallback;
+  if (!given("--readback"))
+    out.render.readback = gl::parse_readback_mode(file.gl.readback).value_or(gl::ReadbackMode::Auto);
   out.render.atlas_arrangement = file.atlas.arrangement;
   out.render.atlas_face_size = file.atlas.face_size;
   if (!given("--mipmaps")) out.render.mipmaps = file.quality.mipmaps;

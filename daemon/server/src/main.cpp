@@ -169,6 +169,13 @@ int main(int argc, char** argv) {
   app.add_flag("--mipmaps", config.render.mipmaps,
                "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render "
                "may ask for bilinear)");
+  std::string readback = std::string(envmap::gl::readback_mode_name(config.render.readback));
+  app.add_option("--readback", readback,
+                 "how frames leave the GPU: pixel-buffer (the copy runs while the next frame draws; GLES 3 or GL 3.2), "
+                 "direct (glReadPixels after the draw), auto (pixel-buffer on a GPU, direct on software rasterisers "
+                 "such as llvmpipe, where a pixel buffer only adds a copy)")
+      ->check(CLI::IsMember({"auto", "direct", "pixel-buffer"}))
+      ->capture_default_str();
   // The settings the configuration file has too, with its bounds (kiosk/settings_table.h).
 #define ENVMAP_SETTING_OPTION(flag, section, key, file_member, server_member, lo, hi, help) \
   add_setting_option(app, flag, config.server_member, lo, hi, help);
@@ -193,8 +200,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(size_t{1}, size_t{1024}))
       ->capture_default_str();
   app.add_option("--render-pipeline-depth", config.render_pipeline_depth,
-                 "GL renders in flight: 2 makes the next client's UV buffer while the current frame draws, 1 one "
-                 "after the other")
+                 "GL renders in flight: 2 makes the next client's UV buffer while the current frame draws (with "
+                 "pixel-buffer readback, while the one before it is read back too), 1 one after the other")
       ->check(CLI::Range(size_t{1}, size_t{2}))
       ->capture_default_str();
   app.add_option("--log-level", log_level, "debug, info, warning or error")->capture_default_str();
@@ -203,6 +210,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;  // --help and --version on stdout (help2man reads them), errors on stderr
   }
+  config.render.readback = envmap::gl::parse_readback_mode(readback).value_or(envmap::gl::ReadbackMode::Auto);
 
   envmap::Result<LogLevel> level = parse_log_level(log_level);
   if (!level) {

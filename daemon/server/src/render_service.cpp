@@ -20,6 +20,7 @@ Result<std::unique_ptr<RenderService>> RenderService::create(const RenderService
   // The UV thread makes the frames' buffers with its pool; a frame that must make its own (its
   // buffer was for a mirror replaced meanwhile) does it here alone, without a second pool.
   ro.uv_threads = 1;
+  ro.readback = options.readback;
   Result<std::unique_ptr<gl::Renderer>> r = gl::Renderer::create(ro);
   if (!r) return r.error();
   return std::unique_ptr<RenderService>(new RenderService(std::move(r.value())));
@@ -86,6 +87,16 @@ Status RenderService::render_into(const SceneState& scene, const Pose& pose, con
   }
   if (Status s = prepare_gl(scene); !s) return s;
   return keep_timings(renderer_->render_into(pose, frame, rgba));
+}
+
+Result<gl::Renderer::FrameTicket> RenderService::start_frame(const SceneState& scene, const Pose& pose,
+                                                             const gl::FrameOptions& frame) {
+  if (Status s = prepare_gl(scene); !s) return s.error();
+  return renderer_->start_frame(pose, frame);
+}
+
+Status RenderService::finish_frame(gl::Renderer::FrameTicket ticket, std::span<uint8_t> rgba) {
+  return keep_timings(renderer_->finish_frame(ticket, rgba));
 }
 
 Result<ReferenceImage> RenderService::trace(const SceneState& scene, const Pose& pose) {

@@ -75,7 +75,9 @@ Status Server::start() {
                                 .uv_cache_entries = config_.uv_cache_entries,
                                 .limits = config_.limits};
   if (Status s = work_->start_gl(options); !s) return Error{"GL: " + s.error().message};
-  log_info("renderer: " + work_->gl().describe());
+  log_info("renderer: " + work_->gl().describe() +
+           (work_->gl().deferred_readback() ? "; pixel-buffer readback (a frame's copy overlaps the next draw)"
+                                            : "; direct readback"));
   // The GL layer logged the fallback as a warning; the service's status says it for as long as it runs.
   if (const gl::BackendSelection& selection = work_->gl().backend_selection(); selection.fell_back())
     ready_status_ = "ready; GL backend fallback: asked for " + selection.requested + ", running " +

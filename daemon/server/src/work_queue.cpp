@@ -46,6 +46,10 @@ Status WorkQueue::start_gl(const GlWorkerOptions& options) {
   if (!worker) return worker.error();
   gl_ = std::move(worker.value());
   GlWorker* gl = gl_.get();
+  // Frames in deferred readback are read once the GL thread has nothing else to do (GlWorker::render).
+  gl_thread_->set_idle_work([this] {
+    if (gl_) gl_->finish_readbacks();
+  });
   const UvWorkerOptions uv_options{
       .cache_entries = options.uv_cache_entries, .limits = options.limits, .render = options.render};
   uv_ = std::make_unique<UvWorker>(uv_options, budget_,
@@ -201,12 +205,18 @@ bool WorkQueue::render_ready(ClientId client, bool trace) {
 void WorkQueue::pump_renders() {
   // The next GL render starts in the UV stage while the one before it draws: the pipeline holds one
   // render per stage.
-  if (gl_renders_in_flight_ < config_.render_pipeline_depth && !uv_stage_busy_)
+  if (gl_renders_in_flight_ < gl_pipeline_limit() && !uv_stage_busy_)
     if (auto next = gl_renders_.pop_next([this](ClientId c) { return render_ready(c, false); }))
       dispatch_render(next->first, std::move(next->second), false);
   if (!trace_in_flight_)
     if (auto next = trace_renders_.pop_next([this](ClientId c) { return render_ready(c, true); }))
       dispatch_render(next->first, std::move(next->second), true);
+}
+
+size_t WorkQueue::gl_pipeline_limit() const {
+  // A deferred readback is a third stage: one frame's copy, the next one's draw, a third one's UV buffer.
+  const bool deferred = gl_ && gl_->deferred_readback();
+  return config_.render_pipeline_depth + (deferred && config_.render_pipeline_depth >= 2 ? 1 : 0);
 }
 
 void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
@@ -255,6 +265,7 @@ void WorkQueue::dispatch_render(ClientId client, RenderJob job, bool trace) {
             // renders are answered in the order they started.
             auto outcome = std::make_shared<JobOutcome>(std::move(made.failure));
             gl_thread_->post([this, client, task, outcome] {
+              gl_->finish_readbacks();
               mailbox_.post(
                   [this, client, task, outcome] { on_render_done(client, *task, false, std::move(*outcome)); });
             });
@@ -282,9 +293,12 @@ void WorkQueue::post_gl_stage(ClientId client, std::shared_ptr<RenderTask> task,
   gl_thread_->post(
       [this, client, task, token, memfd, uvs, atlas] {
         std::optional<RenderUvs> made = uvs ? std::move(*uvs) : std::nullopt;
-        auto outcome = std::make_shared<JobOutcome>(gl_->render(*task, *token, std::move(*memfd), std::move(made)));
+        // Answered now, or once read back (a deferred readback: GlWorker::render).
+        gl_->render(*task, *token, std::move(*memfd), std::move(made), [this, client, task](JobOutcome outcome) {
+          auto answer = std::make_shared<JobOutcome>(std::move(outcome));
+          mailbox_.post([this, client, task, answer] { on_render_done(client, *task, false, std::move(*answer)); });
+        });
         if (camera_) gl_->note_used_faces(*camera_, !atlas);
-        mailbox_.post([this, client, task, outcome] { on_render_done(client, *task, false, std::move(*outcome)); });
       },
       token);
 }

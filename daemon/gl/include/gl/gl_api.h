@@ -9,6 +9,7 @@
 
 #include <GLES2/gl2.h>
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -96,7 +97,15 @@ struct GlCaps {
   bool unpack_row_length = false;     // GL_UNPACK_ROW_LENGTH exists (GLES 3, desktop): sub-rectangle uploads
   bool seamless_cube_enable = false;  // desktop: glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS) is needed
   bool reset_status = false;          // a glGetGraphicsResetStatus* entry point was found
+  // Pixel-buffer readback (GLES 3, desktop GL 3.2): glReadPixels into a GL_PIXEL_PACK_BUFFER returns
+  // at once, a fence says when the copy is done, glMapBufferRange reads it. Every entry point below
+  // (PixelBufferApi) was found.
+  bool pixel_buffer_readback = false;
 };
+
+// GLsync is an opaque pointer (GLES3/gl3.h); the table keeps it as one so that this header needs only
+// GLES 2's.
+using GlSyncHandle = void*;
 
 using GetProcFn = void* (*)(const char* name, void* user);
 
@@ -106,6 +115,12 @@ struct GlApi {
 #undef ENVMAP_GL_DECLARE
   // Optional: GLES 3.2 glGetGraphicsResetStatus, GL_EXT_robustness ...EXT, ARB_robustness ...ARB.
   GLenum(GL_APIENTRY* GetGraphicsResetStatus)(void) = nullptr;
+  // Optional: pixel-buffer readback (caps.pixel_buffer_readback), GLES 3.0 / desktop GL 3.2 core.
+  void*(GL_APIENTRY* MapBufferRange)(GLenum, GLintptr, GLsizeiptr, GLbitfield) = nullptr;
+  GLboolean(GL_APIENTRY* UnmapBuffer)(GLenum) = nullptr;
+  GlSyncHandle(GL_APIENTRY* FenceSync)(GLenum, GLbitfield) = nullptr;
+  GLenum(GL_APIENTRY* ClientWaitSync)(GlSyncHandle, GLbitfield, uint64_t) = nullptr;
+  void(GL_APIENTRY* DeleteSync)(GlSyncHandle) = nullptr;
   GlCaps caps;
 };
 

@@ -4,9 +4,12 @@
 // every GL object are rebuilt from the CPU copies kept here, and the frame is rendered again.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <optional>
 #include <span>
+#include <string_view>
+#include <vector>
 
 #include "common/result.h"
 #include "geometry/atlas_layout.h"
@@ -33,6 +36,21 @@ struct Environment {
   Room room;
 };
 
+// How a frame's pixels come back from GL (RendererOptions::readback).
+enum class ReadbackMode {
+  // PixelBuffer where the context has it and is a GPU's; Direct on software rasterisers (llvmpipe,
+  // softpipe, SwiftShader), where there is no copy to overlap and a pixel buffer only adds one.
+  Auto,
+  // glReadPixels into the destination after the draw: one copy, the thread waiting for the GPU.
+  Direct,
+  // glReadPixels into a pixel buffer with a fence (GLES 3, desktop GL 3.2): start_frame() returns
+  // while the copy runs, finish_frame() maps it into the destination. A context without it fails
+  // Renderer::create.
+  PixelBuffer,
+};
+std::string_view readback_mode_name(ReadbackMode mode);  // "auto", "direct", "pixel-buffer"
+std::optional<ReadbackMode> parse_readback_mode(std::string_view name);
+
 struct RendererOptions {
   ContextOptions context;
   // Texels; with mipmaps a minimum: the atlas gets mipmapped_gutter (atlas_image.h), wide enough for
@@ -51,6 +69,7 @@ struct RendererOptions {
   // buffer: 0 = one per hardware thread. The buffer is the same for any count; meshes too small to
   // split run on the calling thread. No thread is started until such a frame needs one.
   unsigned uv_threads = 0;
+  ReadbackMode readback = ReadbackMode::Direct;
 };
 
 // The atlas layout a renderer with these options builds for faces of `face_size` texels (after
@@ -104,8 +123,10 @@ FrameUvOptions frame_uv_options(const Pose& pose, const FrameOptions& frame, con
 // Where the last render() spent its time (steady clock, milliseconds), for the benchmark (bench/).
 // cpu_ms: the per-frame CPU work of the mode: UV generation (atlas modes; 0 when the buffer was
 // reused), per-vertex reflections (cubemap-vertex), the sphere map (spheremap). draw_ms: the rest of
-// the GL work up to a glFinish. readback_ms: glReadPixels, rows reversed while packing where the
-// driver can (GL_ANGLE_pack_reverse_row_order, GL_MESA_pack_invert), else followed by a row swap.
+// the GL work up to a glFinish (with pixel-buffer readback: the GL calls, the GPU's part then lands
+// in readback_ms). readback_ms: glReadPixels, rows reversed while packing where the driver can
+// (GL_ANGLE_pack_reverse_row_order, GL_MESA_pack_invert), else followed by a row swap; with
+// pixel-buffer readback, starting it plus finish_frame's wait for the fence, map and copy.
 struct FrameTimings {
   double cpu_ms = 0.0;
   double draw_ms = 0.0;
@@ -141,6 +162,24 @@ class Renderer {
   // row 0 top, no padding): glReadPixels writes straight into it, so a caller that delivers the
   // pixels from its own memory (the daemon's memfd frames) needs no Image and no copy.
   Status render_into(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba);
+
+  // Frames whose readback overlaps what comes next (deferred_readback(): pixel-buffer readback).
+  // start_frame draws the frame and starts its copy out of the framebuffer, and returns; the caller
+  // then does other work on this thread (the daemon draws the next frame) and finish_frame waits for
+  // the copy and writes the pixels into `rgba` as render_into does. Several frames may be in
+  // readback at once, each holding a pixel buffer of its size until finished or dropped. A context
+  // lost meanwhile loses the buffer: finish_frame then draws that frame again and reads it back
+  // directly (its brought UV buffer is not kept: the renderer makes its own, with the same limits).
+  struct FrameTicket {
+    uint64_t id = 0;
+  };
+  bool deferred_readback() const { return deferred_readback_; }
+  Result<FrameTicket> start_frame(const Pose& pose, const FrameOptions& frame);
+  Status finish_frame(FrameTicket ticket, std::span<uint8_t> rgba);
+  void drop_frame(FrameTicket ticket);
+  size_t frames_in_readback() const { return started_.size(); }
+  // The pixel buffers' storage (in readback or kept for the next frame), for a caller's budget.
+  uint64_t readback_bytes() const;
 
   const Context& context() const { return *context_; }
   // For one-off GL work on the renderer's context between frames (room_capture.h): every frame
@@ -178,7 +217,16 @@ class Renderer {
   void release_gpu();
   bool context_lost();
   Status rebuild_after_loss();
-  Status draw_frame(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba);
+  // The checks every frame's pose and options pass before anything is drawn.
+  Status check_frame(const Pose& pose, const FrameOptions& frame, size_t destination_bytes) const;
+  // Runs `attempt` (a frame's GL work), rebuilding the context after a loss found before or after
+  // it, at most twice: a reset between frames, then one during this frame.
+  template <class Attempt>
+  Status with_rebuilds(Attempt attempt);
+  // The frame's passes into the offscreen target, without its readback.
+  Status draw_frame(const Pose& pose, const FrameOptions& frame);
+  // draw_frame, then a direct readback into `rgba`.
+  Status draw_and_read(const Pose& pose, const FrameOptions& frame, std::span<uint8_t> rgba);
   // The frame's passes (mirror_passes.cpp): the room's walls, then the mirror in the frame's mode,
   // one function per mode.
   struct FrameSetup;
@@ -218,6 +266,20 @@ class Renderer {
   int rebuilds_ = 0;
   bool simulated_loss_ = false;
   FrameTimings timings_;
+  std::chrono::steady_clock::time_point timings_start_;  // the frame's draw began
+  // Pixel-buffer readback: the mode resolved for this context, and the frames started and not yet
+  // finished, with what a redraw after a context loss needs (rebuild: rebuilds_ when started).
+  bool deferred_readback_ = false;
+  struct StartedFrame {
+    uint64_t id = 0;
+    size_t slot = 0;
+    int rebuild = 0;
+    Pose pose;
+    FrameOptions frame;
+    FrameTimings timings;
+  };
+  std::vector<StartedFrame> started_;
+  uint64_t last_ticket_ = 0;
 };
 
 // The mirror of a scene as a mesh in the world: a sphere is tessellated with about

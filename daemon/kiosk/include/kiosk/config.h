@@ -40,6 +40,8 @@ struct GlConfig {
   std::string backend = "auto";  // auto, egl-device, egl-gbm, egl-surfaceless, osmesa, none
   // A named backend that fails gives way to the ones after it in the auto order (gl/context.h).
   bool fallback = false;
+  // How frames leave the GPU (gl/renderer.h ReadbackMode): auto, direct, pixel-buffer.
+  std::string readback = "auto";
 };
 
 // Lowering the protocol's ceilings (protocol/limits.h): an unset value keeps the ceiling, so this

@@ -11,6 +11,8 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -23,6 +25,7 @@
 #include "kiosk/camera_face_feeder.h"
 #include "protocol/messages.h"
 #include "server/job_outcome.h"
+#include "server/memfd.h"
 #include "server/memory_budget.h"
 #include "server/render_service.h"
 #include "server/scene_state.h"
@@ -39,18 +42,33 @@ struct GlWorkerOptions {
 
 class GlWorker {
  public:
+  using Clock = std::chrono::steady_clock;
   // On the GL thread: creates the context. The scene is empty until load_scene().
   static Result<std::unique_ptr<GlWorker>> create(const GlWorkerOptions& options, MemoryBudget& budget);
 
   // ---- Jobs (GL thread) ----
   // The built-in default scene, then `configured` (the configuration's [scene]) when given.
   Status load_scene(const std::optional<protocol::SelectScene>& configured);
-  // A GL render (not raytrace: trace_job.h). `memfd` is the connection's memfd charge already
-  // reserved for a raw memfd frame (empty otherwise). `uvs`: an atlas mode's buffer, made on the UV
-  // thread; one made for an older mirror than the scene's now (a select_scene came between) is not
-  // drawn, and the renderer makes the frame's own, as it does without one.
-  JobOutcome render(const RenderTask& task, const CancelToken& cancel, Reservation memfd,
-                    std::optional<RenderUvs> uvs = std::nullopt);
+  // A GL render (not raytrace: trace_job.h), answered through `answer` on this thread. `memfd` is
+  // the connection's memfd charge already reserved for a raw memfd frame (empty otherwise). `uvs`:
+  // an atlas mode's buffer, made on the UV thread; one made for an older mirror than the scene's now
+  // (a select_scene came between) is not drawn, and the renderer makes the frame's own, as it does
+  // without one.
+  //
+  // With deferred readback (RenderService::deferred_readback: pixel-buffer readback on a GPU) the
+  // frame is drawn, its copy out of the framebuffer started, and the answer waits in readback: the
+  // next render's job reads it after drawing its own frame, so that the GPU's copy of one frame runs
+  // while the CPU submits the next; finish_readbacks() reads the rest (the GL thread's idle work,
+  // job_thread.h). Answers come in the order the renders came, whichever way each was read back: an
+  // answer given at once (a failure, a direct readback) first finishes the frames in readback.
+  using RenderAnswer = std::function<void(JobOutcome)>;
+  void render(const RenderTask& task, const CancelToken& cancel, Reservation memfd, std::optional<RenderUvs> uvs,
+              RenderAnswer answer);
+  // Reads back and answers every frame in readback, oldest first (a no-op without any).
+  void finish_readbacks();
+  size_t frames_in_readback() const { return in_readback_.size(); }
+  // Set at creation (a context rebuilt after a reset keeps its backend's mode): safe anywhere.
+  bool deferred_readback() const { return deferred_readback_; }
   std::optional<protocol::MessageError> select(const protocol::SelectScene& request,
                                                std::shared_ptr<const Mesh> uploaded);
   std::optional<protocol::MessageError> set_environment(gl::CubeFaces faces);
@@ -108,6 +126,27 @@ class GlWorker {
   uint64_t footprint() const;
   void publish_counters();
 
+  // A render whose answer waits for its readback (and what the answer's timings need).
+  struct InReadback {
+    RenderTask task;
+    gl::RenderMode mode = gl::RenderMode::AtlasProj;
+    Reservation memfd;  // the connection's memfd charge
+    Reservation work;   // the frame's work memory, its pixel buffer's included
+    std::optional<WritableMemfd> target;
+    gl::Renderer::FrameTicket ticket;
+    Clock::time_point dequeued, start;
+    std::optional<double> uv_stage_ms;  // a buffer brought from the UV thread, and its time there
+    RenderAnswer answer;
+    uint64_t start_ns = 0, finish_ns = 0;  // its two turns on the GL thread (one with direct readback)
+  };
+  // The render up to its readback: the outcome when it is answered at once, nullopt when it went
+  // into readback (in_readback_).
+  std::optional<JobOutcome> start_render(const RenderTask& task, const CancelToken& cancel, Reservation memfd,
+                                         std::optional<RenderUvs> uvs, const RenderAnswer& answer);
+  void finish_oldest_readback();
+  JobOutcome frame_reply(InReadback& r);
+  JobOutcome render_failed(const Error& error);
+
   std::unique_ptr<RenderService> service_;
   GlWorkerOptions options_;
   MemoryBudget& budget_;
@@ -120,8 +159,10 @@ class GlWorker {
   uint64_t notified_geometry_ = 0;
   uint64_t atlas_memfds_ = 0;  // atlas memfds made: their sequences are kAtlasSequenceBase + this
   Reservation scene_memory_;
+  std::deque<InReadback> in_readback_;  // oldest first
 
   const bool has_gl_;
+  const bool deferred_readback_;
   const std::string backend_name_;
   const std::string describe_;
   const gl::BackendSelection backend_selection_;

@@ -47,6 +47,10 @@ class JobThread {
   void post(Job job, std::shared_ptr<const CancelToken> progress = nullptr);
   // Runs `job` on the thread and waits for it (start-up: the GL context is made on its thread).
   void run_and_wait(Job job);
+  // Work the thread does each time it runs out of jobs, before it sleeps (the GL thread reads back
+  // the frames it left in readback while it had more to draw). It counts as a job: queued() and
+  // stalled_for() see it, so a GPU fence that never signals stops the watchdog's feed too.
+  void set_idle_work(Job work);
 
   size_t queued() const;  // posted and not yet finished, the running one included
   bool busy() const { return queued() > 0; }
@@ -68,7 +72,9 @@ class JobThread {
   std::deque<Entry> jobs_;
   bool running_job_ = false;
   bool stop_ = false;
-  uint64_t started_jobs_ = 0;  // serial of the running job
+  Job idle_work_;
+  bool idle_work_due_ = false;  // a job ran since the idle work last did
+  uint64_t started_jobs_ = 0;   // serial of the running job
   std::shared_ptr<const CancelToken> current_progress_;
   // The loop's view (stalled_for): what it saw last and since when nothing changed.
   uint64_t seen_serial_ = 0;

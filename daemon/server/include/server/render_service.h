@@ -34,6 +34,8 @@ struct RenderServiceOptions {
   // max_direction_error): what version 1 and 2 requests get, and version 3 ones that leave them to it.
   bool mipmaps = false;              // the mip chains are built; frames sample them unless asked not to
   float max_direction_error = 0.0f;  // texels of the atlas face; 0 = off
+  // --readback (gl/renderer.h): auto takes pixel-buffer readback on a GPU, direct on llvmpipe.
+  gl::ReadbackMode readback = gl::ReadbackMode::Auto;
 };
 
 class RenderService {
@@ -54,6 +56,16 @@ class RenderService {
   // Where the last successful render spent its time (gl/renderer.h); all zero after a raytrace,
   // whose time is all tracing.
   const gl::FrameTimings& last_timings() const { return last_timings_; }
+
+  // Deferred readback (gl::Renderer::start_frame; pixel-buffer readback resolved for this context):
+  // a GL frame is drawn and its readback started, then finished later into its destination.
+  bool deferred_readback() const { return renderer_ && renderer_->deferred_readback(); }
+  Result<gl::Renderer::FrameTicket> start_frame(const SceneState& scene, const Pose& pose,
+                                                const gl::FrameOptions& frame);
+  // Keeps the finished frame's timings (last_timings) when it succeeds.
+  Status finish_frame(gl::Renderer::FrameTicket ticket, std::span<uint8_t> rgba);
+  void drop_frame(gl::Renderer::FrameTicket ticket) { renderer_->drop_frame(ticket); }
+  uint64_t readback_bytes() const { return renderer_ ? renderer_->readback_bytes() : 0; }
 
   // A writable memfd of `size` bytes to render a memfd frame into, usually prepared ahead of time.
   Result<WritableMemfd> take_frame_memfd(size_t size) { return frame_memfds_.take(size); }

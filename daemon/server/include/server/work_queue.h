@@ -27,7 +27,9 @@
 //    one trace at a time, and GL renders as a two-stage pipeline: while the GL thread draws and reads
 //    back one frame, the UV thread makes the next render's UV buffer, another client's or, once its
 //    frame is drawing, the same client's pending one (at most two GL renders in flight, one of them
-//    in the UV stage; --render-pipeline-depth 1: one, and one per connection).
+//    in the UV stage; --render-pipeline-depth 1: one, and one per connection). With deferred
+//    readback (--readback: pixel-buffer readback on a GPU) a frame's copy out of the GPU is a third
+//    stage, read on the GL thread after the next frame's draw: three in flight.
 //  * Backpressure on renders: a client's render waits until at most render_ready_bytes of its
 //    replies are unsent, and while it has max_memfd_frames memfd frames (or max_memfd_bytes) in
 //    flight; version 1 has no release_frame, so its frames count as released once read (SIOCOUTQ).
@@ -140,6 +142,8 @@ class WorkQueue {
   };
 
   bool render_ready(ClientId client, bool trace);
+  // GL renders in flight at most: render_pipeline_depth, one more with deferred readback.
+  size_t gl_pipeline_limit() const;
   bool memfd_room(Session& s, const protocol::Render& m);
   void dispatch_render(ClientId client, RenderJob job, bool trace);
   // A GL render's draw, on the GL thread, with the buffer its UV stage made (or none).
