@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "protocol/codec.h"
@@ -93,11 +94,24 @@ class UvPipeline : public ::testing::TestWithParam<gl::ReadbackMode> {
       answered_.push_back(id);
     });
   }
+  // Answers so far, asked on the GL thread, where they are written.
+  size_t answers() {
+    size_t n = 0;
+    gl_thread_.run_and_wait([&] { n = answered_.size(); });
+    return n;
+  }
+  // Until `n` renders are answered: a deferred frame is read back by the GL thread's idle work, which
+  // runs only once it has no job queued (so not between two run_and_wait calls posted back to back).
+  void wait_for_answers(size_t n) {
+    for (int i = 0; i < 5000 && answers() < n; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    ASSERT_EQ(answers(), n);
+  }
   // The frame of `task` drawn on the GL thread with the renderer making its own buffer, read back.
   std::vector<uint8_t> serial_frame(const RenderTask& task) {
     std::vector<uint8_t> out;
+    const size_t before = answers();
     gl_thread_.run_and_wait([&] { render_into(task, std::nullopt, out); });
-    gl_thread_.run_and_wait([] {});  // after the idle work that reads a deferred frame back
+    wait_for_answers(before + 1);
     return out;
   }
 
@@ -129,14 +143,15 @@ TEST_P(UvPipeline, PipelinedFramesEqualSerialOnes) {
     });
   }
   uv_thread_.run_and_wait([] {});
-  gl_thread_.run_and_wait([] {});
-  gl_thread_.run_and_wait([] {});  // after the idle work
+  ASSERT_NO_FATAL_FAILURE(wait_for_answers(kFrames));
   EXPECT_EQ(uv_->generations(), static_cast<uint64_t>(kFrames));
   EXPECT_EQ(gl_->counters().uv_buffers_generated, 0u) << "the GL thread drew every buffer it was brought";
   std::vector<uint64_t> in_order(kFrames);
   for (int i = 0; i < kFrames; ++i) in_order[static_cast<size_t>(i)] = static_cast<uint64_t>(i + 1);
   EXPECT_EQ(answered_, in_order) << "answers in the order the renders came";
-  EXPECT_EQ(gl_->frames_in_readback(), 0u);
+  size_t still_in_readback = 1;
+  gl_thread_.run_and_wait([&] { still_in_readback = gl_->frames_in_readback(); });
+  EXPECT_EQ(still_in_readback, 0u);
   if (GetParam() == gl::ReadbackMode::PixelBuffer) {
     EXPECT_EQ(left_in_readback, kFrames) << "each render job leaves its own frame in readback";
   }
@@ -169,7 +184,7 @@ TEST_P(UvPipeline, ABufferForAReplacedMirrorIsNotDrawn) {
   ASSERT_FALSE(selected) << selected->detail;
   std::vector<uint8_t> drawn;
   gl_thread_.run_and_wait([&] { render_into(task, std::move(made.uvs), drawn); });
-  gl_thread_.run_and_wait([] {});
+  ASSERT_NO_FATAL_FAILURE(wait_for_answers(1));
   EXPECT_EQ(gl_->counters().uv_buffers_generated, 1u) << "the renderer made the new mirror's buffer itself";
   const std::vector<uint8_t> serial = serial_frame(task);
   ASSERT_FALSE(serial.empty());
