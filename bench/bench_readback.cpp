@@ -40,19 +40,25 @@ Result<std::unique_ptr<gl::Renderer>> renderer_for(const ReadbackOptions& o, gl:
   return r;
 }
 
-// Frame periods, milliseconds: `frames` frames after `warmup`, each eye moved (jittered).
-Result<std::vector<double>> periods(gl::Renderer& r, const Way& way, const Pose& pose, int warmup, int frames,
-                                    std::vector<uint8_t>& rgba) {
+struct Samples {
+  std::vector<double> period_ms;    // one finished frame to the next
+  std::vector<double> readback_ms;  // the renderer's own (FrameTimings::readback_ms)
+};
+
+// `frames` frames after `warmup`, each eye moved (jittered), into `out`.
+Status measure(gl::Renderer& r, const Way& way, const Pose& pose, int warmup, int frames, std::vector<uint8_t>& rgba,
+               Samples& out) {
   gl::FrameOptions frame;  // atlas-proj
-  std::vector<double> out;
   int counter = 0;
   if (!way.overlapped) {
     for (int k = 0; k < warmup + frames; ++k) {
       const Clock::time_point t0 = Clock::now();
-      if (Status s = r.render_into(jittered(pose, counter++), frame, rgba); !s) return s.error();
-      if (k >= warmup) out.push_back(ms_between(t0, Clock::now()));
+      if (Status s = r.render_into(jittered(pose, counter++), frame, rgba); !s) return s;
+      if (k < warmup) continue;
+      out.period_ms.push_back(ms_between(t0, Clock::now()));
+      out.readback_ms.push_back(r.last_timings().readback_ms);
     }
-    return out;
+    return ok_status();
   }
   Result<gl::Renderer::FrameTicket> in_readback = r.start_frame(jittered(pose, counter++), frame);
   if (!in_readback) return in_readback.error();
@@ -60,14 +66,16 @@ Result<std::vector<double>> periods(gl::Renderer& r, const Way& way, const Pose&
   for (int k = 0; k < warmup + frames; ++k) {
     Result<gl::Renderer::FrameTicket> next = r.start_frame(jittered(pose, counter++), frame);
     if (!next) return next.error();
-    if (Status s = r.finish_frame(in_readback.value(), rgba); !s) return s.error();
+    if (Status s = r.finish_frame(in_readback.value(), rgba); !s) return s;
     const Clock::time_point now = Clock::now();
-    if (k >= warmup) out.push_back(ms_between(last, now));
+    if (k >= warmup) {
+      out.period_ms.push_back(ms_between(last, now));
+      out.readback_ms.push_back(r.last_timings().readback_ms);  // the finished frame's
+    }
     last = now;
     in_readback = next;
   }
-  if (Status s = r.finish_frame(in_readback.value(), rgba); !s) return s.error();
-  return out;
+  return r.finish_frame(in_readback.value(), rgba);
 }
 
 }  // namespace
@@ -84,7 +92,7 @@ Status run_readback(const ReadbackOptions& options, std::vector<CsvRow>& rows, s
   const std::string backend(renderers.front()->context().backend_name());
   out << "## Readback (" << backend << ", atlas-proj, " << options.triangles << " triangles, moving eye; median frame "
       << "period of " << options.repetitions << " after " << options.warmup << " warm-up, the ways interleaved)\n\n"
-      << "| resolution | way | frame ms | / direct |\n|---|---|---:|---:|\n";
+      << "| resolution | way | frame ms | / direct | readback ms |\n|---|---|---:|---:|---:|\n";
   for (const auto& [width, height] : options.resolutions) {
     log << "envmap-bench: readback at " << width << "x" << height << "\n";
     Pose pose;
@@ -92,19 +100,19 @@ Status run_readback(const ReadbackOptions& options, std::vector<CsvRow>& rows, s
     pose.height = height;
     std::vector<uint8_t> rgba(static_cast<size_t>(width) * static_cast<size_t>(height) * 4);
     // The ways take turns, a few frames each, so that a noisy neighbour spreads over all of them.
-    std::vector<std::vector<double>> times(std::size(kWays));
+    std::vector<Samples> times(std::size(kWays));
     constexpr int kRounds = 3;
     for (int round = 0; round < kRounds; ++round)
       for (size_t w = 0; w < std::size(kWays); ++w) {
         const int frames = options.repetitions / kRounds + (round < options.repetitions % kRounds ? 1 : 0);
         if (frames == 0) continue;
-        Result<std::vector<double>> t = periods(*renderers[w], kWays[w], pose, options.warmup, frames, rgba);
-        if (!t) return Error{"readback: " + std::string(kWays[w].path) + ": " + t.error().message};
-        times[w].insert(times[w].end(), t->begin(), t->end());
+        if (Status s = measure(*renderers[w], kWays[w], pose, options.warmup, frames, rgba, times[w]); !s)
+          return Error{"readback: " + std::string(kWays[w].path) + ": " + s.error().message};
       }
-    const double direct_ms = median(times[0]);
+    const double direct_ms = median(times[0].period_ms);
     for (size_t w = 0; w < std::size(kWays); ++w) {
-      const double ms = median(times[w]);
+      const double ms = median(times[w].period_ms);
+      const double read_ms = median(times[w].readback_ms);
       rows.push_back(CsvRow()
                          .set("kind", "readback")
                          .set("setting", options.setting)
@@ -115,9 +123,10 @@ Status run_readback(const ReadbackOptions& options, std::vector<CsvRow>& rows, s
                          .set_int("width", width)
                          .set_int("height", height)
                          .set_int("repetitions", options.repetitions)
-                         .set("frame_ms", ms));
+                         .set("frame_ms", ms)
+                         .set("readback_ms", read_ms));
       out << "| " << width << "x" << height << " | " << kWays[w].path << " | " << fmt(ms, "%.2f") << " | "
-          << fmt(ms / direct_ms, "%.2f") << " |\n";
+          << fmt(ms / direct_ms, "%.2f") << " | " << fmt(read_ms, "%.2f") << " |\n";
     }
   }
   out << "\n";

@@ -6,8 +6,10 @@
 //                            buffer, wait, map and copy (the same frame, one copy more);
 //   pixel-buffer-overlapped  start_frame of frame N+1, then finish_frame of frame N: the daemon's
 //                            deferred readback, where one frame's copy runs while the next draws.
-// The figure is the frame period (median of the timed frames, after warm-up): for the overlapped
-// way, the time from one finished frame to the next. Rows of kind "readback" (bench_csv.h, column
+// The figures are the frame period (median of the timed frames, after warm-up; for the overlapped
+// way, the time from one finished frame to the next) and the renderer's readback time
+// (FrameTimings::readback_ms: glReadPixels, or starting the copy plus finish_frame's wait, map and
+// copy). Rows of kind "readback" (bench_csv.h, column
 // path) go to the run's CSV, a markdown table with each way's ratio to direct to `out`.
 #pragma once
 

@@ -50,6 +50,9 @@ Result<size_t> PixelReadback::start(const GlApi& gl, int width, int height) {
   gl.ReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);  // an offset into the buffer
   gl.BindBuffer(kPixelPackBuffer, 0);
   s.fence = gl.FenceSync(kSyncGpuCommandsComplete, 0);
+  // Submitted now, so that the GPU draws and copies while the caller goes on; unflushed, the commands
+  // could wait in the driver for the next frame's.
+  gl.Flush();
   s.width = width;
   s.height = height;
   s.busy = true;

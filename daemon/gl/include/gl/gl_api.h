@@ -33,6 +33,7 @@ namespace envmap::gl {
   X(void, PixelStorei, (GLenum, GLint))                                                                \
   X(void, ReadPixels, (GLint, GLint, GLsizei, GLsizei, GLenum, GLenum, void*))                         \
   X(void, Finish, (void))                                                                              \
+  X(void, Flush, (void))                                                                               \
   X(void, GenTextures, (GLsizei, GLuint*))                                                             \
   X(void, DeleteTextures, (GLsizei, const GLuint*))                                                    \
   X(void, BindTexture, (GLenum, GLuint))                                                               \
