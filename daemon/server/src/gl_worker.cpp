@@ -215,7 +215,8 @@ std::optional<JobOutcome> GlWorker::start_render(const RenderTask& task, const C
                .dequeued = dequeued,
                .start = Clock::now(),
                .uv_stage_ms = brought ? std::optional<double>(uvs->generate_ms) : std::nullopt,
-               .answer = answer};
+               .answer = answer,
+               .environment_generation = scene_.environment_generation()};
   if (deferred) {
     Result<gl::Renderer::FrameTicket> started = service_->start_frame(scene_, pose, frame);
     publish_counters();
@@ -256,7 +257,7 @@ JobOutcome GlWorker::render_failed(const Error& error) {
 
 JobOutcome GlWorker::frame_reply(InReadback& r) {
   FrameReplyInput in{
-      .task = r.task, .sequence = next_frame_sequence(), .environment_generation = scene_.environment_generation()};
+      .task = r.task, .sequence = next_frame_sequence(), .environment_generation = r.environment_generation};
   gl::FrameTimings timings = service_->last_timings();
   if (r.uv_stage_ms) timings.cpu_ms = *r.uv_stage_ms;  // made on the UV thread, before this frame's turn here
   // The queue is the wait for the GL thread, the UV thread's work aside.

@@ -137,6 +137,7 @@ class GlWorker {
     Clock::time_point dequeued, start;
     std::optional<double> uv_stage_ms;  // a buffer brought from the UV thread, and its time there
     RenderAnswer answer;
+    uint64_t environment_generation = 0;   // the one drawn (a camera frame may land before the readback)
     uint64_t start_ns = 0, finish_ns = 0;  // its two turns on the GL thread (one with direct readback)
   };
   // The render up to its readback: the outcome when it is answered at once, nullopt when it went
