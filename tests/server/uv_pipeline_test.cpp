@@ -191,6 +191,29 @@ TEST_P(UvPipeline, ABufferForAReplacedMirrorIsNotDrawn) {
   EXPECT_EQ(drawn, serial) << "the frame shows the mirror of its draw, not of its UV stage";
 }
 
+// A job that is not a render (here a select_scene) first reads back the frames left in readback, so
+// that no frame waits behind it; the frame shows the mirror it was drawn with.
+TEST_P(UvPipeline, ASceneChangeFinishesTheFramesInReadbackFirst) {
+  const RenderTask task = task_at(0.5f, 1);
+  const std::vector<uint8_t> expected = serial_frame(task_at(0.5f, 99));
+  ASSERT_FALSE(expected.empty());
+  std::vector<uint8_t> drawn;
+  size_t before = 0, after = 0;
+  std::optional<p::MessageError> selected;
+  gl_thread_.run_and_wait([&] {
+    const size_t answered = answered_.size();
+    render_into(task, std::nullopt, drawn);
+    before = answered_.size() - answered;
+    selected =
+        gl_->select(p::SelectScene{.object = p::UvSphereParams{.rings = 8, .segments = 12, .radius = 1.0f}}, nullptr);
+    after = answered_.size() - answered;
+  });
+  ASSERT_FALSE(selected) << selected->detail;
+  EXPECT_EQ(before, GetParam() == gl::ReadbackMode::PixelBuffer ? 0u : 1u) << "answered at once only when direct";
+  EXPECT_EQ(after, 1u) << "answered before the scene changed";
+  EXPECT_EQ(drawn, expected);
+}
+
 INSTANTIATE_TEST_SUITE_P(Readback, UvPipeline,
                          ::testing::Values(gl::ReadbackMode::Direct, gl::ReadbackMode::PixelBuffer),
                          [](const ::testing::TestParamInfo<gl::ReadbackMode>& mode) {

@@ -71,6 +71,7 @@ GlWorker::GlWorker(std::unique_ptr<RenderService> service, const GlWorkerOptions
 }
 
 Status GlWorker::load_scene(const std::optional<protocol::SelectScene>& configured) {
+  finish_readbacks();  // no frame waits behind a job that is not a render
   Status s = scene_.load_default();
   if (s && configured)
     if (auto err = scene_.select(*configured, nullptr, options_.limits)) s = Error{"[scene]: " + err->detail};
@@ -279,6 +280,7 @@ AtlasLayout GlWorker::atlas_layout() const {
 }
 
 JobOutcome GlWorker::get_atlas(const protocol::GetAtlas& request, uint64_t request_id, Reservation memfd) {
+  finish_readbacks();
   AtlasJob job{.request = request,
                .request_id = request_id,
                .limits = options_.limits,
@@ -291,6 +293,7 @@ JobOutcome GlWorker::get_atlas(const protocol::GetAtlas& request, uint64_t reque
 
 std::optional<protocol::MessageError> GlWorker::select(const protocol::SelectScene& request,
                                                        std::shared_ptr<const Mesh> uploaded) {
+  finish_readbacks();
   // The new scene's mirror and faces exist beside the old ones until the switch.
   const uint64_t mesh = uploaded ? mesh_bytes(*uploaded) : builtin_mesh_bytes(builtin_triangles(request.object));
   const uint64_t wanted = scene_bytes(mesh, static_cast<uint64_t>(options_.scene.face_size));
@@ -303,12 +306,14 @@ std::optional<protocol::MessageError> GlWorker::select(const protocol::SelectSce
 }
 
 std::optional<protocol::MessageError> GlWorker::set_environment(gl::CubeFaces faces) {
+  finish_readbacks();
   auto err = scene_.set_environment(std::move(faces));
   scene_changed();
   return err;
 }
 
 void GlWorker::camera_frame(kiosk::CameraFaceFeeder& camera) {
+  finish_readbacks();
   // The camera writes into a copy of the scene's faces, refreshed whenever something else (a
   // client's upload_environment, a reload) replaced the environment.
   if (camera_faces_generation_ != scene_.environment_generation()) {

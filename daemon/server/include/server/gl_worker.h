@@ -60,7 +60,8 @@ class GlWorker {
   // next render's job reads it after drawing its own frame, so that the GPU's copy of one frame runs
   // while the CPU submits the next; finish_readbacks() reads the rest (the GL thread's idle work,
   // job_thread.h). Answers come in the order the renders came, whichever way each was read back: an
-  // answer given at once (a failure, a direct readback) first finishes the frames in readback.
+  // answer given at once (a failure, a direct readback) first finishes the frames in readback. The
+  // other jobs below finish them first too, so no frame waits behind a scene change or a camera frame.
   using RenderAnswer = std::function<void(JobOutcome)>;
   void render(const RenderTask& task, const CancelToken& cancel, Reservation memfd, std::optional<RenderUvs> uvs,
               RenderAnswer answer);
