@@ -56,13 +56,19 @@ Pose pose_at(const Resolution& res) {
   return pose;
 }
 
-// The render grid and the serving measurement's in-process twin each draw on a renderer of their own
-// backend (RunOptions::backend, RunOptions::daemon_backend); one place makes it.
-Result<std::unique_ptr<gl::Renderer>> create_renderer(const std::string& backend) {
-  gl::RendererOptions ropts;
-  ropts.context.backend = backend;
-  return gl::Renderer::create(ropts);
+}  // namespace
+
+Result<std::unique_ptr<gl::Renderer>> scene_renderer(const gl::RendererOptions& options,
+                                                     const gl::Environment& environment,
+                                                     const gl::MirrorGeometry& mirror) {
+  Result<std::unique_ptr<gl::Renderer>> r = gl::Renderer::create(options);
+  if (!r) return r.error();
+  if (Status s = r.value()->set_environment(environment); !s) return s.error();
+  if (Status s = r.value()->set_mirror(mirror.mesh, mirror.transform); !s) return s.error();
+  return r;
 }
+
+namespace {
 
 std::optional<BoxProjection> box_for(const Scene& scene, bool box) {
   return box ? std::optional<BoxProjection>(room_box(scene.room)) : std::nullopt;
@@ -130,7 +136,9 @@ Status measure_cell(gl::Renderer& renderer, const GridSettings& g, const Pose& p
 Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& log) {
   const GridSettings& g = o.grid;
   const Scene scene = make_default_scene(g.face_size);
-  Result<std::unique_ptr<gl::Renderer>> created = create_renderer(o.backend);
+  gl::RendererOptions ropts;
+  ropts.context.backend = o.backend;
+  Result<std::unique_ptr<gl::Renderer>> created = gl::Renderer::create(ropts);
   if (!created) return created.error();
   gl::Renderer& renderer = *created.value();
   const std::string backend(renderer.context().backend_name());
@@ -462,13 +470,14 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
 
   // The in-process twin: the daemon's scene (the default room, the same sphere) and its frame options.
   const Scene scene = make_default_scene(g.face_size);
-  Result<std::unique_ptr<gl::Renderer>> created = create_renderer(o.daemon_backend);
-  if (!created) return created.error();
-  gl::Renderer& renderer = *created.value();
-  if (Status s = renderer.set_environment({render_cube_faces(scene, g.face_size), scene.room}); !s) return s;
   Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, g.daemon_triangles);
   if (!mirror) return mirror.error();
-  if (Status s = renderer.set_mirror(mirror->mesh, mirror->transform); !s) return s;
+  gl::RendererOptions twin;
+  twin.context.backend = o.daemon_backend;
+  Result<std::unique_ptr<gl::Renderer>> created =
+      scene_renderer(twin, {render_cube_faces(scene, g.face_size), scene.room}, mirror.value());
+  if (!created) return created.error();
+  gl::Renderer& renderer = *created.value();
   const std::string backend(renderer.context().backend_name());
 
   const Resolution sizes[] = {{512, 512}, {1920, 1080}};

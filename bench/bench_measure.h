@@ -8,6 +8,7 @@
 // Progress goes to the `log` stream (stderr); nothing here writes to stdout.
 #pragma once
 
+#include <memory>
 #include <ostream>
 #include <string>
 #include <string_view>
@@ -17,6 +18,7 @@
 #include "bench_grid.h"
 #include "common/result.h"
 #include "geometry/scene.h"
+#include "gl/renderer.h"
 
 namespace envmap::bench {
 
@@ -42,6 +44,13 @@ inline Pose jittered(const Pose& pose, int frame) {
   if (frame % 2 == 1) p.eye.x += kEyeJitter;
   return p;
 }
+
+// An in-process renderer of `options` holding `environment` and `mirror`: where the serving
+// measurement's twin, the skipped-work pairs (bench_skips.h) and the readback ways (bench_readback.h)
+// start from.
+Result<std::unique_ptr<gl::Renderer>> scene_renderer(const gl::RendererOptions& options,
+                                                     const gl::Environment& environment,
+                                                     const gl::MirrorGeometry& mirror);
 
 Status run_render_grid(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log);
 Status run_uvgen(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log);

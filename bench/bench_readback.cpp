@@ -26,20 +26,6 @@ constexpr Way kWays[] = {{"direct", gl::ReadbackMode::Direct, false},
                          {"pixel-buffer", gl::ReadbackMode::PixelBuffer, false},
                          {"pixel-buffer-overlapped", gl::ReadbackMode::PixelBuffer, true}};
 
-Result<std::unique_ptr<gl::Renderer>> renderer_for(const ReadbackOptions& o, gl::ReadbackMode mode,
-                                                   const Scene& scene) {
-  gl::RendererOptions ro;
-  ro.context.backend = o.backend;
-  ro.readback = mode;
-  Result<std::unique_ptr<gl::Renderer>> r = gl::Renderer::create(ro);
-  if (!r) return r.error();
-  Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, o.triangles);
-  if (!mirror) return mirror.error();
-  if (Status s = r.value()->set_environment({render_cube_faces(scene, kFaceSize), scene.room}); !s) return s.error();
-  if (Status s = r.value()->set_mirror(mirror->mesh, mirror->transform); !s) return s.error();
-  return r;
-}
-
 struct Samples {
   std::vector<double> period_ms;    // one finished frame to the next
   std::vector<double> readback_ms;  // the renderer's own (FrameTimings::readback_ms)
@@ -83,9 +69,15 @@ Status measure(gl::Renderer& r, const Way& way, const Pose& pose, int warmup, in
 Status run_readback(const ReadbackOptions& options, std::vector<CsvRow>& rows, std::ostream& out, std::ostream& log) {
   if (options.repetitions < 1 || options.warmup < 0) return Error{"readback: repetitions must be at least 1"};
   const Scene scene = make_default_scene(kFaceSize);
+  const gl::Environment environment{render_cube_faces(scene, kFaceSize), scene.room};
+  Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, options.triangles);
+  if (!mirror) return Error{"readback: " + mirror.error().message};
   std::vector<std::unique_ptr<gl::Renderer>> renderers;
   for (const Way& way : kWays) {
-    Result<std::unique_ptr<gl::Renderer>> r = renderer_for(options, way.mode, scene);
+    gl::RendererOptions ro;
+    ro.context.backend = options.backend;
+    ro.readback = way.mode;
+    Result<std::unique_ptr<gl::Renderer>> r = scene_renderer(ro, environment, mirror.value());
     if (!r) return Error{"readback: " + std::string(way.path) + ": " + r.error().message};
     renderers.push_back(std::move(r.value()));
   }

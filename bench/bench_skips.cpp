@@ -89,15 +89,13 @@ Status run_skips(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   // One renderer per state: each keeps its own UV buffer, so the off frames cannot hand a buffer to
   // the on frames (an unculled buffer serves a culled view, a buffer made for one eye the next frame).
   std::unique_ptr<gl::Renderer> renderers[2];
-  const gl::CubeFaces faces = render_cube_faces(scene, g.face_size);
+  const gl::Environment environment{render_cube_faces(scene, g.face_size), scene.room};
+  gl::RendererOptions ropts;
+  ropts.context.backend = o.backend;
   for (std::unique_ptr<gl::Renderer>& r : renderers) {
-    gl::RendererOptions ropts;
-    ropts.context.backend = o.backend;
-    Result<std::unique_ptr<gl::Renderer>> created = gl::Renderer::create(ropts);
+    Result<std::unique_ptr<gl::Renderer>> created = scene_renderer(ropts, environment, mirror.value());
     if (!created) return created.error();
     r = std::move(created.value());
-    if (Status s = r->set_environment({faces, scene.room}); !s) return s;
-    if (Status s = r->set_mirror(mirror->mesh, mirror->transform); !s) return s;
   }
 
   Image frame_image;

@@ -36,8 +36,10 @@ Expected<FrameImage> FrameImage::map_sealed_memfd(int raw_fd, uint64_t size) {
     return fail("the fd holds " + std::to_string(st.st_size) + " bytes, the frame announces " + std::to_string(size));
   }
   if (size == 0) return FrameImage{};  // mmap of 0 bytes is an error; an empty image needs no map
-  // The padding the daemon adds is at most an eighth (SPEC.md §6); a file much longer than the image
-  // is mapped only as far as the image, which needs no more address space than it must.
+  // The padding envmapd adds is at most an eighth (SPEC.md §6). A file up to a quarter longer is mapped
+  // whole (twice that, so a daemon that rounds a little differently still gets whole huge pages); a
+  // file longer still is mapped only as far as the image, so a peer cannot make this client reserve
+  // address space the image does not need.
   const uint64_t file = static_cast<uint64_t>(st.st_size);
   const uint64_t length = file - size <= size / 4 ? file : size;
   if (length > SIZE_MAX) return fail("image larger than the address space");

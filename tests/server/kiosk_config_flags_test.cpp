@@ -15,6 +15,7 @@
 #include <string>
 #include <type_traits>
 
+#include "gl/renderer.h"
 #include "kiosk/config.h"
 #include "kiosk/config_file.h"
 #include "kiosk/settings_table.h"
@@ -120,6 +121,20 @@ TEST(KioskConfigFlags, TheFilesReadbackModeReachesTheRendererUnlessTheFlagWasGiv
           file, [](std::string_view f) { return f == "--readback"; }, protocol::Limits::protocol_maximum(), from_flag)
           .ok());
   EXPECT_EQ(from_flag.render.readback, gl::ReadbackMode::Direct);
+
+  // The file's reader spells the names itself (kiosk does not depend on gl): every one of gl's must
+  // read, and reach the renderer as that mode.
+  for (gl::ReadbackMode mode : gl::kReadbackModes) {
+    kiosk::ConfigOverrides named;
+    ASSERT_TRUE(kiosk::add_override(named, "gl.readback=" + std::string(gl::readback_mode_name(mode))).ok());
+    kiosk::Config with_mode;
+    ASSERT_TRUE(kiosk::apply_overrides(with_mode, named).ok()) << gl::readback_mode_name(mode);
+    ServerConfig applied;
+    ASSERT_TRUE(apply_file_config(
+                    with_mode, [](std::string_view) { return false; }, protocol::Limits::protocol_maximum(), applied)
+                    .ok());
+    EXPECT_EQ(applied.render.readback, mode) << gl::readback_mode_name(mode);
+  }
 
   kiosk::ConfigOverrides bad;
   ASSERT_TRUE(kiosk::add_override(bad, "gl.readback=pbo").ok());

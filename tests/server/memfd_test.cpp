@@ -8,12 +8,15 @@
 
 #include <chrono>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <optional>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "text_file.h"
 
 namespace envmap::server {
 namespace {
@@ -112,13 +115,16 @@ TEST(Memfd, PadsToWholeHugePagesWhenThatAddsAtMostAnEighth) {
   EXPECT_EQ(padded_memfd_size(1920 * 1080 * 4, 0), size_t{1920 * 1080 * 4}) << "no huge pages: no padding";
   EXPECT_EQ(padded_memfd_size(0, kHuge), 0u);
   EXPECT_EQ(padded_memfd_size(SIZE_MAX - 5, kHuge), SIZE_MAX - 5) << "no overflow";
-  // This process's own choice is one of the two, whatever the machine's shmem_enabled says.
+  // This process's huge-page size, read here from sysfs apart from memfd.cpp's reading: 0 where
+  // shmem_enabled selects never or deny (or cannot be read), else the PMD size; and frames use it.
+  const std::string enabled = test::read_text_file("/sys/kernel/mm/transparent_hugepage/shmem_enabled");
+  const bool refused =
+      enabled.empty() || enabled.find("[never]") != std::string::npos || enabled.find("[deny]") != std::string::npos;
+  const size_t pmd = static_cast<size_t>(
+      std::strtoull(test::read_text_file("/sys/kernel/mm/transparent_hugepage/hpage_pmd_size").c_str(), nullptr, 10));
+  EXPECT_EQ(shmem_huge_page_size(), refused ? 0 : pmd) << enabled;
   const size_t frame = 1920 * 1080 * 4;
-  const size_t mine = frame_memfd_size(frame);
-  EXPECT_TRUE(mine == frame || mine == padded_memfd_size(frame, shmem_huge_page_size())) << mine;
-  if (shmem_huge_page_size() == 0) {
-    EXPECT_EQ(mine, frame);
-  }
+  EXPECT_EQ(frame_memfd_size(frame), padded_memfd_size(frame, refused ? 0 : pmd));
 }
 
 // The padding is the writer's and the file's, never the image's: bytes() is the image, the file is

@@ -1151,12 +1151,8 @@ class Client:
             raise UsageError(f"no render sent ahead has request id {request_id} (or its frame was taken)")
         answer = self._ahead[request_id]
         if answer is None:
-            try:
-                answer = self._read_answer(request_id)
-            except (OSError, EnvmapdError):
-                self.close()
-                raise
-        self._ahead.pop(request_id, None)
+            answer = self._read_answer(request_id)
+        del self._ahead[request_id]
         body, header, fd = self._checked(answer[0], answer[1], answer[2], MessageType.FRAME)
         return self._frame_of(body, header, fd)
 
@@ -1300,11 +1296,7 @@ class Client:
 
     def _call_with_fd(self, encode: Callable[[int], bytes], expected: int) -> Tuple[bytes, FrameHeader, Optional[int]]:
         request_id = self._send(encode)
-        try:
-            header, body, fd = self._read_answer(request_id)
-        except (OSError, EnvmapdError):
-            self.close()
-            raise
+        header, body, fd = self._read_answer(request_id)
         return self._checked(header, body, fd, expected)
 
     def _send(self, encode: Callable[[int], bytes]) -> int:
@@ -1325,18 +1317,22 @@ class Client:
     def _read_answer(self, request_id: int) -> Tuple[FrameHeader, bytes, Optional[int]]:
         """Reads until the answer to request_id, or an error for the connection (id 0), arrives. The
         answers to renders sent ahead are kept for take_frame, events by _read_frame; anything else
-        answers nobody waiting and is dropped."""
-        while True:
-            header, body, fd = self._read_frame()
-            if header.msg_type == MessageType.EVENT:
-                continue
-            if header.request_id == request_id or header.request_id == 0:
-                return header, body, fd
-            if header.request_id in self._ahead and self._ahead[header.request_id] is None:
-                self._ahead[header.request_id] = (header, body, fd)
-                continue
-            if fd is not None:
-                os.close(fd)
+        answers nobody waiting and is dropped. A failure to read closes the client."""
+        try:
+            while True:
+                header, body, fd = self._read_frame()
+                if header.msg_type == MessageType.EVENT:
+                    continue
+                if header.request_id == request_id or header.request_id == 0:
+                    return header, body, fd
+                if header.request_id in self._ahead and self._ahead[header.request_id] is None:
+                    self._ahead[header.request_id] = (header, body, fd)
+                    continue
+                if fd is not None:
+                    os.close(fd)
+        except (OSError, EnvmapdError):
+            self.close()
+            raise
 
     def _checked(self, header: FrameHeader, body: bytes, fd: Optional[int],
                  expected: int) -> Tuple[bytes, FrameHeader, Optional[int]]:

@@ -1,6 +1,5 @@
 #include "pixel_readback.h"
 
-#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -61,12 +60,6 @@ Result<size_t> PixelReadback::start(const GlApi& gl, int width, int height) {
     return st ? Error{"glFenceSync returned no fence"} : st.error();
   }
   return chosen;
-}
-
-bool PixelReadback::ready(const GlApi& gl, size_t slot) const {
-  const Slot& s = slots_.at(slot);
-  const GLenum r = gl.ClientWaitSync(s.fence, 0, 0);
-  return r == kAlreadySignaled || r == kConditionSatisfied || r == kWaitFailed;
 }
 
 Status PixelReadback::finish(const GlApi& gl, size_t slot, std::span<uint8_t> rgba) {
@@ -138,10 +131,6 @@ uint64_t PixelReadback::bytes() const {
   uint64_t total = 0;
   for (const Slot& s : slots_) total += s.capacity;
   return total;
-}
-
-size_t PixelReadback::busy() const {
-  return static_cast<size_t>(std::count_if(slots_.begin(), slots_.end(), [](const Slot& s) { return s.busy; }));
 }
 
 }  // namespace envmap::gl

@@ -21,8 +21,6 @@ class PixelReadback {
   // Reads the bound framebuffer's (0, 0, width, height) into a free buffer and fences it; returns
   // the buffer's slot, busy until finish() or release().
   Result<size_t> start(const GlApi& gl, int width, int height);
-  // Whether the slot's copy is done (no wait).
-  bool ready(const GlApi& gl, size_t slot) const;
   // Waits for the slot's copy, then copies it into `rgba` (width * height * 4 bytes, row 0 top) and
   // frees the slot. The rows are reversed in that copy, so no pack extension is needed.
   Status finish(const GlApi& gl, size_t slot, std::span<uint8_t> rgba);
@@ -33,7 +31,6 @@ class PixelReadback {
   void forget() { slots_.clear(); }
 
   uint64_t bytes() const;  // the buffers' storage, busy or kept
-  size_t busy() const;
 
  private:
   struct Slot {

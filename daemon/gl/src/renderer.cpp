@@ -49,6 +49,9 @@ void delete_buffer(const GlApi& gl, GLuint& b) {
   b = 0;
 }
 
+// The bytes of a pose's RGBA frame.
+size_t rgba_bytes(const Pose& pose) { return static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4; }
+
 // Software rasterisers draw on the CPU, into memory the readback copies from: there is no transfer
 // to overlap, and a pixel buffer adds a copy (envmap-bench --readback).
 bool software_rasteriser(const GlCaps& caps) {
@@ -91,7 +94,7 @@ std::string_view readback_mode_name(ReadbackMode mode) {
 }
 
 std::optional<ReadbackMode> parse_readback_mode(std::string_view name) {
-  for (ReadbackMode m : {ReadbackMode::Auto, ReadbackMode::Direct, ReadbackMode::PixelBuffer})
+  for (ReadbackMode m : kReadbackModes)
     if (name == readback_mode_name(m)) return m;
   return std::nullopt;
 }
@@ -313,7 +316,7 @@ Status Renderer::check_frame(const Pose& pose, const FrameOptions& frame, size_t
   if (frame.mode == RenderMode::Raytrace) return Error{"raytrace is the CPU reference: render it with raytracer.h"};
   if (!has_environment_ || !has_mirror_) return Error{"render needs an environment and a mirror first"};
   if (Status s = validate_pose(pose); !s) return s;
-  const size_t wanted = static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4;
+  const size_t wanted = rgba_bytes(pose);
   if (destination_bytes != wanted)
     return Error{"render_into: the destination holds " + std::to_string(destination_bytes) + " bytes, a " +
                  std::to_string(pose.width) + "x" + std::to_string(pose.height) + " RGBA frame needs " +
@@ -363,8 +366,7 @@ Status Renderer::draw_and_read(const Pose& pose, const FrameOptions& frame, std:
 
 Result<Renderer::FrameTicket> Renderer::start_frame(const Pose& pose, const FrameOptions& frame) {
   if (!deferred_readback_) return Error{"start_frame needs pixel-buffer readback (RendererOptions::readback)"};
-  if (Status s = check_frame(pose, frame, static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4); !s)
-    return s.error();
+  if (Status s = check_frame(pose, frame, rgba_bytes(pose)); !s) return s.error();
   size_t slot = 0;
   Status started = with_rebuilds([&] {
     if (Status s = draw_frame(pose, frame); !s) return s;
@@ -393,9 +395,8 @@ Status Renderer::finish_frame(FrameTicket ticket, std::span<uint8_t> rgba) {
   if (it == started_.end()) return Error{"finish_frame: no frame in readback has ticket " + std::to_string(ticket.id)};
   StartedFrame f = *it;
   started_.erase(it);
-  const size_t wanted = static_cast<size_t>(f.pose.width) * static_cast<size_t>(f.pose.height) * 4;
   if (Status s = context_->make_current(); !s) return s;
-  if (rgba.size() != wanted) {
+  if (rgba.size() != rgba_bytes(f.pose)) {
     if (f.rebuild == rebuilds_) gpu_->readback.release(context_->gl(), f.slot);
     return check_frame(f.pose, f.frame, rgba.size());
   }

@@ -25,7 +25,7 @@ namespace {
 // so one 8192x8192 request does not keep 256 MiB for good.
 constexpr size_t kKeptFrameBytes = size_t{16} << 20;
 
-uint64_t ns_between(GlWorker::Clock::time_point a, GlWorker::Clock::time_point b) {
+uint64_t ns_between(Clock::time_point a, Clock::time_point b) {
   return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count());
 }
 uint64_t ms_to_ns(double ms) { return ms > 0.0 ? static_cast<uint64_t>(std::llround(ms * 1e6)) : 0; }

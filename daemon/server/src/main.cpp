@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "common/log.h"
 #include "io/tone_map.h"
@@ -170,11 +171,14 @@ int main(int argc, char** argv) {
                "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render "
                "may ask for bilinear)");
   std::string readback = std::string(envmap::gl::readback_mode_name(config.render.readback));
+  std::vector<std::string> readback_names;
+  for (envmap::gl::ReadbackMode mode : envmap::gl::kReadbackModes)
+    readback_names.emplace_back(envmap::gl::readback_mode_name(mode));
   app.add_option("--readback", readback,
                  "how frames leave the GPU: pixel-buffer (the copy runs while the next frame draws; GLES 3 or GL 3.2), "
                  "direct (glReadPixels after the draw), auto (pixel-buffer on a GPU, direct on software rasterisers "
                  "such as llvmpipe, where a pixel buffer only adds a copy)")
-      ->check(CLI::IsMember({"auto", "direct", "pixel-buffer"}))
+      ->check(CLI::IsMember(readback_names))
       ->capture_default_str();
   // The settings the configuration file has too, with its bounds (kiosk/settings_table.h).
 #define ENVMAP_SETTING_OPTION(flag, section, key, file_member, server_member, lo, hi, help) \

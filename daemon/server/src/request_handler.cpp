@@ -293,9 +293,10 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
                                      std::to_string(frame_bytes) + " bytes, more than max_frame_bytes = " +
                                      std::to_string(config_.limits.max_frame_bytes) + "; ask for png or memfd");
   // A frame whose memfd alone is larger than a connection may have in flight can never be sent.
-  if (m.delivery == protocol::Delivery::Memfd && memfd_frame_bytes(m) > config_.max_memfd_bytes)
+  if (const uint64_t memfd = m.delivery == protocol::Delivery::Memfd ? memfd_frame_bytes(m) : 0;
+      memfd > config_.max_memfd_bytes)
     return transport_.send_error(s, id, ErrorCode::LimitExceeded, type,
-                                 "a " + format_bytes(memfd_frame_bytes(m)) +
+                                 "a " + format_bytes(memfd) +
                                      " memfd frame is more than a connection may have in flight (max_memfd_bytes = " +
                                      format_bytes(config_.max_memfd_bytes) + ")");
   if (std::optional<std::string> refused = trace_rays_refusal(m))

@@ -48,6 +48,7 @@ enum class ReadbackMode {
   // Renderer::create.
   PixelBuffer,
 };
+inline constexpr ReadbackMode kReadbackModes[] = {ReadbackMode::Auto, ReadbackMode::Direct, ReadbackMode::PixelBuffer};
 std::string_view readback_mode_name(ReadbackMode mode);  // "auto", "direct", "pixel-buffer"
 std::optional<ReadbackMode> parse_readback_mode(std::string_view name);
 

@@ -64,7 +64,6 @@ class RenderService {
                                                 const gl::FrameOptions& frame);
   // Keeps the finished frame's timings (last_timings) when it succeeds.
   Status finish_frame(gl::Renderer::FrameTicket ticket, std::span<uint8_t> rgba);
-  void drop_frame(gl::Renderer::FrameTicket ticket) { renderer_->drop_frame(ticket); }
   uint64_t readback_bytes() const { return renderer_ ? renderer_->readback_bytes() : 0; }
 
   // A writable memfd of `size` bytes to render a memfd frame into, usually prepared ahead of time.
