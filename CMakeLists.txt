@@ -9,6 +9,18 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
 
+# A compiler cache when one is installed (Debian's ccache): rebuilds of unchanged translation units
+# cost a hash. The cache lives outside the tree (ccache's default, ~/.cache/ccache, or CCACHE_DIR),
+# so a fresh clone on the same machine reuses it. ENVMAP_CCACHE=OFF builds without it.
+option(ENVMAP_CCACHE "Compile through ccache when it is installed" ON)
+if(ENVMAP_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(ENVMAP_CCACHE_PROGRAM ccache)
+  if(ENVMAP_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER "${ENVMAP_CCACHE_PROGRAM}")
+    set(CMAKE_C_COMPILER_LAUNCHER "${ENVMAP_CCACHE_PROGRAM}")
+  endif()
+endif()
+
 option(ENVMAP_WERROR "Treat compiler warnings as errors (CI builds)" OFF)
 option(ENVMAP_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(ENVMAP_BUILD_BENCH "Build the Google Benchmark programs" ON)
