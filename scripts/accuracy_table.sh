@@ -1,22 +1,21 @@
 #!/usr/bin/env bash
-# The accuracy tables of the accuracy issue: PSNR of cubemap-pixel, atlas-proj and atlas-proj with
-# error-bounded refinement (--max-direction-error T) at four poses of the built-in scene (the default
-# 4000-triangle sphere, 512x512), as markdown, from envmap-render's report line and UV summary.
+# The accuracy tables (docs/accuracy.md): PSNR of every GL mode that maps the environment, under each
+# quality preset (gl/quality_preset.h), at four poses of the built-in scene (the default
+# 4000-triangle sphere, 512x512), against the converged reference: the ray tracer at REF_SAMPLES x
+# REF_SAMPLES rays per pixel (default 8, envmap-render's default). Markdown on stdout.
 #
-#   scripts/accuracy_table.sh [ENVMAP_RENDER]   (default build-ci/daemon/tools/envmap-render)
+#   scripts/accuracy_table.sh [ENVMAP_RENDER]   (default build/daemon/tools/envmap-render)
 #
-# Table 1: box projection off, against the distant-environment reference (psnr_distant_db: the
-# interpolation error alone, what refinement can reduce). Table 2: box projection on, against the real
-# room (psnr_db: box projection's target). Both PSNRs are printed in both; "vs cubemap-pixel" is the
-# table's target PSNR minus cubemap-pixel's at the same pose. Triangles out and UV generation time
-# come from the UV summary (the CPU generator, one thread, no frustum culling); frame ms is the one
-# Renderer::render() call (a first frame: UV generation, draw, read-back). REF_SAMPLES=N traces both
-# references with N x N rays per pixel (envmap-render --reference-samples; default 1, which samples
-# the walls at the pixel centres as the rasteriser does).
+# Table 1: each preset and mode, the mirror's pixels (the object mask eroded by one pixel) and the
+# whole frame against the real room traced at REF_SAMPLES, and the whole frame against a one-ray
+# trace (the column named for it: a one-ray reference is itself aliased, so it flatters aliased
+# frames). Table 2: the reference's convergence: the same frames against 4x4 and 8x8 traces. Table
+# 3: refinement alone (box projection on, 2x2 samples), the bound swept, with the UV buffer's size
+# from the UV summary. Times are envmap-bench's business (docs/benchmarks.md), not this table's.
 set -euo pipefail
 
-RENDER=${1:-build-ci/daemon/tools/envmap-render}
-REF_SAMPLES=${REF_SAMPLES:-1}
+RENDER=${1:-build/daemon/tools/envmap-render}
+REF_SAMPLES=${REF_SAMPLES:-8}
 [ -x "$RENDER" ] || { echo "accuracy_table.sh: no envmap-render at $RENDER (build it first)" >&2; exit 2; }
 
 # The poses. The mirror is make_default_scene's unit sphere at the origin (scene.h); the default eye
@@ -51,58 +50,83 @@ pose_args() {
   }'
 }
 
-# One render: prints "psnr_distant psnr_room triangles_out uv_ms frame_ms".
-measure() {
+# One render: prints the report line and the UV summary's "triangles out".
+run_render() {
   local out err
   err=$(mktemp)
-  out=$("$RENDER" --size 512 --sphere-triangles 4000 --reference-samples "$REF_SAMPLES" "$@" 2>"$err") || {
+  out=$("$RENDER" --size 512 --sphere-triangles 4000 "$@" 2>"$err") || {
     echo "accuracy_table.sh: envmap-render $* failed:" >&2
     cat "$err" >&2
     rm -f "$err"
     exit 1
   }
   rm -f "$err"
-  local line
-  line=$(grep '^mode=' <<<"$out")
-  key() { sed -n "s/.* $1=\([^ ]*\).*/\1/p" <<<"$line"; }
-  printf '%s %s %s %s %s\n' "$(key psnr_distant_db)" "$(key psnr_db)" \
-    "$(sed -n 's/^  triangles out *\([0-9]*\)$/\1/p' <<<"$out")" \
-    "$(sed -n 's/^uv generation: \([0-9.]*\) ms$/\1/p' <<<"$out")" "$(key frame_ms)"
+  printf '%s\n' "$(grep '^mode=' <<<"$out") triangles_out=$(sed -n 's/^  triangles out *\([0-9]*\)$/\1/p' <<<"$out")"
 }
+key() { sed -n "s/.* $1=\([^ ]*\).*/\1/p" <<<"$2"; }
 
-VARIANTS=("cubemap-pixel" "atlas-proj" "atlas-proj 1" "atlas-proj 0.5" "atlas-proj 0.25" "atlas-proj 0.1" "atlas-proj 0.05")
+MODES=(atlas-proj atlas cubemap-pixel cubemap-vertex)
+PRESETS=(fast balanced reference)
 
-# table <box: 0|1> <title>
-table() {
-  local box=$1
-  echo "### $2"
+presets_table() {
+  echo "### Presets against the converged reference (${REF_SAMPLES}x${REF_SAMPLES} rays per pixel)"
   echo
-  echo "| pose | mode | max direction error (texels) | PSNR distant (dB) | PSNR real room (dB) | vs cubemap-pixel (dB) | triangles out | UV generation (ms) | frame (ms) |"
-  echo "|---|---|---|---|---|---|---|---|---|"
-  local pose variant mode t baseline
+  echo "| pose | mode | preset | mirror (dB) | whole frame (dB) | whole frame vs one ray (dB) | max abs, mirror |"
+  echo "|---|---|---|---:|---:|---:|---:|"
+  local pose mode preset line one
   for pose in "${POSE_NAMES[@]}"; do
     read -r -a args <<<"$(pose_args "$pose")"
-    baseline=
-    for variant in "${VARIANTS[@]}"; do
-      read -r mode t <<<"$variant"
-      local extra=(--mode "$mode")
-      [ -n "${t:-}" ] && extra+=(--max-direction-error "$t")
-      [ "$box" = 1 ] && extra+=(--box)
-      local distant room tris uv_ms frame_ms target
-      read -r distant room tris uv_ms frame_ms <<<"$(measure "${args[@]}" "${extra[@]}")"
-      if [ "$box" = 1 ]; then target=$room; else target=$distant; fi
-      [ -z "$baseline" ] && baseline=$target
-      local delta
-      delta=$(awk -v a="$target" -v b="$baseline" 'BEGIN { printf "%+.2f", a - b }')
-      echo "| $pose | $mode | ${t:-off} | $distant | $room | $delta | $tris | $uv_ms | $frame_ms |"
+    for mode in "${MODES[@]}"; do
+      for preset in "${PRESETS[@]}"; do
+        line=$(run_render "${args[@]}" --mode "$mode" --quality "$preset" --reference-samples "$REF_SAMPLES")
+        one=$(run_render "${args[@]}" --mode "$mode" --quality "$preset" --reference-samples 1)
+        echo "| $pose | $mode | $preset | $(key psnr_db "$line") | $(key psnr_frame_db "$line") | $(key psnr_frame_db "$one") | $(key max_abs "$line") |"
+      done
     done
   done
   echo
 }
 
-echo "envmap-render: 512x512, 4000-triangle sphere, face size 256, reference samples ${REF_SAMPLES}x${REF_SAMPLES}"
+convergence_table() {
+  echo "### The reference's convergence: atlas-proj against traces at 4x4 and 8x8 rays per pixel"
+  echo
+  echo "| pose | preset | mirror, 4x4 (dB) | mirror, 8x8 (dB) | difference | whole frame, 4x4 (dB) | whole frame, 8x8 (dB) | difference |"
+  echo "|---|---|---:|---:|---:|---:|---:|---:|"
+  local pose preset four eight
+  for pose in "${POSE_NAMES[@]}"; do
+    read -r -a args <<<"$(pose_args "$pose")"
+    for preset in "${PRESETS[@]}"; do
+      four=$(run_render "${args[@]}" --mode atlas-proj --quality "$preset" --reference-samples 4)
+      eight=$(run_render "${args[@]}" --mode atlas-proj --quality "$preset" --reference-samples 8)
+      awk -v pose="$pose" -v preset="$preset" -v m4="$(key psnr_db "$four")" -v m8="$(key psnr_db "$eight")" \
+        -v f4="$(key psnr_frame_db "$four")" -v f8="$(key psnr_frame_db "$eight")" \
+        'BEGIN { printf "| %s | %s | %s | %s | %+.2f | %s | %s | %+.2f |\n", pose, preset, m4, m8, m8 - m4, f4, f8, f8 - f4 }'
+    done
+  done
+  echo
+}
+
+refinement_table() {
+  echo "### Refinement alone: atlas-proj, box projection on, 2x2 samples, against the converged reference"
+  echo
+  echo "| pose | max direction error (texels) | mirror (dB) | whole frame (dB) | triangles out |"
+  echo "|---|---|---:|---:|---:|"
+  local pose t line
+  for pose in "${POSE_NAMES[@]}"; do
+    read -r -a args <<<"$(pose_args "$pose")"
+    for t in 0 1 0.5 0.25 0.1 0.05; do
+      line=$(run_render "${args[@]}" --mode atlas-proj --box --samples 2 --max-direction-error "$t" \
+        --reference-samples "$REF_SAMPLES")
+      echo "| $pose | $t | $(key psnr_db "$line") | $(key psnr_frame_db "$line") | $(key triangles_out "$line") |"
+    done
+  done
+  echo
+}
+
+echo "envmap-render $("$RENDER" --version | sed 's/^envmap-render //'): 512x512, 4000-triangle sphere, face size 256, $(date -u +%Y-%m-%d), commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), $(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores"
 echo
 for pose in "${POSE_NAMES[@]}"; do echo "- $pose: $(pose_args "$pose")"; done
 echo
-table 0 "Box projection off, against the distant environment (target: PSNR distant)"
-table 1 "Box projection on, against the real room (target: PSNR real room)"
+presets_table
+convergence_table
+refinement_table

@@ -55,7 +55,7 @@ target_compile_definitions(envmapd_backend_fallback_test PRIVATE ENVMAPD_BINARY=
                            ENVMAPCTL_BINARY="$<TARGET_FILE:envmapctl>")
 add_dependencies(envmapd_backend_fallback_test envmapd envmapctl)
 envmap_add_test_dir(gl envmap::gl)
-envmap_add_test_dir(tools envmap::gl)
+envmap_add_test_dir(tools envmap::render_command envmap::gl)
 # The envmap-render suite runs the tool itself.
 target_compile_definitions(envmap_render_test PRIVATE ENVMAP_RENDER_BINARY="$<TARGET_FILE:envmap-render>")
 add_dependencies(envmap_render_test envmap-render)

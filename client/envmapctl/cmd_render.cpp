@@ -5,6 +5,7 @@
 #include "cli.h"
 #include "file_io.h"
 #include "memfd_release.h"
+#include "preset_options.h"
 #include "subcommand.h"
 
 namespace envmapctl {
@@ -33,6 +34,10 @@ struct RenderArgs {
   std::string filter = "default";
   uint32_t reference_samples = 0;
   bool exact_pose = false;
+  // Version 4's preset, projection and samples; none given: no preset fields, the daemon's settings.
+  std::string quality = "default";
+  std::string projection = "default";
+  uint32_t samples = 0;
 };
 
 const std::map<std::string, p::TextureFilter> kFilters = {{"default", p::TextureFilter::Default},
@@ -52,6 +57,14 @@ std::optional<p::RenderQuality> quality_of(const RenderArgs& args) {
   return q;
 }
 
+// A preset only when one of its fields was asked for, as quality_of.
+std::optional<p::RenderPresetQuality> preset_of(const RenderArgs& args) {
+  if (args.quality == "default" && args.projection == "default" && args.samples == 0) return std::nullopt;
+  return p::RenderPresetQuality{.preset = kQualityPresets.at(args.quality),
+                                .projection = kProjections.at(args.projection),
+                                .samples_per_axis = args.samples};
+}
+
 int run_render(envmapd::Client& client, const RenderArgs& args) {
   const p::Render request{.eye = vec3_of(args.eye),
                           .target = vec3_of(args.target),
@@ -63,7 +76,8 @@ int run_render(envmapd::Client& client, const RenderArgs& args) {
                           .box_projection = args.box_projection,
                           .format = args.raw ? p::ImageFormat::RawRgba8 : p::ImageFormat::Png,
                           .delivery = args.memfd ? p::Delivery::Memfd : p::Delivery::Inline,
-                          .quality = quality_of(args)};
+                          .quality = quality_of(args),
+                          .preset_quality = preset_of(args)};
   envmapd::Expected<envmapd::Frame> frame = client.render(request);
   if (!frame) return report(frame.error());
   std::string why;
@@ -104,6 +118,10 @@ void add_render_command(CLI::App& app, Action& action) {
       ->check(CLI::Range(1u, p::kMaxReferenceSamples));
   cmd->add_flag("--exact-pose", args->exact_pose,
                 "draw this pose even where it is the kiosk's default pose (no preset substitution)");
+  // Version 4.
+  add_preset_options(*cmd, args->quality, args->projection);
+  cmd->add_option("--samples", args->samples, "GL modes: N x N samples per pixel (1..4; default: the preset's)")
+      ->check(CLI::Range(1u, p::kMaxSamplesPerAxis));
 }
 
 }  // namespace envmapctl

@@ -3,6 +3,7 @@
 
 #include "cli.h"
 #include "file_io.h"
+#include "preset_options.h"
 #include "subcommand.h"
 #include "uv_export.h"
 
@@ -27,6 +28,8 @@ struct UvsArgs {
   uint32_t face_size = 512;
   uint32_t gutter = 2;
   std::optional<float> max_direction_error;  // version 3; none: the daemon's setting
+  std::string quality = "default";           // version 4
+  std::string projection = "default";
 };
 
 template <class T>
@@ -37,17 +40,23 @@ std::vector<std::string> keys(const std::map<std::string, T>& m) {
 }
 
 int run_uvs(envmapd::Client& client, const UvsArgs& args) {
-  const p::GetUvs request{.eye = vec3_of(args.eye),
-                          .cull_backfaces = !args.no_cull,
-                          .object_transform = p::Mat4f::translation(vec3_of(args.translate)),
-                          .uv_kind = kKinds.at(args.kind),
-                          .atlas_layout = kLayouts.at(args.layout),
-                          .face_size = args.face_size,
-                          .gutter = args.gutter,
-                          .quality = args.max_direction_error ? std::optional<p::UvQuality>(p::UvQuality{
-                                                                    .flags = p::kQualityDirectionErrorSet,
-                                                                    .max_direction_error = *args.max_direction_error})
-                                                              : std::nullopt};
+  const p::GetUvs request{
+      .eye = vec3_of(args.eye),
+      .cull_backfaces = !args.no_cull,
+      .object_transform = p::Mat4f::translation(vec3_of(args.translate)),
+      .uv_kind = kKinds.at(args.kind),
+      .atlas_layout = kLayouts.at(args.layout),
+      .face_size = args.face_size,
+      .gutter = args.gutter,
+      .quality = args.max_direction_error
+                     ? std::optional<p::UvQuality>(p::UvQuality{.flags = p::kQualityDirectionErrorSet,
+                                                                .max_direction_error = *args.max_direction_error})
+                     : std::nullopt,
+      .preset_quality =
+          args.quality == "default" && args.projection == "default"
+              ? std::nullopt
+              : std::optional<p::UvPresetQuality>(p::UvPresetQuality{.preset = kQualityPresets.at(args.quality),
+                                                                     .projection = kProjections.at(args.projection)})};
   envmapd::Expected<p::UvBufferReply> uvs = client.get_uvs(request);
   if (!uvs) return report(uvs.error());
   std::string why;
@@ -88,6 +97,7 @@ void add_uvs_command(CLI::App& app, Action& action) {
                   "refine the buffer to this error, texels of a face (0: off; default: the daemon's setting; protocol "
                   "version 3)")
       ->check(CLI::Range(0.0f, p::kMaxDirectionErrorTexels));
+  add_preset_options(*cmd, args->quality, args->projection);
 }
 
 }  // namespace envmapctl

@@ -191,17 +191,20 @@ struct Client::Impl {
   std::optional<Error> needs_version_2(std::string_view what) const { return needs_version(2, what); }
 
   // render and get_uvs in the session's layout (SPEC.md §5.6, §5.8): version 3 always carries the
-  // quality (the daemon's settings when the caller set none); older versions cannot carry one.
-  template <class Request, class Quality>
+  // quality, version 4 also the preset (the daemon's settings when the caller set none); older
+  // versions cannot carry them.
+  template <class Request, class Quality, class Preset>
   std::optional<Error> fit_quality(Request& request, std::string_view what) const {
-    const bool v3 = hello && hello->version >= 3;
-    if (!v3 && request.quality) return needs_version(3, what);
-    if (v3 && !request.quality) request.quality = Quality{};
+    const uint32_t version = hello ? hello->version : 0;
+    if (version < 3 && request.quality) return needs_version(3, what);
+    if (version < 4 && request.preset_quality) return needs_version(4, std::string(what) + " preset");
+    if (version >= 3 && !request.quality) request.quality = Quality{};
+    if (version >= 4 && !request.preset_quality) request.preset_quality = Preset{};
     return std::nullopt;
   }
 
   std::optional<Error> fit_render(p::Render& request) const {
-    return fit_quality<p::Render, p::RenderQuality>(request, "render with a quality");
+    return fit_quality<p::Render, p::RenderQuality, p::RenderPresetQuality>(request, "render with a quality");
   }
 
   // A reply that carries an image (frame, atlas): its fields, and the image inline or mapped from its
@@ -350,7 +353,8 @@ Expected<Frame> Client::take_frame(uint64_t request_id) {
 
 Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& uvs) {
   p::GetUvs request = uvs;
-  if (std::optional<Error> refused = impl_->fit_quality<p::GetUvs, p::UvQuality>(request, "get_uvs with a quality"))
+  if (std::optional<Error> refused =
+          impl_->fit_quality<p::GetUvs, p::UvQuality, p::UvPresetQuality>(request, "get_uvs with a quality"))
     return *refused;
   return impl_->expect<p::UvBufferReply>(impl_->call(request));
 }

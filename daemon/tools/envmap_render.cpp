@@ -1,6 +1,6 @@
 // envmap-render: renders the built-in scene (scene.h) for a mode, pose and size to a PNG, prints its
 // error against the two ray-traced references, the real room and the distant environment
-// (gl::run_render_command), then a summary of the UV buffer the CPU generator makes for the same pose
+// (tools::run_render_command), then a summary of the UV buffer the CPU generator makes for the same pose
 // and mirror mesh, with its direction error at random points (direction_error.h).
 //
 // Exit codes: 0 success; 1 a runtime failure (no GL context, a file that cannot be written, an eye
@@ -47,10 +47,11 @@
 #include "geometry/uv_generator.h"
 #include "gl/atlas_image.h"
 #include "gl/context.h"
-#include "gl/render_cli.h"
+#include "gl/quality_preset.h"
 #include "gl/render_mode.h"
 #include "gl/renderer.h"
 #include "io/environment_source.h"
+#include "render_command.h"
 
 namespace {
 
@@ -251,7 +252,7 @@ void print_uv_summary(std::ostream& out, const UvSummary& summary, const UvSumma
 
 int run(int argc, char** argv) {
   const Pose default_pose;
-  gl::RenderCommand command;  // its defaults are the tool's
+  tools::RenderCommand command;  // its defaults are the tool's
 
   std::vector<std::string> mode_names;
   for (gl::RenderMode m : gl::kAllRenderModes) mode_names.emplace_back(gl::mode_name(m));
@@ -285,9 +286,23 @@ int run(int argc, char** argv) {
   app.add_option("--mode", mode, "Render mode")->check(CLI::IsMember(mode_names));
   app.add_option("--backend", command.backend, "GL context backend (GL modes only)")
       ->check(CLI::IsMember(backend_choices));
-  app.add_flag("--box", command.box_projection,
-               "Box projection (parallax correction) for the room: atlas, atlas-proj, cubemap-pixel; raytrace\n"
-               "has real parallax anyway");
+  std::vector<std::string> preset_names;
+  for (gl::QualityPreset p : gl::kQualityPresets) preset_names.emplace_back(gl::quality_preset_name(p));
+  std::string quality(gl::quality_preset_name(gl::kDefaultQualityPreset));
+  app.add_option("--quality", quality,
+                 "Quality preset (gl/quality_preset.h): fast, balanced or reference; --samples,\n"
+                 "--max-direction-error and --box/--no-box override its values")
+      ->check(CLI::IsMember(preset_names));
+  CLI::Option* box_opt =
+      app.add_flag("--box", command.box_projection,
+                   "Box projection (parallax correction) for the room: atlas, atlas-proj, cubemap-vertex,\n"
+                   "cubemap-pixel; raytrace has real parallax anyway (default: the preset's)");
+  bool no_box = false;
+  app.add_flag("--no-box", no_box, "No box projection, whatever the preset")->excludes(box_opt);
+  app.add_option("--samples", command.samples_per_axis,
+                 "GL modes: N x N samples per pixel, resolved by their mean (default: the preset's)")
+      ->type_name("N")
+      ->check(CLI::Range(1, gl::kMaxFrameSamplesPerAxis));
   CLI::Option* size_opt = app.add_option("--size", size, "Image size, N (square) or WxH; sets --width and --height")
                               ->type_name("N|WxH")
                               ->check(size_validator());
@@ -386,6 +401,16 @@ int run(int argc, char** argv) {
   if (command.box_projection && render_mode != gl::RenderMode::Raytrace &&
       !gl::mode_supports_box_projection(render_mode))
     return usage_error("--box does not apply to mode " + mode);
+  // The preset's values for the knobs not set on their own. The scene is always the room the
+  // environment is captured in, so a preset with box projection in rooms has it here; a mode
+  // without box projection (spheremap) or the trace (real parallax) goes without.
+  const gl::QualityKnobs knobs = gl::quality_knobs(gl::parse_quality_preset(quality).value());
+  const bool gl_mode = render_mode != gl::RenderMode::Raytrace;
+  if (app.count("--samples") == 0) command.samples_per_axis = gl_mode ? knobs.samples_per_axis : 1;
+  if (app.count("--max-direction-error") == 0 && gl::mode_uses_uv_buffer(render_mode))
+    command.max_direction_error = knobs.max_direction_error;
+  if (app.count("--box") == 0 && !no_box)
+    command.box_projection = knobs.box_projection_in_rooms && gl_mode && gl::mode_supports_box_projection(render_mode);
 
   if (!env_faces.empty()) {
     io::EnvironmentSource source;
@@ -424,7 +449,7 @@ int run(int argc, char** argv) {
   if (Status s = uv.layout.validate(); !s) return usage_error("bad atlas layout: " + s.error().message);
 
   // The render and its error (one line), then the UV summary.
-  if (Status s = gl::run_render_command(command, std::cout); !s) {
+  if (Status s = tools::run_render_command(command, std::cout); !s) {
     std::cerr << "envmap-render: " << s.error().message << "\n";
     return kExitRuntime;
   }

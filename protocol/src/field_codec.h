@@ -23,6 +23,8 @@ constexpr uint32_t enum_value_count(Delivery) { return kDeliveryCount; }
 constexpr uint32_t enum_value_count(UvKind) { return kUvKindCount; }
 constexpr uint32_t enum_value_count(AtlasLayout) { return kAtlasLayoutCount; }
 constexpr uint32_t enum_value_count(TextureFilter) { return kTextureFilterCount; }
+constexpr uint32_t enum_value_count(QualityPreset) { return kQualityPresetCount; }
+constexpr uint32_t enum_value_count(Projection) { return kProjectionCount; }
 constexpr uint32_t enum_value_count(EventKind) { return kEventKindCount; }
 constexpr uint32_t enum_value_count(ObjectKind) { return kObjectKindCount; }
 constexpr uint32_t enum_value_count(RoomKind) { return kRoomKindCount; }

@@ -14,7 +14,8 @@
 // the atlas size): the encoder fills Derived from the message (derive), and the decoder reads it
 // there for the message's own parser to check and use. A field with `since` N > 0 is in the layout
 // only from version N: encoded when the message holds it (has), decoded on a connection of version
-// N or later (open makes room for it first). Each message has at most one such version step.
+// N or later (open makes room for it first). A message has at most two such version steps, each an
+// optional member (OptionalStep, OptionalSteps).
 #pragma once
 
 #include <array>
@@ -48,8 +49,9 @@ constexpr Field<kType, Get> field(std::string_view name, uint32_t since, Get get
 #define ENVMAP_DERIVED(type, name, member)                               \
   ::envmap::protocol::detail::field<::envmap::protocol::WireType::type>( \
       name, 0, []([[maybe_unused]] auto& m, auto& d) -> auto& { return d.member; })
-#define ENVMAP_RESERVED(name) \
-  ::envmap::protocol::detail::field<::envmap::protocol::WireType::Reserved>(name, 0, [](auto&, auto&) {})
+#define ENVMAP_RESERVED(name) ENVMAP_RESERVED_SINCE(0, name)
+#define ENVMAP_RESERVED_SINCE(since, name) \
+  ::envmap::protocol::detail::field<::envmap::protocol::WireType::Reserved>(name, since, [](auto&, auto&) {})
 
 // The version step and the derived values, in parts a schema inherits. OneLayout: every version lays
 // the message out alike.
@@ -72,6 +74,24 @@ struct OptionalStep {
   template <class M>
   static void open(M& m, uint32_t) {
     if (!(m.*kMember)) (m.*kMember).emplace();
+  }
+};
+// For a message with two version steps, each an optional member (render and get_uvs: the version 3
+// quality, then version 4's preset): the later is encoded only with the earlier, whose fields come
+// first on the wire.
+template <uint32_t kFirstVersion, auto kFirst, auto kSecond>
+struct OptionalSteps {
+  template <class M>
+  static bool has(const M& m, uint32_t since) {
+    return since == kFirstVersion ? (m.*kFirst).has_value() : (m.*kFirst).has_value() && (m.*kSecond).has_value();
+  }
+  template <class M>
+  static void open(M& m, uint32_t since) {
+    if (since == kFirstVersion) {
+      if (!(m.*kFirst)) (m.*kFirst).emplace();
+    } else if (!(m.*kSecond)) {
+      (m.*kSecond).emplace();
+    }
   }
 };
 // NothingDerived: every field is the message's own.
@@ -178,9 +198,9 @@ struct Schema<UploadMesh> : OneLayout {
                                                  ENVMAP_DERIVED(U32, "index_count", index_count));
 };
 
-// Version 3 appends the request's quality (SPEC.md §5.6).
+// Version 3 appends the request's quality, version 4 its preset, projection and samples (SPEC.md §5.6).
 template <>
-struct Schema<Render> : OptionalStep<&Render::quality>, NothingDerived {
+struct Schema<Render> : OptionalSteps<3, &Render::quality, &Render::preset_quality>, NothingDerived {
   static constexpr auto fields = std::make_tuple(  //
       ENVMAP_FIELD(Vec3, "eye", eye), ENVMAP_FIELD(Vec3, "target", target), ENVMAP_FIELD(Vec3, "up", up),
       ENVMAP_FIELD(F32, "vertical_fov_deg", vertical_fov_deg), ENVMAP_FIELD(U32, "width", width),
@@ -190,19 +210,25 @@ struct Schema<Render> : OptionalStep<&Render::quality>, NothingDerived {
       ENVMAP_FIELD_SINCE(3, U32, "quality_flags", quality->flags),
       ENVMAP_FIELD_SINCE(3, F32, "max_direction_error", quality->max_direction_error),
       ENVMAP_FIELD_SINCE(3, Enum, "texture_filter", quality->texture_filter),
-      ENVMAP_FIELD_SINCE(3, U32, "reference_samples", quality->reference_samples));
+      ENVMAP_FIELD_SINCE(3, U32, "reference_samples", quality->reference_samples),
+      ENVMAP_FIELD_SINCE(4, Enum, "quality_preset", preset_quality->preset),
+      ENVMAP_FIELD_SINCE(4, Enum, "projection", preset_quality->projection),
+      ENVMAP_FIELD_SINCE(4, U32, "samples_per_axis", preset_quality->samples_per_axis),
+      ENVMAP_RESERVED_SINCE(4, "reserved"));
 };
 
-// Version 3 appends the request's refinement (SPEC.md §5.8).
+// Version 3 appends the request's refinement, version 4 its preset and projection (SPEC.md §5.8).
 template <>
-struct Schema<GetUvs> : OptionalStep<&GetUvs::quality>, NothingDerived {
+struct Schema<GetUvs> : OptionalSteps<3, &GetUvs::quality, &GetUvs::preset_quality>, NothingDerived {
   static constexpr auto fields = std::make_tuple(  //
       ENVMAP_FIELD(Vec3, "eye", eye), ENVMAP_FIELD(Bool, "cull_backfaces", cull_backfaces),
       ENVMAP_FIELD(Mat4, "object_transform", object_transform), ENVMAP_FIELD(Enum, "uv_kind", uv_kind),
       ENVMAP_FIELD(Enum, "atlas_layout", atlas_layout), ENVMAP_FIELD(U32, "face_size", face_size),
       ENVMAP_FIELD(U32, "gutter", gutter),  //
       ENVMAP_FIELD_SINCE(3, U32, "quality_flags", quality->flags),
-      ENVMAP_FIELD_SINCE(3, F32, "max_direction_error", quality->max_direction_error));
+      ENVMAP_FIELD_SINCE(3, F32, "max_direction_error", quality->max_direction_error),
+      ENVMAP_FIELD_SINCE(4, Enum, "quality_preset", preset_quality->preset),
+      ENVMAP_FIELD_SINCE(4, Enum, "projection", preset_quality->projection));
 };
 
 template <>
@@ -362,6 +388,7 @@ struct Schema<ErrorReply> : OneLayout {
 
 #undef ENVMAP_FIELD
 #undef ENVMAP_FIELD_SINCE
+#undef ENVMAP_RESERVED_SINCE
 #undef ENVMAP_DERIVED
 #undef ENVMAP_RESERVED
 

@@ -33,6 +33,20 @@ std::string_view texture_filter_name(TextureFilter filter) {
   return name_of(names, filter);
 }
 
+std::string_view quality_preset_name(QualityPreset preset) {
+  static constexpr EnumName<QualityPreset> names[] = {{QualityPreset::Default, "default"},
+                                                      {QualityPreset::Fast, "fast"},
+                                                      {QualityPreset::Balanced, "balanced"},
+                                                      {QualityPreset::Reference, "reference"}};
+  return name_of(names, preset);
+}
+
+std::string_view projection_name(Projection projection) {
+  static constexpr EnumName<Projection> names[] = {
+      {Projection::Default, "default"}, {Projection::Infinite, "infinite"}, {Projection::Box, "box"}};
+  return name_of(names, projection);
+}
+
 std::string_view atlas_layout_name(AtlasLayout layout) {
   static constexpr EnumName<AtlasLayout> names[] = {
       {AtlasLayout::Grid3x2, "3x2"}, {AtlasLayout::Strip6x1, "6x1"}, {AtlasLayout::HorizontalCross, "cross"}};

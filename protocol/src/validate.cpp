@@ -324,8 +324,19 @@ void check(Checker& c, const RenderQuality& q) {
   c.in_range(q.reference_samples, 0, kMaxReferenceSamples, "reference_samples");
 }
 
+// Version 4's preset and projection; box_projection (every version's) may not contradict the
+// projection, so that each request has one meaning.
+void check(Checker& c, const RenderPresetQuality& q, bool box_projection) {
+  c.known(q.preset, kQualityPresetCount, "quality_preset");
+  c.known(q.projection, kProjectionCount, "projection");
+  c.in_range(q.samples_per_axis, 0, kMaxSamplesPerAxis, "samples_per_axis");
+  c.require(!(box_projection && q.projection == Projection::Infinite), ErrorCode::InvalidField,
+            "box_projection set with projection infinite");
+}
+
 void check(Checker& c, const Render& m, const Limits& limits) {
   if (m.quality) check(c, *m.quality);
+  if (m.preset_quality) check(c, *m.preset_quality, m.box_projection);
   c.known(m.mode, kRenderModeCount, "mode");
   c.known(m.format, kImageFormatCount, "format");
   c.known(m.delivery, kDeliveryCount, "delivery");
@@ -375,6 +386,10 @@ void check(Checker& c, const GetUvs& m, const Limits& limits) {
   if (m.quality) {
     c.require((m.quality->flags & ~kUvQualityFlags) == 0, ErrorCode::InvalidField, "get_uvs flags: reserved bits set");
     check_direction_error(c, m.quality->flags, m.quality->max_direction_error);
+  }
+  if (m.preset_quality) {
+    c.known(m.preset_quality->preset, kQualityPresetCount, "quality_preset");
+    c.known(m.preset_quality->projection, kProjectionCount, "projection");
   }
 }
 

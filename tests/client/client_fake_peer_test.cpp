@@ -209,16 +209,17 @@ void expect_ping_next(Peer& peer) {
   ASSERT_TRUE(pong) << pong.error().describe();
 }
 
-TEST(ClientFakePeer, HelloOffersVersionsOneToThreeByDefault) {
+TEST(ClientFakePeer, HelloOffersVersionsOneToFourByDefault) {
   Peer peer;
-  const p::VersionRange offered = hello_at(peer, 3);
+  const p::VersionRange offered = hello_at(peer, 4);
   EXPECT_EQ(offered.min, 1u);
-  EXPECT_EQ(offered.max, 3u);
-  EXPECT_EQ(peer.client().protocol_version(), 3u);
+  EXPECT_EQ(offered.max, 4u);
+  EXPECT_EQ(peer.client().protocol_version(), 4u);
 }
 
 // render and get_uvs follow the session's layout (SPEC.md §5.6, §5.8): version 3 always carries a
-// quality (the daemon's settings when the caller set none), version 2 cannot carry one.
+// quality (the daemon's settings when the caller set none), version 4 a preset too, version 2
+// cannot carry one, version 3 no preset.
 TEST(ClientFakePeer, RenderAndGetUvsGoInTheSessionsLayout) {
   Peer v3;
   hello_at(v3, 3);
@@ -233,6 +234,27 @@ TEST(ClientFakePeer, RenderAndGetUvsGoInTheSessionsLayout) {
   v3.wait();
   ASSERT_TRUE(sent);
   EXPECT_EQ(sent->quality, std::optional<p::RenderQuality>(p::RenderQuality{}));
+  EXPECT_FALSE(sent->preset_quality);
+  Expected<Frame> no_preset =
+      v3.client().render(p::Render{.preset_quality = p::RenderPresetQuality{.preset = p::QualityPreset::Fast}});
+  ASSERT_FALSE(no_preset);
+  EXPECT_EQ(no_preset.error().kind, ErrorKind::Usage);
+  EXPECT_NE(no_preset.error().message.find("needs protocol version 4"), std::string::npos) << no_preset.error().message;
+
+  Peer v4;
+  hello_at(v4, 4);
+  std::optional<p::GetUvs> sent_uvs;
+  v4.serve([&sent_uvs](int fd, const p::Frame& req) {
+    EXPECT_EQ(req.body.size(), 112u);
+    sent_uvs = std::get<p::GetUvs>(p::decode_request(req, p::Limits{}, 4).value());
+    send_bytes(fd, p::encode(p::ErrorReply{.code = p::ErrorCode::Busy, .failed_type = 0x0006, .message = "enough"},
+                             req.header.request_id));
+  });
+  EXPECT_FALSE(v4.client().get_uvs(p::GetUvs{}));
+  v4.wait();
+  ASSERT_TRUE(sent_uvs);
+  EXPECT_EQ(sent_uvs->quality, std::optional<p::UvQuality>(p::UvQuality{}));
+  EXPECT_EQ(sent_uvs->preset_quality, std::optional<p::UvPresetQuality>(p::UvPresetQuality{}));
 
   Peer v2;
   hello_at(v2, 2);

@@ -4,8 +4,7 @@
 // the default gutter, on GLES 3 (the exact chain, GL_TEXTURE_MAX_LEVEL) and GLES 2 (the chain
 // completed to 1x1); a bilinear frame from such a renderer is the frame of a renderer without mips
 // and the same layout (atlas_layout_for: the gutter is the mipmapped one for both), bit for bit; a
-// mipmapped frame from a renderer without mips is refused as the request's fault; envmap-render's
-// --mipmaps (RenderCommand::mipmaps) reaches them.
+// mipmapped frame from a renderer without mips is refused as the request's fault.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -16,11 +15,9 @@
 #include "geometry/raytracer.h"
 #include "geometry/scene.h"
 #include "gl/atlas_image.h"
-#include "gl/render_cli.h"
 #include "gl/renderer.h"
 #include "gl_test_support.h"
 #include "golden_support.h"
-#include "small_render_command.h"
 
 namespace envmap::gl {
 namespace {
@@ -175,26 +172,6 @@ TEST_P(MipmappedFrames, TheFilterSurvivesAContextRebuild) {
   r->simulate_context_loss_for_testing();
   EXPECT_EQ(render(*r, RenderMode::AtlasProj, true, true, pose).rgba, trilinear.rgba);
   EXPECT_EQ(r->context_rebuilds(), 1);
-}
-
-// envmap-render --mipmaps: run_render_command builds the chains and samples the frame trilinear.
-TEST(MipmappedRenderCommand, SamplesTrilinear) {
-  RenderCommand command = testing::small_render_command("atlas-proj", 64, 64);
-  command.backend = "egl-surfaceless";
-  command.sphere_triangles = 500;
-  const std::string bilinear_png = testing::test_output_file("render_cli_bilinear.png");
-  command.out_png = bilinear_png;
-  std::ostringstream bilinear_report, mipmapped_report;
-  Status s = run_render_command(command, bilinear_report);
-  if (!s && s.error().message.find("egl-surfaceless") != std::string::npos) GTEST_SKIP() << s.error().message;
-  ASSERT_TRUE(s.ok()) << s.error().message;
-  command.mipmaps = true;
-  command.out_png = testing::test_output_file("render_cli_mipmapped.png");
-  ASSERT_TRUE(run_render_command(command, mipmapped_report).ok());
-  EXPECT_NE(mipmapped_report.str().find(" psnr_db="), std::string::npos) << mipmapped_report.str();
-  Result<Image> bilinear = read_png(bilinear_png), mipmapped = read_png(command.out_png);
-  ASSERT_TRUE(bilinear.ok() && mipmapped.ok());
-  EXPECT_NE(bilinear->rgba, mipmapped->rgba);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, MipmappedFrames, ::testing::ValuesIn(kBackends), backend_name);

@@ -56,22 +56,23 @@ TEST(Version, NegotiationPicksTheHighestCommonVersion) {
 }
 
 TEST(Version, HelloFromANewerClientStillDecodes) {
-  // A client that speaks 1..7 is valid; this library answers with its newest version, 3.
+  // A client that speaks 1..7 is valid; this library answers with its newest version, 4.
   DecodeResult<Message> hello = testing::decode_encoded(Hello{.min_version = 1, .max_version = 7});
   ASSERT_TRUE(hello.ok());
   const Hello& h = std::get<Hello>(hello.value());
-  EXPECT_EQ(negotiate_version({h.min_version, h.max_version}), 3u);
+  EXPECT_EQ(negotiate_version({h.min_version, h.max_version}), 4u);
 }
 
-TEST(Version, VersionThreeIsServedBesideOneAndTwo) {
+TEST(Version, VersionFourIsServedBesideOneToThree) {
   EXPECT_EQ(kMinProtocolVersion, 1u);
-  EXPECT_EQ(kMaxProtocolVersion, 3u);
-  EXPECT_EQ(negotiate_version(VersionRange{}), 3u);  // a client of this library, a daemon of it
+  EXPECT_EQ(kMaxProtocolVersion, 4u);
+  EXPECT_EQ(negotiate_version(VersionRange{}), 4u);  // a client of this library, a daemon of it
   EXPECT_EQ(negotiate_version({1, 1}), 1u);          // a version 1 client is still served
   EXPECT_EQ(negotiate_version({1, 2}), 2u);          // and a version 2 client
-  EXPECT_EQ(negotiate_version({1, 3}, {1, 1}), 1u);  // a version 1 daemon is still usable
-  EXPECT_EQ(negotiate_version({4, 4}), std::nullopt);
-  EXPECT_EQ(Hello{}.max_version, 3u);
+  EXPECT_EQ(negotiate_version({1, 3}), 3u);          // and a version 3 client
+  EXPECT_EQ(negotiate_version({1, 4}, {1, 1}), 1u);  // a version 1 daemon is still usable
+  EXPECT_EQ(negotiate_version({5, 5}), std::nullopt);
+  EXPECT_EQ(Hello{}.max_version, 4u);
 }
 
 TEST(Version, NoVersionOneLayoutChanged) {

@@ -105,6 +105,7 @@ std::map<uint32_t, std::string> enum_row(const std::string& spec, const std::str
     std::string head = "| " + enum_name + " |";
     if (line.rfind(head, 0) != 0) head = "| " + enum_name + " (v2) |";
     if (line.rfind(head, 0) != 0) head = "| " + enum_name + " (v3) |";
+    if (line.rfind(head, 0) != 0) head = "| " + enum_name + " (v4) |";
     if (line.rfind(head, 0) != 0) continue;
     const std::regex value(R"((\d+) `([^`]+)`)");
     const std::string cells = line.substr(head.size());
@@ -134,6 +135,8 @@ TEST_F(SpecTables, EnumerationsMatchSection5) {
   expect_enum_matches<BackendRequest>(spec_, "backend_request", backend_request_name);
   expect_enum_matches<AtlasLayout>(spec_, "atlas_layout", atlas_layout_name);
   expect_enum_matches<TextureFilter>(spec_, "texture_filter", texture_filter_name);
+  expect_enum_matches<QualityPreset>(spec_, "quality_preset", quality_preset_name);
+  expect_enum_matches<Projection>(spec_, "projection", projection_name);
 }
 
 // One row of a §5 field table, as the codec's schema describes a field.
@@ -223,9 +226,10 @@ TEST_F(SpecTables, FieldsMatchEachMessagesTable) {
 }
 
 TEST_F(SpecTables, FixedBodySizesMatchSection5) {
-  // | 0x0005 | render | → daemon | 64 (v3: 80) | frame |   (a "+ tail" after either size is ignored)
+  // | 0x0005 | render | → daemon | 64 (v3: 80, v4: 96) | frame |   (a "+ tail" after a size is ignored)
   const std::regex row(
-      R"(^\| 0x([0-9A-F]{4}) \| [a-z_]+(?: \(v2\))? \| [^|]+\| (\d+)(?: \+ tail)?(?: \(v(\d): (\d+)[^)]*\))? \|)");
+      R"(^\| 0x([0-9A-F]{4}) \| [a-z_]+(?: \(v2\))? \| [^|]+\| (\d+)(?: \+ tail)?(?: \(([^)]*)\))? \|)");
+  const std::regex later(R"(v(\d): (\d+))");
   size_t checked = 0;
   for (const std::string& line : section_lines(spec_, "## 5.")) {
     std::smatch m;
@@ -237,11 +241,18 @@ TEST_F(SpecTables, FixedBodySizesMatchSection5) {
     // Every layout's fixed part ends aligned (§2), so that a tail section starts on a multiple of 8.
     for (uint32_t version = first; version <= kMaxProtocolVersion; ++version)
       EXPECT_EQ(fixed_body_size(type, version) % 8, 0u) << message_type_name(type) << " at version " << version;
-    if (m[3].matched)
-      EXPECT_EQ(fixed_body_size(type, static_cast<uint32_t>(std::stoul(m[3].str()))), std::stoul(m[4].str()))
-          << message_type_name(type) << " at version " << m[3].str();
-    else
-      EXPECT_EQ(fixed_body_size(type, kMaxProtocolVersion), fixed_body_size(type, first)) << message_type_name(type);
+    // Each later layout listed ("v3: 80, v4: 96") has its size; the newest listed is the newest's.
+    uint32_t newest_listed = first;
+    size_t newest_size = fixed_body_size(type, first);
+    const std::string later_sizes = m[3].matched ? m[3].str() : "";
+    for (std::sregex_iterator it(later_sizes.begin(), later_sizes.end(), later), end; it != end; ++it) {
+      newest_listed = static_cast<uint32_t>(std::stoul((*it)[1].str()));
+      newest_size = std::stoul((*it)[2].str());
+      EXPECT_EQ(fixed_body_size(type, newest_listed), newest_size)
+          << message_type_name(type) << " at version " << newest_listed;
+    }
+    EXPECT_EQ(fixed_body_size(type, kMaxProtocolVersion), newest_size)
+        << message_type_name(type) << ": a layout after version " << newest_listed << " is not listed";
     ++checked;
   }
   EXPECT_GE(checked, 20u);

@@ -204,7 +204,7 @@ TEST_F(Envmapd, HelloRenderRawAndPngUvsAndStats) {
   ASSERT_TRUE(c->send(p::Hello{.client_name = "it"}, 1));
   std::optional<p::HelloReply> hello = c->expect<p::HelloReply>(1);
   ASSERT_TRUE(hello);
-  EXPECT_EQ(hello->version, 3u);
+  EXPECT_EQ(hello->version, 4u);
   EXPECT_EQ(hello->capabilities.active_backend, p::Backend::EglSurfaceless);
   EXPECT_EQ(hello->capabilities.deliveries.size(), 2u) << "a Unix socket offers memfd";
 

@@ -115,6 +115,15 @@ Status link_all(const GlApi& gl, RenderPasses& r) {
   };
   for (const PassSpec& p : specs)
     if (Status s = link_pass(gl, p); !s) return s;
+  for (size_t i = 0; i < r.resolve.size(); ++i) {
+    const int n = static_cast<int>(i) + 2;
+    const std::string name = "resolve-" + std::to_string(n) + "x" + std::to_string(n);
+    const std::string fragment = "#define N " + std::to_string(n) + "\n" + sh::kResolveFragment;
+    ResolvePass& pass = r.resolve[i];
+    const PassSpec spec{name.c_str(),  sh::kResolveVertex,         fragment.c_str(),
+                        &pass.program, {{"u_texel", &pass.texel}}, "u_samples"};
+    if (Status s = link_pass(gl, spec); !s) return s;
+  }
   gl.UseProgram(0);
   return ok_status();
 }
@@ -132,6 +141,10 @@ void RenderPasses::release(const GlApi& gl) {
                     &atlas_projective.program, &cube_vertex.program, &cube_pixel.program, &sphere.program}) {
     if (*p != 0) gl.DeleteProgram(*p);
     *p = 0;
+  }
+  for (ResolvePass& pass : resolve) {
+    if (pass.program != 0) gl.DeleteProgram(pass.program);
+    pass = {};
   }
 }
 

@@ -9,6 +9,7 @@
 
 #include "common/result.h"
 #include "gl/gl_api.h"
+#include "gl/renderer.h"
 
 namespace envmap::gl {
 
@@ -45,12 +46,20 @@ struct SpherePass {
   GLint view_proj = -1, view = -1, view_rotation = -1;
 };
 
+// The supersampled frame's resolve into the frame's own target: one program per samples-per-axis
+// count N = 2 .. kMaxFrameSamplesPerAxis (resolve[N - 2]).
+struct ResolvePass {
+  GLuint program = 0;
+  GLint texel = -1;
+};
+
 struct RenderPasses {
   BackgroundPass background_cube, background_atlas;
   AtlasPass atlas_affine, atlas_projective;
   CubeVertexPass cube_vertex;
   CubePixelPass cube_pixel;
   SpherePass sphere;
+  std::array<ResolvePass, kMaxFrameSamplesPerAxis - 1> resolve;
 
   // Compiles and links every program and looks up its uniforms; on failure, deletes what it made.
   Status link(const GlApi& gl);

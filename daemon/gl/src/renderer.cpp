@@ -136,6 +136,11 @@ Status Renderer::build_gpu() {
   gl.GenBuffers(1, &g.reflection_vbo.name);
   gl.GenBuffers(1, &g.uv_vbo.name);
   gl.GenBuffers(1, &g.uv_ibo.name);
+  gl.GenBuffers(1, &g.resolve_vbo);
+  // One triangle whose clip-space corners (-1, -1), (3, -1), (-1, 3) cover the viewport.
+  static constexpr float kCoveringTriangle[9] = {-1.0f, -1.0f, 0.0f, 3.0f, -1.0f, 0.0f, -1.0f, 3.0f, 0.0f};
+  gl.BindBuffer(GL_ARRAY_BUFFER, g.resolve_vbo);
+  gl.BufferData(GL_ARRAY_BUFFER, sizeof kCoveringTriangle, kCoveringTriangle, GL_STATIC_DRAW);
   gl.GenTextures(1, &g.sphere_texture);
   if (gl.caps.seamless_cube_enable) gl.Enable(kTextureCubeMapSeamless);
   g.pack_reverse_rows = pack_reverse_rows_parameter(gl);
@@ -155,13 +160,14 @@ void Renderer::release_gpu() {
   const GlApi& gl = context_->gl();
   Gpu& g = *gpu_;
   g.target.release(gl);
+  g.supersampled.release(gl);
   g.atlas.release(gl);
   g.cube.release(gl);
   if (g.sphere_texture != 0) gl.DeleteTextures(1, &g.sphere_texture);
   g.passes.release(gl);
   g.readback.destroy(gl);
-  for (GLuint* b :
-       {&g.room_vbo, &g.room_ibo, &g.mirror_vbo, &g.mirror_ibo, &g.reflection_vbo.name, &g.uv_vbo.name, &g.uv_ibo.name})
+  for (GLuint* b : {&g.room_vbo, &g.room_ibo, &g.mirror_vbo, &g.mirror_ibo, &g.reflection_vbo.name, &g.uv_vbo.name,
+                    &g.uv_ibo.name, &g.resolve_vbo})
     delete_buffer(gl, *b);
   gpu_.reset();
 }
@@ -323,6 +329,10 @@ Status Renderer::check_frame(const Pose& pose, const FrameOptions& frame, size_t
                  std::to_string(wanted)};
   if (frame.box_projection && !mode_supports_box_projection(frame.mode))
     return Error{"box projection does not apply to mode " + std::string(mode_name(frame.mode))};
+  if (frame.samples_per_axis < 1 || frame.samples_per_axis > kMaxFrameSamplesPerAxis)
+    return Error{"samples_per_axis must be in [1, " + std::to_string(kMaxFrameSamplesPerAxis) + "], got " +
+                     std::to_string(frame.samples_per_axis),
+                 ErrorKind::InvalidInput};
   if (frame.mipmapped && !options_.mipmaps)
     return Error{"a mipmapped frame needs a renderer created with mipmaps (its mip chains are not built)",
                  ErrorKind::InvalidInput};
@@ -425,6 +435,50 @@ void Renderer::drop_frame(FrameTicket ticket) {
 
 uint64_t Renderer::readback_bytes() const { return gpu_ ? gpu_->readback.bytes() : 0; }
 
+namespace {
+uint64_t target_storage(const OffscreenTarget& t) {
+  return t.valid() ? uint64_t{8} * static_cast<uint64_t>(t.width()) * static_cast<uint64_t>(t.height()) : 0;
+}
+}  // namespace
+
+uint64_t Renderer::target_bytes() const {
+  return gpu_ ? target_storage(gpu_->target) + target_storage(gpu_->supersampled) : 0;
+}
+
+uint64_t Renderer::supersampled_target_bytes() const { return gpu_ ? target_storage(gpu_->supersampled) : 0; }
+
+Status Renderer::bind_supersampled_target(const Pose& pose, int n) {
+  const GlApi& gl = context_->gl();
+  OffscreenTarget& t = gpu_->supersampled;
+  const int width = pose.width * n;
+  const int height = pose.height * n;
+  if (!t.valid() || t.width() != width || t.height() != height)
+    if (Status s = t.create(gl, width, height); !s) return s;
+  t.bind(gl);
+  return ok_status();
+}
+
+void Renderer::resolve_supersampled(int n) {
+  const GlApi& gl = context_->gl();
+  Gpu& g = *gpu_;
+  const ResolvePass& pass = g.passes.resolve[static_cast<size_t>(n - 2)];
+  g.target.bind(gl);
+  gl.Disable(GL_DEPTH_TEST);
+  gl.DepthMask(GL_FALSE);
+  gl.UseProgram(pass.program);
+  const glm::vec2 texel(1.0f / static_cast<float>(g.supersampled.width()),
+                        1.0f / static_cast<float>(g.supersampled.height()));
+  gl.Uniform2fv(pass.texel, 1, glm::value_ptr(texel));
+  gl.BindTexture(GL_TEXTURE_2D, g.supersampled.colour_texture());
+  for (GLuint a = 0; a <= sh::kAttrReflection; ++a) gl.DisableVertexAttribArray(a);
+  gl.BindBuffer(GL_ARRAY_BUFFER, g.resolve_vbo);
+  gl.VertexAttribPointer(sh::kAttrPosition, 3, GL_FLOAT, GL_FALSE, 12, nullptr);
+  gl.EnableVertexAttribArray(sh::kAttrPosition);
+  gl.DrawArrays(GL_TRIANGLES, 0, 3);
+  gl.DisableVertexAttribArray(sh::kAttrPosition);
+  gl.DepthMask(GL_TRUE);
+}
+
 Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame) {
   timings_start_ = FrameClock::now();
   timings_ = {};
@@ -442,7 +496,12 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame) {
   const Room& room = environment_.room;
   const BoxProjection box{room.min, room.max, room.capture_centre};
 
-  g.target.bind(gl);
+  const int n = frame.samples_per_axis;
+  if (n > 1) {
+    if (Status s = bind_supersampled_target(pose, n); !s) return s;
+  } else {
+    g.target.bind(gl);
+  }
   gl.Disable(GL_CULL_FACE);
   gl.Enable(GL_DEPTH_TEST);
   gl.DepthFunc(GL_LESS);
@@ -459,6 +518,7 @@ Status Renderer::draw_frame(const Pose& pose, const FrameOptions& frame) {
       .pose = pose, .frame = frame, .view = view, .view_proj = view_proj, .box = box, .use_box = frame.box_projection};
   draw_background(setup);
   if (Status s = draw_mirror(setup); !s) return s;
+  if (n > 1) resolve_supersampled(n);
   return check_gl(gl, std::string("drawing ") + std::string(mode_name(frame.mode)));
 }
 

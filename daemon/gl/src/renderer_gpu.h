@@ -39,7 +39,9 @@ struct DynamicBuffer {
 };
 
 struct Renderer::Gpu {
-  OffscreenTarget target;
+  OffscreenTarget target;        // the frame as read back
+  OffscreenTarget supersampled;  // a supersampled frame's samples (FrameOptions::samples_per_axis)
+  GLuint resolve_vbo = 0;        // one triangle covering the viewport, for the resolve
   AtlasTexture atlas;
   CubeMapTexture cube;
   GLuint sphere_texture = 0;

@@ -89,6 +89,26 @@ varying vec3 v_uvq;
 void main() { gl_FragColor = vec4(texture2DProj(u_atlas, v_uvq).rgb, 1.0); }
 )";
 
+// The supersampled frame's resolve: each output pixel is the mean of the N x N samples of the
+// N-times larger target that cover it (a box filter, as the ray tracer's supersampled reference
+// averages its N x N rays). The samples are read at their texel centres with nearest filtering, so
+// every one is taken exactly once. N is set per program (#define N, kResolveSampleDefines).
+inline constexpr const char* kResolveVertex = R"(
+attribute vec3 a_position;
+void main() { gl_Position = vec4(a_position.xy, 0.0, 1.0); }
+)";
+inline constexpr const char* kResolveFragment = R"(
+uniform sampler2D u_samples;
+uniform vec2 u_texel;  // 1 / the supersampled target's size
+void main() {
+  vec2 first = floor(gl_FragCoord.xy) * float(N) + 0.5;
+  vec3 sum = vec3(0.0);
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i < N; ++i) sum += texture2D(u_samples, (first + vec2(float(i), float(j))) * u_texel).rgb;
+  gl_FragColor = vec4(sum / float(N * N), 1.0);
+}
+)";
+
 // cubemap-vertex: reflection vectors computed per vertex on the CPU (reflection.h), interpolated.
 inline constexpr const char* kCubeVertexVertex = R"(
 uniform mat4 u_view_proj;

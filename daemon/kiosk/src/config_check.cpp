@@ -21,9 +21,11 @@ std::string describe_config(const Config& c) {
     << c.gl.readback << "\n";
   s << "atlas: " << arrangement_name(c.atlas.arrangement) << ", face " << c.atlas.face_size << ", gutter "
     << c.atlas.gutter << " (" << c.atlas.width() << "x" << c.atlas.height() << "), mipmaps "
-    << (c.quality.mipmaps ? "on" : "off") << ", refinement ";
-  if (c.quality.max_direction_error > 0.0f)
-    s << "to " << c.quality.max_direction_error << " texel\n";
+    << (c.quality.mipmaps ? "on" : "off") << ", quality " << c.quality.preset << ", refinement ";
+  if (!c.quality.max_direction_error)
+    s << "the preset's\n";
+  else if (*c.quality.max_direction_error > 0.0f)
+    s << "to " << *c.quality.max_direction_error << " texel\n";
   else
     s << "off\n";
   s << "limits: " << c.limits.max_clients << " clients, " << c.limits.max_meshes << " meshes\n";

@@ -3,6 +3,7 @@
 
 #include "kiosk/settings_table.h"
 
+#include <iterator>
 #include <limits>
 
 namespace envmap::kiosk::detail {
@@ -110,6 +111,19 @@ Field atlas_field(Config& c, Diagnostics& d) {
                                 }},
                                {"mipmaps", [&](const toml::node& v,
                                                const std::string& k) { read_bool(v, k, d, c.quality.mipmaps); }},
+                               {"quality",
+                                [&](const toml::node& v, const std::string& k) {
+                                  static const std::vector<std::string_view> names(std::begin(kQualityPresetNames),
+                                                                                   std::end(kQualityPresetNames));
+                                  size_t i = 0;
+                                  if (read_enum(v, k, names, d, i)) c.quality.preset = std::string(names[i]);
+                                }},
+                               {"max_direction_error",
+                                [&](const toml::node& v, const std::string& k) {
+                                  double t = 0.0;
+                                  if (read_double(v, k, 0.0, kMaxDirectionErrorTexels, d, t))
+                                    c.quality.max_direction_error = static_cast<float>(t);
+                                }},
                            },
                            c, d),
                        d);

@@ -91,6 +91,7 @@ uint64_t GlWorker::footprint() const {
   bytes += service_->own_uv_bytes();
   bytes += frame_.rgba.capacity();
   bytes += service_->readback_bytes();  // pixel buffers of deferred readbacks, busy or kept
+  bytes += service_->target_bytes();    // the offscreen targets, the supersampled one included
   return bytes;
 }
 
@@ -171,7 +172,8 @@ std::optional<JobOutcome> GlWorker::start_render(const RenderTask& task, const C
   const protocol::Render& m = task.request;
   if (cancel.stop_requested()) return JobOutcome::stopped("render: cancelled before it started");
   const Clock::time_point dequeued = Clock::now();
-  gl::FrameOptions frame = frame_options_for(m, options_.render, scene_.mirror_topology(), scene_.transform());
+  gl::FrameOptions frame = frame_options_for(m, options_.render, {.environment_in_room = scene_.environment_in_room()},
+                                             scene_.mirror_topology(), scene_.transform());
   const Pose pose = pose_of(m);
   const bool raw_memfd = m.format == protocol::ImageFormat::RawRgba8 && m.delivery == protocol::Delivery::Memfd;
   // The UV thread's buffer, when it was made for this mirror (a select_scene may have come between).
@@ -196,6 +198,11 @@ std::optional<JobOutcome> GlWorker::start_render(const RenderTask& task, const C
     if (!brought) work += uv.reserve_bytes;
     frame.uv_limits = uv.caps;  // should the renderer have to make the buffer after all
   }
+  // A supersampled frame's larger target, where the renderer does not hold one of that size yet
+  // (the one it keeps counts in the scene's footprint from then on).
+  if (const uint64_t samples = supersampled_target_bytes(m.width, m.height, frame.samples_per_axis);
+      samples > service_->supersampled_target_bytes())
+    work += samples;
   frame.uv_limits.cancel = &cancel;
   Reservation work_memory = budget_.try_reserve(MemoryUse::Work, work);
   if (work_memory.empty() && work > 0)

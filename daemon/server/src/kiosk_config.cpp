@@ -2,6 +2,7 @@
 
 #include <variant>
 
+#include "gl/quality_preset.h"
 #include "kiosk/settings_table.h"
 
 namespace envmap::server {
@@ -83,6 +84,10 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
   out.render.atlas_arrangement = file.atlas.arrangement;
   out.render.atlas_face_size = file.atlas.face_size;
   if (!given("--mipmaps")) out.render.mipmaps = file.quality.mipmaps;
+  if (!given("--quality"))
+    out.render.quality = gl::parse_quality_preset(file.quality.preset).value_or(gl::kDefaultQualityPreset);
+  if (!given("--max-direction-error") && file.quality.max_direction_error)
+    out.render.max_direction_error = file.quality.max_direction_error;
 #define ENVMAP_MERGE_SETTING(flag, section, key, file_member, server_member, lo, hi, help) \
   if (!given(flag)) assign_setting(out.server_member, file.file_member);
   ENVMAP_SHARED_SETTINGS(ENVMAP_MERGE_SETTING)

@@ -170,6 +170,21 @@ int main(int argc, char** argv) {
   app.add_flag("--mipmaps", config.render.mipmaps,
                "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render "
                "may ask for bilinear)");
+  std::string quality = std::string(envmap::gl::quality_preset_name(config.render.quality));
+  std::vector<std::string> quality_names;
+  for (envmap::gl::QualityPreset preset : envmap::gl::kQualityPresets)
+    quality_names.emplace_back(envmap::gl::quality_preset_name(preset));
+  app.add_option("--quality", quality,
+                 "quality preset of the frames and UV buffers requests leave to the daemon: fast (one sample per "
+                 "pixel, no refinement, no box projection), balanced (2x2 samples, refinement to 0.25 texel, box "
+                 "projection in the captured room), reference (4x4 samples, refinement to 0.1 texel)")
+      ->check(CLI::IsMember(quality_names))
+      ->capture_default_str();
+  app.add_option_function<float>(
+         "--max-direction-error", [&config](const float& t) { config.render.max_direction_error = t; },
+         "error-bounded refinement of the atlas modes' UV buffers, texels of the atlas face (0: off); replaces the "
+         "quality preset's bound (a version 3 request may set its own)")
+      ->check(CLI::Range(0.0f, static_cast<float>(kiosk::kMaxDirectionErrorTexels)));
   std::string readback = std::string(envmap::gl::readback_mode_name(config.render.readback));
   std::vector<std::string> readback_names;
   for (envmap::gl::ReadbackMode mode : envmap::gl::kReadbackModes)
@@ -215,6 +230,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;  // --help and --version on stdout (help2man reads them), errors on stderr
   }
   config.render.readback = envmap::gl::parse_readback_mode(readback).value_or(envmap::gl::ReadbackMode::Auto);
+  config.render.quality = envmap::gl::parse_quality_preset(quality).value_or(envmap::gl::kDefaultQualityPreset);
 
   envmap::Result<LogLevel> level = parse_log_level(log_level);
   if (!level) {

@@ -271,13 +271,7 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
   if (!work_.gl().has_gl() && mode != gl::RenderMode::Raytrace)
     return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type,
                                  "this daemon runs without GL: only raytrace renders");
-  if (m.box_projection && mode != gl::RenderMode::Raytrace && !gl::mode_supports_box_projection(mode))
-    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type,
-                                 "box projection does not apply to mode " + std::string(gl::mode_name(mode)));
-  if (m.box_projection && !work_.gl().scene_has_room())
-    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type,
-                                 "box projection needs a room (select_scene.room)");
-  if (std::optional<std::string> refused = quality_refusal(m, mode, config_.render))
+  if (std::optional<std::string> refused = quality_refusal(m, mode, config_.render, work_.gl().scene_has_room()))
     return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type, *refused);
   if (m.delivery == protocol::Delivery::Memfd && !s.can_pass_fds)
     return transport_.send_error(s, id, ErrorCode::UnsupportedDelivery, type, "memfd delivery needs a Unix socket");
@@ -307,6 +301,8 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::Render& m) 
 }
 
 void RequestHandler::handle(Session& s, uint64_t id, const protocol::GetUvs& m) {
+  if (std::optional<std::string> refused = uv_quality_refusal(m, work_.gl().scene_has_room()))
+    return transport_.send_error(s, id, ErrorCode::UnsupportedMode, type_of(MessageType::GetUvs), *refused);
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
   const uint32_t version = s.version;

@@ -95,6 +95,7 @@ Status SceneState::load_default() {
   faces_ = render_cube_faces(scene, config_.face_size);
   scene_ = std::move(scene);
   has_room_ = true;
+  environment_in_room_ = true;
   set_mirror(std::move(mirror->mesh), mirror->transform);
   environment_replaced();
   return ok_status();
@@ -138,6 +139,7 @@ std::optional<MessageError> SceneState::select(const protocol::SelectScene& requ
   environment_replaced();  // the renderer's environment carries the room, which changed
   scene_ = std::move(candidate);
   has_room_ = builtin;
+  environment_in_room_ = builtin;
   set_mirror(std::move(mesh.value()), transform.value());
   return std::nullopt;
 }
@@ -233,6 +235,7 @@ std::optional<MessageError> SceneState::set_environment(gl::CubeFaces faces) {
   // The walls of the reference become the faces: exact for a cube room centred on the capture centre.
   faces_ = std::move(faces);
   scene_.walls = faces_;
+  environment_in_room_ = false;  // captured wherever the uploader was: at infinity
   environment_replaced();
   return std::nullopt;
 }
@@ -249,6 +252,7 @@ Status SceneState::update_faces(const gl::CubeFaces& faces, FaceMask changed) {
                    std::to_string(n)};
   }
   if (changed.none()) return ok_status();
+  environment_in_room_ = false;  // a camera's faces: at infinity
   ++environment_generation_;
   for (size_t i = 0; i < faces.size(); ++i) {
     if (!changed.test(i)) continue;

@@ -53,10 +53,14 @@ JobOutcome UvWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
   options.layout.gutter = static_cast<int>(std::min<uint32_t>(m.gutter, AtlasLayout::kMaxGutter + 1u));
   options.layout.arrangement = to_geometry(m.atlas_layout);
   options.cull_backfaces = m.cull_backfaces;
-  options.max_direction_error = resolve_direction_error(m, options_.render);
   if (Status v = options.layout.validate(); !v)
     return JobOutcome::failed(ErrorCode::InvalidField, "get_uvs: " + v.error().message);
   const std::shared_ptr<const MirrorSnapshot> mirror = current_mirror();
+  const ResolvedUvQuality quality =
+      resolve_uv_quality(m, options_.render, {.environment_in_room = mirror->environment_in_room});
+  options.max_direction_error = quality.max_direction_error;
+  if (quality.box_projection)
+    options.box_projection = BoxProjection{mirror->room.min, mirror->room.max, mirror->room.capture_centre};
   const Mesh& mesh = *mirror->mesh;
   // A thin client's buffer covers every view: no view culling, so only unculled entries serve it.
   UvRequest request{.mesh = mesh,
@@ -112,7 +116,8 @@ UvWorker::RenderUvsOrFailure UvWorker::render_uvs(const RenderTask& task, const 
   const protocol::Render& m = task.request;
   if (cancel.stop_requested()) return {std::nullopt, JobOutcome::stopped("render: cancelled before it started")};
   const std::shared_ptr<const MirrorSnapshot> mirror = current_mirror();
-  const gl::FrameOptions frame = frame_options_for(m, options_.render, mirror->topology, mirror->transform);
+  const gl::FrameOptions frame = frame_options_for(
+      m, options_.render, {.environment_in_room = mirror->environment_in_room}, mirror->topology, mirror->transform);
   const Pose pose = pose_of(m);
   const gl::FrameUvOptions wanted = gl::frame_uv_options(pose, frame, scene_.atlas_layout(), mirror->room);
   UvRequest request{.mesh = *mirror->mesh,

@@ -134,6 +134,24 @@ struct UvQuality {
   friend bool operator==(const UvQuality&, const UvQuality&) = default;
 };
 
+// Version 4: the preset a render or get_uvs starts from, its projection and (render) its samples
+// per pixel (SPEC.md §5.6, §5.8). The version 3 fields still override the preset where they say so
+// (a direction_error_set bound, a texture filter other than default).
+inline constexpr uint32_t kMaxSamplesPerAxis = 4;  // GL modes: up to 4x4 samples per pixel
+
+struct RenderPresetQuality {
+  QualityPreset preset = QualityPreset::Default;
+  Projection projection = Projection::Default;
+  uint32_t samples_per_axis = 0;  // GL modes: N x N samples per pixel; 0 = the preset's
+  friend bool operator==(const RenderPresetQuality&, const RenderPresetQuality&) = default;
+};
+
+struct UvPresetQuality {
+  QualityPreset preset = QualityPreset::Default;
+  Projection projection = Projection::Default;
+  friend bool operator==(const UvPresetQuality&, const UvPresetQuality&) = default;
+};
+
 struct Render {
   Vec3f eye{0.0f, 0.0f, 3.0f};  // world space
   Vec3f target{0.0f, 0.0f, 0.0f};
@@ -148,6 +166,8 @@ struct Render {
   // Set: the version 3 layout is encoded (a version 3 connection needs it, and decodes it always);
   // unset: the version 1 and 2 layout.
   std::optional<RenderQuality> quality{};
+  // Set with quality: the version 4 layout (a version 4 connection needs both, and decodes them always).
+  std::optional<RenderPresetQuality> preset_quality{};
   friend bool operator==(const Render&, const Render&) = default;
 };
 
@@ -160,9 +180,10 @@ struct GetUvs {
   Mat4f object_transform{};  // affine, invertible; replaces the scene's for this buffer only
   UvKind uv_kind = UvKind::Both;
   AtlasLayout atlas_layout = AtlasLayout::Grid3x2;
-  uint32_t face_size = 512;            // texels, 1..max_image_dimension
-  uint32_t gutter = 2;                 // texels, 1..min(64, face_size)
-  std::optional<UvQuality> quality{};  // set: the version 3 layout, as Render's
+  uint32_t face_size = 512;                         // texels, 1..max_image_dimension
+  uint32_t gutter = 2;                              // texels, 1..min(64, face_size)
+  std::optional<UvQuality> quality{};               // set: the version 3 layout, as Render's
+  std::optional<UvPresetQuality> preset_quality{};  // set with quality: the version 4 layout, as Render's
   friend bool operator==(const GetUvs&, const GetUvs&) = default;
 };
 
@@ -524,5 +545,7 @@ std::string_view backend_name(Backend backend);                 // "egl-device",
 std::string_view backend_request_name(BackendRequest request);  // backend_name's, "auto", "none"
 std::string_view atlas_layout_name(AtlasLayout layout);         // "3x2", "6x1", "cross"
 std::string_view texture_filter_name(TextureFilter filter);     // "default", "bilinear", "trilinear"
+std::string_view quality_preset_name(QualityPreset preset);     // "default", "fast", "balanced", "reference"
+std::string_view projection_name(Projection projection);        // "default", "infinite", "box"
 
 }  // namespace envmap::protocol

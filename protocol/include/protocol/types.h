@@ -154,4 +154,22 @@ enum class TextureFilter : uint32_t {
 };
 inline constexpr uint32_t kTextureFilterCount = 3;
 
+// Version 4's render and get_uvs: the quality preset the request's other fields start from
+// (SPEC.md §5.6). Default is the daemon's setting (its --quality): what older requests get.
+enum class QualityPreset : uint32_t {
+  Default = 0,
+  Fast = 1,       // one sample per pixel, no refinement, no box projection, bilinear
+  Balanced = 2,   // 2x2 samples, refinement to 0.25 texel, box projection in a captured room
+  Reference = 3,  // 4x4 samples, refinement to 0.1 texel, box projection in a captured room
+};
+inline constexpr uint32_t kQualityPresetCount = 4;
+
+// Version 4's render and get_uvs: where the reflected environment is looked up from.
+enum class Projection : uint32_t {
+  Default = 0,   // the preset's rule: box projection when the environment was captured in the room
+  Infinite = 1,  // the environment at infinity: directions alone, from the capture centre
+  Box = 2,       // parallax-corrected against the room's box (a scene with a room only)
+};
+inline constexpr uint32_t kProjectionCount = 3;
+
 }  // namespace envmap::protocol

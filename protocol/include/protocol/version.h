@@ -12,10 +12,11 @@ namespace envmap::protocol {
 
 // The versions this library speaks (SPEC.md §8). Version 2 is version 1 plus messages and error codes
 // and a few longer layouts; version 3 is version 2 with render and get_uvs carrying the request's own
-// quality. The codec takes the connection's version for the layouts that differ; a daemon refuses
+// quality; version 4 is version 3 with render and get_uvs naming a quality preset and a projection,
+// and render its samples per pixel. The codec takes the connection's version for the layouts that differ; a daemon refuses
 // the newer types on an older connection (unknown_message_type) and sends it only its error codes.
 inline constexpr uint32_t kMinProtocolVersion = 1;
-inline constexpr uint32_t kMaxProtocolVersion = 3;
+inline constexpr uint32_t kMaxProtocolVersion = 4;
 
 struct VersionRange {
   uint32_t min = kMinProtocolVersion;

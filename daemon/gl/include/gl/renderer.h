@@ -78,8 +78,18 @@ struct RendererOptions {
 // client drawing its atlas needs UVs for the same one.
 AtlasLayout atlas_layout_for(const RendererOptions& options, int face_size);
 
+// The most samples per axis a frame may take (FrameOptions::samples_per_axis): 4 x 4 samples per pixel.
+inline constexpr int kMaxFrameSamplesPerAxis = 4;
+
 struct FrameOptions {
   RenderMode mode = RenderMode::AtlasProj;
+  // Supersampling, against aliasing of the environment's detail in the mirror and of the
+  // silhouette: N > 1 draws the frame N times larger in each axis into a second target and resolves
+  // each pixel to the mean of its N x N samples, which lie where the ray tracer's supersampled
+  // reference casts its rays (sub-pixel centres (i + 0.5) / N). 1 .. kMaxFrameSamplesPerAxis; the larger
+  // target (N^2 times the frame's colour and depth) is kept for the next frame of that size
+  // (target_bytes()).
+  int samples_per_axis = 1;
   bool box_projection = false;  // for modes where mode_supports_box_projection
   // Trilinear sampling over the mip chains (the atlas's and the cube map's, the room's walls too)
   // instead of one bilinear sample from level 0; needs a renderer created with mipmaps (else
@@ -181,6 +191,10 @@ class Renderer {
   size_t frames_in_readback() const { return started_.size(); }
   // The pixel buffers' storage (in readback or kept for the next frame), for a caller's budget.
   uint64_t readback_bytes() const;
+  // The offscreen targets' storage (the frame's, and the supersampled one when a frame used it):
+  // colour and depth, 8 bytes per texel, for a caller's budget.
+  uint64_t target_bytes() const;
+  uint64_t supersampled_target_bytes() const;
 
   const Context& context() const { return *context_; }
   // For one-off GL work on the renderer's context between frames (room_capture.h): every frame
@@ -239,6 +253,10 @@ class Renderer {
   void draw_sphere_mirror(const FrameSetup& f);
   void draw_mesh_with(GLuint vbo, GLuint second_attribute);
   Status read_top_first(std::span<uint8_t> rgba);
+  // With samples_per_axis N > 1: the frame's target to draw into (the N-times larger one), and the
+  // resolve of its samples into the frame's own target afterwards.
+  Status bind_supersampled_target(const Pose& pose, int n);
+  void resolve_supersampled(int n);
   Status upload_mirror();
   Status upload_environment();
   Status upload_environment_faces(FaceMask changed);

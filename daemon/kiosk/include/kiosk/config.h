@@ -130,11 +130,13 @@ struct CameraConfig {
   double fov_deg = 180.0;  // fisheye: the field of view across the image circle
 };
 
-// How the daemon draws by default ([atlas] mipmaps, max_direction_error; envmapd --mipmaps,
-// --max-direction-error). A version 3 request may choose for itself (SPEC.md §5.6).
+// How the daemon draws by default ([atlas] quality, mipmaps, max_direction_error; envmapd --quality,
+// --mipmaps, --max-direction-error). A version 3 or 4 request may choose for itself (SPEC.md §5.6).
 struct RenderQualityConfig {
-  bool mipmaps = false;              // build the atlas's and cube map's mip chains; sample them trilinear
-  float max_direction_error = 0.0f;  // error-bounded refinement, texels of the atlas face; 0 = off
+  std::string preset = "balanced";  // fast | balanced | reference (gl/quality_preset.h)
+  bool mipmaps = false;             // build the atlas's and cube map's mip chains; presets sample them trilinear
+  // Set: replaces the preset's error-bounded refinement, texels of the atlas face; 0 = off.
+  std::optional<float> max_direction_error;
 };
 
 struct Config {
@@ -144,7 +146,7 @@ struct Config {
   // face_size, gutter, arrangement ("layout"). The face size defaults to the built-in room's capture
   // size, so a default daemon resamples nothing.
   AtlasLayout atlas{.face_size = 256};
-  RenderQualityConfig quality;  // read from [atlas] too: mipmaps, max_direction_error
+  RenderQualityConfig quality;  // read from [atlas] too: quality, mipmaps, max_direction_error
   LimitsConfig limits;
   SceneConfig scene;
   std::vector<Pose> presets;  // next-pose cycles scene.pose, then these in order

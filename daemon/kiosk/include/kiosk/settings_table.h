@@ -15,7 +15,9 @@
 // form differs: [tcp] host and port against --tcp HOST:PORT); --memory-budget (the command line takes
 // K/M/G suffixes; the file's key has the same bounds, kMinMemoryBudget and kMaxMemoryBudget); the
 // protocol's lowered limits (ENVMAP_LOWERED_LIMITS below: optional in the file, checked by
-// protocol::Limits::check on both sides); --mipmaps (a flag); and the settings only one side has.
+// protocol::Limits::check on both sides); --mipmaps (a flag); --quality (a name); --max-direction-error
+// (unset is a value of its own: the quality preset's bound, kMaxDirectionErrorTexels below); and the
+// settings only one side has.
 #pragma once
 
 #include <cstdint>
@@ -29,6 +31,10 @@ inline constexpr uint64_t kMaxPeerBytes = uint64_t{1} << 44;
 // io::kMinExposureStops and io::kMaxExposureStops (kiosk does not link io; main.cpp checks they agree).
 inline constexpr double kMinExposureStops = -16.0;
 inline constexpr double kMaxExposureStops = 16.0;
+// --max-direction-error and [atlas] max_direction_error: texels of the atlas face, 0 = off.
+inline constexpr double kMaxDirectionErrorTexels = 1000.0;
+// [atlas] quality: the names of gl/quality_preset.h (kiosk does not depend on gl; a test checks).
+inline constexpr const char* kQualityPresetNames[] = {"fast", "balanced", "reference"};
 
 }  // namespace envmap::kiosk
 
@@ -42,10 +48,6 @@ inline constexpr double kMaxExposureStops = 16.0;
     "times 2^stops, then the fitted ACES curve and sRGB")                                                       \
   X("--gutter", atlas, gutter, atlas.gutter, render.atlas_gutter, 1, 64,                                       \
     "atlas gutter, texels (0 is refused: a seam at every face edge)")                                           \
-  X("--max-direction-error", atlas, max_direction_error, quality.max_direction_error,                          \
-    render.max_direction_error, 0.0, 1000.0,                                                                    \
-    "error-bounded refinement of the atlas modes' UV buffers, texels of the atlas face (0: off; a version 3 "   \
-    "request may set its own)")                                                                                 \
   X("--max-clients", limits, max_clients, limits.max_clients, max_clients, 1, 4096, "connections served at once") \
   X("--max-meshes", limits, max_meshes, limits.max_meshes, max_meshes, 1, 1024, "uploaded meshes alive at once") \
   X("--max-output-bytes", limits, max_output_bytes, limits.max_output_bytes, max_output_bytes, 0,              \

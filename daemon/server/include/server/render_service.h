@@ -12,12 +12,14 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 
 #include "common/result.h"
 #include "geometry/image.h"
 #include "geometry/raytracer.h"
+#include "gl/quality_preset.h"
 #include "gl/renderer.h"
 #include "server/memfd.h"
 #include "server/scene_state.h"
@@ -30,10 +32,12 @@ struct RenderServiceOptions {
   int atlas_gutter = 2;
   AtlasArrangement atlas_arrangement = AtlasArrangement::Grid3x2;
   int atlas_face_size = 0;  // 0: the environment faces' own size (gl::RendererOptions)
-  // The daemon's quality settings (--mipmaps, --max-direction-error; [atlas] mipmaps,
-  // max_direction_error): what version 1 and 2 requests get, and version 3 ones that leave them to it.
-  bool mipmaps = false;              // the mip chains are built; frames sample them unless asked not to
-  float max_direction_error = 0.0f;  // texels of the atlas face; 0 = off
+  // The daemon's quality settings (--quality, --mipmaps, --max-direction-error; [atlas] quality,
+  // mipmaps, max_direction_error): what requests get that leave them to it (render_quality.h).
+  gl::QualityPreset quality = gl::kDefaultQualityPreset;
+  bool mipmaps = false;  // the mip chains are built; presets that sample them trilinear do so
+  // Set: replaces the daemon's preset's refinement bound, texels of the atlas face (0 = off).
+  std::optional<float> max_direction_error;
   // --readback (gl/renderer.h): auto takes pixel-buffer readback on a GPU, direct on llvmpipe.
   gl::ReadbackMode readback = gl::ReadbackMode::Auto;
 };
@@ -65,6 +69,8 @@ class RenderService {
   // Keeps the finished frame's timings (last_timings) when it succeeds.
   Status finish_frame(gl::Renderer::FrameTicket ticket, std::span<uint8_t> rgba);
   uint64_t readback_bytes() const { return renderer_ ? renderer_->readback_bytes() : 0; }
+  uint64_t target_bytes() const { return renderer_ ? renderer_->target_bytes() : 0; }
+  uint64_t supersampled_target_bytes() const { return renderer_ ? renderer_->supersampled_target_bytes() : 0; }
 
   // A writable memfd of `size` bytes to render a memfd frame into, usually prepared ahead of time.
   Result<WritableMemfd> take_frame_memfd(size_t size) { return frame_memfds_.take(size); }

@@ -55,6 +55,7 @@ struct MirrorSnapshot {
   ObjectTransform transform;
   Room room;
   uint64_t geometry_generation = 0;  // the UV buffers' mirror id
+  bool environment_in_room = true;   // SceneState::environment_in_room, for the preset's box rule
 };
 
 class SceneState {
@@ -100,12 +101,17 @@ class SceneState {
   const ObjectTransform& transform() const { return transform_; }
   const Room& room() const { return scene_.room; }
   MirrorSnapshot mirror_snapshot() const {
-    return MirrorSnapshot{mesh_, clusters_, topology_, transform_, scene_.room, geometry_generation_};
+    return MirrorSnapshot{
+        mesh_, clusters_, topology_, transform_, scene_.room, geometry_generation_, environment_in_room_};
   }
   const gl::CubeFaces& faces() const { return faces_; }
   // For the ray-traced reference: the room, walls equal to the faces, the mirror as a mesh.
   const Scene& scene() const { return scene_; }
   bool has_room() const { return has_room_; }
+  // The environment was captured in the scene's room (the built-in room's walls, rendered into the
+  // faces by load_default and each select_scene of it), so box projection is exact for it; uploaded
+  // faces and a camera's are at infinity (render_quality.h).
+  bool environment_in_room() const { return environment_in_room_; }
   uint64_t geometry_generation() const { return geometry_generation_; }
   uint64_t environment_generation() const { return environment_generation_; }
 
@@ -120,6 +126,7 @@ class SceneState {
   ObjectTransform transform_;
   gl::CubeFaces faces_;
   bool has_room_ = true;
+  bool environment_in_room_ = true;
   uint64_t geometry_generation_ = 0;
   uint64_t environment_generation_ = 0;
   uint64_t whole_environment_generation_ = 0;   // the last generation that replaced everything

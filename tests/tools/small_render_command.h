@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <string>
 
-#include "gl/render_cli.h"
+#include "render_command.h"
 
-namespace envmap::gl::testing {
+namespace envmap::tools::testing {
 
 // `mode` rendered to a `frame` x `frame` image over faces of `face_size` texels; the rest the tool's
 // defaults.
@@ -26,4 +26,4 @@ inline std::string test_output_file(const std::string& name) {
   return std::string(ENVMAP_TEST_OUTPUT_DIR) + "/" + name;
 }
 
-}  // namespace envmap::gl::testing
+}  // namespace envmap::tools::testing

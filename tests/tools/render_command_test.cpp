@@ -2,14 +2,14 @@
 
 #include <sstream>
 
-#include "gl/render_cli.h"
+#include "render_command.h"
 
 #include "geometry/image.h"
 #include "geometry/raytracer.h"
 #include "geometry/scene.h"
 #include "small_render_command.h"
 
-namespace envmap::gl {
+namespace envmap::tools {
 namespace {
 
 using testing::small_render_command;
@@ -91,5 +91,25 @@ TEST(RenderCli, BadModeAndBoxAreRefused) {
   EXPECT_FALSE(run_render_command(command, report).ok());
 }
 
+// envmap-render --mipmaps: run_render_command builds the chains and samples the frame trilinear.
+TEST(MipmappedRenderCommand, SamplesTrilinear) {
+  RenderCommand command = testing::small_render_command("atlas-proj", 64, 64);
+  command.backend = "egl-surfaceless";
+  command.sphere_triangles = 500;
+  const std::string bilinear_png = testing::test_output_file("render_cli_bilinear.png");
+  command.out_png = bilinear_png;
+  std::ostringstream bilinear_report, mipmapped_report;
+  Status s = run_render_command(command, bilinear_report);
+  if (!s && s.error().message.find("egl-surfaceless") != std::string::npos) GTEST_SKIP() << s.error().message;
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  command.mipmaps = true;
+  command.out_png = testing::test_output_file("render_cli_mipmapped.png");
+  ASSERT_TRUE(run_render_command(command, mipmapped_report).ok());
+  EXPECT_NE(mipmapped_report.str().find(" psnr_db="), std::string::npos) << mipmapped_report.str();
+  Result<Image> bilinear = read_png(bilinear_png), mipmapped = read_png(command.out_png);
+  ASSERT_TRUE(bilinear.ok() && mipmapped.ok());
+  EXPECT_NE(bilinear->rgba, mipmapped->rgba);
+}
+
 }  // namespace
-}  // namespace envmap::gl
+}  // namespace envmap::tools

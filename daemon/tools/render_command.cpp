@@ -1,5 +1,6 @@
-#include "gl/render_cli.h"
+#include "render_command.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,8 +12,10 @@
 #include "gl/renderer.h"
 #include "gl/room_capture.h"
 
-namespace envmap::gl {
+namespace envmap::tools {
 namespace {
+
+using gl::RenderMode;
 
 std::string format_psnr(double db) {
   if (std::isinf(db)) return "inf";
@@ -24,14 +27,16 @@ std::string format_psnr(double db) {
 }  // namespace
 
 Status run_render_command(const RenderCommand& command, std::ostream& report) {
-  Result<RenderMode> mode = parse_mode(command.mode);
+  Result<RenderMode> mode = gl::parse_mode(command.mode);
   if (!mode) return mode.error();
-  if (command.box_projection && mode.value() != RenderMode::Raytrace && !mode_supports_box_projection(mode.value()))
+  if (command.box_projection && mode.value() != RenderMode::Raytrace && !gl::mode_supports_box_projection(mode.value()))
     return Error{"--box does not apply to mode " + command.mode};
   if (command.face_size < 1 || command.face_size > 4096) return Error{"face size must be in [1, 4096]"};
   if (Status s = validate_pose(command.pose); !s) return s;
   if (command.reference_samples < 1 || command.reference_samples > kMaxSamplesPerAxis)
     return Error{"reference samples must be in [1, " + std::to_string(kMaxSamplesPerAxis) + "]"};
+  if (command.samples_per_axis < 1 || command.samples_per_axis > gl::kMaxFrameSamplesPerAxis)
+    return Error{"samples per axis must be in [1, " + std::to_string(gl::kMaxFrameSamplesPerAxis) + "]"};
 
   // With a user environment the procedural walls are replaced at once: make the smallest.
   Scene scene = make_default_scene(command.environment ? 1 : command.face_size);
@@ -64,26 +69,27 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
   if (mode.value() == RenderMode::Raytrace) {
     frame = reference->image;
   } else {
-    RendererOptions options;
+    gl::RendererOptions options;
     options.context.backend = command.backend;
     options.atlas_gutter = command.gutter;
     options.mipmaps = command.mipmaps;
-    Result<std::unique_ptr<Renderer>> renderer = Renderer::create(options);
+    Result<std::unique_ptr<gl::Renderer>> renderer = gl::Renderer::create(options);
     if (!renderer) return renderer.error();
     backend = std::string(renderer.value()->context().backend_name());
     // The environment the paper's way: the room drawn into six faces from the capture centre with
     // FBOs (bit-exact with render_cube_faces for the default room; see room_capture_test).
-    Result<CubeFaces> faces = capture_room_faces(renderer.value()->context(), scene, command.face_size);
+    Result<gl::CubeFaces> faces = gl::capture_room_faces(renderer.value()->context(), scene, command.face_size);
     if (!faces) return faces.error();
     if (Status s = renderer.value()->set_environment({std::move(faces.value()), scene.room}); !s) return s;
-    Result<MirrorGeometry> mirror = mirror_geometry(scene.mirror, command.sphere_triangles);
+    Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, command.sphere_triangles);
     if (!mirror) return mirror.error();
     if (Status s = renderer.value()->set_mirror(mirror->mesh, mirror->transform); !s) return s;
-    FrameOptions frame_options;
+    gl::FrameOptions frame_options;
     frame_options.mode = mode.value();
     frame_options.box_projection = command.box_projection;
     frame_options.uv.max_direction_error = command.max_direction_error;
     frame_options.mipmapped = command.mipmaps;
+    frame_options.samples_per_axis = command.samples_per_axis;
     const auto start = std::chrono::steady_clock::now();
     if (Status s = renderer.value()->render(command.pose, frame_options, frame); !s) return s;
     frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -103,12 +109,18 @@ Status run_render_command(const RenderCommand& command, std::ostream& report) {
     report << " psnr_db=" << format_psnr(err->psnr_db) << " max_abs=" << err->max_abs_error
            << " pixels=" << err->pixel_count << " psnr_distant_db=" << format_psnr(far->psnr_db)
            << " max_abs_distant=" << far->max_abs_error;
+    Mask whole_frame(frame.width, frame.height);
+    std::fill(whole_frame.bits.begin(), whole_frame.bits.end(), uint8_t{1});
+    Result<ImageError> all = compare_images(frame, reference->image, whole_frame);
+    if (!all) return all.error();
+    report << " psnr_frame_db=" << format_psnr(all->psnr_db);
   }
   char ms[32];
   std::snprintf(ms, sizeof ms, "%.2f", frame_ms);
   if (reference) report << " ref_samples=" << command.reference_samples;
+  report << " samples=" << command.samples_per_axis;
   report << " frame_ms=" << ms << "\n";
   return ok_status();
 }
 
-}  // namespace envmap::gl
+}  // namespace envmap::tools

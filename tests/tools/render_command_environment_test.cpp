@@ -6,9 +6,9 @@
 #include <sstream>
 #include <string>
 
-#include "gl/render_cli.h"
+#include "render_command.h"
 
-namespace envmap::gl {
+namespace envmap::tools {
 namespace {
 
 constexpr int kFace = 32;
@@ -79,4 +79,4 @@ TEST(RenderCliEnvironment, ABadSourceFailsNamingTheFile) {
 }
 
 }  // namespace
-}  // namespace envmap::gl
+}  // namespace envmap::tools

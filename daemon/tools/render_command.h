@@ -1,14 +1,15 @@
-// The render command of the tools (until the daemon exists): any mode, pose and size of the built-in
-// scene to a PNG, with its image error against the ray-traced references. The lead's envmap-render
-// wires its options to RenderCommand and passes std::cout as the report stream; the library itself
-// writes nothing to stdout.
+// envmap-render's command: any mode, pose and size of the built-in scene to a PNG, with its image
+// error against the ray-traced references. envmap-render wires its options to RenderCommand and
+// passes std::cout as the report stream; the command itself writes nothing to stdout.
 //
 // Two references, because a GL mode's error has two parts (docs/DESIGN.md §2): the real room traced
 // from the true hit points (psnr_db: parallax included, what a viewer sees, the target of box
 // projection) and the distant environment looked up from the capture centre (psnr_distant_db:
 // the interpolation error alone, what UV refinement can reduce). Both are traced with the same
 // reference_samples x reference_samples rays per pixel (raytracer.h), so that the reference's own
-// aliasing of the walls' detail does not count against a mode that filters its texture.
+// aliasing of the walls' detail does not count against a mode that filters its texture: at
+// kConvergedReferenceSamples the reference has stopped changing (docs/accuracy.md), and that is
+// the default.
 #pragma once
 
 #include <cstddef>
@@ -21,7 +22,11 @@
 #include "gl/context.h"
 #include "io/environment_source.h"
 
-namespace envmap::gl {
+namespace envmap::tools {
+
+// Rays per pixel along each axis of a converged reference: 4 x 4 and 8 x 8 traces of the built-in
+// scene give every mode's PSNR within 0.3 dB of each other (docs/accuracy.md).
+inline constexpr int kConvergedReferenceSamples = 8;
 
 struct RenderCommand {
   std::string mode = "atlas-proj";  // a mode_name(), raytrace included
@@ -46,19 +51,23 @@ struct RenderCommand {
   bool mipmaps = false;
   // Rays per pixel along each axis of both references, in [1, kMaxSamplesPerAxis]; with mode
   // raytrace the written frame is this supersampled trace of the real room.
-  int reference_samples = 1;
+  int reference_samples = kConvergedReferenceSamples;
+  // Samples per pixel along each axis of a GL frame (gl::FrameOptions::samples_per_axis), 1 .. 4.
+  int samples_per_axis = 1;
   // New fields go at the end, so that designated initialisers elsewhere keep compiling.
 };
 
 // Renders, writes the PNG(s), and writes a one-line report to `report`, the existing keys first (for
 // the scripts and tests that parse them), then:
 //   mode=atlas-proj box=0 size=512x512 backend=egl-surfaceless psnr_db=25.69 max_abs=173 pixels=12345
-//     psnr_distant_db=31.20 max_abs_distant=120 ref_samples=1 frame_ms=41.37
-// (one line). psnr_db, max_abs and pixels compare with the real room, psnr_distant_db and
-// max_abs_distant with the distant environment; the error keys are left out with compare off, and
-// ref_samples too when no reference was traced.
+//     psnr_distant_db=31.20 max_abs_distant=120 psnr_frame_db=30.02 ref_samples=8 samples=1
+//     frame_ms=41.37
+// (one line). psnr_db, max_abs and pixels compare the mirror's pixels (the object mask eroded by one
+// pixel, image_metrics.h) with the real room, psnr_distant_db and max_abs_distant with the distant
+// environment, psnr_frame_db the whole frame (walls and silhouette included) with the real room; the
+// error keys are left out with compare off, and ref_samples too when no reference was traced.
 // frame_ms is the wall time (steady clock) of the one Renderer::render() call of a GL mode: the UV
 // generation, draw and read-back of a first frame; for raytrace, the trace of the real room.
 Status run_render_command(const RenderCommand& command, std::ostream& report);
 
-}  // namespace envmap::gl
+}  // namespace envmap::tools
