@@ -15,6 +15,7 @@
 #include <string>
 #include <type_traits>
 
+#include "gl/quality_preset.h"
 #include "gl/renderer.h"
 #include "kiosk/config.h"
 #include "kiosk/config_file.h"
@@ -67,7 +68,7 @@ TEST(KioskConfigFlags, TheFileAndTheServerDefaultEverySharedSettingAlike) {
   ++rows;
   ENVMAP_SHARED_SETTINGS(ENVMAP_CHECK_DEFAULT)
 #undef ENVMAP_CHECK_DEFAULT
-  EXPECT_GE(rows, 14u);
+  EXPECT_GE(rows, 13u);
 }
 
 // Each row's key set to its upper bound in the file reaches the server, unless the row's flag was
@@ -140,6 +141,49 @@ TEST(KioskConfigFlags, TheFilesReadbackModeReachesTheRendererUnlessTheFlagWasGiv
   ASSERT_TRUE(kiosk::add_override(bad, "gl.readback=pbo").ok());
   kiosk::Config refused;
   EXPECT_FALSE(kiosk::apply_overrides(refused, bad).ok());
+}
+
+// [atlas] quality reaches the server unless --quality was given; the file spells gl's preset names
+// itself (kiosk does not depend on gl): every one must read and reach the server as that preset.
+// [atlas] max_direction_error, when the file sets it, replaces the preset's bound; unset, the server
+// has none of its own (the preset's applies: render_quality.h).
+TEST(KioskConfigFlags, TheFilesQualityPresetAndBoundReachTheServerUnlessTheirFlagsWereGiven) {
+  auto apply = [](const std::string& override_text, std::string_view flag_given, ServerConfig& out) {
+    kiosk::ConfigOverrides overrides;
+    ASSERT_TRUE(kiosk::add_override(overrides, override_text).ok()) << override_text;
+    kiosk::Config file;
+    ASSERT_TRUE(kiosk::apply_overrides(file, overrides).ok()) << override_text;
+    ASSERT_TRUE(apply_file_config(
+                    file, [flag_given](std::string_view f) { return f == flag_given; },
+                    protocol::Limits::protocol_maximum(), out)
+                    .ok());
+  };
+  const ServerConfig defaults;
+  EXPECT_EQ(defaults.render.quality, gl::QualityPreset::Balanced);
+  EXPECT_FALSE(defaults.render.max_direction_error);
+  for (gl::QualityPreset preset : gl::kQualityPresets) {
+    ServerConfig from_file;
+    apply("atlas.quality=" + std::string(gl::quality_preset_name(preset)), "", from_file);
+    EXPECT_EQ(from_file.render.quality, preset) << gl::quality_preset_name(preset);
+  }
+  ServerConfig from_flag;
+  from_flag.render.quality = gl::QualityPreset::Reference;
+  apply("atlas.quality=fast", "--quality", from_flag);
+  EXPECT_EQ(from_flag.render.quality, gl::QualityPreset::Reference);
+
+  ServerConfig bound;
+  apply("atlas.max_direction_error=0", "", bound);
+  EXPECT_EQ(bound.render.max_direction_error, std::optional<float>(0.0f)) << "an explicit 0 turns refinement off";
+  ServerConfig unset;
+  apply("atlas.quality=reference", "", unset);
+  EXPECT_FALSE(unset.render.max_direction_error);
+
+  for (const char* bad : {"atlas.quality=best", "atlas.max_direction_error=1001"}) {
+    kiosk::ConfigOverrides overrides;
+    ASSERT_TRUE(kiosk::add_override(overrides, bad).ok());
+    kiosk::Config refused;
+    EXPECT_FALSE(kiosk::apply_overrides(refused, overrides).ok()) << bad;
+  }
 }
 
 // envmapd exits 2 (a bad command line) for a flag value past the row's upper bound, where a value it

@@ -7,6 +7,7 @@
 #include "geometry/image.h"
 #include "geometry/raytracer.h"
 #include "geometry/scene.h"
+#include "gl/renderer.h"
 #include "small_render_command.h"
 
 namespace envmap::tools {
@@ -27,13 +28,37 @@ TEST(RenderCli, RendersAModeToPngAndReportsItsError) {
   EXPECT_NE(report.str().find("mode=cubemap-pixel box=1 size=96x96 backend=egl-surfaceless psnr_db="),
             std::string::npos)
       << report.str();
-  // Both references, then the reference's samples and the frame time.
-  for (const char* key :
-       {" max_abs=", " pixels=", " psnr_distant_db=", " max_abs_distant=", " ref_samples=1 frame_ms="})
+  // Both references and the whole frame, then the reference's samples (the converged reference's by
+  // default), the frame's and the frame time.
+  for (const char* key : {" max_abs=", " pixels=", " psnr_distant_db=", " max_abs_distant=", " psnr_frame_db=",
+                          " ref_samples=8 samples=1 frame_ms="})
     EXPECT_NE(report.str().find(key), std::string::npos) << key << " in " << report.str();
   Result<Image> png = read_png(command.out_png);
   ASSERT_TRUE(png.ok());
   EXPECT_EQ(png->width, 96);
+}
+
+// A supersampled frame (RenderCommand::samples_per_axis) reports its samples and comes out closer
+// to the converged reference over the whole frame than one sample per pixel.
+TEST(RenderCli, SupersamplesAGlModeAndReportsItsSamples) {
+  RenderCommand command = small_render_command("atlas-proj", 64, 96);
+  command.backend = "egl-surfaceless";
+  command.box_projection = true;
+  std::ostringstream one, four;
+  Status s = run_render_command(command, one);
+  if (!s && s.error().message.find("egl-surfaceless") != std::string::npos) GTEST_SKIP() << s.error().message;
+  ASSERT_TRUE(s.ok()) << s.error().message;
+  command.samples_per_axis = 2;
+  ASSERT_TRUE(run_render_command(command, four).ok());
+  EXPECT_NE(four.str().find(" samples=2 frame_ms="), std::string::npos) << four.str();
+  auto frame_db = [](const std::string& line) {
+    const size_t at = line.find(" psnr_frame_db=");
+    return at == std::string::npos ? 0.0 : std::stod(line.substr(at + 15));
+  };
+  EXPECT_GT(frame_db(four.str()), frame_db(one.str()) + 3.0) << one.str() << four.str();
+  command.samples_per_axis = gl::kMaxFrameSamplesPerAxis + 1;
+  std::ostringstream refused;
+  EXPECT_FALSE(run_render_command(command, refused).ok());
 }
 
 TEST(RenderCli, RaytraceNeedsNoGl) {
@@ -54,7 +79,8 @@ TEST(RenderCli, RaytraceWithReferenceSamplesWritesTheSupersampledTrace) {
   const Status s = run_render_command(command, report);
   ASSERT_TRUE(s.ok()) << s.error().message;
   EXPECT_NE(report.str().find(" psnr_db=inf max_abs=0 pixels="), std::string::npos) << report.str();
-  EXPECT_NE(report.str().find(" ref_samples=3 frame_ms="), std::string::npos) << report.str();
+  EXPECT_NE(report.str().find(" psnr_frame_db=inf ref_samples=3 samples=1 frame_ms="), std::string::npos)
+      << report.str();
   EXPECT_EQ(report.str().find("psnr_distant_db=inf"), std::string::npos) << report.str();
 
   const Scene scene = make_default_scene(32);
