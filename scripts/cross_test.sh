@@ -17,8 +17,9 @@
 # ccache) and recompiles only the suites' changed sources. The root is re-provisioned when
 # debian/control or the package list below changes. The arm64 programs run through qemu named explicitly (the CMake
 # emulator, debian/rules' help2man wrapper), so the host needs no binfmt_misc registration. Needs root,
-# debootstrap, systemd-container and the Debian mirror (ENVMAP_DEBIAN_MIRROR, default deb.debian.org,
-# what this project's machines use in /etc/apt/sources.list.d).
+# debootstrap, systemd-container and a Debian mirror: the one the host's apt installs bookworm and
+# bookworm-security from (scripts/debian_mirror.py reads /etc/apt's sources, both formats), or
+# ENVMAP_DEBIAN_MIRROR and ENVMAP_DEBIAN_SECURITY_MIRROR.
 set -euo pipefail
 arch=${1:?usage: cross_test.sh ARCH WORK_DIR}
 work=$(realpath -m "${2:?usage: cross_test.sh ARCH WORK_DIR}")
@@ -27,8 +28,8 @@ case "$arch" in
   arm64) triplet=aarch64-linux-gnu qemu=qemu-aarch64-static ;;
   *) echo "cross_test.sh: only arm64 is supported (asked for '$arch')" >&2; exit 2 ;;
 esac
-mirror=${ENVMAP_DEBIAN_MIRROR:-http://deb.debian.org/debian}
-security=${ENVMAP_DEBIAN_SECURITY_MIRROR:-http://deb.debian.org/debian-security}
+mirror=${ENVMAP_DEBIAN_MIRROR:-$(python3 "$repo/scripts/debian_mirror.py" bookworm)}
+security=${ENVMAP_DEBIAN_SECURITY_MIRROR:-$(python3 "$repo/scripts/debian_mirror.py" bookworm-security)}
 jobs=${JOBS:-$(nproc)}
 root=$work/root
 mkdir -p "$work/archives" "$work/ccache" "$work/build"

@@ -11,7 +11,9 @@
 #   scripts/system_test.sh DEB_DIR WORK_DIR     (scripts/dev system-test builds the packages first)
 #
 # WORK_DIR keeps the debootstrap'd base root and apt's downloads between runs; each run boots a fresh
-# copy of the base. Needs root, debootstrap, systemd-container, and the Debian mirror for apt.
+# copy of the base. Needs root, debootstrap, systemd-container, and a Debian mirror for apt: the one the
+# host's apt installs bookworm from (scripts/debian_mirror.py reads /etc/apt's sources, both
+# formats), or ENVMAP_DEBIAN_MIRROR.
 set -euo pipefail
 debs=$(realpath "$1")
 work=$(realpath -m "$2")
@@ -25,9 +27,10 @@ step() { printf '\n== %s (%ss)\n' "$*" "$(($(date +%s) - start))"; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
 if [ ! -x "$base/usr/bin/systemctl" ]; then
-  step "debootstrap a minimal Debian 12 root into $base"
+  mirror=${ENVMAP_DEBIAN_MIRROR:-$(python3 "$(dirname "$0")/debian_mirror.py" bookworm)}
+  step "debootstrap a minimal Debian 12 root into $base ($mirror)"
   rm -rf "$base"
-  debootstrap --variant=minbase --include=systemd,systemd-sysv,dbus bookworm "$base" http://deb.debian.org/debian >"$work/debootstrap.log"
+  debootstrap --variant=minbase --include=systemd,systemd-sysv,dbus bookworm "$base" "$mirror" >"$work/debootstrap.log"
 fi
 
 # Hosts whose PID 1 is not systemd (a build container): no system bus, so nspawn neither registers
