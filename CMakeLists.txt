@@ -44,6 +44,7 @@ find_package(hwy REQUIRED)
 include(cmake/Fuzzers.cmake)
 
 add_subdirectory(common)
+add_subdirectory(tests/support)  # the child-process spawner of the tests, benchmarks and example
 add_subdirectory(daemon)
 add_subdirectory(protocol)
 add_subdirectory(client)

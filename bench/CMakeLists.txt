@@ -10,7 +10,7 @@ target_link_libraries(memfd_seal_bench PRIVATE envmap::server benchmark::benchma
 #   ./build/bench/envmap-bench --quick      (about a minute)     --full   (the README's figures)
 add_executable(envmap-bench envmap_bench.cpp bench_grid.cpp bench_csv.cpp bench_measure.cpp bench_report.cpp bench_readback.cpp bench_refresh.cpp bench_skips.cpp
   daemon_client.cpp)
-target_link_libraries(envmap-bench PRIVATE envmap::gl envmap::geometry envmap::protocol envmapd::client CLI11::CLI11
+target_link_libraries(envmap-bench PRIVATE envmap::gl envmap::geometry envmap::protocol envmapd::client envmap::test_support CLI11::CLI11
                       envmap_warnings)
 target_compile_definitions(envmap-bench PRIVATE
   ENVMAPD_BINARY="$<TARGET_FILE:envmapd>"

@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "bench_stats.h"
-#include "common/child_process.h"
 #include "common/result.h"
 #include "protocol/codec.h"
+#include "test_support/child_process.h"
 
 namespace envmap::bench {
 

@@ -11,7 +11,9 @@ function(envmap_add_test_dir dir)
   foreach(src IN LISTS sources)
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main envmap_version envmap_warnings)
+    # envmap::test_support: the child-process spawner that the suites start envmapd with (tests/support).
+    target_link_libraries(${name} PRIVATE ${ARGN} envmap::test_support GTest::gtest GTest::gtest_main envmap_version
+                          envmap_warnings)
     target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/support)
     # The source root as CMake knows it, for tests that read the tree's files (SPEC.md, the example
     # configuration, debian/): __FILE__ is not reliable for that (ccache's base_dir makes it relative).
@@ -36,6 +38,7 @@ function(envmap_add_test_dir dir)
 endfunction()
 
 envmap_add_test_dir(common envmap::common)
+envmap_add_test_dir(support)
 envmap_add_test_dir(geometry envmap::geometry)
 # uv_simd_test runs the SIMD pass on each Highway target in turn (hwy::SetSupportedTargetsForTest).
 target_link_libraries(uv_simd_test PRIVATE hwy::hwy)
@@ -82,6 +85,9 @@ endif()
 if(Python3_FOUND)
   add_test(NAME dependency_rule COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/ci/dependency_rule_test.py)
   set_tests_properties(dependency_rule PROPERTIES LABELS unit)
+  # The mirror the system and cross tests debootstrap from, read from sample apt sources.
+  add_test(NAME debian_mirror COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/ci/debian_mirror_test.py)
+  set_tests_properties(debian_mirror PROPERTIES LABELS unit)
 endif()
 # The browser thin client in headless Chromium through websockify (tests/browser; exit 77: skipped
 # when chromium, websockify or GL is missing).

@@ -16,12 +16,12 @@
 #include <cstdlib>
 #include <string>
 
-#include "common/child_process.h"
 #include "common/log.h"
 #include "envmapd/client.h"
 #include "fixed_function_draw.h"
 #include "geometry/image_metrics.h"
 #include "gl/atlas_image.h"
+#include "test_support/child_process.h"
 
 namespace {
 

@@ -15,6 +15,9 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 MODULES = {
     # The base layer: Expected/Result, UniqueFd, the log, the event loop, the worker pool, the cancel token.
     "common": (["common"], "common", set()),
+    # The child-process spawner that the suites, the benchmarks and the thin-client example start
+    # envmapd with: test support, used by no installed program.
+    "test_support": (["tests/support/include", "tests/support/src"], "test_support", {"common"}),
     "geometry": (["daemon/geometry"], "geometry", {"common"}),
     "io": (["daemon/io"], "io", {"common", "geometry"}),
     "gl": (["daemon/gl"], "gl", {"common", "io", "geometry"}),
@@ -27,7 +30,8 @@ MODULES = {
     # upload them; nothing else of the daemon.
     "envmapctl": (["client/envmapctl"], None, {"common", "envmapd", "protocol", "io", "geometry"}),
     # The thin-client example draws with the daemon's GL context code: it needs a window-less context.
-    "examples": (["client/examples"], None, {"common", "envmapd", "protocol", "gl", "io", "geometry"}),
+    # It starts its own daemon with --spawn (test support's spawner), as its ctest does.
+    "examples": (["client/examples"], None, {"common", "envmapd", "protocol", "gl", "io", "geometry", "test_support"}),
 }
 PREFIXES = {prefix: name for name, (_, prefix, _) in MODULES.items() if prefix}
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([a-z_]+)/', re.M)

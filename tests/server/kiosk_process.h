@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "common/child_process.h"
 #include "server_test_support.h"
+#include "test_support/child_process.h"
 #include "text_file.h"
 
 namespace envmap::server::testing {

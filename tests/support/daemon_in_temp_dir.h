@@ -11,8 +11,8 @@
 #include <utility>
 #include <vector>
 
-#include "common/child_process.h"
 #include "temp_dir.h"
+#include "test_support/child_process.h"
 #include "text_file.h"
 
 namespace envmap::test {

@@ -1,6 +1,6 @@
 // The spawner the suites, the benchmarks and the thin-client example start envmapd with: exit
 // statuses, the log file, the extra environment, readiness with a deadline, and stopping.
-#include "common/child_process.h"
+#include "test_support/child_process.h"
 
 #include <gtest/gtest.h>
 #include <signal.h>
