@@ -1,9 +1,8 @@
 // Where heavy work runs: one thread per JobThread, running posted jobs one at a time in the order
 // they were posted, and a LoopMailbox through which a job hands its result back to the event loop.
 //
-// The daemon has three (work_queue.h): the GL thread (renders, UV buffers, scene changes: it owns the GL
-// context and the scene), the trace thread (the CPU ray tracer) and the decode thread (uploads:
-// parsing, validation, PNG decoding). The event loop thread only posts jobs and reads results, so
+// The daemon has four, the GL, UV, trace and decode threads (work_queue.h; what each owns and runs:
+// docs/DESIGN.md §3, "Threads"). The event loop thread only posts jobs and reads results, so
 // however long a job takes, the loop keeps answering pings, accepting and reading.
 //
 // Progress, for the watchdog: a job may register the CancelToken it polls; the loop calls

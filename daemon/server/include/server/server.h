@@ -1,12 +1,12 @@
-// The daemon: listeners and sessions on one event loop thread, the heavy work on three worker
-// threads, one memory budget over all of it. Server is its lifecycle (start-up, the loop, signals,
+// The daemon: listeners and sessions on one event loop thread, the heavy work on job threads (the
+// thread model: docs/DESIGN.md §3, "Threads"), one memory budget over all of it. Server is its lifecycle (start-up, the loop, signals,
 // reload, shutdown, the service manager); the rest is in parts with one concern each, every one of
 // them usable without the others' GL:
 //   Transport        (transport.h)         listeners, connections and their limits, framing, output,
 //                                           the hello, idle and stall timers, queuing replies;
 //   RequestHandler   (request_handler.h)   what each request does, admission by limits and budget,
 //                                           the uploaded meshes; the transport's RequestSink;
-//   WorkQueue        (work_queue.h)        the GL, trace and decode threads, the GL thread's state,
+//   WorkQueue        (work_queue.h)        the GL, UV, trace and decode threads, the GL thread's state,
 //                                           the order of a connection's jobs, render scheduling;
 //   KioskController  (kiosk_controller.h)  GPIO, the camera, the scene cycle and the kiosk pose;
 //   MemoryBudget     (memory_budget.h)     the one budget every part reserves from.

@@ -1,22 +1,12 @@
-// The daemon's work: the four worker threads, the GL thread's state (GlWorker), the order in which
+// The daemon's work: the job threads, the GL thread's state (GlWorker), the order in which
 // a connection's jobs take effect, render scheduling, and the count of jobs in flight that shutdown
 // and the watchdog look at. RequestHandler decides what a request's job is; this part decides when
 // and where it runs. The event loop posts and takes results back through the LoopMailbox; nothing
 // here blocks it. Without start_gl() there is no GlWorker: the job order, the threads and the
 // progress checks are tested so (work_queue_test.cpp).
 //
-// Threads (job_thread.h). The event loop thread does I/O, framing, the cheap requests (hello, ping,
-// get_stats, get_resources, release_mesh, keep_mesh, release_frame), admission (limits and budget
-// estimates) and scheduling. Everything else is a job:
-//   GL thread      owns the GL context and the scene (GlWorker): GL renders' draws and readbacks,
-//                  select_scene, applying an environment, camera frames, reloads;
-//   UV thread      owns the UV provider (UvWorker): get_uvs and the atlas-mode renders' UV
-//                  buffers, from the mirror snapshot the GL thread publishes;
-//   trace thread   raytrace renders, on a snapshot of the scene (trace_job.h);
-//   decode thread  uploads: parsing and validating a mesh, decoding PNG faces.
-// A job's result comes back through the LoopMailbox already encoded; the loop only queues it. Long
-// jobs poll a CancelToken: a disconnect, a newer render of the same connection (for a trace) and
-// SIGTERM stop them within milliseconds.
+// Threads: the GL, UV, trace and decode threads (job_thread.h). What each owns and runs, how results
+// come back, cancellation and the watchdog: docs/DESIGN.md §3, "Threads".
 //
 // Policies (each documented in envmapd --help and in SPEC.md §10):
 //  * Requests of a connection take effect in the order they arrive: while its upload, select_scene
