@@ -7,7 +7,7 @@ add_executable(memfd_seal_bench memfd_seal_bench.cpp)
 target_link_libraries(memfd_seal_bench PRIVATE envmap::server benchmark::benchmark envmap_warnings)
 
 # envmap-bench: run time against error for every mode, in-process and through envmapd (bench/README.md).
-#   ./build/bench/envmap-bench --quick      (about a minute)     --full   (the README's figures)
+#   ./build/bench/envmap-bench --quick      (about a minute)     --full   (docs/benchmarks.md's figures)
 add_executable(envmap-bench envmap_bench.cpp bench_grid.cpp bench_csv.cpp bench_measure.cpp bench_report.cpp bench_readback.cpp bench_refresh.cpp bench_skips.cpp
   daemon_client.cpp)
 target_link_libraries(envmap-bench PRIVATE envmap::gl envmap::geometry envmap::protocol envmapd::client envmap::test_support CLI11::CLI11

@@ -1,5 +1,5 @@
 // What envmap-bench prints to stdout: a markdown table of the render grid, the serving figures, and
-// the targets computed from rows measured side by side in the same run.
+// the targets (bench/README.md) computed from rows measured side by side in the same run.
 #pragma once
 
 #include <ostream>

@@ -1,8 +1,8 @@
-// envmap-bench: run time against error for every render mode, with its peers in the same run
-// (issue 5, "The benchmark tool"). See bench/README.md for the grid, the columns and the targets.
+// envmap-bench: run time against error for every render mode, with its peers in the same run.
+// See bench/README.md for the grid, the columns and the targets.
 //
 //   envmap-bench --quick            about a minute: CI
-//   envmap-bench --full             the README's figures
+//   envmap-bench --full             the figures of docs/benchmarks.md
 //   envmap-bench --smoke --no-daemon --no-plot   a few seconds: the CTest
 //
 // Writes <out-dir>/envmap_bench_<setting>.csv and, unless --no-plot, the Pareto plot next to it

@@ -5,7 +5,7 @@
 // `scripts/dev stress` runs 10^6). Each buffer must be well formed (test::buffer_problem: finite, UVs
 // in their faces, q > 0, projective consistent with affine, grouped by face) and, without culling,
 // tile the mesh: output area equals input area within 1e-5 relative. A second run, as many mesh
-// triangles again, draws issue 11's adversarial inputs (watertight_cases.h: wild normal fields, eyes
+// triangles again, draws the adversarial inputs of watertight_cases.h ( wild normal fields, eyes
 // on the surface, reflections tied on cube edges and corners) and requires every buffer to be
 // watertight (geometry/uv_watertight.h): tiling by area does not see T-junctions.
 #include <cstdlib>

@@ -82,7 +82,7 @@ TEST(UvRefinement, RefinedBuffersAreWatertight) {
       EXPECT_TRUE(r.watertight()) << t << ": " << r.summary();
     }
   }
-  // Issue 11's adversarial inputs, refined too: wild normals split many edges.
+  // The adversarial inputs of watertight_cases.h, refined too: wild normals split many edges.
   for (int c = 0; c < test::kWatertightCaseCount; ++c) {
     std::mt19937 rng(2200u + static_cast<unsigned>(c));
     for (int i = 0; i < 6; ++i) {

@@ -1,6 +1,6 @@
 // The watertightness check (geometry/uv_watertight.h) and the generator's buffers under it: the check
-// must find a T-junction when there is one, and every adversarial case of issue 11 must come out
-// watertight. Each case prints its counts, so a failure shows how many segments are open.
+// must find a T-junction when there is one, and every adversarial case (watertight_cases.h) must
+// come out watertight. Each case prints its counts, so a failure shows how many segments are open.
 #include "geometry/uv_watertight.h"
 
 #include <cstdio>
@@ -195,9 +195,9 @@ TEST(UvWatertight, BuiltInMeshesAtAPlainPoseAreWatertight) {
   }
 }
 
-// Issue 11's cases, 40 inputs each. The printed counts are the figures of the issue's table:
-//   build/tests/uv_watertight_test --gtest_filter='*IssueCases*'
-TEST(UvWatertight, IssueCasesAreWatertight) {
+// Every kind of adversarial case, 40 inputs each, with its counts printed (docs/accuracy.md):
+//   build/tests/uv_watertight_test --gtest_filter='*EveryCaseKind*'
+TEST(UvWatertight, EveryCaseKindIsWatertight) {
   UvGenerator gen;
   UvBuffer out;
   for (int c = 0; c < test::kWatertightCaseCount; ++c) {

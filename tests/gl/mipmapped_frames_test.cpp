@@ -25,7 +25,7 @@
 namespace envmap::gl {
 namespace {
 
-// envmap-render's defaults: the measurement.
+// envmap-render's defaults, the setting of docs/accuracy.md's mip-chain figures.
 constexpr int kFaceSize = 256;
 constexpr size_t kSphereTriangles = 4000;
 
@@ -99,9 +99,9 @@ class MipmappedFrames : public ::testing::TestWithParam<Backend> {
   Mask mask_;
 };
 
-// The figure: at least 45 dB over the mirror at 512², the default pose and gutter. Measured on
-// llvmpipe (Mesa 22.3.6): 53.4 dB plain and 55.2 box (GLES 3), 52.0 and 53.2 (GLES 2); with the
-// chain the default gutter 2 alone allows (levels 0..1) it was 33.8 dB.
+// At least 45 dB over the mirror at 512², the default pose and gutter: the mipmapped gutter's chain
+// must reach faces of 16 texels, which the default gutter 2 alone does not (the measured figures:
+// docs/accuracy.md, "How deep the mip chain goes").
 TEST_P(MipmappedFrames, AtlasProjAgreesWithCubemapVertexAtTheDefaultGutter) {
   const RendererOptions o = options(true);
   const AtlasLayout layout = atlas_layout_for(o, kFaceSize);

@@ -1,5 +1,5 @@
-// A GL backend fallback is loud (the issue: egl-surfaceless failed on a fresh install and the daemon
-// went on with OSMesa, unnoticed): the binary asked for egl-gbm with fallback on, on a machine without
+// A GL backend fallback is loud (a fresh install whose egl-surfaceless fails must not go on with
+// OSMesa unnoticed): the binary asked for egl-gbm with fallback on, on a machine without
 // a render node, logs a warning at warning priority naming egl-gbm and why, says it in its STATUS=
 // line, and tells version 2 clients in hello_reply (version 1's layout is untouched), and envmapctl
 // shows it. Asked for a backend that works, none of that appears. Skips where GL is missing, and the
@@ -155,8 +155,9 @@ TEST(EnvmapdBackendFallback, TheBackendAskedForRunningIsNoFallback) {
   EXPECT_TRUE(contains(stats, "\nbackend_fallback 0\n--stderr--\n")) << "no warning: " << stats;
 }
 
-// The issue's fresh install: auto, Mesa's EGL driver missing (LIBGL_DRIVERS_PATH leads nowhere), so
-// egl-surfaceless is there but fails, and OSMesa (which loads no DRI driver) renders instead.
+// A fresh install without Mesa's EGL driver: auto, the driver missing (LIBGL_DRIVERS_PATH leads
+// nowhere), so egl-surfaceless is there but fails, and OSMesa (which loads no DRI driver) renders
+// instead.
 TEST(EnvmapdBackendFallback, AutoEndingOnOsmesaAfterEglSurfacelessFailedIsAFallback) {
   Daemon d({}, {{"LIBGL_DRIVERS_PATH", "/nonexistent-envmapd-test"}});
   if (!d.ready()) GTEST_SKIP() << "no backend without the DRI drivers (OSMesa not built?): " << d.log();

@@ -1,4 +1,4 @@
-// envmapd as a kiosk runs it (issue 6): the configuration file, --check-config, the service
+// envmapd as a kiosk runs it: the configuration file, --check-config, the service
 // manager's notify protocol and socket activation, through the binary; GPIO actions and camera faces
 // through the fakes, in-process on the real Server and event loop (Server::step drives it from the
 // test's thread, so the fakes need no locking).

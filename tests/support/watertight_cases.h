@@ -1,4 +1,4 @@
-// The adversarial inputs of the watertightness tests (issue 11): closed meshes with per-vertex data
+// The adversarial inputs of the watertightness tests: closed meshes with per-vertex data
 // that make neighbouring triangles disagree as much as they can about a shared edge — wild normal
 // fields, eyes on the surface, reflections exactly on cube edges and corners. Each case is a closed
 // built-in mesh (check_watertight's precondition), an eye and options without culling.

@@ -8,7 +8,7 @@
 //
 // A gutter of 0 is refused (validate), wherever the layout comes from (envmapd's option and config,
 // a get_uvs request, envmap-render --gutter): bilinear filtering at a face's edge then mixes in the
-// texels of whatever cell is next in the atlas, a seam with errors up to 128/255 (issue 11), and no
+// texels of whatever cell is next in the atlas, a seam with errors up to 128/255, and no
 // mode needs it: the native cube-map modes use no atlas at all. A mipmapped atlas needs more: its
 // chain is seamless only while the gutter keeps a texel at each level, so a renderer built with
 // mipmaps widens the gutter it is given (gl/atlas_image.h, mipmapped_gutter; 16 for faces of 256).

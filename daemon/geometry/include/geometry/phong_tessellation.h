@@ -12,12 +12,10 @@
 // curve of curvature k, the two projections lift the midpoint by k L^2 / 4 on average, and half of
 // that is the curve's own sagitta, k L^2 / 8, so alpha = 1/2 follows the surface the mesh was sampled
 // from to second order, where 3/4 overshoots it by half the sagitta (the paper chose 3/4 for looks on
-// very coarse meshes). Measured on a sphere: over a triangle of the default 4030-triangle sphere
-// (edges of 0.085 rad) the surface strays 2e-6 from the sphere with 1/2 and 6e-4 with 3/4; on an
-// 80-triangle icosphere, whose flat triangles sag by up to 5 %, 0.6 % and 2.3 %. Refined frames of
-// the default sphere then keep improving as the bound tightens (40.2 dB at 0.1 texel, 42.9 at 0.05,
-// where 3/4 stalled at 37 dB: README.md). Where normals disagree wildly the surface is still finite
-// (every term is), only less smooth.
+// very coarse meshes). With 1/2, refined frames keep improving as the bound tightens, where 3/4
+// stalls (how far each strays from a sphere, and the frames' PSNR: docs/accuracy.md, "The Phong
+// shape factor"). Where normals disagree wildly the surface is still finite (every term is), only
+// less smooth.
 #pragma once
 
 #include <utility>

@@ -67,11 +67,10 @@ std::vector<AtlasRect> changed_atlas_rects(const AtlasLayout& layout, FaceMask c
 // bilinear lookup at a face edge reads the next cell. The protocol's atlas_level_count is this rule.
 int exact_atlas_levels(const AtlasLayout& layout);
 
-// How deep a mipmapped atlas needs to go: down to faces of this many texels. Measured (512², the
-// default pose and sphere (4030 triangles), mipmapped atlas-proj against mipmapped cubemap-vertex):
-// the agreement depends on the last level's face size, whatever N: chains ending at faces of 32,
-// 16, 8 and 4 texels give about 45, 53.4, 56.6 and 56.6 dB (N = 128, 256, 512 alike); with N = 256
-// and the default gutter 2 (levels 0..1, faces of 128) 33.8 dB.
+// How deep a mipmapped atlas needs to go: down to faces of this many texels. How well mipmapped
+// atlas-proj agrees with mipmapped cubemap-vertex depends on the last level's face size, whatever N,
+// and stops improving below faces of 16 texels (the figures: docs/accuracy.md, "How deep the mip
+// chain goes").
 inline constexpr int kMipChainFaceSize = 16;
 
 // The gutter of a mipmapped atlas of faces of `face_size` texels when `gutter` is asked for: the gutter

@@ -1,5 +1,5 @@
-// The render command of the tools (until the daemon exists): any mode, pose and size of the built-in
-// scene to a PNG, with its image error against the ray-traced references. The lead's envmap-render
+// envmap-render's command: any mode, pose and size of the built-in scene to a PNG, rendered
+// in-process, with its image error against the ray-traced references. envmap-render (daemon/tools)
 // wires its options to RenderCommand and passes std::cout as the report stream; the library itself
 // writes nothing to stdout.
 //
