@@ -37,7 +37,7 @@ struct GridSettings {
   std::vector<float> refine_bounds;
 };
 
-// smoke: a few seconds, for the CTest; quick: about a minute (CI); full: the README's figures.
+// smoke: a few seconds, for the CTest; quick: about a minute (CI); full: the figures of docs/benchmarks.md.
 Result<GridSettings> grid_settings(std::string_view name);
 
 // One cell of the render grid: a GL mode (or raytrace) with or without box projection.

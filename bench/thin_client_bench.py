@@ -22,7 +22,7 @@ reply in hand (frames: decoded, a copy of the bytes; memfd: mapped and touched),
 in both directions (Client.bytes_sent / bytes_received), plus the memfd's image for memfd frames. The
 thin client's own drawing is not in it (it runs on the client's GPU; tests/browser and
 client_thin_client_matches_atlas_proj check what it draws). Medians over the poses of a repetition,
-then over repetitions; a markdown table on stdout (the README's), every repetition in the CSV.
+then over repetitions; a markdown table on stdout (docs/benchmarks.md's), every repetition in the CSV.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ PAGE = 4096
 
 
 def orbit_eye(i: int, poses: int) -> Tuple[float, float, float]:
-    """Pose i of `poses`: once round the sphere at radius 3.2, 1.2 above it (the README's pose at i = 0)."""
+    """Pose i of `poses`: once round the sphere at radius 3.2, 1.2 above it (envmapd's default pose at i = 0)."""
     a = 2 * math.pi * i / poses + math.atan2(0.6, 3.2)
     r = math.hypot(0.6, 3.2)
     return (r * math.sin(a), 1.2, r * math.cos(a))

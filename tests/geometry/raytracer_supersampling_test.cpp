@@ -74,7 +74,7 @@ TEST(RayTracerSupersampling, OneSampleIsTheSingleSamplePathToTheBit) {
 #if defined(__x86_64__)
   // The pictures the tracer made before supersampling existed (hashes of the RGBA bytes and the mask
   // taken on the commit before it). x86-64 only: GCC contracts a*b+c into fused multiply-adds on
-  // aarch64, which moves a few values by one (README, cross-test).
+  // aarch64, which moves a few values by one (docs/testing.md, the arm64 cross test).
   const Scene sphere_scene = small_scene(), mesh_s = mesh_scene();  // the tracers keep references
   const Result<RayTracer> sphere = RayTracer::create(sphere_scene);
   const Result<RayTracer> mesh = RayTracer::create(mesh_s);

@@ -80,8 +80,8 @@ std::optional<std::string> small_pages_notice(const char* shmem_enabled) {
   const std::string chosen = selected_choice(first_line(shmem_enabled));
   if (!refuses_huge_pages(chosen)) return std::nullopt;  // also "": unreadable, a kernel without THP
   return "memfd frames use 4 KiB pages (" + std::string(shmem_enabled) + " is \"" + chosen +
-         "\"): a 1080p frame takes about 0.3-0.5 ms more to seal; \"advise\" (the package's "
-         "/usr/lib/tmpfiles.d/envmapd-hugepages.conf) gives it 2 MiB pages";
+         "\"): sealing a 1080p frame unmaps about 2000 page-table entries instead of 4; \"advise\" "
+         "(the package's /usr/lib/tmpfiles.d/envmapd-hugepages.conf) gives it 2 MiB pages";
 }
 
 size_t shmem_huge_page_size() {

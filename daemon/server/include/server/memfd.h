@@ -43,10 +43,11 @@ int memfd_seals(int fd);
 
 // Where shared memory gets no transparent huge pages (`shmem_enabled`, the file named, selects
 // "never" or "deny"), why memfd frames will cost more: a frame is then sealed only after its writable
-// mapping of 4 KiB pages is gone, 0.4-0.7 ms for 1080p against about 0.1 ms with 2 MiB
-// pages (README, memfd handover). Nothing where huge pages are on offer, or the file is unreadable (a
-// kernel without THP). The daemon logs it at start; the package's tmpfiles snippet
-// envmapd-hugepages.conf selects "advise", under which only mappings that ask get huge pages.
+// mapping of 4 KiB pages is gone, about 2000 page-table entries at 1080p against 4 with 2 MiB pages
+// (the measured seal: docs/benchmarks.md, "memfd handover and seal"). Nothing where huge pages are
+// on offer, or the file is unreadable (a kernel without THP). The daemon logs it at start; the
+// package's tmpfiles snippet envmapd-hugepages.conf selects "advise", under which only mappings that
+// ask get huge pages.
 std::optional<std::string> small_pages_notice(
     const char* shmem_enabled = "/sys/kernel/mm/transparent_hugepage/shmem_enabled");
 
@@ -59,9 +60,10 @@ size_t shmem_huge_page_size();
 // `huge_page` is not 0 and the rounding adds at most an eighth, else the image's own length. Why: a
 // huge page that the file ends inside cannot be mapped whole (the kernel maps only what is inside
 // the file), so its 2 MiB are allocated, mapped and unmapped as up to 512 small pages. A 1080p frame
-// (8 294 400 bytes, 3.96 huge pages) padded by 94 KB to 4 whole ones is allocated in a sixth of the
-// time, and its unmapping (which sealing waits for) and the client's faults fall to a tenth
-// (README, memfd handover). SPEC.md §6 lets the file be longer than byte_length.
+// (8 294 400 bytes, 3.96 huge pages) padded by 94 KB to 4 whole ones is allocated as 4 huge pages,
+// and its unmapping (which sealing waits for) and the client's faults are 4 page-table entries each
+// (measured: docs/benchmarks.md, "memfd handover and seal"). SPEC.md §6 lets the file be longer than
+// byte_length.
 size_t padded_memfd_size(size_t image_bytes, size_t huge_page);
 // padded_memfd_size with this process's shmem_huge_page_size(): the memory a raw memfd frame takes.
 size_t frame_memfd_size(size_t image_bytes);
