@@ -82,8 +82,8 @@ const MeshClusters* clusters_of(size_t triangles) {
 }
 
 // clusters:0 is the generator without MeshClusters (every triangle tested, normals normalised and
-// positions checked per frame), simd:0 its scalar per-vertex pass: clusters:0/simd:0 is the
-// generator as it was before either, the baseline of the others (the same buffers, bit for bit).
+// positions checked per frame), simd:0 its scalar per-vertex pass: clusters:0/simd:0, the generator
+// with neither, is the baseline of the others (the same buffers, bit for bit).
 void BM_UvGeneration(benchmark::State& state) {
   const size_t requested = static_cast<size_t>(state.range(0));
   const bool cull = state.range(1) != 0;

@@ -7,8 +7,7 @@
 //   constexpr EnumName<Mode> kModeNames[] = {{Mode::Atlas, "atlas"}, {Mode::Raytrace, "raytrace"}};
 //   name_of(kModeNames, mode)              // "atlas", or "unknown" for a value outside the table
 //   parse_name(kModeNames, text, "render mode")   // Result<Mode>
-// Before this header each module had its own switch per enum and its own loop to parse it back: the
-// same code six times over, with three spellings of the error.
+// One implementation, so that every module parses names alike and words the error the same way.
 #pragma once
 
 #include <cstddef>

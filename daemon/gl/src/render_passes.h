@@ -1,6 +1,6 @@
 // The renderer's GL programs, one per pass, each linked once with its uniforms looked up then: a
 // frame sets uniforms by location, never by name (glGetUniformLocation is a string search in the
-// driver, and the renderer used to make about twenty a frame), and a uniform a shader lacks fails
+// driver, and a frame sets about twenty uniforms), and a uniform a shader lacks fails
 // the link with its name instead of being skipped silently on every frame. Samplers read texture
 // unit 0, set once at link.
 #pragma once
