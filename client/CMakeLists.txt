@@ -79,5 +79,6 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/envmapd-client.pc DESTINATION ${CMAKE_
 
 add_subdirectory(envmapctl)
 add_subdirectory(examples)
-install(FILES python/envmapd_client/__init__.py python/envmapd_client/_wire_schema.json python/envmapd_client/py.typed
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/envmapd/python/envmapd_client)
+# The Python package as it is in the tree (its modules, py.typed, _wire_schema.json), for PYTHONPATH.
+install(DIRECTORY python/envmapd_client DESTINATION ${CMAKE_INSTALL_DATADIR}/envmapd/python
+        FILES_MATCHING PATTERN "*.py" PATTERN "py.typed" PATTERN "_wire_schema.json" PATTERN "__pycache__" EXCLUDE)
