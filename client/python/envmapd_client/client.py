@@ -13,7 +13,8 @@ import socket
 import time
 from typing import Any, Callable, Concatenate, Deque, Dict, List, Optional, ParamSpec, Sequence, Set, Tuple, TypeVar, Union
 
-from .decoding import (_decode_mesh_id, _decode_pong, decode_atlas, decode_error, decode_event, decode_frame,
+from .connection import Connection, Traffic
+from .decoding import (_decode_mesh_id, _decode_pong, decode_atlas, decode_error, decode_frame,
                        decode_hello_reply, decode_resources, decode_stats, decode_uv_buffer)
 from .encoding import (EnvironmentImage, GetUvs, Render, RenderQuality, UvQuality, encode_get_atlas,
                        encode_get_resources, encode_get_stats, encode_get_uvs, encode_hello, encode_keep_mesh,
@@ -26,13 +27,11 @@ from .memfd import map_sealed_memfd
 from .reconnect import ReconnectPolicy, Reconnected, is_attempt_failure, is_connection_loss
 from .replies import Atlas, Event, Frame, FrameHeader, HelloReply, Resources, UvBuffer
 from .sockets import open_tcp, open_unix
-from .stream import FrameStream
-from .wire import FIRST_VERSION, HEADER_SIZE, MAX_PROTOCOL_VERSION, MIN_PROTOCOL_VERSION, MessageType
+from .wire import FIRST_VERSION, MAX_PROTOCOL_VERSION, MIN_PROTOCOL_VERSION, MessageType
 
 MAX_RENDERS_AHEAD = 4  # renders sent with send_render and not yet taken (libenvmapd-client's too)
 
 _log = logging.getLogger("envmapd_client")
-_Answer = Tuple[FrameHeader, bytes, Optional[int]]  # a reply's header, body and the fd that came with it
 _P = ParamSpec("_P")
 _R = TypeVar("_R")
 
@@ -71,19 +70,14 @@ class Client:
         self._timeout = timeout
         self._limits = limits
         self._versions = (min_version, max_version)  # what hello offers
-        sock.settimeout(timeout)
-        self._stream: Optional[FrameStream] = FrameStream(sock, limits)
-        self._next_id = 1
-        # What this client has moved through its sockets: whole frames, headers included (a memfd
-        # frame's image travels in the fd, not here). For measuring a thin client's traffic.
-        self.bytes_sent = 0
-        self.bytes_received = 0
-        self.hello_reply: Optional[HelloReply] = None
+        self._traffic = Traffic()
         self._events: Deque[Event] = collections.deque(maxlen=64)  # pushed, not yet taken
-        # Renders sent ahead, by request id: None until their answer is read (header, body, fd), and
-        # each one's request, to send it again after a reconnect.
-        self._ahead: Dict[int, Optional[_Answer]] = {}
-        self._ahead_requests: Dict[int, Render] = {}
+        self._connection: Optional[Connection] = self._connection_on(sock)
+        self._next_id = 1  # over all connections, so that a render sent again keeps its id
+        self.hello_reply: Optional[HelloReply] = None
+        # Renders sent ahead and not yet taken, by request id: each one's request, to send it again
+        # after a reconnect (its answer, once read, is its connection's).
+        self._ahead: Dict[int, Render] = {}
         # What a reconnect redoes: the hello sent (its client name) and the subscription.
         self._hello_name: Optional[str] = None
         self._subscription: Optional[int] = None
@@ -108,6 +102,16 @@ class Client:
         return cls(open_tcp(host, port, timeout), timeout, connector=lambda: open_tcp(host, port, timeout), **options)
 
     @property
+    def bytes_sent(self) -> int:
+        """Whole frames this client has sent, headers included: for measuring a thin client's traffic."""
+        return self._traffic.sent
+
+    @property
+    def bytes_received(self) -> int:
+        """Whole frames received, headers included (a memfd frame's image travels in the fd, not here)."""
+        return self._traffic.received
+
+    @property
     def version(self) -> int:
         """The protocol version hello settled on; 0 before hello."""
         return self.hello_reply.version if self.hello_reply else 0
@@ -115,7 +119,7 @@ class Client:
     def close(self) -> None:
         self._closed = True
         self._drop()
-        self._forget_renders_ahead()
+        self._ahead.clear()
 
     def __enter__(self) -> "Client":
         return self
@@ -180,8 +184,8 @@ class Client:
             raise UsageError(f"{len(self._ahead)} renders are already sent ahead (MAX_RENDERS_AHEAD = "
                              f"{MAX_RENDERS_AHEAD}): take_frame one first")
         request_id = self._send(lambda rid: encode_render(rid, session_request))
-        self._ahead[request_id] = None
-        self._ahead_requests[request_id] = request
+        self._connected().ahead[request_id] = None
+        self._ahead[request_id] = request
         return request_id
 
     @_resumable
@@ -190,18 +194,14 @@ class Client:
         daemon's error for it raises DaemonError. Each frame is taken once (UsageError after)."""
         if request_id not in self._ahead:
             raise UsageError(f"no render sent ahead has request id {request_id} (or its frame was taken)")
-        answer = self._ahead[request_id]
-        if answer is None:
-            answer = self._read_answer(request_id)
+        answer = self._reading(lambda connection: connection.take_answer(request_id))
         try:
             body, header, fd = self._checked(answer[0], answer[1], answer[2], MessageType.FRAME)
         except (OSError, EnvmapdError) as e:
-            if self._may_reconnect() and is_connection_loss(e):  # shutting_down: sent again after the reconnect
-                self._ahead[request_id] = None
-            else:
-                self._forget_render_ahead(request_id)
+            if not (self._may_reconnect() and is_connection_loss(e)):  # shutting_down: sent again after the reconnect
+                del self._ahead[request_id]
             raise
-        self._forget_render_ahead(request_id)
+        del self._ahead[request_id]
         return self._frame_of(body, header, fd)
 
     def _session_render(self, request: Render) -> Render:
@@ -317,16 +317,17 @@ class Client:
     def _wait_event_until(self, deadline: float) -> Optional[Event]:
         if self._events:
             return self._events.popleft()
-        stream = self._connected()
-        previous = stream.sock.gettimeout()
+        connection = self._connected()
+        sock = connection.stream.sock
+        previous = sock.gettimeout()
         try:
             while not self._events:
                 left = deadline - time.monotonic()
                 if left <= 0:
                     return None
-                stream.sock.settimeout(left)
+                sock.settimeout(left)
                 try:
-                    header, body, fd = self._read_frame(keep_partial=True)
+                    header, body, fd = connection.read_frame(keep_partial=True)
                 except socket.timeout:
                     return None
                 if fd is not None:
@@ -335,8 +336,8 @@ class Client:
             self._drop()
             raise
         finally:
-            if self._stream is stream:
-                stream.sock.settimeout(previous)
+            if self._connection is connection:
+                sock.settimeout(previous)
         return self._events.popleft()
 
     # -- resuming --
@@ -346,13 +347,13 @@ class Client:
         policy.retries times), and a connection an earlier failure dropped is reconnected first."""
         retries = 0
         while True:
-            if self._stream is None and self._may_reconnect():
+            if self._connection is None and self._may_reconnect():
                 self._reconnect(self._dropped_by or "the connection was dropped")
             try:
                 return call()
             except (OSError, EnvmapdError) as e:
                 if not self._may_reconnect() or not is_connection_loss(e) or retries >= self._retries():
-                    if self._stream is None:
+                    if self._connection is None:
                         self._dropped_by = f"{type(e).__name__}: {e}"
                     raise
                 retries += 1
@@ -370,7 +371,7 @@ class Client:
         policy, connector = self._policy, self._connector
         assert policy is not None and connector is not None  # _may_reconnect
         self._drop()
-        self._forget_connection()
+        self._forget_memfds()
         lost_at = time.monotonic()
         _log.warning("envmapd connection lost (%s); reconnecting", cause)
         for attempts, delay in enumerate(policy.delays(), start=1):
@@ -393,7 +394,7 @@ class Client:
                         raise
                     failure = e
             self._drop()
-            self._forget_connection()
+            self._forget_memfds()
             if policy.give_up_after is not None and time.monotonic() - lost_at + delay > policy.give_up_after:
                 self._dropped_by = cause
                 raise ConnectionClosed(f"envmapd did not come back within {policy.give_up_after} s "
@@ -414,42 +415,28 @@ class Client:
     def _open_session(self, connector: Callable[[], socket.socket]) -> None:
         """A new connection with the old session's state: hello (when it was sent), the subscription
         and the renders sent ahead that were not answered, sent again under their request ids."""
-        sock = connector()
-        sock.settimeout(self._timeout)
-        self._stream = FrameStream(sock, self._limits)
+        self._connection = self._connection_on(connector())
         if self._hello_name is not None:
             self._hello(self._hello_name)
             if self._subscription is not None and self.version >= FIRST_VERSION[MessageType.SUBSCRIBE]:
                 self._subscribe(self._subscription)
-        for request_id, request in sorted(self._ahead_requests.items()):
-            session_request = self._session_render(request)
-            self._send_as(request_id, encode_render(request_id, session_request))
+        for request_id, request in sorted(self._ahead.items()):
+            self._write(encode_render(request_id, self._session_render(request)))
+            self._connected().ahead[request_id] = None
 
-    def _forget_connection(self) -> None:
-        """What the lost connection held and a new one cannot: its memfd frames (their release_frame
-        is a no-op from now on) and the answers it read to renders sent ahead (sent again)."""
+    def _connection_on(self, sock: socket.socket) -> Connection:
+        sock.settimeout(self._timeout)
+        return Connection(sock, self._limits, self._events.append, self._traffic)
+
+    def _forget_memfds(self) -> None:
+        """The lost connection's memfd frames were released with it: their release_frame is a no-op."""
         self._stale_sequences |= self._memfd_sequences
         self._memfd_sequences.clear()
-        for request_id, answer in self._ahead.items():
-            if answer is not None and answer[2] is not None:
-                os.close(answer[2])
-            self._ahead[request_id] = None
 
     def _handed_out(self, sequence: int) -> None:
         # Only a client that reconnects needs to know which connection a memfd came from.
         if self._policy is not None and self.version >= 2:
             self._memfd_sequences.add(sequence)
-
-    def _forget_render_ahead(self, request_id: int) -> None:
-        del self._ahead[request_id]
-        del self._ahead_requests[request_id]
-
-    def _forget_renders_ahead(self) -> None:
-        for answer in self._ahead.values():
-            if answer is not None and answer[2] is not None:
-                os.close(answer[2])
-        self._ahead.clear()
-        self._ahead_requests.clear()
 
     # -- plumbing --
 
@@ -478,20 +465,28 @@ class Client:
         if self.hello_reply is not None and self.hello_reply.version < version:
             raise VersionError(f"{what} needs protocol version {version}; the daemon chose version {self.hello_reply.version}")
 
-    def _connected(self) -> FrameStream:
-        if self._stream is None:
+    def _connected(self) -> Connection:
+        if self._connection is None:
             raise ConnectionClosed("the connection is closed")
-        return self._stream
+        return self._connection
+
+    def _reading(self, read: Callable[[Connection], _R]) -> _R:
+        """`read` on the connection; a failure drops it (the stream is no longer at a frame boundary)."""
+        try:
+            return read(self._connected())
+        except (OSError, EnvmapdError):
+            self._drop()
+            raise
 
     def _drop(self) -> None:
         """Closes the connection after a failure (or close()): the stream can no longer be trusted to be
         at a frame boundary. Without a policy the client is then closed; with one, the next call
         reconnects, and the renders sent ahead are kept to be sent again."""
-        if self._stream is not None:
-            self._stream.close()
-            self._stream = None
+        if self._connection is not None:
+            self._connection.close()
+            self._connection = None
         if self._policy is None:
-            self._forget_renders_ahead()
+            self._ahead.clear()
 
     def _call(self, encode: Callable[[int], bytes], expected: int) -> Tuple[bytes, FrameHeader]:
         """Sends one request and returns its reply's body and header; a reply that carries an fd is a
@@ -505,7 +500,7 @@ class Client:
 
     def _call_with_fd(self, encode: Callable[[int], bytes], expected: int) -> Tuple[bytes, FrameHeader, Optional[int]]:
         request_id = self._send(encode)
-        header, body, fd = self._read_answer(request_id)
+        header, body, fd = self._reading(lambda connection: connection.read_answer(request_id))
         return self._checked(header, body, fd, expected)
 
     def _send(self, encode: Callable[[int], bytes]) -> int:
@@ -518,33 +513,12 @@ class Client:
         except (OSError, EnvmapdError):
             self._drop()
             raise
-        self._send_as(request_id, request)
+        self._write(request)
         return request_id
 
-    def _send_as(self, request_id: int, request: bytes) -> None:
+    def _write(self, request: bytes) -> None:
         try:
             self._connected().send(request)
-            self.bytes_sent += len(request)
-        except (OSError, EnvmapdError):
-            self._drop()
-            raise
-
-    def _read_answer(self, request_id: int) -> _Answer:
-        """Reads until the answer to request_id, or an error for the connection (id 0), arrives. The
-        answers to renders sent ahead are kept for take_frame, events by _read_frame; anything else
-        answers nobody waiting and is dropped. A failure to read drops the connection."""
-        try:
-            while True:
-                header, body, fd = self._read_frame()
-                if header.msg_type == MessageType.EVENT:
-                    continue
-                if header.request_id == request_id or header.request_id == 0:
-                    return header, body, fd
-                if header.request_id in self._ahead and self._ahead[header.request_id] is None:
-                    self._ahead[header.request_id] = (header, body, fd)
-                    continue
-                if fd is not None:
-                    os.close(fd)
         except (OSError, EnvmapdError):
             self._drop()
             raise
@@ -565,14 +539,3 @@ class Client:
             self._drop()
             raise ProtocolError(f"expected message type {expected:#06x}, got {header.msg_type:#06x}")
         return body, header, fd
-
-    def _read_frame(self, keep_partial: bool = False) -> _Answer:
-        header, body, fd = self._connected().read_frame(keep_partial)
-        self.bytes_received += HEADER_SIZE + len(body)
-        if header.msg_type == MessageType.EVENT:
-            if header.request_id != 0 or header.flags:
-                if fd is not None:
-                    os.close(fd)
-                raise ProtocolError("an event with a request id or flags")
-            self._events.append(decode_event(body))
-        return header, body, fd

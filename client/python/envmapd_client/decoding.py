@@ -7,7 +7,7 @@ from __future__ import annotations
 import array
 import struct
 import sys
-from typing import Any, Dict, List, Tuple
+from typing import Any, Dict, Tuple
 
 from .enums import AtlasLayout, BackendRequest, Delivery, EventKind, ImageFormat
 from .errors import ProtocolError
