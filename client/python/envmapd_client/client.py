@@ -11,7 +11,8 @@ import logging
 import os
 import socket
 import time
-from typing import Any, Callable, Concatenate, Deque, Dict, List, Optional, ParamSpec, Sequence, Set, Tuple, TypeVar, Union
+from typing import (Any, Callable, Concatenate, Deque, Dict, List, Optional, ParamSpec, Sequence, Set, Tuple, TypeVar,
+                    Union)
 
 from .connection import Connection, Traffic
 from .decoding import (_decode_mesh_id, _decode_pong, decode_atlas, decode_error, decode_frame,

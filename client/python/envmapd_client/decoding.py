@@ -12,8 +12,9 @@ from typing import Any, Dict, Tuple
 from .enums import AtlasLayout, BackendRequest, Delivery, EventKind, ImageFormat
 from .errors import ProtocolError
 from .limits import Limits, atlas_level_count
-from .replies import (STATS_FIELDS, Atlas, Event, Frame, FrameHeader, HelloReply, Resources, UvBuffer, UvVertex)
-from .wire import FLAG_FD_ATTACHED, FRAME_VERSION, HEADER, HEADER_SIZE, MAGIC, MIN_PROTOCOL_VERSION, _WIRE_FORMATS, _wire_layout
+from .replies import STATS_FIELDS, Atlas, Event, Frame, FrameHeader, HelloReply, Resources, UvBuffer, UvVertex
+from .wire import (FLAG_FD_ATTACHED, FRAME_VERSION, HEADER, HEADER_SIZE, MAGIC, MIN_PROTOCOL_VERSION, _WIRE_FORMATS,
+                   _wire_layout)
 
 
 def decode_header(data: bytes, limits: Limits = Limits()) -> FrameHeader:
