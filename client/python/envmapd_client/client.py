@@ -311,7 +311,8 @@ class Client:
 
     def wait_event(self, timeout: float) -> Optional[Event]:
         """The next event, waiting at most `timeout` seconds; None when none came. With a reconnect
-        policy, a reconnect in the meantime is part of the wait."""
+        policy a lost connection is reconnected first, however long that takes, and the wait goes on
+        for what is left of `timeout`."""
         deadline = time.monotonic() + timeout
         return self._resuming(lambda: self._wait_event_until(deadline))
 

@@ -336,3 +336,40 @@ def test_a_new_daemon_that_refuses_the_versions_ends_the_reconnect(path):
     assert len(daemon.connections) == 2 and time.monotonic() - started < 15  # not retried until give_up_after
     c.close()
     daemon.stop()
+
+
+def test_wait_event_waits_through_a_restart_for_the_new_daemons_event(path):
+    def push_after_subscribe(daemon, connection, header, body, sock):
+        if connection == 1 and header.msg_type == T.SUBSCRIBE:
+            sock.sendall(ec.encode_frame(T.ACK, header.request_id, b""))
+            event = struct.pack("<2IQ", ec.EventKind.ENVIRONMENT_CHANGED, 0x3F, 7)
+            sock.sendall(ec.encode_frame(T.EVENT, 0, event))
+            return True
+        return False
+
+    daemon = FakeDaemon(path, push_after_subscribe).start()
+    c = ec.Client.connect_unix(path, timeout=5, reconnect=ec.ReconnectPolicy(**FAST))
+    c.hello()
+    c.subscribe(1 << ec.EventKind.ENVIRONMENT_CHANGED)
+    restart_later(daemon, 0.2)
+    event = c.wait_event(timeout=10)
+    assert event == ec.Event(ec.EventKind.ENVIRONMENT_CHANGED, 0x3F, 7)
+    assert [t for t, _ in daemon.requests(1)] == [T.HELLO, T.SUBSCRIBE]
+    c.close()
+    daemon.stop()
+
+
+def test_what_on_reconnect_raises_is_the_calls_and_the_connection_stays(path):
+    def refuse(info):
+        raise RuntimeError(f"the application's own failure after reconnect {info.count}")
+
+    daemon = FakeDaemon(path).start()
+    c = ec.Client.connect_unix(path, timeout=5, reconnect=ec.ReconnectPolicy(on_reconnect=refuse, **FAST))
+    c.hello()
+    restart_later(daemon, 0.05).join()
+    with pytest.raises(RuntimeError, match="reconnect 1"):
+        c.ping(1)
+    assert c.ping(2) == 2  # on the connection made before on_reconnect raised
+    assert len(daemon.connections) == 2 and [t for t, _ in daemon.requests(1)] == [T.HELLO, T.PING]
+    c.close()
+    daemon.stop()
