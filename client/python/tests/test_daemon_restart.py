@@ -91,12 +91,12 @@ class RenderLoop(threading.Thread):
         try:
             while not self.stop.is_set():
                 frame = self.client.render(POSE)
-                arrived = time.time()
+                arrived, reconnects = time.time(), self.client.reconnects  # release_frame may reconnect too
                 pixels = bytes(frame.data)
                 frame.data.close()
                 self.client.release_frame(frame.sequence)
                 with self.progress:
-                    self.frames.append((arrived, self.client.reconnects, pixels))
+                    self.frames.append((arrived, reconnects, pixels))
                     self.progress.notify_all()
         except BaseException as e:  # the test reports it
             self.failure = e
@@ -122,7 +122,7 @@ def test_a_render_loop_gets_its_next_frame_from_the_restarted_daemon(daemon, sto
             first.send_signal(stop_signal)
             first.wait(timeout=30)
             second, second_log, ready = start_envmapd(binary, sock, tmp, "second")
-            assert loop.wait_for(lambda frames: frames[-1][1] == 1, 60), "no frame came from the new daemon"
+            assert loop.wait_for(lambda frames: frames[-1][1] >= 1, 60), "no frame came from the new daemon"
             assert loop.failure is None, loop.failure
             loop.stop.set()
             loop.join(timeout=30)
