@@ -179,7 +179,7 @@ class Client:
         and one or two in flight: one sent while another is still pending supersedes it (its
         take_frame raises DaemonError, code SUPERSEDED). At most MAX_RENDERS_AHEAD may be
         outstanding (UsageError, nothing sent); other calls meanwhile keep their answers. After a
-        reconnect, the renders not yet answered are sent again under their ids."""
+        reconnect, the renders not yet taken are sent again under their ids."""
         session_request = self._session_render(request)
         if len(self._ahead) >= MAX_RENDERS_AHEAD:
             raise UsageError(f"{len(self._ahead)} renders are already sent ahead (MAX_RENDERS_AHEAD = "
@@ -416,7 +416,7 @@ class Client:
 
     def _open_session(self, connector: Callable[[], socket.socket]) -> None:
         """A new connection with the old session's state: hello (when it was sent), the subscription
-        and the renders sent ahead that were not answered, sent again under their request ids."""
+        and the renders sent ahead and not yet taken, sent again under their request ids."""
         self._connection = self._connection_on(connector())
         if self._hello_name is not None:
             self._hello(self._hello_name)

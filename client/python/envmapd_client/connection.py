@@ -1,7 +1,7 @@
 """One connection's life, from its socket's connect to its close: requests written under the ids the
 Client gives them, frames read until a request's answer comes, events pushed meanwhile handed to the
 Client, answers to renders sent ahead kept until they are taken. What outlives a connection (the
-session: hello, subscription, renders not yet answered) is the Client's; a reconnect is a new
+session: hello, subscription, renders not yet taken) is the Client's; a reconnect is a new
 Connection."""
 
 from __future__ import annotations

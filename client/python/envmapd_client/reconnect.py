@@ -5,7 +5,7 @@ failures mean that the daemon went away rather than that a request or a reply wa
 A Client with a policy that loses its connection in a call reconnects to the same address, waiting
 between attempts as the policy says (capped exponential backoff with jitter, so that the clients of a
 restarted daemon do not all knock at once), redoes hello (same name, same versions offered) and
-subscribe, sends again the renders sent ahead and not yet answered, calls on_reconnect, and then sends
+subscribe, sends again the renders sent ahead and not yet taken, calls on_reconnect, and then sends
 the interrupted call again: a render loop gets its next frame from the new daemon with no code of its
 own for it. What the old connection held dies with it: its meshes (unless kept with keep_mesh and
 restored by the daemon) and its memfd frames (their release_frame becomes a no-op)."""
