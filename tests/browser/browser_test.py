@@ -1,18 +1,26 @@
 #!/usr/bin/env python3
-"""The browser thin client (client/web/index.html) in a real browser, against the daemon's own frame.
+"""The browser thin client (client/web/index.html) in a real browser, against the converged ray trace.
 
 Starts envmapd on a temporary socket, Debian's websockify bridging a loopback port to it and serving
 the page, and headless Chromium (SwiftShader WebGL) driven over the DevTools protocol on a pipe
-(--remote-debugging-pipe: NUL-separated JSON on fds 3 and 4, so the standard library is enough). For
-each pose the page draws the UV buffer it fetched over the WebSocket, and its canvas is compared with
-the daemon's own atlas-proj frame of that pose and size, over the mirror's pixels (those the page
-drew: it clears to alpha 0): the PSNR must reach 40 dB; so must a refined UV buffer (protocol version
-3, max_direction_error 0.1) against the daemon's frame refined alike. Then another client uploads an environment,
-and the page must have fetched the atlas again because of the event (its fetch count and generation),
-with no pose asked in between (no polling).
+(--remote-debugging-pipe: NUL-separated JSON on fds 3 and 4, so the standard library is enough). The
+page runs at its defaults (UV buffers refined to 0.1 texel, 2x2 supersampling, the atlas's mip levels
+where WebGL 2 has them, anisotropic filtering, the environment drawn behind the mirror). Checks:
 
-Exit status: 0 passed, 1 failed, 77 skipped (no chromium, websockify or GL). Run by ctest (label
-browser) with ENVMAPD_BINARY set.
+- the built-in room, three poses: the page's mirror against the daemon's atlas-proj frame of the
+  same pose, size and refinement, over the mirror's pixels (drawn without the environment, the page
+  leaves alpha 0 elsewhere); the whole frame against the ray trace is reported (get_uvs has no box
+  projection, so the mirror lacks the room's parallax there);
+- an environment at infinity (six distinct faces, no room), three poses: the whole frame, sky and
+  mirror, against the daemon's ray trace at 4x4 rays a pixel (the converged reference);
+- refine 0 against the daemon's unrefined frame; an environment upload makes the page refetch the
+  atlas because of the event, with no pose asked in between (no polling);
+- the daemon restarts behind websockify: the page reconnects by itself, says so (the
+  envmapd-connection event and #status), refetches the atlas and draws again.
+
+Every daemon frame names its mode, refinement, filter and box projection, so that the daemon's
+defaults may change without moving the references. Exit status: 0 passed, 1 failed, 77 skipped (no
+chromium, websockify or GL). Run by ctest (label browser) with ENVMAPD_BINARY set.
 """
 
 import base64
@@ -33,12 +41,25 @@ import envmapd_client as ec  # noqa: E402
 
 SKIP = 77
 SIZE = (256, 192)
+FACE_SIZE = 128
+REFINE = 0.1
+REFERENCE_SAMPLES = 4
+# BROWSER_TEST_DAEMON_OPTIONS adds envmapd options (e.g. "--mipmaps"), to measure what they pay.
+DAEMON_OPTIONS = os.environ.get("BROWSER_TEST_DAEMON_OPTIONS", "").split()
 POSES = [
     {"eye": [0.6, 1.2, 3.2], "target": [0, 0, 0], "up": [0, 1, 0], "fov": 50},
     {"eye": [-2.1, 0.4, 1.5], "target": [0, 0, 0], "up": [0, 1, 0], "fov": 45},
     {"eye": [1.0, -1.6, -2.2], "target": [0, 0.1, 0], "up": [0, 1, 0], "fov": 60},
 ]
-MIN_PSNR_DB = 40.0
+# Thresholds a little under what SwiftShader's page measures against llvmpipe's daemon (Debian 12,
+# Chromium 156, Mesa 22.3.6): the room's mirror against the daemon's 2x2 atlas-proj frame 39.96,
+# 44.43, 41.67 dB (unrefined 39.76); the whole frame at infinity against the 4x4 ray trace 41.64,
+# 39.73, 44.17 dB, where the daemon's own refined atlas-proj frame supersampled 4x4 reaches 41.86,
+# 39.91, 44.56 (the second pose's rim, a moire of the faces' waves, is the method's limit there).
+# Without supersampling the page measures 39.10, 37.96, 40.39 and without anisotropic filtering
+# 39.77, 38.60, 41.77: each crosses MIN_WHOLE_DB.
+MIN_MIRROR_DB = 39.0
+MIN_WHOLE_DB = 39.2
 
 
 def free_port() -> int:
@@ -123,20 +144,87 @@ class DevTools:
             self.proc.wait()
 
 
-def psnr_over_mirror(page: bytes, daemon: bytes):
-    """PSNR (dB) of the RGB of the pixels the page drew (alpha 255), and how many there were."""
+def psnr(page: bytes, reference: bytes, mirror_only: bool):
+    """PSNR (dB) of the RGB of the page against the reference, over every pixel or only over those the
+    page drew in full (alpha 255: drawn without the environment, the mirror), and how many."""
     squared, count = 0, 0
     for i in range(0, len(page), 4):
-        if page[i + 3] != 255:
+        if mirror_only and page[i + 3] != 255:
             continue
         count += 1
         for c in range(3):
-            d = page[i + c] - daemon[i + c]
+            d = page[i + c] - reference[i + c]
             squared += d * d
     if count == 0:
         return 0.0, 0
     mse = squared / (3 * count)
     return (math.inf if mse == 0 else 10 * math.log10(255 * 255 / mse)), count
+
+
+def box_filter(image: bytes, width: int, height: int, n: int) -> bytes:
+    """An RGBA image of width·n x height·n pixels averaged down n x n (rounded): a supersampled frame."""
+    out = bytearray(width * height * 4)
+    row = width * n * 4
+    for y in range(height):
+        for x in range(width):
+            for c in range(4):
+                total = sum(image[(y * n + j) * row + (x * n + i) * 4 + c] for j in range(n) for i in range(n))
+                out[(y * width + x) * 4 + c] = (total + n * n // 2) // (n * n)
+    return bytes(out)
+
+
+def distinct_faces(size: int):
+    """Six faces of distinct colours with smooth detail (waves a few texels long, each face its own),
+    so that a misplaced face, a wrong orientation or a blur each cost decibels."""
+    faces = []
+    for f in range(6):
+        base = [(200, 60, 40), (40, 170, 70), (50, 80, 210), (210, 190, 50), (170, 60, 190), (60, 190, 200)][f]
+        px = bytearray(size * size * 4)
+        for y in range(size):
+            for x in range(size):
+                wave = math.sin(2 * math.pi * (x * (f + 2) + y * 3) / (5.0 * size / 16)) * math.cos(
+                    2 * math.pi * (y * (f + 1) - x) / (7.0 * size / 16))
+                i = 4 * (y * size + x)
+                for c in range(3):
+                    px[i + c] = max(0, min(255, int(base[c] + 50 * wave + 25 * (c - 1) * (x - y) / size)))
+                px[i + 3] = 255
+        faces.append(ec.EnvironmentImage(ec.ImageFormat.RAW_RGBA8, size, size, bytes(px)))
+    return faces
+
+
+def start_daemon(binary: str, sock: str, log):
+    """envmapd on `sock`, once it answers; None when it does not start (no GL)."""
+    daemon = subprocess.Popen([binary, "--socket", sock, "--backend", "egl-surfaceless", "--face-size", str(FACE_SIZE),
+                               "--sphere-triangles", "4000", *DAEMON_OPTIONS], stderr=log)
+    try:
+        wait_for(lambda: os.path.exists(sock) or daemon.poll() is not None, "envmapd's socket")
+        if daemon.poll() is not None:
+            raise TimeoutError
+        ec.Client.connect_unix(sock, timeout=5).close()
+    except (TimeoutError, OSError):
+        daemon.kill()
+        daemon.wait()
+        return None
+    return daemon
+
+
+def stop(proc) -> None:
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+class Checks:
+    def __init__(self):
+        self.passed = self.failed = 0
+
+    def check(self, ok: bool, line: str) -> None:
+        self.passed += ok
+        self.failed += not ok
+        print(f"{line} ({'ok' if ok else 'FAILED'})", flush=True)
 
 
 def main() -> int:
@@ -156,18 +244,12 @@ def main() -> int:
         procs = []
         devtools = None
         try:
-            daemon = subprocess.Popen([binary, "--socket", sock, "--backend", "egl-surfaceless", "--face-size", "128",
-                                       "--sphere-triangles", "4000"], stderr=log)
-            procs.append(daemon)
-            try:
-                wait_for(lambda: os.path.exists(sock) or daemon.poll() is not None, "envmapd's socket")
-                if daemon.poll() is not None:
-                    raise TimeoutError
-                ec.Client.connect_unix(sock, timeout=5).close()
-            except (TimeoutError, OSError):
+            daemon = start_daemon(binary, sock, log)
+            if daemon is None:
                 log.seek(0)
                 print("skipped: envmapd did not start (no GL?):", log.read()[-400:])
                 return SKIP
+            procs.append(daemon)
             port = free_port()
             bridge = subprocess.Popen([websockify, "--web", str(ROOT / "client" / "web"), "--unix-target", sock,
                                        f"127.0.0.1:{port}"], stdout=log, stderr=log)
@@ -182,51 +264,67 @@ def main() -> int:
             wait_for(bridge_up, "websockify's port")
             devtools = DevTools(chromium, os.path.join(tmp, "profile"), log)
             w, h = SIZE
-            devtools.open(f"http://127.0.0.1:{port}/index.html?size={w}x{h}")
+            # BROWSER_TEST_QUERY adds page parameters (e.g. "ss=1&mips=0"), to measure what each setting pays.
+            extra = os.environ.get("BROWSER_TEST_QUERY", "")
+            devtools.open(f"http://127.0.0.1:{port}/index.html?size={w}x{h}" + (f"&{extra}" if extra else ""))
             wait_for(lambda: devtools.evaluate("typeof window.envmapClient === 'object'"), "the page's script")
             devtools.evaluate("window.envmapClient.ready")
+            checks = Checks()
 
-            failures = 0
-            with ec.Client.connect_unix(sock, timeout=30) as c:
-                c.hello("browser_test")
-                for pose in POSES:
-                    page = base64.b64decode(devtools.evaluate(f"window.envmapClient.render({json.dumps(pose)}, 'proj')"))
-                    frame = c.render(ec.Render(eye=tuple(pose["eye"]), target=tuple(pose["target"]),
-                                               up=tuple(pose["up"]), vertical_fov_deg=pose["fov"], width=w, height=h,
-                                               mode=ec.RenderMode.ATLAS_PROJ))
-                    db, pixels = psnr_over_mirror(page, frame.data)
-                    ok = pixels > 0.05 * w * h and db >= MIN_PSNR_DB
-                    failures += not ok
-                    print(f"pose eye={pose['eye']}: {pixels} mirror pixels, PSNR {db:.2f} dB "
-                          f"({'ok' if ok else 'FAILED'}, needs >= {MIN_PSNR_DB} dB)")
-                affine = base64.b64decode(devtools.evaluate(f"window.envmapClient.render({json.dumps(POSES[0])}, 'affine')"))
-                frame = c.render(ec.Render(eye=tuple(POSES[0]["eye"]), vertical_fov_deg=POSES[0]["fov"], width=w,
-                                           height=h, mode=ec.RenderMode.ATLAS))
-                db, pixels = psnr_over_mirror(affine, frame.data)
-                print(f"affine (the paper's UVs) against the daemon's atlas mode: PSNR {db:.2f} dB (reported only)")
+            def page_render(pose, mode="proj", background=True) -> bytes:
+                options = json.dumps({"background": background})
+                return base64.b64decode(devtools.evaluate(
+                    f"window.envmapClient.render({json.dumps(pose)}, '{mode}', {options})"))
 
-                # Refinement (protocol version 3): the page's refined UV buffer, drawn, against the
-                # daemon's frame refined to the same bound; the page must also have settled on 3.
-                version = devtools.evaluate("window.envmapClient.client.version")
-                devtools.evaluate("window.envmapClient.client.refine = 0.1")
-                pose = POSES[0]
-                refined = base64.b64decode(devtools.evaluate(f"window.envmapClient.render({json.dumps(pose)}, 'proj')"))
+            def daemon_frame(c, pose, mode=ec.RenderMode.ATLAS_PROJ, refine=REFINE, samples=0, n=1) -> bytes:
+                # Every knob named: the daemon's own defaults may change (quality presets). n > 1: drawn
+                # at n times the size and box-filtered down here, as the page supersamples.
+                quality = (ec.RenderQuality(reference_samples=samples) if mode == ec.RenderMode.RAYTRACE else
+                           ec.RenderQuality.refined(refine, texture_filter=ec.TextureFilter.BILINEAR))
                 frame = c.render(ec.Render(eye=tuple(pose["eye"]), target=tuple(pose["target"]), up=tuple(pose["up"]),
-                                           vertical_fov_deg=pose["fov"], width=w, height=h, mode=ec.RenderMode.ATLAS_PROJ,
-                                           quality=ec.RenderQuality.refined(0.1)))
-                db, pixels = psnr_over_mirror(refined, frame.data)
-                ok = version == 3 and pixels > 0.05 * w * h and db >= MIN_PSNR_DB
-                failures += not ok
-                print(f"refined to 0.1 texel (version {version}): {pixels} mirror pixels, PSNR {db:.2f} dB "
-                      f"({'ok' if ok else 'FAILED'}, needs version 3 and >= {MIN_PSNR_DB} dB)")
-                devtools.evaluate("window.envmapClient.client.refine = null")
+                                           vertical_fov_deg=pose["fov"], width=w * n, height=h * n, mode=mode,
+                                           box_projection=False, quality=quality)).data
+                return frame if n == 1 else box_filter(frame, w, h, n)
+
+            with ec.Client.connect_unix(sock, timeout=60) as c:
+                c.hello("browser_test")
+                page_render(POSES[0])
+                quality = devtools.evaluate("window.envmapClient.quality()")
+                print(f"the page draws with {quality}")
+                checks.check(quality["refine"] == REFINE and devtools.evaluate("window.envmapClient.client.version") == 3,
+                             f"UV buffers refined to {REFINE} texel by default on protocol version 3")
+
+                # The built-in room. Over the mirror, the page's refined buffer drawn supersampled
+                # against the daemon's atlas-proj frame refined alike (one sample a pixel, bilinear).
+                for pose in POSES:
+                    db, pixels = psnr(page_render(pose, background=False), daemon_frame(c, pose, n=2), mirror_only=True)
+                    checks.check(pixels > 0.05 * w * h and db >= MIN_MIRROR_DB,
+                                 f"room, eye={pose['eye']}: {pixels} mirror pixels against the daemon's atlas-proj "
+                                 f"frame, PSNR {db:.2f} dB (needs >= {MIN_MIRROR_DB})")
+                    # The whole frame against the converged ray trace: the walls match, but get_uvs
+                    # has no box projection, so the mirror shows the room without parallax.
+                    db, _ = psnr(page_render(pose), daemon_frame(c, pose, ec.RenderMode.RAYTRACE, samples=REFERENCE_SAMPLES),
+                                 mirror_only=False)
+                    print(f"room, eye={pose['eye']}: whole frame against the {REFERENCE_SAMPLES}x{REFERENCE_SAMPLES} "
+                          f"ray trace, PSNR {db:.2f} dB (reported only: no box projection in get_uvs)")
+                affine = page_render(POSES[0], "affine", background=False)
+                db, _ = psnr(affine, daemon_frame(c, POSES[0], ec.RenderMode.ATLAS), mirror_only=True)
+                print(f"affine (the paper's UVs) against the daemon's atlas mode: PSNR {db:.2f} dB (reported only)")
+                # refine=0 (unrefined buffers) against the daemon's unrefined frame.
+                devtools.evaluate("window.envmapClient.client.refine = 0")
+                db, pixels = psnr(page_render(POSES[0], background=False), daemon_frame(c, POSES[0], refine=0.0, n=2),
+                                  mirror_only=True)
+                checks.check(pixels > 0.05 * w * h and db >= MIN_MIRROR_DB,
+                             f"unrefined (refine 0): PSNR {db:.2f} dB against the daemon's unrefined frame "
+                             f"(needs >= {MIN_MIRROR_DB})")
+                devtools.evaluate(f"window.envmapClient.client.refine = {REFINE}")
 
                 # The environment changes under the page: it must refetch the atlas because of the event.
                 fetches = devtools.evaluate("window.envmapClient.atlasFetches()")
                 generation = devtools.evaluate("window.envmapClient.atlasGeneration()")
-                face = bytes([250, 120, 10, 255]) * (128 * 128)
+                face = bytes([250, 120, 10, 255]) * (FACE_SIZE * FACE_SIZE)
                 c.upload_environment(ec.EnvironmentLayout.SIX_FACES,
-                                     [ec.EnvironmentImage(ec.ImageFormat.RAW_RGBA8, 128, 128, face)] * 6)
+                                     [ec.EnvironmentImage(ec.ImageFormat.RAW_RGBA8, FACE_SIZE, FACE_SIZE, face)] * 6)
                 current = c.get_atlas(ec.ImageFormat.RAW_RGBA8).environment_generation
                 try:
                     wait_for(lambda: devtools.evaluate("window.envmapClient.atlasGeneration()") == current,
@@ -234,19 +332,65 @@ def main() -> int:
                     refetched = devtools.evaluate("window.envmapClient.atlasFetches()") == fetches + 1
                 except TimeoutError:
                     refetched = False
-                print(f"environment_changed: atlas generation {generation} -> {current}, refetched once: {refetched}")
-                failures += not refetched
-            print(f"{len(POSES) + 2 - failures} passed, {failures} failed")
-            return 1 if failures else 0
+                checks.check(refetched, f"environment_changed: atlas generation {generation} -> {current}, refetched once")
+
+                # An environment at infinity (six distinct faces, no room): the whole frame, sky and
+                # mirror, against the converged ray trace; and against the daemon's atlas-proj frame.
+                c.select_scene(ec.ObjectKind.UV_SPHERE, [32, 64, 1.0], room=ec.RoomKind.NONE)
+                c.upload_environment(ec.EnvironmentLayout.SIX_FACES, distinct_faces(FACE_SIZE))
+                current = c.get_atlas(ec.ImageFormat.RAW_RGBA8).environment_generation
+                wait_for(lambda: devtools.evaluate("window.envmapClient.atlasGeneration()") == current,
+                         "the page's atlas refetch", timeout=15)
+                devtools.evaluate("window.envmapClient.client.roomHalfSize = null")
+                for pose in POSES:
+                    page = page_render(pose)
+                    db, _ = psnr(page, daemon_frame(c, pose, ec.RenderMode.RAYTRACE, samples=REFERENCE_SAMPLES),
+                                 mirror_only=False)
+                    checks.check(db >= MIN_WHOLE_DB, f"at infinity, eye={pose['eye']}: whole frame against the "
+                                 f"{REFERENCE_SAMPLES}x{REFERENCE_SAMPLES} ray trace, PSNR {db:.2f} dB "
+                                 f"(needs >= {MIN_WHOLE_DB})")
+                    frame = daemon_frame(c, pose, n=2)
+                    db, _ = psnr(page, frame, mirror_only=False)
+                    mirror_db, _ = psnr(page_render(pose, background=False), frame, mirror_only=True)
+                    print(f"at infinity, eye={pose['eye']}: against the daemon's atlas-proj frame (2x2), whole frame "
+                          f"{db:.2f} dB, mirror {mirror_db:.2f} dB (reported only)")
+
+            # The daemon restarts behind websockify: the page reconnects by itself, says so, and draws.
+            devtools.evaluate("window.testStates = []; window.addEventListener('envmapd-connection', "
+                              "(e) => window.testStates.push(e.detail.state)); true")
+            connections = devtools.evaluate("window.envmapClient.connections()")
+            fetches = devtools.evaluate("window.envmapClient.atlasFetches()")
+            stop(daemon)
+            procs.remove(daemon)
+            daemon = start_daemon(binary, sock, log)
+            if daemon is None:
+                raise RuntimeError("envmapd did not start again")
+            procs.append(daemon)
+            try:
+                wait_for(lambda: devtools.evaluate("window.envmapClient.connections()") == connections + 1,
+                         "the page's reconnect", timeout=30)
+                reconnected = True
+            except TimeoutError:
+                reconnected = False
+            states = devtools.evaluate("window.testStates")
+            shown = devtools.evaluate("document.getElementById('status').dataset.state")
+            refetched = devtools.evaluate("window.envmapClient.atlasFetches()") > fetches
+            checks.check(reconnected and "reconnecting" in states and states[-1] == "connected" and shown == "connected"
+                         and refetched, f"daemon restarted: reconnected {reconnected}, events {states}, status "
+                         f"{shown!r}, atlas refetched {refetched}")
+            devtools.evaluate("window.envmapClient.client.roomHalfSize = 4")
+            with ec.Client.connect_unix(sock, timeout=60) as c:
+                c.hello("browser_test")
+                db, pixels = psnr(page_render(POSES[0], background=False), daemon_frame(c, POSES[0], n=2), mirror_only=True)
+                checks.check(pixels > 0.05 * w * h and db >= MIN_MIRROR_DB,
+                             f"after the restart: PSNR {db:.2f} dB against the new daemon's frame (needs >= {MIN_MIRROR_DB})")
+            print(f"{checks.passed} passed, {checks.failed} failed")
+            return 1 if checks.failed else 0
         finally:
             if devtools:
                 devtools.close()
             for p in reversed(procs):
-                p.terminate()
-                try:
-                    p.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+                stop(p)
             log.seek(0)
             tail = log.read()[-3000:]
             if os.environ.get("BROWSER_TEST_VERBOSE"):
