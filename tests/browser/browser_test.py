@@ -57,7 +57,7 @@ POSES = [
 # 39.73, 44.17 dB, where the daemon's own refined atlas-proj frame supersampled 4x4 reaches 41.86,
 # 39.91, 44.56 (the second pose's rim, a moire of the faces' waves, is the method's limit there).
 # Without supersampling the page measures 39.10, 37.96, 40.39 and without anisotropic filtering
-# 39.77, 38.60, 41.77: each crosses MIN_WHOLE_DB.
+# 39.75, 38.57, 41.70: each crosses MIN_WHOLE_DB.
 MIN_MIRROR_DB = 39.0
 MIN_WHOLE_DB = 39.2
 
@@ -291,11 +291,12 @@ def main() -> int:
                 page_render(POSES[0])
                 quality = devtools.evaluate("window.envmapClient.quality()")
                 print(f"the page draws with {quality}")
-                checks.check(quality["refine"] == REFINE and devtools.evaluate("window.envmapClient.client.version") == 3,
+                version = devtools.evaluate("window.envmapClient.client.version")
+                checks.check(quality["refine"] == REFINE and version == 3,
                              f"UV buffers refined to {REFINE} texel by default on protocol version 3")
 
                 # The built-in room. Over the mirror, the page's refined buffer drawn supersampled
-                # against the daemon's atlas-proj frame refined alike (one sample a pixel, bilinear).
+                # against the daemon's atlas-proj frame refined alike (bilinear, drawn 2x2 and box-filtered).
                 for pose in POSES:
                     db, pixels = psnr(page_render(pose, background=False), daemon_frame(c, pose, n=2), mirror_only=True)
                     checks.check(pixels > 0.05 * w * h and db >= MIN_MIRROR_DB,
@@ -303,8 +304,8 @@ def main() -> int:
                                  f"frame, PSNR {db:.2f} dB (needs >= {MIN_MIRROR_DB})")
                     # The whole frame against the converged ray trace: the walls match, but get_uvs
                     # has no box projection, so the mirror shows the room without parallax.
-                    db, _ = psnr(page_render(pose), daemon_frame(c, pose, ec.RenderMode.RAYTRACE, samples=REFERENCE_SAMPLES),
-                                 mirror_only=False)
+                    reference = daemon_frame(c, pose, ec.RenderMode.RAYTRACE, samples=REFERENCE_SAMPLES)
+                    db, _ = psnr(page_render(pose), reference, mirror_only=False)
                     print(f"room, eye={pose['eye']}: whole frame against the {REFERENCE_SAMPLES}x{REFERENCE_SAMPLES} "
                           f"ray trace, PSNR {db:.2f} dB (reported only: no box projection in get_uvs)")
                 affine = page_render(POSES[0], "affine", background=False)
@@ -332,7 +333,8 @@ def main() -> int:
                     refetched = devtools.evaluate("window.envmapClient.atlasFetches()") == fetches + 1
                 except TimeoutError:
                     refetched = False
-                checks.check(refetched, f"environment_changed: atlas generation {generation} -> {current}, refetched once")
+                checks.check(refetched,
+                             f"environment_changed: atlas generation {generation} -> {current}, refetched once")
 
                 # An environment at infinity (six distinct faces, no room): the whole frame, sky and
                 # mirror, against the converged ray trace; and against the daemon's atlas-proj frame.
@@ -381,9 +383,11 @@ def main() -> int:
             devtools.evaluate("window.envmapClient.client.roomHalfSize = 4")
             with ec.Client.connect_unix(sock, timeout=60) as c:
                 c.hello("browser_test")
-                db, pixels = psnr(page_render(POSES[0], background=False), daemon_frame(c, POSES[0], n=2), mirror_only=True)
+                page = page_render(POSES[0], background=False)
+                db, pixels = psnr(page, daemon_frame(c, POSES[0], n=2), mirror_only=True)
                 checks.check(pixels > 0.05 * w * h and db >= MIN_MIRROR_DB,
-                             f"after the restart: PSNR {db:.2f} dB against the new daemon's frame (needs >= {MIN_MIRROR_DB})")
+                             f"after the restart: PSNR {db:.2f} dB against the new daemon's frame "
+                             f"(needs >= {MIN_MIRROR_DB})")
             print(f"{checks.passed} passed, {checks.failed} failed")
             return 1 if checks.failed else 0
         finally:
