@@ -68,11 +68,16 @@ add_dependencies(envmap_render_test envmap-sky)
 envmap_add_test_dir(protocol envmap::protocol)
 envmap_add_test_dir(kiosk envmap::kiosk)
 envmap_add_test_dir(client envmapd::client envmap::gl envmap::io envmap::common)
+# Each pytest entry is one ctest entry that passes however many of its tests skipped, so each writes
+# its own JUnit file here (--junitxml), and scripts/check_skips.py reads them with ctest's: a skip
+# inside pytest is policed like a GoogleTest one (skip_policing checks that every pytest entry does).
+set(ENVMAP_PYTEST_JUNIT_DIR ${CMAKE_BINARY_DIR}/test-output/pytest)
 include(client/client_tests.cmake)
 # The hostile-client suite (tests/hostile, pytest; Python3 found by client_tests.cmake): run alone, it
 # measures a good client's latency and the daemon's memory while the attacks run.
 if(Python3_FOUND)
-  add_test(NAME hostile_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/hostile)
+  add_test(NAME hostile_pytest COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider -rs
+           --junitxml=${ENVMAP_PYTEST_JUNIT_DIR}/hostile_pytest.xml ${CMAKE_CURRENT_SOURCE_DIR}/hostile)
   # It bounds the daemon's RSS during and after each attack, so under AddressSanitizer (the ci preset)
   # the daemon runs without ASan's quarantine of freed blocks and returns freed memory at once: with
   # the defaults, the 256 MiB quarantine alone would hold more than the bounds allow. Use-after-free
@@ -88,6 +93,14 @@ if(Python3_FOUND)
   # The mirror the system and cross tests debootstrap from, read from sample apt sources.
   add_test(NAME debian_mirror COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/ci/debian_mirror_test.py)
   set_tests_properties(debian_mirror PROPERTIES LABELS unit)
+endif()
+# The skip policing itself (tests/ci/skip_policing_test.py): a daemon that cannot start makes the
+# pytest suites fail under ENVMAP_CI=1 and their skips fail scripts/check_skips.py otherwise; the
+# tsan-threads step's GoogleTest XML is read alike; every pytest entry of this tree writes its JUnit file.
+if(Python3_FOUND)
+  add_test(NAME skip_policing COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/ci/skip_policing_test.py
+           ${CMAKE_BINARY_DIR} ${ENVMAP_PYTEST_JUNIT_DIR})
+  set_tests_properties(skip_policing PROPERTIES LABELS unit TIMEOUT 300)
 endif()
 # The browser thin client in headless Chromium through websockify (tests/browser; exit 77: skipped
 # when chromium, websockify or GL is missing).

@@ -20,7 +20,9 @@ where WebGL 2 has them, anisotropic filtering, the environment drawn behind the 
 
 Every daemon frame names its mode, refinement, filter and box projection, so that the daemon's
 defaults may change without moving the references. Exit status: 0 passed, 1 failed, 77 skipped (no
-chromium, websockify or GL). Run by ctest (label browser) with ENVMAPD_BINARY set.
+chromium, websockify or GL). Run by ctest (label browser) with ENVMAPD_BINARY set. A skip is ctest's
+"not run", which scripts/check_skips.py fails in CI; with ENVMAP_CI=1 (scripts/dev test) what would
+skip fails here already.
 """
 
 import base64
@@ -40,6 +42,7 @@ sys.path.insert(0, str(ROOT / "client" / "python"))
 import envmapd_client as ec  # noqa: E402
 
 SKIP = 77
+CI = os.environ.get("ENVMAP_CI") == "1"
 SIZE = (256, 192)
 FACE_SIZE = 128
 REFINE = 0.1
@@ -227,17 +230,24 @@ class Checks:
         print(f"{line} ({'ok' if ok else 'FAILED'})", flush=True)
 
 
+def missing(reason: str) -> int:
+    """Something the test needs is not here: exit 77 (skipped), or 1 under ENVMAP_CI=1."""
+    if CI:
+        print(f"failed: {reason} (ENVMAP_CI=1: nothing may be missing)")
+        return 1
+    print(f"skipped: {reason}")
+    return SKIP
+
+
 def main() -> int:
     binary = os.environ.get("ENVMAPD_BINARY")
     chromium = os.environ.get("CHROMIUM", "/usr/bin/chromium")
     websockify = os.environ.get("WEBSOCKIFY", "/usr/bin/websockify")
     if not binary or not os.access(binary, os.X_OK):
-        print("skipped: ENVMAPD_BINARY is not set (ctest sets it)")
-        return SKIP
+        return missing("ENVMAPD_BINARY is not set (ctest sets it)")
     for tool in (chromium, websockify):
         if not os.access(tool, os.X_OK):
-            print(f"skipped: no {tool} (scripts/dev installs chromium and websockify)")
-            return SKIP
+            return missing(f"no {tool} (scripts/dev installs chromium and websockify)")
     with tempfile.TemporaryDirectory(prefix="envmapd-browser-") as tmp:
         sock = os.path.join(tmp, "envmapd.sock")
         log = open(os.path.join(tmp, "log"), "w+")
@@ -247,8 +257,7 @@ def main() -> int:
             daemon = start_daemon(binary, sock, log)
             if daemon is None:
                 log.seek(0)
-                print("skipped: envmapd did not start (no GL?):", log.read()[-400:])
-                return SKIP
+                return missing("envmapd did not start (no GL?): " + log.read()[-400:])
             procs.append(daemon)
             port = free_port()
             bridge = subprocess.Popen([websockify, "--web", str(ROOT / "client" / "web"), "--unix-target", sock,

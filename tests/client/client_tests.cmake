@@ -13,8 +13,11 @@ target_link_libraries(envmap_protocol_dump PRIVATE envmap::protocol envmap_warni
 
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_FOUND)
+  # --junitxml: the skips inside this one ctest entry, for scripts/check_skips.py (ENVMAP_PYTEST_JUNIT_DIR,
+  # tests/CMakeLists.txt).
   add_test(NAME client_python_pytest
-    COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/client/python/tests)
+    COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider
+            --junitxml=${ENVMAP_PYTEST_JUNIT_DIR}/client_python_pytest.xml ${PROJECT_SOURCE_DIR}/client/python/tests)
   set_tests_properties(client_python_pytest PROPERTIES
     LABELS unit TIMEOUT 120
     ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>;ENVMAP_PROTOCOL_DUMP=$<TARGET_FILE:envmap_protocol_dump>;ENVMAP_PROTOCOL_SPEC=${PROJECT_SOURCE_DIR}/protocol/SPEC.md")

@@ -17,12 +17,24 @@ import hostile  # noqa: E402
 # (test node id, AttackResult) in the order they ran.
 RESULTS = []
 
+# scripts/dev test sets ENVMAP_CI=1: there a daemon without GL is a broken Mesa and fails every test
+# here; elsewhere such a daemon skips them. (ctest runs this suite with --junitxml, and
+# scripts/check_skips.py fails on any skip it finds there that tests/ci/allowed_skips.txt does not allow.)
+CI = os.environ.get("ENVMAP_CI") == "1"
+
+
+def missing(reason):
+    """Something the suite needs is not here: a failure in CI, a skip elsewhere."""
+    if CI:
+        pytest.fail(f"{reason} (ENVMAP_CI=1: nothing may be missing)", pytrace=False)
+    pytest.skip(reason)
+
 
 @pytest.fixture(scope="session")
 def binary():
     b = hostile.binary_path()
     if not b:
-        pytest.skip("ENVMAPD_BINARY is not set to an executable (ctest sets it)")
+        missing("ENVMAPD_BINARY is not set to an executable (ctest sets it)")
     return b
 
 
@@ -42,7 +54,7 @@ def daemon_env(binary, flags=None, name="envmapd", good=True):
     except hostile.StartError as e:
         d.close()
         if e.no_gl:
-            pytest.skip(f"envmapd has no GL here: {e}")
+            missing(f"envmapd has no GL here: {e}")
         pytest.fail(f"envmapd did not start with {d.args[1:]}: {e}", pytrace=False)
     g = None
     try:

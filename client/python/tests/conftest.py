@@ -17,6 +17,18 @@ import envmapd_client  # noqa: E402
 
 SPEC = pathlib.Path(os.environ.get("ENVMAP_PROTOCOL_SPEC", HERE.parents[2] / "protocol" / "SPEC.md"))
 
+# scripts/dev test sets ENVMAP_CI=1: there a daemon that cannot start is a broken build or a broken
+# Mesa, and must fail; on a developer's machine without GL it is a skip. (The skips that remain are
+# policed too: ctest runs this suite with --junitxml, which scripts/check_skips.py reads.)
+CI = os.environ.get("ENVMAP_CI") == "1"
+
+
+def missing(reason):
+    """Something the test needs is not here: a failure in CI, a skip elsewhere."""
+    if CI:
+        pytest.fail(f"{reason} (ENVMAP_CI=1: nothing may be missing)", pytrace=False)
+    pytest.skip(reason)
+
 
 def spec_examples():
     """{name: bytes} for each '<!-- example: name -->' block of SPEC.md §9."""
@@ -40,10 +52,10 @@ def examples():
 
 @pytest.fixture(scope="module")
 def daemon():
-    """envmapd on a temporary socket with software GL; skipped without the binary or GL."""
+    """envmapd on a temporary socket with software GL; without the binary or GL: missing()."""
     binary = os.environ.get("ENVMAPD_BINARY")
     if not binary or not os.access(binary, os.X_OK):
-        pytest.skip("ENVMAPD_BINARY is not set to an executable (ctest sets it)")
+        missing("ENVMAPD_BINARY is not set to an executable (ctest sets it)")
     tmp = tempfile.TemporaryDirectory(prefix="envmapd-py-")
     sock = os.path.join(tmp.name, "envmapd.sock")
     log = open(os.path.join(tmp.name, "envmapd.log"), "w+")
@@ -58,7 +70,7 @@ def daemon():
             if proc.poll() is not None or time.monotonic() > deadline:
                 proc.kill()
                 log.seek(0)
-                pytest.skip("envmapd did not start (no GL?): " + log.read()[-500:])
+                missing(f"envmapd did not start (exit status {proc.wait()}; no GL?): " + log.read()[-500:])
             time.sleep(0.02)
     yield sock
     proc.terminate()
