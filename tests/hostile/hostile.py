@@ -1217,14 +1217,47 @@ def v1_budget_codes() -> set:
     return {code("busy"), code("limit_exceeded")}
 
 
+def wrong_answer(m: Optional[Msg], ok_type: int, allowed_codes: set, what: str) -> Optional[str]:
+    """None when `m` is what a request promises: the reply of `ok_type`, or an error whose code is one of
+    `allowed_codes` (a budget refusal); else what is wrong, for the attack's "_fail" list. Anything else,
+    an error of another kind or a reply of another type included, is a failure: a check that accepted
+    "not an unexpected error" would pass a daemon that answers every request with the wrong thing."""
+    if m is None:
+        return f"{what}: no answer"
+    if m.msg_type == ok_type or (m.is_error and m.code in allowed_codes):
+        return None
+    want = _outcome_of_type(ok_type)
+    return f"{what}: {m.describe()} (expected {want} or one of {sorted(code_name(c) for c in allowed_codes)})"
+
+
+def _outcome_of_type(t: int) -> str:
+    return {T_FRAME: "frame", T_MESH_UPLOADED: "mesh_uploaded", T_ACK: "ack", T_UV_BUFFER: "uv_buffer",
+            T_PONG: "pong"}.get(t, hex(t))
+
+
+# CI runs as root (scripts/dev test sets ENVMAP_CI=1): there a check that needs another uid must run.
+REQUIRE_ROOT = os.environ.get("ENVMAP_CI") == "1"
+
+
+def other_uid_oneshot(sock: str, action: str) -> dict:
+    """run_oneshot under GOOD_UID when root; otherwise {"ok": False} under ENVMAP_CI=1 (the check did
+    not run, and CI must say so) or {"ok": True, "skipped": True} on a developer's machine."""
+    if os.geteuid() == 0:
+        return run_oneshot(sock, action)
+    if REQUIRE_ROOT:
+        return {"ok": False, "error": "not root, so no client of another uid (ENVMAP_CI=1 runs as root)"}
+    return {"ok": True, "skipped": True}
+
+
 def attack_raytrace(d: Daemon, size: int = 4096, wait_s: float = 90.0) -> dict:
     with connect(d.sock, "raytrace") as c:
         t0 = time.monotonic()
         m = c.call(render_frame(size, size, mode=5), wait_s)
         m.close_fd()
         fails = []
-        if m.is_error and m.code not in v1_budget_codes():
-            fails.append(f"raytrace {size}²: {m.describe()}")
+        wrong = wrong_answer(m, T_FRAME, v1_budget_codes(), f"raytrace {size}²")
+        if wrong:
+            fails.append(wrong)
         c.ping(2)
         return {"result": _outcome(m), "render_s": f"{time.monotonic() - t0:.1f}", "_fail": fails}
 
@@ -1234,17 +1267,23 @@ def attack_big_upload(d: Daemon, nbytes: int = 192 * MiB) -> dict:
     with connect(d.sock, "big-upload", 60) as c:
         m = upload_mesh(c, mesh, timeout=60)
         fails = []
-        if m.is_error and m.code not in v1_budget_codes():
-            fails.append(f"upload of {mesh.body_length / MiB:.0f} MiB: {m.describe()}")
+        wrong = wrong_answer(m, T_MESH_UPLOADED, v1_budget_codes(), f"upload of {mesh.body_length / MiB:.0f} MiB")
+        if wrong:
+            fails.append(wrong)
         if m.msg_type == T_MESH_UPLOADED:
             c.expect(lambda rid: ec.encode_release_mesh(rid, *mesh_id(m)), T_ACK)
         c.ping(3)
         return {"MiB": f"{mesh.body_length / MiB:.0f}", "result": _outcome(m), "_fail": fails}
 
 
-def attack_mesh_render_uvs(d: Daemon, nbytes: int = 96 * MiB) -> dict:
+def attack_mesh_render_uvs(d: Daemon, nbytes: int = 12 * MiB) -> dict:
+    """A mesh that fits every limit uploaded, selected, rendered and get_uvs'd: each must succeed (a
+    daemon that refuses it all with busy proves nothing here); timed_out is the one refusal accepted.
+    The default 12 MiB (0.5 M triangles) is what the test daemon's 256 MiB budget takes: measured, a
+    24 MiB mesh's scene left 96 MiB free, and its 640×480 render wanted 115 MiB, its get_uvs 154 MiB
+    (busy); a 2.6 M-triangle scene wanted 308 MiB."""
     mesh = mesh_of_size(nbytes)
-    allowed = v1_budget_codes() | {code("timed_out")}
+    allowed = {code("timed_out")}
     fails: List[str] = []
     notes = {"MiB": f"{mesh.body_length / MiB:.0f}", "triangles": mesh.index_count // 3}
     with connect(d.sock, "mesh-render-uvs", 120) as c:
@@ -1254,23 +1293,27 @@ def attack_mesh_render_uvs(d: Daemon, nbytes: int = 96 * MiB) -> dict:
             index, gen = mesh_id(m)
             s = c.call(select_mesh(index, gen), 60)
             notes["select"] = _outcome(s)
-            if not s.is_error:
+            if s.msg_type != T_ACK:
+                fails.append(f"select_scene of the uploaded mesh: {s.describe()} (expected ack)")
+            else:
                 t0 = time.monotonic()
                 r = c.call(render_frame(640, 480, mode=1), 120)
                 r.close_fd()
                 notes["render"] = f"{_outcome(r)} {time.monotonic() - t0:.1f}s"
-                if r.is_error and r.code not in allowed:
-                    fails.append(f"atlas-proj render: {r.describe()}")
+                wrong = wrong_answer(r, T_FRAME, allowed, "atlas-proj render")
+                if wrong:
+                    fails.append(wrong)
                 t0 = time.monotonic()
                 u = c.call(get_uvs_frame(face_size=512), 120)
                 notes["get_uvs"] = f"{_outcome(u)} {len(u.body) / MiB:.0f}MiB {time.monotonic() - t0:.1f}s"
-                if u.is_error and u.code not in allowed:
-                    fails.append(f"get_uvs: {u.describe()}")
+                wrong = wrong_answer(u, T_UV_BUFFER, allowed, "get_uvs")
+                if wrong:
+                    fails.append(wrong)
                 del u
             c.call(select_default_sphere, 60)
             c.call(lambda rid: ec.encode_release_mesh(rid, index, gen), 60)
-        elif m.is_error and m.code not in allowed:
-            fails.append(f"upload: {m.describe()}")
+        else:
+            fails.append(f"upload of {mesh.body_length / MiB:.0f} MiB: {m.describe()} (expected mesh_uploaded)")
         c.ping(4)
     notes["_fail"] = fails
     return notes
@@ -1319,8 +1362,8 @@ def attack_flood(d: Daemon, count: int = 500) -> dict:
             except OSError as e:
                 connect_failures[errno.errorcode.get(e.errno, str(e))] += 1
         # While they are all open: another uid still gets in.
-        other = run_oneshot(d.sock, "hello-ping") if os.geteuid() == 0 else {"ok": True, "skipped": True}
-        notes["other_uid"] = "ok" if other.get("ok") else other
+        other = other_uid_oneshot(d.sock, "hello-ping")
+        notes["other_uid"] = ("not run (not root)" if other.get("skipped") else "ok") if other.get("ok") else other
         if not other.get("ok"):
             fails.append(f"a client of another uid could not hello during the flood: {other}")
         res = wait_all_closed(conns, d.ms("--hello-timeout-ms") + 4.0)
@@ -1395,7 +1438,8 @@ def attack_memfd_never_read(d: Daemon, size: int = 2048, requests: int = 12, fmt
         # Now read: the waiting renders go on; every request gets one answer.
         answers = collections.Counter()
         closed = None
-        got = set()
+        got: Dict[int, str] = {}   # request id -> its answer's outcome
+        repeated = 0
         pings = set()
         deadline = time.monotonic() + 45
         while len(got) < len(rids) and time.monotonic() < deadline:
@@ -1418,10 +1462,22 @@ def attack_memfd_never_read(d: Daemon, size: int = 2048, requests: int = 12, fmt
             m.close_fd()
             if m.request_id in pings:
                 continue
-            got.add(m.request_id)
+            if m.request_id in got:
+                repeated += 1
+            got[m.request_id] = _outcome(m)
             answers[_outcome(m)] += 1
         if closed is None and len(got) < len(rids):
             fails.append(f"only {len(got)} of {len(rids)} renders answered after reading resumed")
+        # What each answer is, not only that there is one: a render that waited is rendered (a frame)
+        # or replaced by a newer one (superseded, SPEC.md §5.6); the newest is never replaced, so it is
+        # a frame unless the client was disconnected for not reading.
+        wrong = {k: v for k, v in answers.items() if k not in ("frame", "superseded")}
+        if wrong:
+            fails.append(f"renders answered other than frame or superseded: {wrong}")
+        if repeated:
+            fails.append(f"{repeated} renders answered more than once")
+        if closed is None and got.get(rids[-1]) != "frame":
+            fails.append(f"the newest render's answer: {got.get(rids[-1], 'none')} (expected a frame)")
     delta = peak_shmem - shmem0
     notes = {"rendered_unread": rendered_unread, "answers": dict(answers), "closed": closed or "no",
              "shmem_delta_MiB": f"{delta / MiB:.0f}"}
@@ -1492,8 +1548,9 @@ def attack_png_faces(d: Daemon, size: int = 4096) -> dict:
     with connect(d.sock, "png-faces", 120) as c:
         t0 = time.monotonic()
         m = c.call(six_face_frame(size), 120)
-        if m.is_error and m.code not in v1_budget_codes():
-            fails.append(f"six {size}² PNG faces: {m.describe()}")
+        wrong = wrong_answer(m, T_ACK, v1_budget_codes(), f"six {size}² PNG faces")
+        if wrong:
+            fails.append(wrong)
         c.ping(5)
         return {"wire_KiB": 6 * len(black_png(size)) // KiB, "decoded_MiB": 6 * size * size * 4 // MiB,
                 "result": _outcome(m), "s": f"{time.monotonic() - t0:.1f}", "_fail": fails}
@@ -1623,6 +1680,9 @@ def attack_disconnect_mid_upload(d: Daemon, nbytes: int = 64 * MiB, times: int =
             return m
 
     control = whole()   # the same upload on a daemon that has seen no cut one
+    if control.msg_type != T_MESH_UPLOADED:   # else the check below compares two refusals
+        fails.append(f"a whole {mesh.body_length / MiB:.0f} MiB upload on a daemon that has seen no cut one: "
+                     f"{control.describe()} (expected mesh_uploaded)")
     for _ in range(times):
         with Conn(d.sock, 30) as c:
             c.hello("cut-upload")
@@ -1666,9 +1726,10 @@ def attack_many_meshes(d: Daemon, uploads: int = 20) -> dict:
                 ids.append(mesh_id(m))
             elif m.is_error and m.code not in v1_budget_codes():
                 fails.append(f"upload: {m.describe()}")
-        if len(ids) > per_peer:
-            fails.append(f"{len(ids)} meshes alive for one peer (max-meshes-per-peer {per_peer})")
-        other = run_oneshot(d.sock, "upload-mesh") if os.geteuid() == 0 else {"ok": True}
+        if len(ids) != per_peer:   # the test's daemon allows the bytes of more: the count decides
+            fails.append(f"{len(ids)} meshes alive for one peer after {uploads} uploads (max-meshes-per-peer "
+                         f"{per_peer}: exactly that many)")
+        other = other_uid_oneshot(d.sock, "upload-mesh")
         if not other.get("ok"):
             fails.append(f"another uid could not upload a mesh meanwhile: {other}")
         live_open = _stats(d)["meshes_live"]
@@ -1677,7 +1738,9 @@ def attack_many_meshes(d: Daemon, uploads: int = 20) -> dict:
     if live_closed:
         fails.append(f"{live_closed} meshes still alive after their connection closed")
     return {"mesh_MiB": f"{mesh.body_length / MiB:.1f}", "outcomes": dict(outcomes), "live_open": live_open,
-            "live_after_close": live_closed, "other_uid": "ok" if other.get("ok") else "failed", "_fail": fails}
+            "live_after_close": live_closed,
+            "other_uid": ("not run (not root)" if other.get("skipped") else "ok") if other.get("ok") else "failed",
+            "_fail": fails}
 
 
 # The attacks of test_hostile.py's TestDefaultLimits, by the names its tables use (bench/load_bench.py
@@ -1685,7 +1748,7 @@ def attack_many_meshes(d: Daemon, uploads: int = 20) -> dict:
 STANDARD_ATTACKS = [
     ("raytrace 4096²", lambda d: attack_raytrace(d, 4096)),
     ("upload_mesh 192 MiB", lambda d: attack_big_upload(d, 192 * MiB)),
-    ("96 MiB mesh: render + get_uvs", lambda d: attack_mesh_render_uvs(d, 96 * MiB)),
+    ("12 MiB mesh: render + get_uvs", lambda d: attack_mesh_render_uvs(d, 12 * MiB)),
     ("64 sockets, no hello", lambda d: attack_no_hello(d, 64)),
     ("500 connections", lambda d: attack_flood(d, 500)),
     ("memfd 2048², never read", lambda d: attack_memfd_never_read(d, 2048, 12)),

@@ -13,13 +13,12 @@ test_contract_flags_listed_in_help fails for them.
 
 import os
 import socket
-import struct
 import time
 
 import pytest
 
 import hostile as h
-from conftest import daemon_env
+from conftest import daemon_env, missing
 from hostile import MiB, ec
 
 
@@ -77,9 +76,10 @@ class TestDefaultLimits:
     DAEMON_FLAGS, DAEMON_NAME = {}, "default-limits"
 
     def test_good_client_runs_under_another_uid(self, env):
-        """The good client is its own peer (per-uid limits protect it from the root attacker)."""
+        """The good client is its own peer (per-uid limits protect it from the root attacker). CI runs as
+        root, so there (ENVMAP_CI=1) not being root fails."""
         if os.geteuid() != 0:
-            pytest.skip("not root: the good client runs under our own uid")
+            missing("not root: the good client runs under our own uid")
         assert env.good.uid == h.GOOD_UID
         assert env.good.alive()
         assert env.good.window(0, time.monotonic())["n"] > 0
@@ -174,18 +174,12 @@ class TestDefaultLimits:
         attack(env, record, "upload_mesh 384 MiB ×2", run)
 
     def test_upload_over_budget_v2(self, env, record):
-        """v2: a request that does not fit the budget gets over_budget (45), not busy; the connection stays.
-        Skipped until envmapd_client.py and the daemon speak v2 (upload_mesh's layout assumed unchanged)."""
-        version = getattr(ec, "PROTOCOL_VERSION", 1)
-        if version < 2:
-            pytest.skip("envmapd_client.py speaks v1 only")
-
+        """v2: a request that does not fit the budget gets over_budget (45), not busy; the connection stays."""
         def run():
             fails = []
             with h.Conn(env.daemon.sock, 60) as c:
-                c.hello("over-budget-v2", max_version=version)
-                if c.version < 2:
-                    pytest.skip("the daemon chose v1")
+                c.hello("over-budget-v2", max_version=2)
+                assert c.version == 2, f"asked for versions 1..2, the daemon chose {c.version}"
                 m = h.upload_mesh(c, h.MeshUpload(128), timeout=60)
                 if not m.is_error or m.code != h.code("over_budget"):
                     fails.append(f"a 384 MiB upload under a 256 MiB budget on v2: {m.describe()} (expected over_budget)")
@@ -194,10 +188,11 @@ class TestDefaultLimits:
 
         attack(env, record, "upload 384 MiB, v2", run)
 
-    def test_mesh_96mib_render_and_get_uvs(self, env, record):
-        """A ~96 MiB mesh uploaded, selected, one atlas-proj render and one get_uvs: each answered (a
-        result or busy/limit_exceeded/timed_out); RSS bounded, pings fast."""
-        attack(env, record, "96 MiB mesh: render + get_uvs", lambda: h.attack_mesh_render_uvs(env.daemon, 96 * MiB))
+    def test_large_mesh_render_and_get_uvs(self, env, record):
+        """A 12 MiB mesh (0.5 M triangles: as large as the budget lets a scene be rendered) uploaded,
+        selected, one atlas-proj render and one get_uvs: each succeeds (a frame, a uv_buffer; timed_out
+        accepted); RSS bounded, pings fast."""
+        attack(env, record, "12 MiB mesh: render + get_uvs", lambda: h.attack_mesh_render_uvs(env.daemon, 12 * MiB))
 
     def test_no_hello_sockets(self, env, record):
         """64 sockets that connect and never hello: each gets one error (request id 0: hello_required
@@ -242,48 +237,60 @@ class TestDefaultLimits:
 
     def test_memfd_frames_wait_for_release_v2(self, env, record):
         """v2: memfd frames count until release_frame, not until read: a client that reads its frames
-        but never releases them gets at most max-memfd-frames; the rest wait (then one release lets one
-        more through when envmapd_client.py can encode release_frame). Skipped until both speak v2."""
-        version = getattr(ec, "PROTOCOL_VERSION", 1)
-        if version < 2:
-            pytest.skip("envmapd_client.py speaks v1 only")
+        but never releases them gets exactly max-memfd-frames of them (one render at a time, each
+        waited for); the next render waits however long the client reads; one release_frame lets it
+        through, as a frame."""
         d = env.daemon
         limit = d.int_setting("--max-memfd-frames")
 
         def run():
             fails = []
+            frames = []   # read, fds kept open, never released
+            waited = None
             with h.Conn(d.sock, 30) as c:
-                c.hello("memfd-v2", max_version=version)
-                if c.version < 2:
-                    pytest.skip("the daemon chose v1")
-                rids = [c.rid() for _ in range(limit + 3)]
-                for i, rid in enumerate(rids):
-                    c.send(h.render_frame(512, 512, delivery=1, eye=(0.6 + 0.001 * i, 1.2, 3.2))(rid))
-                frames = []
-                deadline = time.monotonic() + 5
-                while time.monotonic() < deadline:
-                    try:
-                        m = c.read_msg(max(0.05, deadline - time.monotonic()))
-                    except TimeoutError:
+                # Version 2 exactly: its render layout is version 1's (hostile.render_frame's).
+                c.hello("memfd-v2", max_version=2)
+                assert c.version == 2, f"asked for versions 1..2, the daemon chose {c.version}"
+                for i in range(limit):
+                    m = c.call(h.render_frame(512, 512, delivery=1, eye=(0.6 + 0.001 * i, 1.2, 3.2)), 60)
+                    if m.msg_type != h.T_FRAME:
+                        fails.append(f"memfd render {i + 1} of max-memfd-frames {limit}: {m.describe()}")
+                        m.close_fd()
                         break
-                    if m.msg_type == h.T_FRAME:
-                        frames.append(m)   # fd kept open and the frame never released
+                    frames.append(m)
                 held = len(frames)
-                if held > limit:
-                    fails.append(f"{held} memfd frames delivered without a release_frame (max-memfd-frames {limit})")
-                release = getattr(ec, "encode_release_frame", None)
-                if release is not None and frames:
-                    seq = struct.unpack_from("<Q", frames[0].body, 32)[0]
-                    c.send(release(c.rid(), seq))
-                    try:
-                        m = c.read_msg(5)
-                        if m.msg_type != h.T_FRAME and m.is_error:
-                            fails.append(f"after one release_frame: {m.describe()}")
+                if held == limit:
+                    rid = c.rid()
+                    c.send(h.render_frame(512, 512, delivery=1, eye=(0.7, 1.2, 3.2))(rid))
+                    try:  # must not come: it waits for a release (a late frame here fails below)
+                        early = c.read_msg(2.0)
+                        early.close_fd()
+                        fails.append(f"render {limit + 1} answered with {limit} frames unreleased: {early.describe()}")
                     except TimeoutError:
-                        fails.append("no further frame within 5 s of a release_frame")
+                        seq = ec.decode_frame(frames[0].body, frames[0].flags, version=2).sequence
+                        frames.pop(0).close_fd()
+                        c.send(ec.encode_release_frame(c.rid(), seq))
+                        # The release's ack and the waiting render's frame, in either order.
+                        for _ in range(2):
+                            try:
+                                m = c.read_msg(60)
+                            except TimeoutError:
+                                fails.append("nothing within 60 s of a release_frame")
+                                break
+                            if m.request_id == rid:
+                                waited = m
+                                break
+                            if m.msg_type != h.T_ACK:
+                                fails.append(f"release_frame: {m.describe()} (expected ack)")
+                        if waited is None:
+                            fails.append(f"render {limit + 1} not answered after one release_frame")
+                        elif waited.msg_type != h.T_FRAME:
+                            fails.append(f"render {limit + 1} after one release_frame: {waited.describe()}")
+                        if waited is not None:
+                            waited.close_fd()
                 for m in frames:
                     m.close_fd()
-            return {"held": held, "limit": limit, "_fail": fails}
+            return {"held": held, "limit": limit, "after_release": h._outcome(waited), "_fail": fails}
 
         attack(env, record, "memfd v2, never released", run)
 
@@ -347,14 +354,17 @@ class TestDefaultLimits:
 # ---- meshes: small maximum mesh size, ownership ------------------------------------------------------------
 
 
-MESH_FLAGS = {"--max-mesh-vertices": str(4 * h.TILE_VERTICES), "--max-mesh-indices": str(4 * h.TILE_INDICES + 3)}
+# Room for max-meshes-per-peer (8) of the largest meshes (12 MiB each) in max-mesh-bytes-per-peer, so
+# the count limit, not the bytes one, is what the uploads meet.
+MESH_FLAGS = {"--max-mesh-vertices": str(4 * h.TILE_VERTICES), "--max-mesh-indices": str(4 * h.TILE_INDICES + 3),
+              "--max-mesh-bytes-per-peer": str(128 * MiB)}
 
 
 class TestMeshOwnership:
     DAEMON_FLAGS, DAEMON_NAME = MESH_FLAGS, "meshes"
 
     def test_many_maximum_size_meshes(self, env, record):
-        """20 uploads of the largest mesh the limits allow (12 MiB) from one connection: at most
+        """20 uploads of the largest mesh the limits allow (12 MiB) from one connection: exactly
         max-meshes-per-peer (8) live, the rest limit_exceeded/busy; another uid can still upload; all of
         them are released when the connection closes."""
         attack(env, record, "20 max-size meshes", lambda: h.attack_many_meshes(env.daemon, 20))
@@ -385,15 +395,12 @@ class TestMeshOwnership:
         attack(env, record, "release another's mesh", run)
 
     def test_release_mesh_of_another_connection_v2(self, env):
-        """The same on a v2 connection: not_owner (46). Skipped until client and daemon speak v2."""
-        if getattr(ec, "PROTOCOL_VERSION", 1) < 2:
-            pytest.skip("envmapd_client.py speaks v1 only")
+        """The same on a v2 connection: not_owner (46)."""
         d = env.daemon
         with h.Conn(d.sock) as a, h.Conn(d.sock) as b:
             a.hello("owner-v2", max_version=2)
             b.hello("thief-v2", max_version=2)
-            if a.version < 2 or b.version < 2:
-                pytest.skip("the daemon chose v1")
+            assert (a.version, b.version) == (2, 2), f"asked for versions 1..2, the daemon chose {a.version}, {b.version}"
             up = a.call(h.small_mesh_frame)
             assert up.msg_type == h.T_MESH_UPLOADED, up.describe()
             index, gen = h.mesh_id(up)
@@ -523,7 +530,7 @@ class TestShutdown:
 
     def _sigterm_while(self, env, start):
         d = env.daemon
-        c = start(d)
+        c, rid = start(d)
         t0 = time.monotonic()
         rc, secs = d.terminate(15)
         frames, how, _ = c.read_until_close(3.0)
@@ -536,6 +543,9 @@ class TestShutdown:
             problems.append(f"exited {secs:.2f} s after SIGTERM (shutdown timeout {limit:.1f} s)")
         if not frames:
             problems.append(f"the busy client saw the connection end ({how}) without an error frame")
+        elif rid is not None and not any(f.request_id == rid and f.is_error and f.code == h.code("shutting_down")
+                                         for f in frames):
+            problems.append(f"request {rid} not answered shutting_down: {[f.describe() for f in frames]}")
         return rc, secs, frames, problems, time.monotonic() - t0
 
     def test_sigterm_during_raytrace_4096(self, env):
@@ -543,9 +553,10 @@ class TestShutdown:
         cancelled), and the client gets an answer (shutting_down) before the close."""
         def start(d):
             c = h.connect(d.sock, "raytrace")
-            c.send(h.render_frame(4096, 4096, mode=5)(c.rid()))
+            rid = c.rid()
+            c.send(h.render_frame(4096, 4096, mode=5)(rid))
             _cpu_over(d.pid, 0.5)
-            return c
+            return c, rid
 
         rc, secs, frames, problems, _ = self._sigterm_while(env, start)
         print(f"SIGTERM during a 4096² raytrace: exit {rc} after {secs:.2f} s; answers: "
@@ -558,7 +569,7 @@ class TestShutdown:
             c = h.connect(d.sock, "upload")
             mesh = h.mesh_of_size(192 * MiB)
             h.upload_mesh(c, mesh, stop_after=mesh.body_length // 2)
-            return c
+            return c, None   # mid-frame: no request to answer
 
         rc, secs, frames, problems, _ = self._sigterm_while(env, start)
         problems = [p for p in problems if "without an error frame" not in p]  # mid-frame: nothing to answer
