@@ -11,9 +11,14 @@ def client(daemon):
         yield c
 
 
-def test_hello_negotiates_the_newest_common_version(client):
+def test_hello_negotiates_the_newest_common_version(daemon, client):
+    # This module and the daemon of this tree speak the same newest version: that one is chosen.
     reply = client.hello("pytest")
-    assert ec.MIN_PROTOCOL_VERSION <= reply.version <= ec.MAX_PROTOCOL_VERSION  # 2 unless the daemon is older
+    assert reply.version == ec.MAX_PROTOCOL_VERSION
+    # An older client's newest is the daemon's choice, down to version 1.
+    for newest in range(ec.MIN_PROTOCOL_VERSION, ec.MAX_PROTOCOL_VERSION):
+        with ec.Client.connect_unix(daemon, timeout=20, min_version=1, max_version=newest) as older:
+            assert older.hello("pytest-older").version == newest
     assert ec.RenderMode.ATLAS_PROJ in reply.modes
     assert ec.Delivery.MEMFD in reply.deliveries
     assert reply.server_description.startswith("envmapd")
@@ -204,8 +209,11 @@ def test_hdr_environments_need_version_2_and_are_tone_mapped(daemon, client):
     bright = client.get_atlas(ec.ImageFormat.RAW_RGBA8)
     # The atlas is 8-bit; a linear 1.0 is the fitted ACES curve's 0.80, sRGB code 232, at exposure 0.
     assert bright.environment_generation > dark.environment_generation
-    assert bytes(dark.data).count(bytes([232, 232, 232, 255])) > 0
-    assert bytes(bright.data).count(bytes([255, 255, 255, 255])) > 0
+    # Every texel of the atlas (faces and gutters, all from the uniform strip): 54 of 54 measured.
+    texels = len(dark.data) // 4
+    assert texels > 0
+    assert bytes(dark.data) == bytes([232, 232, 232, 255]) * texels
+    assert bytes(bright.data) == bytes([255, 255, 255, 255]) * texels
     with pytest.raises(ec.DaemonError) as err:
         client.upload_environment(ec.EnvironmentLayout.STRIP_6X1,
                                   [ec.EnvironmentImage(ec.ImageFormat.RADIANCE_HDR, 6, 1, radiance_strip(128)[:-4])])
