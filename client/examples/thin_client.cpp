@@ -6,8 +6,8 @@
 //   envmapd_thin_client --socket /run/envmapd/envmapd.sock [--face-size 64] [--write-images DIR]
 //   envmapd_thin_client --spawn path/to/envmapd            (starts its own daemon on a temp socket)
 //
-// Exit: 0 the images match (PSNR >= --min-psnr), 1 they do not, 2 bad arguments, 77 no daemon or no
-// GL here (ctest counts that as skipped).
+// Exit: 0 the images match (PSNR >= --min-psnr and max abs error <= --max-abs), 1 they do not, 2 bad
+// arguments, 77 no daemon or no GL here (ctest counts that as skipped).
 #include <signal.h>
 #include <unistd.h>
 
@@ -35,6 +35,7 @@ struct Args {
   int gutter = 2;      // envmapd's default atlas gutter
   int width = 160, height = 120;
   double min_psnr = 30.0;
+  int max_abs = 255;  // the largest per-channel difference allowed over the mirror (255: unchecked)
   std::string write_images;
 };
 
@@ -85,12 +86,14 @@ bool parse(int argc, char** argv, Args& a) {
       a.height = std::atoi(v);
     else if (k == "--min-psnr")
       a.min_psnr = std::atof(v);
+    else if (k == "--max-abs")
+      a.max_abs = std::atoi(v);
     else if (k == "--write-images")
       a.write_images = v;
     else
       return false;
   }
-  return a.face_size > 0 && a.gutter >= 0 && a.width > 0 && a.height > 0;
+  return a.face_size > 0 && a.gutter >= 0 && a.width > 0 && a.height > 0 && a.max_abs >= 0;
 }
 
 // The mirror's pixels: drawn by us (alpha 255), less one pixel at the silhouette, where the two
@@ -109,7 +112,7 @@ int main(int argc, char** argv) {
   if (!parse(argc, argv, args)) {
     std::fprintf(stderr,
                  "usage: envmapd_thin_client (--socket PATH | --spawn ENVMAPD) [--face-size N] [--gutter N]"
-                 " [--width W] [--height H] [--min-psnr DB] [--write-images DIR]\n");
+                 " [--width W] [--height H] [--min-psnr DB] [--max-abs N] [--write-images DIR]\n");
     return 2;
   }
   SpawnedDaemon spawned;
@@ -196,5 +199,5 @@ int main(int argc, char** argv) {
   }
   std::printf("thin client vs daemon atlas-proj: PSNR %.2f dB, max abs error %d, %zu mirror pixels, %zu triangles\n",
               error->psnr_db, error->max_abs_error, error->pixel_count, uvs->indices.size() / 3);
-  return error->psnr_db >= args.min_psnr ? 0 : 1;
+  return error->psnr_db >= args.min_psnr && error->max_abs_error <= args.max_abs ? 0 : 1;
 }

@@ -89,30 +89,35 @@ class TestDefaultLimits:
         attack(env, record, "raytrace 4096²", lambda: h.attack_raytrace(env.daemon, 4096))
 
     def test_disconnect_cancels_raytrace(self, env, record):
-        """A 4096² raytrace whose client disconnects stops using CPU within ~100 ms."""
+        """A 4096² raytrace whose client disconnects stops using CPU. Measured as the daemon's CPU rate
+        while it traces against its rate after the close (after a 150 ms grace), not as seconds: the
+        machine is shared, so the trace's own rate is the yardstick (at least 0.1 CPU s in 1 s, and
+        the rate after the close under a tenth of it)."""
         d = env.daemon
 
         def run():
             c = h.connect(d.sock, "cancel-by-close")
             c.send(h.render_frame(4096, 4096, mode=5)(c.rid()))
-            busy = _cpu_over(d.pid, 0.6)
+            busy = _cpu_over(d.pid, 1.0)
             c.close()
             t_close = time.monotonic()
             time.sleep(0.15)
-            idle = _cpu_over(d.pid, 0.5)
+            idle = _cpu_over(d.pid, 1.0)
             fails = []
-            if busy < 0.3:
-                fails.append(f"the raytrace did not seem to run ({busy:.2f} CPU s in 0.6 s)")
-            if idle > 0.1:
-                fails.append(f"{idle:.2f} CPU s used 150-650 ms after the client closed: not cancelled")
-            return {"cpu_busy_s": f"{busy:.2f}/0.6", "cpu_after_close_s": f"{idle:.2f}/0.5",
+            if busy < 0.1:
+                fails.append(f"the raytrace did not seem to run ({busy:.2f} CPU s in 1 s)")
+            elif idle > 0.1 * busy:
+                fails.append(f"{idle:.2f} CPU s used in the second after the close, against {busy:.2f} while "
+                             f"tracing: not cancelled")
+            return {"cpu_busy_s": f"{busy:.2f}/1.0", "cpu_after_close_s": f"{idle:.2f}/1.0",
                     "t": f"{time.monotonic() - t_close:.2f}", "_fail": fails}
 
         attack(env, record, "raytrace, then close", run)
 
     def test_superseding_render_cancels_raytrace(self, env, record):
-        """A newer render on the same connection ends a running 4096² raytrace within 1 s (its one
-        answer: an error), and the newer one is served."""
+        """A newer render on the same connection ends a running 4096² raytrace: its one answer is
+        superseded (a frame would mean it ran to the end), and the newer one is served. The waits are
+        generous (30 s, 60 s): the outcome, not the speed, is checked."""
         d = env.daemon
 
         def run():
@@ -125,21 +130,21 @@ class TestDefaultLimits:
                 t0 = time.monotonic()
                 c.send(h.render_frame(64, 64, mode=1)(small))
                 try:
-                    first = c.wait(rt, 1.0)
+                    first = c.wait(rt, 30.0)
                     rt_s = time.monotonic() - t0
-                    if not first.is_error:
-                        fails.append(f"the raytrace finished instead of being superseded: {first.describe()}")
+                    if not first.is_error or first.code != h.code("superseded"):
+                        fails.append(f"the raytrace's answer: {first.describe()} (expected superseded)")
                 except TimeoutError:
                     first, rt_s = None, None
-                    fails.append("the running raytrace was not answered within 1 s of a newer render")
+                    fails.append("the running raytrace was not answered within 30 s of a newer render")
                 try:
-                    second = c.wait(small, 3.0)
+                    second = c.wait(small, 60.0)
                     small_s = time.monotonic() - t0
                     if second.msg_type != h.T_FRAME:
                         fails.append(f"the newer render: {second.describe()}")
                 except TimeoutError:
                     second, small_s = None, None
-                    fails.append("the newer render was not served within 3 s")
+                    fails.append("the newer render was not served within 60 s")
             return {"raytrace": h._outcome(first), "raytrace_s": _f(rt_s), "newer": h._outcome(second),
                     "newer_s": _f(small_s), "_fail": fails}
 

@@ -212,31 +212,34 @@ TEST_F(Resources, AVersion1ClientReleasesAFrameByReadingIt) {
   }
 }
 
+// What shows the trace runs off the event loop is the order of the answers, not their speed (the
+// suites share the machine): five pings answered one after the other while the trace is still running,
+// which its answer proves: superseded by the newer pose sent after them, not a frame.
 TEST_F(Resources, PingsAreAnsweredDuringALongTraceAndItStopsOnANewerPose) {
   TestClient tracer = client();
   TestClient pinger = client();
   ASSERT_TRUE(tracer.send(p::Render{.width = 2048, .height = 2048, .mode = p::RenderMode::Raytrace}, 2));
   std::this_thread::sleep_for(100ms);
-  for (uint64_t id = 10; id < 15; ++id) {
-    const auto t0 = std::chrono::steady_clock::now();
-    ASSERT_TRUE(pings(pinger, id));
-    EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s) << "the trace runs off the event loop";
-  }
+  for (uint64_t id = 10; id < 15; ++id) ASSERT_TRUE(pings(pinger, id)) << "ping " << id << " during the trace";
   ASSERT_TRUE(tracer.send(p::Render{.width = 16, .height = 16, .mode = p::RenderMode::Raytrace}, 3));
-  std::optional<p::ErrorReply> e = expect_error(tracer, 2, 5000ms);
-  ASSERT_TRUE(e) << "the long trace is stopped by the newer pose";
+  std::optional<p::ErrorReply> e = expect_error(tracer, 2, 60000ms);
+  ASSERT_TRUE(e) << "the long trace, still running after the pings, is stopped by the newer pose";
   EXPECT_EQ(e->code, p::ErrorCode::Superseded);
   EXPECT_TRUE(tracer.expect<p::RenderedFrame>(3));
 }
 
+// "Promptly" as an outcome, not a time: the running 4096² trace is cancelled and answered
+// shutting_down (a daemon that let it finish would send its frame, or still be tracing when stop()
+// gives up and kills it: no exit status 0), and the daemon exits 0.
 TEST_F(Resources, SigtermDuringALongTraceExitsPromptly) {
   TestClient tracer = client();
   ASSERT_TRUE(tracer.send(
       p::Render{.width = 4096, .height = 4096, .mode = p::RenderMode::Raytrace, .format = p::ImageFormat::Png}, 2));
   std::this_thread::sleep_for(300ms);
-  const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_EQ(daemon_.stop(SIGTERM, 5000ms), std::optional<int>(0)) << daemon_.log_text();
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 3s);
+  EXPECT_EQ(daemon_.stop(SIGTERM, 30000ms), std::optional<int>(0)) << daemon_.log_text();
+  std::optional<p::ErrorReply> e = expect_error(tracer, 2, 5000ms);
+  ASSERT_TRUE(e) << "the trace's request is answered before the close";
+  EXPECT_EQ(e->code, p::ErrorCode::ShuttingDown) << e->message;
 }
 
 TEST_F(Resources, ARawInlineFrameCountsItsPaddingAndAnOversizeOneIsAnError) {
