@@ -61,6 +61,20 @@ TEST(DirectionErrorRandom, PointsAreReproducibleInsideAndUniform) {
   EXPECT_TRUE(direction_error_random_weights(random_points(0), 0).empty());
 }
 
+// A golden value from outside the code: PCG32 seeded (42, 54), as pcg-c-basic's pcg32_srandom_r
+// seeds it, starts 0xa15c02b7 0x7b47f409 0xba1d3330 0x83d2f293 (the reference demo's output); the
+// square-root map of (u + 0.5) / 2^32 gives these weights (computed from those four numbers alone).
+TEST(DirectionErrorRandom, TheSamplerIsReferencePcg32) {
+  const std::vector<glm::dvec3> w = direction_error_random_weights(random_points(2, 42), 54);
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_DOUBLE_EQ(w[0].x, 0.20607921016800257);
+  EXPECT_DOUBLE_EQ(w[0].y, 0.4115949990125031);
+  EXPECT_DOUBLE_EQ(w[0].z, 0.3823257908194943);
+  EXPECT_DOUBLE_EQ(w[1].x, 0.14735232597984393);
+  EXPECT_DOUBLE_EQ(w[1].y, 0.41358736602122026);
+  EXPECT_DOUBLE_EQ(w[1].z, 0.4390603079989358);
+}
+
 // Mean and max exactly those of the triangles' own random points, each weighing area / points.
 TEST(DirectionErrorRandom, StatisticsAreThoseOfItsPoints) {
   const UvBuffer buffer = sphere_buffer(12);

@@ -1,6 +1,7 @@
 // The SIMD per-vertex pass (uv_lookup_kernel.h) gives the scalar path's bits on every Highway target
 // this build compiled and this CPU runs, including vertices that fall back to the scalar path.
 #include <cstring>
+#include <set>
 #include <string>
 
 #include <cmath>
@@ -53,6 +54,7 @@ TEST(UvSimd, EveryTargetGivesTheScalarPathsBuffer) {
   const glm::vec3 eye(0.6f, 1.2f, 3.2f);
   TargetReset reset;
   int compared = 0;
+  std::set<int64_t> targets_compared;
   for (const Case& c : cases) {
     UvOptions co = o;
     if (c.box) co.box_projection = BoxProjection{glm::vec3(-4.0f), glm::vec3(4.0f), glm::vec3(0.1f, 0.0f, -0.2f)};
@@ -72,10 +74,22 @@ TEST(UvSimd, EveryTargetGivesTheScalarPathsBuffer) {
       EXPECT_EQ(test::difference(expected, got), "")
           << c.name << ", " << hwy::TargetName(target) << " (" << UvGenerator::simd_target() << ")";
       ++compared;
+      targets_compared.insert(target);
     }
   }
-  EXPECT_GE(compared, 5);
-  std::printf("compared %d (case, SIMD target) pairs against the scalar path\n", compared);
+  // Every target this build compiled and this CPU runs, for every case: not one target five times.
+  const std::vector<int64_t> available = hwy::SupportedAndGeneratedTargets();
+  EXPECT_EQ(compared, static_cast<int>(std::size(cases) * available.size()));
+  EXPECT_EQ(targets_compared.size(), available.size());
+  // Highway compiles several x86-64 targets (SSSE3 up to AVX-512): a CPU with AVX2 also runs SSSE3
+  // and SSE4, so at least two are compared there (one target compared five times proves less).
+#if HWY_ARCH_X86_64
+  if ((hwy::SupportedTargets() & HWY_AVX2) != 0)
+    EXPECT_GE(targets_compared.size(), 2u) << "only " << hwy::TargetName(*targets_compared.begin());
+#endif
+  std::string names;
+  for (int64_t t : targets_compared) names += std::string(" ") + hwy::TargetName(t);
+  std::printf("compared %d (case, SIMD target) pairs against the scalar path; targets:%s\n", compared, names.c_str());
 }
 
 TEST(UvSimd, EveryPathNamesTheSameFirstBadVertex) {

@@ -18,7 +18,6 @@
 #include "io/hdr_image.h"
 #include "io/image_file.h"
 #include "server/memfd.h"
-#include "server/wire_convert.h"
 
 namespace envmap::server {
 namespace {
@@ -34,6 +33,33 @@ const std::vector<std::string> kArgs = {"--backend",          "egl-surfaceless",
                                         "--face-size",        std::to_string(kFaceSize),
                                         "--sphere-triangles", std::to_string(kSphereTriangles),
                                         "--stall-timeout-ms", "1500"};
+
+// The pose and mode of a request as this test reads them, field by field, not through the server's
+// own conversion (server/wire_convert.h): an expected frame made through the code under test would
+// agree with a daemon that misreads a field.
+Pose expected_pose(const p::Render& m) {
+  Pose pose;
+  pose.eye = glm::vec3(m.eye.x, m.eye.y, m.eye.z);
+  pose.target = glm::vec3(m.target.x, m.target.y, m.target.z);
+  pose.up = glm::vec3(m.up.x, m.up.y, m.up.z);
+  pose.vfov_deg = m.vertical_fov_deg;
+  pose.width = static_cast<int>(m.width);
+  pose.height = static_cast<int>(m.height);
+  return pose;
+}
+
+gl::RenderMode expected_mode(p::RenderMode mode) {
+  switch (mode) {
+    case p::RenderMode::Atlas: return gl::RenderMode::Atlas;
+    case p::RenderMode::AtlasProj: return gl::RenderMode::AtlasProj;
+    case p::RenderMode::CubemapVertex: return gl::RenderMode::CubemapVertex;
+    case p::RenderMode::CubemapPixel: return gl::RenderMode::CubemapPixel;
+    case p::RenderMode::Spheremap: return gl::RenderMode::Spheremap;
+    case p::RenderMode::Raytrace: break;
+  }
+  ADD_FAILURE() << "no GL mode for wire mode " << static_cast<uint32_t>(mode);
+  return gl::RenderMode::AtlasProj;
+}
 
 // The daemon's default scene rendered in this process: what every frame must equal.
 class Reference {
@@ -55,9 +81,9 @@ class Reference {
   Image render(const p::Render& m) {
     Image out;
     gl::FrameOptions f;
-    f.mode = to_gl(m.mode);
+    f.mode = expected_mode(m.mode);
     f.box_projection = m.box_projection;
-    EXPECT_TRUE(renderer_->render(pose_of(m), f, out));
+    EXPECT_TRUE(renderer_->render(expected_pose(m), f, out));
     return out;
   }
   const gl::MirrorGeometry& mirror() const { return mirror_; }

@@ -25,6 +25,14 @@ def test_render_matches_spec_example(examples):
     assert ec.encode_render(6, r) == examples["render_v3"]
 
 
+def test_get_uvs_and_upload_mesh_match_spec_examples(examples):
+    # SPEC.md §9.7's bytes, written by hand: checked here and by the C++ codec (spec_example_test).
+    g = ec.GetUvs(eye=(0, 0, 3), cull_backfaces=True, uv_kind=ec.UvKind.PROJECTIVE,
+                  atlas_layout=ec.AtlasLayout.GRID_3X2, face_size=64, gutter=2)
+    assert ec.encode_get_uvs(7, g) == examples["get_uvs"]
+    assert ec.encode_upload_mesh(8, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 0, 1)] * 3, [0, 1, 2]) == examples["upload_mesh"]
+
+
 def test_hello_reply_example_decodes(examples):
     frame = examples["hello_reply"]
     header = ec.decode_header(frame[:24])
