@@ -78,14 +78,16 @@ TEST(UvSimd, EveryTargetGivesTheScalarPathsBuffer) {
     }
   }
   // Every target this build compiled and this CPU runs, for every case: not one target five times.
+  hwy::SetSupportedTargetsForTest(0);  // what the CPU supports again, not the last target tried
   const std::vector<int64_t> available = hwy::SupportedAndGeneratedTargets();
   EXPECT_EQ(compared, static_cast<int>(std::size(cases) * available.size()));
   EXPECT_EQ(targets_compared.size(), available.size());
   // Highway compiles several x86-64 targets (SSSE3 up to AVX-512): a CPU with AVX2 also runs SSSE3
   // and SSE4, so at least two are compared there (one target compared five times proves less).
 #if HWY_ARCH_X86_64
-  if ((hwy::SupportedTargets() & HWY_AVX2) != 0)
+  if ((hwy::SupportedTargets() & HWY_AVX2) != 0) {
     EXPECT_GE(targets_compared.size(), 2u) << "only " << hwy::TargetName(*targets_compared.begin());
+  }
 #endif
   std::string names;
   for (int64_t t : targets_compared) names += std::string(" ") + hwy::TargetName(t);

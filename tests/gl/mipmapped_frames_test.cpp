@@ -99,9 +99,11 @@ class MipmappedFrames : public ::testing::TestWithParam<Backend> {
   Mask mask_;
 };
 
-// At least 45 dB over the mirror at 512², the default pose and gutter: the mipmapped gutter's chain
-// must reach faces of 16 texels, which the default gutter 2 alone does not (the measured figures:
-// docs/accuracy.md, "How deep the mip chain goes").
+// Over the mirror at 512², the default pose and gutter, each case held to about 1 dB under what
+// llvmpipe gives (Mesa 22.3.6; EGL surfaceless and OSMesa alike on GLES 3, OSMesa has no GLES 2 case):
+// 53.42 dB plain and 55.23 box on GLES 3, 51.97 and 53.19 on GLES 2. The mipmapped gutter's chain must
+// reach faces of 16 texels, which the default gutter 2 alone does not (docs/accuracy.md, "How deep the
+// mip chain goes").
 TEST_P(MipmappedFrames, AtlasProjAgreesWithCubemapVertexAtTheDefaultGutter) {
   const RendererOptions o = options(true);
   const AtlasLayout layout = atlas_layout_for(o, kFaceSize);
@@ -115,9 +117,10 @@ TEST_P(MipmappedFrames, AtlasProjAgreesWithCubemapVertexAtTheDefaultGutter) {
     const Image vert = render(*r, RenderMode::CubemapVertex, box, true);
     Result<ImageError> err = compare_to_reference(proj, vert, mirror_mask());
     ASSERT_TRUE(err.ok()) << err.error().message;
-    std::fprintf(stderr, "[mip-agree] %s gles3=%d box=%d: PSNR %.2f dB, max abs %d\n", GetParam().name,
-                 GetParam().gles3, box, err->psnr_db, err->max_abs_error);
-    if (err->psnr_db < 45.0) {
+    const double min_db = GetParam().gles3 ? (box ? 54.5 : 52.5) : (box ? 52.5 : 51.0);
+    std::fprintf(stderr, "[mip-agree] %s gles3=%d box=%d: PSNR %.2f dB (threshold %.1f), max abs %d\n", GetParam().name,
+                 GetParam().gles3, box, err->psnr_db, min_db, err->max_abs_error);
+    if (err->psnr_db < min_db) {
       testing::write_golden_failure(box ? "mip-agree-box" : "mip-agree", proj, vert, mirror_mask());
       ADD_FAILURE() << "mipmapped atlas-proj vs mipmapped cubemap-vertex: " << err->psnr_db << " dB";
     }

@@ -68,9 +68,10 @@ class RenderModes : public testing::RendererFixture {
   std::map<std::pair<float, float>, ReferenceImage> references_;
 };
 
-// Thresholds: measured on llvmpipe (EGL surfaceless, GLES 3.2) and OSMesa, Mesa 22.3.6, less about
-// 1 dB. Without box projection every mode is dominated by the cube map's missing parallax (the room is
-// only five sphere radii away), hence the ~15 dB.
+// Thresholds: measured on llvmpipe (EGL surfaceless, GLES 3.2) and OSMesa, Mesa 22.3.6, less 0.5 dB.
+// Without box projection every mode in the default room is dominated by the cube map's missing
+// parallax (the room is only five sphere radii away), hence the ~15 dB; the distant room's test is
+// where the mappings differ.
 // Turning the view keeps the eye, so the UV buffer is reused: the frame is the one a fresh
 // generation gives, and moving the eye or changing the mirror generates again.
 TEST_P(RenderModes, TurningTheViewReusesTheUvBuffer) {
@@ -118,17 +119,19 @@ TEST_P(RenderModes, AtlasFaceSizeResamplesTheFaces) {
   EXPECT_FALSE(Renderer::create(options));
 }
 
+// The default room: without box projection the parallax decides (every mode ~15 dB); with it, the
+// mapping again. Thresholds 0.5 dB under the figures measured (beside them; EGL and OSMesa alike).
 TEST_P(RenderModes, EveryModeMatchesTheReference) {
   const Pose p = pose();
-  psnr(p, RenderMode::Atlas, false, 14.0);
-  psnr(p, RenderMode::AtlasProj, false, 14.0);
-  psnr(p, RenderMode::CubemapVertex, false, 14.0);
-  psnr(p, RenderMode::CubemapPixel, false, 14.0);
-  psnr(p, RenderMode::Spheremap, false, 14.0);
-  psnr(p, RenderMode::Atlas, true, 24.5);
-  psnr(p, RenderMode::AtlasProj, true, 24.5);
-  psnr(p, RenderMode::CubemapVertex, true, 24.5);
-  psnr(p, RenderMode::CubemapPixel, true, 28.0);
+  psnr(p, RenderMode::Atlas, false, 14.4);          // 14.90
+  psnr(p, RenderMode::AtlasProj, false, 14.4);      // 14.88
+  psnr(p, RenderMode::CubemapVertex, false, 14.4);  // 14.88
+  psnr(p, RenderMode::CubemapPixel, false, 14.5);   // 15.01
+  psnr(p, RenderMode::Spheremap, false, 14.7);      // 15.23
+  psnr(p, RenderMode::Atlas, true, 25.3);           // 25.79
+  psnr(p, RenderMode::AtlasProj, true, 26.9);       // 27.40
+  psnr(p, RenderMode::CubemapVertex, true, 26.9);   // 27.40
+  psnr(p, RenderMode::CubemapPixel, true, 28.5);    // 29.02
 }
 
 TEST_P(RenderModes, BoxProjectionImprovesEveryModeItAppliesTo) {
@@ -146,6 +149,21 @@ void use_distant_room(Scene& scene, Renderer& renderer) {
   scene.room.min = glm::vec3(-200.0f);
   scene.room.max = glm::vec3(200.0f);
   ASSERT_TRUE(renderer.set_environment({render_cube_faces(scene, kFaceSize), scene.room}).ok());
+}
+
+// The room 200 units away: no parallax left, so each mode's own mapping error decides (the default
+// room's thresholds above are the parallax's, about 15 dB for every mode without box projection, and
+// cannot tell one mapping from another). Each threshold is 0.5 dB under the figure measured on
+// llvmpipe, EGL surfaceless and OSMesa alike (Mesa 22.3.6), given beside it; the sphere map wins at this
+// narrow view along its own axis (SpheremapIsWorstAtWideViews shows the other side).
+TEST_P(RenderModes, EveryModeMatchesTheReferenceWhereMappingDecides) {
+  use_distant_room(scene_, *renderer_);
+  const Pose p = pose();
+  psnr(p, RenderMode::Atlas, false, 23.2);          // 23.70
+  psnr(p, RenderMode::AtlasProj, false, 23.7);      // 24.24
+  psnr(p, RenderMode::CubemapVertex, false, 23.7);  // 24.23
+  psnr(p, RenderMode::CubemapPixel, false, 26.0);   // 26.46
+  psnr(p, RenderMode::Spheremap, false, 32.0);      // 32.59
 }
 
 TEST_P(RenderModes, ProjectiveBeatsAffineAtTheSameTessellation) {

@@ -1,12 +1,14 @@
 // The FBO capture of the room (the paper's way) against the CPU's render_cube_faces (one traced ray per
 // texel centre): the same six faces up to the rasteriser's filtering precision, for the default room,
 // for faces smaller than the walls, and for an off-centre capture in a non-cube room (where every face
-// sees parts of several walls, and the wall edges cross the faces). On llvmpipe (EGL and OSMesa) the
-// default room comes out exact and the others within one level (PSNR ~60 dB); the thresholds leave
-// room for GPUs with coarser filtering weights.
+// sees parts of several walls, and the wall edges cross the faces). The thresholds are what llvmpipe
+// gives (EGL surfaceless and OSMesa alike, Mesa 22.3.6): the default room exact (max abs 0), the others
+// within one level (60.81 and 61.38 dB measured, held to 59); a GPU with coarser filtering weights
+// would need its own figures.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -67,17 +69,19 @@ class RoomCapture : public ::testing::TestWithParam<const char*> {
     }
     RecordProperty("worst_psnr_db", std::to_string(worst_psnr));
     RecordProperty("worst_max_abs", std::to_string(worst_abs));
+    std::fprintf(stderr, "[room-capture] %s face %d: worst PSNR %.2f dB (99: exact), worst max abs %d\n", GetParam(),
+                 face_size, worst_psnr, worst_abs);
   }
 };
 
 TEST_P(RoomCapture, DefaultRoomMatchesTheCpuFacesAndTheWalls) {
   const Scene scene = make_default_scene(64);
-  expect_matches_cpu(scene, 64, 50.0, 4);
+  expect_matches_cpu(scene, 64, 98.0, 0);  // exact: every channel of every texel (measured: exact)
 }
 
 TEST_P(RoomCapture, FacesSmallerThanTheWallsMatch) {
   const Scene scene = make_default_scene(96);
-  expect_matches_cpu(scene, 40, 45.0, 8);
+  expect_matches_cpu(scene, 40, 59.0, 1);  // measured 60.81 dB, max abs 1
 }
 
 TEST_P(RoomCapture, OffCentreCaptureInABoxRoomMatches) {
@@ -85,7 +89,7 @@ TEST_P(RoomCapture, OffCentreCaptureInABoxRoomMatches) {
   scene.room.min = {-6.0f, -3.0f, -5.0f};
   scene.room.max = {4.0f, 5.0f, 9.0f};
   scene.room.capture_centre = {0.7f, -0.4f, 1.3f};
-  expect_matches_cpu(scene, 48, 45.0, 16);
+  expect_matches_cpu(scene, 48, 59.0, 1);  // measured 61.38 dB, max abs 1
 }
 
 // A re-capture of some faces renders exactly those, as the six-face capture renders them, and leaves
