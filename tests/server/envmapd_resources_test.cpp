@@ -228,13 +228,14 @@ TEST_F(Resources, PingsAreAnsweredDuringALongTraceAndItStopsOnANewerPose) {
   EXPECT_TRUE(tracer.expect<p::RenderedFrame>(3));
 }
 
-// "Promptly" as an outcome, not a time: the running 4096² trace is cancelled and answered
-// shutting_down (a daemon that let it finish would send its frame, or still be tracing when stop()
-// gives up and kills it: no exit status 0), and the daemon exits 0.
+// "Promptly" as an outcome, not a time: the running 2048² trace (the largest this fixture's 96 MiB
+// budget takes: a 4096² one is refused over_budget up front) is cancelled and answered shutting_down
+// (a daemon that let it finish would send its frame, or still be tracing when stop() gives up and
+// kills it: no exit status 0), and the daemon exits 0.
 TEST_F(Resources, SigtermDuringALongTraceExitsPromptly) {
   TestClient tracer = client();
   ASSERT_TRUE(tracer.send(
-      p::Render{.width = 4096, .height = 4096, .mode = p::RenderMode::Raytrace, .format = p::ImageFormat::Png}, 2));
+      p::Render{.width = 2048, .height = 2048, .mode = p::RenderMode::Raytrace, .format = p::ImageFormat::Png}, 2));
   std::this_thread::sleep_for(300ms);
   EXPECT_EQ(daemon_.stop(SIGTERM, 30000ms), std::optional<int>(0)) << daemon_.log_text();
   std::optional<p::ErrorReply> e = expect_error(tracer, 2, 5000ms);
