@@ -193,12 +193,6 @@ class TestDefaultLimits:
 
         attack(env, record, "upload 384 MiB, v2", run)
 
-    def test_large_mesh_render_and_get_uvs(self, env, record):
-        """A 12 MiB mesh (0.5 M triangles: as large as the budget lets a scene be rendered) uploaded,
-        selected, one atlas-proj render and one get_uvs: each succeeds (a frame, a uv_buffer; timed_out
-        accepted); RSS bounded, pings fast."""
-        attack(env, record, "12 MiB mesh: render + get_uvs", lambda: h.attack_mesh_render_uvs(env.daemon, 12 * MiB))
-
     def test_no_hello_sockets(self, env, record):
         """64 sockets that connect and never hello: each gets one error (request id 0: hello_required
         after the 1 s hello timeout, or busy past the per-peer limit) and is closed."""
@@ -354,6 +348,21 @@ class TestDefaultLimits:
             problems.append(f"RSS {rss / MiB:.0f} MiB after all attacks > start-up {d.startup.rss / MiB:.0f} + "
                             f"{h.AFTER_MARGIN / MiB:.0f} MiB")
         assert not problems, problems
+
+
+# ---- a large mesh rendered: a daemon of its own ----------------------------------------------------------------
+
+
+class TestLargeMesh:
+    """On a daemon of its own, so that what the scene of a large mesh leaves behind is measured here
+    and not charged to the other attacks (TestDefaultLimits' last test checks their sum)."""
+    DAEMON_FLAGS, DAEMON_NAME = {}, "large-mesh"
+
+    def test_large_mesh_render_and_get_uvs(self, env, record):
+        """A 12 MiB mesh (0.5 M triangles: as large as the budget lets a scene be rendered) uploaded,
+        selected, one atlas-proj render and one get_uvs: each succeeds (a frame, a uv_buffer; timed_out
+        accepted); RSS bounded, pings fast."""
+        attack(env, record, "12 MiB mesh: render + get_uvs", lambda: h.attack_mesh_render_uvs(env.daemon, 12 * MiB))
 
 
 # ---- meshes: small maximum mesh size, ownership ------------------------------------------------------------
