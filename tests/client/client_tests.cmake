@@ -18,8 +18,10 @@ if(Python3_FOUND)
   add_test(NAME client_python_pytest
     COMMAND ${Python3_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider
             --junitxml=${ENVMAP_PYTEST_JUNIT_DIR}/client_python_pytest.xml ${PROJECT_SOURCE_DIR}/client/python/tests)
+  # TIMEOUT: 44 s alone under ASan on the 2-core machine, past 120 s beside the browser suite; the
+  # bound is generous so that only a hang fails it.
   set_tests_properties(client_python_pytest PROPERTIES
-    LABELS unit TIMEOUT 120
+    LABELS unit TIMEOUT 400
     ENVIRONMENT "ENVMAPD_BINARY=$<TARGET_FILE:envmapd>;ENVMAP_PROTOCOL_DUMP=$<TARGET_FILE:envmap_protocol_dump>;ENVMAP_PROTOCOL_SPEC=${PROJECT_SOURCE_DIR}/protocol/SPEC.md")
 endif()
 
