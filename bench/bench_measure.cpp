@@ -419,7 +419,8 @@ Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& requ
 }
 
 // `version` is the one hello chose: from version 3 a render carries its quality (SPEC.md §5.6), here
-// the defaults (no refinement, the daemon's filter), the version 2 request's meaning.
+// the defaults (the daemon's refinement and filter), from version 4 its preset: fast, the frame the
+// in-process twin draws (gl::FrameOptions{}).
 protocol::Render render_request(const Pose& pose, protocol::Delivery delivery, uint32_t version) {
   protocol::Render m;
   m.eye = {pose.eye.x, pose.eye.y, pose.eye.z};
@@ -433,6 +434,7 @@ protocol::Render render_request(const Pose& pose, protocol::Delivery delivery, u
   m.format = protocol::ImageFormat::RawRgba8;
   m.delivery = delivery;
   if (version >= 3) m.quality = protocol::RenderQuality{};
+  if (version >= 4) m.preset_quality = protocol::RenderPresetQuality{.preset = protocol::QualityPreset::Fast};
   return m;
 }
 

@@ -29,10 +29,13 @@ namespace p = protocol;
 
 constexpr int kFaceSize = 64;
 constexpr size_t kSphereTriangles = 800;
+// The fast preset: one sample per pixel, no refinement, box projection only where a request asks,
+// which is the frame gl::FrameOptions{} draws (EnvmapdDefaultQuality checks the default preset).
 const std::vector<std::string> kArgs = {"--backend",          "egl-surfaceless",
                                         "--face-size",        std::to_string(kFaceSize),
                                         "--sphere-triangles", std::to_string(kSphereTriangles),
-                                        "--stall-timeout-ms", "1500"};
+                                        "--stall-timeout-ms", "1500",
+                                        "--quality",          "fast"};
 
 // The pose and mode of a request as this test reads them, field by field, not through the server's
 // own conversion (server/wire_convert.h): an expected frame made through the code under test would
@@ -79,10 +82,13 @@ class Reference {
            renderer_->set_mirror(mirror_.mesh, mirror_.transform);
   }
   Image render(const p::Render& m) {
-    Image out;
     gl::FrameOptions f;
     f.mode = expected_mode(m.mode);
     f.box_projection = m.box_projection;
+    return render(m, f);
+  }
+  Image render(const p::Render& m, const gl::FrameOptions& f) {
+    Image out;
     EXPECT_TRUE(renderer_->render(expected_pose(m), f, out));
     return out;
   }
@@ -402,6 +408,44 @@ TEST_F(Envmapd, ConcurrentClientsWithDifferentPosesGetTheirOwnFrames) {
 // made while the first frame is drawn, and the two frames come back in the order they were asked.
 TEST_F(Envmapd, TwoRendersInFlightOnOneConnectionAreAnsweredInOrder) {
   ASSERT_NO_FATAL_FAILURE(expect_two_renders_in_flight_answered_in_order());
+}
+
+// A daemon started with no quality settings draws the balanced preset (gl/quality_preset.h): 2x2
+// samples per pixel, refinement to 0.25 texel and box projection, since the built-in room's
+// environment is captured in the room. The frame is the in-process render with those options, written
+// out here rather than taken from gl::quality_knobs, so that a preset that changes fails this test.
+// A version 4 request that names the fast preset gets the one-sample frame.
+class EnvmapdDefaultQuality : public Envmapd {
+ protected:
+  std::vector<std::string> daemon_args() const override {
+    return {kArgs.begin(), kArgs.end() - 2};  // without --quality fast
+  }
+};
+
+TEST_F(EnvmapdDefaultQuality, DrawsTheBalancedFrame) {
+  TestClient c = client();
+  for (p::RenderMode mode : {p::RenderMode::AtlasProj, p::RenderMode::CubemapPixel}) {
+    p::Render m = pose(0.6f);
+    m.mode = mode;
+    ASSERT_TRUE(c.send(m, 2));
+    std::optional<p::RenderedFrame> frame = c.expect<p::RenderedFrame>(2);
+    ASSERT_TRUE(frame);
+    gl::FrameOptions balanced;
+    balanced.mode = expected_mode(mode);
+    balanced.samples_per_axis = 2;
+    balanced.box_projection = true;
+    if (mode == p::RenderMode::AtlasProj) balanced.uv.max_direction_error = 0.25f;
+    const Image expected = reference_.render(m, balanced);
+    EXPECT_EQ(frame->inline_data, expected.rgba) << p::render_mode_name(mode) << ": the balanced frame";
+
+    p::Render fast = m;
+    fast.quality = p::RenderQuality{};
+    fast.preset_quality = p::RenderPresetQuality{.preset = p::QualityPreset::Fast};
+    ASSERT_TRUE(c.send(fast, 3));
+    std::optional<p::RenderedFrame> fast_frame = c.expect<p::RenderedFrame>(3);
+    ASSERT_TRUE(fast_frame);
+    EXPECT_EQ(fast_frame->inline_data, reference_.render(m).rgba) << p::render_mode_name(mode) << ": fast";
+  }
 }
 
 // The daemon with pixel-buffer readback (--readback pixel-buffer; auto takes direct on llvmpipe): a

@@ -48,8 +48,8 @@ class TestClient {
   }
   // upload_environment, render and get_uvs go in the layout of the connection's version (SPEC.md
   // §5.5, §5.6, §5.8), as the client library sends them: upload_environment on version 2 with an
-  // exposure (0 unless the test set one), render and get_uvs on version 3 with a quality (the
-  // daemon's settings unless the test set one). A test that sets a field the version lacks sends it
+  // exposure (0 unless the test set one), render and get_uvs on version 3 with a quality and on
+  // version 4 with a preset too (the daemon's settings unless the test set them). A test that sets a field the version lacks sends it
   // anyway, to see the daemon refuse it.
   template <class T>
   bool send(const T& message, uint64_t id) {
@@ -67,6 +67,7 @@ class TestClient {
     } else if constexpr (std::is_same_v<T, protocol::Render> || std::is_same_v<T, protocol::GetUvs>) {
       T m = message;
       if (version_ >= 3 && !m.quality) m.quality.emplace();
+      if (version_ >= 4 && !m.preset_quality) m.preset_quality.emplace();
       protocol::encode_append(m, id, out);
     } else {
       protocol::encode_append(message, id, out);
