@@ -26,11 +26,11 @@ if(Python3_FOUND)
 endif()
 
 if(TARGET envmapd_thin_client)
-  # 77: no daemon or no GL here; the example says why. Measured (daemon on EGL surfaceless llvmpipe,
-  # the thin client on OSMesa, Mesa 22.3.6): 81.54 dB, max abs error 1 over 4381 mirror pixels, at the
-  # fast preset's quality. It compares with the daemon's frame at the daemon's default quality (the
-  # same refinement and projection as its default get_uvs) at one sample per pixel, as the thin
-  # client draws.
+  # 77: no daemon or no GL here; the example says why. It compares with the daemon's frame at the
+  # daemon's default quality (the same refinement and projection as its default get_uvs) at one
+  # sample per pixel, as the thin client draws. Measured (daemon on EGL surfaceless llvmpipe, the thin
+  # client on OSMesa, Mesa 22.3.6): 89.32 dB, max abs error 1 over 4384 mirror pixels at the balanced
+  # preset's refinement and box projection; 81.54 dB at the fast preset's.
   add_test(NAME client_thin_client_matches_atlas_proj
     COMMAND envmapd_thin_client --spawn $<TARGET_FILE:envmapd> --min-psnr 75 --max-abs 2)
   set_tests_properties(client_thin_client_matches_atlas_proj PROPERTIES LABELS unit TIMEOUT 120 SKIP_RETURN_CODE 77)

@@ -434,7 +434,13 @@ TEST_F(EnvmapdDefaultQuality, DrawsTheBalancedFrame) {
     balanced.mode = expected_mode(mode);
     balanced.samples_per_axis = 2;
     balanced.box_projection = true;
-    if (mode == p::RenderMode::AtlasProj) balanced.uv.max_direction_error = 0.25f;
+    if (mode == p::RenderMode::AtlasProj) {
+      balanced.uv.max_direction_error = 0.25f;
+      // The daemon leaves out the back faces of a closed mirror seen from outside (the sphere here):
+      // refinement then splits only the front faces' edges, which moves no pixel's sample but does
+      // change the triangles' rasterisation order of equal-depth fragments.
+      balanced.uv.cull_backfaces = true;
+    }
     const Image expected = reference_.render(m, balanced);
     EXPECT_EQ(frame->inline_data, expected.rgba) << p::render_mode_name(mode) << ": the balanced frame";
 

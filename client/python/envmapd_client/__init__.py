@@ -16,10 +16,10 @@ connection is closed, since the stream can no longer be trusted to be at a frame
 made with reconnect= (a ReconnectPolicy) connects again instead when the daemon went away, and on the
 next call after any other such failure (envmapd_client.reconnect says what it redoes).
 
-Versions: hello offers 1..3 unless the Client was made with other min_version / max_version (1, 1 makes
+Versions: hello offers 1..4 unless the Client was made with other min_version / max_version (1, 1 makes
 a version 1 client). The version 2 calls (release_frame, resources, keep_mesh) on a session that settled
 on version 1 raise VersionError and send nothing, as does a quality (Render.quality, GetUvs.quality) on a
-session older than version 3. On a version 2 session, memfd frames count against the
+session older than version 3 and a preset (Render.preset, GetUvs.preset) on one older than version 4. On a version 2 session, memfd frames count against the
 daemon's per-connection bound until released (SPEC.md §6.1): close frame.data, then
 release_frame(frame.sequence).
 
@@ -35,13 +35,14 @@ from .client import MAX_RENDERS_AHEAD, Client
 from .decoding import (MAX_STATS_COUNTERS, STATS_NAME_BYTES, decode_atlas, decode_error, decode_event, decode_frame,
                        decode_header, decode_hello_reply, decode_resources, decode_stats, decode_uv_buffer)
 from .encoding import _pack_fields as _pack_fields  # for the tests' layout checks
-from .encoding import (EnvironmentImage, GetUvs, Render, RenderQuality, UvQuality, encode_frame, encode_get_atlas,
+from .encoding import (EnvironmentImage, GetUvs, Render, RenderPreset, RenderQuality, UvPreset, UvQuality,
+                       encode_frame, encode_get_atlas,
                        encode_get_resources, encode_get_stats, encode_get_uvs, encode_hello, encode_keep_mesh,
                        encode_ping, encode_release_frame, encode_release_mesh, encode_render, encode_select_scene,
                        encode_subscribe, encode_upload_environment, encode_upload_mesh, png_size, translation)
 from .enums import (ALL_EVENTS, QUALITY_DIRECTION_ERROR_SET, QUALITY_EXACT_POSE, AtlasLayout, Backend, BackendRequest,
-                    Delivery, EnvironmentLayout, ErrorCode, EventKind, ImageFormat, ObjectKind, RenderMode, RoomKind,
-                    TextureFilter, UvKind)
+                    Delivery, EnvironmentLayout, ErrorCode, EventKind, ImageFormat, ObjectKind, Projection,
+                    QualityPreset, RenderMode, RoomKind, TextureFilter, UvKind)
 from .errors import ConnectionClosed, DaemonError, EnvmapdError, ProtocolError, UsageError, VersionError
 from .limits import MAX_ATLAS_LEVEL, Limits, atlas_level_count
 from .reconnect import Reconnected, ReconnectPolicy, is_connection_loss
@@ -62,13 +63,13 @@ __all__ = [
     "MIN_PROTOCOL_VERSION", "MAX_PROTOCOL_VERSION", "PROTOCOL_VERSION", "MAGIC", "FRAME_VERSION", "HEADER",
     "HEADER_SIZE", "FLAG_FD_ATTACHED", "REPLY_BIT", "MessageType", "FIRST_VERSION",
     # enumerations and masks
-    "ErrorCode", "RenderMode", "ImageFormat", "Delivery", "TextureFilter", "Backend", "BackendRequest",
+    "ErrorCode", "RenderMode", "ImageFormat", "Delivery", "TextureFilter", "QualityPreset", "Projection", "Backend", "BackendRequest",
     "ObjectKind", "RoomKind", "UvKind", "AtlasLayout", "EnvironmentLayout", "EventKind", "ALL_EVENTS",
     "QUALITY_EXACT_POSE", "QUALITY_DIRECTION_ERROR_SET",
     # limits
     "Limits", "MAX_ATLAS_LEVEL", "atlas_level_count",
     # requests
-    "Render", "RenderQuality", "GetUvs", "UvQuality", "EnvironmentImage", "png_size", "translation",
+    "Render", "RenderQuality", "RenderPreset", "GetUvs", "UvQuality", "UvPreset", "EnvironmentImage", "png_size", "translation",
     "encode_frame", "encode_hello", "encode_select_scene", "encode_upload_mesh", "encode_upload_environment",
     "encode_render", "encode_get_uvs", "encode_get_stats", "encode_ping", "encode_release_mesh",
     "encode_release_frame", "encode_get_resources", "encode_keep_mesh", "encode_get_atlas", "encode_subscribe",

@@ -17,7 +17,8 @@ from typing import (Any, Callable, Concatenate, Deque, Dict, List, Optional, Par
 from .connection import Connection, Traffic
 from .decoding import (_decode_mesh_id, _decode_pong, decode_atlas, decode_error, decode_frame,
                        decode_hello_reply, decode_resources, decode_stats, decode_uv_buffer)
-from .encoding import (EnvironmentImage, GetUvs, Render, RenderQuality, UvQuality, encode_get_atlas,
+from .encoding import (EnvironmentImage, GetUvs, Render, RenderPreset, RenderQuality, UvPreset, UvQuality,
+                       encode_get_atlas,
                        encode_get_resources, encode_get_stats, encode_get_uvs, encode_hello, encode_keep_mesh,
                        encode_ping, encode_release_frame, encode_release_mesh, encode_render, encode_select_scene,
                        encode_subscribe, encode_upload_environment, encode_upload_mesh)
@@ -163,8 +164,9 @@ class Client:
 
     @_resumable
     def render(self, request: Render) -> Frame:
-        """In the session's layout: version 3 with request.quality (the daemon's settings when None);
-        versions 1 and 2 cannot carry a quality (VersionError)."""
+        """In the session's layout: version 3 with request.quality, version 4 with request.preset too
+        (the daemon's settings when None); versions 1 and 2 cannot carry a quality, version 3 no
+        preset (VersionError)."""
         request = self._session_render(request)
         body, header, fd = self._call_with_fd(lambda rid: encode_render(rid, request), MessageType.FRAME)
         return self._frame_of(body, header, fd)
@@ -210,6 +212,10 @@ class Client:
             self._need_version(3, "render with a quality")
         elif self.version >= 3:
             request = dataclasses.replace(request, quality=RenderQuality())
+        if request.preset is not None:
+            self._need_version(4, "render with a quality preset")
+        elif self.version >= 4:
+            request = dataclasses.replace(request, preset=RenderPreset())
         return request
 
     def _frame_of(self, body: bytes, header: FrameHeader, fd: Optional[int]) -> Frame:
@@ -238,6 +244,10 @@ class Client:
             self._need_version(3, "get_uvs with a quality")
         elif self.version >= 3:
             request = dataclasses.replace(request, quality=UvQuality())
+        if request.preset is not None:
+            self._need_version(4, "get_uvs with a quality preset")
+        elif self.version >= 4:
+            request = dataclasses.replace(request, preset=UvPreset())
         body, _ = self._call(lambda rid: encode_get_uvs(rid, request), MessageType.UV_BUFFER)
         return decode_uv_buffer(body, self._limits, self.version)
 

@@ -11,8 +11,8 @@ import struct
 import sys
 from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
 
-from .enums import (QUALITY_DIRECTION_ERROR_SET, AtlasLayout, Delivery, ImageFormat, RenderMode, RoomKind,
-                    TextureFilter, UvKind)
+from .enums import (QUALITY_DIRECTION_ERROR_SET, AtlasLayout, Delivery, ImageFormat, Projection, QualityPreset,
+                    RenderMode, RoomKind, TextureFilter, UvKind)
 from .limits import MAX_ATLAS_LEVEL
 from .wire import (FRAME_VERSION, HEADER, MAGIC, MAX_PROTOCOL_VERSION, MIN_PROTOCOL_VERSION, MessageType,
                    _WIRE_FORMATS, _wire_layout)
@@ -40,6 +40,24 @@ class UvQuality:
 
     flags: int = 0
     max_direction_error: float = 0.0
+
+
+@dataclasses.dataclass
+class RenderPreset:
+    """Version 4's render fields (SPEC.md §5.6): the preset the request starts from, its projection and
+    its samples per pixel; the defaults leave all three to the daemon."""
+
+    preset: int = QualityPreset.DEFAULT
+    projection: int = Projection.DEFAULT
+    samples_per_axis: int = 0  # GL modes: N x N samples per pixel (0: the preset's)
+
+
+@dataclasses.dataclass
+class UvPreset:
+    """Version 4's get_uvs fields (SPEC.md §5.8)."""
+
+    preset: int = QualityPreset.DEFAULT
+    projection: int = Projection.DEFAULT
 
 
 def _pad8(data: bytes) -> bytes:
@@ -108,10 +126,12 @@ class Render:
     image_format: int = ImageFormat.RAW_RGBA8
     delivery: int = Delivery.INLINE
     quality: Optional[RenderQuality] = None  # set: the version 3 layout
+    preset: Optional[RenderPreset] = None    # set with quality: the version 4 layout
 
 
 def encode_render(request_id: int, r: Render) -> bytes:
-    """The version 1 and 2 layout without r.quality; with it, the version 3 layout (SPEC.md §5.6)."""
+    """The version 1 and 2 layout without r.quality; with it, the version 3 layout, and with r.preset
+    too, the version 4 layout (SPEC.md §5.6)."""
     fields: Dict[str, Any] = dict(eye=r.eye, target=r.target, up=r.up, vertical_fov_deg=r.vertical_fov_deg,
                                   width=r.width, height=r.height, mode=r.mode, box_projection=r.box_projection,
                                   format=r.image_format, delivery=r.delivery)
@@ -119,7 +139,11 @@ def encode_render(request_id: int, r: Render) -> bytes:
         q = r.quality
         fields.update(quality_flags=q.flags, max_direction_error=q.max_direction_error,
                       texture_filter=q.texture_filter, reference_samples=q.reference_samples)
-    body = _pack_fields("render", fields, 3 if r.quality is not None else 1)
+    if r.quality is not None and r.preset is not None:
+        fields.update(quality_preset=r.preset.preset, projection=r.preset.projection,
+                      samples_per_axis=r.preset.samples_per_axis)
+    version = 1 if r.quality is None else 3 if r.preset is None else 4
+    body = _pack_fields("render", fields, version)
     return encode_frame(MessageType.RENDER, request_id, body)
 
 
@@ -135,16 +159,21 @@ class GetUvs:
     face_size: int = 512
     gutter: int = 2
     quality: Optional[UvQuality] = None  # set: the version 3 layout
+    preset: Optional[UvPreset] = None    # set with quality: the version 4 layout
 
 
 def encode_get_uvs(request_id: int, g: GetUvs) -> bytes:
-    """The version 1 and 2 layout without g.quality; with it, the version 3 layout (SPEC.md §5.8)."""
+    """The version 1 and 2 layout without g.quality; with it, the version 3 layout, and with g.preset
+    too, the version 4 layout (SPEC.md §5.8)."""
     fields: Dict[str, Any] = dict(eye=g.eye, cull_backfaces=g.cull_backfaces,
                                   object_transform=_mat4_values(g.object_transform), uv_kind=g.uv_kind,
                                   atlas_layout=g.atlas_layout, face_size=g.face_size, gutter=g.gutter)
     if g.quality is not None:
         fields.update(quality_flags=g.quality.flags, max_direction_error=g.quality.max_direction_error)
-    body = _pack_fields("get_uvs", fields, 3 if g.quality is not None else 1)
+    if g.quality is not None and g.preset is not None:
+        fields.update(quality_preset=g.preset.preset, projection=g.preset.projection)
+    version = 1 if g.quality is None else 3 if g.preset is None else 4
+    body = _pack_fields("get_uvs", fields, version)
     return encode_frame(MessageType.GET_UVS, request_id, body)
 
 

@@ -68,6 +68,23 @@ class TextureFilter(enum.IntEnum):
     TRILINEAR = 2  # needs a daemon started with --mipmaps
 
 
+class QualityPreset(enum.IntEnum):
+    """Version 4 (SPEC.md §5.6): the set of quality values a render or get_uvs starts from."""
+
+    DEFAULT = 0    # the daemon's --quality
+    FAST = 1       # one sample per pixel, no refinement, no box projection
+    BALANCED = 2   # 2x2 samples, refinement to 0.25 texel, box projection in a captured room
+    REFERENCE = 3  # 4x4 samples, refinement to 0.1 texel
+
+
+class Projection(enum.IntEnum):
+    """Version 4 (SPEC.md §5.6): where the reflected environment is looked up from."""
+
+    DEFAULT = 0   # the preset's rule: box projection where the environment was captured in the room
+    INFINITE = 1  # the environment at infinity
+    BOX = 2       # parallax-corrected against the room's box
+
+
 QUALITY_EXACT_POSE = 1 << 0           # render: draw this pose even where it is the kiosk's default pose
 QUALITY_DIRECTION_ERROR_SET = 1 << 1  # max_direction_error replaces the daemon's --max-direction-error
 

@@ -12,8 +12,8 @@ from typing import Dict, List, Tuple
 
 MIN_PROTOCOL_VERSION = 1
 # version 2: v1 plus release_frame, get_resources, keep_mesh, get_atlas, events; version 3: render and
-# get_uvs carry the request's quality (SPEC.md §8)
-MAX_PROTOCOL_VERSION = 3
+# get_uvs carry the request's quality; version 4: its quality preset and projection (SPEC.md §8)
+MAX_PROTOCOL_VERSION = 4
 PROTOCOL_VERSION = MAX_PROTOCOL_VERSION  # the newest this package speaks
 MAGIC = b"EMAP"
 FRAME_VERSION = 1

@@ -14,7 +14,7 @@ import envmapd_client as ec
 def test_hello_matches_spec_example(examples):
     # The example's client speaks only version 1; by default this module offers 1..2.
     assert ec.encode_hello(1, "envmapctl", 1, 1) == examples["hello"]
-    assert struct.unpack("<2I", ec.encode_hello(1, "envmapctl")[24:32]) == (1, 3)
+    assert struct.unpack("<2I", ec.encode_hello(1, "envmapctl")[24:32]) == (1, 4)
 
 
 def test_render_matches_spec_example(examples):
@@ -101,7 +101,7 @@ def test_version_2_codes_and_types():
     assert ec.DaemonError(46, 0x000C, "x", 1).code_name == "not_owner"
     assert (ec.MessageType.RELEASE_FRAME, ec.MessageType.GET_RESOURCES, ec.MessageType.KEEP_MESH) == (0xA, 0xB, 0xC)
     assert ec.MessageType.RESOURCES == 0x800B
-    assert (ec.MIN_PROTOCOL_VERSION, ec.MAX_PROTOCOL_VERSION) == (1, 3)
+    assert (ec.MIN_PROTOCOL_VERSION, ec.MAX_PROTOCOL_VERSION) == (1, 4)
 
 
 def test_frame_example_decodes(examples):

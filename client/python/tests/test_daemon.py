@@ -150,7 +150,7 @@ def test_version_2_resources_and_release_frame(client):
 
 
 def test_atlas_inline_and_memfd_agree_and_name_the_uv_options(client):
-    assert client.hello().version == 3
+    assert client.hello().version == 4
     png = client.get_atlas()
     assert png.data[:8] == b"\x89PNG\r\n\x1a\n" and ec.png_size(png.data) == (png.width, png.height)
     assert (png.atlas_layout, png.face_size, png.gutter) == (ec.AtlasLayout.GRID_3X2, 64, 2)

@@ -149,15 +149,15 @@ def pong(s, h):
         s.sendall(ec.encode_frame(ec.MessageType.PONG, h.request_id, body))
 
 
-def test_hello_offers_versions_1_to_3_and_a_v1_client_is_possible():
+def test_hello_offers_versions_1_to_4_and_a_v1_client_is_possible():
     peer = Peer()
-    assert hello_at(peer, 3) == (1, 3)
-    assert peer.client.version == 3
+    assert hello_at(peer, 4) == (1, 4)
+    assert peer.client.version == 4
     old = Peer(min_version=1, max_version=1)
     assert hello_at(old, 1) == (1, 1)
     assert old.client.version == 1
     with pytest.raises(ValueError):
-        ec.Client(socket.socketpair()[0], min_version=1, max_version=4)
+        ec.Client(socket.socketpair()[0], min_version=1, max_version=5)
 
 
 def test_a_v1_client_refuses_a_v2_choice():
@@ -279,3 +279,18 @@ def test_render_and_get_uvs_follow_the_sessions_layout():
         v2.client.render(ec.Render(quality=ec.RenderQuality.refined(0.25)))
     with pytest.raises(ec.VersionError, match="needs protocol version 3"):
         v2.client.get_uvs(ec.GetUvs(quality=ec.UvQuality()))
+    # Version 3 cannot carry a preset; version 4 always does (96 and 112 bytes, zeros: the daemon's).
+    with pytest.raises(ec.VersionError, match="needs protocol version 4"):
+        v3.client.render(ec.Render(preset=ec.RenderPreset(preset=ec.QualityPreset.FAST)))
+    v4 = Peer()
+    hello_at(v4, 4)
+    answering = v4.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.ERROR, h.request_id, refusal)))
+    with pytest.raises(ec.DaemonError):
+        v4.client.get_uvs(ec.GetUvs())
+    answering.join()
+    assert len(v4.bodies[-1]) == 112 and v4.bodies[-1][96:] == bytes(16)
+    answering = v4.serve(lambda s, h: s.sendall(ec.encode_frame(ec.MessageType.ERROR, h.request_id, refusal)))
+    with pytest.raises(ec.DaemonError):
+        v4.client.render(ec.Render(preset=ec.RenderPreset(preset=ec.QualityPreset.REFERENCE, samples_per_axis=3)))
+    answering.join()
+    assert len(v4.bodies[-1]) == 96 and struct.unpack_from("<4I", v4.bodies[-1], 80) == (3, 0, 3, 0)

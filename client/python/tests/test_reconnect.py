@@ -185,7 +185,7 @@ def test_a_call_resumes_on_the_new_daemon_with_hello_and_subscription_redone(pat
     (hello, hello_id), (subscribe, subscribe_id), (ping, ping_id) = daemon.requests(1)
     assert (hello, subscribe, ping) == (T.HELLO, T.SUBSCRIBE, T.PING) and 3 < hello_id < subscribe_id < ping_id
     hello = daemon.connections[1][0][2]
-    assert struct.unpack_from("<3I", hello) == (1, 3, len("kiosk-loop")) and b"kiosk-loop" in hello
+    assert struct.unpack_from("<3I", hello) == (1, 4, len("kiosk-loop")) and b"kiosk-loop" in hello
     assert struct.unpack_from("<I", daemon.connections[1][1][2])[0] == 1 << ec.EventKind.SCENE_CHANGED
     (info,) = seen
     assert info.count == 1 and info.attempts >= 2 and info.hello_reply is c.hello_reply
