@@ -8,9 +8,9 @@
 namespace envmap::kiosk::detail {
 
 std::vector<Field> top_level_fields(Config& config, Diagnostics& d) {
-  return {sockets_field(config, d), tcp_field(config, d),    gl_field(config, d),
-          atlas_field(config, d),   limits_field(config, d), scene_field(config, d),
-          presets_field(config, d), gpio_field(config, d),   camera_field(config, d)};
+  return {sockets_field(config, d), tcp_field(config, d),    state_field(config, d), gl_field(config, d),
+          atlas_field(config, d),   limits_field(config, d), scene_field(config, d), presets_field(config, d),
+          gpio_field(config, d),    camera_field(config, d)};
 }
 
 Field sockets_field(Config& c, Diagnostics& d) {
@@ -44,6 +44,19 @@ Field sockets_field(Config& c, Diagnostics& d) {
                     {"group", [&](const toml::node& v, const std::string& k) { read_string(v, k, d, s.group); }},
                 },
                 d);
+          }};
+}
+
+Field state_field(Config& c, Diagnostics& d) {
+  return {"state", [&c, &d](const toml::node& n, const std::string& key) {
+            walk_table(n, key,
+                       {{"directory",
+                         [&](const toml::node& v, const std::string& k) {
+                           if (read_string(v, k, d, c.state.directory) && !c.state.directory.empty() &&
+                               c.state.directory[0] != '/')
+                             d.error(k, "expected an absolute directory path");
+                         }}},
+                       d);
           }};
 }
 

@@ -16,6 +16,7 @@ std::vector<Field> top_level_fields(Config& config, Diagnostics& d);
 // Pieces of the table, one file per group of sections.
 Field sockets_field(Config& config, Diagnostics& d);
 Field tcp_field(Config& config, Diagnostics& d);
+Field state_field(Config& config, Diagnostics& d);
 Field gl_field(Config& config, Diagnostics& d);
 Field atlas_field(Config& config, Diagnostics& d);
 Field limits_field(Config& config, Diagnostics& d);

@@ -72,6 +72,7 @@ Status apply_file_config(const kiosk::Config& file, const FlagGiven& given, prot
   if (!given("--socket")) out.socket_path = file.sockets.unix_path;
   if (!given("--socket-mode")) out.socket_mode = file.sockets.mode;
   out.socket_group = file.sockets.group;
+  if (!given("--state-dir") && !file.state.directory.empty()) out.state_directory = file.state.directory;
   if (!given("--tcp") && file.tcp.enabled) {
     out.tcp = tcp_address(file.tcp);
     out.tcp_allow_remote = file.tcp.allow_remote;

@@ -6,6 +6,7 @@
 
 #include "common/log.h"
 #include "server/kiosk_config.h"
+#include "server/state_recording.h"
 
 namespace envmap::server {
 
@@ -78,26 +79,36 @@ void KioskController::apply_settings(KioskSettings settings) {
 void KioskController::reload_scene(std::function<void()> done) {
   // The scene is the GL thread's: it reloads there.
   const std::optional<protocol::SelectScene> configured = settings_.scene;
-  work_.run_on_gl([configured](GlWorker& gl) { return gl.load_scene(configured); },
-                  [this, done](const Status& s) {
-                    if (!s)
-                      log_error("SIGHUP: reloading the configured scene failed, the built-in default is shown: " +
-                                s.error().message);
-                    else
-                      log_info("SIGHUP: scene and environment reloaded");
-                    reset_scene_cycle();
-                    done();
-                  });
+  work_.run_on_gl(
+      [configured, state = state_](GlWorker& gl) {
+        Status s = gl.load_scene(configured);
+        record_configured_scene(state);  // SIGHUP returns to the configuration (state_recording.h)
+        return s;
+      },
+      [this, done](const Status& s) {
+        if (!s)
+          log_error("SIGHUP: reloading the configured scene failed, the built-in default is shown: " +
+                    s.error().message);
+        else
+          log_info("SIGHUP: scene and environment reloaded");
+        reset_scene_cycle();
+        done();
+      });
 }
 
 void KioskController::select_scene_object(const protocol::SceneObject& object, std::function<void(bool)> done) {
   protocol::SelectScene request = settings_.scene.value_or(protocol::SelectScene{});
   request.object = object;
-  work_.run_on_gl([request](GlWorker& gl) { return gl.select(request, nullptr); },
-                  [done](const std::optional<protocol::MessageError>& err) {
-                    if (err) log_warning("scene: " + err->detail);
-                    done(!err);
-                  });
+  work_.run_on_gl(
+      [request, state = state_](GlWorker& gl) {
+        std::optional<protocol::MessageError> err = gl.select(request, nullptr);
+        if (!err) record_scene(state, request, nullptr);
+        return err;
+      },
+      [done](const std::optional<protocol::MessageError>& err) {
+        if (err) log_warning("scene: " + err->detail);
+        done(!err);
+      });
 }
 
 void KioskController::on_gpio_action(kiosk::GpioAction action, unsigned line) {
@@ -114,8 +125,15 @@ void KioskController::next_scene() {
   select_scene_object(scene_cycle_[next], [this, next](bool selected) {
     if (!selected) return;
     scene_index_ = next;
+    record_scene_index(state_, static_cast<uint32_t>(next));
     notifier_.status("ready: scene " + std::to_string(next + 1) + " of " + std::to_string(scene_cycle_.size()));
   });
+}
+
+std::pair<uint32_t, uint32_t> KioskController::restore_pose(uint32_t pose_index, uint32_t scene_index) {
+  pose_index_ = pose_index <= settings_.presets.size() ? pose_index : 0;
+  scene_index_ = scene_index < scene_cycle_.size() ? scene_index : 0;
+  return {static_cast<uint32_t>(pose_index_), static_cast<uint32_t>(scene_index_)};
 }
 
 const kiosk::Pose& KioskController::pose() const {
@@ -124,6 +142,7 @@ const kiosk::Pose& KioskController::pose() const {
 
 void KioskController::next_pose() {
   pose_index_ = (pose_index_ + 1) % (settings_.presets.size() + 1);
+  record_pose(state_, static_cast<uint32_t>(pose_index_));
   log_info("kiosk pose: " + pose().name);
   notifier_.status("ready: pose " + pose().name);
 }

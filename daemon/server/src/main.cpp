@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <string>
@@ -159,6 +160,9 @@ int main(int argc, char** argv) {
   auto* tcp =
       app.add_option("--tcp", config.tcp, "also listen on TCP HOST:PORT (loopback only unless --tcp-allow-remote)");
   app.add_flag("--tcp-allow-remote", config.tcp_allow_remote, "allow --tcp on a non-loopback address")->needs(tcp);
+  app.add_option("--state-dir", config.state_directory,
+                 "save the scene clients set in this directory and restore it at start (default: [state] directory, "
+                 "else $STATE_DIRECTORY from systemd's StateDirectory=, else none)");
   app.add_option("--backend", config.render.backend,
                  "GL backend: auto, egl-device, egl-gbm, egl-surfaceless, osmesa, none")
       ->capture_default_str();
@@ -293,6 +297,9 @@ int main(int argc, char** argv) {
     log_error("limits: " + *bad);
     return 2;
   }
+  // systemd's StateDirectory= names the directory it made (several are separated by colons).
+  if (const char* state = std::getenv("STATE_DIRECTORY"); config.state_directory.empty() && state && state[0])
+    config.state_directory = std::string(state).substr(0, std::string(state).find(':'));
   config.stall_timeout = std::chrono::milliseconds(stall_ms);
   config.shutdown_timeout = std::chrono::milliseconds(shutdown_ms);
 

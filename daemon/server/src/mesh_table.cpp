@@ -76,6 +76,25 @@ bool MeshTable::make_persistent(protocol::MeshId id) {
   return true;
 }
 
+bool MeshTable::is_persistent(protocol::MeshId id) const { return !check(id) && slots_[id.index].persistent; }
+
+bool MeshTable::restore(protocol::MeshId id, std::shared_ptr<const Mesh> mesh, PeerKey peer, Reservation memory) {
+  const uint64_t bytes = mesh_bytes(*mesh);
+  if (id.is_null() || id.index >= limits_.max_meshes || admits(peer, bytes) != Refusal::None) return false;
+  if (id.index < slots_.size() && slots_[id.index].live) return false;
+  if (id.index >= slots_.size()) slots_.resize(id.index + 1);
+  Slot& s = slots_[id.index];
+  s.mesh = std::move(mesh);
+  s.live = true;
+  s.persistent = true;
+  s.owner = 0;  // no connection: client ids start at 1
+  s.peer = peer;
+  s.bytes = bytes;
+  s.memory = std::move(memory);
+  s.generation = id.generation;
+  return true;
+}
+
 size_t MeshTable::release_owned_by(ClientId client) {
   size_t n = 0;
   for (Slot& s : slots_)

@@ -14,6 +14,7 @@
 #include "server/atlas_job.h"
 #include "server/kiosk_controller.h"
 #include "server/render_quality.h"
+#include "server/state_recording.h"
 #include "server/wire_convert.h"
 #include "server/work_estimates.h"
 
@@ -106,6 +107,25 @@ std::optional<protocol::MessageError> RequestHandler::admit_upload(Session& s, c
     return protocol::MessageError{ErrorCode::OverBudget, budget_.refusal("this upload", wanted) + "; body discarded"};
   s.inputs.push_back(std::move(r));
   return std::nullopt;
+}
+
+std::vector<KeptMeshRecord> RequestHandler::restore_kept_meshes(const std::vector<KeptMeshRecord>& saved) {
+  std::vector<KeptMeshRecord> restored;
+  for (const KeptMeshRecord& k : saved) {
+    if (Status v = validate_mesh(*k.mesh); !v) {
+      log_warning("state: kept mesh " + std::to_string(k.id.index) + " not restored: " + v.error().message);
+      continue;
+    }
+    const PeerKey peer{.tcp = k.tcp, .uid = static_cast<uid_t>(k.uid)};
+    if (!meshes_.restore(k.id, k.mesh, peer, budget_.reserve_anyway(MemoryUse::Meshes, mesh_bytes(*k.mesh)))) {
+      log_warning("state: kept mesh " + std::to_string(k.id.index) + " not restored: its slot or " + describe(peer) +
+                  "'s share is taken (max_meshes, max_meshes_per_peer, max_mesh_bytes_per_peer)");
+      continue;
+    }
+    restored.push_back(k);
+  }
+  stats_.meshes_live = meshes_.live();
+  return restored;
 }
 
 void RequestHandler::on_session_closed(Session& s) {
@@ -205,9 +225,13 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::SelectScene
   }
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
-  work_.gl_thread().post([this, client, id, type, m, uploaded,
-                          token] { answer_from_mailbox(client, id, type, token, work_.gl().select(m, uploaded)); },
-                         token);
+  work_.gl_thread().post(
+      [this, client, id, type, m, uploaded, token] {
+        std::optional<protocol::MessageError> err = work_.gl().select(m, uploaded);
+        if (!err) record_scene(state_, m, uploaded);  // here, in the GL thread's order of scene changes
+        answer_from_mailbox(client, id, type, token, std::move(err));
+      },
+      token);
 }
 
 void RequestHandler::answer_from_mailbox(ClientId client, uint64_t id, uint16_t type,
@@ -234,6 +258,7 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::ReleaseMesh
   if (!meshes_.owned_by(m.mesh, s.id))
     return transport_.send_error(s, id, ErrorCode::NotOwner, type,
                                  "release_mesh: the mesh belongs to another connection");
+  if (meshes_.is_persistent(m.mesh)) record_released_mesh(state_, m.mesh);
   meshes_.release(m.mesh);
   stats_.meshes_live = meshes_.live();
   transport_.send(s, protocol::Ack{}, id);
@@ -250,6 +275,8 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::KeepMesh& m
     return transport_.send_error(s, id, ErrorCode::NotOwner, type,
                                  "keep_mesh: " + describe(s.peer) + " may not keep meshes (persistent_mesh_uids)");
   meshes_.make_persistent(m.mesh);
+  record_kept_mesh(state_,
+                   KeptMeshRecord{.id = m.mesh, .uid = s.peer.uid, .tcp = s.peer.tcp, .mesh = meshes_.get(m.mesh)});
   transport_.send(s, protocol::Ack{}, id);
 }
 

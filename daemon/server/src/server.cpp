@@ -86,6 +86,10 @@ Status Server::start() {
            " in use)");
   notifier_->status("loading the scene");
   if (Status s = kiosk_->load_configured_scene(); !s) return Error{"scene: " + s.error().message};
+  if (!config_.state_directory.empty()) {
+    notifier_->status("restoring the saved scene");
+    restore_state();
+  }
   log_info("scene: environment faces " + std::to_string(config_.scene.face_size) + "x" +
            std::to_string(config_.scene.face_size) + ", atlas gutter " + std::to_string(config_.render.atlas_gutter));
 

@@ -9,6 +9,7 @@
 #include "geometry/mesh.h"
 #include "protocol/codec.h"
 #include "server/request_handler.h"
+#include "server/state_recording.h"
 #include "server/wire_convert.h"
 #include "server/work_estimates.h"
 
@@ -50,7 +51,12 @@ void RequestHandler::post_upload(Session& s, protocol::Frame frame, Reservation 
   work_.decode_thread().post(
       [this, upload, token, client, id, limits, version] {
         protocol::DecodeResult<protocol::Request> request = protocol::decode_request(upload->frame, limits, version);
-        upload->frame.body = {};  // the decoded message holds what is needed
+        // The decoded message holds what is needed, except that the saved state keeps an environment
+        // as it was uploaded (state_recording.h).
+        std::optional<WireRequest> kept;
+        if (state_ && request && std::holds_alternative<protocol::UploadEnvironment>(request.value()))
+          kept = kept_upload(std::move(upload->frame.body), version, budget_);
+        upload->frame.body = {};
         const uint16_t type = upload->frame.header.type;
         if (!request) {
           answer_from_mailbox(client, id, type, token, request.error());
@@ -86,21 +92,22 @@ void RequestHandler::post_upload(Session& s, protocol::Frame frame, Reservation 
           return;
         }
         auto state = std::make_shared<std::pair<gl::CubeFaces, Reservation>>(std::move(faces), std::move(work));
-        work_.mailbox().post([this, client, id, token, state] {
-          post_environment(client, id, token, std::move(state->first), std::move(state->second));
+        work_.mailbox().post([this, client, id, token, state, kept = std::move(kept)] {
+          post_environment(client, id, token, std::move(state->first), std::move(state->second), kept);
         });
       },
       token);
 }
 
 void RequestHandler::post_environment(ClientId client, uint64_t id, std::shared_ptr<CancelToken> token,
-                                      gl::CubeFaces faces, Reservation work) {
+                                      gl::CubeFaces faces, Reservation work, std::optional<WireRequest> upload) {
   // Decoded: the GL thread applies it, in order with the renders of everyone.
   auto state = std::make_shared<std::pair<gl::CubeFaces, Reservation>>(std::move(faces), std::move(work));
   work_.gl_thread().post(
-      [this, client, id, token, state] {
+      [this, client, id, token, state, upload = std::move(upload)] {
         std::optional<protocol::MessageError> err = work_.gl().set_environment(std::move(state->first));
         state->second.release();
+        if (!err && upload) record_environment(state_, *upload);
         answer_from_mailbox(client, id, type_of(MessageType::UploadEnvironment), token, std::move(err));
       },
       token);

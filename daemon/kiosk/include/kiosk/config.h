@@ -36,6 +36,12 @@ struct TcpConfig {
   bool allow_remote = false;
 };
 
+// Where the daemon keeps the scene clients set, so that it survives a restart (server/state_store.h).
+// Empty: the directory systemd's StateDirectory= names ($STATE_DIRECTORY), else no saved state.
+struct StateConfig {
+  std::string directory;
+};
+
 struct GlConfig {
   std::string backend = "auto";  // auto, egl-device, egl-gbm, egl-surfaceless, osmesa, none
   // A named backend that fails gives way to the ones after it in the auto order (gl/context.h).
@@ -140,6 +146,7 @@ struct RenderQualityConfig {
 struct Config {
   SocketsConfig sockets;
   TcpConfig tcp;
+  StateConfig state;
   GlConfig gl;
   // face_size, gutter, arrangement ("layout"). The face size defaults to the built-in room's capture
   // size, so a default daemon resamples nothing.

@@ -42,6 +42,8 @@ struct ServerConfig {
   std::string socket_group;        // chgrp of the socket file the daemon binds; empty: unchanged
   std::optional<std::string> tcp;  // HOST:PORT; absent: no TCP listener
   bool tcp_allow_remote = false;
+  // Where the scene clients set is saved and restored from (state_store.h); empty: not saved.
+  std::string state_directory;
 
   protocol::Limits limits;  // effective limits, announced in hello_reply
   size_t max_clients = 64;  // further connections get one busy error and are closed

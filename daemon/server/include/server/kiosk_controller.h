@@ -14,6 +14,8 @@
 //    pose (next-pose steps through [scene.pose], then the presets).
 //  * SIGHUP re-reads the scene and the poses (the pose goes back to [scene.pose]); GPIO and the
 //    camera stay as started.
+//  * Saved state (when a StateStore is given): the pose, a button's scene and the scene cycle's place
+//    are recorded, and SIGHUP's return to the configuration too (state_recording.h).
 #pragma once
 
 #include <cstddef>
@@ -28,6 +30,7 @@
 #include "protocol/messages.h"
 #include "server/config.h"
 #include "server/kiosk_devices.h"
+#include "server/state_store.h"
 #include "server/work_queue.h"
 
 namespace envmap::server {
@@ -50,6 +53,12 @@ class KioskController {
   // SIGHUP: reloads the configured scene and environment on the GL thread; `done` runs on the loop
   // once it has.
   void reload_scene(std::function<void()> done);
+
+  // Where the pose and the button's scenes are recorded; null: nowhere.
+  void save_state_in(StateStore* store) { state_ = store; }
+  // Start-up: the saved pose and place in the scene cycle, where the configuration still has them
+  // (0 otherwise); returns the pose index and scene index taken.
+  std::pair<uint32_t, uint32_t> restore_pose(uint32_t pose_index, uint32_t scene_index);
 
   // The pose a render asking for the configured default pose gets now.
   const kiosk::Pose& pose() const;
@@ -83,6 +92,7 @@ class KioskController {
   std::vector<protocol::SceneObject> scene_cycle_;
   size_t scene_index_ = 0;
   size_t pose_index_ = 0;  // 0: default_pose, i: presets[i - 1]
+  StateStore* state_ = nullptr;
 };
 
 }  // namespace envmap::server

@@ -47,6 +47,11 @@ class MeshTable {
   bool owned_by(protocol::MeshId id, ClientId client) const;   // false where check() fails
   bool release(protocol::MeshId id);
   bool make_persistent(protocol::MeshId id);
+  bool is_persistent(protocol::MeshId id) const;  // false where check() fails
+  // Start-up (state_store.h): a mesh kept with keep_mesh before the restart, back under its old id
+  // (so that the id its owner kept still names it), persistent and owned by no connection. False when
+  // the slot is taken, the id is null or too large, or the limits refuse it.
+  bool restore(protocol::MeshId id, std::shared_ptr<const Mesh> mesh, PeerKey peer, Reservation memory);
   // The connection closed: its meshes go, except the persistent ones. Returns how many went.
   size_t release_owned_by(ClientId client);
 

@@ -19,6 +19,8 @@
 //    waiting (a render waits instead, because it can be superseded; an atlas request cannot).
 //  * subscribe sets the connection's event mask; the events themselves come from the transport.
 //  * SIGTERM: every request but hello is answered shutting_down.
+//  * Saved state (when a StateStore is given): a select_scene and an upload_environment that were
+//    applied, and keep_mesh and the release of a kept mesh, are recorded (state_recording.h).
 #pragma once
 
 #include <chrono>
@@ -31,6 +33,7 @@
 #include "server/config.h"
 #include "server/memory_budget.h"
 #include "server/mesh_table.h"
+#include "server/state_store.h"
 #include "server/transport.h"
 #include "server/work_queue.h"
 
@@ -50,6 +53,11 @@ class RequestHandler final : public RequestSink {
   void on_frame(Session& s, protocol::Frame& frame) override;
   bool has_pending_work(const Session& s) const override { return work_.has_pending_render(s.id); }
   void on_session_closed(Session& s) override;
+
+  // Where the scene clients set is recorded; null: nowhere. Set before the first request.
+  void save_state_in(StateStore* store) { state_ = store; }
+  // Start-up: the kept meshes of the saved state, under their old ids; returns those restored.
+  std::vector<KeptMeshRecord> restore_kept_meshes(const std::vector<KeptMeshRecord>& saved);
 
   // SIGTERM: from now on only hello is answered (shutting_down to everything else).
   void begin_shutdown() { stopping_ = true; }
@@ -78,7 +86,7 @@ class RequestHandler final : public RequestSink {
   // Uploads (uploads.cpp): decoded on the decode thread, an environment then applied on the GL thread.
   void post_upload(Session& s, protocol::Frame frame, Reservation input);
   void post_environment(ClientId client, uint64_t id, std::shared_ptr<CancelToken> token, gl::CubeFaces faces,
-                        Reservation work);
+                        Reservation work, std::optional<WireRequest> upload);
   void on_mesh_decoded(ClientId client, uint64_t id, std::shared_ptr<Mesh> mesh,
                        std::optional<protocol::MessageError> error, Reservation memory);
 
@@ -89,6 +97,7 @@ class RequestHandler final : public RequestSink {
   const KioskController& kiosk_;
   protocol::StatsReply& stats_;
   MeshTable meshes_;
+  StateStore* state_ = nullptr;
   bool stopping_ = false;
   std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
 };

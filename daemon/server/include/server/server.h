@@ -25,9 +25,10 @@
 //    the devices and the sockets are up; WATCHDOG=1 from this loop at half WatchdogSec, but only while
 //    every worker makes progress (a job stuck longer than hang_timeout, such as a hung GL call, stops
 //    the pings so systemd restarts the service); RELOADING=1 ... READY=1 around SIGHUP; STOPPING=1.
-//  * Start-up order: GL and the scene, then the devices, then the sockets: a client that connects
+//  * Start-up order: GL and the scene (the configured one, then the saved state over it when
+//    --state-dir is set: state_store.h), then the devices, then the sockets: a client that connects
 //    finds a daemon ready to render, and a missing device fails the start before any client could
-//    connect.
+//    connect. A saved state that cannot be restored is logged and the configured scene shown.
 #pragma once
 
 #include <chrono>
@@ -54,6 +55,7 @@
 #include "server/render_scheduler.h"
 #include "server/request_handler.h"
 #include "server/session.h"
+#include "server/state_store.h"
 #include "server/transport.h"
 #include "server/work_queue.h"
 
@@ -100,6 +102,8 @@ class Server {
   void begin_shutdown();
   bool shutdown_complete() const;
   void on_watchdog_timer();
+  // Start-up (state_restore.cpp): the saved state over the configured scene, then the writer.
+  void restore_state();
 
   // Declared first, destroyed last: everything below may hold a Reservation of it.
   ServerConfig config_;
@@ -125,6 +129,9 @@ class Server {
   // controller, the request handler (the meshes) and last the transport (the sessions, their output
   // and their reservations). The mailbox and the loop above outlive them all: results posted and
   // never run are dropped with the mailbox.
+  // The saved state: destroyed after every part that records into it (its destructor writes what is
+  // pending), before the budget its reservations belong to.
+  std::unique_ptr<StateStore> state_;
   std::unique_ptr<Transport> transport_;
   std::unique_ptr<RequestHandler> requests_;
   std::unique_ptr<KioskController> kiosk_;
