@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <grp.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -150,8 +151,31 @@ Session* Transport::find(ClientId id) {
 size_t Transport::connections_of(const PeerKey& peer) const {
   size_t n = 0;
   for (const auto& [id, s] : sessions_)
-    if (!s->dead && s->peer == peer) ++n;
+    if (!s->dead && !s->evicted && s->peer == peer) ++n;
   return n;
+}
+
+bool Transport::evict_silent_connection(const PeerKey& peer) {
+  Session* oldest = nullptr;
+  bool oldest_has_input = true;
+  for (auto& [id, s] : sessions_) {
+    if (s->dead || s->evicted || s->hello_done || !(s->peer == peer)) continue;
+    // One whose hello may be waiting unread is spared while a silent one is there.
+    int unread = 0;
+    const bool has_input = ::ioctl(s->socket.get(), FIONREAD, &unread) == 0 && unread > 0;
+    if (!oldest || (oldest_has_input && !has_input) ||
+        (has_input == oldest_has_input && s->connected_at < oldest->connected_at)) {
+      oldest = s.get();
+      oldest_has_input = has_input;
+    }
+  }
+  if (!oldest) return false;
+  log_info(oldest->name + ": closed without hello to make room for a new connection of " + describe(peer));
+  send_error(*oldest, 0, ErrorCode::Busy, 0,
+             describe(peer) + " is at max_connections_per_peer: the oldest connection without hello is closed");
+  oldest->closing = true;
+  oldest->evicted = true;
+  return true;
 }
 
 void Transport::refuse_connection(UniqueFd fd, const std::string& why) {
@@ -179,10 +203,10 @@ void Transport::on_accept(int listen_fd) {
                         std::to_string(sessions_.size()) + " clients connected already (max_clients); retry later");
       continue;
     }
-    if (connections_of(peer) >= config_.max_connections_per_peer) {
+    if (connections_of(peer) >= config_.max_connections_per_peer && !evict_silent_connection(peer)) {
       refuse_connection(std::move(fd.value()), describe(peer) + " has " +
                                                    std::to_string(config_.max_connections_per_peer) +
-                                                   " connections already (max_connections_per_peer)");
+                                                   " connections that said hello already (max_connections_per_peer)");
       continue;
     }
     const ClientId id = next_client_++;

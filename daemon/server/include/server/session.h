@@ -46,6 +46,7 @@ struct Session {
   std::string name = "client";  // "client 3 (envmapctl)" once hello names it
   bool closing = false;         // no more requests; close once the output is sent
   bool dead = false;            // close at the end of this loop iteration
+  bool evicted = false;         // closed without hello to make room for its peer: not counted against it
   uint32_t interest = 0;        // the epoll events asked for now
   Clock::time_point connected_at = Clock::now();
   Clock::time_point last_activity = connected_at;  // a request read or a reply written (idle timeout)

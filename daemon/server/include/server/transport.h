@@ -6,8 +6,11 @@
 //
 // Policies (each documented in envmapd --help and in SPEC.md §10):
 //  * Connections: max_clients in all and max_connections_per_peer per uid; past either a new
-//    connection gets one busy error (request id 0) and is closed. No hello within hello_timeout: an
-//    error, closed. idle_timeout (when set): an error, closed.
+//    connection gets one busy error (request id 0) and is closed. Fairness within one uid: at the
+//    per-peer limit, when the peer holds connections that have not said hello, the oldest of them
+//    (preferring one with nothing unread, i.e. not about to say it) gets a busy error and is closed
+//    instead, so a client that says hello is never locked out by its own uid's silent connections.
+//    No hello within hello_timeout: an error, closed. idle_timeout (when set): an error, closed.
 //  * Bodies: only uploads may carry large bodies. Every type's ceiling is checked from its header
 //    (protocol/body_limits.h); a body over it is refused at once and discarded unread into memory.
 //    An upload's header within its ceiling is then offered to the sink (memory and mesh slots).
@@ -122,6 +125,9 @@ class Transport {
   Status add_listener(int fd);
   void on_accept(int listen_fd);
   void refuse_connection(UniqueFd fd, const std::string& why);
+  // At the per-peer limit: closes `peer`'s oldest connection without hello, with a busy error; false
+  // when every one of its connections has said hello.
+  bool evict_silent_connection(const PeerKey& peer);
   std::optional<protocol::MessageError> admit_body(Session& s, const protocol::FrameHeader& header);
   std::optional<protocol::MessageError> body_refusal(Session& s, const protocol::FrameHeader& header);
   void on_session_event(Session& s, uint32_t events);
