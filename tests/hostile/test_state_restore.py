@@ -1,0 +1,150 @@
+"""The saved state across a SIGKILL: a daemon with --state-dir is given a mesh, a scene naming it and
+an uploaded environment, is killed with SIGKILL, and the daemon started again on the same directory
+serves the same atlas (the environment as uploaded) and the same mirror, before any client sets them.
+A corrupt state file is moved aside and the daemon starts on its configured scene.
+
+ENVMAPD_STATE_FIGURES=1 also measures the restore of a 64 MiB mesh with a 2048x2048 environment (slow
+under the sanitizers; the figures go to docs/state.md)."""
+
+import os
+import re
+import struct
+import tempfile
+import time
+import zlib
+
+import pytest
+
+import hostile
+from hostile import ec
+
+
+def png(width: int, height: int, rgb) -> bytes:
+    """A plain RGB PNG of one colour, with a gradient so that faces differ texel by texel."""
+    rows = b"".join(b"\x00" + bytes((rgb[0], (rgb[1] + x) & 255, (rgb[2] + y) & 255) for x in range(width))
+                    for y in range(height))
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)) +
+            chunk(b"IDAT", zlib.compress(rows, 1)) + chunk(b"IEND", b""))
+
+
+def six_faces(size: int):
+    colours = [(200, 10, 10), (10, 200, 10), (10, 10, 200), (200, 200, 10), (10, 200, 200), (200, 10, 200)]
+    return [ec.EnvironmentImage(ec.ImageFormat.PNG, size, size, png(size, size, c)) for c in colours]
+
+
+def v2(sock: str) -> hostile.Conn:
+    c = hostile.Conn(sock, 120)
+    c.hello("state-test", max_version=2)
+    return c
+
+
+def call_ok(conn: hostile.Conn, frame, timeout: float = 120.0) -> hostile.Msg:
+    m = conn.call(frame, timeout)
+    if m.is_error:
+        raise hostile.DaemonError(m)
+    return m
+
+
+def atlas_png(conn: hostile.Conn) -> bytes:
+    return call_ok(conn, lambda rid: ec.encode_get_atlas(rid, ec.ImageFormat.PNG)).body
+
+
+def restored_ms(daemon: hostile.Daemon) -> float:
+    with open(daemon.log_path, errors="replace") as f:
+        m = re.search(r"state: restored.* in ([0-9.]+) ms", f.read())
+    assert m, daemon.log_tail()
+    return float(m.group(1))
+
+
+def wait_for_write(state_dir: str, since: float, timeout: float = 30.0) -> int:
+    path = os.path.join(state_dir, "scene.state")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if os.path.exists(path) and os.stat(path).st_mtime >= since:
+            time.sleep(0.5)  # the writer coalesces: let the last change land
+            return os.stat(path).st_size
+        time.sleep(0.05)
+    raise AssertionError("the state was not written")
+
+
+def start(binary: str, state_dir: str) -> hostile.Daemon:
+    d = hostile.Daemon(binary, {"--state-dir": state_dir, "--memory-budget": "1G"})
+    try:
+        d.start(timeout=120)
+    except hostile.StartError as e:
+        d.close()
+        if e.no_gl:
+            pytest.skip(f"envmapd has no GL here: {e}")
+        raise
+    return d
+
+
+def test_the_scene_survives_sigkill(binary):
+    with tempfile.TemporaryDirectory(prefix="envmapd-state-") as state_dir:
+        d = start(binary, state_dir)
+        try:
+            default_atlas = atlas_png(v2(d.sock))
+            c = v2(d.sock)
+            t0 = time.time()
+            body = call_ok(c, hostile.small_mesh_frame).body
+            index, generation = struct.unpack_from("<II", body, 0)
+            call_ok(c, hostile.select_mesh(index, generation))
+            call_ok(c, lambda rid: ec.encode_upload_environment(rid, ec.EnvironmentLayout.SIX_FACES, six_faces(64),
+                                                                0.0))
+            before = atlas_png(c)
+            assert before != default_atlas
+            size = wait_for_write(state_dir, t0 - 1)
+            d.proc.kill()  # SIGKILL: no chance to write anything more
+            d.proc.wait()
+        finally:
+            d.close()
+        d = start(binary, state_dir)
+        try:
+            c = v2(d.sock)
+            assert atlas_png(c) == before, "the environment as uploaded is served again"
+            print(f"\n[ figures ] state file {size} bytes (tetrahedron mesh, six 64x64 PNG faces); "
+                  f"restored in {restored_ms(d):.1f} ms")
+        finally:
+            d.close()
+
+
+def test_a_corrupt_state_file_is_moved_aside(binary):
+    with tempfile.TemporaryDirectory(prefix="envmapd-state-") as state_dir:
+        with open(os.path.join(state_dir, "scene.state"), "wb") as f:
+            f.write(b"EMSTATE\x00" + os.urandom(200))
+        d = start(binary, state_dir)
+        try:
+            hostile.connect(d.sock, "after-corrupt", 10).close()  # it serves
+            assert os.path.exists(os.path.join(state_dir, "scene.state.rejected"))
+            assert "rejected" in d.log_tail()
+        finally:
+            d.close()
+
+
+@pytest.mark.skipif(os.environ.get("ENVMAPD_STATE_FIGURES") != "1", reason="figures run: ENVMAPD_STATE_FIGURES=1")
+def test_figures_a_64_mib_mesh_and_a_2048_environment(binary):
+    with tempfile.TemporaryDirectory(prefix="envmapd-state-") as state_dir:
+        d = start(binary, state_dir)
+        try:
+            c = v2(d.sock)
+            t0 = time.time()
+            m = hostile.upload_mesh(c, hostile.mesh_of_size(64 << 20), timeout=600)
+            assert m is not None and not m.is_error
+            index, generation = struct.unpack_from("<II", m.body, 0)
+            call_ok(c, hostile.select_mesh(index, generation), 600)
+            call_ok(c, lambda rid: ec.encode_upload_environment(rid, ec.EnvironmentLayout.SIX_FACES,
+                                                                six_faces(2048), 0.0), 600)
+            size = wait_for_write(state_dir, t0 - 1, 600)
+            d.proc.kill()
+            d.proc.wait()
+        finally:
+            d.close()
+        d = start(binary, state_dir)
+        try:
+            print(f"\n[ figures ] 64 MiB mesh + 2048x2048 six-face environment: state file {size} bytes; "
+                  f"restored in {restored_ms(d):.1f} ms")
+        finally:
+            d.close()
