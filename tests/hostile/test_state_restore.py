@@ -21,13 +21,16 @@ from hostile import ec
 
 def png(width: int, height: int, rgb) -> bytes:
     """A plain RGB PNG of one colour, with a gradient so that faces differ texel by texel."""
-    rows = b"".join(b"\x00" + bytes((rgb[0], (rgb[1] + x) & 255, (rgb[2] + y) & 255) for x in range(width))
-                    for y in range(height))
+    rows = bytearray()
+    for y in range(height):
+        rows.append(0)
+        for x in range(width):
+            rows += bytes((rgb[0], (rgb[1] + x) & 255, (rgb[2] + y) & 255))
 
     def chunk(kind: bytes, data: bytes) -> bytes:
         return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)) +
-            chunk(b"IDAT", zlib.compress(rows, 1)) + chunk(b"IEND", b""))
+            chunk(b"IDAT", zlib.compress(bytes(rows), 1)) + chunk(b"IEND", b""))
 
 
 def six_faces(size: int):
@@ -49,7 +52,12 @@ def call_ok(conn: hostile.Conn, frame, timeout: float = 120.0) -> hostile.Msg:
 
 
 def atlas_png(conn: hostile.Conn) -> bytes:
-    return call_ok(conn, lambda rid: ec.encode_get_atlas(rid, ec.ImageFormat.PNG)).body
+    """The atlas image alone (the reply's fixed fields carry the environment generation, which a new
+    daemon counts anew)."""
+    body = call_ok(conn, lambda rid: ec.encode_get_atlas(rid, ec.ImageFormat.PNG)).body
+    at = body.find(b"\x89PNG\r\n\x1a\n")
+    assert at >= 0
+    return body[at:].rstrip(b"\x00")
 
 
 def restored_ms(daemon: hostile.Daemon) -> float:
@@ -104,7 +112,7 @@ def test_the_scene_survives_sigkill(binary):
         d = start(binary, state_dir)
         try:
             c = v2(d.sock)
-            assert atlas_png(c) == before, "the environment as uploaded is served again"
+            assert atlas_png(c) == before, "the environment as uploaded is served again: " + d.log_tail()
             print(f"\n[ figures ] state file {size} bytes (tetrahedron mesh, six 64x64 PNG faces); "
                   f"restored in {restored_ms(d):.1f} ms")
         finally:

@@ -25,10 +25,26 @@
 //
 // Memfd frames on a version 2 session count against the daemon's per-connection bound until released
 // (SPEC.md §6.1): drop the Frame (which unmaps it), then call release_frame(frame.info.sequence).
+//
+// Resuming (ClientOptions::reconnect, off by default): a client made by connect() whose hello is done
+// connects again by itself when the daemon goes away (a restart, a crash, an upgrade): when a call
+// finds the connection closed or broken, or the daemon says it is shutting down, the client retries
+// the endpoint with capped exponential backoff (initial_delay, doubled each try up to max_delay),
+// redoes hello with the same name and versions and the last subscribe(), tells the application
+// through on_event (Lost, Retrying, Resumed, GaveUp), and sends the call again once, if it is one a
+// second sending cannot harm: render, send_render, get_uvs, get_atlas, stats, ping, resources,
+// select_scene, upload_environment, subscribe. Other calls (upload_mesh, release_mesh, keep_mesh,
+// release_frame, whose ids belong to the lost connection or whose effect a resend might double) fail
+// with their error after the client resumed, so the next call runs on the new connection; renders
+// sent ahead and not yet taken are lost with the connection (take_frame says so: send them again).
+// A daemon with a state directory (systemd/README.md) comes back with its scene, environment and
+// kept meshes, so most applications need nothing more. Past give_up_after of trying, the call fails
+// with the last connect error (GaveUp), and the next call starts trying again.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -43,6 +59,29 @@
 
 namespace envmapd {
 
+// What on_event is told about a lost connection, on the thread that made the call.
+struct ReconnectEvent {
+  enum class Kind {
+    Lost,      // the connection went: `error` says how
+    Retrying,  // try `attempt` failed (`error`); the next comes after `delay`
+    Resumed,   // connected again, hello (and subscribe) redone, after `attempt` tries and `down_for`
+    GaveUp,    // give_up_after passed: the call fails with `error`
+  };
+  Kind kind = Kind::Lost;
+  Error error;
+  unsigned attempt = 0;
+  std::chrono::milliseconds delay{0};
+  std::chrono::milliseconds down_for{0};
+};
+
+struct ReconnectPolicy {
+  bool enabled = false;
+  std::chrono::milliseconds initial_delay{50};
+  std::chrono::milliseconds max_delay{2000};       // the backoff's cap
+  std::chrono::milliseconds give_up_after{60000};  // 0: never give up
+  std::function<void(const ReconnectEvent&)> on_event;
+};
+
 struct ClientOptions {
   std::chrono::milliseconds connect_timeout{5000};
   std::chrono::milliseconds request_timeout{30000};  // per call, from send to answer
@@ -51,6 +90,8 @@ struct ClientOptions {
   envmap::protocol::Limits limits{};
   // The protocol versions hello offers; {1, 1} makes a version 1 client.
   envmap::protocol::VersionRange versions{};
+  // Connecting again by itself when the daemon goes away (see the top of this file).
+  ReconnectPolicy reconnect{};
 };
 
 // A rendered frame: the reply's fields, and the image however it travelled.

@@ -17,6 +17,7 @@ Result<T> saved_request(const WireRequest& saved, protocol::MessageType type, co
   protocol::Frame frame;
   frame.header.type = static_cast<uint16_t>(type);
   frame.header.body_length = static_cast<uint32_t>(saved.body->size());
+  frame.header.request_id = 1;  // any id but 0, which the protocol reserves for the daemon
   frame.body = *saved.body;
   protocol::DecodeResult<protocol::Request> request = protocol::decode_request(frame, limits, saved.version);
   if (!request) return Error{request.error().detail};

@@ -65,12 +65,12 @@ void Server::restore_state() {
         shown.environment = saved->environment;
     }
     std::tie(shown.pose_index, shown.scene_index) = kiosk_->restore_pose(saved->pose_index, saved->scene_index);
-    const auto ms =
-        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - started).count() /
-        1000.0;
+    const auto us =
+        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - started).count();
     log_info("state: restored" + std::string(shown.scene ? " the scene" : "") +
              (shown.environment ? ", the environment" : "") + ", pose " + std::to_string(shown.pose_index) + ", " +
-             std::to_string(shown.kept_meshes.size()) + " kept mesh(es) in " + std::to_string(ms) + " ms");
+             std::to_string(shown.kept_meshes.size()) + " kept mesh(es) in " + std::to_string(us / 1000) + "." +
+             std::to_string(us % 1000 / 100) + " ms");
   }
   state_->start(std::move(shown));
 }
