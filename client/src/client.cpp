@@ -6,6 +6,7 @@
 #include <optional>
 #include <set>
 #include <stdexcept>
+#include <thread>
 #include <type_traits>
 #include <variant>
 
@@ -64,6 +65,104 @@ struct Client::Impl {
   // client read for another request.
   std::set<uint64_t> outstanding;
   std::map<uint64_t, Answer> arrived;
+  // What resuming needs (client.h): where to connect, and what the session had asked for.
+  std::optional<Endpoint> endpoint;  // connect() only: an adopted fd cannot be dialled again
+  std::string hello_name;
+  uint32_t subscribed = 0;
+  std::set<uint64_t> lost_renders;  // sent ahead on a connection that went: take_frame says so
+
+  // Whether `e` means the daemon went away (so that resuming may help).
+  bool lost(const Error& e) const {
+    return e.kind == ErrorKind::Closed || (e.kind == ErrorKind::Daemon && e.code == p::ErrorCode::ShuttingDown);
+  }
+  bool may_resume(const Error& e) const { return options.reconnect.enabled && endpoint && hello && lost(e); }
+  void tell(ReconnectEvent::Kind kind, Error error = {}, unsigned attempt = 0,
+            std::chrono::milliseconds delay = std::chrono::milliseconds(0),
+            std::chrono::milliseconds down_for = std::chrono::milliseconds(0)) const {
+    if (!options.reconnect.on_event) return;
+    ReconnectEvent event;
+    event.kind = kind;
+    event.error = std::move(error);
+    event.attempt = attempt;
+    event.delay = delay;
+    event.down_for = down_for;
+    options.reconnect.on_event(event);
+  }
+
+  // The connection is gone: connect again with capped exponential backoff, redo hello and subscribe.
+  // Nothing when resumed; the last error when it gave up.
+  std::optional<Error> resume(const Error& why) {
+    const ReconnectPolicy& policy = options.reconnect;
+    fail(Error{});  // whatever was left of the old stream
+    const Clock::time_point began = Clock::now();
+    tell(ReconnectEvent::Kind::Lost, why);
+    std::chrono::milliseconds delay = policy.initial_delay;
+    for (unsigned attempt = 1;; ++attempt) {
+      Error failed = attempt_once();
+      if (failed.kind == ErrorKind::Usage && failed.message.empty()) {  // connected and said hello again
+        tell(ReconnectEvent::Kind::Resumed, {}, attempt, std::chrono::milliseconds(0),
+             std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - began));
+        return std::nullopt;
+      }
+      if (policy.give_up_after.count() > 0 && Clock::now() - began + delay > policy.give_up_after) {
+        tell(ReconnectEvent::Kind::GaveUp, failed, attempt);
+        return failed;
+      }
+      tell(ReconnectEvent::Kind::Retrying, failed, attempt, delay);
+      std::this_thread::sleep_for(delay);
+      delay = std::min(delay * 2, policy.max_delay);
+    }
+  }
+
+  // One try: connect, hello, subscribe. An empty Usage error means it worked.
+  Error attempt_once() {
+    Expected<SocketStream> s = SocketStream::connect(*endpoint, options.connect_timeout);
+    if (!s) return s.error();
+    stream = std::move(s).value();
+    reader = p::FrameReader(options.limits);
+    const std::optional<p::HelloReply> before = std::move(hello);
+    hello.reset();
+    const p::VersionRange offered = options.versions;
+    Expected<p::HelloReply> reply = expect<p::HelloReply>(
+        call(p::Hello{.min_version = offered.min, .max_version = offered.max, .client_name = hello_name}));
+    if (!reply || reply->version < offered.min || reply->version > offered.max) {
+      hello = before;  // still the session to resume
+      Error e = reply ? protocol_error("the daemon chose a protocol version outside the range this client speaks")
+                      : reply.error();
+      fail(Error{});
+      return e;
+    }
+    hello = reply.value();
+    if (subscribed != 0 && hello->version >= 2) {
+      Expected<p::Ack> ack = expect<p::Ack>(call(p::Subscribe{.events = subscribed}));
+      if (!ack) {
+        fail(Error{});
+        return ack.error();
+      }
+    }
+    return Error{.kind = ErrorKind::Usage, .message = {}};
+  }
+
+  // A call a second sending cannot harm: sent again once after resuming.
+  template <class F>
+  auto resending(F&& attempt) -> decltype(attempt()) {
+    auto result = attempt();
+    if (result || !may_resume(result.error())) return result;
+    if (std::optional<Error> gave_up = resume(result.error())) return *gave_up;
+    return attempt();
+  }
+  // Any other call: its error stands, but the client resumes so that the next call works.
+  template <class F>
+  auto resuming(F&& attempt) -> decltype(attempt()) {
+    auto result = attempt();
+    if (!result && may_resume(result.error())) {
+      Error original = result.error();
+      if (std::optional<Error> gave_up = resume(original)) return *gave_up;
+      original.message += " (the client has connected again; this call was not sent again)";
+      return original;
+    }
+    return result;
+  }
 
   void keep_event(const p::Event& e) {
     events.push_back(e);
@@ -74,6 +173,7 @@ struct Client::Impl {
   Error fail(Error e) {
     stream.close();
     fds.clear();
+    lost_renders.insert(outstanding.begin(), outstanding.end());
     outstanding.clear();
     arrived.clear();
     return e;
@@ -247,7 +347,9 @@ Client::~Client() = default;
 Expected<Client> Client::connect(const Endpoint& endpoint, const ClientOptions& options) {
   Expected<SocketStream> stream = SocketStream::connect(endpoint, options.connect_timeout);
   if (!stream) return stream.error();
-  return Client(std::make_unique<Impl>(std::move(stream).value(), options));
+  auto impl = std::make_unique<Impl>(std::move(stream).value(), options);
+  impl->endpoint = endpoint;
+  return Client(std::move(impl));
 }
 
 Expected<Client> Client::connect_default(const ClientOptions& options) {
@@ -276,64 +378,81 @@ Expected<p::HelloReply> Client::hello(const std::string& client_name) {
                                       ", outside the range this client speaks"));
   }
   impl_->hello = reply.value();
+  impl_->hello_name = client_name;
   return reply;
 }
 
 Expected<Done> Client::select_scene(const p::SelectScene& scene) {
-  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(scene));
-  if (!ack) return ack.error();
-  return Done{};
+  return impl_->resending([&]() -> Expected<Done> {
+    Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(scene));
+    if (!ack) return ack.error();
+    return Done{};
+  });
 }
 
 Expected<p::MeshId> Client::upload_mesh(const p::UploadMesh& mesh) {
-  Expected<p::MeshUploaded> reply = impl_->expect<p::MeshUploaded>(impl_->call(mesh));
-  if (!reply) return reply.error();
-  return reply->mesh;
+  return impl_->resuming([&]() -> Expected<p::MeshId> {
+    Expected<p::MeshUploaded> reply = impl_->expect<p::MeshUploaded>(impl_->call(mesh));
+    if (!reply) return reply.error();
+    return reply->mesh;
+  });
 }
 
 Expected<Done> Client::release_mesh(p::MeshId mesh) {
-  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::ReleaseMesh{.mesh = mesh}));
-  if (!ack) return ack.error();
-  return Done{};
+  return impl_->resuming([&]() -> Expected<Done> {
+    Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::ReleaseMesh{.mesh = mesh}));
+    if (!ack) return ack.error();
+    return Done{};
+  });
 }
 
 Expected<Done> Client::upload_environment(const p::UploadEnvironment& environment) {
-  // The layout follows the session's version (SPEC.md §5.5): version 2 carries the exposure (0 when
-  // the caller set none), version 1 cannot, nor the HDR formats.
-  p::UploadEnvironment request = environment;
-  const bool v2 = impl_->hello && impl_->hello->version >= 2;
-  const bool hdr = std::any_of(request.images.begin(), request.images.end(), [](const p::EnvironmentImage& image) {
-    return image.format == p::ImageFormat::RadianceHdr || image.format == p::ImageFormat::OpenExr;
+  return impl_->resending([&]() -> Expected<Done> {
+    // The layout follows the session's version (SPEC.md §5.5): version 2 carries the exposure (0 when
+    // the caller set none), version 1 cannot, nor the HDR formats.
+    p::UploadEnvironment request = environment;
+    const bool v2 = impl_->hello && impl_->hello->version >= 2;
+    const bool hdr = std::any_of(request.images.begin(), request.images.end(), [](const p::EnvironmentImage& image) {
+      return image.format == p::ImageFormat::RadianceHdr || image.format == p::ImageFormat::OpenExr;
+    });
+    if (!v2 && (hdr || request.exposure_stops))
+      if (std::optional<Error> refused = impl_->needs_version_2("upload_environment with HDR images or an exposure"))
+        return *refused;
+    if (v2 && !request.exposure_stops) request.exposure_stops = 0.0f;
+    if (!v2) request.exposure_stops.reset();
+    Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(request));
+    if (!ack) return ack.error();
+    return Done{};
   });
-  if (!v2 && (hdr || request.exposure_stops))
-    if (std::optional<Error> refused = impl_->needs_version_2("upload_environment with HDR images or an exposure"))
-      return *refused;
-  if (v2 && !request.exposure_stops) request.exposure_stops = 0.0f;
-  if (!v2) request.exposure_stops.reset();
-  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(request));
-  if (!ack) return ack.error();
-  return Done{};
 }
 
 Expected<Frame> Client::render(const p::Render& render) {
-  p::Render request = render;
-  if (std::optional<Error> refused = impl_->fit_render(request)) return *refused;
-  return impl_->with_image<p::RenderedFrame, Frame>(impl_->call(request));
+  return impl_->resending([&]() -> Expected<Frame> {
+    p::Render request = render;
+    if (std::optional<Error> refused = impl_->fit_render(request)) return *refused;
+    return impl_->with_image<p::RenderedFrame, Frame>(impl_->call(request));
+  });
 }
 
 Expected<uint64_t> Client::send_render(const p::Render& render) {
-  p::Render request = render;
-  if (std::optional<Error> refused = impl_->fit_render(request)) return *refused;
-  if (impl_->outstanding.size() >= kMaxRendersAhead)
-    return Error{.kind = ErrorKind::Usage,
-                 .message = "send_render: " + std::to_string(kMaxRendersAhead) +
-                            " renders are outstanding already; take_frame one first"};
-  Expected<uint64_t> id = impl_->send(request);
-  if (id) impl_->outstanding.insert(id.value());
-  return id;
+  return impl_->resending([&]() -> Expected<uint64_t> {
+    p::Render request = render;
+    if (std::optional<Error> refused = impl_->fit_render(request)) return *refused;
+    if (impl_->outstanding.size() >= kMaxRendersAhead)
+      return Error{.kind = ErrorKind::Usage,
+                   .message = "send_render: " + std::to_string(kMaxRendersAhead) +
+                              " renders are outstanding already; take_frame one first"};
+    Expected<uint64_t> id = impl_->send(request);
+    if (id) impl_->outstanding.insert(id.value());
+    return id;
+  });
 }
 
 Expected<Frame> Client::take_frame(uint64_t request_id) {
+  if (impl_->lost_renders.erase(request_id) != 0)
+    return Error{.kind = ErrorKind::Closed,
+                 .message = "take_frame: render " + std::to_string(request_id) +
+                            " was lost with the connection to the daemon; send it again"};
   if (impl_->outstanding.count(request_id) == 0)
     return Error{.kind = ErrorKind::Usage,
                  .message = "take_frame: request " + std::to_string(request_id) + " is no outstanding send_render"};
@@ -345,47 +464,63 @@ Expected<Frame> Client::take_frame(uint64_t request_id) {
     answer = impl_->read_answer(request_id, Clock::now() + impl_->options.request_timeout);
   }
   impl_->outstanding.erase(request_id);
-  return impl_->with_image<p::RenderedFrame, Frame>(std::move(answer));
+  impl_->lost_renders.erase(request_id);
+  return impl_->resuming([&] { return impl_->with_image<p::RenderedFrame, Frame>(std::move(answer)); });
 }
 
 Expected<p::UvBufferReply> Client::get_uvs(const p::GetUvs& uvs) {
-  p::GetUvs request = uvs;
-  if (std::optional<Error> refused = impl_->fit_quality<p::GetUvs, p::UvQuality>(request, "get_uvs with a quality"))
-    return *refused;
-  return impl_->expect<p::UvBufferReply>(impl_->call(request));
+  return impl_->resending([&]() -> Expected<p::UvBufferReply> {
+    p::GetUvs request = uvs;
+    if (std::optional<Error> refused = impl_->fit_quality<p::GetUvs, p::UvQuality>(request, "get_uvs with a quality"))
+      return *refused;
+    return impl_->expect<p::UvBufferReply>(impl_->call(request));
+  });
 }
 
-Expected<p::StatsReply> Client::stats() { return impl_->expect<p::StatsReply>(impl_->call(p::GetStats{})); }
+Expected<p::StatsReply> Client::stats() {
+  return impl_->resending([&] { return impl_->expect<p::StatsReply>(impl_->call(p::GetStats{})); });
+}
 
 Expected<Done> Client::release_frame(uint64_t sequence) {
-  if (std::optional<Error> refused = impl_->needs_version_2("release_frame")) return *refused;
-  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::ReleaseFrame{.sequence = sequence}));
-  if (!ack) return ack.error();
-  return Done{};
+  return impl_->resuming([&]() -> Expected<Done> {
+    if (std::optional<Error> refused = impl_->needs_version_2("release_frame")) return *refused;
+    Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::ReleaseFrame{.sequence = sequence}));
+    if (!ack) return ack.error();
+    return Done{};
+  });
 }
 
 Expected<p::ResourcesReply> Client::resources() {
-  if (std::optional<Error> refused = impl_->needs_version_2("get_resources")) return *refused;
-  return impl_->expect<p::ResourcesReply>(impl_->call(p::GetResources{}));
+  return impl_->resending([&]() -> Expected<p::ResourcesReply> {
+    if (std::optional<Error> refused = impl_->needs_version_2("get_resources")) return *refused;
+    return impl_->expect<p::ResourcesReply>(impl_->call(p::GetResources{}));
+  });
 }
 
 Expected<Done> Client::keep_mesh(p::MeshId mesh) {
-  if (std::optional<Error> refused = impl_->needs_version_2("keep_mesh")) return *refused;
-  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::KeepMesh{.mesh = mesh}));
-  if (!ack) return ack.error();
-  return Done{};
+  return impl_->resuming([&]() -> Expected<Done> {
+    if (std::optional<Error> refused = impl_->needs_version_2("keep_mesh")) return *refused;
+    Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::KeepMesh{.mesh = mesh}));
+    if (!ack) return ack.error();
+    return Done{};
+  });
 }
 
 Expected<Atlas> Client::get_atlas(const p::GetAtlas& request) {
-  if (std::optional<Error> refused = impl_->needs_version_2("get_atlas")) return *refused;
-  return impl_->with_image<p::AtlasReply, Atlas>(impl_->call(request));
+  return impl_->resending([&]() -> Expected<Atlas> {
+    if (std::optional<Error> refused = impl_->needs_version_2("get_atlas")) return *refused;
+    return impl_->with_image<p::AtlasReply, Atlas>(impl_->call(request));
+  });
 }
 
 Expected<Done> Client::subscribe(uint32_t events) {
-  if (std::optional<Error> refused = impl_->needs_version_2("subscribe")) return *refused;
-  Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::Subscribe{.events = events}));
-  if (!ack) return ack.error();
-  return Done{};
+  return impl_->resending([&]() -> Expected<Done> {
+    if (std::optional<Error> refused = impl_->needs_version_2("subscribe")) return *refused;
+    Expected<p::Ack> ack = impl_->expect<p::Ack>(impl_->call(p::Subscribe{.events = events}));
+    if (!ack) return ack.error();
+    impl_->subscribed = events;  // what resuming subscribes to again
+    return Done{};
+  });
 }
 
 std::vector<p::Event> Client::take_events() {
@@ -412,9 +547,11 @@ Expected<std::optional<p::Event>> Client::wait_event(std::chrono::milliseconds t
 }
 
 Expected<uint64_t> Client::ping(uint64_t payload) {
-  Expected<p::Pong> pong = impl_->expect<p::Pong>(impl_->call(p::Ping{.payload = payload}));
-  if (!pong) return pong.error();
-  return pong->payload;
+  return impl_->resending([&]() -> Expected<uint64_t> {
+    Expected<p::Pong> pong = impl_->expect<p::Pong>(impl_->call(p::Ping{.payload = payload}));
+    if (!pong) return pong.error();
+    return pong->payload;
+  });
 }
 
 bool Client::is_open() const { return impl_ && impl_->stream.valid(); }

@@ -1,7 +1,7 @@
 # The client suites' extras (included from tests/CMakeLists.txt after envmap_add_test_dir(client)):
 # where the daemon and envmapctl are, the C++ encoder dump for the Python tests, the pytest run and
 # the thin-client comparison.
-foreach(t client_daemon_test envmapctl_test)
+foreach(t client_daemon_test client_resume_test envmapctl_test)
   target_compile_definitions(${t} PRIVATE ENVMAPD_BINARY="$<TARGET_FILE:envmapd>")
   add_dependencies(${t} envmapd)
 endforeach()
