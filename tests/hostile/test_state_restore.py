@@ -1,7 +1,7 @@
 """The saved state across a SIGKILL: a daemon with --state-dir is given a mesh, a scene naming it and
 an uploaded environment, is killed with SIGKILL, and the daemon started again on the same directory
 serves the same atlas (the environment as uploaded) and the same mirror, before any client sets them.
-A corrupt state file is moved aside and the daemon starts on its configured scene.
+A mesh kept with keep_mesh keeps its id. A corrupt state file is moved aside and the daemon starts on its configured scene.
 
 ENVMAPD_STATE_FIGURES=1 also measures the restore of a 64 MiB mesh with a 2048x2048 environment (slow
 under the sanitizers; the figures go to docs/state.md)."""
@@ -78,8 +78,8 @@ def wait_for_write(state_dir: str, since: float, timeout: float = 30.0) -> int:
     raise AssertionError("the state was not written")
 
 
-def start(binary: str, state_dir: str) -> hostile.Daemon:
-    d = hostile.Daemon(binary, {"--state-dir": state_dir, "--memory-budget": "1G"})
+def start(binary: str, state_dir: str, budget: str = "1G") -> hostile.Daemon:
+    d = hostile.Daemon(binary, {"--state-dir": state_dir, "--memory-budget": budget})
     try:
         d.start(timeout=120)
     except hostile.StartError as e:
@@ -100,6 +100,10 @@ def test_the_scene_survives_sigkill(binary):
             body = call_ok(c, hostile.small_mesh_frame).body
             index, generation = struct.unpack_from("<II", body, 0)
             call_ok(c, hostile.select_mesh(index, generation))
+            # Kept meshes come back under their ids (keep_mesh is root's by default: persistent_mesh_uids).
+            kept = os.geteuid() == 0
+            if kept:
+                call_ok(c, lambda rid: ec.encode_keep_mesh(rid, index, generation))
             call_ok(c, lambda rid: ec.encode_upload_environment(rid, ec.EnvironmentLayout.SIX_FACES, six_faces(64),
                                                                 0.0))
             before = atlas_png(c)
@@ -113,6 +117,8 @@ def test_the_scene_survives_sigkill(binary):
         try:
             c = v2(d.sock)
             assert atlas_png(c) == before, "the environment as uploaded is served again: " + d.log_tail()
+            if kept:
+                call_ok(c, hostile.select_mesh(index, generation))  # the kept id names its mesh again
             print(f"\n[ figures ] state file {size} bytes (tetrahedron mesh, six 64x64 PNG faces); "
                   f"restored in {restored_ms(d):.1f} ms")
         finally:
@@ -135,7 +141,7 @@ def test_a_corrupt_state_file_is_moved_aside(binary):
 @pytest.mark.skipif(os.environ.get("ENVMAPD_STATE_FIGURES") != "1", reason="figures run: ENVMAPD_STATE_FIGURES=1")
 def test_figures_a_64_mib_mesh_and_a_2048_environment(binary):
     with tempfile.TemporaryDirectory(prefix="envmapd-state-") as state_dir:
-        d = start(binary, state_dir)
+        d = start(binary, state_dir, "3G")
         try:
             c = v2(d.sock)
             t0 = time.time()
@@ -150,7 +156,7 @@ def test_figures_a_64_mib_mesh_and_a_2048_environment(binary):
             d.proc.wait()
         finally:
             d.close()
-        d = start(binary, state_dir)
+        d = start(binary, state_dir, "3G")
         try:
             print(f"\n[ figures ] 64 MiB mesh + 2048x2048 six-face environment: state file {size} bytes; "
                   f"restored in {restored_ms(d):.1f} ms")

@@ -174,10 +174,26 @@ TEST(Transport, PastMaxConnectionsPerPeerANewConnectionIsRefusedNamingTheLimit) 
   Harness h(config);
   ASSERT_TRUE(h.listened());
   TestClient a = h.connect();
-  ASSERT_TRUE(pings(a, 1));
+  ASSERT_TRUE(a.send(protocol::Hello{.client_name = "test"}, 1) && a.expect<protocol::Ack>(1));
   TestClient b = h.connect();
   ASSERT_NO_FATAL_FAILURE(expect_turned_away(b, ErrorCode::Busy, "max_connections_per_peer"));
   EXPECT_TRUE(pings(a, 2));
+}
+
+TEST(Transport, AtThePeerLimitTheOldestConnectionWithoutHelloMakesRoom) {
+  ServerConfig config;
+  config.max_connections_per_peer = 2;
+  Harness h(config);
+  ASSERT_TRUE(h.listened());
+  TestClient greeted = h.connect();
+  ASSERT_TRUE(greeted.send(protocol::Hello{.client_name = "test"}, 1) && greeted.expect<protocol::Ack>(1));
+  TestClient silent = h.connect();
+  ASSERT_TRUE(pings(silent, 2));  // served, but it never said hello
+  TestClient newcomer = h.connect();
+  ASSERT_NO_FATAL_FAILURE(expect_turned_away(silent, ErrorCode::Busy, "oldest connection without hello"));
+  ASSERT_TRUE(newcomer.send(protocol::Hello{.client_name = "new"}, 3) && newcomer.expect<protocol::Ack>(3))
+      << "the newcomer was taken";
+  EXPECT_TRUE(pings(greeted, 4)) << "a connection that said hello is never the one closed";
 }
 
 TEST(Transport, NoHelloWithinTheHelloTimeoutIsAnErrorThenTheConnectionCloses) {

@@ -11,6 +11,17 @@
 
 namespace envmap::server {
 
+namespace {
+
+// Milliseconds since `since`, one decimal, for the log.
+std::string ms_since(std::chrono::steady_clock::time_point since) {
+  const auto us =
+      std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - since).count();
+  return std::to_string(us / 1000) + "." + std::to_string(us % 1000 / 100) + " ms";
+}
+
+}  // namespace
+
 void Server::restore_state() {
   const auto started = std::chrono::steady_clock::now();
   StateStore::Options options;
@@ -22,6 +33,8 @@ void Server::restore_state() {
   StateRecord shown;  // what was restored: the writer's first record
   if (saved) {
     shown.kept_meshes = requests_->restore_kept_meshes(saved->kept_meshes);
+    std::string parts;  // how long each part took
+    const auto scene_started = std::chrono::steady_clock::now();
     if (saved->scene) {
       Result<protocol::SelectScene> scene = saved_scene(*saved->scene, config_.limits);
       std::optional<protocol::MessageError> err;
@@ -40,7 +53,9 @@ void Server::restore_state() {
         shown.scene = saved->scene;
         shown.scene_mesh = saved->scene_mesh;
       }
+      parts += "; scene " + ms_since(scene_started);
     }
+    const auto environment_started = std::chrono::steady_clock::now();
     if (saved->environment) {
       Result<protocol::UploadEnvironment> env = saved_environment(*saved->environment, config_.limits);
       std::optional<protocol::MessageError> err;
@@ -63,14 +78,12 @@ void Server::restore_state() {
         log_warning("state: the saved environment was not restored: " + err->detail);
       else
         shown.environment = saved->environment;
+      parts += "; environment " + ms_since(environment_started);
     }
     std::tie(shown.pose_index, shown.scene_index) = kiosk_->restore_pose(saved->pose_index, saved->scene_index);
-    const auto us =
-        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - started).count();
     log_info("state: restored" + std::string(shown.scene ? " the scene" : "") +
              (shown.environment ? ", the environment" : "") + ", pose " + std::to_string(shown.pose_index) + ", " +
-             std::to_string(shown.kept_meshes.size()) + " kept mesh(es) in " + std::to_string(us / 1000) + "." +
-             std::to_string(us % 1000 / 100) + " ms");
+             std::to_string(shown.kept_meshes.size()) + " kept mesh(es) in " + ms_since(started) + parts);
   }
   state_->start(std::move(shown));
 }
