@@ -60,19 +60,20 @@ def atlas_png(conn: hostile.Conn) -> bytes:
     return body[at:].rstrip(b"\x00")
 
 
-def restored_ms(daemon: hostile.Daemon) -> float:
+def restored_line(daemon: hostile.Daemon) -> str:
+    """The daemon's log line saying what it restored and how long each part took."""
     with open(daemon.log_path, errors="replace") as f:
-        m = re.search(r"state: restored.* in ([0-9.]+) ms", f.read())
+        m = re.search(r"state: restored.*", f.read())
     assert m, daemon.log_tail()
-    return float(m.group(1))
+    return m.group(0)
 
 
-def wait_for_write(state_dir: str, since: float, timeout: float = 30.0) -> int:
+def wait_for_write(state_dir: str, at_least: int, timeout: float = 30.0) -> int:
+    """Waits until the writer has written a file of at least `at_least` bytes (the uploads it must hold)."""
     path = os.path.join(state_dir, "scene.state")
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if os.path.exists(path) and os.stat(path).st_mtime >= since:
-            time.sleep(0.5)  # the writer coalesces: let the last change land
+        if os.path.exists(path) and os.stat(path).st_size >= at_least:
             return os.stat(path).st_size
         time.sleep(0.05)
     raise AssertionError("the state was not written")
@@ -96,7 +97,6 @@ def test_the_scene_survives_sigkill(binary):
         try:
             default_atlas = atlas_png(v2(d.sock))
             c = v2(d.sock)
-            t0 = time.time()
             body = call_ok(c, hostile.small_mesh_frame).body
             index, generation = struct.unpack_from("<II", body, 0)
             call_ok(c, hostile.select_mesh(index, generation))
@@ -104,11 +104,11 @@ def test_the_scene_survives_sigkill(binary):
             kept = os.geteuid() == 0
             if kept:
                 call_ok(c, lambda rid: ec.encode_keep_mesh(rid, index, generation))
-            call_ok(c, lambda rid: ec.encode_upload_environment(rid, ec.EnvironmentLayout.SIX_FACES, six_faces(64),
-                                                                0.0))
+            faces = six_faces(64)
+            call_ok(c, lambda rid: ec.encode_upload_environment(rid, ec.EnvironmentLayout.SIX_FACES, faces, 0.0))
             before = atlas_png(c)
             assert before != default_atlas
-            size = wait_for_write(state_dir, t0 - 1)
+            size = wait_for_write(state_dir, sum(len(f.data) for f in faces))
             d.proc.kill()  # SIGKILL: no chance to write anything more
             d.proc.wait()
         finally:
@@ -120,7 +120,7 @@ def test_the_scene_survives_sigkill(binary):
             if kept:
                 call_ok(c, hostile.select_mesh(index, generation))  # the kept id names its mesh again
             print(f"\n[ figures ] state file {size} bytes (tetrahedron mesh, six 64x64 PNG faces); "
-                  f"restored in {restored_ms(d):.1f} ms")
+                  + restored_line(d))
         finally:
             d.close()
 
@@ -144,14 +144,14 @@ def test_figures_a_64_mib_mesh_and_a_2048_environment(binary):
         d = start(binary, state_dir, "3G")
         try:
             c = v2(d.sock)
-            t0 = time.time()
-            m = hostile.upload_mesh(c, hostile.mesh_of_size(64 << 20), timeout=600)
+            mesh = hostile.mesh_of_size(64 << 20)
+            m = hostile.upload_mesh(c, mesh, timeout=600)
             assert m is not None and not m.is_error
             index, generation = struct.unpack_from("<II", m.body, 0)
             call_ok(c, hostile.select_mesh(index, generation), 600)
-            call_ok(c, lambda rid: ec.encode_upload_environment(rid, ec.EnvironmentLayout.SIX_FACES,
-                                                                six_faces(2048), 0.0), 600)
-            size = wait_for_write(state_dir, t0 - 1, 600)
+            faces = six_faces(2048)
+            call_ok(c, lambda rid: ec.encode_upload_environment(rid, ec.EnvironmentLayout.SIX_FACES, faces, 0.0), 600)
+            size = wait_for_write(state_dir, mesh.copies * hostile.TILE_BYTES + sum(len(f.data) for f in faces), 600)
             d.proc.kill()
             d.proc.wait()
         finally:
@@ -159,6 +159,6 @@ def test_figures_a_64_mib_mesh_and_a_2048_environment(binary):
         d = start(binary, state_dir, "3G")
         try:
             print(f"\n[ figures ] 64 MiB mesh + 2048x2048 six-face environment: state file {size} bytes; "
-                  f"restored in {restored_ms(d):.1f} ms")
+                  + restored_line(d))
         finally:
             d.close()
