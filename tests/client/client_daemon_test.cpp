@@ -309,7 +309,9 @@ TEST_F(ClientAtlas, InlineAndMemfdAtlasesAgreeAndWaitingForNoEventKeepsTheConnec
 }
 
 TEST_F(ClientAtlas, AVersionOneSessionRefusesTheVersionTwoCallsLocally) {
-  Expected<Client> c = Client::connect(daemon_->endpoint(), ClientOptions{.versions = {1, 1}});
+  ClientOptions v1;
+  v1.versions = {1, 1};
+  Expected<Client> c = Client::connect(daemon_->endpoint(), v1);
   ASSERT_TRUE(c) << c.error().describe();
   ASSERT_TRUE(c->hello("client_atlas_v1"));
   Expected<Atlas> a = c->get_atlas();

@@ -135,6 +135,12 @@ TEST(ConfigErrors, UnknownKeyNamesKeyLineAndTheKnownKeys) {
                     {"test.toml:3:1: atlas.facesize: unknown key", "face_size, gutter, layout"});
 }
 
+TEST(ConfigParse, TheStateDirectoryIsAnAbsolutePath) {
+  EXPECT_EQ(parse_ok("").state.directory, "") << "empty: $STATE_DIRECTORY, else none";
+  EXPECT_EQ(parse_ok("[state]\ndirectory = \"/var/lib/kiosk\"\n").state.directory, "/var/lib/kiosk");
+  expect_error_says("[state]\ndirectory = \"var/lib\"\n", {"test.toml:2:", "state.directory", "absolute"});
+}
+
 TEST(ConfigErrors, UnknownSection) { expect_error_says("\n[gpu]\nx = 1\n", {"test.toml:2:", "gpu: unknown key"}); }
 
 TEST(ConfigErrors, WrongTypeSaysWhatWasExpectedAndWhatCame) {
