@@ -226,7 +226,7 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::SelectScene
   std::shared_ptr<CancelToken> token = work_.start_job(s);
   const ClientId client = s.id;
   work_.gl_thread().post(
-      [this, client, id, type, m, uploaded, token] {
+      [this, client, id, m, uploaded, token] {
         std::optional<protocol::MessageError> err = work_.gl().select(m, uploaded);
         if (!err) record_scene(state_, m, uploaded);  // here, in the GL thread's order of scene changes
         answer_from_mailbox(client, id, type, token, std::move(err));
