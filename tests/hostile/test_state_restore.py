@@ -8,6 +8,7 @@ under the sanitizers; the figures go to docs/state.md)."""
 
 import os
 import re
+import signal
 import struct
 import tempfile
 import time
@@ -121,6 +122,33 @@ def test_the_scene_survives_sigkill(binary):
                 call_ok(c, hostile.select_mesh(index, generation))  # the kept id names its mesh again
             print(f"\n[ figures ] state file {size} bytes (tetrahedron mesh, six 64x64 PNG faces); "
                   + restored_line(d))
+        finally:
+            d.close()
+
+
+def test_sighup_returns_to_the_configured_scene_and_the_state_says_so(binary):
+    with tempfile.TemporaryDirectory(prefix="envmapd-state-") as state_dir:
+        d = start(binary, state_dir)
+        try:
+            default_atlas = atlas_png(v2(d.sock))
+            c = v2(d.sock)
+            faces = six_faces(32)
+            call_ok(c, lambda rid: ec.encode_upload_environment(rid, ec.EnvironmentLayout.SIX_FACES, faces, 0.0))
+            uploaded = wait_for_write(state_dir, sum(len(f.data) for f in faces))
+            d.proc.send_signal(signal.SIGHUP)  # [scene] applies again: the saved environment goes
+            path = os.path.join(state_dir, "scene.state")
+            deadline = time.monotonic() + 30
+            while os.stat(path).st_size >= uploaded and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert os.stat(path).st_size < uploaded, "SIGHUP's return to the configuration was not saved"
+            assert atlas_png(c) == default_atlas
+            d.proc.kill()
+            d.proc.wait()
+        finally:
+            d.close()
+        d = start(binary, state_dir)
+        try:
+            assert atlas_png(v2(d.sock)) == default_atlas, "after SIGHUP a restart shows the configured scene"
         finally:
             d.close()
 
