@@ -11,8 +11,9 @@
 // member path, the server member a server::ServerConfig member path (a number, or milliseconds for
 // a *_ms key); lo and hi bound the value on both sides, inclusively.
 //
-// Not here, each for its reason: the socket, TCP and backend settings (strings and flags whose file
-// form differs: [tcp] host and port against --tcp HOST:PORT); --memory-budget (the command line takes
+// Not here, each for its reason: the socket, TCP, backend and state-directory settings (strings and
+// flags whose file form differs: [tcp] host and port against --tcp HOST:PORT; [state] directory falls
+// back to $STATE_DIRECTORY); --memory-budget (the command line takes
 // K/M/G suffixes; the file's key has the same bounds, kMinMemoryBudget and kMaxMemoryBudget); the
 // protocol's lowered limits (ENVMAP_LOWERED_LIMITS below: optional in the file, checked by
 // protocol::Limits::check on both sides); --mipmaps (a flag); and the settings only one side has.
