@@ -228,7 +228,9 @@ void RequestHandler::handle(Session& s, uint64_t id, const protocol::SelectScene
   work_.gl_thread().post(
       [this, client, id, m, uploaded, token] {
         std::optional<protocol::MessageError> err = work_.gl().select(m, uploaded);
-        if (!err) record_scene(state_, m, uploaded);  // here, in the GL thread's order of scene changes
+        // Here, in the GL thread's order of scene changes; the mesh recorded is the scene's own copy,
+        // which the scene's reservation pays for, not the upload (that goes with its connection).
+        if (!err) record_scene(state_, m, work_.gl().mirror_snapshot()->mesh);
         answer_from_mailbox(client, id, type, token, std::move(err));
       },
       token);

@@ -44,13 +44,13 @@ WireRequest kept_upload(std::vector<uint8_t> body, uint32_t version, MemoryBudge
   return WireRequest{version, std::shared_ptr<const std::vector<uint8_t>>(held, &held->bytes)};
 }
 
-void record_scene(StateStore* store, const protocol::SelectScene& request, std::shared_ptr<const Mesh> uploaded) {
+void record_scene(StateStore* store, const protocol::SelectScene& request, std::shared_ptr<const Mesh> mirror) {
   if (!store) return;
   WireRequest wire = wire_request_of(request);
   const bool room = request.room == protocol::RoomKind::BuiltinRoom;
   store->update([&](StateRecord& r) {
     r.scene = std::move(wire);
-    r.scene_mesh = std::holds_alternative<protocol::MeshId>(request.object) ? std::move(uploaded) : nullptr;
+    r.scene_mesh = std::holds_alternative<protocol::MeshId>(request.object) ? std::move(mirror) : nullptr;
     if (room) r.environment.reset();  // the room's faces were captured again
   });
 }

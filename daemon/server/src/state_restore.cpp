@@ -51,7 +51,8 @@ void Server::restore_state() {
         log_warning("state: the saved scene was not restored: " + err->detail);
       } else {
         shown.scene = saved->scene;
-        shown.scene_mesh = saved->scene_mesh;
+        // The scene's own copy, which its reservation pays for; the file's copy goes with `saved`.
+        if (saved->scene_mesh) shown.scene_mesh = work_->gl().mirror_snapshot()->mesh;
       }
       parts += "; scene " + ms_since(scene_started);
     }
@@ -77,7 +78,7 @@ void Server::restore_state() {
       if (err)
         log_warning("state: the saved environment was not restored: " + err->detail);
       else
-        shown.environment = saved->environment;
+        shown.environment = kept_upload(*saved->environment->body, saved->environment->version, budget_);
       parts += "; environment " + ms_since(environment_started);
     }
     std::tie(shown.pose_index, shown.scene_index) = kiosk_->restore_pose(saved->pose_index, saved->scene_index);

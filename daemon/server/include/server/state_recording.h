@@ -28,7 +28,9 @@ WireRequest wire_request_of(const protocol::SelectScene& request);
 // An upload's body, kept for the state and paid for from the budget (MemoryUse::Scene) while it is.
 WireRequest kept_upload(std::vector<uint8_t> body, uint32_t version, MemoryBudget& budget);
 
-void record_scene(StateStore* store, const protocol::SelectScene& request, std::shared_ptr<const Mesh> uploaded);
+// `mirror`: the scene's mesh after the select (kept only when the request names an uploaded mesh),
+// shared with the scene so that the record costs no second copy.
+void record_scene(StateStore* store, const protocol::SelectScene& request, std::shared_ptr<const Mesh> mirror);
 void record_environment(StateStore* store, WireRequest upload);
 void record_configured_scene(StateStore* store);
 void record_pose(StateStore* store, uint32_t pose_index);
