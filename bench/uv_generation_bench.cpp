@@ -134,6 +134,42 @@ void BM_UvGeneration(benchmark::State& state) {
   state.counters["dir_err_proj_max_texels"] = e->projective.max_texels;
 }
 
+// Error-bounded refinement against none, in one run: the daemon's configuration (culling,
+// clusters, SIMD) with max_direction_error = bound/100 texels (0: off). On a mesh fine enough for the
+// bound, the clusters' bound (uv_refine_bound.h) lets refinement split nothing and test nothing:
+// compare the medians of bound:0 and bound:25.
+//
+//   ./build/bench/uv_generation_bench --benchmark_filter=BM_UvRefinement --benchmark_repetitions=5 \
+//       --benchmark_report_aggregates_only=true
+void BM_UvRefinement(benchmark::State& state) {
+  const size_t requested = static_cast<size_t>(state.range(0));
+  const Mesh* mesh = sphere(requested);
+  const MeshClusters* clusters = mesh ? clusters_of(requested) : nullptr;
+  if (!clusters) {
+    state.SkipWithError("could not build the sphere");
+    return;
+  }
+  UvOptions opt = options(true);
+  opt.max_direction_error = static_cast<float>(state.range(1)) / 100.0f;
+  UvGenerator generator;
+  UvBuffer buffer;
+  if (!generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer, {}, clusters)) {
+    state.SkipWithError("generate failed");
+    return;
+  }
+  for (auto _ : state) {
+    const Status s = generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer, {}, clusters);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(buffer.indices.data());
+    benchmark::ClobberMemory();
+  }
+  const UvStats& st = buffer.stats;
+  state.counters["out_tris"] = static_cast<double>(st.triangles_out);
+  state.counters["refined_tris"] = static_cast<double>(st.refined);
+  state.counters["proven_frac"] =
+      st.refined > 0 ? static_cast<double>(st.refine_proven) / static_cast<double>(st.triangles_in - st.culled) : 0.0;
+}
+
 // The reflection part alone: one lookup direction and face per vertex, what generate() does in its
 // third pass. The gap to BM_UvGeneration is culling, clipping and the buffer writes.
 void BM_ReflectionPass(benchmark::State& state) {
@@ -213,6 +249,11 @@ void BM_ClipStraddlingTriangle(benchmark::State& state) {
 BENCHMARK(BM_UvGeneration)
     ->ArgNames({"tris", "cull", "clusters", "simd"})
     ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000, 10'000'000}, {0, 1}, {0, 1}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+
+BENCHMARK(BM_UvRefinement)
+    ->ArgNames({"tris", "bound"})
+    ->ArgsProduct({{4'000, 100'000, 1'000'000}, {0, 10, 25}})
     ->Unit(benchmark::kMicrosecond);
 
 BENCHMARK(BM_StreamIndicesAndPositions)

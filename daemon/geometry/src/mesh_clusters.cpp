@@ -105,6 +105,30 @@ void bound_corners(const Mesh& mesh, MeshCluster& c) {
   c.radius = std::nextafter(static_cast<float>(r * (1.0 + 1e-7)), INFINITY);
 }
 
+// A double rounded up to the next float and a relative 1e-6 beyond (the float unit normals the
+// generator reads differ from these doubles' inputs by rounding only).
+float round_up(double x) { return std::nextafter(static_cast<float>(x * (1.0 + 1e-6) + 1e-9), INFINITY); }
+
+// MeshCluster's edge shape, from the unit normals the generator reads for an unmoved mesh.
+void bound_edges(const Mesh& mesh, const std::vector<glm::vec3>& unit_normals, MeshCluster& c) {
+  double length = 0.0, angle = 0.0, lift = 0.0;
+  const uint32_t* first = mesh.indices.data() + 3 * size_t{c.first_triangle};
+  for (size_t t = 0; t < c.triangle_count; ++t) {
+    const uint32_t* tri = first + 3 * t;
+    for (size_t e = 0; e < 3; ++e) {
+      const uint32_t a = tri[e], b = tri[(e + 1) % 3];
+      const glm::dvec3 d = to_d(mesh.positions[b]) - to_d(mesh.positions[a]);
+      const glm::dvec3 na = to_d(unit_normals[a]), nb = to_d(unit_normals[b]);
+      length = std::max(length, glm::length(d));
+      angle = std::max(angle, std::atan2(glm::length(glm::cross(na, nb)), glm::dot(na, nb)));
+      lift = std::max(lift, std::fabs(glm::dot(d, na)) + std::fabs(glm::dot(d, nb)));
+    }
+  }
+  c.edge_length = round_up(length);
+  c.normal_angle = round_up(angle);
+  c.edge_lift = round_up(lift);
+}
+
 }  // namespace
 
 Result<MeshClusters> MeshClusters::build(const Mesh& mesh) {
@@ -124,6 +148,7 @@ Result<MeshClusters> MeshClusters::build(const Mesh& mesh) {
     c.triangle_count = static_cast<uint32_t>(run_length(mesh, first, normals));
     bound_corners(mesh, c);
     bound_normals(normals, c);
+    bound_edges(mesh, out.unit_normals_, c);
     out.clusters_.push_back(c);
     first += c.triangle_count;
   }

@@ -16,6 +16,7 @@
 #include "uv_emitter.h"
 #include "uv_lookup_kernel.h"
 #include "uv_refine.h"
+#include "uv_refine_bound.h"
 
 namespace envmap {
 namespace {
@@ -118,6 +119,34 @@ const char* UvGenerator::simd_target() { return uv_detail::lookup_simd_target();
 Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
                              const UvOptions& options, UvBuffer& out, const UvLimits& limits,
                              const MeshClusters* clusters) {
+  return generate(mesh, transform, eye, options, out, limits, clusters, Route::Full);
+}
+
+// Whether every cluster is either culled whole or fine enough for the refinement bound (filling
+// scratch.refine.cluster_within): then refinement would take every kept triangle whole.
+bool UvGenerator::clusters_within_bound(const MeshClusters& clusters, const ObjectTransform& transform, glm::vec3 eye,
+                                        const UvOptions& options) {
+  uv_detail::RefineScratch& r = scratch_->refine;
+  const uv_detail::ClusterRefineBound bound(transform, eye, uv_detail::refine_bound_radians(options),
+                                            options.box_projection.has_value());
+  const ClusterCuller culler(transform, eye, options.view_culling ? &*options.view_culling : nullptr,
+                             options.cull_backfaces);
+  r.cluster_within.resize(clusters.clusters().size());
+  bool all = true;
+  for (size_t k = 0; k < clusters.clusters().size(); ++k) {
+    const MeshCluster& c = clusters.clusters()[k];
+    r.cluster_within[k] = bound.within(c) ? 1 : 0;
+    if (r.cluster_within[k] == 0) {
+      const ClusterCuller::Verdict v = culler.test(c);
+      all = all && (v == ClusterCuller::Verdict::OutsideView || v == ClusterCuller::Verdict::FacesAway);
+    }
+  }
+  return all;
+}
+
+Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
+                             const UvOptions& options, UvBuffer& out, const UvLimits& limits,
+                             const MeshClusters* clusters, Route route) {
   // The vectors keep their size between calls and every element is overwritten: resizing to about
   // the same size again costs nothing, where clear() then resize() would zero megabytes per frame.
   out.layout = options.layout;
@@ -158,8 +187,21 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   const size_t nt = mesh.triangle_count();
   // Refinement makes a world-space mesh (uv_refine.h) that the passes below then take as it is; when
   // it gives up, they run on the mesh itself and report what it met.
-  if (options.max_direction_error > 0.0f) {
-    Result<uv_detail::RefineOutcome> refined = uv_detail::refine_mesh(mesh, transform, eye, options, limits, s.refine);
+  //
+  // Where the cluster bound shows that refinement would take every kept triangle whole, the passes
+  // below make its buffer from the mesh itself, with the clusters' culling, normalising normals
+  // twice as the refined mesh's are (refine_mesh, then the passes); their stats are the refined
+  // path's. A limit crossed there is left to the refined path, which names it in its own terms.
+  if (options.max_direction_error > 0.0f && route == Route::Full) {
+    if (clusters && clusters->matches(mesh) && clusters_within_bound(*clusters, transform, eye, options)) {
+      const Status st = generate(mesh, transform, eye, options, out, limits, clusters, Route::AsRefined);
+      if (st || st.error().kind != ErrorKind::LimitExceeded) return st;
+      out.layout = options.layout;
+      out.faces = {};
+      out.stats = {};
+    }
+    Result<uv_detail::RefineOutcome> refined = uv_detail::refine_mesh(
+        mesh, transform, eye, options, limits, s.refine, clusters && clusters->matches(mesh) ? clusters : nullptr);
     if (!refined) return fail(refined.error());
     if (refined.value() == uv_detail::RefineOutcome::Refined) {
       UvOptions flat = options;
@@ -173,6 +215,7 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
       out.stats.refined = refined_triangles;
       out.stats.outside_view = s.refine.outside_view;
       out.stats.culled = s.refine.culled;
+      out.stats.refine_proven = s.refine.proven;
       return ok_status();
     }
   }
@@ -380,7 +423,8 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
                                    box,
                                    &uv_map,
                                    s.lookup.data(),
-                                   out.vertices.data()};
+                                   out.vertices.data(),
+                                   route == Route::AsRefined};
   s.pool.run(tasks, [&](size_t k) {
     const Range r = task_range(k, tasks, nv);
     VertexTask& task = s.vertex_tasks[k];
@@ -510,6 +554,11 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   }
   out.stats.clusters = cluster_count;
   out.stats.triangles_out = total_indices / 3;
+  if (route == Route::AsRefined) {  // the refined path's stats: its passes ran without clusters
+    out.stats.refined = nt - out.stats.outside_view - out.stats.culled;
+    out.stats.refine_proven = out.stats.refined;
+    out.stats.clusters = out.stats.clusters_skipped = 0;
+  }
   return ok_status();
 }
 

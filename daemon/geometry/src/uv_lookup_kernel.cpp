@@ -86,6 +86,7 @@ LookupFailure LookupVertices(const LookupPass& pass, size_t begin, size_t end, u
       }
       ok = hn::And(ok, normalize(d, nx, ny, nz));
     }
+    if (pass.renormalize) ok = hn::And(ok, normalize(d, nx, ny, nz));
     // lookup_direction: l = normalise(eye - x), r = 2 (n.l) n - l, normalised.
     V lx = hn::Sub(ex, px), ly = hn::Sub(ey, py), lz = hn::Sub(ez, pz);
     ok = hn::And(ok, normalize(d, lx, ly, lz));
@@ -165,6 +166,7 @@ LookupFailure lookup_vertices_scalar(const LookupPass& pass, size_t begin, size_
       if (!finite(n_obj)) return {v, "normal is not finite"};
       if (!safe_normalize(pass.normal_matrix ? *pass.normal_matrix * n_obj : n_obj, n)) return {v, "normal is zero"};
     }
+    if (pass.renormalize) safe_normalize(glm::vec3(n), n);  // a unit vector: always succeeds
     glm::vec3 unit;
     if (!lookup_direction(x, n, pass.eye, pass.box, unit))
       return {v, "the eye coincides with the vertex; its reflection is undefined"};

@@ -38,6 +38,9 @@ struct LookupPass {
   const AtlasUvMap* uv_map;
   VertexLookup* lookup;  // per mesh vertex, written for used ones
   UvVertex* vertices;    // output vertices, written from `next` on in vertex order
+  // Each normal normalised once more after the above, as a refined mesh's normals are (refinement
+  // normalises them, the pass again), so that the buffer matches the refined path's bit for bit.
+  bool renormalize = false;
 };
 
 // The first vertex that failed a check, and why; vertex kNoElement when none did.

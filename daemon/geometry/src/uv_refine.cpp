@@ -42,8 +42,7 @@ class Refiner {
         box_(options.box_projection ? &*options.box_projection : nullptr),
         limits_(limits),
         s_(s),
-        bound_(static_cast<float>(static_cast<double>(options.max_direction_error) *
-                                  texel_angle(options.layout.face_size))),
+        bound_(refine_bound_radians(options)),
         vertex_limit_(std::min(limits.max_vertices, size_t{kNoVertex} - 1)),
         index_limit_(std::min<size_t>(limits.max_indices, UINT32_MAX)) {}
 
@@ -76,6 +75,13 @@ class Refiner {
 
   // Counts the used mesh vertices the refined mesh starts from.
   void set_base(size_t used) { used_ = used; }
+
+  // Mesh triangle t whole, as triangle() makes one whose edges all pass.
+  Status whole(size_t t, const std::array<uint32_t, 3>& i) {
+    if (++work_ % kPollBlock == 0 && stop_requested(limits_.cancel))
+      return Error{"UV generation cancelled", ErrorKind::Cancelled};
+    return emit({SubCorner{i[0], {1, 0, 0}}, SubCorner{i[1], {0, 1, 0}}, SubCorner{i[2], {0, 0, 1}}}, t);
+  }
 
  private:
   // The midpoint vertex of edge (p, q), or kNoSplit. The decision is a function of the edge alone,
@@ -180,15 +186,20 @@ size_t RefineScratch::bytes() const {
          edges.size() * (sizeof(uint64_t) + sizeof(uint32_t) + 2 * sizeof(void*));
 }
 
+float refine_bound_radians(const UvOptions& options) {
+  return static_cast<float>(static_cast<double>(options.max_direction_error) * texel_angle(options.layout.face_size));
+}
+
 Result<RefineOutcome> refine_mesh(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
-                                  const UvOptions& options, const UvLimits& limits, RefineScratch& s) {
+                                  const UvOptions& options, const UvLimits& limits, RefineScratch& s,
+                                  const MeshClusters* clusters) {
   const size_t nv = mesh.positions.size(), nt = mesh.triangle_count();
   s.mesh.positions.resize(nv);
   s.mesh.normals.resize(nv);
   s.mesh.indices.clear();
   s.units.resize(nv);
   s.edges.clear();
-  s.outside_view = s.culled = 0;
+  s.outside_view = s.culled = s.proven = 0;
   const bool moved = !transform.is_identity();
   for (size_t v = 0; v < nv; ++v) {
     s.mesh.positions[v] = moved ? glm::vec3(transform.model() * glm::vec4(mesh.positions[v], 1.0f)) : mesh.positions[v];
@@ -226,13 +237,21 @@ Result<RefineOutcome> refine_mesh(const Mesh& mesh, const ObjectTransform& trans
   }
   Refiner refiner(options, eye, limits, s);
   refiner.set_base(used_count);
+  const std::vector<MeshCluster>* cluster_list = clusters ? &clusters->clusters() : nullptr;
+  size_t cluster = 0;  // the cluster of kept triangle t (both ascend)
   for (uint32_t t : kept) {
     const std::array<uint32_t, 3> i = {mesh.indices[3 * t], mesh.indices[3 * t + 1], mesh.indices[3 * t + 2]};
     if (i[0] == i[1] || i[1] == i[2] || i[2] == i[0]) {  // no edge of its own to refine
       s.mesh.indices.insert(s.mesh.indices.end(), i.begin(), i.end());
       continue;
     }
-    if (Status st = refiner.triangle(t, i); !st) return st.error();
+    bool within = false;
+    if (cluster_list) {
+      while (t >= (*cluster_list)[cluster].first_triangle + (*cluster_list)[cluster].triangle_count) ++cluster;
+      within = s.cluster_within[cluster] != 0;
+    }
+    if (within) ++s.proven;
+    if (Status st = within ? refiner.whole(t, i) : refiner.triangle(t, i); !st) return st.error();
   }
   return RefineOutcome::Refined;
 }

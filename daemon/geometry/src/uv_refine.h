@@ -22,6 +22,9 @@
 // 2^-kMaxRefineLevel (the refinement grid), or M has no direction (the eye on it). Barycentric
 // weights are dyadic, so they are exact and every decision is reproducible.
 //
+// A mesh triangle of a cluster that ClusterRefineBound passes (uv_refine_bound.h) is taken whole
+// without its three tests: the bound proves each would say "no split", so the result is the same.
+//
 // Culling happens first, with the generator's own tests on the mesh triangle, so culled triangles
 // cost nothing. A kept triangle whose vertex the generator would refuse (not finite, zero normal, the
 // eye on it), or an index out of range, makes refinement give up: the generator then runs on the
@@ -40,6 +43,7 @@
 
 #include "common/result.h"
 #include "geometry/mesh.h"
+#include "geometry/mesh_clusters.h"
 #include "geometry/transform.h"
 #include "geometry/uv_generator.h"
 
@@ -55,14 +59,21 @@ struct RefineScratch {
   std::vector<glm::vec3> units;                  // per refined vertex: its lookup direction
   std::unordered_map<uint64_t, uint32_t> edges;  // end pair -> midpoint vertex, for the edges that split
   uint64_t outside_view = 0, culled = 0;         // mesh triangles dropped before refinement
+  uint64_t proven = 0;                           // kept mesh triangles taken whole by the cluster bound
+  std::vector<uint8_t> cluster_within;           // per cluster: ClusterRefineBound::within
   size_t bytes() const;
 };
 
 enum class RefineOutcome { Refined, GaveUp };
 
 // Fills scratch.mesh. An error only for a limit or a cancel; GaveUp where the generator's own checks
-// must speak (see above).
+// must speak (see above). With clusters, scratch.cluster_within says which clusters' triangles skip
+// their tests (one flag per cluster).
 Result<RefineOutcome> refine_mesh(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
-                                  const UvOptions& options, const UvLimits& limits, RefineScratch& scratch);
+                                  const UvOptions& options, const UvLimits& limits, RefineScratch& scratch,
+                                  const MeshClusters* clusters = nullptr);
+
+// The refinement bound in radians, as refinement compares against it.
+float refine_bound_radians(const UvOptions& options);
 
 }  // namespace envmap::uv_detail

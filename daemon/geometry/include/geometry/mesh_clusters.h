@@ -7,6 +7,10 @@
 //   cone test a cluster that faces away from the eye; only the survivors' triangles are read.
 // - unit normals: each mesh normal normalised as the generator would, so that a pose with the
 //   identity transform reads them instead of normalising every used vertex again.
+// - the shape of each cluster's edges (their longest, the widest angle between their ends' normals,
+//   how far their Phong curves bulge): with the eye, a bound on the direction error that
+//   error-bounded refinement would find at their midpoints (uv_refine_bound.h), so that a cluster
+//   fine enough for the bound skips refinement's per-edge tests.
 //
 // Clusters are runs of the mesh's own triangle order, not meshoptimizer's meshlets: meshlets
 // reorder the triangles (and cap the vertices per meshlet at 255, a mesh shader's concern), so the
@@ -52,6 +56,13 @@ struct MeshCluster {
   // a cluster is never rejected for facing away.
   glm::vec3 cone_axis{0.0f};
   float cone_sine = kNoCone;
+  // Over the edges (a, b) of the cluster's triangles, in object space, each rounded up: the longest
+  // |b - a|; the widest angle between the ends' unit normals (radians); and the largest
+  // |(b - a).n_a| + |(b - a).n_b|, which bounds how far the edge's Phong curve leaves its chord
+  // (phong_tessellation.h: by alpha s (1 - s) times that at weight s).
+  float edge_length = 0.0f;
+  float normal_angle = 0.0f;
+  float edge_lift = 0.0f;
 };
 
 class MeshClusters {

@@ -39,6 +39,9 @@ struct UvStats {
   uint64_t subdivided = 0;     // triangles split because their reflections spread too wide
   uint64_t depth_limited = 0;  // sub-triangles still too wide at the depth limit (snapped to one face)
   uint64_t refined = 0;        // triangles of the refined mesh (UvOptions::max_direction_error), 0 if off
+  // Of the kept mesh triangles, those refinement took whole because their cluster's bound showed
+  // that no edge needed splitting (uv_refine_bound.h), without testing their edges.
+  uint64_t refine_proven = 0;
   uint64_t triangles_out = 0;  // triangles in the buffer
   // With MeshClusters: the mesh's clusters, and those rejected whole (outside the view, or facing
   // away) without reading their triangles, which still count in outside_view or culled. 0 without.

@@ -141,6 +141,14 @@ class UvGenerator {
   struct Scratch;  // reused buffers; defined in the .cpp
 
  private:
+  // Full: the whole call. AsRefined: the passes without refinement, making the buffer refinement
+  // makes when it splits nothing (twice-normalised normals, the refined path's stats).
+  enum class Route { Full, AsRefined };
+  Status generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye, const UvOptions& options,
+                  UvBuffer& out, const UvLimits& limits, const MeshClusters* clusters, Route route);
+  bool clusters_within_bound(const MeshClusters& clusters, const ObjectTransform& transform, glm::vec3 eye,
+                             const UvOptions& options);
+
   std::unique_ptr<Scratch> scratch_;
   bool simd_ = true;
 };
