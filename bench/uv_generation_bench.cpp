@@ -135,11 +135,11 @@ void BM_UvGeneration(benchmark::State& state) {
 }
 
 // Error-bounded refinement against none, in one run: the daemon's configuration (culling,
-// clusters, SIMD) with max_direction_error = bound/100 texels (0: off). On a mesh fine enough for the
+// clusters, SIMD) with max_direction_error = bound/100 texels of a face of `face` texels (0: off). On a mesh fine enough for the
 // bound, the clusters' bound (uv_refine_bound.h) lets refinement split nothing and test nothing:
 // compare the medians of bound:0 and bound:25.
 //
-//   ./build/bench/uv_generation_bench --benchmark_filter=BM_UvRefinement --benchmark_repetitions=5 \
+//   ./build/bench/uv_generation_bench --benchmark_filter=BM_UvRefinement --benchmark_repetitions=7 \
 //       --benchmark_report_aggregates_only=true
 void BM_UvRefinement(benchmark::State& state) {
   const size_t requested = static_cast<size_t>(state.range(0));
@@ -151,6 +151,7 @@ void BM_UvRefinement(benchmark::State& state) {
   }
   UvOptions opt = options(true);
   opt.max_direction_error = static_cast<float>(state.range(1)) / 100.0f;
+  opt.layout.face_size = static_cast<int>(state.range(2));
   UvGenerator generator;
   UvBuffer buffer;
   if (!generator.generate(*mesh, ObjectTransform(), kEye, opt, buffer, {}, clusters)) {
@@ -251,9 +252,11 @@ BENCHMARK(BM_UvGeneration)
     ->ArgsProduct({{1'000, 10'000, 100'000, 1'000'000, 10'000'000}, {0, 1}, {0, 1}, {0, 1}})
     ->Unit(benchmark::kMicrosecond);
 
+// The default sphere (4030 triangles) at the daemon's face size, and the fine spheres at the bench's.
 BENCHMARK(BM_UvRefinement)
-    ->ArgNames({"tris", "bound"})
-    ->ArgsProduct({{4'000, 100'000, 1'000'000}, {0, 10, 25}})
+    ->ArgNames({"tris", "bound", "face"})
+    ->ArgsProduct({{4'000}, {0, 5, 10, 25, 50, 100}, {256}})
+    ->ArgsProduct({{100'000, 1'000'000}, {0, 10, 25}, {kFaceSize}})
     ->Unit(benchmark::kMicrosecond);
 
 BENCHMARK(BM_StreamIndicesAndPositions)

@@ -134,12 +134,12 @@ bool UvGenerator::clusters_within_bound(const MeshClusters& clusters, const Obje
   r.cluster_within.resize(clusters.clusters().size());
   bool all = true;
   for (size_t k = 0; k < clusters.clusters().size(); ++k) {
+    // A cluster culled whole needs no bound (and refinement culls its triangles one by one).
     const MeshCluster& c = clusters.clusters()[k];
-    r.cluster_within[k] = bound.within(c) ? 1 : 0;
-    if (r.cluster_within[k] == 0) {
-      const ClusterCuller::Verdict v = culler.test(c);
-      all = all && (v == ClusterCuller::Verdict::OutsideView || v == ClusterCuller::Verdict::FacesAway);
-    }
+    const ClusterCuller::Verdict v = culler.test(c);
+    const bool culled = v == ClusterCuller::Verdict::OutsideView || v == ClusterCuller::Verdict::FacesAway;
+    r.cluster_within[k] = !culled && bound.within(c) ? 1 : 0;
+    all = all && (culled || r.cluster_within[k] != 0);
   }
   return all;
 }

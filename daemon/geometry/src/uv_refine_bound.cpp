@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <glm/geometric.hpp>
 #include <glm/mat4x4.hpp>
@@ -25,7 +26,7 @@ constexpr double kWidestNormalAngle = 1.0;
 }  // namespace
 
 ClusterRefineBound::ClusterRefineBound(const ObjectTransform& transform, glm::vec3 eye, float bound_radians, bool box)
-    : eye_(eye), bound_(box ? -1.0 : static_cast<double>(bound_radians)) {
+    : eye_(eye), eye_length_(glm::length(glm::dvec3(eye))), bound_(box ? -1.0 : static_cast<double>(bound_radians)) {
   if (transform.is_identity()) return;
   const glm::dmat4 model(transform.model());
   linear_ = glm::dmat3(model);
@@ -62,18 +63,24 @@ bool ClusterRefineBound::within(const MeshCluster& c) const {
   const double reach = glm::length(eye_ - centre);
   const double distance = reach - radius - lift / 4.0;  // R: from the eye to any edge's Phong curve
   if (!(distance > 0.0)) return false;
-  // n(s) runs along a great circle at the rate w = sin(theta) / |y|^2, so n'' = w' t - w^2 n.
-  const double t = std::tan(theta / 2.0), half_sine = std::sin(theta / 2.0), half_cosine = std::cos(theta / 2.0);
-  const double n1 = 2.0 * t;
-  const double n2 = n1 * n1 + 4.0 * std::sin(theta) * half_sine * half_sine / std::pow(half_cosine, 4.0);
+  // The trigonometric terms by polynomial bounds (cos x >= 1 - x^2 / 2, sin x <= x), which for
+  // theta <= 1 cost a few per mille of the bound and no library calls: tan(theta / 2) <= h / c2 and
+  // sin(theta) sin^2(theta / 2) / cos^4(theta / 2) <= theta h^2 / c2^4, with h = theta / 2 and
+  // c2 = 1 - h^2 / 2 <= cos(theta / 2). n(s) runs along a great circle at the rate
+  // w = sin(theta) / |y|^2, so n'' = w' t - w^2 n.
+  const double h = theta / 2.0, c2 = 1.0 - h * h / 2.0, c4 = (c2 * c2) * (c2 * c2);
+  const double n1 = 2.0 * h / c2;
+  const double n2 = n1 * n1 + 4.0 * theta * h * h / c4;
   const double v = length + lift;
   const double l1 = v / distance, l2 = 4.0 * lift / distance + 3.0 * v * v / (distance * distance);
   const double k = 4.0 * n2 + 3.0 * l2 + 8.0 * n1 * l1 + 4.0 * n1 * n1;
   const double chord = k / 8.0;
-  if (!(chord < 0.5)) return false;
-  const double margin =
-      kAbsoluteMargin + kRelativeMargin * (glm::length(eye_) + glm::length(centre) + radius) / distance;
-  return std::asin(chord) + margin <= bound_;
+  // asin is convex on [0, 1]: asin(x) <= x asin(1/2) / (1/2) = x pi / 3 for x <= 1/2.
+  if (!(chord <= 0.5)) return false;
+  const double error = chord * (std::numbers::pi / 3.0);
+  // |centre| <= |eye| + reach: the scene's extent, for the rounding of float positions.
+  const double margin = kAbsoluteMargin + kRelativeMargin * (2.0 * eye_length_ + reach + radius) / distance;
+  return error + margin <= bound_;
 }
 
 }  // namespace envmap::uv_detail

@@ -26,7 +26,8 @@
 //
 // The bound holds for exact arithmetic; refinement decides in float. A cluster passes only when the
 // bound plus a margin far above float rounding (1e-5 radians, and 1e-6 of the scene's extent over
-// R) is within the refinement bound, so that every float decision at its edges is "no split".
+// R) is within the refinement bound (the trigonometric terms by polynomial upper bounds, asin(x) by
+// x pi / 3 below 1/2: cheap enough to test every cluster per pose), so that every float decision at its edges is "no split".
 // Box projection bends directions in ways this bound does not cover: there no cluster passes.
 #pragma once
 
@@ -50,6 +51,7 @@ class ClusterRefineBound {
   glm::dmat3 linear_{1.0};
   glm::dvec3 translation_{0.0};
   glm::dvec3 eye_{0.0};
+  double eye_length_ = 0.0;
   double sigma_max_ = 1.0;  // length scale bound
   double kappa_ = 1.0;      // angle scale bound between normals; 0 = never passes
   double bound_ = 0.0;
