@@ -119,10 +119,16 @@ for deb in "$work/deb"/*.deb; do
 done
 # The programs are AArch64 (dpkg-deb -x, then the root's cross readelf).
 rm -rf "$work/build/unpacked" && mkdir -p "$work/build/unpacked"
-for p in envmapd envmapd-tools libenvmapd-client0.4; do
-  dpkg-deb -x "$(ls "$work/deb/${p}"_*_"$arch".deb)" "$work/build/unpacked"
+# The client library's package and soname follow the version (libenvmapd-client0.4, .so.0.4 while
+# the major version is 0): read from the packages, not written here.
+for deb in "$work/deb"/envmapd_*_"$arch".deb "$work/deb"/envmapd-tools_*_"$arch".deb \
+  "$work/deb"/libenvmapd-client[0-9]*_"$arch".deb; do
+  [ -f "$deb" ] || fail "no package matches $deb"
+  dpkg-deb -x "$deb" "$work/build/unpacked"
 done
-for f in usr/bin/envmapd usr/bin/envmap-render usr/bin/envmapctl usr/lib/$triplet/libenvmapd-client.so.0; do
+soname=$(cd "$work/build/unpacked/usr/lib/$triplet" && ls libenvmapd-client.so.* | awk '{ print length, $0 }' | sort -n | head -1 | cut -d' ' -f2)
+[ -n "$soname" ] || fail "no libenvmapd-client.so.* in the client library's package"
+for f in usr/bin/envmapd usr/bin/envmap-render usr/bin/envmapctl "usr/lib/$triplet/$soname"; do
   machine=$(inside "$triplet-readelf" -h "/build/unpacked/$f" | sed -n 's/^ *Machine: *//p')
   echo "$f: $machine"
   [ "$machine" = AArch64 ] || fail "$f is '$machine', not AArch64"

@@ -42,7 +42,9 @@ ReferenceImage render(const RayTracer& tracer, const Pose& pose, int samples, bo
   return ref.ok() ? std::move(ref.value()) : ReferenceImage{};
 }
 
-uint64_t fnv1a(const std::vector<uint8_t>& bytes) {
+// Used by the x86-64 golden hashes below only; maybe_unused keeps other architectures' -Werror
+// builds (unused-function) from failing on it.
+[[maybe_unused]] uint64_t fnv1a(const std::vector<uint8_t>& bytes) {
   uint64_t h = 1469598103934665603ull;
   for (uint8_t b : bytes) {
     h ^= b;
