@@ -11,7 +11,15 @@
 #include <string>
 #include <thread>
 
+#include <cstring>
+#include <random>
+
+#include <glm/geometric.hpp>
+
 #include "daemon_fixture.h"
+#include "geometry/mesh_builtin.h"
+#include "geometry/uv_generator.h"
+#include "geometry/uv_watertight.h"
 
 namespace envmap::server {
 namespace {
@@ -131,6 +139,48 @@ p::UploadMesh triangle() {
   return p::UploadMesh{.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}},
                        .normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}},
                        .indices = {0, 1, 2}};
+}
+
+TEST_F(Resources, AMeshOfJaggedNormalsGetsTheBufferTheBudgetCanHold) {
+  // A closed 960-triangle sphere whose normals are random unit vectors (a scan with broken normals):
+  // its buffer is many times the smooth-mesh estimate, far below the budget. It is served, whole.
+  Result<Mesh> sphere = make_uv_sphere({.rings = 16, .segments = 32});
+  ASSERT_TRUE(sphere);
+  std::mt19937 rng(28);
+  std::normal_distribution<float> g;
+  p::UploadMesh up;
+  for (size_t v = 0; v < sphere->vertex_count(); ++v) {
+    const glm::vec3 x = sphere->positions[v];
+    glm::vec3 n(g(rng), g(rng), g(rng));
+    n = glm::normalize(n);
+    up.positions.push_back({x.x, x.y, x.z});
+    up.normals.push_back({n.x, n.y, n.z});
+  }
+  up.indices = sphere->indices;
+  ASSERT_EQ(up.indices.size(), 3u * 960u);
+  TestClient c = client();
+  ASSERT_TRUE(c.send(up, 2));
+  std::optional<p::MeshUploaded> id = c.expect<p::MeshUploaded>(2);
+  ASSERT_TRUE(id) << daemon_.log_text();
+  ASSERT_TRUE(c.send(p::SelectScene{.object = id->mesh, .room = p::RoomKind::None, .room_half_size = 0.0f}, 3));
+  ASSERT_TRUE(c.expect<p::Ack>(3)) << daemon_.log_text();
+  ASSERT_TRUE(c.send(p::GetUvs{.cull_backfaces = false, .face_size = 64, .gutter = 2}, 4));
+  std::optional<Received> r = c.receive(20000ms);
+  ASSERT_TRUE(r && r->reply) << daemon_.log_text();
+  if (auto* e = std::get_if<p::ErrorReply>(&*r->reply)) FAIL() << e->message;
+  auto* uv = std::get_if<p::UvBufferReply>(&*r->reply);
+  ASSERT_TRUE(uv);
+  const size_t estimate = estimate_uv_buffer(*sphere, UvOptions{}).vertices;
+  EXPECT_GT(uv->vertices.size(), 4 * estimate) << "past the estimate's caps";
+  UvBuffer b;
+  b.layout.face_size = 64;
+  b.vertices.resize(uv->vertices.size());
+  std::memcpy(b.vertices.data(), uv->vertices.data(), b.vertices.size() * sizeof(UvVertex));
+  b.indices = uv->indices;
+  for (size_t f = 0; f < 6; ++f) b.faces[f] = FaceRange{uv->faces[f].first_index, uv->faces[f].index_count};
+  const WatertightReport w = check_watertight(b);
+  EXPECT_TRUE(w.watertight()) << w.summary();
+  EXPECT_TRUE(pings(c, 5));
 }
 
 TEST_F(Resources, MeshesBelongToTheConnectionThatUploadedThem) {

@@ -42,6 +42,34 @@ void UvWorker::measure_memory() {
   }
 }
 
+Result<UvProvider::Provided> UvWorker::generate_within_budget(UvRequest& request, UvWork work, Reservation& memory,
+                                                              const protocol::Limits& limits, const CancelToken& cancel,
+                                                              bool with_reply) {
+  for (;;) {
+    request.limits = work.caps;
+    request.limits.cancel = &cancel;
+    Result<UvProvider::Provided> made = provider_.generate(request);
+    if (made || made.error().kind != ErrorKind::LimitExceeded) return made;
+    const std::optional<UvWork> grown = grown_uv_work(work, limits);
+    if (!grown) return made;
+    const uint64_t bytes = grown->reserve_bytes + (with_reply ? grown->reply_bytes : 0);
+    bool fits = bytes <= uv_growth_share(budget_.total());
+    if (fits && memory.empty()) {
+      memory = budget_.try_reserve(MemoryUse::Work, bytes);
+      fits = !memory.empty();
+    } else if (fits) {
+      fits = memory.resize(bytes);
+    }
+    if (!fits)
+      return Error{made.error().message + "; the " + format_bytes(bytes) +
+                       " a larger buffer needs do not fit the memory budget (" +
+                       format_bytes(uv_growth_share(budget_.total())) + " per UV buffer, " +
+                       format_bytes(budget_.available()) + " free)",
+                   ErrorKind::LimitExceeded};
+    work = *grown;
+  }
+}
+
 JobOutcome UvWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uint32_t version,
                              uint64_t environment_generation, const CancelToken& cancel) {
   const auto start = Clock::now();
@@ -77,9 +105,8 @@ JobOutcome UvWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
   const bool generated = !cached;
   UvLease lease = std::move(cached);
   if (!lease) {
-    request.limits = estimate.caps;
-    request.limits.cancel = &cancel;
-    Result<UvProvider::Provided> made = provider_.generate(request);
+    Result<UvProvider::Provided> made =
+        generate_within_budget(request, estimate, work_memory, options_.limits, cancel, true);
     if (!made) {
       measure_memory();
       return outcome_of(made.error(), "get_uvs");
@@ -136,9 +163,7 @@ UvWorker::RenderUvsOrFailure UvWorker::render_uvs(const RenderTask& task, const 
   if (out.work.empty() && estimate.reserve_bytes > 0)
     return {std::nullopt,
             JobOutcome::failed(ErrorCode::OverBudget, budget_.refusal("this render", estimate.reserve_bytes))};
-  request.limits = estimate.caps;
-  request.limits.cancel = &cancel;
-  Result<UvProvider::Provided> made = provider_.generate(request);
+  Result<UvProvider::Provided> made = generate_within_budget(request, estimate, out.work, task.limits, cancel, false);
   measure_memory();
   if (!made) return {std::nullopt, outcome_of(made.error(), "render")};
   out.lease = std::move(made->lease);

@@ -19,6 +19,20 @@ UvWork uv_work(const Mesh& mesh, const UvOptions& options, const protocol::Limit
   return w;
 }
 
+std::optional<UvWork> grown_uv_work(const UvWork& work, const protocol::Limits& limits) {
+  UvWork g = work;
+  g.caps.max_vertices = std::min<uint64_t>(limits.max_uv_vertices, 4 * uint64_t{work.caps.max_vertices});
+  g.caps.max_indices = std::min<uint64_t>(limits.max_uv_indices, 4 * uint64_t{work.caps.max_indices});
+  if (g.caps.max_vertices <= work.caps.max_vertices && g.caps.max_indices <= work.caps.max_indices) return std::nullopt;
+  // The reservation grows with the larger of the two caps' factors.
+  const double factor = std::max(
+      static_cast<double>(g.caps.max_vertices) / static_cast<double>(std::max<size_t>(work.caps.max_vertices, 1)),
+      static_cast<double>(g.caps.max_indices) / static_cast<double>(std::max<size_t>(work.caps.max_indices, 1)));
+  g.reserve_bytes = static_cast<uint64_t>(static_cast<double>(work.reserve_bytes) * factor);
+  g.reply_bytes = static_cast<uint64_t>(static_cast<double>(work.reply_bytes) * factor);
+  return g;
+}
+
 uint64_t memfd_frame_bytes(const protocol::Render& m) {
   return m.format == protocol::ImageFormat::RawRgba8 ? frame_memfd_size(size_t{m.width} * m.height * 4)
                                                      : png_bound(m.width, m.height);

@@ -21,6 +21,7 @@
 #include "server/memory_budget.h"
 #include "server/render_service.h"
 #include "server/scene_state.h"
+#include "server/work_estimates.h"
 
 namespace envmap::server {
 
@@ -70,6 +71,11 @@ class UvWorker {
   std::shared_ptr<const MirrorSnapshot> current_mirror();
   // After a job: the cache's and the generator's memory into the reservation, or the cache emptied.
   void measure_memory();
+  // Generates `request` under work.caps, growing them and `memory` (grown_uv_work) while the buffer
+  // crosses them and the budget holds the larger reservation; `with_reply`: memory holds the reply too.
+  Result<UvProvider::Provided> generate_within_budget(UvRequest& request, UvWork work, Reservation& memory,
+                                                      const protocol::Limits& limits, const CancelToken& cancel,
+                                                      bool with_reply);
 
   UvWorkerOptions options_;
   MemoryBudget& budget_;

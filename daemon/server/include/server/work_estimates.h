@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "geometry/mesh.h"
 #include "geometry/uv_generator.h"
@@ -74,9 +75,18 @@ struct UvWork {
   UvLimits caps;               // the hard bound the generation runs under (no cancel token set)
 };
 // The caps are the protocol's limits and four times the estimate (and never below a small floor, so
-// a tiny mesh that clips a lot still fits): a mesh that clips far more than a smooth one is refused
-// with limit_exceeded rather than allowed to grow past what was reserved by more than that factor.
+// a tiny mesh that clips a lot still fits): a mesh that clips far more than a smooth one stops there
+// rather than growing past what was reserved by more than that factor (and grows as below).
 UvWork uv_work(const Mesh& mesh, const UvOptions& options, const protocol::Limits& limits);
+
+// The caps are where the estimate stops, not where the budget does: a buffer that crosses them (a
+// mesh of jagged normals, which the estimate does not model) is made again under four times the caps
+// (at most the protocol's limits), its reservation grown in proportion from the budget, until it fits
+// or the budget cannot hold the reservation (then limit_exceeded). No value when the caps are the
+// protocol's limits already. Each step regenerates: at most a third more work than the last step.
+std::optional<UvWork> grown_uv_work(const UvWork& work, const protocol::Limits& limits);
+// The most one UV job may reserve as it grows: a quarter of the budget, the share of one peer's meshes.
+inline uint64_t uv_growth_share(uint64_t budget_total) { return budget_total / 4; }
 
 // What the current scene holds for a mirror of `mesh_bytes` and six faces of `face_size` texels:
 // the CPU copies (the scene, the ray tracer's scene and its snapshot), the GL buffers and textures
