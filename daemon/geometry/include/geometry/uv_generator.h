@@ -148,6 +148,11 @@ class UvGenerator {
                   UvBuffer& out, const UvLimits& limits, const MeshClusters* clusters, Route route);
   bool clusters_within_bound(const MeshClusters& clusters, const ObjectTransform& transform, glm::vec3 eye,
                              const UvOptions& options);
+  // Error-bounded refinement (options.max_direction_error): the call's status, or none where
+  // refinement gave up and the passes are to run on the mesh as it is.
+  std::optional<Status> generate_refined(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
+                                         const UvOptions& options, UvBuffer& out, const UvLimits& limits,
+                                         const MeshClusters* clusters);
 
   std::unique_ptr<Scratch> scratch_;
   bool simd_ = true;
