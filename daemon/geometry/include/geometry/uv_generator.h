@@ -53,7 +53,9 @@ struct UvOptions {
   // Alexa 2008; phong_tessellation.h), whose positions and normals the buffer carries. Splits are
   // decided per edge, so the buffer stays watertight (uv_refine.h). The bound is on the midpoints
   // that decide the splits, not a guarantee everywhere: a triangle whose edges all pass is kept
-  // whole. The refined mesh counts against UvLimits like the buffer.
+  // whole. The refined mesh counts against UvLimits like the buffer. With MeshClusters, a cluster
+  // that a conservative bound shows within it skips the edge tests, and a mesh whose kept clusters
+  // all do skips refinement (uv_refine_bound.h): the same buffer, at about the unrefined cost.
   float max_direction_error = 0.0f;
   // The one-face fast path. Off sends every triangle through the clipper: the same buffer (only the
   // single_face and clipped counts differ), slower; it exists to measure what the fast path saves.
