@@ -53,7 +53,9 @@ struct UvOptions {
   // Alexa 2008; phong_tessellation.h), whose positions and normals the buffer carries. Splits are
   // decided per edge, so the buffer stays watertight (uv_refine.h). The bound is on the midpoints
   // that decide the splits, not a guarantee everywhere: a triangle whose edges all pass is kept
-  // whole. The refined mesh counts against UvLimits like the buffer.
+  // whole. The refined mesh counts against UvLimits like the buffer. With MeshClusters, a cluster
+  // that a conservative bound shows within it skips the edge tests, and a mesh whose kept clusters
+  // all do skips refinement (uv_refine_bound.h): the same buffer, at about the unrefined cost.
   float max_direction_error = 0.0f;
   // The one-face fast path. Off sends every triangle through the clipper: the same buffer (only the
   // single_face and clipped counts differ), slower; it exists to measure what the fast path saves.
@@ -141,6 +143,19 @@ class UvGenerator {
   struct Scratch;  // reused buffers; defined in the .cpp
 
  private:
+  // Full: the whole call. AsRefined: the passes without refinement, making the buffer refinement
+  // makes when it splits nothing (twice-normalised normals, the refined path's stats).
+  enum class Route { Full, AsRefined };
+  Status generate(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye, const UvOptions& options,
+                  UvBuffer& out, const UvLimits& limits, const MeshClusters* clusters, Route route);
+  bool clusters_within_bound(const MeshClusters& clusters, const ObjectTransform& transform, glm::vec3 eye,
+                             const UvOptions& options);
+  // Error-bounded refinement (options.max_direction_error): the call's status, or none where
+  // refinement gave up and the passes are to run on the mesh as it is.
+  std::optional<Status> generate_refined(const Mesh& mesh, const ObjectTransform& transform, glm::vec3 eye,
+                                         const UvOptions& options, UvBuffer& out, const UvLimits& limits,
+                                         const MeshClusters* clusters);
+
   std::unique_ptr<Scratch> scratch_;
   bool simd_ = true;
 };
