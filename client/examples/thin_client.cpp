@@ -176,17 +176,16 @@ int main(int argc, char** argv) {
   // projection as the UV buffer above) but one sample per pixel, as this client draws (protocol
   // version 4; an older daemon's frame has one sample per pixel anyway).
   const bool v4 = client->protocol_version() >= 4;
-  envmapd::Expected<envmapd::Frame> frame =
-      client->render(p::Render{.eye = eye,
-                               .target = {pose.target.x, pose.target.y, pose.target.z},
-                               .up = {pose.up.x, pose.up.y, pose.up.z},
-                               .vertical_fov_deg = pose.vfov_deg,
-                               .width = static_cast<uint32_t>(args.width),
-                               .height = static_cast<uint32_t>(args.height),
-                               .mode = p::RenderMode::AtlasProj,
-                               .preset_quality = v4 ? std::optional<p::RenderPresetQuality>(
-                                                          p::RenderPresetQuality{.samples_per_axis = 1})
-                                                    : std::nullopt});
+  envmapd::Expected<envmapd::Frame> frame = client->render(p::Render{
+      .eye = eye,
+      .target = {pose.target.x, pose.target.y, pose.target.z},
+      .up = {pose.up.x, pose.up.y, pose.up.z},
+      .vertical_fov_deg = pose.vfov_deg,
+      .width = static_cast<uint32_t>(args.width),
+      .height = static_cast<uint32_t>(args.height),
+      .mode = p::RenderMode::AtlasProj,
+      .preset_quality =
+          v4 ? std::optional<p::RenderPresetQuality>(p::RenderPresetQuality{.samples_per_axis = 1}) : std::nullopt});
   if (!frame) {
     std::fprintf(stderr, "thin_client: %s\n", frame.error().describe().c_str());
     return 1;

@@ -196,9 +196,12 @@ def distinct_faces(size: int):
 
 
 def start_daemon(binary: str, sock: str, log):
-    """envmapd on `sock`, once it answers; None when it does not start (no GL)."""
+    """envmapd on `sock`, once it answers; None when it does not start (no GL). The fast preset: the
+    page asks for its own refinement, and every daemon frame here names the rest, so the figures are
+    those of the settings the test names (the balanced preset would add box projection to the
+    page's buffers in the room and supersampling to the daemon's frames)."""
     daemon = subprocess.Popen([binary, "--socket", sock, "--backend", "egl-surfaceless", "--face-size", str(FACE_SIZE),
-                               "--sphere-triangles", "4000", *DAEMON_OPTIONS], stderr=log)
+                               "--sphere-triangles", "4000", "--quality", "fast", *DAEMON_OPTIONS], stderr=log)
     try:
         wait_for(lambda: os.path.exists(sock) or daemon.poll() is not None, "envmapd's socket")
         if daemon.poll() is not None:

@@ -411,7 +411,7 @@ TEST_F(Envmapd, TwoRendersInFlightOnOneConnectionAreAnsweredInOrder) {
 }
 
 // A daemon started with no quality settings draws the balanced preset (gl/quality_preset.h): 2x2
-// samples per pixel, refinement to 0.25 texel and box projection, since the built-in room's
+// samples per pixel, refinement to 0.1 texel and box projection, since the built-in room's
 // environment is captured in the room. The frame is the in-process render with those options, written
 // out here rather than taken from gl::quality_knobs, so that a preset that changes fails this test.
 // A version 4 request that names the fast preset gets the one-sample frame.
@@ -435,7 +435,7 @@ TEST_F(EnvmapdDefaultQuality, DrawsTheBalancedFrame) {
     balanced.samples_per_axis = 2;
     balanced.box_projection = true;
     if (mode == p::RenderMode::AtlasProj) {
-      balanced.uv.max_direction_error = 0.25f;
+      balanced.uv.max_direction_error = 0.1f;
       // The daemon leaves out the back faces of a closed mirror seen from outside (the sphere here):
       // refinement then splits only the front faces' edges, which moves no pixel's sample but does
       // change the triangles' rasterisation order of equal-depth fragments.

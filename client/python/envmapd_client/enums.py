@@ -73,8 +73,8 @@ class QualityPreset(enum.IntEnum):
 
     DEFAULT = 0    # the daemon's --quality
     FAST = 1       # one sample per pixel, no refinement, no box projection
-    BALANCED = 2   # 2x2 samples, refinement to 0.25 texel, box projection in a captured room
-    REFERENCE = 3  # 4x4 samples, refinement to 0.1 texel
+    BALANCED = 2   # 2x2 samples, refinement to 0.1 texel, box projection in a captured room
+    REFERENCE = 3  # 4x4 samples, refinement to 0.05 texel
 
 
 class Projection(enum.IntEnum):

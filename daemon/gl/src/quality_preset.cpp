@@ -19,12 +19,12 @@ QualityKnobs quality_knobs(QualityPreset preset) {
     case QualityPreset::Fast: return {};
     case QualityPreset::Balanced:
       return {.samples_per_axis = 2,
-              .max_direction_error = 0.25f,
+              .max_direction_error = 0.1f,
               .box_projection_in_rooms = true,
               .trilinear_where_mipmapped = true};
     case QualityPreset::Reference:
       return {.samples_per_axis = 4,
-              .max_direction_error = 0.1f,
+              .max_direction_error = 0.05f,
               .box_projection_in_rooms = true,
               .trilinear_where_mipmapped = true};
   }

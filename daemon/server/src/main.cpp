@@ -180,8 +180,8 @@ int main(int argc, char** argv) {
     quality_names.emplace_back(envmap::gl::quality_preset_name(preset));
   app.add_option("--quality", quality,
                  "quality preset of the frames and UV buffers requests leave to the daemon: fast (one sample per "
-                 "pixel, no refinement, no box projection), balanced (2x2 samples, refinement to 0.25 texel, box "
-                 "projection in the captured room), reference (4x4 samples, refinement to 0.1 texel)")
+                 "pixel, no refinement, no box projection), balanced (2x2 samples, refinement to 0.1 texel, box "
+                 "projection in the captured room), reference (4x4 samples, refinement to 0.05 texel)")
       ->check(CLI::IsMember(quality_names))
       ->capture_default_str();
   app.add_option_function<float>(

@@ -1,5 +1,7 @@
 #include "server/render_quality.h"
 
+#include <algorithm>
+
 #include "server/wire_convert.h"
 
 namespace envmap::server {
@@ -152,6 +154,14 @@ uint64_t supersampled_target_bytes(uint32_t width, uint32_t height, int samples_
   if (samples_per_axis <= 1) return 0;
   const uint64_t n = static_cast<uint64_t>(samples_per_axis);
   return uint64_t{8} * width * height * n * n;
+}
+
+int preset_samples_that_fit(uint32_t width, uint32_t height, int samples_per_axis) {
+  int n = samples_per_axis;
+  while (n > 1 && (supersampled_target_bytes(width, height, n) > kMaxPresetSupersampledBytes ||
+                   std::max(width, height) * static_cast<uint32_t>(n) > kMaxPresetSupersampledDimension))
+    --n;
+  return std::max(n, 1);
 }
 
 }  // namespace envmap::server

@@ -159,8 +159,8 @@ inline constexpr uint32_t kTextureFilterCount = 3;
 enum class QualityPreset : uint32_t {
   Default = 0,
   Fast = 1,       // one sample per pixel, no refinement, no box projection, bilinear
-  Balanced = 2,   // 2x2 samples, refinement to 0.25 texel, box projection in a captured room
-  Reference = 3,  // 4x4 samples, refinement to 0.1 texel, box projection in a captured room
+  Balanced = 2,   // 2x2 samples, refinement to 0.1 texel, box projection in a captured room
+  Reference = 3,  // 4x4 samples, refinement to 0.05 texel, box projection in a captured room
 };
 inline constexpr uint32_t kQualityPresetCount = 4;
 

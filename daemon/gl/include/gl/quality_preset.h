@@ -4,9 +4,9 @@
 // knob set on its own (a flag, a request's field) overrides the preset's value for it.
 //
 //   fast       one sample per pixel, no refinement, no box projection, bilinear: the cheapest frame.
-//   balanced   2 x 2 samples per pixel, refinement to 0.25 texel, box projection where the
+//   balanced   2 x 2 samples per pixel, refinement to 0.1 texel, box projection where the
 //              environment was captured in a box room, trilinear where mip chains exist. The default.
-//   reference  4 x 4 samples per pixel, refinement to 0.1 texel, otherwise as balanced.
+//   reference  4 x 4 samples per pixel, refinement to 0.05 texel, otherwise as balanced.
 #pragma once
 
 #include <optional>

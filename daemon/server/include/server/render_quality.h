@@ -79,4 +79,12 @@ std::optional<std::string> trace_rays_refusal(const protocol::Render& request);
 // sample), 0 at one sample per pixel.
 uint64_t supersampled_target_bytes(uint32_t width, uint32_t height, int samples_per_axis);
 
+// A preset's samples per axis lowered until the supersampled target stays within
+// kMaxPresetSupersampledBytes and kMaxPresetSupersampledDimension: a 4K frame at the balanced preset
+// is drawn at one sample per pixel rather than refused for the 265 MB its 2x2 target would take. A
+// request's own samples_per_axis is not lowered (the budget and the GL limits decide it).
+inline constexpr uint64_t kMaxPresetSupersampledBytes = uint64_t{64} << 20;  // 1080p at 2x2: 63.3 MiB
+inline constexpr uint32_t kMaxPresetSupersampledDimension = 8192;            // GL_MAX_RENDERBUFFER_SIZE of most GPUs
+int preset_samples_that_fit(uint32_t width, uint32_t height, int samples_per_axis);
+
 }  // namespace envmap::server
