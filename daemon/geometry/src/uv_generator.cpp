@@ -513,6 +513,18 @@ Status UvGenerator::generate(const Mesh& mesh, const ObjectTransform& transform,
   return ok_status();
 }
 
+void UvGenerator::release_scratch() {
+  Scratch& s = *scratch_;
+  // Swapped with empty vectors: clear() and shrink_to_fit() would leave the freeing to the library.
+  std::vector<glm::vec3>().swap(s.world_position);
+  std::vector<uint8_t>().swap(s.outside);
+  std::vector<uint8_t>().swap(s.used);
+  std::vector<VertexLookup>().swap(s.lookup);
+  std::vector<VertexTask>().swap(s.vertex_tasks);
+  std::vector<ChunkOutput>().swap(s.chunks);
+  s.refine = uv_detail::RefineScratch{};
+}
+
 size_t UvGenerator::scratch_bytes() const {
   const Scratch& s = *scratch_;
   auto bytes = [](const auto& v) { return v.capacity() * sizeof(v[0]); };

@@ -154,6 +154,11 @@ void UvProvider::clear_and_free() {
   spare_.reset();
 }
 
+void UvProvider::release_memory() {
+  clear_and_free();
+  generator_.release_scratch();
+}
+
 uint64_t UvProvider::memory_bytes() const {
   auto bytes = [](const std::shared_ptr<UvLease::Slot>& slot) {
     return slot ? uint64_t{slot->buffer.vertices.capacity()} * sizeof(UvVertex) +

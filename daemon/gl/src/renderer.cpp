@@ -253,12 +253,31 @@ Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform,
     if (!built) return built.error();
     clusters_ = std::make_shared<const MeshClusters>(std::move(built).value());
   }
-  mesh_ = mesh;
+  // A fresh copy: assigning into mesh_ would keep the old mesh's capacity.
+  mesh_ = Mesh(mesh);
   transform_ = transform;
   has_mirror_ = true;
   ++mirror_version_;
   if (Status s = context_->make_current(); !s) return s;
+  release_mirror_storage();
   return upload_mirror();
+}
+
+void Renderer::release_mirror_storage() {
+  // Nothing made for the old mirror can be drawn again (own_uvs_'s entries are keyed by
+  // mirror_version_): its UV buffer, the provider's cache and scratch, the reflections' scratch and
+  // the dynamic GL buffers go back, so that a large mirror's memory leaves with it. Every frame of
+  // the new mirror uploads its buffers whole, so its pixels are the same either way.
+  drawn_uv_.reset();
+  if (own_uvs_) own_uvs_->release_memory();
+  std::vector<float>().swap(vertex_scratch_);
+  if (!gpu_) return;
+  const GlApi& gl = context_->gl();
+  Gpu& g = *gpu_;
+  g.uv_uploaded = 0;
+  g.uv_vbo.release_storage(gl, GL_ARRAY_BUFFER);
+  g.uv_ibo.release_storage(gl, GL_ELEMENT_ARRAY_BUFFER);
+  g.reflection_vbo.release_storage(gl, GL_ARRAY_BUFFER);
 }
 
 Status Renderer::upload_mirror() {

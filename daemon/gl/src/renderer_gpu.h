@@ -36,6 +36,13 @@ struct DynamicBuffer {
     }
     if (bytes > 0) gl.BufferSubData(target, 0, bytes, data);
   }
+  // Gives the storage back (a new mirror): the next upload allocates what it needs, no more.
+  void release_storage(const GlApi& gl, GLenum target) {
+    if (capacity == 0) return;
+    gl.BindBuffer(target, name);
+    gl.BufferData(target, 0, nullptr, GL_DYNAMIC_DRAW);
+    capacity = 0;
+  }
 };
 
 struct Renderer::Gpu {

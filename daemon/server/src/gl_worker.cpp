@@ -105,6 +105,9 @@ void GlWorker::scene_changed() {
   has_room_.store(scene_.has_room(), std::memory_order_release);
   environment_generation_.store(scene_.environment_generation(), std::memory_order_release);
   face_width_.store(scene_.faces()[0].width, std::memory_order_release);
+  // The renderer lets go of the old mirror now, so that the footprint (and RSS) drops with it; a
+  // failure is the next render's to report, which tries again.
+  if (Status s = service_->sync_mirror(scene_); !s) log_warning("uploading the new mirror: " + s.error().message);
   scene_memory_.resize_anyway(footprint());
   publish_counters();
   notify_changes();

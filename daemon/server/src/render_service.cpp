@@ -51,10 +51,13 @@ Status RenderService::sync(const SceneState& scene) {
     }
     uploaded_environment_ = scene.environment_generation();
   }
-  if (uploaded_geometry_ != scene.geometry_generation()) {
-    if (Status s = renderer_->set_mirror(scene.mesh(), scene.transform(), scene.shared_mirror_clusters()); !s) return s;
-    uploaded_geometry_ = scene.geometry_generation();
-  }
+  return sync_mirror(scene);
+}
+
+Status RenderService::sync_mirror(const SceneState& scene) {
+  if (!renderer_ || uploaded_geometry_ == scene.geometry_generation()) return ok_status();
+  if (Status s = renderer_->set_mirror(scene.mesh(), scene.transform(), scene.shared_mirror_clusters()); !s) return s;
+  uploaded_geometry_ = scene.geometry_generation();
   return ok_status();
 }
 

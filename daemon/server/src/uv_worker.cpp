@@ -25,20 +25,39 @@ UvWorker::UvWorker(const UvWorkerOptions& options, MemoryBudget& budget, UvScene
 std::shared_ptr<const MirrorSnapshot> UvWorker::current_mirror() {
   std::shared_ptr<const MirrorSnapshot> mirror = scene_.mirror();
   if (mirror->geometry_generation != cached_generation_) {
-    // Nothing cached can serve another mirror: its storage goes back rather than wait to be reused.
-    provider_.clear_and_free();
+    // Nothing cached can serve another mirror: its storage, and the scratch sized for the old mesh,
+    // go back rather than wait to be reused.
+    provider_.release_memory();
+    release_reply_storage();
     cached_generation_ = mirror->geometry_generation;
   }
   return mirror;
+}
+
+void UvWorker::release_reply_storage() {
+  std::vector<protocol::UvVertex>().swap(uv_reply_.vertices);
+  std::vector<uint32_t>().swap(uv_reply_.indices);
+}
+
+uint64_t UvWorker::kept_bytes() const {
+  return provider_.memory_bytes() + provider_.scratch_bytes() +
+         uint64_t{uv_reply_.vertices.capacity()} * sizeof(protocol::UvVertex) +
+         uint64_t{uv_reply_.indices.capacity()} * sizeof(uint32_t);
+}
+
+void UvWorker::scene_changed() {
+  current_mirror();
+  measure_memory();
 }
 
 void UvWorker::measure_memory() {
   pub_generations_.store(provider_.generations(), std::memory_order_relaxed);
   pub_hits_.store(provider_.hits(), std::memory_order_relaxed);
   // The cache keeps its buffers only while the budget has room for them.
-  if (!kept_memory_.resize(provider_.memory_bytes() + provider_.scratch_bytes())) {
+  if (!kept_memory_.resize(kept_bytes())) {
     provider_.clear_and_free();
-    kept_memory_.resize_anyway(provider_.memory_bytes() + provider_.scratch_bytes());
+    release_reply_storage();
+    kept_memory_.resize_anyway(kept_bytes());
   }
 }
 

@@ -55,7 +55,22 @@ Status WorkQueue::start_gl(const GlWorkerOptions& options) {
   uv_ = std::make_unique<UvWorker>(uv_options, budget_,
                                    UvSceneSource{.mirror = [gl] { return gl->mirror_snapshot(); },
                                                  .atlas_layout = [gl] { return gl->atlas_layout(); }});
+  gl_thread_->run_and_wait([this] { listen_to_scene(nullptr); });
   return ok_status();
+}
+
+void WorkQueue::listen_to_scene(std::function<void(const protocol::Event&)> on_loop) {
+  gl_->set_change_listener([this, on_loop](std::vector<protocol::Event> events) {
+    mailbox_.post([this, on_loop, events] {
+      bool mirror = false;
+      for (const protocol::Event& e : events) {
+        if (on_loop) on_loop(e);
+        mirror = mirror || e.kind == protocol::EventKind::SceneChanged;
+      }
+      // The UV thread lets go of what it kept for the old mirror now, not at its next job.
+      if (mirror) uv_thread_->post([this] { uv_->scene_changed(); });
+    });
+  });
 }
 
 void WorkQueue::observe_renders(kiosk::CameraFaceFeeder* camera, std::function<void(bool)> rendering) {
@@ -64,13 +79,7 @@ void WorkQueue::observe_renders(kiosk::CameraFaceFeeder* camera, std::function<v
 }
 
 void WorkQueue::observe_scene(std::function<void(const protocol::Event&)> on_loop) {
-  gl_thread_->run_and_wait([this, on_loop] {
-    gl_->set_change_listener([this, on_loop](std::vector<protocol::Event> events) {
-      mailbox_.post([on_loop, events] {
-        for (const protocol::Event& e : events) on_loop(e);
-      });
-    });
-  });
+  gl_thread_->run_and_wait([this, on_loop] { listen_to_scene(on_loop); });
 }
 
 std::shared_ptr<CancelToken> WorkQueue::start_job(Session& s) {

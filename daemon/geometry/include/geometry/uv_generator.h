@@ -137,6 +137,10 @@ class UvGenerator {
   // Bytes the generator holds between calls (its scratch vectors' capacities): proportional to the
   // largest mesh it saw and to the buffers it made, within the limits of the calls that made them.
   size_t scratch_bytes() const;
+  // Gives the scratch back to the allocator (the worker pool stays): for a caller whose next meshes
+  // may be much smaller than the largest one seen, such as a new mirror. The next call grows it again;
+  // its buffers are the same either way.
+  void release_scratch();
 
   struct Scratch;  // reused buffers; defined in the .cpp
 

@@ -123,6 +123,9 @@ class UvProvider {
   // The same, and the storage goes back to the allocator: when the memory budget needs it. Buffers
   // still leased stay with their holders.
   void clear_and_free();
+  // clear_and_free, and the generator's scratch too: for a new mirror, whose buffers and scratch may
+  // be much smaller than the last one's (nothing sized for a mesh that is gone stays allocated).
+  void release_memory();
   // The storage the cache's entries hold (their capacity) and the generator's scratch.
   uint64_t memory_bytes() const;
   uint64_t scratch_bytes() const { return generator_.scratch_bytes(); }

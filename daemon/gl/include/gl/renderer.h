@@ -240,6 +240,8 @@ class Renderer {
   void draw_mesh_with(GLuint vbo, GLuint second_attribute);
   Status read_top_first(std::span<uint8_t> rgba);
   Status upload_mirror();
+  // What the last mirror's frames grew (UV buffers, scratch, dynamic GL buffers), given back.
+  void release_mirror_storage();
   Status upload_environment();
   Status upload_environment_faces(FaceMask changed);
 

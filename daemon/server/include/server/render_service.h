@@ -48,6 +48,10 @@ class RenderService {
   // What the configuration asked for and what failed first (gl/context.h); "none": no GL was asked for.
   gl::BackendSelection backend_selection() const;
 
+  // The scene's mirror into the renderer now, when it changed (a render does it too): the renderer
+  // then holds nothing of the old mirror (its copy of the mesh, its clusters, what its frames grew),
+  // so that a large mesh's memory goes when the scene leaves it, not at the next render.
+  Status sync_mirror(const SceneState& scene);
   // Renders `mode` for `pose` into `out`. The scene must be loaded.
   Status render(const SceneState& scene, const Pose& pose, const gl::FrameOptions& frame, Image& out);
   // The same into `rgba`, exactly pose.width * pose.height * 4 bytes (row 0 top): a GL mode reads

@@ -61,6 +61,10 @@ class UvWorker {
   };
   RenderUvsOrFailure render_uvs(const RenderTask& task, const CancelToken& cancel);
 
+  // After a scene change: a new mirror's arrival empties the cache and frees its storage and the
+  // generator's scratch now, rather than at the next job, and the reservation follows.
+  void scene_changed();
+
   // Any thread: buffers generated and buffers served from the cache, renders and get_uvs together.
   uint64_t generations() const { return pub_generations_.load(std::memory_order_relaxed); }
   uint64_t hits() const { return pub_hits_.load(std::memory_order_relaxed); }
@@ -70,6 +74,10 @@ class UvWorker {
   std::shared_ptr<const MirrorSnapshot> current_mirror();
   // After a job: the cache's and the generator's memory into the reservation, or the cache emptied.
   void measure_memory();
+  // What the cache, the generator and the reply's reused vectors keep between jobs.
+  uint64_t kept_bytes() const;
+  // The reply's vectors (kept for the next get_uvs of about the same size), given back.
+  void release_reply_storage();
 
   UvWorkerOptions options_;
   MemoryBudget& budget_;

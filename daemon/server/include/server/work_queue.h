@@ -125,6 +125,10 @@ class WorkQueue {
   uint64_t jobs_cancelled() const { return jobs_cancelled_; }
 
  private:
+  // The GL worker's change listener (set on the GL thread): each batch of events goes to `on_loop`
+  // (when given) on the loop, and a scene change also tells the UV thread (UvWorker::scene_changed).
+  void listen_to_scene(std::function<void(const protocol::Event&)> on_loop);
+
   struct RenderJob {
     uint64_t request_id = 0;
     protocol::Render request;
