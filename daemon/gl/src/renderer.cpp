@@ -52,6 +52,12 @@ void delete_buffer(const GlApi& gl, GLuint& b) {
 // The bytes of a pose's RGBA frame.
 size_t rgba_bytes(const Pose& pose) { return static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4; }
 
+// A software rasteriser's draws of a large mesh leave the driver's memory grown until the context
+// goes (llvmpipe, a 0.5 M-triangle frame: about 60 MiB of live driver allocations, most of them
+// blocks of 64 KiB): a mirror of at least this many triangles, followed by one of at most a quarter
+// of it, has its context recreated, so that the process gives that memory back.
+constexpr size_t kDriverMemoryTriangles = size_t{1} << 17;
+
 // Software rasterisers draw on the CPU, into memory the readback copies from: there is no transfer
 // to overlap, and a pixel buffer adds a copy (envmap-bench --readback).
 bool software_rasteriser(const GlCaps& caps) {
@@ -253,6 +259,7 @@ Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform,
     if (!built) return built.error();
     clusters_ = std::make_shared<const MeshClusters>(std::move(built).value());
   }
+  const size_t old_triangles = has_mirror_ ? mesh_.triangle_count() : 0;
   // A fresh copy: assigning into mesh_ would keep the old mesh's capacity.
   mesh_ = Mesh(mesh);
   transform_ = transform;
@@ -260,7 +267,19 @@ Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform,
   ++mirror_version_;
   if (Status s = context_->make_current(); !s) return s;
   release_mirror_storage();
+  if (software_rasteriser(context_->gl().caps) && started_.empty() && old_triangles >= kDriverMemoryTriangles &&
+      mesh_.triangle_count() * 4 <= old_triangles)
+    return recreate_context();  // uploads the new mirror from mesh_
   return upload_mirror();
+}
+
+Status Renderer::recreate_context() {
+  release_gpu();
+  context_.reset();
+  Result<std::unique_ptr<Context>> ctx = create_context(options_.context);
+  if (!ctx) return Error{"recreating the context: " + ctx.error().message};
+  context_ = std::move(ctx.value());
+  return build_gpu();
 }
 
 void Renderer::release_mirror_storage() {

@@ -242,6 +242,9 @@ class Renderer {
   Status upload_mirror();
   // What the last mirror's frames grew (UV buffers, scratch, dynamic GL buffers), given back.
   void release_mirror_storage();
+  // A new context and every GL object in it, from the CPU copies (a software driver's memory that
+  // only the context's end gives back); not a loss, so context_rebuilds() does not count it.
+  Status recreate_context();
   Status upload_environment();
   Status upload_environment_faces(FaceMask changed);
 
