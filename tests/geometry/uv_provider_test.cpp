@@ -174,5 +174,36 @@ TEST(UvProvider, ALeasedBufferOutlivesItsEntryAndFreeStorageIsReused) {
   ASSERT_TRUE(provider.provide(s.request({2.0f, 1.0f, 2.0f})));
 }
 
+// A new mirror: release_memory gives back the cache's storage and the generator's scratch, both
+// sized for the last mesh, and the next mirror's buffers are what a fresh provider makes.
+TEST(UvProvider, ReleaseMemoryGivesBackWhatTheLastMirrorGrew) {
+  const Mesh large = make_uv_sphere({.rings = 96, .segments = 192}).value();
+  // Moved, so the generator keeps its per-vertex world positions too.
+  const ObjectTransform moved =
+      ObjectTransform::from_model(glm::mat4(1.0f) + glm::mat4(0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0)).value();
+  const Sphere small;
+  UvProvider provider(1, 2);
+  const glm::vec3 eye(0.5f, 1.0f, 5.0f);
+  ASSERT_TRUE(provider.provide(UvRequest{
+      .mesh = large, .mirror_id = 1, .transform = moved, .eye = eye, .options = small.options, .view = std::nullopt}));
+  const uint64_t large_bytes = provider.memory_bytes() + provider.scratch_bytes();
+  ASSERT_GT(provider.memory_bytes(), 0u);
+  ASSERT_GT(provider.scratch_bytes(), 0u);
+
+  provider.release_memory();
+  EXPECT_EQ(provider.size(), 0u);
+  EXPECT_EQ(provider.memory_bytes(), 0u);
+  EXPECT_EQ(provider.scratch_bytes(), 0u);
+
+  Result<UvProvider::Provided> next = provider.provide(small.request(eye, 2));
+  ASSERT_TRUE(next) << next.error().message;
+  EXPECT_FALSE(next->reused);
+  EXPECT_LT((provider.memory_bytes() + provider.scratch_bytes()) * 10, large_bytes);
+  UvProvider fresh(1, 2);
+  Result<UvProvider::Provided> theirs = fresh.provide(small.request(eye, 2));
+  ASSERT_TRUE(theirs);
+  EXPECT_TRUE(same_buffer(next->lease.buffer(), theirs->lease.buffer()));
+}
+
 }  // namespace
 }  // namespace envmap
