@@ -274,11 +274,19 @@ Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform,
 }
 
 Status Renderer::recreate_context() {
-  release_gpu();
-  context_.reset();
+  // The new context first: where none can be had, the old one goes on (its memory kept).
   Result<std::unique_ptr<Context>> ctx = create_context(options_.context);
-  if (!ctx) return Error{"recreating the context: " + ctx.error().message};
+  if (!ctx) {
+    log(LogLevel::Warning,
+        "a new context to free the last mirror's driver memory: " + ctx.error().message + "; the old context is kept");
+    if (Status s = context_->make_current(); !s) return s;
+    return upload_mirror();
+  }
+  // The old context's objects are deleted on it, then it goes.
+  if (Status s = context_->make_current(); !s) return s;
+  release_gpu();
   context_ = std::move(ctx.value());
+  if (Status s = context_->make_current(); !s) return s;
   return build_gpu();
 }
 
