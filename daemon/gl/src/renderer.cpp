@@ -52,6 +52,12 @@ void delete_buffer(const GlApi& gl, GLuint& b) {
 // The bytes of a pose's RGBA frame.
 size_t rgba_bytes(const Pose& pose) { return static_cast<size_t>(pose.width) * static_cast<size_t>(pose.height) * 4; }
 
+// A software rasteriser's draws of a large mesh leave the driver's memory grown until the context
+// goes (llvmpipe, a 0.5 M-triangle frame: about 60 MiB of live driver allocations, most of them
+// blocks of 64 KiB): a mirror of at least this many triangles, followed by one of at most a quarter
+// of it, has its context recreated, so that the process gives that memory back.
+constexpr size_t kDriverMemoryTriangles = size_t{1} << 17;
+
 // Software rasterisers draw on the CPU, into memory the readback copies from: there is no transfer
 // to overlap, and a pixel buffer adds a copy (envmap-bench --readback).
 bool software_rasteriser(const GlCaps& caps) {
@@ -259,12 +265,52 @@ Status Renderer::set_mirror(const Mesh& mesh, const ObjectTransform& transform,
     if (!built) return built.error();
     clusters_ = std::make_shared<const MeshClusters>(std::move(built).value());
   }
-  mesh_ = mesh;
+  const size_t old_triangles = has_mirror_ ? mesh_.triangle_count() : 0;
+  // A fresh copy: assigning into mesh_ would keep the old mesh's capacity.
+  mesh_ = Mesh(mesh);
   transform_ = transform;
   has_mirror_ = true;
   ++mirror_version_;
   if (Status s = context_->make_current(); !s) return s;
+  release_mirror_storage();
+  if (software_rasteriser(context_->gl().caps) && started_.empty() && old_triangles >= kDriverMemoryTriangles &&
+      mesh_.triangle_count() * 4 <= old_triangles)
+    return recreate_context();  // uploads the new mirror from mesh_
   return upload_mirror();
+}
+
+Status Renderer::recreate_context() {
+  // The new context first: where none can be had, the old one goes on (its memory kept).
+  Result<std::unique_ptr<Context>> ctx = create_context(options_.context);
+  if (!ctx) {
+    log(LogLevel::Warning,
+        "a new context to free the last mirror's driver memory: " + ctx.error().message + "; the old context is kept");
+    if (Status s = context_->make_current(); !s) return s;
+    return upload_mirror();
+  }
+  // The old context's objects are deleted on it, then it goes.
+  if (Status s = context_->make_current(); !s) return s;
+  release_gpu();
+  context_ = std::move(ctx.value());
+  if (Status s = context_->make_current(); !s) return s;
+  return build_gpu();
+}
+
+void Renderer::release_mirror_storage() {
+  // Nothing made for the old mirror can be drawn again (own_uvs_'s entries are keyed by
+  // mirror_version_): its UV buffer, the provider's cache and scratch, the reflections' scratch and
+  // the dynamic GL buffers go back, so that a large mirror's memory leaves with it. Every frame of
+  // the new mirror uploads its buffers whole, so its pixels are the same either way.
+  drawn_uv_.reset();
+  if (own_uvs_) own_uvs_->release_memory();
+  std::vector<float>().swap(vertex_scratch_);
+  if (!gpu_) return;
+  const GlApi& gl = context_->gl();
+  Gpu& g = *gpu_;
+  g.uv_uploaded = 0;
+  g.uv_vbo.release_storage(gl, GL_ARRAY_BUFFER);
+  g.uv_ibo.release_storage(gl, GL_ELEMENT_ARRAY_BUFFER);
+  g.reflection_vbo.release_storage(gl, GL_ARRAY_BUFFER);
 }
 
 Status Renderer::upload_mirror() {

@@ -62,6 +62,10 @@ class UvWorker {
   };
   RenderUvsOrFailure render_uvs(const RenderTask& task, const CancelToken& cancel);
 
+  // After a scene change: a new mirror's arrival empties the cache and frees its storage and the
+  // generator's scratch now, rather than at the next job, and the reservation follows.
+  void scene_changed();
+
   // Any thread: buffers generated and buffers served from the cache, renders and get_uvs together.
   uint64_t generations() const { return pub_generations_.load(std::memory_order_relaxed); }
   uint64_t hits() const { return pub_hits_.load(std::memory_order_relaxed); }
@@ -76,6 +80,10 @@ class UvWorker {
   Result<UvProvider::Provided> generate_within_budget(UvRequest& request, UvWork work, Reservation& memory,
                                                       const protocol::Limits& limits, const CancelToken& cancel,
                                                       bool with_reply);
+  // What the cache, the generator and the reply's reused vectors keep between jobs.
+  uint64_t kept_bytes() const;
+  // The reply's vectors (kept for the next get_uvs of about the same size), given back.
+  void release_reply_storage();
 
   UvWorkerOptions options_;
   MemoryBudget& budget_;
