@@ -8,11 +8,12 @@ target_link_libraries(memfd_seal_bench PRIVATE envmap::server benchmark::benchma
 
 # envmap-bench: run time against error for every mode, in-process and through envmapd (bench/README.md).
 #   ./build/bench/envmap-bench --quick      (about a minute)     --full   (the README's figures)
-add_executable(envmap-bench envmap_bench.cpp bench_grid.cpp bench_csv.cpp bench_measure.cpp bench_report.cpp bench_readback.cpp bench_refresh.cpp bench_skips.cpp
+add_executable(envmap-bench envmap_bench.cpp bench_grid.cpp bench_csv.cpp bench_measure.cpp bench_report.cpp bench_preset_report.cpp bench_provenance.cpp bench_readback.cpp bench_refresh.cpp bench_skips.cpp
   daemon_client.cpp)
 target_link_libraries(envmap-bench PRIVATE envmap::gl envmap::geometry envmap::protocol envmapd::client CLI11::CLI11
                       envmap_warnings)
 target_compile_definitions(envmap-bench PRIVATE
   ENVMAPD_BINARY="$<TARGET_FILE:envmapd>"
+  ENVMAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ENVMAP_BENCH_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_pareto.py")
 add_dependencies(envmap-bench envmapd)

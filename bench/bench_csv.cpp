@@ -15,7 +15,7 @@ namespace envmap::bench {
 
 namespace {
 
-constexpr std::array<std::string_view, 50> kColumns = {
+constexpr std::array<std::string_view, 54> kColumns = {
     // what the row is
     "kind",       // render | uvgen | serve | refresh | skip | readback
     "skip",       // skip rows: which skipped work (bench_skips.h)
@@ -32,6 +32,8 @@ constexpr std::array<std::string_view, 50> kColumns = {
     "face_size",
     "repetitions",
     "max_direction_error",  // render rows of GL modes: UvOptions::max_direction_error, texels; 0 = off
+    "quality",              // preset rows: fast | balanced | reference (gl::quality_knobs); empty elsewhere
+    "samples",              // samples per pixel along each axis (FrameOptions / TraceOptions::samples_per_axis)
     // time, medians over the repetitions, milliseconds
     "frame_ms",      // render(): CPU work + GL draw + readback (raytrace: the trace)
     "cpu_uv_ms",     // UV generation (atlas modes), per-vertex reflections (cubemap-vertex), sphere map
@@ -43,11 +45,14 @@ constexpr std::array<std::string_view, 50> kColumns = {
     "uv_triangles_out",
     "uv_clipped",
     "uv_culled",
-    // image error over the mirror object (eroded mask), against the ray-traced reference
-    "psnr_db",
-    "max_abs",  // reference traces the real room (parallax included)
+    // image error against the converged reference: the ray tracer at GridSettings::reference_samples
+    // per axis (8 x 8 rays per pixel), tracing the real room (parallax included)
+    "psnr_db",  // over the mirror object (eroded mask)
+    "max_abs",
+    "psnr_frame_db",    // over the whole frame: the room behind the mirror and its silhouette too
+    "psnr_one_ray_db",  // over the mirror, against a one-ray-per-pixel trace (what aliasing agrees with)
     "psnr_distant_db",
-    "max_abs_distant",  // reference with distant_environment: interpolation only
+    "max_abs_distant",  // converged reference with distant_environment: interpolation only
     "pixels",
     // direction error of the sampled direction vs the per-pixel reflection, texels of a face
     // over the output triangles that face the eye (DirectionErrorOptions::visible_only)

@@ -1,5 +1,6 @@
-// The benchmark grid of envmap-bench: which tessellations, resolutions, modes and box-projection
-// settings are measured, and how often, for each named setting (smoke, quick, full).
+// The benchmark grid of envmap-bench: which tessellations, resolutions, modes, box-projection
+// settings and quality presets are measured, against which reference, and how often, for each named
+// setting (smoke, quick, full).
 #pragma once
 
 #include <cstddef>
@@ -8,7 +9,9 @@
 #include <vector>
 
 #include "common/result.h"
+#include "gl/quality_preset.h"
 #include "gl/render_mode.h"
+#include "gl/renderer.h"
 
 namespace envmap::bench {
 
@@ -35,6 +38,16 @@ struct GridSettings {
   // refinement is what makes a coarse mesh good, and on a fine one it has nothing left to split.
   std::vector<size_t> refine_triangles;
   std::vector<float> refine_bounds;
+  // The reference every image error is measured against: the ray tracer at this many rays per pixel
+  // along each axis (TraceOptions::samples_per_axis), traced once per size. 8 x 8 is converged (it
+  // differs from 4 x 4 by under 0.3 dB, docs/accuracy.md); smoke takes 4 x 4 to stay within seconds
+  // under the sanitizers.
+  int reference_samples = 8;
+  // The preset series: every GL mode x quality preset (gl::quality_knobs) on the daemon's default
+  // sphere (SceneConfig::sphere_triangles) at these sizes; fast and balanced interleaved frame by
+  // frame, so that the cost target (balanced / fast) compares frames that shared the machine.
+  std::vector<Resolution> preset_resolutions;
+  size_t preset_triangles = 4000;
 };
 
 // smoke: a few seconds, for the CTest; quick: about a minute (CI); full: the README's figures.
@@ -48,5 +61,11 @@ struct ModeVariant {
 // Every mode, box projection off and on where the mode supports it (raytrace: once; it traces the
 // real room, so box projection does not apply).
 std::vector<ModeVariant> mode_variants();
+
+// The frame a quality preset gives `mode` in the built-in room, as envmapd resolves it
+// (server/render_quality.cpp): the preset's samples per axis; its refinement bound in the modes that
+// draw a UV buffer; box projection where the mode has it, the built-in room's environment being
+// captured in that room; trilinear sampling only when the renderer has mip chains (`mipmaps`).
+gl::FrameOptions preset_frame(gl::RenderMode mode, gl::QualityPreset preset, bool mipmaps);
 
 }  // namespace envmap::bench

@@ -2,7 +2,9 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -31,13 +33,28 @@ void common_columns(CsvRow& row, const RunOptions& o, std::string_view kind) {
   row.set("kind", std::string(kind)).set("setting", o.grid.name).set_int("face_size", o.grid.face_size);
 }
 
-void error_columns(CsvRow& row, const Image& frame, const ReferenceImage& real, const ReferenceImage& distant) {
-  if (Result<ImageError> e = compare_to_reference(frame, real.image, real.mask)) {
+// The references of one size: the converged trace of the real room (the reference), the same with
+// distant_environment, and the real room at one ray per pixel (what an aliased frame agrees with).
+struct References {
+  ReferenceImage real, distant, one_ray;
+};
+
+Result<ImageError> whole_frame_error(const Image& frame, const Image& reference) {
+  Mask all(frame.width, frame.height);
+  std::fill(all.bits.begin(), all.bits.end(), uint8_t{1});
+  return compare_images(frame, reference, all);
+}
+
+void error_columns(CsvRow& row, const Image& frame, const References& refs) {
+  if (Result<ImageError> e = compare_to_reference(frame, refs.real.image, refs.real.mask)) {
     row.set("psnr_db", e->psnr_db)
         .set_int("max_abs", e->max_abs_error)
         .set_int("pixels", static_cast<long long>(e->pixel_count));
   }
-  if (Result<ImageError> e = compare_to_reference(frame, distant.image, distant.mask)) {
+  if (Result<ImageError> e = whole_frame_error(frame, refs.real.image)) row.set("psnr_frame_db", e->psnr_db);
+  if (Result<ImageError> e = compare_to_reference(frame, refs.one_ray.image, refs.one_ray.mask))
+    row.set("psnr_one_ray_db", e->psnr_db);
+  if (Result<ImageError> e = compare_to_reference(frame, refs.distant.image, refs.distant.mask)) {
     row.set("psnr_distant_db", e->psnr_db).set_int("max_abs_distant", e->max_abs_error);
   }
 }
@@ -91,41 +108,128 @@ void uv_columns(CsvRow& row, const UvStats& st) {
       .set_int("uv_culled", static_cast<long long>(st.culled));
 }
 
-struct References {
-  ReferenceImage real, distant;
-};
+// Cells measured side by side: warm-up frames, then rounds of one timed frame of each cell in turn
+// (so that they share the machine's noise), every round's eye moved from the last one's (so atlas
+// frames regenerate their UVs), then one frame of each at the exact pose for the error, after which
+// `exact(i)` may look at the renderer (its UV buffer is cell i's exact pose's). Fills the time and
+// image-error columns of rows[i] for frames[i].
+Status measure_cells(gl::Renderer& renderer, const GridSettings& g, const Pose& pose,
+                     const std::vector<gl::FrameOptions>& frames, const References& refs, std::vector<CsvRow>& rows,
+                     const std::function<Status(size_t)>& exact = {}) {
+  const size_t n = frames.size();
+  Image image;
+  for (int w = 0; w < g.warmup; ++w)
+    for (const gl::FrameOptions& frame : frames)
+      if (Status s = renderer.render(jittered(pose, w), frame, image); !s) return s;
+  struct Samples {
+    std::vector<double> total, cpu, draw, read, encode, with_png;
+  };
+  std::vector<Samples> samples(n);
+  for (int r = 0; r < g.repetitions; ++r)
+    for (size_t i = 0; i < n; ++i) {
+      const Clock::time_point t0 = Clock::now();
+      if (Status s = renderer.render(jittered(pose, g.warmup + r), frames[i], image); !s) return s;
+      const double t = ms_between(t0, Clock::now());
+      const gl::FrameTimings& ft = renderer.last_timings();
+      const Clock::time_point e0 = Clock::now();
+      Result<std::vector<uint8_t>> png = encode_png(image);
+      const double e = ms_between(e0, Clock::now());
+      if (!png) return png.error();
+      Samples& c = samples[i];
+      c.total.push_back(t);
+      c.cpu.push_back(ft.cpu_ms);
+      c.draw.push_back(ft.draw_ms);
+      c.read.push_back(ft.readback_ms);
+      c.encode.push_back(e);
+      c.with_png.push_back(t + e);
+    }
+  for (size_t i = 0; i < n; ++i) {
+    if (Status s = renderer.render(pose, frames[i], image); !s) return s;
+    CsvRow& row = rows[i];
+    const Samples& c = samples[i];
+    row.set_int("width", pose.width).set_int("height", pose.height).set_int("repetitions", g.repetitions);
+    row.set_int("samples", frames[i].samples_per_axis);
+    row.set("frame_ms", median(c.total)).set("cpu_uv_ms", median(c.cpu)).set("draw_ms", median(c.draw));
+    row.set("readback_ms", median(c.read)).set("encode_ms", median(c.encode)).set("frame_png_ms", median(c.with_png));
+    error_columns(row, image, refs);
+    if (exact)
+      if (Status s = exact(i); !s) return s;
+  }
+  return ok_status();
+}
 
-// One cell: warm-up frames, timed frames whose eye alternates (so atlas frames regenerate their UVs),
-// then one frame at the exact pose for the error; fills the time and image-error columns. The
-// renderer's UV buffer is the exact pose's afterwards.
 Status measure_cell(gl::Renderer& renderer, const GridSettings& g, const Pose& pose, const gl::FrameOptions& frame,
                     const References& refs, CsvRow& row) {
-  Image image;
-  int counter = 0;
-  for (int w = 0; w < g.warmup; ++w)
-    if (Status s = renderer.render(jittered(pose, counter++), frame, image); !s) return s;
-  std::vector<double> total, cpu, draw, read, encode, with_png;
-  for (int r = 0; r < g.repetitions; ++r) {
-    const Clock::time_point t0 = Clock::now();
-    if (Status s = renderer.render(jittered(pose, counter++), frame, image); !s) return s;
-    const double t = ms_between(t0, Clock::now());
-    const gl::FrameTimings& ft = renderer.last_timings();
-    const Clock::time_point e0 = Clock::now();
-    Result<std::vector<uint8_t>> png = encode_png(image);
-    const double e = ms_between(e0, Clock::now());
-    if (!png) return png.error();
-    total.push_back(t);
-    cpu.push_back(ft.cpu_ms);
-    draw.push_back(ft.draw_ms);
-    read.push_back(ft.readback_ms);
-    encode.push_back(e);
-    with_png.push_back(t + e);
+  std::vector<CsvRow> one{row};
+  if (Status s = measure_cells(renderer, g, pose, {frame}, refs, one); !s) return s;
+  row = std::move(one.front());
+  return ok_status();
+}
+
+}  // namespace
+
+// ---- the preset series --------------------------------------------------------------------------------
+
+namespace {
+
+// Every GL mode x quality preset on the daemon's default sphere, at each preset size: fast and
+// balanced interleaved frame by frame (the cost target's pair), reference after them (its 4 x 4
+// target would displace balanced's 2 x 2 one every frame if it took turns with them).
+Status run_preset_series(const RunOptions& o, gl::Renderer& renderer, const Scene& scene, const std::string& backend,
+                         const std::function<const References&(const Resolution&)>& refs_at, std::vector<CsvRow>& rows,
+                         std::ostream& log) {
+  const GridSettings& g = o.grid;
+  if (g.preset_resolutions.empty()) return ok_status();
+  Result<gl::MirrorGeometry> mirror = gl::mirror_geometry(scene.mirror, g.preset_triangles);
+  if (!mirror) return mirror.error();
+  if (Status s = renderer.set_mirror(mirror->mesh, mirror->transform); !s) return s;
+  const size_t triangles = mirror->mesh.triangle_count();
+  const bool mipmaps = false;  // the bench's renderer is made without mip chains: no trilinear
+  const std::vector<std::vector<gl::QualityPreset>> groups = {{gl::QualityPreset::Fast, gl::QualityPreset::Balanced},
+                                                              {gl::QualityPreset::Reference}};
+  for (const Resolution& res : g.preset_resolutions) {
+    const Pose pose = pose_at(res);
+    for (gl::RenderMode mode : gl::kAllRenderModes) {
+      if (mode == gl::RenderMode::Raytrace) continue;
+      for (const std::vector<gl::QualityPreset>& group : groups) {
+        std::vector<gl::FrameOptions> frames;
+        std::vector<CsvRow> cells;
+        for (gl::QualityPreset preset : group) {
+          gl::FrameOptions frame = preset_frame(mode, preset, mipmaps);
+          frame.uv.cull_backfaces = o.cull_backfaces;
+          CsvRow row;
+          common_columns(row, o, "render");
+          row.set("backend", backend).set("mode", std::string(gl::mode_name(mode)));
+          row.set("quality", std::string(gl::quality_preset_name(preset))).set_int("box", frame.box_projection ? 1 : 0);
+          row.set_int("triangles", static_cast<long long>(triangles))
+              .set("max_direction_error", static_cast<double>(frame.uv.max_direction_error));
+          frames.push_back(frame);
+          cells.push_back(row);
+        }
+        auto direction = [&](size_t i) -> Status {
+          // Only the UV-buffer modes: the renderer's buffer is theirs (cubemap-vertex's figure, the
+          // unrefined projective one, is in the grid's rows).
+          if (!gl::mode_uses_uv_buffer(mode)) return ok_status();
+          Result<DirectionError> d =
+              visible_direction_error(renderer.uv_buffer(), pose, box_for(scene, frames[i].box_projection));
+          if (!d) return d.error();
+          uv_columns(cells[i], renderer.uv_buffer().stats);
+          if (mode == gl::RenderMode::Atlas)
+            direction_columns(cells[i], "affine", d->affine);
+          else
+            direction_columns(cells[i], "projective", d->projective);
+          return ok_status();
+        };
+        if (Status s = measure_cells(renderer, g, pose, frames, refs_at(res), cells, direction); !s) return s;
+        for (CsvRow& row : cells) {
+          log << "  preset " << row.get("quality") << " " << row.get("mode") << " " << res.width << "x" << res.height
+              << ": " << row.get("frame_ms") << " ms, " << row.get("psnr_db") << " dB mirror, "
+              << row.get("psnr_frame_db") << " dB frame\n";
+          rows.push_back(std::move(row));
+        }
+      }
+    }
   }
-  if (Status s = renderer.render(pose, frame, image); !s) return s;
-  row.set_int("width", pose.width).set_int("height", pose.height).set_int("repetitions", g.repetitions);
-  row.set("frame_ms", median(total)).set("cpu_uv_ms", median(cpu)).set("draw_ms", median(draw));
-  row.set("readback_ms", median(read)).set("encode_ms", median(encode)).set("frame_png_ms", median(with_png));
-  error_columns(row, image, refs.real, refs.distant);
   return ok_status();
 }
 
@@ -133,7 +237,7 @@ Status measure_cell(gl::Renderer& renderer, const GridSettings& g, const Pose& p
 
 // ---- render grid ------------------------------------------------------------------------------------
 
-Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& log) {
+Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& log, std::string& gl_renderer) {
   const GridSettings& g = o.grid;
   const Scene scene = make_default_scene(g.face_size);
   gl::RendererOptions ropts;
@@ -142,49 +246,75 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
   if (!created) return created.error();
   gl::Renderer& renderer = *created.value();
   const std::string backend(renderer.context().backend_name());
-  log << "envmap-bench: " << renderer.context().describe() << "\n";
+  gl_renderer = renderer.context().describe();
+  log << "envmap-bench: " << gl_renderer << "\n";
   if (Status s = renderer.set_environment({render_cube_faces(scene, g.face_size), scene.room}); !s) return s;
 
   Result<RayTracer> tracer = RayTracer::create(scene);
   if (!tracer) return tracer.error();
-  TraceOptions distant_options;
-  distant_options.distant_environment = true;
 
-  // The references, and the ray tracer's own time, per resolution.
-  std::vector<References> refs;
-  for (const Resolution& res : g.resolutions) {
+  // The references, traced once per size (the grid's and the preset series'), and the ray tracer's
+  // own time at one ray and at the reference's rays per pixel.
+  std::vector<Resolution> sizes = g.resolutions;
+  for (const Resolution& res : g.preset_resolutions)
+    if (std::none_of(sizes.begin(), sizes.end(),
+                     [&](const Resolution& r) { return r.width == res.width && r.height == res.height; }))
+      sizes.push_back(res);
+  std::map<std::pair<int, int>, References> refs;
+  for (const Resolution& res : sizes) {
     const Pose pose = pose_at(res);
+    TraceOptions converged;
+    converged.samples_per_axis = g.reference_samples;
+    const Clock::time_point c0 = Clock::now();
+    Result<ReferenceImage> real = tracer->render(pose, converged);
+    const double converged_ms = ms_between(c0, Clock::now());
+    if (!real) return real.error();
+    TraceOptions distant_options = converged;
+    distant_options.distant_environment = true;
+    Result<ReferenceImage> distant = tracer->render(pose, distant_options);
+    if (!distant) return distant.error();
     std::vector<double> times;
-    std::optional<ReferenceImage> real;
+    std::optional<ReferenceImage> one_ray;
     for (int r = 0; r < std::max(1, g.raytrace_repetitions); ++r) {
       const Clock::time_point t0 = Clock::now();
       Result<ReferenceImage> img = tracer->render(pose);
       times.push_back(ms_between(t0, Clock::now()));
       if (!img) return img.error();
-      real = std::move(img.value());
+      one_ray = std::move(img.value());
     }
-    Result<ReferenceImage> distant = tracer->render(pose, distant_options);
-    if (!distant) return distant.error();
-    CsvRow row;
-    common_columns(row, o, "render");
-    row.set("backend", "cpu").set("mode", "raytrace").set_int("box", 0).set_int("triangles", 0);
-    row.set_int("width", res.width)
-        .set_int("height", res.height)
-        .set_int("repetitions", static_cast<long long>(times.size()));
-    row.set("frame_ms", median(times));
-    // Against itself the reference is exact; against the distant-environment image its difference is
-    // the parallax the cube map cannot represent.
-    if (Result<ImageError> e = compare_to_reference(real->image, distant->image, distant->mask))
-      row.set("psnr_distant_db", e->psnr_db)
-          .set_int("max_abs_distant", e->max_abs_error)
-          .set_int("pixels", static_cast<long long>(e->pixel_count));
-    row.set("note", "ground truth; psnr_distant = parallax alone");
-    const Clock::time_point e0 = Clock::now();
-    if (Result<std::vector<uint8_t>> png = encode_png(real->image)) row.set("encode_ms", ms_between(e0, Clock::now()));
-    rows.push_back(row);
-    log << "  raytrace " << res.width << "x" << res.height << ": " << median(times) << " ms\n";
-    refs.push_back({std::move(*real), std::move(distant.value())});
+    References& ref = refs[{res.width, res.height}];
+    ref = {std::move(real.value()), std::move(distant.value()), std::move(*one_ray)};
+    // The one-ray trace against the reference is how far aliasing alone takes a per-pixel exact
+    // renderer; the reference against its distant twin is the parallax the cube map cannot represent.
+    for (int samples : {1, g.reference_samples}) {
+      const bool reference = samples == g.reference_samples;
+      const ReferenceImage& image = reference ? ref.real : ref.one_ray;
+      CsvRow row;
+      common_columns(row, o, "render");
+      row.set("backend", "cpu").set("mode", "raytrace").set_int("box", 0).set_int("triangles", 0);
+      row.set_int("width", res.width).set_int("height", res.height).set_int("samples", samples);
+      row.set_int("repetitions", reference ? 1 : static_cast<long long>(times.size()));
+      row.set("frame_ms", reference ? converged_ms : median(times));
+      if (!reference) {
+        if (Result<ImageError> e = compare_to_reference(image.image, ref.real.image, ref.real.mask))
+          row.set("psnr_db", e->psnr_db).set_int("max_abs", e->max_abs_error);
+        if (Result<ImageError> e = whole_frame_error(image.image, ref.real.image)) row.set("psnr_frame_db", e->psnr_db);
+      }
+      if (Result<ImageError> e = compare_to_reference(image.image, ref.distant.image, ref.distant.mask))
+        row.set("psnr_distant_db", e->psnr_db)
+            .set_int("max_abs_distant", e->max_abs_error)
+            .set_int("pixels", static_cast<long long>(e->pixel_count));
+      row.set("note", reference ? "the reference; psnr_distant = parallax alone" : "one ray per pixel");
+      const Clock::time_point e0 = Clock::now();
+      if (Result<std::vector<uint8_t>> png = encode_png(image.image))
+        row.set("encode_ms", ms_between(e0, Clock::now()));
+      rows.push_back(row);
+      if (samples == g.reference_samples) break;  // a reference of one ray: one row
+    }
+    log << "  raytrace " << res.width << "x" << res.height << ": " << median(times) << " ms, " << g.reference_samples
+        << "x" << g.reference_samples << " reference " << converged_ms << " ms\n";
   }
+  auto refs_at = [&](const Resolution& res) -> const References& { return refs.at({res.width, res.height}); };
 
   const std::vector<ModeVariant> variants = mode_variants();
   for (size_t requested : g.triangles) {
@@ -210,7 +340,7 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
         common_columns(row, o, "render");
         row.set("backend", backend).set("mode", std::string(gl::mode_name(v.mode))).set_int("box", v.box ? 1 : 0);
         row.set_int("triangles", static_cast<long long>(triangles)).set("max_direction_error", 0.0);
-        if (Status s = measure_cell(renderer, g, pose, frame, refs[ri], row); !s) return s;
+        if (Status s = measure_cell(renderer, g, pose, frame, refs_at(res), row); !s) return s;
 
         const bool atlas_family = v.mode == gl::RenderMode::Atlas || v.mode == gl::RenderMode::AtlasProj;
         if (atlas_family && !direction.count(v.box)) {
@@ -258,7 +388,7 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
           row.set("backend", backend).set("mode", std::string(kRefinedSeries)).set_int("box", box ? 1 : 0);
           row.set_int("triangles", static_cast<long long>(triangles))
               .set("max_direction_error", static_cast<double>(bound));
-          if (Status s = measure_cell(renderer, g, pose, frame, refs[ri], row); !s) return s;
+          if (Status s = measure_cell(renderer, g, pose, frame, refs_at(res), row); !s) return s;
           const std::pair key{box, bound};
           if (!measured.count(key)) {
             Result<DirectionError> d = visible_direction_error(renderer.uv_buffer(), pose, box_for(scene, box));
@@ -274,7 +404,7 @@ Status run_render_grid(const RunOptions& o, std::vector<CsvRow>& rows, std::ostr
         }
     }
   }
-  return ok_status();
+  return run_preset_series(o, renderer, scene, backend, refs_at, rows, log);
 }
 
 // ---- UV generation throughput -------------------------------------------------------------------------
@@ -419,8 +549,10 @@ Result<ServeSample> serve_once(DaemonConnection& c, const protocol::Render& requ
 }
 
 // `version` is the one hello chose: from version 3 a render carries its quality (SPEC.md §5.6), here
-// the defaults (no refinement, the daemon's filter), the version 2 request's meaning.
-protocol::Render render_request(const Pose& pose, protocol::Delivery delivery, uint32_t version) {
+// the defaults (the daemon's filter, no override of the preset's refinement); from version 4 it names
+// its preset, `preset` (the in-process twin renders the same one).
+protocol::Render render_request(const Pose& pose, protocol::Delivery delivery, uint32_t version,
+                                protocol::QualityPreset preset) {
   protocol::Render m;
   m.eye = {pose.eye.x, pose.eye.y, pose.eye.z};
   m.target = {pose.target.x, pose.target.y, pose.target.z};
@@ -433,6 +565,7 @@ protocol::Render render_request(const Pose& pose, protocol::Delivery delivery, u
   m.format = protocol::ImageFormat::RawRgba8;
   m.delivery = delivery;
   if (version >= 3) m.quality = protocol::RenderQuality{};
+  if (version >= 4) m.preset_quality = protocol::RenderPresetQuality{.preset = preset};
   return m;
 }
 
@@ -480,11 +613,18 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
   gl::Renderer& renderer = *created.value();
   const std::string backend(renderer.context().backend_name());
 
+  // The daemon's default preset, balanced, named in each request (a daemon before version 4 knows no
+  // presets: its default frame is fast's); the twin renders the same frame (preset_frame: the
+  // daemon, like the twin, has no mip chains by default).
+  const bool balanced = version >= 4;
+  const gl::QualityPreset preset = balanced ? gl::QualityPreset::Balanced : gl::QualityPreset::Fast;
+  const protocol::QualityPreset wire_preset =
+      balanced ? protocol::QualityPreset::Balanced : protocol::QualityPreset::Fast;
+  const gl::FrameOptions frame = preset_frame(gl::RenderMode::AtlasProj, preset, false);
+  const std::string preset_name(gl::quality_preset_name(preset));
   const Resolution sizes[] = {{512, 512}, {1920, 1080}};
   for (const Resolution& res : sizes) {
     const Pose pose = pose_at(res);
-    gl::FrameOptions frame;
-    frame.mode = gl::RenderMode::AtlasProj;
     Image image;
     std::vector<double> inproc;
     std::map<protocol::Delivery, std::vector<ServeSample>> samples;
@@ -501,7 +641,7 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
       const double t = ms_between(t0, Clock::now());
       if (r >= 0) inproc.push_back(t);
       for (protocol::Delivery d : deliveries) {
-        Result<ServeSample> s = serve_once(conn.value(), render_request(p, d, version), version);
+        Result<ServeSample> s = serve_once(conn.value(), render_request(p, d, version, wire_preset), version);
         if (!s) return s.error();
         if (r >= 0) samples[d].push_back(s.value());
       }
@@ -512,7 +652,8 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
       common_columns(row, o, "serve");
       row.set("backend", backend)
           .set("mode", "atlas-proj")
-          .set_int("box", 0)
+          .set("quality", preset_name)
+          .set_int("box", frame.box_projection ? 1 : 0)
           .set("path", "in-process")
           .set("format", "raw");
       row.set_int("triangles", static_cast<long long>(mirror->mesh.triangle_count()));
@@ -538,7 +679,10 @@ Status run_serve(const RunOptions& o, std::vector<CsvRow>& rows, std::ostream& l
       }
       CsvRow row;
       common_columns(row, o, "serve");
-      row.set("backend", o.daemon_backend).set("mode", "atlas-proj").set_int("box", 0);
+      row.set("backend", o.daemon_backend)
+          .set("mode", "atlas-proj")
+          .set("quality", preset_name)
+          .set_int("box", frame.box_projection ? 1 : 0);
       row.set("path", d == protocol::Delivery::Inline ? "daemon-inline" : "daemon-memfd").set("format", "raw");
       row.set_int("triangles", static_cast<long long>(mirror->mesh.triangle_count()));
       row.set_int("width", res.width)

@@ -1,7 +1,9 @@
 // The measurements of envmap-bench, each filling CSV rows (bench_csv.h):
-//   render grid  every mode x box x tessellation x resolution, in-process, with its image and
-//                direction error against the ray-traced reference, and the ray tracer's own time;
-//                then the refined series (atlas-proj, each error bound, on the coarse meshes);
+//   render grid  every mode x box x tessellation x resolution, in-process, with its image error
+//                against the converged ray-traced reference (GridSettings::reference_samples) and
+//                its direction error, and the ray tracer's own time; then the refined series
+//                (atlas-proj, each error bound, on the coarse meshes); then the preset series (every
+//                GL mode x quality preset on the daemon's default sphere);
 //   uvgen        UV generation alone at a large mesh (input triangles per second per core);
 //   serve        the same poses through envmapd over its Unix socket, inline and memfd, next to the
 //                same frame rendered in-process in the same loop.
@@ -52,7 +54,9 @@ Result<std::unique_ptr<gl::Renderer>> scene_renderer(const gl::RendererOptions& 
                                                      const gl::Environment& environment,
                                                      const gl::MirrorGeometry& mirror);
 
-Status run_render_grid(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log);
+// `gl_renderer`: the in-process context's description (gl::Context::describe), for the provenance.
+Status run_render_grid(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log,
+                       std::string& gl_renderer);
 Status run_uvgen(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log);
 Status run_serve(const RunOptions& options, std::vector<CsvRow>& rows, std::ostream& log);
 

@@ -68,7 +68,7 @@ std::vector<const CsvRow*> cells(const std::vector<CsvRow>& rows, const std::str
   std::vector<const CsvRow*> out;
   for (const CsvRow* r : of_kind(rows, "render"))
     if (r->get("mode") == mode && r->get_double("box") == box && r->get_double("width") == w &&
-        r->get_double("height") == h)
+        r->get_double("height") == h && r->get("quality").empty())
       out.push_back(r);
   std::sort(out.begin(), out.end(),
             [](const CsvRow* a, const CsvRow* b) { return a->get_double("triangles") < b->get_double("triangles"); });
@@ -270,12 +270,60 @@ void target_quarter_triangles(const std::vector<CsvRow>& rows, std::vector<Targe
   }
 }
 
+// The preset series' row of `mode` and `preset` at one size (bench_measure.cpp), or null.
+const CsvRow* preset_cell(const std::vector<CsvRow>& rows, std::string_view mode, std::string_view preset, int w,
+                          int h) {
+  for (const CsvRow* r : of_kind(rows, "render"))
+    if (r->get("mode") == mode && r->get("quality") == preset && r->get_double("width") == w &&
+        r->get_double("height") == h)
+      return r;
+  return nullptr;
+}
+
+std::vector<std::pair<int, int>> preset_sizes(const std::vector<CsvRow>& rows) {
+  std::vector<std::pair<int, int>> sizes;
+  for (const CsvRow* r : of_kind(rows, "render")) {
+    if (r->get("quality").empty()) continue;
+    std::pair<int, int> s{static_cast<int>(r->get_double("width")), static_cast<int>(r->get_double("height"))};
+    if (std::find(sizes.begin(), sizes.end(), s) == sizes.end()) sizes.push_back(s);
+  }
+  return sizes;
+}
+
+// "12.3 ms = 4.1 CPU + 7.9 draw + 0.3 readback": a frame's median and its split.
+std::string split_text(const CsvRow& r) {
+  return fmt(r.get_double("frame_ms")) + " ms = " + fmt(r.get_double("cpu_uv_ms")) + " cpu_uv + " +
+         fmt(r.get_double("draw_ms")) + " draw + " + fmt(r.get_double("readback_ms")) + " readback";
+}
+
+// (6) The balanced preset's frame against the fast one's (the default frame before presets), both
+// interleaved frame by frame in the preset series, atlas-proj on the daemon's default sphere.
+void target_balanced_cost(const std::vector<CsvRow>& rows, std::vector<TargetResult>& out) {
+  for (auto [w, h] : preset_sizes(rows)) {
+    const CsvRow* fast = preset_cell(rows, "atlas-proj", "fast", w, h);
+    const CsvRow* balanced = preset_cell(rows, "atlas-proj", "balanced", w, h);
+    if (!fast || !balanced) continue;
+    TargetResult t;
+    t.name = "(6) balanced / fast frame time, atlas-proj, " + fast->get("triangles") + " triangles, " + res_name(w, h);
+    t.goal = "<= 2.00";
+    const double ratio = balanced->get_double("frame_ms") / fast->get_double("frame_ms");
+    t.measured = fmt(ratio, "%.2f") + " (balanced " + split_text(*balanced) + "; fast " + split_text(*fast) + ")";
+    t.verdict = ratio <= 2.0 ? "met" : "not met";
+    t.detail =
+        "medians of frames interleaved frame by frame (fast, balanced, fast, ...), the eye moving every round so that "
+        "each frame generates its UVs; the split is gl::FrameTimings (CPU: UV generation and refinement; GL: draw "
+        "with the supersampled resolve, and readback)";
+    out.push_back(t);
+  }
+}
+
 }  // namespace
 
 std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
   std::vector<TargetResult> out;
   target_equal_psnr(rows, out);
   target_quarter_triangles(rows, out);
+  target_balanced_cost(rows, out);
   for (const CsvRow* r : of_kind(rows, "uvgen")) {
     if (r->get_double("box") != 0) continue;
     TargetResult t;
@@ -336,6 +384,16 @@ std::vector<TargetResult> compute_targets(const std::vector<CsvRow>& rows) {
   return out;
 }
 
+namespace {
+
+// "2x2": samples per pixel of a row.
+std::string samples_text(const CsvRow& r) {
+  const std::string n = r.get("samples");
+  return n.empty() ? "–" : n + "x" + n;
+}
+
+}  // namespace
+
 // The frame print_summary's tables share: nothing where the CSV has no such rows, else the header (its
 // |---| line included), a line a row, and a blank line. Each table is then only its columns.
 template <class Line>
@@ -347,7 +405,9 @@ void print_table(const std::vector<const CsvRow*>& cells, const char* header, st
 }
 
 void print_summary(const std::vector<CsvRow>& rows, std::ostream& out) {
-  std::vector<const CsvRow*> render = of_kind(rows, "render");
+  std::vector<const CsvRow*> render;
+  for (const CsvRow* r : of_kind(rows, "render"))
+    if (r->get("quality").empty()) render.push_back(r);  // the preset series has its own table
   std::stable_sort(render.begin(), render.end(), [](const CsvRow* a, const CsvRow* b) {
     const double pa = a->get_double("width") * a->get_double("height"),
                  pb = b->get_double("width") * b->get_double("height");
@@ -361,19 +421,20 @@ void print_summary(const std::vector<CsvRow>& rows, std::ostream& out) {
   });
   print_table(
       render,
-      "| size | mode | box | triangles | T texels | drawn | frame ms | cpu/uv | draw | readback | png | PSNR dB | "
-      "PSNR distant dB | max abs | dir. error texels |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+      "| size | mode | box | triangles | T texels | samples | drawn | frame ms | cpu/uv | draw | readback | png | "
+      "PSNR mirror dB | PSNR frame dB | PSNR mirror vs one ray dB | PSNR distant dB | max abs | dir. error texels |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
       out, [&](const CsvRow* r) {
         const double bound = r->get_double("max_direction_error");
         out << "| " << r->get("width") << "x" << r->get("height") << " | " << r->get("mode") << " | "
             << (r->get("box") == "1" ? "on" : "off") << " | " << r->get("triangles") << " | "
-            << (bound > 0 ? fmt(bound) : "–") << " | "
+            << (bound > 0 ? fmt(bound) : "–") << " | " << samples_text(*r) << " | "
             << (r->get("uv_triangles_out").empty() ? "–" : r->get("uv_triangles_out")) << " | "
             << fmt(r->get_double("frame_ms")) << " | " << fmt(r->get_double("cpu_uv_ms")) << " | "
             << fmt(r->get_double("draw_ms")) << " | " << fmt(r->get_double("readback_ms")) << " | "
             << fmt(r->get_double("encode_ms")) << " | " << fmt(r->get_double("psnr_db"), "%.2f") << " | "
-            << fmt(r->get_double("psnr_distant_db"), "%.2f") << " | " << r->get("max_abs") << " | "
+            << fmt(r->get_double("psnr_frame_db"), "%.2f") << " | " << fmt(r->get_double("psnr_one_ray_db"), "%.2f")
+            << " | " << fmt(r->get_double("psnr_distant_db"), "%.2f") << " | " << r->get("max_abs") << " | "
             << fmt(r->get_double("dir_mean_texels")) << (r->get("dir_kind").empty() ? "" : " " + r->get("dir_kind"))
             << " |\n";
       });

@@ -5,9 +5,10 @@
 //   envmap-bench --full             the README's figures
 //   envmap-bench --smoke --no-daemon --no-plot   a few seconds: the CTest
 //
-// Writes <out-dir>/envmap_bench_<setting>.csv and, unless --no-plot, the Pareto plot next to it
-// (bench/plot_pareto.py, matplotlib). The markdown summary and the targets go to stdout, progress and
-// errors to stderr. Exit codes: 0 success, 1 a measurement failed, 2 bad usage.
+// Writes <out-dir>/envmap_bench_<setting>.csv, the markdown report next to it (.md: its provenance,
+// the tables and the targets; also printed to stdout) and, unless --no-plot, the Pareto plot
+// (bench/plot_pareto.py, matplotlib). Progress and errors go to stderr. Exit codes: 0 success, 1 a
+// measurement failed, 2 bad usage.
 // CLI11 2.1 inlines std::string moves that GCC 12's -Wnull-dereference misreads at -O2 (a false
 // positive inside the library headers); the pragma covers only what is parsed here.
 #pragma GCC diagnostic push
@@ -17,6 +18,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -25,6 +27,8 @@
 #include "bench_csv.h"
 #include "bench_grid.h"
 #include "bench_measure.h"
+#include "bench_preset_report.h"
+#include "bench_provenance.h"
 #include "bench_readback.h"
 #include "bench_refresh.h"
 #include "bench_report.h"
@@ -34,6 +38,9 @@
 
 #ifndef ENVMAPD_BINARY
 #define ENVMAPD_BINARY "envmapd"
+#endif
+#ifndef ENVMAP_SOURCE_DIR
+#define ENVMAP_SOURCE_DIR "."
 #endif
 #ifndef ENVMAP_BENCH_PLOT_SCRIPT
 #define ENVMAP_BENCH_PLOT_SCRIPT "bench/plot_pareto.py"
@@ -66,6 +73,8 @@ int main(int argc, char** argv) {
   app.add_option("--out-dir", out_dir, "where the CSV and the plot go")->capture_default_str();
   std::string csv_path;
   app.add_option("--csv", csv_path, "CSV path (default <out-dir>/envmap_bench_<setting>.csv)");
+  std::string md_path;
+  app.add_option("--markdown", md_path, "markdown report path (default: the CSV's, ending .md)");
   std::string plot_path;
   app.add_option("--plot", plot_path, "plot path (default <out-dir>/envmap_bench_<setting>.png)");
   bool no_plot = false, no_daemon = false, no_cull = false, no_uvgen = false, no_refresh = false;
@@ -122,13 +131,15 @@ int main(int argc, char** argv) {
   run.cull_backfaces = !no_cull;
 
   if (csv_path.empty()) csv_path = out_dir + "/envmap_bench_" + setting + ".csv";
+  if (md_path.empty()) md_path = std::filesystem::path(csv_path).replace_extension(".md").string();
   if (plot_path.empty()) plot_path = out_dir + "/envmap_bench_" + setting + ".png";
   std::error_code ec;
-  for (const std::string& p : {csv_path, plot_path}) {
+  for (const std::string& p : {csv_path, md_path, plot_path}) {
     const std::filesystem::path parent = std::filesystem::path(p).parent_path();
     if (!parent.empty()) std::filesystem::create_directories(parent, ec);
   }
 
+  Provenance provenance = collect_provenance(argc, argv, ENVMAP_SOURCE_DIR);
   const Clock::time_point start = Clock::now();
   std::vector<CsvRow> rows;
   auto fail = [&](const char* what, const envmap::Error& e) {
@@ -136,7 +147,8 @@ int main(int argc, char** argv) {
     (void)write_csv(csv_path, rows);  // what was measured so far
     return 1;
   };
-  if (envmap::Status s = run_render_grid(run, rows, std::cerr); !s) return fail("render grid", s.error());
+  if (envmap::Status s = run_render_grid(run, rows, std::cerr, provenance.gl_renderer); !s)
+    return fail("render grid", s.error());
   if (envmap::Status s = run_uvgen(run, rows, std::cerr); !s) return fail("uv generation", s.error());
   if (envmap::Status s = run_serve(run, rows, std::cerr); !s) return fail("serving", s.error());
   if (envmap::Status s = run_skips(run, rows, std::cerr); !s) return fail("skipped work", s.error());
@@ -154,23 +166,36 @@ int main(int argc, char** argv) {
   }
   if (envmap::Status s = write_csv(csv_path, rows); !s) return fail("csv", s.error());
 
-  std::cout << "# envmap-bench --" << setting << "\n\n";
-  print_summary(rows, std::cout);
-  std::cout << "## Skipped work (off and on side by side in this run)\n\n";
-  print_skips(rows, std::cout);
-  std::cout << "## Targets (measured side by side in this run)\n\n";
-  print_targets(compute_targets(rows), std::cout);
-  if (!no_readback) std::cout << "\n" << readback_table.str();
-  std::cout << "\nCSV: " << csv_path << "\n";
+  std::ostringstream md;
+  md << "# envmap-bench --" << setting << "\n\n";
+  print_provenance(provenance, md);
+  print_summary(rows, md);
+  print_presets(rows, md);
+  print_preset_cost(rows, md);
+  print_atlas_vs_cubemap(rows, md);
+  md << "## Skipped work (off and on side by side in this run)\n\n";
+  print_skips(rows, md);
+  md << "## Targets (measured side by side in this run)\n\n";
+  print_targets(compute_targets(rows), md);
+  if (!no_readback) md << "\n" << readback_table.str();
+  md << "\nCSV: " << csv_path << "\n";
   if (!no_refresh) {
     const RefreshOptions refresh{
         .backend = run.backend, .setting = setting, .repetitions = std::max(3, run.grid.repetitions)};
     const std::string refresh_csv =
         (std::filesystem::path(csv_path).parent_path() / ("refresh_" + setting + ".csv")).string();
-    std::cout << "\n";
-    if (envmap::Status s = run_refresh(refresh, refresh_csv, std::cout, std::cerr); !s)
-      return fail("refresh", s.error());
+    md << "\n";
+    if (envmap::Status s = run_refresh(refresh, refresh_csv, md, std::cerr); !s) return fail("refresh", s.error());
   }
+  {
+    std::ofstream f(md_path, std::ios::trunc);
+    f << md.str();
+    if (!f.flush()) {
+      std::cerr << "envmap-bench: cannot write " << md_path << "\n";
+      return 1;
+    }
+  }
+  std::cout << md.str() << "markdown: " << md_path << "\n";
   if (!no_plot) {
     const std::string cmd = shell_quote(python) + " " + shell_quote(plot_script) + " " + shell_quote(csv_path) + " " +
                             shell_quote(plot_path);

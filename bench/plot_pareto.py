@@ -4,15 +4,18 @@
     python3 bench/plot_pareto.py out/bench/envmap_bench_full.csv out/bench/envmap_bench_full.png [--size 512x512]
 
 Three panels for one resolution (default: the largest in the CSV with every mode):
-  PSNR against the real-room reference (box projection on and off; higher is better),
-  PSNR against the distant-environment reference (box off: interpolation error alone),
+  PSNR over the mirror against the converged reference (the ray tracer at 8x8 rays per pixel, the
+  real room; box projection on and off; higher is better),
+  PSNR against its distant-environment twin (box off: interpolation error alone),
   mean direction error in texels (log; lower is better; the atlas modes and cubemap-vertex).
 Each curve is one mode and box setting, its points the sphere tessellations (labelled with the
 triangle count at the ends); the refined series (atlas-proj-refined: atlas-proj with
 max_direction_error) is one curve per tessellation and box setting, its points the bounds (labelled
 T = texels at the ends), so it can be read beside cubemap-pixel and plain atlas-proj. The black step
 line is the Pareto front over all points of the panel.
-The ray tracer (ground truth) is drawn as a vertical line at its own time.
+The quality presets (rows with a `quality`: fast, balanced, reference, on the daemon's default sphere)
+are one dotted line of stars per mode, fast to reference. The ray tracer is drawn as vertical lines
+at its own time: one ray per pixel, and the reference.
 """
 import argparse
 import csv
@@ -71,16 +74,18 @@ def main():
     else:
         w, h = sizes[-1]
     rows = [r for r in rows if int(r["width"]) == w and int(r["height"]) == h]
+    presets = [r for r in rows if r.get("quality")]
+    rows = [r for r in rows if not r.get("quality")]
     setting = rows[0]["setting"]
     backend = next((r["backend"] for r in rows if r["backend"] not in ("", "cpu")), "")
 
     panels = [
-        ("psnr_db", "PSNR vs real-room reference (dB)", True, (0, 1), False),
-        ("psnr_distant_db", "PSNR vs distant-environment reference (dB), box off", True, (0,), False),
+        ("psnr_db", "PSNR over the mirror vs the converged reference (dB)", True, (0, 1), False),
+        ("psnr_distant_db", "PSNR vs the distant-environment reference (dB), box off", True, (0,), False),
         ("dir_mean_texels", "mean direction error (texels)", False, (0, 1), True),
     ]
     fig, axes = plt.subplots(1, 3, figsize=(18, 6))
-    ray = next((r for r in rows if r["mode"] == "raytrace"), None)
+    traces = sorted((r for r in rows if r["mode"] == "raytrace"), key=lambda r: num(r, "samples"))
     for ax, (col, label, higher, boxes, logy) in zip(axes, panels):
         allpts = []
         for mode in MODES:
@@ -115,12 +120,29 @@ def main():
                 for t, e, bound in (pts[0], pts[-1]):
                     ax.annotate(f"T={bound:g}", (t, e), textcoords="offset points", xytext=(4, -10), fontsize=7,
                                 color=colour)
+        if col != "psnr_distant_db":  # the presets take box projection: not an interpolation-only figure
+            for mode in MODES:
+                order = {"fast": 0, "balanced": 1, "reference": 2}
+                cells = sorted((r for r in presets if r["mode"] == mode), key=lambda r: order.get(r["quality"], 3))
+                pts = [(num(r, "frame_ms"), num(r, col), r["quality"]) for r in cells]
+                pts = [p for p in pts if not math.isnan(p[1]) and not math.isinf(p[1])]
+                if not pts:
+                    continue
+                allpts += [(t, e) for t, e, _ in pts]
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="*", markersize=10, linestyle=":",
+                        color=COLOURS[mode], label=mode + " presets")
+                for t, e, q in pts:
+                    ax.annotate(q, (t, e), textcoords="offset points", xytext=(4, -10), fontsize=7,
+                                color=COLOURS[mode])
         front = pareto(allpts, higher)
         if front:
             ax.step([p[0] for p in front], [p[1] for p in front], where="post", color="black", linewidth=1,
                     alpha=0.6, label="Pareto front")
-        if ray is not None and not math.isnan(num(ray, "frame_ms")):
-            ax.axvline(num(ray, "frame_ms"), color="grey", linestyle=":", label="raytrace (reference) time")
+        for ray in traces:
+            if not math.isnan(num(ray, "frame_ms")):
+                n = ray.get("samples") or "1"
+                ax.axvline(num(ray, "frame_ms"), color="grey", linestyle=":" if n == "1" else "-.",
+                           label=f"raytrace {n}x{n} time" + (" (the reference)" if n != "1" else ""))
         ax.set_xscale("log")
         if logy:
             ax.set_yscale("log")

@@ -1,5 +1,7 @@
 // envmap-bench --smoke: the tool runs, and its CSV has the documented columns and finite values, the
-// refined series included (its bound in max_direction_error, more triangles drawn than plain atlas-proj).
+// refined series included (its bound in max_direction_error, more triangles drawn than plain atlas-proj)
+// and the preset series (every GL mode x preset, with the preset's knobs); its markdown starts with the
+// provenance and carries the cost target and the atlas-proj / cubemap-pixel comparison.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -57,11 +59,12 @@ std::string out_dir() {
   return dir.string();
 }
 
-// Both smoke tests run envmap-bench the same way and differ only in its options: `args`, its report
-// into dir/smoke.md and its log into dir/smoke.log (named when it fails).
+// Both smoke tests run envmap-bench the same way and differ only in its options: `args`, its stdout
+// into dir/smoke.out and its log into dir/smoke.log (named when it fails). The markdown report is
+// the file it writes next to the CSV.
 void run_bench(const std::string& dir, const std::string& args) {
   const std::string cmd =
-      std::string(ENVMAP_BENCH_BINARY) + " " + args + " > '" + dir + "/smoke.md' 2> '" + dir + "/smoke.log'";
+      std::string(ENVMAP_BENCH_BINARY) + " " + args + " > '" + dir + "/smoke.out' 2> '" + dir + "/smoke.log'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << dir << "/smoke.log";
 }
 
@@ -112,7 +115,11 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
                                             "rtt_ms",
                                             "handover_ms",
                                             "max_direction_error",
-                                            "uv_triangles_out"};
+                                            "uv_triangles_out",
+                                            "quality",
+                                            "samples",
+                                            "psnr_frame_db",
+                                            "psnr_one_ray_db"};
   CsvFile f;
   ASSERT_NO_FATAL_FAILURE(open_csv(csv, columns, f));
   std::string line;
@@ -122,6 +129,8 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
   std::map<std::string, double> refined_drawn, plain_drawn;  // "triangles box" -> uv_triangles_out
   int uvgen_rows = 0;
   std::set<std::string> readback_ways;
+  std::set<std::string> presets_seen;  // "mode preset"
+  int raytrace_rows = 0;
   while (std::getline(f.in, line)) {
     const std::vector<std::string> row = split(line);
     ASSERT_EQ(row.size(), f.header.size()) << line;
@@ -132,16 +141,36 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
       if (!at(c).empty()) {
         EXPECT_TRUE(finite_number(at(c))) << c << " = " << at(c) << " in " << line;
       }
+    if (at("kind") == "render" && !at("quality").empty()) {
+      // The preset series: the preset's knobs in the row, and every error against the reference finite.
+      presets_seen.insert(at("mode") + " " + at("quality"));
+      const std::string q = at("quality");
+      EXPECT_EQ(at("samples"), q == "fast" ? "1" : q == "balanced" ? "2" : "4") << line;
+      const bool uv_mode = at("mode") == "atlas" || at("mode") == "atlas-proj";
+      const double bound = std::strtod(at("max_direction_error").c_str(), nullptr);
+      EXPECT_EQ(bound > 0.0, uv_mode && q != "fast") << line;
+      const bool has_box = at("mode") != "spheremap";
+      EXPECT_EQ(at("box"), has_box && q != "fast" ? "1" : "0") << line;
+      for (const char* c : {"frame_ms", "cpu_uv_ms", "draw_ms", "readback_ms", "psnr_db", "psnr_frame_db",
+                            "psnr_one_ray_db", "psnr_distant_db"})
+        EXPECT_TRUE(finite_number(at(c))) << c << " in " << line;
+      if (uv_mode) EXPECT_TRUE(finite_number(at("dir_mean_texels"))) << line;
+      continue;
+    }
     if (at("kind") == "render") {
       modes_seen.insert(at("mode") + (at("box") == "1" ? "+box" : ""));
       EXPECT_TRUE(finite_number(at("frame_ms"))) << line;
       EXPECT_GT(std::strtod(at("frame_ms").c_str(), nullptr), 0.0) << line;
       if (at("mode") == "raytrace") {
+        ++raytrace_rows;
         EXPECT_TRUE(finite_number(at("psnr_distant_db"))) << line;
+        // The one-ray trace is measured against the reference; the reference is not against itself.
+        EXPECT_EQ(finite_number(at("psnr_db")), at("samples") == "1") << line;
         continue;
       }
-      for (const char* c :
-           {"cpu_uv_ms", "draw_ms", "readback_ms", "encode_ms", "psnr_db", "max_abs", "psnr_distant_db"})
+      EXPECT_EQ(at("samples"), "1") << line;
+      for (const char* c : {"cpu_uv_ms", "draw_ms", "readback_ms", "encode_ms", "psnr_db", "max_abs", "psnr_frame_db",
+                            "psnr_one_ray_db", "psnr_distant_db"})
         EXPECT_TRUE(finite_number(at(c))) << c << " in " << line;
       if (at("mode") == "atlas" || at("mode") == "atlas-proj" || at("mode") == "cubemap-vertex") {
         EXPECT_TRUE(finite_number(at("dir_mean_texels"))) << line;
@@ -189,11 +218,20 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
     ASSERT_TRUE(plain_drawn.count(cell)) << "no plain atlas-proj row for " << cell;
     EXPECT_GT(drawn, plain_drawn[cell]) << cell;
   }
-  // Its target line is in the report.
+  EXPECT_EQ(raytrace_rows, 2);  // one ray, and the reference
+  for (const char* m : {"atlas", "atlas-proj", "cubemap-vertex", "cubemap-pixel", "spheremap"})
+    for (const char* q : {"fast", "balanced", "reference"})
+      EXPECT_TRUE(presets_seen.count(std::string(m) + " " + q)) << "no preset row for " << m << " " << q;
+  // The report next to the CSV: its provenance first, then the targets and the comparisons.
   std::ifstream md(dir + "/smoke.md");
   std::string report, md_line;
   while (std::getline(md, md_line)) report += md_line + "\n";
-  EXPECT_NE(report.find("(1b) refined atlas-proj / cubemap-pixel time at equal PSNR"), std::string::npos);
+  EXPECT_EQ(report.rfind("# envmap-bench --smoke\n\n- command: `", 0), 0u) << report.substr(0, 200);
+  for (const char* text :
+       {"- date: ", "- commit: ", "- CPU: ", "- GL renderer: ",
+        "(1b) refined atlas-proj / cubemap-pixel time at equal PSNR", "(6) balanced / fast frame time, atlas-proj",
+        "## Quality presets", "## Refined, supersampled atlas-proj against cubemap-pixel at equal error"})
+    EXPECT_NE(report.find(text), std::string::npos) << text;
   EXPECT_EQ(uvgen_rows, 4);  // box off and on, one thread and one per hardware thread
   EXPECT_EQ(readback_ways, (std::set<std::string>{"direct", "pixel-buffer", "pixel-buffer-overlapped"}));
 }
