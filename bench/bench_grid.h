@@ -39,9 +39,9 @@ struct GridSettings {
   std::vector<size_t> refine_triangles;
   std::vector<float> refine_bounds;
   // The reference every image error is measured against: the ray tracer at this many rays per pixel
-  // along each axis (TraceOptions::samples_per_axis), traced once per size. 8 x 8 is converged (it
-  // differs from 4 x 4 by under 0.3 dB, docs/accuracy.md); smoke takes 4 x 4 to stay within seconds
-  // under the sanitizers.
+  // along each axis (TraceOptions::samples_per_axis), traced once per size. 8 x 8 is converged
+  // (envmap-render's kConvergedReferenceSamples: 4 x 4 and 8 x 8 give every mode's PSNR within
+  // 0.3 dB); smoke takes 4 x 4 to stay within seconds under the sanitizers.
   int reference_samples = 8;
   // The preset series: every GL mode x quality preset (gl::quality_knobs) on the daemon's default
   // sphere (SceneConfig::sphere_triangles) at these sizes; fast and balanced interleaved frame by
