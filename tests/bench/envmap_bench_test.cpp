@@ -154,7 +154,9 @@ TEST(EnvmapBench, SmokeWritesCompleteFiniteCsv) {
       for (const char* c : {"frame_ms", "cpu_uv_ms", "draw_ms", "readback_ms", "psnr_db", "psnr_frame_db",
                             "psnr_one_ray_db", "psnr_distant_db"})
         EXPECT_TRUE(finite_number(at(c))) << c << " in " << line;
-      if (uv_mode) EXPECT_TRUE(finite_number(at("dir_mean_texels"))) << line;
+      if (uv_mode) {
+        EXPECT_TRUE(finite_number(at("dir_mean_texels"))) << line;
+      }
       continue;
     }
     if (at("kind") == "render") {
