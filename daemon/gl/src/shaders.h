@@ -92,16 +92,25 @@ void main() { gl_FragColor = vec4(texture2DProj(u_atlas, v_uvq).rgb, 1.0); }
 // The supersampled frame's resolve: each output pixel is the mean of the N x N samples of the
 // N-times larger target that cover it (a box filter, as the ray tracer's supersampled reference
 // averages its N x N rays). The samples are read at their texel centres with nearest filtering, so
-// every one is taken exactly once. N is set per program (#define N, kResolveSampleDefines).
+// every one is taken exactly once. N is set per program (#define N, kResolveSampleDefines). The
+// output pixel comes from a highp varying, not gl_FragCoord: GLSL ES 1.00 declares gl_FragCoord
+// mediump, and where a driver keeps it so (llvmpipe does) the texel centres (k + 0.5) past 1024
+// lose their half, so a target wider or taller than that resolved the wrong samples (at 1920x1080,
+// 2x2 read lower than one sample per pixel).
 inline constexpr const char* kResolveVertex = R"(
 attribute vec3 a_position;
-void main() { gl_Position = vec4(a_position.xy, 0.0, 1.0); }
+varying vec2 v_ndc;
+void main() {
+  v_ndc = a_position.xy;
+  gl_Position = vec4(a_position.xy, 0.0, 1.0);
+}
 )";
 inline constexpr const char* kResolveFragment = R"(
 uniform sampler2D u_samples;
 uniform vec2 u_texel;  // 1 / the supersampled target's size
+varying vec2 v_ndc;
 void main() {
-  vec2 first = floor(gl_FragCoord.xy) * float(N) + 0.5;
+  vec2 first = floor((v_ndc * 0.5 + 0.5) / (u_texel * float(N))) * float(N) + 0.5;
   vec3 sum = vec3(0.0);
   for (int j = 0; j < N; ++j)
     for (int i = 0; i < N; ++i) sum += texture2D(u_samples, (first + vec2(float(i), float(j))) * u_texel).rgb;
