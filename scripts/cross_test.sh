@@ -17,8 +17,9 @@
 # ccache) and recompiles only the suites' changed sources. The root is re-provisioned when
 # debian/control or the package list below changes. The arm64 programs run through qemu named explicitly (the CMake
 # emulator, debian/rules' help2man wrapper), so the host needs no binfmt_misc registration. Needs root,
-# debootstrap, systemd-container and the Debian mirror (ENVMAP_DEBIAN_MIRROR, default deb.debian.org,
-# what this project's machines use in /etc/apt/sources.list.d).
+# debootstrap, systemd-container and a Debian mirror: the one the host's apt installs bookworm and
+# bookworm-security from (scripts/debian_mirror.py reads /etc/apt's sources, both formats), or
+# ENVMAP_DEBIAN_MIRROR and ENVMAP_DEBIAN_SECURITY_MIRROR.
 set -euo pipefail
 arch=${1:?usage: cross_test.sh ARCH WORK_DIR}
 work=$(realpath -m "${2:?usage: cross_test.sh ARCH WORK_DIR}")
@@ -27,8 +28,8 @@ case "$arch" in
   arm64) triplet=aarch64-linux-gnu qemu=qemu-aarch64-static ;;
   *) echo "cross_test.sh: only arm64 is supported (asked for '$arch')" >&2; exit 2 ;;
 esac
-mirror=${ENVMAP_DEBIAN_MIRROR:-http://deb.debian.org/debian}
-security=${ENVMAP_DEBIAN_SECURITY_MIRROR:-http://deb.debian.org/debian-security}
+mirror=${ENVMAP_DEBIAN_MIRROR:-$(python3 "$repo/scripts/debian_mirror.py" bookworm)}
+security=${ENVMAP_DEBIAN_SECURITY_MIRROR:-$(python3 "$repo/scripts/debian_mirror.py" bookworm-security)}
 jobs=${JOBS:-$(nproc)}
 root=$work/root
 mkdir -p "$work/archives" "$work/ccache" "$work/build"
@@ -119,10 +120,16 @@ for deb in "$work/deb"/*.deb; do
 done
 # The programs are AArch64 (dpkg-deb -x, then the root's cross readelf).
 rm -rf "$work/build/unpacked" && mkdir -p "$work/build/unpacked"
-for p in envmapd envmapd-tools libenvmapd-client0.4; do
-  dpkg-deb -x "$(ls "$work/deb/${p}"_*_"$arch".deb)" "$work/build/unpacked"
+# The client library's package and soname follow the version (libenvmapd-client0.4, .so.0.4 while
+# the major version is 0): read from the packages, not written here.
+for deb in "$work/deb"/envmapd_*_"$arch".deb "$work/deb"/envmapd-tools_*_"$arch".deb \
+  "$work/deb"/libenvmapd-client[0-9]*_"$arch".deb; do
+  [ -f "$deb" ] || fail "no package matches $deb"
+  dpkg-deb -x "$deb" "$work/build/unpacked"
 done
-for f in usr/bin/envmapd usr/bin/envmap-render usr/bin/envmapctl usr/lib/$triplet/libenvmapd-client.so.0; do
+soname=$(cd "$work/build/unpacked/usr/lib/$triplet" && ls libenvmapd-client.so.* | awk '{ print length, $0 }' | sort -n | head -1 | cut -d' ' -f2)
+[ -n "$soname" ] || fail "no libenvmapd-client.so.* in the client library's package"
+for f in usr/bin/envmapd usr/bin/envmap-render usr/bin/envmapctl "usr/lib/$triplet/$soname"; do
   machine=$(inside "$triplet-readelf" -h "/build/unpacked/$f" | sed -n 's/^ *Machine: *//p')
   echo "$f: $machine"
   [ "$machine" = AArch64 ] || fail "$f is '$machine', not AArch64"

@@ -11,7 +11,15 @@
 #include <string>
 #include <thread>
 
+#include <cstring>
+#include <random>
+
+#include <glm/geometric.hpp>
+
 #include "daemon_fixture.h"
+#include "geometry/mesh_builtin.h"
+#include "geometry/uv_generator.h"
+#include "geometry/uv_watertight.h"
 
 namespace envmap::server {
 namespace {
@@ -133,6 +141,48 @@ p::UploadMesh triangle() {
                        .indices = {0, 1, 2}};
 }
 
+TEST_F(Resources, AMeshOfJaggedNormalsGetsTheBufferTheBudgetCanHold) {
+  // A closed 960-triangle sphere whose normals are random unit vectors (a scan with broken normals):
+  // its buffer is many times the smooth-mesh estimate, far below the budget. It is served, whole.
+  Result<Mesh> sphere = make_uv_sphere({.rings = 16, .segments = 32});
+  ASSERT_TRUE(sphere);
+  std::mt19937 rng(28);
+  std::normal_distribution<float> g;
+  p::UploadMesh up;
+  for (size_t v = 0; v < sphere->vertex_count(); ++v) {
+    const glm::vec3 x = sphere->positions[v];
+    glm::vec3 n(g(rng), g(rng), g(rng));
+    n = glm::normalize(n);
+    up.positions.push_back({x.x, x.y, x.z});
+    up.normals.push_back({n.x, n.y, n.z});
+  }
+  up.indices = sphere->indices;
+  ASSERT_EQ(up.indices.size(), 3u * 960u);
+  TestClient c = client();
+  ASSERT_TRUE(c.send(up, 2));
+  std::optional<p::MeshUploaded> id = c.expect<p::MeshUploaded>(2);
+  ASSERT_TRUE(id) << daemon_.log_text();
+  ASSERT_TRUE(c.send(p::SelectScene{.object = id->mesh, .room = p::RoomKind::None, .room_half_size = 0.0f}, 3));
+  ASSERT_TRUE(c.expect<p::Ack>(3)) << daemon_.log_text();
+  ASSERT_TRUE(c.send(p::GetUvs{.cull_backfaces = false, .face_size = 64, .gutter = 2}, 4));
+  std::optional<Received> r = c.receive(20000ms);
+  ASSERT_TRUE(r && r->reply) << daemon_.log_text();
+  if (auto* e = std::get_if<p::ErrorReply>(&*r->reply)) FAIL() << e->message;
+  auto* uv = std::get_if<p::UvBufferReply>(&*r->reply);
+  ASSERT_TRUE(uv);
+  const size_t estimate = estimate_uv_buffer(*sphere, UvOptions{}).vertices;
+  EXPECT_GT(uv->vertices.size(), 4 * estimate) << "past the estimate's caps";
+  UvBuffer b;
+  b.layout.face_size = 64;
+  b.vertices.resize(uv->vertices.size());
+  std::memcpy(b.vertices.data(), uv->vertices.data(), b.vertices.size() * sizeof(UvVertex));
+  b.indices = uv->indices;
+  for (size_t f = 0; f < 6; ++f) b.faces[f] = FaceRange{uv->faces[f].first_index, uv->faces[f].index_count};
+  const WatertightReport w = check_watertight(b);
+  EXPECT_TRUE(w.watertight()) << w.summary();
+  EXPECT_TRUE(pings(c, 5));
+}
+
 TEST_F(Resources, MeshesBelongToTheConnectionThatUploadedThem) {
   std::optional<p::MeshId> id;
   TestClient other = client();
@@ -212,31 +262,35 @@ TEST_F(Resources, AVersion1ClientReleasesAFrameByReadingIt) {
   }
 }
 
+// What shows the trace runs off the event loop is the order of the answers, not their speed (the
+// suites share the machine): five pings answered one after the other while the trace is still running,
+// which its answer proves: superseded by the newer pose sent after them, not a frame.
 TEST_F(Resources, PingsAreAnsweredDuringALongTraceAndItStopsOnANewerPose) {
   TestClient tracer = client();
   TestClient pinger = client();
   ASSERT_TRUE(tracer.send(p::Render{.width = 2048, .height = 2048, .mode = p::RenderMode::Raytrace}, 2));
   std::this_thread::sleep_for(100ms);
-  for (uint64_t id = 10; id < 15; ++id) {
-    const auto t0 = std::chrono::steady_clock::now();
-    ASSERT_TRUE(pings(pinger, id));
-    EXPECT_LT(std::chrono::steady_clock::now() - t0, 1s) << "the trace runs off the event loop";
-  }
+  for (uint64_t id = 10; id < 15; ++id) ASSERT_TRUE(pings(pinger, id)) << "ping " << id << " during the trace";
   ASSERT_TRUE(tracer.send(p::Render{.width = 16, .height = 16, .mode = p::RenderMode::Raytrace}, 3));
-  std::optional<p::ErrorReply> e = expect_error(tracer, 2, 5000ms);
-  ASSERT_TRUE(e) << "the long trace is stopped by the newer pose";
+  std::optional<p::ErrorReply> e = expect_error(tracer, 2, 60000ms);
+  ASSERT_TRUE(e) << "the long trace, still running after the pings, is stopped by the newer pose";
   EXPECT_EQ(e->code, p::ErrorCode::Superseded);
   EXPECT_TRUE(tracer.expect<p::RenderedFrame>(3));
 }
 
+// "Promptly" as an outcome, not a time: the running 2048² trace (the largest this fixture's 96 MiB
+// budget takes: a 4096² one is refused over_budget up front) is cancelled and answered shutting_down
+// (a daemon that let it finish would send its frame, or still be tracing when stop() gives up and
+// kills it: no exit status 0), and the daemon exits 0.
 TEST_F(Resources, SigtermDuringALongTraceExitsPromptly) {
   TestClient tracer = client();
   ASSERT_TRUE(tracer.send(
-      p::Render{.width = 4096, .height = 4096, .mode = p::RenderMode::Raytrace, .format = p::ImageFormat::Png}, 2));
+      p::Render{.width = 2048, .height = 2048, .mode = p::RenderMode::Raytrace, .format = p::ImageFormat::Png}, 2));
   std::this_thread::sleep_for(300ms);
-  const auto t0 = std::chrono::steady_clock::now();
-  EXPECT_EQ(daemon_.stop(SIGTERM, 5000ms), std::optional<int>(0)) << daemon_.log_text();
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 3s);
+  EXPECT_EQ(daemon_.stop(SIGTERM, 30000ms), std::optional<int>(0)) << daemon_.log_text();
+  std::optional<p::ErrorReply> e = expect_error(tracer, 2, 5000ms);
+  ASSERT_TRUE(e) << "the trace's request is answered before the close";
+  EXPECT_EQ(e->code, p::ErrorCode::ShuttingDown) << e->message;
 }
 
 TEST_F(Resources, ARawInlineFrameCountsItsPaddingAndAnOversizeOneIsAnError) {

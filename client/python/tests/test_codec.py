@@ -14,7 +14,7 @@ import envmapd_client as ec
 def test_hello_matches_spec_example(examples):
     # The example's client speaks only version 1; by default this module offers 1..2.
     assert ec.encode_hello(1, "envmapctl", 1, 1) == examples["hello"]
-    assert struct.unpack("<2I", ec.encode_hello(1, "envmapctl")[24:32]) == (1, 3)
+    assert struct.unpack("<2I", ec.encode_hello(1, "envmapctl")[24:32]) == (1, 4)
 
 
 def test_render_matches_spec_example(examples):
@@ -23,6 +23,14 @@ def test_render_matches_spec_example(examples):
     assert ec.encode_render(2, r) == examples["render"]
     r.quality = ec.RenderQuality.refined(0.25, texture_filter=ec.TextureFilter.TRILINEAR)
     assert ec.encode_render(6, r) == examples["render_v3"]
+
+
+def test_get_uvs_and_upload_mesh_match_spec_examples(examples):
+    # SPEC.md §9.7's bytes, written by hand: checked here and by the C++ codec (spec_example_test).
+    g = ec.GetUvs(eye=(0, 0, 3), cull_backfaces=True, uv_kind=ec.UvKind.PROJECTIVE,
+                  atlas_layout=ec.AtlasLayout.GRID_3X2, face_size=64, gutter=2)
+    assert ec.encode_get_uvs(7, g) == examples["get_uvs"]
+    assert ec.encode_upload_mesh(8, [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 0, 1)] * 3, [0, 1, 2]) == examples["upload_mesh"]
 
 
 def test_hello_reply_example_decodes(examples):
@@ -93,7 +101,7 @@ def test_version_2_codes_and_types():
     assert ec.DaemonError(46, 0x000C, "x", 1).code_name == "not_owner"
     assert (ec.MessageType.RELEASE_FRAME, ec.MessageType.GET_RESOURCES, ec.MessageType.KEEP_MESH) == (0xA, 0xB, 0xC)
     assert ec.MessageType.RESOURCES == 0x800B
-    assert (ec.MIN_PROTOCOL_VERSION, ec.MAX_PROTOCOL_VERSION) == (1, 3)
+    assert (ec.MIN_PROTOCOL_VERSION, ec.MAX_PROTOCOL_VERSION) == (1, 4)
 
 
 def test_frame_example_decodes(examples):
