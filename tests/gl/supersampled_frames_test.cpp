@@ -83,6 +83,14 @@ TEST_P(SupersampledFrames, AreTheLargerFrameBoxFilteredInEveryMode) {
   }
 }
 
+// Past 1024 pixels a mediump position loses the half-pixel that picks a sample: a 1080p frame at 2x2
+// is the 3840x2160 frame box-filtered too.
+TEST_P(SupersampledFrames, AreTheLargerFrameBoxFilteredAtFullHd) {
+  const Image resolved = render(small_pose(1920, 1080), RenderMode::AtlasProj, 2);
+  const Image big = render(small_pose(3840, 2160), RenderMode::AtlasProj, 1);
+  EXPECT_LE(max_difference(resolved, box_filter(big, 2)), 1);
+}
+
 TEST_P(SupersampledFrames, ComeCloserToTheSupersampledTrace) {
   // The default scene's room and sphere, against the ray tracer at 4 x 4 rays per pixel; box
   // projection on, so that what is left is sampling, not parallax.
@@ -109,7 +117,7 @@ TEST_P(SupersampledFrames, ComeCloserToTheSupersampledTrace) {
     psnr[n] = e->psnr_db;
     std::printf("%dx%d: %.2f dB\n", n, n, e->psnr_db);
   }
-  // Measured, llvmpipe and OSMesa alike: 1x1 PSNR1 dB, 2x2 33.75, 4x4 34.93 over the whole frame of
+  // Measured, llvmpipe and OSMesa alike: 1x1 28.51 dB, 2x2 33.75, 4x4 34.93 over the whole frame of
   // faces of 64 texels (the rest is the faces' own resolution).
   EXPECT_GT(psnr[2], psnr[1] + 3.0) << psnr[1] << " -> " << psnr[2];
   EXPECT_GT(psnr[4], psnr[2] + 0.8) << psnr[2] << " -> " << psnr[4];
