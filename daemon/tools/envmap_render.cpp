@@ -250,9 +250,41 @@ void print_uv_summary(std::ostream& out, const UvSummary& summary, const UvSumma
 
 // ---- main ------------------------------------------------------------------------------------------
 
-int run(int argc, char** argv) {
-  const Pose default_pose;
+// Every option's value as the command line gave it (or its default), before the options that depend
+// on one another are combined (finish_options).
+struct Options {
   tools::RenderCommand command;  // its defaults are the tool's
+  std::string mode = "raytrace";
+  std::string size;  // "N" or "WxH"; empty: --width and --height
+  int width = Pose{}.width, height = Pose{}.height;
+  std::string eye = format_vec3(Pose{}.eye), target = format_vec3(Pose{}.target), up = format_vec3(Pose{}.up);
+  float fov = Pose{}.vfov_deg;
+  std::string layout_name = "3x2";
+  bool cull = false;
+  bool no_compare = false;
+  std::string quality{gl::quality_preset_name(gl::kDefaultQualityPreset)};
+  bool no_box = false;
+  std::vector<std::string> env_faces;
+  std::string env_image, env_layout = "auto", env_equirect;
+  float env_exposure = 0.0f;
+};
+
+int usage_error(const std::string& message) {
+  std::cerr << "envmap-render: " << message << "\nRun with --help for more information.\n";
+  return kExitUsage;
+}
+
+// Every option, its check and its help, bound to `o`.
+void declare_options(CLI::App& app, Options& o) {
+  tools::RenderCommand& command = o.command;
+  std::string &mode = o.mode, &size = o.size, &eye = o.eye, &target = o.target, &up = o.up;
+  int &width = o.width, &height = o.height;
+  float& fov = o.fov;
+  std::string &layout_name = o.layout_name, &quality = o.quality;
+  bool &cull = o.cull, &no_compare = o.no_compare, &no_box = o.no_box;
+  std::vector<std::string>& env_faces = o.env_faces;
+  std::string &env_image = o.env_image, &env_layout = o.env_layout, &env_equirect = o.env_equirect;
+  float& env_exposure = o.env_exposure;
 
   std::vector<std::string> mode_names;
   for (gl::RenderMode m : gl::kAllRenderModes) mode_names.emplace_back(gl::mode_name(m));
@@ -260,35 +292,11 @@ int run(int argc, char** argv) {
   for (std::string_view b : gl::backend_names()) backend_choices.emplace_back(b);
   const std::vector<std::string> layout_names = {"3x2", "6x1", "cross"};
 
-  std::string mode = "raytrace";
-  std::string size;
-  int width = default_pose.width, height = default_pose.height;
-  std::string eye = format_vec3(default_pose.eye), target = format_vec3(default_pose.target),
-              up = format_vec3(default_pose.up);
-  float fov = default_pose.vfov_deg;
-  std::string layout_name = "3x2";
-  bool cull = false;
-  bool no_compare = false;
-
-  CLI::App app{
-      "Renders the built-in scene (a box room with six textured walls around a mirror sphere) for a mode, pose\n"
-      "and size, prints its error against the ray-traced reference, and a summary of the UV buffer the CPU\n"
-      "generator makes for the same pose. Mode raytrace needs no GL.\n"
-      "Exit codes: 0 ok, 1 runtime failure, 2 bad usage.",
-      "envmap-render"};
-  app.set_version_flag("--version", "envmap-render " ENVMAPD_VERSION);
-  app.option_defaults()->always_capture_default();
-  app.failure_message([](const CLI::App* failed, const CLI::Error& e) {
-    return "envmap-render: " + CLI::FailureMessage::simple(failed, e);  // the error, then "Run with --help"
-  });
-  app.get_formatter()->column_width(34);
-
   app.add_option("--mode", mode, "Render mode")->check(CLI::IsMember(mode_names));
   app.add_option("--backend", command.backend, "GL context backend (GL modes only)")
       ->check(CLI::IsMember(backend_choices));
   std::vector<std::string> preset_names;
   for (gl::QualityPreset p : gl::kQualityPresets) preset_names.emplace_back(gl::quality_preset_name(p));
-  std::string quality(gl::quality_preset_name(gl::kDefaultQualityPreset));
   app.add_option("--quality", quality,
                  "Quality preset (gl/quality_preset.h): fast, balanced or reference; --samples,\n"
                  "--max-direction-error and --box/--no-box override its values")
@@ -297,7 +305,6 @@ int run(int argc, char** argv) {
       app.add_flag("--box", command.box_projection,
                    "Box projection (parallax correction) for the room: atlas, atlas-proj, cubemap-vertex,\n"
                    "cubemap-pixel; raytrace has real parallax anyway (default: the preset's)");
-  bool no_box = false;
   app.add_flag("--no-box", no_box, "No box projection, whatever the preset")->excludes(box_opt);
   app.add_option("--samples", command.samples_per_axis,
                  "GL modes: N x N samples per pixel, resolved by their mean (default: the preset's)")
@@ -343,8 +350,6 @@ int run(int argc, char** argv) {
       ->type_name("N")
       ->check(CLI::Range(1, kMaxSamplesPerAxis));
   // The environment: the built-in room's walls unless one of these names image files.
-  std::vector<std::string> env_faces;
-  std::string env_image, env_layout = "auto", env_equirect;
   CLI::Option* faces_opt =
       app.add_option("--env-faces", env_faces,
                      "Six face images (PNG, JPEG, Radiance .hdr, OpenEXR .exr), +X -X +Y -Y +Z -Z, in GL orientation")
@@ -363,23 +368,25 @@ int run(int argc, char** argv) {
       ->type_name("PATH")
       ->excludes(faces_opt)
       ->excludes(image_opt);
-  float env_exposure = 0.0f;
   app.add_option("--env-exposure", env_exposure,
                  "Exposure in stops for HDR environment files (.hdr, .exr): each linear value times 2^stops, then the "
                  "fitted ACES curve and sRGB (io/tone_map.h); 8-bit files are not tone-mapped")
       ->check(CLI::Range(io::kMinExposureStops, io::kMaxExposureStops));
+}
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);  // prints help, or the error and a hint to stderr
-    return code == 0 ? 0 : kExitUsage;
-  }
-
-  auto usage_error = [](const std::string& message) {
-    std::cerr << "envmap-render: " << message << "\nRun with --help for more information.\n";
-    return kExitUsage;
-  };
+// The options that depend on one another, combined into o.command: the size, the pose, the quality
+// preset's values for the knobs not set on their own, the environment. kExitUsage (said on stderr)
+// or 0.
+int finish_options(const CLI::App& app, Options& o) {
+  tools::RenderCommand& command = o.command;
+  std::string &mode = o.mode, &size = o.size, &eye = o.eye, &target = o.target, &up = o.up;
+  int &width = o.width, &height = o.height;
+  float& fov = o.fov;
+  std::string& quality = o.quality;
+  bool &no_compare = o.no_compare, &no_box = o.no_box;
+  std::vector<std::string>& env_faces = o.env_faces;
+  std::string &env_image = o.env_image, &env_layout = o.env_layout, &env_equirect = o.env_equirect;
+  float& env_exposure = o.env_exposure;
 
   // Values the validators have accepted; now the options that depend on one another.
   command.mode = mode;
@@ -436,13 +443,40 @@ int run(int argc, char** argv) {
     command.environment->tone.exposure_stops = env_exposure;
   else if (app.count("--env-exposure") > 0)
     return usage_error("--env-exposure needs --env-faces, --env-image or --env-equirect");
+  return 0;
+}
+
+int run(int argc, char** argv) {
+  Options o;
+  CLI::App app{
+      "Renders the built-in scene (a box room with six textured walls around a mirror sphere) for a mode, pose\n"
+      "and size, prints its error against the ray-traced reference, and a summary of the UV buffer the CPU\n"
+      "generator makes for the same pose. Mode raytrace needs no GL.\n"
+      "Exit codes: 0 ok, 1 runtime failure, 2 bad usage.",
+      "envmap-render"};
+  app.set_version_flag("--version", "envmap-render " ENVMAPD_VERSION);
+  app.option_defaults()->always_capture_default();
+  app.failure_message([](const CLI::App* failed, const CLI::Error& e) {
+    return "envmap-render: " + CLI::FailureMessage::simple(failed, e);  // the error, then "Run with --help"
+  });
+  app.get_formatter()->column_width(34);
+  declare_options(app, o);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help, or the error and a hint to stderr
+    return code == 0 ? 0 : kExitUsage;
+  }
+
+  if (int bad = finish_options(app, o); bad != 0) return bad;
+  tools::RenderCommand& command = o.command;
 
   UvSummaryOptions uv;
   uv.layout.face_size = command.face_size;
   uv.layout.gutter =
       command.mipmaps ? gl::mipmapped_gutter(command.face_size, command.gutter) : command.gutter;  // the GL atlas's
-  uv.layout.arrangement = parse_arrangement(layout_name).value();
-  uv.cull = cull;
+  uv.layout.arrangement = parse_arrangement(o.layout_name).value();
+  uv.cull = o.cull;
   uv.box = command.box_projection;
   uv.sphere_triangles = command.sphere_triangles;
   uv.max_direction_error = command.max_direction_error;
