@@ -135,12 +135,12 @@ void BM_UvGeneration(benchmark::State& state) {
 }
 
 // Error-bounded refinement against none, in one run: the daemon's configuration (culling,
-// clusters, SIMD) with max_direction_error = bound/100 texels of a face of `face` texels (0: off). On a mesh fine enough for the
-// bound, the clusters' bound (uv_refine_bound.h) lets refinement split nothing and test nothing:
-// compare the medians of bound:0 and bound:25.
+// clusters, SIMD) with max_direction_error = bound/100 texels of a face of `face` texels (0: off).
+// On a mesh fine enough for the bound, the clusters' bound (uv_refine_bound.h) lets refinement split
+// nothing and test nothing: compare the medians of bound:0 and bound:25.
 //
-//   ./build/bench/uv_generation_bench --benchmark_filter=BM_UvRefinement --benchmark_repetitions=7 \
-//       --benchmark_report_aggregates_only=true
+//   ./build/bench/uv_generation_bench --benchmark_filter=BM_UvRefinement --benchmark_repetitions=7
+//       --benchmark_report_aggregates_only=true   (one command line)
 void BM_UvRefinement(benchmark::State& state) {
   const size_t requested = static_cast<size_t>(state.range(0));
   const Mesh* mesh = sphere(requested);
