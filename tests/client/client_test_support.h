@@ -27,7 +27,9 @@ using envmap::Status;
 
 using envmap::test::TempDir;
 
-// The daemon's options in every client test: a small room and sphere keep each frame quick.
+// The daemon's options in every client test: a small room and sphere keep each frame quick, and the
+// fast preset (one sample, no refinement, no box projection) is the frame and the buffer these tests
+// compute themselves; a test of the presets names one in its request.
 inline constexpr int kFaceSize = 64;
 inline constexpr size_t kSphereTriangles = 800;
 
@@ -46,7 +48,7 @@ class Daemon : public envmap::test::DaemonInTempDir {
     }
     return spawn(
         {binary, "--socket", socket(), "--backend", "egl-surfaceless", "--face-size", std::to_string(kFaceSize),
-         "--sphere-triangles", std::to_string(kSphereTriangles)},
+         "--sphere-triangles", std::to_string(kSphereTriangles), "--quality", "fast"},
         [&] { return Client::connect(endpoint()).ok(); }, std::chrono::seconds(30), why, " (no GL?)");
   }
 

@@ -181,7 +181,8 @@ TEST_F(EnvmapctlDaemon, AtlasLevelsHalveTheImageAndPastTheGutterAreRefused) {
 }
 
 // Version 3's quality options: a refined UV buffer has more vertices than the daemon's default
-// (refinement off), and a quality a mode cannot honour is the daemon's unsupported_mode.
+// (the fast preset here: refinement off), as has version 4's balanced preset's; a quality a mode
+// cannot honour is the daemon's unsupported_mode.
 TEST_F(EnvmapctlDaemon, QualityOptionsReachTheDaemon) {
   const auto vertices = [this](const std::string& extra) {
     const CtlResult r = run("uvs -o " + dir_.file("q.bin") + " --face-size 64 " + extra);
@@ -192,6 +193,8 @@ TEST_F(EnvmapctlDaemon, QualityOptionsReachTheDaemon) {
     return n;
   };
   EXPECT_GT(vertices("--max-direction-error 0.1"), vertices(""));
+  EXPECT_GT(vertices("--quality balanced"), vertices(""));
+  EXPECT_EQ(vertices("--quality balanced --max-direction-error 0"), vertices("--projection box"));
   const CtlResult fine =
       run("render -o " + dir_.file("fine.png") + " --width 64 --height 48 --max-direction-error 0.25 --exact-pose");
   EXPECT_EQ(fine.status, 0) << fine.err;

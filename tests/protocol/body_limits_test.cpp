@@ -29,9 +29,10 @@ TEST(BodyLimits, FixedSizeRequestsHaveExactlyTheirSize) {
   const Limits limits;
   const std::pair<MessageType, uint64_t> fixed[] = {
       {MessageType::SelectScene, encode(SelectScene{}, 1).size() - kHeaderSize},
-      {MessageType::Render,
-       encode(Render{.quality = RenderQuality{}}, 1).size() - kHeaderSize},  // version 3: the longest
-      {MessageType::GetUvs, encode(GetUvs{.quality = UvQuality{}}, 1).size() - kHeaderSize},
+      {MessageType::Render,  // version 4: the longest
+       encode(Render{.quality = RenderQuality{}, .preset_quality = RenderPresetQuality{}}, 1).size() - kHeaderSize},
+      {MessageType::GetUvs,
+       encode(GetUvs{.quality = UvQuality{}, .preset_quality = UvPresetQuality{}}, 1).size() - kHeaderSize},
       {MessageType::GetStats, 0},
       {MessageType::Ping, 8},
       {MessageType::ReleaseMesh, 8},
@@ -46,8 +47,8 @@ TEST(BodyLimits, FixedSizeRequestsHaveExactlyTheirSize) {
     EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(type), limits), size);
   }
   EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::SelectScene), limits), 96u);
-  EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::Render), limits), 80u);
-  EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::GetUvs), limits), 104u);
+  EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::Render), limits), 96u);
+  EXPECT_EQ(max_request_body_bytes(static_cast<uint16_t>(MessageType::GetUvs), limits), 112u);
 }
 
 TEST(BodyLimits, HelloIsBoundedByTheLongestName) {

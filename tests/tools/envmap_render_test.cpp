@@ -144,7 +144,7 @@ TEST_F(EnvmapRender, MaxDirectionErrorRefinesTheUvBuffer) {
 // Both references on the report line, traced with --reference-samples N x N rays per pixel; the
 // raytrace frame is the supersampled trace of the real room.
 TEST_F(EnvmapRender, ReportsBothReferencesAndTheirSamples) {
-  const ToolRun one = run("--size 32 --face-size 32 --out " + path("one.png"));
+  const ToolRun one = run("--size 32 --face-size 32 --reference-samples 1 --out " + path("one.png"));
   const ToolRun four = run("--size 32 --face-size 32 --reference-samples 4 --out " + path("four.png"));
   ASSERT_EQ(one.exit_code, 0) << one.err;
   ASSERT_EQ(four.exit_code, 0) << four.err;
@@ -192,7 +192,9 @@ TEST_F(EnvmapRender, AtlasProjRendersWithGl) {
     if (!ctx) GTEST_SKIP() << "no GL backend: " << ctx.error().message;
     FAIL() << "exit " << r.exit_code << " although a GL context exists: " << r.err;
   }
-  EXPECT_EQ(r.out.rfind("mode=atlas-proj box=0 size=64x64 backend=", 0), 0u) << r.out;
+  // The default preset (balanced) projects onto the room's box: the scene is the room it was captured in.
+  EXPECT_EQ(r.out.rfind("mode=atlas-proj box=1 size=64x64 backend=", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find(" samples=2 "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find(" psnr_db="), std::string::npos) << r.out;
   EXPECT_EQ(r.out.find("backend=cpu"), std::string::npos) << r.out;
   Result<Image> png = read_png(path("atlas.png"));

@@ -117,9 +117,18 @@ def test_uv_buffer_and_stats(client):
     # Version 3's list: the thirteen named counters first, then the daemon's own (SPEC.md §5.10).
     assert list(stats)[:13] == list(ec.STATS_FIELDS)
     assert "environment_full_uploads" in stats and "environment_face_uploads" in stats
-    refined = client.get_uvs(ec.GetUvs(eye=(0.6, 1.2, 3.2), cull_backfaces=False, face_size=64, gutter=2,
-                                       quality=ec.UvQuality(ec.QUALITY_DIRECTION_ERROR_SET, 0.1)))
-    assert len(refined.vertices) > len(uvs.vertices)
+    # A bound of the request's own against refinement off (the daemon's preset refines by default).
+    def with_bound(bound: float) -> ec.UvBuffer:
+        return client.get_uvs(ec.GetUvs(eye=(0.6, 1.2, 3.2), cull_backfaces=False, face_size=64, gutter=2,
+                                        quality=ec.UvQuality(ec.QUALITY_DIRECTION_ERROR_SET, bound)))
+    assert len(with_bound(0.1).vertices) > len(with_bound(0.0).vertices)
+    # Version 4: the fast preset is the unrefined buffer at infinity, whatever the daemon's preset.
+    fast = client.get_uvs(ec.GetUvs(eye=(0.6, 1.2, 3.2), cull_backfaces=False, face_size=64, gutter=2,
+                                    preset=ec.UvPreset(preset=ec.QualityPreset.FAST)))
+    infinite = client.get_uvs(ec.GetUvs(eye=(0.6, 1.2, 3.2), cull_backfaces=False, face_size=64, gutter=2,
+                                        quality=ec.UvQuality(ec.QUALITY_DIRECTION_ERROR_SET, 0.0),
+                                        preset=ec.UvPreset(projection=ec.Projection.INFINITE)))
+    assert fast.vertices == infinite.vertices and fast.indices == infinite.indices
 
 
 def test_a_version_1_client_is_still_served(daemon):

@@ -126,24 +126,34 @@ void return_freed_memory_to_the_system() {
   mallopt(M_TRIM_THRESHOLD, 1 << 20);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  return_freed_memory_to_the_system();
+// envmapd's command line: the server's configuration as the flags set it, and what is parsed or
+// combined with the configuration file after parsing (configure).
+struct CommandLine {
   ServerConfig config;
-  const envmap::protocol::Limits ceiling = envmap::protocol::Limits::protocol_maximum();
-  envmap::protocol::Limits lowered = ceiling;
+  envmap::protocol::Limits lowered = envmap::protocol::Limits::protocol_maximum();
   std::string log_level = "info";
   std::string config_path;
   std::vector<std::string> assignments;
   std::string check_path;
   std::string socket_mode = "0660";
-  unsigned stall_ms = static_cast<unsigned>(config.stall_timeout.count());
-  unsigned shutdown_ms = static_cast<unsigned>(config.shutdown_timeout.count());
-  unsigned hang_ms = static_cast<unsigned>(config.hang_timeout.count());
+  unsigned stall_ms = static_cast<unsigned>(ServerConfig{}.stall_timeout.count());
+  unsigned shutdown_ms = static_cast<unsigned>(ServerConfig{}.shutdown_timeout.count());
+  unsigned hang_ms = static_cast<unsigned>(ServerConfig{}.hang_timeout.count());
   std::string memory_budget = "512M";
+  bool want_cameras = false;
+  std::string quality, readback;  // names, parsed by configure
+};
 
-  CLI::App app{"envmapd: renders mirror objects with omnidirectional environment mapping for clients on a socket"};
+// Every flag, its check and its help, bound to `c`.
+void declare_options(CLI::App& app, CommandLine& c) {
+  ServerConfig& config = c.config;
+  envmap::protocol::Limits& lowered = c.lowered;
+  std::string &log_level = c.log_level, &config_path = c.config_path, &check_path = c.check_path;
+  std::string &socket_mode = c.socket_mode, &memory_budget = c.memory_budget;
+  std::string &quality = c.quality, &readback = c.readback;
+  std::vector<std::string>& assignments = c.assignments;
+  unsigned &stall_ms = c.stall_ms, &shutdown_ms = c.shutdown_ms, &hang_ms = c.hang_ms;
+  bool& want_cameras = c.want_cameras;
   app.set_version_flag("--version", "envmapd " ENVMAPD_VERSION);
   app.add_option("--config", config_path,
                  std::string("configuration file (default ") + kiosk::kDefaultConfigPath + ", if it exists)");
@@ -153,7 +163,6 @@ int main(int argc, char** argv) {
          "--check-config", check_path,
          "validate the configuration file (default: --config or the default path), print the report, exit 0 or 1")
       ->expected(0, 1);
-  bool want_cameras = false;
   app.add_flag("--list-cameras", want_cameras, "list the cameras [camera] id can name, exit 0 (1 when there is none)");
   app.add_option("--socket", config.socket_path, "Unix socket path (default " + default_socket_path() + ")");
   app.add_option("--socket-mode", socket_mode, "permissions of the socket file, octal")->capture_default_str();
@@ -174,7 +183,7 @@ int main(int argc, char** argv) {
   app.add_flag("--mipmaps", config.render.mipmaps,
                "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render "
                "may ask for bilinear)");
-  std::string quality = std::string(envmap::gl::quality_preset_name(config.render.quality));
+  quality = std::string(envmap::gl::quality_preset_name(config.render.quality));
   std::vector<std::string> quality_names;
   for (envmap::gl::QualityPreset preset : envmap::gl::kQualityPresets)
     quality_names.emplace_back(envmap::gl::quality_preset_name(preset));
@@ -189,7 +198,7 @@ int main(int argc, char** argv) {
          "error-bounded refinement of the atlas modes' UV buffers, texels of the atlas face (0: off); replaces the "
          "quality preset's bound (a version 3 request may set its own)")
       ->check(CLI::Range(0.0f, static_cast<float>(kiosk::kMaxDirectionErrorTexels)));
-  std::string readback = std::string(envmap::gl::readback_mode_name(config.render.readback));
+  readback = std::string(envmap::gl::readback_mode_name(config.render.readback));
   std::vector<std::string> readback_names;
   for (envmap::gl::ReadbackMode mode : envmap::gl::kReadbackModes)
     readback_names.emplace_back(envmap::gl::readback_mode_name(mode));
@@ -228,11 +237,21 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(size_t{1}, size_t{2}))
       ->capture_default_str();
   app.add_option("--log-level", log_level, "debug, info, warning or error")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;  // --help and --version on stdout (help2man reads them), errors on stderr
-  }
+}
+
+// After parsing: the log level, --list-cameras and --check-config (which exit), the configuration
+// file merged under the flags, the values that need parsing. An exit status, or nothing to run the
+// server with c.config.
+std::optional<int> configure(const CLI::App& app, CommandLine& c) {
+  ServerConfig& config = c.config;
+  envmap::protocol::Limits& lowered = c.lowered;
+  std::string &log_level = c.log_level, &config_path = c.config_path, &check_path = c.check_path;
+  std::string &socket_mode = c.socket_mode, &memory_budget = c.memory_budget;
+  std::string &quality = c.quality, &readback = c.readback;
+  std::vector<std::string>& assignments = c.assignments;
+  unsigned &stall_ms = c.stall_ms, &shutdown_ms = c.shutdown_ms, &hang_ms = c.hang_ms;
+  bool& want_cameras = c.want_cameras;
+  const envmap::protocol::Limits ceiling = envmap::protocol::Limits::protocol_maximum();
   config.render.readback = envmap::gl::parse_readback_mode(readback).value_or(envmap::gl::ReadbackMode::Auto);
   config.render.quality = envmap::gl::parse_quality_preset(quality).value_or(envmap::gl::kDefaultQualityPreset);
 
@@ -318,7 +337,23 @@ int main(int argc, char** argv) {
     config.state_directory = std::string(state).substr(0, std::string(state).find(':'));
   config.stall_timeout = std::chrono::milliseconds(stall_ms);
   config.shutdown_timeout = std::chrono::milliseconds(shutdown_ms);
+  return std::nullopt;
+}
 
+}  // namespace
+
+int main(int argc, char** argv) {
+  return_freed_memory_to_the_system();
+  CommandLine c;
+  CLI::App app{"envmapd: renders mirror objects with omnidirectional environment mapping for clients on a socket"};
+  declare_options(app, c);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // --help and --version on stdout (help2man reads them), errors on stderr
+  }
+  if (std::optional<int> exit_status = configure(app, c)) return *exit_status;
+  const ServerConfig& config = c.config;
   envmap::Result<std::unique_ptr<Server>> server = Server::create(config, KioskDevices::system());
   if (!server) {
     log_error(server.error().message);

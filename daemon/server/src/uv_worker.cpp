@@ -89,6 +89,23 @@ Result<UvProvider::Provided> UvWorker::generate_within_budget(UvRequest& request
   }
 }
 
+namespace {
+
+// A bound the request set itself (version 3's direction_error_set) is kept or refused; one that came
+// from the preset or the daemon's setting gives way, so that a legal mesh whose normals make
+// refinement explode (a scan with broken normals) is served unrefined rather than refused.
+template <class Request>
+bool refinement_is_the_requests(const Request& m) {
+  return m.quality && (m.quality->flags & protocol::kQualityDirectionErrorSet) != 0;
+}
+
+bool refinement_gives_way(const Result<UvProvider::Provided>& made, const UvRequest& request, bool requests_own) {
+  return !made && made.error().kind == ErrorKind::LimitExceeded && request.options.max_direction_error > 0.0f &&
+         !requests_own;
+}
+
+}  // namespace
+
 JobOutcome UvWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uint32_t version,
                              uint64_t environment_generation, const CancelToken& cancel) {
   const auto start = Clock::now();
@@ -130,6 +147,11 @@ JobOutcome UvWorker::get_uvs(const protocol::GetUvs& m, uint64_t request_id, uin
   if (!lease) {
     Result<UvProvider::Provided> made =
         generate_within_budget(request, estimate, work_memory, options_.limits, cancel, true);
+    if (refinement_gives_way(made, request, refinement_is_the_requests(m))) {
+      request.options.max_direction_error = 0.0f;
+      made = generate_within_budget(request, uv_work(mesh, request.options, options_.limits), work_memory,
+                                    options_.limits, cancel, true);
+    }
     if (!made) {
       measure_memory();
       return outcome_of(made.error(), "get_uvs");
@@ -188,6 +210,11 @@ UvWorker::RenderUvsOrFailure UvWorker::render_uvs(const RenderTask& task, const 
     return {std::nullopt,
             JobOutcome::failed(ErrorCode::OverBudget, budget_.refusal("this render", estimate.reserve_bytes))};
   Result<UvProvider::Provided> made = generate_within_budget(request, estimate, out.work, task.limits, cancel, false);
+  if (refinement_gives_way(made, request, refinement_is_the_requests(m))) {
+    request.options.max_direction_error = 0.0f;
+    made = generate_within_budget(request, uv_work(*mirror->mesh, request.options, task.limits), out.work, task.limits,
+                                  cancel, false);
+  }
   measure_memory();
   if (!made) return {std::nullopt, outcome_of(made.error(), "render")};
   out.lease = std::move(made->lease);
