@@ -130,6 +130,9 @@ TEST_P(SupersampledFrames, SurviveAContextLoss) {
   EXPECT_EQ(render(pose, RenderMode::AtlasProj, 2).rgba, before.rgba);
   EXPECT_EQ(renderer_->context_rebuilds(), 1);
   EXPECT_GT(renderer_->supersampled_target_bytes(), 0u);
+  renderer_->release_supersampled_target();
+  EXPECT_EQ(renderer_->supersampled_target_bytes(), 0u);
+  EXPECT_EQ(render(pose, RenderMode::AtlasProj, 2).rgba, before.rgba) << "made again for the next frame";
 }
 
 TEST_P(SupersampledFrames, RefuseASampleCountOutsideTheRange) {

@@ -702,6 +702,10 @@ DEFAULTS = {
     "--max-meshes-per-peer": "8",
     "--max-memfd-frames": "4",
     "--shutdown-timeout-ms": "5000",
+    # The attacks' figures are the one-sample frame's: the balanced preset's 2x2 target (kept between
+    # frames, counted in the scene's footprint) and its refined buffers' estimates take budget the
+    # 256M contract above was sized without.
+    "--quality": "fast",
 }
 CONTRACT_DEFAULTS = {"--memory-budget": "512M", "--hello-timeout-ms": "5000", "--idle-timeout-ms": "0",
                      "--max-clients": "64", "--max-connections-per-peer": "16", "--max-meshes-per-peer": "8",

@@ -493,6 +493,11 @@ uint64_t Renderer::target_bytes() const {
 
 uint64_t Renderer::supersampled_target_bytes() const { return gpu_ ? target_storage(gpu_->supersampled) : 0; }
 
+void Renderer::release_supersampled_target() {
+  if (!gpu_ || !gpu_->supersampled.valid() || !context_->make_current()) return;
+  gpu_->supersampled.release(context_->gl());
+}
+
 Status Renderer::bind_supersampled_target(const Pose& pose, int n) {
   const GlApi& gl = context_->gl();
   OffscreenTarget& t = gpu_->supersampled;

@@ -285,6 +285,8 @@ JobOutcome GlWorker::frame_reply(InReadback& r) {
                                 : frame_reply_from_image(in, frame_, std::move(r.memfd), budget_);
   r.work = Reservation{};
   if (frame_.rgba.capacity() > kKeptFrameBytes) frame_ = Image{};
+  // A supersampled target larger than any preset's is a request's own: not kept for the next frame.
+  if (service_->supersampled_target_bytes() > kMaxPresetSupersampledBytes) service_->release_supersampled_target();
   scene_memory_.resize_anyway(footprint());
   return outcome;
 }

@@ -195,6 +195,8 @@ class Renderer {
   // colour and depth, 8 bytes per texel, for a caller's budget.
   uint64_t target_bytes() const;
   uint64_t supersampled_target_bytes() const;
+  // Gives the supersampled target's storage back (the next supersampled frame makes it again).
+  void release_supersampled_target();
 
   const Context& context() const { return *context_; }
   // For one-off GL work on the renderer's context between frames (room_capture.h): every frame

@@ -75,6 +75,9 @@ class RenderService {
   uint64_t readback_bytes() const { return renderer_ ? renderer_->readback_bytes() : 0; }
   uint64_t target_bytes() const { return renderer_ ? renderer_->target_bytes() : 0; }
   uint64_t supersampled_target_bytes() const { return renderer_ ? renderer_->supersampled_target_bytes() : 0; }
+  void release_supersampled_target() {
+    if (renderer_) renderer_->release_supersampled_target();
+  }
 
   // A writable memfd of `size` bytes to render a memfd frame into, usually prepared ahead of time.
   Result<WritableMemfd> take_frame_memfd(size_t size) { return frame_memfds_.take(size); }
