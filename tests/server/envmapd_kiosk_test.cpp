@@ -427,7 +427,7 @@ TEST_F(KioskServer, GpioNextPoseUsesThePresetForTheNextRender) {
   p::Render other = default_view();
   other.eye = {0.5f, 1.0f, 3.0f};
   EXPECT_NE(render(other), from_preset) << "an explicit pose is not replaced";
-  p::Render exact = default_view();  // version 3 (the test client offers 1..3): it can say so
+  p::Render exact = default_view();  // version 3 and later (the test client offers 1..4): it can say so
   exact.quality = p::RenderQuality{.flags = p::kQualityExactPose};
   EXPECT_EQ(render(exact), before) << "exact_pose: the default pose itself, not the preset";
 
