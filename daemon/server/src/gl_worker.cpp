@@ -201,10 +201,6 @@ std::optional<JobOutcome> GlWorker::start_render(const RenderTask& task, const C
     if (!brought) work += uv.reserve_bytes;
     frame.uv_limits = uv.caps;  // should the renderer have to make the buffer after all
   }
-  // A preset's supersampling gives way for frames too large for it; samples a request asked for
-  // itself are drawn or refused.
-  if (!(m.preset_quality && m.preset_quality->samples_per_axis > 0))
-    frame.samples_per_axis = preset_samples_that_fit(m.width, m.height, frame.samples_per_axis);
   // A supersampled frame's larger target, where the renderer does not hold one of that size yet
   // (the one it keeps counts in the scene's footprint from then on).
   if (const uint64_t samples = supersampled_target_bytes(m.width, m.height, frame.samples_per_axis);

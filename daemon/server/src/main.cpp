@@ -126,6 +126,14 @@ void return_freed_memory_to_the_system() {
   mallopt(M_TRIM_THRESHOLD, 1 << 20);
 }
 
+// The names of `values` (a gl enumeration's list), for CLI::IsMember.
+template <class E, size_t N, class Name>
+std::vector<std::string> names_of(const E (&values)[N], Name name) {
+  std::vector<std::string> out;
+  for (E value : values) out.emplace_back(name(value));
+  return out;
+}
+
 // envmapd's command line: the server's configuration as the flags set it, and what is parsed or
 // combined with the configuration file after parsing (configure).
 struct CommandLine {
@@ -184,14 +192,11 @@ void declare_options(CLI::App& app, CommandLine& c) {
                "build mip chains for the atlas and cube map and sample them trilinear (memory 4/3; a version 3 render "
                "may ask for bilinear)");
   quality = std::string(envmap::gl::quality_preset_name(config.render.quality));
-  std::vector<std::string> quality_names;
-  for (envmap::gl::QualityPreset preset : envmap::gl::kQualityPresets)
-    quality_names.emplace_back(envmap::gl::quality_preset_name(preset));
   app.add_option("--quality", quality,
                  "quality preset of the frames and UV buffers requests leave to the daemon: fast (one sample per "
                  "pixel, no refinement, no box projection), balanced (2x2 samples, refinement to 0.1 texel, box "
                  "projection in the captured room), reference (4x4 samples, refinement to 0.05 texel)")
-      ->check(CLI::IsMember(quality_names))
+      ->check(CLI::IsMember(names_of(envmap::gl::kQualityPresets, envmap::gl::quality_preset_name)))
       ->capture_default_str();
   app.add_option_function<float>(
          "--max-direction-error", [&config](const float& t) { config.render.max_direction_error = t; },
@@ -199,14 +204,11 @@ void declare_options(CLI::App& app, CommandLine& c) {
          "quality preset's bound (a version 3 request may set its own)")
       ->check(CLI::Range(0.0f, static_cast<float>(kiosk::kMaxDirectionErrorTexels)));
   readback = std::string(envmap::gl::readback_mode_name(config.render.readback));
-  std::vector<std::string> readback_names;
-  for (envmap::gl::ReadbackMode mode : envmap::gl::kReadbackModes)
-    readback_names.emplace_back(envmap::gl::readback_mode_name(mode));
   app.add_option("--readback", readback,
                  "how frames leave the GPU: pixel-buffer (the copy runs while the next frame draws; GLES 3 or GL 3.2), "
                  "direct (glReadPixels after the draw), auto (pixel-buffer on a GPU, direct on software rasterisers "
                  "such as llvmpipe, where a pixel buffer only adds a copy)")
-      ->check(CLI::IsMember(readback_names))
+      ->check(CLI::IsMember(names_of(envmap::gl::kReadbackModes, envmap::gl::readback_mode_name)))
       ->capture_default_str();
   // The settings the configuration file has too, with its bounds (kiosk/settings_table.h).
 #define ENVMAP_SETTING_OPTION(flag, section, key, file_member, server_member, lo, hi, help) \

@@ -37,24 +37,26 @@ bool resolve_box(bool box_projection, protocol::Projection projection, const gl:
   return knobs.box_projection_in_rooms && scene.environment_in_room && mode_takes_box;
 }
 
+// The preset a version 4 render or get_uvs names itself, or nothing (default, or an older request).
+template <class Request>
+std::optional<gl::QualityPreset> named_preset(const Request& request) {
+  return request.preset_quality ? wire_preset(request.preset_quality->preset) : std::nullopt;
+}
+
 }  // namespace
 
 gl::QualityPreset request_preset(const protocol::Render& request, const RenderServiceOptions& daemon) {
-  if (request.preset_quality)
-    if (std::optional<gl::QualityPreset> own = wire_preset(request.preset_quality->preset)) return *own;
-  return daemon.quality;
+  return named_preset(request).value_or(daemon.quality);
 }
 
 gl::QualityPreset request_preset(const protocol::GetUvs& request, const RenderServiceOptions& daemon) {
-  if (request.preset_quality)
-    if (std::optional<gl::QualityPreset> own = wire_preset(request.preset_quality->preset)) return *own;
-  return daemon.quality;
+  return named_preset(request).value_or(daemon.quality);
 }
 
 ResolvedQuality resolve_quality(const protocol::Render& request, const RenderServiceOptions& daemon,
                                 const SceneQualityFacts& scene) {
   const gl::QualityPreset preset = request_preset(request, daemon);
-  const bool named = request.preset_quality && wire_preset(request.preset_quality->preset).has_value();
+  const bool named = named_preset(request).has_value();
   const gl::QualityKnobs knobs = gl::quality_knobs(preset);
   const gl::RenderMode mode = to_gl(request.mode);
   const bool gl_mode = mode != gl::RenderMode::Raytrace;
@@ -68,6 +70,8 @@ ResolvedQuality resolve_quality(const protocol::Render& request, const RenderSer
       resolve_box(request.box_projection, projection, knobs, scene, gl_mode && gl::mode_supports_box_projection(mode));
   if (request.preset_quality && request.preset_quality->samples_per_axis > 0 && gl_mode)
     q.samples_per_axis = static_cast<int>(request.preset_quality->samples_per_axis);
+  else  // a preset's supersampling gives way for frames too large for it
+    q.samples_per_axis = preset_samples_that_fit(request.width, request.height, q.samples_per_axis);
   if (request.quality) {
     const protocol::RenderQuality& asked = *request.quality;
     if (sets_direction_error(asked.flags)) q.max_direction_error = asked.max_direction_error;
@@ -82,7 +86,7 @@ ResolvedQuality resolve_quality(const protocol::Render& request, const RenderSer
 ResolvedUvQuality resolve_uv_quality(const protocol::GetUvs& request, const RenderServiceOptions& daemon,
                                      const SceneQualityFacts& scene) {
   const gl::QualityPreset preset = request_preset(request, daemon);
-  const bool named = request.preset_quality && wire_preset(request.preset_quality->preset).has_value();
+  const bool named = named_preset(request).has_value();
   ResolvedUvQuality q;
   q.max_direction_error = preset_direction_error(preset, named, daemon);
   if (request.quality && sets_direction_error(request.quality->flags))

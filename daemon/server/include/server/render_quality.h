@@ -37,7 +37,7 @@ struct ResolvedQuality {
   float max_direction_error = 0.0f;  // texels; 0 = off (atlas modes only)
   bool mipmapped = false;            // sample the mip chains (trilinear); never without them
   int reference_samples = 1;         // raytrace: N x N rays per pixel
-  int samples_per_axis = 1;          // GL modes: N x N samples per pixel
+  int samples_per_axis = 1;          // GL modes: N x N samples per pixel (a preset's: preset_samples_that_fit)
   bool box_projection = false;       // for modes that take it
 };
 
